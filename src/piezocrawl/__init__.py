@@ -1,0 +1,28 @@
+"""piezocrawl: quasi-static design and prediction of piezoelectric inchworm robots.
+
+The pipeline follows the paper (Zheng et al.): :mod:`~piezocrawl.laminate`
+(section properties) -> :mod:`~piezocrawl.robot` (segments, voltages) ->
+:mod:`~piezocrawl.closed_forms` (the paper's formulas) and the exact contact
+solver.
+"""
+
+from .config import load_robot
+from .errors import ConfigError, NoEquilibriumError, PiezocrawlError, VoltageRatingError
+from .laminate import Laminate, Layer
+from .robot import ActuatorType, Payload, Robot, Segment
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ActuatorType",
+    "ConfigError",
+    "Laminate",
+    "Layer",
+    "NoEquilibriumError",
+    "Payload",
+    "PiezocrawlError",
+    "Robot",
+    "Segment",
+    "VoltageRatingError",
+    "load_robot",
+]

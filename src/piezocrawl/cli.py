@@ -1,0 +1,127 @@
+"""Command-line interface: ``piezocrawl laminate|shape|...``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import PRESETS, load_robot
+from .errors import PiezocrawlError
+
+
+def _add_robot_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--preset", choices=PRESETS, default=None, help="built-in robot (default: paper)"
+    )
+    g.add_argument("--robot", metavar="FILE", help="robot description (TOML)")
+
+
+def _robot_from_args(args):
+    return load_robot(args.robot if args.robot else (args.preset or "paper"))
+
+
+def _print_json(data) -> None:
+    print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj)}")
+
+
+# ------------------------------------------------------------------------------ laminate
+def laminate_report(robot) -> dict:
+    """The numbers ``piezocrawl laminate`` prints (SI)."""
+    first = robot.segments[robot.actuator_indices[0] if robot.n_actuators else 0]
+    main = robot.laminates[first.laminate].properties
+    laminates = {}
+    for name, lam in robot.laminates.items():
+        p = lam.properties
+        laminates[name] = {
+            "EI_per_width_Nm": p.EI_per_width,
+            "mass_per_area_kg_m2": p.mass_per_area,
+            "neutral_axis_m": p.neutral_axis,
+            "total_thickness_m": p.total_thickness,
+            "modulus_model": lam.modulus_model,
+        }
+    return {
+        "robot": robot.name,
+        "laminate": first.laminate,
+        "EI_per_width_Nm": main.EI_per_width,
+        "mass_per_area_kg_m2": main.mass_per_area,
+        "neutral_axis_m": main.neutral_axis,
+        "gamma_per_V_m": robot.actuator_gammas().tolist(),
+        "actuator_mass_kg": robot.actuator_masses().tolist(),
+        "actuator_labels": robot.actuator_labels,
+        "actuator_types": [robot.segments[i].type for i in robot.actuator_indices],
+        "model_voltage_per_volt": robot.physical_to_model(np.ones(robot.n_actuators)).tolist(),
+        "width_m": robot.width,
+        "total_mass_kg": robot.total_mass,
+        "laminates": laminates,
+    }
+
+
+def cmd_laminate(args) -> int:
+    robot = _robot_from_args(args)
+    rep = laminate_report(robot)
+    if args.json:
+        _print_json(rep)
+        return 0
+    print(f"robot {robot.name}: {robot.description}")
+    print(f"laminate {rep['laminate']!r} ({robot.laminates[rep['laminate']].modulus_model})")
+    print(f"  EI per width      {rep['EI_per_width_Nm']:.5f} N*m")
+    print(f"  mass per area     {rep['mass_per_area_kg_m2']:.5f} kg/m^2")
+    print(f"  neutral axis      {rep['neutral_axis_m'] * 1e6:.2f} um above the bottom face")
+    print(
+        f"  width             {robot.width * 1e3:g} mm, total mass {robot.total_mass * 1e3:.2f} g"
+    )
+    print(
+        f"  {'actuator':<9}{'type':<6}{'gamma (1/(m V))':>17}{'mass (g)':>10}{'model V per V':>15}"
+    )
+    for lab, typ, g, m, f in zip(
+        rep["actuator_labels"],
+        rep["actuator_types"],
+        rep["gamma_per_V_m"],
+        rep["actuator_mass_kg"],
+        rep["model_voltage_per_volt"],
+        strict=True,
+    ):
+        print(f"  {lab:<9}{typ:<6}{g:>17.5e}{m * 1e3:>10.3f}{f:>15.4f}")
+    return 0
+
+
+# ------------------------------------------------------------------------------ main
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="piezocrawl",
+        description="Quasi-static model of piezoelectric inchworm robots (Zheng et al.).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("laminate", help="section properties: EI, q, gamma, neutral axis")
+    _add_robot_args(p)
+    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.set_defaults(func=cmd_laminate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except PiezocrawlError as exc:
+        print(f"piezocrawl: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

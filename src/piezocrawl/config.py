@@ -1,0 +1,123 @@
+"""Loading robots from TOML files and built-in presets, with clear validation errors."""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from .errors import ConfigError
+from .robot import Robot
+
+PRESETS = ("paper", "datasheet")
+
+
+def _format_loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _allowed_fields(model: type[BaseModel], loc: tuple) -> list[str] | None:
+    """Field names allowed at ``loc`` (the parent of an unknown key), if they can be found."""
+    import typing
+
+    current: Any = model
+    for part in loc:
+        if isinstance(current, type) and issubclass(current, BaseModel):
+            if isinstance(part, int) or part not in current.model_fields:
+                return None
+            current = current.model_fields[part].annotation
+            continue
+        origin = typing.get_origin(current)
+        args = typing.get_args(current)
+        if origin in (list, tuple) and isinstance(part, int):
+            current = args[0]
+        elif origin is dict:
+            current = args[1]
+        elif args:  # Optional[...] and other unions: take the model member
+            models = [a for a in args if isinstance(a, type) and issubclass(a, BaseModel)]
+            if not models:
+                return None
+            current = models[0]
+            if isinstance(part, str) and part in current.model_fields:
+                current = current.model_fields[part].annotation
+        else:
+            return None
+    # unwrap the last level
+    while not (isinstance(current, type) and issubclass(current, BaseModel)):
+        args = typing.get_args(current)
+        models = [a for a in args if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not models:
+            return None
+        current = models[0]
+    return list(current.model_fields)
+
+
+def format_validation_error(exc: ValidationError, model: type[BaseModel], source: str) -> str:
+    """Turn pydantic's error into lines ``field.path: what is wrong (allowed ...)``."""
+    lines = [f"invalid {model.__name__.lower()} description in {source}:"]
+    for err in exc.errors():
+        loc = tuple(err["loc"])
+        kind = err["type"]
+        msg = err["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        if kind == "extra_forbidden":
+            allowed = _allowed_fields(model, loc[:-1])
+            msg = f"unknown field {loc[-1]!r}"
+            if allowed:
+                msg += f" (allowed here: {', '.join(allowed)})"
+        elif kind == "missing":
+            msg = "missing required field"
+        elif kind == "literal_error":
+            allowed = err["msg"].replace("Input should be", "allowed")
+            msg = f"invalid value {err.get('input')!r}: {allowed}"
+        where = _format_loc(loc)
+        lines.append(f"  {where}: {msg}" if where else f"  {msg}")
+    return "\n".join(lines)
+
+
+def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> Robot:
+    """Validate a parsed robot description; raise :class:`ConfigError` naming the fields."""
+    try:
+        return Robot.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, Robot, source)) from None
+
+
+def preset_path(name: str):
+    return resources.files("piezocrawl") / "presets" / f"{name}.toml"
+
+
+def load_robot(source: str | Path) -> Robot:
+    """Load a robot: a built-in preset name (``"paper"``, ``"datasheet"``) or a TOML file.
+
+    >>> from piezocrawl import load_robot
+    >>> robot = load_robot("paper")
+    >>> robot.n_actuators
+    5
+    """
+    if isinstance(source, str) and source in PRESETS:
+        text = preset_path(source).read_text(encoding="utf-8")
+        label = f"preset {source!r}"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ConfigError(
+                f"robot: {str(source)!r} is neither a preset ({', '.join(PRESETS)}) nor a file"
+            )
+        text = path.read_text(encoding="utf-8")
+        label = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{label}: not valid TOML: {exc}") from None
+    return robot_from_dict(data, label)

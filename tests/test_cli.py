@@ -1,0 +1,39 @@
+import json
+
+import pytest
+
+from piezocrawl.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_laminate_json_keys(capsys):
+    code, out, _ = run(capsys, "laminate", "--preset", "paper", "--json")
+    assert code == 0
+    data = json.loads(out)
+    for key in ("EI_per_width_Nm", "mass_per_area_kg_m2", "gamma_per_V_m", "neutral_axis_m",
+                "actuator_mass_kg"):
+        assert key in data
+    assert data["EI_per_width_Nm"] == pytest.approx(0.41641, abs=5e-6)
+    assert data["mass_per_area_kg_m2"] == pytest.approx(1.46362)
+    assert len(data["gamma_per_V_m"]) == 5 and len(data["actuator_mass_kg"]) == 5
+    assert data["gamma_per_V_m"][0] == pytest.approx(2.3294e-3, rel=5e-5)
+
+
+def test_laminate_text_and_robot_file(capsys, tmp_path, paper_text):
+    f = tmp_path / "r.toml"
+    f.write_text(paper_text)
+    code, out, _ = run(capsys, "laminate", "--robot", str(f))
+    assert code == 0 and "0.41641 N*m" in out
+
+
+def test_cli_reports_config_errors(capsys, tmp_path, paper_text):
+    f = tmp_path / "r.toml"
+    f.write_text(paper_text.replace('thickness = "93 um"', 'thickness = "-93 um"'))
+    code, _, err = run(capsys, "laminate", "--robot", str(f))
+    assert code == 2
+    assert "laminates.mfc.layers[1].thickness" in err and "allowed > 0 m" in err

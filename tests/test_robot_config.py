@@ -1,0 +1,205 @@
+import math
+
+import numpy as np
+import pytest
+
+from piezocrawl import ConfigError, VoltageRatingError, load_robot
+from piezocrawl.config import robot_from_dict
+
+
+def test_presets_load():
+    for name in ("paper", "datasheet"):
+        r = load_robot(name)
+        assert r.n_actuators == 5
+        assert r.total_length == pytest.approx(0.5)
+        assert r.width == pytest.approx(0.025)
+        assert r.gravity == pytest.approx(9.8)
+        assert r.actuator_masses() == pytest.approx(np.full(5, 3.659e-3), rel=1e-3)
+
+
+def test_model_voltages_paper_and_datasheet():
+    paper = load_robot("paper")
+    v = paper.physical_to_model([300, 300, 1000, 300, 300])
+    assert v == pytest.approx([300, 300, -588.235, 300, 300], rel=1e-5)
+    assert paper.model_to_physical(v) == pytest.approx([300, 300, 1000, 300, 300])
+    data = load_robot("datasheet")
+    assert data.physical_to_model([0, 0, 1000, 0, 0])[2] == pytest.approx(-576.92, rel=1e-4)
+
+
+def test_natural_curvature_signs():
+    r = load_robot("paper")
+    k = r.natural_curvature([300, 300, 1000, 300, 300])
+    assert np.all(k[[0, 1, 3, 4]] > 0)  # P2 curls concave up
+    assert k[2] < 0  # P1 curls concave down
+    assert k[0] == pytest.approx(2.3294e-3 * 300, rel=5e-5)
+    k2 = r.natural_curvature(model_voltages=[300, 300, -588.235294, 300, 300])
+    assert k2 == pytest.approx(k, rel=1e-7)
+
+
+def test_voltage_rating_is_an_error_unless_overridden():
+    r = load_robot("paper")
+    with pytest.raises(VoltageRatingError, match=r"voltages\[1\].*#2.*P2.*-60 V \.\. 360 V"):
+        r.natural_curvature([0, 400, 0, 0, 0])
+    with pytest.raises(VoltageRatingError, match=r"voltages\[2\].*P1.*-500 V \.\. 1500 V"):
+        r.natural_curvature([0, 0, 1600, 0, 0])
+    k = r.natural_curvature([0, 400, 0, 0, 0], allow_out_of_rating=True)
+    assert k[1] > 0
+    # model voltages are checked as the physical voltages they stand for
+    with pytest.raises(VoltageRatingError, match="model_voltages"):
+        r.natural_curvature(model_voltages=[0, 0, -1000, 0, 0])
+
+
+def test_voltage_count_and_nan():
+    r = load_robot("paper")
+    with pytest.raises(ConfigError, match="voltages: expected 5 values"):
+        r.natural_curvature([1, 2, 3])
+    with pytest.raises(ConfigError, match=r"voltages\[3\].*finite"):
+        r.natural_curvature([0, 0, 0, math.nan, 0])
+    with pytest.raises(ConfigError, match="exactly one"):
+        r.natural_curvature()
+
+
+def test_load_robot_from_file(tmp_path, paper_text):
+    f = tmp_path / "r.toml"
+    f.write_text(paper_text.replace('width = "25 mm"', 'width = "2 cm"'))
+    assert load_robot(f).width == pytest.approx(0.02)
+    assert load_robot(str(f)).width == pytest.approx(0.02)
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ConfigError, match="neither a preset"):
+        load_robot(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("width = = 3")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_robot(bad)
+
+
+def test_nan_in_toml(tmp_path, paper_text):
+    f = tmp_path / "r.toml"
+    f.write_text(paper_text.replace('thickness = "93 um"', "thickness = nan"))
+    with pytest.raises(ConfigError, match=r"laminates\.mfc\.layers\[1\]\.thickness: .*finite"):
+        load_robot(f)
+
+
+def _error(data) -> str:
+    with pytest.raises(ConfigError) as info:
+        robot_from_dict(data, "test")
+    return str(info.value)
+
+
+def test_negative_thickness(paper_dict):
+    paper_dict["laminates"]["mfc"]["layers"][2]["thickness"] = "-50 um"
+    msg = _error(paper_dict)
+    assert "laminates.mfc.layers[2].thickness" in msg and "allowed > 0 m" in msg
+
+
+def test_unknown_field_top_level(paper_dict):
+    paper_dict["colour"] = "red"
+    msg = _error(paper_dict)
+    assert "colour" in msg and "unknown field" in msg and "allowed here:" in msg
+    assert "segments" in msg  # lists the allowed names
+
+
+def test_unknown_field_nested(paper_dict):
+    paper_dict["segments"][1]["lenght"] = "10 cm"
+    msg = _error(paper_dict)
+    assert "segments[1].lenght" in msg and "unknown field" in msg and "length" in msg
+
+
+def test_missing_field(paper_dict):
+    del paper_dict["segments"][0]["length"]
+    msg = _error(paper_dict)
+    assert "segments[0].length: missing required field" in msg
+
+
+def test_bad_unit(paper_dict):
+    paper_dict["width"] = "25 kg"
+    msg = _error(paper_dict)
+    assert "width" in msg and "bad unit" in msg and "m" in msg
+
+
+def test_unparseable_quantity(paper_dict):
+    paper_dict["actuator_types"]["P2"]["free_strain_per_volt"] = "0.75 furlongs"
+    msg = _error(paper_dict)
+    assert "actuator_types.P2.free_strain_per_volt" in msg
+
+
+def test_out_of_range_values(paper_dict):
+    paper_dict["gravity"] = "-9.8 m/s^2"
+    msg = _error(paper_dict)
+    assert "gravity" in msg and "allowed >= 0 m/s^2" in msg
+
+
+def test_bad_literal(paper_dict):
+    paper_dict["actuator_types"]["P1"]["curl"] = "sideways"
+    msg = _error(paper_dict)
+    assert "actuator_types.P1.curl" in msg and "'up'" in msg and "'down'" in msg
+
+
+def test_rating_order(paper_dict):
+    paper_dict["actuator_types"]["P1"]["voltage_min"] = "2000 V"
+    msg = _error(paper_dict)
+    assert "actuator_types.P1" in msg and "voltage_min" in msg
+
+
+def test_unknown_references(paper_dict):
+    paper_dict["segments"][2]["laminate"] = "wood"
+    assert "segments[2].laminate: unknown laminate 'wood' (defined: mfc)" in _error(paper_dict)
+
+
+def test_unknown_type(paper_dict):
+    paper_dict["segments"][2]["type"] = "P9"
+    assert "segments[2].type: unknown actuator type 'P9'" in _error(paper_dict)
+
+
+def test_actuator_without_type(paper_dict):
+    del paper_dict["segments"][0]["type"]
+    assert "segments[0].type: required" in _error(paper_dict)
+
+
+def test_passive_segment_with_type(paper_dict):
+    paper_dict["segments"][0]["kind"] = "passive"
+    assert "segments[0].type" in _error(paper_dict)
+
+
+def test_payload_outside_strip(paper_dict):
+    paper_dict["payloads"] = [{"position": "30 cm", "mass": "5 g"}]
+    msg = _error(paper_dict)
+    assert "payloads[0].position" in msg and "-0.25 m .. 0.25 m" in msg
+
+
+def test_negative_payload_mass(paper_dict):
+    paper_dict["payloads"] = [{"position": "0 cm", "mass": "-5 g"}]
+    msg = _error(paper_dict)
+    assert "payloads[0].mass" in msg and "allowed >= 0 kg" in msg
+
+
+def test_drive_voltage_rating(paper_dict):
+    paper_dict["drive"]["on_voltages"][0] = "500 V"
+    msg = _error(paper_dict)
+    assert "drive.on_voltages[0]" in msg and "-60 V .. 360 V" in msg
+
+
+def test_drive_voltage_count(paper_dict):
+    paper_dict["drive"]["on_voltages"] = ["300 V"]
+    assert "drive.on_voltages: expected 5 values" in _error(paper_dict)
+
+
+def test_passive_segments_and_payloads_accepted(paper_dict):
+    paper_dict["laminates"]["foil"] = {
+        "layers": [{"youngs_modulus": "203 GPa", "thickness": "50.8 um", "density": "7.9 g/cm^3"}]
+    }
+    paper_dict["segments"].insert(0, {"kind": "passive", "length": "2 cm", "laminate": "foil"})
+    paper_dict["payloads"] = [{"position": "-260 mm", "mass": "5 g"}]
+    r = robot_from_dict(paper_dict)
+    assert r.n_actuators == 5 and len(r.segments) == 6
+    assert r.total_length == pytest.approx(0.52)
+    assert r.table.curvature_per_volt[0] == 0.0
+    assert r.total_mass == pytest.approx(r.strip_mass + 0.005)
+
+
+def test_scaled_mass():
+    r = load_robot("paper")
+    assert r.scaled(mass_factor=4).strip_mass == pytest.approx(4 * r.strip_mass)
+    assert r.scaled(mass_factor=4).table.EI == pytest.approx(r.table.EI)
