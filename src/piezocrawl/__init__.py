@@ -7,6 +7,7 @@ solver.
 """
 
 from .config import load_robot
+from .equilibrium import Contact, Equilibrium, solve, solve_many
 from .errors import ConfigError, NoEquilibriumError, PiezocrawlError, VoltageRatingError
 from .laminate import Laminate, Layer
 from .robot import ActuatorType, Payload, Robot, Segment
@@ -16,6 +17,8 @@ __version__ = "0.1.0"
 __all__ = [
     "ActuatorType",
     "ConfigError",
+    "Contact",
+    "Equilibrium",
     "Laminate",
     "Layer",
     "NoEquilibriumError",
@@ -25,4 +28,6 @@ __all__ = [
     "Segment",
     "VoltageRatingError",
     "load_robot",
+    "solve",
+    "solve_many",
 ]

@@ -1,0 +1,549 @@
+"""Exact piecewise-polynomial kernel of the quasi-static beam-on-ground problem.
+
+Private module: the hot numerics behind :func:`piezocrawl.solve`.
+
+The strip is cut into *pieces* with constant EI, natural curvature kappa0 and
+mass per length q (segment junctions and payload positions are piece
+boundaries; payloads are point loads there). Between two contact features the
+beam is a *span* whose bending moment is
+
+    M(x) = M_a + V_a (x - a) + P(x),   P(x) = -g int_a^x (x - s) q(s) ds - g sum m_k (x - x_k)_+
+
+and whose curvature is y'' = kappa0 + M / EI. Each span's two unknowns (M_a, V_a)
+follow from its end conditions (free: M = 0 and V = the end load; clamp: y = y' = 0;
+pin, i.e. a tip on the ground: y = 0 and M = 0) through the compatibility
+integrals J0 = int y'' dx and J1 = int (x - a) y'' dx, all evaluated exactly.
+What is left are one scalar equation per unknown contact position (moment
+continuity at a point contact, M = -EI kappa0 at the edge of a flat region),
+solved by Newton.
+
+Sign conventions: y up, M = EI (y'' - kappa0), M' = V, M'' = -q g + f with f the
+ground force density (>= 0); a point force F up makes V jump by +F.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+
+import numpy as np
+
+FREE, CLAMP, PIN = "free", "clamp", "pin"
+
+
+@dataclass(frozen=True)
+class PieceTable:
+    """Piecewise-constant beam data, left to right (whole width, SI)."""
+
+    x: tuple[float, ...]
+    """Piece boundaries (n_pieces + 1)."""
+    EI: tuple[float, ...]
+    kappa: tuple[float, ...]
+    q: tuple[float, ...]
+    mass: tuple[float, ...]
+    """Point mass at each boundary (n_pieces + 1), kg."""
+    g: float
+
+    @classmethod
+    def build(cls, edges, EI, kappa, q, point_masses, g: float) -> PieceTable:
+        """From segment data and (position, mass) pairs; masses at the same place add up."""
+        xs = [float(e) for e in edges]
+        for pos, _ in point_masses:
+            if not any(abs(pos - e) < 1e-12 for e in xs):
+                xs.append(float(pos))
+        xs.sort()
+        seg_edges = np.asarray(edges, dtype=float)
+        ei, ka, qq = [], [], []
+        for lo, hi in zip(xs[:-1], xs[1:], strict=True):
+            s = int(np.clip(np.searchsorted(seg_edges, 0.5 * (lo + hi)) - 1, 0, len(EI) - 1))
+            ei.append(float(EI[s]))
+            ka.append(float(kappa[s]))
+            qq.append(float(q[s]))
+        mass = [0.0] * len(xs)
+        for pos, m in point_masses:
+            k = int(np.argmin([abs(pos - e) for e in xs]))
+            mass[k] += float(m)
+        return cls(tuple(xs), tuple(ei), tuple(ka), tuple(qq), tuple(mass), float(g))
+
+    @property
+    def x0(self) -> float:
+        return self.x[0]
+
+    @property
+    def x1(self) -> float:
+        return self.x[-1]
+
+    def piece_at(self, x: float) -> int:
+        return min(max(bisect_right(self.x, x) - 1, 0), len(self.EI) - 1)
+
+    def end_mass(self, side: int) -> float:
+        return self.mass[0] if side == 0 else self.mass[-1]
+
+    def mass_at(self, x: float, tol: float = 1e-12) -> float:
+        k = bisect_right(self.x, x + tol) - 1
+        if k >= 0 and abs(self.x[k] - x) <= tol:
+            return self.mass[k]
+        return 0.0
+
+
+@dataclass
+class Span:
+    """The solved moment of one span [a, b] and its starting height and slope."""
+
+    a: float
+    b: float
+    left: str
+    right: str
+    Ma: float
+    Va: float
+    Mb: float
+    Vb: float
+    ya: float
+    ypa: float
+
+
+def _integrals(tab: PieceTable, a: float, b: float):
+    """Compatibility integrals of the span with (M_a, V_a) = (0, 0) plus their coefficients.
+
+    Returns (A0, B0, B1, c0, c1, Pv, Ps): J0 = c0 + A0 Ma + B0 Va and
+    J1 = c1 + B0 Ma + B1 Va; Pv, Ps are the particular moment and shear at b.
+    """
+    xs, EIs, ks, qs, ms, g = tab.x, tab.EI, tab.kappa, tab.q, tab.mass, tab.g
+    j = tab.piece_at(a)
+    A0 = B0 = B1 = c0 = c1 = 0.0
+    Pv = Ps = 0.0
+    x = a
+    last = len(EIs) - 1
+    while True:
+        xe = xs[j + 1] if j < last else xs[-1]
+        if xe > b:
+            xe = b
+        h = xe - x
+        if h > 0.0:
+            t0 = x - a
+            inv = 1.0 / EIs[j]
+            k = ks[j]
+            gq = g * qs[j]
+            h2 = h * h
+            h3 = h2 * h
+            m1 = t0 * h + 0.5 * h2
+            m2 = t0 * t0 * h + t0 * h2 + h3 / 3.0
+            ip0 = Pv * h + Ps * h2 * 0.5 - gq * h3 / 6.0
+            ipu = Pv * h2 * 0.5 + Ps * h3 / 3.0 - gq * h2 * h2 / 8.0
+            A0 += h * inv
+            B0 += m1 * inv
+            B1 += m2 * inv
+            c0 += k * h + ip0 * inv
+            c1 += k * m1 + (t0 * ip0 + ipu) * inv
+            Pv += Ps * h - 0.5 * gq * h2
+            Ps -= gq * h
+        if xe >= b or j >= last:
+            break
+        j += 1
+        x = xe
+        Ps -= g * ms[j]  # payload at the boundary crossed (strictly inside the span)
+    return A0, B0, B1, c0, c1, Pv, Ps
+
+
+def solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Span:
+    """Solve one span for its moment and starting height/slope given its end conditions."""
+    L = b - a
+    A0, B0, B1, c0, c1, Pv, Ps = _integrals(tab, a, b)
+    g = tab.g
+    ya = ypa = 0.0
+    if left == CLAMP and right == CLAMP:
+        det = A0 * B1 - B0 * B0
+        Ma = (-c0 * B1 + c1 * B0) / det
+        Va = (-A0 * c1 + B0 * c0) / det
+    elif left == CLAMP and right == FREE:
+        Va = g * tab.end_mass(1) - Ps
+        Ma = -Va * L - Pv
+    elif left == FREE and right == CLAMP:
+        Ma = 0.0
+        Va = -g * tab.end_mass(0)
+        J0 = c0 + B0 * Va
+        J1 = c1 + B1 * Va
+        ypa = -J0
+        ya = J1
+    elif left == PIN and right == CLAMP:
+        Ma = 0.0
+        Va = -c1 / B1
+        ypa = -(c0 + B0 * Va)
+    elif left == CLAMP and right == PIN:
+        # Ma + L Va = -Pv ;  (L A0 - B0) Ma + (L B0 - B1) Va = c1 - L c0
+        a11, a12, r1 = 1.0, L, -Pv
+        a21, a22, r2 = L * A0 - B0, L * B0 - B1, c1 - L * c0
+        det = a11 * a22 - a12 * a21
+        Ma = (r1 * a22 - a12 * r2) / det
+        Va = (a11 * r2 - a21 * r1) / det
+    elif left == PIN and right == PIN:
+        Ma = 0.0
+        Va = -Pv / L
+        J0 = c0 + B0 * Va
+        J1 = c1 + B1 * Va
+        ypa = -(L * J0 - J1) / L
+    else:
+        raise ValueError(f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium")
+    return Span(a, b, left, right, Ma, Va, Ma + Va * L + Pv, Va + Ps, ya, ypa)
+
+
+# --------------------------------------------------------------------------- topology
+@dataclass(frozen=True)
+class Feature:
+    """A contact feature. kind: 'point' (a == b), 'flat' (a < b), 'tip' (at an end),
+    'clamp' (an end held at y = y' = 0)."""
+
+    kind: str
+    a: float
+    b: float
+
+    def moved(self, a: float, b: float) -> Feature:
+        return Feature(self.kind, a, b)
+
+
+def flat_moment(tab: PieceTable, a: float, b: float) -> float:
+    j = tab.piece_at(0.5 * (a + b))
+    return -tab.EI[j] * tab.kappa[j]
+
+
+def unknowns(tab: PieceTable, features: list[Feature]) -> list[tuple[int, int]]:
+    """(feature index, 0 for a / 1 for b) of every free contact position."""
+    out = []
+    for i, f in enumerate(features):
+        if f.kind == "point":
+            out.append((i, 0))
+        elif f.kind == "flat":
+            if f.a > tab.x0:
+                out.append((i, 0))
+            if f.b < tab.x1:
+                out.append((i, 1))
+    return out
+
+
+def spans_of(tab: PieceTable, features: list[Feature]) -> list[tuple[float, float, str, str]]:
+    """The spans between consecutive features (and the overhangs to the free ends)."""
+    spans = []
+    cur_x, cur_bc = tab.x0, FREE
+    for f in features:
+        if f.kind in ("tip", "clamp"):
+            bc = PIN if f.kind == "tip" else CLAMP
+            if f.a == tab.x0:
+                cur_bc = bc
+                continue
+            if cur_x is not None and cur_x < tab.x1:  # the right end
+                spans.append((cur_x, tab.x1, cur_bc, bc))
+            cur_x = None
+            break
+        if f.a > cur_x:
+            spans.append((cur_x, f.a, cur_bc, CLAMP))
+        cur_x, cur_bc = f.b, CLAMP
+    if cur_x is not None and cur_x < tab.x1:
+        spans.append((cur_x, tab.x1, cur_bc, FREE))
+    return spans
+
+
+def residuals(tab: PieceTable, features: list[Feature]):
+    """Solve every span and return (residual vector, spans) for the feature positions."""
+    spans = [solve_span(tab, *s) for s in spans_of(tab, features)]
+    by_end = {s.b: s for s in spans}
+    by_start = {s.a: s for s in spans}
+    res = []
+    for f in features:
+        if f.kind == "point":
+            res.append(by_end[f.a].Mb - by_start[f.a].Ma)
+        elif f.kind == "flat":
+            mf = flat_moment(tab, f.a, f.b)
+            if f.a > tab.x0:
+                res.append(by_end[f.a].Mb - mf)
+            if f.b < tab.x1:
+                res.append(by_start[f.b].Ma - mf)
+    return res, spans
+
+
+def set_positions(features: list[Feature], slots, z) -> list[Feature]:
+    out = list(features)
+    for (i, side), value in zip(slots, z, strict=True):
+        f = out[i]
+        if f.kind == "point":
+            out[i] = f.moved(value, value)
+        elif side == 0:
+            out[i] = f.moved(value, f.b)
+        else:
+            out[i] = f.moved(f.a, value)
+    return out
+
+
+def ordered(tab: PieceTable, features: list[Feature], gap: float) -> bool:
+    """Positions strictly inside the strip and in order, flats of positive length."""
+    prev = -math.inf
+    for f in features:
+        if f.kind in ("tip", "clamp"):
+            continue
+        if f.a < tab.x0 or f.b > tab.x1:
+            return False
+        if f.kind == "point" and not (tab.x0 + gap < f.a < tab.x1 - gap):
+            return False
+        if f.kind == "flat" and not f.b - f.a > gap:
+            return False
+        if not f.a > prev + gap:
+            return False
+        prev = f.b
+    return True
+
+
+class NewtonFailure(Exception):
+    """Newton did not converge; ``features`` is the last iterate (if any)."""
+
+    def __init__(self, message: str, features: list[Feature] | None = None):
+        super().__init__(message)
+        self.features = features
+
+
+def newton(
+    tab: PieceTable,
+    features: list[Feature],
+    *,
+    xtol: float = 1e-13,
+    max_iter: int = 40,
+    scale: float = 1.0,
+):
+    """Solve the position equations of a topology. Returns (features, spans, iterations)."""
+    slots = unknowns(tab, features)
+    z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
+    length = tab.x1 - tab.x0
+    gap = 1e-9 * length
+    if not slots:
+        r, spans = residuals(tab, features)
+        return features, spans, 0
+    r, spans = residuals(tab, features)
+    r = np.asarray(r) / scale
+    for it in range(1, max_iter + 1):
+        n = len(z)
+        J = np.empty((n, n))
+        for k in range(n):
+            h = 1e-8 * length
+            zk = z.copy()
+            zk[k] += h
+            fk = set_positions(features, slots, zk)
+            if not ordered(tab, fk, 0.0):
+                h = -h
+                zk[k] = z[k] + h
+                fk = set_positions(features, slots, zk)
+                if not ordered(tab, fk, 0.0):
+                    raise NewtonFailure("contacts merge", features)
+            rk, _ = residuals(tab, fk)
+            J[:, k] = (np.asarray(rk) / scale - r) / h
+        try:
+            step = -np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
+            raise NewtonFailure("singular Jacobian", features) from None
+        if not np.all(np.isfinite(step)):
+            raise NewtonFailure("non-finite step", features)
+        # damp so that the positions stay ordered; backtrack on the residual
+        t = 1.0
+        norm0 = float(np.max(np.abs(r)))
+        while True:
+            zt = z + t * step
+            ft = set_positions(features, slots, zt)
+            if ordered(tab, ft, gap):
+                rt, st = residuals(tab, ft)
+                rt = np.asarray(rt) / scale
+                if float(np.max(np.abs(rt))) <= (1 - 1e-4 * t) * norm0 or t < 1e-3:
+                    break
+            t *= 0.5
+            if t < 1e-6:
+                raise NewtonFailure("contacts merge", features)
+        z, r, spans, features = zt, rt, st, ft
+        if float(np.max(np.abs(t * step))) < xtol * length and t == 1.0:
+            return features, spans, it
+        if float(np.max(np.abs(r))) < 1e-15:
+            return features, spans, it
+    raise NewtonFailure(f"no convergence in {max_iter} iterations", features)
+
+
+def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):
+    """Robust fallback of :func:`newton`: trust-region least squares (scipy TRF) with
+    every position confined between the midpoints to its starting neighbours, so the
+    order cannot change. Ends on a bound mean two contacts want to merge."""
+    from scipy.optimize import least_squares
+
+    slots = unknowns(tab, features)
+    if not slots:
+        return newton(tab, features, scale=scale)
+    z0 = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
+    zs = np.concatenate([[tab.x0], z0, [tab.x1]])
+    lo = 0.5 * (zs[:-2] + zs[1:-1])
+    hi = 0.5 * (zs[1:-1] + zs[2:])
+    # features with a fixed end (flats at the strip ends) keep their own extent
+    lo = np.maximum(lo, tab.x0 + 1e-9)
+    hi = np.minimum(hi, tab.x1 - 1e-9)
+    z0 = np.clip(z0, lo + 1e-12, hi - 1e-12)
+    bad = np.full(len(z0), 1e6)
+
+    def fun(z):
+        try:
+            r, _ = residuals(tab, set_positions(features, slots, z))
+        except (KeyError, ValueError, ZeroDivisionError):
+            return bad
+        return np.asarray(r) / scale
+
+    sol = least_squares(
+        fun,
+        z0,
+        bounds=(lo, hi),
+        method="trf",
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        x_scale=1e-3 * (tab.x1 - tab.x0),
+        max_nfev=200,
+    )
+    feats = set_positions(features, slots, sol.x)
+    span = hi - lo
+    on_bound = np.any((sol.x - lo < 1e-9 * span) | (hi - sol.x < 1e-9 * span))
+    if on_bound or float(np.max(np.abs(sol.fun))) > 1e-6:
+        raise NewtonFailure(
+            "contacts merge" if on_bound else "least squares did not converge", feats
+        )
+    return newton(tab, feats, scale=scale)
+
+
+def detach_free_end(tab: PieceTable, flat: Feature) -> list[Feature]:
+    """Features replacing a flat region that runs into a free end where kappa0 != 0.
+
+    A flat region has M = -EI kappa0, a free end M = 0, so the end cannot lie flat: a
+    concave-up end lifts off over about sqrt(2 |M| / (q g)) (the clamped-actuator
+    formula); a concave-down end presses its tip down and lifts behind it.
+    """
+    at_left = flat.a <= tab.x0
+    x_end = tab.x0 if at_left else tab.x1
+    j = tab.piece_at(x_end if at_left else x_end - 1e-12)
+    m = tab.EI[j] * tab.kappa[j]
+    qg = max(tab.g * tab.q[j], 1e-300)
+    d = math.sqrt(2 * abs(m) / qg)
+    extent = flat.b - flat.a
+    out: list[Feature] = []
+    if m < 0 and at_left:  # concave down at the left end: the tip touches
+        out.append(Feature("tip", tab.x0, tab.x0))
+    if d < 0.8 * extent:
+        out.append(
+            Feature("flat", flat.a + d, flat.b) if at_left else Feature("flat", flat.a, flat.b - d)
+        )
+    else:
+        mid = flat.b if at_left else flat.a
+        out.append(Feature("point", mid, mid))
+    if m < 0 and not at_left:
+        out.append(Feature("tip", tab.x1, tab.x1))
+    return out
+
+
+def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> list[Feature]:
+    """Sort features and merge those that overlap or nearly touch into flat regions."""
+    ends = [f for f in features if f.kind in ("tip", "clamp")]
+    body = sorted((f for f in features if f.kind not in ("tip", "clamp")), key=lambda f: f.a)
+    merged: list[Feature] = []
+    for f in body:
+        if merged and f.a - merged[-1].b < merge_gap:
+            prev = merged.pop()
+            f = Feature("flat", min(prev.a, f.a), max(prev.b, f.b))
+        merged.append(f)
+    out = []
+    for e in ends:
+        x = e.a
+        near = [m for m in merged if abs(m.a - x) < merge_gap or abs(m.b - x) < merge_gap]
+        if e.kind == "tip" and near:
+            # the tip is part of a contact that reaches the end: extend it there
+            m = near[0]
+            merged[merged.index(m)] = Feature("flat", min(m.a, x), max(m.b, x))
+            continue
+        if e.kind == "clamp":
+            for m in near:
+                merged[merged.index(m)] = Feature("flat", min(m.a, x), max(m.b, x))
+        out.append(e)
+    feats = merged + out
+    left = [f for f in feats if f.kind in ("tip", "clamp") and f.a == tab.x0]
+    right = [f for f in feats if f.kind in ("tip", "clamp") and f.a == tab.x1]
+    mid = [f for f in feats if f not in left and f not in right]
+    return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
+
+
+# --------------------------------------------------------------------------- polynomials
+def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
+    """Piecewise quartic y and quadratic M on a common set of breakpoints.
+
+    Returns (breaks, ycoef, mcoef): ycoef[k] = (c4, c3, c2, c1, c0) of y in powers of
+    (x - breaks[k]) (scipy PPoly order, highest first); mcoef[k] = (m2, m1, m0).
+    """
+    g = tab.g
+    pieces = []  # (x_lo, x_hi, ycoefs, mcoefs)
+    for s in spans:
+        x = s.a
+        y, yp, M, V = s.ya, s.ypa, s.Ma, s.Va
+        j = tab.piece_at(s.a)
+        last = len(tab.EI) - 1
+        while True:
+            xe = min(tab.x[j + 1] if j < last else tab.x[-1], s.b)
+            h = xe - x
+            if h > 0:
+                EI, k, gq = tab.EI[j], tab.kappa[j], g * tab.q[j]
+                c2 = k + M / EI
+                c3 = V / EI
+                c4 = -gq / EI
+                pieces.append((x, xe, (c4 / 24, c3 / 6, c2 / 2, yp, y), (-gq / 2, V, M)))
+                y += yp * h + c2 * h * h / 2 + c3 * h**3 / 6 + c4 * h**4 / 24
+                yp += c2 * h + c3 * h * h / 2 + c4 * h**3 / 6
+                M += V * h - gq * h * h / 2
+                V -= gq * h
+            if xe >= s.b or j >= last:
+                break
+            j += 1
+            x = xe
+            V -= g * tab.mass[j]
+    for f in features:
+        if f.kind == "flat":
+            # inside a flat region M is constant; split at piece boundaries
+            mf = flat_moment(tab, f.a, f.b)
+            cuts = [f.a] + [xb for xb in tab.x if f.a < xb < f.b] + [f.b]
+            for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+                pieces.append((lo, hi, (0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, mf)))
+    pieces.sort(key=lambda p: p[0])
+    breaks = np.array([p[0] for p in pieces] + [pieces[-1][1]])
+    ycoef = np.array([p[2] for p in pieces]).T
+    mcoef = np.array([p[3] for p in pieces]).T
+    return breaks, ycoef, mcoef
+
+
+def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
+    """Point forces (x, F) at point contacts, tips and flat edges; clamp reactions apart.
+
+    Returns (list of (x, F) of ground contacts, list of (side, F, moment) of clamps).
+    """
+    g = tab.g
+    by_end = {s.b: s for s in spans}
+    by_start = {s.a: s for s in spans}
+    forces, clamps = [], []
+    for f in features:
+        if f.kind == "point":
+            m = tab.mass_at(f.a)
+            forces.append((f.a, by_start[f.a].Va - by_end[f.a].Vb + g * m))
+        elif f.kind == "tip":
+            if f.a == tab.x0:
+                forces.append((f.a, by_start[f.a].Va + g * tab.end_mass(0)))
+            else:
+                forces.append((f.a, g * tab.end_mass(1) - by_end[f.a].Vb))
+        elif f.kind == "clamp":
+            if f.a == tab.x0:
+                s = by_start.get(f.a)
+                if s is not None:
+                    clamps.append((0, s.Va + g * tab.end_mass(0), -s.Ma))
+            else:
+                s = by_end.get(f.a)
+                if s is not None:
+                    clamps.append((1, g * tab.end_mass(1) - s.Vb, s.Mb))
+        elif f.kind == "flat":
+            if f.a > tab.x0 and f.a in by_end:
+                forces.append((f.a, -by_end[f.a].Vb + g * tab.mass_at(f.a)))
+            if f.b < tab.x1 and f.b in by_start:
+                forces.append((f.b, by_start[f.b].Va + g * tab.mass_at(f.b)))
+    return forces, clamps

@@ -1,0 +1,209 @@
+"""Discretised contact problem: finds the contact topology for the exact solver.
+
+Private module. Hermite cubic beam elements on a mesh that contains every
+piece boundary; nodal heights bounded below by the ground (y_i >= 0); the
+quadratic energy 1/2 int EI (y'' - kappa0)^2 + int q g y + sum m g y minimised
+with the Clarabel interior-point QP solver. The duals of the bounds are the
+nodal contact forces. The result is only a first guess of *where* the strip
+touches: the exact piecewise-quartic solution is found afterwards.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+from scipy import sparse
+
+from ._beam import Feature, PieceTable, detach_free_end
+
+
+@dataclass(frozen=True)
+class QPResult:
+    nodes: np.ndarray
+    y: np.ndarray
+    force: np.ndarray
+    """Nodal contact force, N (0 at clamped nodes)."""
+    status: str
+
+
+def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes (including every piece boundary) and the piece index of each element."""
+    nodes, piece = [tab.x[0]], []
+    for j in range(len(tab.EI)):
+        lo, hi = tab.x[j], tab.x[j + 1]
+        n = max(1, int(np.ceil((hi - lo) / h_max - 1e-9)))
+        nodes.extend(np.linspace(lo, hi, n + 1)[1:])
+        piece.extend([j] * n)
+    return np.array(nodes), np.array(piece)
+
+
+def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float) -> QPResult:
+    nodes, piece = mesh(tab, h_max)
+    n = nodes.size
+    ndof = 2 * n
+    rows, cols, vals = [], [], []
+    c = np.zeros(ndof)
+    EI = np.asarray(tab.EI)[piece]
+    kap = np.asarray(tab.kappa)[piece]
+    wq = tab.g * np.asarray(tab.q)[piece]
+    ell = np.diff(nodes)
+    for e in range(n - 1):
+        l = ell[e]
+        k = (
+            EI[e]
+            / l**3
+            * np.array(
+                [
+                    [12, 6 * l, -12, 6 * l],
+                    [6 * l, 4 * l * l, -6 * l, 2 * l * l],
+                    [-12, -6 * l, 12, -6 * l],
+                    [6 * l, 2 * l * l, -6 * l, 4 * l * l],
+                ]
+            )
+        )
+        dofs = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3]
+        for a in range(4):
+            for b in range(a, 4):
+                rows.append(dofs[a])
+                cols.append(dofs[b])
+                vals.append(k[a, b])
+        c[dofs] += wq[e] * np.array([l / 2, l * l / 12, l / 2, -l * l / 12])
+        c[2 * e + 1] += EI[e] * kap[e]
+        c[2 * e + 3] -= EI[e] * kap[e]
+    for k, m in enumerate(tab.mass):
+        if m:
+            c[2 * int(np.argmin(np.abs(nodes - tab.x[k])))] += tab.g * m
+    # work in millimetres and in units of the largest load: O(1) numbers for the
+    # interior-point method, whose tolerances are absolute
+    s = 1e-3
+    load = max(float(np.max(np.abs(c))), 1e-300)
+    obj = 1.0 / (load * s)
+    P = sparse.csc_matrix((np.array(vals) * s * s * obj, (rows, cols)), shape=(ndof, ndof))
+    q = c * s * obj
+    bounded = [i for i in range(n) if not ((i == 0 and clamp_left) or (i == n - 1 and clamp_right))]
+    eq = []
+    if clamp_left:
+        eq += [0, 1]
+    if clamp_right:
+        eq += [ndof - 2, ndof - 1]
+    a_rows = [*range(len(eq)), *range(len(eq), len(eq) + len(bounded))]
+    a_cols = [*eq, *[2 * i for i in bounded]]
+    a_vals = [1.0] * len(eq) + [-1.0] * len(bounded)
+    # the ground also bounds every element's midpoint: without it a strongly curved
+    # element can pass below the ground between two nodes that touch it
+    r0 = len(eq) + len(bounded)
+    for e in range(n - 1):
+        l = ell[e]
+        a_rows += [r0 + e] * 4
+        a_cols += [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3]
+        a_vals += [-0.5, -l / 8, -0.5, l / 8]
+    n_rows = r0 + n - 1
+    A = sparse.csc_matrix((a_vals, (a_rows, a_cols)), shape=(n_rows, ndof))
+    b = np.zeros(A.shape[0])
+    cones = []
+    if eq:
+        cones.append(clarabel.ZeroConeT(len(eq)))
+    cones.append(clarabel.NonnegativeConeT(len(bounded) + n - 1))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = 1e-11
+    settings.tol_gap_rel = 1e-11
+    settings.tol_feas = 1e-11
+    settings.max_iter = 400
+    solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
+    sol = solver.solve()
+    u = np.array(sol.x) * s
+    z = np.array(sol.z)[len(eq) :] / (s * obj)  # duals of the scaled problem -> newtons
+    force = np.zeros(n)
+    force[bounded] = z[: len(bounded)]
+    mid = z[len(bounded) :]
+    # a midpoint force is shared by the element's two nodes
+    force[:-1] += 0.5 * mid
+    force[1:] += 0.5 * mid
+    return QPResult(nodes, u[0::2], force, str(sol.status))
+
+
+def topology_from_qp(
+    tab: PieceTable, qp: QPResult, clamp_left: bool, clamp_right: bool, weight: float
+) -> list[Feature]:
+    """Contact features suggested by the discretised solution."""
+    nodes, f = qp.nodes, qp.force
+    n = nodes.size
+    scale = max(weight, float(np.max(f)) if f.size else 0.0, 1e-300)
+    # a node is on the ground if it carries force or sits within a hair of the ground
+    # (nodal heights of a few nm between contacts are discretisation noise)
+    y_tol = max(1e-5 * float(np.max(qp.y)), 1e-12)
+    contact = (f > 1e-6 * scale) | (qp.y < y_tol)
+    if clamp_left:
+        contact[0] = True
+    if clamp_right:
+        contact[-1] = True
+    junction_x = [
+        tab.x[k]
+        for k in range(1, len(tab.EI))
+        if abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
+        > 1e-12 * max(abs(tab.EI[k] * tab.kappa[k]), 1e-300)
+    ]
+    features: list[Feature] = []
+    runs = []
+    i = 0
+    while i < n:
+        if contact[i]:
+            j = i
+            while j + 1 < n and contact[j + 1]:
+                j += 1
+            runs.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    for i, j in runs:
+        # split a run at every junction where the flat moment -EI kappa0 would jump
+        cuts = [x for x in junction_x if nodes[i] < x < nodes[j]]
+        sub = []
+        start = i
+        for xj in cuts:
+            k = int(np.argmin(np.abs(nodes - xj)))
+            if k - 1 >= start:
+                sub.append((start, k - 1))
+            start = k + 1
+        if start <= j:
+            sub.append((start, j))
+        for a, b in sub:
+            at_left = a == 0
+            at_right = b == n - 1
+            if at_left and clamp_left:
+                features.append(Feature("clamp", tab.x0, tab.x0))
+                if b > a:
+                    features.append(Feature("flat", tab.x0, float(nodes[b])))
+                continue
+            if at_right and clamp_right:
+                if b > a:
+                    features.append(Feature("flat", float(nodes[a]), tab.x1))
+                features.append(Feature("clamp", tab.x1, tab.x1))
+                continue
+            if at_left and b == a:
+                features.append(Feature("tip", tab.x0, tab.x0))
+                continue
+            if at_right and b == a:
+                features.append(Feature("tip", tab.x1, tab.x1))
+                continue
+            if at_left or at_right:
+                flat = Feature("flat", float(nodes[a]), float(nodes[b]))
+                j = tab.piece_at(tab.x0 if at_left else tab.x1 - 1e-12)
+                if abs(tab.EI[j] * tab.kappa[j]) > 0:  # a free end cannot lie flat here
+                    features.extend(detach_free_end(tab, flat))
+                else:
+                    features.append(flat)
+            elif b - a >= 2:
+                features.append(Feature("flat", float(nodes[a]), float(nodes[b])))
+            else:
+                w = f[a : b + 1]
+                x = (
+                    float(np.sum(w * nodes[a : b + 1]) / np.sum(w))
+                    if np.sum(w) > 0
+                    else float(np.mean(nodes[a : b + 1]))
+                )
+                features.append(Feature("point", x, x))
+    return features

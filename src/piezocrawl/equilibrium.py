@@ -1,0 +1,854 @@
+"""The general quasi-static contact solver (MODEL.md, "The exact contact problem").
+
+:func:`solve` finds the equilibrium of a robot on flat ground for any voltages,
+payloads and clamps without assuming where it touches: it minimises
+
+    E[y] = 1/2 int EI (y'' - kappa0)^2 dx + int q g y dx + sum m_k g y(x_k),  y >= 0.
+
+A discretised QP (Hermite elements, Clarabel) proposes the contact topology;
+the exact piecewise-quartic conditions of that topology are then solved by
+Newton for the contact positions; complementarity (y >= 0, every contact force
+>= 0) is checked on the exact solution and the topology corrected until it
+holds. A converged, checked solution satisfies the optimality conditions of a
+convex problem, so it is *the* minimiser.
+
+>>> from piezocrawl import load_robot, solve
+>>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
+>>> [round(c.x_start * 1e3, 2) for c in eq.contacts]
+[-141.92, 141.92]
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import PPoly
+
+from . import _beam
+from ._beam import Feature, NewtonFailure, PieceTable
+from ._qp import solve_qp, topology_from_qp
+from .errors import ConfigError, NoEquilibriumError
+from .robot import Payload, Robot
+
+ClampSpec = str | None  # None, "left", "right" or "both"
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One connected piece of the contact set."""
+
+    kind: str
+    """'flat' (an interval lying on the ground), 'point' (an isolated touch point) or
+    'tip' (an end of the strip touching the ground)."""
+    x_start: float
+    """Start along the strip, m from the centre (= x_end for points and tips)."""
+    x_end: float
+    force: float
+    """Total ground force on this contact, N (whole width): the distributed part plus
+    the point forces at its edges."""
+    distributed_force: float = 0.0
+    """Part carried as a force density over a flat region (q g plus payloads on it), N."""
+    edge_forces: tuple[float, float] = (0.0, 0.0)
+    """Point forces at the start and end of a flat region (the lift-off points), N."""
+    force_per_width: float = 0.0
+    """``force`` divided by the robot width, N/m."""
+
+    @property
+    def length(self) -> float:
+        return self.x_end - self.x_start
+
+
+@dataclass(frozen=True)
+class ClampReaction:
+    side: str
+    force: float
+    """Vertical force of the clamp on the strip, N (may be negative: a clamp can pull)."""
+    moment: float
+    """Bending moment in the strip at the clamp, N m."""
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """Quasi-static equilibrium of a robot on the ground. SI units; x from the centre."""
+
+    robot: Robot
+    voltages: np.ndarray
+    """Physical voltages, V."""
+    model_voltages: np.ndarray
+    """The paper's P2-equivalent model voltages, V."""
+    gravity: float
+    """g used, m/s^2 (the robot's g times the ``gravity`` factor)."""
+    clamp: ClampSpec
+    contacts: tuple[Contact, ...]
+    clamp_reactions: tuple[ClampReaction, ...]
+    shape: PPoly
+    """y(x), piecewise quartic (scipy PPoly): the exact solution of the beam model."""
+    moment_poly: PPoly
+    """Bending moment M(x) = EI (y'' - kappa0), N m."""
+    success: bool
+    message: str
+    iterations: int = 0
+    topology: tuple[Feature, ...] = ()
+    payloads: tuple[tuple[float, float], ...] = ()
+    """(position, mass) of every point mass, robot payloads and extra masses."""
+    _table: PieceTable | None = field(default=None, repr=False)
+
+    # ------------------------------------------------------------------ the shape
+    def height(self, x) -> np.ndarray:
+        """y(x), m."""
+        return self.shape(np.asarray(x, dtype=float))
+
+    def slope(self, x) -> np.ndarray:
+        return self.shape.derivative(1)(np.asarray(x, dtype=float))
+
+    def curvature(self, x) -> np.ndarray:
+        return self.shape.derivative(2)(np.asarray(x, dtype=float))
+
+    def moment(self, x) -> np.ndarray:
+        """Bending moment M = EI (y'' - kappa0), N m."""
+        return self.moment_poly(np.asarray(x, dtype=float))
+
+    def shear(self, x) -> np.ndarray:
+        """Shear force V = dM/dx, N."""
+        return self.moment_poly.derivative(1)(np.asarray(x, dtype=float))
+
+    @property
+    def x_range(self) -> tuple[float, float]:
+        return float(self.shape.x[0]), float(self.shape.x[-1])
+
+    def grid(self, n: int = 2001) -> np.ndarray:
+        """A dense grid along the strip that contains every breakpoint of the solution."""
+        lo, hi = self.x_range
+        return np.unique(np.concatenate([np.linspace(lo, hi, n), self.shape.x]))
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.grid()
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.height(self.x)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def max_height(self) -> float:
+        return self._max_height()[1]
+
+    @property
+    def max_height_position(self) -> float:
+        return self._max_height()[0]
+
+    def _max_height(self) -> tuple[float, float]:
+        crit = self.shape.derivative().roots(extrapolate=False)
+        cand = np.concatenate([crit[np.isfinite(crit)], self.shape.x])
+        yc = self.height(cand)
+        k = int(np.argmax(yc))
+        return float(cand[k]), float(yc[k])
+
+    @property
+    def end_clearance(self) -> tuple[float, float]:
+        """Height of the left and right ends above the ground, m."""
+        lo, hi = self.x_range
+        return float(self.height(lo)), float(self.height(hi))
+
+    @property
+    def lift_off_points(self) -> np.ndarray:
+        """Where the strip leaves the ground: flat-region edges, touch points and tips."""
+        pts = []
+        lo, hi = self.x_range
+        for c in self.contacts:
+            if c.kind == "flat":
+                pts += [p for p in (c.x_start, c.x_end) if lo < p < hi]
+            else:
+                pts.append(c.x_start)
+        return np.array(sorted(pts))
+
+    @property
+    def suspended_intervals(self) -> list[tuple[float, float]]:
+        """Lifted stretches between contacts (and to free ends), m."""
+        lo, hi = self.x_range
+        spans, cur = [], lo
+        for c in self.contacts:
+            if c.x_start > cur:
+                spans.append((cur, c.x_start))
+            cur = max(cur, c.x_end)
+        if cur < hi:
+            spans.append((cur, hi))
+        return spans
+
+    @property
+    def suspended_lengths(self) -> np.ndarray:
+        return np.array([b - a for a, b in self.suspended_intervals])
+
+    @property
+    def contraction(self) -> float:
+        """Exact contraction int (sqrt(1 + y'^2) - 1) dx (the paper's L_x,contract), m."""
+        nodes, weights = np.polynomial.legendre.leggauss(24)
+        total = 0.0
+        br = self.shape.x
+        for a, b in zip(br[:-1], br[1:], strict=True):
+            if b <= a:
+                continue
+            xg = 0.5 * (b - a) * nodes + 0.5 * (a + b)
+            yp = self.slope(xg)
+            # sqrt(1 + s^2) - 1 written to avoid cancellation at small slopes
+            total += 0.5 * (b - a) * float(np.sum(weights * yp**2 / (np.sqrt(1 + yp**2) + 1)))
+        return total
+
+    @property
+    def contraction_small_slope(self) -> float:
+        """1/2 int y'^2 dx: the small-slope contraction (paper Eq. 27), m."""
+        sq = self.shape.derivative()
+        c = sq.c
+        # square of a piecewise cubic, integrated exactly
+        total = 0.0
+        br = sq.x
+        for k in range(c.shape[1]):
+            p = np.poly1d(c[:, k])
+            total += float(np.polyint(p * p)(br[k + 1] - br[k]))
+        return 0.5 * total
+
+    @property
+    def projected_length(self) -> float:
+        """Horizontal length of the strip: its length minus the contraction, m."""
+        lo, hi = self.x_range
+        return (hi - lo) - self.contraction
+
+    def horizontal_position(self, s) -> np.ndarray:
+        """Horizontal position of strip coordinate ``s`` relative to the centre, m.
+
+        x in the model is the position along the strip; a point at s sits at
+        int_0^s cos(atan y') ds horizontally (what an image of the robot shows).
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        nodes, weights = np.polynomial.legendre.leggauss(40)
+        out = np.empty_like(s)
+        for i, si in enumerate(s):
+            xg = 0.5 * si * (nodes + 1)
+            out[i] = 0.5 * si * np.sum(weights / np.sqrt(1 + self.slope(xg) ** 2))
+        return out
+
+    # ------------------------------------------------------------------ forces
+    @property
+    def weight(self) -> float:
+        """Total weight of strip and payloads, N."""
+        t = self.robot.table
+        strip = float(np.sum(t.mass_per_length * np.diff(t.edges)))
+        return self.gravity * (strip + sum(m for _, m in self.payloads))
+
+    @property
+    def total_contact_force(self) -> float:
+        return float(sum(c.force for c in self.contacts))
+
+    def point_forces(self) -> list[tuple[float, float]]:
+        """(x, F) of every concentrated ground force: touch points, tips, flat edges and
+        payloads resting on a flat region."""
+        out = []
+        lo, hi = self.x_range
+        for c in self.contacts:
+            if c.kind == "flat":
+                out += [(c.x_start, c.edge_forces[0]), (c.x_end, c.edge_forces[1])]
+                out += [
+                    (p, m * self.gravity)
+                    for p, m in self.payloads
+                    if c.x_start < p < c.x_end or (p in (lo, hi) and c.x_start <= p <= c.x_end)
+                ]
+            else:
+                out.append((c.x_start, c.force))
+        return [(x, f) for x, f in out if f != 0.0]
+
+    def force_density(self, x) -> np.ndarray:
+        """Distributed ground force per length, N/m (q g on flat regions, 0 elsewhere)."""
+        x = np.asarray(x, dtype=float)
+        out = np.zeros_like(x)
+        t = self.robot.table
+        seg = np.clip(np.searchsorted(t.edges, x, side="right") - 1, 0, len(t.EI) - 1)
+        qg = t.mass_per_length[seg] * self.gravity
+        for c in self.contacts:
+            if c.kind == "flat":
+                inside = (x >= c.x_start) & (x <= c.x_end)
+                out[inside] = qg[inside]
+        return out
+
+    def force_in(self, lo: float, hi: float) -> float:
+        """Ground force on the stretch [lo, hi] of the strip, N (point forces exactly on
+        a boundary count half)."""
+        total = 0.0
+        t = self.robot.table
+        for c in self.contacts:
+            if c.kind == "flat":
+                a, b = max(lo, c.x_start), min(hi, c.x_end)
+                if b > a:
+                    for k in range(len(t.EI)):
+                        aa, bb = max(a, t.edges[k]), min(b, t.edges[k + 1])
+                        if bb > aa:
+                            total += t.mass_per_length[k] * self.gravity * (bb - aa)
+        eps = 1e-12
+        for x, f in self.point_forces():
+            if lo + eps < x < hi - eps:
+                total += f
+            elif abs(x - lo) <= eps or abs(x - hi) <= eps:
+                total += 0.5 * f
+        return total
+
+    @property
+    def segment_contact_force(self) -> np.ndarray:
+        """Ground force on every segment, N."""
+        e = self.robot.table.edges
+        return np.array([self.force_in(e[k], e[k + 1]) for k in range(len(e) - 1)])
+
+    @property
+    def actuator_contact_force(self) -> np.ndarray:
+        """Ground force on every actuator (the paper's five scales), N."""
+        return self.segment_contact_force[self.robot.table.actuator_segments]
+
+    @property
+    def half_contact_force(self) -> tuple[float, float]:
+        """Ground force on the left (x < 0) and right (x > 0) halves, N."""
+        lo, hi = self.x_range
+        return self.force_in(lo, 0.0), self.force_in(0.0, hi)
+
+    @property
+    def force_balance_error(self) -> float:
+        """|sum of vertical forces| / weight (clamp reactions included)."""
+        total = self.total_contact_force + sum(r.force for r in self.clamp_reactions)
+        w = self.weight
+        return abs(total - w) / w if w > 0 else abs(total)
+
+    @property
+    def moment_balance_error(self) -> float:
+        """|moment of all vertical forces about the centre| / (weight x length)."""
+        t = self.robot.table
+        lo, hi = self.x_range
+        mom = 0.0
+        for k in range(len(t.EI)):
+            a, b = t.edges[k], t.edges[k + 1]
+            mom -= self.gravity * t.mass_per_length[k] * 0.5 * (b * b - a * a)
+        mom -= sum(self.gravity * m * p for p, m in self.payloads)
+        for c in self.contacts:
+            if c.kind == "flat":
+                for k in range(len(t.EI)):
+                    a, b = max(c.x_start, t.edges[k]), min(c.x_end, t.edges[k + 1])
+                    if b > a:
+                        mom += self.gravity * t.mass_per_length[k] * 0.5 * (b * b - a * a)
+        for x, f in self.point_forces():
+            mom += f * x
+        for r in self.clamp_reactions:
+            x = lo if r.side == "left" else hi
+            mom += r.force * x
+            mom += -r.moment if r.side == "left" else r.moment
+        scale = max(self.weight, 1e-300) * (hi - lo)
+        return abs(mom) / scale
+
+    def summary(self) -> dict:
+        """The numbers a report needs, SI units (JSON-ready)."""
+        left, right = self.half_contact_force
+        return {
+            "success": self.success,
+            "message": self.message,
+            "voltages_V": self.voltages.tolist(),
+            "model_voltages_V": self.model_voltages.tolist(),
+            "gravity_m_s2": self.gravity,
+            "contacts": [
+                {
+                    "kind": c.kind,
+                    "x_start_m": c.x_start,
+                    "x_end_m": c.x_end,
+                    "force_N": c.force,
+                    "force_per_width_N_m": c.force_per_width,
+                }
+                for c in self.contacts
+            ],
+            "clamp_reactions": [
+                {"side": r.side, "force_N": r.force, "moment_Nm": r.moment}
+                for r in self.clamp_reactions
+            ],
+            "actuator_contact_force_N": self.actuator_contact_force.tolist(),
+            "half_contact_force_N": [left, right],
+            "total_contact_force_N": self.total_contact_force,
+            "weight_N": self.weight,
+            "lift_off_points_m": self.lift_off_points.tolist(),
+            "suspended_lengths_m": self.suspended_lengths.tolist(),
+            "max_height_m": self.max_height,
+            "max_height_position_m": self.max_height_position,
+            "end_clearance_m": list(self.end_clearance),
+            "projected_length_m": self.projected_length,
+            "contraction_m": self.contraction,
+        }
+
+
+# ============================================================================ solver
+def _clamp_flags(clamp: ClampSpec) -> tuple[bool, bool]:
+    if clamp is None:
+        return False, False
+    if clamp not in ("left", "right", "both"):
+        raise ConfigError(f"clamp: allowed None, 'left', 'right' or 'both', got {clamp!r}")
+    return clamp in ("left", "both"), clamp in ("right", "both")
+
+
+def _point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
+    out = [(p.position, p.mass) for p in robot.payloads]
+    half = robot.total_length / 2
+    for k, m in enumerate(masses):
+        if isinstance(m, Payload):
+            pos, kg = m.position, m.mass
+        else:
+            try:
+                pos, kg = (float(v) for v in m)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"masses[{k}]: expected (position_m, mass_kg), got {m!r}"
+                ) from None
+        if not (math.isfinite(pos) and -half <= pos <= half):
+            raise ConfigError(
+                f"masses[{k}].position: out of range: allowed {-half:g} m .. "
+                f"{half:g} m (from the centre), got {pos} m"
+            )
+        if not (math.isfinite(kg) and kg >= 0):
+            raise ConfigError(f"masses[{k}].mass: out of range: allowed >= 0 kg, got {kg} kg")
+        out.append((pos, kg))
+    return out
+
+
+def _check(tab: PieceTable, features, spans, weight: float, length: float, y_tol: float):
+    """Complementarity problems of an exact solution: list of (kind, x, value)."""
+    problems = []
+    breaks, yc, _ = _beam.shape_pieces(tab, features, spans)
+    poly = PPoly(yc, breaks, extrapolate=False)
+    crit = poly.derivative().roots(extrapolate=False)
+    crit = crit[np.isfinite(crit)]
+    cand = np.concatenate([crit, breaks])
+    yv = poly(cand)
+    k = int(np.nanargmin(yv))
+    if yv[k] < -y_tol:
+        problems.append(("below", float(cand[k]), float(yv[k])))
+    forces, _ = _beam.point_forces(tab, features, spans)
+    f_tol = 1e-10 * max(weight, 1e-300)
+    for x, f in forces:
+        if f < -f_tol:
+            problems.append(("pull", float(x), float(f)))
+    for f in features:
+        if f.kind == "flat":
+            mf = _beam.flat_moment(tab, f.a, f.b)
+            inner = [xb for xb in tab.x if f.a < xb < f.b]
+            for xb in inner:
+                j = tab.piece_at(xb)
+                if abs(-tab.EI[j] * tab.kappa[j] - mf) > 1e-12 * max(abs(mf), 1e-9):
+                    problems.append(("junction", float(xb), 0.0))
+            free_end = (
+                f.a <= tab.x0 and not any(g.kind == "clamp" and g.a == tab.x0 for g in features)
+            ) or (f.b >= tab.x1 and not any(g.kind == "clamp" and g.a == tab.x1 for g in features))
+            if free_end and abs(mf) > 1e-12:
+                problems.append(("flat_end", f.a if f.a <= tab.x0 else f.b, mf))
+    return problems, poly
+
+
+def _repair(features: list[Feature], problem, tab: PieceTable, length: float):
+    """One topology change that removes the worst complementarity violation."""
+    kind, x, _ = problem
+    feats = list(features)
+    if kind == "pull":
+        for i, f in enumerate(feats):
+            if f.kind in ("point", "tip") and abs(f.a - x) < 1e-12:
+                del feats[i]
+                return feats
+            if f.kind == "flat" and (abs(f.a - x) < 1e-12 or abs(f.b - x) < 1e-12):
+                mid = 0.5 * (f.a + f.b)
+                feats[i] = Feature("point", mid, mid)
+                return feats
+        return None
+    if kind == "below":
+        if x <= tab.x0 + 1e-12 * length:
+            return sorted(feats + [Feature("tip", tab.x0, tab.x0)], key=lambda f: f.a)
+        if x >= tab.x1 - 1e-12 * length:
+            return sorted(feats + [Feature("tip", tab.x1, tab.x1)], key=lambda f: f.a)
+        # next to an existing touch point: the touch point becomes a flat region
+        for i, f in enumerate(feats):
+            if f.kind == "point" and abs(f.a - x) < 0.02 * length:
+                lo, hi = min(f.a, x), max(f.a, x)
+                pad = 1e-3 * length
+                feats[i] = Feature("flat", max(lo - pad, tab.x0), min(hi + pad, tab.x1))
+                return feats
+        return sorted(feats + [Feature("point", x, x)], key=lambda f: f.a)
+    if kind == "junction":
+        for i, f in enumerate(feats):
+            if f.kind == "flat" and f.a < x < f.b:
+                pad = 1e-3 * length
+                new = []
+                if x - pad - f.a > pad:
+                    new.append(Feature("flat", f.a, x - pad))
+                else:
+                    new.append(Feature("point", 0.5 * (f.a + x - pad), 0.5 * (f.a + x - pad)))
+                if f.b - x - pad > pad:
+                    new.append(Feature("flat", x + pad, f.b))
+                else:
+                    new.append(Feature("point", 0.5 * (f.b + x + pad), 0.5 * (f.b + x + pad)))
+                return feats[:i] + new + feats[i + 1 :]
+        return None
+    if kind == "flat_end":
+        for i, f in enumerate(feats):
+            if f.kind == "flat" and (f.a <= tab.x0 or f.b >= tab.x1):
+                feats[i : i + 1] = _beam.detach_free_end(tab, f)
+                return sorted(feats, key=lambda g: (g.a, g.b))
+    return None
+
+
+def _exact(
+    tab: PieceTable,
+    features: list[Feature],
+    weight: float,
+    length: float,
+    moment_scale: float,
+    max_rounds: int = 24,
+):
+    """Newton + complementarity repair from a starting topology. Returns a tuple
+    (features, spans, poly, iterations) or raises NewtonFailure."""
+    y_tol = 1e-13 * length
+    merge_gap = 1e-6 * length
+    total_it = 0
+    seen = set()
+    features = _beam.normalize(tab, features, merge_gap)
+    for _ in range(max_rounds):
+        sig = tuple((f.kind, round(f.a, 7), round(f.b, 7)) for f in features)
+        if sig in seen:
+            raise NewtonFailure("topology repair cycles")
+        seen.add(sig)
+        try:
+            try:
+                feats, spans, it = _beam.newton(tab, features, scale=moment_scale)
+            except (NewtonFailure, ZeroDivisionError, KeyError, ValueError):
+                feats, spans, it = _beam.solve_bounded(tab, features, scale=moment_scale)
+        except (NewtonFailure, ZeroDivisionError, KeyError, ValueError) as exc:
+            last = getattr(exc, "features", None) or features
+            alt = _merge_closest(tab, last, 2e-3 * length) or _collapse_flat(last)
+            if alt is None:
+                raise NewtonFailure(f"{type(exc).__name__}: {exc}") from None
+            features = _beam.normalize(tab, alt, merge_gap)
+            continue
+        total_it += it
+        problems, poly = _check(tab, feats, spans, weight, length, y_tol)
+        if not problems:
+            return feats, spans, poly, total_it
+        worst = min(problems, key=lambda p: p[2] if p[0] in ("below", "pull") else -1.0)
+        fixed = _repair(feats, worst, tab, length)
+        if fixed is None:
+            raise NewtonFailure(f"cannot repair {worst[0]} at x = {worst[1]:.6g} m")
+        features = _beam.normalize(tab, fixed, merge_gap)
+    raise NewtonFailure("topology repair did not settle")
+
+
+def _merge_closest(tab: PieceTable, features: list[Feature], within: float):
+    """Merge the two neighbouring contacts closest together (if closer than ``within``)."""
+    body = [(i, f) for i, f in enumerate(features) if f.kind not in ("tip", "clamp")]
+    best, gap = None, within
+    for (i, f), (j, g) in zip(body[:-1], body[1:], strict=True):
+        if g.a - f.b < gap:
+            best, gap = (i, j), g.a - f.b
+    for i, f in enumerate(features):  # a contact running into a tip or clamp at an end
+        if f.kind in ("tip", "clamp"):
+            for j, g in body:
+                d = g.a - tab.x0 if f.a == tab.x0 else tab.x1 - g.b
+                if d < gap:
+                    best, gap = (i, j), d
+    if best is None:
+        return None
+    i, j = best
+    f, g = features[i], features[j]
+    lo, hi = min(f.a, g.a), max(f.b, g.b)
+    if f.kind == "clamp" or g.kind == "clamp":
+        keep = [f if f.kind == "clamp" else g]
+    else:
+        keep = []
+    out = [h for k, h in enumerate(features) if k not in (i, j)] + keep
+    out.append(Feature("flat", lo, hi))
+    return out
+
+
+def _collapse_flat(features: list[Feature]):
+    flats = [i for i, f in enumerate(features) if f.kind == "flat"]
+    if not flats:
+        return None
+    i = min(flats, key=lambda k: features[k].b - features[k].a)
+    f = features[i]
+    mid = 0.5 * (f.a + f.b)
+    out = list(features)
+    out[i] = Feature("point", mid, mid)
+    return out
+
+
+def _rest_position(tab: PieceTable, com: float):
+    """Zero gravity: the free shape resting on the ground as g -> 0.
+
+    As g -> 0 the elastic sag vanishes and the strip keeps its free shape
+    y'' = kappa0; it rests on the supporting line of that shape's lower convex
+    hull that passes under the centre of mass (the placement of least potential
+    energy). Returns (poly, contact positions).
+    """
+    # free shape with y = y' = 0 at the left end
+    breaks = list(tab.x)
+    coef = []
+    y = yp = 0.0
+    for j in range(len(tab.EI)):
+        h = tab.x[j + 1] - tab.x[j]
+        k = tab.kappa[j]
+        coef.append((0.0, 0.0, k / 2, yp, y))
+        y += yp * h + k * h * h / 2
+        yp += k * h
+    free = PPoly(np.array(coef).T, np.array(breaks))
+    dfree = free.derivative()
+
+    def best(s: float, lo: float, hi: float) -> tuple[float, float]:
+        """argmin and min of y(x) - s x on [lo, hi]."""
+        cand = [lo, hi]
+        for j in range(len(tab.EI)):
+            a, b = tab.x[j], tab.x[j + 1]
+            if tab.kappa[j] > 0 and b > lo and a < hi:
+                x = a + (s - float(dfree(a))) / tab.kappa[j]
+                if max(a, lo) <= x <= min(b, hi):
+                    cand.append(x)
+        cand = np.array(cand)
+        v = free(cand) - s * cand
+        k = int(np.argmin(v))
+        return float(cand[k]), float(v[k])
+
+    x0, x1 = tab.x0, tab.x1
+    smax = float(np.max(np.abs(dfree(np.linspace(x0, x1, 201))))) + 1.0
+
+    def gap(s: float) -> float:
+        return best(s, x0, com)[1] - best(s, com, x1)[1]
+
+    from scipy.optimize import brentq
+
+    if gap(-smax) * gap(smax) < 0:
+        s = brentq(gap, -smax, smax, xtol=1e-15, rtol=1e-15, maxiter=200)
+        p1, p2 = best(s, x0, com)[0], best(s, com, x1)[0]
+    else:  # the centre of mass sits over a single touch point: the tangent there
+        s = float(dfree(com))
+        p1 = p2 = com
+    line_c = float(free(p1)) - s * p1
+    c = np.array(coef).T.copy()
+    # subtract the line a + s x, expressed in each piece's local coordinate
+    for j in range(len(tab.EI)):
+        c[4, j] -= line_c + s * tab.x[j]
+        c[3, j] -= s
+    poly = PPoly(c, np.array(breaks))
+    contacts = sorted({p1, p2})
+    return poly, contacts
+
+
+def solve(
+    robot: Robot,
+    voltages: Sequence[float] | None = None,
+    *,
+    model_voltages: Sequence[float] | None = None,
+    masses: Iterable = (),
+    clamp: ClampSpec = None,
+    gravity: float = 1.0,
+    allow_out_of_rating: bool = False,
+    initial: Equilibrium | None = None,
+    mesh_size: float | None = None,
+    raise_on_failure: bool = True,
+) -> Equilibrium:
+    """Quasi-static equilibrium of ``robot`` on flat ground.
+
+    Parameters
+    ----------
+    robot
+        The robot (:func:`piezocrawl.load_robot`).
+    voltages
+        Physical voltage of each actuator, V (checked against its rating).
+    model_voltages
+        Alternatively, the paper's P2-equivalent model voltages.
+    masses
+        Extra point masses ``(position_m, mass_kg)`` (positions from the centre), added
+        to the robot's own payloads.
+    clamp
+        ``"left"``, ``"right"`` or ``"both"``: hold that end at y = 0, y' = 0 (the
+        paper's clamped-actuator experiments).
+    gravity
+        Factor on the robot's g (1 = normal, 4 = the paper's "4x mass" for the shape,
+        0 = no gravity). With no gravity and no clamp the rest position is the limit of
+        vanishing gravity: the free shape on the supporting line of its lower convex
+        hull beneath the centre of mass (all contact forces zero).
+    initial
+        A nearby equilibrium whose contact topology starts the search (warm start).
+    mesh_size
+        Element size of the QP that proposes the topology (default length/200).
+    raise_on_failure
+        If False, a solution that could not be certified is returned with
+        ``success=False`` instead of raising :class:`NoEquilibriumError`.
+
+    Examples
+    --------
+    >>> from piezocrawl import load_robot, solve
+    >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300], gravity=0)
+    >>> round(eq.contacts[1].x_start * 1e3, 2)
+    148.04
+    """
+    if not (isinstance(gravity, int | float) and math.isfinite(gravity) and gravity >= 0):
+        raise ConfigError(f"gravity: out of range: allowed a finite factor >= 0, got {gravity}")
+    kappa = robot.natural_curvature(
+        voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
+    )
+    if model_voltages is not None:
+        v_phys = robot.model_to_physical(model_voltages)
+    else:
+        v_phys = np.asarray(voltages, dtype=float)
+    v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
+    cl, cr = _clamp_flags(clamp)
+    pm = _point_masses(robot, masses)
+    g = robot.gravity * gravity
+    t = robot.table
+    tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, pm, g)
+    length = tab.x1 - tab.x0
+    total_mass = float(np.sum(t.mass_per_length * np.diff(t.edges))) + sum(m for _, m in pm)
+    weight = g * total_mass
+    common = dict(
+        robot=robot,
+        voltages=v_phys,
+        model_voltages=v_model,
+        gravity=g,
+        clamp=clamp,
+        payloads=tuple(pm),
+        _table=tab,
+    )
+
+    if not (cl or cr):
+        if total_mass <= 0:
+            raise NoEquilibriumError(
+                "no equilibrium: the robot has no mass, so nothing holds it on the ground "
+                "(give it mass or clamp an end)"
+            )
+        if g == 0:
+            com = (
+                float(np.sum(t.mass_per_length * 0.5 * np.diff(t.edges**2)))
+                + sum(m * p for p, m in pm)
+            ) / total_mass
+            poly, pts = _rest_position(tab, com)
+            contacts = tuple(
+                Contact("tip" if p in (tab.x0, tab.x1) else "point", p, p, 0.0) for p in pts
+            )
+            mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
+            return Equilibrium(
+                contacts=contacts,
+                clamp_reactions=(),
+                shape=poly,
+                moment_poly=mpoly,
+                success=True,
+                message="no gravity: rest position taken as the limit of vanishing gravity "
+                "(free shape on the supporting line under the centre of mass)",
+                topology=tuple(Feature("point", p, p) for p in pts),
+                **common,
+            )
+
+    moment_scale = max(
+        float(np.max(np.abs(np.asarray(tab.EI) * np.asarray(tab.kappa)))), weight * length, 1e-12
+    )
+    candidates = []
+    if initial is not None and initial.topology and initial.clamp == clamp:
+        candidates.append(("warm", list(initial.topology)))
+    h = mesh_size or length / 200
+    candidates += [("qp", h), ("qp", h / 4)]
+    failures = []
+    for how, start in candidates:
+        if how == "qp":
+            qp = solve_qp(tab, cl, cr, start)
+            feats = topology_from_qp(tab, qp, cl, cr, weight)
+        else:
+            feats = start
+        try:
+            feats, spans, poly, iters = _exact(tab, feats, weight, length, moment_scale)
+        except NewtonFailure as exc:
+            failures.append(f"{how}: {exc}")
+            continue
+        return _build(
+            tab,
+            feats,
+            spans,
+            poly,
+            iters,
+            common,
+            robot.width,
+            True,
+            "exact piecewise-polynomial solution; complementarity verified",
+        )
+    msg = "solver could not certify an equilibrium: " + "; ".join(failures)
+    if raise_on_failure:
+        raise NoEquilibriumError(msg)
+    warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    return Equilibrium(
+        contacts=(),
+        clamp_reactions=(),
+        shape=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
+        moment_poly=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
+        success=False,
+        message=msg,
+        **common,
+    )
+
+
+def _build(tab, feats, spans, poly, iters, common, width, success, message) -> Equilibrium:
+    breaks, yc, mc = _beam.shape_pieces(tab, feats, spans)
+    shape = PPoly(yc, breaks)
+    mpoly = PPoly(mc, breaks)
+    forces, clamps = _beam.point_forces(tab, feats, spans)
+    fmap = {}
+    for x, f in forces:
+        fmap[x] = fmap.get(x, 0.0) + f
+    contacts = []
+    for f in feats:
+        if f.kind in ("point", "tip"):
+            F = fmap.get(f.a, 0.0)
+            contacts.append(Contact(f.kind, f.a, f.a, F, force_per_width=F / width))
+        elif f.kind == "flat":
+            dist = 0.0
+            for j in range(len(tab.EI)):
+                a, b = max(f.a, tab.x[j]), min(f.b, tab.x[j + 1])
+                if b > a:
+                    dist += tab.g * tab.q[j] * (b - a)
+            dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
+            left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
+            right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
+            # a payload sitting exactly on a free-end flat adds to the distributed part
+            if f.a <= tab.x0:
+                dist += tab.g * tab.mass[0]
+            if f.b >= tab.x1:
+                dist += tab.g * tab.mass[-1]
+            total = dist + left + right
+            contacts.append(Contact("flat", f.a, f.b, total, dist, (left, right), total / width))
+    reactions = tuple(
+        ClampReaction("left" if side == 0 else "right", F, M) for side, F, M in clamps
+    )
+    return Equilibrium(
+        contacts=tuple(contacts),
+        clamp_reactions=reactions,
+        shape=shape,
+        moment_poly=mpoly,
+        success=success,
+        message=message,
+        iterations=iters,
+        topology=tuple(feats),
+        **common,
+    )
+
+
+def solve_many(robot: Robot, voltage_sets, *, model: bool = False, **kwargs) -> list[Equilibrium]:
+    """Equilibria for many voltage sets, each warm-started from the one before.
+
+    ``voltage_sets`` is an (n, n_actuators) array of physical voltages (or model
+    voltages with ``model=True``); other keywords go to :func:`solve`. Failures are
+    returned with ``success=False`` rather than raised.
+    """
+    out: list[Equilibrium] = []
+    prev = None
+    kwargs.setdefault("raise_on_failure", False)
+    for v in np.atleast_2d(np.asarray(voltage_sets, dtype=float)):
+        key = {"model_voltages": v} if model else {"voltages": v}
+        eq = solve(robot, **key, initial=prev, **kwargs)
+        out.append(eq)
+        prev = eq if eq.success else None
+    return out
