@@ -15,8 +15,13 @@ def test_laminate_json_keys(capsys):
     code, out, _ = run(capsys, "laminate", "--preset", "paper", "--json")
     assert code == 0
     data = json.loads(out)
-    for key in ("EI_per_width_Nm", "mass_per_area_kg_m2", "gamma_per_V_m", "neutral_axis_m",
-                "actuator_mass_kg"):
+    for key in (
+        "EI_per_width_Nm",
+        "mass_per_area_kg_m2",
+        "gamma_per_V_m",
+        "neutral_axis_m",
+        "actuator_mass_kg",
+    ):
         assert key in data
     assert data["EI_per_width_Nm"] == pytest.approx(0.41641, abs=5e-6)
     assert data["mass_per_area_kg_m2"] == pytest.approx(1.46362)

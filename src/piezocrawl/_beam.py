@@ -409,6 +409,17 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     return newton(tab, feats, scale=scale)
 
 
+def bump_half_width(tab: PieceTable, x: float) -> float:
+    """Estimated half-width of the bump at a junction at ``x`` where -EI kappa0 jumps.
+
+    Gravity must build up the moment jump dM over the bump: l ~ sqrt(2 dM / (q g)).
+    """
+    k = tab.piece_at(x + 1e-12)
+    dm = abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
+    qg = max(tab.g * min(tab.q[k], tab.q[k - 1]), 1e-300)
+    return 0.25 * math.sqrt(2 * dm / qg)
+
+
 def detach_free_end(tab: PieceTable, flat: Feature) -> list[Feature]:
     """Features replacing a flat region that runs into a free end where kappa0 != 0.
 
@@ -420,8 +431,10 @@ def detach_free_end(tab: PieceTable, flat: Feature) -> list[Feature]:
     x_end = tab.x0 if at_left else tab.x1
     j = tab.piece_at(x_end if at_left else x_end - 1e-12)
     m = tab.EI[j] * tab.kappa[j]
-    qg = max(tab.g * tab.q[j], 1e-300)
-    d = math.sqrt(2 * abs(m) / qg)
+    q = max(tab.q[j], 1e-300)
+    # overhang that gravity needs to build |m| up: q g d^2/2 + m_end g d = |m| (erratum 8)
+    mu = (tab.mass[0] if at_left else tab.mass[-1]) / q
+    d = -mu + math.sqrt(mu * mu + 2 * abs(m) / max(tab.g * q, 1e-300))
     extent = flat.b - flat.a
     out: list[Feature] = []
     if m < 0 and at_left:  # concave down at the left end: the tip touches

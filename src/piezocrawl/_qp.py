@@ -16,7 +16,7 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
-from ._beam import Feature, PieceTable, detach_free_end
+from ._beam import Feature, PieceTable, bump_half_width, detach_free_end
 
 
 @dataclass(frozen=True)
@@ -140,12 +140,13 @@ def topology_from_qp(
         contact[0] = True
     if clamp_right:
         contact[-1] = True
-    junction_x = [
-        tab.x[k]
-        for k in range(1, len(tab.EI))
-        if abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
-        > 1e-12 * max(abs(tab.EI[k] * tab.kappa[k]), 1e-300)
-    ]
+    moments = np.abs(np.asarray(tab.EI) * np.asarray(tab.kappa))
+    m_tol = 1e-9 * max(float(moments.max()), weight * (tab.x1 - tab.x0), 1e-12)
+    junction_x = []
+    for k in range(1, len(tab.EI)):
+        dm = abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
+        if dm > m_tol:
+            junction_x.append(tab.x[k])
     features: list[Feature] = []
     runs = []
     i = 0
@@ -164,10 +165,15 @@ def topology_from_qp(
         sub = []
         start = i
         for xj in cuts:
+            # leave out the bump the junction needs (at least one node each side)
+            pad = max(bump_half_width(tab, xj), 1e-9)
+            lo_k = int(np.searchsorted(nodes, xj - pad, side="right")) - 1
+            hi_k = int(np.searchsorted(nodes, xj + pad, side="left"))
             k = int(np.argmin(np.abs(nodes - xj)))
-            if k - 1 >= start:
-                sub.append((start, k - 1))
-            start = k + 1
+            lo_k, hi_k = min(lo_k, k - 1), max(hi_k, k + 1)
+            if lo_k >= start:
+                sub.append((start, lo_k))
+            start = hi_k
         if start <= j:
             sub.append((start, j))
         for a, b in sub:
@@ -192,7 +198,9 @@ def topology_from_qp(
             if at_left or at_right:
                 flat = Feature("flat", float(nodes[a]), float(nodes[b]))
                 j = tab.piece_at(tab.x0 if at_left else tab.x1 - 1e-12)
-                if abs(tab.EI[j] * tab.kappa[j]) > 0:  # a free end cannot lie flat here
+                m_end = abs(tab.EI[j] * tab.kappa[j])
+                # a free end cannot lie flat unless kappa0 = 0 there
+                if m_end > m_tol:
                     features.extend(detach_free_end(tab, flat))
                 else:
                     features.append(flat)

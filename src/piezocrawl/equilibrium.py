@@ -153,7 +153,10 @@ class Equilibrium:
     def end_clearance(self) -> tuple[float, float]:
         """Height of the left and right ends above the ground, m."""
         lo, hi = self.x_range
-        return float(self.height(lo)), float(self.height(hi))
+        on = {c.x_start for c in self.contacts if c.kind == "tip"} | {
+            x for c in self.contacts if c.kind == "flat" for x in (c.x_start, c.x_end)
+        }
+        return tuple(0.0 if x in on else float(self.height(x)) for x in (lo, hi))
 
     @property
     def lift_off_points(self) -> np.ndarray:
@@ -414,7 +417,15 @@ def _point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
     return out
 
 
-def _check(tab: PieceTable, features, spans, weight: float, length: float, y_tol: float):
+def _check(
+    tab: PieceTable,
+    features,
+    spans,
+    weight: float,
+    length: float,
+    y_tol: float,
+    m_tol: float = 1e-12,
+):
     """Complementarity problems of an exact solution: list of (kind, x, value)."""
     problems = []
     breaks, yc, _ = _beam.shape_pieces(tab, features, spans)
@@ -426,6 +437,10 @@ def _check(tab: PieceTable, features, spans, weight: float, length: float, y_tol
     k = int(np.nanargmin(yv))
     if yv[k] < -y_tol:
         problems.append(("below", float(cand[k]), float(yv[k])))
+    body = [f for f in features if f.kind not in ("tip", "clamp")]
+    for f, g in zip(body[:-1], body[1:], strict=True):
+        if g.a - f.b < 1e-6 * length:  # two contacts a hair apart are one contact
+            problems.append(("close", float(f.b), float(g.a - f.b)))
     forces, _ = _beam.point_forces(tab, features, spans)
     f_tol = 1e-10 * max(weight, 1e-300)
     for x, f in forces:
@@ -437,12 +452,13 @@ def _check(tab: PieceTable, features, spans, weight: float, length: float, y_tol
             inner = [xb for xb in tab.x if f.a < xb < f.b]
             for xb in inner:
                 j = tab.piece_at(xb)
-                if abs(-tab.EI[j] * tab.kappa[j] - mf) > 1e-12 * max(abs(mf), 1e-9):
+                dm = abs(-tab.EI[j] * tab.kappa[j] - mf)
+                if dm > m_tol:
                     problems.append(("junction", float(xb), 0.0))
             free_end = (
                 f.a <= tab.x0 and not any(g.kind == "clamp" and g.a == tab.x0 for g in features)
             ) or (f.b >= tab.x1 and not any(g.kind == "clamp" and g.a == tab.x1 for g in features))
-            if free_end and abs(mf) > 1e-12:
+            if free_end and abs(mf) > m_tol:
                 problems.append(("flat_end", f.a if f.a <= tab.x0 else f.b, mf))
     return problems, poly
 
@@ -451,6 +467,8 @@ def _repair(features: list[Feature], problem, tab: PieceTable, length: float):
     """One topology change that removes the worst complementarity violation."""
     kind, x, _ = problem
     feats = list(features)
+    if kind == "close":
+        return _beam.normalize(tab, feats, 2e-6 * length)
     if kind == "pull":
         for i, f in enumerate(feats):
             if f.kind in ("point", "tip") and abs(f.a - x) < 1e-12:
@@ -477,7 +495,7 @@ def _repair(features: list[Feature], problem, tab: PieceTable, length: float):
     if kind == "junction":
         for i, f in enumerate(feats):
             if f.kind == "flat" and f.a < x < f.b:
-                pad = 1e-3 * length
+                pad = min(_beam.bump_half_width(tab, x), 0.45 * min(x - f.a, f.b - x))
                 new = []
                 if x - pad - f.a > pad:
                     new.append(Feature("flat", f.a, x - pad))
@@ -530,10 +548,16 @@ def _exact(
             features = _beam.normalize(tab, alt, merge_gap)
             continue
         total_it += it
-        problems, poly = _check(tab, feats, spans, weight, length, y_tol)
+        # moments below 1e-9 of the problem's scale count as zero (a flat end with a
+        # nanovolt on its actuator lies flat)
+        problems, poly = _check(tab, feats, spans, weight, length, y_tol, 1e-9 * moment_scale)
         if not problems:
             return feats, spans, poly, total_it
-        worst = min(problems, key=lambda p: p[2] if p[0] in ("below", "pull") else -1.0)
+        # the deepest penetration or strongest pull first, junctions and ends after
+        worst = min(problems, key=lambda p: p[2] if p[0] in ("below", "pull") else 0.0)
+        closes = [p for p in problems if p[0] == "close"]
+        if closes:
+            worst = closes[0]
         fixed = _repair(feats, worst, tab, length)
         if fixed is None:
             raise NewtonFailure(f"cannot repair {worst[0]} at x = {worst[1]:.6g} m")
@@ -578,6 +602,11 @@ def _collapse_flat(features: list[Feature]):
     out = list(features)
     out[i] = Feature("point", mid, mid)
     return out
+
+
+def _centre_of_mass(table, point_masses, total_mass: float) -> float:
+    strip = float(np.sum(table.mass_per_length * 0.5 * np.diff(table.edges**2)))
+    return (strip + sum(m * p for p, m in point_masses)) / total_mass
 
 
 def _rest_position(tab: PieceTable, com: float):
@@ -724,11 +753,7 @@ def solve(
                 "(give it mass or clamp an end)"
             )
         if g == 0:
-            com = (
-                float(np.sum(t.mass_per_length * 0.5 * np.diff(t.edges**2)))
-                + sum(m * p for p, m in pm)
-            ) / total_mass
-            poly, pts = _rest_position(tab, com)
+            poly, pts = _rest_position(tab, _centre_of_mass(t, pm, total_mass))
             contacts = tuple(
                 Contact("tip" if p in (tab.x0, tab.x1) else "point", p, p, 0.0) for p in pts
             )
@@ -752,12 +777,21 @@ def solve(
     if initial is not None and initial.topology and initial.clamp == clamp:
         candidates.append(("warm", list(initial.topology)))
     h = mesh_size or length / 200
-    candidates += [("qp", h), ("qp", h / 4)]
+    candidates += [("qp", h), ("rest", None), ("qp", h / 4)]
     failures = []
     for how, start in candidates:
         if how == "qp":
             qp = solve_qp(tab, cl, cr, start)
             feats = topology_from_qp(tab, qp, cl, cr, weight)
+        elif how == "rest":
+            # where the free shape would rest: a good start when gravity is weak
+            if cl or cr:
+                continue
+            _, pts = _rest_position(tab, _centre_of_mass(t, pm, total_mass))
+            feats = [
+                Feature("tip", p, p) if p in (tab.x0, tab.x1) else Feature("point", p, p)
+                for p in pts
+            ]
         else:
             feats = start
         try:

@@ -1,0 +1,265 @@
+import copy
+import tomllib
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+from piezocrawl import NoEquilibriumError, load_robot, solve, solve_many
+from piezocrawl import closed_forms as cf
+from piezocrawl.config import preset_path, robot_from_dict
+
+PAPER = load_robot("paper")
+V_ON = [300, 300, 1000, 300, 300]
+
+
+def sub_robot(segments):
+    """The paper's stack with only some of its segments (by index)."""
+    data = tomllib.loads(preset_path("paper").read_text())
+    data["segments"] = [copy.deepcopy(data["segments"][i]) for i in segments]
+    del data["drive"]
+    return robot_from_dict(data)
+
+
+# ----------------------------------------------------------------- the paper's numbers
+def test_two_contact_points_with_gravity():
+    eq = solve(PAPER, V_ON)
+    assert eq.success
+    assert [c.kind for c in eq.contacts] == ["point", "point"]
+    xs = [c.x_start * 1e3 for c in eq.contacts]
+    assert xs == pytest.approx([-141.92, 141.92], abs=0.005)
+    for c in eq.contacts:
+        assert c.force == pytest.approx(eq.weight / 2, rel=1e-9)
+    assert eq.model_voltages[2] == pytest.approx(-588.235, rel=1e-5)
+
+
+def test_contact_points_without_gravity():
+    eq = solve(PAPER, V_ON, gravity=0)
+    xs = [c.x_start * 1e3 for c in eq.contacts]
+    assert xs == pytest.approx([-148.04, 148.04], abs=0.005)
+    assert eq.total_contact_force == 0.0
+    # the free shape: y'' = kappa0 everywhere
+    x = np.linspace(-0.2475, 0.2475, 100)  # avoids the junctions
+    kappa = PAPER.natural_curvature(V_ON)
+    seg = np.searchsorted(PAPER.table.edges, x) - 1
+    assert eq.curvature(x) == pytest.approx(kappa[seg], rel=1e-9)
+
+
+def test_printed_model_voltage_580():
+    eq = solve(PAPER, model_voltages=[300, 300, -580, 300, 300])
+    assert [c.x_start * 1e3 for c in eq.contacts] == pytest.approx([-141.37, 141.37], abs=0.005)
+
+
+def test_vanishing_gravity_limit():
+    """The zero-gravity rest position is the limit of small gravity."""
+    eq0 = solve(PAPER, V_ON, gravity=0)
+    gaps = [
+        abs(solve(PAPER, V_ON, gravity=g).contacts[1].x_start - eq0.contacts[1].x_start)
+        for g in (1e-2, 1e-4, 1e-6)
+    ]
+    assert gaps[0] > gaps[1] > gaps[2] and gaps[2] < 1e-7
+
+
+# ----------------------------------------------------------------- closed forms
+@pytest.mark.parametrize("volts", [30, 100, 200, 250, 320])
+def test_single_clamped_actuator_matches_closed_form(volts):
+    robot = sub_robot([0])
+    eq = solve(robot, [volts], clamp="left")
+    p = cf.UniformParameters.from_robot(robot)
+    k = p.gamma * volts
+    L = p.actuator_length
+    ls = cf.clamped_suspended_length(k, p.w, L)
+    lifted = sum(b - a for a, b in eq.suspended_intervals)
+    assert lifted == pytest.approx(ls, abs=1e-6)  # 1 um
+    assert eq.end_clearance[1] == pytest.approx(cf.clamped_tip_height(k, p.w, L), rel=1e-8)
+    if ls < L:
+        flat = eq.contacts[0]
+        assert flat.kind == "flat"
+        # contact force: q g on the flat part plus q g L_SUS at lift-off (clamp apart)
+        assert flat.edge_forces[1] == pytest.approx(p.weight_per_length * ls, rel=1e-8)
+        assert flat.distributed_force == pytest.approx(p.weight_per_length * (L - ls), rel=1e-8)
+    else:
+        assert eq.contacts == ()
+
+
+@pytest.mark.parametrize("v3,v4", [(100, 60), (250, 200), (588.2, 300)])
+def test_three_actuators_clamped_flat_match_closed_form(v3, v4):
+    robot = sub_robot([1, 2, 3])
+    eq = solve(robot, model_voltages=[v4, -v3, v4], clamp="both", allow_out_of_rating=True)
+    p = cf.UniformParameters.from_robot(robot)
+    ks = p.gamma * (v3 + v4)
+    L = p.actuator_length
+    ls = cf.hump_suspended_length(ks, p.w, L)
+    assert 4 * L / 3 < ls <= 3 * L
+    lifted = sum(b - a for a, b in eq.suspended_intervals)
+    assert lifted == pytest.approx(ls, abs=1e-6)
+    assert float(eq.height(0.0)) == pytest.approx(cf.hump_centre_height(ks, p.w, L), rel=1e-8)
+    x = np.linspace(-ls / 2, ls / 2, 41)
+    assert eq.height(x) == pytest.approx(
+        cf.hump_shape(x, p.gamma * v3, p.gamma * v4, p.w, L), abs=1e-12
+    )
+    # the exact contraction of the hump equals the closed form (small-slope)
+    assert eq.contraction_small_slope == pytest.approx(cf.hump_contraction(ks, p.w, L), rel=1e-8)
+
+
+# ----------------------------------------------------------------- phenomena (MODEL.md)
+def test_passive_neighbour_lifts_when_end_actuator_curls():
+    eq = solve(PAPER, [300, 0, 0, 0, 0])
+    first = eq.contacts[0]
+    assert first.kind == "point" and -0.25 < first.x_start < -0.15  # inside actuator #1
+    # the passive actuator #2 is lifted (tens of um), not lying flat from the junction
+    x2 = np.linspace(-0.15, -0.05, 101)
+    assert eq.height(x2).max() > 10e-6
+    assert eq.actuator_contact_force[1] < 0.5 * PAPER.actuator_masses()[1] * eq.gravity
+
+
+def test_bump_at_junction_between_powered_and_unpowered_grounded_actuators():
+    eq = solve(PAPER, [0, 0, 0, 100, 300])
+    # actuators 1-3 unpowered lie flat; actuator 4 (powered) lies flat too, but the
+    # junction 3/4 at x = 50 mm cannot be inside a flat region: a small bump forms
+    flats = [c for c in eq.contacts if c.kind == "flat"]
+    assert flats[0].x_end < 0.05 < flats[1].x_start < 0.15
+    assert 0 < float(eq.height(0.05)) < 1e-4
+
+
+def test_hovering_or_touching_passive_end_is_reported():
+    eq = solve(PAPER, [300, 300, 1000, 300, 0])
+    left, right = eq.end_clearance
+    assert left > 1e-3  # the curled end
+    assert right >= 0
+    assert eq.summary()["end_clearance_m"] == [left, right]
+
+
+# ----------------------------------------------------------------- errors
+def test_no_mass_no_clamp_is_an_error():
+    data = tomllib.loads(preset_path("paper").read_text())
+    for layer in data["laminates"]["mfc"]["layers"]:
+        layer["density"] = 0
+    robot = robot_from_dict(data)
+    with pytest.raises(NoEquilibriumError, match="no mass"):
+        solve(robot, V_ON)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="gravity"):
+        solve(PAPER, V_ON, gravity=-1)
+    with pytest.raises(ValueError, match="clamp"):
+        solve(PAPER, V_ON, clamp="middle")
+    with pytest.raises(ValueError, match=r"masses\[0\]\.position"):
+        solve(PAPER, V_ON, masses=[(0.3, 0.005)])
+    with pytest.raises(ValueError, match=r"masses\[0\]\.mass"):
+        solve(PAPER, V_ON, masses=[(0.1, float("nan"))])
+
+
+def test_solve_many_warm_start_equals_cold():
+    sets = np.array([[0, 0, v, 0, 0] for v in np.linspace(0, 1000, 6)])
+    sets[:, 1] = sets[:, 3] = 0.3 * sets[:, 2]
+    warm = solve_many(PAPER, sets)
+    for v, eq in zip(sets, warm, strict=True):
+        cold = solve(PAPER, v)
+        assert eq.success
+        assert [c.kind for c in eq.contacts] == [c.kind for c in cold.contacts]
+        for a, b in zip(eq.contacts, cold.contacts, strict=True):
+            assert a.x_start == pytest.approx(b.x_start, abs=1e-9)
+            assert a.force == pytest.approx(b.force, rel=1e-8, abs=1e-15)
+
+
+# ----------------------------------------------------------------- invariants
+def first_variation(eq, phi, dphi2):
+    """dE[y; phi] = int M phi'' + int q g phi + sum m g phi(x_k), by Gauss quadrature."""
+    nodes, weights = np.polynomial.legendre.leggauss(12)
+    t = eq.robot.table
+    br = np.unique(np.concatenate([eq.shape.x, t.edges]))
+    total = 0.0
+    for a, b in zip(br[:-1], br[1:], strict=True):
+        if b - a < 1e-15:
+            continue
+        x = 0.5 * (b - a) * nodes + 0.5 * (a + b)
+        seg = np.clip(np.searchsorted(t.edges, 0.5 * (a + b)) - 1, 0, len(t.EI) - 1)
+        qg = t.mass_per_length[seg] * eq.gravity
+        total += 0.5 * (b - a) * np.sum(weights * (eq.moment(x) * dphi2(x) + qg * phi(x)))
+    total += sum(eq.gravity * m * float(phi(np.array([p]))[0]) for p, m in eq.payloads)
+    return float(total)
+
+
+ratings = [
+    (PAPER.actuator_type(k).voltage_min, PAPER.actuator_type(k).voltage_max) for k in range(5)
+]
+
+
+# Voltages of at least 10 V in magnitude (or exactly 0). A few volts make junction
+# bumps a few millimetres wide and nanometres high that the solver does not yet
+# resolve reliably: see test_small_voltage_bumps_known_limitation.
+def _volts(lo, hi):
+    return st.one_of(st.just(0.0), st.floats(10.0, hi), st.floats(lo, -10.0))
+
+
+volt_sets = st.tuples(*[_volts(lo, hi) for lo, hi in ratings])
+
+
+# no shrinking phase: a failure is reported as generated (shrinking a solver
+# failure can take minutes)
+@settings(
+    max_examples=520,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],
+)
+@given(volts=volt_sets, payload=st.booleans(), seed=st.integers(0, 2**31 - 1))
+def test_equilibrium_invariants(volts, payload, seed):
+    masses = [(-0.25, 0.005), (0.25, 0.005)] if payload else []
+    eq = solve(PAPER, list(volts), masses=masses)
+    assert eq.success
+    w = eq.weight
+    assert abs(eq.total_contact_force - w) <= 1e-9 * w
+    assert eq.force_balance_error <= 1e-9
+    assert eq.moment_balance_error <= 1e-9
+    x = eq.grid(4001)
+    assert eq.height(x).min() >= -1e-12
+    crit = eq.shape.derivative().roots(extrapolate=False)
+    crit = crit[np.isfinite(crit)]
+    if crit.size:
+        assert eq.height(crit).min() >= -1e-12
+    assert all(c.force >= -1e-12 for c in eq.contacts)
+    assert all(f >= -1e-12 for _, f in eq.point_forces())
+    # optimality: admissible perturbations (phi >= 0 wherever y = 0) never lower the
+    # energy to first order: dE = sum F phi + int_flat q g phi >= 0
+    rng = np.random.default_rng(seed)
+    lo, hi = eq.x_range
+    ks = np.arange(1, 7)
+    c = rng.normal(size=6) / ks**2
+    a0, a1 = rng.normal(size=2)
+    L = hi - lo
+
+    def base(x):
+        x = np.asarray(x, dtype=float)
+        return a0 + a1 * (x - lo) / L + np.sin(np.outer(x - lo, ks) * np.pi / L) @ c
+
+    def dphi2(x):
+        x = np.asarray(x, dtype=float)
+        return -(np.sin(np.outer(x - lo, ks) * np.pi / L) * (ks * np.pi / L) ** 2) @ c
+
+    touching = np.concatenate([np.linspace(cc.x_start, cc.x_end, 50) for cc in eq.contacts])
+    shift = max(0.0, -float(np.min(base(touching))))
+
+    def phi(x):
+        return base(x) + shift
+
+    assert first_variation(eq, phi, dphi2) >= -1e-9 * w * L
+    # and the first variation is the work of the contact forces (integration by parts)
+    work = sum(f * float(phi(np.array([xf]))[0]) for xf, f in eq.point_forces())
+    xs = np.linspace(lo, hi, 20001)
+    work += np.trapezoid(eq.force_density(xs) * phi(xs), xs)
+    assert first_variation(eq, phi, dphi2) == pytest.approx(work, rel=1e-3, abs=1e-9 * w * L)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known limitation: voltages of a few volts or less give junction bumps "
+    "millimetres wide and nanometres high that Newton does not resolve",
+)
+@pytest.mark.parametrize("volts", [[6.1e-5] * 5, [1.5, 0.0, -1.0, 1.5, 86.2453371365858]])
+def test_small_voltage_bumps_known_limitation(volts):
+    eq = solve(PAPER, volts)
+    assert eq.success and eq.moment_balance_error <= 1e-9
