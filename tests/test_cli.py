@@ -42,3 +42,42 @@ def test_cli_reports_config_errors(capsys, tmp_path, paper_text):
     code, _, err = run(capsys, "laminate", "--robot", str(f))
     assert code == 2
     assert "laminates.mfc.layers[1].thickness" in err and "allowed > 0 m" in err
+
+
+def test_shape_json(capsys):
+    code, out, _ = run(
+        capsys, "shape", "--preset", "paper", "--volts", "300,300,1000,300,300", "--json"
+    )
+    assert code == 0
+    data = json.loads(out)
+    for key in (
+        "contacts",
+        "actuator_contact_force_N",
+        "max_height_m",
+        "projected_length_m",
+        "contraction_m",
+        "end_clearance_m",
+        "success",
+    ):
+        assert key in data
+    assert [c["x_start_m"] * 1e3 for c in data["contacts"]] == pytest.approx(
+        [-141.92, 141.92], abs=0.005
+    )
+    assert len(data["actuator_contact_force_N"]) == 5
+
+
+def test_shape_model_volts_no_gravity_and_mass(capsys):
+    code, out, _ = run(
+        capsys, "shape", "--model-volts", "300,300,-588.2352941,300,300", "--no-gravity", "--json"
+    )
+    assert code == 0
+    assert json.loads(out)["contacts"][1]["x_start_m"] * 1e3 == pytest.approx(148.04, abs=0.005)
+    code, out, _ = run(
+        capsys, "shape", "--volts", "300,50,120,50,0", "--mass=-250:5", "--mass", "250:5"
+    )
+    assert code == 0 and "contact force per actuator" in out
+
+
+def test_shape_rating_error(capsys):
+    code, _, err = run(capsys, "shape", "--volts", "400,0,0,0,0")
+    assert code == 2 and "voltages[0]" in err and "-60 V .. 360 V" in err

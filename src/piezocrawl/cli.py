@@ -98,6 +98,59 @@ def cmd_laminate(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ shape
+def _volt_list(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise PiezocrawlError(f"voltages: expected comma-separated numbers, got {text!r}") from None
+
+
+def _mass(text: str) -> tuple[float, float]:
+    try:
+        x_mm, grams = text.split(":")
+        return float(x_mm) * 1e-3, float(grams) * 1e-3
+    except ValueError:
+        raise PiezocrawlError(f"--mass: expected X_MM:GRAMS, got {text!r}") from None
+
+
+def cmd_shape(args) -> int:
+    from .equilibrium import solve
+
+    robot = _robot_from_args(args)
+    if (args.volts is None) == (args.model_volts is None):
+        raise PiezocrawlError("shape: give --volts (physical) or --model-volts")
+    eq = solve(
+        robot,
+        _volt_list(args.volts) if args.volts else None,
+        model_voltages=_volt_list(args.model_volts) if args.model_volts else None,
+        masses=[_mass(m) for m in args.mass],
+        gravity=0.0 if args.no_gravity else 1.0,
+        allow_out_of_rating=args.allow_out_of_rating,
+    )
+    summary = eq.summary()
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"robot {robot.name}: {eq.message}")
+    for c in eq.contacts:
+        where = (
+            f"{c.x_start * 1e3:9.3f} mm"
+            if c.kind != "flat"
+            else f"{c.x_start * 1e3:9.3f} .. {c.x_end * 1e3:.3f} mm"
+        )
+        print(f"  {c.kind:<5} {where:<28} {c.force * 1e3:9.4f} mN")
+    forces = ", ".join(f"{f * 1e3:.3f}" for f in eq.actuator_contact_force)
+    print(f"  contact force per actuator (mN): {forces}")
+    print(f"  max height {eq.max_height * 1e3:.3f} mm at {eq.max_height_position * 1e3:.2f} mm")
+    left, right = eq.end_clearance
+    print(
+        f"  end clearance {left * 1e3:.4f} / {right * 1e3:.4f} mm, "
+        f"contraction {eq.contraction * 1e3:.4f} mm"
+    )
+    return 0
+
+
 # ------------------------------------------------------------------------------ main
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -110,6 +163,28 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot_args(p)
     p.add_argument("--json", action="store_true", help="print JSON (SI units)")
     p.set_defaults(func=cmd_laminate)
+
+    p = sub.add_parser("shape", help="exact equilibrium shape and contact forces")
+    _add_robot_args(p)
+    p.add_argument("--volts", help="physical voltages, comma-separated, e.g. 300,300,1000,300,300")
+    p.add_argument("--model-volts", help="the paper's P2-equivalent model voltages instead")
+    p.add_argument(
+        "--mass",
+        action="append",
+        default=[],
+        metavar="X_MM:GRAMS",
+        help="extra point mass at X_MM from the centre (repeatable)",
+    )
+    p.add_argument(
+        "--no-gravity", action="store_true", help="rest position in the limit of vanishing gravity"
+    )
+    p.add_argument(
+        "--allow-out-of-rating",
+        action="store_true",
+        help="accept voltages outside the actuator ratings",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.set_defaults(func=cmd_shape)
     return parser
 
 
