@@ -188,11 +188,10 @@ ratings = [
 ]
 
 
-# Voltages of at least 10 V in magnitude (or exactly 0). A few volts make junction
-# bumps a few millimetres wide and nanometres high that the solver does not yet
-# resolve reliably: see test_small_voltage_bumps_known_limitation.
+# 0 V, or at least 0.1 V in magnitude: below that, junction bumps micrometres wide
+# and femtometres high are not resolved (test_tiny_voltage_bumps_known_limitation).
 def _volts(lo, hi):
-    return st.one_of(st.just(0.0), st.floats(10.0, hi), st.floats(lo, -10.0))
+    return st.one_of(st.just(0.0), st.floats(0.1, hi), st.floats(lo, -0.1))
 
 
 volt_sets = st.tuples(*[_volts(lo, hi) for lo, hi in ratings])
@@ -201,6 +200,7 @@ volt_sets = st.tuples(*[_volts(lo, hi) for lo, hi in ratings])
 # no shrinking phase: a failure is reported as generated (shrinking a solver
 # failure can take minutes)
 @settings(
+    derandomize=True,  # the same 520 cases on every run: CI stays reproducible
     max_examples=520,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow],
@@ -256,10 +256,10 @@ def test_equilibrium_invariants(volts, payload, seed):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known limitation: voltages of a few volts or less give junction bumps "
-    "millimetres wide and nanometres high that Newton does not resolve",
+    reason="known limitation: voltages below ~0.1 V give junction bumps micrometres wide "
+    "that the topology search does not resolve",
 )
-@pytest.mark.parametrize("volts", [[6.1e-5] * 5, [1.5, 0.0, -1.0, 1.5, 86.2453371365858]])
-def test_small_voltage_bumps_known_limitation(volts):
+@pytest.mark.parametrize("volts", [[6.1e-5] * 5, [-40.51994675874697, 0.0, 1e-05, 0.0, 0.0]])
+def test_tiny_voltage_bumps_known_limitation(volts):
     eq = solve(PAPER, volts)
     assert eq.success and eq.moment_balance_error <= 1e-9

@@ -243,9 +243,21 @@ def spans_of(tab: PieceTable, features: list[Feature]) -> list[tuple[float, floa
     return spans
 
 
-def residuals(tab: PieceTable, features: list[Feature]):
-    """Solve every span and return (residual vector, spans) for the feature positions."""
-    spans = [solve_span(tab, *s) for s in spans_of(tab, features)]
+def residuals(tab: PieceTable, features: list[Feature], cache: dict | None = None):
+    """Solve every span and return (residual vector, spans) for the feature positions.
+
+    ``cache`` memoises span solutions by (a, b, ends): a finite-difference column of the
+    Jacobian moves one position and so re-solves only the one or two spans it bounds.
+    """
+    if cache is None:
+        spans = [solve_span(tab, *s) for s in spans_of(tab, features)]
+    else:
+        spans = []
+        for s in spans_of(tab, features):
+            sp = cache.get(s)
+            if sp is None:
+                sp = cache[s] = solve_span(tab, *s)
+            spans.append(sp)
     by_end = {s.b: s for s in spans}
     by_start = {s.a: s for s in spans}
     res = []
@@ -300,40 +312,58 @@ class NewtonFailure(Exception):
         self.features = features
 
 
+def _jacobian(tab, features, slots, z, r, scale, cache):
+    """Forward-difference Jacobian; a column moves one position (re-solving its spans)."""
+    n = len(z)
+    length = tab.x1 - tab.x0
+    J = np.empty((n, n))
+    for k in range(n):
+        h = 1e-8 * length
+        zk = z.copy()
+        zk[k] += h
+        fk = set_positions(features, slots, zk)
+        if not ordered(tab, fk, 0.0):
+            h = -h
+            zk[k] = z[k] + h
+            fk = set_positions(features, slots, zk)
+            if not ordered(tab, fk, 0.0):
+                raise NewtonFailure("contacts merge", features)
+        rk, _ = residuals(tab, fk, cache)
+        J[:, k] = (np.asarray(rk) / scale - r) / h
+    return J
+
+
 def newton(
     tab: PieceTable,
     features: list[Feature],
     *,
-    xtol: float = 1e-13,
+    rtol: float = 1e-14,
     max_iter: int = 40,
     scale: float = 1.0,
 ):
-    """Solve the position equations of a topology. Returns (features, spans, iterations)."""
+    """Solve the position equations of a topology. Returns (features, spans, iterations).
+
+    Damped Newton with a finite-difference Jacobian that is kept while it keeps the
+    residual falling fast (a chord step costs one residual instead of n + 1).
+    Converged when the residual (moments divided by ``scale``) is below ``rtol``.
+    """
     slots = unknowns(tab, features)
     z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
     length = tab.x1 - tab.x0
     gap = 1e-9 * length
+    cache: dict = {}
     if not slots:
         r, spans = residuals(tab, features)
         return features, spans, 0
-    r, spans = residuals(tab, features)
+    r, spans = residuals(tab, features, cache)
     r = np.asarray(r) / scale
+    norm = float(np.max(np.abs(r)))
+    if norm < rtol:
+        return features, spans, 0
+    J = None
     for it in range(1, max_iter + 1):
-        n = len(z)
-        J = np.empty((n, n))
-        for k in range(n):
-            h = 1e-8 * length
-            zk = z.copy()
-            zk[k] += h
-            fk = set_positions(features, slots, zk)
-            if not ordered(tab, fk, 0.0):
-                h = -h
-                zk[k] = z[k] + h
-                fk = set_positions(features, slots, zk)
-                if not ordered(tab, fk, 0.0):
-                    raise NewtonFailure("contacts merge", features)
-            rk, _ = residuals(tab, fk)
-            J[:, k] = (np.asarray(rk) / scale - r) / h
+        if J is None:
+            J = _jacobian(tab, features, slots, z, r, scale, cache)
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
@@ -342,23 +372,29 @@ def newton(
             raise NewtonFailure("non-finite step", features)
         # damp so that the positions stay ordered; backtrack on the residual
         t = 1.0
-        norm0 = float(np.max(np.abs(r)))
         while True:
             zt = z + t * step
             ft = set_positions(features, slots, zt)
             if ordered(tab, ft, gap):
-                rt, st = residuals(tab, ft)
+                if len(cache) > 4096:
+                    cache.clear()
+                rt, st = residuals(tab, ft, cache)
                 rt = np.asarray(rt) / scale
-                if float(np.max(np.abs(rt))) <= (1 - 1e-4 * t) * norm0 or t < 1e-3:
+                new = float(np.max(np.abs(rt)))
+                if new <= (1 - 1e-4 * t) * norm or t < 1e-3:
                     break
             t *= 0.5
             if t < 1e-6:
+                if it > 1:  # a stale Jacobian may be the trouble: refresh it once
+                    J = None
                 raise NewtonFailure("contacts merge", features)
         z, r, spans, features = zt, rt, st, ft
-        if float(np.max(np.abs(t * step))) < xtol * length and t == 1.0:
+        if new < rtol:
             return features, spans, it
-        if float(np.max(np.abs(r))) < 1e-15:
-            return features, spans, it
+        # keep the Jacobian only while it gives fast (near-quadratic) progress
+        if not (t == 1.0 and new < 0.1 * norm):
+            J = None
+        norm = new
     raise NewtonFailure(f"no convergence in {max_iter} iterations", features)
 
 

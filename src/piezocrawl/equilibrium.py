@@ -527,6 +527,9 @@ def _exact(
     (features, spans, poly, iterations) or raises NewtonFailure."""
     y_tol = 1e-13 * length
     merge_gap = 1e-6 * length
+    # moments below 1e-9 of the problem's scale count as zero (a flat end with a
+    # nanovolt on its actuator lies flat)
+    m_tol = 1e-9 * moment_scale
     total_it = 0
     seen = set()
     features = _beam.normalize(tab, features, merge_gap)
@@ -538,19 +541,22 @@ def _exact(
         try:
             try:
                 feats, spans, it = _beam.newton(tab, features, scale=moment_scale)
-            except (NewtonFailure, ZeroDivisionError, KeyError, ValueError):
+            except (NewtonFailure, ZeroDivisionError, KeyError, ValueError) as exc:
+                # two contacts running together: merge them rather than retry, unless
+                # none is close (then Newton overshot and the robust solver may cope)
+                last = getattr(exc, "features", None) or features
+                if str(exc) == "contacts merge" and _merge_closest(tab, last, 2e-3 * length, m_tol):
+                    raise
                 feats, spans, it = _beam.solve_bounded(tab, features, scale=moment_scale)
         except (NewtonFailure, ZeroDivisionError, KeyError, ValueError) as exc:
             last = getattr(exc, "features", None) or features
-            alt = _merge_closest(tab, last, 2e-3 * length) or _collapse_flat(last)
+            alt = _merge_closest(tab, last, 2e-3 * length, m_tol) or _collapse_flat(last)
             if alt is None:
                 raise NewtonFailure(f"{type(exc).__name__}: {exc}") from None
             features = _beam.normalize(tab, alt, merge_gap)
             continue
         total_it += it
-        # moments below 1e-9 of the problem's scale count as zero (a flat end with a
-        # nanovolt on its actuator lies flat)
-        problems, poly = _check(tab, feats, spans, weight, length, y_tol, 1e-9 * moment_scale)
+        problems, poly = _check(tab, feats, spans, weight, length, y_tol, m_tol)
         if not problems:
             return feats, spans, poly, total_it
         # the deepest penetration or strongest pull first, junctions and ends after
@@ -565,12 +571,27 @@ def _exact(
     raise NewtonFailure("topology repair did not settle")
 
 
-def _merge_closest(tab: PieceTable, features: list[Feature], within: float):
-    """Merge the two neighbouring contacts closest together (if closer than ``within``)."""
+def _junction_between(tab: PieceTable, lo: float, hi: float, m_tol: float) -> bool:
+    """Whether the flat-region moment -EI kappa0 jumps somewhere in (lo, hi)."""
+    for k in range(1, len(tab.EI)):
+        if (
+            lo < tab.x[k] < hi
+            and abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1]) > m_tol
+        ):
+            return True
+    return False
+
+
+def _merge_closest(tab: PieceTable, features: list[Feature], within: float, m_tol: float = 0.0):
+    """Merge the two neighbouring contacts closest together (if closer than ``within``).
+
+    Two contacts either side of a junction are never merged: a flat region cannot
+    contain a junction (they keep the bump between them).
+    """
     body = [(i, f) for i, f in enumerate(features) if f.kind not in ("tip", "clamp")]
     best, gap = None, within
     for (i, f), (j, g) in zip(body[:-1], body[1:], strict=True):
-        if g.a - f.b < gap:
+        if g.a - f.b < gap and not _junction_between(tab, f.b, g.a, m_tol):
             best, gap = (i, j), g.a - f.b
     for i, f in enumerate(features):  # a contact running into a tip or clamp at an end
         if f.kind in ("tip", "clamp"):
@@ -706,7 +727,8 @@ def solve(
     initial
         A nearby equilibrium whose contact topology starts the search (warm start).
     mesh_size
-        Element size of the QP that proposes the topology (default length/200).
+        Element size of the QP that proposes the topology (default length/50; finer
+        meshes are tried if the exact solution cannot be certified from it).
     raise_on_failure
         If False, a solution that could not be certified is returned with
         ``success=False`` instead of raising :class:`NoEquilibriumError`.
@@ -776,8 +798,10 @@ def solve(
     candidates = []
     if initial is not None and initial.topology and initial.clamp == clamp:
         candidates.append(("warm", list(initial.topology)))
-    h = mesh_size or length / 200
-    candidates += [("qp", h), ("rest", None), ("qp", h / 4)]
+    # a coarse QP (1 cm elements on the paper robot) nearly always gets the topology
+    # close enough for the repair loop; finer meshes are the fallbacks
+    h = mesh_size or length / 50
+    candidates += [("qp", h), ("rest", None), ("qp", h / 4), ("qp", h / 16)]
     failures = []
     for how, start in candidates:
         if how == "qp":
