@@ -81,3 +81,14 @@ def test_shape_model_volts_no_gravity_and_mass(capsys):
 def test_shape_rating_error(capsys):
     code, _, err = run(capsys, "shape", "--volts", "400,0,0,0,0")
     assert code == 2 and "voltages[0]" in err and "-60 V .. 360 V" in err
+
+
+def test_shape_plot_is_a_png_and_is_not_overwritten(capsys, tmp_path):
+    f = tmp_path / "shape.png"
+    code, _, _ = run(capsys, "shape", "--volts", "300,0,0,0,0", "--plot", str(f))
+    assert code == 0
+    assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    code, _, err = run(capsys, "shape", "--volts", "300,0,0,0,0", "--plot", str(f))
+    assert code == 2 and "--force" in err
+    code, _, _ = run(capsys, "shape", "--volts", "300,0,0,0,0", "--plot", str(f), "--force")
+    assert code == 0

@@ -99,6 +99,23 @@ def cmd_laminate(args) -> int:
 
 
 # ------------------------------------------------------------------------------ shape
+def _save_figure(path: str, make, force: bool) -> None:
+    """Write a PNG; an existing file is only replaced with --force."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    target = Path(path)
+    if target.exists() and not force:
+        raise PiezocrawlError(f"--plot: {path} exists; pass --force to overwrite it")
+    fig = make()
+    fig.savefig(target, dpi=150)
+    plt.close(fig)
+
+
 def _volt_list(text: str) -> list[float]:
     try:
         return [float(v) for v in text.split(",")]
@@ -129,6 +146,12 @@ def cmd_shape(args) -> int:
         allow_out_of_rating=args.allow_out_of_rating,
     )
     summary = eq.summary()
+    if args.plot:
+        _save_figure(
+            args.plot,
+            lambda: __import__("piezocrawl.plotting", fromlist=["x"]).plot_equilibrium(eq),
+            args.force,
+        )
     if args.json:
         _print_json(summary)
         return 0
@@ -184,6 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="accept voltages outside the actuator ratings",
     )
     p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.add_argument("--plot", metavar="FILE.png", help="save the shape and contact forces")
+    p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
     p.set_defaults(func=cmd_shape)
     return parser
 

@@ -599,6 +599,18 @@ def _merge_closest(tab: PieceTable, features: list[Feature], within: float, m_to
                 d = g.a - tab.x0 if f.a == tab.x0 else tab.x1 - g.b
                 if d < gap:
                     best, gap = (i, j), d
+    ends = {f.a for f in features if f.kind in ("tip", "clamp")}
+    for j, g in body:  # a contact running into a free end becomes a tip there
+        for x_end, d in ((tab.x0, g.a - tab.x0), (tab.x1, tab.x1 - g.b)):
+            if x_end not in ends and 0 < d < gap:
+                out = [h for k, h in enumerate(features) if k != j]
+                lo, hi = (tab.x0, g.b) if x_end == tab.x0 else (g.a, tab.x1)
+                out.append(
+                    Feature("tip", x_end, x_end)
+                    if g.kind == "point" or g.b - g.a < 1e-3 * (tab.x1 - tab.x0)
+                    else Feature("flat", lo, hi)
+                )
+                return out
     if best is None:
         return None
     i, j = best

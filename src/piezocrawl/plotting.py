@@ -1,0 +1,126 @@
+"""Figures. Kept apart from the numerics: nothing else in the package imports matplotlib.
+
+>>> import matplotlib
+>>> matplotlib.use("Agg")
+>>> from piezocrawl import load_robot, solve
+>>> from piezocrawl.plotting import plot_equilibrium
+>>> fig = plot_equilibrium(solve(load_robot("paper"), [300, 300, 1000, 300, 300]))
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ACTUATOR_COLOURS = [
+    "#1b9e77",
+    "#d95f02",
+    "#7570b3",
+    "#e7298a",
+    "#66a61e",
+    "#e6ab02",
+    "#a6761d",
+    "#1f78b4",
+]
+PASSIVE_COLOUR = "#7f7f7f"
+
+
+def _segment_colours(robot) -> list[str]:
+    out, k = [], 0
+    for seg in robot.segments:
+        if seg.kind == "actuator":
+            out.append(ACTUATOR_COLOURS[k % len(ACTUATOR_COLOURS)])
+            k += 1
+        else:
+            out.append(PASSIVE_COLOUR)
+    return out
+
+
+def draw_shape(ax, eq, *, label_segments: bool = True, lw: float = 2.0):
+    """The strip's shape in mm (x along the strip from the centre), one colour per segment."""
+    robot = eq.robot
+    edges = robot.table.edges
+    colours = _segment_colours(robot)
+    labels = []
+    k = 0
+    for seg in robot.segments:
+        if seg.kind == "actuator":
+            labels.append(robot.actuator_labels[k])
+            k += 1
+        else:
+            labels.append(seg.label or "passive")
+    for i, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        x = np.linspace(a, b, 400)
+        ax.plot(
+            x * 1e3,
+            eq.height(x) * 1e3,
+            color=colours[i],
+            lw=lw,
+            label=labels[i] if label_segments else None,
+        )
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylim(bottom=min(-0.05 * max(eq.max_height * 1e3, 1e-3), 0))
+    for x, _mass in eq.payloads:
+        ax.plot([x * 1e3], [float(eq.height(x)) * 1e3], "ks", ms=5)
+    return ax
+
+
+def draw_contact_forces(ax, eq):
+    """Ground force: the distribution (N/m) as a filled curve, point forces as arrows (mN)."""
+    lo, hi = eq.x_range
+    x = eq.grid(3001)
+    dens = eq.force_density(x)
+    ax.fill_between(x * 1e3, dens, step=None, color="#9ecae1", alpha=0.8, label="distributed (N/m)")
+    ax.set_ylabel("distributed force (N/m)")
+    ax.set_xlim(lo * 1e3, hi * 1e3)
+    ax2 = ax.twinx()
+    pts = eq.point_forces()
+    if pts:
+        xs = np.array([p[0] for p in pts]) * 1e3
+        fs = np.array([p[1] for p in pts]) * 1e3
+        ax2.vlines(xs, 0, fs, color="#d62728", lw=2)
+        ax2.plot(xs, fs, "^", color="#d62728", ms=7, label="point forces (mN)")
+        for xi, fi in zip(xs, fs, strict=True):
+            ax2.annotate(
+                f"{fi:.3g} mN",
+                (xi, fi),
+                textcoords="offset points",
+                xytext=(0, 6),
+                ha="center",
+                fontsize=8,
+                color="#d62728",
+            )
+        ax2.set_ylim(0, 1.25 * max(fs.max(), 1e-9))
+    ax2.set_ylabel("point force (mN)", color="#d62728")
+    ax2.tick_params(axis="y", colors="#d62728")
+    qg = float(np.max(eq.robot.table.mass_per_length)) * eq.gravity
+    ymax = max(float(dens.max()), qg, 1e-9) * 1.3
+    ax.set_ylim(0, ymax)
+    return ax, ax2
+
+
+def plot_equilibrium(eq, *, title: str | None = None):
+    """Shape (top, mm, vertical scale exaggerated) and ground contact forces (bottom)."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax, axf) = plt.subplots(
+        2, 1, figsize=(8.0, 5.2), sharex=True, gridspec_kw={"height_ratios": [2.2, 1.0]}
+    )
+    draw_shape(ax, eq)
+    lo, hi = eq.x_range
+    length_mm = (hi - lo) * 1e3
+    height_mm = max(eq.max_height * 1e3, 1e-6)
+    exaggeration = (length_mm / 8.0) / (height_mm / 2.2 * 1.15)
+    ax.set_ylabel(f"height (mm)\nvertical scale x{exaggeration:.0f}")
+    ax.legend(loc="upper center", ncol=min(len(eq.robot.segments), 6), fontsize=8, frameon=False)
+    ax.set_ylim(top=height_mm * 1.35)
+    for c in eq.contacts:
+        if c.kind == "flat":
+            ax.axvspan(c.x_start * 1e3, c.x_end * 1e3, color="0.92", zorder=0, lw=0)
+    draw_contact_forces(axf, eq)
+    axf.set_xlabel("position along the strip from the centre (mm)")
+    volts = ", ".join(f"{v:g}" for v in eq.voltages)
+    fig.suptitle(
+        title or f"{eq.robot.name}: V = ({volts}) V, g = {eq.gravity:g} m/s$^2$", fontsize=10
+    )
+    fig.tight_layout()
+    return fig
