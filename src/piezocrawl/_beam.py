@@ -456,14 +456,14 @@ def bump_half_width(tab: PieceTable, x: float) -> float:
     return 0.25 * math.sqrt(2 * dm / qg)
 
 
-def detach_free_end(tab: PieceTable, flat: Feature) -> list[Feature]:
+def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> list[Feature]:
     """Features replacing a flat region that runs into a free end where kappa0 != 0.
 
     A flat region has M = -EI kappa0, a free end M = 0, so the end cannot lie flat: a
     concave-up end lifts off over about sqrt(2 |M| / (q g)) (the clamped-actuator
     formula); a concave-down end presses its tip down and lifts behind it.
     """
-    at_left = flat.a <= tab.x0
+    at_left = flat.a <= tab.x0 if side is None else side == "left"
     x_end = tab.x0 if at_left else tab.x1
     j = tab.piece_at(x_end if at_left else x_end - 1e-12)
     m = tab.EI[j] * tab.kappa[j]

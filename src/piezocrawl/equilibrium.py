@@ -24,6 +24,7 @@ import math
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import PPoly
@@ -187,10 +188,45 @@ class Equilibrium:
     def suspended_lengths(self) -> np.ndarray:
         return np.array([b - a for a, b in self.suspended_intervals])
 
+    @cached_property
+    def _horizontal_table(self):
+        """Breakpoints and the cumulative horizontal projection int cos(atan y') ds."""
+        br = self.shape.x
+        nodes, weights = np.polynomial.legendre.leggauss(16)
+        widths = np.diff(br)
+        xg = 0.5 * widths[:, None] * nodes[None, :] + 0.5 * (br[:-1] + br[1:])[:, None]
+        yp = self.slope(xg.ravel()).reshape(xg.shape)
+        # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
+        r = np.sqrt(1 + yp**2)
+        deficit = 0.5 * widths * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
+        return br, np.concatenate([[0.0], np.cumsum(deficit)])
+
+    def _deficit(self, x: np.ndarray) -> np.ndarray:
+        br, cum = self._horizontal_table
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
+        nodes, weights = np.polynomial.legendre.leggauss(16)
+        a = br[k]
+        h = x - a
+        xg = a[:, None] + 0.5 * h[:, None] * (nodes[None, :] + 1)
+        yp = self.slope(xg.ravel()).reshape(xg.shape)
+        r = np.sqrt(1 + yp**2)
+        return cum[k] + 0.5 * h * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
+
     @property
     def contraction(self) -> float:
-        """Exact contraction int (sqrt(1 + y'^2) - 1) dx (the paper's L_x,contract), m."""
-        nodes, weights = np.polynomial.legendre.leggauss(24)
+        """Length of the strip minus its horizontal projection, m.
+
+        The projection is int cos(atan y') ds with x the position along the strip; the
+        paper's int (sqrt(1 + y'^2) - 1) dx (:attr:`contraction_arc`) agrees to the
+        fourth order in the slope.
+        """
+        return float(self._horizontal_table[1][-1])
+
+    @property
+    def contraction_arc(self) -> float:
+        """The paper's L_x,contract = int (sqrt(1 + y'^2) - 1) dx, m."""
+        nodes, weights = np.polynomial.legendre.leggauss(16)
         total = 0.0
         br = self.shape.x
         for a, b in zip(br[:-1], br[1:], strict=True):
@@ -198,7 +234,6 @@ class Equilibrium:
                 continue
             xg = 0.5 * (b - a) * nodes + 0.5 * (a + b)
             yp = self.slope(xg)
-            # sqrt(1 + s^2) - 1 written to avoid cancellation at small slopes
             total += 0.5 * (b - a) * float(np.sum(weights * yp**2 / (np.sqrt(1 + yp**2) + 1)))
         return total
 
@@ -228,12 +263,7 @@ class Equilibrium:
         int_0^s cos(atan y') ds horizontally (what an image of the robot shows).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        nodes, weights = np.polynomial.legendre.leggauss(40)
-        out = np.empty_like(s)
-        for i, si in enumerate(s):
-            xg = 0.5 * si * (nodes + 1)
-            out[i] = 0.5 * si * np.sum(weights / np.sqrt(1 + self.slope(xg) ** 2))
-        return out
+        return s - (self._deficit(s) - self._deficit(np.array([0.0]))[0])
 
     # ------------------------------------------------------------------ forces
     @property
@@ -448,18 +478,19 @@ def _check(
             problems.append(("pull", float(x), float(f)))
     for f in features:
         if f.kind == "flat":
-            mf = _beam.flat_moment(tab, f.a, f.b)
-            inner = [xb for xb in tab.x if f.a < xb < f.b]
-            for xb in inner:
-                j = tab.piece_at(xb)
-                dm = abs(-tab.EI[j] * tab.kappa[j] - mf)
-                if dm > m_tol:
-                    problems.append(("junction", float(xb), 0.0))
-            free_end = (
-                f.a <= tab.x0 and not any(g.kind == "clamp" and g.a == tab.x0 for g in features)
-            ) or (f.b >= tab.x1 and not any(g.kind == "clamp" and g.a == tab.x1 for g in features))
-            if free_end and abs(mf) > m_tol:
-                problems.append(("flat_end", f.a if f.a <= tab.x0 else f.b, mf))
+            # every piece under a flat region must have the same -EI kappa0, and one
+            # that reaches a free end must have none
+            pieces = [k for k in range(len(tab.EI)) if tab.x[k] < f.b and tab.x[k + 1] > f.a]
+            moments = [-tab.EI[k] * tab.kappa[k] for k in pieces]
+            for k1, m0, m1 in zip(pieces[1:], moments[:-1], moments[1:], strict=True):
+                if abs(m1 - m0) > m_tol:
+                    problems.append(("junction", float(tab.x[k1]), 0.0))
+                    break
+            clamped = {g.a for g in features if g.kind == "clamp"}
+            if f.a <= tab.x0 and tab.x0 not in clamped and abs(moments[0]) > m_tol:
+                problems.append(("flat_end", tab.x0, moments[0]))
+            if f.b >= tab.x1 and tab.x1 not in clamped and abs(moments[-1]) > m_tol:
+                problems.append(("flat_end", tab.x1, moments[-1]))
     return problems, poly
 
 
@@ -508,9 +539,10 @@ def _repair(features: list[Feature], problem, tab: PieceTable, length: float):
                 return feats[:i] + new + feats[i + 1 :]
         return None
     if kind == "flat_end":
+        side = "left" if x <= tab.x0 else "right"
         for i, f in enumerate(feats):
-            if f.kind == "flat" and (f.a <= tab.x0 or f.b >= tab.x1):
-                feats[i : i + 1] = _beam.detach_free_end(tab, f)
+            if f.kind == "flat" and (f.a <= tab.x0 if side == "left" else f.b >= tab.x1):
+                feats[i : i + 1] = _beam.detach_free_end(tab, f, side)
                 return sorted(feats, key=lambda g: (g.a, g.b))
     return None
 
