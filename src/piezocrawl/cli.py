@@ -174,6 +174,70 @@ def cmd_shape(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ gait
+def cmd_gait(args) -> int:
+    import warnings
+
+    from .gait import load_gait, simulate_gait
+
+    robot = _robot_from_args(args)
+    gait = load_gait(args.gait, robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # they are in the result
+        res = simulate_gait(
+            robot,
+            gait,
+            cycles=args.cycles,
+            mode=args.mode,
+            mu=args.mu,
+            mu_static=args.mu_static,
+            incline_deg=args.incline_deg,
+            step_time=args.step_time,
+            substeps=args.substeps,
+            allow_out_of_rating=args.allow_out_of_rating,
+        )
+    if args.plot:
+        from .plotting import plot_gait
+
+        _save_figure(args.plot, lambda: plot_gait(res), args.force)
+    summary = res.summary()
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(
+        f"robot {robot.name}, gait {gait.name}, {res.mode} mode, {res.cycles} cycle(s), "
+        f"{res.step_time:g} s per step"
+    )
+    print(f"  {'step':<30}{'left end':>12}{'centre':>12}{'right end':>12}  (mm)")
+    for s in res.steps:
+        print(
+            f"  {s.label:<30}{s.left_end * 1e3:>12.4f}{s.centre * 1e3:>12.4f}"
+            f"{s.right_end * 1e3:>12.4f}  holds: {s.anchor}"
+        )
+    if res.slides_down:
+        print("  the robot slides down the incline")
+    else:
+        print(f"  per cycle {res.per_cycle * 1e3:.4f} mm, speed {res.speed * 1e3:.4f} mm/s")
+    e = summary["energy_per_cycle_J"]
+    print(
+        "  energy per cycle: "
+        + (
+            "unknown (no actuator capacitances in the robot file)"
+            if e is None
+            else f"{e * 1e3:.3f} mJ"
+        )
+    )
+    f = res.natural_frequencies
+    print(
+        f"  natural frequencies: one actuator cantilever "
+        f"{f['single_actuator_cantilever']:.1f} Hz, robot free-free "
+        f"{f['robot_free_free']:.2f} Hz"
+    )
+    for w in res.warnings:
+        print(f"  warning: {w}")
+    return 0
+
+
 # ------------------------------------------------------------------------------ main
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -210,6 +274,44 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="save the shape and contact forces")
     p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
     p.set_defaults(func=cmd_shape)
+
+    p = sub.add_parser("gait", help="quasi-static inchworm motion per step and cycle")
+    _add_robot_args(p)
+    p.add_argument(
+        "--gait",
+        default="forward",
+        help="forward, backward (the paper's cycle) or a TOML/CSV gait file",
+    )
+    p.add_argument("--cycles", type=int, default=5)
+    p.add_argument(
+        "--step-time",
+        type=float,
+        default=None,
+        help="seconds per step (default: the robot's drive.step_time)",
+    )
+    p.add_argument("--mu", type=float, default=0.3, help="kinetic friction coefficient")
+    p.add_argument(
+        "--mu-static",
+        type=float,
+        default=None,
+        help="static friction coefficient (default: same as --mu)",
+    )
+    p.add_argument(
+        "--incline-deg", type=float, default=0.0, help="ground slope, degrees; +x points uphill"
+    )
+    p.add_argument(
+        "--mode",
+        choices=("coulomb", "ideal"),
+        default="coulomb",
+        help="Coulomb friction on the exact contact forces, or the paper's "
+        "ideal anchoring (the raised end holds)",
+    )
+    p.add_argument("--substeps", type=int, default=12, help="voltage ramp substeps per step")
+    p.add_argument("--allow-out-of-rating", action="store_true")
+    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.add_argument("--plot", metavar="FILE.png", help="trajectory and the shape at each step")
+    p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
+    p.set_defaults(func=cmd_gait)
     return parser
 
 

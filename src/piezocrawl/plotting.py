@@ -124,3 +124,54 @@ def plot_equilibrium(eq, *, title: str | None = None):
     )
     fig.tight_layout()
     return fig
+
+
+def plot_gait(result, *, title: str | None = None):
+    """Left-end trajectory over the cycles (paper Fig. 15 style) and the shape at each step."""
+    import matplotlib.pyplot as plt
+
+    n = len(result.equilibria)
+    fig = plt.figure(figsize=(8.0, 3.0 + 1.1 * n))
+    gs = fig.add_gridspec(
+        1 + n, 1, height_ratios=[2.4] + [1.0] * n, hspace=0.55, top=0.94, bottom=0.08
+    )
+    ax = fig.add_subplot(gs[0])
+    t = result.trajectory_time
+    x0 = result.trajectory_left_end[0]
+    ax.plot(
+        t,
+        (result.trajectory_left_end - x0) * 1e3,
+        "o-",
+        color="#1f77b4",
+        ms=3,
+        lw=1.6,
+        label="left end (after each step)",
+    )
+    ax.plot(
+        t,
+        (result.trajectory_centre - result.trajectory_centre[0]) * 1e3,
+        "s--",
+        color="0.45",
+        ms=2.5,
+        lw=1.0,
+        label="centre",
+    )
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("displacement (mm)")
+    per = result.summary()["per_cycle_m"]
+    per_txt = "slides down" if per is None else f"{per * 1e3:.3f} mm/cycle"
+    ax.set_title(title or f"{result.gait.name}, {result.mode} mode: {per_txt}", fontsize=10)
+    ax.legend(fontsize=8, frameon=False)
+    ax.grid(alpha=0.3)
+    for k, eq in enumerate(result.equilibria):
+        axk = fig.add_subplot(gs[1 + k])
+        draw_shape(axk, eq, label_segments=False, lw=1.5)
+        axk.set_ylim(-0.3, max(eq.max_height * 1e3 * 1.25, 0.5))
+        axk.set_ylabel("mm", fontsize=8)
+        axk.tick_params(labelsize=7)
+        axk.text(0.01, 0.95, result.gait.labels[k], transform=axk.transAxes, va="top", fontsize=8)
+        if k < n - 1:
+            axk.set_xticklabels([])
+        else:
+            axk.set_xlabel("position along the strip (mm); heights exaggerated")
+    return fig
