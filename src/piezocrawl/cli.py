@@ -238,6 +238,29 @@ def cmd_gait(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ reproduce
+def cmd_reproduce(args) -> int:
+    from .reproduce import run
+
+    data = run(
+        args.out,
+        preset=args.preset or "paper",
+        quick=args.quick,
+        force=args.force,
+        progress=not args.no_progress,
+    )
+    counts: dict[str, int] = {}
+    for row in data["claims"]:
+        counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
+    verdicts = ", ".join(f"{n} {v}" for v, n in sorted(counts.items()))
+    print(
+        f"wrote {len(data['figures'])} figures, report.html, report.md and report.json "
+        f"to {args.out}"
+    )
+    print(f"claims: {verdicts}")
+    return 0
+
+
 # ------------------------------------------------------------------------------ main
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -312,6 +335,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="trajectory and the shape at each step")
     p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
     p.set_defaults(func=cmd_gait)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="every model figure and number of the paper, beside ours, as PNGs and an HTML report",
+    )
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument(
+        "--preset",
+        choices=PRESETS,
+        default="paper",
+        help="robot of the figures (the claims table shows both presets)",
+    )
+    p.add_argument("--quick", action="store_true", help="coarser sweeps (under 20 s)")
+    p.add_argument("--force", action="store_true", help="overwrite a non-empty DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_reproduce)
     return parser
 
 
