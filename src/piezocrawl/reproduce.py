@@ -613,13 +613,18 @@ def fig_three_actuators(preset: str, quick: bool):
         ks = p.gamma * (np.abs(vm[:, 2]) + np.abs(vm[:, 3]))
         lsus = np.array([cf.hump_suspended_length(k, p.w, L) for k in ks])
         h0 = np.array([cf.hump_centre_height(k, p.w, L) for k in ks])
-        valid = h0 >= 0
+        # no hump below the threshold (erratum 4): nothing to draw there
+        valid = (h0 >= 0) & (ks > 0)
         ax.plot(
-            v3[valid], lsus[valid] * 1e3, ls, color="tab:blue", label=f"L_SUS, {factor:g}x mass"
+            v3,
+            np.where(valid, lsus, np.nan) * 1e3,
+            ls,
+            color="tab:blue",
+            label=f"L_SUS, {factor:g}x mass",
         )
         ax2.plot(
-            v3[valid],
-            h0[valid] * 1e3,
+            v3,
+            np.where(valid, h0, np.nan) * 1e3,
             ls,
             color="tab:red",
             label=f"centre height, {factor:g}x mass",
@@ -659,7 +664,7 @@ def fig_five_shape(preset: str, quick: bool):
     from .plotting import draw_shape
 
     robot = load_robot(preset)
-    fig, ax = plt.subplots(figsize=(7.0, 3.4))
+    fig, ax = plt.subplots(figsize=(9.0, 3.4))
     for g, ls in ((1.0, "-"), (0.0, "--")):
         eq = solve(robot, ON, gravity=g)
         x = eq.grid(1001)
@@ -678,7 +683,7 @@ def fig_five_shape(preset: str, quick: bool):
         "Five actuators, V = 300/300/1000/300/300 V (Fig. 11; paper: +-141.9 and +-148.1 mm)",
         fontsize=9,
     )
-    ax.legend(fontsize=7, ncol=2, frameon=False, loc="upper center")
+    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.set_ylim(-0.5, None)
     fig.tight_layout()
     return fig
