@@ -526,16 +526,19 @@ def _repair(features: list[Feature], problem, tab: PieceTable, length: float):
     if kind == "junction":
         for i, f in enumerate(feats):
             if f.kind == "flat" and f.a < x < f.b:
-                pad = min(_beam.bump_half_width(tab, x), 0.45 * min(x - f.a, f.b - x))
+                pad = min(_beam.bump_half_width(tab, x), 0.45 * (f.b - f.a))
+                left_ok = x - pad - f.a > pad
+                right_ok = f.b - x - pad > pad
                 new = []
-                if x - pad - f.a > pad:
+                # a side too short for a flat region is dropped (the bump takes it);
+                # if both are, one touch point stands for them
+                if left_ok:
                     new.append(Feature("flat", f.a, x - pad))
-                else:
-                    new.append(Feature("point", 0.5 * (f.a + x - pad), 0.5 * (f.a + x - pad)))
-                if f.b - x - pad > pad:
+                if right_ok:
                     new.append(Feature("flat", x + pad, f.b))
-                else:
-                    new.append(Feature("point", 0.5 * (f.b + x + pad), 0.5 * (f.b + x + pad)))
+                if not new:
+                    mid = 0.5 * (f.a + f.b)
+                    new.append(Feature("point", mid, mid))
                 return feats[:i] + new + feats[i + 1 :]
         return None
     if kind == "flat_end":
@@ -596,6 +599,15 @@ def _exact(
         closes = [p for p in problems if p[0] == "close"]
         if closes:
             worst = closes[0]
+        elif worst[0] == "pull":
+            # a pull at the edge of a flat region that contains a junction is a symptom:
+            # the flat region itself is wrong
+            for p in problems:
+                if p[0] == "junction" and any(
+                    g.kind == "flat" and g.a < p[1] < g.b and worst[1] in (g.a, g.b) for g in feats
+                ):
+                    worst = p
+                    break
         fixed = _repair(feats, worst, tab, length)
         if fixed is None:
             raise NewtonFailure(f"cannot repair {worst[0]} at x = {worst[1]:.6g} m")
