@@ -215,6 +215,9 @@ def test_equilibrium_invariants(volts, payload, seed):
     w = eq.weight
     assert abs(eq.total_contact_force - w) <= 1e-9 * w
     assert eq.force_balance_error <= 1e-9
+    # the five scales and the two halves carry the whole weight
+    assert eq.actuator_contact_force.sum() == pytest.approx(w, rel=1e-9)
+    assert sum(eq.half_contact_force) == pytest.approx(w, rel=1e-9)
     assert eq.moment_balance_error <= 1e-9
     x = eq.grid(4001)
     assert eq.height(x).min() >= -1e-12

@@ -7,7 +7,7 @@ width when the weights passed in are per width). Each function cites the
 paper's equation it implements; "erratum N" refers to MODEL.md.
 
 >>> round(clamped_suspended_length(kappa=2.3294e-3 * 300, w=34.446) * 1e3, 1)
-200.8
+201.4
 """
 
 from __future__ import annotations

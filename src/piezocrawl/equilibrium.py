@@ -321,11 +321,15 @@ class Equilibrium:
                         if bb > aa:
                             total += t.mass_per_length[k] * self.gravity * (bb - aa)
         eps = 1e-12
+        x0, x1 = self.x_range
         for x, f in self.point_forces():
             if lo + eps < x < hi - eps:
                 total += f
             elif abs(x - lo) <= eps or abs(x - hi) <= eps:
-                total += 0.5 * f
+                # on a boundary inside the strip it is shared; at an end of the strip
+                # nothing lies beyond, so it is all ours
+                at_end = abs(x - x0) <= eps or abs(x - x1) <= eps
+                total += f if at_end else 0.5 * f
         return total
 
     @property
@@ -916,8 +920,8 @@ def _build(tab, feats, spans, poly, iters, common, width, success, message) -> E
     contacts = []
     for f in feats:
         if f.kind in ("point", "tip"):
-            F = fmap.get(f.a, 0.0)
-            contacts.append(Contact(f.kind, f.a, f.a, F, force_per_width=F / width))
+            F = float(fmap.get(f.a, 0.0))
+            contacts.append(Contact(f.kind, float(f.a), float(f.a), F, force_per_width=F / width))
         elif f.kind == "flat":
             dist = 0.0
             for j in range(len(tab.EI)):
@@ -933,7 +937,18 @@ def _build(tab, feats, spans, poly, iters, common, width, success, message) -> E
             if f.b >= tab.x1:
                 dist += tab.g * tab.mass[-1]
             total = dist + left + right
-            contacts.append(Contact("flat", f.a, f.b, total, dist, (left, right), total / width))
+            total = float(total)
+            contacts.append(
+                Contact(
+                    "flat",
+                    float(f.a),
+                    float(f.b),
+                    total,
+                    float(dist),
+                    (float(left), float(right)),
+                    total / width,
+                )
+            )
     reactions = tuple(
         ClampReaction("left" if side == 0 else "right", F, M) for side, F, M in clamps
     )

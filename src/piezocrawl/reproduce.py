@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import closed_forms as cf
+from .asymmetry import contact_asymmetry
 from .config import load_robot, preset_path, robot_from_dict
 from .equilibrium import solve
 from .errors import PiezocrawlError
@@ -136,24 +137,20 @@ def mass4_motion_factor(preset: str, exact: bool = False) -> float:
 
 def asymmetry_ratio_formula(preset: str, v_set: str, v1: float, end_mass: float = 0.0) -> float:
     """The paper's F_Asymm / F_gR (Eqs. 22/24, F_g4C + actuator #5 form)."""
-    robot = load_robot(preset)
-    p = params(preset)
-    L = p.actuator_length
-    v = _v_set(v_set, v1)
-    vm = robot.physical_to_model(v)
-    mu = end_mass / p.mass_per_length
-    a = cf.end_lifted_length(p.gamma * vm[0], p.w, L, mass_ratio=mu)
-    m = cf.hump_suspended_length(p.gamma * (abs(vm[2]) + abs(vm[3])), p.w, L)
-    return cf.asymmetry_ratio_paper(a, m, L, mu)
+    return _asymmetry(preset, v_set, v1, end_mass).formula_ratio_paper
 
 
 def asymmetry_ratio_exact(preset: str, v_set: str, v1: float, end_mass: float = 0.0) -> float:
-    """(left half - right half) / right half ground force from the exact solver."""
-    robot = load_robot(preset)
+    """(raised half - far half) / far half ground force from the exact solver."""
+    a = _asymmetry(preset, v_set, v1, end_mass)
+    return (a.left_half - a.right_half) / a.right_half
+
+
+def _asymmetry(preset: str, v_set: str, v1: float, end_mass: float):
     masses = [(-0.25, end_mass), (0.25, end_mass)] if end_mass else []
-    eq = solve(robot, _v_set(v_set, v1), masses=masses)
-    left, right = eq.half_contact_force
-    return (left - right) / right
+    return contact_asymmetry(
+        load_robot(preset), _v_set(v_set, v1), masses=masses, end_mass=end_mass
+    )
 
 
 def _v_set(v_set: str, v1: float) -> list[float]:
