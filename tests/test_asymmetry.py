@@ -1,7 +1,7 @@
 import pytest
 
-from piezocrawl import load_robot
 from piezocrawl import closed_forms as cf
+from piezocrawl import load_robot
 from piezocrawl.asymmetry import contact_asymmetry
 
 PAPER = load_robot("paper")

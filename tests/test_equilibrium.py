@@ -263,7 +263,7 @@ def test_equilibrium_invariants(volts, payload, seed):
     reason="known limitation: voltages below ~1 V give junction bumps under a millimetre "
     "wide that the topology search does not always resolve",
 )
-@pytest.mark.parametrize("volts", [[6.1e-5] * 5, [-40.51994675874697, 0.0, 1e-05, 0.0, 0.0]])
+@pytest.mark.parametrize("volts", [[6.1e-5] * 5])
 def test_tiny_voltage_bumps_known_limitation(volts):
     eq = solve(PAPER, volts)
     assert eq.success and eq.moment_balance_error <= 1e-9

@@ -498,60 +498,81 @@ def _check(
     return problems, poly
 
 
-def _repair(features: list[Feature], problem, tab: PieceTable, length: float):
-    """One topology change that removes the worst complementarity violation."""
+def _repairs(
+    features: list[Feature], problem, tab: PieceTable, length: float, m_tol: float = 0.0
+) -> list[list[Feature]]:
+    """Topology changes that remove a complementarity violation, the likeliest first."""
     kind, x, _ = problem
     feats = list(features)
     if kind == "close":
-        return _beam.normalize(tab, feats, 2e-6 * length)
+        return [_beam.normalize(tab, feats, 2e-6 * length)]
     if kind == "pull":
         for i, f in enumerate(feats):
             if f.kind in ("point", "tip") and abs(f.a - x) < 1e-12:
                 del feats[i]
-                return feats
+                return [feats]
             if f.kind == "flat" and (abs(f.a - x) < 1e-12 or abs(f.b - x) < 1e-12):
                 mid = 0.5 * (f.a + f.b)
                 feats[i] = Feature("point", mid, mid)
-                return feats
-        return None
+                return [feats]
+        return []
     if kind == "below":
         if x <= tab.x0 + 1e-12 * length:
-            return sorted(feats + [Feature("tip", tab.x0, tab.x0)], key=lambda f: f.a)
+            return [sorted(feats + [Feature("tip", tab.x0, tab.x0)], key=lambda f: f.a)]
         if x >= tab.x1 - 1e-12 * length:
-            return sorted(feats + [Feature("tip", tab.x1, tab.x1)], key=lambda f: f.a)
-        # next to an existing touch point: the touch point becomes a flat region
+            return [sorted(feats + [Feature("tip", tab.x1, tab.x1)], key=lambda f: f.a)]
+        # next to an existing touch point: the touch point becomes a flat region,
+        # unless a junction lies between them (a flat region cannot hold one)
         for i, f in enumerate(feats):
-            if f.kind == "point" and abs(f.a - x) < 0.02 * length:
+            if (
+                f.kind == "point"
+                and abs(f.a - x) < 0.02 * length
+                and not _junction_between(tab, min(f.a, x), max(f.a, x), m_tol)
+            ):
                 lo, hi = min(f.a, x), max(f.a, x)
                 pad = 1e-3 * length
-                feats[i] = Feature("flat", max(lo - pad, tab.x0), min(hi + pad, tab.x1))
-                return feats
-        return sorted(feats + [Feature("point", x, x)], key=lambda f: f.a)
+                a = max(lo - pad, tab.x0)
+                b = min(hi + pad, tab.x1)
+                if _junction_between(tab, a, lo, m_tol):  # never pad across a junction
+                    a = lo
+                if _junction_between(tab, hi, b, m_tol):
+                    b = hi
+                as_flat = list(feats)
+                as_flat[i] = Feature("flat", a, b)
+                return [as_flat, sorted(feats + [Feature("point", x, x)], key=lambda f: f.a)]
+        return [sorted(feats + [Feature("point", x, x)], key=lambda f: f.a)]
     if kind == "junction":
         for i, f in enumerate(feats):
             if f.kind == "flat" and f.a < x < f.b:
                 pad = min(_beam.bump_half_width(tab, x), 0.45 * (f.b - f.a))
                 left_ok = x - pad - f.a > pad
                 right_ok = f.b - x - pad > pad
-                new = []
-                # a side too short for a flat region is dropped (the bump takes it);
-                # if both are, one touch point stands for them
-                if left_ok:
-                    new.append(Feature("flat", f.a, x - pad))
-                if right_ok:
-                    new.append(Feature("flat", x + pad, f.b))
-                if not new:
-                    mid = 0.5 * (f.a + f.b)
-                    new.append(Feature("point", mid, mid))
-                return feats[:i] + new + feats[i + 1 :]
-        return None
+                end_l = (
+                    Feature("tip", tab.x0, tab.x0) if f.a <= tab.x0 else Feature("point", f.a, f.a)
+                )
+                end_r = (
+                    Feature("tip", tab.x1, tab.x1) if f.b >= tab.x1 else Feature("point", f.b, f.b)
+                )
+                flat_l = Feature("flat", f.a, x - pad)
+                flat_r = Feature("flat", x + pad, f.b)
+                # a side too short for a flat region is either left to the bump or kept
+                # as a touch point at the flat's end: both are tried
+                dropped = [g for g, ok in ((flat_l, left_ok), (flat_r, right_ok)) if ok]
+                kept = [flat_l if left_ok else end_l, flat_r if right_ok else end_r]
+                out = []
+                for new in (dropped or [end_l, end_r], kept):
+                    cand = feats[:i] + new + feats[i + 1 :]
+                    if cand not in out:
+                        out.append(cand)
+                return out
+        return []
     if kind == "flat_end":
         side = "left" if x <= tab.x0 else "right"
         for i, f in enumerate(feats):
             if f.kind == "flat" and (f.a <= tab.x0 if side == "left" else f.b >= tab.x1):
                 feats[i : i + 1] = _beam.detach_free_end(tab, f, side)
-                return sorted(feats, key=lambda g: (g.a, g.b))
-    return None
+                return [sorted(feats, key=lambda g: (g.a, g.b))]
+    return []
 
 
 def _exact(
@@ -560,7 +581,7 @@ def _exact(
     weight: float,
     length: float,
     moment_scale: float,
-    max_rounds: int = 24,
+    max_rounds: int = 40,
 ):
     """Newton + complementarity repair from a starting topology. Returns a tuple
     (features, spans, poly, iterations) or raises NewtonFailure."""
@@ -571,12 +592,19 @@ def _exact(
     m_tol = 1e-9 * moment_scale
     total_it = 0
     seen = set()
-    features = _beam.normalize(tab, features, merge_gap)
-    for _ in range(max_rounds):
+    # depth-first search over topologies: each exact solution that fails a check
+    # proposes its repairs, the likeliest tried first; a budget bounds the search
+    stack = [_beam.normalize(tab, features, merge_gap)]
+    attempts = 0
+    last_error = "no topology to try"
+    while stack and attempts < max_rounds:
+        features = stack.pop()
         sig = tuple((f.kind, round(f.a, 7), round(f.b, 7)) for f in features)
         if sig in seen:
-            raise NewtonFailure("topology repair cycles")
+            last_error = "topology repair cycles"
+            continue
         seen.add(sig)
+        attempts += 1
         try:
             try:
                 feats, spans, it = _beam.newton(tab, features, scale=moment_scale)
@@ -589,10 +617,13 @@ def _exact(
                 feats, spans, it = _beam.solve_bounded(tab, features, scale=moment_scale)
         except (NewtonFailure, ZeroDivisionError, KeyError, ValueError) as exc:
             last = getattr(exc, "features", None) or features
-            alt = _merge_closest(tab, last, 2e-3 * length, m_tol) or _collapse_flat(last)
-            if alt is None:
-                raise NewtonFailure(f"{type(exc).__name__}: {exc}") from None
-            features = _beam.normalize(tab, alt, merge_gap)
+            alts = [
+                a
+                for a in (_merge_closest(tab, last, 2e-3 * length, m_tol), _collapse_flat(last))
+                if a is not None
+            ]
+            last_error = f"{type(exc).__name__}: {exc}"
+            stack.extend(_beam.normalize(tab, a, merge_gap) for a in reversed(alts))
             continue
         total_it += it
         problems, poly = _check(tab, feats, spans, weight, length, y_tol, m_tol)
@@ -612,11 +643,11 @@ def _exact(
                 ):
                     worst = p
                     break
-        fixed = _repair(feats, worst, tab, length)
-        if fixed is None:
-            raise NewtonFailure(f"cannot repair {worst[0]} at x = {worst[1]:.6g} m")
-        features = _beam.normalize(tab, fixed, merge_gap)
-    raise NewtonFailure("topology repair did not settle")
+        fixes = _repairs(feats, worst, tab, length, m_tol)
+        if not fixes:
+            last_error = f"cannot repair {worst[0]} at x = {worst[1]:.6g} m"
+        stack.extend(_beam.normalize(tab, f, merge_gap) for f in reversed(fixes))
+    raise NewtonFailure(last_error if stack == [] else "topology search budget exhausted")
 
 
 def _junction_between(tab: PieceTable, lo: float, hi: float, m_tol: float) -> bool:
