@@ -21,6 +21,18 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--robot", metavar="FILE", help="robot description (TOML)")
 
 
+def _add_output_args(p: argparse.ArgumentParser, plot_help: str) -> None:
+    """Options shared by the commands that solve: ratings, JSON, a plot file."""
+    p.add_argument(
+        "--allow-out-of-rating",
+        action="store_true",
+        help="accept voltages outside the actuator ratings",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    p.add_argument("--plot", metavar="FILE.png", help=plot_help)
+    p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
+
+
 def _robot_from_args(args):
     return load_robot(args.robot if args.robot else (args.preset or "paper"))
 
@@ -283,19 +295,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="X_MM:GRAMS",
-        help="extra point mass at X_MM from the centre (repeatable)",
+        help="extra point mass at X_MM from the centre (repeatable; --mass=-250:5 for negative X)",
     )
     p.add_argument(
         "--no-gravity", action="store_true", help="rest position in the limit of vanishing gravity"
     )
-    p.add_argument(
-        "--allow-out-of-rating",
-        action="store_true",
-        help="accept voltages outside the actuator ratings",
-    )
-    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
-    p.add_argument("--plot", metavar="FILE.png", help="save the shape and contact forces")
-    p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
+    _add_output_args(p, "save the shape and contact forces")
     p.set_defaults(func=cmd_shape)
 
     p = sub.add_parser("gait", help="quasi-static inchworm motion per step and cycle")
@@ -330,10 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
         "ideal anchoring (the raised end holds)",
     )
     p.add_argument("--substeps", type=int, default=12, help="voltage ramp substeps per step")
-    p.add_argument("--allow-out-of-rating", action="store_true")
-    p.add_argument("--json", action="store_true", help="print JSON (SI units)")
-    p.add_argument("--plot", metavar="FILE.png", help="trajectory and the shape at each step")
-    p.add_argument("--force", action="store_true", help="overwrite an existing plot file")
+    _add_output_args(p, "trajectory and the shape at each step")
     p.set_defaults(func=cmd_gait)
 
     p = sub.add_parser(

@@ -556,6 +556,13 @@ def _sweep(n_full: int, quick: bool) -> int:
     return max(6, n_full // 4) if quick else n_full
 
 
+def _twin_legend(ax, ax2) -> None:
+    """One legend for a plot with two y axes."""
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left", frameon=False)
+
+
 def fig_single_actuator(preset: str, quick: bool):
     """Paper Fig. 7: L_SUS and tip height vs voltage, 1x and 4x mass, one clamped actuator."""
     import matplotlib.pyplot as plt
@@ -588,9 +595,7 @@ def fig_single_actuator(preset: str, quick: bool):
     ax.set_title(
         "One clamped actuator (Fig. 7): lines closed form, markers exact solver", fontsize=9
     )
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left", frameon=False)
+    _twin_legend(ax, ax2)
     fig.tight_layout()
     return fig
 
@@ -647,9 +652,7 @@ def fig_three_actuators(preset: str, quick: bool):
         "Three actuators, edges held flat (Fig. 10): lines closed form (hump only), markers exact",
         fontsize=9,
     )
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left", frameon=False)
+    _twin_legend(ax, ax2)
     fig.tight_layout()
     return fig
 
