@@ -37,6 +37,8 @@ from .robot import Payload, Robot
 
 ClampSpec = str | None  # None, "left", "right" or "both"
 
+_GAUSS16 = np.polynomial.legendre.leggauss(16)  # computed once: it is not cheap
+
 
 @dataclass(frozen=True)
 class Contact:
@@ -192,7 +194,7 @@ class Equilibrium:
     def _horizontal_table(self):
         """Breakpoints and the cumulative horizontal projection int cos(atan y') ds."""
         br = self.shape.x
-        nodes, weights = np.polynomial.legendre.leggauss(16)
+        nodes, weights = _GAUSS16
         widths = np.diff(br)
         xg = 0.5 * widths[:, None] * nodes[None, :] + 0.5 * (br[:-1] + br[1:])[:, None]
         yp = self.slope(xg.ravel()).reshape(xg.shape)
@@ -205,7 +207,7 @@ class Equilibrium:
         br, cum = self._horizontal_table
         x = np.atleast_1d(np.asarray(x, dtype=float))
         k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
-        nodes, weights = np.polynomial.legendre.leggauss(16)
+        nodes, weights = _GAUSS16
         a = br[k]
         h = x - a
         xg = a[:, None] + 0.5 * h[:, None] * (nodes[None, :] + 1)
@@ -226,7 +228,7 @@ class Equilibrium:
     @property
     def contraction_arc(self) -> float:
         """The paper's L_x,contract = int (sqrt(1 + y'^2) - 1) dx, m."""
-        nodes, weights = np.polynomial.legendre.leggauss(16)
+        nodes, weights = _GAUSS16
         total = 0.0
         br = self.shape.x
         for a, b in zip(br[:-1], br[1:], strict=True):
