@@ -48,6 +48,16 @@ class Asymmetry:
         return self.left_half - self.right_half
 
     @property
+    def exact_force_left(self) -> float:
+        """Left half minus right half, N (the paper's sign convention, left end raised)."""
+        return self.left_half - self.right_half
+
+    @property
+    def exact_ratio_left(self) -> float:
+        """(left - right) / right, the paper's F_Asymm / F_g,R from the exact forces."""
+        return self.exact_force_left / self.right_half
+
+    @property
     def exact_ratio(self) -> float:
         """Exact F_Asymm divided by the force on the far half."""
         far = self.left_half if self.raised_end == "right" else self.right_half

@@ -141,9 +141,8 @@ def asymmetry_ratio_formula(preset: str, v_set: str, v1: float, end_mass: float 
 
 
 def asymmetry_ratio_exact(preset: str, v_set: str, v1: float, end_mass: float = 0.0) -> float:
-    """(raised half - far half) / far half ground force from the exact solver."""
-    a = _asymmetry(preset, v_set, v1, end_mass)
-    return (a.left_half - a.right_half) / a.right_half
+    """(left half - right half) / right half ground force from the exact solver."""
+    return _asymmetry(preset, v_set, v1, end_mass).exact_ratio_left
 
 
 def _asymmetry(preset: str, v_set: str, v1: float, end_mass: float):
@@ -770,27 +769,53 @@ def fig_asymmetry(preset: str, quick: bool):
     import matplotlib.pyplot as plt
 
     v1 = np.linspace(0, 360, _sweep(25, quick))
-    p = params(preset)
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.8), sharey=True)
-    for ax, m in zip(axes, (0.0, 0.005), strict=True):
+    fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.4), sharex=True, sharey="row")
+    for col, m in enumerate((0.0, 0.005)):
         for v_set, colour in (("i", "tab:blue"), ("ii", "tab:orange")):
-            formula = [asymmetry_ratio_formula(preset, v_set, v, m) * 100 for v in v1]
-            exact = [asymmetry_ratio_exact(preset, v_set, v, m) * 100 for v in v1[::2]]
-            ax.plot(v1, formula, "-", color=colour, label=f"set ({v_set}) seesaw formula")
-            ax.plot(
-                v1[::2], exact, "o", mfc="none", color=colour, label=f"set ({v_set}) exact solver"
+            formula = [_asymmetry(preset, v_set, v, m) for v in v1]
+            exact = [_asymmetry(preset, v_set, v, m) for v in v1[::2]]
+            axes[0, col].plot(
+                v1,
+                [a.formula_force * 1e3 for a in formula],
+                "-",
+                color=colour,
+                label=f"set ({v_set}) seesaw formula",
             )
-        ax.set_xlabel("V1 (V)")
-        ax.set_title(f"{'no end masses' if m == 0 else '5 g at each end'}", fontsize=9)
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("F_Asymm / F_g,R (%)")
-    axes[1].legend(fontsize=7, frameon=False)
+            axes[0, col].plot(
+                v1[::2],
+                [a.exact_force_left * 1e3 for a in exact],
+                "o",
+                mfc="none",
+                color=colour,
+                label=f"set ({v_set}) exact solver",
+            )
+            axes[1, col].plot(
+                v1,
+                [a.formula_ratio_paper * 100 for a in formula],
+                "-",
+                color=colour,
+                label=f"set ({v_set}) seesaw formula",
+            )
+            axes[1, col].plot(
+                v1[::2],
+                [a.exact_ratio_left * 100 for a in exact],
+                "o",
+                mfc="none",
+                color=colour,
+                label=f"set ({v_set}) exact solver",
+            )
+        axes[0, col].set_title("no end masses" if m == 0 else "5 g at each end", fontsize=9)
+        axes[1, col].set_xlabel("V1 (V)")
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("F_Asymm, left - right (mN)")
+    axes[1, 0].set_ylabel("F_Asymm / F_g,R (%)")
+    axes[0, 1].legend(fontsize=7, frameon=False)
     fig.suptitle(
         "Contact force asymmetry vs V1 (Fig. 17): set (i) 300/1000/300 V, set (ii) "
         "50/120/50 V, V5 = 0",
         fontsize=9,
     )
-    del p
     fig.tight_layout()
     return fig
 
