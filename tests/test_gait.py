@@ -87,6 +87,10 @@ def test_incline_steeper_than_atan_mu_slides_down():
     assert any("slides down" in w for w in res.warnings)
     res = run_quiet(PAPER, paper_gait(PAPER), mu=mu, incline_deg=steep - 6)
     assert not res.slides_down and math.isfinite(res.per_cycle)
+    # the threshold is atan(mu) itself, not asin(mu) or anything near it
+    limit = math.degrees(math.atan(mu))
+    assert run_quiet(PAPER, middle_toggle(), mu=mu, incline_deg=limit + 0.2).slides_down
+    assert not run_quiet(PAPER, middle_toggle(), mu=mu, incline_deg=limit - 0.2).slides_down
 
 
 def test_forward_and_backward_coulomb_are_mirror_images():

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -98,7 +98,6 @@ class Equilibrium:
     topology: tuple[Feature, ...] = ()
     payloads: tuple[tuple[float, float], ...] = ()
     """(position, mass) of every point mass, robot payloads and extra masses."""
-    _table: PieceTable | None = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ the shape
     def height(self, x) -> np.ndarray:
@@ -858,7 +857,6 @@ def solve(
         gravity=g,
         clamp=clamp,
         payloads=tuple(pm),
-        _table=tab,
     )
 
     if not (cl or cr):

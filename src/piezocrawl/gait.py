@@ -400,7 +400,9 @@ def simulate_gait(
     slides = False
     t_now = 0.0
     weight = prev.weight
-    push = weight * math.tan(theta)  # W sin(theta) over the normal-force scale g cos(theta)
+    # the weight's pull down the slope, W sin(theta); ``weight`` is already W cos(theta)
+    # because the equilibria carry the normal component of gravity only
+    push = weight * math.tan(theta)
     for cyc in range(cycles):
         for k in range(n):
             a, b = gait.states[k - 1], gait.states[k]
@@ -425,12 +427,12 @@ def simulate_gait(
                     s, N = _contact_samples(eq)
                     d = eq.horizontal_position(s) - prev.horizontal_position(s)
                     w = _mu_at(mu, robot, s, "mu") * N
-                    du = coulomb_shift(d, w, push * gfac if theta else 0.0)
+                    du = coulomb_shift(d, w, push)
                     if mu_static is not None and math.isfinite(du):
                         # the contact that sticks holds with its static coefficient
                         stick = np.abs(du + d) < 1e-12 + 1e-9 * np.max(np.abs(d), initial=0)
                         w2 = np.where(stick, _mu_at(mu_static, robot, s, "mu_static") * N, w)
-                        du = coulomb_shift(d, w2, push * gfac if theta else 0.0)
+                        du = coulomb_shift(d, w2, push)
                     if not math.isfinite(du):
                         slides = True
                         notes.append(
