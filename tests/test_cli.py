@@ -92,3 +92,16 @@ def test_shape_plot_is_a_png_and_is_not_overwritten(capsys, tmp_path):
     assert code == 2 and "--force" in err
     code, _, _ = run(capsys, "shape", "--volts", "300,0,0,0,0", "--plot", str(f), "--force")
     assert code == 0
+
+
+def test_shape_reports_asymmetry_beside_the_seesaw(capsys):
+    code, out, _ = run(
+        capsys, "shape", "--volts", "300,50,120,50,0", "--mass=-250:5", "--mass", "250:5", "--json"
+    )
+    assert code == 0
+    a = json.loads(out)["asymmetry"]
+    assert a["raised_end"] == "left"
+    assert a["formula_ratio_paper"] == pytest.approx(0.68, abs=0.005)
+    assert a["left_half_N"] + a["right_half_N"] == pytest.approx(
+        json.loads(out)["weight_N"], rel=1e-9
+    )

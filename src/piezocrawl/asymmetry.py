@@ -57,6 +57,17 @@ class Asymmetry:
         """(left - right) / right, the paper's F_Asymm / F_g,R from the exact forces."""
         return self.exact_force_left / self.right_half
 
+    def summary(self) -> dict:
+        return {
+            "raised_end": self.raised_end,
+            "left_half_N": self.left_half,
+            "right_half_N": self.right_half,
+            "exact_ratio_left": self.exact_ratio_left if self.right_half > 0 else None,
+            "formula_force_N": self.formula_force,
+            "formula_ratio_paper": self.formula_ratio_paper,
+            "formula_ratio_right_half": self.formula_ratio_right_half,
+        }
+
     @property
     def exact_ratio(self) -> float:
         """Exact F_Asymm divided by the force on the far half."""
@@ -79,6 +90,12 @@ def contact_asymmetry(
     taken from ``masses`` if they sit at the two ends with equal mass.
     """
     eq = solve(robot, voltages, model_voltages=model_voltages, masses=masses, **solve_kwargs)
+    return asymmetry_of(eq, end_mass=end_mass)
+
+
+def asymmetry_of(eq: Equilibrium, *, end_mass: float | None = None) -> Asymmetry:
+    """:func:`contact_asymmetry` for an equilibrium already solved."""
+    robot = eq.robot
     left, right = eq.half_contact_force
     kappa = robot.natural_curvature(eq.voltages, allow_out_of_rating=True)
     raised = None

@@ -144,6 +144,7 @@ def _mass(text: str) -> tuple[float, float]:
 
 
 def cmd_shape(args) -> int:
+    from .asymmetry import asymmetry_of
     from .equilibrium import solve
 
     robot = _robot_from_args(args)
@@ -158,6 +159,8 @@ def cmd_shape(args) -> int:
         allow_out_of_rating=args.allow_out_of_rating,
     )
     summary = eq.summary()
+    asym = asymmetry_of(eq) if eq.gravity > 0 else None
+    summary["asymmetry"] = asym.summary() if asym is not None else None
     if args.plot:
         _save_figure(
             args.plot,
@@ -183,6 +186,17 @@ def cmd_shape(args) -> int:
         f"  end clearance {left * 1e3:.4f} / {right * 1e3:.4f} mm, "
         f"contraction {eq.contraction * 1e3:.4f} mm"
     )
+    if asym is not None:
+        lh, rh = asym.left_half, asym.right_half
+        line = f"  ground force left / right half: {lh * 1e3:.3f} / {rh * 1e3:.3f} mN"
+        if asym.formula_ratio_paper is not None and asym.raised_end is not None:
+            exact = 100 * asym.exact_ratio
+            line += (
+                f"; {asym.raised_end} end raised: exact asymmetry {exact:.2f} %, "
+                f"seesaw formula {100 * asym.formula_ratio_paper:.2f} % (paper's "
+                f"F_g,R) / {100 * asym.formula_ratio_right_half:.2f} % (far half)"
+            )
+        print(line)
     return 0
 
 
