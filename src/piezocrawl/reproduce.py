@@ -772,38 +772,27 @@ def fig_asymmetry(preset: str, quick: bool):
     fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.4), sharex=True, sharey="row")
     for col, m in enumerate((0.0, 0.005)):
         for v_set, colour in (("i", "tab:blue"), ("ii", "tab:orange")):
-            formula = [_asymmetry(preset, v_set, v, m) for v in v1]
-            exact = [_asymmetry(preset, v_set, v, m) for v in v1[::2]]
-            axes[0, col].plot(
-                v1,
-                [a.formula_force * 1e3 for a in formula],
-                "-",
-                color=colour,
-                label=f"set ({v_set}) seesaw formula",
+            states = [_asymmetry(preset, v_set, v, m) for v in v1]  # one solve each
+            rows = (
+                ("formula_force", "exact_force_left", 1e3),
+                ("formula_ratio_paper", "exact_ratio_left", 100.0),
             )
-            axes[0, col].plot(
-                v1[::2],
-                [a.exact_force_left * 1e3 for a in exact],
-                "o",
-                mfc="none",
-                color=colour,
-                label=f"set ({v_set}) exact solver",
-            )
-            axes[1, col].plot(
-                v1,
-                [a.formula_ratio_paper * 100 for a in formula],
-                "-",
-                color=colour,
-                label=f"set ({v_set}) seesaw formula",
-            )
-            axes[1, col].plot(
-                v1[::2],
-                [a.exact_ratio_left * 100 for a in exact],
-                "o",
-                mfc="none",
-                color=colour,
-                label=f"set ({v_set}) exact solver",
-            )
+            for ax, (formula, exact, scale) in zip(axes[:, col], rows, strict=True):
+                ax.plot(
+                    v1,
+                    [getattr(a, formula) * scale for a in states],
+                    "-",
+                    color=colour,
+                    label=f"set ({v_set}) seesaw formula",
+                )
+                ax.plot(
+                    v1[::2],
+                    [getattr(a, exact) * scale for a in states[::2]],
+                    "o",
+                    mfc="none",
+                    color=colour,
+                    label=f"set ({v_set}) exact solver",
+                )
         axes[0, col].set_title("no end masses" if m == 0 else "5 g at each end", fontsize=9)
         axes[1, col].set_xlabel("V1 (V)")
         for ax in axes[:, col]:
