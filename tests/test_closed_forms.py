@@ -162,6 +162,15 @@ def test_voltage_substituted_ratio_matches_lengths(paper):
     )
 
 
+def test_printed_voltage_ratio_is_erratum_6(paper):
+    """The printed substitution (V2 + V3, sqrt(2 w kappa1) L) does not equal Eq. 22."""
+    L, w, g = paper.actuator_length, paper.w, paper.gamma
+    k1, k2, k3 = g * 60, g * 75, g * 150
+    exact = cf.asymmetry_ratio_from_curvatures(k1, k3 + k2, w, L)
+    printed = cf.asymmetry_ratio_from_curvatures_printed(k1, k2 + k3, w, L)
+    assert abs(printed - exact) > 0.05 * exact
+
+
 # ---------------------------------------------------------------- contraction
 @pytest.mark.parametrize("v3,v4", [(40, 20), (100, 60), (150, 150)])
 def test_four_term_contraction_with_erratum_7(paper, v3, v4):

@@ -316,21 +316,6 @@ class Robot(BaseModel):
         kappa[seg] = self.table.curvature_per_volt[seg] * v
         return kappa
 
-    def with_payloads(self, payloads) -> Robot:
-        """A copy with extra payloads ((position_m, mass_kg) pairs or :class:`Payload`)."""
-        extra = [
-            p if isinstance(p, Payload) else Payload(position=p[0], mass=p[1]) for p in payloads
-        ]
-        return Robot.model_validate(
-            {
-                **self.model_dump(),
-                "payloads": [
-                    *[q.model_dump() for q in self.payloads],
-                    *[q.model_dump() for q in extra],
-                ],
-            }
-        )
-
     def scaled(self, *, mass_factor: float = 1.0) -> Robot:
         """A copy with every layer density multiplied by ``mass_factor``.
 
