@@ -791,7 +791,7 @@ def solve(
     clamp: ClampSpec = None,
     gravity: float = 1.0,
     allow_out_of_rating: bool = False,
-    initial: Equilibrium | None = None,
+    initial: Equilibrium | list | None = None,
     mesh_size: float | None = None,
     raise_on_failure: bool = True,
 ) -> Equilibrium:
@@ -817,7 +817,8 @@ def solve(
         vanishing gravity: the free shape on the supporting line of its lower convex
         hull beneath the centre of mass (all contact forces zero).
     initial
-        A nearby equilibrium whose contact topology starts the search (warm start).
+        A nearby equilibrium whose contact topology starts the search (warm start), or
+        a list of them (or of predicted topologies, lists of ``Feature``), tried in turn.
     mesh_size
         Element size of the QP that proposes the topology (default length/50; finer
         meshes are tried if the exact solution cannot be certified from it).
@@ -887,8 +888,13 @@ def solve(
         float(np.max(np.abs(np.asarray(tab.EI) * np.asarray(tab.kappa)))), weight * length, 1e-12
     )
     candidates = []
-    if initial is not None and initial.topology and initial.clamp == clamp:
-        candidates.append(("warm", list(initial.topology)))
+    starts = initial if isinstance(initial, list | tuple) else [initial]
+    for start in starts:
+        if isinstance(start, Equilibrium):
+            if start.topology and start.clamp == clamp:
+                candidates.append(("warm", list(start.topology)))
+        elif start:  # a contact topology (a list of features), e.g. an extrapolation
+            candidates.append(("warm", list(start)))
     # a coarse QP (1 cm elements on the paper robot) nearly always gets the topology
     # close enough for the repair loop; finer meshes are the fallbacks
     h = mesh_size or length / 50

@@ -393,6 +393,7 @@ def simulate_gait(
     n = gait.n_steps
     u = 0.0  # world position of the strip centre
     prev = solve(robot, gait.states[-1], masses=masses, gravity=gfac, allow_out_of_rating=True)
+    older = None
     H_prev = prev.horizontal_position(probe)
     times, left, centre, right = [0.0], [u + H_prev[0]], [u], [u + H_prev[2]]
     first_cycle, eqs = [], []
@@ -412,8 +413,14 @@ def simulate_gait(
             for j in range(1, substeps + 1):
                 v = a + (b - a) * j / substeps
                 eq = solve(
-                    robot, v, masses=masses, gravity=gfac, initial=prev, allow_out_of_rating=True
+                    robot,
+                    v,
+                    masses=masses,
+                    gravity=gfac,
+                    initial=[_extrapolate(older, prev), prev],
+                    allow_out_of_rating=True,
                 )
+                older = prev
                 if mode == "ideal":
                     du = _ideal_shift(prev, eq, raised_l, raised_r)
                     anchors.append(
@@ -494,6 +501,24 @@ def simulate_gait(
         equilibria=tuple(eqs),
         slides_down=slides,
     )
+
+
+def _extrapolate(older: Equilibrium | None, prev: Equilibrium):
+    """Contact positions one substep ahead (linear), when the topology did not change."""
+    if older is None or len(older.topology) != len(prev.topology):
+        return None
+    out = []
+    for f0, f1 in zip(older.topology, prev.topology, strict=True):
+        if f0.kind != f1.kind:
+            return None
+        a = f1.a if f1.kind in ("tip", "clamp") else 2 * f1.a - f0.a
+        b = f1.b if f1.kind in ("tip", "clamp") else 2 * f1.b - f0.b
+        if f1.kind == "flat":  # an end a flat region shares with the strip stays there
+            lo, hi = prev.x_range
+            a = lo if f1.a <= lo else a
+            b = hi if f1.b >= hi else b
+        out.append(f1.moved(a, b))
+    return out
 
 
 def _anchor_name(s: np.ndarray, slip: np.ndarray, lo: float, hi: float) -> str:
