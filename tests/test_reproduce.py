@@ -77,6 +77,11 @@ def test_existing_directory_is_not_overwritten(tmp_path, capsys):
     assert main(["reproduce", "--out", str(out), "--quick", "--no-progress"]) == 2
     assert "--force" in capsys.readouterr().err
     assert (out / "mine.txt").read_text() == "user data"
+    # --force replaces the report, and still leaves the user's own files alone
+    (out / "report.md").write_text("stale")
+    assert main(["reproduce", "--out", str(out), "--quick", "--no-progress", "--force"]) == 0
+    assert (out / "mine.txt").read_text() == "user data"
+    assert (out / "report.md").read_text() != "stale"
 
 
 # ------------------------------------------------------------------ claims, recomputed

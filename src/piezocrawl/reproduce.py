@@ -11,7 +11,6 @@ import base64
 import html
 import json
 import math
-import shutil
 import tomllib
 import warnings
 from collections.abc import Callable
@@ -1018,6 +1017,7 @@ FIGURES = [
     ("fig20_substrate.png", "Curvature vs substrate thickness (paper Fig. 20)", fig_substrate),
     ("scaling.png", "Motion vs length and thickness scaling (Sec. VI-A)", fig_scaling),
 ]
+REPORT_FILES = ("report.html", "report.md", "report.json")
 GAIT_FIGURES = [
     ("fig14c_step_table.png", "Motion per step (paper Fig. 14c)", fig_step_table),
     (
@@ -1059,10 +1059,12 @@ def run(
             raise PiezocrawlError(
                 f"--out: {out} exists and is not empty; pass --force to overwrite it"
             )
-        if out.is_dir():
-            shutil.rmtree(out)
-        else:
-            out.unlink()
+        if not out.is_dir():
+            raise PiezocrawlError(f"--out: {out} is a file, not a directory")
+        # --force replaces our own outputs only; anything else in DIR is left alone
+        ours = [f for f, _, _ in FIGURES + GAIT_FIGURES] + list(REPORT_FILES)
+        for name in ours:
+            (out / name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
     tasks = len(FIGURES) + len(GAIT_FIGURES) + 2
     bar = tqdm(total=tasks, desc="piezocrawl reproduce", unit="task", disable=not progress)
