@@ -267,3 +267,29 @@ def test_equilibrium_invariants(volts, payload, seed):
 def test_tiny_voltage_bumps_known_limitation(volts):
     eq = solve(PAPER, volts)
     assert eq.success and eq.moment_balance_error <= 1e-9
+
+
+def test_mixed_laminates_and_passive_segments_balance():
+    """Per-segment EI and q (a passive steel strip between actuators) are handled exactly."""
+    data = tomllib.loads(preset_path("paper").read_text())
+    data["laminates"]["foil"] = {
+        "layers": [{"youngs_modulus": "203 GPa", "thickness": "100 um", "density": "7.9 g/cm^3"}]
+    }
+    data["segments"].insert(2, {"kind": "passive", "length": "4 cm", "laminate": "foil"})
+    del data["drive"]
+    robot = robot_from_dict(data)
+    assert robot.table.EI[2] != robot.table.EI[1]
+    for volts in ([300, 300, 1000, 300, 300], [0, 300, 1000, 300, 0], [300, 0, 0, 0, 0]):
+        eq = solve(robot, volts, masses=[(0.05, 0.002)])
+        assert eq.success
+        assert eq.force_balance_error < 1e-9 and eq.moment_balance_error < 1e-9
+        assert eq.height(eq.grid(3001)).min() >= -1e-12
+        assert eq.segment_contact_force.sum() == pytest.approx(eq.weight, rel=1e-9)
+        # the passive strip has no natural curvature: M = EI y'' there
+        e = robot.table.edges
+        x = np.linspace(e[2], e[3], 9)[1:-1]
+        assert eq.moment(x) == pytest.approx(
+            robot.table.EI[2] * eq.curvature(x), rel=1e-9, abs=1e-12
+        )
+    with pytest.raises(ValueError, match="closed forms"):
+        cf.UniformParameters.from_robot(robot)
