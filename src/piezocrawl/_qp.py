@@ -43,35 +43,43 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     nodes, piece = mesh(tab, h_max)
     n = nodes.size
     ndof = 2 * n
-    rows, cols, vals = [], [], []
     c = np.zeros(ndof)
     EI = np.asarray(tab.EI)[piece]
     kap = np.asarray(tab.kappa)[piece]
     wq = tab.g * np.asarray(tab.q)[piece]
     ell = np.diff(nodes)
-    for e in range(n - 1):
-        l = ell[e]
-        k = (
-            EI[e]
-            / l**3
-            * np.array(
-                [
-                    [12, 6 * l, -12, 6 * l],
-                    [6 * l, 4 * l * l, -6 * l, 2 * l * l],
-                    [-12, -6 * l, 12, -6 * l],
-                    [6 * l, 2 * l * l, -6 * l, 4 * l * l],
-                ]
-            )
+    ne = n - 1
+    # element stiffness EI/l^3 [[12, 6l, -12, 6l], [., 4l^2, -6l, 2l^2], [., ., 12, -6l],
+    # [., ., ., 4l^2]]: its upper triangle for every element at once
+    pairs = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3)]
+    l1, l2 = ell, ell * ell
+    entries = (
+        np.stack(
+            [
+                12 + 0 * l1,
+                6 * l1,
+                -12 + 0 * l1,
+                6 * l1,
+                4 * l2,
+                -6 * l1,
+                2 * l2,
+                12 + 0 * l1,
+                -6 * l1,
+                4 * l2,
+            ],
+            axis=1,
         )
-        dofs = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3]
-        for a in range(4):
-            for b in range(a, 4):
-                rows.append(dofs[a])
-                cols.append(dofs[b])
-                vals.append(k[a, b])
-        c[dofs] += wq[e] * np.array([l / 2, l * l / 12, l / 2, -l * l / 12])
-        c[2 * e + 1] += EI[e] * kap[e]
-        c[2 * e + 3] -= EI[e] * kap[e]
+        * (EI / ell**3)[:, None]
+    )
+    base = 2 * np.arange(ne)[:, None]
+    rows = (base + np.array([a for a, _ in pairs])[None, :]).ravel()
+    cols = (base + np.array([b for _, b in pairs])[None, :]).ravel()
+    vals = entries.ravel()
+    # consistent gravity load, and the natural curvature's -EI kappa0 (theta2 - theta1)
+    load = np.stack(
+        [wq * ell / 2, wq * l2 / 12 + EI * kap, wq * ell / 2, -wq * l2 / 12 - EI * kap], axis=1
+    )
+    np.add.at(c, (base + np.arange(4)[None, :]).ravel(), load.ravel())
     for k, m in enumerate(tab.mass):
         if m:
             c[2 * int(np.argmin(np.abs(nodes - tab.x[k])))] += tab.g * m
@@ -80,7 +88,7 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     s = 1e-3
     load = max(float(np.max(np.abs(c))), 1e-300)
     obj = 1.0 / (load * s)
-    P = sparse.csc_matrix((np.array(vals) * s * s * obj, (rows, cols)), shape=(ndof, ndof))
+    P = sparse.csc_matrix((vals * s * s * obj, (rows, cols)), shape=(ndof, ndof))
     q = c * s * obj
     bounded = [i for i in range(n) if not ((i == 0 and clamp_left) or (i == n - 1 and clamp_right))]
     eq = []
@@ -94,11 +102,12 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     # the ground also bounds every element's midpoint: without it a strongly curved
     # element can pass below the ground between two nodes that touch it
     r0 = len(eq) + len(bounded)
-    for e in range(n - 1):
-        l = ell[e]
-        a_rows += [r0 + e] * 4
-        a_cols += [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3]
-        a_vals += [-0.5, -l / 8, -0.5, l / 8]
+    mid_rows = np.repeat(r0 + np.arange(ne), 4)
+    mid_cols = (2 * np.arange(ne)[:, None] + np.arange(4)[None, :]).ravel()
+    mid_vals = np.stack([-0.5 + 0 * ell, -ell / 8, -0.5 + 0 * ell, ell / 8], axis=1).ravel()
+    a_rows = np.concatenate([a_rows, mid_rows])
+    a_cols = np.concatenate([a_cols, mid_cols])
+    a_vals = np.concatenate([a_vals, mid_vals])
     n_rows = r0 + n - 1
     A = sparse.csc_matrix((a_vals, (a_rows, a_cols)), shape=(n_rows, ndof))
     b = np.zeros(A.shape[0])
