@@ -70,7 +70,7 @@ def test_single_clamped_actuator_matches_closed_form(volts):
     k = p.gamma * volts
     L = p.actuator_length
     ls = cf.clamped_suspended_length(k, p.w, L)
-    lifted = sum(b - a for a, b in eq.suspended_intervals)
+    lifted = eq.suspended_length
     assert lifted == pytest.approx(ls, abs=1e-6)  # 1 um
     assert eq.end_clearance[1] == pytest.approx(cf.clamped_tip_height(k, p.w, L), rel=1e-8)
     if ls < L:
@@ -92,7 +92,7 @@ def test_three_actuators_clamped_flat_match_closed_form(v3, v4):
     L = p.actuator_length
     ls = cf.hump_suspended_length(ks, p.w, L)
     assert 4 * L / 3 < ls <= 3 * L
-    lifted = sum(b - a for a, b in eq.suspended_intervals)
+    lifted = eq.suspended_length
     assert lifted == pytest.approx(ls, abs=1e-6)
     assert float(eq.height(0.0)) == pytest.approx(cf.hump_centre_height(ks, p.w, L), rel=1e-8)
     x = np.linspace(-ls / 2, ls / 2, 41)

@@ -189,6 +189,11 @@ class Equilibrium:
     def suspended_lengths(self) -> np.ndarray:
         return np.array([b - a for a, b in self.suspended_intervals])
 
+    @property
+    def suspended_length(self) -> float:
+        """Total length off the ground, m (the paper's L_SUS for a clamped set-up)."""
+        return float(self.suspended_lengths.sum()) if self.suspended_intervals else 0.0
+
     @cached_property
     def _horizontal_table(self):
         """Breakpoints and the cumulative horizontal projection int cos(atan y') ds."""

@@ -580,7 +580,7 @@ def fig_single_actuator(preset: str, quick: bool):
         ex = [solve(robot, [v], clamp="left", allow_out_of_rating=True) for v in vv]
         ax.plot(
             vv,
-            [sum(b - a for a, b in e.suspended_intervals) * 1e3 for e in ex],
+            [e.suspended_length * 1e3 for e in ex],
             "o",
             mfc="none",
             color="tab:blue",
@@ -634,7 +634,7 @@ def fig_three_actuators(preset: str, quick: bool):
         ex = [solve(robot3, [0.3 * v, v, 0.3 * v], clamp="both") for v in vv]
         ax.plot(
             vv,
-            [sum(b - a for a, b in e.suspended_intervals) * 1e3 for e in ex],
+            [e.suspended_length * 1e3 for e in ex],
             "o",
             mfc="none",
             color="tab:blue",
