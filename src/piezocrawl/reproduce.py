@@ -558,7 +558,16 @@ def _twin_legend(ax, ax2) -> None:
     """One legend for a plot with two y axes."""
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left", frameon=False)
+    # below the axes: inside, it sits on the curves
+    ax.legend(
+        h1 + h2,
+        l1 + l2,
+        fontsize=8,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=2,
+        frameon=False,
+    )
 
 
 def fig_single_actuator(preset: str, quick: bool):
@@ -566,7 +575,7 @@ def fig_single_actuator(preset: str, quick: bool):
     import matplotlib.pyplot as plt
 
     volts = np.linspace(0, 360, _sweep(37, quick))
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
     ax2 = ax.twinx()
     for factor, ls in ((1.0, "-"), (4.0, "--")):
         p = params(preset, factor)
@@ -603,7 +612,7 @@ def fig_three_actuators(preset: str, quick: bool):
     import matplotlib.pyplot as plt
 
     v3 = np.linspace(0, 1000, _sweep(41, quick))
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
     ax2 = ax.twinx()
     robot5 = load_robot(preset)
     for factor, ls in ((1.0, "-"), (4.0, "--")):
