@@ -466,9 +466,11 @@ def _check(
     y_tol: float,
     m_tol: float = 1e-12,
 ):
-    """Complementarity problems of an exact solution: list of (kind, x, value)."""
+    """Complementarity problems of an exact solution, a list of (kind, x, value), and the
+    solution's polynomials (:func:`_beam.shape_pieces`), which the result reuses."""
     problems = []
-    breaks, yc, _ = _beam.shape_pieces(tab, features, spans)
+    solution = _beam.shape_pieces(tab, features, spans)
+    breaks, yc, _ = solution
     poly = PPoly(yc, breaks, extrapolate=False)
     crit = poly.derivative().roots(extrapolate=False)
     crit = crit[np.isfinite(crit)]
@@ -501,7 +503,7 @@ def _check(
                 problems.append(("flat_end", tab.x0, moments[0]))
             if f.b >= tab.x1 and tab.x1 not in clamped and abs(moments[-1]) > m_tol:
                 problems.append(("flat_end", tab.x1, moments[-1]))
-    return problems, poly
+    return problems, solution
 
 
 def _repairs(
@@ -590,7 +592,8 @@ def _exact(
     max_rounds: int = 40,
 ):
     """Newton + complementarity repair from a starting topology. Returns a tuple
-    (features, spans, poly, iterations) or raises NewtonFailure."""
+    (features, spans, pieces, iterations) or raises NewtonFailure; ``pieces`` are the
+    checked solution's polynomials (:func:`_beam.shape_pieces`)."""
     y_tol = 1e-13 * length
     merge_gap = 1e-6 * length
     # moments below 1e-9 of the problem's scale count as zero (a flat end with a
@@ -632,9 +635,9 @@ def _exact(
             stack.extend(_beam.normalize(tab, a, merge_gap) for a in reversed(alts))
             continue
         total_it += it
-        problems, poly = _check(tab, feats, spans, weight, length, y_tol, m_tol)
+        problems, pieces = _check(tab, feats, spans, weight, length, y_tol, m_tol)
         if not problems:
-            return feats, spans, poly, total_it
+            return feats, spans, pieces, total_it
         # the deepest penetration or strongest pull first, junctions and ends after
         worst = min(problems, key=lambda p: p[2] if p[0] in ("below", "pull") else 0.0)
         closes = [p for p in problems if p[0] == "close"]
@@ -725,6 +728,13 @@ def _collapse_flat(features: list[Feature]):
 def _centre_of_mass(table, point_masses, total_mass: float) -> float:
     strip = float(np.sum(table.mass_per_length * 0.5 * np.diff(table.edges**2)))
     return (strip + sum(m * p for p, m in point_masses)) / total_mass
+
+
+def _rest_features(tab: PieceTable, points) -> list[Feature]:
+    """Contact features of the zero-gravity rest position: tips at the ends, else points."""
+    return [
+        Feature("tip", p, p) if p in (tab.x0, tab.x1) else Feature("point", p, p) for p in points
+    ]
 
 
 def _rest_position(tab: PieceTable, com: float):
@@ -873,9 +883,8 @@ def solve(
             )
         if g == 0:
             poly, pts = _rest_position(tab, _centre_of_mass(t, pm, total_mass))
-            contacts = tuple(
-                Contact("tip" if p in (tab.x0, tab.x1) else "point", p, p, 0.0) for p in pts
-            )
+            topology = _rest_features(tab, pts)
+            contacts = tuple(Contact(f.kind, f.a, f.b, 0.0) for f in topology)
             mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
             return Equilibrium(
                 contacts=contacts,
@@ -885,7 +894,7 @@ def solve(
                 success=True,
                 message="no gravity: rest position taken as the limit of vanishing gravity "
                 "(free shape on the supporting line under the centre of mass)",
-                topology=tuple(Feature("point", p, p) for p in pts),
+                topology=tuple(topology),
                 **common,
             )
 
@@ -914,28 +923,15 @@ def solve(
             if cl or cr:
                 continue
             _, pts = _rest_position(tab, _centre_of_mass(t, pm, total_mass))
-            feats = [
-                Feature("tip", p, p) if p in (tab.x0, tab.x1) else Feature("point", p, p)
-                for p in pts
-            ]
+            feats = _rest_features(tab, pts)
         else:
             feats = start
         try:
-            feats, spans, poly, iters = _exact(tab, feats, weight, length, moment_scale)
+            feats, spans, pieces, iters = _exact(tab, feats, weight, length, moment_scale)
         except NewtonFailure as exc:
             failures.append(f"{how}: {exc}")
             continue
-        return _build(
-            tab,
-            feats,
-            spans,
-            poly,
-            iters,
-            common,
-            robot.width,
-            True,
-            "exact piecewise-polynomial solution; complementarity verified",
-        )
+        return _build(tab, feats, spans, pieces, iters, common, robot.width)
     msg = "solver could not certify an equilibrium: " + "; ".join(failures)
     if raise_on_failure:
         raise NoEquilibriumError(msg)
@@ -951,8 +947,9 @@ def solve(
     )
 
 
-def _build(tab, feats, spans, poly, iters, common, width, success, message) -> Equilibrium:
-    breaks, yc, mc = _beam.shape_pieces(tab, feats, spans)
+def _build(tab, feats, spans, pieces, iters, common, width) -> Equilibrium:
+    """The result object of a checked exact solution (``pieces`` from :func:`_check`)."""
+    breaks, yc, mc = pieces
     shape = PPoly(yc, breaks)
     mpoly = PPoly(mc, breaks)
     forces, clamps = _beam.point_forces(tab, feats, spans)
@@ -999,8 +996,8 @@ def _build(tab, feats, spans, poly, iters, common, width, success, message) -> E
         clamp_reactions=reactions,
         shape=shape,
         moment_poly=mpoly,
-        success=success,
-        message=message,
+        success=True,
+        message="exact piecewise-polynomial solution; complementarity verified",
         iterations=iters,
         topology=tuple(feats),
         **common,
