@@ -554,6 +554,19 @@ def _sweep(n_full: int, quick: bool) -> int:
     return max(6, n_full // 4) if quick else n_full
 
 
+def _exact_markers(ax, ax2, volts, equilibria, height) -> None:
+    """Exact-solver markers over the closed-form curves: L_SUS (left axis) and a height."""
+    ax.plot(
+        volts,
+        [e.suspended_length * 1e3 for e in equilibria],
+        "o",
+        mfc="none",
+        color="tab:blue",
+        ms=5,
+    )
+    ax2.plot(volts, [height(e) * 1e3 for e in equilibria], "s", mfc="none", color="tab:red", ms=5)
+
+
 def _twin_legend(ax, ax2) -> None:
     """One legend for a plot with two y axes."""
     h1, l1 = ax.get_legend_handles_labels()
@@ -587,15 +600,7 @@ def fig_single_actuator(preset: str, quick: bool):
         robot = sub_robot(preset, [0], factor)
         vv = volts[1::3]
         ex = [solve(robot, [v], clamp="left", allow_out_of_rating=True) for v in vv]
-        ax.plot(
-            vv,
-            [e.suspended_length * 1e3 for e in ex],
-            "o",
-            mfc="none",
-            color="tab:blue",
-            ms=5,
-        )
-        ax2.plot(vv, [e.end_clearance[1] * 1e3 for e in ex], "s", mfc="none", color="tab:red", ms=5)
+        _exact_markers(ax, ax2, vv, ex, lambda e: e.end_clearance[1])
     ax.set_xlabel("voltage on the actuator (V, P2)")
     ax.set_ylabel("suspended length L_SUS (mm)", color="tab:blue")
     ax2.set_ylabel("tip height (mm)", color="tab:red")
@@ -641,17 +646,7 @@ def fig_three_actuators(preset: str, quick: bool):
         robot3 = sub_robot(preset, [1, 2, 3], factor)
         vv = v3[2::4]
         ex = [solve(robot3, [0.3 * v, v, 0.3 * v], clamp="both") for v in vv]
-        ax.plot(
-            vv,
-            [e.suspended_length * 1e3 for e in ex],
-            "o",
-            mfc="none",
-            color="tab:blue",
-            ms=5,
-        )
-        ax2.plot(
-            vv, [float(e.height(0.0)) * 1e3 for e in ex], "s", mfc="none", color="tab:red", ms=5
-        )
+        _exact_markers(ax, ax2, vv, ex, lambda e: float(e.height(0.0)))
     ax.set_xlabel("experimental V3 on the P1 actuator (V); V2 = V4 = 0.3 V3")
     ax.set_ylabel("suspended length L_SUS (mm)", color="tab:blue")
     ax2.set_ylabel("centre height (mm)", color="tab:red")
