@@ -214,7 +214,7 @@ def _no_solve(*args, **kwargs):
     ],
 )
 def test_bad_plot_path_is_one_line_before_solving(capsys, tmp_path, monkeypatch, plot, message):
-    monkeypatch.setattr("piezocrawl.equilibrium.solve", _no_solve)
+    monkeypatch.setattr("piezocrawl.solver.solve", _no_solve)
     code, out, err = run(capsys, "shape", "--volts", "300,0,0,0,0", "--plot", str(tmp_path / plot))
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and message in err and err.startswith("piezocrawl: error: --plot")
@@ -230,7 +230,7 @@ def test_plot_formats_from_the_extension(capsys, tmp_path):
 def test_existing_plot_refused_before_solving(capsys, tmp_path, monkeypatch):
     f = tmp_path / "shape.png"
     f.write_bytes(b"user's file")
-    monkeypatch.setattr("piezocrawl.equilibrium.solve", _no_solve)
+    monkeypatch.setattr("piezocrawl.solver.solve", _no_solve)
     code, _, err = run(capsys, "shape", "--volts", "300,0,0,0,0", "--plot", str(f))
     assert code == 2 and "--force" in err
     assert f.read_bytes() == b"user's file"

@@ -13,8 +13,8 @@ import pytest
 from piezocrawl import ConfigError, load_robot
 from piezocrawl.cli import main
 from piezocrawl.config import preset_path, robot_from_dict
-from piezocrawl.equilibrium import solve
 from piezocrawl.gait import Gait, load_gait, paper_gait, simulate_gait
+from piezocrawl.solver import solve
 
 PAPER = load_robot("paper")
 

@@ -9,7 +9,7 @@ line in ``docs/robot-file.md``, ``docs/gait-file.md`` and ``docs/cli.md``.
 """
 
 from .config import load_robot
-from .equilibrium import BALANCE_TOLERANCE, ClampReaction, Contact, Equilibrium, solve, solve_many
+from .equilibrium import BALANCE_TOLERANCE, ClampReaction, Contact, Equilibrium
 from .errors import (
     ConfigError,
     NoEquilibriumError,
@@ -19,6 +19,7 @@ from .errors import (
 )
 from .laminate import Laminate, Layer
 from .robot import ActuatorType, Payload, Robot, Segment
+from .solver import solve, solve_many
 
 
 def _installed_version() -> str:

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import closed_forms as cf
-from .equilibrium import Equilibrium, solve
+from .equilibrium import Equilibrium
 from .robot import Robot
+from .solver import solve
 
 
 @dataclass(frozen=True)

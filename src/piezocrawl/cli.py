@@ -388,7 +388,7 @@ def _check_masses(robot, texts: Sequence[str]) -> list[tuple[float, float]]:
 
 def cmd_shape(args) -> int:
     from .asymmetry import asymmetry_of
-    from .equilibrium import solve
+    from .solver import solve
 
     robot = _robot_from_args(args)
     volts, model_volts = args.volts, args.model_volts

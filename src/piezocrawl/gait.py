@@ -38,7 +38,7 @@ from tqdm.auto import tqdm
 
 from .config import format_validation_error
 from .energy import supply_energy_per_cycle
-from .equilibrium import Equilibrium, solve
+from .equilibrium import Equilibrium
 from .errors import ConfigError
 from .friction import (
     FrictionSpec,
@@ -50,6 +50,7 @@ from .friction import (
     stick_slip_shift,
 )
 from .robot import Robot
+from .solver import solve, warm_start
 from .units import Quantity
 from .vibration import natural_frequencies
 
@@ -658,7 +659,7 @@ def _equilibrium_at(ctx: _Context, f: Fraction, a, b, prev, older, cache) -> Equ
             a + (b - a) * float(f),
             masses=ctx.masses,
             g=ctx.g_normal,
-            initial=[_extrapolate(older, prev), prev],
+            initial=warm_start(older, prev),
             allow_out_of_rating=True,
         )
         cache[f] = eq
@@ -1104,21 +1105,3 @@ def _coefficient_text(mu: FrictionSpec) -> str:
     if np.ndim(mu) == 0:
         return f"{float(mu):g}"
     return "(" + ", ".join(f"{float(v):g}" for v in mu) + ")"
-
-
-def _extrapolate(older: Equilibrium | None, prev: Equilibrium):
-    """Contact positions one substep ahead (linear), when the topology did not change."""
-    if older is None or len(older.topology) != len(prev.topology):
-        return None
-    out = []
-    for f0, f1 in zip(older.topology, prev.topology, strict=True):
-        if f0.kind != f1.kind:
-            return None
-        a = f1.a if f1.kind in ("tip", "clamp") else 2 * f1.a - f0.a
-        b = f1.b if f1.kind in ("tip", "clamp") else 2 * f1.b - f0.b
-        if f1.kind == "flat":  # an end a flat region shares with the strip stays there
-            lo, hi = prev.x_range
-            a = lo if f1.a <= lo else a
-            b = hi if f1.b >= hi else b
-        out.append(f1.moved(a, b))
-    return out

@@ -26,9 +26,9 @@ from .. import closed_forms as cf
 from ..asymmetry import contact_asymmetry
 from ..config import load_robot, preset_path, robot_from_dict
 from ..energy import supply_energy_per_cycle
-from ..equilibrium import solve
 from ..gait import paper_gait, simulate_gait
 from ..laminate import Laminate, substrate_sweep
+from ..solver import solve
 from ..vibration import natural_frequencies
 
 ON = (300.0, 300.0, 1000.0, 300.0, 300.0)
