@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import PRESETS, load_robot
-from .errors import ConfigError, PiezocrawlError, PlausibilityWarning
-from .units import to_si
+from ..config import PRESETS, load_robot
+from ..errors import ConfigError, PiezocrawlError, PlausibilityWarning
+from ..units import to_si
 
 
 def _add_robot_args(p: argparse.ArgumentParser) -> None:
@@ -387,8 +387,8 @@ def _check_masses(robot, texts: Sequence[str]) -> list[tuple[float, float]]:
 
 
 def cmd_shape(args) -> int:
-    from .asymmetry import asymmetry_of
-    from .solver import solve
+    from ..asymmetry import asymmetry_of
+    from ..solver import solve
 
     robot = _robot_from_args(args)
     volts, model_volts = args.volts, args.model_volts
@@ -501,7 +501,7 @@ def cmd_gait(args) -> int:
     import sys
     import warnings
 
-    from .gait import load_gait, simulate_gait
+    from ..gait import load_gait, simulate_gait
 
     robot = _robot_from_args(args)
     gait = load_gait(robot, args.gait, allow_out_of_rating=args.allow_out_of_rating)
@@ -522,7 +522,7 @@ def cmd_gait(args) -> int:
             progress=not args.no_progress and sys.stderr.isatty(),
         )
     if args.plot:
-        from .plotting import plot_gait
+        from ..plotting import plot_gait
 
         _save_figure(args.plot, lambda: plot_gait(res), args.force)
     summary = res.summary()
@@ -621,7 +621,7 @@ def cmd_gait(args) -> int:
 
 # ------------------------------------------------------------------------------ reproduce
 def cmd_reproduce(args) -> int:
-    from .reproduce import run
+    from ..reproduce import run
 
     data = run(
         args.out,
@@ -687,7 +687,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from .. import __version__
 
     parser = _Parser(
         prog="piezocrawl",
