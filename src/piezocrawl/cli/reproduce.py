@@ -1,0 +1,44 @@
+"""``piezocrawl reproduce``: every model figure and number of the paper, as a report."""
+
+from __future__ import annotations
+
+from ..config import PRESETS
+
+
+def cmd_reproduce(args) -> int:
+    from ..reproduce import run
+
+    data = run(
+        args.out,
+        preset=args.preset or "paper",
+        quick=args.quick,
+        force=args.force,
+        progress=not args.no_progress,
+    )
+    print(
+        f"wrote {len(data['figures'])} figures, report.html, report.md and report.json "
+        f"to {args.out}"
+    )
+    print(data["summary"])
+    return 0
+
+
+def add_command(sub) -> None:
+    """The ``piezocrawl reproduce`` sub-command and its options."""
+    p = sub.add_parser(
+        "reproduce",
+        help="every model figure and number of the paper, beside ours, as PNGs and an HTML report",
+    )
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="directory for the figures and reports"
+    )
+    p.add_argument(
+        "--preset",
+        choices=PRESETS,
+        default="paper",
+        help="robot of the figures (the claims table shows both presets)",
+    )
+    p.add_argument("--quick", action="store_true", help="coarser sweeps (under 20 s)")
+    p.add_argument("--force", action="store_true", help="overwrite a non-empty DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_reproduce)

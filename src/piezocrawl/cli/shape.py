@@ -1,0 +1,219 @@
+"""``piezocrawl shape``: the exact equilibrium shape and its contact forces."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import PiezocrawlError
+from ..units import to_si
+from .files import save_figure
+from .format import ROUND_OFF, format_number, format_table, print_json
+from .options import add_output_args, add_robot_args, robot_from_args
+
+
+def _volt_list(text: str, option: str) -> list[float]:
+    """Comma-separated voltages in V, each a plain number or with a unit (``300 V``, ``1kV``),
+    as robot and gait files take them; an empty string is the empty list (a robot
+    without actuators)."""
+    if not text.strip():
+        return []
+    volts = []
+    for k, item in enumerate(text.split(",")):
+        try:
+            volts.append(float(item))
+            continue
+        except ValueError:
+            pass
+        try:
+            volts.append(to_si(item, "V"))
+        except ValueError as exc:
+            raise PiezocrawlError(
+                f"{option}: value {k + 1} ({item.strip()!r}): expected volts, a plain number "
+                f"(300) or with a unit (300V, 1kV), comma-separated; {exc}"
+            ) from None
+    return volts
+
+
+def _mass(text: str) -> tuple[float, float]:
+    try:
+        x_mm, grams = text.split(":")
+        return float(x_mm) * 1e-3, float(grams) * 1e-3
+    except ValueError:
+        raise PiezocrawlError(f"--mass: expected X_MM:GRAMS, got {text!r}") from None
+
+
+def _check_masses(robot, texts: Sequence[str]) -> list[tuple[float, float]]:
+    """The ``--mass`` options as (m, kg), checked in the units they were typed in (mm, g).
+
+    The solver checks the same rule (on the strip within 1e-9 of its length, mass >= 0),
+    but in SI and under the API's name ``masses[k]``, which a CLI user never typed.
+    """
+    edges = robot.table.edges
+    lo, hi = float(edges[0]), float(edges[-1])
+    tol = 1e-9 * (hi - lo)
+    out = []
+    for text in texts:
+        position, mass = _mass(text)
+        if not (np.isfinite(position) and lo - tol <= position <= hi + tol):
+            raise PiezocrawlError(
+                f"--mass {text}: position out of range: allowed {lo * 1e3:g} .. "
+                f"{hi * 1e3:g} mm (along the strip, from its centre), got {position * 1e3:g} mm"
+            )
+        if not (np.isfinite(mass) and mass >= 0):
+            raise PiezocrawlError(
+                f"--mass {text}: mass out of range: allowed >= 0 g, got {mass * 1e3:g} g"
+            )
+        out.append((position, mass))
+    return out
+
+
+def cmd_shape(args) -> int:
+    from ..asymmetry import asymmetry_of
+    from ..solver import solve
+
+    robot = robot_from_args(args)
+    volts, model_volts = args.volts, args.model_volts
+    if robot.n_actuators == 0:
+        # nothing to drive: physical and model voltages are the same empty list
+        # (and a passive-only robot need not define the model voltages' reference type)
+        given = [v for v in (volts, model_volts) if v is not None and v.strip()]
+        if given:
+            option = "--volts" if volts is not None and volts.strip() else "--model-volts"
+            raise PiezocrawlError(
+                f"{option}: robot {robot.name!r} has no actuators (passive strips only); "
+                "give no voltages"
+            )
+        volts, model_volts = "", None
+    if (volts is None) == (model_volts is None):
+        raise PiezocrawlError(
+            f"shape: give --volts (physical) or --model-volts, {robot.n_actuators} values"
+        )
+    eq = solve(
+        robot,
+        _volt_list(volts, "--volts") if volts is not None else None,
+        model_voltages=(
+            _volt_list(model_volts, "--model-volts") if model_volts is not None else None
+        ),
+        masses=_check_masses(robot, args.mass),
+        g=0.0 if args.no_gravity else args.g,
+        clamp=args.clamp,
+        allow_out_of_rating=args.allow_out_of_rating,
+    )
+    summary = eq.summary()
+    # the seesaw formula needs actuators (and its reference type); the exact
+    # halves are in the summary either way
+    asym = asymmetry_of(eq) if eq.g > 0 and robot.n_actuators else None
+    summary["asymmetry"] = asym.summary() if asym is not None else None
+    if args.plot:
+        save_figure(
+            args.plot,
+            lambda: __import__("piezocrawl.plotting", fromlist=["x"]).plot_equilibrium(eq),
+            args.force,
+        )
+    if args.json:
+        print_json(summary)
+        return 0
+    mm = 1e3  # printed lengths in mm, forces in mN
+    print(f"robot {robot.name}: {eq.message}")
+    # round-off thresholds in the printed units: lengths against the strip, forces
+    # against the largest force the result holds (the weight is 0 at g = 0, where a
+    # clamp's couple over the length is the scale)
+    length = robot.total_length
+    clamps = eq.clamp_reactions
+    force_scale = max(
+        [eq.weight]
+        + [abs(c.force) for c in eq.contacts]
+        + [abs(r.force) for r in clamps]
+        + [abs(r.moment) / length for r in clamps]
+    )
+    length_noise = ROUND_OFF * length * mm
+    force_noise = ROUND_OFF * force_scale * mm
+    moment_noise = ROUND_OFF * force_scale * length * mm
+
+    def mm_text(value: float, decimals: int) -> str:
+        return format_number(value * mm, decimals, length_noise)
+
+    def mn_text(value: float, decimals: int) -> str:
+        return format_number(value * mm, decimals, force_noise)
+
+    rows = [
+        [
+            c.kind,
+            mm_text(c.x_start, 3),
+            mm_text(c.x_end, 3) if c.kind == "flat" else "-",
+            mn_text(c.force, 4),
+        ]
+        for c in eq.contacts
+    ]
+    print(format_table(["contact", "from (mm)", "to (mm)", "force (mN)"], rows))
+    if robot.n_actuators:
+        forces = ", ".join(mn_text(f, 3) for f in eq.actuator_contact_force)
+        print(f"  contact force per actuator (mN): {forces}")
+    for r in clamps:
+        print(
+            f"  clamp {r.side}: force {mn_text(r.force, 4)} mN (up), couple "
+            f"{format_number(r.moment * mm, 4, moment_noise)} mN m "
+            "(counterclockwise on the strip)"
+        )
+    print(
+        f"  max height {mm_text(eq.max_height, 3)} mm at {mm_text(eq.max_height_position, 2)} mm"
+    )
+    left, right = eq.end_clearance
+    print(
+        f"  end clearance {mm_text(left, 4)} / {mm_text(right, 4)} mm, "
+        f"contraction {mm_text(eq.contraction, 4)} mm"
+    )
+    if asym is not None:
+        lh, rh = asym.left_half, asym.right_half
+        line = f"  ground force left / right half: {mn_text(lh, 3)} / {mn_text(rh, 3)} mN"
+        if asym.formula_ratio_paper is not None and asym.raised_end is not None:
+            exact = 100 * asym.exact_ratio
+            line += (
+                f"; {asym.raised_end} end raised: exact asymmetry {exact:.2f} %, "
+                f"seesaw formula {100 * asym.formula_ratio_paper:.2f} % (paper's "
+                f"F_g,R) / {100 * asym.formula_ratio_right_half:.2f} % (far half)"
+            )
+        print(line)
+    return 0
+
+
+def add_command(sub) -> None:
+    """The ``piezocrawl shape`` sub-command and its options."""
+    p = sub.add_parser("shape", help="exact equilibrium shape and contact forces")
+    add_robot_args(p)
+    p.add_argument(
+        "--volts",
+        help="physical voltages, comma-separated, in V unless a unit is given, e.g. "
+        "300,300,1000,300,300 or 300V,300V,1kV,300V,300V",
+    )
+    p.add_argument(
+        "--model-volts", help="the paper's P2-equivalent model voltages instead (same form)"
+    )
+    p.add_argument(
+        "--mass",
+        action="append",
+        default=[],
+        metavar="X_MM:GRAMS",
+        help="extra point mass at X_MM from the centre, e.g. --mass -250:5 (repeatable)",
+    )
+    gravity = p.add_mutually_exclusive_group()
+    gravity.add_argument(
+        "--no-gravity", action="store_true", help="rest position in the limit of vanishing gravity"
+    )
+    gravity.add_argument(
+        "--g",
+        type=float,
+        metavar="M_S2",
+        help="gravitational acceleration in m/s^2, not a factor (default: the robot's, "
+        "9.8 in the presets)",
+    )
+    p.add_argument(
+        "--clamp",
+        choices=["left", "right", "both"],
+        help="hold that end flat at y = 0 (the paper's clamped-actuator set-ups); the clamp's "
+        "force and couple are reported",
+    )
+    add_output_args(p, "save the shape and contact forces")
+    p.set_defaults(func=cmd_shape)
