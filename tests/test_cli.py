@@ -551,3 +551,21 @@ def test_robot_file_drive_out_of_rating_offers_no_flag(capsys, tmp_path, paper_t
         assert code == 2 and out == ""
         assert "drive.on_voltages[0]" in err and "-60 V .. 360 V" in err
         assert "--allow-out-of-rating" not in err and "must lie within the ratings" in err
+
+
+@pytest.mark.parametrize("command", ["laminate", "shape", "gait", "reproduce"])
+def test_command_options_are_the_ones_the_usage_shows(capsys, command):
+    """``command_options()`` is the CLI's own record of its options (docs/cli.md's check
+    walks it); argparse's usage line, which argparse renders from its own internals, must
+    show exactly the same ones (``--help`` aside: the usage shows ``-h``). The options of a
+    mutually exclusive group (``--preset | --robot``, ``--no-gravity | --g``) count: they
+    are added through the group, not the parser."""
+    from piezocrawl.cli import command_options
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    usage = capsys.readouterr().out.split("\n\n", 1)[0]
+    shown = set(re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", usage))
+    recorded = command_options()[command]
+    assert len(recorded) == len(set(recorded))
+    assert set(recorded) - {"--help"} == shown

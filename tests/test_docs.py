@@ -5,7 +5,6 @@ argument parser) and asserts every name it finds is documented, so a new field
 or option fails here until it is written into the docs.
 """
 
-import argparse
 import re
 import tomllib
 import typing
@@ -14,7 +13,7 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel
 
-from piezocrawl.cli import build_parser
+from piezocrawl.cli import command_options
 from piezocrawl.config import robot_from_dict
 from piezocrawl.gait import GaitSpec, load_gait
 from piezocrawl.robot import Robot
@@ -65,19 +64,15 @@ def test_every_gait_file_field_is_documented():
 
 
 def test_every_cli_option_is_documented():
-    parser = build_parser()
     text = (DOCS / "cli.md").read_text()
     missing = []
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            for command, sub in action.choices.items():
-                if f"## `piezocrawl {command}`" not in text:
-                    missing.append(command)
-                section = text.split(f"## `piezocrawl {command}`", 1)[-1].split("\n## ", 1)[0]
-                for a in sub._actions:
-                    for opt in a.option_strings:
-                        if opt.startswith("--") and opt != "--help" and f"`{opt}" not in section:
-                            missing.append(f"{command} {opt}")
+    for command, options in command_options().items():
+        if f"## `piezocrawl {command}`" not in text:
+            missing.append(command)
+        section = text.split(f"## `piezocrawl {command}`", 1)[-1].split("\n## ", 1)[0]
+        for opt in options:
+            if opt.startswith("--") and opt != "--help" and f"`{opt}" not in section:
+                missing.append(f"{command} {opt}")
     assert not missing, f"docs/cli.md does not document: {missing}"
 
 

@@ -9,7 +9,6 @@ printed and :mod:`.parser` how the argument parser behaves.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import warnings
@@ -27,6 +26,7 @@ __all__ = [
     "build_parser",
     "check_out_dir",
     "check_plot_path",
+    "command_options",
     "format_number",
     "format_table",
     "join_negative_values",
@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> Parser:
     from .. import __version__
 
     parser = Parser(
@@ -45,20 +45,23 @@ def build_parser() -> argparse.ArgumentParser:
         "in the source repository.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
 
-    laminate.add_command(sub)
-    shape.add_command(sub)
-    gait.add_command(sub)
-    reproduce.add_command(sub)
+    for command in (laminate, shape, gait, reproduce):
+        command.add_command(parser)
     return parser
 
 
-def _subparser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            return action.choices[command]
-    return parser
+def command_options() -> dict[str, list[str]]:
+    """Every option string of every sub-command, by command name (``-h`` included).
+
+    For the docs' check that docs/cli.md documents each option: argparse itself
+    has no public way to list them.
+    """
+    parser = build_parser()
+    return {
+        name: [opt for action in sub.options for opt in action.option_strings]
+        for name, sub in parser.commands.items()
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -76,7 +79,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if unknown:
         # the top-level parser would report them and point at its own --help; the
         # options that do exist are the sub-command's
-        _subparser(parser, args.command).error(f"unrecognized arguments: {' '.join(unknown)}")
+        parser.commands[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         check_paths(args)
         code = args.func(args)
@@ -91,7 +94,3 @@ def _main(argv: Sequence[str] | None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

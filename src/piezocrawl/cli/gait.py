@@ -5,6 +5,7 @@ from __future__ import annotations
 from .files import save_figure
 from .format import print_json
 from .options import add_output_args, add_robot_args, robot_from_args
+from .parser import Parser
 
 
 def cmd_gait(args) -> int:
@@ -129,9 +130,9 @@ def cmd_gait(args) -> int:
     return 0
 
 
-def add_command(sub) -> None:
+def add_command(parser: Parser) -> None:
     """The ``piezocrawl gait`` sub-command and its options."""
-    p = sub.add_parser("gait", help="quasi-static inchworm motion per step and cycle")
+    p = parser.add_command("gait", help="quasi-static inchworm motion per step and cycle")
     add_robot_args(p)
     p.add_argument(
         "--gait",

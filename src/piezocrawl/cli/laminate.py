@@ -6,6 +6,7 @@ import numpy as np
 
 from .format import format_number, format_table, print_json
 from .options import add_robot_args, robot_from_args
+from .parser import Parser
 
 
 def laminate_report(robot) -> dict:
@@ -100,9 +101,9 @@ def cmd_laminate(args) -> int:
     return 0
 
 
-def add_command(sub) -> None:
+def add_command(parser: Parser) -> None:
     """The ``piezocrawl laminate`` sub-command and its options."""
-    p = sub.add_parser("laminate", help="section properties: EI, q, gamma, neutral axis")
+    p = parser.add_command("laminate", help="section properties: EI, q, gamma, neutral axis")
     add_robot_args(p)
     p.add_argument("--json", action="store_true", help="print JSON (SI units)")
     p.set_defaults(func=cmd_laminate)

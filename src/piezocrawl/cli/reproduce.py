@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..config import PRESETS
+from .parser import Parser
 
 
 def cmd_reproduce(args) -> int:
@@ -23,9 +24,9 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
-def add_command(sub) -> None:
+def add_command(parser: Parser) -> None:
     """The ``piezocrawl reproduce`` sub-command and its options."""
-    p = sub.add_parser(
+    p = parser.add_command(
         "reproduce",
         help="every model figure and number of the paper, beside ours, as PNGs and an HTML report",
     )

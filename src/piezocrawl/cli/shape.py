@@ -11,6 +11,7 @@ from ..units import to_si
 from .files import save_figure
 from .format import ROUND_OFF, format_number, format_table, print_json
 from .options import add_output_args, add_robot_args, robot_from_args
+from .parser import Parser
 
 
 def _volt_list(text: str, option: str) -> list[float]:
@@ -179,9 +180,9 @@ def cmd_shape(args) -> int:
     return 0
 
 
-def add_command(sub) -> None:
+def add_command(parser: Parser) -> None:
     """The ``piezocrawl shape`` sub-command and its options."""
-    p = sub.add_parser("shape", help="exact equilibrium shape and contact forces")
+    p = parser.add_command("shape", help="exact equilibrium shape and contact forces")
     add_robot_args(p)
     p.add_argument(
         "--volts",
