@@ -569,3 +569,74 @@ def test_command_options_are_the_ones_the_usage_shows(capsys, command):
     recorded = command_options()[command]
     assert len(recorded) == len(set(recorded))
     assert set(recorded) - {"--help"} == shown
+
+
+# ------------------------------------------------------------------ the gait's text report
+FAST_GAIT = ("gait", "--cycles", "1", "--fixed-substeps", "--substeps", "3", "--no-progress")
+
+
+def test_gait_text_energy_known_and_unknown(capsys, tmp_path, paper_text):
+    """The paper preset's M8514 capacitances drive (300, 300, 1000, 300, 300) V once
+    on and off per cycle: 4 x 92.82 nF x (300 V)^2 + 3.57 nF x (1000 V)^2 = 36.985 mJ.
+    Without capacitances in the robot file the energy is unknown, and the line names
+    both actuator types and the tables where a capacitance would go."""
+    code, out, err = run(capsys, *FAST_GAIT)
+    assert code == 0, err
+    energy = 4 * 92.82e-9 * 300**2 + 3.57e-9 * 1000**2
+    assert f"  energy per cycle: {energy * 1e3:.3f} mJ\n" in out
+    text = re.sub(r"(?m)^capacitance\w* = .*$", "", paper_text)
+    assert text != paper_text
+    f = tmp_path / "no-capacitance.toml"
+    f.write_text(text)
+    code, out, err = run(capsys, *FAST_GAIT, "--robot", str(f))
+    assert code == 0, err
+    assert (
+        "  energy per cycle: unknown (actuator type P1, P2 has no capacitance: give "
+        "capacitance, or capacitance_per_area and active_area, in [actuator_types.P1] and "
+        "[actuator_types.P2] of the robot file)\n"
+    ) in out
+
+
+def test_gait_text_on_a_steep_incline(capsys):
+    """40 deg: tan 40 deg = 0.839 is above mu = mu_static = 0.3, so Coulomb friction cannot
+    hold the robot even at rest: it slides in the first step, and the report has no step
+    table and no motion per cycle, only where it slid and the warning. 20 deg in ideal
+    mode: tan 20 deg = 0.364 > 0.3 as well, but ideal anchoring holds a foot by
+    assumption, so the motion is reported with the caveat next to it."""
+    code, out, err = run(capsys, *FAST_GAIT, "--incline-deg", "40")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].endswith(", 40 deg incline")
+    assert "  the robot slides down the incline in step 1 of the first cycle" in lines
+    assert not any(line.lstrip().startswith(("step ", "per cycle")) for line in lines)
+    assert lines[-1].startswith("  warning: the robot slides down the 40 deg incline")
+    code, out, err = run(capsys, *FAST_GAIT, "--mode", "ideal", "--incline-deg", "20")
+    assert code == 0, err
+    lines = out.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("  per cycle "))
+    assert lines[k + 1] == (
+        "  (ideal anchoring assumes a foot holds, but static friction cannot hold the robot "
+        "at rest on this 20 deg incline: see the warning below)"
+    )
+    assert "tan 20 deg = 0.364 > mu_static = 0.3" in lines[-1]
+
+
+def test_gait_text_step_table_and_repeats(capsys):
+    """A step table row per step of the gait (the paper's four), in its order; in ideal
+    mode the robot's state at the start of a cycle is the same from the second on, so
+    four cycles are simulated as two and the report says so."""
+    code, out, err = run(
+        capsys, "gait", "--mode", "ideal", "--cycles", "4", "--substeps", "3", "--no-progress"
+    )
+    assert code == 0, err
+    labels = ["1: right end up", "2: middle on", "3: left end up", "4: middle off"]
+    lines = out.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.split()[:3] == ["step", "left", "tip"])
+    assert [line[2:24].rstrip() for line in lines[k + 1 : k + 5]] == labels
+    assert lines[k + 5].startswith("  per cycle ")
+    assert "(the steady cycle: repeats from cycle 2)" in out
+    assert (
+        "  simulated 2 cycle(s); the others repeat the last one (same shape and friction "
+        "state at its start)"
+    ) in out.splitlines()
+    assert re.search(r"substeps per step 3, 3, 3, 3: per cycle converged to [\d.]+ um", out)
