@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -71,10 +72,32 @@ def _check_masses(robot, texts: Sequence[str]) -> list[tuple[float, float]]:
 
 
 def cmd_shape(args) -> int:
+    """Solve the equilibrium of ``args`` and print its shape and contact forces."""
     from ..asymmetry import asymmetry_of
-    from ..solver import solve
 
     robot = robot_from_args(args)
+    eq = _solve(robot, args)
+    summary = eq.summary()
+    # the seesaw formula needs actuators (and its reference type); the exact
+    # halves are in the summary either way
+    asym = asymmetry_of(eq) if eq.g > 0 and robot.n_actuators else None
+    summary["asymmetry"] = asym.summary() if asym is not None else None
+    if args.plot:
+        from ..plotting import plot_equilibrium
+
+        save_figure(args.plot, lambda: plot_equilibrium(eq), args.force)
+    if args.json:
+        print_json(summary)
+        return 0
+    _print_shape(robot, eq, asym)
+    return 0
+
+
+def _solve(robot, args):
+    """:func:`piezocrawl.solver.solve` with the command's voltages, masses, gravity and
+    clamp (looked up at call time, so that a test may replace it)."""
+    from ..solver import solve
+
     volts, model_volts = args.volts, args.model_volts
     if robot.n_actuators == 0:
         # nothing to drive: physical and model voltages are the same empty list
@@ -91,7 +114,7 @@ def cmd_shape(args) -> int:
         raise PiezocrawlError(
             f"shape: give --volts (physical) or --model-volts, {robot.n_actuators} values"
         )
-    eq = solve(
+    return solve(
         robot,
         _volt_list(volts, "--volts") if volts is not None else None,
         model_voltages=(
@@ -102,82 +125,94 @@ def cmd_shape(args) -> int:
         clamp=args.clamp,
         allow_out_of_rating=args.allow_out_of_rating,
     )
-    summary = eq.summary()
-    # the seesaw formula needs actuators (and its reference type); the exact
-    # halves are in the summary either way
-    asym = asymmetry_of(eq) if eq.g > 0 and robot.n_actuators else None
-    summary["asymmetry"] = asym.summary() if asym is not None else None
-    if args.plot:
-        save_figure(
-            args.plot,
-            lambda: __import__("piezocrawl.plotting", fromlist=["x"]).plot_equilibrium(eq),
-            args.force,
+
+
+@dataclass(frozen=True)
+class _Printed:
+    """Lengths in mm and forces in mN as printed, with round-off of zero shown as 0.
+
+    The round-off thresholds are in the printed units: lengths against the strip,
+    forces against the largest force the result holds (the weight is 0 at g = 0,
+    where a clamp's couple over the length is the scale).
+    """
+
+    length_noise_mm: float
+    force_noise_mN: float
+    moment_noise_mNm: float
+
+    @classmethod
+    def of(cls, robot, eq) -> _Printed:
+        length = robot.total_length
+        clamps = eq.clamp_reactions
+        force_scale = max(
+            [eq.weight]
+            + [abs(c.force) for c in eq.contacts]
+            + [abs(r.force) for r in clamps]
+            + [abs(r.moment) / length for r in clamps]
         )
-    if args.json:
-        print_json(summary)
-        return 0
-    mm = 1e3  # printed lengths in mm, forces in mN
+        return cls(
+            ROUND_OFF * length * 1e3,
+            ROUND_OFF * force_scale * 1e3,
+            ROUND_OFF * force_scale * length * 1e3,
+        )
+
+    def mm(self, value: float, decimals: int) -> str:
+        """A length in m, printed in mm."""
+        return format_number(value * 1e3, decimals, self.length_noise_mm)
+
+    def mn(self, value: float, decimals: int) -> str:
+        """A force in N, printed in mN."""
+        return format_number(value * 1e3, decimals, self.force_noise_mN)
+
+    def mnm(self, value: float, decimals: int) -> str:
+        """A moment in N m, printed in mN m."""
+        return format_number(value * 1e3, decimals, self.moment_noise_mNm)
+
+
+def _print_shape(robot, eq, asym) -> None:
+    """The text report: contacts, forces per actuator and clamp, height, clearances."""
     print(f"robot {robot.name}: {eq.message}")
-    # round-off thresholds in the printed units: lengths against the strip, forces
-    # against the largest force the result holds (the weight is 0 at g = 0, where a
-    # clamp's couple over the length is the scale)
-    length = robot.total_length
-    clamps = eq.clamp_reactions
-    force_scale = max(
-        [eq.weight]
-        + [abs(c.force) for c in eq.contacts]
-        + [abs(r.force) for r in clamps]
-        + [abs(r.moment) / length for r in clamps]
-    )
-    length_noise = ROUND_OFF * length * mm
-    force_noise = ROUND_OFF * force_scale * mm
-    moment_noise = ROUND_OFF * force_scale * length * mm
-
-    def mm_text(value: float, decimals: int) -> str:
-        return format_number(value * mm, decimals, length_noise)
-
-    def mn_text(value: float, decimals: int) -> str:
-        return format_number(value * mm, decimals, force_noise)
-
+    p = _Printed.of(robot, eq)
     rows = [
         [
             c.kind,
-            mm_text(c.x_start, 3),
-            mm_text(c.x_end, 3) if c.kind == "flat" else "-",
-            mn_text(c.force, 4),
+            p.mm(c.x_start, 3),
+            p.mm(c.x_end, 3) if c.kind == "flat" else "-",
+            p.mn(c.force, 4),
         ]
         for c in eq.contacts
     ]
     print(format_table(["contact", "from (mm)", "to (mm)", "force (mN)"], rows))
     if robot.n_actuators:
-        forces = ", ".join(mn_text(f, 3) for f in eq.actuator_contact_force)
+        forces = ", ".join(p.mn(f, 3) for f in eq.actuator_contact_force)
         print(f"  contact force per actuator (mN): {forces}")
-    for r in clamps:
+    for r in eq.clamp_reactions:
         print(
-            f"  clamp {r.side}: force {mn_text(r.force, 4)} mN (up), couple "
-            f"{format_number(r.moment * mm, 4, moment_noise)} mN m "
-            "(counterclockwise on the strip)"
+            f"  clamp {r.side}: force {p.mn(r.force, 4)} mN (up), couple "
+            f"{p.mnm(r.moment, 4)} mN m (counterclockwise on the strip)"
         )
-    print(
-        f"  max height {mm_text(eq.max_height, 3)} mm at {mm_text(eq.max_height_position, 2)} mm"
-    )
+    print(f"  max height {p.mm(eq.max_height, 3)} mm at {p.mm(eq.max_height_position, 2)} mm")
     left, right = eq.end_clearance
     print(
-        f"  end clearance {mm_text(left, 4)} / {mm_text(right, 4)} mm, "
-        f"contraction {mm_text(eq.contraction, 4)} mm"
+        f"  end clearance {p.mm(left, 4)} / {p.mm(right, 4)} mm, "
+        f"contraction {p.mm(eq.contraction, 4)} mm"
     )
     if asym is not None:
-        lh, rh = asym.left_half, asym.right_half
-        line = f"  ground force left / right half: {mn_text(lh, 3)} / {mn_text(rh, 3)} mN"
-        if asym.formula_ratio_paper is not None and asym.raised_end is not None:
-            exact = 100 * asym.exact_ratio
-            line += (
-                f"; {asym.raised_end} end raised: exact asymmetry {exact:.2f} %, "
-                f"seesaw formula {100 * asym.formula_ratio_paper:.2f} % (paper's "
-                f"F_g,R) / {100 * asym.formula_ratio_right_half:.2f} % (far half)"
-            )
-        print(line)
-    return 0
+        print(_asymmetry_line(asym, p))
+
+
+def _asymmetry_line(asym, p: _Printed) -> str:
+    """The ground force on each half, and beside it the seesaw formula's asymmetry."""
+    lh, rh = asym.left_half, asym.right_half
+    line = f"  ground force left / right half: {p.mn(lh, 3)} / {p.mn(rh, 3)} mN"
+    if asym.formula_ratio_paper is not None and asym.raised_end is not None:
+        exact = 100 * asym.exact_ratio
+        line += (
+            f"; {asym.raised_end} end raised: exact asymmetry {exact:.2f} %, "
+            f"seesaw formula {100 * asym.formula_ratio_paper:.2f} % (paper's "
+            f"F_g,R) / {100 * asym.formula_ratio_right_half:.2f} % (far half)"
+        )
+    return line
 
 
 def add_command(parser: Parser) -> None:
