@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from ..errors import PiezocrawlError
 from . import gait, laminate, reproduce, shape
 from .files import check_out_dir, check_paths, check_plot_path
-from .format import ROUND_OFF, format_number, format_table, one_line_warnings
+from .format import ROUND_OFF, error_line, format_number, format_table, one_line_warnings
 from .laminate import laminate_report
 from .parser import Parser, join_negative_values
 
@@ -36,6 +36,7 @@ __all__ = [
 
 
 def build_parser() -> Parser:
+    """The ``piezocrawl`` parser with its sub-commands, one per command module."""
     from .. import __version__
 
     parser = Parser(
@@ -65,6 +66,10 @@ def command_options() -> dict[str, list[str]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``piezocrawl ARGV...``; returns the exit code (0, or 2 for an error).
+
+    Usage errors exit through :class:`SystemExit` with code 2, as argparse's do.
+    """
     # catch_warnings restores showwarning on the way out: a Python caller of
     # main() (or of anything else) keeps the normal warnings
     with warnings.catch_warnings():
@@ -86,7 +91,7 @@ def _main(argv: Sequence[str] | None) -> int:
         sys.stdout.flush()
         return code
     except PiezocrawlError as exc:
-        print(f"piezocrawl: error: {exc}", file=sys.stderr)
+        print(error_line(str(exc)), file=sys.stderr)
         return 2
     except BrokenPipeError:
         # the reader went away (``piezocrawl ... | head``): stop quietly, and keep

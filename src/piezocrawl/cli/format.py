@@ -1,4 +1,4 @@
-"""How the command line prints: numbers, tables, JSON, and one-line warnings."""
+"""How the command line prints: numbers, tables, JSON, and one-line errors and warnings."""
 
 from __future__ import annotations
 
@@ -11,7 +11,13 @@ import numpy as np
 from ..errors import PlausibilityWarning
 
 
+def error_line(message: str) -> str:
+    """The one line a command prints on stderr for a usage or input error."""
+    return f"piezocrawl: error: {message}"
+
+
 def print_json(data) -> None:
+    """``data`` as indented JSON (numpy arrays and scalars as lists and numbers)."""
     print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
 
 

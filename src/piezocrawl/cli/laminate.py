@@ -50,6 +50,7 @@ def laminate_report(robot) -> dict:
 
 
 def cmd_laminate(args) -> int:
+    """Print the section properties of the robot of ``args`` (text or JSON)."""
     robot = robot_from_args(args)
     rep = laminate_report(robot)
     if args.json:

@@ -9,6 +9,7 @@ from .files import check_text_file
 
 
 def add_robot_args(p: argparse.ArgumentParser) -> None:
+    """``--preset NAME`` or ``--robot FILE``, one of them (the paper preset if neither)."""
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--preset", choices=PRESETS, default=None, help="built-in robot (default: paper)"
@@ -33,6 +34,7 @@ def add_output_args(p: argparse.ArgumentParser, plot_help: str) -> None:
 
 
 def robot_from_args(args):
+    """The robot ``--robot`` or ``--preset`` names (a file checked to be text first)."""
     if args.robot:
         check_text_file(args.robot, "--robot", "TOML")
     return load_robot(args.robot if args.robot else (args.preset or "paper"))

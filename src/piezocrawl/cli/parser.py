@@ -7,6 +7,8 @@ import argparse
 import re
 from collections.abc import Sequence
 
+from .format import error_line
+
 
 def _informative(default) -> bool:
     # identity, not equality: 0 and 0.0 are real defaults, False (a flag) is not
@@ -70,7 +72,7 @@ class Parser(argparse.ArgumentParser):
         argparse's own version prints the whole usage block first, which buries
         the one line that says what was wrong; ``--help`` shows the usage.
         """
-        self.exit(2, f"piezocrawl: error: {message} (see '{self.prog} --help')\n")
+        self.exit(2, error_line(f"{message} (see '{self.prog} --help')") + "\n")
 
     def record(self, action: argparse.Action) -> argparse.Action:
         """Register an action just added (here or in a group) and show its default."""

@@ -7,6 +7,7 @@ from .parser import Parser
 
 
 def cmd_reproduce(args) -> int:
+    """Write the paper's figures and the report to ``--out`` and print its summary."""
     from ..reproduce import run
 
     data = run(

@@ -39,6 +39,7 @@ def _volt_list(text: str, option: str) -> list[float]:
 
 
 def _mass(text: str) -> tuple[float, float]:
+    """``X_MM:GRAMS`` as (position in m, mass in kg)."""
     try:
         x_mm, grams = text.split(":")
         return float(x_mm) * 1e-3, float(grams) * 1e-3
@@ -142,6 +143,7 @@ class _Printed:
 
     @classmethod
     def of(cls, robot, eq) -> _Printed:
+        """The thresholds for the equilibrium ``eq`` of ``robot``."""
         length = robot.total_length
         clamps = eq.clamp_reactions
         force_scale = max(
