@@ -1,0 +1,222 @@
+"""The discretised contact QP (``piezocrawl._qp``) on its own.
+
+The QP minimises E[y] = 1/2 int EI (y'' - kappa0)^2 + int q g y + sum m g y over Hermite
+cubic elements with y >= 0 at every node and element midpoint; the bounds' duals are the
+nodal ground forces. Three kinds of check:
+
+* cases whose contact set is known, where Hermite elements are *nodally exact*: with
+  the load vector integrated consistently, the Green's function of y'''' = f for a
+  nodal value is a piecewise cubic with its kinks at nodes, so it lies in the element
+  space and the Galerkin solution matches the exact one at every node, whatever h;
+* a convergence-rate test (scikit-fem's style) on a contact problem with a closed
+  form, where the free boundary falls inside elements and limits the order;
+* the QP's job in the solver: proposing where the paper robot touches the ground.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from piezocrawl import load_robot, solve
+from piezocrawl._beam import PieceTable
+from piezocrawl._qp import mesh, solve_qp
+
+G = 9.8
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_robot("paper")
+
+
+def paper_table(robot, kappa, point_masses=(), g=G):
+    t = robot.table
+    return PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, list(point_masses), g)
+
+
+# --------------------------------------------------------------------------- the mesh
+def test_mesh_keeps_every_piece_boundary_and_the_element_size(paper):
+    """Every piece boundary (segment junctions and payload positions) is a node, so each
+    element lies in one piece; elements are as long as possible up to h_max."""
+    tab = paper_table(paper, np.zeros(5), point_masses=[(0.0123, 0.005)])
+    h_max = 0.5 / 37
+    nodes, piece = mesh(tab, h_max)
+    assert nodes[0] == tab.x0 and nodes[-1] == tab.x1
+    assert np.all(np.diff(nodes) > 0)
+    for xb in tab.x:
+        assert np.min(np.abs(nodes - xb)) < 1e-15
+    ell = np.diff(nodes)
+    assert ell.max() <= h_max * (1 + 1e-9)
+    assert piece.size == nodes.size - 1
+    for j in range(len(tab.EI)):
+        in_piece = ell[piece == j]
+        # ceil((hi - lo) / h_max) equal elements: the fewest that respect h_max
+        assert in_piece.size == math.ceil((tab.x[j + 1] - tab.x[j]) / h_max - 1e-9)
+        assert np.allclose(in_piece, in_piece[0], rtol=1e-9)
+    mids = 0.5 * (nodes[:-1] + nodes[1:])
+    assert [tab.piece_at(m) for m in mids] == piece.tolist()
+
+
+# --------------------------------------------------------------------------- known contact sets
+def test_all_actuators_off_lie_flat(paper):
+    """With every actuator off the strip is straight and y = 0 is the minimiser: the
+    energy's only load is gravity, which the ground takes everywhere. The ground force
+    density is then q g, so a node carries q g times its share of the length
+    (h at an inner node, h/2 at the two ends), and the nodal forces add up to the
+    weight."""
+    tab = paper_table(paper, np.zeros(5))
+    h = 0.01
+    res = solve_qp(tab, False, False, h)
+    assert res.status == "Solved"
+    assert np.max(np.abs(res.y)) < 1e-15
+    qg = np.asarray(paper.table.mass_per_length)[0] * G  # one laminate: q is uniform
+    share = np.concatenate([[h / 2], np.full(res.nodes.size - 2, h), [h / 2]])
+    assert res.force == pytest.approx(qg * share, rel=1e-7)
+    assert res.force.sum() == pytest.approx(paper.strip_mass * G, rel=1e-9)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("tip_mass", [0.0, 0.002])
+def test_clamped_cantilever_clear_of_the_ground(side, tip_mass):
+    """A uniform strip clamped at one end, curled up by kappa0 enough to stay off the
+    ground: a cantilever under self-weight w = q g, a tip load P = m g at the free end
+    and the natural curvature. Beam tables (x from the clamp):
+    y = kappa0 x^2 / 2 - w x^2 (6 L^2 - 4 L x + x^2) / (24 EI) - P x^2 (3 L - x) / (6 EI).
+    It stays clear when y > 0 for x > 0; near the clamp y ~ x^2 (kappa0 / 2 - w L^2 /
+    (4 EI) - P L / (2 EI)), so kappa0 = 2 (w L^2 / (2 EI) + P L / EI) is well clear.
+    Hermite elements are nodally exact here, so on a coarse mesh (5 elements) every nodal
+    height matches to the QP's tolerance, and no node carries a ground force."""
+    L, EI, q = 0.1, 0.0104, 0.0366
+    w, P = q * G, tip_mass * G
+    kappa = 2 * (w * L**2 / (2 * EI) + P * L / EI)
+    tip_at = L if side == "left" else 0.0
+    tab = PieceTable.build([0.0, L], [EI], [kappa], [q], [(tip_at, tip_mass)], G)
+    res = solve_qp(tab, side == "left", side == "right", L / 5)
+    x = res.nodes if side == "left" else L - res.nodes
+    exact = (
+        kappa * x**2 / 2
+        - w * x**2 * (6 * L**2 - 4 * L * x + x**2) / (24 * EI)
+        - P * x**2 * (3 * L - x) / (6 * EI)
+    )
+    assert np.all(exact[x > 0] > 0)
+    assert res.y == pytest.approx(exact, rel=1e-8, abs=1e-9 * exact.max())
+    assert np.max(np.abs(res.force)) < 1e-9 * (w * L + P)
+
+
+# ----------------------------------------------------------- a closed form with contact
+def curled_strip(overhang: float, L: float = 0.5, EI: float = 0.0104, q: float = 0.0366):
+    """A uniform strip of length L with one natural curvature kappa0 on flat ground, and
+    its exact shape (the paper's single clamped actuator, both ends at once).
+
+    A flat region has M = -EI kappa0 and a free end M = 0, so each end lifts off over
+    the length d over which gravity builds that moment up, q g d^2 / 2 = EI kappa0, i.e.
+    d = sqrt(2 EI kappa0 / (q g)) (the paper's L_SUS). With s the distance from the
+    lift-off point towards the end, M(s) = -q g (d - s)^2 / 2, and integrating
+    y'' = kappa0 + M / EI twice from y(0) = y'(0) = 0:
+    y(s) = kappa0 s^2 / 2 - q g ((d - s)^4 - d^4 + 4 d^3 s) / (24 EI).
+    The ground carries q g on the flat part and a point force q g d at each lift-off
+    point. Returns (table, kappa0, y(x)) for the overhang d given.
+    """
+    w = q * G
+    kappa = w * overhang**2 / (2 * EI)
+    tab = PieceTable.build([-L / 2, L / 2], [EI], [kappa], [q], [], G)
+    lift_off = L / 2 - overhang
+
+    def height(x):
+        s = np.clip(np.abs(x) - lift_off, 0.0, None)
+        d = overhang
+        return kappa * s**2 / 2 - w * ((d - s) ** 4 - d**4 + 4 * d**3 * s) / (24 * EI)
+
+    return tab, kappa, height
+
+
+def test_curled_strip_closed_form_on_the_default_mesh():
+    """At the solver's default element size (L/50) the QP is already within a few
+    micrometres of the closed form (the tips rise 1.3 mm), carries the whole weight,
+    and each lift-off point force q g d sits within an element of its exact place."""
+    L, d = 0.5, 0.1 * (1 + 1 / math.pi)  # d chosen so the lift-off is not at a node
+    tab, kappa, height = curled_strip(d, L)
+    res = solve_qp(tab, False, False, L / 50)
+    exact = height(res.nodes)
+    assert exact.max() == pytest.approx(1.30e-3, rel=0.01)
+    assert np.max(np.abs(res.y - exact)) < 2e-3 * exact.max()
+    w = tab.q[0] * G
+    assert res.force.sum() == pytest.approx(w * L, rel=1e-9)
+    h = L / 50
+    for sign in (-1, 1):
+        near = np.abs(res.nodes - sign * (L / 2 - d)) < 1.5 * h
+        # the point force plus the flat part's q g over about 3 h either side
+        assert res.force[near].sum() == pytest.approx(w * d + w * 3 * h, rel=0.15)
+    lifted = np.abs(res.nodes) > L / 2 - d + 1.5 * h
+    assert np.all(res.force[lifted] < 1e-9 * w * L)
+
+
+def test_qp_converges_at_second_order_through_the_free_boundary():
+    """Order of the QP's nodal error against the closed form of :func:`curled_strip`.
+
+    Away from contact the elements are nodally exact, so all the error comes from the
+    free boundary: the ground is imposed only at nodes and midpoints, and the exact
+    lift-off point x_c lies inside an element. The discrete solution lifts off at an
+    effective point a distance delta = O(h) from x_c. The lift-off point of the exact
+    solution is where the energy is stationary with respect to it (y'' = 0 there, since
+    M = -EI kappa0 on both sides), so the shape errs only at second order in delta: the
+    overhang of length l clamped at its lift-off has tip height
+    kappa0 l^2 / 2 - q g l^4 / (8 EI), whose l-derivative vanishes at l = d and whose
+    second derivative is -2 kappa0; the tip error is about kappa0 delta^2 = O(h^2),
+    not the O(h^4) of smooth solutions.
+
+    delta depends on where x_c falls in its element (the fraction theta), so on nested
+    meshes the error ratio jumps about. Each h therefore takes the worst of four strips
+    whose lift-off sits at theta = 1/8, 3/8, 5/8, 7/8 of an element, the error divided
+    by kappa0 (which varies by O(h) between them). Measured: 9.9e-5, 3.5e-5, 8.2e-6,
+    1.9e-6, 4.4e-7 m^2 for L/h = 10 ... 160; fitted order 1.98 (each halving 4.3x
+    past the coarsest). Finer meshes reach Clarabel's tolerance (status AlmostSolved
+    from about L/h = 300).
+    """
+    L = 0.5
+    hs, errors = [], []
+    for n in (10, 20, 40, 80, 160):
+        h = L / n
+        worst = 0.0
+        for theta in (0.125, 0.375, 0.625, 0.875):
+            overhang = (round(0.23 * n) + theta) * h
+            tab, kappa, height = curled_strip(overhang, L)
+            res = solve_qp(tab, False, False, h)
+            worst = max(worst, float(np.max(np.abs(res.y - height(res.nodes)))) / kappa)
+        hs.append(h)
+        errors.append(worst)
+    order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
+    assert 1.8 < order < 2.4, (order, errors)
+    ratios = np.array(errors[1:-1]) / np.array(errors[2:])
+    assert np.all(ratios > 3.0), ratios
+
+
+# --------------------------------------------------------------------------- the QP's job
+def test_qp_finds_where_the_paper_robot_touches(paper):
+    """The QP proposes the topology the exact solver then solves. On the paper robot at
+    (300, 300, 1000, 300, 300) V the exact solution rests on two points (the paper's
+    +-141.9 mm; the hump between and the curled ends lifted): on the default mesh the
+    QP's ground force is all within two elements of those points, splits the weight
+    equally by the strip's mirror symmetry, and its nodal heights are within 2 % of the
+    hump's height of the exact shape.
+
+    (Point contacts converge erratically under refinement: the discrete contact locks
+    onto the nearest node or midpoint, and how far that is from the exact point changes
+    from mesh to mesh; the free-boundary argument of the rate test above holds only on
+    average. The solver needs the topology from the QP, not its accuracy.)
+    """
+    v = [300, 300, 1000, 300, 300]
+    eq = solve(paper, v)
+    points = sorted(c.x_start for c in eq.contacts)
+    assert [c.kind for c in eq.contacts] == ["point", "point"]
+    assert points[1] == pytest.approx(0.1419, abs=5e-5)
+    h = paper.total_length / 50
+    res = solve_qp(paper_table(paper, paper.natural_curvature(v)), False, False, h)
+    loaded = res.force > 1e-6 * res.force.sum()
+    near = np.min(np.abs(res.nodes[:, None] - np.array(points)[None, :]), axis=1) < 2 * h
+    assert np.all(near[loaded])
+    weight = paper.strip_mass * G
+    assert res.force.sum() == pytest.approx(weight, rel=1e-9)
+    assert res.force[res.nodes < 0].sum() == pytest.approx(weight / 2, rel=1e-6)
+    assert np.max(np.abs(res.y - eq.height(res.nodes))) < 0.02 * eq.max_height
