@@ -220,3 +220,38 @@ def test_qp_finds_where_the_paper_robot_touches(paper):
     assert res.force.sum() == pytest.approx(weight, rel=1e-9)
     assert res.force[res.nodes < 0].sum() == pytest.approx(weight / 2, rel=1e-6)
     assert np.max(np.abs(res.y - eq.height(res.nodes))) < 0.02 * eq.max_height
+
+
+@pytest.mark.parametrize("n_elements", [50, 200])
+def test_a_solved_qp_carries_the_weight(paper, n_elements):
+    """On the meshes the solver uses first (L/50, and its first fallback L/200) Clarabel
+    reports "Solved" and the nodal forces, the duals of y >= 0, balance the weight: the
+    QP is a complete force balance of the discretised strip (no clamp here)."""
+    v = [300, 300, 1000, 300, 300]
+    tab = paper_table(paper, paper.natural_curvature(v))
+    res = solve_qp(tab, False, False, paper.total_length / n_elements)
+    assert res.status == "Solved"
+    assert res.force.sum() == pytest.approx(paper.strip_mass * G, rel=1e-8)
+    assert res.y.min() > -1e-12
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="defect in _qp.solve_qp: on fine meshes Clarabel's default static "
+    "regularisation and equilibration spoil the badly scaled QP (element stiffness "
+    "~ EI / h^3); on the paper robot at L/800, the solver's last fallback mesh "
+    "(length/50/16), it stops with InsufficientProgress, zero ground force and the strip "
+    "floating ~0.5 mm up (AlmostSolved, 1.4e-4 force imbalance, at L/400). With "
+    "static_regularization_enable or equilibrate_enable off the same QP ends "
+    "AlmostSolved with a 3e-7 / 3e-8 imbalance",
+)
+def test_qp_solves_on_the_solvers_finest_fallback_mesh(paper):
+    """``solve`` falls back to QP meshes of length/200 and length/800 when the coarse
+    one's topology cannot be certified. On the finest the QP must still solve: status
+    "Solved", the ground forces carry the weight, the strip on the ground."""
+    v = [300, 300, 1000, 300, 300]
+    tab = paper_table(paper, paper.natural_curvature(v))
+    res = solve_qp(tab, False, False, paper.total_length / 800)
+    assert res.status == "Solved"
+    assert res.force.sum() == pytest.approx(paper.strip_mass * G, rel=1e-8)
+    assert res.y.min() < 1e-9
