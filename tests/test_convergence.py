@@ -79,11 +79,13 @@ def test_coulomb_substeps_converge_past_the_friction_history():
     bisection within its substep, to an event tolerance that does not shrink with n
     (a quarter of the default 0.5 um per cycle over the four steps, about 0.03 um per
     step): below that floor P(n) wanders by some 0.01 um and no order is defined.
-    Above it the coarse ramps err mostly in the friction *history*: a substep long
-    enough to step over a short stick phase (the two hump feet carry almost equal
-    loads, so the holding foot changes back and forth while the middle switches off)
-    records a different sequence of holds. Those missed phases disappear faster than
-    the rolling error, so the measured order exceeds 2.
+    Above it the coarse ramps err mostly in the friction *history*, which is not a
+    truncation error and has no order we can derive: while the middle switches off the
+    two hump feet carry almost equal loads and the holding foot changes back and forth
+    (a dozen events in the step, contacts appearing and lifting in between), and a
+    substep long enough to step over a short stick phase records a different sequence
+    of holds. So the derived order is only a lower bound, 2 (the rolling), reached once
+    every phase is resolved; what is measured in between is faster.
 
     Measured: P(n) = 130.852, 129.578, 129.437, 129.421 um for n = 8, 16, 32, 64
     (n = 2 and 4 give 134.4 and 134.2 um, before the history is resolved); D(n) = 1.27,
