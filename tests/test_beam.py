@@ -23,7 +23,10 @@ import math
 import numpy as np
 import pytest
 
-from piezocrawl._beam import CLAMP, FREE, PIN, PieceTable, Span, solve_span
+from piezocrawl._beam import PieceTable, Span, solve_span
+
+# the kernel's end conditions, as the plain strings solve_span takes
+CLAMP, FREE, PIN = "clamp", "free", "pin"
 
 # A plain strip: round numbers, not a preset (the kernel is linear in each of them)
 L = 0.1  # m
