@@ -1,0 +1,226 @@
+"""What a gait run found: the step table and the run's result (paper Sec. V).
+
+:class:`StepMotion` is one row of the step table (tips, feet, centre, the slip of
+every contact, the side that holds); :class:`GaitResult` is what
+:func:`piezocrawl.gait.simulate_gait` returns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .equilibrium import Equilibrium
+from .gait_file import Gait
+
+
+@dataclass(frozen=True)
+class ContactSlip:
+    """How far one ground contact slid during a step."""
+
+    position: float
+    """Strip position of the contact (its middle), m from the centre, at the end of the
+    step or when it lifted off."""
+    side: str
+    """'left' or 'right' of the centre."""
+    slip: float
+    """Net horizontal slip of the contact's material point over the step, m (+x)."""
+    path: float
+    """Sliding distance, the sum of |slip| over the substeps, m."""
+    lifted: bool
+    """True if the contact lifted off during the step."""
+
+
+@dataclass(frozen=True)
+class StepMotion:
+    """Motion during one step of the gait (m, +x forward), from the start of the step.
+
+    Tips are the strip's ends (in the air when raised); feet are the material points
+    at the outermost ground contact on each side at the end of the step.
+    """
+
+    label: str
+    left_tip: float
+    centre: float
+    right_tip: float
+    left_foot: float
+    right_foot: float
+    left_foot_position: float
+    """Strip position of the left foot, m from the centre."""
+    right_foot_position: float
+    left_foot_slip: float
+    """Sliding distance of the outermost left contact over the step, m."""
+    right_foot_slip: float
+    contact_slips: tuple[ContactSlip, ...]
+    anchor: str
+    """The side whose outermost contact does not slip: 'left', 'right', 'both' (no
+    contact slips) or 'none'."""
+    anchor_slip: float | None
+    """Largest sliding distance of a contact on the anchored side, m (None: no anchor)."""
+    max_slip: float
+    """Largest sliding distance of any contact, m."""
+    substeps: int
+    """Voltage-ramp substeps the step converged with."""
+    substep_change: float
+    """Change of the step's motion from half as many substeps, m (nan: not refined)."""
+    note: str = ""
+    """Why the friction rule could not decide the anchor, if it could not."""
+
+    @property
+    def left_end(self) -> float:
+        """Deprecated alias of :attr:`left_tip` (the tip, not the foot)."""
+        return self.left_tip
+
+    @property
+    def right_end(self) -> float:
+        """Deprecated alias of :attr:`right_tip`."""
+        return self.right_tip
+
+    def summary(self) -> dict:
+        return {
+            "label": self.label,
+            "tips_m": [self.left_tip, self.right_tip],
+            "feet_m": [self.left_foot, self.right_foot],
+            "centre_m": self.centre,
+            "foot_positions_m": [self.left_foot_position, self.right_foot_position],
+            "foot_slips_m": [self.left_foot_slip, self.right_foot_slip],
+            "anchor": self.anchor,
+            "anchor_slip_m": self.anchor_slip,
+            "max_slip_m": self.max_slip,
+            "contact_slips": [
+                {
+                    "position_m": c.position,
+                    "side": c.side,
+                    "slip_m": c.slip,
+                    "sliding_distance_m": c.path,
+                    "lifted": c.lifted,
+                }
+                for c in self.contact_slips
+            ],
+            "substeps": self.substeps,
+            "note": self.note,
+        }
+
+
+@dataclass(frozen=True)
+class GaitResult:
+    """What :func:`simulate_gait` found: the step table of the first cycle, the motion
+    per cycle, trajectories after every step, and the run's warnings.
+
+    The walking motion is the steady cycle's, :attr:`steady_per_cycle` and
+    :attr:`speed`; :attr:`per_cycle` is the mean over the cycles run, which includes
+    the first cycle's start from rest.
+    """
+
+    gait: Gait
+    mode: str
+    cycles: int
+    step_time: float
+    steps: tuple[StepMotion, ...]
+    """Motion of every step of the first cycle."""
+    per_cycle: float
+    """Displacement of the centre per cycle, mean over the cycles run (the first one,
+    which starts at rest, included), m. The walking motion per cycle is
+    :attr:`steady_per_cycle`."""
+    trajectory_time: np.ndarray
+    trajectory_left_tip: np.ndarray
+    trajectory_centre: np.ndarray
+    trajectory_right_tip: np.ndarray
+    trajectory_left_foot: np.ndarray
+    """Horizontal position of the outermost left contact after each step, m. It jumps
+    (by centimetres) when that contact moves to another place on the strip, e.g. a
+    tip landing; the steps' ``left_foot`` say how its material point moved."""
+    trajectory_right_foot: np.ndarray
+    energy_per_cycle: float | None
+    natural_frequencies: dict
+    warnings: tuple[str, ...]
+    equilibria: tuple[Equilibrium, ...] = field(repr=False, default=())
+    """The equilibrium at the end of each step of the first cycle."""
+    slides_down: bool = False
+    substep_tolerance: float = math.nan
+    """Requested bound on the substep error of the per-cycle motion, m (nan: fixed
+    substeps)."""
+    substep_error: float = math.nan
+    """Reached: the change of the per-cycle motion at the last substep refinement, m."""
+    simulated_cycles: int = 0
+    """Cycles actually simulated; the rest repeat the last one (same shape and
+    friction state at its start)."""
+    robot_name: str = ""
+    """Name of the robot (its preset or file's ``name``), for titles and reports."""
+    incline_deg: float = 0.0
+    """Ground slope the gait ran on, degrees (> 0: +x uphill)."""
+    beyond_static_friction: bool = False
+    """Ideal mode: the incline is steeper than static friction can hold the robot at
+    rest (tan theta > the contact-force-weighted mu_static), which ideal anchoring
+    assumes away (Coulomb mode slides down instead: :attr:`slides_down`)."""
+
+    @property
+    def cycle_time(self) -> float:
+        """Duration of one cycle, s."""
+        return self.gait.n_steps * self.step_time
+
+    @property
+    def steady_per_cycle(self) -> float:
+        """Displacement of the centre in the last cycle, m (nan if the robot slides down).
+
+        After the first cycle (which starts at rest) the cycles repeat, so this is the
+        walking motion per cycle; :attr:`repeats` says whether the run saw a cycle
+        repeat. :attr:`per_cycle` is the mean over the cycles run, first included.
+        """
+        if self.slides_down:
+            return math.nan
+        n = self.gait.n_steps
+        return float(self.trajectory_centre[-1] - self.trajectory_centre[-1 - n])
+
+    @property
+    def repeats(self) -> bool:
+        """Whether the last cycle is known to repeat: a cycle started in the same shape
+        and friction state as the one before it, so every later cycle is the same."""
+        return not self.slides_down and self.simulated_cycles < self.cycles
+
+    @property
+    def speed(self) -> float:
+        """Walking speed, m/s: the steady (last) cycle's motion over the cycle time.
+
+        The mean over the cycles run would mix in the first cycle's start from rest;
+        it is ``per_cycle / cycle_time``.
+        """
+        return self.steady_per_cycle / self.cycle_time
+
+    @property
+    def trajectory_left_end(self) -> np.ndarray:
+        """Deprecated alias of :attr:`trajectory_left_tip`."""
+        return self.trajectory_left_tip
+
+    @property
+    def trajectory_right_end(self) -> np.ndarray:
+        """Deprecated alias of :attr:`trajectory_right_tip`."""
+        return self.trajectory_right_tip
+
+    def summary(self) -> dict:
+        def finite(x):
+            return None if x is None or not math.isfinite(x) else float(x)
+
+        return {
+            "gait": self.gait.name,
+            "mode": self.mode,
+            "cycles": self.cycles,
+            "simulated_cycles": self.simulated_cycles,
+            "step_time_s": self.step_time,
+            "steps": [s.summary() for s in self.steps],
+            "robot": self.robot_name,
+            "incline_deg": self.incline_deg,
+            "per_cycle_m": None if self.slides_down else self.per_cycle,
+            "steady_per_cycle_m": None if self.slides_down else self.steady_per_cycle,
+            "steady_cycle_repeats": self.repeats,
+            "speed_m_s": None if self.slides_down else self.speed,
+            "substep_tolerance_m": finite(self.substep_error),
+            "substep_tolerance_requested_m": finite(self.substep_tolerance),
+            "energy_per_cycle_J": self.energy_per_cycle,
+            "natural_frequency_Hz": self.natural_frequencies,
+            "slides_down": self.slides_down,
+            "beyond_static_friction": self.beyond_static_friction,
+            "warnings": list(self.warnings),
+        }
