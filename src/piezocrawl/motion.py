@@ -2,7 +2,8 @@
 
 :class:`StepMotion` is one row of the step table (tips, feet, centre, the slip of
 every contact, the side that holds); :class:`GaitResult` is what
-:func:`piezocrawl.gait.simulate_gait` returns.
+:func:`piezocrawl.gait.simulate_gait` returns. :class:`ContactTrack` follows one
+contact through the substeps of a step to give its slip.
 """
 
 from __future__ import annotations
@@ -13,9 +14,87 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .equilibrium import Equilibrium
+from .friction import SAME_CONTACT_FRACTION
 from .gait_file import Gait
 
+# a foot holds if it slid less than this fraction of the step's largest slip
+HOLD_FRACTION = 0.05
 
+
+# ============================================================================ tracks
+@dataclass
+class ContactTrack:
+    """One ground contact followed through the substeps of a step."""
+
+    position: float
+    """Strip position of the contact's middle, m from the centre (the latest)."""
+    net: float = 0.0
+    """Net slip so far, m (+x)."""
+    path: float = 0.0
+    """Sliding distance so far, m."""
+    lifted: bool = False
+
+
+def start_tracks(eq: Equilibrium) -> list[ContactTrack]:
+    """One track per contact of ``eq``, nothing slid yet."""
+    return [ContactTrack(0.5 * (c.x_start + c.x_end)) for c in eq.contacts]
+
+
+def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, length: float):
+    """Add one substep's slip of every contact to the track it continues.
+
+    ``slip`` are the contact points' slips and ``owner`` their contacts' indices in
+    ``eq.contacts``; a contact continues the nearest live track within
+    :data:`~piezocrawl.friction.SAME_CONTACT_FRACTION` of the strip's ``length``. A
+    track no contact continues has lifted off; a contact no track reaches is new.
+    """
+    alive = [t for t in tracks if not t.lifted]
+    pieces = []
+    for k, c in enumerate(eq.contacts):
+        v = slip[owner == k]
+        pieces.append((0.5 * (c.x_start + c.x_end), float(v[np.argmax(np.abs(v))])))
+    pairs = sorted(
+        (abs(p[0] - t.position), i, j) for i, p in enumerate(pieces) for j, t in enumerate(alive)
+    )
+    used_p, used_t = set(), set()
+    for dist, i, j in pairs:
+        if dist > SAME_CONTACT_FRACTION * length or i in used_p or j in used_t:
+            continue
+        used_p.add(i)
+        used_t.add(j)
+        t = alive[j]
+        t.position, t.net, t.path = (
+            pieces[i][0],
+            t.net + pieces[i][1],
+            t.path + abs(pieces[i][1]),
+        )
+    for j, t in enumerate(alive):
+        if j not in used_t:
+            t.lifted = True
+    for i, (pos, v) in enumerate(pieces):
+        if i not in used_p:
+            tracks.append(ContactTrack(pos, v, abs(v)))
+
+
+def _anchor(tracks, foot_slip, still: float) -> tuple[str, float | None, float]:
+    """The side whose foot did not slip, the largest slip on that side, the largest slip.
+
+    A foot holds if it slid less than ``still`` (m) or than a small fraction of the
+    other foot's slip; a foot that rolls on or off the ground does not slip.
+    """
+    paths = [t.path for t in tracks]
+    largest = max(paths, default=0.0)
+    left, right = foot_slip
+    bound = max(still, HOLD_FRACTION * max(left, right))
+    hold_l, hold_r = left <= bound, right <= bound
+    name = "both" if hold_l and hold_r else "left" if hold_l else "right" if hold_r else "none"
+    if name in ("left", "right"):
+        side = [t.path for t in tracks if (t.position < 0) == (name == "left")]
+        return name, max(side, default=0.0), largest
+    return name, (largest if name == "both" else None), largest
+
+
+# ============================================================================ step table
 @dataclass(frozen=True)
 class ContactSlip:
     """How far one ground contact slid during a step."""
@@ -67,6 +146,54 @@ class StepMotion:
     """Change of the step's motion from half as many substeps, m (nan: not refined)."""
     note: str = ""
     """Why the friction rule could not decide the anchor, if it could not."""
+
+    @classmethod
+    def from_run(
+        cls,
+        label: str,
+        motion,
+        feet_at: tuple[float, float],
+        foot_slip: tuple[float, float],
+        tracks: list[ContactTrack],
+        substeps: int,
+        change: float,
+        note: str,
+        still: float,
+    ) -> StepMotion:
+        """The row of a step: ``motion`` is the displacement of the centre, left tip,
+        right tip, left foot and right foot (m); a foot holds if it slid less than
+        ``still`` (m) or than a small fraction of the other foot's slip."""
+        anchor, anchor_slip, largest = _anchor(tracks, foot_slip, still)
+        centre, lt, rt, lf, rf = (float(v) for v in motion)
+        slips = tuple(
+            ContactSlip(
+                position=float(t.position),
+                side="left" if t.position < 0 else "right",
+                slip=float(t.net),
+                path=float(t.path),
+                lifted=bool(t.lifted),
+            )
+            for t in sorted(tracks, key=lambda t: t.position)
+        )
+        return cls(
+            label=label,
+            left_tip=lt,
+            centre=centre,
+            right_tip=rt,
+            left_foot=lf,
+            right_foot=rf,
+            left_foot_position=float(feet_at[0]),
+            right_foot_position=float(feet_at[1]),
+            left_foot_slip=float(foot_slip[0]),
+            right_foot_slip=float(foot_slip[1]),
+            contact_slips=slips,
+            anchor=anchor,
+            anchor_slip=anchor_slip,
+            max_slip=float(largest),
+            substeps=substeps,
+            substep_change=float(change),
+            note=note,
+        )
 
     @property
     def left_end(self) -> float:

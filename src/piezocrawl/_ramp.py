@@ -1,0 +1,303 @@
+"""One gait step's voltage ramp: substeps, friction events, substep refinement.
+
+Between two voltage states the voltages ramp linearly; at every substep the exact
+equilibrium gives the shape and a friction rule (:mod:`piezocrawl.friction`) the
+rigid shift. A substep in which the contact that stuck lets go is bisected until
+that moment is placed well enough (:func:`run_step`); a step's ramp is refined until
+its motion no longer changes by more than its share of the tolerance
+(:func:`converged_step`); the cycles are run step after step, and a cycle that
+starts as the one before it did is not run again but copied
+(:func:`walk_cycles`). Used by :func:`piezocrawl.gait.simulate_gait`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .equilibrium import Equilibrium
+from .friction import FrictionIncrement, FrictionRule, outermost_contact
+from .motion import ContactTrack, StepMotion, start_tracks, update_tracks
+from .robot import Robot
+from .solver import solve, warm_start
+
+# a friction event (the sticking contact lets go) is located to within this fraction
+# of a substep: it is what limits the accuracy of the motion, not the substeps
+EVENT_BISECTIONS = 8
+
+
+@dataclass
+class RampState:
+    """What one substep hands to the next: position, shape and friction history."""
+
+    u: float
+    """Rigid displacement of the strip's centre so far, m."""
+    eq: Equilibrium
+    older: Equilibrium | None
+    """The equilibrium before ``eq`` (for the solver's warm start)."""
+    held_at: float | None
+    """Strip position of the contact that sticks (None: none)."""
+    at_rest: bool
+
+
+@dataclass
+class StepRun:
+    """One step ramped with a given number of substeps."""
+
+    end: RampState
+    motion: np.ndarray
+    """centre, left tip, right tip, left foot, right foot (m)."""
+    feet_at: tuple[float, float]
+    foot_slip: tuple[float, float]
+    tracks: list[ContactTrack]
+    substeps: int
+    slides: bool = False
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """What every step of a gait run shares."""
+
+    robot: Robot
+    rule: FrictionRule
+    g_normal: float
+    """The part of gravity normal to the ground, m/s^2."""
+    masses: object
+    event_tolerance: float
+    """A friction event is located when it changes a step's motion by more than this
+    (m, shared among the substeps)."""
+
+
+def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
+    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``)."""
+    eq = cache.get(f)
+    if eq is None:
+        eq = solve(
+            ramp.robot,
+            a + (b - a) * float(f),
+            masses=ramp.masses,
+            g=ramp.g_normal,
+            initial=warm_start(older, prev),
+            allow_out_of_rating=True,
+        )
+        cache[f] = eq
+    return eq
+
+
+def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilibrium, object]:
+    """Where in ``(f0, f1]`` a friction event happens, its equilibrium and increment.
+
+    The bracket is bisected until placing the event wrongly within it could cost no
+    more than the event tolerance (the motion at stake scales with the bracket), or
+    down to 1/2^EVENT_BISECTIONS of a substep.
+    """
+    eq = equilibrium_at(ramp, f1, a, b, state.eq, state.older, cache)
+    inc = ramp.rule.increment(k, state.eq, eq, state.held_at, state.at_rest)
+    at_stake = abs(inc.shift - inc.kept_shift) if inc.lets_go else 0.0
+    if not (at_stake > ramp.event_tolerance / n or inc.slides):
+        return f1, eq, inc
+    finest = Fraction(1, n * 2**EVENT_BISECTIONS)
+    lo_f, hi_f = f0, f1
+    width = f1 - f0
+    while hi_f - lo_f > finest and (
+        inc.slides or at_stake * float((hi_f - lo_f) / width) > ramp.event_tolerance
+    ):
+        mid = lo_f + (hi_f - lo_f) / 2
+        trial = ramp.rule.increment(
+            k,
+            state.eq,
+            equilibrium_at(ramp, mid, a, b, state.eq, None, cache),
+            state.held_at,
+            state.at_rest,
+        )
+        if trial.lets_go or trial.slides:
+            hi_f = mid
+        else:
+            lo_f = mid
+    f1 = lo_f if lo_f > f0 else hi_f
+    eq = equilibrium_at(ramp, f1, a, b, state.eq, state.older, cache)
+    return f1, eq, ramp.rule.increment(k, state.eq, eq, state.held_at, state.at_rest)
+
+
+def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) -> StepRun:
+    """Ramp the voltages from ``a`` to ``b`` in ``n`` substeps from ``start``.
+
+    A substep in which the sticking contact lets go is bisected (:func:`_event_at`).
+    ``cache`` maps ramp fractions to equilibria, so refining reuses every solve.
+    """
+    length = ramp.robot.total_length
+    state = start
+    tracks = start_tracks(start.eq)
+    foot_slip = [0.0, 0.0]
+    f0 = Fraction(0)
+    for j in range(1, n + 1):
+        target = Fraction(j, n)
+        while f0 < target:
+            f1, eq, inc = _event_at(ramp, k, state, a, b, f0, target, n, cache)
+            if inc.slides:
+                return StepRun(state, np.full(5, np.nan), (0.0, 0.0), (0.0, 0.0), [], n, True)
+            _record_slips(inc, eq, tracks, foot_slip, length)
+            state = RampState(state.u + inc.shift, eq, state.eq, inc.held_at, False)
+            f0 = f1
+    prev, u = state.eq, state.u
+    lo, hi = prev.x_range
+    feet = (outermost_contact(prev, "left"), outermost_contact(prev, "right"))
+    pts = np.array([lo, hi, *feet])
+    moved = (u + prev.horizontal_position(pts)) - (start.u + start.eq.horizontal_position(pts))
+    motion = np.array([u - start.u, moved[0], moved[1], moved[2], moved[3]])
+    return StepRun(state, motion, feet, tuple(foot_slip), tracks, n)
+
+
+def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
+    """Add an increment's slips to the contacts' tracks and the two outermost points."""
+    slip = inc.shift + inc.shape_slips
+    s = inc.points.positions
+    update_tracks(tracks, eq, slip, inc.points.owner, length)
+    foot_slip[0] += abs(float(slip[np.argmin(s)]))
+    foot_slip[1] += abs(float(slip[np.argmax(s)]))
+
+
+def converged_step(ramp, k, start, a, b, substeps, share, max_substeps, cache):
+    """Refine a step's ramp until its motion changes by no more than ``share`` (the
+    step's part of the tolerance) from half as many substeps.
+
+    The first comparison is ``substeps`` against ``substeps // 2`` (the coarse run's
+    equilibria are among the fine run's, so it costs no solves); then the substeps
+    double. Returns the run and the last change (nan if ``share`` is None: no
+    refinement, ``substeps`` as given). ``cache`` holds the step's equilibria by ramp
+    fraction (the same in every cycle).
+    """
+    if share is None:
+        return run_step(ramp, k, start, a, b, substeps, cache), math.nan
+    n = max(substeps // 2, 1)
+    run = run_step(ramp, k, start, a, b, n, cache)
+    change = math.inf
+    while n < max_substeps:
+        n = substeps if n < substeps else 2 * n
+        fine = run_step(ramp, k, start, a, b, n, cache)
+        if run.slides and fine.slides:
+            change = 0.0
+        elif run.slides or fine.slides:
+            change = math.inf
+        else:
+            change = float(np.max(np.abs(fine.motion - run.motion)))
+        run = fine
+        if change <= share:
+            break
+    return run, change
+
+
+def same_start(x: RampState, y: RampState, length: float) -> bool:
+    """Whether two cycle starts evolve alike: the shape is the gait's last state in
+    both, so only the friction history can differ."""
+    if x.at_rest != y.at_rest or (x.held_at is None) != (y.held_at is None):
+        return False
+    return x.held_at is None or abs(x.held_at - y.held_at) <= 1e-9 * length
+
+
+# ============================================================================ cycles
+@dataclass
+class Walk:
+    """The cycles run so far: trajectories after every step, the first cycle's rows."""
+
+    times: list[float] = field(default_factory=lambda: [0.0])
+    centre: list[float] = field(default_factory=list)
+    left_tip: list[float] = field(default_factory=list)
+    right_tip: list[float] = field(default_factory=list)
+    left_foot: list[float] = field(default_factory=list)
+    right_foot: list[float] = field(default_factory=list)
+    steps: list[StepMotion] = field(default_factory=list)
+    equilibria: list[Equilibrium] = field(default_factory=list)
+    cycle_errors: list[float] = field(default_factory=list)
+    slides: bool = False
+
+    def record(self, st: RampState, feet: tuple[float, float]) -> None:
+        lo, hi = st.eq.x_range
+        h = st.eq.horizontal_position(np.array([lo, hi, *feet]))
+        self.left_tip.append(st.u + h[0])
+        self.right_tip.append(st.u + h[1])
+        self.left_foot.append(st.u + h[2])
+        self.right_foot.append(st.u + h[3])
+        self.centre.append(st.u)
+
+    def repeat_last_cycle(self, n_steps: int, times: int, step_time: float) -> None:
+        """Append ``times`` copies of the last cycle, each shifted by its motion."""
+        for series in (self.centre, self.left_tip, self.right_tip, self.left_foot, self.right_foot):
+            last = np.array(series[-n_steps - 1 :])
+            for c in range(times):
+                series.extend((last[1:] + (c + 1) * (last[-1] - last[0])).tolist())
+        t_last = self.times[-1]
+        self.times.extend((t_last + step_time * np.arange(1, n_steps * times + 1)).tolist())
+
+
+def run_cycle(walk, ramp, gait, state, caches, refine, step_notes, step_time, bar, first):
+    """One cycle from ``state``: returns the state it ends in and its substep error.
+
+    ``refine`` is (substeps, share of the tolerance per step, max substeps); the
+    first cycle's step rows go to ``walk.steps``. Sets ``walk.slides`` and stops when
+    the robot slides down the incline.
+    """
+    substeps, share, max_substeps = refine
+    still = 4 * ramp.event_tolerance
+    cycle_error = 0.0
+    for k in range(gait.n_steps):
+        a, b = gait.states[k - 1], gait.states[k]
+        run, change = converged_step(ramp, k, state, a, b, substeps, share, max_substeps, caches[k])
+        if run.slides:
+            walk.slides = True
+            return state, cycle_error
+        state = run.end
+        cycle_error += change
+        walk.times.append(walk.times[-1] + step_time)
+        walk.record(state, run.feet_at)
+        if first:
+            walk.steps.append(
+                StepMotion.from_run(
+                    gait.labels[k],
+                    run.motion,
+                    run.feet_at,
+                    run.foot_slip,
+                    run.tracks,
+                    run.substeps,
+                    change,
+                    step_notes[k],
+                    still,
+                )
+            )
+            walk.equilibria.append(state.eq)
+        bar.update(1)
+    return state, cycle_error
+
+
+def walk_cycles(ramp, gait, rest, cycles, refine, step_notes, step_time, progress) -> Walk:
+    """Run up to ``cycles`` cycles from ``rest``; a cycle that starts as the one before
+    it did repeats it, so the rest are copies (see :func:`simulate_gait`)."""
+    n = gait.n_steps
+    walk = Walk()
+    state = RampState(0.0, rest, None, None, True)
+    walk.record(state, (outermost_contact(rest, "left"), outermost_contact(rest, "right")))
+    starts: list[RampState] = []
+    caches: list[dict] = [{} for _ in range(n)]
+    bar = tqdm(total=cycles * n, unit="step", desc=gait.name, disable=not progress, leave=False)
+    try:
+        for cyc in range(cycles):
+            if starts and same_start(state, starts[-1], ramp.robot.total_length):
+                break
+            starts.append(state)
+            state, error = run_cycle(
+                walk, ramp, gait, state, caches, refine, step_notes, step_time, bar, cyc == 0
+            )
+            if walk.slides:
+                break
+            walk.cycle_errors.append(error)
+        simulated = len(walk.cycle_errors)
+        if not walk.slides and simulated < cycles:
+            walk.repeat_last_cycle(n, cycles - simulated, step_time)
+            bar.update(n * (cycles - simulated))
+    finally:
+        bar.close()
+    return walk
