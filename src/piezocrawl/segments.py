@@ -1,0 +1,244 @@
+"""The pieces a robot is made of: actuator types, segments, payloads, the drive, and
+the per-piece table the solvers read (whole width, SI).
+
+:class:`~piezocrawl.robot.Robot` puts them together; :func:`segment_table` lays its
+segments end to end, from the left, centred on ``x = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, model_validator
+
+from .laminate import Laminate
+from .units import (
+    PLAUSIBLE_AREA,
+    PLAUSIBLE_AREAL_MASS,
+    PLAUSIBLE_CAPACITANCE,
+    PLAUSIBLE_CAPACITANCE_PER_AREA,
+    PLAUSIBLE_FREE_STRAIN,
+    PLAUSIBLE_LENGTH,
+    PLAUSIBLE_MASS,
+    Quantity,
+    to_si,
+)
+
+
+class ActuatorType(BaseModel):
+    """A kind of actuator, e.g. the MFC types P1 and P2."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    free_strain_per_volt: Quantity("1/V", gt=0, plausible=PLAUSIBLE_FREE_STRAIN)
+    curl: Literal["up", "down"]
+    """Direction of curvature for a positive voltage with the active layer on top of the
+    substrate: ``up`` = concave up (ends rise, MFC P2), ``down`` = concave down (MFC P1)."""
+    voltage_min: Quantity("V")
+    voltage_max: Quantity("V")
+    capacitance: Quantity("F", gt=0, plausible=PLAUSIBLE_CAPACITANCE) | None = None
+    """Capacitance of one actuator, F (energy per cycle sum C V^2). Give it, or give
+    ``capacitance_per_area`` and ``active_area`` and it is their product."""
+    capacitance_per_area: (
+        Quantity("F/m^2", gt=0, plausible=PLAUSIBLE_CAPACITANCE_PER_AREA) | None
+    ) = None
+    """Capacitance per active (electroded) area, F/m^2, as the MFC datasheet gives it."""
+    active_area: Quantity("m^2", gt=0, plausible=PLAUSIBLE_AREA) | None = None
+    """Active (electroded) area of one actuator, m^2 (M8514: 85 mm x 14 mm)."""
+    description: str = ""
+    source: str = ""
+    """Where the numbers come from (datasheet, measurement, paper)."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _derive_capacitance(cls, data: Any) -> Any:
+        # Derived before field validation so that ``capacitance`` stays the one field the
+        # energy code reads; a unit error is left for the field validators to report.
+        if not isinstance(data, dict) or data.get("capacitance") is not None:
+            return data
+        per_area, area = data.get("capacitance_per_area"), data.get("active_area")
+        if per_area is None or area is None:
+            return data
+        try:
+            c = to_si(per_area, "F/m^2") * to_si(area, "m^2")
+        except ValueError:
+            return data
+        return {**data, "capacitance": c} if c > 0 else data
+
+    @model_validator(mode="after")
+    def _check(self) -> ActuatorType:
+        if not self.voltage_min < self.voltage_max:
+            raise ValueError(
+                f"voltage_min must be below voltage_max (got {self.voltage_min:g} V "
+                f"and {self.voltage_max:g} V)"
+            )
+        if (self.capacitance_per_area is None) != (self.active_area is None):
+            raise ValueError(
+                "capacitance_per_area and active_area: give both (capacitance = their "
+                "product) or neither"
+            )
+        if self.capacitance_per_area is not None:
+            derived = self.capacitance_per_area * self.active_area
+            if not math.isclose(self.capacitance, derived, rel_tol=1e-9):
+                raise ValueError(
+                    f"capacitance: {self.capacitance:g} F disagrees with "
+                    f"capacitance_per_area x active_area = {derived:g} F; give one or the other"
+                )
+        return self
+
+    @property
+    def curl_sign(self) -> float:
+        return 1.0 if self.curl == "up" else -1.0
+
+
+class Segment(BaseModel):
+    """One piece of the strip: an actuator (with a type) or a passive segment.
+
+    ``length`` is the overall length. A real actuator is piezoelectric over only part
+    of it (MFC M8514: ~85 %): ``inactive_left`` and ``inactive_right`` are the lengths
+    at its two ends that carry no piezo curvature. They have the laminate
+    ``inactive_laminate`` (default: the segment's own, i.e. the same stiffness) and the
+    added areal mass ``inactive_package_mass_per_area`` (default: the segment's
+    ``package_mass_per_area``). ``package_mass_per_area`` is mass per strip area that
+    the laminate's layers do not describe (an MFC's electrodes, Kapton and epoxy),
+    added to the laminate's own; it adds no stiffness.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kind: Literal["actuator", "passive"] = "actuator"
+    length: Quantity("m", gt=0, plausible=PLAUSIBLE_LENGTH)
+    laminate: str
+    type: str | None = None
+    label: str | None = None
+    package_mass_per_area: Quantity("kg/m^2", ge=0, plausible=PLAUSIBLE_AREAL_MASS) = 0.0
+    inactive_left: Quantity("m", ge=0, plausible=PLAUSIBLE_LENGTH) = 0.0
+    inactive_right: Quantity("m", ge=0, plausible=PLAUSIBLE_LENGTH) = 0.0
+    inactive_laminate: str | None = None
+    inactive_package_mass_per_area: (
+        Quantity("kg/m^2", ge=0, plausible=PLAUSIBLE_AREAL_MASS) | None
+    ) = None
+
+    @property
+    def active_length(self) -> float:
+        """Length carrying piezo curvature, m (0 for a passive segment)."""
+        if self.kind != "actuator":
+            return 0.0
+        return self.length - self.inactive_left - self.inactive_right
+
+    @property
+    def has_margins(self) -> bool:
+        return self.inactive_left > 0 or self.inactive_right > 0
+
+
+class Payload(BaseModel):
+    """A point mass fixed to the strip at ``position`` (m from the robot centre)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    position: Quantity("m")
+    mass: Quantity("kg", ge=0, plausible=PLAUSIBLE_MASS)
+    label: str = ""
+
+
+class Drive(BaseModel):
+    """Voltages the robot is driven with when an actuator is switched on."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    on_voltages: list[Quantity("V")]
+    step_time: Quantity("s", gt=0) = 5.0
+
+
+@dataclass(frozen=True)
+class SegmentTable:
+    """Per-piece arrays used by the solvers (whole width, SI).
+
+    A piece is a stretch of uniform section: a segment, or, for an actuator with
+    inactive margins, its left margin, its active part and its right margin (pieces
+    of zero length are left out). Without margins pieces and segments coincide.
+    """
+
+    edges: np.ndarray
+    """Piece boundaries, m from the centre (n_pieces + 1 values)."""
+    EI: np.ndarray
+    """Flexural rigidity of the whole width, N m^2."""
+    mass_per_length: np.ndarray
+    """Mass per unit length of the whole width, kg/m (laminate plus package mass)."""
+    curvature_per_volt: np.ndarray
+    """Signed natural curvature per physical volt, 1/(m V) (0 for passive pieces and
+    inactive margins)."""
+    actuator_segments: np.ndarray
+    """Piece index of each actuator's active part (where its voltage acts), in actuator
+    order."""
+    piece_segment: np.ndarray
+    """Segment index of every piece."""
+    segment_edges: np.ndarray
+    """Segment boundaries, m from the centre (n_segments + 1 values, overall lengths)."""
+
+    def sum_by_segment(self, per_piece) -> np.ndarray:
+        """Sum a per-piece quantity (a mass, a force) over the pieces of each segment."""
+        return np.bincount(
+            self.piece_segment,
+            weights=np.asarray(per_piece, dtype=float),
+            minlength=len(self.segment_edges) - 1,
+        )
+
+
+def segment_table(
+    segments: Sequence[Segment],
+    laminates: Mapping[str, Laminate],
+    actuator_types: Mapping[str, ActuatorType],
+    width: float,
+) -> SegmentTable:
+    """The per-piece table of ``segments`` laid end to end on a strip ``width`` wide."""
+    lengths = np.array([seg.length for seg in segments])
+    seg_edges = np.concatenate([[0.0], np.cumsum(lengths)]) - lengths.sum() / 2
+    edges, ei, mass, gam, owner, active = [seg_edges[0]], [], [], [], [], []
+
+    def add(end: float, lam: Laminate, package: float, gamma: float, i: int) -> None:
+        props = lam.properties
+        edges.append(end)
+        ei.append(props.EI_per_width * width)
+        mass.append((props.mass_per_area + package) * width)
+        gam.append(gamma)
+        owner.append(i)
+
+    for i, seg in enumerate(segments):
+        lam = laminates[seg.laminate]
+        a, b = seg_edges[i], seg_edges[i + 1]
+        if seg.kind != "actuator":
+            add(b, lam, seg.package_mass_per_area, 0.0, i)
+            continue
+        at = actuator_types[seg.type]
+        gamma = at.curl_sign * lam.curvature_per_volt(at.free_strain_per_volt)
+        margin_lam = laminates[seg.inactive_laminate or seg.laminate]
+        margin_package = seg.inactive_package_mass_per_area
+        if margin_package is None:
+            margin_package = seg.package_mass_per_area
+        # boundaries placed inside [a, b] so that segment edges stay exact
+        if seg.inactive_left > 0:
+            add(a + seg.inactive_left, margin_lam, margin_package, 0.0, i)
+        active.append(len(ei))
+        add(
+            b - seg.inactive_right if seg.inactive_right > 0 else b,
+            lam,
+            seg.package_mass_per_area,
+            gamma,
+            i,
+        )
+        if seg.inactive_right > 0:
+            add(b, margin_lam, margin_package, 0.0, i)
+    return SegmentTable(
+        edges=np.array(edges),
+        EI=np.array(ei),
+        mass_per_length=np.array(mass),
+        curvature_per_volt=np.array(gam),
+        actuator_segments=np.array(active, dtype=int),
+        piece_segment=np.array(owner, dtype=int),
+        segment_edges=seg_edges,
+    )
