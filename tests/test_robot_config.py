@@ -456,3 +456,91 @@ def test_paper_packaged_description_states_its_source_neutrally():
     text = load_robot("paper-packaged").description
     assert "MFC FAQ (Smart Material), not re-checked" in text
     assert "reviewer" not in text
+
+
+# ----------------------------------------------------------------- shared ideas (#9)
+def test_reference_curvature_per_volt_is_the_p2_equivalent_gamma(paper_dict):
+    """docs/model.md, parameter sets: gamma = 2.3294e-3 /(m V) for alpha = 0.75 ppm/V
+    (the paper preset's P2) and 4.0376e-3 for 1.3 ppm/V (the datasheet's), from
+    Appendix B's gamma = alpha z_1 E_1 h_1 / EI. The model voltages are P2-equivalent,
+    so every actuator, the P1 #3 included, converts with P2's gamma and P2's curl (up:
+    positive). With P1 as the reference the sign flips (it curls down) and the size is
+    P1's alpha = 0.75/1.7 ppm/V: 2.3294e-3 / 1.7."""
+    paper = load_robot("paper").reference_curvature_per_volt()
+    assert paper == pytest.approx([2.3294e-3] * 5, rel=1e-4)
+    datasheet = load_robot("datasheet").reference_curvature_per_volt()
+    assert datasheet == pytest.approx([4.0376e-3] * 5, rel=1e-4)
+    paper_dict["reference_type"] = "P1"
+    p1 = robot_from_dict(paper_dict).reference_curvature_per_volt()
+    assert p1 == pytest.approx([-2.3294e-3 / 1.7] * 5, rel=1e-4)
+    passive = dict(paper_dict, segments=[{"kind": "passive", "length": "10 cm", "laminate": "mfc"}])
+    passive.pop("drive")
+    assert robot_from_dict(passive).reference_curvature_per_volt().size == 0
+
+
+@pytest.mark.parametrize(
+    "volts,raised",
+    [
+        ((300, 0, 0, 0, 0), (True, False)),  # #1 (P2) curls up: the left end lifts
+        ((0, 0, 0, 0, 300), (False, True)),
+        ((300, 0, 0, 0, 300), (True, True)),
+        ((0, 300, 1000, 300, 0), (False, False)),  # only the middle switches
+        ((-50, 0, 0, 0, 0), (False, False)),  # a P2 at negative volts curls down
+    ],
+)
+def test_raised_ends_by_the_sign_of_the_end_actuators_curvature(volts, raised):
+    """An end is raised when its end actuator curls concave up: a P2 (curl up) at a
+    positive voltage, never at a negative one (docs/model.md, conventions)."""
+    assert load_robot("paper").raised_ends(volts) == raised
+
+
+def test_raised_ends_sees_through_inactive_margins_and_passive_ends(paper_dict):
+    """The packaged preset's #1 has an inactive margin at its left end: the first
+    *piece* carries no curvature, yet the actuator curls up and lifts the end (what a
+    test on the first piece would miss). A passive end segment never lifts itself."""
+    packaged = load_robot("paper-packaged")
+    assert packaged.natural_curvature([300, 0, 0, 0, 0])[0] == 0.0  # the premise
+    assert packaged.raised_ends([300, 0, 0, 0, 0]) == (True, False)
+    paper_dict["segments"].append({"kind": "passive", "length": "3 cm", "laminate": "mfc"})
+    with_tail = robot_from_dict(paper_dict)
+    assert with_tail.raised_ends([300, 0, 0, 0, 300]) == (True, False)
+
+
+def test_with_segments_the_papers_three_actuator_setup(paper_dict):
+    """The middle three actuators: 3 x 10 cm, and (docs/model.md) q = 1.46362 kg/m^2
+    on a 25 mm strip, so 3 x 1.46362 x 0.025 x 0.1 = 10.977 g. The drive (five
+    voltages) and payloads belong to the five-actuator strip and are not carried over.
+    The same robot written as a file (the preset's TOML with only those segments) has
+    the same table, bit for bit."""
+    paper = load_robot("paper")
+    middle = paper.with_segments([1, 2, 3])
+    assert middle.n_actuators == 3 and middle.total_length == pytest.approx(0.3, rel=1e-12)
+    assert middle.strip_mass == pytest.approx(3 * 1.46362 * 0.025 * 0.1, rel=1e-5)
+    assert middle.drive is None and middle.payloads == []
+    assert middle.actuator_labels == ["#2", "#3", "#4"]
+    as_file = dict(paper_dict, segments=[paper_dict["segments"][i] for i in (1, 2, 3)])
+    as_file.pop("drive", None)
+    table, expected = middle.table, robot_from_dict(as_file).table
+    for name in ("edges", "EI", "mass_per_length", "curvature_per_volt", "actuator_segments"):
+        assert np.array_equal(getattr(table, name), getattr(expected, name)), name
+
+
+def test_with_segments_replaces_segments_and_laminates():
+    """A 4 cm passive strip between #2 and #3: 44 cm overall, four actuators; a
+    laminate replaced by name (the PZT twice as thick) changes the segments using it.
+    Bad indices name the entry and the allowed range."""
+    paper = load_robot("paper")
+    spacer = {"kind": "passive", "length": 0.04, "laminate": "mfc"}
+    r = paper.with_segments([0, 1, spacer, 3, 4], name="spaced")
+    assert r.name == "spaced" and r.n_actuators == 4
+    assert r.total_length == pytest.approx(0.44, rel=1e-12)
+    assert r.segments[2].kind == "passive"
+    lam = paper.laminates["mfc"].model_dump()
+    lam["layers"][0]["thickness"] *= 2
+    thick = paper.with_segments([0], laminates={"mfc": lam})
+    # PZT 300 -> 600 um at 3.2 g/cm^3: +0.96 kg/m^2 on 1.46362, x 0.025 m x 0.1 m
+    assert thick.strip_mass == pytest.approx((1.46362 + 0.96) * 0.025 * 0.1, rel=1e-5)
+    with pytest.raises(ConfigError, match=r"segments\[1\]: allowed .* index 0 \.\. 4, got 5"):
+        paper.with_segments([0, 5])
+    with pytest.raises(ConfigError, match=r"segments\[0\]"):
+        paper.with_segments(["#1"])

@@ -19,9 +19,9 @@ from fractions import Fraction
 import numpy as np
 from tqdm.auto import tqdm
 
+from ._motion import ContactTrack, StepMotion, start_tracks, update_tracks
 from .equilibrium import Equilibrium
 from .friction import FrictionIncrement, FrictionRule, outermost_contact
-from .motion import ContactTrack, StepMotion, start_tracks, update_tracks
 from .robot import Robot
 from .solver import solve, warm_start
 

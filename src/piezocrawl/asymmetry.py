@@ -98,16 +98,16 @@ def asymmetry_of(eq: Equilibrium, *, end_mass: float | None = None) -> Asymmetry
     """:func:`contact_asymmetry` for an equilibrium already solved."""
     robot = eq.robot
     left, right = eq.half_contact_force
-    kappa = robot.segment_natural_curvature(eq.voltages, allow_out_of_rating=True)
+    left_up, right_up = robot.raised_ends(eq.voltages)
     raised = None
-    if kappa[0] > 0 and not kappa[-1] > 0:
+    if left_up and not right_up:
         raised = "left"
-    elif kappa[-1] > 0 and not kappa[0] > 0:
+    elif right_up and not left_up:
         raised = "right"
     f_force = f_paper = f_half = None
     try:
         p = cf.UniformParameters.from_robot(robot, g=eq.g)
-        applicable = robot.n_actuators == 5 and not (kappa[0] > 0 and kappa[-1] > 0)
+        applicable = robot.n_actuators == 5 and not (left_up and right_up)
     except ValueError:
         applicable = False
     if applicable and raised is None:  # neither end raised: the seesaw is level

@@ -50,7 +50,7 @@ class UniformParameters:
                 "the exact solver (piezocrawl.solve) for this robot"
             )
         g = robot.gravity if g is None else g
-        ref = np.abs(robot._reference_curvature_per_volt())
+        ref = np.abs(robot.reference_curvature_per_volt())
         return cls(
             w=float(t.mass_per_length[0] * g / t.EI[0]),
             actuator_length=float(lengths[0]),

@@ -21,8 +21,8 @@ less than its share of a stated tolerance on the motion per cycle. The step tabl
 feet (material points at the outermost contact on each side), the centre, the slip
 of every contact, and the side that holds, derived from which foot did not slip.
 
-Where the parts live: gait files and the paper's cycle in :mod:`piezocrawl.gait_file`,
-the step table and the result in :mod:`piezocrawl.motion`, the friction rules in
+Where the parts live: gait files and the paper's cycle in :mod:`piezocrawl._gait_file`,
+the step table and the result in :mod:`piezocrawl._motion`, the friction rules in
 :mod:`piezocrawl.friction`, one step's ramp in :mod:`piezocrawl._ramp`; this module
 checks the arguments, runs the cycles and gathers the result and its warnings.
 """
@@ -36,6 +36,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ._gait_file import Gait, GaitSpec, GaitStep, load_gait, paper_gait
+from ._motion import ContactSlip, GaitResult, StepMotion
 from ._ramp import Ramp, walk_cycles
 from .energy import supply_energy_per_cycle
 from .errors import ConfigError
@@ -50,8 +52,6 @@ from .friction import (
     friction_at,
     ideal_held_sides,
 )
-from .gait_file import Gait, GaitSpec, GaitStep, load_gait, paper_gait
-from .motion import ContactSlip, GaitResult, StepMotion
 from .robot import Robot
 from .solver import solve
 from .vibration import natural_frequencies
@@ -74,12 +74,6 @@ __all__ = [
 DEFAULT_SUBSTEPS = 12
 MAX_SUBSTEPS = 768
 DEFAULT_TOLERANCE = 0.5e-6
-
-
-def _end_raised(robot: Robot, state: np.ndarray) -> tuple[bool, bool]:
-    # per segment, not per piece: an end actuator's inactive margin does not curl
-    kappa = robot.segment_natural_curvature(state, allow_out_of_rating=True)
-    return bool(kappa[0] > 0), bool(kappa[-1] > 0)
 
 
 def _passive_ends(robot: Robot) -> list[str]:
@@ -141,7 +135,7 @@ class _Arguments:
 def _friction_rule(robot, gait, mode, mu, mu_static, push, passive) -> FrictionRule:
     """The rule ``mode`` names, for the steps of ``gait``."""
     if mode == "ideal":
-        raised = [_end_raised(robot, st) for st in gait.states]
+        raised = [robot.raised_ends(st) for st in gait.states]
         return IdealAnchoring(tuple(ideal_held_sides(r, bool(passive)) for r in raised))
     return CoulombStickSlip(robot, mu, mu_static, push)
 
@@ -150,7 +144,7 @@ def _step_notes(robot, gait, mode, passive) -> list[str]:
     """Per step: why the ideal rule could not decide which side holds ("" if it could)."""
     notes = []
     for st in gait.states:
-        raised = _end_raised(robot, st)
+        raised = robot.raised_ends(st)
         note = ""
         if passive:
             note = "ideal rule undecided: passive end segment"

@@ -22,19 +22,27 @@ model numbers need), ``datasheet`` (the physically consistent reading) and
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from functools import cached_property
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ._segments import (
+    ActuatorType,
+    Drive,
+    Payload,
+    Segment,
+    SegmentTable,
+    check_segment,
+    segment_table,
+)
 from .errors import ConfigError, VoltageRatingError
 from .laminate import Laminate
-from .segments import ActuatorType, Drive, Payload, Segment, SegmentTable, segment_table
 from .units import PLAUSIBLE_LENGTH, Quantity
 
-# the parts of a robot live in piezocrawl.segments; they stay importable from here
+# the parts of a robot live in piezocrawl._segments; they stay importable from here
 __all__ = ["ActuatorType", "Drive", "Payload", "Robot", "Segment", "SegmentTable"]
-
 
 
 class Robot(BaseModel):
@@ -55,48 +63,9 @@ class Robot(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> Robot:
-        names_l = ", ".join(sorted(self.laminates)) or "none"
         names_t = ", ".join(sorted(self.actuator_types)) or "none"
         for i, seg in enumerate(self.segments):
-            where = f"segments[{i}]"
-            if seg.laminate not in self.laminates:
-                raise ValueError(
-                    f"{where}.laminate: unknown laminate {seg.laminate!r} (defined: {names_l})"
-                )
-            if seg.kind == "actuator":
-                if seg.type is None:
-                    raise ValueError(
-                        f"{where}.type: required for an actuator (defined types: {names_t})"
-                    )
-                if seg.type not in self.actuator_types:
-                    raise ValueError(
-                        f"{where}.type: unknown actuator type {seg.type!r} (defined: {names_t})"
-                    )
-                if self.laminates[seg.laminate].active_index is None:
-                    raise ValueError(
-                        f"{where}.laminate: laminate {seg.laminate!r} has no active layer, "
-                        "so it cannot form an actuator"
-                    )
-            elif seg.type is not None:
-                raise ValueError(f"{where}.type: a passive segment has no actuator type")
-            margin_fields = (seg.inactive_laminate, seg.inactive_package_mass_per_area)
-            if seg.kind == "passive" and (seg.has_margins or margin_fields != (None, None)):
-                raise ValueError(
-                    f"{where}.inactive_left/inactive_right/inactive_laminate/"
-                    "inactive_package_mass_per_area: only an actuator has inactive margins "
-                    "(a passive segment is inactive throughout; give it package_mass_per_area)"
-                )
-            if seg.inactive_left + seg.inactive_right >= seg.length:
-                raise ValueError(
-                    f"{where}.inactive_left + inactive_right: out of range: allowed < the "
-                    f"segment's length {seg.length:g} m (some of it must be active), got "
-                    f"{seg.inactive_left:g} m + {seg.inactive_right:g} m"
-                )
-            if seg.inactive_laminate is not None and seg.inactive_laminate not in self.laminates:
-                raise ValueError(
-                    f"{where}.inactive_laminate: unknown laminate {seg.inactive_laminate!r} "
-                    f"(defined: {names_l})"
-                )
+            check_segment(seg, f"segments[{i}]", self.laminates, self.actuator_types)
         if self.n_actuators and self.reference_type not in self.actuator_types:
             raise ValueError(
                 f"reference_type: unknown actuator type {self.reference_type!r} "
@@ -194,7 +163,27 @@ class Robot(BaseModel):
         return np.abs(self.table.curvature_per_volt[self.table.actuator_segments])
 
     # ----- voltages -------------------------------------------------------------------
-    def _reference_curvature_per_volt(self) -> np.ndarray:
+    def reference_curvature_per_volt(self) -> np.ndarray:
+        """Signed natural curvature per *model* volt of every actuator, 1/(m V).
+
+        The paper's model voltages are P2-equivalent: each actuator is taken as the
+        reference type (``reference_type``, P2 in the presets) on its own laminate.
+        So this is ``curl_sign * alpha * z_1 E_1 h_1 / EI`` (Appendix B) with the
+        reference type's free strain per volt ``alpha`` and curl, one value per
+        actuator; what converts model volts to curvature, and what
+        :meth:`model_to_physical` divides by each actuator's own.
+
+        Returns
+        -------
+        numpy.ndarray
+            One value per actuator (empty for a robot without actuators).
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> round(float(load_robot("paper").reference_curvature_per_volt()[0]), 7)
+        0.0023294
+        """
         if not self.n_actuators:  # a strip of passive segments converts no voltages
             return np.zeros(0)
         ref = self.actuator_types[self.reference_type]
@@ -203,6 +192,35 @@ class Robot(BaseModel):
             lam = self.laminates[self.segments[i].laminate]
             out.append(ref.curl_sign * lam.curvature_per_volt(ref.free_strain_per_volt))
         return np.array(out)
+
+    def raised_ends(self, voltages) -> tuple[bool, bool]:
+        """Which end actuators are raised at the physical ``voltages``: (left, right).
+
+        An end is raised when the segment at that end is an actuator whose natural
+        curvature is concave up (``kappa0 > 0``: its free end curls off the ground);
+        a passive end segment is never raised. The paper's seesaw rule (Sec. IV-B)
+        and its ideal anchoring decide by this, not by the solved shape. Ratings
+        are not checked (this asks about the geometry of any state).
+
+        Parameters
+        ----------
+        voltages
+            Physical voltages, one per actuator, V.
+
+        Returns
+        -------
+        tuple of bool
+            ``(left raised, right raised)``.
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> load_robot("paper").raised_ends([300, 0, 0, 0, 0])
+        (True, False)
+        """
+        # per segment, not per piece: an end actuator's inactive margin does not curl
+        kappa = self.segment_natural_curvature(voltages, allow_out_of_rating=True)
+        return bool(kappa[0] > 0), bool(kappa[-1] > 0)
 
     def _as_voltage_array(self, voltages, field: str) -> np.ndarray:
         try:
@@ -242,8 +260,7 @@ class Robot(BaseModel):
         problem = self._rating_violation(v, field)
         if problem is not None:
             raise VoltageRatingError(
-                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) "
-                "to override"
+                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) to override"
             )
         return v
 
@@ -251,13 +268,13 @@ class Robot(BaseModel):
         """Physical voltages that give the paper's P2-equivalent model voltages."""
         v = self._as_voltage_array(model_voltages, "model_voltages")
         gam = self.table.curvature_per_volt[self.table.actuator_segments]
-        return v * self._reference_curvature_per_volt() / gam
+        return v * self.reference_curvature_per_volt() / gam
 
     def physical_to_model(self, voltages) -> np.ndarray:
         """P2-equivalent model voltages (paper: 1000 V on P1 #3 -> -588.2 V, paper preset)."""
         v = self._as_voltage_array(voltages, "voltages")
         gam = self.table.curvature_per_volt[self.table.actuator_segments]
-        return v * gam / self._reference_curvature_per_volt()
+        return v * gam / self.reference_curvature_per_volt()
 
     def natural_curvature(
         self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
@@ -317,3 +334,63 @@ class Robot(BaseModel):
             if seg["inactive_package_mass_per_area"] is not None:
                 seg["inactive_package_mass_per_area"] *= mass_factor
         return Robot.model_validate(data)
+
+    def with_segments(
+        self,
+        segments: Sequence[int | Segment | Mapping],
+        *,
+        laminates: Mapping[str, Laminate | Mapping] | None = None,
+        name: str | None = None,
+    ) -> Robot:
+        """A robot made of some of this robot's segments, or of replacements, in order.
+
+        The width, gravity, laminates, actuator types and reference type are kept;
+        payloads and the ``[drive]`` are not (their positions and voltages belong to
+        this strip), so the paper's 1- and 3-actuator set-ups are
+        ``robot.with_segments([0])`` and ``robot.with_segments([1, 2, 3])``.
+
+        Parameters
+        ----------
+        segments
+            For each segment of the new robot, left to right: an index into
+            :attr:`segments`, a :class:`Segment`, or a dict of a segment's fields.
+        laminates
+            Laminates to add or replace, by name (the others are kept).
+        name
+            Name of the new robot (default: this robot's).
+
+        Returns
+        -------
+        Robot
+            Validated like a robot file.
+
+        Raises
+        ------
+        ConfigError
+            If an index is out of range, naming it and the allowed range.
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> middle = load_robot("paper").with_segments([1, 2, 3])
+        >>> middle.n_actuators, round(middle.total_length, 6)
+        (3, 0.3)
+        """
+        chosen = []
+        for k, seg in enumerate(segments):
+            if isinstance(seg, Segment | Mapping):
+                chosen.append(seg)
+            elif isinstance(seg, int | np.integer) and 0 <= seg < len(self.segments):
+                chosen.append(self.segments[int(seg)])
+            else:
+                raise ConfigError(
+                    f"segments[{k}]: allowed a Segment, a dict or an index 0 .. "
+                    f"{len(self.segments) - 1}, got {seg!r}"
+                )
+        update = {"segments": chosen, "payloads": [], "drive": None}
+        if laminates is not None:
+            update["laminates"] = {**self.laminates, **laminates}
+        if name is not None:
+            update["name"] = name
+        data = {field: getattr(self, field) for field in type(self).model_fields}
+        return Robot.model_validate({**data, **update})

@@ -327,92 +327,89 @@ def cantilever_study(packaged=None, *, pzt_width_fraction: float = 0.8) -> dict[
     follows if the model's 10 cm were the active length.
     """
     from .config import load_robot
-    from .robot import Robot
 
     if packaged is None:
         packaged = load_robot("paper-packaged")
     if not 0 < pzt_width_fraction <= 1:
         raise ConfigError(f"pzt_width_fraction: allowed 0 < w <= 1, got {pzt_width_fraction}")
-    data = packaged.model_dump()
     k = packaged.actuator_indices[0]
-    seg = data["segments"][k]
+    seg = packaged.segments[k].model_dump()
     lam_name = seg["laminate"]
     margin_lam = seg["inactive_laminate"] or lam_name
-    active = packaged.laminates[lam_name].active_index
-
-    def bare(d):
-        for s in d["segments"]:
-            s.update(
-                inactive_left=0.0,
-                inactive_right=0.0,
-                inactive_laminate=None,
-                package_mass_per_area=0.0,
-                inactive_package_mass_per_area=None,
-            )
-        return d
-
-    def margins(d, own: bool, mass: bool):
-        s = d["segments"][k]
-        s.update(inactive_left=seg["inactive_left"], inactive_right=seg["inactive_right"])
-        if own:
-            s["inactive_laminate"] = seg["inactive_laminate"]
-        if mass:
-            s["inactive_package_mass_per_area"] = seg["inactive_package_mass_per_area"]
-        return d
-
-    def package(d):
-        d["segments"][k]["package_mass_per_area"] = seg["package_mass_per_area"]
-        return d
-
-    def plane_strain(d):
-        for name in {lam_name, margin_lam}:
-            d["laminates"][name]["modulus_model"] = "plane_strain"
-        return d
-
-    def narrow(d):
-        # the package mass belongs to the MFC, which is only as wide as its fibre layer
-        s = d["segments"][k]
-        d["laminates"][lam_name]["layers"][active]["width_fraction"] = pzt_width_fraction
-        s["package_mass_per_area"] = s["package_mass_per_area"] * pzt_width_fraction
-        return d
-
-    def longer(d):
-        s = d["segments"][k]
-        fraction = (seg["length"] - seg["inactive_left"] - seg["inactive_right"]) / seg["length"]
-        overall = seg["length"] / fraction
-        scale = overall / seg["length"]
-        s.update(
-            length=overall,
-            inactive_left=seg["inactive_left"] * scale,
-            inactive_right=seg["inactive_right"] * scale,
-        )
-        return d
-
-    def left_margin_in_clamp(d):
-        s = d["segments"][k]
-        s.update(length=s["length"] - s["inactive_left"], inactive_left=0.0)
-        return d
-
     variants = {
         "bare": [],
-        "plane_strain": [plane_strain],
-        "narrow_pzt": [narrow],
-        "package_mass": [package],
-        "margins_same_laminate": [lambda d: margins(d, own=False, mass=False)],
-        "margins_own_laminate": [lambda d: margins(d, own=True, mass=True)],
-        "packaged": [package, lambda d: margins(d, own=True, mass=True)],
-        "packaged_left_margin_in_clamp": [
-            package,
-            lambda d: margins(d, own=True, mass=True),
-            left_margin_in_clamp,
-        ],
-        "all": [package, lambda d: margins(d, own=True, mass=True), plane_strain, narrow],
-        "active_length_10cm": [lambda d: margins(d, own=False, mass=False), longer],
+        "plane_strain": [_plane_strain],
+        "narrow_pzt": [_narrow],
+        "package_mass": [_package],
+        "margins_same_laminate": [_margins],
+        "margins_own_laminate": [_own_margins],
+        "packaged": [_package, _own_margins],
+        "packaged_left_margin_in_clamp": [_package, _own_margins, _left_margin_in_clamp],
+        "all": [_package, _own_margins, _plane_strain, _narrow],
+        "active_length_10cm": [_margins, _longer],
     }
     out = {}
     for name, steps in variants.items():
-        d = bare(packaged.model_dump())
+        # the first actuator bare, then the variant's effects in order; the other
+        # segments stay (they only place it along the strip)
+        s = dict(seg, **_BARE)
+        laminates = {n: packaged.laminates[n].model_dump() for n in {lam_name, margin_lam}}
         for step in steps:
-            d = step(d)
-        out[name] = cantilever_modes(Robot.model_validate(d)).fundamental
+            step(s, seg, laminates, packaged, pzt_width_fraction)
+        others = range(len(packaged.segments))
+        robot = packaged.with_segments([s if i == k else i for i in others], laminates=laminates)
+        out[name] = cantilever_modes(robot).fundamental
     return out
+
+
+# an actuator without its package: no margins, no package mass
+_BARE = dict(
+    inactive_left=0.0,
+    inactive_right=0.0,
+    inactive_laminate=None,
+    package_mass_per_area=0.0,
+    inactive_package_mass_per_area=None,
+)
+
+
+# the effects of cantilever_study: each edits the bare segment ``s`` (and the
+# ``laminates``) given the packaged segment ``seg``
+def _margins(s, seg, laminates, packaged, w) -> None:
+    s.update(inactive_left=seg["inactive_left"], inactive_right=seg["inactive_right"])
+
+
+def _own_margins(s, seg, laminates, packaged, w) -> None:
+    _margins(s, seg, laminates, packaged, w)
+    s["inactive_laminate"] = seg["inactive_laminate"]
+    s["inactive_package_mass_per_area"] = seg["inactive_package_mass_per_area"]
+
+
+def _package(s, seg, laminates, packaged, w) -> None:
+    s["package_mass_per_area"] = seg["package_mass_per_area"]
+
+
+def _plane_strain(s, seg, laminates, packaged, w) -> None:
+    for lam in laminates.values():
+        lam["modulus_model"] = "plane_strain"
+
+
+def _narrow(s, seg, laminates, packaged, w) -> None:
+    # the package mass belongs to the MFC, which is only as wide as its fibre layer
+    active = packaged.laminates[seg["laminate"]].active_index
+    laminates[seg["laminate"]]["layers"][active]["width_fraction"] = w
+    s["package_mass_per_area"] = s["package_mass_per_area"] * w
+
+
+def _longer(s, seg, laminates, packaged, w) -> None:
+    fraction = (seg["length"] - seg["inactive_left"] - seg["inactive_right"]) / seg["length"]
+    overall = seg["length"] / fraction
+    scale = overall / seg["length"]
+    s.update(
+        length=overall,
+        inactive_left=seg["inactive_left"] * scale,
+        inactive_right=seg["inactive_right"] * scale,
+    )
+
+
+def _left_margin_in_clamp(s, seg, laminates, packaged, w) -> None:
+    s.update(length=s["length"] - s["inactive_left"], inactive_left=0.0)

@@ -242,3 +242,51 @@ def segment_table(
         piece_segment=np.array(owner, dtype=int),
         segment_edges=seg_edges,
     )
+
+
+def check_segment(
+    seg: Segment,
+    where: str,
+    laminates: Mapping[str, Laminate],
+    actuator_types: Mapping[str, ActuatorType],
+) -> None:
+    """Raise ValueError (starting with ``where``, the segment's field path) if ``seg``
+    names a laminate or type that is not defined, or its margins cannot be."""
+    names_l = ", ".join(sorted(laminates)) or "none"
+    names_t = ", ".join(sorted(actuator_types)) or "none"
+    if seg.laminate not in laminates:
+        raise ValueError(
+            f"{where}.laminate: unknown laminate {seg.laminate!r} (defined: {names_l})"
+        )
+    if seg.kind == "actuator":
+        if seg.type is None:
+            raise ValueError(f"{where}.type: required for an actuator (defined types: {names_t})")
+        if seg.type not in actuator_types:
+            raise ValueError(
+                f"{where}.type: unknown actuator type {seg.type!r} (defined: {names_t})"
+            )
+        if laminates[seg.laminate].active_index is None:
+            raise ValueError(
+                f"{where}.laminate: laminate {seg.laminate!r} has no active layer, "
+                "so it cannot form an actuator"
+            )
+    elif seg.type is not None:
+        raise ValueError(f"{where}.type: a passive segment has no actuator type")
+    margin_fields = (seg.inactive_laminate, seg.inactive_package_mass_per_area)
+    if seg.kind == "passive" and (seg.has_margins or margin_fields != (None, None)):
+        raise ValueError(
+            f"{where}.inactive_left/inactive_right/inactive_laminate/"
+            "inactive_package_mass_per_area: only an actuator has inactive margins "
+            "(a passive segment is inactive throughout; give it package_mass_per_area)"
+        )
+    if seg.inactive_left + seg.inactive_right >= seg.length:
+        raise ValueError(
+            f"{where}.inactive_left + inactive_right: out of range: allowed < the "
+            f"segment's length {seg.length:g} m (some of it must be active), got "
+            f"{seg.inactive_left:g} m + {seg.inactive_right:g} m"
+        )
+    if seg.inactive_laminate is not None and seg.inactive_laminate not in laminates:
+        raise ValueError(
+            f"{where}.inactive_laminate: unknown laminate {seg.inactive_laminate!r} "
+            f"(defined: {names_l})"
+        )

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._gait_file import Gait
 from .equilibrium import Equilibrium
 from .friction import SAME_CONTACT_FRACTION
-from .gait_file import Gait
 
 # a foot holds if it slid less than this fraction of the step's largest slip
 HOLD_FRACTION = 0.05
