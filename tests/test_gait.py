@@ -57,8 +57,7 @@ def test_ideal_anchoring_holds_the_raised_sides_outermost_contact():
     # steps 1 and 3 swap which end is raised: the centre stays (the paper's table: 0)
     assert abs(s1.centre) < 0.5e-6 and abs(s3.centre) < 0.5e-6
     assert s2.anchor == "right" and s4.anchor == "left"
-    # the per-cycle motion is the sum of the steps', all of it in steps 2 and 4
-    assert res.per_cycle == pytest.approx(sum(s.centre for s in res.steps), rel=1e-12)
+    # all of the per-cycle motion is in steps 2 and 4
     assert s2.centre + s4.centre == pytest.approx(res.per_cycle, rel=1e-2)
     back = run_quiet(PAPER, paper_gait(PAPER, "backward"), mode="ideal", cycles=1)
     assert back.per_cycle == pytest.approx(-res.per_cycle, rel=1e-6)
@@ -87,6 +86,44 @@ def test_ideal_anchoring_moves_by_the_change_of_the_feet_span():
     assert roll < -5e-3  # it rolls by millimetres: the roll term matters
     expected = roll + span(eq1, st1) - span(eq2, st2)
     assert st2.left_foot == pytest.approx(expected, rel=1e-3)
+
+
+@pytest.mark.parametrize("preset", ["paper", "datasheet"])
+def test_ideal_cycle_motion_from_the_rolling_held_foot(preset):
+    """The ideal-mode motion of every step and of the cycle, from the gait's four
+    equilibria alone (solved here, not taken from the run).
+
+    The held foot is the outermost ground contact of the side whose end actuator is
+    raised in the step's target state (by hand: V1 > 0 -> left, V5 > 0 -> right; the
+    paper's cycle always raises exactly one). A contact rolls without slipping and
+    the slope is zero there, so as the contact moves along the strip from s_0 to s_1
+    its place on the ground moves by s_1 - s_0. With H(s) the horizontal position of
+    strip point s relative to the centre, the centre then moves by
+    (s_1 - s_0) - (H_1(s_1) - H_0(s_0)). The run integrates the same rule over its
+    substeps and is converged to 0.5 um per cycle, so the two agree to that.
+    Holding the wrong side would be off by the ~84-272 um span change of steps 2
+    and 4; holding the raised tip (#8) by 21-78 um.
+    """
+    robot = load_robot(preset)
+    gait = paper_gait(robot, "forward")
+    res = run_quiet(robot, gait, mode="ideal", cycles=1)
+    eqs = [solve(robot, state) for state in gait.states]
+    expected = []
+    for k, state in enumerate(gait.states):
+        before, after = eqs[k - 1], eqs[k]
+        left = state[0] > 0
+        assert left != (state[-1] > 0)  # one end raised
+
+        s0, s1 = (
+            min(c.x_start for c in eq.contacts) if left else max(c.x_end for c in eq.contacts)
+            for eq in (before, after)
+        )
+        moved = after.horizontal_position([s1])[0] - before.horizontal_position([s0])[0]
+        expected.append((s1 - s0) - moved)
+    for step, value in zip(res.steps, expected, strict=True):
+        assert step.centre == pytest.approx(value, abs=0.5e-6)
+    assert res.per_cycle == pytest.approx(sum(expected), abs=0.5e-6)
+    assert abs(res.per_cycle) > 100e-6  # the premise: a cycle moves (168 / 545 um)
 
 
 # ----------------------------------------------------------------- Coulomb friction
