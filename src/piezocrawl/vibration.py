@@ -13,6 +13,13 @@ The lowest modes are found by shift-invert, which keeps the floor near 1e-8 rela
 strip (20-100 elements, error 1e-8 or less) are well above it, and refining past
 ~L/200 per element gains nothing.
 
+Why this module is long: a third of it is this docstring's account of
+:func:`cantilever_study` (why 29.8 Hz is not the 23 Hz measured, with its sources),
+kept beside the model and the study that produce its numbers; the code is one
+finite-element model, its cantilever and free-free uses, and that study. It holds
+no closed-form frequency: the uniform-beam formulas the tests compare with are
+derived in the tests.
+
 Why the bare laminate's 29.8 Hz is not the 23 Hz measured (paper Fig. 24, one 10 cm
 actuator clamped at one end). The reasons usually given, plane strain and the PZT
 being narrower than the strip, do not explain it: plane strain would *raise* f and
@@ -194,6 +201,33 @@ def beam_modes(
     >>> round(modes.fundamental, 2)
     29.83
     """
+    x, ei, m, pm = _checked_beam(
+        edges, EI, mass_per_length, point_masses, clamp, n_modes, max_element_length
+    )
+    nodes, piece_of = _mesh(x, pm, max_element_length, min_elements_per_piece)
+    K, M = _assemble(nodes, piece_of, ei, m, pm)
+    n_el = nodes.size - 1
+    ndof = 2 * (n_el + 1)
+    free = np.arange(ndof)
+    if clamp == "left":
+        free = free[2:]
+    elif clamp == "right":
+        free = free[:-2]
+    n_rigid = 2 if clamp == "none" else 0
+    sub = np.ix_(free, free)
+    n_want = min(n_modes + n_rigid, free.size)
+    w2, vec = _lowest_eigenpairs(K[sub], M[sub], n_want, _stiffness_scale(x, ei, m, pm))
+    w2, vec = w2[n_rigid:], vec[:, n_rigid:]
+    freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
+    full = np.zeros((ndof, vec.shape[1]))
+    full[free] = vec
+    shapes = full[0::2].T
+    shapes = shapes / np.max(np.abs(shapes), axis=1, keepdims=True)
+    return BeamModes(frequencies=freqs, nodes=nodes, shapes=shapes, n_elements=n_el)
+
+
+def _checked_beam(edges, EI, mass_per_length, point_masses, clamp, n_modes, max_element_length):
+    """The beam's arrays and point masses; ConfigError naming the first bad input."""
     x = np.asarray(edges, dtype=float)
     ei = np.asarray(EI, dtype=float)
     m = np.asarray(mass_per_length, dtype=float)
@@ -216,8 +250,12 @@ def beam_modes(
                 f"point_masses[{k}]: allowed position {x[0]:g} .. {x[-1]:g} m and mass >= 0 kg,"
                 f" got ({p:g} m, {mass:g} kg)"
             )
+    return x, ei, m, pm
 
-    # nodes: each piece cut evenly, then every point mass made a node
+
+def _mesh(x, pm, max_element_length, min_elements_per_piece):
+    """Nodes (each piece cut evenly, then every point mass made a node) and the piece
+    of every element."""
     nodes, piece_of = [x[0]], []
     for i in range(x.size - 1):
         n = max(min_elements_per_piece, math.ceil((x[i + 1] - x[i]) / max_element_length))
@@ -231,13 +269,16 @@ def beam_modes(
     h = np.diff(nodes)
     keep = h > 1e-9 * (x[-1] - x[0])  # an added node on top of a cut adds nothing
     nodes = np.concatenate([[nodes[0]], nodes[1:][keep]])
-    piece_of = np.array(piece_of)[keep]
+    return nodes, np.array(piece_of)[keep]
+
+
+def _assemble(nodes, piece_of, ei, m, pm):
+    """Stiffness and consistent mass matrices, point masses on their nodes."""
     h = np.diff(nodes)
-    n_el = h.size
-    ndof = 2 * (n_el + 1)
+    ndof = 2 * (h.size + 1)
     K = np.zeros((ndof, ndof))
     M = np.zeros((ndof, ndof))
-    for e in range(n_el):
+    for e in range(h.size):
         ke, me = _element_matrices(ei[piece_of[e]], m[piece_of[e]], h[e])
         s = slice(2 * e, 2 * e + 4)
         K[s, s] += ke
@@ -245,23 +286,7 @@ def beam_modes(
     for p, mass in pm:
         j = int(np.argmin(np.abs(nodes - p)))
         M[2 * j, 2 * j] += mass
-
-    free = np.arange(ndof)
-    if clamp == "left":
-        free = free[2:]
-    elif clamp == "right":
-        free = free[:-2]
-    n_rigid = 2 if clamp == "none" else 0
-    sub = np.ix_(free, free)
-    n_want = min(n_modes + n_rigid, free.size)
-    w2, vec = _lowest_eigenpairs(K[sub], M[sub], n_want, _stiffness_scale(x, ei, m, pm))
-    w2, vec = w2[n_rigid:], vec[:, n_rigid:]
-    freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
-    full = np.zeros((ndof, vec.shape[1]))
-    full[free] = vec
-    shapes = full[0::2].T
-    shapes = shapes / np.max(np.abs(shapes), axis=1, keepdims=True)
-    return BeamModes(frequencies=freqs, nodes=nodes, shapes=shapes, n_elements=n_el)
+    return K, M
 
 
 def cantilever_modes(robot, actuator: int = 0, **kwargs) -> BeamModes:
