@@ -180,6 +180,12 @@ class SegmentTable:
     segment_edges: np.ndarray
     """Segment boundaries, m from the centre (n_segments + 1 values, overall lengths)."""
 
+    @property
+    def piece_masses(self) -> np.ndarray:
+        """Mass of every piece, kg: mass per length times length (the one place the
+        strip's mass is integrated; :attr:`Robot.strip_mass` sums it)."""
+        return self.mass_per_length * np.diff(self.edges)
+
     def sum_by_segment(self, per_piece) -> np.ndarray:
         """Sum a per-piece quantity (a mass, a force) over the pieces of each segment."""
         return np.bincount(

@@ -131,7 +131,7 @@ class Robot(BaseModel):
     @property
     def strip_mass(self) -> float:
         t = self.table
-        return float(np.sum(t.mass_per_length * np.diff(t.edges)))
+        return float(np.sum(t.piece_masses))
 
     @property
     def payload_mass(self) -> float:
@@ -144,7 +144,7 @@ class Robot(BaseModel):
     def segment_masses(self) -> np.ndarray:
         """Mass of every segment (all its pieces, margins included), kg."""
         t = self.table
-        return t.sum_by_segment(t.mass_per_length * np.diff(t.edges))
+        return t.sum_by_segment(t.piece_masses)
 
     def actuator_masses(self) -> np.ndarray:
         """Mass of every actuator (margins included), kg."""
