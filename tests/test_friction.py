@@ -175,3 +175,33 @@ def test_stick_slip_balances_forces_within_the_friction_bounds(contacts, push_fr
 
         best = min(dissipation(-x) for x in d)
         assert dissipation(r.shift) <= best + 1e-12
+
+
+# ----------------------------------------------------------------- the rules (#9)
+def test_both_friction_rules_keep_a_symmetric_step_symmetric():
+    """The middle actuators switching on with the ends flat: the robot is its own
+    mirror image (x -> -x), so neither rule may shift it (by symmetry the shift u
+    and -u are equally right, hence u = 0) and the contact points' slips come in
+    mirror pairs, slip(-s) = -slip(s). The paper's rule holding the left foot
+    instead cancels that foot's displacement d_L; by symmetry d_R = -d_L, so the
+    shift -d_L is half the change of the span d_R - d_L between the outermost
+    contacts (here the two tips, on the ground before and after)."""
+    from piezocrawl.friction import CoulombStickSlip, IdealAnchoring
+
+    before = solve(PAPER, [0, 0, 0, 0, 0])
+    after = solve(PAPER, [0, 30, 100, 30, 0])  # a tenth of the way to (300, 1000, 300)
+    for rule in (CoulombStickSlip(PAPER, 0.3, 0.3), IdealAnchoring((("left", "right"),))):
+        inc = rule.increment(0, before, after, at_rest=True)
+        s, slips = inc.points.positions, inc.slips
+        scale = float(np.max(np.abs(inc.shape_slips)))
+        assert scale > 1e-7  # the premise: the feet move
+        assert abs(inc.shift) < 1e-9 * scale
+        mirror = np.array([slips[np.argmin(np.abs(s + x))] for x in s])
+        assert slips == pytest.approx(-mirror, abs=1e-9 * scale)
+    left = IdealAnchoring((("left",),)).increment(0, before, after)
+    ends = np.array([-0.25, 0.25])
+    for eq in (before, after):  # the premise: the tips are the outermost contacts
+        assert min(c.x_start for c in eq.contacts) == pytest.approx(-0.25, abs=1e-12)
+    span_change = np.diff(after.horizontal_position(ends) - before.horizontal_position(ends))
+    assert left.shift == pytest.approx(float(span_change[0]) / 2, rel=1e-9)
+    assert left.slips[np.argmin(left.points.positions)] == pytest.approx(0, abs=1e-15)
