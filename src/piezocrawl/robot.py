@@ -22,187 +22,27 @@ model numbers need), ``datasheet`` (the physically consistent reading) and
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from functools import cached_property
-from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ._segments import (
+    ActuatorType,
+    Drive,
+    Payload,
+    Segment,
+    SegmentTable,
+    check_segment,
+    segment_table,
+)
 from .errors import ConfigError, VoltageRatingError
 from .laminate import Laminate
-from .units import (
-    PLAUSIBLE_AREA,
-    PLAUSIBLE_AREAL_MASS,
-    PLAUSIBLE_CAPACITANCE,
-    PLAUSIBLE_CAPACITANCE_PER_AREA,
-    PLAUSIBLE_FREE_STRAIN,
-    PLAUSIBLE_LENGTH,
-    PLAUSIBLE_MASS,
-    Quantity,
-    to_si,
-)
+from .units import PLAUSIBLE_LENGTH, Quantity
 
-
-class ActuatorType(BaseModel):
-    """A kind of actuator, e.g. the MFC types P1 and P2."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    free_strain_per_volt: Quantity("1/V", gt=0, plausible=PLAUSIBLE_FREE_STRAIN)
-    curl: Literal["up", "down"]
-    """Direction of curvature for a positive voltage with the active layer on top of the
-    substrate: ``up`` = concave up (ends rise, MFC P2), ``down`` = concave down (MFC P1)."""
-    voltage_min: Quantity("V")
-    voltage_max: Quantity("V")
-    capacitance: Quantity("F", gt=0, plausible=PLAUSIBLE_CAPACITANCE) | None = None
-    """Capacitance of one actuator, F (energy per cycle sum C V^2). Give it, or give
-    ``capacitance_per_area`` and ``active_area`` and it is their product."""
-    capacitance_per_area: (
-        Quantity("F/m^2", gt=0, plausible=PLAUSIBLE_CAPACITANCE_PER_AREA) | None
-    ) = None
-    """Capacitance per active (electroded) area, F/m^2, as the MFC datasheet gives it."""
-    active_area: Quantity("m^2", gt=0, plausible=PLAUSIBLE_AREA) | None = None
-    """Active (electroded) area of one actuator, m^2 (M8514: 85 mm x 14 mm)."""
-    description: str = ""
-    source: str = ""
-    """Where the numbers come from (datasheet, measurement, paper)."""
-
-    @model_validator(mode="before")
-    @classmethod
-    def _derive_capacitance(cls, data: Any) -> Any:
-        # Derived before field validation so that ``capacitance`` stays the one field the
-        # energy code reads; a unit error is left for the field validators to report.
-        if not isinstance(data, dict) or data.get("capacitance") is not None:
-            return data
-        per_area, area = data.get("capacitance_per_area"), data.get("active_area")
-        if per_area is None or area is None:
-            return data
-        try:
-            c = to_si(per_area, "F/m^2") * to_si(area, "m^2")
-        except ValueError:
-            return data
-        return {**data, "capacitance": c} if c > 0 else data
-
-    @model_validator(mode="after")
-    def _check(self) -> ActuatorType:
-        if not self.voltage_min < self.voltage_max:
-            raise ValueError(
-                f"voltage_min must be below voltage_max (got {self.voltage_min:g} V "
-                f"and {self.voltage_max:g} V)"
-            )
-        if (self.capacitance_per_area is None) != (self.active_area is None):
-            raise ValueError(
-                "capacitance_per_area and active_area: give both (capacitance = their "
-                "product) or neither"
-            )
-        if self.capacitance_per_area is not None:
-            derived = self.capacitance_per_area * self.active_area
-            if not math.isclose(self.capacitance, derived, rel_tol=1e-9):
-                raise ValueError(
-                    f"capacitance: {self.capacitance:g} F disagrees with "
-                    f"capacitance_per_area x active_area = {derived:g} F; give one or the other"
-                )
-        return self
-
-    @property
-    def curl_sign(self) -> float:
-        return 1.0 if self.curl == "up" else -1.0
-
-
-class Segment(BaseModel):
-    """One piece of the strip: an actuator (with a type) or a passive segment.
-
-    ``length`` is the overall length. A real actuator is piezoelectric over only part
-    of it (MFC M8514: ~85 %): ``inactive_left`` and ``inactive_right`` are the lengths
-    at its two ends that carry no piezo curvature. They have the laminate
-    ``inactive_laminate`` (default: the segment's own, i.e. the same stiffness) and the
-    added areal mass ``inactive_package_mass_per_area`` (default: the segment's
-    ``package_mass_per_area``). ``package_mass_per_area`` is mass per strip area that
-    the laminate's layers do not describe (an MFC's electrodes, Kapton and epoxy),
-    added to the laminate's own; it adds no stiffness.
-    """
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    kind: Literal["actuator", "passive"] = "actuator"
-    length: Quantity("m", gt=0, plausible=PLAUSIBLE_LENGTH)
-    laminate: str
-    type: str | None = None
-    label: str | None = None
-    package_mass_per_area: Quantity("kg/m^2", ge=0, plausible=PLAUSIBLE_AREAL_MASS) = 0.0
-    inactive_left: Quantity("m", ge=0, plausible=PLAUSIBLE_LENGTH) = 0.0
-    inactive_right: Quantity("m", ge=0, plausible=PLAUSIBLE_LENGTH) = 0.0
-    inactive_laminate: str | None = None
-    inactive_package_mass_per_area: (
-        Quantity("kg/m^2", ge=0, plausible=PLAUSIBLE_AREAL_MASS) | None
-    ) = None
-
-    @property
-    def active_length(self) -> float:
-        """Length carrying piezo curvature, m (0 for a passive segment)."""
-        if self.kind != "actuator":
-            return 0.0
-        return self.length - self.inactive_left - self.inactive_right
-
-    @property
-    def has_margins(self) -> bool:
-        return self.inactive_left > 0 or self.inactive_right > 0
-
-
-class Payload(BaseModel):
-    """A point mass fixed to the strip at ``position`` (m from the robot centre)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    position: Quantity("m")
-    mass: Quantity("kg", ge=0, plausible=PLAUSIBLE_MASS)
-    label: str = ""
-
-
-class Drive(BaseModel):
-    """Voltages the robot is driven with when an actuator is switched on."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    on_voltages: list[Quantity("V")]
-    step_time: Quantity("s", gt=0) = 5.0
-
-
-@dataclass(frozen=True)
-class SegmentTable:
-    """Per-piece arrays used by the solvers (whole width, SI).
-
-    A piece is a stretch of uniform section: a segment, or, for an actuator with
-    inactive margins, its left margin, its active part and its right margin (pieces
-    of zero length are left out). Without margins pieces and segments coincide.
-    """
-
-    edges: np.ndarray
-    """Piece boundaries, m from the centre (n_pieces + 1 values)."""
-    EI: np.ndarray
-    """Flexural rigidity of the whole width, N m^2."""
-    mass_per_length: np.ndarray
-    """Mass per unit length of the whole width, kg/m (laminate plus package mass)."""
-    curvature_per_volt: np.ndarray
-    """Signed natural curvature per physical volt, 1/(m V) (0 for passive pieces and
-    inactive margins)."""
-    actuator_segments: np.ndarray
-    """Piece index of each actuator's active part (where its voltage acts), in actuator
-    order."""
-    piece_segment: np.ndarray
-    """Segment index of every piece."""
-    segment_edges: np.ndarray
-    """Segment boundaries, m from the centre (n_segments + 1 values, overall lengths)."""
-
-    def sum_by_segment(self, per_piece) -> np.ndarray:
-        """Sum a per-piece quantity (a mass, a force) over the pieces of each segment."""
-        return np.bincount(
-            self.piece_segment,
-            weights=np.asarray(per_piece, dtype=float),
-            minlength=len(self.segment_edges) - 1,
-        )
+# the parts of a robot live in piezocrawl._segments; they stay importable from here
+__all__ = ["ActuatorType", "Drive", "Payload", "Robot", "Segment", "SegmentTable"]
 
 
 class Robot(BaseModel):
@@ -223,48 +63,9 @@ class Robot(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> Robot:
-        names_l = ", ".join(sorted(self.laminates)) or "none"
         names_t = ", ".join(sorted(self.actuator_types)) or "none"
         for i, seg in enumerate(self.segments):
-            where = f"segments[{i}]"
-            if seg.laminate not in self.laminates:
-                raise ValueError(
-                    f"{where}.laminate: unknown laminate {seg.laminate!r} (defined: {names_l})"
-                )
-            if seg.kind == "actuator":
-                if seg.type is None:
-                    raise ValueError(
-                        f"{where}.type: required for an actuator (defined types: {names_t})"
-                    )
-                if seg.type not in self.actuator_types:
-                    raise ValueError(
-                        f"{where}.type: unknown actuator type {seg.type!r} (defined: {names_t})"
-                    )
-                if self.laminates[seg.laminate].active_index is None:
-                    raise ValueError(
-                        f"{where}.laminate: laminate {seg.laminate!r} has no active layer, "
-                        "so it cannot form an actuator"
-                    )
-            elif seg.type is not None:
-                raise ValueError(f"{where}.type: a passive segment has no actuator type")
-            margin_fields = (seg.inactive_laminate, seg.inactive_package_mass_per_area)
-            if seg.kind == "passive" and (seg.has_margins or margin_fields != (None, None)):
-                raise ValueError(
-                    f"{where}.inactive_left/inactive_right/inactive_laminate/"
-                    "inactive_package_mass_per_area: only an actuator has inactive margins "
-                    "(a passive segment is inactive throughout; give it package_mass_per_area)"
-                )
-            if seg.inactive_left + seg.inactive_right >= seg.length:
-                raise ValueError(
-                    f"{where}.inactive_left + inactive_right: out of range: allowed < the "
-                    f"segment's length {seg.length:g} m (some of it must be active), got "
-                    f"{seg.inactive_left:g} m + {seg.inactive_right:g} m"
-                )
-            if seg.inactive_laminate is not None and seg.inactive_laminate not in self.laminates:
-                raise ValueError(
-                    f"{where}.inactive_laminate: unknown laminate {seg.inactive_laminate!r} "
-                    f"(defined: {names_l})"
-                )
+            check_segment(seg, f"segments[{i}]", self.laminates, self.actuator_types)
         if self.n_actuators and self.reference_type not in self.actuator_types:
             raise ValueError(
                 f"reference_type: unknown actuator type {self.reference_type!r} "
@@ -325,57 +126,12 @@ class Robot(BaseModel):
 
     @cached_property
     def table(self) -> SegmentTable:
-        lengths = np.array([seg.length for seg in self.segments])
-        seg_edges = np.concatenate([[0.0], np.cumsum(lengths)]) - lengths.sum() / 2
-        edges, ei, mass, gam, owner, active = [seg_edges[0]], [], [], [], [], []
-
-        def add(end: float, lam: Laminate, package: float, gamma: float, i: int) -> None:
-            props = lam.properties
-            edges.append(end)
-            ei.append(props.EI_per_width * self.width)
-            mass.append((props.mass_per_area + package) * self.width)
-            gam.append(gamma)
-            owner.append(i)
-
-        for i, seg in enumerate(self.segments):
-            lam = self.laminates[seg.laminate]
-            a, b = seg_edges[i], seg_edges[i + 1]
-            if seg.kind != "actuator":
-                add(b, lam, seg.package_mass_per_area, 0.0, i)
-                continue
-            at = self.actuator_types[seg.type]
-            gamma = at.curl_sign * lam.curvature_per_volt(at.free_strain_per_volt)
-            margin_lam = self.laminates[seg.inactive_laminate or seg.laminate]
-            margin_package = seg.inactive_package_mass_per_area
-            if margin_package is None:
-                margin_package = seg.package_mass_per_area
-            # boundaries placed inside [a, b] so that segment edges stay exact
-            if seg.inactive_left > 0:
-                add(a + seg.inactive_left, margin_lam, margin_package, 0.0, i)
-            active.append(len(ei))
-            add(
-                b - seg.inactive_right if seg.inactive_right > 0 else b,
-                lam,
-                seg.package_mass_per_area,
-                gamma,
-                i,
-            )
-            if seg.inactive_right > 0:
-                add(b, margin_lam, margin_package, 0.0, i)
-        return SegmentTable(
-            edges=np.array(edges),
-            EI=np.array(ei),
-            mass_per_length=np.array(mass),
-            curvature_per_volt=np.array(gam),
-            actuator_segments=np.array(active, dtype=int),
-            piece_segment=np.array(owner, dtype=int),
-            segment_edges=seg_edges,
-        )
+        return segment_table(self.segments, self.laminates, self.actuator_types, self.width)
 
     @property
     def strip_mass(self) -> float:
         t = self.table
-        return float(np.sum(t.mass_per_length * np.diff(t.edges)))
+        return float(np.sum(t.piece_masses))
 
     @property
     def payload_mass(self) -> float:
@@ -388,7 +144,7 @@ class Robot(BaseModel):
     def segment_masses(self) -> np.ndarray:
         """Mass of every segment (all its pieces, margins included), kg."""
         t = self.table
-        return t.sum_by_segment(t.mass_per_length * np.diff(t.edges))
+        return t.sum_by_segment(t.piece_masses)
 
     def actuator_masses(self) -> np.ndarray:
         """Mass of every actuator (margins included), kg."""
@@ -407,7 +163,27 @@ class Robot(BaseModel):
         return np.abs(self.table.curvature_per_volt[self.table.actuator_segments])
 
     # ----- voltages -------------------------------------------------------------------
-    def _reference_curvature_per_volt(self) -> np.ndarray:
+    def reference_curvature_per_volt(self) -> np.ndarray:
+        """Signed natural curvature per *model* volt of every actuator, 1/(m V).
+
+        The paper's model voltages are P2-equivalent: each actuator is taken as the
+        reference type (``reference_type``, P2 in the presets) on its own laminate.
+        So this is ``curl_sign * alpha * z_1 E_1 h_1 / EI`` (Appendix B) with the
+        reference type's free strain per volt ``alpha`` and curl, one value per
+        actuator; what converts model volts to curvature, and what
+        :meth:`model_to_physical` divides by each actuator's own.
+
+        Returns
+        -------
+        numpy.ndarray
+            One value per actuator (empty for a robot without actuators).
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> round(float(load_robot("paper").reference_curvature_per_volt()[0]), 7)
+        0.0023294
+        """
         if not self.n_actuators:  # a strip of passive segments converts no voltages
             return np.zeros(0)
         ref = self.actuator_types[self.reference_type]
@@ -416,6 +192,35 @@ class Robot(BaseModel):
             lam = self.laminates[self.segments[i].laminate]
             out.append(ref.curl_sign * lam.curvature_per_volt(ref.free_strain_per_volt))
         return np.array(out)
+
+    def raised_ends(self, voltages) -> tuple[bool, bool]:
+        """Which end actuators are raised at the physical ``voltages``: (left, right).
+
+        An end is raised when the segment at that end is an actuator whose natural
+        curvature is concave up (``kappa0 > 0``: its free end curls off the ground);
+        a passive end segment is never raised. The paper's seesaw rule (Sec. IV-B)
+        and its ideal anchoring decide by this, not by the solved shape. Ratings
+        are not checked (this asks about the geometry of any state).
+
+        Parameters
+        ----------
+        voltages
+            Physical voltages, one per actuator, V.
+
+        Returns
+        -------
+        tuple of bool
+            ``(left raised, right raised)``.
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> load_robot("paper").raised_ends([300, 0, 0, 0, 0])
+        (True, False)
+        """
+        # per segment, not per piece: an end actuator's inactive margin does not curl
+        kappa = self.segment_natural_curvature(voltages, allow_out_of_rating=True)
+        return bool(kappa[0] > 0), bool(kappa[-1] > 0)
 
     def _as_voltage_array(self, voltages, field: str) -> np.ndarray:
         try:
@@ -455,8 +260,7 @@ class Robot(BaseModel):
         problem = self._rating_violation(v, field)
         if problem is not None:
             raise VoltageRatingError(
-                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) "
-                "to override"
+                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) to override"
             )
         return v
 
@@ -464,13 +268,13 @@ class Robot(BaseModel):
         """Physical voltages that give the paper's P2-equivalent model voltages."""
         v = self._as_voltage_array(model_voltages, "model_voltages")
         gam = self.table.curvature_per_volt[self.table.actuator_segments]
-        return v * self._reference_curvature_per_volt() / gam
+        return v * self.reference_curvature_per_volt() / gam
 
     def physical_to_model(self, voltages) -> np.ndarray:
         """P2-equivalent model voltages (paper: 1000 V on P1 #3 -> -588.2 V, paper preset)."""
         v = self._as_voltage_array(voltages, "voltages")
         gam = self.table.curvature_per_volt[self.table.actuator_segments]
-        return v * gam / self._reference_curvature_per_volt()
+        return v * gam / self.reference_curvature_per_volt()
 
     def natural_curvature(
         self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
@@ -530,3 +334,63 @@ class Robot(BaseModel):
             if seg["inactive_package_mass_per_area"] is not None:
                 seg["inactive_package_mass_per_area"] *= mass_factor
         return Robot.model_validate(data)
+
+    def with_segments(
+        self,
+        segments: Sequence[int | Segment | Mapping],
+        *,
+        laminates: Mapping[str, Laminate | Mapping] | None = None,
+        name: str | None = None,
+    ) -> Robot:
+        """A robot made of some of this robot's segments, or of replacements, in order.
+
+        The width, gravity, laminates, actuator types and reference type are kept;
+        payloads and the ``[drive]`` are not (their positions and voltages belong to
+        this strip), so the paper's 1- and 3-actuator set-ups are
+        ``robot.with_segments([0])`` and ``robot.with_segments([1, 2, 3])``.
+
+        Parameters
+        ----------
+        segments
+            For each segment of the new robot, left to right: an index into
+            :attr:`segments`, a :class:`Segment`, or a dict of a segment's fields.
+        laminates
+            Laminates to add or replace, by name (the others are kept).
+        name
+            Name of the new robot (default: this robot's).
+
+        Returns
+        -------
+        Robot
+            Validated like a robot file.
+
+        Raises
+        ------
+        ConfigError
+            If an index is out of range, naming it and the allowed range.
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> middle = load_robot("paper").with_segments([1, 2, 3])
+        >>> middle.n_actuators, round(middle.total_length, 6)
+        (3, 0.3)
+        """
+        chosen = []
+        for k, seg in enumerate(segments):
+            if isinstance(seg, Segment | Mapping):
+                chosen.append(seg)
+            elif isinstance(seg, int | np.integer) and 0 <= seg < len(self.segments):
+                chosen.append(self.segments[int(seg)])
+            else:
+                raise ConfigError(
+                    f"segments[{k}]: allowed a Segment, a dict or an index 0 .. "
+                    f"{len(self.segments) - 1}, got {seg!r}"
+                )
+        update = {"segments": chosen, "payloads": [], "drive": None}
+        if laminates is not None:
+            update["laminates"] = {**self.laminates, **laminates}
+        if name is not None:
+            update["name"] = name
+        data = {field: getattr(self, field) for field in type(self).model_fields}
+        return Robot.model_validate({**data, **update})

@@ -13,6 +13,13 @@ The lowest modes are found by shift-invert, which keeps the floor near 1e-8 rela
 strip (20-100 elements, error 1e-8 or less) are well above it, and refining past
 ~L/200 per element gains nothing.
 
+Why this module is long: a third of it is this docstring's account of
+:func:`cantilever_study` (why 29.8 Hz is not the 23 Hz measured, with its sources),
+kept beside the model and the study that produce its numbers; the code is one
+finite-element model, its cantilever and free-free uses, and that study. It holds
+no closed-form frequency: the uniform-beam formulas the tests compare with are
+derived in the tests.
+
 Why the bare laminate's 29.8 Hz is not the 23 Hz measured (paper Fig. 24, one 10 cm
 actuator clamped at one end). The reasons usually given, plane strain and the PZT
 being narrower than the strip, do not explain it: plane strain would *raise* f and
@@ -194,6 +201,33 @@ def beam_modes(
     >>> round(modes.fundamental, 2)
     29.83
     """
+    x, ei, m, pm = _checked_beam(
+        edges, EI, mass_per_length, point_masses, clamp, n_modes, max_element_length
+    )
+    nodes, piece_of = _mesh(x, pm, max_element_length, min_elements_per_piece)
+    K, M = _assemble(nodes, piece_of, ei, m, pm)
+    n_el = nodes.size - 1
+    ndof = 2 * (n_el + 1)
+    free = np.arange(ndof)
+    if clamp == "left":
+        free = free[2:]
+    elif clamp == "right":
+        free = free[:-2]
+    n_rigid = 2 if clamp == "none" else 0
+    sub = np.ix_(free, free)
+    n_want = min(n_modes + n_rigid, free.size)
+    w2, vec = _lowest_eigenpairs(K[sub], M[sub], n_want, _stiffness_scale(x, ei, m, pm))
+    w2, vec = w2[n_rigid:], vec[:, n_rigid:]
+    freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
+    full = np.zeros((ndof, vec.shape[1]))
+    full[free] = vec
+    shapes = full[0::2].T
+    shapes = shapes / np.max(np.abs(shapes), axis=1, keepdims=True)
+    return BeamModes(frequencies=freqs, nodes=nodes, shapes=shapes, n_elements=n_el)
+
+
+def _checked_beam(edges, EI, mass_per_length, point_masses, clamp, n_modes, max_element_length):
+    """The beam's arrays and point masses; ConfigError naming the first bad input."""
     x = np.asarray(edges, dtype=float)
     ei = np.asarray(EI, dtype=float)
     m = np.asarray(mass_per_length, dtype=float)
@@ -216,8 +250,12 @@ def beam_modes(
                 f"point_masses[{k}]: allowed position {x[0]:g} .. {x[-1]:g} m and mass >= 0 kg,"
                 f" got ({p:g} m, {mass:g} kg)"
             )
+    return x, ei, m, pm
 
-    # nodes: each piece cut evenly, then every point mass made a node
+
+def _mesh(x, pm, max_element_length, min_elements_per_piece):
+    """Nodes (each piece cut evenly, then every point mass made a node) and the piece
+    of every element."""
     nodes, piece_of = [x[0]], []
     for i in range(x.size - 1):
         n = max(min_elements_per_piece, math.ceil((x[i + 1] - x[i]) / max_element_length))
@@ -231,13 +269,16 @@ def beam_modes(
     h = np.diff(nodes)
     keep = h > 1e-9 * (x[-1] - x[0])  # an added node on top of a cut adds nothing
     nodes = np.concatenate([[nodes[0]], nodes[1:][keep]])
-    piece_of = np.array(piece_of)[keep]
+    return nodes, np.array(piece_of)[keep]
+
+
+def _assemble(nodes, piece_of, ei, m, pm):
+    """Stiffness and consistent mass matrices, point masses on their nodes."""
     h = np.diff(nodes)
-    n_el = h.size
-    ndof = 2 * (n_el + 1)
+    ndof = 2 * (h.size + 1)
     K = np.zeros((ndof, ndof))
     M = np.zeros((ndof, ndof))
-    for e in range(n_el):
+    for e in range(h.size):
         ke, me = _element_matrices(ei[piece_of[e]], m[piece_of[e]], h[e])
         s = slice(2 * e, 2 * e + 4)
         K[s, s] += ke
@@ -245,23 +286,7 @@ def beam_modes(
     for p, mass in pm:
         j = int(np.argmin(np.abs(nodes - p)))
         M[2 * j, 2 * j] += mass
-
-    free = np.arange(ndof)
-    if clamp == "left":
-        free = free[2:]
-    elif clamp == "right":
-        free = free[:-2]
-    n_rigid = 2 if clamp == "none" else 0
-    sub = np.ix_(free, free)
-    n_want = min(n_modes + n_rigid, free.size)
-    w2, vec = _lowest_eigenpairs(K[sub], M[sub], n_want, _stiffness_scale(x, ei, m, pm))
-    w2, vec = w2[n_rigid:], vec[:, n_rigid:]
-    freqs = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
-    full = np.zeros((ndof, vec.shape[1]))
-    full[free] = vec
-    shapes = full[0::2].T
-    shapes = shapes / np.max(np.abs(shapes), axis=1, keepdims=True)
-    return BeamModes(frequencies=freqs, nodes=nodes, shapes=shapes, n_elements=n_el)
+    return K, M
 
 
 def cantilever_modes(robot, actuator: int = 0, **kwargs) -> BeamModes:
@@ -327,92 +352,89 @@ def cantilever_study(packaged=None, *, pzt_width_fraction: float = 0.8) -> dict[
     follows if the model's 10 cm were the active length.
     """
     from .config import load_robot
-    from .robot import Robot
 
     if packaged is None:
         packaged = load_robot("paper-packaged")
     if not 0 < pzt_width_fraction <= 1:
         raise ConfigError(f"pzt_width_fraction: allowed 0 < w <= 1, got {pzt_width_fraction}")
-    data = packaged.model_dump()
     k = packaged.actuator_indices[0]
-    seg = data["segments"][k]
+    seg = packaged.segments[k].model_dump()
     lam_name = seg["laminate"]
     margin_lam = seg["inactive_laminate"] or lam_name
-    active = packaged.laminates[lam_name].active_index
-
-    def bare(d):
-        for s in d["segments"]:
-            s.update(
-                inactive_left=0.0,
-                inactive_right=0.0,
-                inactive_laminate=None,
-                package_mass_per_area=0.0,
-                inactive_package_mass_per_area=None,
-            )
-        return d
-
-    def margins(d, own: bool, mass: bool):
-        s = d["segments"][k]
-        s.update(inactive_left=seg["inactive_left"], inactive_right=seg["inactive_right"])
-        if own:
-            s["inactive_laminate"] = seg["inactive_laminate"]
-        if mass:
-            s["inactive_package_mass_per_area"] = seg["inactive_package_mass_per_area"]
-        return d
-
-    def package(d):
-        d["segments"][k]["package_mass_per_area"] = seg["package_mass_per_area"]
-        return d
-
-    def plane_strain(d):
-        for name in {lam_name, margin_lam}:
-            d["laminates"][name]["modulus_model"] = "plane_strain"
-        return d
-
-    def narrow(d):
-        # the package mass belongs to the MFC, which is only as wide as its fibre layer
-        s = d["segments"][k]
-        d["laminates"][lam_name]["layers"][active]["width_fraction"] = pzt_width_fraction
-        s["package_mass_per_area"] = s["package_mass_per_area"] * pzt_width_fraction
-        return d
-
-    def longer(d):
-        s = d["segments"][k]
-        fraction = (seg["length"] - seg["inactive_left"] - seg["inactive_right"]) / seg["length"]
-        overall = seg["length"] / fraction
-        scale = overall / seg["length"]
-        s.update(
-            length=overall,
-            inactive_left=seg["inactive_left"] * scale,
-            inactive_right=seg["inactive_right"] * scale,
-        )
-        return d
-
-    def left_margin_in_clamp(d):
-        s = d["segments"][k]
-        s.update(length=s["length"] - s["inactive_left"], inactive_left=0.0)
-        return d
-
     variants = {
         "bare": [],
-        "plane_strain": [plane_strain],
-        "narrow_pzt": [narrow],
-        "package_mass": [package],
-        "margins_same_laminate": [lambda d: margins(d, own=False, mass=False)],
-        "margins_own_laminate": [lambda d: margins(d, own=True, mass=True)],
-        "packaged": [package, lambda d: margins(d, own=True, mass=True)],
-        "packaged_left_margin_in_clamp": [
-            package,
-            lambda d: margins(d, own=True, mass=True),
-            left_margin_in_clamp,
-        ],
-        "all": [package, lambda d: margins(d, own=True, mass=True), plane_strain, narrow],
-        "active_length_10cm": [lambda d: margins(d, own=False, mass=False), longer],
+        "plane_strain": [_plane_strain],
+        "narrow_pzt": [_narrow],
+        "package_mass": [_package],
+        "margins_same_laminate": [_margins],
+        "margins_own_laminate": [_own_margins],
+        "packaged": [_package, _own_margins],
+        "packaged_left_margin_in_clamp": [_package, _own_margins, _left_margin_in_clamp],
+        "all": [_package, _own_margins, _plane_strain, _narrow],
+        "active_length_10cm": [_margins, _longer],
     }
     out = {}
     for name, steps in variants.items():
-        d = bare(packaged.model_dump())
+        # the first actuator bare, then the variant's effects in order; the other
+        # segments stay (they only place it along the strip)
+        s = dict(seg, **_BARE)
+        laminates = {n: packaged.laminates[n].model_dump() for n in {lam_name, margin_lam}}
         for step in steps:
-            d = step(d)
-        out[name] = cantilever_modes(Robot.model_validate(d)).fundamental
+            step(s, seg, laminates, packaged, pzt_width_fraction)
+        others = range(len(packaged.segments))
+        robot = packaged.with_segments([s if i == k else i for i in others], laminates=laminates)
+        out[name] = cantilever_modes(robot).fundamental
     return out
+
+
+# an actuator without its package: no margins, no package mass
+_BARE = dict(
+    inactive_left=0.0,
+    inactive_right=0.0,
+    inactive_laminate=None,
+    package_mass_per_area=0.0,
+    inactive_package_mass_per_area=None,
+)
+
+
+# the effects of cantilever_study: each edits the bare segment ``s`` (and the
+# ``laminates``) given the packaged segment ``seg``
+def _margins(s, seg, laminates, packaged, w) -> None:
+    s.update(inactive_left=seg["inactive_left"], inactive_right=seg["inactive_right"])
+
+
+def _own_margins(s, seg, laminates, packaged, w) -> None:
+    _margins(s, seg, laminates, packaged, w)
+    s["inactive_laminate"] = seg["inactive_laminate"]
+    s["inactive_package_mass_per_area"] = seg["inactive_package_mass_per_area"]
+
+
+def _package(s, seg, laminates, packaged, w) -> None:
+    s["package_mass_per_area"] = seg["package_mass_per_area"]
+
+
+def _plane_strain(s, seg, laminates, packaged, w) -> None:
+    for lam in laminates.values():
+        lam["modulus_model"] = "plane_strain"
+
+
+def _narrow(s, seg, laminates, packaged, w) -> None:
+    # the package mass belongs to the MFC, which is only as wide as its fibre layer
+    active = packaged.laminates[seg["laminate"]].active_index
+    laminates[seg["laminate"]]["layers"][active]["width_fraction"] = w
+    s["package_mass_per_area"] = s["package_mass_per_area"] * w
+
+
+def _longer(s, seg, laminates, packaged, w) -> None:
+    fraction = (seg["length"] - seg["inactive_left"] - seg["inactive_right"]) / seg["length"]
+    overall = seg["length"] / fraction
+    scale = overall / seg["length"]
+    s.update(
+        length=overall,
+        inactive_left=seg["inactive_left"] * scale,
+        inactive_right=seg["inactive_right"] * scale,
+    )
+
+
+def _left_margin_in_clamp(s, seg, laminates, packaged, w) -> None:
+    s.update(length=s["length"] - s["inactive_left"], inactive_left=0.0)
