@@ -17,6 +17,7 @@ from .errors import (
     PlausibilityWarning,
     VoltageRatingError,
 )
+from .gait import load_gait, paper_gait, simulate_gait
 from .laminate import Laminate, Layer
 from .robot import ActuatorType, Payload, Robot, Segment
 from .solver import solve, solve_many
@@ -51,7 +52,10 @@ __all__ = [
     "Robot",
     "Segment",
     "VoltageRatingError",
+    "load_gait",
     "load_robot",
+    "paper_gait",
+    "simulate_gait",
     "solve",
     "solve_many",
 ]
