@@ -53,6 +53,22 @@ def stamp_preset(figure, preset: str) -> None:
     )
 
 
+def use_file_backend() -> None:
+    """Draw without a display (the report writes PNG files only)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+def write_png(figure, path, preset: str) -> None:
+    """Stamp the preset on ``figure``, write it to ``path`` as PNG and close it."""
+    import matplotlib.pyplot as plt
+
+    stamp_preset(figure, preset)
+    figure.savefig(path, dpi=130)
+    plt.close(figure)
+
+
 def _twin_legend(ax, ax2) -> None:
     """One legend for a plot with two y axes, below the axes (inside it sits on curves)."""
     h1, l1 = ax.get_legend_handles_labels()

@@ -1,0 +1,163 @@
+"""The report rendered: the claims table, the errata and the figures as Markdown and HTML.
+
+Rendering only: the values come in the report's data (what report.json holds), the
+figures as PNG files already written; nothing here computes or draws.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+from .claims import PRESETS, THRESHOLDS
+
+
+def _pair(r: dict, column: str) -> str:
+    """One column's values for both presets, as shown (see ``claims.shown_value``)."""
+    if all(r[column][p] is None for p in PRESETS):
+        return ""
+    unit = f" {r['unit']}" if r["unit"] else ""
+    return " / ".join(
+        r["shown"][column][p] + (unit if r[column][p] is not None else "") for p in PRESETS
+    )
+
+
+def _table_cells(r: dict) -> list[str]:
+    """The claims table's cells for one claim (the same in Markdown and HTML)."""
+    exact = _pair(r, "exact")
+    if exact and r["exact_note"]:
+        exact += f" ({r['exact_note']})"
+    verdicts = r["verdicts"]
+    verdict = (
+        verdicts["paper"]
+        if verdicts["paper"] == verdicts["datasheet"]
+        else " / ".join(verdicts[p] for p in PRESETS)
+    )
+    errata = ", ".join(f"erratum {n}" for n in r["errata"])
+    return [
+        r["claim"],
+        r["paper"] if r["paper_kind"] == "model" else "",
+        r["paper"] if r["paper_kind"] == "experiment" else "",
+        _pair(r, "closed_form"),
+        exact,
+        verdict,
+        "; ".join(r["cites"] + ([errata] if errata else [])),
+        r["reason"],
+    ]
+
+
+HEADER = [
+    "claim",
+    "paper's model",
+    "experiment",
+    "closed form (paper / datasheet)",
+    "exact model (paper / datasheet)",
+    "verdict (paper / datasheet)",
+    "where",
+    "reason",
+]
+
+
+def _intro(data: dict) -> str:
+    quick = " (quick run: coarser sweeps)" if data["quick"] else ""
+    return (
+        f"Figures for preset '{data['preset']}'{quick}"
+        "; the claims table gives both presets. Every number is computed by piezocrawl; the "
+        "paper columns quote the paper (its model numbers and its measurements in separate "
+        "columns). Closed form: the paper's formulas with the errata corrected (e.g. the "
+        "seesaw); exact model: the exact solver of the same beam model (and the gait "
+        "simulated on it). Figure and equation numbers are those of the published paper's "
+        ".tex, as IEEEtran numbers them."
+    )
+
+
+def _md(text) -> str:
+    return str(text).replace("|", "\\|")
+
+
+def markdown(data: dict, figures) -> str:
+    """report.md: the claims table, the errata and the figures (by file name)."""
+    lines = [
+        "# piezocrawl reproduction of Zheng et al.",
+        "",
+        _intro(data),
+        "",
+        "## Claims",
+        "",
+        f"Verdicts: {THRESHOLDS}",
+        "",
+        *(f"- {line}" for line in data["summary"].splitlines()),
+        "",
+        "| " + " | ".join(HEADER) + " |",
+        "|" + "---|" * len(HEADER),
+    ]
+    for r in data["claims"]:
+        lines.append("| " + " | ".join(_md(c) for c in _table_cells(r)) + " |")
+    lines += ["", "## Errata", "", "| # | where | printed | corrected |", "|---|---|---|---|"]
+    lines += [
+        f"| {e['number']} | {_md(e['where'])} | {_md(e['printed'])} | {_md(e['corrected'])} |"
+        for e in data["errata"]
+    ]
+    lines += ["", "## Figures", ""]
+    for name, caption in figures:
+        lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+    return "\n".join(lines) + "\n"
+
+
+def _verdict_class(verdict: str) -> str:
+    if verdict.startswith(("reproduced", "model agrees")):
+        return "reproduced"
+    if verdict.startswith(("partly", "model partly", "formula")):
+        return "partly"
+    return "not"
+
+
+def html_page(data: dict, figures, out: Path) -> str:
+    """report.html, self-contained: the figures in ``out`` are embedded as base64."""
+    e = html.escape
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        "<title>piezocrawl reproduction</title>",
+        "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;}"
+        "table{border-collapse:collapse;font-size:13px;}td,th{border:1px solid #ccc;"
+        "padding:3px 6px;vertical-align:top;}th{background:#eee;}"
+        "img{max-width:100%;border:1px solid #ddd;}"
+        ".reproduced{color:#1a7f37}.partly{color:#9a6700}.not{color:#cf222e}</style>"
+        "</head><body>",
+        "<h1>piezocrawl reproduction of Zheng et al.</h1>",
+        f"<p>{e(_intro(data))}</p>",
+        f"<h2>Claims</h2><p>Verdicts: {e(THRESHOLDS)}</p><table><tr>"
+        + "".join(f"<th>{e(h)}</th>" for h in HEADER)
+        + "</tr>",
+    ]
+    for r in data["claims"]:
+        cells = _table_cells(r)
+        cls = _verdict_class(r["verdict"])
+        parts.append(
+            "<tr>"
+            + "".join(
+                f'<td class="{cls}">{e(c)}</td>' if i == 5 else f"<td>{e(c)}</td>"
+                for i, c in enumerate(cells)
+            )
+            + "</tr>"
+        )
+    parts.append(
+        "</table><h2>Errata</h2><table><tr><th>#</th><th>where</th><th>printed</th>"
+        "<th>corrected</th></tr>"
+    )
+    for er in data["errata"]:
+        parts.append(
+            f"<tr><td>{er['number']}</td><td>{e(er['where'])}</td><td>{e(er['printed'])}</td>"
+            f"<td>{e(er['corrected'])}</td></tr>"
+        )
+    parts.append("</table><h2>Figures</h2>")
+    for name, caption in figures:
+        b64 = base64.b64encode((out / name).read_bytes()).decode("ascii")
+        parts.append(
+            f'<figure><img alt="{e(caption)}" src="data:image/png;base64,{b64}">'
+            f"<figcaption>{e(caption)}</figcaption></figure>"
+        )
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"

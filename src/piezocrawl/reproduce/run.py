@@ -1,0 +1,118 @@
+"""The driver of ``piezocrawl reproduce``: compute, draw, write the report files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import PiezocrawlError
+from . import scenarios
+from .claims import PRESETS, THRESHOLDS, VERDICTS, claim_rows
+from .errata import errata_rows
+from .figures import FIGURES, use_file_backend, write_png
+from .report import html_page, markdown
+
+REPORT_FILES = ("report.html", "report.md", "report.json")
+LEGACY_FILES = (
+    # earlier versions' figure names, which carried wrong paper figure numbers; --force
+    # removes them too so that a re-run directory does not keep mislabelled figures
+    "fig07_single_actuator.png",
+    "fig08_single_contact_force.png",
+    "fig11_five_actuator_shape.png",
+    "fig12_gait_shapes.png",
+    "fig13_motion_vs_v3.png",
+    "fig14c_step_table.png",
+    "fig15_trajectories.png",
+    "fig20_substrate.png",
+)
+
+
+def run(
+    out: str | Path,
+    preset: str = "paper",
+    quick: bool = False,
+    force: bool = False,
+    progress: bool = True,
+) -> dict:
+    """Write the figures, report.html, report.md and report.json into ``out``."""
+    from tqdm import tqdm
+
+    if preset not in PRESETS:
+        raise PiezocrawlError(f"preset: allowed {', '.join(PRESETS)}, got {preset!r}")
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        if not force:
+            raise PiezocrawlError(
+                f"--out: {out} exists and is not empty; pass --force to overwrite it"
+            )
+        if not out.is_dir():
+            raise PiezocrawlError(f"--out: {out} is a file, not a directory")
+        # --force replaces our own outputs only; anything else in DIR is left alone
+        for name in [f for f, _, _ in FIGURES] + list(REPORT_FILES) + list(LEGACY_FILES):
+            (out / name).unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    use_file_backend()
+    scenarios.clear()  # a run sees the preset files as they are now
+    bar = tqdm(
+        total=len(FIGURES) + 1, desc="piezocrawl reproduce", unit="task", disable=not progress
+    )
+    figures = []
+    for name, caption, fn in FIGURES:
+        bar.set_postfix_str(name)
+        write_png(fn(preset, quick), out / name, preset)
+        figures.append((name, caption))
+        bar.update()
+    bar.set_postfix_str("claims")
+    rows = claim_rows(preset)
+    bar.update()
+    bar.close()
+    steps = {
+        f"{d}/{m}": [
+            {
+                "label": s.label,
+                "tips_m": [s.left_tip, s.right_tip],
+                "feet_m": [s.left_foot, s.right_foot],
+                "centre_m": s.centre,
+                "anchor": s.anchor,
+            }
+            for s in scenarios.gait_run(preset, d, m).steps
+        ]
+        for d in ("forward", "backward")
+        for m in ("ideal", "coulomb")
+    }
+    data = {
+        "preset": preset,
+        "quick": quick,
+        "figures": [f for f, _ in figures],
+        "captions": [c for _, c in figures],
+        "thresholds": THRESHOLDS,
+        "claims": rows,
+        "errata": errata_rows(preset),
+        "gait_steps": steps,
+    }
+    data["verdict_counts"] = verdict_counts(rows)
+    data["summary"] = summary(data["verdict_counts"], preset)
+    (out / "report.json").write_text(json.dumps(data, indent=2))
+    (out / "report.md").write_text(markdown(data, figures))
+    (out / "report.html").write_text(html_page(data, figures, out))
+    return data
+
+
+def verdict_counts(rows: list[dict]) -> dict[str, dict[str, int]]:
+    """{preset: {verdict: number of claims}} for both presets, verdicts in
+    :data:`~.claims.VERDICTS` order, those no claim got left out."""
+    return {
+        p: {v: n for v in VERDICTS if (n := sum(r["verdicts"][p] == v for r in rows))}
+        for p in PRESETS
+    }
+
+
+def summary(counts: dict[str, dict[str, int]], preset: str) -> str:
+    """One line per preset, the figures' preset first; verdicts are separated by ';'
+    because some verdict names contain commas."""
+    order = [preset] + [p for p in PRESETS if p != preset]
+    return "\n".join(
+        f"claims, preset '{p}'{' (the figures)' if p == preset else ''}: "
+        + "; ".join(f"{n} {v}" for v, n in counts[p].items())
+        for p in order
+    )
