@@ -337,7 +337,7 @@ def test_headline_numbers(report):
 
 # ------------------------------------------------------------------ verdicts (item 15)
 def test_printed_tolerance():
-    from piezocrawl.reproduce.claims import printed_tolerance
+    from piezocrawl.reproduce.verdicts import printed_tolerance
 
     assert printed_tolerance("141.9") == pytest.approx(0.05)
     assert printed_tolerance("0.78") == pytest.approx(0.005)
@@ -347,10 +347,19 @@ def test_printed_tolerance():
 
 
 def test_verdicts_follow_the_stated_thresholds():
-    from piezocrawl.reproduce.claims import Claim, verdict
+    from piezocrawl.reproduce.verdicts import APPROXIMATE, PRINTED, Claim, verdict
 
     def claim(value, kind="model", approx=False):
-        return Claim("k", "c", "p", value, kind, "", 1.0, (), approx=approx)
+        return Claim(
+            key="k",
+            claim="c",
+            paper="~p" if approx else "p",
+            paper_value=value,
+            paper_kind=kind,
+            cites=(),
+            unit="",
+            threshold=APPROXIMATE if approx else PRINTED,
+        )
 
     seventy = claim("70")  # +-5 (printed precision); partly within 25 % = 17.5
     assert verdict(seventy, 68.0, 4.2) == "formula reproduces, exact model disagrees"
@@ -610,10 +619,33 @@ def test_shown_digits_give_the_shown_verdict(report):
     assert checked > 30
 
 
-def test_shown_value_at_a_verdict_boundary():
-    from piezocrawl.reproduce.claims import Claim, shown_value
+def test_a_claims_threshold_follows_the_papers_wording():
+    """'~' in the paper's statement means the 10 % threshold, and only then: a row that
+    says otherwise, or a unit without a conversion, is refused (not judged silently
+    against the wrong tolerance). Every row of the table passes: ~8 mm is judged at
+    +-0.8 mm (10 %), 141.9 mm at +-0.05 mm (half its last digit)."""
+    from piezocrawl.reproduce.claims import CLAIMS
+    from piezocrawl.reproduce.verdicts import APPROXIMATE, PRINTED, Claim
 
-    factor_3 = Claim("k", "c", "p", "3", "model", "", 1.0, ())
+    base = dict(key="k", claim="c", paper_value="8", paper_kind="model", cites=(), unit="mm")
+    with pytest.raises(ValueError, match="'k'.*APPROXIMATE"):
+        Claim(paper="~8 mm", threshold=PRINTED, **base)
+    with pytest.raises(ValueError, match="'k'.*APPROXIMATE"):
+        Claim(paper="8 mm", threshold=APPROXIMATE, **base)
+    with pytest.raises(ValueError, match="unit 'inch'"):
+        Claim(paper="8 mm", **{**base, "unit": "inch"})
+    rows = {c.key: c for c in CLAIMS}
+    assert rows["inside_junction"].interval() == pytest.approx((8.0, 8.0, 0.8))
+    assert rows["contact_points"].interval() == pytest.approx((141.9, 141.9, 0.05))
+    assert rows["motion_fig14"].interval() == pytest.approx((1.1, 1.3, 0.05))
+
+
+def test_shown_value_at_a_verdict_boundary():
+    from piezocrawl.reproduce.verdicts import Claim, shown_value
+
+    factor_3 = Claim(
+        key="k", claim="c", paper="3", paper_value="3", paper_kind="model", cites=(), unit=""
+    )
     text = shown_value(factor_3, 2.2499913)
     assert _judge(float(text), 3, 3, 0.5) == "not"  # 2.25 would be 'partly'
     zero = shown_value(factor_3, -1e-17)  # round-off: no minus sign, no e-17

@@ -337,7 +337,7 @@ def fig_five_shape(preset: str, quick: bool):
     from ..plotting import draw_contacts, draw_shape
 
     fig_, ax = plt.subplots(figsize=(10.0, 3.6))
-    without = sc.equilibrium(preset, sc.ON, g=0.0)
+    without = sc.equilibrium(preset, sc.on_voltages(preset), g=0.0)
     x = without.grid(1001)
     ax.plot(
         x * 1e3,
@@ -356,7 +356,7 @@ def fig_five_shape(preset: str, quick: bool):
         label=f"with gravity, one colour per actuator:\ncontacts at "
         f"+-{sc.contact_point(preset) * 1e3:.2f} mm",
     )
-    with_g = sc.equilibrium(preset, sc.ON)
+    with_g = sc.equilibrium(preset, sc.on_voltages(preset))
     draw_shape(ax, with_g, lw=3.0)
     draw_contacts(ax, with_g, label="contacts with gravity", ms=5)
     ax.set_xlabel("position along the strip from the centre (mm)")
@@ -627,7 +627,7 @@ def fig_substrate(preset: str, quick: bool):
     import matplotlib.pyplot as plt
 
     r = sc.robot(preset)
-    lam = r.laminates["mfc"]
+    lam = sc.actuator_laminate(preset)
     alpha = r.actuator_types[r.reference_type].free_strain_per_volt
     h = np.linspace(5e-6, 200e-6, 196)
     sweep = substrate_sweep(lam, alpha, h)

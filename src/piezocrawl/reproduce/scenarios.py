@@ -31,10 +31,8 @@ from ..laminate import Laminate, substrate_sweep
 from ..solver import solve
 from ..vibration import natural_frequencies
 
-ON = (300.0, 300.0, 1000.0, 300.0, 300.0)
-"""The experiment's physical voltages when every actuator is on (the preset's drive)."""
-CENTRE_ON = (0.0, 300.0, 1000.0, 300.0, 0.0)
-"""The central three actuators on (the paper's Fig. 4(b) side view)."""
+FIG17_SET_II = (50.0, 120.0, 50.0)
+"""Fig. 17's voltage set (ii) on #2-#4, V (physical)."""
 END_MASS = 0.005
 """The paper's 5 g load at each end (Sec. IV-B), kg."""
 GAIT_CYCLES = 5  # later cycles reuse the converged one, so 5 cost about 2
@@ -98,6 +96,39 @@ def params(preset: str, mass_factor: float = 1.0) -> cf.UniformParameters:
     return cf.UniformParameters.from_robot(robot(preset, mass_factor))
 
 
+def on_voltages(preset: str) -> tuple[float, ...]:
+    """The experiment's physical voltages with every actuator on (the preset's drive)."""
+    return tuple(float(v) for v in robot(preset).drive.on_voltages)
+
+
+def with_ends(preset: str, left: float, right: float) -> tuple[float, ...]:
+    """The drive's voltages with the end actuators #1 and #5 at ``left`` and ``right``."""
+    return (left, *on_voltages(preset)[1:-1], right)
+
+
+def centre_on_voltages(preset: str) -> tuple[float, ...]:
+    """The central three actuators on, the ends off (the paper's Fig. 4(b) side view)."""
+    return with_ends(preset, 0.0, 0.0)
+
+
+def right_junction(preset: str) -> float:
+    """Position of the junction between actuators #4 and #5, m from the centre."""
+    r = robot(preset)
+    # the right end minus the end segment: exact in binary for the presets' lengths
+    return r.total_length / 2 - r.segments[-1].length
+
+
+def actuator_laminate(preset: str) -> Laminate:
+    """The laminate of the preset's reference actuator type (the Table I stack)."""
+    r = robot(preset)
+    k = next(
+        k
+        for k in range(r.n_actuators)
+        if r.segments[r.actuator_indices[k]].type == r.reference_type
+    )
+    return r.laminates[r.segments[r.actuator_indices[k]].laminate]
+
+
 def model_voltages(preset: str, physical) -> np.ndarray:
     return robot(preset).physical_to_model(list(physical))
 
@@ -155,9 +186,11 @@ def clamped_three(preset: str, v3: float, mass_factor: float = 1.0):
 def contact_point(preset: str, g: float | None = None, model_v3: float | None = None) -> float:
     """The right contact point of the robot at the experiment's voltages, m."""
     if model_v3 is None:
-        eq = equilibrium(preset, ON, g=g)
+        eq = equilibrium(preset, on_voltages(preset), g=g)
     else:
-        eq = equilibrium(preset, (300.0, 300.0, model_v3, 300.0, 300.0), model=True, g=g)
+        vm = [float(v) for v in model_voltages(preset, on_voltages(preset))]
+        vm[2] = model_v3
+        eq = equilibrium(preset, tuple(vm), model=True, g=g)
     return max(c.x_start for c in eq.contacts)
 
 
@@ -194,38 +227,39 @@ def contraction_exact(
 def on_contraction_closed_form(preset: str) -> float:
     """Closed-form hump contraction at the experiment's voltages (Eqs. 16/17), m."""
     p = params(preset)
-    vm = model_voltages(preset, ON)
+    vm = model_voltages(preset, on_voltages(preset))
     return cf.hump_contraction(p.gamma * (abs(vm[2]) + abs(vm[3])), p.w, p.actuator_length)
 
 
 def central_cycle_travel(preset: str, left_raised: bool) -> float:
-    """Change of the projected length when #2-#4 switch on (300/1000/300 V), m.
+    """Change of the projected length when #2-#4 switch on (the drive's voltages), m.
 
     The paper's Fig. 18 cycles the middle: with both ends flat each end moves by half
     of it (symmetry); with the left end raised (V1 = 300 V) and held, the right end
     moves by all of it.
     """
-    v1 = 300.0 if left_raised else 0.0
+    v1 = on_voltages(preset)[0] if left_raised else 0.0
     off = equilibrium(preset, (v1, 0.0, 0.0, 0.0, 0.0))
-    on = equilibrium(preset, (v1, 300.0, 1000.0, 300.0, 0.0))
+    on = equilibrium(preset, with_ends(preset, v1, 0.0))
     return off.projected_length - on.projected_length
 
 
 def on_hump_max_slope(preset: str) -> float:
     """Largest slope of the closed-form hump at the experiment's voltages, rad (small)."""
     p = params(preset)
-    vm = model_voltages(preset, ON)
+    vm = model_voltages(preset, on_voltages(preset))
     k3, k4 = p.gamma * abs(vm[2]), p.gamma * abs(vm[3])
     x = np.linspace(0.0, 1.5 * p.actuator_length, 601)
     return float(np.max(np.abs(cf.hump_slope(x, k3, k4, p.w, p.actuator_length))))
 
 
 # ------------------------------------------------------------------------- asymmetry
-def asymmetry_voltages(v_set: str, v1: float) -> tuple[float, ...]:
-    """The two voltage sets of Fig. 17 (physical volts): (i) 300/1000/300, (ii) 50/120/50."""
+def asymmetry_voltages(preset: str, v_set: str, v1: float) -> tuple[float, ...]:
+    """The two voltage sets of Fig. 17 (physical volts): (i) the drive's 300/1000/300 on
+    #2-#4, (ii) the paper's lower 50/120/50."""
     if v_set == "i":
-        return (v1, 300.0, 1000.0, 300.0, 0.0)
-    return (v1, 50.0, 120.0, 50.0, 0.0)
+        return with_ends(preset, v1, 0.0)
+    return (v1, *FIG17_SET_II, 0.0)
 
 
 @_cached
@@ -233,7 +267,7 @@ def asymmetry(preset: str, v_set: str, v1: float, end_mass: float = 0.0):
     """The seesaw formula and the exact half forces for one state (one solve)."""
     masses = [(-0.25, end_mass), (0.25, end_mass)] if end_mass else []
     return contact_asymmetry(
-        robot(preset), list(asymmetry_voltages(v_set, v1)), masses=masses, end_mass=end_mass
+        robot(preset), list(asymmetry_voltages(preset, v_set, v1)), masses=masses, end_mass=end_mass
     )
 
 
@@ -316,7 +350,7 @@ def switched_voltage_squares(preset: str) -> float:
 # ------------------------------------------------------------------------- laminate
 def substrate_optimum(preset: str, drop_epoxy: bool = False) -> float:
     r = robot(preset)
-    lam = r.laminates["mfc"]
+    lam = actuator_laminate(preset)
     if drop_epoxy:
         lam = Laminate(layers=[lam.layers[0], lam.layers[2]])
     alpha = r.actuator_types[r.reference_type].free_strain_per_volt
@@ -355,13 +389,13 @@ def free_alpha_needed(preset: str, actuator_type: str, volts: float, tip_height:
 
 def max_height(preset: str) -> float:
     """Highest point of the robot with the central three actuators on (exact), m."""
-    return float(equilibrium(preset, CENTRE_ON).max_height)
+    return float(equilibrium(preset, centre_on_voltages(preset)).max_height)
 
 
 def hump_height_closed_form(preset: str) -> float:
     """Centre height of the three-actuator hump, central actuators on (Eq. 11), m."""
     p = params(preset)
-    vm = model_voltages(preset, CENTRE_ON)
+    vm = model_voltages(preset, centre_on_voltages(preset))
     ks = p.gamma * (abs(vm[2]) + abs(vm[3]))
     return cf.hump_centre_height(ks, p.w, p.actuator_length)
 
