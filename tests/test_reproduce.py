@@ -494,9 +494,7 @@ def test_single_contact_force_figure_shows_a_ground_force(preset):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from piezocrawl.reproduce.figures import fig_single_contact_force
-
-    figure = fig_single_contact_force(preset, True)
+    figure = _figure("fig15_single_contact_force.png", preset)
     p = _p(preset)
     texts = " ".join(_texts(figure))
     assert "point force" in texts
@@ -511,11 +509,41 @@ def test_every_figure_names_its_preset(report):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from piezocrawl.reproduce.figures import FIGURES, render
+
+    for spec in FIGURES:
+        figure = render(spec, "paper", True)
+        assert any("preset 'paper'" in t for t in _texts(figure)), spec.file_name
+        plt.close(figure)
+
+
+def test_figures_draw_only(monkeypatch):
+    """Every figure draws from its data alone: with the data computed first, the
+    scenario caches emptied and the solver, the gait and the closed forms' module
+    replaced by traps, every draw function still runs (one that solved or recomputed
+    a scenario would spring a trap)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from piezocrawl.reproduce import figure_data, scenarios
     from piezocrawl.reproduce.figures import FIGURES
 
-    for name, _, fn in FIGURES:
-        figure = fn("paper", True)
-        assert any("preset 'paper'" in t for t in _texts(figure)), name
+    computed = [(spec, spec.data("paper", True)) for spec in FIGURES]
+    scenarios.clear()
+
+    def trap(*args, **kwargs):
+        raise AssertionError("a figure computed instead of drawing")
+
+    monkeypatch.setattr(scenarios, "solve", trap)
+    monkeypatch.setattr(scenarios, "simulate_gait", trap)
+    monkeypatch.setattr(scenarios, "load_robot", trap)
+    monkeypatch.setattr(figure_data, "cf", None)
+    for spec, data in computed:
+        figure = plt.figure(figsize=spec.size)
+        spec.draw(figure, data, "paper")
+        assert figure.axes, spec.file_name
         plt.close(figure)
 
 
@@ -527,7 +555,7 @@ def test_scaling_figure_stops_where_the_small_slope_assumption_fails():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from piezocrawl.reproduce.figures import SMALL_SLOPE_LIMIT, fig_scaling, scaling_validity
+    from piezocrawl.reproduce.figure_data import SMALL_SLOPE_LIMIT, scaling_validity
 
     # base slope: finite differences of the closed-form hump at the experiment's voltages
     p = _p("paper")
@@ -538,7 +566,7 @@ def test_scaling_figure_stops_where_the_small_slope_assumption_fails():
     slope, ok = scaling_validity("paper", np.array([1.0, 2.0]), np.array([1.0, 0.1]))
     assert slope == pytest.approx([base, 20 * base], rel=1e-3)
     assert ok[0] == (base <= SMALL_SLOPE_LIMIT) and not ok[1]
-    figure = fig_scaling("paper", True)
+    figure = _figure("scaling.png")
     solid = [ln for ln in figure.axes[0].lines if ln.get_linestyle() == "-"]
     assert solid
     top = max(np.nanmax(ln.get_ydata()) for ln in solid)
@@ -679,10 +707,9 @@ def _figure(name, preset="paper"):
     import matplotlib
 
     matplotlib.use("Agg")
-    from piezocrawl.reproduce.figures import FIGURES
+    from piezocrawl.reproduce.figures import FIGURES, render
 
-    fn = next(f for n, _, f in FIGURES if n == name)
-    figure = fn(preset, True)
+    figure = render(next(s for s in FIGURES if s.file_name == name), preset, True)
     figure.canvas.draw()
     return figure
 

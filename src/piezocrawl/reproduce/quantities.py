@@ -148,12 +148,32 @@ def asymmetry_end_masses_exact(preset: str) -> float:
 
 
 # ------------------------------------------------------------------ free cantilevers
+def free_tip_height(preset: str, actuator_type: str, volts: float) -> float:
+    """Tip height of one actuator clamped horizontally in air (Appendix C), m.
+
+    Positive volts curl a P2 up and a P1 down; gravity always pulls down.
+    """
+    p = sc.params(preset)
+    curl = 1.0 if sc.robot(preset).actuator_types[actuator_type].curl == "up" else -1.0
+    kappa = curl * sc.type_curvature_per_volt(preset, actuator_type) * volts
+    return cf.free_cantilever_tip_height(kappa, p.w, p.actuator_length)
+
+
+def free_alpha_needed(preset: str, actuator_type: str, volts: float, tip_height: float) -> float:
+    """The free strain per volt that would give ``tip_height`` in the same stack, 1/V."""
+    p = sc.params(preset)
+    r = sc.robot(preset)
+    kappa = cf.free_cantilever_curvature_for_tip(tip_height, p.w, p.actuator_length)
+    alpha = r.actuator_types[actuator_type].free_strain_per_volt
+    return abs(kappa) / volts * alpha / sc.type_curvature_per_volt(preset, actuator_type)
+
+
 def free_tip_p1(preset: str) -> float:
-    return sc.free_tip_height(preset, "P1", FREE_CANTILEVER_MEASURED["P1"][0])
+    return free_tip_height(preset, "P1", FREE_CANTILEVER_MEASURED["P1"][0])
 
 
 def free_tip_p2(preset: str) -> float:
-    return sc.free_tip_height(preset, "P2", FREE_CANTILEVER_MEASURED["P2"][0])
+    return free_tip_height(preset, "P2", FREE_CANTILEVER_MEASURED["P2"][0])
 
 
 # ------------------------------------------------------------------ Fig. 18 and the gait
@@ -227,7 +247,7 @@ def reason_per_cycle() -> str:
 
 def _reason_free(actuator_type: str) -> str:
     volts, tip = FREE_CANTILEVER_MEASURED[actuator_type]
-    a = sc.free_alpha_needed("paper", actuator_type, volts, tip)
+    a = free_alpha_needed("paper", actuator_type, volts, tip)
     presets = ", ".join(
         f"{p} {sc.robot(p).actuator_types[actuator_type].free_strain_per_volt * 1e6:.3g}"
         for p in PRESETS

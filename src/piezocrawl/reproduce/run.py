@@ -9,7 +9,7 @@ from ..errors import PiezocrawlError
 from . import scenarios
 from .claims import PRESETS, THRESHOLDS, VERDICTS, claim_rows
 from .errata import errata_rows
-from .figures import FIGURES, use_file_backend, write_png
+from .figures import FIGURES, render, use_file_backend, write_png
 from .report import html_page, markdown
 
 REPORT_FILES = ("report.html", "report.md", "report.json")
@@ -48,7 +48,7 @@ def run(
         if not out.is_dir():
             raise PiezocrawlError(f"--out: {out} is a file, not a directory")
         # --force replaces our own outputs only; anything else in DIR is left alone
-        for name in [f for f, _, _ in FIGURES] + list(REPORT_FILES) + list(LEGACY_FILES):
+        for name in [f.file_name for f in FIGURES] + list(REPORT_FILES) + list(LEGACY_FILES):
             (out / name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
     use_file_backend()
@@ -57,10 +57,10 @@ def run(
         total=len(FIGURES) + 1, desc="piezocrawl reproduce", unit="task", disable=not progress
     )
     figures = []
-    for name, caption, fn in FIGURES:
-        bar.set_postfix_str(name)
-        write_png(fn(preset, quick), out / name, preset)
-        figures.append((name, caption))
+    for spec in FIGURES:
+        bar.set_postfix_str(spec.file_name)
+        write_png(render(spec, preset, quick), out / spec.file_name, preset)
+        figures.append((spec.file_name, spec.caption))
         bar.update()
     bar.set_postfix_str("claims")
     rows = claim_rows(preset)

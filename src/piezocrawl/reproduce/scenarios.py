@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import math
 import tomllib
 import warnings
 from dataclasses import dataclass
@@ -42,7 +41,7 @@ GAIT_SUBSTEPS = 12  # where the adaptive refinement starts (the library's defaul
 _caches: list = []
 
 
-def _cached(fn):
+def cached(fn):
     """lru_cache keyed on the bound arguments, defaults applied: f(p) and f(p, 1.0)
     are one scenario, not two."""
     signature = inspect.signature(fn)
@@ -73,14 +72,14 @@ def _quiet(fn, *args, **kw):
 
 
 # ------------------------------------------------------------------------- robots
-@_cached
+@cached
 def robot(preset: str, mass_factor: float = 1.0):
     if mass_factor != 1.0:
         return robot(preset).scaled(mass_factor=mass_factor)
     return load_robot(preset)
 
 
-@_cached
+@cached
 def sub_robot(preset: str, segments: tuple[int, ...], mass_factor: float = 1.0):
     """The preset's stack with only some of its segments (the paper's 1- and 3-actuator
     set-ups), optionally with every density scaled."""
@@ -91,7 +90,7 @@ def sub_robot(preset: str, segments: tuple[int, ...], mass_factor: float = 1.0):
     return r.scaled(mass_factor=mass_factor) if mass_factor != 1.0 else r
 
 
-@_cached
+@cached
 def params(preset: str, mass_factor: float = 1.0) -> cf.UniformParameters:
     return cf.UniformParameters.from_robot(robot(preset, mass_factor))
 
@@ -143,7 +142,7 @@ def type_curvature_per_volt(preset: str, actuator_type: str) -> float:
 
 
 # ------------------------------------------------------------------------- solves
-@_cached
+@cached
 def equilibrium(
     preset: str,
     voltages: tuple[float, ...],
@@ -164,7 +163,7 @@ def equilibrium(
     )
 
 
-@_cached
+@cached
 def clamped_single(preset: str, volts: float, mass_factor: float = 1.0):
     """One P2 actuator clamped at its left end on the ground (Fig. 8's set-up)."""
     return solve(
@@ -172,7 +171,7 @@ def clamped_single(preset: str, volts: float, mass_factor: float = 1.0):
     )
 
 
-@_cached
+@cached
 def clamped_three(preset: str, v3: float, mass_factor: float = 1.0):
     """Actuators #2-#4 with both edges held flat, V2 = V4 = 0.3 V3 (Fig. 10's set-up)."""
     return solve(
@@ -262,7 +261,7 @@ def asymmetry_voltages(preset: str, v_set: str, v1: float) -> tuple[float, ...]:
     return (v1, *FIG17_SET_II, 0.0)
 
 
-@_cached
+@cached
 def asymmetry(preset: str, v_set: str, v1: float, end_mass: float = 0.0):
     """The seesaw formula and the exact half forces for one state (one solve)."""
     masses = [(-0.25, end_mass), (0.25, end_mass)] if end_mass else []
@@ -304,7 +303,7 @@ class GaitRun:
     """Left tip position over time, m, starting at 0 (the paper tracks the left end)."""
 
 
-@_cached
+@cached
 def gait_run(preset: str, direction: str, mode: str) -> GaitRun:
     """The paper's gait on the preset robot (the only place that reads gait results)."""
     r = robot(preset)
@@ -330,7 +329,7 @@ def gait_run(preset: str, direction: str, mode: str) -> GaitRun:
     )
 
 
-@_cached
+@cached
 def energy_per_cycle(preset: str) -> float | None:
     """Energy the paper's gait draws from its supplies per cycle, J (Eq. 36, sum C_i V_i^2
     for its 0 <-> V switching); None if the preset has no capacitances (the only place
@@ -367,26 +366,6 @@ def hump_threshold_volts(preset: str) -> float:
 
 
 # ------------------------------------------------------------------- free cantilever
-def free_tip_height(preset: str, actuator_type: str, volts: float) -> float:
-    """Tip height of one actuator clamped horizontally in air (Appendix C), m.
-
-    Positive volts curl a P2 up and a P1 down; gravity always pulls down.
-    """
-    p = params(preset)
-    curl = 1.0 if robot(preset).actuator_types[actuator_type].curl == "up" else -1.0
-    kappa = curl * type_curvature_per_volt(preset, actuator_type) * volts
-    return cf.free_cantilever_tip_height(kappa, p.w, p.actuator_length)
-
-
-def free_alpha_needed(preset: str, actuator_type: str, volts: float, tip_height: float) -> float:
-    """The free strain per volt that would give ``tip_height`` in the same stack, 1/V."""
-    p = params(preset)
-    r = robot(preset)
-    kappa = cf.free_cantilever_curvature_for_tip(tip_height, p.w, p.actuator_length)
-    alpha = r.actuator_types[actuator_type].free_strain_per_volt
-    return abs(kappa) / volts * alpha / type_curvature_per_volt(preset, actuator_type)
-
-
 def max_height(preset: str) -> float:
     """Highest point of the robot with the central three actuators on (exact), m."""
     return float(equilibrium(preset, centre_on_voltages(preset)).max_height)
@@ -404,7 +383,3 @@ def single_lift_voltage(preset: str, fraction: float = 0.5) -> float:
     """The voltage at which a clamped actuator lifts ``fraction`` of its length (Eq. 2)."""
     p = params(preset)
     return p.w * (fraction * p.actuator_length) ** 2 / 2 / p.gamma
-
-
-def is_finite(x) -> bool:
-    return x is not None and math.isfinite(x)
