@@ -1,5 +1,6 @@
 """`piezocrawl reproduce --quick`: files, HTML, and every claim recomputed independently."""
 
+import functools
 import json
 import math
 import re
@@ -17,10 +18,6 @@ from piezocrawl import load_robot, solve
 from piezocrawl.cli import main
 from piezocrawl.config import preset_path, robot_from_dict
 from piezocrawl.gait import paper_gait, simulate_gait
-from piezocrawl.laminate import substrate_sweep
-from piezocrawl.vibration import natural_frequencies
-
-ON = [300, 300, 1000, 300, 300]
 
 
 class _Counter:
@@ -109,6 +106,16 @@ def test_existing_directory_is_not_overwritten(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------ claims, recomputed
+# Each claim's value is recomputed here another way than the claim computes it: a
+# closed form written out below (derived in its docstring), a limit case, a symmetry,
+# or a similarity the physics guarantees. The preset's numbers are read from the
+# preset robot; the paper's numbers are quoted as the paper prints them.
+OTHER = {"paper": "datasheet", "datasheet": "paper"}
+ON = tuple(float(v) for v in load_robot("paper").drive.on_voltages)
+L = load_robot("paper").segments[0].length
+"""The actuators' length, m (both presets)."""
+
+
 def _p(preset, factor=1.0):
     return cf.UniformParameters.from_robot(load_robot(preset).scaled(mass_factor=factor))
 
@@ -121,88 +128,196 @@ def _one(preset, segs, factor=1.0):
     return r.scaled(mass_factor=factor) if factor != 1.0 else r
 
 
-def _contact(preset, **kw):
-    return max(c.x_start for c in solve(load_robot(preset), **kw).contacts)
-
-
-def _gait(preset, mode, direction="forward"):
-    """The gait as the report runs it: 5 cycles, substeps refined from 12 per step."""
+def _model(preset, physical, segs=range(5)):
+    """Model voltages written out: V alpha_type/alpha_P2, negative for a type that curls
+    down (P1), so that every actuator is a P2 of that voltage (docs/model.md)."""
     r = load_robot(preset)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return simulate_gait(r, paper_gait(r, direction), cycles=5, substeps=12, mode=mode)
+    ref = r.actuator_types[r.reference_type].free_strain_per_volt
+    out = []
+    for i, v in zip(segs, physical, strict=True):
+        t = r.actuator_types[r.segments[i].type]
+        out.append((1 if t.curl == "up" else -1) * v * t.free_strain_per_volt / ref)
+    return out
 
 
-def _fig14(preset, v, factor=1.0, gravity=True):
-    p = _p(preset, factor)
-    return cf.hump_contraction(p.gamma * 1.5 * v, p.w if gravity else 0.0, 0.1)
+def _twin(preset):
+    """(robot, g) of the *other* preset that has this preset's shapes.
+
+    Only kappa0 / w enters the shape (w = q g / EI, kappa0 = gamma V_model): the other
+    preset has the same laminate (same EI, q) and segments but its own gamma, so at the
+    same model voltages and g' = g gamma_other / gamma_this = c g its w'/kappa0' equals
+    ours. EI y^(4) = -q g with y'' = kappa0 at the free ends is linear in (kappa0, w):
+    its solution is c times ours. Contact points and ratios of heights or of forces are
+    the same; heights and slopes are c times ours (:func:`_twin_height`,
+    :func:`_twin_contraction`)."""
+    this, other = _p(preset), _p(OTHER[preset])
+    assert other.w == pytest.approx(this.w, rel=1e-12)  # same stack: the twin is exact
+    return OTHER[preset], load_robot(preset).gravity * other.gamma / this.gamma
 
 
-def _fig14_exact(preset, v, factor=1.0, gravity=True):
-    r = load_robot(preset).scaled(mass_factor=factor)
-    return solve(
-        r,
-        model_voltages=[0, v / 2, -v, v / 2, 0],
-        g=None if gravity else 0.0,
-        allow_out_of_rating=True,
-    ).contraction
+def _twin_solve(preset, model_voltages, g_factor=1.0, factor=1.0, segs=None, **kw):
+    other, g = _twin(preset)
+    r = load_robot(other) if segs is None else _one(other, segs)
+    r = r.scaled(mass_factor=factor) if factor != 1.0 else r
+    return solve(r, model_voltages=model_voltages, g=g * g_factor, allow_out_of_rating=True, **kw)
 
 
-def _ratio(preset, v_set, v1, m=0.0):
+def _twin_scale(preset):
+    """c = gamma_other / gamma_this: the twin's heights over ours."""
+    return _p(OTHER[preset]).gamma / _p(preset).gamma
+
+
+def _twin_height(preset, eq):
+    return eq.max_height / _twin_scale(preset)
+
+
+def _twin_contraction(preset, eq):
+    """The strip's length minus its horizontal projection, int (1 - cos(atan y')) dx,
+    with our slope y' = (the twin's slope) / c, by the trapezoidal rule on a 25 um grid
+    (the slope is continuous, so the error is of order h^2, ~1e-9 relative)."""
+    x = eq.grid(20001)
+    yp = eq.slope(x) / _twin_scale(preset)
+    f = 1 - 1 / np.sqrt(1 + yp**2)
+    return float(np.sum((f[1:] + f[:-1]) / 2 * np.diff(x)))
+
+
+def _contact(eq):
+    return max(c.x_start for c in eq.contacts)
+
+
+def _contact_without_gravity(preset):
+    """No load, so no moment: y'' = kappa0 everywhere and the strip rests on the lowest
+    points of its natural shape. By symmetry y'(0) = 0; y' = gamma(V3 x) on #3 and
+    gamma(V3 L/2 + V4 (x - L/2)) on #4, zero at x = L/2 + |V3| (L/2) / V4 (model volts):
+    0.05 + 588.2 x 0.05 / 300 = 148.04 mm for the paper preset (paper: 148.1)."""
+    v = _model(preset, ON)
+    half = 0.5 * load_robot(preset).segments[2].length
+    return half + abs(v[2]) * half / v[3]
+
+
+def _junction(preset):
     r = load_robot(preset)
-    p = _p(preset)
-    v = [v1, 300, 1000, 300, 0] if v_set == "i" else [v1, 50, 120, 50, 0]
-    vm = r.physical_to_model(v)
-    a = cf.end_lifted_length(p.gamma * vm[0], p.w, 0.1, mass_ratio=m / p.mass_per_length)
-    mid = cf.hump_suspended_length(p.gamma * (abs(vm[2]) + abs(vm[3])), p.w, 0.1)
-    return cf.asymmetry_ratio_paper(a, mid, 0.1, m / p.mass_per_length)
+    return sum(s.length for s in r.segments[:4]) - r.total_length / 2
 
 
-def _ratio_exact(preset, v1, m=0.0):
-    masses = [(-0.25, m), (0.25, m)] if m else []
-    eq = solve(load_robot(preset), [v1, 50, 120, 50, 0], masses=masses)
-    left, right = eq.half_contact_force
-    return (left - right) / right
+def _lift(kappa, w):
+    """Eq. 2: the moment of the lifted part's weight at lift-off, w L^2/2, equals kappa."""
+    return math.sqrt(2 * kappa / w)
+
+
+def _tip(kappa, w, length):
+    """Tip of a clamped actuator. A cantilever with natural curvature kappa under its own
+    weight: y = kappa x^2/2 - (w/24) x^2 (x^2 - 4 l x + 6 l^2), tip kappa l^2/2 - w l^4/8.
+    Fully lifted (L_SUS >= L): l = L. Else l = L_SUS with kappa = w L_SUS^2/2 (Eq. 2):
+    tip w L_SUS^4/4 - w L_SUS^4/8 = w L_SUS^4/8."""
+    ls = _lift(kappa, w)
+    return w * ls**4 / 8 if ls < length else kappa * length**2 / 2 - w * length**4 / 8
 
 
 def _tip_ratio(preset):
     p1, p4 = _p(preset), _p(preset, 4)
-    k = p1.gamma * 300
-    return cf.clamped_tip_height(k, p1.w, 0.1) / cf.clamped_tip_height(k, p4.w, 0.1)
+    k = p1.gamma * ON[0]
+    return _tip(k, p1.w, L) / _tip(k, p4.w, L)
 
 
 def _tip_ratio_exact(preset):
-    tips = [solve(_one(preset, [0], f), [300], clamp="left").end_clearance[1] for f in (1.0, 4.0)]
+    v = _model(preset, ON[:1], segs=[0])
+    tips = [
+        _twin_solve(preset, v, factor=f, segs=[0], clamp="left").end_clearance[1]
+        for f in (1.0, 4.0)
+    ]
     return tips[0] / tips[1]
 
 
+def _hump_height_closed(s, w, length):
+    """Eq. 11: y(0) = -(1/384) w L_SUS^4 + (1/8) S L (L_SUS - L), S = gamma(|V3|+|V4|),
+    L_SUS = cbrt(12 S L / w) (Eq. 10: moment balance of the hump's weight) capped at 3L
+    (the hump cannot be longer than the three actuators)."""
+    ls = min((12 * s * length / w) ** (1 / 3), 3 * length)
+    return -w * ls**4 / 384 + s * length * (ls - length) / 8
+
+
+def _hump_s(preset, physical):
+    v = _model(preset, physical)
+    return _p(preset).gamma * (abs(v[2]) + abs(v[3]))
+
+
 def _hump_ratio(preset):
-    vm = load_robot(preset).physical_to_model([0, 300, 1000, 300, 0])
-    p1, p4 = _p(preset), _p(preset, 4)
-    ks = p1.gamma * (abs(vm[2]) + abs(vm[3]))
-    return cf.hump_centre_height(ks, p1.w, 0.1) / cf.hump_centre_height(ks, p4.w, 0.1)
+    side = 0.3 * ON[2]  # Fig. 10: V2 = V4 = 0.3 V3
+    s = _hump_s(preset, [0, side, ON[2], side, 0])
+    return _hump_height_closed(s, _p(preset).w, L) / _hump_height_closed(s, _p(preset, 4).w, L)
 
 
 def _hump_ratio_exact(preset):
+    side = 0.3 * ON[2]
+    v = _model(preset, [side, ON[2], side], segs=[1, 2, 3])
     h = [
-        float(solve(_one(preset, [1, 2, 3], f), [300, 1000, 300], clamp="both").height(0.0))
+        float(_twin_solve(preset, v, factor=f, segs=[1, 2, 3], clamp="both").height(0.0))
         for f in (1.0, 4.0)
     ]
     return h[0] / h[1]
 
 
-def _hump_height(preset):
-    vm = load_robot(preset).physical_to_model([0, 300, 1000, 300, 0])
+def _contraction(kappa3, kappa4, w, length=L):
+    """L_x = int_0^{L_SUS/2} y'^2 dx (Eq. 15: half the slope-squared integral over the
+    hump, both halves) by quadrature of the closed-form hump's slope, a different route
+    from the claims' polynomial Eqs. 16/17."""
+    x = np.linspace(0.0, 1.5 * length, 200001)
+    yp = cf.hump_slope(x, kappa3, kappa4, w, length)
+    return float(np.sum((yp[1:] ** 2 + yp[:-1] ** 2) / 2 * np.diff(x)))
+
+
+def _fig14(preset, v, factor=1.0, gravity=True):
+    """Fig. 14's voltages, model: V3 = -v, V2 = V4 = v/2: kappa3 = gamma v, kappa4 = gamma v/2."""
+    p = _p(preset, factor)
+    return _contraction(p.gamma * v, p.gamma * v / 2, p.w if gravity else 0.0)
+
+
+def _fig14_exact(preset, v, factor=1.0, gravity=True):
+    eq = _twin_solve(preset, [0, v / 2, -v, v / 2, 0], 1.0 if gravity else 0.0, factor)
+    return _twin_contraction(preset, eq)
+
+
+def _on_contraction(preset):
+    v, p = _model(preset, ON), _p(preset)
+    return _contraction(p.gamma * abs(v[2]), p.gamma * abs(v[3]), p.w)
+
+
+def _travel(preset, v1):
+    """Projected length with #2-#4 off minus with them on: the change in contraction."""
+    on = _twin_contraction(preset, _twin_solve(preset, _model(preset, [v1, *ON[1:4], 0])))
+    off = _twin_contraction(preset, _twin_solve(preset, _model(preset, [v1, 0, 0, 0, 0])))
+    return on - off
+
+
+def _ratio(preset, v1, m=0.0):
+    """Eqs. 32/35 with erratum 8: the seesaw's F_Asymm / F_g,R =
+    2(a^2 + 2 mu a) / (l^2 + 2 L l + 2 mu l - a^2 - 2 mu a), mu = m/q, with the lifted
+    end a = -mu + sqrt(mu^2 + 2 kappa1/w) (moment balance w a^2/2 + (m g/EI) a = kappa1,
+    capped at L) and the hump l = cbrt(12 S L / w) capped at 3L (Eq. 10)."""
     p = _p(preset)
-    return cf.hump_centre_height(p.gamma * (abs(vm[2]) + abs(vm[3])), p.w, 0.1)
+    v = _model(preset, [v1, 50, 120, 50, 0])
+    mu = m / p.mass_per_length
+    a = min(-mu + math.sqrt(mu**2 + 2 * p.gamma * v[0] / p.w), L)
+    s = p.gamma * (abs(v[2]) + abs(v[3]))
+    hump = min((12 * s * L / p.w) ** (1 / 3), 3 * L)
+    return 2 * (a**2 + 2 * mu * a) / (hump**2 + 2 * L * hump + 2 * mu * hump - a**2 - 2 * mu * a)
+
+
+def _ratio_exact(preset, v1, m=0.0):
+    masses = [(-0.25, m), (0.25, m)] if m else []
+    eq = _twin_solve(preset, _model(preset, [v1, 50, 120, 50, 0]), masses=masses)
+    left, right = eq.half_contact_force
+    return (left - right) / right
 
 
 def _free_tip(preset, typ, volts):
     """kappa L^2/2 - q g L^4/(8 EI), with kappa from the laminate's own gamma."""
     r = load_robot(preset)
-    gamma = r.laminates["mfc"].curvature_per_volt(r.actuator_types[typ].free_strain_per_volt)
+    lam = r.laminates[r.segments[0].laminate]
+    gamma = lam.curvature_per_volt(r.actuator_types[typ].free_strain_per_volt)
     sign = 1 if r.actuator_types[typ].curl == "up" else -1
-    return sign * abs(gamma) * volts * 0.1**2 / 2 - _p(preset).w * 0.1**4 / 8
+    return sign * abs(gamma) * volts * L**2 / 2 - _p(preset).w * L**4 / 8
 
 
 def _energy(preset):
@@ -216,37 +331,64 @@ def _energy(preset):
 
 
 def _substrate(preset):
+    """Appendix B written out and searched by brute force over the foil's thickness:
+    z_N = sum z_i E_i h_i / sum E_i h_i, EI = sum E_i (h_i^3/12 + h_i (z_i - z_N)^2),
+    gamma = alpha (z_1 - z_N) E_1 h_1 / EI; the optimum to 0.01 um."""
     r = load_robot(preset)
-    return substrate_sweep(
-        r.laminates["mfc"], r.actuator_types["P2"].free_strain_per_volt
-    ).optimum_thickness
+    layers = r.laminates[r.segments[0].laminate].layers
+    alpha = r.actuator_types["P2"].free_strain_per_volt
+    E = np.array([lay.youngs_modulus for lay in layers])
+    best = None
+    for h3 in np.arange(20e-6, 120e-6, 0.01e-6):
+        h = np.array([layers[0].thickness, layers[1].thickness, h3])
+        z = np.cumsum(h) - h / 2
+        zn = np.sum(z * E * h) / np.sum(E * h)
+        ei = np.sum(E * (h**3 / 12 + h * (z - zn) ** 2))
+        gamma = abs(alpha * (z[0] - zn) * E[0] * h[0] / ei)
+        if best is None or gamma > best[0]:
+            best = (gamma, h3)
+    return best[1]
 
 
-def _on_contraction(preset):
-    vm = load_robot(preset).physical_to_model(ON)
-    p = _p(preset)
-    return cf.hump_contraction(p.gamma * (abs(vm[2]) + abs(vm[3])), p.w, 0.1)
+def _resonance(preset):
+    """First mode of a uniform clamped-free beam: f = (1.8751^2 / (2 pi L^2)) sqrt(EI/q)
+    (beta L = 1.8751 solves cos(beta L) cosh(beta L) = -1)."""
+    t = load_robot(preset).table
+    return 1.87510407**2 / (2 * math.pi * L**2) * math.sqrt(t.EI[0] / t.mass_per_length[0])
 
 
-def _travel(preset, v1):
-    """Projected length with #2-#4 off minus with them on: the strip's length minus the
-    horizontal projection is the contraction, so this is the change in contraction."""
+@functools.cache
+def _gait(preset, mode, direction="forward"):
+    """The gait as the report runs it: 5 cycles, substeps refined from 12 per step."""
     r = load_robot(preset)
-    on = solve(r, [v1, 300, 1000, 300, 0]).contraction
-    off = solve(r, [v1, 0, 0, 0, 0]).contraction
-    return on - off
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return simulate_gait(r, paper_gait(r, direction), cycles=5, substeps=12, mode=mode)
 
 
-# key: (closed form, exact model), each in the claim's unit
+def _mirrored(preset, mode, direction):
+    """The robot and its gait are left-right symmetric: a gait's steady motion per
+    cycle is minus that of the opposite direction, to the substeps' tolerance."""
+    other = {"forward": "backward", "backward": "forward"}[direction]
+    return -_gait(preset, mode, other).steady_per_cycle
+
+
+SUBSTEP_TOLERANCE_MM = 0.5e-3
+"""simulate_gait's default per-cycle tolerance, 0.5 um, in mm (see test_studies)."""
+
+# key: (closed form, exact model), each in the claim's unit; the tolerance if not 1e-9 rel
 INDEPENDENT = {
-    "contact_points": (None, lambda p: _contact(p, voltages=ON) * 1e3),
+    "contact_points": (None, lambda p: _contact(_twin_solve(p, _model(p, ON))) * 1e3),
     "contact_points_580": (
         None,
-        lambda p: _contact(p, model_voltages=[300, 300, -580, 300, 300]) * 1e3,
+        lambda p: _contact(_twin_solve(p, [*_model(p, ON)[:2], -580, *_model(p, ON)[3:]])) * 1e3,
     ),
-    "contact_points_no_g": (None, lambda p: _contact(p, voltages=ON, g=0) * 1e3),
-    "inside_junction": (None, lambda p: (0.15 - _contact(p, voltages=ON)) * 1e3),
-    "hump_threshold": (lambda p: cf.hump_threshold_curvature(_p(p).w, 0.1) / _p(p).gamma, None),
+    "contact_points_no_g": (None, lambda p: _contact_without_gravity(p) * 1e3),
+    "inside_junction": (
+        None,
+        lambda p: (_junction(p) - _contact(_twin_solve(p, _model(p, ON)))) * 1e3,
+    ),
+    "hump_threshold": (lambda p: 16 * _p(p).w * L**2 / 81 / _p(p).gamma, None),
     "single_4x_factor": (_tip_ratio, _tip_ratio_exact),
     "hump_4x_factor": (_hump_ratio, _hump_ratio_exact),
     "gravity_loss": (
@@ -258,15 +400,16 @@ INDEPENDENT = {
         lambda p: _fig14_exact(p, 600) / _fig14_exact(p, 600, 4.0),
     ),
     "motion_fig14": (lambda p: _fig14(p, 600) * 1e3, lambda p: _fig14_exact(p, 600) * 1e3),
-    "worked_14": (lambda p: 100 * cf.asymmetry_ratio_paper(0.1, 0.3, 0.1), None),
-    "asym_30": (lambda p: 100 * _ratio(p, "ii", 300), lambda p: 100 * _ratio_exact(p, 300)),
+    # 2 L_left^2 / (L_mid^2 + 2 L L_mid - L_left^2) = 0.02 / 0.14
+    "worked_14": (lambda p: 100 * 0.02 / 0.14, None),
+    "asym_30": (lambda p: 100 * _ratio(p, ON[0]), lambda p: 100 * _ratio_exact(p, ON[0])),
     "asym_70": (
-        lambda p: 100 * _ratio(p, "ii", 300, 0.005),
-        lambda p: 100 * _ratio_exact(p, 300, 0.005),
+        lambda p: 100 * _ratio(p, ON[0], 0.005),
+        lambda p: 100 * _ratio_exact(p, ON[0], 0.005),
     ),
     "hump_height_2_5cm": (
-        lambda p: _hump_height(p) * 1e3,
-        lambda p: solve(load_robot(p), [0, 300, 1000, 300, 0]).max_height * 1e3,
+        lambda p: _hump_height_closed(_hump_s(p, [0, *ON[1:4], 0]), _p(p).w, L) * 1e3,
+        lambda p: _twin_height(p, _twin_solve(p, _model(p, [0, *ON[1:4], 0]))) * 1e3,
     ),
     "free_p1_2cm": (lambda p: _free_tip(p, "P1", 1000) * 1e3, None),
     "free_p2_1cm": (lambda p: _free_tip(p, "P2", 300) * 1e3, None),
@@ -274,31 +417,69 @@ INDEPENDENT = {
         lambda p: _on_contraction(p) / 2 * 1e3,
         lambda p: _travel(p, 0.0) / 2 * 1e3,
     ),
-    "fig18b_left_raised": (lambda p: _on_contraction(p) * 1e3, lambda p: _travel(p, 300.0) * 1e3),
+    "fig18b_left_raised": (lambda p: _on_contraction(p) * 1e3, lambda p: _travel(p, ON[0]) * 1e3),
     "model_per_cycle": (
         lambda p: _on_contraction(p) * 1e3,
-        lambda p: _gait(p, "ideal").steady_per_cycle * 1e3,
+        lambda p: _mirrored(p, "ideal", "forward") * 1e3,
     ),
-    "measured_forward": (None, lambda p: _gait(p, "coulomb").steady_per_cycle * 1e3),
-    "measured_backward": (None, lambda p: -_gait(p, "coulomb", "backward").steady_per_cycle * 1e3),
-    "speed_0_8": (None, lambda p: _gait(p, "coulomb").steady_per_cycle * 1e3),
+    "measured_forward": (None, lambda p: _mirrored(p, "coulomb", "forward") * 1e3),
+    "measured_backward": (None, lambda p: _gait(p, "coulomb", "forward").steady_per_cycle * 1e3),
+    # one cycle per second: the speed in mm/s is the forward motion per cycle in mm
+    "speed_0_8": (None, lambda p: _mirrored(p, "coulomb", "forward") * 1e3),
     "energy_17mJ": (_energy, None),
-    "resonance_23Hz": (
-        lambda p: natural_frequencies(load_robot(p))["single_actuator_cantilever"],
-        None,
-    ),
+    "resonance_23Hz": (_resonance, None),
     "substrate_65": (lambda p: _substrate(p) * 1e6, None),
     "incline_35": (lambda p: math.degrees(math.atan(0.7)), None),
     "scaling_1mm_s": (lambda p: 0.1**3 / (0.1**1.5) ** 2, None),
-    "model_v3": (lambda p: load_robot(p).physical_to_model(ON)[2], None),
+    "model_v3": (lambda p: _model(p, ON)[2], None),
 }
+TOLERANCE = {
+    # similarity solves: the solver's own convergence, not round-off
+    **dict.fromkeys(
+        [
+            "contact_points",
+            "contact_points_580",
+            "inside_junction",
+            "single_4x_factor",
+            "hump_4x_factor",
+            "gravity_loss",
+            "mass4_motion",
+            "motion_fig14",
+            "asym_30",
+            "asym_70",
+            "hump_height_2_5cm",
+            "fig18a_half_cycle",
+            "fig18b_left_raised",
+        ],
+        {"rel": 1e-7},
+    ),
+    "model_per_cycle": {"abs": SUBSTEP_TOLERANCE_MM},
+    "measured_forward": {"abs": SUBSTEP_TOLERANCE_MM},
+    "measured_backward": {"abs": SUBSTEP_TOLERANCE_MM},
+    "speed_0_8": {"abs": SUBSTEP_TOLERANCE_MM},
+}
+QUADRATURE = {"rel": 1e-5}
+"""The slope-squared quadrature (0.75 um grid) against the polynomial Eqs. 16/17."""
+CLOSED_FORM_TOLERANCE = dict.fromkeys(
+    [
+        "gravity_loss",
+        "mass4_motion",
+        "motion_fig14",
+        "fig18a_half_cycle",
+        "fig18b_left_raised",
+        "model_per_cycle",
+    ],
+    QUADRATURE,
+)
+CLOSED_FORM_TOLERANCE["resonance_23Hz"] = {"rel": 1e-6}  # beta L = 1.87510407 to 9 digits
+CLOSED_FORM_TOLERANCE["substrate_65"] = {"abs": 0.01}  # um: the brute-force grid step
 
 
-def _same(reported, expected, key):
+def _same(reported, expected, key, tolerance):
     if expected is None:
         assert reported is None, key
     else:
-        assert reported == pytest.approx(expected, rel=1e-9), key
+        assert reported == pytest.approx(expected, **tolerance), key
 
 
 def test_every_claim_equals_an_independent_computation(report):
@@ -306,15 +487,29 @@ def test_every_claim_equals_an_independent_computation(report):
     keys = {row["key"] for row in data["claims"]}
     assert keys == set(INDEPENDENT), "a claim without an independent check"
     for row in data["claims"]:
-        closed, exact = INDEPENDENT[row["key"]]
+        key = row["key"]
+        closed, exact = INDEPENDENT[key]
         for preset in ("paper", "datasheet"):
             c = closed(preset) if closed else None
-            if row["key"] == "energy_17mJ" and c is not None:
+            if key == "energy_17mJ" and c is not None:
                 c *= 1e3  # J -> mJ
-            _same(row["closed_form"][preset], c, row["key"])
-            _same(row["exact"][preset], exact(preset) if exact else None, row["key"])
+            _same(row["closed_form"][preset], c, key, CLOSED_FORM_TOLERANCE.get(key, {"rel": 1e-9}))
+            e = exact(preset) if exact else None
+            _same(row["exact"][preset], e, key, TOLERANCE.get(key, {"rel": 1e-9}))
         assert row["reason"]
         assert row["verdict"] == row["verdicts"][data["preset"]]
+
+
+def test_claims_against_the_papers_printed_numbers(report):
+    """Where the exact model reproduces the paper, against the printed number and its
+    printed precision: contact points +-141.9 mm (+-0.05) at the experiment's voltages,
+    the ~30 V hump threshold (erratum 4: 29.2 V), the 14 % worked example."""
+    _, data = report
+    rows = {r["key"]: r for r in data["claims"]}
+    assert rows["contact_points"]["exact"]["paper"] == pytest.approx(141.9, abs=0.05)
+    assert rows["hump_threshold"]["closed_form"]["paper"] == pytest.approx(30, rel=0.1)
+    assert rows["worked_14"]["closed_form"]["paper"] == pytest.approx(14, abs=0.5)
+    assert rows["model_v3"]["closed_form"]["paper"] == pytest.approx(-1000 / 1.7, abs=0.05)
 
 
 def test_headline_numbers(report):
