@@ -11,28 +11,20 @@ from __future__ import annotations
 
 import numpy as np
 
-ACTUATOR_COLOURS = [
-    "#1b9e77",
-    "#d95f02",
-    "#7570b3",
-    "#e7298a",
-    "#66a61e",
-    "#e6ab02",
-    "#a6761d",
-    "#1f78b4",
-]
+# the first seven of ColorBrewer's "Dark2" and a blue
+ACTUATOR_COLOURS = "#1b9e77 #d95f02 #7570b3 #e7298a #66a61e #e6ab02 #a6761d #1f78b4".split()
 PASSIVE_COLOUR = "#7f7f7f"
 
 
+def _per_segment(robot, actuator_values, passive) -> list:
+    """One value per segment: the actuators' in turn, ``passive(segment)`` for the rest."""
+    values = iter(actuator_values)
+    return [next(values) if s.kind == "actuator" else passive(s) for s in robot.segments]
+
+
 def _segment_colours(robot) -> list[str]:
-    out, k = [], 0
-    for seg in robot.segments:
-        if seg.kind == "actuator":
-            out.append(ACTUATOR_COLOURS[k % len(ACTUATOR_COLOURS)])
-            k += 1
-        else:
-            out.append(PASSIVE_COLOUR)
-    return out
+    cycle = (ACTUATOR_COLOURS[k % len(ACTUATOR_COLOURS)] for k in range(robot.n_actuators))
+    return _per_segment(robot, cycle, lambda s: PASSIVE_COLOUR)
 
 
 CLAMP_COLOUR = "#6a3d9a"
@@ -68,14 +60,7 @@ def draw_shape(ax, eq, *, label_segments: bool = True, lw: float = 2.0):
     robot = eq.robot
     edges = robot.table.segment_edges
     colours = _segment_colours(robot)
-    labels = []
-    k = 0
-    for seg in robot.segments:
-        if seg.kind == "actuator":
-            labels.append(robot.actuator_labels[k])
-            k += 1
-        else:
-            labels.append(seg.label or "passive")
+    labels = _per_segment(robot, robot.actuator_labels, lambda s: s.label or "passive")
     for i, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
         x = np.linspace(a, b, 400)
         ax.plot(
@@ -89,13 +74,8 @@ def draw_shape(ax, eq, *, label_segments: bool = True, lw: float = 2.0):
     ax.set_ylim(bottom=min(-0.05 * max(eq.max_height * 1e3, 1e-3), 0))
     for i, (x, mass) in enumerate(eq.payloads):
         y = float(eq.height(x)) * 1e3
-        ax.plot(
-            [x * 1e3],
-            [y],
-            "ks",
-            ms=5,
-            label="point mass" if label_segments and i == 0 else None,
-        )
+        first = label_segments and i == 0
+        ax.plot([x * 1e3], [y], "ks", ms=5, label="point mass" if first else None)
         if label_segments:
             ax.annotate(
                 f"{mass * 1e3:.3g} g",
@@ -171,19 +151,9 @@ def _label_levels(xs_mm: np.ndarray, span_mm: float) -> tuple[np.ndarray, np.nda
     return levels, clusters
 
 
-def draw_contact_forces(ax, eq):
-    """Ground force: the distribution (N/m) as a filled curve, point forces as arrows
-    (mN), the clamps' forces (mN) and couples (mN m) in purple; contacts that carry no
-    force are marked on the axis. Returns (ax, ax2), ax2 the point-force axis."""
-    x = eq.grid(3001)
-    dens = eq.force_density(x)
-    ax.fill_between(x * 1e3, dens, step=None, color="#9ecae1", alpha=0.8, label="distributed (N/m)")
-    ax.set_ylabel("distributed force (N/m)")
-    ax.set_xlim(*strip_limits_mm(eq))
-    span_mm = np.ptp(ax.get_xlim())
-    ax2 = ax.twinx()
-    pts = eq.point_forces()
-    arrows = [(p[0], p[1] * 1e3, POINT_FORCE_COLOUR, f"{_mm(p[1] * 1e3)} mN") for p in pts]
+def _force_arrows(eq) -> list[tuple[float, float, str, str]]:
+    """(x, force in mN, colour, label) of every point force and clamp force of ``eq``."""
+    arrows = [(x, f * 1e3, POINT_FORCE_COLOUR, f"{_mm(f * 1e3)} mN") for x, f in eq.point_forces()]
     # a clamp force of round-off size (1e-14 mN at g = 0) is drawn as the zero it is
     lo, hi = eq.x_range
     scale = max([eq.weight] + [abs(r.moment) / (hi - lo) for r in eq.clamp_reactions] + [0.0])
@@ -198,6 +168,12 @@ def draw_contact_forces(ax, eq):
                 f"clamp {_mm(force_mN)} mN, {turn} {_mm(abs(r.moment) * 1e3)} mN m",
             )
         )
+    return arrows
+
+
+def _draw_arrows(ax2, eq, arrows, span_mm: float) -> np.ndarray:
+    """Each force as a vertical arrow with its label; labels of nearby arrows stack.
+    Returns the labels' stacking levels."""
     levels, clusters = _label_levels(np.array([a[0] * 1e3 for a in arrows]), span_mm)
     heights = np.array([a[1] for a in arrows])
     for (xi, fi, colour, text), level, cluster in zip(arrows, levels, clusters, strict=True):
@@ -217,6 +193,11 @@ def draw_contact_forces(ax, eq):
             fontsize=8,
             color=colour,
         )
+    return levels
+
+
+def _point_force_limits(ax2, arrows, levels: np.ndarray) -> None:
+    """Room above (below) the arrows for their stacked labels; no scale without forces."""
     forces = np.array([a[1] for a in arrows] + [0.0])
     headroom = 1.3 + 0.25 * (int(levels.max()) if len(levels) else 0)
     top, bottom = headroom * forces.max(), headroom * forces.min()
@@ -225,6 +206,21 @@ def draw_contact_forces(ax, eq):
     else:
         ax2.set_ylim(0.0, 1.0)
         ax2.set_yticks([])
+
+
+def draw_contact_forces(ax, eq):
+    """Ground force: the distribution (N/m) as a filled curve, point forces as arrows
+    (mN), the clamps' forces (mN) and couples (mN m) in purple; contacts that carry no
+    force are marked on the axis. Returns (ax, ax2), ax2 the point-force axis."""
+    x = eq.grid(3001)
+    dens = eq.force_density(x)
+    ax.fill_between(x * 1e3, dens, step=None, color="#9ecae1", alpha=0.8, label="distributed (N/m)")
+    ax.set_ylabel("distributed force (N/m)")
+    ax.set_xlim(*strip_limits_mm(eq))
+    ax2 = ax.twinx()
+    arrows = _force_arrows(eq)
+    levels = _draw_arrows(ax2, eq, arrows, np.ptp(ax.get_xlim()))
+    _point_force_limits(ax2, arrows, levels)
     ax2.set_ylabel("point force (mN)", color=POINT_FORCE_COLOUR)
     ax2.tick_params(axis="y", colors=POINT_FORCE_COLOUR)
     unloaded = [c for c in eq.contacts if c.force == 0.0]
@@ -245,7 +241,7 @@ def draw_contact_forces(ax, eq):
         # nothing distributed: no axis scale (it would read 1e-9)
         ax.set_ylim(0.0, 1.0)
         ax.set_yticks([])
-    if not pts and not eq.clamp_reactions:
+    if not eq.point_forces() and not eq.clamp_reactions:
         why = " (g = 0)" if eq.g == 0 else ""
         ax.text(0.5, 0.6, f"no ground force{why}", transform=ax.transAxes, ha="center", color="0.3")
     return ax, ax2
@@ -298,6 +294,83 @@ def plot_equilibrium(eq, *, title: str | None = None):
     return fig
 
 
+def _signed_mm(value: float) -> str:
+    # round first: round-off below the printed digits shows as 0, never -0.000
+    return f"{round(value * 1e3, 3) + 0.0:+.3f}"
+
+
+def _gait_title(result) -> str:
+    """Robot, gait, mode and incline, and the steady cycle's motion (or that it slides)."""
+    if result.slides_down:
+        per_txt = "slides down the incline"
+    else:
+        # the steady (repeating) cycle is the walking motion; the first starts at rest
+        per_txt = (
+            f"{_signed_mm(result.steady_per_cycle)} mm/cycle steady "
+            f"(mean over {result.cycles}: {_signed_mm(result.per_cycle)})"
+        )
+    where = f"robot {result.robot_name}, " if result.robot_name else ""
+    slope = f", {result.incline_deg:g} deg incline" if result.incline_deg else ""
+    if result.beyond_static_friction:
+        per_txt += "; friction cannot hold it at rest, ideal anchoring assumes it does"
+    return f"{where}{result.gait.name}, {result.mode} mode{slope}:\n{per_txt}"
+
+
+GAIT_CURVES = (
+    ("trajectory_left_tip", "o-", "#1f77b4", 1.6, "left tip (after each step)"),
+    ("trajectory_right_tip", "o-", "#d62728", 1.2, "right tip"),
+    ("trajectory_centre", "s--", "0.45", 1.0, "centre"),
+)
+"""What the top panel of :func:`plot_gait` follows: result field, style, colour,
+line width, legend label."""
+
+
+def _draw_trajectories(ax, result, title: str | None) -> None:
+    t = result.trajectory_time
+    for field, style, colour, width, label in GAIT_CURVES:
+        series = getattr(result, field)
+        ax.plot(t, (series - series[0]) * 1e3, style, color=colour, ms=2.5, lw=width, label=label)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("displacement (mm)")
+    ax.set_title(title or _gait_title(result), fontsize=9, pad=16)
+    # one row between the title and the axes: inside them it sat on the curves
+    ax.legend(
+        fontsize=7,
+        frameon=False,
+        ncol=3,
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.0),
+        borderaxespad=0.1,
+    )
+    ax.grid(alpha=0.3)
+
+
+def _draw_step(axk, result, k: int) -> None:
+    """Step ``k``'s shape, its feet (triangles), their displacement and who holds."""
+    eq, step = result.equilibria[k], result.steps[k]
+    draw_shape(axk, eq, label_segments=False, lw=1.5)
+    feet = np.array([step.left_foot_position, step.right_foot_position]) * 1e3
+    axk.plot(feet, [0.0, 0.0], "^", color="k", ms=4)
+    axk.set_ylim(-0.3, max(eq.max_height * 1e3 * 1.25, 0.5))
+    axk.set_ylabel("mm", fontsize=8)
+    axk.tick_params(labelsize=7)
+    axk.text(0.01, 0.95, result.gait.labels[k], transform=axk.transAxes, va="top", fontsize=8)
+    axk.text(
+        0.99,
+        0.95,
+        f"feet {_signed_mm(step.left_foot)} / {_signed_mm(step.right_foot)} mm, "
+        f"holds: {step.anchor}",
+        transform=axk.transAxes,
+        va="top",
+        ha="right",
+        fontsize=7,
+    )
+    if k < len(result.equilibria) - 1:
+        axk.set_xticklabels([])
+    else:
+        axk.set_xlabel("position along the strip (mm); heights exaggerated")
+
+
 def plot_gait(result, *, title: str | None = None):
     """Tips and centre over the cycles (paper Fig. 15 style) and the shape at each
     step with its feet and what they did.
@@ -321,70 +394,7 @@ def plot_gait(result, *, title: str | None = None):
         top=1 - 0.95 / height,
         bottom=0.55 / height,
     )
-    ax = fig.add_subplot(gs[0])
-    t = result.trajectory_time
-    curves = (
-        (result.trajectory_left_tip, "o-", "#1f77b4", 1.6, "left tip (after each step)"),
-        (result.trajectory_right_tip, "o-", "#d62728", 1.2, "right tip"),
-        (result.trajectory_centre, "s--", "0.45", 1.0, "centre"),
-    )
-    for series, style, colour, width, label in curves:
-        ax.plot(t, (series - series[0]) * 1e3, style, color=colour, ms=2.5, lw=width, label=label)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("displacement (mm)")
-
-    def mm(value: float) -> str:
-        # round first: round-off below the printed digits shows as 0, never -0.000
-        return f"{round(value * 1e3, 3) + 0.0:+.3f}"
-
-    if result.slides_down:
-        per_txt = "slides down the incline"
-    else:
-        # the steady (repeating) cycle is the walking motion; the first starts at rest
-        per_txt = (
-            f"{mm(result.steady_per_cycle)} mm/cycle steady "
-            f"(mean over {result.cycles}: {mm(result.per_cycle)})"
-        )
-    where = f"robot {result.robot_name}, " if result.robot_name else ""
-    slope = f", {result.incline_deg:g} deg incline" if result.incline_deg else ""
-    if result.beyond_static_friction:
-        per_txt += "; friction cannot hold it at rest, ideal anchoring assumes it does"
-    ax.set_title(
-        title or f"{where}{result.gait.name}, {result.mode} mode{slope}:\n{per_txt}",
-        fontsize=9,
-        pad=16,
-    )
-    # one row between the title and the axes: inside them it sat on the curves
-    ax.legend(
-        fontsize=7,
-        frameon=False,
-        ncol=3,
-        loc="lower center",
-        bbox_to_anchor=(0.5, 1.0),
-        borderaxespad=0.1,
-    )
-    ax.grid(alpha=0.3)
-    for k, eq in enumerate(result.equilibria):
-        axk = fig.add_subplot(gs[1 + k])
-        draw_shape(axk, eq, label_segments=False, lw=1.5)
-        step = result.steps[k]
-        feet = np.array([step.left_foot_position, step.right_foot_position]) * 1e3
-        axk.plot(feet, [0.0, 0.0], "^", color="k", ms=4)
-        axk.set_ylim(-0.3, max(eq.max_height * 1e3 * 1.25, 0.5))
-        axk.set_ylabel("mm", fontsize=8)
-        axk.tick_params(labelsize=7)
-        axk.text(0.01, 0.95, result.gait.labels[k], transform=axk.transAxes, va="top", fontsize=8)
-        axk.text(
-            0.99,
-            0.95,
-            f"feet {mm(step.left_foot)} / {mm(step.right_foot)} mm, holds: {step.anchor}",
-            transform=axk.transAxes,
-            va="top",
-            ha="right",
-            fontsize=7,
-        )
-        if k < n - 1:
-            axk.set_xticklabels([])
-        else:
-            axk.set_xlabel("position along the strip (mm); heights exaggerated")
+    _draw_trajectories(fig.add_subplot(gs[0]), result, title)
+    for k in range(n):
+        _draw_step(fig.add_subplot(gs[1 + k]), result, k)
     return fig
