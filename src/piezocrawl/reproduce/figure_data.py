@@ -96,6 +96,20 @@ class TwinSweep:
     right_exact: np.ndarray
 
 
+def _with_exact(factor, volts, left, right, marker_volts, equilibria, height) -> TwinSweep:
+    """Closed-form curves and, at ``marker_volts``, the exact solver's L_SUS and
+    ``height(equilibrium)``."""
+    return TwinSweep(
+        mass_factor=factor,
+        volts=volts,
+        left=left,
+        right=right,
+        marker_volts=marker_volts,
+        left_exact=np.array([e.suspended_length for e in equilibria]),
+        right_exact=np.array([height(e) for e in equilibria]),
+    )
+
+
 @sc.cached
 def single_actuator(preset: str, quick: bool = False) -> tuple[TwinSweep, ...]:
     """Fig. 8: L_SUS (left) and tip height (right) of one clamped P2 actuator over its
@@ -108,17 +122,9 @@ def single_actuator(preset: str, quick: bool = False) -> tuple[TwinSweep, ...]:
         L = p.actuator_length
         vv = with_points(volts[1::3], sc.on_voltages(preset)[0])
         ex = [sc.clamped_single(preset, float(v), factor) for v in vv]
-        out.append(
-            TwinSweep(
-                mass_factor=factor,
-                volts=volts,
-                left=np.array([cf.clamped_suspended_length(p.gamma * v, p.w, L) for v in volts]),
-                right=np.array([cf.clamped_tip_height(p.gamma * v, p.w, L) for v in volts]),
-                marker_volts=vv,
-                left_exact=np.array([e.suspended_length for e in ex]),
-                right_exact=np.array([e.end_clearance[1] for e in ex]),
-            )
-        )
+        lsus = np.array([cf.clamped_suspended_length(p.gamma * v, p.w, L) for v in volts])
+        tip = np.array([cf.clamped_tip_height(p.gamma * v, p.w, L) for v in volts])
+        out.append(_with_exact(factor, volts, lsus, tip, vv, ex, lambda e: e.end_clearance[1]))
     return tuple(out)
 
 
@@ -140,17 +146,9 @@ def three_actuators(preset: str, quick: bool = False) -> tuple[TwinSweep, ...]:
         valid = (h0 >= 0) & (ks > 0)
         vv = with_points(v3[2::4], sc.on_voltages(preset)[2])
         ex = [sc.clamped_three(preset, float(v), factor) for v in vv]
-        out.append(
-            TwinSweep(
-                mass_factor=factor,
-                volts=v3,
-                left=np.where(valid, lsus, np.nan),
-                right=np.where(valid, h0, np.nan),
-                marker_volts=vv,
-                left_exact=np.array([e.suspended_length for e in ex]),
-                right_exact=np.array([float(e.height(0.0)) for e in ex]),
-            )
-        )
+        # no hump below the threshold (erratum 4): nothing to draw there
+        lsus, h0 = np.where(valid, lsus, np.nan), np.where(valid, h0, np.nan)
+        out.append(_with_exact(factor, v3, lsus, h0, vv, ex, lambda e: float(e.height(0.0))))
     return tuple(out)
 
 
@@ -197,6 +195,8 @@ def single_contact_force(preset: str, quick: bool = False) -> SingleContactForce
 class FiveShape:
     """Fig. 12: the robot at the drive's voltages with and without gravity."""
 
+    voltages: str
+    """The drive's voltages as the title gives them ('300/300/1000/300/300')."""
     with_gravity: object
     without_gravity: object
     contact_with_gravity: float
@@ -207,6 +207,7 @@ class FiveShape:
 def five_shape(preset: str, quick: bool = False) -> FiveShape:
     on = sc.on_voltages(preset)
     return FiveShape(
+        voltages="/".join(f"{v:g}" for v in on),
         with_gravity=sc.equilibrium(preset, on),
         without_gravity=sc.equilibrium(preset, on, g=0.0),
         contact_with_gravity=sc.contact_point(preset),

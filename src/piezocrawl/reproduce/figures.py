@@ -86,8 +86,7 @@ def draw_five_shape(figure, shapes: data.FiveShape, preset: str) -> None:
     ax.set_ylabel("height (mm, exaggerated)")
     title(
         ax,
-        f"Five actuators, 300/300/1000/300/300 V ({fig('five_shape')}; paper: +-141.9 "
-        "and +-148.1 mm)",
+        f"Five actuators, {shapes.voltages} V ({fig('five_shape')}; paper: +-141.9 and +-148.1 mm)",
         preset,
     )
     ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))

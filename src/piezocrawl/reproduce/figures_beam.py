@@ -76,26 +76,15 @@ def draw_derivatives(figure, data, preset: str) -> None:
 
 def draw_single_actuator(figure, data, preset: str) -> None:
     """Paper Fig. 8: L_SUS and tip height vs voltage, 1x and 4x mass, one clamped actuator."""
-    draw_twin_sweep(
-        figure,
-        data,
-        xlabel="voltage on the actuator (V, P2)",
-        right_name="tip height",
-        heading=f"One clamped actuator ({fig('single_actuator')})",
-        preset=preset,
-    )
+    heading = f"One clamped actuator ({fig('single_actuator')})"
+    draw_twin_sweep(figure, data, preset, "voltage on the actuator (V, P2)", "tip height", heading)
 
 
 def draw_three_actuators(figure, data, preset: str) -> None:
     """Paper Fig. 10: L_SUS and centre height vs V3 (exp.), V2 = V4 = 0.3 V3, 1x and 4x."""
-    draw_twin_sweep(
-        figure,
-        data,
-        xlabel="experimental V3 on the P1 actuator (V); V2 = V4 = 0.3 V3",
-        right_name="centre height",
-        heading=f"Three actuators, edges flat ({fig('three_actuators')})",
-        preset=preset,
-    )
+    xlabel = "experimental V3 on the P1 actuator (V); V2 = V4 = 0.3 V3"
+    heading = f"Three actuators, edges flat ({fig('three_actuators')})"
+    draw_twin_sweep(figure, data, preset, xlabel, "centre height", heading)
 
 
 POINT_FORCE_COLOUR = "#d62728"

@@ -47,7 +47,7 @@ def _twin_legend(ax, ax2) -> None:
 LEFT_COLOUR, RIGHT_COLOUR = "tab:blue", "tab:red"
 
 
-def draw_twin_sweep(figure, sweeps, *, xlabel: str, right_name: str, heading: str, preset: str):
+def draw_twin_sweep(figure, sweeps, preset: str, xlabel: str, right_name: str, heading: str):
     """Figs. 8 and 10: L_SUS (left axis) and a height (right axis) against a voltage,
     closed-form lines (solid 1x mass, dashed 4x) and exact-solver markers, in mm."""
     ax = figure.subplots()

@@ -264,7 +264,8 @@ def asymmetry_voltages(preset: str, v_set: str, v1: float) -> tuple[float, ...]:
 @cached
 def asymmetry(preset: str, v_set: str, v1: float, end_mass: float = 0.0):
     """The seesaw formula and the exact half forces for one state (one solve)."""
-    masses = [(-0.25, end_mass), (0.25, end_mass)] if end_mass else []
+    end = robot(preset).total_length / 2  # the loads sit on the strip's ends
+    masses = [(-end, end_mass), (end, end_mass)] if end_mass else []
     return contact_asymmetry(
         robot(preset), list(asymmetry_voltages(preset, v_set, v1)), masses=masses, end_mass=end_mass
     )
