@@ -12,7 +12,7 @@ from matplotlib.patches import Rectangle  # noqa: E402
 from piezocrawl import load_robot, solve  # noqa: E402
 from piezocrawl.plotting import plot_equilibrium  # noqa: E402
 
-ON = (300, 300, 1000, 300, 300)
+ON = tuple(load_robot("paper").drive.on_voltages)  # the experiment's voltages
 
 
 @pytest.fixture(scope="module")
