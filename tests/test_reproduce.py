@@ -847,15 +847,16 @@ def test_a_claims_threshold_follows_the_papers_wording():
     says otherwise, or a unit without a conversion, is refused (not judged silently
     against the wrong tolerance). Every row of the table passes: ~8 mm is judged at
     +-0.8 mm (10 %), 141.9 mm at +-0.05 mm (half its last digit)."""
+    from piezocrawl.errors import ConfigError
     from piezocrawl.reproduce.claims import CLAIMS
     from piezocrawl.reproduce.verdicts import APPROXIMATE, PRINTED, Claim
 
     base = dict(key="k", claim="c", paper_value="8", paper_kind="model", cites=(), unit="mm")
-    with pytest.raises(ValueError, match="'k'.*APPROXIMATE"):
+    with pytest.raises(ConfigError, match="'k'.*APPROXIMATE"):
         Claim(paper="~8 mm", threshold=PRINTED, **base)
-    with pytest.raises(ValueError, match="'k'.*APPROXIMATE"):
+    with pytest.raises(ConfigError, match="'k'.*APPROXIMATE"):
         Claim(paper="8 mm", threshold=APPROXIMATE, **base)
-    with pytest.raises(ValueError, match="unit 'inch'"):
+    with pytest.raises(ConfigError, match="unit 'inch'.*allowed"):
         Claim(paper="8 mm", **{**base, "unit": "inch"})
     rows = {c.key: c for c in CLAIMS}
     assert rows["inside_junction"].interval() == pytest.approx((8.0, 8.0, 0.8))

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import closed_forms as cf
+from ..equilibrium import Equilibrium
 from ..gait import paper_gait
 from ..laminate import Laminate, ThicknessSweep, substrate_sweep
 from . import quantities as q
@@ -157,7 +158,7 @@ class SingleContactForce:
     """Fig. 15: one clamped actuator at the voltage that lifts half of it (Eq. 2)."""
 
     volts: float
-    equilibrium: object
+    equilibrium: Equilibrium
     """The exact solution (its force density, point forces and shape)."""
     weight_per_length: float
     """q g times the width, N/m."""
@@ -197,8 +198,8 @@ class FiveShape:
 
     voltages: str
     """The drive's voltages as the title gives them ('300/300/1000/300/300')."""
-    with_gravity: object
-    without_gravity: object
+    with_gravity: Equilibrium
+    without_gravity: Equilibrium
     contact_with_gravity: float
     contact_without_gravity: float
 
@@ -216,7 +217,7 @@ def five_shape(preset: str, quick: bool = False) -> FiveShape:
 
 
 @sc.cached
-def gait_shapes(preset: str, quick: bool = False) -> tuple[tuple[str, tuple, object], ...]:
+def gait_shapes(preset: str, quick: bool = False) -> tuple[tuple[str, tuple, Equilibrium], ...]:
     """Fig. 19(a): (label, physical voltages, equilibrium) of each step of the gait."""
     g = paper_gait(sc.robot(preset))
     out = []

@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
+from ..errors import ConfigError
+
 PARTLY_RELATIVE = 0.25
 APPROX_RELATIVE = 0.10
 THRESHOLDS = (
@@ -126,12 +128,12 @@ class Claim:
     def __post_init__(self) -> None:
         # the threshold must say what the paper's wording says: '~' is approximate
         if ("~" in self.paper) != (self.threshold is APPROXIMATE):
-            raise ValueError(
+            raise ConfigError(
                 f"claim {self.key!r}: threshold must be APPROXIMATE exactly when the paper's "
                 f"value {self.paper!r} is marked '~'"
             )
         if self.unit not in UNIT_SCALES:
-            raise ValueError(
+            raise ConfigError(
                 f"claim {self.key!r}: unit {self.unit!r}: allowed {', '.join(UNIT_SCALES)}"
             )
 
