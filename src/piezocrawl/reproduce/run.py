@@ -27,19 +27,9 @@ LEGACY_FILES = (
 )
 
 
-def run(
-    out: str | Path,
-    preset: str = "paper",
-    quick: bool = False,
-    force: bool = False,
-    progress: bool = True,
-) -> dict:
-    """Write the figures, report.html, report.md and report.json into ``out``."""
-    from tqdm import tqdm
-
-    if preset not in PRESETS:
-        raise PiezocrawlError(f"preset: allowed {', '.join(PRESETS)}, got {preset!r}")
-    out = Path(out)
+def _prepare(out: Path, force: bool) -> None:
+    """Make ``out``; an existing non-empty one only with ``force``, and then only the
+    report's own files are replaced (anything else in it is left alone)."""
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         if not force:
             raise PiezocrawlError(
@@ -47,10 +37,62 @@ def run(
             )
         if not out.is_dir():
             raise PiezocrawlError(f"--out: {out} is a file, not a directory")
-        # --force replaces our own outputs only; anything else in DIR is left alone
         for name in [f.file_name for f in FIGURES] + list(REPORT_FILES) + list(LEGACY_FILES):
             (out / name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
+
+
+def _gait_steps(preset: str) -> dict[str, list[dict]]:
+    """report.json's ``gait_steps``: the first cycle's steps of each gait run, m."""
+    return {
+        f"{d}/{m}": [
+            {
+                "label": s.label,
+                "tips_m": [s.left_tip, s.right_tip],
+                "feet_m": [s.left_foot, s.right_foot],
+                "centre_m": s.centre,
+                "anchor": s.anchor,
+            }
+            for s in scenarios.gait_run(preset, d, m).steps
+        ]
+        for d in ("forward", "backward")
+        for m in ("ideal", "coulomb")
+    }
+
+
+def run(
+    out: str | Path,
+    preset: str = "paper",
+    quick: bool = False,
+    force: bool = False,
+    progress: bool = True,
+) -> dict:
+    """Write the figures, report.html, report.md and report.json into ``out``.
+
+    Parameters
+    ----------
+    out
+        The directory; an existing non-empty one is an error unless ``force``.
+    preset
+        The preset the figures are drawn for (the claims table gives both).
+    quick
+        Coarser sweeps in the figures (the claims are the same).
+    force
+        Replace the report's own files in an existing ``out``; nothing else there.
+    progress
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        What report.json holds (see the package docstring).
+    """
+    from tqdm import tqdm
+
+    if preset not in PRESETS:
+        raise PiezocrawlError(f"preset: allowed {', '.join(PRESETS)}, got {preset!r}")
+    out = Path(out)
+    _prepare(out, force)
     use_file_backend()
     scenarios.clear()  # a run sees the preset files as they are now
     bar = tqdm(
@@ -66,20 +108,6 @@ def run(
     rows = claim_rows(preset)
     bar.update()
     bar.close()
-    steps = {
-        f"{d}/{m}": [
-            {
-                "label": s.label,
-                "tips_m": [s.left_tip, s.right_tip],
-                "feet_m": [s.left_foot, s.right_foot],
-                "centre_m": s.centre,
-                "anchor": s.anchor,
-            }
-            for s in scenarios.gait_run(preset, d, m).steps
-        ]
-        for d in ("forward", "backward")
-        for m in ("ideal", "coulomb")
-    }
     data = {
         "preset": preset,
         "quick": quick,
@@ -88,7 +116,7 @@ def run(
         "thresholds": THRESHOLDS,
         "claims": rows,
         "errata": errata_rows(preset),
-        "gait_steps": steps,
+        "gait_steps": _gait_steps(preset),
     }
     data["verdict_counts"] = verdict_counts(rows)
     data["summary"] = summary(data["verdict_counts"], preset)
