@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import math
 import tomllib
 import warnings
 from dataclasses import dataclass
@@ -31,10 +30,8 @@ from ..laminate import Laminate, substrate_sweep
 from ..solver import solve
 from ..vibration import natural_frequencies
 
-ON = (300.0, 300.0, 1000.0, 300.0, 300.0)
-"""The experiment's physical voltages when every actuator is on (the preset's drive)."""
-CENTRE_ON = (0.0, 300.0, 1000.0, 300.0, 0.0)
-"""The central three actuators on (the paper's Fig. 4(b) side view)."""
+FIG17_SET_II = (50.0, 120.0, 50.0)
+"""Fig. 17's voltage set (ii) on #2-#4, V (physical)."""
 END_MASS = 0.005
 """The paper's 5 g load at each end (Sec. IV-B), kg."""
 GAIT_CYCLES = 5  # later cycles reuse the converged one, so 5 cost about 2
@@ -44,7 +41,7 @@ GAIT_SUBSTEPS = 12  # where the adaptive refinement starts (the library's defaul
 _caches: list = []
 
 
-def _cached(fn):
+def cached(fn):
     """lru_cache keyed on the bound arguments, defaults applied: f(p) and f(p, 1.0)
     are one scenario, not two."""
     signature = inspect.signature(fn)
@@ -75,14 +72,14 @@ def _quiet(fn, *args, **kw):
 
 
 # ------------------------------------------------------------------------- robots
-@_cached
+@cached
 def robot(preset: str, mass_factor: float = 1.0):
     if mass_factor != 1.0:
         return robot(preset).scaled(mass_factor=mass_factor)
     return load_robot(preset)
 
 
-@_cached
+@cached
 def sub_robot(preset: str, segments: tuple[int, ...], mass_factor: float = 1.0):
     """The preset's stack with only some of its segments (the paper's 1- and 3-actuator
     set-ups), optionally with every density scaled."""
@@ -93,9 +90,42 @@ def sub_robot(preset: str, segments: tuple[int, ...], mass_factor: float = 1.0):
     return r.scaled(mass_factor=mass_factor) if mass_factor != 1.0 else r
 
 
-@_cached
+@cached
 def params(preset: str, mass_factor: float = 1.0) -> cf.UniformParameters:
     return cf.UniformParameters.from_robot(robot(preset, mass_factor))
+
+
+def on_voltages(preset: str) -> tuple[float, ...]:
+    """The experiment's physical voltages with every actuator on (the preset's drive)."""
+    return tuple(float(v) for v in robot(preset).drive.on_voltages)
+
+
+def with_ends(preset: str, left: float, right: float) -> tuple[float, ...]:
+    """The drive's voltages with the end actuators #1 and #5 at ``left`` and ``right``."""
+    return (left, *on_voltages(preset)[1:-1], right)
+
+
+def centre_on_voltages(preset: str) -> tuple[float, ...]:
+    """The central three actuators on, the ends off (the paper's Fig. 4(b) side view)."""
+    return with_ends(preset, 0.0, 0.0)
+
+
+def right_junction(preset: str) -> float:
+    """Position of the junction between actuators #4 and #5, m from the centre."""
+    r = robot(preset)
+    # the right end minus the end segment: exact in binary for the presets' lengths
+    return r.total_length / 2 - r.segments[-1].length
+
+
+def actuator_laminate(preset: str) -> Laminate:
+    """The laminate of the preset's reference actuator type (the Table I stack)."""
+    r = robot(preset)
+    k = next(
+        k
+        for k in range(r.n_actuators)
+        if r.segments[r.actuator_indices[k]].type == r.reference_type
+    )
+    return r.laminates[r.segments[r.actuator_indices[k]].laminate]
 
 
 def model_voltages(preset: str, physical) -> np.ndarray:
@@ -112,7 +142,7 @@ def type_curvature_per_volt(preset: str, actuator_type: str) -> float:
 
 
 # ------------------------------------------------------------------------- solves
-@_cached
+@cached
 def equilibrium(
     preset: str,
     voltages: tuple[float, ...],
@@ -133,7 +163,7 @@ def equilibrium(
     )
 
 
-@_cached
+@cached
 def clamped_single(preset: str, volts: float, mass_factor: float = 1.0):
     """One P2 actuator clamped at its left end on the ground (Fig. 8's set-up)."""
     return solve(
@@ -141,7 +171,7 @@ def clamped_single(preset: str, volts: float, mass_factor: float = 1.0):
     )
 
 
-@_cached
+@cached
 def clamped_three(preset: str, v3: float, mass_factor: float = 1.0):
     """Actuators #2-#4 with both edges held flat, V2 = V4 = 0.3 V3 (Fig. 10's set-up)."""
     return solve(
@@ -155,9 +185,11 @@ def clamped_three(preset: str, v3: float, mass_factor: float = 1.0):
 def contact_point(preset: str, g: float | None = None, model_v3: float | None = None) -> float:
     """The right contact point of the robot at the experiment's voltages, m."""
     if model_v3 is None:
-        eq = equilibrium(preset, ON, g=g)
+        eq = equilibrium(preset, on_voltages(preset), g=g)
     else:
-        eq = equilibrium(preset, (300.0, 300.0, model_v3, 300.0, 300.0), model=True, g=g)
+        vm = [float(v) for v in model_voltages(preset, on_voltages(preset))]
+        vm[2] = model_v3
+        eq = equilibrium(preset, tuple(vm), model=True, g=g)
     return max(c.x_start for c in eq.contacts)
 
 
@@ -194,46 +226,48 @@ def contraction_exact(
 def on_contraction_closed_form(preset: str) -> float:
     """Closed-form hump contraction at the experiment's voltages (Eqs. 16/17), m."""
     p = params(preset)
-    vm = model_voltages(preset, ON)
+    vm = model_voltages(preset, on_voltages(preset))
     return cf.hump_contraction(p.gamma * (abs(vm[2]) + abs(vm[3])), p.w, p.actuator_length)
 
 
 def central_cycle_travel(preset: str, left_raised: bool) -> float:
-    """Change of the projected length when #2-#4 switch on (300/1000/300 V), m.
+    """Change of the projected length when #2-#4 switch on (the drive's voltages), m.
 
     The paper's Fig. 18 cycles the middle: with both ends flat each end moves by half
     of it (symmetry); with the left end raised (V1 = 300 V) and held, the right end
     moves by all of it.
     """
-    v1 = 300.0 if left_raised else 0.0
+    v1 = on_voltages(preset)[0] if left_raised else 0.0
     off = equilibrium(preset, (v1, 0.0, 0.0, 0.0, 0.0))
-    on = equilibrium(preset, (v1, 300.0, 1000.0, 300.0, 0.0))
+    on = equilibrium(preset, with_ends(preset, v1, 0.0))
     return off.projected_length - on.projected_length
 
 
 def on_hump_max_slope(preset: str) -> float:
     """Largest slope of the closed-form hump at the experiment's voltages, rad (small)."""
     p = params(preset)
-    vm = model_voltages(preset, ON)
+    vm = model_voltages(preset, on_voltages(preset))
     k3, k4 = p.gamma * abs(vm[2]), p.gamma * abs(vm[3])
     x = np.linspace(0.0, 1.5 * p.actuator_length, 601)
     return float(np.max(np.abs(cf.hump_slope(x, k3, k4, p.w, p.actuator_length))))
 
 
 # ------------------------------------------------------------------------- asymmetry
-def asymmetry_voltages(v_set: str, v1: float) -> tuple[float, ...]:
-    """The two voltage sets of Fig. 17 (physical volts): (i) 300/1000/300, (ii) 50/120/50."""
+def asymmetry_voltages(preset: str, v_set: str, v1: float) -> tuple[float, ...]:
+    """The two voltage sets of Fig. 17 (physical volts): (i) the drive's 300/1000/300 on
+    #2-#4, (ii) the paper's lower 50/120/50."""
     if v_set == "i":
-        return (v1, 300.0, 1000.0, 300.0, 0.0)
-    return (v1, 50.0, 120.0, 50.0, 0.0)
+        return with_ends(preset, v1, 0.0)
+    return (v1, *FIG17_SET_II, 0.0)
 
 
-@_cached
+@cached
 def asymmetry(preset: str, v_set: str, v1: float, end_mass: float = 0.0):
     """The seesaw formula and the exact half forces for one state (one solve)."""
-    masses = [(-0.25, end_mass), (0.25, end_mass)] if end_mass else []
+    end = robot(preset).total_length / 2  # the loads sit on the strip's ends
+    masses = [(-end, end_mass), (end, end_mass)] if end_mass else []
     return contact_asymmetry(
-        robot(preset), list(asymmetry_voltages(v_set, v1)), masses=masses, end_mass=end_mass
+        robot(preset), list(asymmetry_voltages(preset, v_set, v1)), masses=masses, end_mass=end_mass
     )
 
 
@@ -270,7 +304,7 @@ class GaitRun:
     """Left tip position over time, m, starting at 0 (the paper tracks the left end)."""
 
 
-@_cached
+@cached
 def gait_run(preset: str, direction: str, mode: str) -> GaitRun:
     """The paper's gait on the preset robot (the only place that reads gait results)."""
     r = robot(preset)
@@ -288,9 +322,7 @@ def gait_run(preset: str, direction: str, mode: str) -> GaitRun:
         per_cycle=float(res.steady_per_cycle),
         substep_tolerance=float(res.substep_tolerance),
         steps=tuple(
-            StepRow(
-                s.label, s.left_tip, s.left_foot, s.centre, s.right_foot, s.right_tip, s.anchor
-            )
+            StepRow(s.label, s.left_tip, s.left_foot, s.centre, s.right_foot, s.right_tip, s.anchor)
             for s in res.steps
         ),
         time=np.asarray(res.trajectory_time),
@@ -298,7 +330,7 @@ def gait_run(preset: str, direction: str, mode: str) -> GaitRun:
     )
 
 
-@_cached
+@cached
 def energy_per_cycle(preset: str) -> float | None:
     """Energy the paper's gait draws from its supplies per cycle, J (Eq. 36, sum C_i V_i^2
     for its 0 <-> V switching); None if the preset has no capacitances (the only place
@@ -318,7 +350,7 @@ def switched_voltage_squares(preset: str) -> float:
 # ------------------------------------------------------------------------- laminate
 def substrate_optimum(preset: str, drop_epoxy: bool = False) -> float:
     r = robot(preset)
-    lam = r.laminates["mfc"]
+    lam = actuator_laminate(preset)
     if drop_epoxy:
         lam = Laminate(layers=[lam.layers[0], lam.layers[2]])
     alpha = r.actuator_types[r.reference_type].free_strain_per_volt
@@ -335,35 +367,15 @@ def hump_threshold_volts(preset: str) -> float:
 
 
 # ------------------------------------------------------------------- free cantilever
-def free_tip_height(preset: str, actuator_type: str, volts: float) -> float:
-    """Tip height of one actuator clamped horizontally in air (Appendix C), m.
-
-    Positive volts curl a P2 up and a P1 down; gravity always pulls down.
-    """
-    p = params(preset)
-    curl = 1.0 if robot(preset).actuator_types[actuator_type].curl == "up" else -1.0
-    kappa = curl * type_curvature_per_volt(preset, actuator_type) * volts
-    return cf.free_cantilever_tip_height(kappa, p.w, p.actuator_length)
-
-
-def free_alpha_needed(preset: str, actuator_type: str, volts: float, tip_height: float) -> float:
-    """The free strain per volt that would give ``tip_height`` in the same stack, 1/V."""
-    p = params(preset)
-    r = robot(preset)
-    kappa = cf.free_cantilever_curvature_for_tip(tip_height, p.w, p.actuator_length)
-    alpha = r.actuator_types[actuator_type].free_strain_per_volt
-    return abs(kappa) / volts * alpha / type_curvature_per_volt(preset, actuator_type)
-
-
 def max_height(preset: str) -> float:
     """Highest point of the robot with the central three actuators on (exact), m."""
-    return float(equilibrium(preset, CENTRE_ON).max_height)
+    return float(equilibrium(preset, centre_on_voltages(preset)).max_height)
 
 
 def hump_height_closed_form(preset: str) -> float:
     """Centre height of the three-actuator hump, central actuators on (Eq. 11), m."""
     p = params(preset)
-    vm = model_voltages(preset, CENTRE_ON)
+    vm = model_voltages(preset, centre_on_voltages(preset))
     ks = p.gamma * (abs(vm[2]) + abs(vm[3]))
     return cf.hump_centre_height(ks, p.w, p.actuator_length)
 
@@ -372,7 +384,3 @@ def single_lift_voltage(preset: str, fraction: float = 0.5) -> float:
     """The voltage at which a clamped actuator lifts ``fraction`` of its length (Eq. 2)."""
     p = params(preset)
     return p.w * (fraction * p.actuator_length) ** 2 / 2 / p.gamma
-
-
-def is_finite(x) -> bool:
-    return x is not None and math.isfinite(x)
