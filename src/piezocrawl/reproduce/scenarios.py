@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import tomllib
 import warnings
 from dataclasses import dataclass
 
@@ -23,7 +22,7 @@ import numpy as np
 
 from .. import closed_forms as cf
 from ..asymmetry import contact_asymmetry
-from ..config import load_robot, preset_path, robot_from_dict
+from ..config import load_robot
 from ..energy import supply_energy_per_cycle
 from ..gait import paper_gait, simulate_gait
 from ..laminate import Laminate, substrate_sweep
@@ -83,10 +82,7 @@ def robot(preset: str, mass_factor: float = 1.0):
 def sub_robot(preset: str, segments: tuple[int, ...], mass_factor: float = 1.0):
     """The preset's stack with only some of its segments (the paper's 1- and 3-actuator
     set-ups), optionally with every density scaled."""
-    data = tomllib.loads(preset_path(preset).read_text())
-    data["segments"] = [data["segments"][i] for i in segments]
-    data.pop("drive", None)
-    r = robot_from_dict(data, f"preset {preset!r} (segments {list(segments)})")
+    r = robot(preset).with_segments(list(segments))
     return r.scaled(mass_factor=mass_factor) if mass_factor != 1.0 else r
 
 
