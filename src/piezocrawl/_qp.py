@@ -16,7 +16,7 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
-from ._beam import Feature, PieceTable, bump_half_width, detach_free_end
+from ._beam import PieceTable
 
 
 @dataclass(frozen=True)
@@ -132,105 +132,3 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     force[:-1] += 0.5 * mid
     force[1:] += 0.5 * mid
     return QPResult(nodes, u[0::2], force, str(sol.status))
-
-
-def topology_from_qp(
-    tab: PieceTable, qp: QPResult, clamp_left: bool, clamp_right: bool, force_scale: float
-) -> list[Feature]:
-    """Contact features suggested by the discretised solution.
-
-    ``force_scale`` is the force below which a nodal force is noise (relative 1e-6):
-    the weight, or without gravity a force the natural curvature can produce.
-    """
-    nodes, f = qp.nodes, qp.force
-    n = nodes.size
-    scale = max(force_scale, float(np.max(f)) if f.size else 0.0, 1e-300)
-    # a node is on the ground if it carries force or sits within a hair of the ground
-    # (nodal heights of a few nm between contacts are discretisation noise)
-    y_tol = max(1e-5 * float(np.max(qp.y)), 1e-12)
-    contact = (f > 1e-6 * scale) | (qp.y < y_tol)
-    if clamp_left:
-        contact[0] = True
-    if clamp_right:
-        contact[-1] = True
-    moments = np.abs(np.asarray(tab.EI) * np.asarray(tab.kappa))
-    m_tol = 1e-9 * max(float(moments.max()), force_scale * (tab.x1 - tab.x0), 1e-12)
-    junction_x = []
-    for k in range(1, len(tab.EI)):
-        dm = abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
-        if dm > m_tol:
-            junction_x.append(tab.x[k])
-    features: list[Feature] = []
-    runs = []
-    i = 0
-    while i < n:
-        if contact[i]:
-            j = i
-            while j + 1 < n and contact[j + 1]:
-                j += 1
-            runs.append((i, j))
-            i = j + 1
-        else:
-            i += 1
-    for i, j in runs:
-        # split a run at every junction where the flat moment -EI kappa0 would jump
-        cuts = [x for x in junction_x if nodes[i] < x < nodes[j]]
-        sub = []
-        start = i
-        for xj in cuts:
-            # leave out the bump the junction needs (at least one node each side)
-            pad = max(bump_half_width(tab, xj), 1e-9)
-            lo_k = int(np.searchsorted(nodes, xj - pad, side="right")) - 1
-            hi_k = int(np.searchsorted(nodes, xj + pad, side="left"))
-            k = int(np.argmin(np.abs(nodes - xj)))
-            lo_k, hi_k = min(lo_k, k - 1), max(hi_k, k + 1)
-            if lo_k >= start:
-                sub.append((start, lo_k))
-            start = hi_k
-        if start <= j:
-            sub.append((start, j))
-        for a, b in sub:
-            at_left = a == 0
-            at_right = b == n - 1
-            if at_left and clamp_left:
-                features.append(Feature("clamp", tab.x0, tab.x0))
-                if b > a:
-                    features.append(Feature("flat", tab.x0, float(nodes[b])))
-                continue
-            if at_right and clamp_right:
-                if b > a:
-                    features.append(Feature("flat", float(nodes[a]), tab.x1))
-                features.append(Feature("clamp", tab.x1, tab.x1))
-                continue
-            if at_left and b == a:
-                features.append(Feature("tip", tab.x0, tab.x0))
-                continue
-            if at_right and b == a:
-                features.append(Feature("tip", tab.x1, tab.x1))
-                continue
-            if at_left or at_right:
-                flat = Feature("flat", float(nodes[a]), float(nodes[b]))
-                j = tab.piece_at(tab.x0 if at_left else tab.x1 - 1e-12)
-                m_end = abs(tab.EI[j] * tab.kappa[j])
-                # a free end cannot lie flat unless kappa0 = 0 there
-                if m_end > m_tol:
-                    features.extend(detach_free_end(tab, flat))
-                else:
-                    features.append(flat)
-            elif b - a >= 2:
-                features.append(Feature("flat", float(nodes[a]), float(nodes[b])))
-            else:
-                w = f[a : b + 1]
-                x = (
-                    float(np.sum(w * nodes[a : b + 1]) / np.sum(w))
-                    if np.sum(w) > 0
-                    else float(np.mean(nodes[a : b + 1]))
-                )
-                features.append(Feature("point", x, x))
-    # a clamp holds its end whatever the QP's contact runs say (a run cut at a
-    # junction next to the end would otherwise drop it)
-    if clamp_left and not any(g.kind == "clamp" and g.a == tab.x0 for g in features):
-        features.insert(0, Feature("clamp", tab.x0, tab.x0))
-    if clamp_right and not any(g.kind == "clamp" and g.a == tab.x1 for g in features):
-        features.append(Feature("clamp", tab.x1, tab.x1))
-    return features
