@@ -26,10 +26,31 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 
 FREE, CLAMP, PIN = "free", "clamp", "pin"
+"""End conditions of a span (plain strings: :func:`solve_span` takes them as given)."""
+
+
+class FeatureKind(StrEnum):
+    """Kinds of contact feature; a ``str``, so ``kind == "flat"`` and JSON keep working."""
+
+    POINT = "point"
+    """An isolated touch point strictly inside the strip (a == b)."""
+    FLAT = "flat"
+    """An interval lying flat on the ground (a < b)."""
+    TIP = "tip"
+    """An end of the strip touching the ground (a pin: y = 0, M = 0)."""
+    CLAMP = "clamp"
+    """An end held at y = y' = 0."""
+
+
+POINT, FLAT, TIP, CLAMPED = FeatureKind
+END_KINDS = (TIP, CLAMPED)
+"""Features that sit at an end of the strip and have no free position."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +91,35 @@ class PieceTable:
             k = int(np.argmin([abs(pos - e) for e in xs]))
             mass[k] += float(m)
         return cls(tuple(xs), tuple(ei), tuple(ka), tuple(qq), tuple(mass), float(g))
+
+    @cached_property
+    def flat_moments(self) -> tuple[float, ...]:
+        """-EI kappa0 of every piece, N m: the bending moment a flat region there has."""
+        return tuple(-ei * k for ei, k in zip(self.EI, self.kappa, strict=True))
+
+    @cached_property
+    def flat_moment_magnitudes(self) -> tuple[float, ...]:
+        """|EI kappa0| of every piece, N m (the natural-curvature moment scale)."""
+        return tuple(abs(ei * k) for ei, k in zip(self.EI, self.kappa, strict=True))
+
+    @cached_property
+    def moment_jumps(self) -> tuple[float, ...]:
+        """|jump of EI kappa0| at every piece boundary (n_pieces + 1; 0 at the ends), N m.
+
+        Where it is not zero the boundary is a *junction*: a flat region cannot
+        contain it, since the ground cannot apply a point moment."""
+        ek = [ei * k for ei, k in zip(self.EI, self.kappa, strict=True)]
+        inner = [abs(ek[k] - ek[k - 1]) for k in range(1, len(ek))]
+        return (0.0, *inner, 0.0)
+
+    def weight_on(self, lo: float, hi: float) -> float:
+        """Weight of the strip (not the point masses) on [lo, hi], N: int q g dx."""
+        total = 0.0
+        for j in range(len(self.EI)):
+            a, b = max(lo, self.x[j]), min(hi, self.x[j + 1])
+            if b > a:
+                total += self.g * self.q[j] * (b - a)
+        return total
 
     @property
     def x0(self) -> float:
@@ -155,7 +205,19 @@ def _integrals(tab: PieceTable, a: float, b: float):
 
 
 def solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Span:
-    """Solve one span for its moment and starting height/slope given its end conditions."""
+    """Solve one span for its moment and starting height/slope given its end conditions.
+
+    Raises :class:`DegenerateTopology` (a ``ValueError``) for ends that cannot hold a
+    span in equilibrium (free at both ends, a free end beside a pin) and for a span
+    too short to solve (a zero determinant).
+    """
+    try:
+        return _solve_span(tab, a, b, left, right)
+    except ZeroDivisionError:
+        raise DegenerateTopology(f"span [{a}, {b}] is degenerate (zero length?)") from None
+
+
+def _solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Span:
     L = b - a
     A0, B0, B1, c0, c1, Pv, Ps = _integrals(tab, a, b)
     g = tab.g
@@ -192,21 +254,24 @@ def solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Sp
         J1 = c1 + B1 * Va
         ypa = -(L * J0 - J1) / L
     else:
-        raise ValueError(f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium")
+        raise DegenerateTopology(
+            f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium"
+        )
     return Span(a, b, left, right, Ma, Va, Ma + Va * L + Pv, Va + Ps, ya, ypa)
 
 
 # --------------------------------------------------------------------------- topology
 @dataclass(frozen=True)
 class Feature:
-    """A contact feature. kind: 'point' (a == b), 'flat' (a < b), 'tip' (at an end),
-    'clamp' (an end held at y = y' = 0)."""
+    """A contact feature, the kernel's input: a list of them, left to right, is a
+    contact topology. ``kind`` is a :class:`FeatureKind` (plain strings compare equal)."""
 
-    kind: str
+    kind: FeatureKind
     a: float
     b: float
 
     def moved(self, a: float, b: float) -> Feature:
+        """The same feature at new positions."""
         return Feature(self.kind, a, b)
 
 
@@ -219,9 +284,9 @@ def unknowns(tab: PieceTable, features: list[Feature]) -> list[tuple[int, int]]:
     """(feature index, 0 for a / 1 for b) of every free contact position."""
     out = []
     for i, f in enumerate(features):
-        if f.kind == "point":
+        if f.kind == POINT:
             out.append((i, 0))
-        elif f.kind == "flat":
+        elif f.kind == FLAT:
             if f.a > tab.x0:
                 out.append((i, 0))
             if f.b < tab.x1:
@@ -235,8 +300,8 @@ def spans_of(tab: PieceTable, features: list[Feature]) -> list[tuple[float, floa
     x0, x1 = tab.x[0], tab.x[-1]  # locals: this runs for every Newton residual
     cur_x, cur_bc = x0, FREE
     for f in features:
-        if f.kind in ("tip", "clamp"):
-            bc = PIN if f.kind == "tip" else CLAMP
+        if f.kind in END_KINDS:
+            bc = PIN if f.kind == TIP else CLAMP
             if f.a == x0:
                 cur_bc = bc
                 continue
@@ -271,15 +336,18 @@ def residuals(tab: PieceTable, features: list[Feature], cache: dict | None = Non
     by_start = {s.a: s for s in spans}
     res = []
     x0, x1 = tab.x[0], tab.x[-1]
-    for f in features:
-        if f.kind == "point":
-            res.append(by_end[f.a].Mb - by_start[f.a].Ma)
-        elif f.kind == "flat":
-            mf = flat_moment(tab, f.a, f.b)
-            if f.a > x0:
-                res.append(by_end[f.a].Mb - mf)
-            if f.b < x1:
-                res.append(by_start[f.b].Ma - mf)
+    try:
+        for f in features:
+            if f.kind == POINT:
+                res.append(by_end[f.a].Mb - by_start[f.a].Ma)
+            elif f.kind == FLAT:
+                mf = flat_moment(tab, f.a, f.b)
+                if f.a > x0:
+                    res.append(by_end[f.a].Mb - mf)
+                if f.b < x1:
+                    res.append(by_start[f.b].Ma - mf)
+    except KeyError:  # no span ends (or starts) at a contact: two features coincide
+        raise DegenerateTopology("two contact features coincide", features) from None
     return res, spans
 
 
@@ -289,7 +357,7 @@ def set_positions(features: list[Feature], slots, z) -> list[Feature]:
     # arithmetic on these positions, several times slower on numpy scalars
     for (i, side), value in zip(slots, np.asarray(z, dtype=float).tolist(), strict=True):
         f = out[i]
-        if f.kind == "point":
+        if f.kind == POINT:
             out[i] = f.moved(value, value)
         elif side == 0:
             out[i] = f.moved(value, f.b)
@@ -303,13 +371,13 @@ def ordered(tab: PieceTable, features: list[Feature], gap: float) -> bool:
     prev = -math.inf
     x0, x1 = tab.x[0], tab.x[-1]
     for f in features:
-        if f.kind in ("tip", "clamp"):
+        if f.kind in END_KINDS:
             continue
         if f.a < x0 or f.b > x1:
             return False
-        if f.kind == "point" and not (x0 + gap < f.a < x1 - gap):
+        if f.kind == POINT and not (x0 + gap < f.a < x1 - gap):
             return False
-        if f.kind == "flat" and not f.b - f.a > gap:
+        if f.kind == FLAT and not f.b - f.a > gap:
             return False
         if not f.a > prev + gap:
             return False
@@ -318,11 +386,35 @@ def ordered(tab: PieceTable, features: list[Feature], gap: float) -> bool:
 
 
 class NewtonFailure(Exception):
-    """Newton did not converge; ``features`` is the last iterate (if any)."""
+    """The exact conditions of a topology could not be solved; ``features`` is the last
+    iterate (if any). The subclasses say why; the search decides from the type."""
 
     def __init__(self, message: str, features: list[Feature] | None = None):
         super().__init__(message)
         self.features = features
+
+
+class DegenerateTopology(NewtonFailure, ValueError):
+    """The topology has no span solution: two features coincide, a span's ends cannot
+    hold it in equilibrium, or a span has zero length."""
+
+
+class ContactsCollide(NewtonFailure):
+    """A difference step of the Jacobian cannot move a position either way without
+    crossing a neighbour: two contacts are (numerically) one."""
+
+
+class StepRejected(NewtonFailure):
+    """No damped Newton step keeps the positions ordered and lowers the residual:
+    usually two contacts running together."""
+
+
+class BoundReached(NewtonFailure):
+    """The bounded least-squares fallback ended on a bound: two contacts want to merge."""
+
+
+class NoConvergence(NewtonFailure):
+    """The iteration budget ran out, the Jacobian was singular or a step not finite."""
 
 
 def _jacobian(tab, features, slots, z, r, scale, cache):
@@ -340,7 +432,7 @@ def _jacobian(tab, features, slots, z, r, scale, cache):
             zk[k] = z[k] + h
             fk = set_positions(features, slots, zk)
             if not ordered(tab, fk, 0.0):
-                raise NewtonFailure("contacts merge", features)
+                raise ContactsCollide("a difference step crosses a neighbouring contact", features)
         rk, _ = residuals(tab, fk, cache)
         J[:, k] = (np.asarray(rk) / scale - r) / h
     return J
@@ -359,6 +451,7 @@ def newton(
     Damped Newton with a finite-difference Jacobian that is kept while it keeps the
     residual falling fast (a chord step costs one residual instead of n + 1).
     Converged when the residual (moments divided by ``scale``) is below ``rtol``.
+    Raises a :class:`NewtonFailure` subclass saying why it failed.
     """
     slots = unknowns(tab, features)
     z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
@@ -380,35 +473,39 @@ def newton(
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
-            raise NewtonFailure("singular Jacobian", features) from None
+            raise NoConvergence("singular Jacobian", features) from None
         if not np.all(np.isfinite(step)):
-            raise NewtonFailure("non-finite step", features)
-        # damp so that the positions stay ordered; backtrack on the residual
-        t = 1.0
-        while True:
-            zt = z + t * step
-            ft = set_positions(features, slots, zt)
-            if ordered(tab, ft, gap):
-                if len(cache) > 4096:
-                    cache.clear()
-                rt, st = residuals(tab, ft, cache)
-                rt = np.asarray(rt) / scale
-                new = float(np.max(np.abs(rt)))
-                if new <= (1 - 1e-4 * t) * norm or t < 1e-3:
-                    break
-            t *= 0.5
-            if t < 1e-6:
-                if it > 1:  # a stale Jacobian may be the trouble: refresh it once
-                    J = None
-                raise NewtonFailure("contacts merge", features)
-        z, r, spans, features = zt, rt, st, ft
+            raise NoConvergence("non-finite step", features)
+        t, z, r, spans, features, new = _damped_step(
+            tab, features, slots, z, step, norm, scale, gap, cache
+        )
         if new < rtol:
             return features, spans, it
         # keep the Jacobian only while it gives fast (near-quadratic) progress
         if not (t == 1.0 and new < 0.1 * norm):
             J = None
         norm = new
-    raise NewtonFailure(f"no convergence in {max_iter} iterations", features)
+    raise NoConvergence(f"no convergence in {max_iter} iterations", features)
+
+
+def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
+    """The longest step ``t step`` (t = 1, 1/2, ...) that keeps the positions ordered and
+    lowers the residual (Armijo); returns (t, z, r, spans, features, norm) there."""
+    t = 1.0
+    while True:
+        zt = z + t * step
+        ft = set_positions(features, slots, zt)
+        if ordered(tab, ft, gap):
+            if len(cache) > 4096:
+                cache.clear()
+            rt, st = residuals(tab, ft, cache)
+            rt = np.asarray(rt) / scale
+            new = float(np.max(np.abs(rt)))
+            if new <= (1 - 1e-4 * t) * norm or t < 1e-3:
+                return t, zt, rt, st, ft, new
+        t *= 0.5
+        if t < 1e-6:
+            raise StepRejected("no damped step keeps the contacts apart", features)
 
 
 def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):
@@ -433,28 +530,33 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     def fun(z):
         try:
             r, _ = residuals(tab, set_positions(features, slots, z))
-        except (KeyError, ValueError, ZeroDivisionError):
+        except DegenerateTopology:
             return bad
         return np.asarray(r) / scale
 
-    sol = least_squares(
-        fun,
-        z0,
-        bounds=(lo, hi),
-        method="trf",
-        xtol=1e-15,
-        ftol=1e-15,
-        gtol=1e-15,
-        x_scale=1e-3 * (tab.x1 - tab.x0),
-        max_nfev=200,
-    )
+    try:
+        sol = least_squares(
+            fun,
+            z0,
+            bounds=(lo, hi),
+            method="trf",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            x_scale=1e-3 * (tab.x1 - tab.x0),
+            max_nfev=200,
+        )
+    except ValueError as exc:
+        # scipy refuses empty bounds (two starting positions a hair apart) and a start
+        # whose residual is not finite: no bounded solution from this start
+        raise NoConvergence(f"least squares cannot start: {exc}", features) from None
     feats = set_positions(features, slots, sol.x)
     span = hi - lo
     on_bound = np.any((sol.x - lo < 1e-9 * span) | (hi - sol.x < 1e-9 * span))
-    if on_bound or float(np.max(np.abs(sol.fun))) > 1e-6:
-        raise NewtonFailure(
-            "contacts merge" if on_bound else "least squares did not converge", feats
-        )
+    if on_bound:
+        raise BoundReached("least squares ended on a bound: two contacts merge", feats)
+    if float(np.max(np.abs(sol.fun))) > 1e-6:
+        raise NoConvergence("least squares did not converge", feats)
     return newton(tab, feats, scale=scale)
 
 
@@ -491,7 +593,7 @@ def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
             x = xe
             V -= g * tab.mass[j]
     for f in features:
-        if f.kind == "flat":
+        if f.kind == FLAT:
             # inside a flat region M is constant; split at piece boundaries
             mf = flat_moment(tab, f.a, f.b)
             cuts = [f.a] + [xb for xb in tab.x if f.a < xb < f.b] + [f.b]
@@ -521,15 +623,15 @@ def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     by_start = {s.a: s for s in spans}
     forces, clamps = [], []
     for f in features:
-        if f.kind == "point":
+        if f.kind == POINT:
             m = tab.mass_at(f.a)
             forces.append((f.a, by_start[f.a].Va - by_end[f.a].Vb + g * m))
-        elif f.kind == "tip":
+        elif f.kind == TIP:
             if f.a == tab.x0:
                 forces.append((f.a, by_start[f.a].Va + g * tab.end_mass(0)))
             else:
                 forces.append((f.a, g * tab.end_mass(1) - by_end[f.a].Vb))
-        elif f.kind == "clamp":
+        elif f.kind == CLAMPED:
             if f.a == tab.x0:
                 s = by_start.get(f.a)
                 V, M = (s.Va, s.Ma) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
@@ -538,7 +640,7 @@ def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
                 s = by_end.get(f.a)
                 V, M = (s.Vb, s.Mb) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
                 clamps.append((1, g * tab.end_mass(1) - V, M, M))
-        elif f.kind == "flat":
+        elif f.kind == FLAT:
             if f.a > tab.x0 and f.a in by_end:
                 forces.append((f.a, -by_end[f.a].Vb + g * tab.mass_at(f.a)))
             if f.b < tab.x1 and f.b in by_start:

@@ -18,14 +18,39 @@ from scipy import sparse
 
 from ._beam import PieceTable
 
+QP_SOLVED = "Solved"
+"""Clarabel's status of a QP solved to its tolerances."""
+QP_INACCURATE = ("AlmostSolved",)
+"""Clarabel's statuses of a QP solved to its reduced ("almost") tolerances."""
+
 
 @dataclass(frozen=True)
 class QPResult:
+    """The discretised solution: nodal heights and contact forces, and Clarabel's
+    status (read it: an inaccurate or failed QP still returns its last iterate)."""
+
     nodes: np.ndarray
     y: np.ndarray
     force: np.ndarray
     """Nodal contact force, N (0 at clamped nodes)."""
     status: str
+    """Clarabel's solver status, e.g. 'Solved', 'AlmostSolved', 'NumericalError'."""
+
+    @property
+    def solved(self) -> bool:
+        """Whether Clarabel met its full tolerances."""
+        return self.status == QP_SOLVED
+
+    @property
+    def inaccurate(self) -> bool:
+        """Solved only to Clarabel's reduced tolerances."""
+        return self.status in QP_INACCURATE
+
+    @property
+    def failed(self) -> bool:
+        """Neither solved nor almost solved (numerical error, iteration limit, ...):
+        the nodal values are the last iterate, a guess at best."""
+        return not (self.solved or self.inaccurate)
 
 
 def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:

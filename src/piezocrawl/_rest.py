@@ -2,7 +2,7 @@
 
 Private module. Without gravity and without a clamp nothing presses the strip into
 the ground, so :func:`piezocrawl.solve` takes the rest position as the limit of
-vanishing gravity (:func:`_rest_position`).
+vanishing gravity (:func:`rest_position`).
 """
 
 from __future__ import annotations
@@ -10,22 +10,21 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import PPoly
 
-from ._beam import Feature, PieceTable
+from ._beam import POINT, TIP, Feature, PieceTable
 
 
-def _centre_of_mass(table, point_masses, total_mass: float) -> float:
+def centre_of_mass(table, point_masses, total_mass: float) -> float:
+    """Centre of mass of strip (segment ``table``) and ``point_masses``, m from the centre."""
     strip = float(np.sum(table.mass_per_length * 0.5 * np.diff(table.edges**2)))
     return (strip + sum(m * p for p, m in point_masses)) / total_mass
 
 
-def _rest_features(tab: PieceTable, points) -> list[Feature]:
+def rest_features(tab: PieceTable, points) -> list[Feature]:
     """Contact features of the zero-gravity rest position: tips at the ends, else points."""
-    return [
-        Feature("tip", p, p) if p in (tab.x0, tab.x1) else Feature("point", p, p) for p in points
-    ]
+    return [Feature(TIP, p, p) if p in (tab.x0, tab.x1) else Feature(POINT, p, p) for p in points]
 
 
-def _rest_position(tab: PieceTable, com: float):
+def rest_position(tab: PieceTable, com: float):
     """Zero gravity: the free shape resting on the ground as g -> 0.
 
     As g -> 0 the elastic sag vanishes and the strip keeps its free shape

@@ -11,6 +11,7 @@ computes them; this module only describes and measures a solution.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum, StrEnum
 from functools import cached_property
 
 import numpy as np
@@ -29,13 +30,69 @@ BALANCE_TOLERANCE = 1e-9
 Exact solutions reach ~1e-14; the margin covers ill-conditioned contact layouts."""
 
 
+class SolveStatus(IntEnum):
+    """:attr:`Equilibrium.status` codes (SciPy's ``OptimizeResult`` contract); their
+    standard messages are :data:`STATUS_MESSAGES`."""
+
+    CERTIFIED = 0
+    BALANCE = 1
+    COMPLEMENTARITY = 2
+    NO_CONVERGENCE = 3
+    REST_WITHOUT_GRAVITY = 4
+
+
+STATUS_MESSAGES = {
+    SolveStatus.CERTIFIED: "exact piecewise-polynomial solution; complementarity and "
+    "balance verified",
+    SolveStatus.BALANCE: "not certified: an exact solution passed the complementarity "
+    "checks but its force or moment balance error is above BALANCE_TOLERANCE",
+    SolveStatus.COMPLEMENTARITY: "not certified: exact solutions were found, but none "
+    "passed the complementarity checks (y >= 0, contact forces >= 0) within the budget",
+    SolveStatus.NO_CONVERGENCE: "not certified: Newton converged on no contact topology",
+    SolveStatus.REST_WITHOUT_GRAVITY: "no gravity: rest position taken as the limit of "
+    "vanishing gravity (free shape on the supporting line under the centre of mass)",
+}
+"""The standard message of every :class:`SolveStatus`. ``Equilibrium.message`` starts
+from it and may add what failed where (one entry per start topology)."""
+
+
+class ContactKind(StrEnum):
+    """Kinds of ground contact; a ``str``, so ``c.kind == "flat"`` and JSON keep working."""
+
+    FLAT = "flat"
+    """An interval lying on the ground."""
+    POINT = "point"
+    """An isolated touch point."""
+    TIP = "tip"
+    """An end of the strip touching the ground."""
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What :func:`piezocrawl.solve` checked before it called a solution certified.
+
+    ``success`` requires ``min_height >= -1e-13 length`` (no penetration beyond
+    round-off), ``min_point_force >= -1e-10 weight`` (no pull) and both balance errors
+    at most :data:`BALANCE_TOLERANCE`.
+    """
+
+    force_balance_error: float
+    """|sum of vertical forces| / sum of their magnitudes."""
+    moment_balance_error: float
+    """|sum of moments about the centre| / (force scale x length + couples)."""
+    min_height_m: float
+    """Lowest height of the exact solution, m (0 where it touches; round-off below)."""
+    min_point_force_N: float | None
+    """Smallest ground point force (touch points, tips, flat edges), N; None if none."""
+
+
 @dataclass(frozen=True)
 class Contact:
     """One connected piece of the contact set."""
 
-    kind: str
+    kind: ContactKind
     """'flat' (an interval lying on the ground), 'point' (an isolated touch point) or
-    'tip' (an end of the strip touching the ground)."""
+    'tip' (an end of the strip touching the ground): a :class:`ContactKind`."""
     x_start: float
     """Start along the strip, m from the centre (= x_end for points and tips)."""
     x_end: float
@@ -84,7 +141,27 @@ class ClampReaction:
 
 @dataclass(frozen=True, repr=False)
 class Equilibrium:
-    """Quasi-static equilibrium of a robot on the ground. SI units; x from the centre."""
+    """Quasi-static equilibrium of a robot on the ground. SI units; x from the centre.
+
+    Follows SciPy's ``OptimizeResult`` contract: ``success``, an integer ``status``
+    (:class:`SolveStatus`) with a standard message (:data:`STATUS_MESSAGES`),
+    ``message``, what the search did (``iterations`` alias ``nit``,
+    ``topologies_tried``) and the ``certificate`` it checked.
+
+    ======  =====================  ========  ==========================================
+    status  name                   success   meaning
+    ======  =====================  ========  ==========================================
+    0       CERTIFIED              True      exact solution, complementarity and balance
+                                             verified
+    1       BALANCE                False     complementarity holds, balance error above
+                                             :data:`BALANCE_TOLERANCE`
+    2       COMPLEMENTARITY        False     exact solutions found, none passed the
+                                             checks within the search budget
+    3       NO_CONVERGENCE         False     Newton converged on no topology
+    4       REST_WITHOUT_GRAVITY   True      g = 0, no clamp: rest position as the limit
+                                             of vanishing gravity (all forces zero)
+    ======  =====================  ========  ==========================================
+    """
 
     robot: Robot
     voltages: np.ndarray
@@ -105,11 +182,24 @@ class Equilibrium:
     success: bool
     message: str
     iterations: int = 0
+    """Newton iterations over every topology the search tried."""
     topology: tuple[Feature, ...] = ()
+    """The solved contact topology (what :func:`piezocrawl.solver.warm_start` reuses)."""
     payloads: tuple[tuple[float, float], ...] = ()
     """(position, mass) of every point mass, robot payloads and extra masses, at the
     position the beam carries it (masses within 1e-9 of the length of a segment edge,
     an end or each other share that place)."""
+    status: int = SolveStatus.CERTIFIED
+    """A :class:`SolveStatus` code (table above)."""
+    topologies_tried: int = 0
+    """Contact topologies the search solved or tried, over every start."""
+    certificate: Certificate | None = None
+    """What was checked (None when no solution was found)."""
+
+    @property
+    def nit(self) -> int:
+        """Newton iterations (SciPy's name for :attr:`iterations`)."""
+        return self.iterations
 
     def __repr__(self) -> str:
         """One readable line: the inputs, the contacts and reactions, the certificate
@@ -125,7 +215,7 @@ class Equilibrium:
             def contact(c: Contact) -> str:
                 where = (
                     f"{c.x_start * 1e3:.2f}..{c.x_end * 1e3:.2f} mm"
-                    if c.kind == "flat"
+                    if c.kind == ContactKind.FLAT
                     else f"{c.x_start * 1e3:.2f} mm"
                 )
                 return f"{c.kind} {where} {c.force:.4g} N"
@@ -200,8 +290,8 @@ class Equilibrium:
     def end_clearance(self) -> tuple[float, float]:
         """Height of the left and right ends above the ground, m."""
         lo, hi = self.x_range
-        on = {c.x_start for c in self.contacts if c.kind == "tip"} | {
-            x for c in self.contacts if c.kind == "flat" for x in (c.x_start, c.x_end)
+        on = {c.x_start for c in self.contacts if c.kind == ContactKind.TIP} | {
+            x for c in self.contacts if c.kind == ContactKind.FLAT for x in (c.x_start, c.x_end)
         }
         return tuple(0.0 if x in on else float(self.height(x)) for x in (lo, hi))
 
@@ -211,7 +301,7 @@ class Equilibrium:
         pts = []
         lo, hi = self.x_range
         for c in self.contacts:
-            if c.kind == "flat":
+            if c.kind == ContactKind.FLAT:
                 pts += [p for p in (c.x_start, c.x_end) if lo < p < hi]
             else:
                 pts.append(c.x_start)
@@ -320,9 +410,7 @@ class Equilibrium:
     @property
     def weight(self) -> float:
         """Total weight of strip and payloads, N."""
-        t = self.robot.table
-        strip = float(np.sum(t.mass_per_length * np.diff(t.edges)))
-        return self.g * (strip + sum(m for _, m in self.payloads))
+        return self.g * (strip_mass(self.robot.table) + sum(m for _, m in self.payloads))
 
     @property
     def total_contact_force(self) -> float:
@@ -331,22 +419,9 @@ class Equilibrium:
     def point_forces(self) -> list[tuple[float, float]]:
         """(x, F) of every concentrated ground force: touch points, tips, flat edges and
         payloads resting on a flat region."""
-        out = []
-        lo, hi = self.x_range
-        # a payload on a free end lying flat rests on the ground; on a clamped end the
-        # clamp carries it
-        free_ends = {lo, hi} - {r.position for r in self.clamp_reactions}
-        for c in self.contacts:
-            if c.kind == "flat":
-                out += [(c.x_start, c.edge_forces[0]), (c.x_end, c.edge_forces[1])]
-                out += [
-                    (p, m * self.g)
-                    for p, m in self.payloads
-                    if c.x_start < p < c.x_end or (p in free_ends and c.x_start <= p <= c.x_end)
-                ]
-            else:
-                out.append((c.x_start, c.force))
-        return [(x, f) for x, f in out if f != 0.0]
+        return point_forces(
+            self.contacts, self.payloads, self.clamp_reactions, self.g, self.x_range
+        )
 
     def force_density(self, x) -> np.ndarray:
         """Distributed ground force per length, N/m (q g on flat regions, 0 elsewhere)."""
@@ -356,7 +431,7 @@ class Equilibrium:
         seg = np.clip(np.searchsorted(t.edges, x, side="right") - 1, 0, len(t.EI) - 1)
         qg = t.mass_per_length[seg] * self.g
         for c in self.contacts:
-            if c.kind == "flat":
+            if c.kind == ContactKind.FLAT:
                 inside = (x >= c.x_start) & (x <= c.x_end)
                 out[inside] = qg[inside]
         return out
@@ -367,7 +442,7 @@ class Equilibrium:
         total = 0.0
         t = self.robot.table
         for c in self.contacts:
-            if c.kind == "flat":
+            if c.kind == ContactKind.FLAT:
                 a, b = max(lo, c.x_start), min(hi, c.x_end)
                 if b > a:
                     for k in range(len(t.EI)):
@@ -406,45 +481,18 @@ class Equilibrium:
         lo, hi = self.x_range
         return self.force_in(lo, 0.0), self.force_in(0.0, hi)
 
-    def _balance(self) -> tuple[float, float, float, float]:
-        """Sum of vertical forces, sum of moments about the centre (counterclockwise),
-        and their scales: the sum of the force magnitudes, and that times the length
-        plus the clamp couples' magnitudes. Every load counts: weights of the strip and
-        payloads, ground densities and point forces, clamp forces and couples."""
-        t = self.robot.table
-        lo, hi = self.x_range
-        g = self.g
-        # plain floats: solve() checks this on every solution, numpy scalars cost more
-        # than the arithmetic here
-        edges = t.edges.tolist()
-        wq = [g * q for q in t.mass_per_length.tolist()]
-        force = moment = magnitude = couples = 0.0
-        for w, a, b in zip(wq, edges[:-1], edges[1:], strict=True):
-            force -= w * (b - a)
-            moment -= w * 0.5 * (b * b - a * a)
-            magnitude += abs(w) * (b - a)
-        for p, m in self.payloads:
-            force -= g * m
-            moment -= g * m * p
-            magnitude += g * m
-        for c in self.contacts:
-            if c.kind == "flat":
-                for w, ea, eb in zip(wq, edges[:-1], edges[1:], strict=True):
-                    a, b = max(c.x_start, ea), min(c.x_end, eb)
-                    if b > a:
-                        force += w * (b - a)
-                        moment += w * 0.5 * (b * b - a * a)
-                        magnitude += abs(w) * (b - a)
-        for x, f in self.point_forces():
-            force += f
-            moment += f * x
-            magnitude += abs(f)
-        for r in self.clamp_reactions:
-            force += r.force
-            moment += r.force * r.position + r.moment
-            magnitude += abs(r.force)
-            couples += abs(r.moment)
-        return force, moment, magnitude, magnitude * (hi - lo) + couples
+    def balance_sums(self) -> BalanceSums:
+        """The sums behind :attr:`force_balance_error` and :attr:`moment_balance_error`
+        (:func:`balance_sums`)."""
+        return balance_sums(
+            self.robot.table,
+            self.g,
+            self.payloads,
+            self.contacts,
+            self.clamp_reactions,
+            self.point_forces(),
+            self.x_range,
+        )
 
     @property
     def force_balance_error(self) -> float:
@@ -453,7 +501,7 @@ class Equilibrium:
         Weights, ground forces and clamp reactions all count. A certified solution
         (``success``) has it at most :data:`BALANCE_TOLERANCE`; 0 when nothing acts.
         """
-        return _balance_errors(*self._balance())[0]
+        return self.balance_sums().errors()[0]
 
     @property
     def moment_balance_error(self) -> float:
@@ -464,7 +512,7 @@ class Equilibrium:
         Balanced forces make the moment point irrelevant. A certified solution has it
         at most :data:`BALANCE_TOLERANCE`.
         """
-        return _balance_errors(*self._balance())[1]
+        return self.balance_sums().errors()[1]
 
     def summary(self) -> dict:
         """The numbers a report needs, SI units (JSON-ready)."""
@@ -497,6 +545,17 @@ class Equilibrium:
             ],
             "force_balance_error": self.force_balance_error,
             "moment_balance_error": self.moment_balance_error,
+            "status": int(self.status),
+            "iterations": self.iterations,
+            "topologies_tried": self.topologies_tried,
+            "certificate": None
+            if self.certificate is None
+            else {
+                "force_balance_error": self.certificate.force_balance_error,
+                "moment_balance_error": self.certificate.moment_balance_error,
+                "min_height_m": self.certificate.min_height_m,
+                "min_point_force_N": self.certificate.min_point_force_N,
+            },
             "actuator_contact_force_N": self.actuator_contact_force.tolist(),
             "half_contact_force_N": [left, right],
             "total_contact_force_N": self.total_contact_force,
@@ -511,9 +570,85 @@ class Equilibrium:
         }
 
 
-def _balance_errors(force, moment, magnitude, moment_scale) -> tuple[float, float]:
-    """(force, moment) balance errors from :meth:`Equilibrium._balance`'s sums."""
-    return (
-        abs(force) / magnitude if magnitude > 0 else 0.0,
-        abs(moment) / moment_scale if moment_scale > 0 else 0.0,
-    )
+def point_forces(contacts, payloads, clamp_reactions, g: float, x_range) -> list:
+    """(x, F) of every concentrated ground force (:meth:`Equilibrium.point_forces`)."""
+    out = []
+    lo, hi = x_range
+    # a payload on a free end lying flat rests on the ground; on a clamped end the
+    # clamp carries it
+    free_ends = {lo, hi} - {r.position for r in clamp_reactions}
+    for c in contacts:
+        if c.kind == ContactKind.FLAT:
+            out += [(c.x_start, c.edge_forces[0]), (c.x_end, c.edge_forces[1])]
+            out += [
+                (p, m * g)
+                for p, m in payloads
+                if c.x_start < p < c.x_end or (p in free_ends and c.x_start <= p <= c.x_end)
+            ]
+        else:
+            out.append((c.x_start, c.force))
+    return [(x, f) for x, f in out if f != 0.0]
+
+
+@dataclass(frozen=True)
+class BalanceSums:
+    """Sum of vertical forces (N), of moments about the centre (N m, counterclockwise),
+    and their scales: the sum of the force magnitudes, and that times the length plus
+    the clamp couples' magnitudes."""
+
+    force: float
+    moment: float
+    force_scale: float
+    moment_scale: float
+
+    def errors(self) -> tuple[float, float]:
+        """(force, moment) balance errors: each sum over its scale (0 when nothing acts)."""
+        return (
+            abs(self.force) / self.force_scale if self.force_scale > 0 else 0.0,
+            abs(self.moment) / self.moment_scale if self.moment_scale > 0 else 0.0,
+        )
+
+
+def balance_sums(
+    table, g: float, payloads, contacts, clamp_reactions, forces, x_range
+) -> BalanceSums:
+    """Force and moment sums of every load on the strip: the weights of strip
+    (``table``, the robot's segment table) and payloads, the ground's densities and
+    point ``forces``, clamp forces and couples."""
+    lo, hi = x_range
+    # plain floats: solve() checks this on every solution, numpy scalars cost more
+    # than the arithmetic here
+    edges = table.edges.tolist()
+    wq = [g * q for q in table.mass_per_length.tolist()]
+    force = moment = magnitude = couples = 0.0
+    for w, a, b in zip(wq, edges[:-1], edges[1:], strict=True):
+        force -= w * (b - a)
+        moment -= w * 0.5 * (b * b - a * a)
+        magnitude += abs(w) * (b - a)
+    for p, m in payloads:
+        force -= g * m
+        moment -= g * m * p
+        magnitude += g * m
+    for c in contacts:
+        if c.kind == ContactKind.FLAT:
+            for w, ea, eb in zip(wq, edges[:-1], edges[1:], strict=True):
+                a, b = max(c.x_start, ea), min(c.x_end, eb)
+                if b > a:
+                    force += w * (b - a)
+                    moment += w * 0.5 * (b * b - a * a)
+                    magnitude += abs(w) * (b - a)
+    for x, f in forces:
+        force += f
+        moment += f * x
+        magnitude += abs(f)
+    for r in clamp_reactions:
+        force += r.force
+        moment += r.force * r.position + r.moment
+        magnitude += abs(r.force)
+        couples += abs(r.moment)
+    return BalanceSums(force, moment, magnitude, magnitude * (hi - lo) + couples)
+
+
+def strip_mass(table) -> float:
+    """Mass of the strip alone (no payloads) from a segment table, kg."""
+    return float(np.sum(table.mass_per_length * np.diff(table.edges)))

@@ -23,22 +23,30 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import PPoly
 
 from . import _beam
-from ._beam import Feature, PieceTable
+from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
 from ._qp import solve_qp
-from ._rest import _centre_of_mass, _rest_features, _rest_position
-from ._topology import NewtonFailure, _exact, topology_from_qp
+from ._rest import centre_of_mass, rest_features, rest_position
+from ._search import ExactSolution, SearchFailure, search
+from ._topology import Tolerances, lowest_point, topology_from_qp
 from .equilibrium import (
     BALANCE_TOLERANCE,
+    STATUS_MESSAGES,
+    Certificate,
     ClampReaction,
     ClampSpec,
     Contact,
+    ContactKind,
     Equilibrium,
-    _balance_errors,
+    SolveStatus,
+    balance_sums,
+    point_forces,
+    strip_mass,
 )
 from .errors import ConfigError, NoEquilibriumError
 from .robot import Payload, Robot
@@ -152,14 +160,52 @@ def solve(
     >>> round(eq.contacts[1].x_start * 1e3, 2)
     148.04
     """
+    problem = _setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating)
+    if not (problem.clamp_left or problem.clamp_right):
+        if problem.total_mass <= 0:
+            raise NoEquilibriumError(
+                "no equilibrium: the robot has no mass, so nothing holds it on the ground "
+                "(give it mass or clamp an end)"
+            )
+        if problem.tab.g == 0:
+            return _rest_result(problem)
+    eq = _search_starts(problem, _starts(problem, initial, mesh_size))
+    if not eq.success:
+        if raise_on_failure:
+            raise NoEquilibriumError(eq.message)
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=2)
+    return eq
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """One solve's inputs, checked and in SI units, with its tolerances."""
+
+    tab: PieceTable
+    clamp_left: bool
+    clamp_right: bool
+    point_masses: list
+    """(position, mass) at the boundaries where the beam carries them."""
+    total_mass: float
+    tol: Tolerances
+    common: dict
+    """The :class:`Equilibrium` fields every result of this solve shares."""
+
+
+def _checked_gravity(robot: Robot, g) -> float:
     if g is None:
-        g = robot.gravity
-    elif not (isinstance(g, int | float) and math.isfinite(g) and 0 <= g <= 100):
+        return float(robot.gravity)
+    if not (isinstance(g, int | float) and math.isfinite(g) and 0 <= g <= 100):
         raise ConfigError(
             f"g: out of range: allowed 0 .. 100 m/s^2 (gravitational acceleration, "
             f"not a factor; Earth 9.8), got {g!r}"
         )
-    g = float(g)
+    return float(g)
+
+
+def _setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating) -> _Problem:
+    """Validate the inputs and build the piece table and the tolerances."""
+    g = _checked_gravity(robot, g)
     kappa = robot.natural_curvature(
         voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
     )
@@ -174,9 +220,7 @@ def solve(
     tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, pm, g)
     # report every mass where the beam carries it (build merges those a hair apart)
     pm = [(tab.x[int(np.argmin([abs(p - e) for e in tab.x]))], m) for p, m in pm]
-    length = tab.x1 - tab.x0
-    total_mass = float(np.sum(t.mass_per_length * np.diff(t.edges))) + sum(m for _, m in pm)
-    weight = g * total_mass
+    total_mass = strip_mass(t) + sum(m for _, m in pm)
     common = dict(
         robot=robot,
         voltages=v_phys,
@@ -185,137 +229,115 @@ def solve(
         clamp=clamp,
         payloads=tuple(pm),
     )
+    tol = Tolerances.for_table(tab, g * total_mass)
+    return _Problem(tab, cl, cr, pm, total_mass, tol, common)
 
-    if not (cl or cr):
-        if total_mass <= 0:
-            raise NoEquilibriumError(
-                "no equilibrium: the robot has no mass, so nothing holds it on the ground "
-                "(give it mass or clamp an end)"
-            )
-        if g == 0:
-            poly, pts = _rest_position(tab, _centre_of_mass(t, pm, total_mass))
-            topology = _rest_features(tab, pts)
-            contacts = tuple(Contact(f.kind, f.a, f.b, 0.0) for f in topology)
-            mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
-            return Equilibrium(
-                contacts=contacts,
-                clamp_reactions=(),
-                shape=poly,
-                moment_poly=mpoly,
-                success=True,
-                message="no gravity: rest position taken as the limit of vanishing gravity "
-                "(free shape on the supporting line under the centre of mass)",
-                topology=tuple(topology),
-                **common,
-            )
 
-    moment_scale = max(
-        float(np.max(np.abs(np.asarray(tab.EI) * np.asarray(tab.kappa)))), weight * length, 1e-12
+def _rest_result(problem: _Problem) -> Equilibrium:
+    """Zero gravity, no clamp: the rest position in the limit of vanishing gravity."""
+    tab = problem.tab
+    com = centre_of_mass(problem.common["robot"].table, problem.point_masses, problem.total_mass)
+    poly, pts = rest_position(tab, com)
+    topology = rest_features(tab, pts)
+    contacts = tuple(Contact(ContactKind(f.kind), f.a, f.b, 0.0) for f in topology)
+    mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
+    # nothing weighs anything: every force and both balance sums are zero
+    certificate = Certificate(0.0, 0.0, lowest_point(poly)[1], 0.0)
+    return Equilibrium(
+        contacts=contacts,
+        clamp_reactions=(),
+        shape=poly,
+        moment_poly=mpoly,
+        success=True,
+        message=STATUS_MESSAGES[SolveStatus.REST_WITHOUT_GRAVITY],
+        topology=tuple(topology),
+        status=SolveStatus.REST_WITHOUT_GRAVITY,
+        certificate=certificate,
+        **problem.common,
     )
-    # what counts as a negligible contact force: a part of the weight, or without
-    # gravity (a clamped strip pressed on the ground by its own curl) of the forces
-    # the natural curvature can produce over the length
-    force_scale = weight if weight > 0 else moment_scale / length
+
+
+def _starts(problem: _Problem, initial, mesh_size: float | None) -> list[tuple[str, object]]:
+    """The start topologies of the search, in order: warm starts, then the QP's."""
     candidates = []
     starts = initial if isinstance(initial, list | tuple) else [initial]
     for start in starts:
         if isinstance(start, Equilibrium):
-            if start.topology and start.clamp == clamp:
+            if start.topology and start.clamp == problem.common["clamp"]:
                 candidates.append(("warm", list(start.topology)))
         elif start:  # a contact topology (a list of features), e.g. an extrapolation
             candidates.append(("warm", list(start)))
     # a coarse QP (1 cm elements on the paper robot) nearly always gets the topology
     # close enough for the repair loop; finer meshes are the fallbacks
-    h = mesh_size or length / 50
-    candidates += [("qp", h), ("rest", None), ("qp", h / 4), ("qp", h / 16)]
-    failures = []
+    h = mesh_size or problem.tol.length / 50
+    return candidates + [("qp", h), ("rest", None), ("qp", h / 4), ("qp", h / 16)]
+
+
+def _proposal(problem: _Problem, how: str, start) -> tuple[str, list[Feature]]:
+    """A start's topology and its label for the failure message."""
+    tab, cl, cr = problem.tab, problem.clamp_left, problem.clamp_right
+    if how == "qp":
+        qp = solve_qp(tab, cl, cr, start)
+        # an inaccurate QP still proposes a topology: the exact search certifies or not
+        label = how if qp.solved else f"qp (Clarabel: {qp.status})"
+        return label, topology_from_qp(tab, qp, cl, cr, problem.tol)
+    if how == "rest":
+        # where the free shape would rest: a good start when gravity is weak; when
+        # clamped, the clamps alone (the free shape held at the clamped end)
+        if cl or cr:
+            return how, [Feature(CLAMPED, x, x) for x, on in ((tab.x0, cl), (tab.x1, cr)) if on]
+        robot = problem.common["robot"]
+        com = centre_of_mass(robot.table, problem.point_masses, problem.total_mass)
+        return how, rest_features(tab, rest_position(tab, com)[1])
+    return how, start
+
+
+def _search_starts(problem: _Problem, candidates) -> Equilibrium:
+    """Search from each start until a solution is certified; else the failure result
+    with the best status reached (balance < complementarity < no convergence)."""
+    failures, tried, status = [], 0, SolveStatus.NO_CONVERGENCE
     for how, start in candidates:
-        if how == "qp":
-            qp = solve_qp(tab, cl, cr, start)
-            feats = topology_from_qp(tab, qp, cl, cr, force_scale)
-        elif how == "rest":
-            # where the free shape would rest: a good start when gravity is weak; when
-            # clamped, the clamps alone (the free shape held at the clamped end)
-            if cl or cr:
-                feats = [Feature("clamp", x, x) for x, on in ((tab.x0, cl), (tab.x1, cr)) if on]
-            else:
-                _, pts = _rest_position(tab, _centre_of_mass(t, pm, total_mass))
-                feats = _rest_features(tab, pts)
-        else:
-            feats = start
+        label, feats = _proposal(problem, how, start)
         try:
-            feats, spans, pieces, iters = _exact(tab, feats, force_scale, length, moment_scale)
-        except NewtonFailure as exc:
-            failures.append(f"{how}: {exc}")
+            sol = search(problem.tab, feats, problem.tol)
+        except SearchFailure as exc:
+            failures.append(f"{label}: {exc}")
+            tried += exc.tried
+            if exc.solved:
+                status = min(status, SolveStatus.COMPLEMENTARITY)
             continue
-        eq = _build(tab, feats, spans, pieces, iters, common, robot.width)
-        # the certificate: complementarity was checked by _exact; the balance of every
-        # load, clamp reactions included, is checked here from the reported forces
-        errors = _balance_errors(*eq._balance())
-        if max(errors) <= BALANCE_TOLERANCE:
+        tried += sol.topologies_tried
+        eq = _result(problem, sol, tried)
+        # the certificate: complementarity was checked by the search; the balance of
+        # every load, clamp reactions included, is checked here from the reported forces
+        cert = eq.certificate
+        if max(cert.force_balance_error, cert.moment_balance_error) <= BALANCE_TOLERANCE:
             return eq
+        status = SolveStatus.BALANCE
         failures.append(
-            f"{how}: force/moment balance errors {errors[0]:.2e}/{errors[1]:.2e} above "
-            f"the tolerance {BALANCE_TOLERANCE:g}"
+            f"{label}: force/moment balance errors {cert.force_balance_error:.2e}/"
+            f"{cert.moment_balance_error:.2e} above the tolerance {BALANCE_TOLERANCE:g}"
         )
-    msg = "solver could not certify an equilibrium: " + "; ".join(failures)
-    if raise_on_failure:
-        raise NoEquilibriumError(msg)
-    warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    tab = problem.tab
     return Equilibrium(
         contacts=(),
         clamp_reactions=(),
         shape=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
         moment_poly=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
         success=False,
-        message=msg,
-        **common,
+        message="solver could not certify an equilibrium: " + "; ".join(failures),
+        status=status,
+        topologies_tried=tried,
+        **problem.common,
     )
 
 
-def _build(tab, feats, spans, pieces, iters, common, width) -> Equilibrium:
-    """The result object of a checked exact solution (``pieces`` from :func:`_check`)."""
-    breaks, yc, mc = pieces
-    shape = PPoly(yc, breaks)
-    mpoly = PPoly(mc, breaks)
-    forces, clamps = _beam.point_forces(tab, feats, spans)
-    fmap = {}
-    for x, f in forces:
-        fmap[x] = fmap.get(x, 0.0) + f
-    contacts = []
-    for f in feats:
-        if f.kind in ("point", "tip"):
-            F = float(fmap.get(f.a, 0.0))
-            contacts.append(Contact(f.kind, float(f.a), float(f.a), F, force_per_width=F / width))
-        elif f.kind == "flat":
-            dist = 0.0
-            for j in range(len(tab.EI)):
-                a, b = max(f.a, tab.x[j]), min(f.b, tab.x[j + 1])
-                if b > a:
-                    dist += tab.g * tab.q[j] * (b - a)
-            dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
-            left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
-            right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
-            # a payload sitting exactly on a free-end flat adds to the distributed part
-            # (on a clamped end the clamp carries it: see ClampReaction)
-            clamped = {g.a for g in feats if g.kind == "clamp"}
-            if f.a <= tab.x0 and tab.x0 not in clamped:
-                dist += tab.g * tab.mass[0]
-            if f.b >= tab.x1 and tab.x1 not in clamped:
-                dist += tab.g * tab.mass[-1]
-            total = dist + left + right
-            total = float(total)
-            contacts.append(
-                Contact(
-                    "flat",
-                    float(f.a),
-                    float(f.b),
-                    total,
-                    float(dist),
-                    (float(left), float(right)),
-                    total / width,
-                )
-            )
+def _result(problem: _Problem, sol: ExactSolution, tried: int) -> Equilibrium:
+    """The result object of a checked exact solution, with its certificate."""
+    tab = problem.tab
+    breaks, yc, mc = sol.check.pieces
+    forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
+    contacts = _contacts(tab, sol.features, forces, problem.common["robot"].width)
     reactions = tuple(
         ClampReaction(
             "left" if side == 0 else "right",
@@ -326,16 +348,75 @@ def _build(tab, feats, spans, pieces, iters, common, width) -> Equilibrium:
         )
         for side, F, C, M in clamps
     )
+    common = problem.common
+    x_range = (float(breaks[0]), float(breaks[-1]))
+    ground = point_forces(contacts, common["payloads"], reactions, common["g"], x_range)
+    sums = balance_sums(
+        common["robot"].table,
+        common["g"],
+        common["payloads"],
+        contacts,
+        reactions,
+        ground,
+        x_range,
+    )
+    f_err, m_err = sums.errors()
+    certificate = Certificate(f_err, m_err, sol.check.min_height, sol.check.min_point_force)
+    certified = max(f_err, m_err) <= BALANCE_TOLERANCE
     return Equilibrium(
-        contacts=tuple(contacts),
+        contacts=contacts,
         clamp_reactions=reactions,
-        shape=shape,
-        moment_poly=mpoly,
+        shape=PPoly(yc, breaks),
+        moment_poly=PPoly(mc, breaks),
         success=True,
-        message="exact piecewise-polynomial solution; complementarity and balance verified",
-        iterations=iters,
-        topology=tuple(feats),
+        message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
+        iterations=sol.iterations,
+        topology=tuple(sol.features),
+        status=SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE,
+        topologies_tried=tried,
+        certificate=certificate,
         **common,
+    )
+
+
+def _contacts(tab: PieceTable, feats, forces, width: float) -> tuple[Contact, ...]:
+    """The ground contacts of a solved topology, with their forces."""
+    fmap: dict[float, float] = {}
+    for x, f in forces:
+        fmap[x] = fmap.get(x, 0.0) + f
+    clamped = {g.a for g in feats if g.kind == CLAMPED}
+    contacts = []
+    for f in feats:
+        if f.kind == FLAT:
+            contacts.append(_flat_contact(tab, f, fmap, clamped, width))
+        elif f.kind in (POINT, TIP):
+            F = float(fmap.get(f.a, 0.0))
+            kind = ContactKind(f.kind)
+            contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
+    return tuple(contacts)
+
+
+def _flat_contact(tab: PieceTable, f: Feature, fmap, clamped: set, width: float) -> Contact:
+    """A flat region's contact: its distributed weight plus the point forces at its edges."""
+    dist = tab.weight_on(f.a, f.b)
+    dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
+    left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
+    right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
+    # a payload sitting exactly on a free-end flat adds to the distributed part
+    # (on a clamped end the clamp carries it: see ClampReaction)
+    if f.a <= tab.x0 and tab.x0 not in clamped:
+        dist += tab.g * tab.mass[0]
+    if f.b >= tab.x1 and tab.x1 not in clamped:
+        dist += tab.g * tab.mass[-1]
+    total = float(dist + left + right)
+    return Contact(
+        ContactKind.FLAT,
+        float(f.a),
+        float(f.b),
+        total,
+        float(dist),
+        (float(left), float(right)),
+        total / width,
     )
 
 
@@ -379,9 +460,9 @@ def _extrapolate(older: Equilibrium | None, prev: Equilibrium):
     for f0, f1 in zip(older.topology, prev.topology, strict=True):
         if f0.kind != f1.kind:
             return None
-        a = f1.a if f1.kind in ("tip", "clamp") else 2 * f1.a - f0.a
-        b = f1.b if f1.kind in ("tip", "clamp") else 2 * f1.b - f0.b
-        if f1.kind == "flat":  # an end a flat region shares with the strip stays there
+        a = f1.a if f1.kind in END_KINDS else 2 * f1.a - f0.a
+        b = f1.b if f1.kind in END_KINDS else 2 * f1.b - f0.b
+        if f1.kind == FLAT:  # an end a flat region shares with the strip stays there
             lo, hi = prev.x_range
             a = lo if f1.a <= lo else a
             b = hi if f1.b >= hi else b

@@ -1,0 +1,235 @@
+"""Repairs: the topology changes that remove one complementarity violation.
+
+Private module. :func:`repairs` maps a :class:`~piezocrawl._topology.Violation`
+to candidate topologies, the likeliest first; :mod:`piezocrawl._search` tries
+them depth first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _beam
+from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
+from ._topology import (
+    BUMP_FLAT_SHARE,
+    Tolerances,
+    Violation,
+    ViolationKind,
+    bump_half_width,
+    detach_free_end,
+    junction_between,
+    normalize,
+    with_feature,
+)
+
+
+def repairs(
+    features: list[Feature], problem: Violation, tab: PieceTable, tol: Tolerances
+) -> list[list[Feature]]:
+    """Topology changes that remove a complementarity violation, the likeliest first
+    (empty: no repair is known)."""
+    return _REPAIRS[problem.kind](list(features), problem.x, tab, tol)
+
+
+def _close(feats, x, tab, tol):
+    return [normalize(tab, feats, tol.close_repair_gap)]
+
+
+def _pull(feats, x, tab, tol):
+    """A pulling touch point or tip lets go; a flat region pulling at an edge shrinks
+    to a touch point at its middle."""
+    for i, f in enumerate(feats):
+        if f.kind in (POINT, TIP) and abs(f.a - x) < tol.same_position:
+            del feats[i]
+            return [feats]
+        if f.kind == FLAT and (
+            abs(f.a - x) < tol.same_position or abs(f.b - x) < tol.same_position
+        ):
+            mid = 0.5 * (f.a + f.b)
+            feats[i] = Feature(POINT, mid, mid)
+            return [feats]
+    return []
+
+
+def _below(feats, x, tab, tol):
+    """A penetration becomes a contact: a tip at an end, a wider touch point next to
+    one, or a new touch point."""
+    if x <= tab.x0 + tol.at_end:
+        return [with_feature(feats, TIP, tab.x0)]
+    if x >= tab.x1 - tol.at_end:
+        return [with_feature(feats, TIP, tab.x1)]
+    # next to an existing touch point: the touch point becomes a flat region,
+    # unless a junction lies between them (a flat region cannot hold one)
+    for i, f in enumerate(feats):
+        if (
+            f.kind == POINT
+            and abs(f.a - x) < tol.neighbourhood
+            and not junction_between(tab, min(f.a, x), max(f.a, x), tol.moment)
+        ):
+            return _below_near_point(feats, i, x, tab, tol)
+    first = with_feature(feats, POINT, x)
+    across = across_overhang_junction(tab, feats, tol)
+    if across is not None:
+        # tried second: the outermost touch point cannot stay where the overhang
+        # beside it curls into the ground
+        return [first, with_feature(across, POINT, x)]
+    if any(f.kind == CLAMPED for f in feats) and all(f.kind in END_KINDS for f in feats):
+        # the first touch point of a clamped strip: its moment-continuity residual
+        # can be stationary at the deepest penetration (a strip clamped flat and
+        # curled down over l touches at 1.5 l, dips deepest at 3 l, where the
+        # residual's slope vanishes), so Newton started there wanders off; the
+        # roots of the one-point residual, found by a scan, start it at the answer
+        roots = single_contact_roots(tab, feats, x, tol)
+        return [with_feature(feats, POINT, r) for r in roots] + [first]
+    return [first]
+
+
+def _below_near_point(feats, i: int, x: float, tab, tol):
+    """Penetration at ``x`` near touch point ``i``: widen it into a flat region, or add
+    a second touch point (beside it, or with it moved across a junction)."""
+    f = feats[i]
+    lo, hi = min(f.a, x), max(f.a, x)
+    a = max(lo - tol.flat_pad, tab.x0)
+    b = min(hi + tol.flat_pad, tab.x1)
+    if junction_between(tab, a, lo, tol.moment):  # never pad across a junction
+        a = lo
+    if junction_between(tab, hi, b, tol.moment):
+        b = hi
+    as_flat = list(feats)
+    as_flat[i] = Feature(FLAT, a, b)
+    out = [as_flat, with_feature(feats, POINT, x)]
+    # the touch point may belong just across a junction beyond it (where the
+    # strip curls up): two touch points a few um either side of a junction
+    # when gravity is weak or zero, and Newton does not cross the junction
+    side = 1.0 if f.a > x else -1.0
+    for k in range(1, len(tab.EI)):
+        xj = tab.x[k]
+        if 0 < side * (xj - f.a) < tol.neighbourhood and junction_between(
+            tab, xj - 1e-12, xj + 1e-12, tol.moment
+        ):
+            across = list(feats)
+            p = xj + side * tol.across_junction
+            across[i] = Feature(POINT, p, p)
+            out.append(with_feature(across, POINT, x))
+            break
+    return out
+
+
+def _junction(feats, x, tab, tol):
+    """A flat region over a junction is cut: a bump at the junction, each side kept as
+    a flat region if long enough, else dropped or kept as a touch point."""
+    for i, f in enumerate(feats):
+        if f.kind == FLAT and f.a < x < f.b:
+            pad = min(bump_half_width(tab, x), BUMP_FLAT_SHARE * (f.b - f.a))
+            left_ok = x - pad - f.a > pad
+            right_ok = f.b - x - pad > pad
+            end_l = Feature(TIP, tab.x0, tab.x0) if f.a <= tab.x0 else Feature(POINT, f.a, f.a)
+            end_r = Feature(TIP, tab.x1, tab.x1) if f.b >= tab.x1 else Feature(POINT, f.b, f.b)
+            flat_l = Feature(FLAT, f.a, x - pad)
+            flat_r = Feature(FLAT, x + pad, f.b)
+            # a side too short for a flat region is either left to the bump or kept
+            # as a touch point at the flat's end: both are tried
+            dropped = [g for g, ok in ((flat_l, left_ok), (flat_r, right_ok)) if ok]
+            kept = [flat_l if left_ok else end_l, flat_r if right_ok else end_r]
+            out = []
+            for new in (dropped or [end_l, end_r], kept):
+                cand = feats[:i] + new + feats[i + 1 :]
+                if cand not in out:
+                    out.append(cand)
+            return out
+    return []
+
+
+def _flat_end(feats, x, tab, tol):
+    """A flat region reaching a free end with a moment detaches from it."""
+    side = "left" if x <= tab.x0 else "right"
+    for i, f in enumerate(feats):
+        if f.kind == FLAT and (f.a <= tab.x0 if side == "left" else f.b >= tab.x1):
+            feats[i : i + 1] = detach_free_end(tab, f, side)
+            return [sorted(feats, key=lambda g: (g.a, g.b))]
+    return []
+
+
+_REPAIRS = {
+    ViolationKind.CLOSE: _close,
+    ViolationKind.PULL: _pull,
+    ViolationKind.BELOW: _below,
+    ViolationKind.JUNCTION: _junction,
+    ViolationKind.FLAT_END: _flat_end,
+}
+
+
+def across_overhang_junction(
+    tab: PieceTable, features: list[Feature], tol: Tolerances
+) -> list[Feature] | None:
+    """The features with an outermost touch point moved across a junction, if needed.
+
+    Beyond the outermost touch point nothing but the free overhang's own weight acts,
+    so without gravity M = 0 and y'' = kappa0 there: where kappa0 < 0 beside the point
+    the overhang curls into the ground at once, and the point belongs just across the
+    nearest junction on the overhang's side beyond which kappa0 >= 0 (a clamped strip
+    with #4 and #5 curled down and #3 curled up touches 0.5 mm inside #3).
+    """
+    if tab.g != 0.0:
+        return None
+    body = [i for i, f in enumerate(features) if f.kind not in END_KINDS]
+    ends = {f.a for f in features if f.kind in END_KINDS}
+    if not body:
+        return None
+    curls_down = [m > tol.moment for m in tab.flat_moments]  # EI kappa0 < -m_tol
+    for i, side, x_end in ((body[0], -1.0, tab.x0), (body[-1], 1.0, tab.x1)):
+        f = features[i]
+        if f.kind != POINT or x_end in ends:
+            continue
+        j = tab.piece_at(f.a + side * tol.at_end)
+        if not curls_down[j]:
+            continue
+        step = -1 if side < 0 else 1
+        k = j
+        while 0 <= k + step < len(tab.EI) and curls_down[k + step]:
+            k += step
+        if not 0 <= k + step < len(tab.EI):
+            continue
+        xj = tab.x[k] if side < 0 else tab.x[k + 1]
+        p = xj + side * tol.across_junction
+        out = list(features)
+        out[i] = Feature(POINT, p, p)
+        return out
+    return None
+
+
+def single_contact_roots(
+    tab: PieceTable,
+    ends: list[Feature],
+    near: float,
+    tol: Tolerances,
+    n_grid: int = 200,
+    most: int = 3,
+) -> list[float]:
+    """Positions p where ``ends`` plus one touch point at p satisfies moment continuity.
+
+    The residual M(p-) - M(p+) is continuous in p: a scan over a grid (every piece
+    boundary included) brackets its sign changes, Brent refines them. The ``most``
+    roots nearest to ``near`` are returned, nearest first.
+    """
+    from scipy.optimize import brentq
+
+    x0, x1 = tab.x0, tab.x1
+    grid = np.unique(
+        np.concatenate(
+            [np.linspace(x0 + tol.scan_gap, x1 - tol.scan_gap, n_grid), list(tab.x[1:-1])]
+        )
+    )
+
+    def residual(p: float) -> float:
+        return _beam.residuals(tab, with_feature(ends, POINT, p))[0][0]
+
+    values = [residual(float(p)) for p in grid]
+    roots = []
+    for a, b, ra, rb in zip(grid[:-1], grid[1:], values[:-1], values[1:], strict=True):
+        if ra == 0.0:
+            roots.append(float(a))
+        elif ra * rb < 0:
+            roots.append(brentq(residual, float(a), float(b), xtol=1e-15, rtol=1e-15))
+    return sorted(roots, key=lambda r: abs(r - near))[:most]

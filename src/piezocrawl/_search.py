@@ -1,0 +1,140 @@
+"""The topology search: Newton on a topology, complementarity checks, repairs.
+
+Private module. :func:`search` starts from a proposed topology, solves its exact
+conditions (:func:`piezocrawl._beam.newton`, with the bounded least-squares
+fallback), checks the solution (:func:`piezocrawl._topology.check`) and tries the
+repairs of its worst violation depth first, until a topology passes or the budget
+is spent. Its outcome is typed: an :class:`ExactSolution` or a
+:class:`SearchFailure`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _beam
+from ._beam import FLAT, ContactsCollide, Feature, NewtonFailure, PieceTable, Span, StepRejected
+from ._repair import repairs
+from ._topology import (
+    CheckResult,
+    Tolerances,
+    Violation,
+    ViolationKind,
+    check,
+    collapse_flat,
+    merge_closest,
+    normalize,
+)
+
+NUMERIC_FAILURES = (NewtonFailure, np.linalg.LinAlgError, FloatingPointError)
+"""What solving a topology's exact conditions can raise: the typed failures of the
+kernel (:class:`~piezocrawl._beam.NewtonFailure` and its subclasses) and numpy's
+numerical errors. Anything else is a programming error and propagates."""
+
+MERGING = (ContactsCollide, StepRejected)
+"""Newton failures that mean two contacts run together: merge them rather than try
+the bounded fallback."""
+
+
+@dataclass(frozen=True)
+class ExactSolution:
+    """A topology whose exact solution passed every complementarity check."""
+
+    features: list[Feature]
+    spans: list[Span]
+    check: CheckResult
+    """The passed check (the solution's polynomials, lowest height, least force)."""
+    iterations: int
+    """Newton iterations over every topology tried."""
+    topologies_tried: int
+
+
+class SearchFailure(Exception):
+    """No topology of the search passed its checks.
+
+    ``solved`` counts the topologies whose exact conditions were solved (and then
+    failed a check): 0 means Newton converged on none.
+    """
+
+    def __init__(self, message: str, solved: int, tried: int):
+        super().__init__(message)
+        self.solved = solved
+        self.tried = tried
+
+
+def search(
+    tab: PieceTable, features: list[Feature], tol: Tolerances, max_rounds: int = 40
+) -> ExactSolution:
+    """Newton + complementarity repair from a starting topology (depth first: each
+    exact solution that fails a check proposes its repairs, the likeliest tried first;
+    ``max_rounds`` topologies at most)."""
+    total_it = attempts = solved = 0
+    seen = set()
+    stack = [normalize(tab, features, tol.merge_gap)]
+    last_error = "no topology to try"
+    while stack and attempts < max_rounds:
+        features = stack.pop()
+        sig = tuple((f.kind, round(f.a, 7), round(f.b, 7)) for f in features)
+        if sig in seen:
+            last_error = "topology repair cycles"
+            continue
+        seen.add(sig)
+        attempts += 1
+        try:
+            feats, spans, it = _solve_topology(tab, features, tol)
+        except NUMERIC_FAILURES as exc:
+            last = getattr(exc, "features", None) or features
+            alts = merge_closest(tab, last, tol), collapse_flat(last)
+            alts = [a for a in alts if a is not None]
+            last_error = f"{type(exc).__name__}: {exc}"
+            stack.extend(normalize(tab, a, tol.merge_gap) for a in reversed(alts))
+            continue
+        total_it += it
+        solved += 1
+        result = check(tab, feats, spans, tol)
+        if not result.violations:
+            return ExactSolution(feats, spans, result, total_it, attempts)
+        worst = _worst(result.violations, feats)
+        fixes = repairs(feats, worst, tab, tol)
+        if not fixes:
+            last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
+        stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
+    message = last_error if stack == [] else "topology search budget exhausted"
+    raise SearchFailure(message, solved, attempts)
+
+
+def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """Newton on the topology's exact conditions; when it fails without two contacts
+    merging (Newton overshot), the bounded least-squares fallback."""
+    try:
+        return _beam.newton(tab, features, scale=tol.moment_scale)
+    except NUMERIC_FAILURES as exc:
+        # two contacts running together: let the search merge them rather than retry,
+        # unless none is close enough to merge
+        last = getattr(exc, "features", None) or features
+        if isinstance(exc, MERGING) and merge_closest(tab, last, tol):
+            raise
+    return _beam.solve_bounded(tab, features, scale=tol.moment_scale)
+
+
+def _worst(problems: list[Violation], feats: list[Feature]) -> Violation:
+    """The violation to repair first: two contacts that are one, else the deepest
+    penetration or strongest pull, junctions and ends after."""
+    closes = [p for p in problems if p.kind == ViolationKind.CLOSE]
+    if closes:
+        return closes[0]
+    worst = min(
+        problems,
+        key=lambda p: p.value if p.kind in (ViolationKind.BELOW, ViolationKind.PULL) else 0.0,
+    )
+    if worst.kind == ViolationKind.PULL:
+        # a pull at the edge of a flat region that contains a junction is a symptom:
+        # the flat region itself is wrong
+        for p in problems:
+            if p.kind == ViolationKind.JUNCTION and any(
+                g.kind == FLAT and g.a < p.x < g.b and worst.x in (g.a, g.b) for g in feats
+            ):
+                return p
+    return worst
