@@ -19,6 +19,13 @@ solved by Newton.
 
 Sign conventions: y up, M = EI (y'' - kappa0), M' = V, M'' = -q g + f with f the
 ground force density (>= 0); a point force F up makes V jump by +F.
+
+Why this module is long: it is one idea, the exact solution of a given topology,
+and its parts share the piece walk and the sign conventions above: the piece table,
+the span integrals and end conditions, the residuals, Newton on them (with its
+typed failures and the bounded fallback) and the polynomials and point forces of
+the solution. Topology editing lives in :mod:`piezocrawl._topology`. Splitting
+Newton off would put the residual's conventions in two files.
 """
 
 from __future__ import annotations
@@ -417,6 +424,12 @@ class NoConvergence(NewtonFailure):
     """The iteration budget ran out, the Jacobian was singular or a step not finite."""
 
 
+def _equations_changed(features) -> DegenerateTopology:
+    # a step put a flat region's edge exactly on an end of the strip, where it is no
+    # longer an unknown: the equations of this topology no longer match its positions
+    return DegenerateTopology("a flat edge reached an end of the strip", features)
+
+
 def _jacobian(tab, features, slots, z, r, scale, cache):
     """Forward-difference Jacobian; a column moves one position (re-solving its spans)."""
     n = len(z)
@@ -434,6 +447,8 @@ def _jacobian(tab, features, slots, z, r, scale, cache):
             if not ordered(tab, fk, 0.0):
                 raise ContactsCollide("a difference step crosses a neighbouring contact", features)
         rk, _ = residuals(tab, fk, cache)
+        if len(rk) != n or len(r) != n:
+            raise _equations_changed(features)
         J[:, k] = (np.asarray(rk) / scale - r) / h
     return J
 
@@ -470,12 +485,16 @@ def newton(
     for it in range(1, max_iter + 1):
         if J is None:
             J = _jacobian(tab, features, slots, z, r, scale, cache)
+        if len(r) != len(z):
+            raise _equations_changed(features)
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
             raise NoConvergence("singular Jacobian", features) from None
         if not np.all(np.isfinite(step)):
             raise NoConvergence("non-finite step", features)
+        # a failed line search ends this topology (StepRejected): a refreshed Jacobian
+        # after a stale one never helped on the regression set or 400 stress solves
         t, z, r, spans, features, new = _damped_step(
             tab, features, slots, z, step, norm, scale, gap, cache
         )

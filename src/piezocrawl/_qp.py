@@ -65,10 +65,42 @@ def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float) -> QPResult:
+    """Minimise the discretised energy on a mesh of elements at most ``h_max`` long
+    with every node and element midpoint on or above the ground (and the clamped ends
+    held at y = y' = 0). Read :attr:`QPResult.status`: Clarabel returns its last
+    iterate also when it fails."""
     nodes, piece = mesh(tab, h_max)
     n = nodes.size
     ndof = 2 * n
-    c = np.zeros(ndof)
+    rows, cols, vals, c = _energy(tab, nodes, piece)
+    # work in millimetres and in units of the largest load: O(1) numbers for the
+    # interior-point method, whose tolerances are absolute
+    s = 1e-3
+    load = max(float(np.max(np.abs(c))), 1e-300)
+    obj = 1.0 / (load * s)
+    P = sparse.csc_matrix((vals * s * s * obj, (rows, cols)), shape=(ndof, ndof))
+    A, n_eq, bounded = _constraints(nodes, clamp_left, clamp_right)
+    cones = []
+    if n_eq:
+        cones.append(clarabel.ZeroConeT(n_eq))
+    cones.append(clarabel.NonnegativeConeT(len(bounded) + n - 1))
+    sol = _clarabel(P, c * s * obj, A, cones)
+    u = np.array(sol.x) * s
+    z = np.array(sol.z)[n_eq:] / (s * obj)  # duals of the scaled problem -> newtons
+    force = np.zeros(n)
+    force[bounded] = z[: len(bounded)]
+    mid = z[len(bounded) :]
+    # a midpoint force is shared by the element's two nodes
+    force[:-1] += 0.5 * mid
+    force[1:] += 0.5 * mid
+    return QPResult(nodes, u[0::2], force, str(sol.status))
+
+
+def _energy(tab: PieceTable, nodes: np.ndarray, piece: np.ndarray):
+    """Upper triangle of the stiffness (rows, cols, values) and the linear term c of
+    the energy 1/2 u^T K u + c^T u, u = (y_0, y'_0, y_1, y'_1, ...)."""
+    n = nodes.size
+    c = np.zeros(2 * n)
     EI = np.asarray(tab.EI)[piece]
     kap = np.asarray(tab.kappa)[piece]
     wq = tab.g * np.asarray(tab.q)[piece]
@@ -78,20 +110,11 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     # [., ., ., 4l^2]]: its upper triangle for every element at once
     pairs = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3)]
     l1, l2 = ell, ell * ell
+    ones = 1 + 0 * l1
     entries = (
         np.stack(
-            [
-                12 + 0 * l1,
-                6 * l1,
-                -12 + 0 * l1,
-                6 * l1,
-                4 * l2,
-                -6 * l1,
-                2 * l2,
-                12 + 0 * l1,
-                -6 * l1,
-                4 * l2,
-            ],
+            [12 * ones, 6 * l1, -12 * ones, 6 * l1, 4 * l2, -6 * l1, 2 * l2, 12 * ones]
+            + [-6 * l1, 4 * l2],
             axis=1,
         )
         * (EI / ell**3)[:, None]
@@ -99,7 +122,6 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     base = 2 * np.arange(ne)[:, None]
     rows = (base + np.array([a for a, _ in pairs])[None, :]).ravel()
     cols = (base + np.array([b for _, b in pairs])[None, :]).ravel()
-    vals = entries.ravel()
     # consistent gravity load, and the natural curvature's -EI kappa0 (theta2 - theta1)
     load = np.stack(
         [wq * ell / 2, wq * l2 / 12 + EI * kap, wq * ell / 2, -wq * l2 / 12 - EI * kap], axis=1
@@ -108,13 +130,16 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     for k, m in enumerate(tab.mass):
         if m:
             c[2 * int(np.argmin(np.abs(nodes - tab.x[k])))] += tab.g * m
-    # work in millimetres and in units of the largest load: O(1) numbers for the
-    # interior-point method, whose tolerances are absolute
-    s = 1e-3
-    load = max(float(np.max(np.abs(c))), 1e-300)
-    obj = 1.0 / (load * s)
-    P = sparse.csc_matrix((vals * s * s * obj, (rows, cols)), shape=(ndof, ndof))
-    q = c * s * obj
+    return rows, cols, entries.ravel(), c
+
+
+def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
+    """The constraint matrix (clamp equalities first, then -y_i <= 0 at every free node
+    and at every element midpoint), the number of equalities, the bounded nodes."""
+    n = nodes.size
+    ndof = 2 * n
+    ne = n - 1
+    ell = np.diff(nodes)
     bounded = [i for i in range(n) if not ((i == 0 and clamp_left) or (i == n - 1 and clamp_right))]
     eq = []
     if clamp_left:
@@ -133,27 +158,17 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     a_rows = np.concatenate([a_rows, mid_rows])
     a_cols = np.concatenate([a_cols, mid_cols])
     a_vals = np.concatenate([a_vals, mid_vals])
-    n_rows = r0 + n - 1
-    A = sparse.csc_matrix((a_vals, (a_rows, a_cols)), shape=(n_rows, ndof))
-    b = np.zeros(A.shape[0])
-    cones = []
-    if eq:
-        cones.append(clarabel.ZeroConeT(len(eq)))
-    cones.append(clarabel.NonnegativeConeT(len(bounded) + n - 1))
+    A = sparse.csc_matrix((a_vals, (a_rows, a_cols)), shape=(r0 + ne, ndof))
+    return A, len(eq), bounded
+
+
+def _clarabel(P, q, A, cones):
+    """Clarabel's solution of min 1/2 x^T P x + q^T x subject to A x + s = 0, s in cones."""
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = 1e-11
     settings.tol_gap_rel = 1e-11
     settings.tol_feas = 1e-11
     settings.max_iter = 400
-    solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
-    sol = solver.solve()
-    u = np.array(sol.x) * s
-    z = np.array(sol.z)[len(eq) :] / (s * obj)  # duals of the scaled problem -> newtons
-    force = np.zeros(n)
-    force[bounded] = z[: len(bounded)]
-    mid = z[len(bounded) :]
-    # a midpoint force is shared by the element's two nodes
-    force[:-1] += 0.5 * mid
-    force[1:] += 0.5 * mid
-    return QPResult(nodes, u[0::2], force, str(sol.status))
+    solver = clarabel.DefaultSolver(P, q, A, np.zeros(A.shape[0]), cones, settings)
+    return solver.solve()

@@ -2,6 +2,13 @@
 :class:`Equilibrium` (docs/model.md, section 4). :func:`piezocrawl.solver.solve`
 computes them; this module only describes and measures a solution.
 
+Why this module is long: :class:`Equilibrium` is one idea, a result with its
+derived quantities as properties (SciPy's ``OptimizeResult`` and ``solve_bvp``
+result, scikit-fem's one idea per file): the shape, geometry (heights, lift-off,
+contraction), forces per contact, actuator and half, the balance sums behind the
+certificate and the JSON summary. The status codes and the certificate live beside
+it because they are its fields.
+
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
 >>> [round(c.x_start * 1e3, 2) for c in eq.contacts]

@@ -12,6 +12,18 @@ Newton for the contact positions; complementarity (y >= 0, every contact force
 holds. A converged, checked solution satisfies the optimality conditions of a
 convex problem, so it is *the* minimiser.
 
+With ``g=0`` and no clamp the result is the limit of vanishing gravity: the free
+shape on the supporting line of its lower convex hull beneath the centre of mass,
+all contact forces zero (status 4). With a clamp and ``g=0`` it is the free shape
+held flat at the clamp, pressed onto the ground where it would pass below it (the
+clamp then pulls and the ground pushes).
+
+Where the work is done: inputs and tolerances in :mod:`piezocrawl._problem`, the
+QP in :mod:`piezocrawl._qp` and its proposal in :mod:`piezocrawl._proposal`, the
+search in :mod:`piezocrawl._search` (checks in :mod:`piezocrawl._topology`, repairs
+in :mod:`piezocrawl._repair`), the exact kernel in :mod:`piezocrawl._beam`, the
+zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
+
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
 >>> [round(c.x_start * 1e3, 2) for c in eq.contacts]
@@ -20,20 +32,20 @@ convex problem, so it is *the* minimiser.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import PPoly
 
 from . import _beam
 from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
+from ._problem import Problem, setup
+from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
 from ._search import ExactSolution, SearchFailure, search
-from ._topology import Tolerances, lowest_point, topology_from_qp
+from ._topology import lowest_point
 from .equilibrium import (
     BALANCE_TOLERANCE,
     STATUS_MESSAGES,
@@ -46,59 +58,9 @@ from .equilibrium import (
     SolveStatus,
     balance_sums,
     point_forces,
-    strip_mass,
 )
-from .errors import ConfigError, NoEquilibriumError
-from .robot import Payload, Robot
-
-
-def _clamp_flags(clamp: ClampSpec) -> tuple[bool, bool]:
-    if clamp is None:
-        return False, False
-    if clamp not in ("left", "right", "both"):
-        raise ConfigError(f"clamp: allowed None, 'left', 'right' or 'both', got {clamp!r}")
-    return clamp in ("left", "both"), clamp in ("right", "both")
-
-
-def _point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
-    """The robot's payloads and the extra ``masses``, checked against the strip's ends.
-
-    The ends are the segment table's edges (what the solver uses), compared with a
-    tolerance of 1e-9 of the length: summed segment lengths and the table's centred
-    edges differ in the last bits (a 9-actuator strip: 0.44999999999999996 vs
-    0.4499999999999999). A mass within the tolerance of an end is put on that end.
-    """
-    edges = robot.table.edges
-    lo, hi = float(edges[0]), float(edges[-1])
-    tol = 1e-9 * (hi - lo)
-
-    def on_strip(pos: float) -> float:
-        if abs(pos - lo) <= tol:
-            return lo
-        if abs(pos - hi) <= tol:
-            return hi
-        return pos
-
-    out = [(on_strip(p.position), p.mass) for p in robot.payloads]
-    for k, m in enumerate(masses):
-        if isinstance(m, Payload):
-            pos, kg = m.position, m.mass
-        else:
-            try:
-                pos, kg = (float(v) for v in m)
-            except (TypeError, ValueError):
-                raise ConfigError(
-                    f"masses[{k}]: expected (position_m, mass_kg), got {m!r}"
-                ) from None
-        if not (math.isfinite(pos) and lo - tol <= pos <= hi + tol):
-            raise ConfigError(
-                f"masses[{k}].position: out of range: allowed {lo:.6g} m .. "
-                f"{hi:.6g} m (from the centre), got {pos:.6g} m"
-            )
-        if not (math.isfinite(kg) and kg >= 0):
-            raise ConfigError(f"masses[{k}].mass: out of range: allowed >= 0 kg, got {kg} kg")
-        out.append((on_strip(pos), kg))
-    return out
+from .errors import NoEquilibriumError
+from .robot import Robot
 
 
 def solve(
@@ -134,12 +96,8 @@ def solve(
         count in the balance certificate.
     g
         Gravitational acceleration in m/s^2 (not a factor). Default: the robot's own
-        ``gravity`` field (9.8 m/s^2 in both presets, the paper's value). ``g=0`` gives
-        the rest position without gravity: with no clamp, the limit of vanishing
-        gravity (the free shape on the supporting line of its lower convex hull beneath
-        the centre of mass, all contact forces zero); with a clamp, the free shape held
-        flat at the clamp, pressed onto the ground where it would pass below it (the
-        clamp then pulls and the ground pushes).
+        ``gravity`` field (9.8 m/s^2 in both presets, the paper's value). ``g=0``: the
+        rest position without gravity (module docstring).
     initial
         A nearby equilibrium whose contact topology starts the search (warm start), or
         a list of them (or of predicted topologies, lists of ``Feature``), tried in turn.
@@ -148,10 +106,8 @@ def solve(
         meshes are tried if the exact solution cannot be certified from it).
     raise_on_failure
         If False, a solution that could not be certified is returned with
-        ``success=False`` instead of raising :class:`NoEquilibriumError`. Certified
-        means: y >= 0, every contact force >= 0, and both
-        :attr:`Equilibrium.force_balance_error` and
-        :attr:`Equilibrium.moment_balance_error` at most :data:`BALANCE_TOLERANCE`.
+        ``success=False`` and its ``status`` instead of raising
+        :class:`NoEquilibriumError`. What certified means: :class:`Certificate`.
 
     Examples
     --------
@@ -160,7 +116,12 @@ def solve(
     >>> round(eq.contacts[1].x_start * 1e3, 2)
     148.04
     """
-    problem = _setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating)
+    problem = setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating)
+    return _solve(problem, initial, mesh_size, raise_on_failure)
+
+
+def _solve(problem: Problem, initial, mesh_size, raise_on_failure: bool) -> Equilibrium:
+    """The rest position without gravity, else the search from every start."""
     if not (problem.clamp_left or problem.clamp_right):
         if problem.total_mass <= 0:
             raise NoEquilibriumError(
@@ -177,63 +138,7 @@ def solve(
     return eq
 
 
-@dataclass(frozen=True)
-class _Problem:
-    """One solve's inputs, checked and in SI units, with its tolerances."""
-
-    tab: PieceTable
-    clamp_left: bool
-    clamp_right: bool
-    point_masses: list
-    """(position, mass) at the boundaries where the beam carries them."""
-    total_mass: float
-    tol: Tolerances
-    common: dict
-    """The :class:`Equilibrium` fields every result of this solve shares."""
-
-
-def _checked_gravity(robot: Robot, g) -> float:
-    if g is None:
-        return float(robot.gravity)
-    if not (isinstance(g, int | float) and math.isfinite(g) and 0 <= g <= 100):
-        raise ConfigError(
-            f"g: out of range: allowed 0 .. 100 m/s^2 (gravitational acceleration, "
-            f"not a factor; Earth 9.8), got {g!r}"
-        )
-    return float(g)
-
-
-def _setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating) -> _Problem:
-    """Validate the inputs and build the piece table and the tolerances."""
-    g = _checked_gravity(robot, g)
-    kappa = robot.natural_curvature(
-        voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
-    )
-    if model_voltages is not None:
-        v_phys = robot.model_to_physical(model_voltages)
-    else:
-        v_phys = np.asarray(voltages, dtype=float)
-    v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
-    cl, cr = _clamp_flags(clamp)
-    pm = _point_masses(robot, masses)
-    t = robot.table
-    tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, pm, g)
-    # report every mass where the beam carries it (build merges those a hair apart)
-    pm = [(tab.x[int(np.argmin([abs(p - e) for e in tab.x]))], m) for p, m in pm]
-    total_mass = strip_mass(t) + sum(m for _, m in pm)
-    common = dict(
-        robot=robot,
-        voltages=v_phys,
-        model_voltages=v_model,
-        g=g,
-        clamp=clamp,
-        payloads=tuple(pm),
-    )
-    tol = Tolerances.for_table(tab, g * total_mass)
-    return _Problem(tab, cl, cr, pm, total_mass, tol, common)
-
-
-def _rest_result(problem: _Problem) -> Equilibrium:
+def _rest_result(problem: Problem) -> Equilibrium:
     """Zero gravity, no clamp: the rest position in the limit of vanishing gravity."""
     tab = problem.tab
     com = centre_of_mass(problem.common["robot"].table, problem.point_masses, problem.total_mass)
@@ -257,7 +162,7 @@ def _rest_result(problem: _Problem) -> Equilibrium:
     )
 
 
-def _starts(problem: _Problem, initial, mesh_size: float | None) -> list[tuple[str, object]]:
+def _starts(problem: Problem, initial, mesh_size: float | None) -> list[tuple[str, object]]:
     """The start topologies of the search, in order: warm starts, then the QP's."""
     candidates = []
     starts = initial if isinstance(initial, list | tuple) else [initial]
@@ -273,7 +178,7 @@ def _starts(problem: _Problem, initial, mesh_size: float | None) -> list[tuple[s
     return candidates + [("qp", h), ("rest", None), ("qp", h / 4), ("qp", h / 16)]
 
 
-def _proposal(problem: _Problem, how: str, start) -> tuple[str, list[Feature]]:
+def _proposal(problem: Problem, how: str, start) -> tuple[str, list[Feature]]:
     """A start's topology and its label for the failure message."""
     tab, cl, cr = problem.tab, problem.clamp_left, problem.clamp_right
     if how == "qp":
@@ -292,7 +197,7 @@ def _proposal(problem: _Problem, how: str, start) -> tuple[str, list[Feature]]:
     return how, start
 
 
-def _search_starts(problem: _Problem, candidates) -> Equilibrium:
+def _search_starts(problem: Problem, candidates) -> Equilibrium:
     """Search from each start until a solution is certified; else the failure result
     with the best status reached (balance < complementarity < no convergence)."""
     failures, tried, status = [], 0, SolveStatus.NO_CONVERGENCE
@@ -332,7 +237,7 @@ def _search_starts(problem: _Problem, candidates) -> Equilibrium:
     )
 
 
-def _result(problem: _Problem, sol: ExactSolution, tried: int) -> Equilibrium:
+def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     """The result object of a checked exact solution, with its certificate."""
     tab = problem.tab
     breaks, yc, mc = sol.check.pieces

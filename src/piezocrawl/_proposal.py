@@ -1,0 +1,108 @@
+"""The QP's proposal: contact features read off the discretised solution.
+
+Private module. :func:`topology_from_qp` turns the nodal heights and forces of
+:func:`piezocrawl._qp.solve_qp` into a first topology for the exact search.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
+from ._qp import QPResult
+from ._topology import Tolerances, bump_half_width, detach_free_end
+
+
+def topology_from_qp(
+    tab: PieceTable, qp: QPResult, clamp_left: bool, clamp_right: bool, tol: Tolerances
+) -> list[Feature]:
+    """Contact features suggested by the discretised solution.
+
+    A node is on the ground if its force is above ``tol.qp_force_noise`` of the force
+    scale or its height within ``tol.qp_height_noise`` of the highest node's; every run
+    of such nodes becomes a contact, cut at junctions (a flat region cannot hold one).
+    """
+    nodes, f = qp.nodes, qp.force
+    scale = max(tol.force_scale, float(np.max(f)) if f.size else 0.0, 1e-300)
+    y_tol = max(tol.qp_height_noise * float(np.max(qp.y)), tol.qp_height_floor)
+    contact = (f > tol.qp_force_noise * scale) | (qp.y < y_tol)
+    if clamp_left:
+        contact[0] = True
+    if clamp_right:
+        contact[-1] = True
+    junction_x = [tab.x[k] for k in range(1, len(tab.EI)) if tab.moment_jumps[k] > tol.moment]
+    features: list[Feature] = []
+    for i, j in _runs(contact):
+        for a, b in _cut_at_junctions(tab, nodes, i, j, junction_x, tol):
+            features += _run_features(tab, qp, a, b, clamp_left, clamp_right, tol)
+    # a clamp holds its end whatever the QP's contact runs say (a run cut at a
+    # junction next to the end would otherwise drop it)
+    if clamp_left and not any(g.kind == CLAMPED and g.a == tab.x0 for g in features):
+        features.insert(0, Feature(CLAMPED, tab.x0, tab.x0))
+    if clamp_right and not any(g.kind == CLAMPED and g.a == tab.x1 for g in features):
+        features.append(Feature(CLAMPED, tab.x1, tab.x1))
+    return features
+
+
+def _runs(contact: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) node index of every run of consecutive True values."""
+    runs, i, n = [], 0, contact.size
+    while i < n:
+        if contact[i]:
+            j = i
+            while j + 1 < n and contact[j + 1]:
+                j += 1
+            runs.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    return runs
+
+
+def _cut_at_junctions(tab, nodes, i: int, j: int, junction_x, tol: Tolerances):
+    """The run of nodes i..j split at every junction inside it, leaving out the bump
+    the junction needs (at least one node each side)."""
+    sub, start = [], i
+    for xj in (x for x in junction_x if nodes[i] < x < nodes[j]):
+        pad = max(bump_half_width(tab, xj), tol.bump_floor)
+        lo_k = int(np.searchsorted(nodes, xj - pad, side="right")) - 1
+        hi_k = int(np.searchsorted(nodes, xj + pad, side="left"))
+        k = int(np.argmin(np.abs(nodes - xj)))
+        lo_k, hi_k = min(lo_k, k - 1), max(hi_k, k + 1)
+        if lo_k >= start:
+            sub.append((start, lo_k))
+        start = hi_k
+    if start <= j:
+        sub.append((start, j))
+    return sub
+
+
+def _run_features(tab, qp: QPResult, a: int, b: int, clamp_left, clamp_right, tol):
+    """The features of one contact run of nodes a..b."""
+    nodes, n = qp.nodes, qp.nodes.size
+    at_left, at_right = a == 0, b == n - 1
+    if at_left and clamp_left:
+        flat = [Feature(FLAT, tab.x0, float(nodes[b]))] if b > a else []
+        return [Feature(CLAMPED, tab.x0, tab.x0), *flat]
+    if at_right and clamp_right:
+        flat = [Feature(FLAT, float(nodes[a]), tab.x1)] if b > a else []
+        return [*flat, Feature(CLAMPED, tab.x1, tab.x1)]
+    if (at_left or at_right) and b == a:
+        x_end = tab.x0 if at_left else tab.x1
+        return [Feature(TIP, x_end, x_end)]
+    if at_left or at_right:
+        flat = Feature(FLAT, float(nodes[a]), float(nodes[b]))
+        j = tab.piece_at(tab.x0 if at_left else tab.x1 - 1e-12)
+        # a free end cannot lie flat unless kappa0 = 0 there
+        if tab.flat_moment_magnitudes[j] > tol.moment:
+            return detach_free_end(tab, flat)
+        return [flat]
+    if b - a >= 2:
+        return [Feature(FLAT, float(nodes[a]), float(nodes[b]))]
+    w = qp.force[a : b + 1]
+    x = (
+        float(np.sum(w * nodes[a : b + 1]) / np.sum(w))
+        if np.sum(w) > 0
+        else float(np.mean(nodes[a : b + 1]))
+    )
+    return [Feature(POINT, x, x)]

@@ -1,0 +1,229 @@
+"""Tests of the topology layer on its own: tolerances, checks, violations, repairs.
+
+One physical situation per test on a hand-built piece table (whole-width values of
+the paper's laminate: EI = 0.41641 N m x 25 mm, q = 1.46362 kg/m^2 x 25 mm), with
+the expected value derived in the docstring from beam theory, never by calling the
+function under test.
+"""
+
+import math
+
+import pytest
+
+from piezocrawl import load_robot, solve
+from piezocrawl._beam import (
+    FLAT,
+    POINT,
+    TIP,
+    Feature,
+    FeatureKind,
+    PieceTable,
+    solve_span,
+    spans_of,
+)
+from piezocrawl._qp import QPResult
+from piezocrawl._repair import repairs
+from piezocrawl._topology import (
+    BUMP_START_FRACTION,
+    Tolerances,
+    Violation,
+    ViolationKind,
+    bump_half_width,
+    check,
+    detach_free_end,
+)
+from piezocrawl.equilibrium import STATUS_MESSAGES, ContactKind, SolveStatus
+
+EI = 0.41641 * 0.025  # N m^2, whole width
+Q = 1.46362 * 0.025  # kg/m
+G = 9.8
+L = 0.1
+X0, X1 = -L / 2, L / 2
+
+
+def table(kappa=(0.0,), g=G, edges=None):
+    """A strip of length L cut into len(kappa) equal pieces."""
+    n = len(kappa)
+    edges = edges or [X0 + L * k / n for k in range(n + 1)]
+    return PieceTable.build(edges, [EI] * n, list(kappa), [Q] * n, [], g)
+
+
+def solved(tab, feats):
+    return [solve_span(tab, *s) for s in spans_of(tab, feats)]
+
+
+def test_tolerances_scale_with_weight_and_length():
+    """Uncurled strip of weight W = q g L: no curvature moment, so the moment scale is
+    W L and the force scale W; lengths scale with L (1e-13 L below the ground, 1e-6 L
+    for two contacts to be one)."""
+    tab = table()
+    w = Q * G * L
+    tol = Tolerances.for_table(tab, w)
+    assert tol.moment_scale == pytest.approx(w * L, rel=1e-15)
+    assert tol.force_scale == pytest.approx(w, rel=1e-15)
+    assert tol.moment == pytest.approx(1e-9 * w * L, rel=1e-15)
+    assert tol.below == pytest.approx(1e-13 * L, rel=1e-15)
+    assert tol.close == pytest.approx(1e-6 * L, rel=1e-15)
+
+
+def test_tolerances_without_gravity_use_the_curvature_moment():
+    """g = 0, curl kappa: nothing weighs, so the moment scale is EI |kappa| and the force
+    scale the force that moment makes over the length, EI |kappa| / L."""
+    k = 0.3
+    tab = table((k,), g=0.0)
+    tol = Tolerances.for_table(tab, 0.0)
+    assert tol.moment_scale == pytest.approx(EI * k, rel=1e-15)
+    assert tol.force_scale == pytest.approx(EI * k / L, rel=1e-15)
+
+
+def test_pinned_ends_only_sag_below_the_ground_at_the_centre():
+    """A straight strip resting on its two tips only: a simply supported beam under
+    q g, which sags below the ground by 5 q g L^4 / (384 EI) at its middle. The check
+    reports exactly that: a BELOW violation at x = 0 of that depth."""
+    tab = table()
+    feats = [Feature(TIP, X0, X0), Feature(TIP, X1, X1)]
+    tol = Tolerances.for_table(tab, Q * G * L)
+    result = check(tab, feats, solved(tab, feats), tol)
+    (below,) = [v for v in result.violations if v.kind == ViolationKind.BELOW]
+    assert below.x == pytest.approx(0.0, abs=1e-9 * L)
+    assert below.value == pytest.approx(-5 * Q * G * L**4 / (384 * EI), rel=1e-9)
+    assert result.min_height == below.value
+    # the tips carry half the weight each (statics of a simply supported beam)
+    assert result.min_point_force == pytest.approx(Q * G * L / 2, rel=1e-12)
+
+
+def test_curled_strip_on_three_supports_pulls_at_its_tips():
+    """A concave-up strip (kappa0 > 0) pinned at both tips and touching at its middle.
+
+    With y = 0 at both ends, the middle force R satisfies y(0) = 0:
+    R L^3 / (48 EI) - 5 w L^4 / (384 EI) - kappa0 L^2 / 8 = 0 (w = q g), so
+    R = 5 w L / 8 + 6 EI kappa0 / L and each tip carries (w L - R) / 2 =
+    3 w L / 16 - 3 EI kappa0 / L: a pull once kappa0 > w L^2 / (16 EI). At twice that
+    curvature the check must report PULL at both tips with that force.
+    """
+    w = Q * G
+    k = 2 * w * L**2 / (16 * EI)
+    tab = table((k, k))
+    feats = [Feature(TIP, X0, X0), Feature(POINT, 0.0, 0.0), Feature(TIP, X1, X1)]
+    tol = Tolerances.for_table(tab, w * L)
+    result = check(tab, feats, solved(tab, feats), tol)
+    pulls = sorted(
+        (v for v in result.violations if v.kind == ViolationKind.PULL), key=lambda v: v.x
+    )
+    expected = 3 * w * L / 16 - 3 * EI * k / L
+    assert expected < 0
+    assert [v.x for v in pulls] == [X0, X1]
+    for v in pulls:
+        assert v.value == pytest.approx(expected, rel=1e-9)
+
+
+def test_flat_over_a_junction_and_a_curled_free_end():
+    """Left half uncurled, right half curled (kappa0 = k), the whole strip lying flat.
+    A flat region has M = -EI kappa0, which jumps from 0 to -EI k at x = 0 (the
+    ground cannot apply a point moment: JUNCTION at 0), and at the free right end M
+    must be 0 but is -EI k (FLAT_END at x1 with value -EI k). The uncurled left end
+    may lie flat (no violation there)."""
+    k = 0.5
+    tab = table((0.0, k))
+    feats = [Feature(FLAT, X0, X1)]
+    tol = Tolerances.for_table(tab, Q * G * L)
+    result = check(tab, feats, [], tol)
+    kinds = {(v.kind, v.x) for v in result.violations}
+    assert kinds == {(ViolationKind.JUNCTION, 0.0), (ViolationKind.FLAT_END, X1)}
+    (end,) = [v for v in result.violations if v.kind == ViolationKind.FLAT_END]
+    assert end.value == pytest.approx(-EI * k, rel=1e-15)
+
+
+def test_two_contacts_a_hair_apart_are_one():
+    """Two touch points 1e-8 L apart (below the 1e-6 L that separates contacts): CLOSE,
+    at the first one's position, its value the gap."""
+    tab = table()
+    gap = 1e-8 * L
+    feats = [Feature(TIP, X0, X0), Feature(POINT, 0.0, 0.0), Feature(POINT, gap, gap)]
+    feats.append(Feature(TIP, X1, X1))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    result = check(tab, feats, solved(tab, feats), tol)
+    (close,) = [v for v in result.violations if v.kind == ViolationKind.CLOSE]
+    assert close.x == 0.0
+    assert close.value == pytest.approx(gap, rel=1e-12)
+
+
+def test_repairs_of_a_penetration_at_an_end_and_a_pulling_tip():
+    """The strip dipping below the ground at its left end is repaired by a tip there;
+    a tip that pulls is removed (the ground can only push)."""
+    tab = table()
+    tol = Tolerances.for_table(tab, Q * G * L)
+    feats = [Feature(POINT, 0.0, 0.0)]
+    (fix,) = repairs(feats, Violation(ViolationKind.BELOW, X0, -1e-6), tab, tol)
+    assert fix == [Feature(TIP, X0, X0), Feature(POINT, 0.0, 0.0)]
+    feats = [Feature(TIP, X0, X0), Feature(POINT, 0.0, 0.0)]
+    (fix,) = repairs(feats, Violation(ViolationKind.PULL, X0, -1e-3), tab, tol)
+    assert fix == [Feature(POINT, 0.0, 0.0)]
+
+
+def test_bump_start_width_at_a_junction():
+    """At a junction where EI kappa0 jumps by dM = EI k, gravity builds dM up over
+    sqrt(2 dM / (q g)) (the lift-off length of a cantilever); the start width is
+    BUMP_START_FRACTION of it: for k = 0.5 /m, sqrt(2 x 0.0104 x 0.5 / 0.3586)."""
+    k = 0.5
+    tab = table((0.0, k))
+    expected = BUMP_START_FRACTION * math.sqrt(2 * EI * k / (Q * G))
+    assert bump_half_width(tab, 0.0) == pytest.approx(expected, rel=1e-12)
+
+
+def test_detached_free_end_lifts_over_the_length_gravity_needs():
+    """A flat region ending at a free right end curled up (kappa0 = k > 0) lifts off
+    over d with q g d^2 / 2 = EI k (no end mass): the free end's zero moment must be
+    built up to the flat's -EI k by the overhang's weight. No tip: the end curls up.
+    k = 0.01 /m gives d = sqrt(2 EI k / (q g)) = 24 mm, short of the flat's 90 mm."""
+    k = 0.01
+    tab = table((k,))
+    feats = detach_free_end(tab, Feature(FLAT, X0 + 0.01, X1))
+    d = math.sqrt(2 * EI * k / (Q * G))
+    assert [f.kind for f in feats] == [FLAT]
+    assert feats[0].b == pytest.approx(X1 - d, rel=1e-12)
+
+
+def test_kinds_are_strings():
+    """Kinds compare with the plain strings users and JSON have."""
+    assert FeatureKind.FLAT == "flat" and ViolationKind.PULL == "pull"
+    assert ContactKind.TIP == "tip" and f"{ContactKind.POINT}" == "point"
+
+
+def test_qp_status_outcomes():
+    """Clarabel's statuses map onto solved / inaccurate / failed."""
+
+    def outcome(status):
+        r = QPResult(None, None, None, status)
+        return r.solved, r.inaccurate, r.failed
+
+    assert outcome("Solved") == (True, False, False)
+    assert outcome("AlmostSolved") == (False, True, False)
+    assert outcome("NumericalError") == (False, False, True)
+
+
+def test_status_and_certificate_of_the_paper_case():
+    """The paper's five-actuator case rests on two symmetric touch points, each
+    carrying half the weight (statics): the certificate's smallest point force is
+    W / 2 with W = g x (strip mass), its lowest height 0 to round-off; status 0."""
+    robot = load_robot("paper")
+    eq = solve(robot, [300, 300, 1000, 300, 300])
+    t = robot.table
+    weight = eq.g * sum(
+        m * (b - a) for m, a, b in zip(t.mass_per_length, t.edges[:-1], t.edges[1:], strict=True)
+    )
+    assert eq.status == SolveStatus.CERTIFIED and eq.success
+    assert eq.message == STATUS_MESSAGES[SolveStatus.CERTIFIED]
+    assert eq.certificate.min_point_force_N == pytest.approx(weight / 2, rel=1e-9)
+    assert abs(eq.certificate.min_height_m) <= 1e-12
+    assert eq.topologies_tried >= 1 and eq.nit == eq.iterations
+    summary = eq.summary()
+    assert summary["status"] == 0
+    assert summary["certificate"]["min_point_force_N"] == eq.certificate.min_point_force_N
+
+
+def test_status_of_the_rest_position_without_gravity():
+    """g = 0 and no clamp: the rest position (status 4, a success), forces all zero."""
+    eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300], g=0)
+    assert eq.success and eq.status == SolveStatus.REST_WITHOUT_GRAVITY
+    assert all(c.force == 0.0 for c in eq.contacts)
