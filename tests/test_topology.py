@@ -10,14 +10,17 @@ import math
 
 import pytest
 
-from piezocrawl import load_robot, solve
+from piezocrawl import _beam, load_robot, solve
 from piezocrawl._beam import (
     FLAT,
     POINT,
     TIP,
+    DegenerateTopology,
     Feature,
     FeatureKind,
+    NewtonFailure,
     PieceTable,
+    residuals,
     solve_span,
     spans_of,
 )
@@ -227,3 +230,30 @@ def test_status_of_the_rest_position_without_gravity():
     eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300], g=0)
     assert eq.success and eq.status == SolveStatus.REST_WITHOUT_GRAVITY
     assert all(c.force == 0.0 for c in eq.contacts)
+
+
+def test_a_contact_on_a_free_end_and_unbalanced_spans_are_typed_failures():
+    """A touch point exactly on the free left end leaves no span ending there (no
+    moment continuity to write: it should have been a tip), and a strip free at both
+    ends with nothing under it cannot be in equilibrium: both are a
+    DegenerateTopology, a NewtonFailure the search handles and a ValueError as
+    before."""
+    tab = table()
+    with pytest.raises(DegenerateTopology):
+        residuals(tab, [Feature(POINT, X0, X0), Feature(POINT, 0.0, 0.0)])
+    with pytest.raises(DegenerateTopology) as info:
+        solve_span(tab, X0, X1, "free", "free")
+    assert isinstance(info.value, ValueError) and isinstance(info.value, NewtonFailure)
+
+
+def test_a_programming_error_in_the_kernel_is_not_another_topology(monkeypatch):
+    """Only the numerics' own failures mean "try another topology": a KeyError from a
+    bug in the kernel must reach the caller, not become NoEquilibriumError (the search
+    used to catch KeyError and ValueError with its numerical failures)."""
+
+    def broken(*args, **kwargs):
+        raise KeyError("a bug")
+
+    monkeypatch.setattr(_beam, "residuals", broken)
+    with pytest.raises(KeyError, match="a bug"):
+        solve(load_robot("paper"), [300, 300, 1000, 300, 300])

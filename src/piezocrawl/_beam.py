@@ -42,6 +42,12 @@ FREE, CLAMP, PIN = "free", "clamp", "pin"
 """End conditions of a span (plain strings: :func:`solve_span` takes them as given)."""
 
 
+SIDE_NUDGE = 1e-12
+"""Absolute, m: the step that picks the piece on one side of a boundary. Far below any
+piece (:meth:`PieceTable.build` merges boundaries closer than 1e-9 of the length) and
+far above the round-off of positions of order 0.1 m (~1e-17 m)."""
+
+
 class FeatureKind(StrEnum):
     """Kinds of contact feature; a ``str``, so ``kind == "flat"`` and JSON keep working."""
 
@@ -138,6 +144,14 @@ class PieceTable:
 
     def piece_at(self, x: float) -> int:
         return min(max(bisect_right(self.x, x) - 1, 0), len(self.EI) - 1)
+
+    def piece_left_of(self, x: float) -> int:
+        """The piece that ends at (or contains) ``x``: the one just left of a boundary."""
+        return self.piece_at(x - SIDE_NUDGE)
+
+    def piece_right_of(self, x: float) -> int:
+        """The piece that starts at (or contains) ``x``: the one just right of a boundary."""
+        return self.piece_at(x + SIDE_NUDGE)
 
     def end_mass(self, side: int) -> float:
         return self.mass[0] if side == 0 else self.mass[-1]
@@ -353,8 +367,11 @@ def residuals(tab: PieceTable, features: list[Feature], cache: dict | None = Non
                     res.append(by_end[f.a].Mb - mf)
                 if f.b < x1:
                     res.append(by_start[f.b].Ma - mf)
-    except KeyError:  # no span ends (or starts) at a contact: two features coincide
-        raise DegenerateTopology("two contact features coincide", features) from None
+    except KeyError:  # no span ends (or starts) at a contact: it sits on an end or
+        # on another feature, where no span has positive length
+        raise DegenerateTopology(
+            "a contact sits on an end or on another feature", features
+        ) from None
     return res, spans
 
 
@@ -402,8 +419,8 @@ class NewtonFailure(Exception):
 
 
 class DegenerateTopology(NewtonFailure, ValueError):
-    """The topology has no span solution: two features coincide, a span's ends cannot
-    hold it in equilibrium, or a span has zero length."""
+    """The topology has no span solution: a contact sits on an end or on another
+    feature, a span's ends cannot hold it in equilibrium, or a span has zero length."""
 
 
 class ContactsCollide(NewtonFailure):

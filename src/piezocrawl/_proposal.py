@@ -92,7 +92,7 @@ def _run_features(tab, qp: QPResult, a: int, b: int, clamp_left, clamp_right, to
         return [Feature(TIP, x_end, x_end)]
     if at_left or at_right:
         flat = Feature(FLAT, float(nodes[a]), float(nodes[b]))
-        j = tab.piece_at(tab.x0 if at_left else tab.x1 - 1e-12)
+        j = tab.piece_at(tab.x0) if at_left else tab.piece_left_of(tab.x1)
         # a free end cannot lie flat unless kappa0 = 0 there
         if tab.flat_moment_magnitudes[j] > tol.moment:
             return detach_free_end(tab, flat)

@@ -105,9 +105,7 @@ def _below_near_point(feats, i: int, x: float, tab, tol):
     side = 1.0 if f.a > x else -1.0
     for k in range(1, len(tab.EI)):
         xj = tab.x[k]
-        if 0 < side * (xj - f.a) < tol.neighbourhood and junction_between(
-            tab, xj - 1e-12, xj + 1e-12, tol.moment
-        ):
+        if 0 < side * (xj - f.a) < tol.neighbourhood and tab.moment_jumps[k] > tol.moment:
             across = list(feats)
             p = xj + side * tol.across_junction
             across[i] = Feature(POINT, p, p)

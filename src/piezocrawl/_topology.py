@@ -235,7 +235,7 @@ def bump_half_width(tab: PieceTable, x: float) -> float:
     Gravity must build up the moment jump dM over the bump: l ~ sqrt(2 dM / (q g)),
     times :data:`BUMP_START_FRACTION`.
     """
-    k = tab.piece_at(x + 1e-12)
+    k = tab.piece_right_of(x)
     qg = max(tab.g * min(tab.q[k], tab.q[k - 1]), 1e-300)
     return BUMP_START_FRACTION * math.sqrt(2 * tab.moment_jumps[k] / qg)
 
@@ -249,7 +249,7 @@ def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> 
     """
     at_left = flat.a <= tab.x0 if side is None else side == "left"
     x_end = tab.x0 if at_left else tab.x1
-    j = tab.piece_at(x_end if at_left else x_end - 1e-12)
+    j = tab.piece_at(x_end) if at_left else tab.piece_left_of(x_end)
     m = tab.EI[j] * tab.kappa[j]
     q = max(tab.q[j], 1e-300)
     # overhang that gravity needs to build |m| up: q g d^2/2 + m_end g d = |m| (erratum 8)
