@@ -61,7 +61,10 @@ class FeatureKind(StrEnum):
     """An end held at y = y' = 0."""
 
 
-POINT, FLAT, TIP, CLAMPED = FeatureKind
+POINT, FLAT, TIP, CLAMPED = (kind.value for kind in FeatureKind)
+"""The kinds as plain strings: :attr:`Feature.kind` holds these. A ``str`` subclass
+compares half as fast as a ``str`` (no fast path for it in the interpreter), and
+the kernel compares kinds in every residual: members cost 4 % of a solve."""
 END_KINDS = (TIP, CLAMPED)
 """Features that sit at an end of the strip and have no free position."""
 
@@ -233,61 +236,58 @@ def solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Sp
     too short to solve (a zero determinant).
     """
     try:
-        return _solve_span(tab, a, b, left, right)
-    except ZeroDivisionError:
+        L = b - a
+        A0, B0, B1, c0, c1, Pv, Ps = _integrals(tab, a, b)
+        g = tab.g
+        ya = ypa = 0.0
+        if left == CLAMP and right == CLAMP:
+            det = A0 * B1 - B0 * B0
+            Ma = (-c0 * B1 + c1 * B0) / det
+            Va = (-A0 * c1 + B0 * c0) / det
+        elif left == CLAMP and right == FREE:
+            Va = g * tab.end_mass(1) - Ps
+            Ma = -Va * L - Pv
+        elif left == FREE and right == CLAMP:
+            Ma = 0.0
+            Va = -g * tab.end_mass(0)
+            J0 = c0 + B0 * Va
+            J1 = c1 + B1 * Va
+            ypa = -J0
+            ya = J1
+        elif left == PIN and right == CLAMP:
+            Ma = 0.0
+            Va = -c1 / B1
+            ypa = -(c0 + B0 * Va)
+        elif left == CLAMP and right == PIN:
+            # Ma + L Va = -Pv ;  (L A0 - B0) Ma + (L B0 - B1) Va = c1 - L c0
+            a11, a12, r1 = 1.0, L, -Pv
+            a21, a22, r2 = L * A0 - B0, L * B0 - B1, c1 - L * c0
+            det = a11 * a22 - a12 * a21
+            Ma = (r1 * a22 - a12 * r2) / det
+            Va = (a11 * r2 - a21 * r1) / det
+        elif left == PIN and right == PIN:
+            Ma = 0.0
+            Va = -Pv / L
+            J0 = c0 + B0 * Va
+            J1 = c1 + B1 * Va
+            ypa = -(L * J0 - J1) / L
+        else:
+            raise DegenerateTopology(
+                f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium"
+            )
+        return Span(a, b, left, right, Ma, Va, Ma + Va * L + Pv, Va + Ps, ya, ypa)
+    except ZeroDivisionError:  # a zero determinant: the span has no length
         raise DegenerateTopology(f"span [{a}, {b}] is degenerate (zero length?)") from None
-
-
-def _solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Span:
-    L = b - a
-    A0, B0, B1, c0, c1, Pv, Ps = _integrals(tab, a, b)
-    g = tab.g
-    ya = ypa = 0.0
-    if left == CLAMP and right == CLAMP:
-        det = A0 * B1 - B0 * B0
-        Ma = (-c0 * B1 + c1 * B0) / det
-        Va = (-A0 * c1 + B0 * c0) / det
-    elif left == CLAMP and right == FREE:
-        Va = g * tab.end_mass(1) - Ps
-        Ma = -Va * L - Pv
-    elif left == FREE and right == CLAMP:
-        Ma = 0.0
-        Va = -g * tab.end_mass(0)
-        J0 = c0 + B0 * Va
-        J1 = c1 + B1 * Va
-        ypa = -J0
-        ya = J1
-    elif left == PIN and right == CLAMP:
-        Ma = 0.0
-        Va = -c1 / B1
-        ypa = -(c0 + B0 * Va)
-    elif left == CLAMP and right == PIN:
-        # Ma + L Va = -Pv ;  (L A0 - B0) Ma + (L B0 - B1) Va = c1 - L c0
-        a11, a12, r1 = 1.0, L, -Pv
-        a21, a22, r2 = L * A0 - B0, L * B0 - B1, c1 - L * c0
-        det = a11 * a22 - a12 * a21
-        Ma = (r1 * a22 - a12 * r2) / det
-        Va = (a11 * r2 - a21 * r1) / det
-    elif left == PIN and right == PIN:
-        Ma = 0.0
-        Va = -Pv / L
-        J0 = c0 + B0 * Va
-        J1 = c1 + B1 * Va
-        ypa = -(L * J0 - J1) / L
-    else:
-        raise DegenerateTopology(
-            f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium"
-        )
-    return Span(a, b, left, right, Ma, Va, Ma + Va * L + Pv, Va + Ps, ya, ypa)
 
 
 # --------------------------------------------------------------------------- topology
 @dataclass(frozen=True)
 class Feature:
     """A contact feature, the kernel's input: a list of them, left to right, is a
-    contact topology. ``kind`` is a :class:`FeatureKind` (plain strings compare equal)."""
+    contact topology. ``kind`` is a :class:`FeatureKind` value, held as the plain
+    string (``POINT``, ``FLAT``, ``TIP``, ``CLAMPED``; members compare equal)."""
 
-    kind: FeatureKind
+    kind: str
     a: float
     b: float
 

@@ -144,7 +144,7 @@ def _rest_result(problem: Problem) -> Equilibrium:
     com = centre_of_mass(problem.common["robot"].table, problem.point_masses, problem.total_mass)
     poly, pts = rest_position(tab, com)
     topology = rest_features(tab, pts)
-    contacts = tuple(Contact(ContactKind(f.kind), f.a, f.b, 0.0) for f in topology)
+    contacts = tuple(Contact(_CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
     mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
     # nothing weighs anything: every force and both balance sums are zero
     certificate = Certificate(0.0, 0.0, lowest_point(poly)[1], 0.0)
@@ -284,6 +284,10 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     )
 
 
+_CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
+"""Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
+
+
 def _contacts(tab: PieceTable, feats, forces, width: float) -> tuple[Contact, ...]:
     """The ground contacts of a solved topology, with their forces."""
     fmap: dict[float, float] = {}
@@ -296,7 +300,7 @@ def _contacts(tab: PieceTable, feats, forces, width: float) -> tuple[Contact, ..
             contacts.append(_flat_contact(tab, f, fmap, clamped, width))
         elif f.kind in (POINT, TIP):
             F = float(fmap.get(f.a, 0.0))
-            kind = ContactKind(f.kind)
+            kind = _CONTACT_KINDS[f.kind]
             contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
     return tuple(contacts)
 
