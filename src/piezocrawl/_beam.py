@@ -128,15 +128,6 @@ class PieceTable:
         inner = [abs(ek[k] - ek[k - 1]) for k in range(1, len(ek))]
         return (0.0, *inner, 0.0)
 
-    def weight_on(self, lo: float, hi: float) -> float:
-        """Weight of the strip (not the point masses) on [lo, hi], N: int q g dx."""
-        total = 0.0
-        for j in range(len(self.EI)):
-            a, b = max(lo, self.x[j]), min(hi, self.x[j + 1])
-            if b > a:
-                total += self.g * self.q[j] * (b - a)
-        return total
-
     @property
     def x0(self) -> float:
         return self.x[0]

@@ -17,6 +17,7 @@ it because they are its fields.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 from functools import cached_property
@@ -450,12 +451,7 @@ class Equilibrium:
         t = self.robot.table
         for c in self.contacts:
             if c.kind == ContactKind.FLAT:
-                a, b = max(lo, c.x_start), min(hi, c.x_end)
-                if b > a:
-                    for k in range(len(t.EI)):
-                        aa, bb = max(a, t.edges[k]), min(b, t.edges[k + 1])
-                        if bb > aa:
-                            total += t.mass_per_length[k] * self.g * (bb - aa)
+                total += strip_weight(t, self.g, max(lo, c.x_start), min(hi, c.x_end))
         eps = 1e-12
         x0, x1 = self.x_range
         for x, f in self.point_forces():
@@ -623,12 +619,8 @@ def balance_sums(
     (``table``, the robot's segment table) and payloads, the ground's densities and
     point ``forces``, clamp forces and couples."""
     lo, hi = x_range
-    # plain floats: solve() checks this on every solution, numpy scalars cost more
-    # than the arithmetic here
-    edges = table.edges.tolist()
-    wq = [g * q for q in table.mass_per_length.tolist()]
     force = moment = magnitude = couples = 0.0
-    for w, a, b in zip(wq, edges[:-1], edges[1:], strict=True):
+    for w, a, b in strip_weight_pieces(table, g, -math.inf, math.inf):
         force -= w * (b - a)
         moment -= w * 0.5 * (b * b - a * a)
         magnitude += abs(w) * (b - a)
@@ -638,12 +630,10 @@ def balance_sums(
         magnitude += g * m
     for c in contacts:
         if c.kind == ContactKind.FLAT:
-            for w, ea, eb in zip(wq, edges[:-1], edges[1:], strict=True):
-                a, b = max(c.x_start, ea), min(c.x_end, eb)
-                if b > a:
-                    force += w * (b - a)
-                    moment += w * 0.5 * (b * b - a * a)
-                    magnitude += abs(w) * (b - a)
+            for w, a, b in strip_weight_pieces(table, g, c.x_start, c.x_end):
+                force += w * (b - a)
+                moment += w * 0.5 * (b * b - a * a)
+                magnitude += abs(w) * (b - a)
     for x, f in forces:
         force += f
         moment += f * x
@@ -654,6 +644,26 @@ def balance_sums(
         magnitude += abs(r.force)
         couples += abs(r.moment)
     return BalanceSums(force, moment, magnitude, magnitude * (hi - lo) + couples)
+
+
+def strip_weight_pieces(table, g: float, lo: float, hi: float) -> list:
+    """(w, a, b) for every segment's part [a, b] of [lo, hi] (a < b), w = q g its
+    weight per length, N/m: the one place the integral of q g is cut into segments
+    (for the balance, :meth:`Equilibrium.force_in` and a flat contact's force)."""
+    # plain floats: solve() runs this on every solution, numpy scalars cost more
+    # than the arithmetic here
+    edges = table.edges.tolist()
+    out = []
+    for q, ea, eb in zip(table.mass_per_length.tolist(), edges[:-1], edges[1:], strict=True):
+        a, b = max(lo, ea), min(hi, eb)
+        if b > a:
+            out.append((g * q, a, b))
+    return out
+
+
+def strip_weight(table, g: float, lo: float, hi: float) -> float:
+    """Weight of the strip alone on [lo, hi], N: int q g dx."""
+    return sum(w * (b - a) for w, a, b in strip_weight_pieces(table, g, lo, hi))
 
 
 def strip_mass(table) -> float:

@@ -58,6 +58,7 @@ from .equilibrium import (
     SolveStatus,
     balance_sums,
     point_forces,
+    strip_weight,
 )
 from .errors import NoEquilibriumError
 from .robot import Robot
@@ -242,7 +243,8 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     tab = problem.tab
     breaks, yc, mc = sol.check.pieces
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
-    contacts = _contacts(tab, sol.features, forces, problem.common["robot"].width)
+    robot = problem.common["robot"]
+    contacts = _contacts(tab, robot.table, sol.features, forces, robot.width)
     reactions = tuple(
         ClampReaction(
             "left" if side == 0 else "right",
@@ -288,7 +290,7 @@ _CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactK
 """Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
 
 
-def _contacts(tab: PieceTable, feats, forces, width: float) -> tuple[Contact, ...]:
+def _contacts(tab: PieceTable, table, feats, forces, width: float) -> tuple[Contact, ...]:
     """The ground contacts of a solved topology, with their forces."""
     fmap: dict[float, float] = {}
     for x, f in forces:
@@ -297,7 +299,7 @@ def _contacts(tab: PieceTable, feats, forces, width: float) -> tuple[Contact, ..
     contacts = []
     for f in feats:
         if f.kind == FLAT:
-            contacts.append(_flat_contact(tab, f, fmap, clamped, width))
+            contacts.append(_flat_contact(tab, table, f, fmap, clamped, width))
         elif f.kind in (POINT, TIP):
             F = float(fmap.get(f.a, 0.0))
             kind = _CONTACT_KINDS[f.kind]
@@ -305,9 +307,9 @@ def _contacts(tab: PieceTable, feats, forces, width: float) -> tuple[Contact, ..
     return tuple(contacts)
 
 
-def _flat_contact(tab: PieceTable, f: Feature, fmap, clamped: set, width: float) -> Contact:
+def _flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float) -> Contact:
     """A flat region's contact: its distributed weight plus the point forces at its edges."""
-    dist = tab.weight_on(f.a, f.b)
+    dist = strip_weight(table, tab.g, f.a, f.b)
     dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
     left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
     right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
