@@ -257,3 +257,52 @@ def test_a_programming_error_in_the_kernel_is_not_another_topology(monkeypatch):
     monkeypatch.setattr(_beam, "residuals", broken)
     with pytest.raises(KeyError, match="a bug"):
         solve(load_robot("paper"), [300, 300, 1000, 300, 300])
+
+
+def _uncertifiable(monkeypatch, what):
+    """Solve the paper case with one part of the search made to fail."""
+    import warnings
+
+    import piezocrawl._search as search_module
+    import piezocrawl.solver as solver_module
+
+    if what == "balance":  # no balance error can be below a negative tolerance
+        monkeypatch.setattr(solver_module, "BALANCE_TOLERANCE", -1.0)
+    elif what == "newton":
+
+        def fail(*args, **kwargs):
+            raise _beam.NoConvergence("made to fail")
+
+        monkeypatch.setattr(_beam, "newton", fail)
+        monkeypatch.setattr(_beam, "solve_bounded", fail)
+    else:  # every exact solution dips 1 m below the ground: no repair can fix that
+        real = search_module.check
+
+        def below(tab, features, spans, tol):
+            found = real(tab, features, spans, tol)
+            v = Violation(ViolationKind.BELOW, 0.0, -1.0)
+            return type(found)([v], found.pieces, -1.0, found.min_point_force)
+
+        monkeypatch.setattr(search_module, "check", below)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return solve(load_robot("paper"), [300, 300, 1000, 300, 300], raise_on_failure=False)
+
+
+@pytest.mark.parametrize(
+    "what, status",
+    [
+        ("balance", SolveStatus.BALANCE),
+        ("checks", SolveStatus.COMPLEMENTARITY),
+        ("newton", SolveStatus.NO_CONVERGENCE),
+    ],
+)
+def test_failure_status_says_which_stage_failed(monkeypatch, what, status):
+    """A failure's status names the furthest stage reached: an exact, checked solution
+    whose balance fails (1); exact solutions that never pass the checks (2); Newton
+    converging on no topology (3). success is False and the search's work is counted."""
+    eq = _uncertifiable(monkeypatch, what)
+    assert not eq.success
+    assert eq.status == status
+    assert eq.topologies_tried >= 1
+    assert eq.message.startswith("solver could not certify an equilibrium")

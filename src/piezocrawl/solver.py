@@ -275,7 +275,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
         clamp_reactions=reactions,
         shape=PPoly(yc, breaks),
         moment_poly=PPoly(mc, breaks),
-        success=True,
+        success=certified,
         message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
         iterations=sol.iterations,
         topology=tuple(sol.features),
