@@ -6,6 +6,7 @@ the expected value derived in the docstring from beam theory, never by calling t
 function under test.
 """
 
+import dataclasses
 import math
 
 import pytest
@@ -67,6 +68,8 @@ def test_tolerances_scale_with_weight_and_length():
     assert tol.moment == pytest.approx(1e-9 * w * L, rel=1e-15)
     assert tol.below == pytest.approx(1e-13 * L, rel=1e-15)
     assert tol.close == pytest.approx(1e-6 * L, rel=1e-15)
+    # for_table fills the frozen fields at once: every field must be set
+    assert set(vars(tol)) == {f.name for f in dataclasses.fields(Tolerances)}
 
 
 def test_tolerances_without_gravity_use_the_curvature_moment():
@@ -281,7 +284,7 @@ def _uncertifiable(monkeypatch, what):
         def below(tab, features, spans, tol):
             found = real(tab, features, spans, tol)
             v = Violation(ViolationKind.BELOW, 0.0, -1.0)
-            return type(found)([v], found.pieces, -1.0, found.min_point_force)
+            return type(found)([v], found.pieces, found.shape, -1.0, found.min_point_force)
 
         monkeypatch.setattr(search_module, "check", below)
     with warnings.catch_warnings():

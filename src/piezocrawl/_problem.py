@@ -68,7 +68,7 @@ def point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Problem:
     """One solve's inputs, checked and in SI units, with its tolerances."""
 

@@ -38,7 +38,7 @@ MERGING = (ContactsCollide, StepRejected)
 the bounded fallback."""
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ExactSolution:
     """A topology whose exact solution passed every complementarity check."""
 

@@ -12,6 +12,7 @@ Every tolerance they use is a field of :class:`Tolerances`, scaled once per solv
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from enum import StrEnum
@@ -118,7 +119,12 @@ class Tolerances:
         # clamped strip pressed on the ground by its own curl) of the forces the
         # natural curvature can produce over the length
         force_scale = weight if weight > 0 else moment_scale / length
-        return cls(
+        # a frozen dataclass's __init__ sets each field through object.__setattr__:
+        # 9 us for these fields, over 1 % of a warm-started solve; setting them at
+        # once is what __init__ would do, and the instance stays frozen
+        tol = object.__new__(cls)
+        tol.__dict__.update(
+            _DEFAULTS,
             length=length,
             force_scale=force_scale,
             moment_scale=moment_scale,
@@ -137,6 +143,15 @@ class Tolerances:
             tip_flat=1e-3 * length,
             scan_gap=1e-6 * length,
         )
+        return tol
+
+
+_DEFAULTS = {
+    name: f.default
+    for name, f in Tolerances.__dataclass_fields__.items()
+    if f.default is not dataclasses.MISSING
+}
+"""The fields of :class:`Tolerances` that do not scale (relative or absolute)."""
 
 
 class ViolationKind(StrEnum):
@@ -163,21 +178,22 @@ class Violation:
     value: float
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class CheckResult:
     """What :func:`check` found: the violations (empty: complementarity holds), the
-    solution's polynomials (:func:`piezocrawl._beam.shape_pieces`), its lowest height
-    (m) and its smallest ground point force (N; None without one)."""
+    solution's polynomials (:func:`piezocrawl._beam.shape_pieces`) and its y(x), its
+    lowest height (m) and its smallest ground point force (N; None without one)."""
 
     violations: list[Violation]
     pieces: tuple
+    shape: PPoly
     min_height: float
     min_point_force: float | None
 
 
 def lowest_point(poly: PPoly) -> tuple[float, float]:
-    """(x, y) of the lowest point of a piecewise polynomial: its critical points and
-    breakpoints are the candidates."""
+    """(x, y) of the lowest point of a piecewise polynomial on its breakpoints' range:
+    its critical points there and the breakpoints are the candidates."""
     crit = poly.derivative().roots(extrapolate=False)
     crit = crit[np.isfinite(crit)]
     cand = np.concatenate([crit, poly.x])
@@ -191,7 +207,10 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
     regions free of junctions and of free ends with a moment."""
     pieces = _beam.shape_pieces(tab, features, spans)
     breaks, yc, _ = pieces
-    x_low, y_low = lowest_point(PPoly(yc, breaks, extrapolate=False))
+    # the result's y(x) itself (PPoly's default extrapolation): the lowest point is
+    # searched inside the breakpoints only, and a passed check hands it on
+    shape = PPoly(yc, breaks)
+    x_low, y_low = lowest_point(shape)
     problems = []
     if y_low < -tol.below:
         problems.append(Violation(ViolationKind.BELOW, x_low, y_low))
@@ -200,15 +219,18 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
         if g.a - f.b < tol.close:
             problems.append(Violation(ViolationKind.CLOSE, float(f.b), float(g.a - f.b)))
     forces, _ = _beam.point_forces(tab, features, spans)
+    min_force = None
     for x, f in forces:
+        if min_force is None or f < min_force:
+            min_force = float(f)
         if f < -tol.pull:
             problems.append(Violation(ViolationKind.PULL, float(x), float(f)))
-    clamped = {g.a for g in features if g.kind == CLAMPED}
-    for f in features:
-        if f.kind == FLAT:
+    flats = [f for f in features if f.kind == FLAT]
+    if flats:
+        clamped = {g.a for g in features if g.kind == CLAMPED}
+        for f in flats:
             problems += _flat_violations(tab, f, clamped, tol)
-    min_force = min((float(f) for _, f in forces), default=None)
-    return CheckResult(problems, pieces, y_low, min_force)
+    return CheckResult(problems, pieces, shape, y_low, min_force)
 
 
 def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):

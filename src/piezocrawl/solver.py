@@ -241,7 +241,7 @@ def _search_starts(problem: Problem, candidates) -> Equilibrium:
 def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     """The result object of a checked exact solution, with its certificate."""
     tab = problem.tab
-    breaks, yc, mc = sol.check.pieces
+    breaks, _, mc = sol.check.pieces
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
     robot = problem.common["robot"]
     contacts = _contacts(tab, robot.table, sol.features, forces, robot.width)
@@ -273,7 +273,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     return Equilibrium(
         contacts=contacts,
         clamp_reactions=reactions,
-        shape=PPoly(yc, breaks),
+        shape=sol.check.shape,
         moment_poly=PPoly(mc, breaks),
         success=certified,
         message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
