@@ -474,7 +474,9 @@ def cmd_shape(args) -> int:
             f"{format_number(r.moment * mm, 4, moment_noise)} mN m "
             "(counterclockwise on the strip)"
         )
-    print(f"  max height {mm_text(eq.max_height, 3)} mm at {mm_text(eq.max_height_position, 2)} mm")
+    print(
+        f"  max height {mm_text(eq.max_height, 3)} mm at {mm_text(eq.max_height_position, 2)} mm"
+    )
     left, right = eq.end_clearance
     print(
         f"  end clearance {mm_text(left, 4)} / {mm_text(right, 4)} mm, "

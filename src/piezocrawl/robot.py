@@ -455,7 +455,8 @@ class Robot(BaseModel):
         problem = self._rating_violation(v, field)
         if problem is not None:
             raise VoltageRatingError(
-                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) to override"
+                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) "
+                "to override"
             )
         return v
 

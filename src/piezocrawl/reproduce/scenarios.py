@@ -288,7 +288,9 @@ def gait_run(preset: str, direction: str, mode: str) -> GaitRun:
         per_cycle=float(res.steady_per_cycle),
         substep_tolerance=float(res.substep_tolerance),
         steps=tuple(
-            StepRow(s.label, s.left_tip, s.left_foot, s.centre, s.right_foot, s.right_tip, s.anchor)
+            StepRow(
+                s.label, s.left_tip, s.left_foot, s.centre, s.right_foot, s.right_tip, s.anchor
+            )
             for s in res.steps
         ),
         time=np.asarray(res.trajectory_time),
