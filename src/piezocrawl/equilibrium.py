@@ -79,9 +79,12 @@ class ContactKind(StrEnum):
 class Certificate:
     """What :func:`piezocrawl.solve` checked before it called a solution certified.
 
-    ``success`` requires ``min_height >= -1e-13 length`` (no penetration beyond
-    round-off), ``min_point_force >= -1e-10 weight`` (no pull) and both balance errors
-    at most :data:`BALANCE_TOLERANCE`.
+    ``success`` requires ``min_height_m >= -1e-13 length`` (no penetration beyond
+    round-off), ``min_point_force_N >= -1e-10`` of the force scale (the weight; without
+    gravity the force the natural curvature makes over the length: no pull), contacts
+    at least 1e-6 length apart, flat regions free of junctions, and both balance
+    errors at most :data:`BALANCE_TOLERANCE` (the search's checks:
+    :class:`piezocrawl._topology.Tolerances`).
     """
 
     force_balance_error: float
@@ -239,6 +242,7 @@ class Equilibrium:
             parts.append(f"balance={max(self.force_balance_error, self.moment_balance_error):.1e}")
         else:
             msg = self.message if len(self.message) <= 120 else self.message[:117] + "..."
+            parts.append(f"status={int(self.status)}")
             parts.append(f"message={msg!r}")
         return f"Equilibrium({', '.join(parts)})"
 
