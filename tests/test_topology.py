@@ -9,6 +9,7 @@ function under test.
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from piezocrawl import _beam, load_robot, solve
@@ -309,3 +310,56 @@ def test_failure_status_says_which_stage_failed(monkeypatch, what, status):
     assert eq.status == status
     assert eq.topologies_tried >= 1
     assert eq.message.startswith("solver could not certify an equilibrium")
+
+
+def _bump_extent():
+    """(a, b, L) of the bump at a junction between two flat regions, in units of
+    l = sqrt(2 dM / (q g)), derived apart from the solver.
+
+    Left of the junction kappa0 = 0 (flat moment 0), right kappa0 = k (flat moment
+    -EI k = -dM); the bump spans [-a, b]. There M'' = -q g, so with s = x + a,
+    M = V s - q g s^2 / 2 (M(-a) = 0), and M(b) = -EI k. The strip leaves and rejoins
+    the ground flat, y = y' = 0 at both edges: int y'' = 0 and int s y'' = 0 with
+    y'' = kappa0 + M / EI. In units EI = q g = 1, k = 1/2 (so l = 1):
+      V L - L^2 / 2 + 1/2 = 0,  b / 2 + V L^2 / 2 - L^3 / 6 = 0,
+      (L^2 - a^2) / 4 + V L^3 / 3 - L^4 / 8 = 0,  L = a + b.
+    """
+    from scipy.optimize import least_squares
+
+    def eqs(p):
+        V, a, b = p
+        L = a + b
+        return [
+            V * L - L**2 / 2 + 0.5,
+            0.5 * b + V * L**2 / 2 - L**3 / 6,
+            0.5 * (L**2 - a**2) / 2 + V * L**3 / 3 - L**4 / 8,
+        ]
+
+    sol = least_squares(eqs, [0.3, 1.0, 0.3], bounds=([-10, 0.05, 0.05], [10, 10, 10]))
+    sol = least_squares(eqs, sol.x, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    _, a, b = sol.x
+    assert max(abs(r) for r in sol.fun) < 1e-12
+    return a, b, a + b
+
+
+def test_junction_bump_matches_its_closed_conditions():
+    """The paper strip with 5 V on actuator #2 only lies flat except for a bump at each
+    junction of #2 (-150 mm and -50 mm). Each bump's edges sit where the three
+    conditions of :func:`_bump_extent` put them: a = 1.038 l on the uncurled side,
+    b = 0.278 l on the curled side (l = sqrt(2 EI kappa0 / (q g))). The search's
+    start, BUMP_START_FRACTION l either side, lies inside the bump on both sides."""
+    robot = load_robot("paper")
+    eq = solve(robot, [0, 5, 0, 0, 0])
+    t = robot.table
+    kappa = robot.natural_curvature([0, 5, 0, 0, 0])
+    seg = int(np.argmax(np.abs(kappa)))
+    ell = math.sqrt(2 * t.EI[seg] * kappa[seg] / (t.mass_per_length[seg] * eq.g))
+    a, b, _ = _bump_extent()
+    flats = [c for c in eq.contacts if c.kind == "flat"]
+    for xj, uncurled_left in ((t.edges[seg], True), (t.edges[seg + 1], False)):
+        left = max(c.x_end for c in flats if c.x_end < xj)
+        right = min(c.x_start for c in flats if c.x_start > xj)
+        lo, hi = (a, b) if uncurled_left else (b, a)
+        assert xj - left == pytest.approx(lo * ell, rel=1e-6)
+        assert right - xj == pytest.approx(hi * ell, rel=1e-6)
+        assert BUMP_START_FRACTION < min(a, b)

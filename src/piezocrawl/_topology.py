@@ -33,13 +33,15 @@ __all__ = [
 ]
 
 BUMP_START_FRACTION = 0.25
-"""Start width of a junction bump as a fraction of sqrt(2 dM / (q g)).
+"""Start half-width of a junction bump as a fraction of l = sqrt(2 dM / (q g)).
 
-sqrt(2 dM / (q g)) is the length over which the weight alone builds up a moment
-jump dM (a cantilever's lift-off length); at a junction the ground's edge forces
-help, so the bump is narrower. The value is a start for Newton, which finds the
-true width: a quarter keeps both new flat edges near the junction (empirical,
-not derived)."""
+l is the length over which the weight alone builds up a moment jump dM (a
+cantilever's lift-off length), the bump's only length scale. Between two flat
+regions on a strip of one section the exact bump reaches 1.038 l into the side with
+the smaller kappa0 and 0.278 l into the other (its three edge conditions,
+tests/test_topology.py; the solver agrees to 1e-6). A quarter of l either side is a
+start inside the bump on both sides, from which Newton moves the edges out; it is
+the value the search was tuned with (a better start is a behaviour change)."""
 
 DETACH_FLAT_FRACTION = 0.8
 """A free end lifting off over more than this fraction of the flat region it ends
