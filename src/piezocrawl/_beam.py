@@ -19,6 +19,13 @@ solved by Newton.
 
 Sign conventions: y up, M = EI (y'' - kappa0), M' = V, M'' = -q g + f with f the
 ground force density (>= 0); a point force F up makes V jump by +F.
+
+Why this module is long: it is one idea, the exact solution of a given topology,
+and its parts share the piece walk and the sign conventions above: the piece table,
+the span integrals and end conditions, the residuals, Newton on them (with its
+typed failures and the bounded fallback) and the polynomials and point forces of
+the solution. Topology editing lives in :mod:`piezocrawl._topology`. Splitting
+Newton off would put the residual's conventions in two files.
 """
 
 from __future__ import annotations
@@ -26,10 +33,40 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 
 FREE, CLAMP, PIN = "free", "clamp", "pin"
+"""End conditions of a span (plain strings: :func:`solve_span` takes them as given)."""
+
+
+SIDE_NUDGE = 1e-12
+"""Absolute, m: the step that picks the piece on one side of a boundary. Far below any
+piece (:meth:`PieceTable.build` merges boundaries closer than 1e-9 of the length) and
+far above the round-off of positions of order 0.1 m (~1e-17 m)."""
+
+
+class FeatureKind(StrEnum):
+    """Kinds of contact feature; a ``str``, so ``kind == "flat"`` and JSON keep working."""
+
+    POINT = "point"
+    """An isolated touch point strictly inside the strip (a == b)."""
+    FLAT = "flat"
+    """An interval lying flat on the ground (a < b)."""
+    TIP = "tip"
+    """An end of the strip touching the ground (a pin: y = 0, M = 0)."""
+    CLAMP = "clamp"
+    """An end held at y = y' = 0."""
+
+
+POINT, FLAT, TIP, CLAMPED = (kind.value for kind in FeatureKind)
+"""The kinds as plain strings: :attr:`Feature.kind` holds these. A ``str`` subclass
+compares half as fast as a ``str`` (no fast path for it in the interpreter), and
+the kernel compares kinds in every residual: members cost 4 % of a solve."""
+END_KINDS = (TIP, CLAMPED)
+"""Features that sit at an end of the strip and have no free position."""
 
 
 @dataclass(frozen=True)
@@ -71,6 +108,26 @@ class PieceTable:
             mass[k] += float(m)
         return cls(tuple(xs), tuple(ei), tuple(ka), tuple(qq), tuple(mass), float(g))
 
+    @cached_property
+    def flat_moments(self) -> tuple[float, ...]:
+        """-EI kappa0 of every piece, N m: the bending moment a flat region there has."""
+        return tuple(-ei * k for ei, k in zip(self.EI, self.kappa, strict=True))
+
+    @cached_property
+    def flat_moment_magnitudes(self) -> tuple[float, ...]:
+        """|EI kappa0| of every piece, N m (the natural-curvature moment scale)."""
+        return tuple(abs(ei * k) for ei, k in zip(self.EI, self.kappa, strict=True))
+
+    @cached_property
+    def moment_jumps(self) -> tuple[float, ...]:
+        """|jump of EI kappa0| at every piece boundary (n_pieces + 1; 0 at the ends), N m.
+
+        Where it is not zero the boundary is a *junction*: a flat region cannot
+        contain it, since the ground cannot apply a point moment."""
+        ek = [ei * k for ei, k in zip(self.EI, self.kappa, strict=True)]
+        inner = [abs(ek[k] - ek[k - 1]) for k in range(1, len(ek))]
+        return (0.0, *inner, 0.0)
+
     @property
     def x0(self) -> float:
         return self.x[0]
@@ -81,6 +138,14 @@ class PieceTable:
 
     def piece_at(self, x: float) -> int:
         return min(max(bisect_right(self.x, x) - 1, 0), len(self.EI) - 1)
+
+    def piece_left_of(self, x: float) -> int:
+        """The piece that ends at (or contains) ``x``: the one just left of a boundary."""
+        return self.piece_at(x - SIDE_NUDGE)
+
+    def piece_right_of(self, x: float) -> int:
+        """The piece that starts at (or contains) ``x``: the one just right of a boundary."""
+        return self.piece_at(x + SIDE_NUDGE)
 
     def end_mass(self, side: int) -> float:
         return self.mass[0] if side == 0 else self.mass[-1]
@@ -155,58 +220,70 @@ def _integrals(tab: PieceTable, a: float, b: float):
 
 
 def solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Span:
-    """Solve one span for its moment and starting height/slope given its end conditions."""
-    L = b - a
-    A0, B0, B1, c0, c1, Pv, Ps = _integrals(tab, a, b)
-    g = tab.g
-    ya = ypa = 0.0
-    if left == CLAMP and right == CLAMP:
-        det = A0 * B1 - B0 * B0
-        Ma = (-c0 * B1 + c1 * B0) / det
-        Va = (-A0 * c1 + B0 * c0) / det
-    elif left == CLAMP and right == FREE:
-        Va = g * tab.end_mass(1) - Ps
-        Ma = -Va * L - Pv
-    elif left == FREE and right == CLAMP:
-        Ma = 0.0
-        Va = -g * tab.end_mass(0)
-        J0 = c0 + B0 * Va
-        J1 = c1 + B1 * Va
-        ypa = -J0
-        ya = J1
-    elif left == PIN and right == CLAMP:
-        Ma = 0.0
-        Va = -c1 / B1
-        ypa = -(c0 + B0 * Va)
-    elif left == CLAMP and right == PIN:
-        # Ma + L Va = -Pv ;  (L A0 - B0) Ma + (L B0 - B1) Va = c1 - L c0
-        a11, a12, r1 = 1.0, L, -Pv
-        a21, a22, r2 = L * A0 - B0, L * B0 - B1, c1 - L * c0
-        det = a11 * a22 - a12 * a21
-        Ma = (r1 * a22 - a12 * r2) / det
-        Va = (a11 * r2 - a21 * r1) / det
-    elif left == PIN and right == PIN:
-        Ma = 0.0
-        Va = -Pv / L
-        J0 = c0 + B0 * Va
-        J1 = c1 + B1 * Va
-        ypa = -(L * J0 - J1) / L
-    else:
-        raise ValueError(f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium")
-    return Span(a, b, left, right, Ma, Va, Ma + Va * L + Pv, Va + Ps, ya, ypa)
+    """Solve one span for its moment and starting height/slope given its end conditions.
+
+    Raises :class:`DegenerateTopology` (a ``ValueError``) for ends that cannot hold a
+    span in equilibrium (free at both ends, a free end beside a pin) and for a span
+    too short to solve (a zero determinant).
+    """
+    try:
+        L = b - a
+        A0, B0, B1, c0, c1, Pv, Ps = _integrals(tab, a, b)
+        g = tab.g
+        ya = ypa = 0.0
+        if left == CLAMP and right == CLAMP:
+            det = A0 * B1 - B0 * B0
+            Ma = (-c0 * B1 + c1 * B0) / det
+            Va = (-A0 * c1 + B0 * c0) / det
+        elif left == CLAMP and right == FREE:
+            Va = g * tab.end_mass(1) - Ps
+            Ma = -Va * L - Pv
+        elif left == FREE and right == CLAMP:
+            Ma = 0.0
+            Va = -g * tab.end_mass(0)
+            J0 = c0 + B0 * Va
+            J1 = c1 + B1 * Va
+            ypa = -J0
+            ya = J1
+        elif left == PIN and right == CLAMP:
+            Ma = 0.0
+            Va = -c1 / B1
+            ypa = -(c0 + B0 * Va)
+        elif left == CLAMP and right == PIN:
+            # Ma + L Va = -Pv ;  (L A0 - B0) Ma + (L B0 - B1) Va = c1 - L c0
+            a11, a12, r1 = 1.0, L, -Pv
+            a21, a22, r2 = L * A0 - B0, L * B0 - B1, c1 - L * c0
+            det = a11 * a22 - a12 * a21
+            Ma = (r1 * a22 - a12 * r2) / det
+            Va = (a11 * r2 - a21 * r1) / det
+        elif left == PIN and right == PIN:
+            Ma = 0.0
+            Va = -Pv / L
+            J0 = c0 + B0 * Va
+            J1 = c1 + B1 * Va
+            ypa = -(L * J0 - J1) / L
+        else:
+            raise DegenerateTopology(
+                f"span [{a}, {b}] with ends {left}/{right} cannot be in equilibrium"
+            )
+        return Span(a, b, left, right, Ma, Va, Ma + Va * L + Pv, Va + Ps, ya, ypa)
+    except ZeroDivisionError:  # a zero determinant: the span has no length
+        raise DegenerateTopology(f"span [{a}, {b}] is degenerate (zero length?)") from None
 
 
 # --------------------------------------------------------------------------- topology
 @dataclass(frozen=True)
 class Feature:
-    """A contact feature. kind: 'point' (a == b), 'flat' (a < b), 'tip' (at an end),
-    'clamp' (an end held at y = y' = 0)."""
+    """A contact feature, the kernel's input: a list of them, left to right, is a
+    contact topology. ``kind`` is a :class:`FeatureKind` value, held as the plain
+    string (``POINT``, ``FLAT``, ``TIP``, ``CLAMPED``; members compare equal)."""
 
     kind: str
     a: float
     b: float
 
     def moved(self, a: float, b: float) -> Feature:
+        """The same feature at new positions."""
         return Feature(self.kind, a, b)
 
 
@@ -219,9 +296,9 @@ def unknowns(tab: PieceTable, features: list[Feature]) -> list[tuple[int, int]]:
     """(feature index, 0 for a / 1 for b) of every free contact position."""
     out = []
     for i, f in enumerate(features):
-        if f.kind == "point":
+        if f.kind == POINT:
             out.append((i, 0))
-        elif f.kind == "flat":
+        elif f.kind == FLAT:
             if f.a > tab.x0:
                 out.append((i, 0))
             if f.b < tab.x1:
@@ -235,8 +312,8 @@ def spans_of(tab: PieceTable, features: list[Feature]) -> list[tuple[float, floa
     x0, x1 = tab.x[0], tab.x[-1]  # locals: this runs for every Newton residual
     cur_x, cur_bc = x0, FREE
     for f in features:
-        if f.kind in ("tip", "clamp"):
-            bc = PIN if f.kind == "tip" else CLAMP
+        if f.kind in END_KINDS:
+            bc = PIN if f.kind == TIP else CLAMP
             if f.a == x0:
                 cur_bc = bc
                 continue
@@ -271,15 +348,21 @@ def residuals(tab: PieceTable, features: list[Feature], cache: dict | None = Non
     by_start = {s.a: s for s in spans}
     res = []
     x0, x1 = tab.x[0], tab.x[-1]
-    for f in features:
-        if f.kind == "point":
-            res.append(by_end[f.a].Mb - by_start[f.a].Ma)
-        elif f.kind == "flat":
-            mf = flat_moment(tab, f.a, f.b)
-            if f.a > x0:
-                res.append(by_end[f.a].Mb - mf)
-            if f.b < x1:
-                res.append(by_start[f.b].Ma - mf)
+    try:
+        for f in features:
+            if f.kind == POINT:
+                res.append(by_end[f.a].Mb - by_start[f.a].Ma)
+            elif f.kind == FLAT:
+                mf = flat_moment(tab, f.a, f.b)
+                if f.a > x0:
+                    res.append(by_end[f.a].Mb - mf)
+                if f.b < x1:
+                    res.append(by_start[f.b].Ma - mf)
+    except KeyError:  # no span ends (or starts) at a contact: it sits on an end or
+        # on another feature, where no span has positive length
+        raise DegenerateTopology(
+            "a contact sits on an end or on another feature", features
+        ) from None
     return res, spans
 
 
@@ -289,7 +372,7 @@ def set_positions(features: list[Feature], slots, z) -> list[Feature]:
     # arithmetic on these positions, several times slower on numpy scalars
     for (i, side), value in zip(slots, np.asarray(z, dtype=float).tolist(), strict=True):
         f = out[i]
-        if f.kind == "point":
+        if f.kind == POINT:
             out[i] = f.moved(value, value)
         elif side == 0:
             out[i] = f.moved(value, f.b)
@@ -303,13 +386,13 @@ def ordered(tab: PieceTable, features: list[Feature], gap: float) -> bool:
     prev = -math.inf
     x0, x1 = tab.x[0], tab.x[-1]
     for f in features:
-        if f.kind in ("tip", "clamp"):
+        if f.kind in END_KINDS:
             continue
         if f.a < x0 or f.b > x1:
             return False
-        if f.kind == "point" and not (x0 + gap < f.a < x1 - gap):
+        if f.kind == POINT and not (x0 + gap < f.a < x1 - gap):
             return False
-        if f.kind == "flat" and not f.b - f.a > gap:
+        if f.kind == FLAT and not f.b - f.a > gap:
             return False
         if not f.a > prev + gap:
             return False
@@ -318,11 +401,41 @@ def ordered(tab: PieceTable, features: list[Feature], gap: float) -> bool:
 
 
 class NewtonFailure(Exception):
-    """Newton did not converge; ``features`` is the last iterate (if any)."""
+    """The exact conditions of a topology could not be solved; ``features`` is the last
+    iterate (if any). The subclasses say why; the search decides from the type."""
 
     def __init__(self, message: str, features: list[Feature] | None = None):
         super().__init__(message)
         self.features = features
+
+
+class DegenerateTopology(NewtonFailure, ValueError):
+    """The topology has no span solution: a contact sits on an end or on another
+    feature, a span's ends cannot hold it in equilibrium, or a span has zero length."""
+
+
+class ContactsCollide(NewtonFailure):
+    """A difference step of the Jacobian cannot move a position either way without
+    crossing a neighbour: two contacts are (numerically) one."""
+
+
+class StepRejected(NewtonFailure):
+    """No damped Newton step keeps the positions ordered and lowers the residual:
+    usually two contacts running together."""
+
+
+class BoundReached(NewtonFailure):
+    """The bounded least-squares fallback ended on a bound: two contacts want to merge."""
+
+
+class NoConvergence(NewtonFailure):
+    """The iteration budget ran out, the Jacobian was singular or a step not finite."""
+
+
+def _equations_changed(features) -> DegenerateTopology:
+    # a step put a flat region's edge exactly on an end of the strip, where it is no
+    # longer an unknown: the equations of this topology no longer match its positions
+    return DegenerateTopology("a flat edge reached an end of the strip", features)
 
 
 def _jacobian(tab, features, slots, z, r, scale, cache):
@@ -340,8 +453,10 @@ def _jacobian(tab, features, slots, z, r, scale, cache):
             zk[k] = z[k] + h
             fk = set_positions(features, slots, zk)
             if not ordered(tab, fk, 0.0):
-                raise NewtonFailure("contacts merge", features)
+                raise ContactsCollide("a difference step crosses a neighbouring contact", features)
         rk, _ = residuals(tab, fk, cache)
+        if len(rk) != n or len(r) != n:
+            raise _equations_changed(features)
         J[:, k] = (np.asarray(rk) / scale - r) / h
     return J
 
@@ -359,6 +474,7 @@ def newton(
     Damped Newton with a finite-difference Jacobian that is kept while it keeps the
     residual falling fast (a chord step costs one residual instead of n + 1).
     Converged when the residual (moments divided by ``scale``) is below ``rtol``.
+    Raises a :class:`NewtonFailure` subclass saying why it failed.
     """
     slots = unknowns(tab, features)
     z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
@@ -377,38 +493,46 @@ def newton(
     for it in range(1, max_iter + 1):
         if J is None:
             J = _jacobian(tab, features, slots, z, r, scale, cache)
+        if len(r) != len(z):
+            raise _equations_changed(features)
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
-            raise NewtonFailure("singular Jacobian", features) from None
+            raise NoConvergence("singular Jacobian", features) from None
         if not np.all(np.isfinite(step)):
-            raise NewtonFailure("non-finite step", features)
-        # damp so that the positions stay ordered; backtrack on the residual
-        t = 1.0
-        while True:
-            zt = z + t * step
-            ft = set_positions(features, slots, zt)
-            if ordered(tab, ft, gap):
-                if len(cache) > 4096:
-                    cache.clear()
-                rt, st = residuals(tab, ft, cache)
-                rt = np.asarray(rt) / scale
-                new = float(np.max(np.abs(rt)))
-                if new <= (1 - 1e-4 * t) * norm or t < 1e-3:
-                    break
-            t *= 0.5
-            if t < 1e-6:
-                if it > 1:  # a stale Jacobian may be the trouble: refresh it once
-                    J = None
-                raise NewtonFailure("contacts merge", features)
-        z, r, spans, features = zt, rt, st, ft
+            raise NoConvergence("non-finite step", features)
+        # a failed line search ends this topology (StepRejected): a refreshed Jacobian
+        # after a stale one never helped on the regression set or 400 stress solves
+        t, z, r, spans, features, new = _damped_step(
+            tab, features, slots, z, step, norm, scale, gap, cache
+        )
         if new < rtol:
             return features, spans, it
         # keep the Jacobian only while it gives fast (near-quadratic) progress
         if not (t == 1.0 and new < 0.1 * norm):
             J = None
         norm = new
-    raise NewtonFailure(f"no convergence in {max_iter} iterations", features)
+    raise NoConvergence(f"no convergence in {max_iter} iterations", features)
+
+
+def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
+    """The longest step ``t step`` (t = 1, 1/2, ...) that keeps the positions ordered and
+    lowers the residual (Armijo); returns (t, z, r, spans, features, norm) there."""
+    t = 1.0
+    while True:
+        zt = z + t * step
+        ft = set_positions(features, slots, zt)
+        if ordered(tab, ft, gap):
+            if len(cache) > 4096:
+                cache.clear()
+            rt, st = residuals(tab, ft, cache)
+            rt = np.asarray(rt) / scale
+            new = float(np.max(np.abs(rt)))
+            if new <= (1 - 1e-4 * t) * norm or t < 1e-3:
+                return t, zt, rt, st, ft, new
+        t *= 0.5
+        if t < 1e-6:
+            raise StepRejected("no damped step keeps the contacts apart", features)
 
 
 def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):
@@ -433,101 +557,34 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     def fun(z):
         try:
             r, _ = residuals(tab, set_positions(features, slots, z))
-        except (KeyError, ValueError, ZeroDivisionError):
+        except DegenerateTopology:
             return bad
         return np.asarray(r) / scale
 
-    sol = least_squares(
-        fun,
-        z0,
-        bounds=(lo, hi),
-        method="trf",
-        xtol=1e-15,
-        ftol=1e-15,
-        gtol=1e-15,
-        x_scale=1e-3 * (tab.x1 - tab.x0),
-        max_nfev=200,
-    )
+    try:
+        sol = least_squares(
+            fun,
+            z0,
+            bounds=(lo, hi),
+            method="trf",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            x_scale=1e-3 * (tab.x1 - tab.x0),
+            max_nfev=200,
+        )
+    except ValueError as exc:
+        # scipy refuses empty bounds (two starting positions a hair apart) and a start
+        # whose residual is not finite: no bounded solution from this start
+        raise NoConvergence(f"least squares cannot start: {exc}", features) from None
     feats = set_positions(features, slots, sol.x)
     span = hi - lo
     on_bound = np.any((sol.x - lo < 1e-9 * span) | (hi - sol.x < 1e-9 * span))
-    if on_bound or float(np.max(np.abs(sol.fun))) > 1e-6:
-        raise NewtonFailure(
-            "contacts merge" if on_bound else "least squares did not converge", feats
-        )
+    if on_bound:
+        raise BoundReached("least squares ended on a bound: two contacts merge", feats)
+    if float(np.max(np.abs(sol.fun))) > 1e-6:
+        raise NoConvergence("least squares did not converge", feats)
     return newton(tab, feats, scale=scale)
-
-
-def bump_half_width(tab: PieceTable, x: float) -> float:
-    """Estimated half-width of the bump at a junction at ``x`` where -EI kappa0 jumps.
-
-    Gravity must build up the moment jump dM over the bump: l ~ sqrt(2 dM / (q g)).
-    """
-    k = tab.piece_at(x + 1e-12)
-    dm = abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
-    qg = max(tab.g * min(tab.q[k], tab.q[k - 1]), 1e-300)
-    return 0.25 * math.sqrt(2 * dm / qg)
-
-
-def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> list[Feature]:
-    """Features replacing a flat region that runs into a free end where kappa0 != 0.
-
-    A flat region has M = -EI kappa0, a free end M = 0, so the end cannot lie flat: a
-    concave-up end lifts off over about sqrt(2 |M| / (q g)) (the clamped-actuator
-    formula); a concave-down end presses its tip down and lifts behind it.
-    """
-    at_left = flat.a <= tab.x0 if side is None else side == "left"
-    x_end = tab.x0 if at_left else tab.x1
-    j = tab.piece_at(x_end if at_left else x_end - 1e-12)
-    m = tab.EI[j] * tab.kappa[j]
-    q = max(tab.q[j], 1e-300)
-    # overhang that gravity needs to build |m| up: q g d^2/2 + m_end g d = |m| (erratum 8)
-    mu = (tab.mass[0] if at_left else tab.mass[-1]) / q
-    d = -mu + math.sqrt(mu * mu + 2 * abs(m) / max(tab.g * q, 1e-300))
-    extent = flat.b - flat.a
-    out: list[Feature] = []
-    if m < 0 and at_left:  # concave down at the left end: the tip touches
-        out.append(Feature("tip", tab.x0, tab.x0))
-    if d < 0.8 * extent:
-        out.append(
-            Feature("flat", flat.a + d, flat.b) if at_left else Feature("flat", flat.a, flat.b - d)
-        )
-    else:
-        mid = flat.b if at_left else flat.a
-        out.append(Feature("point", mid, mid))
-    if m < 0 and not at_left:
-        out.append(Feature("tip", tab.x1, tab.x1))
-    return out
-
-
-def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> list[Feature]:
-    """Sort features and merge those that overlap or nearly touch into flat regions."""
-    ends = [f for f in features if f.kind in ("tip", "clamp")]
-    body = sorted((f for f in features if f.kind not in ("tip", "clamp")), key=lambda f: f.a)
-    merged: list[Feature] = []
-    for f in body:
-        if merged and f.a - merged[-1].b < merge_gap:
-            prev = merged.pop()
-            f = Feature("flat", min(prev.a, f.a), max(prev.b, f.b))
-        merged.append(f)
-    out = []
-    for e in ends:
-        x = e.a
-        near = [m for m in merged if abs(m.a - x) < merge_gap or abs(m.b - x) < merge_gap]
-        if e.kind == "tip" and near:
-            # the tip is part of a contact that reaches the end: extend it there
-            m = near[0]
-            merged[merged.index(m)] = Feature("flat", min(m.a, x), max(m.b, x))
-            continue
-        if e.kind == "clamp":
-            for m in near:
-                merged[merged.index(m)] = Feature("flat", min(m.a, x), max(m.b, x))
-        out.append(e)
-    feats = merged + out
-    left = [f for f in feats if f.kind in ("tip", "clamp") and f.a == tab.x0]
-    right = [f for f in feats if f.kind in ("tip", "clamp") and f.a == tab.x1]
-    mid = [f for f in feats if f not in left and f not in right]
-    return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
 
 
 # --------------------------------------------------------------------------- polynomials
@@ -563,7 +620,7 @@ def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
             x = xe
             V -= g * tab.mass[j]
     for f in features:
-        if f.kind == "flat":
+        if f.kind == FLAT:
             # inside a flat region M is constant; split at piece boundaries
             mf = flat_moment(tab, f.a, f.b)
             cuts = [f.a] + [xb for xb in tab.x if f.a < xb < f.b] + [f.b]
@@ -593,15 +650,15 @@ def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     by_start = {s.a: s for s in spans}
     forces, clamps = [], []
     for f in features:
-        if f.kind == "point":
+        if f.kind == POINT:
             m = tab.mass_at(f.a)
             forces.append((f.a, by_start[f.a].Va - by_end[f.a].Vb + g * m))
-        elif f.kind == "tip":
+        elif f.kind == TIP:
             if f.a == tab.x0:
                 forces.append((f.a, by_start[f.a].Va + g * tab.end_mass(0)))
             else:
                 forces.append((f.a, g * tab.end_mass(1) - by_end[f.a].Vb))
-        elif f.kind == "clamp":
+        elif f.kind == CLAMPED:
             if f.a == tab.x0:
                 s = by_start.get(f.a)
                 V, M = (s.Va, s.Ma) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
@@ -610,7 +667,7 @@ def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
                 s = by_end.get(f.a)
                 V, M = (s.Vb, s.Mb) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
                 clamps.append((1, g * tab.end_mass(1) - V, M, M))
-        elif f.kind == "flat":
+        elif f.kind == FLAT:
             if f.a > tab.x0 and f.a in by_end:
                 forces.append((f.a, -by_end[f.a].Vb + g * tab.mass_at(f.a)))
             if f.b < tab.x1 and f.b in by_start:

@@ -16,16 +16,41 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
-from ._beam import Feature, PieceTable, bump_half_width, detach_free_end
+from ._beam import PieceTable
+
+QP_SOLVED = "Solved"
+"""Clarabel's status of a QP solved to its tolerances."""
+QP_INACCURATE = ("AlmostSolved",)
+"""Clarabel's statuses of a QP solved to its reduced ("almost") tolerances."""
 
 
 @dataclass(frozen=True)
 class QPResult:
+    """The discretised solution: nodal heights and contact forces, and Clarabel's
+    status (read it: an inaccurate or failed QP still returns its last iterate)."""
+
     nodes: np.ndarray
     y: np.ndarray
     force: np.ndarray
     """Nodal contact force, N (0 at clamped nodes)."""
     status: str
+    """Clarabel's solver status, e.g. 'Solved', 'AlmostSolved', 'NumericalError'."""
+
+    @property
+    def solved(self) -> bool:
+        """Whether Clarabel met its full tolerances."""
+        return self.status == QP_SOLVED
+
+    @property
+    def inaccurate(self) -> bool:
+        """Solved only to Clarabel's reduced tolerances."""
+        return self.status in QP_INACCURATE
+
+    @property
+    def failed(self) -> bool:
+        """Neither solved nor almost solved (numerical error, iteration limit, ...):
+        the nodal values are the last iterate, a guess at best."""
+        return not (self.solved or self.inaccurate)
 
 
 def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
@@ -40,10 +65,42 @@ def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float) -> QPResult:
+    """Minimise the discretised energy on a mesh of elements at most ``h_max`` long
+    with every node and element midpoint on or above the ground (and the clamped ends
+    held at y = y' = 0). Read :attr:`QPResult.status`: Clarabel returns its last
+    iterate also when it fails."""
     nodes, piece = mesh(tab, h_max)
     n = nodes.size
     ndof = 2 * n
-    c = np.zeros(ndof)
+    rows, cols, vals, c = _energy(tab, nodes, piece)
+    # work in millimetres and in units of the largest load: O(1) numbers for the
+    # interior-point method, whose tolerances are absolute
+    s = 1e-3
+    load = max(float(np.max(np.abs(c))), 1e-300)
+    obj = 1.0 / (load * s)
+    P = sparse.csc_matrix((vals * s * s * obj, (rows, cols)), shape=(ndof, ndof))
+    A, n_eq, bounded = _constraints(nodes, clamp_left, clamp_right)
+    cones = []
+    if n_eq:
+        cones.append(clarabel.ZeroConeT(n_eq))
+    cones.append(clarabel.NonnegativeConeT(len(bounded) + n - 1))
+    sol = _clarabel(P, c * s * obj, A, cones)
+    u = np.array(sol.x) * s
+    z = np.array(sol.z)[n_eq:] / (s * obj)  # duals of the scaled problem -> newtons
+    force = np.zeros(n)
+    force[bounded] = z[: len(bounded)]
+    mid = z[len(bounded) :]
+    # a midpoint force is shared by the element's two nodes
+    force[:-1] += 0.5 * mid
+    force[1:] += 0.5 * mid
+    return QPResult(nodes, u[0::2], force, str(sol.status))
+
+
+def _energy(tab: PieceTable, nodes: np.ndarray, piece: np.ndarray):
+    """Upper triangle of the stiffness (rows, cols, values) and the linear term c of
+    the energy 1/2 u^T K u + c^T u, u = (y_0, y'_0, y_1, y'_1, ...)."""
+    n = nodes.size
+    c = np.zeros(2 * n)
     EI = np.asarray(tab.EI)[piece]
     kap = np.asarray(tab.kappa)[piece]
     wq = tab.g * np.asarray(tab.q)[piece]
@@ -53,20 +110,11 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     # [., ., ., 4l^2]]: its upper triangle for every element at once
     pairs = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3)]
     l1, l2 = ell, ell * ell
+    ones = 1 + 0 * l1
     entries = (
         np.stack(
-            [
-                12 + 0 * l1,
-                6 * l1,
-                -12 + 0 * l1,
-                6 * l1,
-                4 * l2,
-                -6 * l1,
-                2 * l2,
-                12 + 0 * l1,
-                -6 * l1,
-                4 * l2,
-            ],
+            [12 * ones, 6 * l1, -12 * ones, 6 * l1, 4 * l2, -6 * l1, 2 * l2, 12 * ones]
+            + [-6 * l1, 4 * l2],
             axis=1,
         )
         * (EI / ell**3)[:, None]
@@ -74,7 +122,6 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     base = 2 * np.arange(ne)[:, None]
     rows = (base + np.array([a for a, _ in pairs])[None, :]).ravel()
     cols = (base + np.array([b for _, b in pairs])[None, :]).ravel()
-    vals = entries.ravel()
     # consistent gravity load, and the natural curvature's -EI kappa0 (theta2 - theta1)
     load = np.stack(
         [wq * ell / 2, wq * l2 / 12 + EI * kap, wq * ell / 2, -wq * l2 / 12 - EI * kap], axis=1
@@ -83,13 +130,16 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     for k, m in enumerate(tab.mass):
         if m:
             c[2 * int(np.argmin(np.abs(nodes - tab.x[k])))] += tab.g * m
-    # work in millimetres and in units of the largest load: O(1) numbers for the
-    # interior-point method, whose tolerances are absolute
-    s = 1e-3
-    load = max(float(np.max(np.abs(c))), 1e-300)
-    obj = 1.0 / (load * s)
-    P = sparse.csc_matrix((vals * s * s * obj, (rows, cols)), shape=(ndof, ndof))
-    q = c * s * obj
+    return rows, cols, entries.ravel(), c
+
+
+def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
+    """The constraint matrix (clamp equalities first, then -y_i <= 0 at every free node
+    and at every element midpoint), the number of equalities, the bounded nodes."""
+    n = nodes.size
+    ndof = 2 * n
+    ne = n - 1
+    ell = np.diff(nodes)
     bounded = [i for i in range(n) if not ((i == 0 and clamp_left) or (i == n - 1 and clamp_right))]
     eq = []
     if clamp_left:
@@ -108,129 +158,17 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     a_rows = np.concatenate([a_rows, mid_rows])
     a_cols = np.concatenate([a_cols, mid_cols])
     a_vals = np.concatenate([a_vals, mid_vals])
-    n_rows = r0 + n - 1
-    A = sparse.csc_matrix((a_vals, (a_rows, a_cols)), shape=(n_rows, ndof))
-    b = np.zeros(A.shape[0])
-    cones = []
-    if eq:
-        cones.append(clarabel.ZeroConeT(len(eq)))
-    cones.append(clarabel.NonnegativeConeT(len(bounded) + n - 1))
+    A = sparse.csc_matrix((a_vals, (a_rows, a_cols)), shape=(r0 + ne, ndof))
+    return A, len(eq), bounded
+
+
+def _clarabel(P, q, A, cones):
+    """Clarabel's solution of min 1/2 x^T P x + q^T x subject to A x + s = 0, s in cones."""
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = 1e-11
     settings.tol_gap_rel = 1e-11
     settings.tol_feas = 1e-11
     settings.max_iter = 400
-    solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
-    sol = solver.solve()
-    u = np.array(sol.x) * s
-    z = np.array(sol.z)[len(eq) :] / (s * obj)  # duals of the scaled problem -> newtons
-    force = np.zeros(n)
-    force[bounded] = z[: len(bounded)]
-    mid = z[len(bounded) :]
-    # a midpoint force is shared by the element's two nodes
-    force[:-1] += 0.5 * mid
-    force[1:] += 0.5 * mid
-    return QPResult(nodes, u[0::2], force, str(sol.status))
-
-
-def topology_from_qp(
-    tab: PieceTable, qp: QPResult, clamp_left: bool, clamp_right: bool, force_scale: float
-) -> list[Feature]:
-    """Contact features suggested by the discretised solution.
-
-    ``force_scale`` is the force below which a nodal force is noise (relative 1e-6):
-    the weight, or without gravity a force the natural curvature can produce.
-    """
-    nodes, f = qp.nodes, qp.force
-    n = nodes.size
-    scale = max(force_scale, float(np.max(f)) if f.size else 0.0, 1e-300)
-    # a node is on the ground if it carries force or sits within a hair of the ground
-    # (nodal heights of a few nm between contacts are discretisation noise)
-    y_tol = max(1e-5 * float(np.max(qp.y)), 1e-12)
-    contact = (f > 1e-6 * scale) | (qp.y < y_tol)
-    if clamp_left:
-        contact[0] = True
-    if clamp_right:
-        contact[-1] = True
-    moments = np.abs(np.asarray(tab.EI) * np.asarray(tab.kappa))
-    m_tol = 1e-9 * max(float(moments.max()), force_scale * (tab.x1 - tab.x0), 1e-12)
-    junction_x = []
-    for k in range(1, len(tab.EI)):
-        dm = abs(tab.EI[k] * tab.kappa[k] - tab.EI[k - 1] * tab.kappa[k - 1])
-        if dm > m_tol:
-            junction_x.append(tab.x[k])
-    features: list[Feature] = []
-    runs = []
-    i = 0
-    while i < n:
-        if contact[i]:
-            j = i
-            while j + 1 < n and contact[j + 1]:
-                j += 1
-            runs.append((i, j))
-            i = j + 1
-        else:
-            i += 1
-    for i, j in runs:
-        # split a run at every junction where the flat moment -EI kappa0 would jump
-        cuts = [x for x in junction_x if nodes[i] < x < nodes[j]]
-        sub = []
-        start = i
-        for xj in cuts:
-            # leave out the bump the junction needs (at least one node each side)
-            pad = max(bump_half_width(tab, xj), 1e-9)
-            lo_k = int(np.searchsorted(nodes, xj - pad, side="right")) - 1
-            hi_k = int(np.searchsorted(nodes, xj + pad, side="left"))
-            k = int(np.argmin(np.abs(nodes - xj)))
-            lo_k, hi_k = min(lo_k, k - 1), max(hi_k, k + 1)
-            if lo_k >= start:
-                sub.append((start, lo_k))
-            start = hi_k
-        if start <= j:
-            sub.append((start, j))
-        for a, b in sub:
-            at_left = a == 0
-            at_right = b == n - 1
-            if at_left and clamp_left:
-                features.append(Feature("clamp", tab.x0, tab.x0))
-                if b > a:
-                    features.append(Feature("flat", tab.x0, float(nodes[b])))
-                continue
-            if at_right and clamp_right:
-                if b > a:
-                    features.append(Feature("flat", float(nodes[a]), tab.x1))
-                features.append(Feature("clamp", tab.x1, tab.x1))
-                continue
-            if at_left and b == a:
-                features.append(Feature("tip", tab.x0, tab.x0))
-                continue
-            if at_right and b == a:
-                features.append(Feature("tip", tab.x1, tab.x1))
-                continue
-            if at_left or at_right:
-                flat = Feature("flat", float(nodes[a]), float(nodes[b]))
-                j = tab.piece_at(tab.x0 if at_left else tab.x1 - 1e-12)
-                m_end = abs(tab.EI[j] * tab.kappa[j])
-                # a free end cannot lie flat unless kappa0 = 0 there
-                if m_end > m_tol:
-                    features.extend(detach_free_end(tab, flat))
-                else:
-                    features.append(flat)
-            elif b - a >= 2:
-                features.append(Feature("flat", float(nodes[a]), float(nodes[b])))
-            else:
-                w = f[a : b + 1]
-                x = (
-                    float(np.sum(w * nodes[a : b + 1]) / np.sum(w))
-                    if np.sum(w) > 0
-                    else float(np.mean(nodes[a : b + 1]))
-                )
-                features.append(Feature("point", x, x))
-    # a clamp holds its end whatever the QP's contact runs say (a run cut at a
-    # junction next to the end would otherwise drop it)
-    if clamp_left and not any(g.kind == "clamp" and g.a == tab.x0 for g in features):
-        features.insert(0, Feature("clamp", tab.x0, tab.x0))
-    if clamp_right and not any(g.kind == "clamp" and g.a == tab.x1 for g in features):
-        features.append(Feature("clamp", tab.x1, tab.x1))
-    return features
+    solver = clarabel.DefaultSolver(P, q, A, np.zeros(A.shape[0]), cones, settings)
+    return solver.solve()

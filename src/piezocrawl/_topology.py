@@ -1,0 +1,405 @@
+"""Contact topologies: their tolerances, proposal from the QP, checks and edits.
+
+Private module. A *topology* is a list of :class:`Feature` (touch points, flat
+regions, tips, clamps), left to right. :func:`piezocrawl._proposal.topology_from_qp`
+proposes one from the discretised solution; :func:`check` tests an exact solution of it
+(:mod:`piezocrawl._beam`) for complementarity and returns typed
+:class:`Violation` records; the edits here (:func:`normalize`,
+:func:`detach_free_end`, :func:`merge_closest`, ...) are what the repairs
+(:mod:`piezocrawl._repair`) and the search (:mod:`piezocrawl._search`) apply.
+Every tolerance they use is a field of :class:`Tolerances`, scaled once per solve.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from scipy.interpolate import PPoly
+
+from . import _beam
+from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, FeatureKind, PieceTable
+
+__all__ = [
+    "Feature",
+    "FeatureKind",
+    "Tolerances",
+    "Violation",
+    "ViolationKind",
+    "check",
+]
+
+BUMP_START_FRACTION = 0.25
+"""Start half-width of a junction bump as a fraction of l = sqrt(2 dM / (q g)).
+
+l is the length over which the weight alone builds up a moment jump dM (a
+cantilever's lift-off length), the bump's only length scale. Between two flat
+regions on a strip of one section the exact bump reaches 1.038 l into the side with
+the smaller kappa0 and 0.278 l into the other (its three edge conditions,
+tests/test_topology.py; the solver agrees to 1e-6). A quarter of l either side is a
+start inside the bump on both sides, from which Newton moves the edges out; it is
+the value the search was tuned with (a better start is a behaviour change)."""
+
+DETACH_FLAT_FRACTION = 0.8
+"""A free end lifting off over more than this fraction of the flat region it ends
+leaves too short a flat (its two edges would start closer than a fifth of its
+extent): a touch point at the flat's inner end is started instead."""
+
+BUMP_FLAT_SHARE = 0.45
+"""A junction bump cut out of a flat region takes at most this share of the flat's
+length each side, so each remaining side keeps at least a tenth of it."""
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Every tolerance of the topology search, scaled once per solve.
+
+    Lengths scale with the strip length ``length``, forces with ``force_scale`` (the
+    weight, or without gravity the force the natural curvature can produce over the
+    length), moments with ``moment_scale`` (the largest |EI kappa0| or weight x
+    length). Build it with :meth:`for_table`.
+    """
+
+    length: float
+    """Strip length, m: the length scale."""
+    force_scale: float
+    """N: the weight, or without gravity ``moment_scale / length``."""
+    moment_scale: float
+    """N m: max(max |EI kappa0|, weight x length, 1e-12)."""
+    below: float
+    """How far an exact solution may dip below the ground (1e-13 length): round-off of
+    the quartics, not a penetration."""
+    close: float
+    """Two contacts closer than this (1e-6 length) are one contact (check ``close``)."""
+    merge_gap: float
+    """:func:`normalize` merges features closer than this (1e-6 length) into a flat."""
+    close_repair_gap: float
+    """A ``close`` violation is repaired by merging at twice the detection gap (2e-6
+    length), so the merged topology cannot be flagged again."""
+    merge_within: float
+    """After a Newton failure, neighbours closer than this (2e-3 length) are merged."""
+    pull: float
+    """A point force above -1e-10 force_scale is no pull (round-off of the shears)."""
+    moment: float
+    """Moments below 1e-9 moment_scale count as zero: a flat end with a nanovolt on its
+    actuator lies flat, a jump smaller than this is no junction."""
+    at_end: float
+    """A lowest point within 1e-12 length of an end is at that end (a tip touches)."""
+    same_position: float
+    """Absolute, m (1e-12): a force found at the position of a feature of the same
+    iterate belongs to it (the positions agree to round-off)."""
+    neighbourhood: float
+    """A penetration within 0.02 length of a touch point widens it into a flat region,
+    and a junction that near may hold the touch point across it."""
+    flat_pad: float
+    """A touch point widened into a flat region is padded by 1e-3 length each side."""
+    across_junction: float
+    """A touch point moved across a junction starts 1e-4 length beyond it."""
+    tip_flat: float
+    """A flat shorter than 1e-3 length that runs into a free end becomes a tip there."""
+    scan_gap: float
+    """The one-contact root scan keeps 1e-6 length from the ends."""
+    qp_force_noise: float = 1e-6
+    """Relative: a nodal QP force below this share of the force scale is noise."""
+    qp_height_noise: float = 1e-5
+    """Relative: a node lower than this share of the QP's highest node is on the
+    ground (nodal heights of a few nm between contacts are discretisation noise)."""
+    qp_height_floor: float = 1e-12
+    """Absolute, m: the smallest height counted as on the ground in the QP."""
+    bump_floor: float = 1e-9
+    """Absolute, m: the smallest bump half-width cut out of a QP contact run."""
+
+    @classmethod
+    def for_table(cls, tab: PieceTable, weight: float) -> Tolerances:
+        """The tolerances of a solve of ``tab`` whose loads weigh ``weight`` newtons."""
+        length = tab.x1 - tab.x0
+        moment_scale = max(max(tab.flat_moment_magnitudes), weight * length, 1e-12)
+        # a negligible contact force: a part of the weight, or without gravity (a
+        # clamped strip pressed on the ground by its own curl) of the forces the
+        # natural curvature can produce over the length
+        force_scale = weight if weight > 0 else moment_scale / length
+        # a frozen dataclass's __init__ sets each field through object.__setattr__:
+        # 9 us for these fields, over 1 % of a warm-started solve; setting them at
+        # once is what __init__ would do, and the instance stays frozen
+        tol = object.__new__(cls)
+        tol.__dict__.update(
+            _DEFAULTS,
+            length=length,
+            force_scale=force_scale,
+            moment_scale=moment_scale,
+            below=1e-13 * length,
+            close=1e-6 * length,
+            merge_gap=1e-6 * length,
+            close_repair_gap=2e-6 * length,
+            merge_within=2e-3 * length,
+            pull=1e-10 * max(force_scale, 1e-300),
+            moment=1e-9 * moment_scale,
+            at_end=1e-12 * length,
+            same_position=1e-12,
+            neighbourhood=0.02 * length,
+            flat_pad=1e-3 * length,
+            across_junction=1e-4 * length,
+            tip_flat=1e-3 * length,
+            scan_gap=1e-6 * length,
+        )
+        return tol
+
+
+_DEFAULTS = {
+    name: f.default
+    for name, f in Tolerances.__dataclass_fields__.items()
+    if f.default is not dataclasses.MISSING
+}
+"""The fields of :class:`Tolerances` that do not scale (relative or absolute)."""
+
+
+class ViolationKind(StrEnum):
+    """What a complementarity check found wrong with an exact solution."""
+
+    BELOW = "below"
+    """The strip passes below the ground (value: the lowest height, m)."""
+    CLOSE = "close"
+    """Two contacts a hair apart (value: the gap, m)."""
+    PULL = "pull"
+    """The ground pulls at a point (value: the force, N, negative)."""
+    JUNCTION = "junction"
+    """A flat region contains a jump of -EI kappa0 (value 0)."""
+    FLAT_END = "flat_end"
+    """A flat region reaches a free end where M = -EI kappa0 != 0 (value: M, N m)."""
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One complementarity violation of an exact solution, at ``x`` (m)."""
+
+    kind: ViolationKind
+    x: float
+    value: float
+
+
+@dataclass(slots=True)
+class CheckResult:
+    """What :func:`check` found: the violations (empty: complementarity holds), the
+    solution's polynomials (:func:`piezocrawl._beam.shape_pieces`) and its y(x), its
+    lowest height (m) and its smallest ground point force (N; None without one)."""
+
+    violations: list[Violation]
+    pieces: tuple
+    shape: PPoly
+    min_height: float
+    min_point_force: float | None
+
+
+def lowest_point(poly: PPoly) -> tuple[float, float]:
+    """(x, y) of the lowest point of a piecewise polynomial on its breakpoints' range:
+    its critical points there and the breakpoints are the candidates."""
+    crit = poly.derivative().roots(extrapolate=False)
+    crit = crit[np.isfinite(crit)]
+    cand = np.concatenate([crit, poly.x])
+    yv = poly(cand)
+    k = int(np.nanargmin(yv))
+    return float(cand[k]), float(yv[k])
+
+
+def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
+    """Complementarity of an exact solution: y >= 0, contacts apart, no pull, flat
+    regions free of junctions and of free ends with a moment."""
+    pieces = _beam.shape_pieces(tab, features, spans)
+    breaks, yc, _ = pieces
+    # the result's y(x) itself (PPoly's default extrapolation): the lowest point is
+    # searched inside the breakpoints only, and a passed check hands it on
+    shape = PPoly(yc, breaks)
+    x_low, y_low = lowest_point(shape)
+    problems = []
+    if y_low < -tol.below:
+        problems.append(Violation(ViolationKind.BELOW, x_low, y_low))
+    body = [f for f in features if f.kind not in END_KINDS]
+    for f, g in zip(body[:-1], body[1:], strict=True):
+        if g.a - f.b < tol.close:
+            problems.append(Violation(ViolationKind.CLOSE, float(f.b), float(g.a - f.b)))
+    forces, _ = _beam.point_forces(tab, features, spans)
+    min_force = None
+    for x, f in forces:
+        if min_force is None or f < min_force:
+            min_force = float(f)
+        if f < -tol.pull:
+            problems.append(Violation(ViolationKind.PULL, float(x), float(f)))
+    flats = [f for f in features if f.kind == FLAT]
+    if flats:
+        clamped = {g.a for g in features if g.kind == CLAMPED}
+        for f in flats:
+            problems += _flat_violations(tab, f, clamped, tol)
+    return CheckResult(problems, pieces, shape, y_low, min_force)
+
+
+def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):
+    """Every piece under a flat region must have the same -EI kappa0, and one that
+    reaches a free end must have none."""
+    out = []
+    pieces = [k for k in range(len(tab.EI)) if tab.x[k] < f.b and tab.x[k + 1] > f.a]
+    moments = [tab.flat_moments[k] for k in pieces]
+    for k1, m0, m1 in zip(pieces[1:], moments[:-1], moments[1:], strict=True):
+        if abs(m1 - m0) > tol.moment:
+            out.append(Violation(ViolationKind.JUNCTION, float(tab.x[k1]), 0.0))
+            break
+    if f.a <= tab.x0 and tab.x0 not in clamped and abs(moments[0]) > tol.moment:
+        out.append(Violation(ViolationKind.FLAT_END, tab.x0, moments[0]))
+    if f.b >= tab.x1 and tab.x1 not in clamped and abs(moments[-1]) > tol.moment:
+        out.append(Violation(ViolationKind.FLAT_END, tab.x1, moments[-1]))
+    return out
+
+
+# --------------------------------------------------------------------------- edits
+def bump_half_width(tab: PieceTable, x: float) -> float:
+    """Start half-width of the bump at a junction at ``x`` where -EI kappa0 jumps.
+
+    Gravity must build up the moment jump dM over the bump: l ~ sqrt(2 dM / (q g)),
+    times :data:`BUMP_START_FRACTION`.
+    """
+    k = tab.piece_right_of(x)
+    qg = max(tab.g * min(tab.q[k], tab.q[k - 1]), 1e-300)
+    return BUMP_START_FRACTION * math.sqrt(2 * tab.moment_jumps[k] / qg)
+
+
+def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> list[Feature]:
+    """Features replacing a flat region that runs into a free end where kappa0 != 0.
+
+    A flat region has M = -EI kappa0, a free end M = 0, so the end cannot lie flat: a
+    concave-up end lifts off over about sqrt(2 |M| / (q g)) (the clamped-actuator
+    formula); a concave-down end presses its tip down and lifts behind it.
+    """
+    at_left = flat.a <= tab.x0 if side is None else side == "left"
+    x_end = tab.x0 if at_left else tab.x1
+    j = tab.piece_at(x_end) if at_left else tab.piece_left_of(x_end)
+    m = tab.EI[j] * tab.kappa[j]
+    q = max(tab.q[j], 1e-300)
+    # overhang that gravity needs to build |m| up: q g d^2/2 + m_end g d = |m| (erratum 8)
+    mu = (tab.mass[0] if at_left else tab.mass[-1]) / q
+    d = -mu + math.sqrt(mu * mu + 2 * abs(m) / max(tab.g * q, 1e-300))
+    extent = flat.b - flat.a
+    out: list[Feature] = []
+    if m < 0 and at_left:  # concave down at the left end: the tip touches
+        out.append(Feature(TIP, tab.x0, tab.x0))
+    if d < DETACH_FLAT_FRACTION * extent:
+        out.append(
+            Feature(FLAT, flat.a + d, flat.b) if at_left else Feature(FLAT, flat.a, flat.b - d)
+        )
+    else:
+        mid = flat.b if at_left else flat.a
+        out.append(Feature(POINT, mid, mid))
+    if m < 0 and not at_left:
+        out.append(Feature(TIP, tab.x1, tab.x1))
+    return out
+
+
+def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> list[Feature]:
+    """Sort features and merge those that overlap or nearly touch into flat regions."""
+    ends = [f for f in features if f.kind in END_KINDS]
+    body = sorted((f for f in features if f.kind not in END_KINDS), key=lambda f: f.a)
+    merged: list[Feature] = []
+    for f in body:
+        if merged and f.a - merged[-1].b < merge_gap:
+            prev = merged.pop()
+            f = Feature(FLAT, min(prev.a, f.a), max(prev.b, f.b))
+        merged.append(f)
+    out = []
+    for e in ends:
+        x = e.a
+        near = [m for m in merged if abs(m.a - x) < merge_gap or abs(m.b - x) < merge_gap]
+        if e.kind == TIP and near:
+            # the tip is part of a contact that reaches the end: extend it there
+            m = near[0]
+            merged[merged.index(m)] = Feature(FLAT, min(m.a, x), max(m.b, x))
+            continue
+        if e.kind == CLAMPED:
+            for m in near:
+                merged[merged.index(m)] = Feature(FLAT, min(m.a, x), max(m.b, x))
+        out.append(e)
+    feats = merged + out
+    left = [f for f in feats if f.kind in END_KINDS and f.a == tab.x0]
+    right = [f for f in feats if f.kind in END_KINDS and f.a == tab.x1]
+    mid = [f for f in feats if f not in left and f not in right]
+    return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
+
+
+def junction_between(tab: PieceTable, lo: float, hi: float, m_tol: float) -> bool:
+    """Whether the flat-region moment -EI kappa0 jumps somewhere in (lo, hi)."""
+    jumps = tab.moment_jumps
+    return any(lo < tab.x[k] < hi and jumps[k] > m_tol for k in range(1, len(tab.EI)))
+
+
+def merge_closest(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """Merge the two neighbouring contacts closest together (if closer than
+    ``tol.merge_within``), or a contact with the end it runs into; None if none is.
+
+    Two contacts either side of a junction are never merged: a flat region cannot
+    contain a junction (they keep the bump between them).
+    """
+    body = [(i, f) for i, f in enumerate(features) if f.kind not in END_KINDS]
+    best, gap = None, tol.merge_within
+    for (i, f), (j, g) in zip(body[:-1], body[1:], strict=True):
+        if g.a - f.b < gap and not junction_between(tab, f.b, g.a, tol.moment):
+            best, gap = (i, j), g.a - f.b
+    drop = None
+    for i, f in enumerate(features):  # a contact running into a tip or clamp at an end
+        if f.kind in END_KINDS:
+            for j, g in body:
+                d = g.a - tab.x0 if f.a == tab.x0 else tab.x1 - g.b
+                if d <= 0.0 and f.kind == CLAMPED:
+                    # a flat region held by the clamp that shrinks towards it: the
+                    # clamp alone holds that end
+                    d, drop = g.b - g.a, j
+                if d < gap:
+                    best, gap = (i, j), d
+    if drop is not None and best is not None and best[1] == drop:
+        return [h for k, h in enumerate(features) if k != drop]
+    into_end = _into_free_end(tab, features, body, gap, tol)
+    if into_end is not None:
+        return into_end
+    if best is None:
+        return None
+    i, j = best
+    f, g = features[i], features[j]
+    keep = [f if f.kind == CLAMPED else g] if CLAMPED in (f.kind, g.kind) else []
+    out = [h for k, h in enumerate(features) if k not in (i, j)] + keep
+    out.append(Feature(FLAT, min(f.a, g.a), max(f.b, g.b)))
+    return out
+
+
+def _into_free_end(tab, features, body, gap: float, tol: Tolerances):
+    """A contact closer than ``gap`` to a free end becomes a tip there (or a flat
+    region reaching it, if it is a flat of some length)."""
+    ends = {f.a for f in features if f.kind in END_KINDS}
+    for j, g in body:
+        for x_end, d in ((tab.x0, g.a - tab.x0), (tab.x1, tab.x1 - g.b)):
+            if x_end not in ends and 0 < d < gap:
+                out = [h for k, h in enumerate(features) if k != j]
+                lo, hi = (tab.x0, g.b) if x_end == tab.x0 else (g.a, tab.x1)
+                out.append(
+                    Feature(TIP, x_end, x_end)
+                    if g.kind == POINT or g.b - g.a < tol.tip_flat
+                    else Feature(FLAT, lo, hi)
+                )
+                return out
+    return None
+
+
+def collapse_flat(features: list[Feature]):
+    """The shortest flat region replaced by a touch point at its middle (None if none)."""
+    flats = [i for i, f in enumerate(features) if f.kind == FLAT]
+    if not flats:
+        return None
+    i = min(flats, key=lambda k: features[k].b - features[k].a)
+    f = features[i]
+    mid = 0.5 * (f.a + f.b)
+    out = list(features)
+    out[i] = Feature(POINT, mid, mid)
+    return out
+
+
+def with_feature(features: list[Feature], kind: FeatureKind, x: float) -> list[Feature]:
+    """The features plus one of ``kind`` at ``x`` (a == b), sorted by position."""
+    return sorted([*features, Feature(kind, x, x)], key=lambda f: f.a)
