@@ -23,9 +23,21 @@ import pytest
 PACKAGE = pathlib.Path(__file__).resolve().parents[1] / "src" / "piezocrawl"
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
-SOLVER_PATH = {"solver", "equilibrium", "_topology", "_rest", "_qp", "_beam"}
+SOLVER_PATH = {
+    "solver",
+    "equilibrium",
+    "_problem",
+    "_proposal",
+    "_tolerances",
+    "_topology",
+    "_repair",
+    "_search",
+    "_rest",
+    "_qp",
+    "_beam",
+}
 LONG_REASON = "Why this module is long:"
-PLOT_MODULES = {"plotting", "reproduce.figures", "reproduce.report", "cli"}
+PLOT_MODULES = {"plotting", "reproduce.figures", "cli"}
 
 
 def _modules() -> dict[str, pathlib.Path]:
@@ -165,11 +177,17 @@ def violations() -> dict[str, list[str]]:
     return out
 
 
-@pytest.mark.xfail(reason="issue #9 in progress: the restructure removes these", strict=False)
 @pytest.mark.parametrize("rule", ["size", "functions", "private", "graph"])
 def test_layout_rule(rule):
     found = violations()[rule]
     assert not found, "\n".join(found)
+
+
+def test_the_named_modules_exist():
+    """A renamed solver or plotting module must not drop out of the rules unnoticed."""
+    mods = _modules()
+    assert SOLVER_PATH <= set(mods), SOLVER_PATH - set(mods)
+    assert PLOT_MODULES <= set(mods), PLOT_MODULES - set(mods)
 
 
 def test_the_checks_can_fail(tmp_path, monkeypatch):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._beam import PieceTable
-from ._topology import Tolerances
+from ._tolerances import Tolerances
 from .equilibrium import ClampSpec, strip_mass
 from .errors import ConfigError
 from .robot import Payload, Robot

@@ -10,7 +10,8 @@ import numpy as np
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
 from ._qp import QPResult
-from ._topology import Tolerances, bump_half_width, detach_free_end
+from ._tolerances import Tolerances
+from ._topology import bump_half_width, detach_free_end
 
 
 def topology_from_qp(
