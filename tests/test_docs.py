@@ -167,6 +167,22 @@ def test_index_lists_every_public_module():
     assert modules - rows == set()
 
 
+def test_index_describes_every_module():
+    """docs/index.md names every module of the package, private ones and those of the
+    subpackages included (the layout the code has, not the one it had)."""
+    package = Path(__file__).resolve().parent.parent / "src" / "piezocrawl"
+    text = (DOCS / "index.md").read_text()
+    named = set(re.findall(r"`(?:piezocrawl\.)?([\w.]+)`", text))
+    missing = []
+    for path in package.rglob("*.py"):
+        parts = path.relative_to(package).with_suffix("").parts
+        if parts[-1] in ("__init__", "__main__"):
+            continue
+        if ".".join(parts) not in named:
+            missing.append(".".join(parts))
+    assert not missing, missing
+
+
 def test_zero_gravity_paragraph_clamped_example():
     """model.md: at g = 0 a strip clamped at both ends can be propped by the ground.
     Nothing has weight, so the ground's push and the clamps' pull balance exactly; the
