@@ -222,6 +222,11 @@ def load_gait(robot: Robot, source: str | Path, *, allow_out_of_rating: bool = F
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return _gait_from_data(data, robot, path, allow_out_of_rating)
+
+
+def _gait_from_data(data: dict, robot: Robot, path: Path, allow_out_of_rating: bool) -> Gait:
+    """The gait a parsed file (TOML or CSV, as a dict) describes, validated."""
     try:
         spec = GaitSpec.model_validate(data)
     except ValidationError as exc:
@@ -255,12 +260,7 @@ def _load_csv(path: Path, robot: Robot, allow_out_of_rating: bool = False) -> Ga
             {"label": label, "voltages": [float(v) if _is_number(v) else v for v in values]}
         )
     data = {"name": path.stem, "steps": steps}
-    try:
-        spec = GaitSpec.model_validate(data)
-    except ValidationError as exc:
-        problems = _validation_problems(exc, data, robot, allow_out_of_rating)
-        raise _gait_file_error(str(path), problems) from None
-    return _gait_from_spec(spec, robot, str(path), allow_out_of_rating)
+    return _gait_from_data(data, robot, path, allow_out_of_rating)
 
 
 def _is_number(text: str) -> bool:
