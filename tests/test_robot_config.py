@@ -544,3 +544,16 @@ def test_with_segments_replaces_segments_and_laminates():
         paper.with_segments([0, 5])
     with pytest.raises(ConfigError, match=r"segments\[0\]"):
         paper.with_segments(["#1"])
+
+
+def test_with_segments_errors_are_config_errors_naming_the_field():
+    """A bool is not an index (True would silently pick segment #2), and a replacement
+    segment with a negative length is refused as a robot file would refuse it: a
+    ConfigError naming ``segments[k].length`` and the allowed range, not pydantic's
+    own exception."""
+    paper = load_robot("paper")
+    with pytest.raises(ConfigError, match=r"segments\[0\]: allowed .* got True"):
+        paper.with_segments([True, 2])
+    bad = {"kind": "passive", "length": -0.01, "laminate": "mfc"}
+    with pytest.raises(ConfigError, match=r"segments\[1\]\.length: out of range: allowed > 0 m"):
+        paper.with_segments([0, bad])

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .config import format_validation_error
+from ._validation import format_validation_error
 from .errors import ConfigError
 from .robot import Robot
 from .units import Quantity

@@ -15,6 +15,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
+from .errors import ConfigError
 from .laminate import Laminate
 from .units import (
     PLAUSIBLE_AREA,
@@ -296,3 +297,24 @@ def check_segment(
             f"{where}.inactive_laminate: unknown laminate {seg.inactive_laminate!r} "
             f"(defined: {names_l})"
         )
+
+
+def pick_segments(choices: Sequence, available: Sequence[Segment]) -> list:
+    """:meth:`Robot.with_segments`'s ``segments``: each an index into ``available``
+    (an integer, not a bool), a :class:`Segment` or a dict of a segment's fields."""
+    chosen = []
+    for k, seg in enumerate(choices):
+        if isinstance(seg, Segment | Mapping):
+            chosen.append(seg)
+        elif (
+            isinstance(seg, int | np.integer)
+            and not isinstance(seg, bool | np.bool_)
+            and 0 <= seg < len(available)
+        ):
+            chosen.append(available[int(seg)])
+        else:
+            raise ConfigError(
+                f"segments[{k}]: allowed a Segment, a dict or an index 0 .. "
+                f"{len(available) - 1}, got {seg!r}"
+            )
+    return chosen

@@ -26,7 +26,7 @@ from collections.abc import Mapping, Sequence
 from functools import cached_property
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ._segments import (
     ActuatorType,
@@ -35,8 +35,10 @@ from ._segments import (
     Segment,
     SegmentTable,
     check_segment,
+    pick_segments,
     segment_table,
 )
+from ._validation import format_validation_error
 from .errors import ConfigError, VoltageRatingError
 from .laminate import Laminate
 from .units import PLAUSIBLE_LENGTH, Quantity
@@ -367,7 +369,8 @@ class Robot(BaseModel):
         Raises
         ------
         ConfigError
-            If an index is out of range, naming it and the allowed range.
+            If an index is out of range (or not an integer), naming it and the allowed
+            range, or if a new segment or laminate is invalid, naming its field.
 
         Examples
         --------
@@ -376,21 +379,15 @@ class Robot(BaseModel):
         >>> middle.n_actuators, round(middle.total_length, 6)
         (3, 0.3)
         """
-        chosen = []
-        for k, seg in enumerate(segments):
-            if isinstance(seg, Segment | Mapping):
-                chosen.append(seg)
-            elif isinstance(seg, int | np.integer) and 0 <= seg < len(self.segments):
-                chosen.append(self.segments[int(seg)])
-            else:
-                raise ConfigError(
-                    f"segments[{k}]: allowed a Segment, a dict or an index 0 .. "
-                    f"{len(self.segments) - 1}, got {seg!r}"
-                )
-        update = {"segments": chosen, "payloads": [], "drive": None}
+        update = {"segments": pick_segments(segments, self.segments), "payloads": [], "drive": None}
         if laminates is not None:
             update["laminates"] = {**self.laminates, **laminates}
         if name is not None:
             update["name"] = name
         data = {field: getattr(self, field) for field in type(self).model_fields}
-        return Robot.model_validate({**data, **update})
+        try:
+            return Robot.model_validate({**data, **update})
+        except ValidationError as exc:
+            raise ConfigError(
+                format_validation_error(exc, Robot, f"{self.name}.with_segments(...)")
+            ) from None
