@@ -186,7 +186,7 @@ def test_both_friction_rules_keep_a_symmetric_step_symmetric():
     instead cancels that foot's displacement d_L; by symmetry d_R = -d_L, so the
     shift -d_L is half the change of the span d_R - d_L between the outermost
     contacts (here the two tips, on the ground before and after)."""
-    from piezocrawl.friction import CoulombStickSlip, IdealAnchoring
+    from piezocrawl.friction_rules import CoulombStickSlip, IdealAnchoring
 
     before = solve(PAPER, [0, 0, 0, 0, 0])
     after = solve(PAPER, [0, 30, 100, 30, 0])  # a tenth of the way to (300, 1000, 300)

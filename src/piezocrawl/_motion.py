@@ -15,7 +15,7 @@ import numpy as np
 
 from ._gait_file import Gait
 from .equilibrium import Equilibrium
-from .friction import SAME_CONTACT_FRACTION
+from .friction_rules import SAME_CONTACT_FRACTION
 
 # a foot holds if it slid less than this fraction of the step's largest slip
 HOLD_FRACTION = 0.05
@@ -45,7 +45,7 @@ def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, leng
 
     ``slip`` are the contact points' slips and ``owner`` their contacts' indices in
     ``eq.contacts``; a contact continues the nearest live track within
-    :data:`~piezocrawl.friction.SAME_CONTACT_FRACTION` of the strip's ``length``. A
+    :data:`~piezocrawl.friction_rules.SAME_CONTACT_FRACTION` of the strip's ``length``. A
     track no contact continues has lifted off; a contact no track reaches is new.
     """
     alive = [t for t in tracks if not t.lifted]

@@ -21,7 +21,8 @@ from tqdm.auto import tqdm
 
 from ._motion import ContactTrack, StepMotion, start_tracks, update_tracks
 from .equilibrium import Equilibrium
-from .friction import FrictionIncrement, FrictionRule, outermost_contact
+from .friction import outermost_contact
+from .friction_rules import FrictionIncrement, FrictionRule
 from .robot import Robot
 from .solver import solve, warm_start
 

@@ -6,11 +6,11 @@ shape and the contact forces, and a friction rule (:mod:`piezocrawl.friction`)
 gives the rigid shift of the strip on top of its shape change:
 
 - ``mode="coulomb"``: Coulomb stick-slip on the exact contact forces
-  (:class:`~piezocrawl.friction.CoulombStickSlip`: static and kinetic coefficients,
+  (:class:`~piezocrawl.friction_rules.CoulombStickSlip`: static and kinetic coefficients,
   per segment or as a function of the position along the strip, and an incline).
   The moment the sticking contact lets go is located by bisection within its
   substep.
-- ``mode="ideal"``: the paper's rule (:class:`~piezocrawl.friction.IdealAnchoring`).
+- ``mode="ideal"``: the paper's rule (:class:`~piezocrawl.friction_rules.IdealAnchoring`).
   The side whose end actuator is raised in the step's target state holds the
   material point of its outermost *ground contact* (the raised tip is in the air);
   with neither or both ends raised the two feet move symmetrically.
@@ -42,16 +42,13 @@ from ._ramp import Ramp, walk_cycles
 from .energy import supply_energy_per_cycle
 from .errors import ConfigError
 from .friction import (
-    CoulombStickSlip,
-    FrictionRule,
     FrictionSpec,
-    IdealAnchoring,
     check_friction,
     contact_samples,
     coulomb_shift,  # noqa: F401  (re-exported: it lived here)
     friction_at,
-    ideal_held_sides,
 )
+from .friction_rules import CoulombStickSlip, FrictionRule, IdealAnchoring, ideal_held_sides
 from .robot import Robot
 from .solver import solve
 from .vibration import natural_frequencies
