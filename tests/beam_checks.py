@@ -52,3 +52,32 @@ def first_variation(eq, phi, dphi2):
         total += 0.5 * (b - a) * np.sum(weights * (eq.moment(x) * dphi2(x) + qg * phi(x)))
     total += sum(eq.g * m * float(phi(np.array([p]))[0]) for p, m in eq.payloads)
     return float(total)
+
+
+def ideal_steps_from_equilibria(robot, gait):
+    """The ideal-anchoring motion of the centre in each step of ``gait``, m, from the
+    gait's equilibria alone (the derivation of
+    ``test_gait.test_ideal_cycle_motion_from_the_rolling_held_foot``).
+
+    The held foot is the outermost ground contact of the side whose end actuator is
+    raised in the step's target state. A contact rolls without slipping and the
+    slope is zero there, so as it moves along the strip from s_0 to s_1 its place on
+    the ground moves by s_1 - s_0; with H(s) the horizontal position of strip point s
+    relative to the centre, the centre moves by (s_1 - s_0) - (H_1(s_1) - H_0(s_0)).
+    Needs exactly one end raised in every state (the paper's cycle).
+    """
+    from piezocrawl import solve
+
+    eqs = [solve(robot, state) for state in gait.states]
+    steps = []
+    for k, state in enumerate(gait.states):
+        before, after = eqs[k - 1], eqs[k]
+        left = state[0] > 0
+        assert left != (state[-1] > 0), "one end raised"
+        s0, s1 = (
+            min(c.x_start for c in eq.contacts) if left else max(c.x_end for c in eq.contacts)
+            for eq in (before, after)
+        )
+        moved = after.horizontal_position([s1])[0] - before.horizontal_position([s0])[0]
+        steps.append((s1 - s0) - moved)
+    return steps

@@ -16,6 +16,9 @@ from pathlib import Path
 
 import pytest
 
+from beam_checks import ideal_steps_from_equilibria
+from piezocrawl import load_gait, load_robot
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 NUMBER = r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?"
 
@@ -179,7 +182,15 @@ def test_gait_from_file_walks_and_its_mirror_walks_back(workdir):
     mirrored = numbers("ideal anchoring, mirrored gait, per cycle:", out)[0]
     coulomb = numbers("Coulomb mu=0.3 per cycle:", out)[-1]
     assert mirrored == pytest.approx(-ideal, abs=2e-6)  # mm, the printed digits
-    assert 0.05 < coulomb < 0.78 and 0.05 < ideal < 0.78
+    # the ideal motion derived from the gait's four equilibria (rolling held foot),
+    # to the run's 0.5 um substep tolerance plus the printed digits
+    robot = load_robot("paper")
+    derived = sum(ideal_steps_from_equilibria(robot, load_gait(robot, EXAMPLES / "walk.toml")))
+    assert ideal == pytest.approx(derived * 1e3, abs=0.5e-3 + 1e-6)
+    # Coulomb friction lets the held foot slip back a little: less than the ideal
+    # motion, but the same direction (0.162 vs 0.168 mm; Coulomb = ideal only if the
+    # sliding foot carried no friction)
+    assert 0.5 * ideal < coulomb < ideal
     cycle_time = numbers("cycle time:", out)[0]
     assert cycle_time == pytest.approx(4 * 5.0)
     speed = numbers("Coulomb speed:", out)[0]  # um/s

@@ -10,6 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
+from beam_checks import ideal_steps_from_equilibria
 from piezocrawl import ConfigError, load_robot
 from piezocrawl.cli import main
 from piezocrawl.config import preset_path, robot_from_dict
@@ -107,19 +108,7 @@ def test_ideal_cycle_motion_from_the_rolling_held_foot(preset):
     robot = load_robot(preset)
     gait = paper_gait(robot, "forward")
     res = run_quiet(robot, gait, mode="ideal", cycles=1)
-    eqs = [solve(robot, state) for state in gait.states]
-    expected = []
-    for k, state in enumerate(gait.states):
-        before, after = eqs[k - 1], eqs[k]
-        left = state[0] > 0
-        assert left != (state[-1] > 0)  # one end raised
-
-        s0, s1 = (
-            min(c.x_start for c in eq.contacts) if left else max(c.x_end for c in eq.contacts)
-            for eq in (before, after)
-        )
-        moved = after.horizontal_position([s1])[0] - before.horizontal_position([s0])[0]
-        expected.append((s1 - s0) - moved)
+    expected = ideal_steps_from_equilibria(robot, gait)
     for step, value in zip(res.steps, expected, strict=True):
         assert step.centre == pytest.approx(value, abs=0.5e-6)
     assert res.per_cycle == pytest.approx(sum(expected), abs=0.5e-6)
