@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -180,6 +181,14 @@ class SegmentTable:
     """Segment index of every piece."""
     segment_edges: np.ndarray
     """Segment boundaries, m from the centre (n_segments + 1 values, overall lengths)."""
+
+    @cached_property
+    def piece_spans(self) -> tuple[tuple[float, float, float], ...]:
+        """(mass per length, left edge, right edge) of every piece as plain floats: the
+        hot loops over pieces (weights, contact forces) cost more in numpy scalars
+        than in their arithmetic."""
+        edges = self.edges.tolist()
+        return tuple(zip(self.mass_per_length.tolist(), edges[:-1], edges[1:], strict=True))
 
     @property
     def piece_masses(self) -> np.ndarray:

@@ -654,11 +654,8 @@ def strip_weight_pieces(table, g: float, lo: float, hi: float) -> list:
     """(w, a, b) for every segment's part [a, b] of [lo, hi] (a < b), w = q g its
     weight per length, N/m: the one place the integral of q g is cut into segments
     (for the balance, :meth:`Equilibrium.force_in` and a flat contact's force)."""
-    # plain floats: solve() runs this on every solution, numpy scalars cost more
-    # than the arithmetic here
-    edges = table.edges.tolist()
     out = []
-    for q, ea, eb in zip(table.mass_per_length.tolist(), edges[:-1], edges[1:], strict=True):
+    for q, ea, eb in table.piece_spans:
         a, b = max(lo, ea), min(hi, eb)
         if b > a:
             out.append((g * q, a, b))
@@ -666,8 +663,15 @@ def strip_weight_pieces(table, g: float, lo: float, hi: float) -> list:
 
 
 def strip_weight(table, g: float, lo: float, hi: float) -> float:
-    """Weight of the strip alone on [lo, hi], N: int q g dx."""
-    return sum(w * (b - a) for w, a, b in strip_weight_pieces(table, g, lo, hi))
+    """Weight of the strip alone on [lo, hi], N: int q g dx (the sum of
+    :func:`strip_weight_pieces`, without building its list: force_in calls this
+    for every flat contact of every friction sample)."""
+    total = 0
+    for q, ea, eb in table.piece_spans:
+        a, b = max(lo, ea), min(hi, eb)
+        if b > a:
+            total += (g * q) * (b - a)
+    return total
 
 
 def strip_mass(table) -> float:

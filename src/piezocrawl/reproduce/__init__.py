@@ -6,11 +6,15 @@ the paper's printed values, quoted as the paper gives them. Figure and equation
 numbers are those of the published paper's .tex, as IEEEtran numbers them
 (:mod:`.paper_numbers`).
 
-The pieces: :mod:`.scenarios` (each computation once per run), :mod:`.claims`
-(the claims table and its verdicts), :mod:`.errata`, :mod:`.figures` (the
-figures), :mod:`.report` (Markdown and HTML) and :mod:`.run`, the driver
-:func:`run`, which writes report.html, report.md and report.json. Importing the
-package does not import matplotlib.
+The pieces: :mod:`.scenarios` (each computation once per run, cached) and
+:mod:`.quantities` (the named values the claims compare), :mod:`.claims` (the
+claims table, data) and :mod:`.verdicts` (the ``Claim`` row and the verdicts
+computed from each row's value and stated threshold), :mod:`.paper_numbers` and
+:mod:`.errata`, :mod:`.figure_data` (what each figure shows) and the figures that
+only draw it (:mod:`.figures`, :mod:`.figures_beam`, :mod:`.figures_motion`,
+:mod:`.figures_common`), :mod:`.report` (Markdown and HTML) and :mod:`.run`, the
+driver :func:`run`, which writes report.html, report.md and report.json.
+Importing the package does not import matplotlib.
 
 report.json keys: ``preset``, ``quick``, ``figures`` (file names), ``captions``,
 ``thresholds`` (the verdict rules, text), ``claims`` (see below), ``errata``
