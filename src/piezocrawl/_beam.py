@@ -42,10 +42,58 @@ FREE, CLAMP, PIN = "free", "clamp", "pin"
 """End conditions of a span (plain strings: :func:`solve_span` takes them as given)."""
 
 
+BOUNDARY_MERGE = 1e-9
+"""Relative to the strip length: :meth:`PieceTable.build` puts a payload within this of
+a segment edge on that edge (under a nanometre on the paper robot): a piece that
+short only makes the contact search ill-conditioned."""
+
 SIDE_NUDGE = 1e-12
 """Absolute, m: the step that picks the piece on one side of a boundary. Far below any
-piece (:meth:`PieceTable.build` merges boundaries closer than 1e-9 of the length) and
+piece (:meth:`PieceTable.build` merges boundaries closer than :data:`BOUNDARY_MERGE`) and
 far above the round-off of positions of order 0.1 m (~1e-17 m)."""
+
+# --- Newton (:func:`newton`, :func:`_damped_step`, :func:`_jacobian`)
+NEWTON_RTOL = 1e-14
+"""Relative to the moment scale: Newton has converged when every moment residual
+divided by ``scale`` is below this (round-off of the span integrals is ~1e-16)."""
+NEWTON_MAX_ITER = 40
+"""Newton iterations per topology before :class:`NoConvergence`."""
+NEWTON_GAP = 1e-9
+"""Relative to the strip length: damped iterates must keep contacts this far apart
+(and from the ends); closer than that, two contacts are one."""
+JACOBIAN_STEP = 1e-8
+"""Relative to the strip length: the forward-difference step of a Jacobian column
+(about sqrt of the machine epsilon, for positions of order the length)."""
+ARMIJO = 1e-4
+"""Sufficient decrease: a step t is taken when the residual falls to (1 - ARMIJO t)
+of its old value."""
+ACCEPT_BELOW = 1e-3
+"""Step fraction t below which the line search takes any ordered step, decreasing or
+not (a last small move rather than rejecting the topology)."""
+REJECT_BELOW = 1e-6
+"""Step fraction t below which no ordered step was found: :class:`StepRejected`."""
+
+# --- the bounded fallback (:func:`solve_bounded`)
+BOUND_END_MARGIN = 1e-9
+"""Absolute, m: the fallback's bounds stay this far inside the strip's ends."""
+BOUND_START_MARGIN = 1e-12
+"""Absolute, m: the start is clipped this far inside its bounds (scipy wants it
+strictly inside)."""
+ON_BOUND = 1e-9
+"""Relative to each position's bound interval: a solution this close to a bound
+ended on it (two contacts want to merge)."""
+FALLBACK_RESIDUAL = 1e-6
+"""Relative to the moment scale: a fallback solution with a larger scaled residual
+did not converge (Newton then polishes one below :data:`NEWTON_RTOL`)."""
+FALLBACK_TOL = 1e-15
+"""scipy's xtol, ftol and gtol (relative): far below :data:`FALLBACK_RESIDUAL`, so the
+evaluation budget or the bounds end the fallback, not an early stop."""
+FALLBACK_X_SCALE = 1e-3
+"""Relative to the strip length: the position scale of the trust region."""
+FALLBACK_MAX_NFEV = 200
+"""Residual evaluations of the fallback before it gives up."""
+FALLBACK_BAD_RESIDUAL = 1e6
+"""Scaled residual reported for a degenerate iterate, so the trust region shrinks."""
 
 
 class FeatureKind(StrEnum):
@@ -86,11 +134,10 @@ class PieceTable:
     def build(cls, edges, EI, kappa, q, point_masses, g: float) -> PieceTable:
         """From segment data and (position, mass) pairs; masses at the same place add up.
 
-        "The same place" is within 1e-9 of the length (under a nanometre on the paper
-        robot): a piece that short only makes the contact search ill-conditioned.
+        "The same place" is within :data:`BOUNDARY_MERGE` of the length.
         """
         xs = [float(e) for e in edges]
-        tol = 1e-9 * (xs[-1] - xs[0])
+        tol = BOUNDARY_MERGE * (xs[-1] - xs[0])
         for pos, _ in point_masses:
             if not any(abs(pos - e) <= tol for e in xs):
                 xs.append(float(pos))
@@ -288,8 +335,8 @@ class Feature:
 
 
 def flat_moment(tab: PieceTable, a: float, b: float) -> float:
-    j = tab.piece_at(0.5 * (a + b))
-    return -tab.EI[j] * tab.kappa[j]
+    """-EI kappa0 of the piece at the middle of [a, b] (:attr:`PieceTable.flat_moments`)."""
+    return tab.flat_moments[tab.piece_at(0.5 * (a + b))]
 
 
 def unknowns(tab: PieceTable, features: list[Feature]) -> list[tuple[int, int]]:
@@ -444,7 +491,7 @@ def _jacobian(tab, features, slots, z, r, scale, cache):
     length = tab.x1 - tab.x0
     J = np.empty((n, n))
     for k in range(n):
-        h = 1e-8 * length
+        h = JACOBIAN_STEP * length
         zk = z.copy()
         zk[k] += h
         fk = set_positions(features, slots, zk)
@@ -465,8 +512,8 @@ def newton(
     tab: PieceTable,
     features: list[Feature],
     *,
-    rtol: float = 1e-14,
-    max_iter: int = 40,
+    rtol: float = NEWTON_RTOL,
+    max_iter: int = NEWTON_MAX_ITER,
     scale: float = 1.0,
 ):
     """Solve the position equations of a topology. Returns (features, spans, iterations).
@@ -479,7 +526,7 @@ def newton(
     slots = unknowns(tab, features)
     z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
     length = tab.x1 - tab.x0
-    gap = 1e-9 * length
+    gap = NEWTON_GAP * length
     cache: dict = {}
     if not slots:
         r, spans = residuals(tab, features)
@@ -528,10 +575,10 @@ def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
             rt, st = residuals(tab, ft, cache)
             rt = np.asarray(rt) / scale
             new = float(np.max(np.abs(rt)))
-            if new <= (1 - 1e-4 * t) * norm or t < 1e-3:
+            if new <= (1 - ARMIJO * t) * norm or t < ACCEPT_BELOW:
                 return t, zt, rt, st, ft, new
         t *= 0.5
-        if t < 1e-6:
+        if t < REJECT_BELOW:
             raise StepRejected("no damped step keeps the contacts apart", features)
 
 
@@ -549,10 +596,10 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     lo = 0.5 * (zs[:-2] + zs[1:-1])
     hi = 0.5 * (zs[1:-1] + zs[2:])
     # features with a fixed end (flats at the strip ends) keep their own extent
-    lo = np.maximum(lo, tab.x0 + 1e-9)
-    hi = np.minimum(hi, tab.x1 - 1e-9)
-    z0 = np.clip(z0, lo + 1e-12, hi - 1e-12)
-    bad = np.full(len(z0), 1e6)
+    lo = np.maximum(lo, tab.x0 + BOUND_END_MARGIN)
+    hi = np.minimum(hi, tab.x1 - BOUND_END_MARGIN)
+    z0 = np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN)
+    bad = np.full(len(z0), FALLBACK_BAD_RESIDUAL)
 
     def fun(z):
         try:
@@ -567,11 +614,11 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
             z0,
             bounds=(lo, hi),
             method="trf",
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-            x_scale=1e-3 * (tab.x1 - tab.x0),
-            max_nfev=200,
+            xtol=FALLBACK_TOL,
+            ftol=FALLBACK_TOL,
+            gtol=FALLBACK_TOL,
+            x_scale=FALLBACK_X_SCALE * (tab.x1 - tab.x0),
+            max_nfev=FALLBACK_MAX_NFEV,
         )
     except ValueError as exc:
         # scipy refuses empty bounds (two starting positions a hair apart) and a start
@@ -579,10 +626,10 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
         raise NoConvergence(f"least squares cannot start: {exc}", features) from None
     feats = set_positions(features, slots, sol.x)
     span = hi - lo
-    on_bound = np.any((sol.x - lo < 1e-9 * span) | (hi - sol.x < 1e-9 * span))
+    on_bound = np.any((sol.x - lo < ON_BOUND * span) | (hi - sol.x < ON_BOUND * span))
     if on_bound:
         raise BoundReached("least squares ended on a bound: two contacts merge", feats)
-    if float(np.max(np.abs(sol.fun))) > 1e-6:
+    if float(np.max(np.abs(sol.fun))) > FALLBACK_RESIDUAL:
         raise NoConvergence("least squares did not converge", feats)
     return newton(tab, feats, scale=scale)
 

@@ -180,7 +180,7 @@ def across_overhang_junction(
         f = features[i]
         if f.kind != POINT or x_end in ends:
             continue
-        j = tab.piece_at(f.a + side * tol.at_end)
+        j = tab.piece_at(f.a + side * tol.beside)
         if not curls_down[j]:
             continue
         step = -1 if side < 0 else 1

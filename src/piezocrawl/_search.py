@@ -33,6 +33,15 @@ NUMERIC_FAILURES = (NewtonFailure, np.linalg.LinAlgError, FloatingPointError)
 kernel (:class:`~piezocrawl._beam.NewtonFailure` and its subclasses) and numpy's
 numerical errors. Anything else is a programming error and propagates."""
 
+MAX_ROUNDS = 40
+"""Topologies one search tries at most (each a Newton solve, maybe the fallback)."""
+
+SEEN_DECIMALS = 7
+"""Two topologies are the same when their kinds agree and their positions rounded to
+this many decimals of a metre do: absolute, 0.1 um (2e-7 of the paper strip's
+0.5 m, below its 0.5 um merge gap), so a repair that leads back to a topology
+already tried, up to round-off of its positions, is a cycle."""
+
 MERGING = (ContactsCollide, StepRejected)
 """Newton failures that mean two contacts run together: merge them rather than try
 the bounded fallback."""
@@ -65,7 +74,7 @@ class SearchFailure(Exception):
 
 
 def search(
-    tab: PieceTable, features: list[Feature], tol: Tolerances, max_rounds: int = 40
+    tab: PieceTable, features: list[Feature], tol: Tolerances, max_rounds: int = MAX_ROUNDS
 ) -> ExactSolution:
     """Newton + complementarity repair from a starting topology (depth first: each
     exact solution that fails a check proposes its repairs, the likeliest tried first;
@@ -76,7 +85,7 @@ def search(
     last_error = "no topology to try"
     while stack and attempts < max_rounds:
         features = stack.pop()
-        sig = tuple((f.kind, round(f.a, 7), round(f.b, 7)) for f in features)
+        sig = _signature(features)
         if sig in seen:
             last_error = "topology repair cycles"
             continue
@@ -103,6 +112,11 @@ def search(
         stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
     message = last_error if stack == [] else "topology search budget exhausted"
     raise SearchFailure(message, solved, attempts)
+
+
+def _signature(features: list[Feature]) -> tuple:
+    """The key by which the search recognises a topology it tried (:data:`SEEN_DECIMALS`)."""
+    return tuple((f.kind, round(f.a, SEEN_DECIMALS), round(f.b, SEEN_DECIMALS)) for f in features)
 
 
 def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances):

@@ -51,6 +51,10 @@ class Tolerances:
     actuator lies flat, a jump smaller than this is no junction."""
     at_end: float
     """A lowest point within 1e-12 length of an end is at that end (a tip touches)."""
+    beside: float
+    """A point 1e-12 length beside a touch point, towards its free end, is in the
+    piece of the overhang (the touch point may sit on a junction): the side nudge of
+    :func:`~piezocrawl._repair.across_overhang_junction`."""
     same_position: float
     """Absolute, m (1e-12): a force found at the position of a feature of the same
     iterate belongs to it (the positions agree to round-off)."""
@@ -101,6 +105,7 @@ class Tolerances:
             pull=1e-10 * max(force_scale, 1e-300),
             moment=1e-9 * moment_scale,
             at_end=1e-12 * length,
+            beside=1e-12 * length,
             same_position=1e-12,
             neighbourhood=0.02 * length,
             flat_pad=1e-3 * length,

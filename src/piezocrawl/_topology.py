@@ -139,8 +139,8 @@ def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances)
     out = []
     pieces = [k for k in range(len(tab.EI)) if tab.x[k] < f.b and tab.x[k + 1] > f.a]
     moments = [tab.flat_moments[k] for k in pieces]
-    for k1, m0, m1 in zip(pieces[1:], moments[:-1], moments[1:], strict=True):
-        if abs(m1 - m0) > tol.moment:
+    for k1 in pieces[1:]:  # consecutive pieces: the jump at their shared boundary
+        if tab.moment_jumps[k1] > tol.moment:
             out.append(Violation(ViolationKind.JUNCTION, float(tab.x[k1]), 0.0))
             break
     if f.a <= tab.x0 and tab.x0 not in clamped and abs(moments[0]) > tol.moment:
@@ -172,7 +172,7 @@ def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> 
     at_left = flat.a <= tab.x0 if side is None else side == "left"
     x_end = tab.x0 if at_left else tab.x1
     j = tab.piece_at(x_end) if at_left else tab.piece_left_of(x_end)
-    m = tab.EI[j] * tab.kappa[j]
+    m = -tab.flat_moments[j]  # EI kappa0 of the end piece
     q = max(tab.q[j], 1e-300)
     # overhang that gravity needs to build |m| up: q g d^2/2 + m_end g d = |m| (erratum 8)
     mu = (tab.mass[0] if at_left else tab.mass[-1]) / q

@@ -32,6 +32,12 @@ ClampSpec = str | None  # None, "left", "right" or "both"
 
 _GAUSS16 = np.polynomial.legendre.leggauss(16)  # computed once: it is not cheap
 
+ON_BOUNDARY = 1e-12
+"""Absolute, m: :meth:`Equilibrium.force_in` counts a point force this close to a
+boundary of its stretch as on it. Positions of order 0.1 m carry round-off of ~1e-17 m
+and a segment edge computed two ways agrees to ~1e-16 m; no two contacts of a certified
+solution are that close (their gap is at least 1e-6 of the length)."""
+
 BALANCE_TOLERANCE = 1e-9
 """Largest :attr:`Equilibrium.force_balance_error` and
 :attr:`Equilibrium.moment_balance_error` of a certified (``success=True``) solution.
@@ -456,7 +462,7 @@ class Equilibrium:
         for c in self.contacts:
             if c.kind == ContactKind.FLAT:
                 total += strip_weight(t, self.g, max(lo, c.x_start), min(hi, c.x_end))
-        eps = 1e-12
+        eps = ON_BOUNDARY
         x0, x1 = self.x_range
         for x, f in self.point_forces():
             if lo + eps < x < hi - eps:
@@ -675,5 +681,6 @@ def strip_weight(table, g: float, lo: float, hi: float) -> float:
 
 
 def strip_mass(table) -> float:
-    """Mass of the strip alone (no payloads) from a segment table, kg."""
-    return float(np.sum(table.mass_per_length * np.diff(table.edges)))
+    """Mass of the strip alone (no payloads) from a segment table, kg: the sum of
+    :attr:`~piezocrawl._segments.SegmentTable.piece_masses`, as :attr:`Robot.strip_mass`."""
+    return float(np.sum(table.piece_masses))
