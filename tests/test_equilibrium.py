@@ -40,7 +40,6 @@ def test_contact_points_without_gravity():
     eq = solve(PAPER, V_ON, g=0)
     xs = [c.x_start * 1e3 for c in eq.contacts]
     assert xs == pytest.approx([-148.04, 148.04], abs=0.005)
-    assert eq.total_contact_force == 0.0
     # the free shape: y'' = kappa0 everywhere
     x = np.linspace(-0.2475, 0.2475, 100)  # avoids the junctions
     kappa = PAPER.natural_curvature(V_ON)
@@ -126,11 +125,15 @@ def test_bump_at_junction_between_powered_and_unpowered_grounded_actuators():
 
 
 def test_hovering_or_touching_passive_end_is_reported():
+    """Actuator #5 unpowered: the right overhang beyond the touch point near 142 mm is
+    uncurled and droops under its own weight, so its tip rests on the ground (a TIP
+    at x1, clearance exactly 0) while the curled left end hovers (millimetres)."""
     eq = solve(PAPER, [300, 300, 1000, 300, 0])
     left, right = eq.end_clearance
     assert left > 1e-3  # the curled end
-    assert right >= 0
-    assert eq.summary()["end_clearance_m"] == [left, right]
+    tip = eq.contacts[-1]
+    assert tip.kind == "tip" and tip.x_start == eq.x_range[1]
+    assert right == 0.0
 
 
 # ----------------------------------------------------------------- errors

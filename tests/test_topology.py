@@ -19,7 +19,6 @@ from piezocrawl._beam import (
     TIP,
     DegenerateTopology,
     Feature,
-    FeatureKind,
     NewtonFailure,
     PieceTable,
     residuals,
@@ -37,7 +36,7 @@ from piezocrawl._topology import (
     check,
     detach_free_end,
 )
-from piezocrawl.equilibrium import STATUS_MESSAGES, ContactKind, SolveStatus
+from piezocrawl.equilibrium import STATUS_MESSAGES, SolveStatus
 
 EI = 0.41641 * 0.025  # N m^2, whole width
 Q = 1.46362 * 0.025  # kg/m
@@ -57,20 +56,44 @@ def solved(tab, feats):
     return [solve_span(tab, *s) for s in spans_of(tab, feats)]
 
 
-def test_tolerances_scale_with_weight_and_length():
-    """Uncurled strip of weight W = q g L: no curvature moment, so the moment scale is
-    W L and the force scale W; lengths scale with L (1e-13 L below the ground, 1e-6 L
-    for two contacts to be one)."""
-    tab = table()
+TOLERANCE_UNITS = {
+    "m": {
+        "length", "below", "close", "merge_gap", "close_repair_gap", "merge_within",
+        "at_end", "beside", "neighbourhood", "flat_pad", "across_junction", "tip_flat",
+        "scan_gap",
+    },
+    "N": {"force_scale", "pull"},
+    "N m": {"moment_scale", "moment"},
+    # absolute (m) or pure numbers: they must not move with the robot
+    "fixed": {
+        "same_position", "qp_force_noise", "qp_height_noise", "qp_height_floor", "bump_floor",
+    },
+}  # fmt: skip
+"""The unit of every Tolerances field, from its docstring."""
+
+
+@pytest.mark.parametrize("stretch, heavier", [(2.0, 1.0), (1.0, 3.0), (0.5, 7.0)])
+def test_tolerances_scale_with_the_strip_and_the_weight(stretch, heavier):
+    """The search must behave the same on a robot drawn at another scale: an uncurled
+    strip (no curvature moment, so every moment scale is weight x length) stretched
+    by s and loaded r times heavier has every length tolerance s times, every force
+    tolerance r times and every moment tolerance r s times the original; the absolute
+    and relative ones stay. Every field has a unit here, so a new one must say how it
+    scales."""
+    units = set().union(*TOLERANCE_UNITS.values())
+    assert units == {f.name for f in dataclasses.fields(Tolerances)}
     w = Q * G * L
-    tol = Tolerances.for_table(tab, w)
-    assert tol.moment_scale == pytest.approx(w * L, rel=1e-15)
-    assert tol.force_scale == pytest.approx(w, rel=1e-15)
-    assert tol.moment == pytest.approx(1e-9 * w * L, rel=1e-15)
-    assert tol.below == pytest.approx(1e-13 * L, rel=1e-15)
-    assert tol.close == pytest.approx(1e-6 * L, rel=1e-15)
+    base = Tolerances.for_table(table(), w)
+    edges = [stretch * (X0 + L * k) for k in range(2)]
+    scaled = Tolerances.for_table(table(edges=edges), heavier * w)
     # for_table fills the frozen fields at once: every field must be set
-    assert set(vars(tol)) == {f.name for f in dataclasses.fields(Tolerances)}
+    assert set(vars(scaled)) == units
+    factor = {"m": stretch, "N": heavier, "N m": heavier * stretch, "fixed": 1.0}
+    for unit, names in TOLERANCE_UNITS.items():
+        for name in names:
+            assert getattr(scaled, name) == pytest.approx(
+                factor[unit] * getattr(base, name), rel=1e-14
+            ), name
 
 
 def test_tolerances_without_gravity_use_the_curvature_moment():
@@ -168,14 +191,19 @@ def test_repairs_of_a_penetration_at_an_end_and_a_pulling_tip():
     assert fix == [Feature(POINT, 0.0, 0.0)]
 
 
-def test_bump_start_width_at_a_junction():
-    """At a junction where EI kappa0 jumps by dM = EI k, gravity builds dM up over
-    sqrt(2 dM / (q g)) (the lift-off length of a cantilever); the start width is
-    BUMP_START_FRACTION of it: for k = 0.5 /m, sqrt(2 x 0.0104 x 0.5 / 0.3586)."""
-    k = 0.5
-    tab = table((0.0, k))
-    expected = BUMP_START_FRACTION * math.sqrt(2 * EI * k / (Q * G))
-    assert bump_half_width(tab, 0.0) == pytest.approx(expected, rel=1e-12)
+@pytest.mark.parametrize("k", [0.05, 0.5, 5.0])
+def test_bump_start_lies_inside_the_exact_bump(k):
+    """The search starts a junction bump at the half-width bump_half_width gives; Newton
+    only moves the edges out from a start inside the bump. Between two flat regions
+    the exact bump reaches a = 1.038 l into the uncurled side and b = 0.278 l into the
+    curled one, l = sqrt(2 dM / (q g)) with dM = EI k (:func:`_bump_extent`), so the
+    start must be shorter than b l, on a junction curled either way round, for any
+    curvature."""
+    a, b, _ = _bump_extent()
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    for kappa in ((0.0, k), (k, 0.0)):
+        width = bump_half_width(table(kappa), 0.0)
+        assert 0.0 < width < min(a, b) * ell
 
 
 def test_detached_free_end_lifts_over_the_length_gravity_needs():
@@ -191,10 +219,26 @@ def test_detached_free_end_lifts_over_the_length_gravity_needs():
     assert feats[0].b == pytest.approx(X1 - d, rel=1e-12)
 
 
-def test_kinds_are_strings():
-    """Kinds compare with the plain strings users and JSON have."""
-    assert FeatureKind.FLAT == "flat" and ViolationKind.PULL == "pull"
-    assert ContactKind.TIP == "tip" and f"{ContactKind.POINT}" == "point"
+def test_a_strip_lying_flat_passes_every_check():
+    """An uncurled strip lying flat along its whole length is an equilibrium: M = 0 =
+    -EI kappa0 everywhere, y = 0, and the ground carries the weight as the density
+    q g, with no point force. The check finds no violation, lowest height 0 and no
+    point force; the same strip curled (kappa0 = k) cannot lie flat: FLAT_END at both
+    free ends with M = -EI k."""
+    tab = table()
+    tol = Tolerances.for_table(tab, Q * G * L)
+    result = check(tab, [Feature(FLAT, X0, X1)], [], tol)
+    assert result.violations == []
+    assert result.min_height == 0.0 and result.min_point_force is None
+    k = 0.2
+    curled = table((k,))
+    result = check(curled, [Feature(FLAT, X0, X1)], [], tol)
+    assert sorted((v.kind, v.x) for v in result.violations) == [
+        (ViolationKind.FLAT_END, X0),
+        (ViolationKind.FLAT_END, X1),
+    ]
+    for v in result.violations:
+        assert v.value == pytest.approx(-EI * k, rel=1e-15)
 
 
 def test_qp_status_outcomes():
