@@ -104,6 +104,31 @@ def test_gait_file_examples_load_and_agree(tmp_path):
     assert a.states[:3].tolist() == expected and b.states.tolist() == a.states.tolist()
 
 
+CHECK_WORDS = {
+    "below": r"y >= 0|penetration",
+    "pull": r"forces? >= 0|pull",
+    "close": r"apart",
+    "junction": r"junction",
+    "flat_end": r"free end",
+}
+"""How the docs name each complementarity check (a ViolationKind value)."""
+
+
+def test_every_complementarity_check_is_documented():
+    """Certificate's docstring and model.md's status-2 row list what a certified
+    solution passed: every kind of violation the search checks for is named in both
+    (they used to omit the close-contact, junction and free-end checks)."""
+    from piezocrawl._topology import ViolationKind
+    from piezocrawl.equilibrium import Certificate
+
+    assert set(CHECK_WORDS) == {k.value for k in ViolationKind}
+    text = (DOCS / "model.md").read_text()
+    (row,) = re.findall(r"^\| 2 `COMPLEMENTARITY` \|.*$", text, re.M)
+    for kind, words in CHECK_WORDS.items():
+        assert re.search(words, Certificate.__doc__), f"Certificate omits {kind}"
+        assert re.search(words, row), f"model.md's status-2 row omits {kind}"
+
+
 def test_model_page_numbers_the_nine_errata():
     text = (DOCS / "model.md").read_text()
     errata = text.split("## 7. Errata", 1)[1].split("\n## ", 1)[0]

@@ -195,6 +195,20 @@ def test_repr_is_a_short_summary():
     assert len(text) < 600 and "success=False" in text and "message='solver could" in text
 
 
+def test_a_predicted_topology_is_passed_as_a_list_of_topologies():
+    """solve's ``initial`` takes a list of starts, and a topology is itself a list of
+    features: one predicted topology is ``[[...]]``. Started from a certified
+    solution's own topology (its exact positions), Newton has nothing left to do:
+    the first start is certified with 0 iterations. A bare list of features is a list
+    of starts that are no topologies, and is refused."""
+    eq = solve(PAPER, V_ON)
+    warm = solve(PAPER, V_ON, initial=[list(eq.topology)])
+    assert warm.success and warm.topologies_tried == 1 and warm.nit == 0
+    assert [c.x_start for c in warm.contacts] == [c.x_start for c in eq.contacts]
+    with pytest.raises(TypeError):
+        solve(PAPER, V_ON, initial=list(eq.topology))
+
+
 def test_solve_many_warm_start_equals_cold():
     sets = np.array([[0, 0, v, 0, 0] for v in np.linspace(0, 1000, 6)])
     sets[:, 1] = sets[:, 3] = 0.3 * sets[:, 2]

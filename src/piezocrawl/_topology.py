@@ -1,14 +1,20 @@
-"""Contact topologies: their tolerances, proposal from the QP, checks and edits.
+"""Contact topologies: the complementarity checks of an exact solution and the edits.
 
 Private module. A *topology* is a list of :class:`Feature` (touch points, flat
 regions, tips, clamps), left to right. :func:`piezocrawl._proposal.topology_from_qp`
-proposes one from the discretised solution; :func:`check` tests an exact solution of it
+proposes one from the discretised solution (its tolerances are in
+:mod:`piezocrawl._tolerances`); :func:`check` tests an exact solution of it
 (:mod:`piezocrawl._beam`) for complementarity and returns typed
 :class:`Violation` records; the edits here (:func:`normalize`,
 :func:`detach_free_end`, :func:`merge_closest`, ...) are what the repairs
 (:mod:`piezocrawl._repair`) and the search (:mod:`piezocrawl._search`) apply.
 Every tolerance they use is a field of :class:`~piezocrawl._tolerances.Tolerances`,
 scaled once per solve.
+
+``__all__`` re-exports :class:`Feature`, :class:`FeatureKind` and :class:`Tolerances`
+on purpose: with the checks' own types they are the vocabulary of a check (what it
+takes and what it returns), so a reader of topologies finds them here; they are
+defined in :mod:`piezocrawl._beam` and :mod:`piezocrawl._tolerances`.
 """
 
 from __future__ import annotations

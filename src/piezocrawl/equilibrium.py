@@ -85,12 +85,22 @@ class ContactKind(StrEnum):
 class Certificate:
     """What :func:`piezocrawl.solve` checked before it called a solution certified.
 
-    ``success`` requires ``min_height_m >= -1e-13 length`` (no penetration beyond
-    round-off), ``min_point_force_N >= -1e-10`` of the force scale (the weight; without
-    gravity the force the natural curvature makes over the length: no pull), contacts
-    at least 1e-6 length apart, flat regions free of junctions, and both balance
-    errors at most :data:`BALANCE_TOLERANCE` (the search's checks:
-    :class:`piezocrawl._topology.Tolerances`).
+    ``success`` requires every complementarity check of the exact solution to pass
+    and both balance errors to be at most :data:`BALANCE_TOLERANCE`. The checks (their
+    tolerances: :class:`piezocrawl._topology.Tolerances`) are:
+
+    * no penetration: ``min_height_m >= -1e-13 length`` (round-off of the quartics);
+    * no pull: ``min_point_force_N >= -1e-10`` of the force scale (the weight; without
+      gravity the force the natural curvature makes over the length);
+    * contacts apart: neighbouring contacts at least 1e-6 length apart;
+    * no junction under a flat region: -EI kappa0 is the same (to 1e-9 of the moment
+      scale) on every piece a flat region covers (the ground applies no point moment);
+    * no moment at a free end: a flat region that reaches an unclamped end has
+      -EI kappa0 = 0 there (to the same 1e-9), since a free end carries M = 0.
+
+    The fields below record the two measured margins and the balance errors; the
+    other three checks are pass/fail and leave no field (a certified solution passed
+    them all).
     """
 
     force_balance_error: float

@@ -101,7 +101,10 @@ def solve(
         rest position without gravity (module docstring).
     initial
         A nearby equilibrium whose contact topology starts the search (warm start), or
-        a list of them (or of predicted topologies, lists of ``Feature``), tried in turn.
+        a list whose items are equilibria or predicted topologies, tried in turn. A
+        topology is itself a list of ``Feature``, so one predicted topology is passed
+        as ``[[feature, ...]]`` (a bare ``[feature, ...]`` is read as a list of starts
+        and is not accepted).
     mesh_size
         Element size of the QP that proposes the topology (default length/50; finer
         meshes are tried if the exact solution cannot be certified from it).
