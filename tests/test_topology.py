@@ -219,6 +219,22 @@ def test_detached_free_end_lifts_over_the_length_gravity_needs():
     assert feats[0].b == pytest.approx(X1 - d, rel=1e-12)
 
 
+def test_a_topology_tried_again_within_round_off_is_a_cycle():
+    """The search recognises a topology it already tried by its kinds and positions to
+    0.1 um (absolute): a repair that moves a touch point by 10 nm (far below the
+    1e-6 L = 100 nm that separates contacts, far above round-off) leads back to the
+    same topology; one that moves it by 1 um, or changes a kind, does not."""
+    from piezocrawl._search import _signature
+
+    def key(x, kind=POINT):
+        return _signature([Feature(TIP, X0, X0), Feature(kind, x, x)])
+
+    x = 0.0123
+    assert key(x + 1e-8) == key(x)
+    assert key(x + 1e-6) != key(x)
+    assert key(x, TIP) != key(x)
+
+
 def test_a_strip_lying_flat_passes_every_check():
     """An uncurled strip lying flat along its whole length is an equilibrium: M = 0 =
     -EI kappa0 everywhere, y = 0, and the ground carries the weight as the density
