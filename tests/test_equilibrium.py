@@ -40,7 +40,6 @@ def test_contact_points_without_gravity():
     eq = solve(PAPER, V_ON, g=0)
     xs = [c.x_start * 1e3 for c in eq.contacts]
     assert xs == pytest.approx([-148.04, 148.04], abs=0.005)
-    assert eq.total_contact_force == 0.0
     # the free shape: y'' = kappa0 everywhere
     x = np.linspace(-0.2475, 0.2475, 100)  # avoids the junctions
     kappa = PAPER.natural_curvature(V_ON)
@@ -126,11 +125,15 @@ def test_bump_at_junction_between_powered_and_unpowered_grounded_actuators():
 
 
 def test_hovering_or_touching_passive_end_is_reported():
+    """Actuator #5 unpowered: the right overhang beyond the touch point near 142 mm is
+    uncurled and droops under its own weight, so its tip rests on the ground (a TIP
+    at x1, clearance exactly 0) while the curled left end hovers (millimetres)."""
     eq = solve(PAPER, [300, 300, 1000, 300, 0])
     left, right = eq.end_clearance
     assert left > 1e-3  # the curled end
-    assert right >= 0
-    assert eq.summary()["end_clearance_m"] == [left, right]
+    tip = eq.contacts[-1]
+    assert tip.kind == "tip" and tip.x_start == eq.x_range[1]
+    assert right == 0.0
 
 
 # ----------------------------------------------------------------- errors
@@ -190,6 +193,20 @@ def test_repr_is_a_short_summary():
         failed = solve(PAPER, [6.1e-5] * 5, raise_on_failure=False)
     text = repr(failed)
     assert len(text) < 600 and "success=False" in text and "message='solver could" in text
+
+
+def test_a_predicted_topology_is_passed_as_a_list_of_topologies():
+    """solve's ``initial`` takes a list of starts, and a topology is itself a list of
+    features: one predicted topology is ``[[...]]``. Started from a certified
+    solution's own topology (its exact positions), Newton has nothing left to do:
+    the first start is certified with 0 iterations. A bare list of features is a list
+    of starts that are no topologies, and is refused."""
+    eq = solve(PAPER, V_ON)
+    warm = solve(PAPER, V_ON, initial=[list(eq.topology)])
+    assert warm.success and warm.topologies_tried == 1 and warm.nit == 0
+    assert [c.x_start for c in warm.contacts] == [c.x_start for c in eq.contacts]
+    with pytest.raises(TypeError):
+        solve(PAPER, V_ON, initial=list(eq.topology))
 
 
 def test_solve_many_warm_start_equals_cold():

@@ -32,6 +32,12 @@ ClampSpec = str | None  # None, "left", "right" or "both"
 
 _GAUSS16 = np.polynomial.legendre.leggauss(16)  # computed once: it is not cheap
 
+ON_BOUNDARY = 1e-12
+"""Absolute, m: :meth:`Equilibrium.force_in` counts a point force this close to a
+boundary of its stretch as on it. Positions of order 0.1 m carry round-off of ~1e-17 m
+and a segment edge computed two ways agrees to ~1e-16 m; no two contacts of a certified
+solution are that close (their gap is at least 1e-6 of the length)."""
+
 BALANCE_TOLERANCE = 1e-9
 """Largest :attr:`Equilibrium.force_balance_error` and
 :attr:`Equilibrium.moment_balance_error` of a certified (``success=True``) solution.
@@ -79,12 +85,22 @@ class ContactKind(StrEnum):
 class Certificate:
     """What :func:`piezocrawl.solve` checked before it called a solution certified.
 
-    ``success`` requires ``min_height_m >= -1e-13 length`` (no penetration beyond
-    round-off), ``min_point_force_N >= -1e-10`` of the force scale (the weight; without
-    gravity the force the natural curvature makes over the length: no pull), contacts
-    at least 1e-6 length apart, flat regions free of junctions, and both balance
-    errors at most :data:`BALANCE_TOLERANCE` (the search's checks:
-    :class:`piezocrawl._topology.Tolerances`).
+    ``success`` requires every complementarity check of the exact solution to pass
+    and both balance errors to be at most :data:`BALANCE_TOLERANCE`. The checks (their
+    tolerances: :class:`piezocrawl._topology.Tolerances`) are:
+
+    * no penetration: ``min_height_m >= -1e-13 length`` (round-off of the quartics);
+    * no pull: ``min_point_force_N >= -1e-10`` of the force scale (the weight; without
+      gravity the force the natural curvature makes over the length);
+    * contacts apart: neighbouring contacts at least 1e-6 length apart;
+    * no junction under a flat region: -EI kappa0 is the same (to 1e-9 of the moment
+      scale) on every piece a flat region covers (the ground applies no point moment);
+    * no moment at a free end: a flat region that reaches an unclamped end has
+      -EI kappa0 = 0 there (to the same 1e-9), since a free end carries M = 0.
+
+    The fields below record the two measured margins and the balance errors; the
+    other three checks are pass/fail and leave no field (a certified solution passed
+    them all).
     """
 
     force_balance_error: float
@@ -456,7 +472,7 @@ class Equilibrium:
         for c in self.contacts:
             if c.kind == ContactKind.FLAT:
                 total += strip_weight(t, self.g, max(lo, c.x_start), min(hi, c.x_end))
-        eps = 1e-12
+        eps = ON_BOUNDARY
         x0, x1 = self.x_range
         for x, f in self.point_forces():
             if lo + eps < x < hi - eps:
@@ -675,5 +691,6 @@ def strip_weight(table, g: float, lo: float, hi: float) -> float:
 
 
 def strip_mass(table) -> float:
-    """Mass of the strip alone (no payloads) from a segment table, kg."""
-    return float(np.sum(table.mass_per_length * np.diff(table.edges)))
+    """Mass of the strip alone (no payloads) from a segment table, kg: the sum of
+    :attr:`~piezocrawl._segments.SegmentTable.piece_masses`, as :attr:`Robot.strip_mass`."""
+    return float(np.sum(table.piece_masses))
