@@ -118,10 +118,15 @@ def solve(
     148.04
     """
     problem = setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating)
-    return _solve(problem, initial, mesh_size, raise_on_failure)
+    eq = _solve(problem, initial, mesh_size)
+    if not eq.success:
+        if raise_on_failure:
+            raise NoEquilibriumError(eq.message)
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=2)  # the caller's line
+    return eq
 
 
-def _solve(problem: Problem, initial, mesh_size, raise_on_failure: bool) -> Equilibrium:
+def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
     """The rest position without gravity, else the search from every start."""
     if not (problem.clamp_left or problem.clamp_right):
         if problem.total_mass <= 0:
@@ -131,12 +136,7 @@ def _solve(problem: Problem, initial, mesh_size, raise_on_failure: bool) -> Equi
             )
         if problem.tab.g == 0:
             return _rest_result(problem)
-    eq = _search_starts(problem, _starts(problem, initial, mesh_size))
-    if not eq.success:
-        if raise_on_failure:
-            raise NoEquilibriumError(eq.message)
-        warnings.warn(eq.message, RuntimeWarning, stacklevel=2)
-    return eq
+    return _search_starts(problem, _starts(problem, initial, mesh_size))
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
