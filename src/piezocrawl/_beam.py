@@ -561,22 +561,24 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
             return bad
         return np.asarray(r) / scale
 
-    try:
-        sol = least_squares(
-            fun,
-            z0,
-            bounds=(lo, hi),
-            method="trf",
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-            x_scale=1e-3 * (tab.x1 - tab.x0),
-            max_nfev=200,
-        )
-    except ValueError as exc:
-        # scipy refuses empty bounds (two starting positions a hair apart) and a start
-        # whose residual is not finite: no bounded solution from this start
-        raise NoConvergence(f"least squares cannot start: {exc}", features) from None
+    # scipy refuses empty bounds (two starting positions a hair apart) and a start whose
+    # residual is not finite: no bounded solution from this start. Checked here, not by
+    # catching scipy's ValueError, which would also swallow a bug raised in residuals
+    if not (np.all(lo < hi) and np.all((lo <= z0) & (z0 <= hi))):
+        raise NoConvergence("least squares cannot start: empty bounds", features)
+    if not np.all(np.isfinite(fun(z0))):
+        raise NoConvergence("least squares cannot start: residuals not finite", features)
+    sol = least_squares(
+        fun,
+        z0,
+        bounds=(lo, hi),
+        method="trf",
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        x_scale=1e-3 * (tab.x1 - tab.x0),
+        max_nfev=200,
+    )
     feats = set_positions(features, slots, sol.x)
     span = hi - lo
     on_bound = np.any((sol.x - lo < 1e-9 * span) | (hi - sol.x < 1e-9 * span))
