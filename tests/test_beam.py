@@ -463,3 +463,25 @@ def test_piece_table_data_are_plain_floats():
     for seq in (tab.x, tab.EI, tab.kappa, tab.q, tab.mass):
         assert all(type(v) is float for v in seq)
     assert type(tab.g) is float
+
+
+@pytest.mark.parametrize("left", [True, False])
+def test_clamp_forces_of_a_cantilever_are_a_named_record(left):
+    """A plain strip clamped at one end and free at the other (kappa0 = 0), from the
+    free body by hand: the clamp carries the whole weight, F = W L up; the weight acts
+    L/2 from the clamp, a moment of -+ W L^2 / 2 about it (clockwise on a left clamp),
+    so the clamp's couple is +- W L^2 / 2; the strip hogs at the clamp, M = -W L^2 / 2
+    on either side (left M(x0+) = -C, right M(x1-) = +C)."""
+    from piezocrawl._beam import CLAMPED, ClampForces, Feature, point_forces
+
+    tab = uniform()
+    end = 0.0 if left else L
+    span = solve_span(tab, 0.0, L, CLAMP, FREE) if left else solve_span(tab, 0.0, L, FREE, CLAMP)
+    forces, clamps = point_forces(tab, [Feature(CLAMPED, end, end)], [span])
+    assert forces == []
+    (c,) = clamps
+    assert isinstance(c, ClampForces)
+    assert c.left is left and c.position == end
+    assert c.force == pytest.approx(W * L, rel=1e-12)
+    assert c.couple == pytest.approx((1 if left else -1) * W * L**2 / 2, rel=1e-12)
+    assert c.bending_moment == pytest.approx(-W * L**2 / 2, rel=1e-12)

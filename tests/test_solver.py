@@ -66,3 +66,28 @@ def test_the_bounded_fallback_cannot_start_from_empty_bounds(paper):
     feats = [Feature(POINT, tab.x0 + k * 1e-10, tab.x0 + k * 1e-10) for k in (1, 2)]
     with pytest.raises(_beam.NoConvergence, match="cannot start"):
         _beam.solve_bounded(tab, feats)
+
+
+def test_the_starts_are_typed_and_follow_the_documented_order(paper):
+    """Without a warm start the search starts from the QP on the default mesh
+    (length / 50), the rest position, then QPs four and sixteen times finer; a warm
+    start (a list of topologies) comes first, as its own kind. The problem they start
+    from cannot be changed behind the search's back (frozen)."""
+    import dataclasses
+
+    from piezocrawl._beam import POINT, Feature
+    from piezocrawl._problem import Start, StartKind, setup
+    from piezocrawl.solver import _starts
+
+    problem = setup(paper, [300, 300, 1000, 300, 300], None, (), None, None, False)
+    length = paper.table.edges[-1] - paper.table.edges[0]
+    starts = _starts(problem, None, None)
+    assert all(isinstance(s, Start) for s in starts)
+    assert [s.kind for s in starts] == [StartKind.QP, StartKind.REST, StartKind.QP, StartKind.QP]
+    qp_h = [s.mesh_size for s in starts if s.kind == StartKind.QP]
+    assert qp_h == pytest.approx([length / 50, length / 200, length / 800], rel=1e-12)
+    topology = [Feature(POINT, -0.1, -0.1), Feature(POINT, 0.1, 0.1)]
+    warm = _starts(problem, [topology], None)
+    assert warm[0] == Start(StartKind.WARM, tuple(topology))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        problem.g = 0.0

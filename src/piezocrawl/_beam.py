@@ -635,13 +635,29 @@ def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     return breaks, ycoef, mcoef
 
 
+@dataclass(frozen=True, slots=True)
+class ClampForces:
+    """What a clamp does to the strip, as the kernel finds it (signs: :func:`point_forces`)."""
+
+    left: bool
+    """True at the left end x0, False at the right end x1."""
+    position: float
+    """The clamped end, m."""
+    force: float
+    """Vertical force on the strip, N, up > 0."""
+    couple: float
+    """Moment applied to the strip, N m, counterclockwise > 0."""
+    bending_moment: float
+    """Bending moment in the strip at the clamp, N m."""
+
+
 def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     """Point forces (x, F) at point contacts, tips and flat edges; clamp reactions apart.
 
-    Returns (list of (x, F) of ground contacts, list of (side, F, couple, M) of clamps):
-    side 0 = left, 1 = right; F the clamp's vertical force on the strip (up > 0), couple
-    the moment it applies to the strip (counterclockwise > 0), M the bending moment in
-    the strip at the clamp. Nothing lies beyond an end, so a point force F there makes
+    Returns (list of (x, F) of ground contacts, list of :class:`ClampForces`, left
+    first): F the clamp's vertical force on the strip (up > 0), couple the moment it
+    applies to the strip (counterclockwise > 0), M the bending moment in the strip at
+    the clamp. Nothing lies beyond an end, so a point force F there makes
     the shear V jump from 0 and a counterclockwise couple C makes M jump by -C:
     left F = V(x0+) + g m0, C = -M(x0+); right F = g m1 - V(x1-), C = M(x1-). When a flat
     region reaches the clamp, V = 0 and M = -EI kappa0 there: the clamp holds the
@@ -664,11 +680,11 @@ def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
             if f.a == tab.x0:
                 s = by_start.get(f.a)
                 V, M = (s.Va, s.Ma) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
-                clamps.append((0, V + g * tab.end_mass(0), -M, M))
+                clamps.append(ClampForces(True, tab.x0, V + g * tab.end_mass(0), -M, M))
             else:
                 s = by_end.get(f.a)
                 V, M = (s.Vb, s.Mb) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
-                clamps.append((1, g * tab.end_mass(1) - V, M, M))
+                clamps.append(ClampForces(False, tab.x1, g * tab.end_mass(1) - V, M, M))
         elif f.kind == FLAT:
             if f.a > tab.x0 and f.a in by_end:
                 forces.append((f.a, -by_end[f.a].Vb + g * tab.mass_at(f.a)))

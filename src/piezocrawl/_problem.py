@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
-from ._beam import PieceTable
+from ._beam import Feature, PieceTable
 from ._tolerances import Tolerances
 from .equilibrium import ClampSpec, strip_mass
 from .errors import ConfigError
@@ -68,19 +69,58 @@ def point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
     return out
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Problem:
     """One solve's inputs, checked and in SI units, with its tolerances."""
 
+    robot: Robot
+    voltages: np.ndarray
+    """Physical voltages, V."""
+    model_voltages: np.ndarray
+    """The paper's P2-equivalent model voltages, V."""
+    g: float
+    """Gravitational acceleration, m/s^2."""
+    clamp: ClampSpec
+    payloads: tuple[tuple[float, float], ...]
+    """(position, mass) of every point mass, at the boundary where the beam carries it."""
     tab: PieceTable
     clamp_left: bool
     clamp_right: bool
-    point_masses: list
-    """(position, mass) at the boundaries where the beam carries them."""
     total_mass: float
     tol: Tolerances
-    common: dict
-    """The :class:`Equilibrium` fields every result of this solve shares."""
+
+    def result_fields(self) -> dict:
+        """The :class:`~piezocrawl.equilibrium.Equilibrium` fields every result of this
+        solve shares (its inputs), as keywords."""
+        return dict(
+            robot=self.robot,
+            voltages=self.voltages,
+            model_voltages=self.model_voltages,
+            g=self.g,
+            clamp=self.clamp,
+            payloads=self.payloads,
+        )
+
+
+class StartKind(StrEnum):
+    """Where a start topology of the search comes from."""
+
+    WARM = "warm"
+    """Given by the caller: a nearby equilibrium's topology or an extrapolation."""
+    QP = "qp"
+    """Proposed by the discretised QP on a mesh of :attr:`Start.mesh_size`."""
+    REST = "rest"
+    """Where the free shape would rest (the clamps alone, when clamped)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Start:
+    """One start of the search: its kind, and the topology (warm) or mesh size (QP)."""
+
+    kind: StartKind
+    topology: tuple[Feature, ...] = ()
+    mesh_size: float = 0.0
+    """QP element size, m."""
 
 
 def checked_gravity(robot: Robot, g) -> float:
@@ -113,13 +153,5 @@ def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating
     # report every mass where the beam carries it (build merges those a hair apart)
     pm = [(tab.x[int(np.argmin([abs(p - e) for e in tab.x]))], m) for p, m in pm]
     total_mass = strip_mass(t) + sum(m for _, m in pm)
-    common = dict(
-        robot=robot,
-        voltages=v_phys,
-        model_voltages=v_model,
-        g=g,
-        clamp=clamp,
-        payloads=tuple(pm),
-    )
     tol = Tolerances.for_table(tab, g * total_mass)
-    return Problem(tab, cl, cr, pm, total_mass, tol, common)
+    return Problem(robot, v_phys, v_model, g, clamp, tuple(pm), tab, cl, cr, total_mass, tol)

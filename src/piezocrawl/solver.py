@@ -40,7 +40,7 @@ from scipy.interpolate import PPoly
 
 from . import _beam
 from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
-from ._problem import Problem, setup
+from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
@@ -142,7 +142,7 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
 def _rest_result(problem: Problem) -> Equilibrium:
     """Zero gravity, no clamp: the rest position in the limit of vanishing gravity."""
     tab = problem.tab
-    com = centre_of_mass(problem.common["robot"].table, problem.point_masses, problem.total_mass)
+    com = centre_of_mass(problem.robot.table, problem.payloads, problem.total_mass)
     poly, pts = rest_position(tab, com)
     topology = rest_features(tab, pts)
     contacts = tuple(Contact(_CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
@@ -159,51 +159,52 @@ def _rest_result(problem: Problem) -> Equilibrium:
         topology=tuple(topology),
         status=SolveStatus.REST_WITHOUT_GRAVITY,
         certificate=certificate,
-        **problem.common,
+        **problem.result_fields(),
     )
 
 
-def _starts(problem: Problem, initial, mesh_size: float | None) -> list[tuple[str, object]]:
-    """The start topologies of the search, in order: warm starts, then the QP's."""
+def _starts(problem: Problem, initial, mesh_size: float | None) -> list[Start]:
+    """The starts of the search, in order: warm starts, then the QP's."""
     candidates = []
     starts = initial if isinstance(initial, list | tuple) else [initial]
     for start in starts:
         if isinstance(start, Equilibrium):
-            if start.topology and start.clamp == problem.common["clamp"]:
-                candidates.append(("warm", list(start.topology)))
+            if start.topology and start.clamp == problem.clamp:
+                candidates.append(Start(StartKind.WARM, tuple(start.topology)))
         elif start:  # a contact topology (a list of features), e.g. an extrapolation
-            candidates.append(("warm", list(start)))
+            candidates.append(Start(StartKind.WARM, tuple(start)))
     # a coarse QP (1 cm elements on the paper robot) nearly always gets the topology
     # close enough for the repair loop; finer meshes are the fallbacks
     h = mesh_size or problem.tol.length / 50
-    return candidates + [("qp", h), ("rest", None), ("qp", h / 4), ("qp", h / 16)]
+    qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
+    return [*candidates, qp[0], Start(StartKind.REST), qp[1], qp[2]]
 
 
-def _proposal(problem: Problem, how: str, start) -> tuple[str, list[Feature]]:
+def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
     """A start's topology and its label for the failure message."""
     tab, cl, cr = problem.tab, problem.clamp_left, problem.clamp_right
-    if how == "qp":
-        qp = solve_qp(tab, cl, cr, start)
+    if start.kind == StartKind.QP:
+        qp = solve_qp(tab, cl, cr, start.mesh_size)
         # an inaccurate QP still proposes a topology: the exact search certifies or not
-        label = how if qp.solved else f"qp (Clarabel: {qp.status})"
+        label = start.kind if qp.solved else f"qp (Clarabel: {qp.status})"
         return label, topology_from_qp(tab, qp, cl, cr, problem.tol)
-    if how == "rest":
+    if start.kind == StartKind.REST:
         # where the free shape would rest: a good start when gravity is weak; when
         # clamped, the clamps alone (the free shape held at the clamped end)
         if cl or cr:
-            return how, [Feature(CLAMPED, x, x) for x, on in ((tab.x0, cl), (tab.x1, cr)) if on]
-        robot = problem.common["robot"]
-        com = centre_of_mass(robot.table, problem.point_masses, problem.total_mass)
-        return how, rest_features(tab, rest_position(tab, com)[1])
-    return how, start
+            clamps = [Feature(CLAMPED, x, x) for x, on in ((tab.x0, cl), (tab.x1, cr)) if on]
+            return start.kind, clamps
+        com = centre_of_mass(problem.robot.table, problem.payloads, problem.total_mass)
+        return start.kind, rest_features(tab, rest_position(tab, com)[1])
+    return start.kind, list(start.topology)
 
 
 def _search_starts(problem: Problem, candidates) -> Equilibrium:
     """Search from each start until a solution is certified; else the failure result
     with the best status reached (balance < complementarity < no convergence)."""
     failures, tried, status = [], 0, SolveStatus.NO_CONVERGENCE
-    for how, start in candidates:
-        label, feats = _proposal(problem, how, start)
+    for start in candidates:
+        label, feats = _proposal(problem, start)
         try:
             sol = search(problem.tab, feats, problem.tol)
         except SearchFailure as exc:
@@ -234,7 +235,7 @@ def _search_starts(problem: Problem, candidates) -> Equilibrium:
         message="solver could not certify an equilibrium: " + "; ".join(failures),
         status=status,
         topologies_tried=tried,
-        **problem.common,
+        **problem.result_fields(),
     )
 
 
@@ -243,30 +244,22 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     tab = problem.tab
     breaks, _, mc = sol.check.pieces
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
-    robot = problem.common["robot"]
+    robot = problem.robot
     contacts = _contacts(tab, robot.table, sol.features, forces, robot.width)
     reactions = tuple(
         ClampReaction(
-            "left" if side == 0 else "right",
-            float(F),
-            float(C),
-            float(M),
-            float(tab.x0 if side == 0 else tab.x1),
+            "left" if c.left else "right",
+            float(c.force),
+            float(c.couple),
+            float(c.bending_moment),
+            float(c.position),
         )
-        for side, F, C, M in clamps
+        for c in clamps
     )
-    common = problem.common
+    g, payloads = problem.g, problem.payloads
     x_range = (float(breaks[0]), float(breaks[-1]))
-    ground = point_forces(contacts, common["payloads"], reactions, common["g"], x_range)
-    sums = balance_sums(
-        common["robot"].table,
-        common["g"],
-        common["payloads"],
-        contacts,
-        reactions,
-        ground,
-        x_range,
-    )
+    ground = point_forces(contacts, payloads, reactions, g, x_range)
+    sums = balance_sums(robot.table, g, payloads, contacts, reactions, ground, x_range)
     f_err, m_err = sums.errors()
     certificate = Certificate(f_err, m_err, sol.check.min_height, sol.check.min_point_force)
     certified = max(f_err, m_err) <= BALANCE_TOLERANCE
@@ -282,7 +275,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
         status=SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE,
         topologies_tried=tried,
         certificate=certificate,
-        **common,
+        **problem.result_fields(),
     )
 
 
