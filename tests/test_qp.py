@@ -255,3 +255,34 @@ def test_qp_solves_on_the_solvers_finest_fallback_mesh(paper):
     assert res.status == "Solved"
     assert res.force.sum() == pytest.approx(paper.strip_mass * G, rel=1e-8)
     assert res.y.min() < 1e-9
+
+
+def test_the_paper_case_reads_as_solved(paper):
+    """What the driver acts on is the status's reading, not its text: on the paper
+    robot at (300, 300, 1000, 300, 300) V on the default mesh (length / 50) Clarabel
+    meets its full tolerances (see test_a_solved_qp_carries_the_weight), so the result
+    says solved, neither inaccurate nor failed, and its status is Clarabel's own
+    Solved. The readings of the other statuses follow Clarabel's documentation:
+    AlmostSolved met only the reduced tolerances; NumericalError and
+    InsufficientProgress (seen at L/800, the strict xfail above) are failures."""
+    import clarabel
+
+    from piezocrawl._qp import QPResult
+
+    v = [300, 300, 1000, 300, 300]
+    tab = paper_table(paper, paper.natural_curvature(v))
+    res = solve_qp(tab, False, False, paper.total_length / 50)
+    assert res.status == str(clarabel.SolverStatus.Solved)
+    assert res.solved and not res.inaccurate and not res.failed
+    empty = np.zeros(0)
+    for status, solved, inaccurate in [
+        (clarabel.SolverStatus.AlmostSolved, False, True),
+        (clarabel.SolverStatus.NumericalError, False, False),
+        (clarabel.SolverStatus.InsufficientProgress, False, False),
+    ]:
+        other = QPResult(empty, empty, empty, str(status))
+        assert (other.solved, other.inaccurate, other.failed) == (
+            solved,
+            inaccurate,
+            not (solved or inaccurate),
+        )
