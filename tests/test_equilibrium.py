@@ -189,7 +189,7 @@ def test_repr_is_a_short_summary():
     with pytest.warns(RuntimeWarning):  # see test_tiny_voltage_bumps_known_limitation
         failed = solve(PAPER, [6.1e-5] * 5, raise_on_failure=False)
     text = repr(failed)
-    assert len(text) < 600 and "success=False" in text and "message='solver could" in text
+    assert len(text) < 600 and "success=False" in text and "message='not certified" in text
 
 
 def test_solve_many_warm_start_equals_cold():

@@ -91,3 +91,116 @@ def test_the_starts_are_typed_and_follow_the_documented_order(paper):
     assert warm[0] == Start(StartKind.WARM, tuple(topology))
     with pytest.raises(dataclasses.FrozenInstanceError):
         problem.g = 0.0
+
+
+# ------------------------------------------------------------ the failure contract
+def _recording_search(monkeypatch, fail_first=None):
+    """Wrap the driver's search: record what each start's search reports (its Newton
+    iterations and topologies, solved or failed); optionally make the first start fail
+    with ``fail_first`` = (solved, tried, iterations) made-up counts."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl._search import SearchFailure
+
+    real, log = solver_module.search, []
+
+    def search(*args, **kwargs):
+        if fail_first is not None and not log:
+            log.append(fail_first[1:])
+            raise SearchFailure("made to fail", *fail_first)
+        try:
+            sol = real(*args, **kwargs)
+        except SearchFailure as exc:
+            log.append((exc.tried, exc.iterations))
+            raise
+        log.append((sol.topologies_tried, sol.iterations))
+        return sol
+
+    monkeypatch.setattr(solver_module, "search", search)
+    return log
+
+
+def test_a_failure_reports_its_status_message_and_newton_work(monkeypatch, paper):
+    """The tiny-voltage failure: exact solutions found, none certified (status 2). Its
+    message starts with the status's standard message, then names every start (the
+    QPs and the rest position); nit is the Newton iterations of all starts, positive
+    since exact solutions were found, and topologies_tried their topologies. No
+    solution passed the checks, so there is no certificate."""
+    from piezocrawl.equilibrium import STATUS_MESSAGES, SolveStatus
+
+    log = _recording_search(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        eq = solve(paper, TINY, raise_on_failure=False)
+    assert (eq.success, eq.status) == (False, SolveStatus.COMPLEMENTARITY)
+    assert eq.message.startswith(STATUS_MESSAGES[SolveStatus.COMPLEMENTARITY] + " (")
+    assert "qp" in eq.message and "rest:" in eq.message
+    assert len(log) == 4  # QP, rest, two finer QPs: no start certified
+    assert eq.nit == eq.iterations == sum(it for _, it in log) > 0
+    assert eq.topologies_tried == sum(n for n, _ in log)
+    assert eq.certificate is None
+
+
+def test_a_success_counts_the_newton_work_of_every_start(monkeypatch, paper):
+    """The first start fails (made to, with 3 topologies tried and 7 Newton
+    iterations); the next one certifies the paper case. nit and topologies_tried count
+    both starts, as topologies_tried always did."""
+    log = _recording_search(monkeypatch, fail_first=(1, 3, 7))
+    eq = solve(paper, [300, 300, 1000, 300, 300])
+    assert eq.success and len(log) == 2
+    assert eq.nit == 7 + log[1][1]
+    assert eq.topologies_tried == 3 + log[1][0]
+
+
+def test_a_balance_failure_keeps_the_certificate_it_checked(monkeypatch, paper):
+    """With a negative balance tolerance no exact solution can certify (status 1), but
+    each was built and checked: the failure carries the certificate of the one closest
+    to balance. On the paper case that is the two-point solution: balance errors at
+    round-off (exact solutions reach ~1e-14, far below the real tolerance 1e-9), lowest
+    point on the ground, and each point carrying half the strip's weight (mirror
+    symmetry, no payload)."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl.equilibrium import STATUS_MESSAGES, SolveStatus
+
+    monkeypatch.setattr(solver_module, "BALANCE_TOLERANCE", -1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        eq = solve(paper, [300, 300, 1000, 300, 300], raise_on_failure=False)
+    assert (eq.success, eq.status) == (False, SolveStatus.BALANCE)
+    assert eq.message.startswith(STATUS_MESSAGES[SolveStatus.BALANCE])
+    assert eq.nit > 0
+    cert = eq.certificate
+    assert cert is not None
+    assert 0 <= cert.force_balance_error < 1e-9 and 0 <= cert.moment_balance_error < 1e-9
+    assert abs(cert.min_height_m) <= 1e-13 * paper.total_length
+    half_weight = paper.strip_mass * paper.gravity / 2
+    assert cert.min_point_force_N == pytest.approx(half_weight, rel=1e-6)
+
+
+def test_success_and_status_must_agree(paper):
+    """A hand-built result cannot say success=False with the default status 0
+    (CERTIFIED), nor success=True with a failure's status; a failure with its status,
+    or a success with status 4 (rest without gravity), is accepted."""
+    import numpy as np
+    from scipy.interpolate import PPoly
+
+    from piezocrawl.equilibrium import Equilibrium, SolveStatus
+
+    zero = PPoly(np.zeros((1, 1)), np.array([-0.1, 0.1]))
+    fields = dict(
+        robot=paper,
+        voltages=np.zeros(5),
+        model_voltages=np.zeros(5),
+        g=9.8,
+        clamp=None,
+        contacts=(),
+        clamp_reactions=(),
+        shape=zero,
+        moment_poly=zero,
+        message="hand-built",
+    )
+    with pytest.raises(ValueError, match="contradicts status=0"):
+        Equilibrium(success=False, **fields)
+    with pytest.raises(ValueError, match="contradicts status=3"):
+        Equilibrium(success=True, status=SolveStatus.NO_CONVERGENCE, **fields)
+    assert Equilibrium(success=False, status=SolveStatus.BALANCE, **fields).status == 1
+    assert Equilibrium(success=True, status=SolveStatus.REST_WITHOUT_GRAVITY, **fields).success

@@ -309,7 +309,8 @@ def test_failure_status_says_which_stage_failed(monkeypatch, what, status):
     assert not eq.success
     assert eq.status == status
     assert eq.topologies_tried >= 1
-    assert eq.message.startswith("solver could not certify an equilibrium")
+    assert eq.message.startswith(STATUS_MESSAGES[status])
+    assert "could not certify an equilibrium from any start" in eq.message
 
 
 def _bump_extent():

@@ -47,7 +47,9 @@ class ExactSolution:
     check: CheckResult
     """The passed check (the solution's polynomials, lowest height, least force)."""
     iterations: int
-    """Newton iterations over every topology tried."""
+    """Newton iterations of every topology of this search whose exact conditions were
+    solved (after the least-squares fallback, the Newton that polishes its solution);
+    Newton runs that failed are not counted."""
     topologies_tried: int
 
 
@@ -55,13 +57,16 @@ class SearchFailure(Exception):
     """No topology of the search passed its checks.
 
     ``solved`` counts the topologies whose exact conditions were solved (and then
-    failed a check): 0 means Newton converged on none.
+    failed a check): 0 means Newton converged on none. ``tried`` counts the topologies
+    tried and ``iterations`` the Newton iterations of the solved ones (as
+    :attr:`ExactSolution.iterations`).
     """
 
-    def __init__(self, message: str, solved: int, tried: int):
+    def __init__(self, message: str, solved: int, tried: int, iterations: int):
         super().__init__(message)
         self.solved = solved
         self.tried = tried
+        self.iterations = iterations
 
 
 def search(
@@ -102,7 +107,7 @@ def search(
             last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
         stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
     message = last_error if stack == [] else "topology search budget exhausted"
-    raise SearchFailure(message, solved, attempts)
+    raise SearchFailure(message, solved, attempts, total_it)
 
 
 def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances):

@@ -61,7 +61,10 @@ STATUS_MESSAGES = {
     "vanishing gravity (free shape on the supporting line under the centre of mass)",
 }
 """The standard message of every :class:`SolveStatus`. ``Equilibrium.message`` starts
-from it and may add what failed where (one entry per start topology)."""
+with it; a failure's adds in parentheses what failed from each start topology."""
+
+SUCCESS_STATUSES = frozenset({SolveStatus.CERTIFIED, SolveStatus.REST_WITHOUT_GRAVITY})
+"""The statuses of a solution (``success=True``); every other status is a failure."""
 
 
 class ContactKind(StrEnum):
@@ -193,7 +196,9 @@ class Equilibrium:
     success: bool
     message: str
     iterations: int = 0
-    """Newton iterations over every topology the search tried."""
+    """Newton iterations, summed over every start the search tried (failed starts
+    included): those of each topology whose exact conditions were solved; Newton runs
+    that failed are not counted. 0 for the rest position without gravity."""
     topology: tuple[Feature, ...] = ()
     """The solved contact topology (what :func:`piezocrawl.solver.warm_start` reuses)."""
     payloads: tuple[tuple[float, float], ...] = ()
@@ -201,11 +206,21 @@ class Equilibrium:
     position the beam carries it (masses within 1e-9 of the length of a segment edge,
     an end or each other share that place)."""
     status: int = SolveStatus.CERTIFIED
-    """A :class:`SolveStatus` code (table above)."""
+    """A :class:`SolveStatus` code (table above); it must agree with ``success``
+    (:data:`SUCCESS_STATUSES`), so a failure names its status."""
     topologies_tried: int = 0
     """Contact topologies the search solved or tried, over every start."""
     certificate: Certificate | None = None
-    """What was checked (None when no solution was found)."""
+    """What was checked. On a status-1 failure, the certificate of the exact solution
+    closest to balance (that solution itself is not returned); None for statuses 2
+    and 3, where no solution passed the complementarity checks."""
+
+    def __post_init__(self):
+        if bool(self.success) != (SolveStatus(self.status) in SUCCESS_STATUSES):
+            raise ValueError(
+                f"Equilibrium: success={self.success} contradicts status={int(self.status)} "
+                f"({SolveStatus(self.status).name}); a failure needs status 1, 2 or 3"
+            )
 
     @property
     def nit(self) -> int:

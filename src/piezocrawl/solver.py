@@ -199,10 +199,12 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
     return start.kind, list(start.topology)
 
 
-def _search_starts(problem: Problem, candidates) -> Equilibrium:
+def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     """Search from each start until a solution is certified; else the failure result
-    with the best status reached (balance < complementarity < no convergence)."""
-    failures, tried, status = [], 0, SolveStatus.NO_CONVERGENCE
+    with the best status reached (balance < complementarity < no convergence). The
+    topologies tried and the Newton iterations are summed over every start."""
+    failures, tried, nit, status = [], 0, 0, SolveStatus.NO_CONVERGENCE
+    best: Certificate | None = None  # of the exact solution closest to balance
     for start in candidates:
         label, feats = _proposal(problem, start)
         try:
@@ -210,17 +212,20 @@ def _search_starts(problem: Problem, candidates) -> Equilibrium:
         except SearchFailure as exc:
             failures.append(f"{label}: {exc}")
             tried += exc.tried
+            nit += exc.iterations
             if exc.solved:
                 status = min(status, SolveStatus.COMPLEMENTARITY)
             continue
         tried += sol.topologies_tried
-        eq = _result(problem, sol, tried)
+        nit += sol.iterations
         # the certificate: complementarity was checked by the search; the balance of
-        # every load, clamp reactions included, is checked here from the reported forces
-        cert = eq.certificate
-        if max(cert.force_balance_error, cert.moment_balance_error) <= BALANCE_TOLERANCE:
+        # every load, clamp reactions included, is checked by _result from the forces
+        eq = _result(problem, sol, tried, nit)
+        if eq.success:
             return eq
-        status = SolveStatus.BALANCE
+        status, cert = SolveStatus.BALANCE, eq.certificate
+        if best is None or _balance_error(cert) < _balance_error(best):
+            best = cert
         failures.append(
             f"{label}: force/moment balance errors {cert.force_balance_error:.2e}/"
             f"{cert.moment_balance_error:.2e} above the tolerance {BALANCE_TOLERANCE:g}"
@@ -232,15 +237,23 @@ def _search_starts(problem: Problem, candidates) -> Equilibrium:
         shape=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
         moment_poly=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
         success=False,
-        message="solver could not certify an equilibrium: " + "; ".join(failures),
+        message=f"{STATUS_MESSAGES[status]} (the solver could not certify an equilibrium "
+        f"from any start: {'; '.join(failures)})",
+        iterations=nit,
         status=status,
         topologies_tried=tried,
+        certificate=best,
         **problem.result_fields(),
     )
 
 
-def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
-    """The result object of a checked exact solution, with its certificate."""
+def _balance_error(cert: Certificate) -> float:
+    return max(cert.force_balance_error, cert.moment_balance_error)
+
+
+def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equilibrium:
+    """The result object of a checked exact solution, with its certificate (``tried``
+    and ``nit``: the topologies and Newton iterations of the whole solve)."""
     tab = problem.tab
     breaks, _, mc = sol.check.pieces
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
@@ -262,7 +275,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
     sums = balance_sums(robot.table, g, payloads, contacts, reactions, ground, x_range)
     f_err, m_err = sums.errors()
     certificate = Certificate(f_err, m_err, sol.check.min_height, sol.check.min_point_force)
-    certified = max(f_err, m_err) <= BALANCE_TOLERANCE
+    certified = _balance_error(certificate) <= BALANCE_TOLERANCE
     return Equilibrium(
         contacts=contacts,
         clamp_reactions=reactions,
@@ -270,7 +283,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int) -> Equilibrium:
         moment_poly=PPoly(mc, breaks),
         success=certified,
         message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
-        iterations=sol.iterations,
+        iterations=nit,
         topology=tuple(sol.features),
         status=SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE,
         topologies_tried=tried,
