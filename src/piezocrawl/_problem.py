@@ -1,7 +1,8 @@
 """One solve's inputs, checked and converted: the piece table, clamps, masses, tolerances.
 
 Private module behind :func:`piezocrawl.solve`: bad input raises
-:class:`~piezocrawl.errors.ConfigError` naming the field and its allowed range.
+:class:`~piezocrawl.errors.ConfigError` naming the field and its allowed range. A
+:class:`Start` says where one start topology of the search comes from.
 """
 
 from __future__ import annotations
@@ -154,4 +155,16 @@ def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating
     pm = [(tab.x[int(np.argmin([abs(p - e) for e in tab.x]))], m) for p, m in pm]
     total_mass = strip_mass(t) + sum(m for _, m in pm)
     tol = Tolerances.for_table(tab, g * total_mass)
-    return Problem(robot, v_phys, v_model, g, clamp, tuple(pm), tab, cl, cr, total_mass, tol)
+    return Problem(
+        robot=robot,
+        voltages=v_phys,
+        model_voltages=v_model,
+        g=g,
+        clamp=clamp,
+        payloads=tuple(pm),
+        tab=tab,
+        clamp_left=cl,
+        clamp_right=cr,
+        total_mass=total_mass,
+        tol=tol,
+    )

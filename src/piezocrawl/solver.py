@@ -186,7 +186,7 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
     if start.kind == StartKind.QP:
         qp = solve_qp(tab, cl, cr, start.mesh_size)
         # an inaccurate QP still proposes a topology: the exact search certifies or not
-        label = start.kind if qp.solved else f"qp (Clarabel: {qp.status})"
+        label = start.kind if qp.solved else f"{start.kind} (Clarabel: {qp.status})"
         return label, topology_from_qp(tab, qp, cl, cr, problem.tol)
     if start.kind == StartKind.REST:
         # where the free shape would rest: a good start when gravity is weak; when
