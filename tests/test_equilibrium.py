@@ -192,7 +192,7 @@ def test_repr_is_a_short_summary():
     with pytest.warns(RuntimeWarning):  # see test_tiny_voltage_bumps_known_limitation
         failed = solve(PAPER, [6.1e-5] * 5, raise_on_failure=False)
     text = repr(failed)
-    assert len(text) < 600 and "success=False" in text and "message='solver could" in text
+    assert len(text) < 600 and "success=False" in text and "message='not certified" in text
 
 
 def test_a_predicted_topology_is_passed_as_a_list_of_topologies():

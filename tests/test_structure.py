@@ -2,7 +2,8 @@
 
 - no module over ``MAX_MODULE_LINES`` lines unless its docstring says why, in a
   paragraph starting ``Why this module is long:``;
-- no function over ``MAX_FUNCTION_LINES`` lines in the solver path;
+- no function over ``MAX_FUNCTION_LINES`` lines (its docstring not counted) in the
+  solver path;
 - no private name (``_x``) of one module used in another (a line may opt out with a
   ``# private-ok: <reason>`` comment, for a third-party library's documented hook);
 - the import graph between the package's modules is a DAG, and no module but the
@@ -144,6 +145,17 @@ def _cycle(graph) -> list[str] | None:
     return None
 
 
+def _code_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """Lines of a function, signature to end, less its docstring (documentation is
+    not the complexity the size rule limits)."""
+    length = node.end_lineno - node.lineno + 1
+    body = node.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+        if isinstance(body[0].value.value, str):
+            length -= body[0].end_lineno - body[0].lineno + 1
+    return length
+
+
 def violations() -> dict[str, list[str]]:
     mods = _modules()
     out: dict[str, list[str]] = {"size": [], "functions": [], "private": [], "graph": []}
@@ -157,7 +169,7 @@ def violations() -> dict[str, list[str]]:
         if mod.split(".")[0] in SOLVER_PATH:
             for node in ast.walk(tree):
                 if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                    length = node.end_lineno - node.lineno + 1
+                    length = _code_lines(node)
                     if length > MAX_FUNCTION_LINES:
                         out["functions"].append(f"{mod}.{node.name}: {length} lines")
     graph, external, privates = _imports(mods)
@@ -200,11 +212,15 @@ def test_the_checks_can_fail(tmp_path, monkeypatch):
     )
     (pkg / "b.py").write_text('"""b"""\nfrom . import a\n_hidden = 1\n')
     body = "\n".join(f"    y{i} = {i}" for i in range(61))
-    (pkg / "solver.py").write_text(f'"""s"""\ndef long():\n{body}\n')
+    doc = '    """' + "\n" * 80 + '    """'
+    (pkg / "solver.py").write_text(
+        f'"""s"""\ndef long():\n{body}\n\n\ndef documented():\n{doc}\n    return 1\n'
+    )
     monkeypatch.setattr(sys.modules[__name__], "PACKAGE", pkg)
     v = violations()
     assert any(s.startswith("a:") for s in v["size"])
     assert any("solver.long" in s for s in v["functions"])
+    assert not any("solver.documented" in s for s in v["functions"])
     assert any("b._hidden" in s for s in v["private"])
     assert any("cycle" in s for s in v["graph"]) and any("matplotlib" in s for s in v["graph"])
 

@@ -608,22 +608,24 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
             return bad
         return np.asarray(r) / scale
 
-    try:
-        sol = least_squares(
-            fun,
-            z0,
-            bounds=(lo, hi),
-            method="trf",
-            xtol=FALLBACK_TOL,
-            ftol=FALLBACK_TOL,
-            gtol=FALLBACK_TOL,
-            x_scale=FALLBACK_X_SCALE * (tab.x1 - tab.x0),
-            max_nfev=FALLBACK_MAX_NFEV,
-        )
-    except ValueError as exc:
-        # scipy refuses empty bounds (two starting positions a hair apart) and a start
-        # whose residual is not finite: no bounded solution from this start
-        raise NoConvergence(f"least squares cannot start: {exc}", features) from None
+    # scipy refuses empty bounds (two starting positions a hair apart) and a start whose
+    # residual is not finite: no bounded solution from this start. Checked here, not by
+    # catching scipy's ValueError, which would also swallow a bug raised in residuals
+    if not (np.all(lo < hi) and np.all((lo <= z0) & (z0 <= hi))):
+        raise NoConvergence("least squares cannot start: empty bounds", features)
+    if not np.all(np.isfinite(fun(z0))):
+        raise NoConvergence("least squares cannot start: residuals not finite", features)
+    sol = least_squares(
+        fun,
+        z0,
+        bounds=(lo, hi),
+        method="trf",
+        xtol=FALLBACK_TOL,
+        ftol=FALLBACK_TOL,
+        gtol=FALLBACK_TOL,
+        x_scale=FALLBACK_X_SCALE * (tab.x1 - tab.x0),
+        max_nfev=FALLBACK_MAX_NFEV,
+    )
     feats = set_positions(features, slots, sol.x)
     span = hi - lo
     on_bound = np.any((sol.x - lo < ON_BOUND * span) | (hi - sol.x < ON_BOUND * span))
@@ -680,13 +682,29 @@ def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     return breaks, ycoef, mcoef
 
 
+@dataclass(frozen=True, slots=True)
+class ClampForces:
+    """What a clamp does to the strip, as the kernel finds it (signs: :func:`point_forces`)."""
+
+    left: bool
+    """True at the left end x0, False at the right end x1."""
+    position: float
+    """The clamped end, m."""
+    force: float
+    """Vertical force on the strip, N, up > 0."""
+    couple: float
+    """Moment applied to the strip, N m, counterclockwise > 0."""
+    bending_moment: float
+    """Bending moment in the strip at the clamp, N m."""
+
+
 def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     """Point forces (x, F) at point contacts, tips and flat edges; clamp reactions apart.
 
-    Returns (list of (x, F) of ground contacts, list of (side, F, couple, M) of clamps):
-    side 0 = left, 1 = right; F the clamp's vertical force on the strip (up > 0), couple
-    the moment it applies to the strip (counterclockwise > 0), M the bending moment in
-    the strip at the clamp. Nothing lies beyond an end, so a point force F there makes
+    Returns (list of (x, F) of ground contacts, list of :class:`ClampForces`, left
+    first): F the clamp's vertical force on the strip (up > 0), couple the moment it
+    applies to the strip (counterclockwise > 0), M the bending moment in the strip at
+    the clamp. Nothing lies beyond an end, so a point force F there makes
     the shear V jump from 0 and a counterclockwise couple C makes M jump by -C:
     left F = V(x0+) + g m0, C = -M(x0+); right F = g m1 - V(x1-), C = M(x1-). When a flat
     region reaches the clamp, V = 0 and M = -EI kappa0 there: the clamp holds the
@@ -709,11 +727,11 @@ def point_forces(tab: PieceTable, features: list[Feature], spans: list[Span]):
             if f.a == tab.x0:
                 s = by_start.get(f.a)
                 V, M = (s.Va, s.Ma) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
-                clamps.append((0, V + g * tab.end_mass(0), -M, M))
+                clamps.append(ClampForces(True, tab.x0, V + g * tab.end_mass(0), -M, M))
             else:
                 s = by_end.get(f.a)
                 V, M = (s.Vb, s.Mb) if s is not None else (0.0, flat_moment(tab, f.a, f.a))
-                clamps.append((1, g * tab.end_mass(1) - V, M, M))
+                clamps.append(ClampForces(False, tab.x1, g * tab.end_mass(1) - V, M, M))
         elif f.kind == FLAT:
             if f.a > tab.x0 and f.a in by_end:
                 forces.append((f.a, -by_end[f.a].Vb + g * tab.mass_at(f.a)))
