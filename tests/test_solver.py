@@ -204,3 +204,22 @@ def test_success_and_status_must_agree(paper):
         Equilibrium(success=True, status=SolveStatus.NO_CONVERGENCE, **fields)
     assert Equilibrium(success=False, status=SolveStatus.BALANCE, **fields).status == 1
     assert Equilibrium(success=True, status=SolveStatus.REST_WITHOUT_GRAVITY, **fields).success
+
+
+def test_a_warm_start_that_does_not_fit_gives_way_to_the_cold_start(paper):
+    """From the flat strip (all off) to (130, -4, 306, 25, 50) V the contact layout
+    changes completely: the old solution is no guide. The warm start may try
+    ``WARM_ROUNDS`` topologies (Newton only) before the QP's start takes over, so the
+    warm solve tries at most that many more than the cold one, and finds the same
+    certified minimiser (it is unique, so the same contacts and forces)."""
+    from piezocrawl._search import WARM_ROUNDS
+
+    volts = [130.0, -4.0, 306.0, 25.0, 50.0]
+    cold = solve(paper, volts)
+    warm = solve(paper, volts, initial=solve(paper, [0.0] * 5))
+    assert warm.success and cold.success
+    assert warm.topologies_tried <= cold.topologies_tried + WARM_ROUNDS
+    assert [c.kind for c in warm.contacts] == [c.kind for c in cold.contacts]
+    for a, b in zip(warm.contacts, cold.contacts, strict=True):
+        assert a.x_start == pytest.approx(b.x_start, abs=1e-12)
+        assert a.force == pytest.approx(b.force, rel=1e-10, abs=1e-15)

@@ -36,6 +36,15 @@ numerical errors. Anything else is a programming error and propagates."""
 MAX_ROUNDS = 40
 """Topologies one search tries at most (each a Newton solve, maybe the fallback)."""
 
+WARM_ROUNDS = 2
+"""Topologies a warm start may try, Newton only, before the search gives it up for the
+QP's start. A start that fits needs one (the layout kept) or two (a contact gained
+or lost); from an unrelated solution the repairs and the least-squares fallback
+cost up to tens of cold solves (p90 190 ms against 4.5 ms cold, bench/warm_start.py),
+so past two a cold start is cheaper. Measured on the paper robot, 1 / 2 / 3 rounds:
+gait 1.33 / 1.31 / 1.25 s (bench_solve.py), unrelated warm start median 4.1 / 4.6 /
+6.6 ms against 3.5 ms cold, solve_many 1.71 / 1.55 / 1.76 ms per solve."""
+
 SEEN_DECIMALS = 7
 """Two topologies are the same when their kinds agree and their positions rounded to
 this many decimals of a metre do: absolute, 0.1 um (2e-7 of the paper strip's
@@ -79,11 +88,17 @@ class SearchFailure(Exception):
 
 
 def search(
-    tab: PieceTable, features: list[Feature], tol: Tolerances, max_rounds: int = MAX_ROUNDS
+    tab: PieceTable,
+    features: list[Feature],
+    tol: Tolerances,
+    max_rounds: int = MAX_ROUNDS,
+    fallback: bool = True,
 ) -> ExactSolution:
     """Newton + complementarity repair from a starting topology (depth first: each
     exact solution that fails a check proposes its repairs, the likeliest tried first;
-    ``max_rounds`` topologies at most)."""
+    ``max_rounds`` topologies at most). ``fallback=False`` skips the bounded
+    least-squares fallback where Newton fails (a warm start Newton cannot solve does
+    not fit, and the fallback costs tens of Newton solves)."""
     total_it = attempts = solved = 0
     seen = set()
     stack = [normalize(tab, features, tol.merge_gap)]
@@ -97,7 +112,7 @@ def search(
         seen.add(sig)
         attempts += 1
         try:
-            feats, spans, it = _solve_topology(tab, features, tol)
+            feats, spans, it = _solve_topology(tab, features, tol, fallback)
         except NUMERIC_FAILURES as exc:
             last = getattr(exc, "features", None) or features
             alts = merge_closest(tab, last, tol), collapse_flat(last)
@@ -124,16 +139,16 @@ def _signature(features: list[Feature]) -> tuple:
     return tuple((f.kind, round(f.a, SEEN_DECIMALS), round(f.b, SEEN_DECIMALS)) for f in features)
 
 
-def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances):
+def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances, fallback: bool):
     """Newton on the topology's exact conditions; when it fails without two contacts
-    merging (Newton overshot), the bounded least-squares fallback."""
+    merging (Newton overshot), the bounded least-squares fallback (if ``fallback``)."""
     try:
         return _beam.newton(tab, features, scale=tol.moment_scale)
     except NUMERIC_FAILURES as exc:
         # two contacts running together: let the search merge them rather than retry,
         # unless none is close enough to merge
         last = getattr(exc, "features", None) or features
-        if isinstance(exc, MERGING) and merge_closest(tab, last, tol):
+        if not fallback or (isinstance(exc, MERGING) and merge_closest(tab, last, tol)):
             raise
     return _beam.solve_bounded(tab, features, scale=tol.moment_scale)
 

@@ -44,7 +44,7 @@ from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
-from ._search import ExactSolution, SearchFailure, search
+from ._search import MAX_ROUNDS, WARM_ROUNDS, ExactSolution, SearchFailure, search
 from ._topology import lowest_point
 from .equilibrium import (
     BALANCE_TOLERANCE,
@@ -210,8 +210,10 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     best: Certificate | None = None  # of the exact solution closest to balance
     for start in candidates:
         label, feats = _proposal(problem, start)
+        warm = start.kind == StartKind.WARM  # bounded: past it a cold start is cheaper
+        rounds = WARM_ROUNDS if warm else MAX_ROUNDS
         try:
-            sol = search(problem.tab, feats, problem.tol)
+            sol = search(problem.tab, feats, problem.tol, max_rounds=rounds, fallback=not warm)
         except SearchFailure as exc:
             failures.append(f"{label}: {exc}")
             tried += exc.tried
