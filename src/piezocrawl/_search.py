@@ -37,13 +37,13 @@ MAX_ROUNDS = 40
 """Topologies one search tries at most (each a Newton solve, maybe the fallback)."""
 
 WARM_ROUNDS = 2
-"""Topologies a warm start may try, Newton only, before the search gives it up for the
-QP's start. A start that fits needs one (the layout kept) or two (a contact gained
-or lost); from an unrelated solution the repairs and the least-squares fallback
-cost up to tens of cold solves (p90 190 ms against 4.5 ms cold, bench/warm_start.py),
-so past two a cold start is cheaper. Measured on the paper robot, 1 / 2 / 3 rounds:
-gait 1.33 / 1.31 / 1.25 s (bench_solve.py), unrelated warm start median 4.1 / 4.6 /
-6.6 ms against 3.5 ms cold, solve_many 1.71 / 1.55 / 1.76 ms per solve."""
+"""Topologies the warm starts may try together, Newton only, before the search gives
+them up for the QP's start. A start that fits needs one (the layout kept) or two (a
+contact gained or lost); from an unrelated solution the repairs and the least-squares
+fallback cost up to tens of cold solves (p90 190 ms against 4.5 ms cold before this
+bound, bench/warm_start.py). Measured on the paper robot with 1 / 2 / 3 rounds per
+start: gait 1.33 / 1.31 / 1.25 s (bench_solve.py), unrelated warm start median 4.1 /
+4.6 / 6.6 ms against 3.5 ms cold, solve_many 1.71 / 1.55 / 1.76 ms per solve."""
 
 SEEN_DECIMALS = 7
 """Two topologies are the same when their kinds agree and their positions rounded to

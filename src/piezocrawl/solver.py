@@ -208,14 +208,18 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     topologies tried and the Newton iterations are summed over every start."""
     failures, tried, nit, status = [], 0, 0, SolveStatus.NO_CONVERGENCE
     best: Certificate | None = None  # of the exact solution closest to balance
+    warm_left = WARM_ROUNDS  # shared by all warm starts: past it a cold start is cheaper
     for start in candidates:
+        warm = start.kind == StartKind.WARM
+        if warm and warm_left <= 0:
+            continue
         label, feats = _proposal(problem, start)
-        warm = start.kind == StartKind.WARM  # bounded: past it a cold start is cheaper
-        rounds = WARM_ROUNDS if warm else MAX_ROUNDS
+        rounds = warm_left if warm else MAX_ROUNDS
         try:
             sol = search(problem.tab, feats, problem.tol, max_rounds=rounds, fallback=not warm)
         except SearchFailure as exc:
             failures.append(f"{label}: {exc}")
+            warm_left -= exc.tried if warm else 0
             tried += exc.tried
             nit += exc.iterations
             if exc.solved:
