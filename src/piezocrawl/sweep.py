@@ -80,33 +80,20 @@ class SweepResult:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-_ROW_FIELDS = (
-    "success",
-    "status",
-    "nit",
-    "n_contacts",
-    "outer",
-    "actuator",
-    "half",
-    "height",
-    "ends",
-)
-
-
 def _rows(robot: Robot, volts: np.ndarray, model: bool, kwargs: dict) -> dict:
-    """Solve ``volts`` in order (warm-started) and keep only the numbers: what a
-    worker process sends back."""
+    """Solve ``volts`` in order (warm-started) and keep only the numbers, keyed by
+    :class:`SweepResult`'s field names: what a worker process sends back."""
     n, m = volts.shape
     out = {
         "success": np.zeros(n, dtype=bool),
         "status": np.zeros(n, dtype=int),
         "nit": np.zeros(n, dtype=int),
         "n_contacts": np.zeros(n, dtype=int),
-        "outer": np.full((n, 2), np.nan),
-        "actuator": np.full((n, m), np.nan),
-        "half": np.full((n, 2), np.nan),
-        "height": np.full(n, np.nan),
-        "ends": np.full((n, 2), np.nan),
+        "outer_contacts": np.full((n, 2), np.nan),
+        "actuator_force": np.full((n, m), np.nan),
+        "half_force": np.full((n, 2), np.nan),
+        "max_height": np.full(n, np.nan),
+        "end_clearance": np.full((n, 2), np.nan),
     }
     for i, eq in enumerate(solve_many(robot, volts, model=model, **kwargs)):
         out["success"][i] = eq.success
@@ -116,11 +103,11 @@ def _rows(robot: Robot, volts: np.ndarray, model: bool, kwargs: dict) -> dict:
             continue
         out["n_contacts"][i] = len(eq.contacts)
         if eq.contacts:
-            out["outer"][i] = eq.contacts[0].x_start, eq.contacts[-1].x_end
-        out["actuator"][i] = eq.actuator_contact_force
-        out["half"][i] = eq.half_contact_force
-        out["height"][i] = eq.max_height
-        out["ends"][i] = eq.end_clearance
+            out["outer_contacts"][i] = eq.contacts[0].x_start, eq.contacts[-1].x_end
+        out["actuator_force"][i] = eq.actuator_contact_force
+        out["half_force"][i] = eq.half_contact_force
+        out["max_height"][i] = eq.max_height
+        out["end_clearance"][i] = eq.end_clearance
     return out
 
 
@@ -198,29 +185,13 @@ def sweep(
     perm = serpentine_order(volts) if order == "serpentine" else np.arange(n)
     kwargs = dict(masses=tuple(masses), clamp=clamp, g=g, allow_out_of_rating=allow_out_of_rating)
     chunks = [c for c in np.array_split(perm, min(workers, max(n, 1))) if len(c)]
-    if len(chunks) <= 1:
-        parts = [_rows(robot, volts[perm], model, kwargs)] if n else []
+    if len(chunks) <= 1:  # one process (also for no rows: empty arrays of each shape)
+        parts = [_rows(robot, volts[perm], model, kwargs)]
     else:
         with ProcessPoolExecutor(len(chunks)) as pool:
             jobs = [pool.submit(_rows, robot, volts[c], model, kwargs) for c in chunks]
             parts = [job.result() for job in jobs]
-    rows = {k: np.concatenate([p[k] for p in parts]) for k in _ROW_FIELDS} if parts else None
     back = np.empty(n, dtype=int)
     back[perm] = np.arange(n)  # row i of the input was solved at position back[i]
-
-    def field(key: str, empty_shape: tuple, dtype=float) -> np.ndarray:
-        return rows[key][back] if rows is not None else np.zeros(empty_shape, dtype=dtype)
-
-    m = robot.n_actuators
-    return SweepResult(
-        voltages=volts,
-        success=field("success", (0,), bool),
-        status=field("status", (0,), int),
-        nit=field("nit", (0,), int),
-        n_contacts=field("n_contacts", (0,), int),
-        outer_contacts=field("outer", (0, 2)),
-        actuator_force=field("actuator", (0, m)),
-        half_force=field("half", (0, 2)),
-        max_height=field("height", (0,)),
-        end_clearance=field("ends", (0, 2)),
-    )
+    solved = {key: np.concatenate([p[key] for p in parts])[back] for key in parts[0]}
+    return SweepResult(voltages=volts, **solved)
