@@ -21,6 +21,7 @@ import pytest
 from piezocrawl import load_robot, solve
 from piezocrawl._beam import PieceTable
 from piezocrawl._qp import mesh, solve_qp
+from piezocrawl._tolerances import Tolerances
 
 G = 9.8
 
@@ -64,15 +65,21 @@ def test_all_actuators_off_lie_flat(paper):
     energy's only load is gravity, which the ground takes everywhere. The ground force
     density is then q g, so a node carries q g times its share of the length
     (h at an inner node, h/2 at the two ends), and the nodal forces add up to the
-    weight."""
+    weight. The interior-point method stops a hair above the bound (its slack shrinks
+    with its tolerance, QP_TOLERANCE): every node stays below the height the proposal
+    still counts as on the ground (Tolerances.qp_height_floor)."""
     tab = paper_table(paper, np.zeros(5))
     h = 0.01
     res = solve_qp(tab, False, False, h)
     assert res.status == "Solved"
-    assert np.max(np.abs(res.y)) < 1e-15
+    assert np.max(np.abs(res.y)) < Tolerances.qp_height_floor
     qg = np.asarray(paper.table.mass_per_length)[0] * G  # one laminate: q is uniform
     share = np.concatenate([[h / 2], np.full(res.nodes.size - 2, h), [h / 2]])
-    assert res.force == pytest.approx(qg * share, rel=1e-7)
+    # with the whole strip down, the node and midpoint bounds are all active and
+    # redundant, so how the force splits between a node's and its elements' midpoint
+    # duals is not unique; the interior-point method stops near the centre of that
+    # face, each node's reading within a percent of its share (the total is exact)
+    assert res.force == pytest.approx(qg * share, rel=1e-2)
     assert res.force.sum() == pytest.approx(paper.strip_mass * G, rel=1e-9)
 
 
@@ -86,7 +93,10 @@ def test_clamped_cantilever_clear_of_the_ground(side, tip_mass):
     It stays clear when y > 0 for x > 0; near the clamp y ~ x^2 (kappa0 / 2 - w L^2 /
     (4 EI) - P L / (2 EI)), so kappa0 = 2 (w L^2 / (2 EI) + P L / EI) is well clear.
     Hermite elements are nodally exact here, so on a coarse mesh (5 elements) every nodal
-    height matches to the QP's tolerance, and no node carries a ground force."""
+    height matches to the QP's tolerance, and no node carries a ground force: what the
+    interior-point method leaves on the bounds' duals is two orders of magnitude below
+    the share of the force scale the proposal reads as contact
+    (Tolerances.qp_force_noise)."""
     L, EI, q = 0.1, 0.0104, 0.0366
     w, P = q * G, tip_mass * G
     kappa = 2 * (w * L**2 / (2 * EI) + P * L / EI)
@@ -101,7 +111,7 @@ def test_clamped_cantilever_clear_of_the_ground(side, tip_mass):
     )
     assert np.all(exact[x > 0] > 0)
     assert res.y == pytest.approx(exact, rel=1e-8, abs=1e-9 * exact.max())
-    assert np.max(np.abs(res.force)) < 1e-9 * (w * L + P)
+    assert np.max(np.abs(res.force)) < 1e-2 * Tolerances.qp_force_noise * (w * L + P)
 
 
 # ----------------------------------------------------------- a closed form with contact
@@ -217,7 +227,9 @@ def test_qp_finds_where_the_paper_robot_touches(paper):
     near = np.min(np.abs(res.nodes[:, None] - np.array(points)[None, :]), axis=1) < 2 * h
     assert np.all(near[loaded])
     weight = paper.strip_mass * G
-    assert res.force.sum() == pytest.approx(weight, rel=1e-9)
+    # balance and mirror symmetry to the QP's feasibility tolerance (QP_TOLERANCE, in
+    # units of the largest load, here the 1000 V actuator's EI kappa0)
+    assert res.force.sum() == pytest.approx(weight, rel=1e-8)
     assert res.force[res.nodes < 0].sum() == pytest.approx(weight / 2, rel=1e-6)
     assert np.max(np.abs(res.y - eq.height(res.nodes))) < 0.02 * eq.max_height
 
@@ -235,26 +247,35 @@ def test_a_solved_qp_carries_the_weight(paper, n_elements):
     assert res.y.min() > -1e-12
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect in _qp.solve_qp: on fine meshes Clarabel's default static "
-    "regularisation and equilibration spoil the badly scaled QP (element stiffness "
-    "~ EI / h^3); on the paper robot at L/800, the solver's last fallback mesh "
-    "(length/50/16), it stops with InsufficientProgress, zero ground force and the strip "
-    "floating ~0.5 mm up (AlmostSolved, 1.4e-4 force imbalance, at L/400). With "
-    "static_regularization_enable or equilibrate_enable off the same QP ends "
-    "AlmostSolved with a 3e-7 / 3e-8 imbalance",
-)
 def test_qp_solves_on_the_solvers_finest_fallback_mesh(paper):
     """``solve`` falls back to QP meshes of length/200 and length/800 when the coarse
-    one's topology cannot be certified. On the finest the QP must still solve: status
-    "Solved", the ground forces carry the weight, the strip on the ground."""
+    one's topology cannot be certified. With Clarabel's default equilibration and static
+    regularisation the finest failed (InsufficientProgress, no ground force, the strip
+    floating 0.5 mm up): the element stiffness ~ EI / h^3 against loads ~ q g h spoil
+    them. With the QP's settings it solves, and converges to the exact solution on the
+    paper robot at (300, 300, 1000, 300, 300) V (two point contacts, each carrying half
+    the weight by the mirror symmetry): at L/800 (h = 0.625 mm) all the ground force lies
+    within 1.5 h of the exact points (at L/50 it is 2 h = 2 cm), each half carries half the
+    weight, and the nodal heights are within 0.2 % of the hump of the exact shape (2 % at
+    L/50; point contacts converge erratically, see above, but a 16 times finer mesh brings
+    them closer). The weight balance holds to the dual residual Clarabel allows, about
+    QP_TOLERANCE in units of the largest load (the 1000 V actuator's EI kappa0, 0.04 of
+    the weight) on each of the 1,600 dofs: 1e-6 of the weight."""
     v = [300, 300, 1000, 300, 300]
+    eq = solve(paper, v)
+    points = sorted(c.x_start for c in eq.contacts)
+    assert [c.kind for c in eq.contacts] == ["point", "point"]
     tab = paper_table(paper, paper.natural_curvature(v))
-    res = solve_qp(tab, False, False, paper.total_length / 800)
+    h = paper.total_length / 800
+    res = solve_qp(tab, False, False, h)
     assert res.status == "Solved"
-    assert res.force.sum() == pytest.approx(paper.strip_mass * G, rel=1e-8)
-    assert res.y.min() < 1e-9
+    weight = paper.strip_mass * G
+    assert res.force.sum() == pytest.approx(weight, rel=1e-6)
+    assert res.force[res.nodes < 0].sum() == pytest.approx(weight / 2, rel=1e-6)
+    loaded = res.force > 1e-6 * weight
+    near = np.min(np.abs(res.nodes[:, None] - np.array(points)[None, :]), axis=1) < 1.5 * h
+    assert np.all(near[loaded])
+    assert np.max(np.abs(res.y - eq.height(res.nodes))) < 2e-3 * eq.max_height
 
 
 def test_the_paper_case_reads_as_solved(paper):
@@ -264,7 +285,7 @@ def test_the_paper_case_reads_as_solved(paper):
     says solved, neither inaccurate nor failed, and its status is Clarabel's own
     Solved. The readings of the other statuses follow Clarabel's documentation:
     AlmostSolved met only the reduced tolerances; NumericalError and
-    InsufficientProgress (seen at L/800, the strict xfail above) are failures."""
+    InsufficientProgress (seen at L/800 with Clarabel's default settings) are failures."""
     import clarabel
 
     from piezocrawl._qp import QPResult
@@ -286,3 +307,57 @@ def test_the_paper_case_reads_as_solved(paper):
             inaccurate,
             not (solved or inaccurate),
         )
+
+
+# --------------------------------------------------------------------------- the cached structure
+def test_no_load_lies_flat_whatever_was_solved_before(paper):
+    """With no gravity and every actuator off nothing loads the strip: the energy
+    1/2 int EI y''^2 is never negative and the straight strip on the ground (y = 0, no
+    ground force) reaches its minimum, 0. The QP must say so also right after a loaded
+    QP on the same mesh (the cached solver then holds another problem's data; the
+    all-zero linear term cannot be scaled to a largest load of 1)."""
+    h = paper.total_length / 50
+    loaded = paper_table(paper, paper.natural_curvature([300, 300, 1000, 300, 300]), g=0.0)
+    solve_qp(loaded, True, False, h)
+    res = solve_qp(paper_table(paper, np.zeros(5), g=0.0), True, False, h)
+    assert res.solved
+    assert np.all(res.y == 0.0) and np.all(res.force == 0.0)
+
+
+def test_a_solve_does_not_depend_on_the_one_before(paper):
+    """The cached solver takes each QP's data anew: the same QP solved after two other
+    configurations on the same mesh (one with end masses, which move no node since the
+    ends are nodes already) gives bit for bit what it gave first."""
+    h = paper.total_length / 50
+    first = paper_table(paper, paper.natural_curvature([12, 0, -40, 300, 7]))
+    a = solve_qp(first, False, False, h)
+    solve_qp(
+        paper_table(paper, paper.natural_curvature([300, 300, 1000, 300, 300])), False, False, h
+    )
+    masses = [(-0.25, 0.005), (0.25, 0.005)]
+    solve_qp(
+        paper_table(paper, paper.natural_curvature([0.1, 0, 0, 0, 0]), masses), False, False, h
+    )
+    b = solve_qp(first, False, False, h)
+    assert np.array_equal(a.y, b.y) and np.array_equal(a.force, b.force)
+
+
+def test_a_different_robot_or_mesh_never_reuses_a_structure(paper):
+    """The cache is keyed by everything the stiffness and constraints depend on. A
+    payload between nodes adds a node (a piece boundary), a clamp adds equalities, a
+    stiffer strip scales the stiffness: each must give the result of a QP built afresh,
+    checked here on the cantilever closed form of
+    test_clamped_cantilever_clear_of_the_ground after the same mesh was used unclamped
+    and with another EI."""
+    L, EI, q = 0.1, 0.0104, 0.0366
+    w = q * G
+    kappa = 2 * w * L**2 / (2 * EI)
+    for other_EI, clamp in [(2 * EI, True), (EI, False)]:
+        solve_qp(PieceTable.build([0.0, L], [other_EI], [kappa], [q], [], G), clamp, False, L / 5)
+    tab = PieceTable.build([0.0, L], [EI], [kappa], [q], [], G)
+    res = solve_qp(tab, True, False, L / 5)
+    x = res.nodes
+    exact = kappa * x**2 / 2 - w * x**2 * (6 * L**2 - 4 * L * x + x**2) / (24 * EI)
+    assert res.y == pytest.approx(exact, rel=1e-8, abs=1e-9 * exact.max())
+    with_mass = PieceTable.build([0.0, L], [EI], [kappa], [q], [(0.0123, 0.0)], G)
+    assert solve_qp(with_mass, True, False, L / 5).nodes.size == res.nodes.size + 1

@@ -10,6 +10,8 @@ touches: the exact piecewise-quartic solution is found afterwards.
 
 from __future__ import annotations
 
+import functools
+import threading
 from dataclasses import dataclass
 
 import clarabel
@@ -22,6 +24,19 @@ QP_SOLVED = "Solved"
 """Clarabel's status of a QP solved to its tolerances."""
 QP_INACCURATE = ("AlmostSolved",)
 """Clarabel's statuses of a QP solved to its reduced ("almost") tolerances."""
+QP_TOLERANCE = 1e-9
+"""Clarabel's absolute and relative gap and feasibility tolerance on the scaled QP
+(heights in mm, loads in units of the largest): the QP only proposes a topology."""
+QP_MAX_ITER = 100
+"""Clarabel's iteration limit (it needs 8-12 on the solver's meshes)."""
+QP_TIGHT_TOLERANCE = 1e-11
+"""The tolerance of the zero-gravity QPs (:meth:`QPStructure.solve_tight`)."""
+QP_TIGHT_MAX_ITER = 400
+"""Clarabel's iteration limit at :data:`QP_TIGHT_TOLERANCE`."""
+MM = 1e-3
+"""The QP's unit of length, m: heights of O(1) for the interior-point method."""
+STRUCTURE_CACHE_SIZE = 32
+"""How many QP structures (robot, payload layout, clamps, mesh) are kept."""
 
 
 @dataclass(frozen=True)
@@ -55,9 +70,14 @@ class QPResult:
 
 def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Nodes (including every piece boundary) and the piece index of each element."""
-    nodes, piece = [tab.x[0]], []
-    for j in range(len(tab.EI)):
-        lo, hi = tab.x[j], tab.x[j + 1]
+    return _mesh(tab.x, h_max)
+
+
+def _mesh(x, h_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mesh` of the piece boundaries ``x``."""
+    nodes, piece = [x[0]], []
+    for j in range(len(x) - 1):
+        lo, hi = x[j], x[j + 1]
         n = max(1, int(np.ceil((hi - lo) / h_max - 1e-9)))
         nodes.extend(np.linspace(lo, hi, n + 1)[1:])
         piece.extend([j] * n)
@@ -68,44 +88,137 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     """Minimise the discretised energy on a mesh of elements at most ``h_max`` long
     with every node and element midpoint on or above the ground (and the clamped ends
     held at y = y' = 0). Read :attr:`QPResult.status`: Clarabel returns its last
-    iterate also when it fails."""
-    nodes, piece = mesh(tab, h_max)
-    n = nodes.size
-    ndof = 2 * n
-    rows, cols, vals, c = _energy(tab, nodes, piece)
+    iterate also when it fails.
+
+    Everything but the linear term (the stiffness, the constraints, Clarabel's solver
+    and its KKT factorisation's symbolic part) depends only on the piece boundaries,
+    EI, the clamps and the mesh size, and is reused from :func:`qp_structure`.
+    """
+    st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
+    c = st.linear_term(tab)
     # work in millimetres and in units of the largest load: O(1) numbers for the
     # interior-point method, whose tolerances are absolute
-    s = 1e-3
-    load = max(float(np.max(np.abs(c))), 1e-300)
-    obj = 1.0 / (load * s)
-    P = sparse.csc_matrix((vals * s * s * obj, (rows, cols)), shape=(ndof, ndof))
-    A, n_eq, bounded = _constraints(nodes, clamp_left, clamp_right)
-    cones = []
-    if n_eq:
-        cones.append(clarabel.ZeroConeT(n_eq))
-    cones.append(clarabel.NonnegativeConeT(len(bounded) + n - 1))
-    sol = _clarabel(P, c * s * obj, A, cones)
-    u = np.array(sol.x) * s
-    z = np.array(sol.z)[n_eq:] / (s * obj)  # duals of the scaled problem -> newtons
+    load = float(np.max(np.abs(c)))
+    if load == 0.0:
+        # no load at all (no gravity, no natural curvature): the energy is
+        # 1/2 int EI y''^2 >= 0, and the straight strip on the ground, y = 0, reaches
+        # its minimum with no ground force; Clarabel would see a QP scaled by 1/0
+        zero = np.zeros(st.nodes.size)
+        return QPResult(st.nodes, zero, zero.copy(), QP_SOLVED)
+    obj = 1.0 / (load * MM)
+    if tab.g == 0.0:
+        sol = st.solve_tight(obj, c * MM * obj)
+    else:
+        sol = st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj))
+    u = np.array(sol.x) * MM
+    z = np.array(sol.z)[st.n_eq :] / (MM * obj)  # duals of the scaled problem -> newtons
+    n = st.nodes.size
     force = np.zeros(n)
-    force[bounded] = z[: len(bounded)]
-    mid = z[len(bounded) :]
+    force[st.bounded] = z[: st.bounded.size]
+    mid = z[st.bounded.size :]
     # a midpoint force is shared by the element's two nodes
     force[:-1] += 0.5 * mid
     force[1:] += 0.5 * mid
-    return QPResult(nodes, u[0::2], force, str(sol.status))
+    return QPResult(st.nodes, u[0::2], force, str(sol.status))
 
 
-def _energy(tab: PieceTable, nodes: np.ndarray, piece: np.ndarray):
-    """Upper triangle of the stiffness (rows, cols, values) and the linear term c of
-    the energy 1/2 u^T K u + c^T u, u = (y_0, y'_0, y_1, y'_1, ...)."""
-    n = nodes.size
-    c = np.zeros(2 * n)
-    EI = np.asarray(tab.EI)[piece]
-    kap = np.asarray(tab.kappa)[piece]
-    wq = tab.g * np.asarray(tab.q)[piece]
+class QPStructure:
+    """What the QP of one mesh keeps from call to call: the mesh, the stiffness's
+    upper triangle (unscaled, in CSC order), the constraints, the linear term's
+    assembly, and one Clarabel solver whose data :meth:`solve` updates.
+
+    Built by :func:`qp_structure`, which caches it by everything it depends on.
+    """
+
+    def __init__(self, x, EI, clamp_left: bool, clamp_right: bool, h_max: float):
+        self.nodes, self.piece = _mesh(x, h_max)
+        n = self.nodes.size
+        rows, cols, vals = _stiffness(np.asarray(EI)[self.piece], self.nodes)
+        P = sparse.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+        self._triplets = rows, cols, vals
+        P.sum_duplicates()
+        P.sort_indices()
+        self._pattern = P
+        self.stiffness = P.data.copy()
+        """The stiffness's values in Clarabel's (CSC) order, N m per dof^2."""
+        self.A, self.n_eq, bounded = _constraints(self.nodes, clamp_left, clamp_right)
+        self.bounded = np.asarray(bounded, dtype=int)
+        self.cones = []
+        if self.n_eq:
+            self.cones.append(clarabel.ZeroConeT(self.n_eq))
+        self.cones.append(clarabel.NonnegativeConeT(self.A.shape[0] - self.n_eq))
+        self._load_index, self._ell = _load_layout(self.nodes)
+        self._mass_nodes = np.array([int(np.argmin(np.abs(self.nodes - xb))) for xb in x])
+        self._solver = None
+        self._lock = threading.Lock()
+
+    def linear_term(self, tab: PieceTable) -> np.ndarray:
+        """c of the energy 1/2 u^T K u + c^T u: the consistent gravity load, the
+        natural curvature's -EI kappa0 (theta2 - theta1) and the point masses' weights."""
+        wq = tab.g * np.asarray(tab.q)[self.piece]
+        ek = (np.asarray(tab.EI) * np.asarray(tab.kappa))[self.piece]
+        ell = self._ell
+        load = np.stack(
+            [wq * ell / 2, wq * ell * ell / 12 + ek, wq * ell / 2, -wq * ell * ell / 12 - ek],
+            axis=1,
+        )
+        c = np.bincount(self._load_index, load.ravel(), minlength=2 * self.nodes.size)
+        mass = np.asarray(tab.mass)
+        if np.any(mass):
+            np.add.at(c, 2 * self._mass_nodes, tab.g * mass)
+        return c
+
+    def solve(self, P_values: np.ndarray, q: np.ndarray):
+        """Clarabel's solution of min 1/2 x^T P x + q^T x, A x + s = 0, s in the cones,
+        P with this structure's pattern. The kept solver takes the new data (its
+        symbolic factorisation reused); a call while another thread holds it gets a
+        solver of its own."""
+        if not self._lock.acquire(blocking=False):
+            return _new_solver(self._with_values(P_values), q, self.A, self.cones).solve()
+        try:
+            if self._solver is None:
+                self._solver = _new_solver(self._with_values(P_values), q, self.A, self.cones)
+            else:
+                self._solver.update(P=P_values, q=q)
+            return self._solver.solve()
+        finally:
+            self._lock.release()
+
+    def solve_tight(self, obj: float, q: np.ndarray):
+        """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,
+        equilibration, iterative refinement) on a solver of its own, the stiffness
+        times MM^2 ``obj`` assembled element by element, for the QPs at zero gravity.
+
+        Without gravity the strip's contacts are tangential: the parts of it that lie
+        on the ground carry no force, so a zero-force flat region and none at all are
+        the same equilibrium, and which one the search reports follows the QP's last
+        digits. This path keeps those digits (and so the reported contact lists) as
+        they were recorded in tests/data/regression.json."""
+        rows, cols, vals = self._triplets
+        P = sparse.csc_matrix((vals * MM * MM * obj, (rows, cols)), shape=self._pattern.shape)
+        return _new_solver(P, q, self.A, self.cones, tight=True).solve()
+
+    def _with_values(self, values: np.ndarray) -> sparse.csc_matrix:
+        P = self._pattern.copy()
+        P.data = np.array(values, dtype=float)
+        return P
+
+
+@functools.lru_cache(maxsize=STRUCTURE_CACHE_SIZE)
+def qp_structure(x: tuple, EI: tuple, clamp_left: bool, clamp_right: bool, h_max: float):
+    """The :class:`QPStructure` of a mesh, cached by everything it depends on (the piece
+    boundaries, which include every point mass's position, EI, the clamps and the
+    element size), so a different robot, payload layout, clamp or mesh never reuses
+    another's. At most :data:`STRUCTURE_CACHE_SIZE` are kept, least recently used
+    dropped."""
+    return QPStructure(x, EI, clamp_left, clamp_right, h_max)
+
+
+def _stiffness(EI: np.ndarray, nodes: np.ndarray):
+    """Upper triangle (rows, cols, values) of the stiffness of u = (y_0, y'_0, y_1, ...),
+    EI given per element."""
     ell = np.diff(nodes)
-    ne = n - 1
+    ne = ell.size
     # element stiffness EI/l^3 [[12, 6l, -12, 6l], [., 4l^2, -6l, 2l^2], [., ., 12, -6l],
     # [., ., ., 4l^2]]: its upper triangle for every element at once
     pairs = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 1), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3)]
@@ -122,15 +235,13 @@ def _energy(tab: PieceTable, nodes: np.ndarray, piece: np.ndarray):
     base = 2 * np.arange(ne)[:, None]
     rows = (base + np.array([a for a, _ in pairs])[None, :]).ravel()
     cols = (base + np.array([b for _, b in pairs])[None, :]).ravel()
-    # consistent gravity load, and the natural curvature's -EI kappa0 (theta2 - theta1)
-    load = np.stack(
-        [wq * ell / 2, wq * l2 / 12 + EI * kap, wq * ell / 2, -wq * l2 / 12 - EI * kap], axis=1
-    )
-    np.add.at(c, (base + np.arange(4)[None, :]).ravel(), load.ravel())
-    for k, m in enumerate(tab.mass):
-        if m:
-            c[2 * int(np.argmin(np.abs(nodes - tab.x[k])))] += tab.g * m
-    return rows, cols, entries.ravel(), c
+    return rows, cols, entries.ravel()
+
+
+def _load_layout(nodes: np.ndarray):
+    """The dof of each element's four load entries (flattened) and the element lengths."""
+    ne = nodes.size - 1
+    return (2 * np.arange(ne)[:, None] + np.arange(4)[None, :]).ravel(), np.diff(nodes)
 
 
 def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
@@ -162,13 +273,21 @@ def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
     return A, len(eq), bounded
 
 
-def _clarabel(P, q, A, cones):
-    """Clarabel's solution of min 1/2 x^T P x + q^T x subject to A x + s = 0, s in cones."""
+def _new_solver(P, q, A, cones, tight: bool = False):
+    """A Clarabel solver of min 1/2 x^T P x + q^T x subject to A x + s = 0, s in cones,
+    with the QP's settings (:data:`QP_TOLERANCE`, no equilibration, no iterative
+    refinement) or, if ``tight``, Clarabel's defaults at :data:`QP_TIGHT_TOLERANCE`."""
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = 1e-11
-    settings.tol_gap_rel = 1e-11
-    settings.tol_feas = 1e-11
-    settings.max_iter = 400
-    solver = clarabel.DefaultSolver(P, q, A, np.zeros(A.shape[0]), cones, settings)
-    return solver.solve()
+    tol = QP_TIGHT_TOLERANCE if tight else QP_TOLERANCE
+    settings.tol_gap_abs = tol
+    settings.tol_gap_rel = tol
+    settings.tol_feas = tol
+    settings.max_iter = QP_TIGHT_MAX_ITER if tight else QP_MAX_ITER
+    if not tight:
+        # measured on the solver's meshes: equilibration costs iterations and spoils
+        # the fine meshes (InsufficientProgress at length/800); iterative refinement
+        # costs a third of each iteration and changes no proposal
+        settings.equilibrate_enable = False
+        settings.iterative_refinement_enable = False
+    return clarabel.DefaultSolver(P, q, A, np.zeros(A.shape[0]), cones, settings)
