@@ -361,3 +361,67 @@ def test_a_different_robot_or_mesh_never_reuses_a_structure(paper):
     assert res.y == pytest.approx(exact, rel=1e-8, abs=1e-9 * exact.max())
     with_mass = PieceTable.build([0.0, L], [EI], [kappa], [q], [(0.0123, 0.0)], G)
     assert solve_qp(with_mass, True, False, L / 5).nodes.size == res.nodes.size + 1
+
+
+@pytest.mark.parametrize(
+    "preset,volts,masses,clamp",
+    [
+        ("paper", [300, 300, 1000, 300, 300], [], None),
+        ("paper", [0, 120, -300, 0, 45], [(-0.25, 0.005), (0.25, 0.005)], None),
+        ("datasheet", [12, 0, 700, 300, 0], [(0.1, 0.004)], "left"),
+        ("datasheet", [0.3, 0, 0, 2.0, 0.1], [], "both"),
+    ],
+)
+def test_the_lean_qp_proposes_what_the_reference_proposes(preset, volts, masses, clamp):
+    """The cached QP stops at a looser tolerance without equilibration or iterative
+    refinement; the reference (``reference=True``: built afresh, Clarabel's full
+    settings at 1e-11) is the QP as it was. The QP only proposes: on a few
+    configurations (both presets, masses, clamps) both propose the same contact
+    topology (points within a micrometre), and their nodal heights differ by less than
+    1e-3 of the highest node. (In the nearly flat last case, 36 nm high, the lean QP
+    leaves the nodes on the ground up to 2.6 pm up, above the proposal's height floor;
+    the ground forces mark them, and the topology is the same.)"""
+    from piezocrawl._problem import setup
+    from piezocrawl._proposal import topology_from_qp
+
+    robot = load_robot(preset)
+    p = setup(robot, volts, None, masses, clamp, None, False)
+    h = p.tol.length / 50
+    lean = solve_qp(p.tab, p.clamp_left, p.clamp_right, h)
+    ref = solve_qp(p.tab, p.clamp_left, p.clamp_right, h, reference=True)
+    assert lean.solved and ref.solved
+    args = (p.clamp_left, p.clamp_right, p.tol)
+    got, want = topology_from_qp(p.tab, lean, *args), topology_from_qp(p.tab, ref, *args)
+    assert [f.kind for f in got] == [f.kind for f in want]
+    # a point's place is its nodes' force-weighted mean: the same to a micrometre
+    ends = np.array([(f.a, f.b) for f in got]) - np.array([(f.a, f.b) for f in want])
+    assert np.max(np.abs(ends)) < 1e-6
+    assert np.max(np.abs(lean.y - ref.y)) < 1e-3 * ref.y.max()
+
+
+def test_a_failed_qp_still_proposes(paper, monkeypatch):
+    """A QP that stops short (here Clarabel's iteration limit cut to 4, so every mesh
+    ends MaxIterations) still proposes from its last iterate, and the exact search
+    certifies from it the same equilibrium as from a solved QP: the paper case's two
+    contact points at +-141.9 mm, each carrying half the weight. (Measured on 200
+    random configurations with the first QP cut at 5 iterations: proposing from it
+    tried 1,040 topologies against 1,802 when that start is skipped, at the same mean
+    time, 79 ms; every configuration certified either way: bench/bench_qp.py's
+    configurations, see the final report of issue #10.)"""
+    import piezocrawl._qp as qp_module
+
+    v = [300, 300, 1000, 300, 300]
+    monkeypatch.setattr(qp_module, "QP_MAX_ITER", 4)
+    qp_module.qp_structure.cache_clear()  # the kept solvers hold the settings
+    try:
+        tab = paper_table(paper, paper.natural_curvature(v))
+        cut = solve_qp(tab, False, False, paper.total_length / 50)
+        assert cut.failed and cut.status == "MaxIterations"
+        eq = solve(paper, v)
+    finally:
+        qp_module.qp_structure.cache_clear()
+    assert eq.success
+    assert [c.kind for c in eq.contacts] == ["point", "point"]
+    assert eq.contacts[1].x_start == pytest.approx(0.1419, abs=5e-5)
+    for c in eq.contacts:
+        assert c.force == pytest.approx(eq.weight / 2, rel=1e-9)

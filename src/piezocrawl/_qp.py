@@ -84,7 +84,9 @@ def _mesh(x, h_max: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(nodes), np.array(piece)
 
 
-def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float) -> QPResult:
+def solve_qp(
+    tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float, *, reference=False
+) -> QPResult:
     """Minimise the discretised energy on a mesh of elements at most ``h_max`` long
     with every node and element midpoint on or above the ground (and the clamped ends
     held at y = y' = 0). Read :attr:`QPResult.status`: Clarabel returns its last
@@ -93,8 +95,14 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
     Everything but the linear term (the stiffness, the constraints, Clarabel's solver
     and its KKT factorisation's symbolic part) depends only on the piece boundaries,
     EI, the clamps and the mesh size, and is reused from :func:`qp_structure`.
+    ``reference=True`` builds everything afresh and solves with Clarabel's full
+    settings (:meth:`QPStructure.solve_tight`): the QP as it was before the cache, the
+    reference the benchmark (bench/bench_qp.py) measures against.
     """
-    st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
+    if reference:
+        st = QPStructure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
+    else:
+        st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
     c = st.linear_term(tab)
     # work in millimetres and in units of the largest load: O(1) numbers for the
     # interior-point method, whose tolerances are absolute
@@ -106,7 +114,7 @@ def solve_qp(tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float)
         zero = np.zeros(st.nodes.size)
         return QPResult(st.nodes, zero, zero.copy(), QP_SOLVED)
     obj = 1.0 / (load * MM)
-    if tab.g == 0.0:
+    if reference or tab.g == 0.0:
         sol = st.solve_tight(obj, c * MM * obj)
     else:
         sol = st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj))
