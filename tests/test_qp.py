@@ -252,7 +252,8 @@ def test_qp_solves_on_the_solvers_finest_fallback_mesh(paper):
     one's topology cannot be certified. With Clarabel's default equilibration and static
     regularisation the finest failed (InsufficientProgress, no ground force, the strip
     floating 0.5 mm up): the element stiffness ~ EI / h^3 against loads ~ q g h spoil
-    them. With the QP's settings it solves, and converges to the exact solution on the
+    them. The QP then retries with its lean settings (no equilibration), which solve
+    it, and the result converges to the exact solution on the
     paper robot at (300, 300, 1000, 300, 300) V (two point contacts, each carrying half
     the weight by the mirror symmetry): at L/800 (h = 0.625 mm) all the ground force lies
     within 1.5 h of the exact points (at L/50 it is 2 h = 2 cm), each half carries half the
@@ -400,8 +401,8 @@ def test_the_lean_qp_proposes_what_the_reference_proposes(preset, volts, masses,
 
 
 def test_a_failed_qp_still_proposes(paper, monkeypatch):
-    """A QP that stops short (here Clarabel's iteration limit cut to 4, so every mesh
-    ends MaxIterations) still proposes from its last iterate, and the exact search
+    """A QP that stops short (here the lean settings' iteration limit cut to 4, so the
+    first mesh's QP ends MaxIterations) still proposes from its last iterate, and the exact search
     certifies from it the same equilibrium as from a solved QP: the paper case's two
     contact points at +-141.9 mm, each carrying half the weight. (Measured on 200
     random configurations with the first QP cut at 5 iterations: proposing from it
@@ -425,3 +426,24 @@ def test_a_failed_qp_still_proposes(paper, monkeypatch):
     assert eq.contacts[1].x_start == pytest.approx(0.1419, abs=5e-5)
     for c in eq.contacts:
         assert c.force == pytest.approx(eq.weight / 2, rel=1e-9)
+
+
+def test_the_fallback_meshes_keep_the_full_settings():
+    """The solver's fallback QPs (length / 200 and / 800) meet the hard cases: there the
+    QP keeps Clarabel's full settings, the reference's, bit for bit, whenever they
+    solve. On a sub-volt set with end masses (0.021 V on #3 alone: the strip lies flat
+    but for picometre bumps at the #3 junctions), whose exact solution only the
+    length / 800 proposal of the full settings reaches, the solve certifies."""
+    robot = load_robot("datasheet")
+    volts = [0.0, 0.0, 0.021256953101191866, 0.0, 0.0]
+    masses = [(-0.25, 0.00852209541106588), (0.25, 0.002041795273391776)]
+    from piezocrawl._problem import setup
+
+    p = setup(robot, volts, None, masses, None, None, False)
+    for d in (200, 800):
+        h = p.tol.length / d
+        res = solve_qp(p.tab, False, False, h)
+        ref = solve_qp(p.tab, False, False, h, reference=True)
+        assert ref.solved or ref.inaccurate
+        assert np.array_equal(res.y, ref.y) and np.array_equal(res.force, ref.force)
+    assert solve(robot, volts, masses=masses).success

@@ -29,6 +29,12 @@ QP_TOLERANCE = 1e-9
 (heights in mm, loads in units of the largest): the QP only proposes a topology."""
 QP_MAX_ITER = 100
 """Clarabel's iteration limit (it needs 8-12 on the solver's meshes)."""
+LEAN_MAX_ELEMENTS = 100
+"""The finest mesh (elements over the length) solved with the lean settings first.
+The solver's first QP (length / 50) is; its fallbacks (length / 200, / 800) meet
+the hard cases, where the full settings resolve the picometre-high shapes of sub-volt
+voltage sets better (measured on 1,500 stress configurations: 1 failure with them,
+7 with the lean settings)."""
 QP_TIGHT_TOLERANCE = 1e-11
 """The tolerance of the zero-gravity QPs (:meth:`QPStructure.solve_tight`)."""
 QP_TIGHT_MAX_ITER = 400
@@ -114,8 +120,13 @@ def solve_qp(
         zero = np.zeros(st.nodes.size)
         return QPResult(st.nodes, zero, zero.copy(), QP_SOLVED)
     obj = 1.0 / (load * MM)
-    if reference or tab.g == 0.0:
+    fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
+    if reference or tab.g == 0.0 or fine:
         sol = st.solve_tight(obj, c * MM * obj)
+        if fine and not reference and str(sol.status) not in (QP_SOLVED, *QP_INACCURATE):
+            # equilibration fails the badly scaled fine QPs of large voltages
+            # (InsufficientProgress at length/800): the lean settings solve them
+            sol = st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj))
     else:
         sol = st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj))
     u = np.array(sol.x) * MM
