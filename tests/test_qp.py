@@ -447,3 +447,23 @@ def test_the_fallback_meshes_keep_the_full_settings():
         assert ref.solved or ref.inaccurate
         assert np.array_equal(res.y, ref.y) and np.array_equal(res.force, ref.force)
     assert solve(robot, volts, masses=masses).success
+
+
+def test_contact_runs_are_the_maximal_runs_of_contact_nodes():
+    """The proposal groups the nodes read as touching into runs (each becomes a contact
+    feature): every maximal run of consecutive True values, first and last index, as a
+    brute force finds them (each True node whose left neighbour is not True starts a
+    run, which ends before the next False node or at the end)."""
+    from piezocrawl._proposal import _runs
+
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        contact = rng.random(int(rng.integers(0, 25))) < rng.random()
+        want = []
+        for i, on in enumerate(contact):
+            if on and (i == 0 or not contact[i - 1]):
+                j = i
+                while j + 1 < contact.size and contact[j + 1]:
+                    j += 1
+                want.append((i, j))
+        assert _runs(contact) == want

@@ -47,17 +47,10 @@ def topology_from_qp(
 
 def _runs(contact: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) node index of every run of consecutive True values."""
-    runs, i, n = [], 0, contact.size
-    while i < n:
-        if contact[i]:
-            j = i
-            while j + 1 < n and contact[j + 1]:
-                j += 1
-            runs.append((i, j))
-            i = j + 1
-        else:
-            i += 1
-    return runs
+    edges = np.diff(np.concatenate(([0], contact.astype(np.int8), [0])))
+    first = np.flatnonzero(edges == 1)
+    last = np.flatnonzero(edges == -1) - 1
+    return list(zip(first.tolist(), last.tolist(), strict=True))
 
 
 def _cut_at_junctions(tab, nodes, i: int, j: int, junction_x, tol: Tolerances):
