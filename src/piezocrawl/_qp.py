@@ -6,6 +6,15 @@ quadratic energy 1/2 int EI (y'' - kappa0)^2 + int q g y + sum m g y minimised
 with the Clarabel interior-point QP solver. The duals of the bounds are the
 nodal contact forces. The result is only a first guess of *where* the strip
 touches: the exact piecewise-quartic solution is found afterwards.
+
+For speed (issue #10) everything but the linear term is built once per robot,
+payload layout, clamp and mesh (:func:`qp_structure`, cached) with one Clarabel
+solver that takes each call's data. Which Clarabel settings, chosen by measuring
+the whole cold solve: the solver's first, coarse QP uses lean ones
+(:data:`QP_TOLERANCE`, no equilibration, no iterative refinement: about a quarter
+of the time, the same proposals); the finer fallback meshes, the zero-gravity QPs
+and the reference path keep Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`),
+for the hard cases and for contact lists that follow the QP's last digits.
 """
 
 from __future__ import annotations
@@ -101,9 +110,12 @@ def solve_qp(
     Everything but the linear term (the stiffness, the constraints, Clarabel's solver
     and its KKT factorisation's symbolic part) depends only on the piece boundaries,
     EI, the clamps and the mesh size, and is reused from :func:`qp_structure`.
-    ``reference=True`` builds everything afresh and solves with Clarabel's full
-    settings (:meth:`QPStructure.solve_tight`): the QP as it was before the cache, the
-    reference the benchmark (bench/bench_qp.py) measures against.
+    Meshes of at most :data:`LEAN_MAX_ELEMENTS` elements are solved with the lean
+    settings, finer ones and any at zero gravity with the full settings
+    (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean).
+    ``reference=True`` builds everything afresh and solves with the full settings:
+    the QP as it was before the cache, the reference the benchmark
+    (bench/bench_qp.py) measures against.
     """
     if reference:
         st = QPStructure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
