@@ -14,7 +14,10 @@ alike; times are process CPU time. Prints:
 * the QP on the solver's first mesh (length / 50), per call, and its ratio;
 * the whole cold ``solve`` with each QP, median / p90 / mean, and the ratios;
 * the topologies tried and the certified count of each, and in how many
-  configurations the two certified a different contact topology.
+  configurations the two certified a different contact topology;
+* with ``--first-meshes 25,35``: the cold solve with a coarser first QP mesh
+  (``solve(..., mesh_size=length / N)``, its fallbacks N/4 and N/16 finer), against
+  the default length / 50 in the same run.
 """
 
 from __future__ import annotations
@@ -103,10 +106,45 @@ def time_solves(robots, configs):
     return rows
 
 
+def compare_first_meshes(robots, configs, elements: list[int]) -> None:
+    """Cold solves with the first QP mesh at length / N for each N, against / 50."""
+    rows = {n: [] for n in [50, *elements]}
+    for i, (preset, v, m, clamp, g) in enumerate(configs):
+        robot = robots[preset]
+        order = list(rows) if i % 2 == 0 else list(rows)[::-1]
+        for n in order:
+            f = partial(
+                solve,
+                robot,
+                v,
+                masses=m,
+                clamp=clamp,
+                g=g,
+                raise_on_failure=False,
+                mesh_size=robot.total_length / n,
+            )
+            dt, eq = _cpu(f)
+            kinds = tuple(f.kind for f in eq.topology) if eq.success else None
+            rows[n].append((dt, eq.success, eq.topologies_tried, kinds))
+    base = rows[50]
+    t50 = np.array([r[0] for r in base])
+    for n, r in rows.items():
+        t = np.array([x[0] for x in r])
+        more = sum(a[2] > b[2] for a, b in zip(r, base, strict=True))
+        differ = sum(a[3] != b[3] for a, b in zip(r, base, strict=True))
+        print(
+            f"  first mesh length/{n}: median {np.median(t) * 1e3:.2f} ms (ratio to /50 "
+            f"{np.median(t) / np.median(t50):.2f}), mean {np.mean(t) * 1e3:.2f} ms; "
+            f"{sum(x[1] for x in r)} certified, {sum(x[2] for x in r)} topologies tried, "
+            f"more than /50 in {more}, certified topology differs in {differ}"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n", type=int, default=300)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--first-meshes", default="", help="e.g. 25,35")
     args = parser.parse_args()
     robots = {p: load_robot(p) for p in PRESETS}
     configs = configurations(robots, args.n, args.seed)
@@ -144,6 +182,9 @@ def main() -> None:
         f"  certified topology differs in {differ} configurations; the new QP tried more "
         f"topologies in {more}, fewer in {fewer}"
     )
+    if args.first_meshes:
+        print("first QP mesh (cached + lean QP):")
+        compare_first_meshes(robots, configs, [int(x) for x in args.first_meshes.split(",")])
 
 
 if __name__ == "__main__":
