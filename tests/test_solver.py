@@ -10,6 +10,7 @@ its budget and the solve fails with exact solutions found but none certified.
 
 import warnings
 
+import numpy as np
 import pytest
 
 from piezocrawl import load_robot, solve
@@ -181,11 +182,10 @@ def test_success_and_status_must_agree(paper):
     (CERTIFIED), nor success=True with a failure's status; a failure with its status,
     or a success with status 4 (rest without gravity), is accepted."""
     import numpy as np
-    from scipy.interpolate import PPoly
 
     from piezocrawl.equilibrium import Equilibrium, SolveStatus
 
-    zero = PPoly(np.zeros((1, 1)), np.array([-0.1, 0.1]))
+    zero = (np.array([-0.1, 0.1]), np.zeros((1, 1)), np.zeros((1, 1)))
     fields = dict(
         robot=paper,
         voltages=np.zeros(5),
@@ -194,8 +194,7 @@ def test_success_and_status_must_agree(paper):
         clamp=None,
         contacts=(),
         clamp_reactions=(),
-        shape=zero,
-        moment_poly=zero,
+        pieces=zero,
         message="hand-built",
     )
     with pytest.raises(ValueError, match="contradicts status=0"):
@@ -223,3 +222,53 @@ def test_a_warm_start_that_does_not_fit_gives_way_to_the_cold_start(paper):
     for a, b in zip(warm.contacts, cold.contacts, strict=True):
         assert a.x_start == pytest.approx(b.x_start, abs=1e-12)
         assert a.force == pytest.approx(b.force, rel=1e-10, abs=1e-15)
+
+
+def test_results_build_their_polynomials_on_first_access_and_pickle_small(paper):
+    """An Equilibrium carries its solution as coefficient arrays; the scipy PPoly of
+    y and M (and the horizontal-projection table) are built on first access and left
+    out of a pickle, so a used result pickles as small as a fresh one and comes back
+    with the same heights and moments (the same polynomials, rebuilt)."""
+    import pickle
+
+    eq = solve(paper, [300, 300, 1000, 300, 300])
+    assert not {"shape", "moment_poly"} & set(vars(eq))
+    fresh = pickle.dumps(eq)
+    x = eq.grid(301)
+    y, m, contraction = eq.height(x), eq.moment(x), eq.contraction
+    assert {"shape", "moment_poly", "_horizontal_table"} <= set(vars(eq))
+    used = pickle.dumps(eq)
+    assert len(used) == len(fresh)
+    back = pickle.loads(used)
+    assert np.array_equal(back.height(x), y) and np.array_equal(back.moment(x), m)
+    assert back.contraction == contraction
+    # the breakpoints of y and M are the ones of the exact solution's pieces
+    assert np.array_equal(back.shape.x, eq.pieces[0]) and back.x_range == eq.x_range
+
+
+def test_horizontal_position_is_the_integral_of_cos_atan_slope(paper):
+    """x(s) = int_0^s cos(atan y'(t)) dt, here by adaptive quadrature of the PPoly's
+    own derivative (split at every breakpoint), against the Gauss-16 table the result
+    evaluates from the quartics' coefficients: the same integral to round-off. With a
+    mass on one end the shape is asymmetric, so the centre's own offset matters."""
+    from scipy.integrate import quad
+
+    eq = solve(paper, [300, 100, 1000, 0, 300], masses=[(0.25, 0.004)])
+    slope = eq.shape.derivative()
+    br = eq.pieces[0]
+    s = np.array([-0.25, -0.1419, -0.03, 0.0, 0.07, 0.2, 0.25])
+
+    def brute(target: float) -> float:
+        lo, hi = sorted((0.0, target))
+        cuts = [lo, *[b for b in br if lo < b < hi], hi]
+        total = sum(
+            quad(lambda t: 1 - np.cos(np.arctan(slope(t))), a, b, epsabs=1e-16, epsrel=1e-13)[0]
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True)
+        )
+        return target - np.sign(target) * total
+
+    expected = np.array([brute(v) for v in s])
+    assert np.max(np.abs(eq.horizontal_position(s) - expected)) < 1e-15
+    # the whole projection is the length minus the contraction
+    span = eq.horizontal_position([0.25])[0] - eq.horizontal_position([-0.25])[0]
+    assert span == pytest.approx(0.5 - eq.contraction, abs=1e-15)

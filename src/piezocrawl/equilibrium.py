@@ -205,10 +205,11 @@ class Equilibrium:
     """Ground contacts, left to right (the clamps are not among them)."""
     clamp_reactions: tuple[ClampReaction, ...]
     """One per clamped end, left first; empty without a clamp."""
-    shape: PPoly
-    """y(x), piecewise quartic (scipy PPoly): the exact solution of the beam model."""
-    moment_poly: PPoly
-    """Bending moment M(x) = EI (y'' - kappa0), N m."""
+    pieces: tuple[np.ndarray, np.ndarray, np.ndarray]
+    """The exact solution's polynomials as arrays: ``(breaks, y_coefficients,
+    moment_coefficients)``, PPoly layout (coefficients highest power first, one column
+    per piece, in powers of x - breaks[k]); :attr:`shape` and :attr:`moment_poly` are
+    built from them on first access (:func:`piezocrawl._beam.shape_pieces`)."""
     success: bool
     message: str
     iterations: int = 0
@@ -230,6 +231,26 @@ class Equilibrium:
     """What was checked. On a status-1 failure, the certificate of the exact solution
     closest to balance (that solution itself is not returned); None for statuses 2
     and 3, where no solution passed the complementarity checks."""
+
+    @cached_property
+    def shape(self) -> PPoly:
+        """y(x), piecewise quartic (scipy PPoly): the exact solution of the beam model
+        (built from :attr:`pieces` on first access)."""
+        breaks, ycoef, _ = self.pieces
+        return PPoly(ycoef, breaks)
+
+    @cached_property
+    def moment_poly(self) -> PPoly:
+        """Bending moment M(x) = EI (y'' - kappa0), N m (scipy PPoly, built from
+        :attr:`pieces` on first access)."""
+        breaks, _, mcoef = self.pieces
+        return PPoly(mcoef, breaks)
+
+    def __getstate__(self) -> dict:
+        """The fields only: what is built on first access (the PPoly objects, the
+        horizontal-projection table) is rebuilt after unpickling, so a pickled result
+        stays small."""
+        return {k: v for k, v in self.__dict__.items() if k not in _BUILT_ON_ACCESS}
 
     def __post_init__(self):
         if bool(self.success) != (SolveStatus(self.status) in SUCCESS_STATUSES):
@@ -298,12 +319,13 @@ class Equilibrium:
 
     @property
     def x_range(self) -> tuple[float, float]:
-        return float(self.shape.x[0]), float(self.shape.x[-1])
+        breaks = self.pieces[0]
+        return float(breaks[0]), float(breaks[-1])
 
     def grid(self, n: int = 2001) -> np.ndarray:
         """A dense grid along the strip that contains every breakpoint of the solution."""
         lo, hi = self.x_range
-        return np.unique(np.concatenate([np.linspace(lo, hi, n), self.shape.x]))
+        return np.unique(np.concatenate([np.linspace(lo, hi, n), self.pieces[0]]))
 
     @property
     def x(self) -> np.ndarray:
@@ -372,14 +394,21 @@ class Equilibrium:
         """Total length off the ground, m (the paper's L_SUS for a clamped set-up)."""
         return float(self.suspended_lengths.sum()) if self.suspended_intervals else 0.0
 
+    def _slope_at(self, k: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """y' at local coordinates ``t`` (x - breaks[k]) of pieces ``k`` (same shape),
+        from the quartic's coefficients: what ``shape.derivative()`` would give, without
+        building it (the gait asks for horizontal positions at every substep)."""
+        c = self.pieces[1]
+        return ((4 * c[0, k] * t + 3 * c[1, k]) * t + 2 * c[2, k]) * t + c[3, k]
+
     @cached_property
     def _horizontal_table(self):
         """Breakpoints and the cumulative horizontal projection int cos(atan y') ds."""
-        br = self.shape.x
+        br = self.pieces[0]
         nodes, weights = _GAUSS16
         widths = np.diff(br)
-        xg = 0.5 * widths[:, None] * nodes[None, :] + 0.5 * (br[:-1] + br[1:])[:, None]
-        yp = self.slope(xg.ravel()).reshape(xg.shape)
+        t = 0.5 * widths[:, None] * (nodes[None, :] + 1)
+        yp = self._slope_at(np.arange(widths.size)[:, None], t)
         # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
         r = np.sqrt(1 + yp**2)
         deficit = 0.5 * widths * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
@@ -390,10 +419,9 @@ class Equilibrium:
         x = np.atleast_1d(np.asarray(x, dtype=float))
         k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
         nodes, weights = _GAUSS16
-        a = br[k]
-        h = x - a
-        xg = a[:, None] + 0.5 * h[:, None] * (nodes[None, :] + 1)
-        yp = self.slope(xg.ravel()).reshape(xg.shape)
+        h = x - br[k]
+        # beyond an end the end piece's polynomial continues (PPoly's extrapolation)
+        yp = self._slope_at(k[:, None], 0.5 * h[:, None] * (nodes[None, :] + 1))
         r = np.sqrt(1 + yp**2)
         return cum[k] + 0.5 * h * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
 
@@ -412,7 +440,7 @@ class Equilibrium:
         """The paper's L_x,contract = int (sqrt(1 + y'^2) - 1) dx, m."""
         nodes, weights = _GAUSS16
         total = 0.0
-        br = self.shape.x
+        br = self.pieces[0]
         for a, b in zip(br[:-1], br[1:], strict=True):
             if b <= a:
                 continue
@@ -447,7 +475,8 @@ class Equilibrium:
         int_0^s cos(atan y') ds horizontally (what an image of the robot shows).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        return s - (self._deficit(s) - self._deficit(np.array([0.0]))[0])
+        deficit = self._deficit(np.append(s, 0.0))  # the centre's in the same call
+        return s - (deficit[:-1] - deficit[-1])
 
     # ------------------------------------------------------------------ forces
     @property
@@ -606,6 +635,10 @@ class Equilibrium:
             "projected_length_m": self.projected_length,
             "contraction_m": self.contraction,
         }
+
+
+_BUILT_ON_ACCESS = frozenset({"shape", "moment_poly", "_horizontal_table"})
+"""What :class:`Equilibrium` builds on first access and leaves out of its pickle."""
 
 
 def point_forces(contacts, payloads, clamp_reactions, g: float, x_range) -> list:

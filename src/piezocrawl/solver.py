@@ -36,7 +36,6 @@ import warnings
 from collections.abc import Iterable, Sequence
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from . import _beam
 from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
@@ -149,14 +148,14 @@ def _rest_result(problem: Problem) -> Equilibrium:
     poly, pts = rest_position(tab, com)
     topology = rest_features(tab, pts)
     contacts = tuple(Contact(_CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
-    mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
+    # nothing weighs anything, so no moment anywhere: M = 0 on the shape's pieces
+    pieces = (poly.x, poly.c, np.zeros((1, poly.c.shape[1])))
     # nothing weighs anything: every force and both balance sums are zero
     certificate = Certificate(0.0, 0.0, lowest_point(poly)[1], 0.0)
     return Equilibrium(
         contacts=contacts,
         clamp_reactions=(),
-        shape=poly,
-        moment_poly=mpoly,
+        pieces=pieces,
         success=True,
         message=STATUS_MESSAGES[SolveStatus.REST_WITHOUT_GRAVITY],
         topology=tuple(topology),
@@ -243,8 +242,7 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     return Equilibrium(
         contacts=(),
         clamp_reactions=(),
-        shape=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
-        moment_poly=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
+        pieces=(np.array([tab.x0, tab.x1]), np.zeros((1, 1)), np.zeros((1, 1))),
         success=False,
         message=f"{STATUS_MESSAGES[status]} (the solver could not certify an equilibrium "
         f"from any start: {'; '.join(failures)})",
@@ -264,7 +262,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
     tab = problem.tab
-    breaks, _, mc = sol.check.pieces
+    breaks = sol.check.pieces[0]
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
     robot = problem.robot
     contacts = _contacts(tab, robot.table, sol.features, forces, robot.width)
@@ -288,8 +286,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     return Equilibrium(
         contacts=contacts,
         clamp_reactions=reactions,
-        shape=sol.check.shape,
-        moment_poly=PPoly(mc, breaks),
+        pieces=sol.check.pieces,
         success=certified,
         message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
         iterations=nit,

@@ -1,0 +1,123 @@
+"""Benchmark of one Coulomb gait cycle: the paper's forward gait, 4 steps x 20 substeps.
+
+Run: python bench/bench_gait.py [--repeat 5]. Paper robot, mu = 0.3, one cycle with
+``substeps=20, tolerance=None`` (exactly 20 substeps per step, plus the bisections that
+place each friction event). Prints the process time per cycle (median of the repeats)
+and where it goes: the solves (those that kept the warm start's contact layout and
+those that changed it), the friction rule's increments (contact samples, horizontal
+positions, stick-slip), the horizontal positions alone, and the rest of the gait loop.
+The breakdown wraps the functions the gait calls, so it adds a little overhead of its
+own; the per-cycle total is measured without it. Target (issue #10): <= 20 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from collections import defaultdict
+from contextlib import contextmanager
+
+import numpy as np
+
+from piezocrawl import _ramp, load_robot
+from piezocrawl.equilibrium import Equilibrium
+from piezocrawl.friction_rules import CoulombStickSlip
+from piezocrawl.gait import paper_gait, simulate_gait
+
+TARGET_MS = 20.0
+
+
+def one_cycle(robot, gait):
+    return simulate_gait(robot, gait, cycles=1, mode="coulomb", mu=0.3, substeps=20, tolerance=None)
+
+
+@contextmanager
+def timed_parts(spent: dict, counts: dict):
+    """Wrap the gait's solve, friction increment and horizontal position to add up
+    their process times in ``spent`` (s) and their calls in ``counts``."""
+    solve0 = _ramp.solve
+    inc0 = CoulombStickSlip.increment
+    hp0 = Equilibrium.horizontal_position
+
+    def solve(robot, *args, initial=None, **kwargs):
+        t0 = time.process_time()
+        eq = solve0(robot, *args, initial=initial, **kwargs)
+        dt = time.process_time() - t0
+        kept = bool(initial) and any(
+            isinstance(w, Equilibrium)
+            and [f.kind for f in w.topology] == [f.kind for f in eq.topology]
+            for w in initial
+        )
+        key = "solves, layout kept" if kept else "solves, layout changed"
+        spent[key] += dt
+        counts[key] += 1
+        return eq
+
+    def increment(self, *args, **kwargs):
+        t0 = time.process_time()
+        out = inc0(self, *args, **kwargs)
+        spent["friction increments"] += time.process_time() - t0
+        counts["friction increments"] += 1
+        return out
+
+    def horizontal_position(self, s):
+        t0 = time.process_time()
+        out = hp0(self, s)
+        spent["horizontal_position"] += time.process_time() - t0
+        counts["horizontal_position"] += 1
+        return out
+
+    _ramp.solve = solve
+    CoulombStickSlip.increment = increment
+    Equilibrium.horizontal_position = horizontal_position
+    try:
+        yield
+    finally:
+        _ramp.solve = solve0
+        CoulombStickSlip.increment = inc0
+        Equilibrium.horizontal_position = hp0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    warnings.simplefilter("ignore", RuntimeWarning)
+    robot = load_robot("paper")
+    gait = paper_gait(robot, "forward")
+    res = one_cycle(robot, gait)  # imports, caches, compilation
+    totals = []
+    for _ in range(args.repeat):
+        t0 = time.process_time()
+        res = one_cycle(robot, gait)
+        totals.append(time.process_time() - t0)
+    cycle_ms = float(np.median(totals)) * 1e3
+    spent, counts = defaultdict(float), defaultdict(int)
+    with timed_parts(spent, counts):
+        t0 = time.process_time()
+        for _ in range(args.repeat):
+            one_cycle(robot, gait)
+        wrapped = (time.process_time() - t0) / args.repeat
+    print(
+        f"Coulomb gait cycle, 4 steps x 20 substeps (paper robot, forward, mu 0.3): "
+        f"{cycle_ms:.1f} ms per cycle (median of {args.repeat}; target <= {TARGET_MS:g} ms, "
+        f"{cycle_ms / TARGET_MS:.2f} x target); {res.per_cycle * 1e3:.6f} mm per cycle"
+    )
+    print(f"breakdown per cycle (wrapped run, {wrapped * 1e3:.1f} ms):")
+    inner = 0.0
+    for key in ("solves, layout kept", "solves, layout changed", "friction increments"):
+        ms = spent[key] / args.repeat * 1e3
+        inner += ms
+        n = counts[key] / args.repeat
+        per = ms / n * 1e3 if n else 0.0
+        print(f"  {key:24s} {ms:7.1f} ms  ({n:.0f} calls, {per:.0f} us each)")
+    n_hp = counts["horizontal_position"] / args.repeat
+    ms_hp = spent["horizontal_position"] / args.repeat * 1e3
+    print(f"  {'horizontal_position':24s} {ms_hp:7.1f} ms  ({n_hp:.0f} calls; partly inside the "
+          "friction increments)")
+    print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
