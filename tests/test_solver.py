@@ -272,3 +272,43 @@ def test_horizontal_position_is_the_integral_of_cos_atan_slope(paper):
     # the whole projection is the length minus the contraction
     span = eq.horizontal_position([0.25])[0] - eq.horizontal_position([-0.25])[0]
     assert span == pytest.approx(0.5 - eq.contraction, abs=1e-15)
+
+
+def test_a_start_from_far_voltages_is_not_tried(paper):
+    """From the flat strip (all off) to (130, -4, 306, 25, 50) V actuator #1 moves by
+    130 V of its 420 V rated span (0.31 > WARM_FIT_FRACTION): the old topology is no
+    guide, so the warm solve does exactly what the cold one does (the same topologies
+    and Newton iterations, the same minimiser to the last bit), instead of trying the
+    misfit first. The extrapolation solve_many would add is dropped with it."""
+    from piezocrawl.solver import WARM_FIT_FRACTION, warm_start
+
+    volts = [130.0, -4.0, 306.0, 25.0, 50.0]
+    assert 130 / 420 > WARM_FIT_FRACTION
+    cold = solve(paper, volts)
+    flat, flatter = solve(paper, [0.0] * 5), solve(paper, [0.0, 0.0, 1.0, 0.0, 0.0])
+    for initial in (flat, warm_start(flat, flatter)):
+        warm = solve(paper, volts, initial=initial)
+        assert (warm.topologies_tried, warm.nit) == (cold.topologies_tried, cold.nit)
+        assert [c.x_start for c in warm.contacts] == [c.x_start for c in cold.contacts]
+
+
+def test_a_start_from_near_voltages_is_used(paper, monkeypatch):
+    """A step of 2 % of a rating from the paper's state keeps its two hump feet: the
+    warm start solves that topology directly (one topology, the QP never asked) and
+    reaches the cold solve's minimiser; the feet move inwards as #3 relaxes (hand
+    check: the hump narrows as |V3| falls, Eq. 10's L_SUS ~ cbrt(S))."""
+    from piezocrawl import solver
+
+    base = solve(paper, [300, 300, 1000, 300, 300])
+    volts = [300, 300, 960, 300, 300]
+    cold = solve(paper, volts)
+    asked = []
+    real_qp = solver.solve_qp
+    monkeypatch.setattr(solver, "solve_qp", lambda *a, **k: asked.append(a) or real_qp(*a, **k))
+    warm = solve(paper, volts, initial=base)
+    assert warm.topologies_tried == 1 and not asked
+    for a, b in zip(warm.contacts, cold.contacts, strict=True):
+        assert a.x_start == pytest.approx(b.x_start, abs=1e-12)
+    assert warm.contacts[1].x_start - warm.contacts[0].x_start < (
+        base.contacts[1].x_start - base.contacts[0].x_start
+    )

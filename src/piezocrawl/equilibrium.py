@@ -25,7 +25,7 @@ from functools import cached_property
 import numpy as np
 from scipy.interpolate import PPoly
 
-from ._beam import Feature
+from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
 from .robot import Robot
 
 ClampSpec = str | None  # None, "left", "right" or "both"
@@ -491,8 +491,13 @@ class Equilibrium:
     def point_forces(self) -> list[tuple[float, float]]:
         """(x, F) of every concentrated ground force: touch points, tips, flat edges and
         payloads resting on a flat region."""
-        return point_forces(
-            self.contacts, self.payloads, self.clamp_reactions, self.g, self.x_range
+        return list(self._point_forces)
+
+    @cached_property
+    def _point_forces(self) -> tuple[tuple[float, float], ...]:
+        # built once: the friction samples ask force_in for every piece of every flat
+        return tuple(
+            point_forces(self.contacts, self.payloads, self.clamp_reactions, self.g, self.x_range)
         )
 
     def force_density(self, x) -> np.ndarray:
@@ -518,7 +523,7 @@ class Equilibrium:
                 total += strip_weight(t, self.g, max(lo, c.x_start), min(hi, c.x_end))
         eps = ON_BOUNDARY
         x0, x1 = self.x_range
-        for x, f in self.point_forces():
+        for x, f in self._point_forces:
             if lo + eps < x < hi - eps:
                 total += f
             elif abs(x - lo) <= eps or abs(x - hi) <= eps:
@@ -637,7 +642,54 @@ class Equilibrium:
         }
 
 
-_BUILT_ON_ACCESS = frozenset({"shape", "moment_poly", "_horizontal_table"})
+CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
+"""Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
+
+
+def ground_contacts(tab: PieceTable, table, feats, forces, width: float) -> tuple[Contact, ...]:
+    """The ground contacts of a solved topology (``feats``, on the piece table ``tab``;
+    ``table`` the robot's segment table), with their forces: ``forces`` are the
+    kernel's point forces (x, F), the weights come from the strip and the payloads."""
+    fmap: dict[float, float] = {}
+    for x, f in forces:
+        fmap[x] = fmap.get(x, 0.0) + f
+    clamped = {g.a for g in feats if g.kind == CLAMPED}
+    contacts = []
+    for f in feats:
+        if f.kind == FLAT:
+            contacts.append(flat_contact(tab, table, f, fmap, clamped, width))
+        elif f.kind in (POINT, TIP):
+            F = float(fmap.get(f.a, 0.0))
+            kind = CONTACT_KINDS[f.kind]
+            contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
+    return tuple(contacts)
+
+
+def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float) -> Contact:
+    """A flat region's contact: its distributed weight plus the point forces at its edges."""
+    dist = strip_weight(table, tab.g, f.a, f.b)
+    dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
+    left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
+    right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
+    # a payload sitting exactly on a free-end flat adds to the distributed part
+    # (on a clamped end the clamp carries it: see ClampReaction)
+    if f.a <= tab.x0 and tab.x0 not in clamped:
+        dist += tab.g * tab.mass[0]
+    if f.b >= tab.x1 and tab.x1 not in clamped:
+        dist += tab.g * tab.mass[-1]
+    total = float(dist + left + right)
+    return Contact(
+        ContactKind.FLAT,
+        float(f.a),
+        float(f.b),
+        total,
+        float(dist),
+        (float(left), float(right)),
+        total / width,
+    )
+
+
+_BUILT_ON_ACCESS = frozenset({"shape", "moment_poly", "_horizontal_table", "_point_forces"})
 """What :class:`Equilibrium` builds on first access and leaves out of its pickle."""
 
 

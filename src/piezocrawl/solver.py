@@ -38,7 +38,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from . import _beam
-from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
+from ._beam import CLAMPED, END_KINDS, FLAT, Feature
 from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
@@ -47,17 +47,17 @@ from ._search import MAX_ROUNDS, WARM_ROUNDS, ExactSolution, SearchFailure, sear
 from ._topology import lowest_point
 from .equilibrium import (
     BALANCE_TOLERANCE,
+    CONTACT_KINDS,
     STATUS_MESSAGES,
     Certificate,
     ClampReaction,
     ClampSpec,
     Contact,
-    ContactKind,
     Equilibrium,
     SolveStatus,
     balance_sums,
+    ground_contacts,
     point_forces,
-    strip_weight,
 )
 from .errors import NoEquilibriumError
 from .robot import Robot
@@ -138,7 +138,56 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
             )
         if problem.tab.g == 0:
             return _rest_result(problem)
-    return _search_starts(problem, _starts(problem, initial, mesh_size))
+    return _search_starts(problem, _starts(problem, _fitting(problem, initial), mesh_size))
+
+
+WARM_FIT_FRACTION = 0.25
+"""A warm start from an equilibrium whose voltages differ from the new ones by more
+than this fraction of an actuator's rated span (in any actuator) is not tried: its
+topology is no guide, and trying it costs more than it saves. Measured on the paper
+robot (bench/warm_start.py, unrelated previous solutions): a misfit costs 1-20 ms of
+Newton and repairs before the cold start, and a warm start that does succeed from
+so far needs 7-17 Newton iterations (about a cold solve). With no such bound the
+warm solves took 1.32 x the cold median; with 0.5 / 0.35 / 0.25, 1.02 / 1.02 / 1.01
+x the median and 1.5 / 1.09 / 1.03 x the p90. A continuation's steps stay below it:
+a gait substep moves a voltage by at most a sixth of its step (the first, coarsest
+ramp of the default refinement), under a sixth of a rating."""
+
+
+def _fitting(problem: Problem, initial):
+    """The warm starts in ``initial`` that may fit (:data:`WARM_FIT_FRACTION`): an
+    equilibrium of the same robot whose voltages are near, and the predicted
+    topologies (extrapolations) unless every equilibrium given is far."""
+    if initial is None:
+        return None
+    starts = initial if isinstance(initial, list | tuple) else [initial]
+    eqs = [s for s in starts if isinstance(s, Equilibrium)]
+    far = {id(s) for s in eqs if _voltage_distance(problem, s) > WARM_FIT_FRACTION}
+    if eqs and len(far) == len(eqs):
+        return []  # a prediction made from far equilibria is no better than they are
+    return [s for s in starts if id(s) not in far]
+
+
+def _voltage_distance(problem: Problem, eq: Equilibrium) -> float:
+    """Largest voltage change from ``eq`` to ``problem``, as a fraction of each
+    actuator's rated span (0 when not comparable: another robot's equilibrium or
+    other loads, which the voltages do not measure)."""
+    robot = problem.robot
+    if (
+        eq.robot is not robot
+        or eq.g != problem.g
+        or eq.payloads != problem.payloads
+        or len(eq.voltages) != len(problem.voltages)
+    ):
+        return 0.0
+    spans = _rated_spans(robot)
+    return float(np.max(np.abs(problem.voltages - eq.voltages) / spans, initial=0.0))
+
+
+def _rated_spans(robot: Robot) -> np.ndarray:
+    """voltage_max - voltage_min of every actuator, V."""
+    types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
+    return np.array([t.voltage_max - t.voltage_min for t in types], dtype=float)
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -147,7 +196,7 @@ def _rest_result(problem: Problem) -> Equilibrium:
     com = centre_of_mass(problem.robot.table, problem.payloads, problem.total_mass)
     poly, pts = rest_position(tab, com)
     topology = rest_features(tab, pts)
-    contacts = tuple(Contact(_CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
+    contacts = tuple(Contact(CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
     # nothing weighs anything, so no moment anywhere: M = 0 on the shape's pieces
     pieces = (poly.x, poly.c, np.zeros((1, poly.c.shape[1])))
     # nothing weighs anything: every force and both balance sums are zero
@@ -265,7 +314,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     breaks = sol.check.pieces[0]
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
     robot = problem.robot
-    contacts = _contacts(tab, robot.table, sol.features, forces, robot.width)
+    contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
     reactions = tuple(
         ClampReaction(
             "left" if c.left else "right",
@@ -295,51 +344,6 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
         topologies_tried=tried,
         certificate=certificate,
         **problem.result_fields(),
-    )
-
-
-_CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
-"""Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
-
-
-def _contacts(tab: PieceTable, table, feats, forces, width: float) -> tuple[Contact, ...]:
-    """The ground contacts of a solved topology, with their forces."""
-    fmap: dict[float, float] = {}
-    for x, f in forces:
-        fmap[x] = fmap.get(x, 0.0) + f
-    clamped = {g.a for g in feats if g.kind == CLAMPED}
-    contacts = []
-    for f in feats:
-        if f.kind == FLAT:
-            contacts.append(_flat_contact(tab, table, f, fmap, clamped, width))
-        elif f.kind in (POINT, TIP):
-            F = float(fmap.get(f.a, 0.0))
-            kind = _CONTACT_KINDS[f.kind]
-            contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
-    return tuple(contacts)
-
-
-def _flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float) -> Contact:
-    """A flat region's contact: its distributed weight plus the point forces at its edges."""
-    dist = strip_weight(table, tab.g, f.a, f.b)
-    dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
-    left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
-    right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
-    # a payload sitting exactly on a free-end flat adds to the distributed part
-    # (on a clamped end the clamp carries it: see ClampReaction)
-    if f.a <= tab.x0 and tab.x0 not in clamped:
-        dist += tab.g * tab.mass[0]
-    if f.b >= tab.x1 and tab.x1 not in clamped:
-        dist += tab.g * tab.mass[-1]
-    total = float(dist + left + right)
-    return Contact(
-        ContactKind.FLAT,
-        float(f.a),
-        float(f.b),
-        total,
-        float(dist),
-        (float(left), float(right)),
-        total / width,
     )
 
 
