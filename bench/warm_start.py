@@ -4,8 +4,10 @@ a cold one).
 
 Run: python bench/warm_start.py [--n 150]. Paper robot, random physical voltages over
 the ratings (30 % all zero); each set is solved cold, then warm-started from the
-previous set's solution (an unrelated shape). Prints process-time medians, p90 and
-maxima, and the topologies each tried.
+previous set's solution (an unrelated shape), then warm-started from the solution of
+a near set (every voltage 1 % of its rating away, solved beforehand). Prints
+process-time medians, p90 and maxima, the topologies each tried, and the ratios
+warm-unrelated / cold (target <= 1 in median and p90) and warm-near / cold.
 """
 
 from __future__ import annotations
@@ -30,28 +32,33 @@ def main() -> None:
     hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
     sets = lo + (hi - lo) * rng.random((args.n, robot.n_actuators))
     sets[rng.random(args.n) < 0.3] = 0.0
+    spans = hi - lo
     prev = solve(robot, sets[0])
-    cold, warm, tried_cold, tried_warm = [], [], [], []
+    runs = {"cold": ([], []), "warm, unrelated start": ([], []), "warm, near start": ([], [])}
     for v in sets[1:]:
-        t0 = time.process_time()
-        a = solve(robot, v, raise_on_failure=False)
-        t1 = time.process_time()
-        b = solve(robot, v, initial=prev, raise_on_failure=False)
-        t2 = time.process_time()
-        cold.append(t1 - t0)
-        warm.append(t2 - t1)
-        tried_cold.append(a.topologies_tried)
-        tried_warm.append(b.topologies_tried)
-        prev = a
-    for name, t, tried in (("cold", cold, tried_cold), ("warm, unrelated start", warm, tried_warm)):
+        near = solve(robot, np.clip(v + 0.01 * spans, lo, hi), raise_on_failure=False)
+        starts = {"cold": None, "warm, unrelated start": prev, "warm, near start": near}
+        for name, initial in starts.items():
+            t0 = time.process_time()
+            eq = solve(robot, v, initial=initial, raise_on_failure=False)
+            runs[name][0].append(time.process_time() - t0)
+            runs[name][1].append(eq.topologies_tried)
+        prev = eq
+    for name, (t, tried) in runs.items():
         ms = np.array(t) * 1e3
         print(
             f"{name}: median {np.median(ms):.2f} ms, p90 {np.percentile(ms, 90):.2f} ms, "
             f"max {ms.max():.1f} ms; topologies tried median {np.median(tried):g}, "
             f"max {max(tried)}"
         )
-    print(f"ratio of medians warm/cold: {np.median(warm) / np.median(cold):.2f}")
-
+    cold = np.array(runs["cold"][0])
+    for name in ("warm, unrelated start", "warm, near start"):
+        t = np.array(runs[name][0])
+        print(
+            f"{name} / cold: median {np.median(t) / np.median(cold):.2f}, "
+            f"p90 {np.percentile(t, 90) / np.percentile(cold, 90):.2f}"
+            + (" (target <= 1 in both)" if "unrelated" in name else "")
+        )
 
 if __name__ == "__main__":
     main()
