@@ -312,3 +312,24 @@ def test_a_start_from_near_voltages_is_used(paper, monkeypatch):
     assert warm.contacts[1].x_start - warm.contacts[0].x_start < (
         base.contacts[1].x_start - base.contacts[0].x_start
     )
+
+
+def test_iter_solutions_keeps_no_more_than_its_warm_starts(paper):
+    """A long sweep must not hold every equilibrium: iter_solutions keeps only the two
+    its warm start extrapolates from, so of six yielded and dropped results at most
+    two are alive; and it yields what solve_many returns (the same warm-start chain,
+    so the same contacts to the last bit)."""
+    import gc
+    import weakref
+
+    from piezocrawl.solver import iter_solutions, solve_many
+
+    volts = [[300, 300, v3, 300, 300] for v3 in (1000, 980, 960, 940, 920, 900)]
+    alive = []
+    for eq in iter_solutions(paper, volts):
+        alive.append(weakref.ref(eq))
+        last = [c.x_start for c in eq.contacts]
+    del eq
+    gc.collect()
+    assert sum(r() is not None for r in alive) <= 2
+    assert [c.x_start for c in solve_many(paper, volts)[-1].contacts] == last

@@ -352,17 +352,20 @@ def solve_many(robot: Robot, voltage_sets, *, model: bool = False, **kwargs) -> 
 
     ``voltage_sets`` is an (n, n_actuators) array of physical voltages (or model
     voltages with ``model=True``); other keywords go to :func:`solve`. Failures are
-    returned with ``success=False`` rather than raised.
-    """
-    out: list[Equilibrium] = []
+    returned with ``success=False`` rather than raised (one at a time:
+    :func:`iter_solutions`)."""
+    return list(iter_solutions(robot, voltage_sets, model=model, **kwargs))
+
+
+def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs):
+    """:func:`solve_many` as a generator: each equilibrium yielded once solved, not kept."""
     prev = older = None
     kwargs.setdefault("raise_on_failure", False)
     for v in np.atleast_2d(np.asarray(voltage_sets, dtype=float)):
         key = {"model_voltages": v} if model else {"voltages": v}
         eq = solve(robot, **key, initial=warm_start(older, prev), **kwargs)
-        out.append(eq)
+        yield eq
         older, prev = (prev, eq) if eq.success else (None, None)
-    return out
 
 
 def warm_start(older: Equilibrium | None, prev: Equilibrium | None) -> list:

@@ -35,7 +35,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .robot import Robot
-from .solver import solve_many
+from .solver import iter_solutions
 
 __all__ = ["SweepResult", "serpentine_order", "sweep"]
 
@@ -95,7 +95,8 @@ def _rows(robot: Robot, volts: np.ndarray, model: bool, kwargs: dict) -> dict:
         "max_height": np.full(n, np.nan),
         "end_clearance": np.full((n, 2), np.nan),
     }
-    for i, eq in enumerate(solve_many(robot, volts, model=model, **kwargs)):
+    # one equilibrium at a time: a worker's chunk of a 10^6 sweep never holds them all
+    for i, eq in enumerate(iter_solutions(robot, volts, model=model, **kwargs)):
         out["success"][i] = eq.success
         out["status"][i] = int(eq.status)
         out["nit"][i] = eq.nit
