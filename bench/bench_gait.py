@@ -114,8 +114,10 @@ def main() -> None:
         print(f"  {key:24s} {ms:7.1f} ms  ({n:.0f} calls, {per:.0f} us each)")
     n_hp = counts["horizontal_position"] / args.repeat
     ms_hp = spent["horizontal_position"] / args.repeat * 1e3
-    print(f"  {'horizontal_position':24s} {ms_hp:7.1f} ms  ({n_hp:.0f} calls; partly inside the "
-          "friction increments)")
+    print(
+        f"  {'horizontal_position':24s} {ms_hp:7.1f} ms  ({n_hp:.0f} calls; partly inside the "
+        "friction increments)"
+    )
     print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
 
 

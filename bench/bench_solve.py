@@ -1,89 +1,167 @@
-"""Benchmark of piezocrawl.solve on the paper robot: cold solves, warm-started sweeps.
+"""The issue #10 target table: the solver's figures beside the same run's reference.
 
-Run: python bench/bench_solve.py [--n 200]. Prints median, p90 and solves per second,
-and the accuracy reached (contact points against the paper's case, balance errors).
+Run: python bench/bench_solve.py [--n 200]. Measures, on the paper robot (process CPU
+time, so the other processes on the machine count less):
+
+- cold solves of random physical voltages over the ratings (each actuator 30 % zero,
+  a fifth of the sets scaled to a few volts, a third with end masses of 2-15 g):
+  median and p90;
+- warm-started solves along a continuation (V3 ramped from 0 to 1000 V with V2 = V4 =
+  0.3 V3, each solve warm-started from the ones before, :func:`solve_many`): median;
+- one Coulomb gait cycle, 4 steps x 20 substeps (bench/bench_gait.py has its
+  breakdown);
+- the projected time of a 10^6-configuration :func:`~piezocrawl.sweep.sweep` on two
+  cores: CPU time per configuration of stretches of the serpentine walk through a
+  16^5 grid over the ratings (1,048,576 configurations), times 10^6 over two
+  processes (chunks are independent, so two cores divide it; bench/bench_sweep.py
+  measures real two-worker wall times).
+
+Then it runs itself in a subprocess with ``PIEZOCRAWL_PURE_PYTHON=1`` (the reference
+path: the pure-Python kernel instead of the compiled one, where there is one) and
+prints each figure beside the reference's, their ratio and the issue's target. The
+default takes well under a minute; ``--n`` sets the sample sizes.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
 import time
+import warnings
 
 import numpy as np
 
-from piezocrawl import load_robot, solve, solve_many
+from piezocrawl import load_robot, solve
+from piezocrawl.solver import iter_solutions
+from piezocrawl.sweep import serpentine_order, sweep
+
+PURE_PYTHON_ENV = "PIEZOCRAWL_PURE_PYTHON"
+GRID_LEVELS = 16
+"""Levels per actuator of the 10^6 grid (16^5 = 1,048,576 configurations)."""
+TARGETS = {
+    "cold median": ("ms", 0.3),
+    "cold p90": ("ms", 1.0),
+    "warm-started median": ("ms", 0.05),
+    "gait cycle (4 x 20, Coulomb)": ("ms", 20.0),
+    "10^6 sweep on 2 cores": ("min", 5.0),
+}
+
+
+def random_sets(robot, n: int, rng: np.random.Generator):
+    """(voltages, masses) pairs over the ratings: zeros, small voltages, end masses."""
+    lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
+    hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
+    half = robot.total_length / 2
+    out = []
+    for _ in range(n):
+        v = rng.uniform(lo, hi)
+        v[rng.random(v.size) < 0.3] = 0.0
+        if rng.random() < 0.2:
+            v *= rng.uniform(0.5, 5.0) / max(np.max(np.abs(v)), 1.0)
+        masses = []
+        if rng.random() < 1 / 3:
+            masses = [(-half, rng.uniform(0.002, 0.015)), (half, rng.uniform(0.002, 0.015))]
+        out.append((v, masses))
+    return out
+
+
+def cold_times(robot, sets) -> np.ndarray:
+    times = []
+    for v, masses in sets:
+        t0 = time.process_time()
+        solve(robot, v, masses=masses, raise_on_failure=False)
+        times.append(time.process_time() - t0)
+    return np.array(times)
+
+
+def warm_times(robot, n: int) -> np.ndarray:
+    v3 = np.linspace(0.0, 1000.0, n)  # V2 = V4 = 0.3 V3 stays within their 360 V
+    ramp = np.column_stack([np.full(n, 300.0), 0.3 * v3, v3, 0.3 * v3, np.zeros(n)])
+    times = []
+    t0 = time.process_time()
+    for _ in iter_solutions(robot, ramp):
+        t1 = time.process_time()
+        times.append(t1 - t0)
+        t0 = t1
+    return np.array(times[1:])  # the first solve of the ramp is a cold one
+
+
+def gait_cycle_time(robot, repeat: int) -> float:
+    from piezocrawl.gait import paper_gait, simulate_gait
+
+    gait = paper_gait(robot, "forward")
+    times = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        simulate_gait(robot, gait, cycles=1, substeps=20, tolerance=None)
+        times.append(time.process_time() - t0)
+    return float(np.median(times))
+
+
+def sweep_projection(robot, n: int, rng: np.random.Generator) -> float:
+    """Minutes for 10^6 configurations on two cores (see the module docstring)."""
+    axes = [
+        np.linspace(
+            robot.actuator_type(k).voltage_min, robot.actuator_type(k).voltage_max, GRID_LEVELS
+        )
+        for k in range(robot.n_actuators)
+    ]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+    walk = grid[serpentine_order(grid)]
+    per = []
+    for start in rng.integers(0, len(walk) - n, 2):
+        t0 = time.process_time()
+        sweep(robot, walk[start : start + n], order="given")
+        per.append((time.process_time() - t0) / n)
+    return float(np.mean(per)) * 1e6 / 2 / 60
+
+
+def measure(n: int) -> dict[str, float]:
+    warnings.simplefilter("ignore", RuntimeWarning)
+    robot = load_robot("paper")
+    rng = np.random.default_rng(0)
+    solve(robot, [300, 300, 1000, 300, 300])  # imports, caches, compilation
+    cold = cold_times(robot, random_sets(robot, n, rng)) * 1e3
+    warm = warm_times(robot, n) * 1e3
+    return {
+        "cold median": float(np.median(cold)),
+        "cold p90": float(np.percentile(cold, 90)),
+        "warm-started median": float(np.median(warm)),
+        "gait cycle (4 x 20, Coulomb)": gait_cycle_time(robot, 2) * 1e3,
+        "10^6 sweep on 2 cores": sweep_projection(robot, max(n // 2, 50), rng),
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--n", type=int, default=200)
+    parser.add_argument("--n", type=int, default=200, help="solves per sample")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON only")
     args = parser.parse_args()
-    robot = load_robot("paper")
-    rng = np.random.default_rng(0)
-    lo = np.array([robot.actuator_type(k).voltage_min for k in range(5)])
-    hi = np.array([robot.actuator_type(k).voltage_max for k in range(5)])
-    sets = lo + (hi - lo) * rng.random((args.n, 5))
-
-    solve(robot, sets[0])  # imports, caches
-    times, worst_f, worst_m = [], 0.0, 0.0
-    for v in sets:
-        t0 = time.perf_counter()
-        eq = solve(robot, v)
-        times.append(time.perf_counter() - t0)
-        worst_f = max(worst_f, eq.force_balance_error)
-        worst_m = max(worst_m, eq.moment_balance_error)
-    t = np.array(times) * 1e3
-    print(
-        f"cold solve (random voltages, n={args.n}): median {np.median(t):.2f} ms, "
-        f"p90 {np.percentile(t, 90):.2f} ms, {1e3 / np.mean(t):.0f} solves/s"
+    if args.json:
+        print(json.dumps(measure(args.n)))
+        return
+    env = dict(os.environ, **{PURE_PYTHON_ENV: "1"})
+    here = measure(args.n)
+    ref_run = subprocess.run(
+        [sys.executable, __file__, "--n", str(args.n), "--json"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
     )
-    print(f"  worst force balance {worst_f:.1e}, worst moment balance {worst_m:.1e}")
-
-    # a gait-like sweep: V3 ramped with V2 = V4 = 0.3 V3, each warm-started
-    v3 = np.linspace(0, 1000, args.n)
-    sweep = np.column_stack([np.full_like(v3, 300), 0.3 * v3, v3, 0.3 * v3, np.zeros_like(v3)])
-    prev, warm, ok = None, [], 0
-    for v in sweep:
-        t0 = time.perf_counter()
-        eq = solve(robot, v, initial=prev, raise_on_failure=False)
-        warm.append(time.perf_counter() - t0)
-        ok += eq.success
-        prev = eq if eq.success else None
-    w = np.array(warm) * 1e3
-    print(
-        f"warm-started sweep (n={len(w)}): median {np.median(w):.2f} ms, "
-        f"p90 {np.percentile(w, 90):.2f} ms, {1e3 / np.mean(w):.0f} solves/s, "
-        f"{ok}/{len(w)} certified"
-    )
-    t0 = time.perf_counter()
-    solve_many(robot, sweep)
-    print(
-        f"solve_many on the same sweep: {(time.perf_counter() - t0) / len(sweep) * 1e3:.2f} "
-        "ms per solve"
-    )
-
-    eq = solve(robot, [300, 300, 1000, 300, 300])
-    xs = [c.x_start * 1e3 for c in eq.contacts]
-    print(
-        f"paper case contact points {xs[0]:.4f} / {xs[1]:.4f} mm (paper +-141.9); "
-        f"forces {eq.contacts[0].force:.9f} / {eq.contacts[1].force:.9f} N "
-        f"(half weight {eq.weight / 2:.9f} N)"
-    )
-    import warnings
-
-    from piezocrawl.gait import paper_gait, simulate_gait
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        t0 = time.perf_counter()
-        res = simulate_gait(robot, paper_gait(robot), cycles=5, substeps=12)
-        dt = time.perf_counter() - t0
-    n_eq = 5 * 4 * 12
-    print(
-        f"gait: 5 cycles x 4 steps x 12 substeps in {dt:.2f} s ({n_eq / dt:.0f} equilibria/s), "
-        f"{res.per_cycle * 1e3:.4f} mm/cycle"
-    )
-    print("target (issue 3): median under 1 ms, >= 1000 solves/s per core")
+    ref = json.loads(ref_run.stdout.strip().splitlines()[-1])
+    print(f"paper robot, n = {args.n} per sample; reference: {PURE_PYTHON_ENV}=1 in a subprocess")
+    print(f"{'figure':30s} {'this run':>10s} {'reference':>10s} {'ratio':>7s} {'target':>9s}  met")
+    for name, (unit, target) in TARGETS.items():
+        ratio = here[name] / ref[name]
+        met = "yes" if here[name] <= target else "no"
+        print(
+            f"{name:30s} {here[name]:7.3f} {unit:3s}{ref[name]:7.3f} {unit:3s}{ratio:6.2f}  "
+            f"{target:6g} {unit:3s} {met}"
+        )
 
 
 if __name__ == "__main__":

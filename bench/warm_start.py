@@ -60,5 +60,6 @@ def main() -> None:
             + (" (target <= 1 in both)" if "unrelated" in name else "")
         )
 
+
 if __name__ == "__main__":
     main()
