@@ -209,6 +209,22 @@ def test_natural_frequencies_and_warning():
     assert fast.speed == pytest.approx(fast.steady_per_cycle / 0.2)
 
 
+def test_frequencies_follow_the_masses_of_each_run():
+    """The gait remembers the finite-element frequencies per robot and masses (they
+    cost about a cycle of solves); a run with an end mass must not get the bare run's:
+    5 g at an end lowers the free-free frequency (more inertia, the same stiffness),
+    and each run's values are what vibration.natural_frequencies gives for its masses."""
+    from piezocrawl.vibration import natural_frequencies
+
+    bare = run_quiet(PAPER, paper_gait(PAPER), **COARSE)
+    loaded = run_quiet(PAPER, paper_gait(PAPER), masses=[(0.25, 0.005)], **COARSE)
+    again = run_quiet(PAPER, paper_gait(PAPER), **COARSE)
+    f0, f1 = bare.natural_frequencies, loaded.natural_frequencies
+    assert f1["robot_free_free"] < f0["robot_free_free"]
+    assert f1 == natural_frequencies(PAPER, masses=[(0.25, 0.005)])
+    assert again.natural_frequencies == f0 == natural_frequencies(PAPER)
+
+
 # ----------------------------------------------------------------- gait files
 def test_gait_files_toml_and_csv(tmp_path):
     f = tmp_path / "g.toml"

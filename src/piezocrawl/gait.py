@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -283,11 +284,36 @@ def simulate_gait(
     step_notes = _step_notes(robot, gait, mode, passive)
     refine = (substeps, share, args.max_substeps)
     walk = walk_cycles(ramp, gait, rest, cycles, refine, step_notes, args.step_time, progress)
-    f_nat = natural_frequencies(robot, masses=masses)
+    f_nat = _frequencies(robot, masses)
     notes += _end_notes(args, walk, f_nat)
     for w_ in dict.fromkeys(notes):
         warnings.warn(w_, RuntimeWarning, stacklevel=2)
     return _result(args, walk, f_nat, tuple(dict.fromkeys(notes)), beyond_static)
+
+
+_FREQUENCIES: dict[int, tuple] = {}
+"""(robot reference, masses, frequencies) of the last robots simulated, by id: the
+finite-element frequencies take ~12 ms, about a gait cycle's worth of solves, and a
+study runs the same robot many times. Robots are frozen, so a live one never changes."""
+
+FREQUENCY_CACHE_SIZE = 8
+"""Robots whose frequencies :data:`_FREQUENCIES` keeps (the oldest goes first)."""
+
+
+def _frequencies(robot: Robot, masses) -> dict:
+    """:func:`~piezocrawl.vibration.natural_frequencies`, remembered per robot and masses."""
+    try:
+        key = tuple((float(x), float(m)) for x, m in masses)
+    except (TypeError, ValueError):  # e.g. Payload objects: not worth a key
+        return natural_frequencies(robot, masses=masses)
+    hit = _FREQUENCIES.get(id(robot))
+    if hit is not None and hit[0]() is robot and hit[1] == key:
+        return dict(hit[2])
+    f_nat = natural_frequencies(robot, masses=masses)
+    if len(_FREQUENCIES) >= FREQUENCY_CACHE_SIZE:
+        del _FREQUENCIES[next(iter(_FREQUENCIES))]
+    _FREQUENCIES[id(robot)] = (weakref.ref(robot), key, dict(f_nat))
+    return f_nat
 
 
 def _result(args: _Arguments, walk, f_nat, notes, beyond_static) -> GaitResult:
