@@ -394,36 +394,25 @@ class Equilibrium:
         """Total length off the ground, m (the paper's L_SUS for a clamped set-up)."""
         return float(self.suspended_lengths.sum()) if self.suspended_intervals else 0.0
 
-    def _slope_at(self, k: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """y' at local coordinates ``t`` (x - breaks[k]) of pieces ``k`` (same shape),
-        from the quartic's coefficients: what ``shape.derivative()`` would give, without
-        building it (the gait asks for horizontal positions at every substep)."""
-        c = self.pieces[1]
-        return ((4 * c[0, k] * t + 3 * c[1, k]) * t + 2 * c[2, k]) * t + c[3, k]
-
     @cached_property
     def _horizontal_table(self):
-        """Breakpoints and the cumulative horizontal projection int cos(atan y') ds."""
-        br = self.pieces[0]
-        nodes, weights = _GAUSS16
+        """Breakpoints, the cumulative horizontal projection deficit int (1 - cos(atan
+        y')) ds at each, and y' of every piece as a cubic in x - breaks[k] ((n, 4),
+        highest power first), evaluated from the quartics' coefficients: what
+        ``shape.derivative()`` gives, without building it (the gait asks for horizontal
+        positions at every substep)."""
+        br, yc, _ = self.pieces
+        yc = np.vstack([np.zeros((max(5 - yc.shape[0], 0), yc.shape[1])), yc])  # a quartic
+        slope = yc[-5:-1].T * np.array([4.0, 3.0, 2.0, 1.0])
         widths = np.diff(br)
-        t = 0.5 * widths[:, None] * (nodes[None, :] + 1)
-        yp = self._slope_at(np.arange(widths.size)[:, None], t)
-        # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
-        r = np.sqrt(1 + yp**2)
-        deficit = 0.5 * widths * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
-        return br, np.concatenate([[0.0], np.cumsum(deficit)])
+        return br, np.concatenate([[0.0], np.cumsum(_deficits(slope, widths))]), slope
 
     def _deficit(self, x: np.ndarray) -> np.ndarray:
-        br, cum = self._horizontal_table
+        br, cum, slope = self._horizontal_table
         x = np.atleast_1d(np.asarray(x, dtype=float))
         k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
-        nodes, weights = _GAUSS16
-        h = x - br[k]
         # beyond an end the end piece's polynomial continues (PPoly's extrapolation)
-        yp = self._slope_at(k[:, None], 0.5 * h[:, None] * (nodes[None, :] + 1))
-        r = np.sqrt(1 + yp**2)
-        return cum[k] + 0.5 * h * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
+        return cum[k] + _deficits(slope[k], x - br[k])
 
     @property
     def contraction(self) -> float:
@@ -687,6 +676,25 @@ def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float
         (float(left), float(right)),
         total / width,
     )
+
+
+_UNIT_NODES = 0.5 * (_GAUSS16[0] + 1)
+"""The 16 Gauss-Legendre nodes mapped to [0, 1]."""
+_UNIT_WEIGHTS = 0.5 * _GAUSS16[1]
+"""Their weights on [0, 1]."""
+
+
+def _deficits(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """int_0^w (1 - cos(atan y'(t))) dt for each row: y' the cubic ``slope[i]`` (highest
+    power first) in the local coordinate t, w = ``widths[i]`` (Gauss-Legendre, 16
+    points: the integrand is smooth and, at these slopes, nearly y'^2/2, a sextic, so
+    the rule agrees with adaptive quadrature to ~1e-15 m, tests/test_solver.py)."""
+    t = widths[:, None] * _UNIT_NODES
+    yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
+    q = yp * yp
+    # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
+    r = np.sqrt(1 + q)
+    return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
 
 
 _BUILT_ON_ACCESS = frozenset({"shape", "moment_poly", "_horizontal_table", "_point_forces"})
