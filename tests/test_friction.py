@@ -205,3 +205,32 @@ def test_both_friction_rules_keep_a_symmetric_step_symmetric():
     span_change = np.diff(after.horizontal_position(ends) - before.horizontal_position(ends))
     assert left.shift == pytest.approx(float(span_change[0]) / 2, rel=1e-9)
     assert left.slips[np.argmin(left.points.positions)] == pytest.approx(0, abs=1e-15)
+
+
+def test_contact_samples_carry_the_ground_force_piece_by_piece():
+    """The friction samples split the ground force without losing or inventing any:
+    every contact's samples add up to its force, and a flat piece with no payload on
+    it carries q g times its length (the ground's density there, hand check: a flat
+    region's moment is constant, so the density is the weight per length). With #1
+    curled and 3 g at 10 cm and 5 g at the right end, the right part lies flat under
+    both masses."""
+    from piezocrawl.friction import contact_samples
+
+    masses = [(0.1, 0.003), (0.25, 0.005)]
+    eq = solve(PAPER, [300, 0, 0, 0, 0], masses=masses)
+    s, n = contact_samples(eq, per_flat=8)
+    assert [c.kind for c in eq.contacts] == ["point", "flat"]
+    k = 0
+    for c in eq.contacts:
+        m = 10 if c.kind == "flat" else 1
+        assert n[k : k + m].sum() == pytest.approx(c.force, rel=1e-12)
+        if c.kind == "flat":
+            piece = (c.x_end - c.x_start) / 8
+            mids = s[k : k + 8]
+            seg = np.searchsorted(PAPER.table.edges, mids, side="right") - 1
+            free = [j for j in range(8) if all(abs(mids[j] - x) > piece for x, _ in masses)]
+            assert len(free) >= 4
+            qg = PAPER.table.mass_per_length[seg] * eq.g * piece
+            assert n[k : k + 8][free] == pytest.approx(qg[free], rel=1e-9)
+        k += m
+    assert n.sum() == pytest.approx(eq.total_contact_force, rel=1e-12)

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equilibrium import Equilibrium
+from .equilibrium import ON_BOUNDARY, Equilibrium, strip_weight
 from .errors import ConfigError
 from .robot import Robot
 
@@ -111,14 +111,18 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
     point forces.
     """
     s, n = [], []
+    forces = eq.point_forces()
+    table, g, eps = eq.robot.table, eq.g, ON_BOUNDARY
+    ends = eq.x_range
     for c in eq.contacts:
         if c.kind == "flat":
             edges = np.linspace(c.x_start, c.x_end, per_flat + 1)
-            mids = 0.5 * (edges[1:] + edges[:-1])
-            for a, b, m in zip(edges[:-1], edges[1:], mids, strict=True):
-                s.append(m)
+            s += (0.5 * (edges[1:] + edges[:-1])).tolist()
+            # the point forces that can fall on this flat's pieces, in force_in's order
+            near = [(x, f) for x, f in forces if c.x_start - eps <= x <= c.x_end + eps]
+            for a, b in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
                 n.append(
-                    eq.force_in(a, b)
+                    _piece_force(table, g, a, b, near, ends)
                     - (0.5 * c.edge_forces[0] if a == c.x_start else 0)
                     - (0.5 * c.edge_forces[1] if b == c.x_end else 0)
                 )
@@ -128,6 +132,21 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
             s.append(c.x_start)
             n.append(c.force)
     return np.array(s), np.maximum(np.array(n), 0.0)
+
+
+def _piece_force(table, g: float, a: float, b: float, forces, ends) -> float:
+    """:meth:`Equilibrium.force_in` of a piece [a, b] of one flat region, given the
+    point forces near that flat: the same sums in the same order (the other contacts
+    add nothing there), without scanning every contact for every piece."""
+    total = 0.0 + strip_weight(table, g, a, b)
+    eps = ON_BOUNDARY
+    for x, f in forces:
+        if a + eps < x < b - eps:
+            total += f
+        elif abs(x - a) <= eps or abs(x - b) <= eps:
+            at_end = abs(x - ends[0]) <= eps or abs(x - ends[1]) <= eps
+            total += f if at_end else 0.5 * f
+    return total
 
 
 def outermost_contact(eq: Equilibrium, side: str) -> float:
