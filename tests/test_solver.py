@@ -333,3 +333,30 @@ def test_iter_solutions_keeps_no_more_than_its_warm_starts(paper):
     gc.collect()
     assert sum(r() is not None for r in alive) <= 2
     assert [c.x_start for c in solve_many(paper, volts)[-1].contacts] == last
+
+
+def test_segment_forces_of_a_flat_strip_by_hand(paper):
+    """All actuators off, 4 g exactly on the edge between #3 and #4 (x = 50 mm): the
+    strip lies flat, so each actuator carries its own weight q g L, and the mass's
+    weight, a point force on a shared boundary, goes half to each neighbour. The halves
+    carry half the strip each, plus the mass on the right; the actuators add up to the
+    whole weight."""
+    g, m = 9.8, 0.004
+    eq = solve(paper, [0.0] * 5, masses=[(0.05, m)])
+    assert [c.kind for c in eq.contacts] == ["flat"]
+    t = paper.table
+    edges = t.segment_edges
+    own = [
+        sum(
+            q * g * (min(b, edges[k + 1]) - max(a, edges[k]))
+            for q, a, b in t.piece_spans
+            if min(b, edges[k + 1]) > max(a, edges[k])
+        )
+        for k in range(5)
+    ]
+    expected = np.array(own) + np.array([0, 0, 0.5, 0.5, 0]) * m * g
+    assert eq.actuator_contact_force == pytest.approx(expected, rel=1e-12)
+    assert eq.actuator_contact_force.sum() == pytest.approx(eq.weight, rel=1e-12)
+    left, right = eq.half_contact_force
+    assert left == pytest.approx(sum(own) / 2, rel=1e-12)
+    assert right == pytest.approx(sum(own) / 2 + m * g, rel=1e-12)

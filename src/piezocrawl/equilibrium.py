@@ -17,6 +17,7 @@ it because they are its fields.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
@@ -345,11 +346,44 @@ class Equilibrium:
         return self._max_height()[0]
 
     def _max_height(self) -> tuple[float, float]:
-        crit = self.shape.derivative().roots(extrapolate=False)
-        cand = np.concatenate([crit[np.isfinite(crit)], self.shape.x])
-        yc = self.height(cand)
-        k = int(np.argmax(yc))
-        return float(cand[k]), float(yc[k])
+        return self._highest
+
+    @cached_property
+    def _highest(self) -> tuple[float, float]:
+        """(x, y) of the highest point: where y' = 0 inside a piece, or a breakpoint."""
+        br = self.pieces[0]
+        quartic = self._quartic_coefficients
+        crit = PPoly(quartic[:4] * _SLOPE_FACTORS, br).roots(extrapolate=False)
+        cand = [*crit[np.isfinite(crit)].tolist(), *br.tolist()]
+        yv = [self._height_at(x) for x in cand]
+        k = max(range(len(yv)), key=yv.__getitem__)  # the first of equal maxima
+        return float(cand[k]), float(yv[k])
+
+    @cached_property
+    def _quartic_coefficients(self) -> np.ndarray:
+        """The y coefficients as quartics, (5, n), highest power first (a result of lower
+        order, such as a failure's zero shape, padded with zeros)."""
+        yc = self.pieces[1]
+        return np.vstack([np.zeros((max(5 - yc.shape[0], 0), yc.shape[1])), yc])
+
+    @cached_property
+    def _scalar_pieces(self) -> tuple[list, list]:
+        """Breakpoints and each piece's coefficients, lowest power first, as floats."""
+        return self.pieces[0].tolist(), self._quartic_coefficients[::-1].T.tolist()
+
+    def _height_at(self, x: float) -> float:
+        """y(x) from the coefficients, as ``shape(x)`` evaluates it: the piece whose left
+        breakpoint is at or below x (the last one at the right end and beyond), the
+        powers of x - breaks[k] summed from the lowest. In floats: a few points cost
+        less so than through numpy or a PPoly."""
+        br, coefs = self._scalar_pieces
+        k = min(max(bisect.bisect_right(br, x) - 1, 0), len(br) - 2)
+        s = x - br[k]
+        out, z = 0.0, 1.0
+        for c in coefs[k]:
+            out += c * z
+            z *= s
+        return out
 
     @property
     def end_clearance(self) -> tuple[float, float]:
@@ -358,7 +392,7 @@ class Equilibrium:
         on = {c.x_start for c in self.contacts if c.kind == ContactKind.TIP} | {
             x for c in self.contacts if c.kind == ContactKind.FLAT for x in (c.x_start, c.x_end)
         }
-        return tuple(0.0 if x in on else float(self.height(x)) for x in (lo, hi))
+        return tuple(0.0 if x in on else self._height_at(x) for x in (lo, hi))
 
     @property
     def lift_off_points(self) -> np.ndarray:
@@ -401,11 +435,16 @@ class Equilibrium:
         highest power first), evaluated from the quartics' coefficients: what
         ``shape.derivative()`` gives, without building it (the gait asks for horizontal
         positions at every substep)."""
-        br, yc, _ = self.pieces
-        yc = np.vstack([np.zeros((max(5 - yc.shape[0], 0), yc.shape[1])), yc])  # a quartic
-        slope = yc[-5:-1].T * np.array([4.0, 3.0, 2.0, 1.0])
+        br = self.pieces[0]
+        slope = self._slope_coefficients
         widths = np.diff(br)
         return br, np.concatenate([[0.0], np.cumsum(_deficits(slope, widths))]), slope
+
+    @cached_property
+    def _slope_coefficients(self) -> np.ndarray:
+        """y' of every piece as a cubic in x - breaks[k], (n, 4), highest power first
+        (``shape.derivative()``'s coefficients, without building either PPoly)."""
+        return (self._quartic_coefficients[:4] * _SLOPE_FACTORS).T
 
     def _deficit(self, x: np.ndarray) -> np.ndarray:
         br, cum, slope = self._horizontal_table
@@ -522,12 +561,35 @@ class Equilibrium:
                 total += f if at_end else 0.5 * f
         return total
 
+    def forces_on(self, edges) -> np.ndarray:
+        """Ground force on every stretch [edges[k], edges[k + 1]] of an increasing
+        partition, N: :meth:`force_in` of each (the same sums in the same order), in
+        one pass over the contacts and point forces."""
+        edges = [float(e) for e in edges]
+        out = [0.0] * (len(edges) - 1)
+        t, g, eps = self.robot.table, self.g, ON_BOUNDARY
+        for c in self.contacts:
+            if c.kind == ContactKind.FLAT:
+                for k in range(len(out)):
+                    a, b = max(edges[k], c.x_start), min(edges[k + 1], c.x_end)
+                    if b > a:  # force_in adds 0 for a flat off the stretch
+                        out[k] += strip_weight(t, g, a, b)
+        x0, x1 = self.x_range
+        for x, f in self._point_forces:
+            at_end = abs(x - x0) <= eps or abs(x - x1) <= eps
+            for k in range(len(out)):
+                lo, hi = edges[k], edges[k + 1]
+                if lo + eps < x < hi - eps:
+                    out[k] += f
+                elif abs(x - lo) <= eps or abs(x - hi) <= eps:
+                    out[k] += f if at_end else 0.5 * f
+        return np.array(out)
+
     # --- energy branch (#8 item 12): per segment, margins included ---
     @property
     def segment_contact_force(self) -> np.ndarray:
         """Ground force on every segment (all its pieces, inactive margins included), N."""
-        e = self.robot.table.segment_edges
-        return np.array([self.force_in(e[k], e[k + 1]) for k in range(len(e) - 1)])
+        return self.forces_on(self.robot.table.segment_edges)
 
     @property
     def actuator_contact_force(self) -> np.ndarray:
@@ -678,6 +740,8 @@ def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float
     )
 
 
+_SLOPE_FACTORS = np.array([[4.0], [3.0], [2.0], [1.0]])
+"""d/dt of t^4, t^3, t^2, t over their powers: a quartic's coefficients to its slope's."""
 _UNIT_NODES = 0.5 * (_GAUSS16[0] + 1)
 """The 16 Gauss-Legendre nodes mapped to [0, 1]."""
 _UNIT_WEIGHTS = 0.5 * _GAUSS16[1]
@@ -697,7 +761,10 @@ def _deficits(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
     return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
 
 
-_BUILT_ON_ACCESS = frozenset({"shape", "moment_poly", "_horizontal_table", "_point_forces"})
+_BUILT_ON_ACCESS = frozenset(
+    {"shape", "moment_poly", "_horizontal_table", "_slope_coefficients", "_point_forces"}
+    | {"_highest", "_quartic_coefficients", "_scalar_pieces"}
+)
 """What :class:`Equilibrium` builds on first access and leaves out of its pickle."""
 
 
