@@ -1,28 +1,38 @@
-"""Benchmark of piezocrawl.sweep on a grid over the paper robot's ratings.
+"""Benchmark of piezocrawl.sweep and its projection to 10^6 configurations.
 
-Run: python bench/bench_sweep.py [--levels 4]. A levels^5 grid of physical voltages
-(each actuator from its voltage_min to its voltage_max), shuffled, solved in the given
-order (each row warm-started from an unrelated one), in serpentine order, and in
-serpentine order on two worker processes; beside it the same rows solved cold one by
-one (a sample). Prints wall time per configuration and the extrapolation to 10^6.
+Run: python bench/bench_sweep.py [--rows 1200] [--levels 16]. The grid is levels^5
+physical voltages over the paper robot's ratings (16^5 = 1,048,576 by default). It
+times the serpentine ordering of the whole grid, then sweeps a contiguous stretch of
+``--rows`` rows of that walk (from a random place: what each worker of a full sweep
+sees), in one process and on two worker processes, and prints:
+
+- wall time per configuration and the 10^6 projection for each (target <= 5 min on
+  two cores);
+- where a configuration's time goes in one process: inside ``solve`` and outside it
+  (the warm-start chain, the numbers kept per row, the arrays);
+- for comparison, cold solves of the same rows one by one.
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
 import time
+import warnings
 
 import numpy as np
 
-from piezocrawl import load_robot, solve
-from piezocrawl.sweep import sweep
+from piezocrawl import load_robot, solve, solver
+from piezocrawl.sweep import serpentine_order, sweep
+
+TARGET_MIN = 5.0
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--levels", type=int, default=4)
+    parser.add_argument("--rows", type=int, default=1200)
+    parser.add_argument("--levels", type=int, default=16)
     args = parser.parse_args()
+    warnings.simplefilter("ignore", RuntimeWarning)
     robot = load_robot("paper")
     axes = [
         np.linspace(
@@ -30,26 +40,59 @@ def main() -> None:
         )
         for k in range(robot.n_actuators)
     ]
-    grid = np.array(list(itertools.product(*axes)))
-    grid = grid[np.random.default_rng(0).permutation(len(grid))]
-    sample = grid[:200]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+    t0 = time.perf_counter()
+    walk = grid[serpentine_order(grid)]
+    t_order = time.perf_counter() - t0
+    print(f"{len(grid)} configurations ({args.levels}^5 grid); serpentine order: {t_order:.2f} s")
+    start = int(np.random.default_rng(0).integers(0, len(walk) - args.rows))
+    rows = walk[start : start + args.rows]
+    solve(robot, rows[0])  # imports, caches, compilation
+
+    inside = [0.0]
+    real_solve = solver.solve
+
+    def timed_solve(*a, **k):
+        t = time.perf_counter()
+        eq = real_solve(*a, **k)
+        inside[0] += time.perf_counter() - t
+        return eq
+
+    solver.solve = timed_solve  # iter_solutions calls it through the module
+    try:
+        t0 = time.perf_counter()
+        res = sweep(robot, rows, order="given")
+        one = (time.perf_counter() - t0) / len(rows)
+    finally:
+        solver.solve = real_solve
+    per_solve = inside[0] / len(rows)
+    t0 = time.perf_counter()
+    sweep(robot, rows, order="given", workers=2)
+    two = (time.perf_counter() - t0) / len(rows)
+    sample = rows[:: max(len(rows) // 150, 1)]
     t0 = time.perf_counter()
     for v in sample:
         solve(robot, v)
     cold = (time.perf_counter() - t0) / len(sample)
-    print(f"{len(grid)} configurations; cold solves one by one: {cold * 1e3:.2f} ms each")
-    for label, kw in (
-        ("given (shuffled) order", {"order": "given"}),
-        ("serpentine order", {}),
-        ("serpentine order, 2 workers", {"workers": 2}),
-    ):
-        t0 = time.perf_counter()
-        res = sweep(robot, grid, **kw)
-        per = (time.perf_counter() - t0) / len(grid)
-        print(
-            f"{label}: {per * 1e3:.2f} ms per configuration (wall, {per / cold:.2f} x cold), "
-            f"{res.success.sum()}/{len(res)} certified; 10^6 would take {per * 1e6 / 60:.0f} min"
-        )
+
+    def minutes(per: float, cores: int) -> float:
+        return per * 1e6 / cores / 60
+
+    print(f"stretch of {len(rows)} rows of the walk: {res.success.sum()}/{len(res)} certified")
+    print(
+        f"  one process: {one * 1e3:.3f} ms per configuration ({per_solve * 1e3:.3f} ms in "
+        f"solve, {(one - per_solve) * 1e3:.3f} ms outside it, {1 - per_solve / one:.0%}); "
+        f"10^6 on two cores if they divide it: {minutes(one, 2):.1f} min"
+    )
+    print(
+        f"  two workers: {two * 1e3:.3f} ms per configuration (wall); 10^6 would take "
+        f"{minutes(two, 1):.1f} min (target <= {TARGET_MIN:g} min, "
+        f"{minutes(two, 1) / TARGET_MIN:.2f} x target)"
+    )
+    print(
+        f"  cold solves of the same rows one by one: {cold * 1e3:.3f} ms each "
+        f"(the sweep's warm chain: {one / cold:.2f} x cold)"
+    )
 
 
 if __name__ == "__main__":

@@ -238,14 +238,14 @@ class Equilibrium:
         """y(x), piecewise quartic (scipy PPoly): the exact solution of the beam model
         (built from :attr:`pieces` on first access)."""
         breaks, ycoef, _ = self.pieces
-        return PPoly(ycoef, breaks)
+        return _ppoly(ycoef, breaks)
 
     @cached_property
     def moment_poly(self) -> PPoly:
         """Bending moment M(x) = EI (y'' - kappa0), N m (scipy PPoly, built from
         :attr:`pieces` on first access)."""
         breaks, _, mcoef = self.pieces
-        return PPoly(mcoef, breaks)
+        return _ppoly(mcoef, breaks)
 
     def __getstate__(self) -> dict:
         """The fields only: what is built on first access (the PPoly objects, the
@@ -353,7 +353,7 @@ class Equilibrium:
         """(x, y) of the highest point: where y' = 0 inside a piece, or a breakpoint."""
         br = self.pieces[0]
         quartic = self._quartic_coefficients
-        crit = PPoly(quartic[:4] * _SLOPE_FACTORS, br).roots(extrapolate=False)
+        crit = _ppoly(quartic[:4] * _SLOPE_FACTORS, br).roots(extrapolate=False)
         cand = [*crit[np.isfinite(crit)].tolist(), *br.tolist()]
         yv = [self._height_at(x) for x in cand]
         k = max(range(len(yv)), key=yv.__getitem__)  # the first of equal maxima
@@ -738,6 +738,15 @@ def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float
         (float(left), float(right)),
         total / width,
     )
+
+
+def _ppoly(coefficients: np.ndarray, breaks: np.ndarray) -> PPoly:
+    """A scipy PPoly of a solution's own arrays, without the constructor's checks (a
+    solution's breakpoints ascend and its coefficients are float; the checks cost more
+    than a sweep's observables otherwise do). Contiguous copies: PPoly's compiled
+    evaluation needs them."""
+    c = np.ascontiguousarray(coefficients, dtype=float)
+    return PPoly.construct_fast(c, np.ascontiguousarray(breaks, dtype=float))
 
 
 _SLOPE_FACTORS = np.array([[4.0], [3.0], [2.0], [1.0]])
