@@ -111,7 +111,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
         trial = ramp.rule.increment(
             k,
             state.eq,
-            equilibrium_at(ramp, mid, a, b, state.eq, None, cache),
+            equilibrium_at(ramp, mid, a, b, cache.get(lo_f, state.eq), None, cache),
             state.held_at,
             state.at_rest,
         )
