@@ -52,6 +52,15 @@ def friction_at(mu: FrictionSpec, robot: Robot, s: np.ndarray, name: str) -> np.
         or a per-segment list has the wrong length. The message names ``name``.
     """
     s = np.asarray(s, dtype=float)
+    if not callable(mu) and np.ndim(mu) == 0:
+        # one number: checked once, not once per sample (the gait asks at every substep)
+        value = float(mu)
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError(
+                f"{name}: allowed finite coefficients > 0 (a quasi-static gait needs mu > 0), "
+                f"got {value:g}"
+            )
+        return np.full(s.shape, value)
     if callable(mu):
         out = np.asarray(mu(s), dtype=float) * np.ones_like(s)
     elif np.ndim(mu) == 0:
