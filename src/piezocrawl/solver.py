@@ -33,6 +33,7 @@ zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
 from __future__ import annotations
 
 import warnings
+import weakref
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -143,15 +144,10 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
 
 WARM_FIT_FRACTION = 0.25
 """A warm start from an equilibrium whose voltages differ from the new ones by more
-than this fraction of an actuator's rated span (in any actuator) is not tried: its
-topology is no guide, and trying it costs more than it saves. Measured on the paper
-robot (bench/warm_start.py, unrelated previous solutions): a misfit costs 1-20 ms of
-Newton and repairs before the cold start, and a warm start that does succeed from
-so far needs 7-17 Newton iterations (about a cold solve). With no such bound the
-warm solves took 1.32 x the cold median; with 0.5 / 0.35 / 0.25, 1.02 / 1.02 / 1.01
-x the median and 1.5 / 1.09 / 1.03 x the p90. A continuation's steps stay below it:
-a gait substep moves a voltage by at most a sixth of its step (the first, coarsest
-ramp of the default refinement), under a sixth of a rating."""
+than this fraction of an actuator's rated span (any actuator) is not tried: it costs
+more than it saves (bench/warm_start.py, unrelated solutions: warm / cold median 1.32
+without the bound, 1.02 / 1.02 / 1.01 with 0.5 / 0.35 / 0.25, p90 1.5 / 1.09 / 1.03).
+A gait substep moves a voltage by at most a sixth of a step, under a sixth of a rating."""
 
 
 def _fitting(problem: Problem, initial):
@@ -172,22 +168,26 @@ def _voltage_distance(problem: Problem, eq: Equilibrium) -> float:
     """Largest voltage change from ``eq`` to ``problem``, as a fraction of each
     actuator's rated span (0 when not comparable: another robot's equilibrium or
     other loads, which the voltages do not measure)."""
-    robot = problem.robot
-    if (
-        eq.robot is not robot
-        or eq.g != problem.g
-        or eq.payloads != problem.payloads
-        or len(eq.voltages) != len(problem.voltages)
-    ):
+    same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
+    if not same or len(eq.voltages) != len(problem.voltages):
         return 0.0
-    spans = _rated_spans(robot)
+    spans = _rated_spans(problem.robot)
     return float(np.max(np.abs(problem.voltages - eq.voltages) / spans, initial=0.0))
 
 
+_SPANS: dict[int, tuple] = {}  # id -> (weak reference, rated spans) of recent robots
+
+
 def _rated_spans(robot: Robot) -> np.ndarray:
-    """voltage_max - voltage_min of every actuator, V."""
-    types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
-    return np.array([t.voltage_max - t.voltage_min for t in types], dtype=float)
+    """Every actuator's voltage_max - voltage_min, V (kept: ~20 us, a fast warm solve)."""
+    hit = _SPANS.get(id(robot))
+    if hit is None or hit[0]() is not robot:
+        if len(_SPANS) >= 64:  # robots built in a loop: forget the old ones
+            _SPANS.clear()
+        types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
+        spans = np.array([t.voltage_max - t.voltage_min for t in types], dtype=float)
+        hit = _SPANS[id(robot)] = (weakref.ref(robot), spans)
+    return hit[1]
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
