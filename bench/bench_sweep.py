@@ -7,7 +7,9 @@ times the serpentine ordering of the whole grid, then sweeps a contiguous stretc
 sees), in one process and on two worker processes, and prints:
 
 - wall time per configuration and the 10^6 projection for each (target <= 5 min on
-  two cores);
+  two cores); the two workers' time is taken less their start-up (a new process
+  imports the package and, with the compiled kernels, loads them), measured on a
+  two-row sweep, since a 10^6 sweep pays it once;
 - where a configuration's time goes in one process: inside ``solve`` and outside it
   (the warm-start chain, the numbers kept per row, the arrays);
 - for comparison, cold solves of the same rows one by one.
@@ -67,8 +69,11 @@ def main() -> None:
         solver.solve = real_solve
     per_solve = inside[0] / len(rows)
     t0 = time.perf_counter()
+    sweep(robot, rows[:2], order="given", workers=2)  # each worker: start, import, 1 solve
+    startup = time.perf_counter() - t0
+    t0 = time.perf_counter()
     sweep(robot, rows, order="given", workers=2)
-    two = (time.perf_counter() - t0) / len(rows)
+    two = (time.perf_counter() - t0 - startup) / len(rows)
     sample = rows[:: max(len(rows) // 150, 1)]
     t0 = time.perf_counter()
     for v in sample:
@@ -85,7 +90,8 @@ def main() -> None:
         f"10^6 on two cores if they divide it: {minutes(one, 2):.1f} min"
     )
     print(
-        f"  two workers: {two * 1e3:.3f} ms per configuration (wall); 10^6 would take "
+        f"  two workers: {two * 1e3:.3f} ms per configuration (wall, less the pool's start-up "
+        f"of {startup:.2f} s, paid once per sweep); 10^6 would take "
         f"{minutes(two, 1):.1f} min (target <= {TARGET_MIN:g} min, "
         f"{minutes(two, 1) / TARGET_MIN:.2f} x target)"
     )
