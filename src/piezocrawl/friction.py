@@ -229,6 +229,28 @@ def _stick_force(d, normal_kinetic, group, push) -> float:
     return push + float(np.sum(normal_kinetic[others] * np.sign(u + d[others])))
 
 
+def _still_sticking(d: np.ndarray, wk: np.ndarray, ws: np.ndarray, held: int, push: float):
+    """The group of ``held`` (:func:`_group`) if it keeps sticking: the force it needs
+    (:func:`_stick_force`) is within its static capacity ``sum ws``; else None. The same
+    test in floats: a gait asks it at every substep, for a dozen contacts, where each
+    numpy call costs more than its arithmetic."""
+    dl = d.tolist()
+    scale = 1e-15 + 1e-9 * max(map(abs, dl), default=0.0)
+    ref = dl[held]
+    mask = [abs(x - ref) <= scale for x in dl]
+    members = [x for x, m in zip(dl, mask, strict=True) if m]
+    u = -sum(members) / len(members)
+    need = push
+    capacity = 0.0
+    for x, m, k, c in zip(dl, mask, wk.tolist(), ws.tolist(), strict=True):
+        if m:
+            capacity += c
+        else:
+            slip = u + x
+            need += k * ((slip > 0) - (slip < 0))  # np.sign: -1, 0, +1
+    return np.array(mask) if abs(need) <= capacity * (1 + 1e-12) else None
+
+
 def stick_slip_shift(
     slips: np.ndarray,
     normal: np.ndarray,
@@ -281,8 +303,8 @@ def stick_slip_shift(
     wk = np.asarray(mu_kinetic, dtype=float) * n
     ws = np.asarray(mu_static, dtype=float) * n
     if held is not None:
-        group = _group(d, held)
-        if abs(_stick_force(d, wk, group, push)) <= float(np.sum(ws[group])) * (1 + 1e-12):
+        group = _still_sticking(d, wk, ws, held, push)
+        if group is not None:
             return StickSlip(-float(d[held]), group, held, True)
     u = coulomb_shift(d, wk, push)
     if math.isfinite(u):
