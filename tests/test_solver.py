@@ -360,3 +360,51 @@ def test_segment_forces_of_a_flat_strip_by_hand(paper):
     left, right = eq.half_contact_force
     assert left == pytest.approx(sum(own) / 2, rel=1e-12)
     assert right == pytest.approx(sum(own) / 2 + m * g, rel=1e-12)
+
+
+def test_highest_point_of_random_quartics_against_numpy_roots(paper):
+    """max_height and its position on hand-made continuous piecewise quartics (random
+    pieces, some with a double root of y', some of lower degree, some level), against
+    a brute force: numpy's companion-matrix roots of each piece's y', kept where they
+    are real and inside the piece, and the breakpoints."""
+    from piezocrawl.equilibrium import Equilibrium, SolveStatus
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        n = int(rng.integers(1, 7))
+        breaks = np.cumsum(np.r_[-0.25, rng.uniform(0.01, 0.15, n)])
+        c = rng.normal(0, 1, (5, n)) * np.array([[30.0], [3.0], [0.3], [0.03], [1e-3]])
+        for k in range(n):
+            kind = rng.integers(4)
+            if kind == 1:  # y' = 4 a (t - r)^2 (t - s): a double root of y' inside
+                a, w = rng.normal(0, 30), breaks[k + 1] - breaks[k]
+                r, s_ = rng.uniform(0, w, 2)
+                c[:4, k] = np.polyint(a * np.poly([r, r, s_]))[:4]
+            elif kind == 2:
+                c[:2, k] = 0.0  # a quadratic
+            elif kind == 3:
+                c[:4, k] = 0.0  # level (lying flat, if at height 0)
+        for k in range(1, n):  # continuous, as every solution is
+            c[4, k] = np.polyval(c[:, k - 1], breaks[k] - breaks[k - 1])
+        fields = dict(
+            robot=paper,
+            voltages=np.zeros(5),
+            model_voltages=np.zeros(5),
+            g=9.8,
+            clamp=None,
+            contacts=(),
+            clamp_reactions=(),
+            message="hand-built",
+            status=SolveStatus.BALANCE,
+            success=False,
+        )
+        eq = Equilibrium(pieces=(breaks, c, np.zeros((1, n))), **fields)
+        cand = list(breaks)
+        for k in range(n):
+            w = breaks[k + 1] - breaks[k]
+            for t in np.roots(np.polyder(np.poly1d(c[:, k]))):
+                if abs(t.imag) < 1e-9 and 0 < t.real < w:
+                    cand.append(breaks[k] + t.real)
+        y = eq.height(np.array(cand))
+        assert eq.max_height == pytest.approx(y.max(), abs=1e-12 * (1 + abs(y.max())))
+        assert eq.height(eq.max_height_position) == pytest.approx(eq.max_height, abs=1e-15)

@@ -351,10 +351,13 @@ class Equilibrium:
     @cached_property
     def _highest(self) -> tuple[float, float]:
         """(x, y) of the highest point: where y' = 0 inside a piece, or a breakpoint."""
-        br = self.pieces[0]
-        quartic = self._quartic_coefficients
-        crit = _ppoly(quartic[:4] * _SLOPE_FACTORS, br).roots(extrapolate=False)
-        cand = [*crit[np.isfinite(crit)].tolist(), *br.tolist()]
+        br, coefs = self._scalar_pieces
+        crit = [
+            a + t
+            for a, b, c in zip(br[:-1], br[1:], coefs, strict=True)
+            for t in _slope_sign_changes(c, b - a)
+        ]
+        cand = crit + br
         yv = [self._height_at(x) for x in cand]
         k = max(range(len(yv)), key=yv.__getitem__)  # the first of equal maxima
         return float(cand[k]), float(yv[k])
@@ -738,6 +741,60 @@ def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float
         (float(left), float(right)),
         total / width,
     )
+
+
+def _slope_sign_changes(c: list, width: float) -> list[float]:
+    """Where the slope of one piece's quartic y = c[0] + c[1] t + ... + c[4] t^4 falls
+    through zero for 0 < t < width, from + to - (its interior maxima), each to the last
+    bit. y' is monotone between the roots of y'' (a quadratic), so each stretch where
+    it changes sign holds one root (:func:`_falling_root`). Plain floats and no inner
+    functions: a sweep asks this of every piece of every result."""
+    d0, d1, d2, d3 = c[1], 2 * c[2], 3 * c[3], 4 * c[4]  # y' = d0 + d1 t + d2 t^2 + d3 t^3
+    cuts = [0.0]
+    if d3 != 0.0:  # y'' = d1 + 2 d2 t + 3 d3 t^2
+        disc = d2 * d2 - 3 * d3 * d1
+        if disc > 0:
+            q = -(d2 + math.copysign(math.sqrt(disc), d2))  # no cancellation; q != 0
+            t1, t2 = sorted((q / (3 * d3), d1 / q))
+            cuts += [t for t in (t1, t2) if 0 < t < width]
+    elif d2 != 0.0 and 0 < -d1 / (2 * d2) < width:
+        cuts.append(-d1 / (2 * d2))
+    cuts.append(width)
+    out = []
+    lo, v_lo = 0.0, d0
+    for hi in cuts[1:]:
+        v_hi = d0 + hi * (d1 + hi * (d2 + hi * d3))
+        if v_lo > 0 > v_hi:
+            out.append(_falling_root((d0, d1, d2, d3), lo, hi))
+        lo, v_lo = hi, v_hi
+    return out
+
+
+def _falling_root(d: tuple, lo: float, hi: float) -> float:
+    """The root of the cubic d[0] + d[1] t + d[2] t^2 + d[3] t^3, decreasing on [lo, hi]
+    from > 0 to < 0: Newton steps while they stay inside the bracket, bisection
+    otherwise, until a step or the bracket is a few ulps."""
+    d0, d1, d2, d3 = d
+    t = 0.5 * (lo + hi)
+    for _ in range(200):
+        v = d0 + t * (d1 + t * (d2 + t * d3))
+        if v == 0.0:
+            return t
+        if v > 0:
+            lo = t
+        else:
+            hi = t
+        if hi - lo <= 4 * math.ulp(max(abs(lo), abs(hi))):
+            break
+        slope = d1 + t * (2 * d2 + 3 * d3 * t)
+        step = t - v / slope if slope < 0 else math.nan
+        if lo < step < hi:
+            if abs(step - t) <= 2 * math.ulp(t):  # converged (Newton, from one side)
+                return step
+            t = step
+        else:
+            t = 0.5 * (lo + hi)
+    return t
 
 
 def _ppoly(coefficients: np.ndarray, breaks: np.ndarray) -> PPoly:
