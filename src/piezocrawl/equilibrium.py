@@ -7,7 +7,12 @@ derived quantities as properties (SciPy's ``OptimizeResult`` and ``solve_bvp``
 result, scikit-fem's one idea per file): the shape, geometry (heights, lift-off,
 contraction), forces per contact, actuator and half, the balance sums behind the
 certificate and the JSON summary. The status codes and the certificate live beside
-it because they are its fields.
+it because they are its fields, and the contacts are built here from a solved
+topology (:func:`ground_contacts`) because a :class:`Contact` is what they build. The
+result keeps its solution as coefficient arrays (:attr:`Equilibrium.pieces`) and
+evaluates what sweeps and gaits ask of every result (heights at a few points, the
+highest point, horizontal positions) from them directly: the scipy PPoly objects
+are built only on first access, since building them cost more than those numbers.
 
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
