@@ -234,3 +234,20 @@ def test_contact_samples_carry_the_ground_force_piece_by_piece():
             assert n[k : k + 8][free] == pytest.approx(qg[free], rel=1e-9)
         k += m
     assert n.sum() == pytest.approx(eq.total_contact_force, rel=1e-12)
+
+
+def test_horizontal_displacement_of_the_shape_change():
+    """The shape's part of a friction increment, both shapes integrated in one pass:
+    the difference of the two horizontal positions (each checked against adaptive
+    quadrature in test_solver), zero at the centre (each position is measured from
+    its own centre) and for an unchanged shape; a point beyond the hump's foot moves
+    inwards when the hump rises (the span between the feet contracts, Eq. 27)."""
+    from piezocrawl.equilibrium import horizontal_displacement
+
+    flat = solve(PAPER, [0.0] * 5)
+    hump = solve(PAPER, [0, 300, 1000, 300, 0])
+    s = np.array([-0.25, -0.2, -0.1, 0.0, 0.1, 0.2, 0.25])
+    d = horizontal_displacement(flat, hump, s)
+    assert np.array_equal(d, hump.horizontal_position(s) - flat.horizontal_position(s))
+    assert d[3] == 0.0 and np.all(horizontal_displacement(hump, hump, s) == 0.0)
+    assert d[0] > 0 > d[-1]  # the ends come in towards the centre

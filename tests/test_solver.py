@@ -236,7 +236,7 @@ def test_results_build_their_polynomials_on_first_access_and_pickle_small(paper)
     fresh = pickle.dumps(eq)
     x = eq.grid(301)
     y, m, contraction = eq.height(x), eq.moment(x), eq.contraction
-    assert {"shape", "moment_poly", "_horizontal_table"} <= set(vars(eq))
+    assert {"shape", "moment_poly", "projection_table"} <= set(vars(eq))
     used = pickle.dumps(eq)
     assert len(used) == len(fresh)
     back = pickle.loads(used)

@@ -437,12 +437,13 @@ class Equilibrium:
         return float(self.suspended_lengths.sum()) if self.suspended_intervals else 0.0
 
     @cached_property
-    def _horizontal_table(self):
-        """Breakpoints, the cumulative horizontal projection deficit int (1 - cos(atan
-        y')) ds at each, and y' of every piece as a cubic in x - breaks[k] ((n, 4),
-        highest power first), evaluated from the quartics' coefficients: what
-        ``shape.derivative()`` gives, without building it (the gait asks for horizontal
-        positions at every substep)."""
+    def projection_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What horizontal positions are computed from: ``(breaks, deficit, slope)``,
+        the breakpoints (m), the cumulative horizontal-projection deficit int (1 -
+        cos(atan y')) dx from the left end to each (m), and y' of every piece as a
+        cubic in x - breaks[k] ((n, 4), highest power first), from the quartics'
+        coefficients (``shape.derivative()``'s, without building it: the gait asks for
+        horizontal positions at every substep)."""
         br = self.pieces[0]
         slope = self._slope_coefficients
         widths = np.diff(br)
@@ -455,7 +456,7 @@ class Equilibrium:
         return (self._quartic_coefficients[:4] * _SLOPE_FACTORS).T
 
     def _deficit(self, x: np.ndarray) -> np.ndarray:
-        br, cum, slope = self._horizontal_table
+        br, cum, slope = self.projection_table
         x = np.atleast_1d(np.asarray(x, dtype=float))
         k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
         # beyond an end the end piece's polynomial continues (PPoly's extrapolation)
@@ -469,7 +470,7 @@ class Equilibrium:
         paper's int (sqrt(1 + y'^2) - 1) dx (:attr:`contraction_arc`) agrees to the
         fourth order in the slope.
         """
-        return float(self._horizontal_table[1][-1])
+        return float(self.projection_table[1][-1])
 
     @property
     def contraction_arc(self) -> float:
@@ -832,8 +833,26 @@ def _deficits(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
     return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
 
 
+def horizontal_displacement(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
+    """``after.horizontal_position(s) - before.horizontal_position(s)``, m: how far the
+    material points at strip positions ``s`` move horizontally from one shape to the
+    other (the shape's part of a friction increment), both integrals in one pass."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    x = np.append(s, 0.0)  # each shape's centre, as horizontal_position takes it
+    rows, bases, starts = [], [], []
+    for eq in (after, before):
+        br, cum, slope = eq.projection_table
+        k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
+        rows.append(slope[k])
+        bases.append(cum[k])
+        starts.append(x - br[k])
+    deficit = np.concatenate(bases) + _deficits(np.concatenate(rows), np.concatenate(starts))
+    d_after, d_before = deficit[: x.size], deficit[x.size :]
+    return (s - (d_after[:-1] - d_after[-1])) - (s - (d_before[:-1] - d_before[-1]))
+
+
 _BUILT_ON_ACCESS = frozenset(
-    {"shape", "moment_poly", "_horizontal_table", "_slope_coefficients", "_point_forces"}
+    {"shape", "moment_poly", "projection_table", "_slope_coefficients", "_point_forces"}
     | {"_highest", "_quartic_coefficients", "_scalar_pieces"}
 )
 """What :class:`Equilibrium` builds on first access and leaves out of its pickle."""

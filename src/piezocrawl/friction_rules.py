@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equilibrium import Equilibrium
+from .equilibrium import Equilibrium, horizontal_displacement
 from .friction import (
     FrictionSpec,
     contact_samples,
@@ -107,8 +107,7 @@ class FrictionRule(ABC):
 
 def _points_and_shape_slips(prev: Equilibrium, eq: Equilibrium):
     points = ContactPoints.of(eq)
-    s = points.positions
-    return points, eq.horizontal_position(s) - prev.horizontal_position(s)
+    return points, horizontal_displacement(prev, eq, points.positions)
 
 
 def ideal_held_sides(raised_ends: tuple[bool, bool], passive: bool) -> tuple[str, ...]:
