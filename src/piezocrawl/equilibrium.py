@@ -38,6 +38,13 @@ ClampSpec = str | None  # None, "left", "right" or "both"
 
 _GAUSS16 = np.polynomial.legendre.leggauss(16)  # computed once: it is not cheap
 
+PRUNE_MARGIN = 1e-9
+"""Relative to the heights and slopes of a piece: the highest-point search skips a
+piece whose bound on y stays below the highest breakpoint by more than this much of
+(|highest breakpoint| + slope bound x width). The bound takes each end's height from
+the piece on its right, which the exact solution's continuity makes equal to round-off
+(~1e-16 of those scales), so the margin only guards that."""
+
 ON_BOUNDARY = 1e-12
 """Absolute, m: :meth:`Equilibrium.force_in` counts a point force this close to a
 boundary of its stretch as on it. Positions of order 0.1 m carry round-off of ~1e-17 m
@@ -357,13 +364,20 @@ class Equilibrium:
     def _highest(self) -> tuple[float, float]:
         """(x, y) of the highest point: where y' = 0 inside a piece, or a breakpoint."""
         br, coefs = self._scalar_pieces
-        crit = [
-            a + t
-            for a, b, c in zip(br[:-1], br[1:], coefs, strict=True)
-            for t in _slope_sign_changes(c, b - a)
-        ]
+        at_breaks = [self._height_at(x) for x in br]
+        top = max(at_breaks)
+        crit = []
+        for k, c in enumerate(coefs):
+            w = br[k + 1] - br[k]
+            # |y'| <= slope_bound on the piece, so y <= (y0 + y1 + slope_bound w) / 2
+            # there: a piece that cannot reach the highest breakpoint holds no higher point
+            slope_bound = abs(c[1]) + w * (2 * abs(c[2]) + w * (3 * abs(c[3]) + w * 4 * abs(c[4])))
+            reach = 0.5 * (at_breaks[k] + at_breaks[k + 1] + slope_bound * w)
+            if reach < top - PRUNE_MARGIN * (abs(top) + slope_bound * w):
+                continue
+            crit += [br[k] + t for t in _slope_sign_changes(c, w)]
         cand = crit + br
-        yv = [self._height_at(x) for x in cand]
+        yv = [self._height_at(x) for x in crit] + at_breaks
         k = max(range(len(yv)), key=yv.__getitem__)  # the first of equal maxima
         return float(cand[k]), float(yv[k])
 
