@@ -10,6 +10,7 @@ its budget and the solve fails with exact solutions found but none certified.
 
 import warnings
 
+import numpy as np
 import pytest
 
 from piezocrawl import load_robot, solve
@@ -181,11 +182,10 @@ def test_success_and_status_must_agree(paper):
     (CERTIFIED), nor success=True with a failure's status; a failure with its status,
     or a success with status 4 (rest without gravity), is accepted."""
     import numpy as np
-    from scipy.interpolate import PPoly
 
     from piezocrawl.equilibrium import Equilibrium, SolveStatus
 
-    zero = PPoly(np.zeros((1, 1)), np.array([-0.1, 0.1]))
+    zero = (np.array([-0.1, 0.1]), np.zeros((1, 1)), np.zeros((1, 1)))
     fields = dict(
         robot=paper,
         voltages=np.zeros(5),
@@ -194,8 +194,7 @@ def test_success_and_status_must_agree(paper):
         clamp=None,
         contacts=(),
         clamp_reactions=(),
-        shape=zero,
-        moment_poly=zero,
+        pieces=zero,
         message="hand-built",
     )
     with pytest.raises(ValueError, match="contradicts status=0"):
@@ -223,3 +222,189 @@ def test_a_warm_start_that_does_not_fit_gives_way_to_the_cold_start(paper):
     for a, b in zip(warm.contacts, cold.contacts, strict=True):
         assert a.x_start == pytest.approx(b.x_start, abs=1e-12)
         assert a.force == pytest.approx(b.force, rel=1e-10, abs=1e-15)
+
+
+def test_results_build_their_polynomials_on_first_access_and_pickle_small(paper):
+    """An Equilibrium carries its solution as coefficient arrays; the scipy PPoly of
+    y and M (and the horizontal-projection table) are built on first access and left
+    out of a pickle, so a used result pickles as small as a fresh one and comes back
+    with the same heights and moments (the same polynomials, rebuilt)."""
+    import pickle
+
+    eq = solve(paper, [300, 300, 1000, 300, 300])
+    assert not {"shape", "moment_poly"} & set(vars(eq))
+    fresh = pickle.dumps(eq)
+    x = eq.grid(301)
+    y, m, contraction = eq.height(x), eq.moment(x), eq.contraction
+    assert {"shape", "moment_poly", "projection_table"} <= set(vars(eq))
+    used = pickle.dumps(eq)
+    assert len(used) == len(fresh)
+    back = pickle.loads(used)
+    assert np.array_equal(back.height(x), y) and np.array_equal(back.moment(x), m)
+    assert back.contraction == contraction
+    # the breakpoints of y and M are the ones of the exact solution's pieces
+    assert np.array_equal(back.shape.x, eq.pieces[0]) and back.x_range == eq.x_range
+
+
+def test_horizontal_position_is_the_integral_of_cos_atan_slope(paper):
+    """x(s) = int_0^s cos(atan y'(t)) dt, here by adaptive quadrature of the PPoly's
+    own derivative (split at every breakpoint), against the Gauss-16 table the result
+    evaluates from the quartics' coefficients: the same integral to round-off. With a
+    mass on one end the shape is asymmetric, so the centre's own offset matters."""
+    from scipy.integrate import quad
+
+    eq = solve(paper, [300, 100, 1000, 0, 300], masses=[(0.25, 0.004)])
+    slope = eq.shape.derivative()
+    br = eq.pieces[0]
+    s = np.array([-0.25, -0.1419, -0.03, 0.0, 0.07, 0.2, 0.25])
+
+    def brute(target: float) -> float:
+        lo, hi = sorted((0.0, target))
+        cuts = [lo, *[b for b in br if lo < b < hi], hi]
+        total = sum(
+            quad(lambda t: 1 - np.cos(np.arctan(slope(t))), a, b, epsabs=1e-16, epsrel=1e-13)[0]
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True)
+        )
+        return target - np.sign(target) * total
+
+    expected = np.array([brute(v) for v in s])
+    assert np.max(np.abs(eq.horizontal_position(s) - expected)) < 1e-15
+    # the whole projection is the length minus the contraction
+    span = eq.horizontal_position([0.25])[0] - eq.horizontal_position([-0.25])[0]
+    assert span == pytest.approx(0.5 - eq.contraction, abs=1e-15)
+
+
+def test_a_start_from_far_voltages_is_not_tried(paper):
+    """From the flat strip (all off) to (130, -4, 306, 25, 50) V actuator #1 moves by
+    130 V of its 420 V rated span (0.31 > WARM_FIT_FRACTION): the old topology is no
+    guide, so the warm solve does exactly what the cold one does (the same topologies
+    and Newton iterations, the same minimiser to the last bit), instead of trying the
+    misfit first. The extrapolation solve_many would add is dropped with it."""
+    from piezocrawl.solver import WARM_FIT_FRACTION, warm_start
+
+    volts = [130.0, -4.0, 306.0, 25.0, 50.0]
+    assert 130 / 420 > WARM_FIT_FRACTION
+    cold = solve(paper, volts)
+    flat, flatter = solve(paper, [0.0] * 5), solve(paper, [0.0, 0.0, 1.0, 0.0, 0.0])
+    for initial in (flat, warm_start(flat, flatter)):
+        warm = solve(paper, volts, initial=initial)
+        assert (warm.topologies_tried, warm.nit) == (cold.topologies_tried, cold.nit)
+        assert [c.x_start for c in warm.contacts] == [c.x_start for c in cold.contacts]
+
+
+def test_a_start_from_near_voltages_is_used(paper, monkeypatch):
+    """A step of 2 % of a rating from the paper's state keeps its two hump feet: the
+    warm start solves that topology directly (one topology, the QP never asked) and
+    reaches the cold solve's minimiser; the feet move inwards as #3 relaxes (hand
+    check: the hump narrows as |V3| falls, Eq. 10's L_SUS ~ cbrt(S))."""
+    from piezocrawl import solver
+
+    base = solve(paper, [300, 300, 1000, 300, 300])
+    volts = [300, 300, 960, 300, 300]
+    cold = solve(paper, volts)
+    asked = []
+    real_qp = solver.solve_qp
+    monkeypatch.setattr(solver, "solve_qp", lambda *a, **k: asked.append(a) or real_qp(*a, **k))
+    warm = solve(paper, volts, initial=base)
+    assert warm.topologies_tried == 1 and not asked
+    for a, b in zip(warm.contacts, cold.contacts, strict=True):
+        assert a.x_start == pytest.approx(b.x_start, abs=1e-12)
+    assert warm.contacts[1].x_start - warm.contacts[0].x_start < (
+        base.contacts[1].x_start - base.contacts[0].x_start
+    )
+
+
+def test_iter_solutions_keeps_no_more_than_its_warm_starts(paper):
+    """A long sweep must not hold every equilibrium: iter_solutions keeps only the two
+    its warm start extrapolates from, so of six yielded and dropped results at most
+    two are alive; and it yields what solve_many returns (the same warm-start chain,
+    so the same contacts to the last bit)."""
+    import gc
+    import weakref
+
+    from piezocrawl.solver import iter_solutions, solve_many
+
+    volts = [[300, 300, v3, 300, 300] for v3 in (1000, 980, 960, 940, 920, 900)]
+    alive = []
+    for eq in iter_solutions(paper, volts):
+        alive.append(weakref.ref(eq))
+        last = [c.x_start for c in eq.contacts]
+    del eq
+    gc.collect()
+    assert sum(r() is not None for r in alive) <= 2
+    assert [c.x_start for c in solve_many(paper, volts)[-1].contacts] == last
+
+
+def test_segment_forces_of_a_flat_strip_by_hand(paper):
+    """All actuators off, 4 g exactly on the edge between #3 and #4 (x = 50 mm): the
+    strip lies flat, so each actuator carries its own weight q g L, and the mass's
+    weight, a point force on a shared boundary, goes half to each neighbour. The halves
+    carry half the strip each, plus the mass on the right; the actuators add up to the
+    whole weight."""
+    g, m = 9.8, 0.004
+    eq = solve(paper, [0.0] * 5, masses=[(0.05, m)])
+    assert [c.kind for c in eq.contacts] == ["flat"]
+    t = paper.table
+    edges = t.segment_edges
+    own = [
+        sum(
+            q * g * (min(b, edges[k + 1]) - max(a, edges[k]))
+            for q, a, b in t.piece_spans
+            if min(b, edges[k + 1]) > max(a, edges[k])
+        )
+        for k in range(5)
+    ]
+    expected = np.array(own) + np.array([0, 0, 0.5, 0.5, 0]) * m * g
+    assert eq.actuator_contact_force == pytest.approx(expected, rel=1e-12)
+    assert eq.actuator_contact_force.sum() == pytest.approx(eq.weight, rel=1e-12)
+    left, right = eq.half_contact_force
+    assert left == pytest.approx(sum(own) / 2, rel=1e-12)
+    assert right == pytest.approx(sum(own) / 2 + m * g, rel=1e-12)
+
+
+def test_highest_point_of_random_quartics_against_numpy_roots(paper):
+    """max_height and its position on hand-made continuous piecewise quartics (random
+    pieces, some with a double root of y', some of lower degree, some level), against
+    a brute force: numpy's companion-matrix roots of each piece's y', kept where they
+    are real and inside the piece, and the breakpoints."""
+    from piezocrawl.equilibrium import Equilibrium, SolveStatus
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        n = int(rng.integers(1, 7))
+        breaks = np.cumsum(np.r_[-0.25, rng.uniform(0.01, 0.15, n)])
+        c = rng.normal(0, 1, (5, n)) * np.array([[30.0], [3.0], [0.3], [0.03], [1e-3]])
+        for k in range(n):
+            kind = rng.integers(4)
+            if kind == 1:  # y' = 4 a (t - r)^2 (t - s): a double root of y' inside
+                a, w = rng.normal(0, 30), breaks[k + 1] - breaks[k]
+                r, s_ = rng.uniform(0, w, 2)
+                c[:4, k] = np.polyint(a * np.poly([r, r, s_]))[:4]
+            elif kind == 2:
+                c[:2, k] = 0.0  # a quadratic
+            elif kind == 3:
+                c[:4, k] = 0.0  # level (lying flat, if at height 0)
+        for k in range(1, n):  # continuous, as every solution is
+            c[4, k] = np.polyval(c[:, k - 1], breaks[k] - breaks[k - 1])
+        fields = dict(
+            robot=paper,
+            voltages=np.zeros(5),
+            model_voltages=np.zeros(5),
+            g=9.8,
+            clamp=None,
+            contacts=(),
+            clamp_reactions=(),
+            message="hand-built",
+            status=SolveStatus.BALANCE,
+            success=False,
+        )
+        eq = Equilibrium(pieces=(breaks, c, np.zeros((1, n))), **fields)
+        cand = list(breaks)
+        for k in range(n):
+            w = breaks[k + 1] - breaks[k]
+            for t in np.roots(np.polyder(np.poly1d(c[:, k]))):
+                if abs(t.imag) < 1e-9 and 0 < t.real < w:
+                    cand.append(breaks[k] + t.real)
+        y = eq.height(np.array(cand))
+        assert eq.max_height == pytest.approx(y.max(), abs=1e-12 * (1 + abs(y.max())))
+        assert eq.height(eq.max_height_position) == pytest.approx(eq.max_height, abs=1e-15)

@@ -7,7 +7,12 @@ derived quantities as properties (SciPy's ``OptimizeResult`` and ``solve_bvp``
 result, scikit-fem's one idea per file): the shape, geometry (heights, lift-off,
 contraction), forces per contact, actuator and half, the balance sums behind the
 certificate and the JSON summary. The status codes and the certificate live beside
-it because they are its fields.
+it because they are its fields, and the contacts are built here from a solved
+topology (:func:`ground_contacts`) because a :class:`Contact` is what they build. The
+result keeps its solution as coefficient arrays (:attr:`Equilibrium.pieces`) and
+evaluates what sweeps and gaits ask of every result (heights at a few points, the
+highest point, horizontal positions) from them directly: the scipy PPoly objects
+are built only on first access, since building them cost more than those numbers.
 
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
@@ -17,6 +22,7 @@ it because they are its fields.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
@@ -25,12 +31,19 @@ from functools import cached_property
 import numpy as np
 from scipy.interpolate import PPoly
 
-from ._beam import Feature
+from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
 from .robot import Robot
 
 ClampSpec = str | None  # None, "left", "right" or "both"
 
 _GAUSS16 = np.polynomial.legendre.leggauss(16)  # computed once: it is not cheap
+
+PRUNE_MARGIN = 1e-9
+"""Relative to the heights and slopes of a piece: the highest-point search skips a
+piece whose bound on y stays below the highest breakpoint by more than this much of
+(|highest breakpoint| + slope bound x width). The bound takes each end's height from
+the piece on its right, which the exact solution's continuity makes equal to round-off
+(~1e-16 of those scales), so the margin only guards that."""
 
 ON_BOUNDARY = 1e-12
 """Absolute, m: :meth:`Equilibrium.force_in` counts a point force this close to a
@@ -205,10 +218,11 @@ class Equilibrium:
     """Ground contacts, left to right (the clamps are not among them)."""
     clamp_reactions: tuple[ClampReaction, ...]
     """One per clamped end, left first; empty without a clamp."""
-    shape: PPoly
-    """y(x), piecewise quartic (scipy PPoly): the exact solution of the beam model."""
-    moment_poly: PPoly
-    """Bending moment M(x) = EI (y'' - kappa0), N m."""
+    pieces: tuple[np.ndarray, np.ndarray, np.ndarray]
+    """The exact solution's polynomials as arrays: ``(breaks, y_coefficients,
+    moment_coefficients)``, PPoly layout (coefficients highest power first, one column
+    per piece, in powers of x - breaks[k]); :attr:`shape` and :attr:`moment_poly` are
+    built from them on first access (:func:`piezocrawl._beam.shape_pieces`)."""
     success: bool
     message: str
     iterations: int = 0
@@ -230,6 +244,26 @@ class Equilibrium:
     """What was checked. On a status-1 failure, the certificate of the exact solution
     closest to balance (that solution itself is not returned); None for statuses 2
     and 3, where no solution passed the complementarity checks."""
+
+    @cached_property
+    def shape(self) -> PPoly:
+        """y(x), piecewise quartic (scipy PPoly): the exact solution of the beam model
+        (built from :attr:`pieces` on first access)."""
+        breaks, ycoef, _ = self.pieces
+        return _ppoly(ycoef, breaks)
+
+    @cached_property
+    def moment_poly(self) -> PPoly:
+        """Bending moment M(x) = EI (y'' - kappa0), N m (scipy PPoly, built from
+        :attr:`pieces` on first access)."""
+        breaks, _, mcoef = self.pieces
+        return _ppoly(mcoef, breaks)
+
+    def __getstate__(self) -> dict:
+        """The fields only: what is built on first access (the PPoly objects, the
+        horizontal-projection table) is rebuilt after unpickling, so a pickled result
+        stays small."""
+        return {k: v for k, v in self.__dict__.items() if k not in _BUILT_ON_ACCESS}
 
     def __post_init__(self):
         if bool(self.success) != (SolveStatus(self.status) in SUCCESS_STATUSES):
@@ -298,12 +332,13 @@ class Equilibrium:
 
     @property
     def x_range(self) -> tuple[float, float]:
-        return float(self.shape.x[0]), float(self.shape.x[-1])
+        breaks = self.pieces[0]
+        return float(breaks[0]), float(breaks[-1])
 
     def grid(self, n: int = 2001) -> np.ndarray:
         """A dense grid along the strip that contains every breakpoint of the solution."""
         lo, hi = self.x_range
-        return np.unique(np.concatenate([np.linspace(lo, hi, n), self.shape.x]))
+        return np.unique(np.concatenate([np.linspace(lo, hi, n), self.pieces[0]]))
 
     @property
     def x(self) -> np.ndarray:
@@ -323,11 +358,54 @@ class Equilibrium:
         return self._max_height()[0]
 
     def _max_height(self) -> tuple[float, float]:
-        crit = self.shape.derivative().roots(extrapolate=False)
-        cand = np.concatenate([crit[np.isfinite(crit)], self.shape.x])
-        yc = self.height(cand)
-        k = int(np.argmax(yc))
-        return float(cand[k]), float(yc[k])
+        return self._highest
+
+    @cached_property
+    def _highest(self) -> tuple[float, float]:
+        """(x, y) of the highest point: where y' = 0 inside a piece, or a breakpoint."""
+        br, coefs = self._scalar_pieces
+        at_breaks = [self._height_at(x) for x in br]
+        top = max(at_breaks)
+        crit = []
+        for k, c in enumerate(coefs):
+            w = br[k + 1] - br[k]
+            # |y'| <= slope_bound on the piece, so y <= (y0 + y1 + slope_bound w) / 2
+            # there: a piece that cannot reach the highest breakpoint holds no higher point
+            slope_bound = abs(c[1]) + w * (2 * abs(c[2]) + w * (3 * abs(c[3]) + w * 4 * abs(c[4])))
+            reach = 0.5 * (at_breaks[k] + at_breaks[k + 1] + slope_bound * w)
+            if reach < top - PRUNE_MARGIN * (abs(top) + slope_bound * w):
+                continue
+            crit += [br[k] + t for t in _slope_sign_changes(c, w)]
+        cand = crit + br
+        yv = [self._height_at(x) for x in crit] + at_breaks
+        k = max(range(len(yv)), key=yv.__getitem__)  # the first of equal maxima
+        return float(cand[k]), float(yv[k])
+
+    @cached_property
+    def _quartic_coefficients(self) -> np.ndarray:
+        """The y coefficients as quartics, (5, n), highest power first (a result of lower
+        order, such as a failure's zero shape, padded with zeros)."""
+        yc = self.pieces[1]
+        return np.vstack([np.zeros((max(5 - yc.shape[0], 0), yc.shape[1])), yc])
+
+    @cached_property
+    def _scalar_pieces(self) -> tuple[list, list]:
+        """Breakpoints and each piece's coefficients, lowest power first, as floats."""
+        return self.pieces[0].tolist(), self._quartic_coefficients[::-1].T.tolist()
+
+    def _height_at(self, x: float) -> float:
+        """y(x) from the coefficients, as ``shape(x)`` evaluates it: the piece whose left
+        breakpoint is at or below x (the last one at the right end and beyond), the
+        powers of x - breaks[k] summed from the lowest. In floats: a few points cost
+        less so than through numpy or a PPoly."""
+        br, coefs = self._scalar_pieces
+        k = min(max(bisect.bisect_right(br, x) - 1, 0), len(br) - 2)
+        s = x - br[k]
+        out, z = 0.0, 1.0
+        for c in coefs[k]:
+            out += c * z
+            z *= s
+        return out
 
     @property
     def end_clearance(self) -> tuple[float, float]:
@@ -336,7 +414,7 @@ class Equilibrium:
         on = {c.x_start for c in self.contacts if c.kind == ContactKind.TIP} | {
             x for c in self.contacts if c.kind == ContactKind.FLAT for x in (c.x_start, c.x_end)
         }
-        return tuple(0.0 if x in on else float(self.height(x)) for x in (lo, hi))
+        return tuple(0.0 if x in on else self._height_at(x) for x in (lo, hi))
 
     @property
     def lift_off_points(self) -> np.ndarray:
@@ -373,29 +451,30 @@ class Equilibrium:
         return float(self.suspended_lengths.sum()) if self.suspended_intervals else 0.0
 
     @cached_property
-    def _horizontal_table(self):
-        """Breakpoints and the cumulative horizontal projection int cos(atan y') ds."""
-        br = self.shape.x
-        nodes, weights = _GAUSS16
+    def projection_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What horizontal positions are computed from: ``(breaks, deficit, slope)``,
+        the breakpoints (m), the cumulative horizontal-projection deficit int (1 -
+        cos(atan y')) dx from the left end to each (m), and y' of every piece as a
+        cubic in x - breaks[k] ((n, 4), highest power first), from the quartics'
+        coefficients (``shape.derivative()``'s, without building it: the gait asks for
+        horizontal positions at every substep)."""
+        br = self.pieces[0]
+        slope = self._slope_coefficients
         widths = np.diff(br)
-        xg = 0.5 * widths[:, None] * nodes[None, :] + 0.5 * (br[:-1] + br[1:])[:, None]
-        yp = self.slope(xg.ravel()).reshape(xg.shape)
-        # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
-        r = np.sqrt(1 + yp**2)
-        deficit = 0.5 * widths * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
-        return br, np.concatenate([[0.0], np.cumsum(deficit)])
+        return br, np.concatenate([[0.0], np.cumsum(_deficits(slope, widths))]), slope
+
+    @cached_property
+    def _slope_coefficients(self) -> np.ndarray:
+        """y' of every piece as a cubic in x - breaks[k], (n, 4), highest power first
+        (``shape.derivative()``'s coefficients, without building either PPoly)."""
+        return (self._quartic_coefficients[:4] * _SLOPE_FACTORS).T
 
     def _deficit(self, x: np.ndarray) -> np.ndarray:
-        br, cum = self._horizontal_table
+        br, cum, slope = self.projection_table
         x = np.atleast_1d(np.asarray(x, dtype=float))
         k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
-        nodes, weights = _GAUSS16
-        a = br[k]
-        h = x - a
-        xg = a[:, None] + 0.5 * h[:, None] * (nodes[None, :] + 1)
-        yp = self.slope(xg.ravel()).reshape(xg.shape)
-        r = np.sqrt(1 + yp**2)
-        return cum[k] + 0.5 * h * np.sum(weights * yp**2 / (r * (1 + r)), axis=1)
+        # beyond an end the end piece's polynomial continues (PPoly's extrapolation)
+        return cum[k] + _deficits(slope[k], x - br[k])
 
     @property
     def contraction(self) -> float:
@@ -405,14 +484,14 @@ class Equilibrium:
         paper's int (sqrt(1 + y'^2) - 1) dx (:attr:`contraction_arc`) agrees to the
         fourth order in the slope.
         """
-        return float(self._horizontal_table[1][-1])
+        return float(self.projection_table[1][-1])
 
     @property
     def contraction_arc(self) -> float:
         """The paper's L_x,contract = int (sqrt(1 + y'^2) - 1) dx, m."""
         nodes, weights = _GAUSS16
         total = 0.0
-        br = self.shape.x
+        br = self.pieces[0]
         for a, b in zip(br[:-1], br[1:], strict=True):
             if b <= a:
                 continue
@@ -447,7 +526,8 @@ class Equilibrium:
         int_0^s cos(atan y') ds horizontally (what an image of the robot shows).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        return s - (self._deficit(s) - self._deficit(np.array([0.0]))[0])
+        deficit = self._deficit(np.append(s, 0.0))  # the centre's in the same call
+        return s - (deficit[:-1] - deficit[-1])
 
     # ------------------------------------------------------------------ forces
     @property
@@ -462,8 +542,13 @@ class Equilibrium:
     def point_forces(self) -> list[tuple[float, float]]:
         """(x, F) of every concentrated ground force: touch points, tips, flat edges and
         payloads resting on a flat region."""
-        return point_forces(
-            self.contacts, self.payloads, self.clamp_reactions, self.g, self.x_range
+        return list(self._point_forces)
+
+    @cached_property
+    def _point_forces(self) -> tuple[tuple[float, float], ...]:
+        # built once: the friction samples ask force_in for every piece of every flat
+        return tuple(
+            point_forces(self.contacts, self.payloads, self.clamp_reactions, self.g, self.x_range)
         )
 
     def force_density(self, x) -> np.ndarray:
@@ -489,7 +574,7 @@ class Equilibrium:
                 total += strip_weight(t, self.g, max(lo, c.x_start), min(hi, c.x_end))
         eps = ON_BOUNDARY
         x0, x1 = self.x_range
-        for x, f in self.point_forces():
+        for x, f in self._point_forces:
             if lo + eps < x < hi - eps:
                 total += f
             elif abs(x - lo) <= eps or abs(x - hi) <= eps:
@@ -499,12 +584,35 @@ class Equilibrium:
                 total += f if at_end else 0.5 * f
         return total
 
+    def forces_on(self, edges) -> np.ndarray:
+        """Ground force on every stretch [edges[k], edges[k + 1]] of an increasing
+        partition, N: :meth:`force_in` of each (the same sums in the same order), in
+        one pass over the contacts and point forces."""
+        edges = [float(e) for e in edges]
+        out = [0.0] * (len(edges) - 1)
+        t, g, eps = self.robot.table, self.g, ON_BOUNDARY
+        for c in self.contacts:
+            if c.kind == ContactKind.FLAT:
+                for k in range(len(out)):
+                    a, b = max(edges[k], c.x_start), min(edges[k + 1], c.x_end)
+                    if b > a:  # force_in adds 0 for a flat off the stretch
+                        out[k] += strip_weight(t, g, a, b)
+        x0, x1 = self.x_range
+        for x, f in self._point_forces:
+            at_end = abs(x - x0) <= eps or abs(x - x1) <= eps
+            for k in range(len(out)):
+                lo, hi = edges[k], edges[k + 1]
+                if lo + eps < x < hi - eps:
+                    out[k] += f
+                elif abs(x - lo) <= eps or abs(x - hi) <= eps:
+                    out[k] += f if at_end else 0.5 * f
+        return np.array(out)
+
     # --- energy branch (#8 item 12): per segment, margins included ---
     @property
     def segment_contact_force(self) -> np.ndarray:
         """Ground force on every segment (all its pieces, inactive margins included), N."""
-        e = self.robot.table.segment_edges
-        return np.array([self.force_in(e[k], e[k + 1]) for k in range(len(e) - 1)])
+        return self.forces_on(self.robot.table.segment_edges)
 
     @property
     def actuator_contact_force(self) -> np.ndarray:
@@ -606,6 +714,162 @@ class Equilibrium:
             "projected_length_m": self.projected_length,
             "contraction_m": self.contraction,
         }
+
+
+CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
+"""Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
+
+
+def ground_contacts(tab: PieceTable, table, feats, forces, width: float) -> tuple[Contact, ...]:
+    """The ground contacts of a solved topology (``feats``, on the piece table ``tab``;
+    ``table`` the robot's segment table), with their forces: ``forces`` are the
+    kernel's point forces (x, F), the weights come from the strip and the payloads."""
+    fmap: dict[float, float] = {}
+    for x, f in forces:
+        fmap[x] = fmap.get(x, 0.0) + f
+    clamped = {g.a for g in feats if g.kind == CLAMPED}
+    contacts = []
+    for f in feats:
+        if f.kind == FLAT:
+            contacts.append(flat_contact(tab, table, f, fmap, clamped, width))
+        elif f.kind in (POINT, TIP):
+            F = float(fmap.get(f.a, 0.0))
+            kind = CONTACT_KINDS[f.kind]
+            contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
+    return tuple(contacts)
+
+
+def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float) -> Contact:
+    """A flat region's contact: its distributed weight plus the point forces at its edges."""
+    dist = strip_weight(table, tab.g, f.a, f.b)
+    dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
+    left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
+    right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
+    # a payload sitting exactly on a free-end flat adds to the distributed part
+    # (on a clamped end the clamp carries it: see ClampReaction)
+    if f.a <= tab.x0 and tab.x0 not in clamped:
+        dist += tab.g * tab.mass[0]
+    if f.b >= tab.x1 and tab.x1 not in clamped:
+        dist += tab.g * tab.mass[-1]
+    total = float(dist + left + right)
+    return Contact(
+        ContactKind.FLAT,
+        float(f.a),
+        float(f.b),
+        total,
+        float(dist),
+        (float(left), float(right)),
+        total / width,
+    )
+
+
+def _slope_sign_changes(c: list, width: float) -> list[float]:
+    """Where the slope of one piece's quartic y = c[0] + c[1] t + ... + c[4] t^4 falls
+    through zero for 0 < t < width, from + to - (its interior maxima), each to the last
+    bit. y' is monotone between the roots of y'' (a quadratic), so each stretch where
+    it changes sign holds one root (:func:`_falling_root`). Plain floats and no inner
+    functions: a sweep asks this of every piece of every result."""
+    d0, d1, d2, d3 = c[1], 2 * c[2], 3 * c[3], 4 * c[4]  # y' = d0 + d1 t + d2 t^2 + d3 t^3
+    cuts = [0.0]
+    if d3 != 0.0:  # y'' = d1 + 2 d2 t + 3 d3 t^2
+        disc = d2 * d2 - 3 * d3 * d1
+        if disc > 0:
+            q = -(d2 + math.copysign(math.sqrt(disc), d2))  # no cancellation; q != 0
+            t1, t2 = sorted((q / (3 * d3), d1 / q))
+            cuts += [t for t in (t1, t2) if 0 < t < width]
+    elif d2 != 0.0 and 0 < -d1 / (2 * d2) < width:
+        cuts.append(-d1 / (2 * d2))
+    cuts.append(width)
+    out = []
+    lo, v_lo = 0.0, d0
+    for hi in cuts[1:]:
+        v_hi = d0 + hi * (d1 + hi * (d2 + hi * d3))
+        if v_lo > 0 > v_hi:
+            out.append(_falling_root((d0, d1, d2, d3), lo, hi))
+        lo, v_lo = hi, v_hi
+    return out
+
+
+def _falling_root(d: tuple, lo: float, hi: float) -> float:
+    """The root of the cubic d[0] + d[1] t + d[2] t^2 + d[3] t^3, decreasing on [lo, hi]
+    from > 0 to < 0: Newton steps while they stay inside the bracket, bisection
+    otherwise, until a step or the bracket is a few ulps."""
+    d0, d1, d2, d3 = d
+    t = 0.5 * (lo + hi)
+    for _ in range(200):
+        v = d0 + t * (d1 + t * (d2 + t * d3))
+        if v == 0.0:
+            return t
+        if v > 0:
+            lo = t
+        else:
+            hi = t
+        if hi - lo <= 4 * math.ulp(max(abs(lo), abs(hi))):
+            break
+        slope = d1 + t * (2 * d2 + 3 * d3 * t)
+        step = t - v / slope if slope < 0 else math.nan
+        if lo < step < hi:
+            if abs(step - t) <= 2 * math.ulp(t):  # converged (Newton, from one side)
+                return step
+            t = step
+        else:
+            t = 0.5 * (lo + hi)
+    return t
+
+
+def _ppoly(coefficients: np.ndarray, breaks: np.ndarray) -> PPoly:
+    """A scipy PPoly of a solution's own arrays, without the constructor's checks (a
+    solution's breakpoints ascend and its coefficients are float; the checks cost more
+    than a sweep's observables otherwise do). Contiguous copies: PPoly's compiled
+    evaluation needs them."""
+    c = np.ascontiguousarray(coefficients, dtype=float)
+    return PPoly.construct_fast(c, np.ascontiguousarray(breaks, dtype=float))
+
+
+_SLOPE_FACTORS = np.array([[4.0], [3.0], [2.0], [1.0]])
+"""d/dt of t^4, t^3, t^2, t over their powers: a quartic's coefficients to its slope's."""
+_UNIT_NODES = 0.5 * (_GAUSS16[0] + 1)
+"""The 16 Gauss-Legendre nodes mapped to [0, 1]."""
+_UNIT_WEIGHTS = 0.5 * _GAUSS16[1]
+"""Their weights on [0, 1]."""
+
+
+def _deficits(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """int_0^w (1 - cos(atan y'(t))) dt for each row: y' the cubic ``slope[i]`` (highest
+    power first) in the local coordinate t, w = ``widths[i]`` (Gauss-Legendre, 16
+    points: the integrand is smooth and, at these slopes, nearly y'^2/2, a sextic, so
+    the rule agrees with adaptive quadrature to ~1e-15 m, tests/test_solver.py)."""
+    t = widths[:, None] * _UNIT_NODES
+    yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
+    q = yp * yp
+    # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
+    r = np.sqrt(1 + q)
+    return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
+
+
+def horizontal_displacement(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
+    """``after.horizontal_position(s) - before.horizontal_position(s)``, m: how far the
+    material points at strip positions ``s`` move horizontally from one shape to the
+    other (the shape's part of a friction increment), both integrals in one pass."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    x = np.append(s, 0.0)  # each shape's centre, as horizontal_position takes it
+    rows, bases, starts = [], [], []
+    for eq in (after, before):
+        br, cum, slope = eq.projection_table
+        k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
+        rows.append(slope[k])
+        bases.append(cum[k])
+        starts.append(x - br[k])
+    deficit = np.concatenate(bases) + _deficits(np.concatenate(rows), np.concatenate(starts))
+    d_after, d_before = deficit[: x.size], deficit[x.size :]
+    return (s - (d_after[:-1] - d_after[-1])) - (s - (d_before[:-1] - d_before[-1]))
+
+
+_BUILT_ON_ACCESS = frozenset(
+    {"shape", "moment_poly", "projection_table", "_slope_coefficients", "_point_forces"}
+    | {"_highest", "_quartic_coefficients", "_scalar_pieces"}
+)
+"""What :class:`Equilibrium` builds on first access and leaves out of its pickle."""
 
 
 def point_forces(contacts, payloads, clamp_reactions, g: float, x_range) -> list:

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equilibrium import Equilibrium
+from .equilibrium import ON_BOUNDARY, Equilibrium, strip_weight
 from .errors import ConfigError
 from .robot import Robot
 
@@ -52,6 +52,15 @@ def friction_at(mu: FrictionSpec, robot: Robot, s: np.ndarray, name: str) -> np.
         or a per-segment list has the wrong length. The message names ``name``.
     """
     s = np.asarray(s, dtype=float)
+    if not callable(mu) and np.ndim(mu) == 0:
+        # one number: checked once, not once per sample (the gait asks at every substep)
+        value = float(mu)
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError(
+                f"{name}: allowed finite coefficients > 0 (a quasi-static gait needs mu > 0), "
+                f"got {value:g}"
+            )
+        return np.full(s.shape, value)
     if callable(mu):
         out = np.asarray(mu(s), dtype=float) * np.ones_like(s)
     elif np.ndim(mu) == 0:
@@ -111,14 +120,18 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
     point forces.
     """
     s, n = [], []
+    forces = eq.point_forces()
+    table, g, eps = eq.robot.table, eq.g, ON_BOUNDARY
+    ends = eq.x_range
     for c in eq.contacts:
         if c.kind == "flat":
             edges = np.linspace(c.x_start, c.x_end, per_flat + 1)
-            mids = 0.5 * (edges[1:] + edges[:-1])
-            for a, b, m in zip(edges[:-1], edges[1:], mids, strict=True):
-                s.append(m)
+            s += (0.5 * (edges[1:] + edges[:-1])).tolist()
+            # the point forces that can fall on this flat's pieces, in force_in's order
+            near = [(x, f) for x, f in forces if c.x_start - eps <= x <= c.x_end + eps]
+            for a, b in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
                 n.append(
-                    eq.force_in(a, b)
+                    _piece_force(table, g, a, b, near, ends)
                     - (0.5 * c.edge_forces[0] if a == c.x_start else 0)
                     - (0.5 * c.edge_forces[1] if b == c.x_end else 0)
                 )
@@ -128,6 +141,21 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
             s.append(c.x_start)
             n.append(c.force)
     return np.array(s), np.maximum(np.array(n), 0.0)
+
+
+def _piece_force(table, g: float, a: float, b: float, forces, ends) -> float:
+    """:meth:`Equilibrium.force_in` of a piece [a, b] of one flat region, given the
+    point forces near that flat: the same sums in the same order (the other contacts
+    add nothing there), without scanning every contact for every piece."""
+    total = 0.0 + strip_weight(table, g, a, b)
+    eps = ON_BOUNDARY
+    for x, f in forces:
+        if a + eps < x < b - eps:
+            total += f
+        elif abs(x - a) <= eps or abs(x - b) <= eps:
+            at_end = abs(x - ends[0]) <= eps or abs(x - ends[1]) <= eps
+            total += f if at_end else 0.5 * f
+    return total
 
 
 def outermost_contact(eq: Equilibrium, side: str) -> float:
@@ -201,6 +229,28 @@ def _stick_force(d, normal_kinetic, group, push) -> float:
     return push + float(np.sum(normal_kinetic[others] * np.sign(u + d[others])))
 
 
+def _still_sticking(d: np.ndarray, wk: np.ndarray, ws: np.ndarray, held: int, push: float):
+    """The group of ``held`` (:func:`_group`) if it keeps sticking: the force it needs
+    (:func:`_stick_force`) is within its static capacity ``sum ws``; else None. The same
+    test in floats: a gait asks it at every substep, for a dozen contacts, where each
+    numpy call costs more than its arithmetic."""
+    dl = d.tolist()
+    scale = 1e-15 + 1e-9 * max(map(abs, dl), default=0.0)
+    ref = dl[held]
+    mask = [abs(x - ref) <= scale for x in dl]
+    members = [x for x, m in zip(dl, mask, strict=True) if m]
+    u = -sum(members) / len(members)
+    need = push
+    capacity = 0.0
+    for x, m, k, c in zip(dl, mask, wk.tolist(), ws.tolist(), strict=True):
+        if m:
+            capacity += c
+        else:
+            slip = u + x
+            need += k * ((slip > 0) - (slip < 0))  # np.sign: -1, 0, +1
+    return np.array(mask) if abs(need) <= capacity * (1 + 1e-12) else None
+
+
 def stick_slip_shift(
     slips: np.ndarray,
     normal: np.ndarray,
@@ -253,8 +303,8 @@ def stick_slip_shift(
     wk = np.asarray(mu_kinetic, dtype=float) * n
     ws = np.asarray(mu_static, dtype=float) * n
     if held is not None:
-        group = _group(d, held)
-        if abs(_stick_force(d, wk, group, push)) <= float(np.sum(ws[group])) * (1 + 1e-12):
+        group = _still_sticking(d, wk, ws, held, push)
+        if group is not None:
             return StickSlip(-float(d[held]), group, held, True)
     u = coulomb_shift(d, wk, push)
     if math.isfinite(u):

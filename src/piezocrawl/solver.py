@@ -33,13 +33,13 @@ zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
 from __future__ import annotations
 
 import warnings
+import weakref
 from collections.abc import Iterable, Sequence
 
 import numpy as np
-from scipy.interpolate import PPoly
 
 from . import _beam
-from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, PieceTable
+from ._beam import CLAMPED, END_KINDS, FLAT, Feature
 from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
@@ -48,17 +48,17 @@ from ._search import MAX_ROUNDS, WARM_ROUNDS, ExactSolution, SearchFailure, sear
 from ._topology import lowest_point
 from .equilibrium import (
     BALANCE_TOLERANCE,
+    CONTACT_KINDS,
     STATUS_MESSAGES,
     Certificate,
     ClampReaction,
     ClampSpec,
     Contact,
-    ContactKind,
     Equilibrium,
     SolveStatus,
     balance_sums,
+    ground_contacts,
     point_forces,
-    strip_weight,
 )
 from .errors import NoEquilibriumError
 from .robot import Robot
@@ -139,7 +139,55 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
             )
         if problem.tab.g == 0:
             return _rest_result(problem)
-    return _search_starts(problem, _starts(problem, initial, mesh_size))
+    return _search_starts(problem, _starts(problem, _fitting(problem, initial), mesh_size))
+
+
+WARM_FIT_FRACTION = 0.25
+"""A warm start from an equilibrium whose voltages differ from the new ones by more
+than this fraction of an actuator's rated span (any actuator) is not tried: it costs
+more than it saves (bench/warm_start.py, unrelated solutions: warm / cold median 1.32
+without the bound, 1.02 / 1.02 / 1.01 with 0.5 / 0.35 / 0.25, p90 1.5 / 1.09 / 1.03).
+A gait substep moves a voltage by at most a sixth of a step, under a sixth of a rating."""
+
+
+def _fitting(problem: Problem, initial):
+    """The warm starts in ``initial`` that may fit (:data:`WARM_FIT_FRACTION`): an
+    equilibrium of the same robot whose voltages are near, and the predicted
+    topologies (extrapolations) unless every equilibrium given is far."""
+    if initial is None:
+        return None
+    starts = initial if isinstance(initial, list | tuple) else [initial]
+    eqs = [s for s in starts if isinstance(s, Equilibrium)]
+    far = {id(s) for s in eqs if _voltage_distance(problem, s) > WARM_FIT_FRACTION}
+    if eqs and len(far) == len(eqs):
+        return []  # a prediction made from far equilibria is no better than they are
+    return [s for s in starts if id(s) not in far]
+
+
+def _voltage_distance(problem: Problem, eq: Equilibrium) -> float:
+    """Largest voltage change from ``eq`` to ``problem``, as a fraction of each
+    actuator's rated span (0 when not comparable: another robot's equilibrium or
+    other loads, which the voltages do not measure)."""
+    same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
+    if not same or len(eq.voltages) != len(problem.voltages):
+        return 0.0
+    spans = _rated_spans(problem.robot)
+    return float(np.max(np.abs(problem.voltages - eq.voltages) / spans, initial=0.0))
+
+
+_SPANS: dict[int, tuple] = {}  # id -> (weak reference, rated spans) of recent robots
+
+
+def _rated_spans(robot: Robot) -> np.ndarray:
+    """Every actuator's voltage_max - voltage_min, V (kept: ~20 us, a fast warm solve)."""
+    hit = _SPANS.get(id(robot))
+    if hit is None or hit[0]() is not robot:
+        if len(_SPANS) >= 64:  # robots built in a loop: forget the old ones
+            _SPANS.clear()
+        types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
+        spans = np.array([t.voltage_max - t.voltage_min for t in types], dtype=float)
+        hit = _SPANS[id(robot)] = (weakref.ref(robot), spans)
+    return hit[1]
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -148,15 +196,15 @@ def _rest_result(problem: Problem) -> Equilibrium:
     com = centre_of_mass(problem.robot.table, problem.payloads, problem.total_mass)
     poly, pts = rest_position(tab, com)
     topology = rest_features(tab, pts)
-    contacts = tuple(Contact(_CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
-    mpoly = PPoly(np.zeros((1, len(tab.EI))), np.array(tab.x))
+    contacts = tuple(Contact(CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
+    # nothing weighs anything, so no moment anywhere: M = 0 on the shape's pieces
+    pieces = (poly.x, poly.c, np.zeros((1, poly.c.shape[1])))
     # nothing weighs anything: every force and both balance sums are zero
     certificate = Certificate(0.0, 0.0, lowest_point(poly)[1], 0.0)
     return Equilibrium(
         contacts=contacts,
         clamp_reactions=(),
-        shape=poly,
-        moment_poly=mpoly,
+        pieces=pieces,
         success=True,
         message=STATUS_MESSAGES[SolveStatus.REST_WITHOUT_GRAVITY],
         topology=tuple(topology),
@@ -243,8 +291,7 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     return Equilibrium(
         contacts=(),
         clamp_reactions=(),
-        shape=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
-        moment_poly=PPoly(np.zeros((1, 1)), np.array([tab.x0, tab.x1])),
+        pieces=(np.array([tab.x0, tab.x1]), np.zeros((1, 1)), np.zeros((1, 1))),
         success=False,
         message=f"{STATUS_MESSAGES[status]} (the solver could not certify an equilibrium "
         f"from any start: {'; '.join(failures)})",
@@ -264,10 +311,10 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
     tab = problem.tab
-    breaks, _, mc = sol.check.pieces
+    breaks = sol.check.pieces[0]
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
     robot = problem.robot
-    contacts = _contacts(tab, robot.table, sol.features, forces, robot.width)
+    contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
     reactions = tuple(
         ClampReaction(
             "left" if c.left else "right",
@@ -288,8 +335,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     return Equilibrium(
         contacts=contacts,
         clamp_reactions=reactions,
-        shape=sol.check.shape,
-        moment_poly=PPoly(mc, breaks),
+        pieces=sol.check.pieces,
         success=certified,
         message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
         iterations=nit,
@@ -301,67 +347,25 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     )
 
 
-_CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
-"""Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
-
-
-def _contacts(tab: PieceTable, table, feats, forces, width: float) -> tuple[Contact, ...]:
-    """The ground contacts of a solved topology, with their forces."""
-    fmap: dict[float, float] = {}
-    for x, f in forces:
-        fmap[x] = fmap.get(x, 0.0) + f
-    clamped = {g.a for g in feats if g.kind == CLAMPED}
-    contacts = []
-    for f in feats:
-        if f.kind == FLAT:
-            contacts.append(_flat_contact(tab, table, f, fmap, clamped, width))
-        elif f.kind in (POINT, TIP):
-            F = float(fmap.get(f.a, 0.0))
-            kind = _CONTACT_KINDS[f.kind]
-            contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
-    return tuple(contacts)
-
-
-def _flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float) -> Contact:
-    """A flat region's contact: its distributed weight plus the point forces at its edges."""
-    dist = strip_weight(table, tab.g, f.a, f.b)
-    dist += sum(tab.g * m for xm, m in zip(tab.x, tab.mass, strict=True) if f.a < xm < f.b)
-    left = fmap.get(f.a, 0.0) if f.a > tab.x0 else 0.0
-    right = fmap.get(f.b, 0.0) if f.b < tab.x1 else 0.0
-    # a payload sitting exactly on a free-end flat adds to the distributed part
-    # (on a clamped end the clamp carries it: see ClampReaction)
-    if f.a <= tab.x0 and tab.x0 not in clamped:
-        dist += tab.g * tab.mass[0]
-    if f.b >= tab.x1 and tab.x1 not in clamped:
-        dist += tab.g * tab.mass[-1]
-    total = float(dist + left + right)
-    return Contact(
-        ContactKind.FLAT,
-        float(f.a),
-        float(f.b),
-        total,
-        float(dist),
-        (float(left), float(right)),
-        total / width,
-    )
-
-
 def solve_many(robot: Robot, voltage_sets, *, model: bool = False, **kwargs) -> list[Equilibrium]:
     """Equilibria for many voltage sets, each warm-started from the one before.
 
     ``voltage_sets`` is an (n, n_actuators) array of physical voltages (or model
     voltages with ``model=True``); other keywords go to :func:`solve`. Failures are
-    returned with ``success=False`` rather than raised.
-    """
-    out: list[Equilibrium] = []
+    returned with ``success=False`` rather than raised (one at a time:
+    :func:`iter_solutions`)."""
+    return list(iter_solutions(robot, voltage_sets, model=model, **kwargs))
+
+
+def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs):
+    """:func:`solve_many` as a generator: each equilibrium yielded once solved, not kept."""
     prev = older = None
     kwargs.setdefault("raise_on_failure", False)
     for v in np.atleast_2d(np.asarray(voltage_sets, dtype=float)):
         key = {"model_voltages": v} if model else {"voltages": v}
         eq = solve(robot, **key, initial=warm_start(older, prev), **kwargs)
-        out.append(eq)
+        yield eq
         older, prev = (prev, eq) if eq.success else (None, None)
-    return out
 
 
 def warm_start(older: Equilibrium | None, prev: Equilibrium | None) -> list:
