@@ -8,6 +8,7 @@ Private module behind :func:`piezocrawl.solve`: bad input raises
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -124,6 +125,72 @@ class Start:
     """QP element size, m."""
 
 
+@dataclass(frozen=True, slots=True)
+class PieceLayout:
+    """What a robot's piece table is, apart from the voltages and the masses' sizes:
+    the boundaries (segment edges and payload positions), the segment of every piece
+    and the boundary that carries every payload. Built once per robot and payload
+    positions (:func:`piece_layout`); :meth:`table` gives the same table as
+    :meth:`PieceTable.build` for those inputs, bit for bit."""
+
+    x: tuple[float, ...]
+    segment: tuple[int, ...]
+    """Index (into the robot's segment table) of every piece."""
+    EI: tuple[float, ...]
+    q: tuple[float, ...]
+    slot: tuple[int, ...]
+    """Boundary index carrying each payload, in the payloads' order."""
+    carried_at: tuple[float, ...]
+    """Where each payload is carried, m (its boundary)."""
+    strip_mass: float
+    """The strip's own mass, kg."""
+
+    @classmethod
+    def build(cls, robot: Robot, positions: tuple[float, ...]) -> PieceLayout:
+        t = robot.table
+        probe = PieceTable.build(
+            t.edges, t.EI, np.arange(len(t.EI), dtype=float), t.mass_per_length,
+            [(p, 0.0) for p in positions], 0.0,
+        )
+        # the probe's kappa column carries each piece's segment index
+        segment = tuple(int(k) for k in probe.kappa)
+        slot = tuple(int(np.argmin([abs(p - e) for e in probe.x])) for p in positions)
+        return cls(
+            probe.x, segment, probe.EI, probe.q, slot,
+            tuple(probe.x[k] for k in slot), strip_mass(t),
+        )
+
+    def table(self, kappa: np.ndarray, masses, g: float) -> PieceTable:
+        """The piece table for the segment curvatures ``kappa`` and payload ``masses``."""
+        kap = kappa.tolist()
+        mass = [0.0] * len(self.x)
+        for k, m in zip(self.slot, masses, strict=True):
+            mass[k] += float(m)
+        return PieceTable(
+            self.x, self.EI, tuple(kap[s] for s in self.segment), self.q, tuple(mass), float(g)
+        )
+
+
+_LAYOUTS: dict = {}
+LAYOUT_CACHE_SIZE = 256
+"""Piece layouts kept (robot, payload positions); the oldest go first past it."""
+
+
+def piece_layout(robot: Robot, positions: tuple[float, ...]) -> PieceLayout:
+    """The robot's :class:`PieceLayout` for payloads at ``positions`` (cached: a robot is
+    frozen, so its table never changes; the key holds the table weakly and checks it)."""
+    table = robot.table
+    key = (id(table), positions)
+    hit = _LAYOUTS.get(key)
+    if hit is not None and hit[0]() is table:
+        return hit[1]
+    layout = PieceLayout.build(robot, positions)
+    if len(_LAYOUTS) >= LAYOUT_CACHE_SIZE:
+        del _LAYOUTS[next(iter(_LAYOUTS))]
+    _LAYOUTS[key] = (weakref.ref(table), layout)
+    return layout
+
+
 def checked_gravity(robot: Robot, g) -> float:
     """``g`` in m/s^2, the robot's own gravity when None."""
     if g is None:
@@ -149,11 +216,11 @@ def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating
     v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
     cl, cr = clamp_flags(clamp)
     pm = point_masses(robot, masses)
-    t = robot.table
-    tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, pm, g)
-    # report every mass where the beam carries it (build merges those a hair apart)
-    pm = [(tab.x[int(np.argmin([abs(p - e) for e in tab.x]))], m) for p, m in pm]
-    total_mass = strip_mass(t) + sum(m for _, m in pm)
+    layout = piece_layout(robot, tuple(p for p, _ in pm))
+    tab = layout.table(kappa, [m for _, m in pm], g)
+    # report every mass where the beam carries it (the table merges those a hair apart)
+    pm = [(x, m) for x, (_, m) in zip(layout.carried_at, pm, strict=True)]
+    total_mass = layout.strip_mass + sum(m for _, m in pm)
     tol = Tolerances.for_table(tab, g * total_mass)
     return Problem(
         robot=robot,

@@ -39,7 +39,8 @@ from ._segments import (
     segment_table,
 )
 from ._validation import format_validation_error
-from .errors import ConfigError, VoltageRatingError
+from ._voltages import VoltageMethods
+from .errors import ConfigError
 from .laminate import Laminate
 from .units import PLAUSIBLE_LENGTH, Quantity
 
@@ -47,7 +48,7 @@ from .units import PLAUSIBLE_LENGTH, Quantity
 __all__ = ["ActuatorType", "Drive", "Payload", "Robot", "Segment", "SegmentTable"]
 
 
-class Robot(BaseModel):
+class Robot(VoltageMethods, BaseModel):
     """A laminated crawling robot. See the presets for complete examples."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -91,8 +92,8 @@ class Robot(BaseModel):
                 )
             # a robot file's drive voltages must lie within the ratings (no override:
             # the override is for one solve or gait, not for the robot's own drive)
-            problem = self._rating_violation(
-                self._as_voltage_array(self.drive.on_voltages, "drive.on_voltages"),
+            problem = self.rating_violation(
+                self.voltage_array(self.drive.on_voltages, "drive.on_voltages"),
                 "drive.on_voltages",
             )
             if problem is not None:
@@ -110,11 +111,25 @@ class Robot(BaseModel):
 
     @property
     def actuator_indices(self) -> list[int]:
-        return [i for i, seg in enumerate(self.segments) if seg.kind == "actuator"]
+        return list(self.actuator_index_tuple)
+
+    @cached_property
+    def actuator_index_tuple(self) -> tuple[int, ...]:
+        """Segment index of every actuator, left to right (cached: the robot is frozen)."""
+        return tuple(i for i, seg in enumerate(self.segments) if seg.kind == "actuator")
+
+    @cached_property
+    def voltage_ratings(self) -> tuple[np.ndarray, np.ndarray]:
+        """(voltage_min, voltage_max) of every actuator, V: its type's rating."""
+        types = [self.actuator_type(k) for k in range(self.n_actuators)]
+        return (
+            np.array([t.voltage_min for t in types], dtype=float),
+            np.array([t.voltage_max for t in types], dtype=float),
+        )
 
     @property
     def n_actuators(self) -> int:
-        return len(self.actuator_indices)
+        return len(self.actuator_index_tuple)
 
     @property
     def actuator_labels(self) -> list[str]:
@@ -124,7 +139,7 @@ class Robot(BaseModel):
         return labels
 
     def actuator_type(self, k: int) -> ActuatorType:
-        return self.actuator_types[self.segments[self.actuator_indices[k]].type]
+        return self.actuator_types[self.segments[self.actuator_index_tuple[k]].type]
 
     @cached_property
     def table(self) -> SegmentTable:
@@ -163,163 +178,6 @@ class Robot(BaseModel):
     def actuator_gammas(self) -> np.ndarray:
         """|gamma| of each actuator for its own type, 1/(m V)."""
         return np.abs(self.table.curvature_per_volt[self.table.actuator_segments])
-
-    # ----- voltages -------------------------------------------------------------------
-    def reference_curvature_per_volt(self) -> np.ndarray:
-        """Signed natural curvature per *model* volt of every actuator, 1/(m V).
-
-        The paper's model voltages are P2-equivalent: each actuator is taken as the
-        reference type (``reference_type``, P2 in the presets) on its own laminate.
-        So this is ``curl_sign * alpha * z_1 E_1 h_1 / EI`` (Appendix B) with the
-        reference type's free strain per volt ``alpha`` and curl, one value per
-        actuator; what converts model volts to curvature, and what
-        :meth:`model_to_physical` divides by each actuator's own.
-
-        Returns
-        -------
-        numpy.ndarray
-            One value per actuator (empty for a robot without actuators).
-
-        Examples
-        --------
-        >>> from piezocrawl import load_robot
-        >>> round(float(load_robot("paper").reference_curvature_per_volt()[0]), 7)
-        0.0023294
-        """
-        if not self.n_actuators:  # a strip of passive segments converts no voltages
-            return np.zeros(0)
-        ref = self.actuator_types[self.reference_type]
-        out = []
-        for i in self.actuator_indices:
-            lam = self.laminates[self.segments[i].laminate]
-            out.append(ref.curl_sign * lam.curvature_per_volt(ref.free_strain_per_volt))
-        return np.array(out)
-
-    def raised_ends(self, voltages) -> tuple[bool, bool]:
-        """Which end actuators are raised at the physical ``voltages``: (left, right).
-
-        An end is raised when the segment at that end is an actuator whose natural
-        curvature is concave up (``kappa0 > 0``: its free end curls off the ground);
-        a passive end segment is never raised. The paper's seesaw rule (Sec. IV-B)
-        and its ideal anchoring decide by this, not by the solved shape. Ratings
-        are not checked (this asks about the geometry of any state).
-
-        Parameters
-        ----------
-        voltages
-            Physical voltages, one per actuator, V.
-
-        Returns
-        -------
-        tuple of bool
-            ``(left raised, right raised)``.
-
-        Examples
-        --------
-        >>> from piezocrawl import load_robot
-        >>> load_robot("paper").raised_ends([300, 0, 0, 0, 0])
-        (True, False)
-        """
-        # per segment, not per piece: an end actuator's inactive margin does not curl
-        kappa = self.segment_natural_curvature(voltages, allow_out_of_rating=True)
-        return bool(kappa[0] > 0), bool(kappa[-1] > 0)
-
-    def _as_voltage_array(self, voltages, field: str) -> np.ndarray:
-        try:
-            v = np.asarray(voltages, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ConfigError(
-                f"{field}: expected {self.n_actuators} numbers in volts, got {voltages!r}"
-            ) from None
-        if v.size != self.n_actuators:
-            raise ConfigError(
-                f"{field}: expected {self.n_actuators} values (one per actuator "
-                f"{', '.join(self.actuator_labels)}), got {v.size}"
-            )
-        for k, x in enumerate(v):
-            if not np.isfinite(x):
-                raise ConfigError(
-                    f"{field}[{k}] (actuator {self.actuator_labels[k]}): "
-                    f"must be a finite number of volts, got {x}"
-                )
-        return v
-
-    def _rating_violation(self, volts: np.ndarray, field: str) -> str | None:
-        """What the first physical voltage outside its rating is, or None if all are within."""
-        for k, x in enumerate(volts):
-            at = self.actuator_type(k)
-            if not at.voltage_min <= x <= at.voltage_max:
-                return (
-                    f"{field}[{k}] (actuator {self.actuator_labels[k]}, type "
-                    f"{self.segments[self.actuator_indices[k]].type}): {x:g} V is outside the "
-                    f"rated range {at.voltage_min:g} V .. {at.voltage_max:g} V"
-                )
-        return None
-
-    def check_ratings(self, voltages, field: str = "voltages") -> np.ndarray:
-        """Raise :class:`VoltageRatingError` if a physical voltage is outside its rating."""
-        v = self._as_voltage_array(voltages, field)
-        problem = self._rating_violation(v, field)
-        if problem is not None:
-            raise VoltageRatingError(
-                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) to override"
-            )
-        return v
-
-    def model_to_physical(self, model_voltages) -> np.ndarray:
-        """Physical voltages that give the paper's P2-equivalent model voltages."""
-        v = self._as_voltage_array(model_voltages, "model_voltages")
-        gam = self.table.curvature_per_volt[self.table.actuator_segments]
-        return v * self.reference_curvature_per_volt() / gam
-
-    def physical_to_model(self, voltages) -> np.ndarray:
-        """P2-equivalent model voltages (paper: 1000 V on P1 #3 -> -588.2 V, paper preset)."""
-        v = self._as_voltage_array(voltages, "voltages")
-        gam = self.table.curvature_per_volt[self.table.actuator_segments]
-        return v * gam / self.reference_curvature_per_volt()
-
-    def natural_curvature(
-        self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
-    ) -> np.ndarray:
-        """Natural curvature kappa0 of every piece of :attr:`table` (1/m; positive = concave
-        up): the segments, unless an actuator has inactive margins (then 0 on them).
-
-        Give either physical ``voltages`` (checked against the ratings unless
-        ``allow_out_of_rating``) or the paper's ``model_voltages``.
-        """
-        if (voltages is None) == (model_voltages is None):
-            raise ConfigError("give exactly one of voltages (physical) or model_voltages")
-        if model_voltages is not None:
-            v = self.model_to_physical(model_voltages)
-            field = "model_voltages"
-        else:
-            v = self._as_voltage_array(voltages, "voltages")
-            field = "voltages"
-        if not allow_out_of_rating:
-            self.check_ratings(
-                v,
-                field=field if model_voltages is None else "model_voltages (as physical voltages)",
-            )
-        kappa = np.zeros(len(self.table.EI))
-        seg = self.table.actuator_segments
-        kappa[seg] = self.table.curvature_per_volt[seg] * v
-        return kappa
-
-    def segment_natural_curvature(
-        self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
-    ) -> np.ndarray:
-        """Natural curvature of every segment's active part (1/m; 0 for passive segments).
-
-        One value per segment, margins or not: the test for "is the end actuator
-        curled up" (``[0] > 0``) that :meth:`natural_curvature` answers only without
-        margins.
-        """
-        kappa = self.natural_curvature(
-            voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
-        )
-        out = np.zeros(len(self.segments))
-        out[self.actuator_indices] = kappa[self.table.actuator_segments]
-        return out
 
     def scaled(self, *, mass_factor: float = 1.0) -> Robot:
         """A copy with every layer density and package mass multiplied by ``mass_factor``.

@@ -1,0 +1,190 @@
+"""The voltage side of a :class:`~piezocrawl.robot.Robot`: ratings, the paper's
+model voltages and the natural curvature they give.
+
+A mix-in of :class:`~piezocrawl.robot.Robot` (its methods use the robot's segments,
+laminates, actuator types and segment table), kept apart so each module reads as
+one idea: :mod:`piezocrawl.robot` describes the strip, this converts and checks what
+drives it. The conversions are on every solve's path, so what depends only on the
+(frozen) robot is computed once.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from .errors import ConfigError, VoltageRatingError
+
+
+class VoltageMethods:
+    """Voltage checks and conversions of a robot (mixed into :class:`Robot`)."""
+
+    def reference_curvature_per_volt(self) -> np.ndarray:
+        """Signed natural curvature per *model* volt of every actuator, 1/(m V).
+
+        The paper's model voltages are P2-equivalent: each actuator is taken as the
+        reference type (``reference_type``, P2 in the presets) on its own laminate.
+        So this is ``curl_sign * alpha * z_1 E_1 h_1 / EI`` (Appendix B) with the
+        reference type's free strain per volt ``alpha`` and curl, one value per
+        actuator; what converts model volts to curvature, and what
+        :meth:`model_to_physical` divides by each actuator's own.
+
+        Returns
+        -------
+        numpy.ndarray
+            One value per actuator (empty for a robot without actuators).
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> round(float(load_robot("paper").reference_curvature_per_volt()[0]), 7)
+        0.0023294
+        """
+        return self.reference_curvature_per_volt_array.copy()
+
+    @cached_property
+    def reference_curvature_per_volt_array(self) -> np.ndarray:
+        """:meth:`reference_curvature_per_volt`, computed once (read-only)."""
+        if not self.n_actuators:  # a strip of passive segments converts no voltages
+            return np.zeros(0)
+        ref = self.actuator_types[self.reference_type]
+        out = []
+        for i in self.actuator_indices:
+            lam = self.laminates[self.segments[i].laminate]
+            out.append(ref.curl_sign * lam.curvature_per_volt(ref.free_strain_per_volt))
+        arr = np.array(out)
+        arr.setflags(write=False)
+        return arr
+
+    def raised_ends(self, voltages) -> tuple[bool, bool]:
+        """Which end actuators are raised at the physical ``voltages``: (left, right).
+
+        An end is raised when the segment at that end is an actuator whose natural
+        curvature is concave up (``kappa0 > 0``: its free end curls off the ground);
+        a passive end segment is never raised. The paper's seesaw rule (Sec. IV-B)
+        and its ideal anchoring decide by this, not by the solved shape. Ratings
+        are not checked (this asks about the geometry of any state).
+
+        Parameters
+        ----------
+        voltages
+            Physical voltages, one per actuator, V.
+
+        Returns
+        -------
+        tuple of bool
+            ``(left raised, right raised)``.
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> load_robot("paper").raised_ends([300, 0, 0, 0, 0])
+        (True, False)
+        """
+        # per segment, not per piece: an end actuator's inactive margin does not curl
+        kappa = self.segment_natural_curvature(voltages, allow_out_of_rating=True)
+        return bool(kappa[0] > 0), bool(kappa[-1] > 0)
+
+    def voltage_array(self, voltages, field: str) -> np.ndarray:
+        try:
+            v = np.asarray(voltages, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"{field}: expected {self.n_actuators} numbers in volts, got {voltages!r}"
+            ) from None
+        if v.size == self.n_actuators and np.isfinite(v).all():
+            return v  # the common case, without the per-element loop below
+        if v.size != self.n_actuators:
+            raise ConfigError(
+                f"{field}: expected {self.n_actuators} values (one per actuator "
+                f"{', '.join(self.actuator_labels)}), got {v.size}"
+            )
+        for k, x in enumerate(v):
+            if not np.isfinite(x):
+                raise ConfigError(
+                    f"{field}[{k}] (actuator {self.actuator_labels[k]}): "
+                    f"must be a finite number of volts, got {x}"
+                )
+        return v
+
+    def rating_violation(self, volts: np.ndarray, field: str) -> str | None:
+        """What the first physical voltage outside its rating is, or None if all are within."""
+        lo, hi = self.voltage_ratings
+        if np.all((lo <= volts) & (volts <= hi)):
+            return None  # the common case, without building a message per actuator
+        for k, x in enumerate(volts):
+            at = self.actuator_type(k)
+            if not at.voltage_min <= x <= at.voltage_max:
+                return (
+                    f"{field}[{k}] (actuator {self.actuator_labels[k]}, type "
+                    f"{self.segments[self.actuator_indices[k]].type}): {x:g} V is outside the "
+                    f"rated range {at.voltage_min:g} V .. {at.voltage_max:g} V"
+                )
+        return None
+
+    def check_ratings(self, voltages, field: str = "voltages") -> np.ndarray:
+        """Raise :class:`VoltageRatingError` if a physical voltage is outside its rating."""
+        v = self.voltage_array(voltages, field)
+        problem = self.rating_violation(v, field)
+        if problem is not None:
+            raise VoltageRatingError(
+                f"{problem}; pass allow_out_of_rating=True (CLI: --allow-out-of-rating) to override"
+            )
+        return v
+
+    def model_to_physical(self, model_voltages) -> np.ndarray:
+        """Physical voltages that give the paper's P2-equivalent model voltages."""
+        v = self.voltage_array(model_voltages, "model_voltages")
+        gam = self.table.curvature_per_volt[self.table.actuator_segments]
+        return v * self.reference_curvature_per_volt_array / gam
+
+    def physical_to_model(self, voltages) -> np.ndarray:
+        """P2-equivalent model voltages (paper: 1000 V on P1 #3 -> -588.2 V, paper preset)."""
+        v = self.voltage_array(voltages, "voltages")
+        gam = self.table.curvature_per_volt[self.table.actuator_segments]
+        return v * gam / self.reference_curvature_per_volt_array
+
+    def natural_curvature(
+        self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
+    ) -> np.ndarray:
+        """Natural curvature kappa0 of every piece of :attr:`table` (1/m; positive = concave
+        up): the segments, unless an actuator has inactive margins (then 0 on them).
+
+        Give either physical ``voltages`` (checked against the ratings unless
+        ``allow_out_of_rating``) or the paper's ``model_voltages``.
+        """
+        if (voltages is None) == (model_voltages is None):
+            raise ConfigError("give exactly one of voltages (physical) or model_voltages")
+        if model_voltages is not None:
+            v = self.model_to_physical(model_voltages)
+            field = "model_voltages"
+        else:
+            v = self.voltage_array(voltages, "voltages")
+            field = "voltages"
+        if not allow_out_of_rating:
+            self.check_ratings(
+                v,
+                field=field if model_voltages is None else "model_voltages (as physical voltages)",
+            )
+        kappa = np.zeros(len(self.table.EI))
+        seg = self.table.actuator_segments
+        kappa[seg] = self.table.curvature_per_volt[seg] * v
+        return kappa
+
+    def segment_natural_curvature(
+        self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
+    ) -> np.ndarray:
+        """Natural curvature of every segment's active part (1/m; 0 for passive segments).
+
+        One value per segment, margins or not: the test for "is the end actuator
+        curled up" (``[0] > 0``) that :meth:`natural_curvature` answers only without
+        margins.
+        """
+        kappa = self.natural_curvature(
+            voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
+        )
+        out = np.zeros(len(self.segments))
+        out[self.actuator_indices] = kappa[self.table.actuator_segments]
+        return out
+
