@@ -31,6 +31,7 @@ Newton off would put the residual's conventions in two files.
 from __future__ import annotations
 
 import math
+import os
 from bisect import bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
@@ -40,6 +41,10 @@ import numpy as np
 
 FREE, CLAMP, PIN = "free", "clamp", "pin"
 """End conditions of a span (plain strings: :func:`solve_span` takes them as given)."""
+
+PURE_PYTHON_ENV = "PIEZOCRAWL_PURE_PYTHON"
+"""Environment variable: ``1`` (read at import) makes :func:`newton` run the pure-Python
+reference instead of the compiled kernels of :mod:`piezocrawl._kernel`."""
 
 
 BOUNDARY_MERGE = 1e-9
@@ -174,6 +179,12 @@ class PieceTable:
         ek = [ei * k for ei, k in zip(self.EI, self.kappa, strict=True)]
         inner = [abs(ek[k] - ek[k - 1]) for k in range(1, len(ek))]
         return (0.0, *inner, 0.0)
+
+    @cached_property
+    def kernel_arrays(self) -> tuple:
+        """(x, EI, kappa, q, mass, g) as float arrays: the table as the kernels take it."""
+        arrays = (self.x, self.EI, self.kappa, self.q, self.mass)
+        return (*(np.array(v, dtype=float) for v in arrays), float(self.g))
 
     @property
     def x0(self) -> float:
@@ -522,7 +533,18 @@ def newton(
     residual falling fast (a chord step costs one residual instead of n + 1).
     Converged when the residual (moments divided by ``scale``) is below ``rtol``.
     Raises a :class:`NewtonFailure` subclass saying why it failed.
+
+    Runs the compiled kernels (:mod:`piezocrawl._kernel`) unless :func:`set_compiled`
+    or :data:`PURE_PYTHON_ENV` chose the pure-Python reference; both give the same
+    numbers and the same failures.
     """
+    if _compiled:
+        return _newton_compiled(tab, features, rtol, max_iter, scale)
+    return _newton_reference(tab, features, rtol, max_iter, scale)
+
+
+def _newton_reference(tab, features, rtol, max_iter, scale):
+    """The pure-Python :func:`newton`: the reference the kernels reproduce."""
     slots = unknowns(tab, features)
     z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
     length = tab.x1 - tab.x0
@@ -580,6 +602,124 @@ def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
         t *= 0.5
         if t < REJECT_BELOW:
             raise StepRejected("no damped step keeps the contacts apart", features)
+
+
+# --------------------------------------------------------------------------- compiled path
+_KIND_CODES = {POINT: 0, FLAT: 1, TIP: 2, CLAMPED: 3}
+"""Feature kinds as the kernels number them (:data:`piezocrawl._kernel.K_POINT`, ...)."""
+_END_NAMES = (FREE, CLAMP, PIN)
+"""Span end conditions by the kernels' number (:data:`piezocrawl._kernel.E_FREE`, ...)."""
+_KERNEL = None
+_compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1"
+_coloured = True
+
+
+def _kernel_module():
+    # numba is imported on the first compiled solve, not with the package: importing it
+    # costs a good part of a second that a pure-Python run or the CLI's help need not pay
+    global _KERNEL
+    if _KERNEL is None:
+        from . import _kernel
+
+        _KERNEL = _kernel
+    return _KERNEL
+
+
+def set_compiled(enabled: bool) -> bool:
+    """Run :func:`newton` through the compiled kernels (True) or the pure-Python
+    reference (False); returns the previous setting. The environment variable
+    :data:`PURE_PYTHON_ENV` set to ``1`` at import starts with the reference."""
+    global _compiled
+    previous = _compiled
+    _compiled = bool(enabled)
+    return previous
+
+
+def compiled() -> bool:
+    """True when :func:`newton` runs the compiled kernels."""
+    return _compiled
+
+
+def set_coloured_jacobian(enabled: bool) -> bool:
+    """Let the compiled path read the banded Jacobian off three residual evaluations
+    (True, the default) or build it one column at a time (False, as the reference);
+    returns the previous setting. Both give the same bits; False is there to show it."""
+    global _coloured
+    previous = _coloured
+    _coloured = bool(enabled)
+    return previous
+
+
+def _newton_compiled(tab, features, rtol, max_iter, scale):
+    """:func:`newton` through :func:`piezocrawl._kernel.newton`, failures mapped to the
+    reference's exceptions with the same last iterate."""
+    slots = unknowns(tab, features)
+    if not slots:
+        return _newton_reference(tab, features, rtol, max_iter, scale)
+    kernel = _kernel_module()
+    kinds = np.array([_KIND_CODES[f.kind] for f in features], dtype=np.int64)
+    fa = np.array([f.a for f in features], dtype=float)
+    fb = np.array([f.b for f in features], dtype=float)
+    slot_feature = np.array([i for i, _ in slots], dtype=np.int64)
+    slot_side = np.array([side for _, side in slots], dtype=np.int64)
+    z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
+    length = tab.x1 - tab.x0
+    status, it, z_fail, n_spans, work = kernel.newton(
+        tab.kernel_arrays,
+        (kinds, slot_feature, slot_side),
+        fa,
+        fb,
+        z,
+        float(scale),
+        float(rtol),
+        int(max_iter),
+        NEWTON_GAP * length,
+        JACOBIAN_STEP * length,
+        (ARMIJO, ACCEPT_BELOW, REJECT_BELOW),
+        _coloured,
+    )
+    if status == kernel.OK:
+        feats = set_positions(features, slots, z) if it else features
+        return feats, _spans_from(work, n_spans), it
+    if status == kernel.REFERENCE:
+        return _newton_reference(tab, features, rtol, max_iter, scale)
+    raise _kernel_failure(
+        kernel,
+        status,
+        tab,
+        set_positions(features, slots, z),
+        set_positions(features, slots, z_fail),
+        max_iter,
+    )
+
+
+def _spans_from(work, n_spans: int) -> list[Span]:
+    a, b, ends, values = (w[:n_spans].tolist() for w in work)
+    return [
+        Span(a[s], b[s], _END_NAMES[ends[s][0]], _END_NAMES[ends[s][1]], *values[s])
+        for s in range(n_spans)
+    ]
+
+
+def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:
+    """The reference's exception for a kernel status; ``iterate`` the last Newton iterate,
+    ``evaluated`` the positions whose residuals failed."""
+    if status in (kernel.BAD_ENDS, kernel.ZERO_DETERMINANT, kernel.NO_SPAN_AT_CONTACT):
+        # the reference's residuals raise the same DegenerateTopology, message and all
+        try:
+            residuals(tab, evaluated)
+        except DegenerateTopology as exc:
+            return exc
+        return NoConvergence("the kernel's residuals failed where the reference's do not", iterate)
+    messages = {
+        kernel.COLLIDE: (ContactsCollide, "a difference step crosses a neighbouring contact"),
+        kernel.STEP_REJECTED: (StepRejected, "no damped step keeps the contacts apart"),
+        kernel.SINGULAR: (NoConvergence, "singular Jacobian"),
+        kernel.NON_FINITE: (NoConvergence, "non-finite step"),
+        kernel.BUDGET: (NoConvergence, f"no convergence in {max_iter} iterations"),
+    }
+    kind, message = messages[status]
+    return kind(message, iterate)
 
 
 def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):

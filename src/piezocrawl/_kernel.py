@@ -1,0 +1,496 @@
+"""Compiled Newton for a known contact topology: the numba kernels behind ``_beam.newton``.
+
+Private module. The same algorithm as the pure-Python reference in
+:mod:`piezocrawl._beam` (span integrals, span end conditions, the moment residuals,
+the forward-difference Jacobian, the damped Newton with its Armijo rule and chord
+reuse), written on arrays so numba can compile it. Every kernel does the same IEEE
+operations in the same order as the reference (``cache=True``, no ``fastmath``), and
+the linear solve is LAPACK's, as numpy's is, so both paths give the same bits.
+
+Data layout (all float64 unless said):
+
+- the piece table: boundaries ``px`` (n_pieces + 1), ``EI``, ``kappa``, ``q`` (n_pieces),
+  ``mass`` (n_pieces + 1) and the gravity ``g``;
+- a topology: int ``kinds`` (:data:`K_POINT`, :data:`K_FLAT`, :data:`K_TIP`,
+  :data:`K_CLAMP`) and the feature ends ``fa``, ``fb``;
+- the unknowns: int ``slot_feature`` and ``slot_side`` (0 for a, 1 for b), as
+  ``_beam.unknowns`` lists them;
+- spans: their ends ``(a, b)``, int end conditions (:data:`E_FREE`, :data:`E_CLAMP`,
+  :data:`E_PIN`) and solved values ``(Ma, Va, Mb, Vb, ya, ypa)``.
+
+A kernel does not raise: it returns a status code (:data:`OK` and the failures below)
+that ``_beam.newton`` maps to the reference path's typed failures. Cases the kernel
+does not reproduce (a step that puts a flat edge exactly on an end, which changes the
+number of equations) return :data:`REFERENCE`, and ``_beam`` re-runs the reference.
+
+Why this module is long: it is one algorithm, Newton on one topology, and mirrors the
+reference in :mod:`piezocrawl._beam` function by function (span integrals, span ends,
+residuals, the Jacobian, the damped step, the iteration) on the one data layout and
+the one table of status codes above; split, a reader would compare each half with
+the reference through a second file.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+K_POINT, K_FLAT, K_TIP, K_CLAMP = 0, 1, 2, 3
+"""Feature kinds (``_beam.POINT``, ``FLAT``, ``TIP``, ``CLAMPED``)."""
+E_FREE, E_CLAMP, E_PIN = 0, 1, 2
+"""Span end conditions (``_beam.FREE``, ``CLAMP``, ``PIN``)."""
+
+OK = 0
+"""Converged (or nothing to solve)."""
+BAD_ENDS = 1
+"""A span's end conditions cannot hold it in equilibrium (``DegenerateTopology``)."""
+ZERO_DETERMINANT = 2
+"""A span's end-condition system is singular: it has no length (``DegenerateTopology``)."""
+NO_SPAN_AT_CONTACT = 3
+"""No span ends or starts at a contact (``DegenerateTopology`` with the iterate)."""
+COLLIDE = 4
+"""A difference step crosses a neighbour either way (``ContactsCollide``)."""
+STEP_REJECTED = 5
+"""No damped step keeps the contacts apart (``StepRejected``)."""
+SINGULAR = 6
+"""Singular Jacobian (``NoConvergence``)."""
+NON_FINITE = 7
+"""A Newton step that is not finite (``NoConvergence``)."""
+BUDGET = 8
+"""The iteration budget ran out (``NoConvergence``)."""
+REFERENCE = 9
+"""The number of equations changed under a step: ``_beam`` runs the reference path."""
+
+N_SPAN_VALUES = 6
+"""Ma, Va, Mb, Vb, ya, ypa of a solved span."""
+
+
+@njit(cache=True)
+def piece_at(px, x):
+    """Index of the piece containing ``x`` (``PieceTable.piece_at``)."""
+    k = np.searchsorted(px, x, side="right") - 1
+    last = px.shape[0] - 2
+    return min(max(k, 0), last)
+
+
+@njit(cache=True)
+def span_integrals(px, EI, kappa, q, mass, g, a, b):
+    """(A0, B0, B1, c0, c1, Pv, Ps) of the span [a, b] (``_beam._integrals``)."""
+    j = piece_at(px, a)
+    A0 = B0 = B1 = c0 = c1 = 0.0
+    Pv = Ps = 0.0
+    x = a
+    last = EI.shape[0] - 1
+    while True:
+        xe = px[j + 1] if j < last else px[-1]
+        if xe > b:
+            xe = b
+        h = xe - x
+        if h > 0.0:
+            t0 = x - a
+            inv = 1.0 / EI[j]
+            k = kappa[j]
+            gq = g * q[j]
+            h2 = h * h
+            h3 = h2 * h
+            m1 = t0 * h + 0.5 * h2
+            m2 = t0 * t0 * h + t0 * h2 + h3 / 3.0
+            ip0 = Pv * h + Ps * h2 * 0.5 - gq * h3 / 6.0
+            ipu = Pv * h2 * 0.5 + Ps * h3 / 3.0 - gq * h2 * h2 / 8.0
+            A0 += h * inv
+            B0 += m1 * inv
+            B1 += m2 * inv
+            c0 += k * h + ip0 * inv
+            c1 += k * m1 + (t0 * ip0 + ipu) * inv
+            Pv += Ps * h - 0.5 * gq * h2
+            Ps -= gq * h
+        if xe >= b or j >= last:
+            break
+        j += 1
+        x = xe
+        Ps -= g * mass[j]
+    return A0, B0, B1, c0, c1, Pv, Ps
+
+
+@njit(cache=True)
+def solve_span(px, EI, kappa, q, mass, g, a, b, left, right, out):
+    """Solve one span into ``out`` (Ma, Va, Mb, Vb, ya, ypa); returns a status
+    (:data:`OK`, :data:`BAD_ENDS`, :data:`ZERO_DETERMINANT`) as ``_beam.solve_span``
+    raises. A zero divisor is tested, not divided by: the reference raises there."""
+    L = b - a
+    A0, B0, B1, c0, c1, Pv, Ps = span_integrals(px, EI, kappa, q, mass, g, a, b)
+    ya = ypa = 0.0
+    if left == E_CLAMP and right == E_CLAMP:
+        det = A0 * B1 - B0 * B0
+        if det == 0.0:
+            return ZERO_DETERMINANT
+        Ma = (-c0 * B1 + c1 * B0) / det
+        Va = (-A0 * c1 + B0 * c0) / det
+    elif left == E_CLAMP and right == E_FREE:
+        Va = g * mass[-1] - Ps
+        Ma = -Va * L - Pv
+    elif left == E_FREE and right == E_CLAMP:
+        Ma = 0.0
+        Va = -g * mass[0]
+        ypa = -(c0 + B0 * Va)
+        ya = c1 + B1 * Va
+    elif left == E_PIN and right == E_CLAMP:
+        if B1 == 0.0:
+            return ZERO_DETERMINANT
+        Ma = 0.0
+        Va = -c1 / B1
+        ypa = -(c0 + B0 * Va)
+    elif left == E_CLAMP and right == E_PIN:
+        a11, a12, r1 = 1.0, L, -Pv
+        a21, a22, r2 = L * A0 - B0, L * B0 - B1, c1 - L * c0
+        det = a11 * a22 - a12 * a21
+        if det == 0.0:
+            return ZERO_DETERMINANT
+        Ma = (r1 * a22 - a12 * r2) / det
+        Va = (a11 * r2 - a21 * r1) / det
+    elif left == E_PIN and right == E_PIN:
+        if L == 0.0:
+            return ZERO_DETERMINANT
+        Ma = 0.0
+        Va = -Pv / L
+        J0 = c0 + B0 * Va
+        J1 = c1 + B1 * Va
+        ypa = -(L * J0 - J1) / L
+    else:
+        return BAD_ENDS
+    out[0] = Ma
+    out[1] = Va
+    out[2] = Ma + Va * L + Pv
+    out[3] = Va + Ps
+    out[4] = ya
+    out[5] = ypa
+    return OK
+
+
+@njit(cache=True)
+def spans_of(kinds, fa, fb, x0, x1, sa, sb, ends):
+    """Fill the spans between consecutive features (``_beam.spans_of``); returns their count."""
+    n = 0
+    cur_x, cur_bc, open_end = x0, E_FREE, True
+    for i in range(kinds.shape[0]):
+        kind = kinds[i]
+        if kind == K_TIP or kind == K_CLAMP:
+            bc = E_PIN if kind == K_TIP else E_CLAMP
+            if fa[i] == x0:
+                cur_bc = bc
+                continue
+            if cur_x < x1:
+                sa[n], sb[n], ends[n, 0], ends[n, 1] = cur_x, x1, cur_bc, bc
+                n += 1
+            open_end = False
+            break
+        if fa[i] > cur_x:
+            sa[n], sb[n], ends[n, 0], ends[n, 1] = cur_x, fa[i], cur_bc, E_CLAMP
+            n += 1
+        cur_x, cur_bc = fb[i], E_CLAMP
+    if open_end and cur_x < x1:
+        sa[n], sb[n], ends[n, 0], ends[n, 1] = cur_x, x1, cur_bc, E_FREE
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _ending_at(sb, n, x):
+    # the last span ending at x, as a dict keyed by the span end keeps the last one
+    for s in range(n - 1, -1, -1):
+        if sb[s] == x:
+            return s
+    return -1
+
+
+@njit(cache=True)
+def residuals(tab, kinds, fa, fb, work, r):
+    """Solve every span and fill the moment residuals ``r`` (``_beam.residuals``).
+
+    ``tab`` is (px, EI, kappa, q, mass, g); ``work`` is (sa, sb, ends, values).
+    Returns (status, number of residuals, number of spans).
+    """
+    px, EI, kappa, q, mass, g = tab
+    sa, sb, ends, values = work
+    x0, x1 = px[0], px[-1]
+    n_spans = spans_of(kinds, fa, fb, x0, x1, sa, sb, ends)
+    for s in range(n_spans):
+        status = solve_span(
+            px, EI, kappa, q, mass, g, sa[s], sb[s], ends[s, 0], ends[s, 1], values[s]
+        )
+        if status != OK:
+            return status, s, n_spans
+    m = 0
+    for i in range(kinds.shape[0]):
+        kind = kinds[i]
+        if kind == K_POINT:
+            e, s = _ending_at(sb, n_spans, fa[i]), _ending_at(sa, n_spans, fa[i])
+            if e < 0 or s < 0:
+                return NO_SPAN_AT_CONTACT, m, n_spans
+            r[m] = values[e, 2] - values[s, 0]
+            m += 1
+        elif kind == K_FLAT:
+            p = piece_at(px, 0.5 * (fa[i] + fb[i]))
+            mf = -EI[p] * kappa[p]
+            if fa[i] > x0:
+                e = _ending_at(sb, n_spans, fa[i])
+                if e < 0:
+                    return NO_SPAN_AT_CONTACT, m, n_spans
+                r[m] = values[e, 2] - mf
+                m += 1
+            if fb[i] < x1:
+                s = _ending_at(sa, n_spans, fb[i])
+                if s < 0:
+                    return NO_SPAN_AT_CONTACT, m, n_spans
+                r[m] = values[s, 0] - mf
+                m += 1
+    return OK, m, n_spans
+
+
+@njit(cache=True)
+def set_positions(slot_feature, slot_side, kinds, z, fa, fb):
+    """Write the unknowns ``z`` into the feature ends (``_beam.set_positions``)."""
+    for k in range(z.shape[0]):
+        i = slot_feature[k]
+        if kinds[i] == K_POINT:
+            fa[i] = z[k]
+            fb[i] = z[k]
+        elif slot_side[k] == 0:
+            fa[i] = z[k]
+        else:
+            fb[i] = z[k]
+
+
+@njit(cache=True)
+def ordered(kinds, fa, fb, x0, x1, gap):
+    """Positions strictly inside the strip and in order (``_beam.ordered``)."""
+    prev = -math.inf
+    for i in range(kinds.shape[0]):
+        kind = kinds[i]
+        if kind == K_TIP or kind == K_CLAMP:
+            continue
+        if fa[i] < x0 or fb[i] > x1:
+            return False
+        if kind == K_POINT and not (x0 + gap < fa[i] < x1 - gap):
+            return False
+        if kind == K_FLAT and not fb[i] - fa[i] > gap:
+            return False
+        if not fa[i] > prev + gap:
+            return False
+        prev = fb[i]
+    return True
+
+
+@njit(cache=True)
+def max_abs(r, n):
+    """max |r[:n]|, NaN if any entry is NaN (as ``np.max(np.abs(r))``)."""
+    out = 0.0
+    for i in range(n):
+        v = abs(r[i])
+        if math.isnan(v):
+            return math.nan
+        if v > out:
+            out = v
+    return out
+
+
+@njit(cache=True)
+def _evaluate(tab, topo, fa, fb, z, work, r):
+    # residuals at the unknowns z (the other feature ends stay as given)
+    kinds, slot_feature, slot_side = topo
+    set_positions(slot_feature, slot_side, kinds, z, fa, fb)
+    return residuals(tab, kinds, fa, fb, work, r)
+
+
+@njit(cache=True)
+def _signed_step(tab, topo, fa, fb, z, zk, k, h):
+    # the reference's column step: +h, else -h, else none (0.0) if both cross a neighbour
+    kinds, slot_feature, slot_side = topo
+    px = tab[0]
+    for sign in (1.0, -1.0):
+        zk[k] = z[k] + sign * h
+        set_positions(slot_feature, slot_side, kinds, zk, fa, fb)
+        if ordered(kinds, fa, fb, px[0], px[-1], 0.0):
+            return sign * h
+    zk[k] = z[k]
+    return 0.0
+
+
+@njit(cache=True)
+def jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out):
+    """Forward-difference Jacobian one column at a time (``_beam._jacobian``).
+
+    Returns a status; on :data:`NO_SPAN_AT_CONTACT` ``z_out`` holds the stepped positions.
+    """
+    n = z.shape[0]
+    zk = z.copy()
+    rk = np.empty(n)
+    for k in range(n):
+        hk = _signed_step(tab, topo, fa, fb, z, zk, k, h)
+        if hk == 0.0:
+            return COLLIDE
+        status, m, _ = _evaluate(tab, topo, fa, fb, zk, work, rk)
+        if status != OK:
+            z_out[:] = zk
+            return status
+        if m != n:
+            return REFERENCE
+        for i in range(n):
+            J[i, k] = (rk[i] / scale - r[i]) / hk
+        zk[k] = z[k]
+    return OK
+
+
+@njit(cache=True)
+def jacobian_coloured(tab, topo, fa, fb, z, r, scale, h, work, J, z_out):
+    """The same Jacobian from three residual evaluations instead of n.
+
+    Residual i (moment continuity at a contact, or the moment at a flat edge) depends
+    only on the spans that end at its contact, i.e. on unknowns i - 1, i and i + 1
+    (a flat's two edges are adjacent unknowns and its flat moment depends on both):
+    the Jacobian is tridiagonal. Stepping every third unknown at once therefore
+    changes each residual through one step only, and its column entries are the
+    reference's, bit for bit; outside the band the reference's entry is
+    (r_i - r_i) / h, kept as such. Any failure re-runs :func:`jacobian_dense`,
+    which fails exactly as the reference does.
+    """
+    n = z.shape[0]
+    if n <= 3:
+        return jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out)
+    steps = np.empty(n)
+    zk = z.copy()
+    for k in range(n):
+        steps[k] = _signed_step(tab, topo, fa, fb, z, zk, k, h)
+        if steps[k] == 0.0:
+            return jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out)
+        zk[k] = z[k]
+    rk = np.empty(n)
+    for colour in range(3):
+        for k in range(colour, n, 3):
+            zk[k] = z[k] + steps[k]
+        status, m, _ = _evaluate(tab, topo, fa, fb, zk, work, rk)
+        if status != OK or m != n:
+            return jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out)
+        for k in range(colour, n, 3):
+            for i in range(n):
+                if k - 1 <= i <= k + 1:
+                    J[i, k] = (rk[i] / scale - r[i]) / steps[k]
+                else:
+                    J[i, k] = (r[i] - r[i]) / steps[k]
+            zk[k] = z[k]
+    return OK
+
+
+@njit(cache=True)
+def damped_step(tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, rt):
+    """The longest step t * step (t = 1, 1/2, ...) that keeps the positions ordered and
+    lowers the residual (``_beam._damped_step``); ``rules`` = (Armijo, accept below,
+    reject below). Returns (status, t, new norm); ``zt``, ``rt`` and ``work`` hold the
+    accepted iterate, its scaled residual and its spans."""
+    armijo, accept_below, reject_below = rules
+    kinds = topo[0]
+    px = tab[0]
+    n = z.shape[0]
+    t = 1.0
+    while True:
+        for i in range(n):
+            zt[i] = z[i] + t * step[i]
+        set_positions(topo[1], topo[2], kinds, zt, fa, fb)
+        if ordered(kinds, fa, fb, px[0], px[-1], gap):
+            status, m, _ = residuals(tab, kinds, fa, fb, work, rt)
+            if status != OK:
+                return status, t, math.nan
+            if m != n:
+                return REFERENCE, t, math.nan
+            for i in range(n):
+                rt[i] = rt[i] / scale
+            new = max_abs(rt, n)
+            if new <= (1 - armijo * t) * norm or t < accept_below:
+                return OK, t, new
+        t *= 0.5
+        if t < reject_below:
+            return STEP_REJECTED, t, math.nan
+
+
+@njit(cache=True)
+def _finite(values):
+    for v in values.flat:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _solve(J, r, step):
+    # -J^-1 r by LAPACK (as numpy's solve); the reference's non-finite step, before
+    # numba's own check of the input can raise
+    if not (_finite(J) and _finite(r)):
+        return NON_FINITE
+    try:
+        x = np.linalg.solve(J, r)
+    except Exception:  # numba raises LinAlgError, as numpy does, on a zero pivot
+        return SINGULAR
+    for i in range(x.shape[0]):
+        step[i] = -x[i]
+    return OK if _finite(step) else NON_FINITE
+
+
+@njit(cache=True)
+def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
+    """Damped Newton on the position equations of one topology (``_beam.newton``).
+
+    ``z`` (the starting unknowns) is overwritten with the last iterate. Returns
+    (status, iterations, z_fail, n_spans, work): ``z_fail`` the positions the failure
+    refers to (see :data:`NO_SPAN_AT_CONTACT`), ``work`` = (a, b, ends, values) of the
+    spans at the solution, the first ``n_spans`` valid.
+    """
+    n = z.shape[0]
+    m_max = topo[0].shape[0] + 1
+    work = (
+        np.empty(m_max),
+        np.empty(m_max),
+        np.empty((m_max, 2), np.int64),
+        np.empty((m_max, N_SPAN_VALUES)),
+    )
+    z_fail = z.copy()
+    r = np.empty(n)
+    status, m, n_spans = _evaluate(tab, topo, fa, fb, z, work, r)
+    if status != OK:
+        return status, 0, z_fail, n_spans, work
+    if m != n:
+        return REFERENCE, 0, z_fail, n_spans, work
+    for i in range(n):
+        r[i] = r[i] / scale
+    norm = max_abs(r, n)
+    if norm < rtol:
+        return OK, 0, z_fail, n_spans, work
+    J = np.empty((n, n))
+    step, zt, rt = np.empty(n), np.empty(n), np.empty(n)
+    have_jacobian = False
+    for it in range(1, max_iter + 1):
+        if not have_jacobian:
+            if colour:
+                status = jacobian_coloured(tab, topo, fa, fb, z, r, scale, h, work, J, z_fail)
+            else:
+                status = jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_fail)
+            if status != OK:
+                return status, it, z_fail if status == NO_SPAN_AT_CONTACT else z, 0, work
+            have_jacobian = True
+        status = _solve(J, r, step)
+        if status == OK:
+            status, t, new = damped_step(
+                tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, rt
+            )
+        if status != OK:
+            return status, it, zt if status == NO_SPAN_AT_CONTACT else z, 0, work
+        z[:] = zt
+        r[:] = rt
+        if new < rtol:
+            n_spans = spans_of(topo[0], fa, fb, tab[0][0], tab[0][-1], work[0], work[1], work[2])
+            return OK, it, z_fail, n_spans, work
+        if not (t == 1.0 and new < 0.1 * norm):
+            have_jacobian = False
+        norm = new
+    return BUDGET, max_iter, z, 0, work
