@@ -1,0 +1,350 @@
+"""The compiled kernels (:mod:`piezocrawl._kernel`) on their own and against the reference.
+
+The kernels are checked first against values derived another way (numerical
+quadrature of a span's moment over EI, the closed-form cantilever moment, the
+closed-form lift-off length of a curled strip), then against the pure-Python
+reference path of :mod:`piezocrawl._beam`, which must give the same numbers bit for
+bit: the regression configurations solved both ways, failures included.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from piezocrawl import _beam, _kernel, load_robot
+from piezocrawl._beam import CLAMPED, FLAT, POINT, Feature, PieceTable
+
+ROOT = Path(__file__).resolve().parents[1]
+G = 9.8
+
+
+@pytest.fixture
+def reference():
+    """Run the test body on the pure-Python path, then restore the setting."""
+    previous = _beam.set_compiled(False)
+    yield
+    _beam.set_compiled(previous)
+
+
+def _three_piece_table(masses=()):
+    # 3 pieces of different EI, curvature and mass per length (invented, SI)
+    return PieceTable.build(
+        [-0.15, -0.05, 0.02, 0.15],
+        [0.010, 0.004, 0.020],
+        [1.2, -0.7, 0.3],
+        [0.030, 0.050, 0.020],
+        list(masses),
+        G,
+    )
+
+
+def _particular_moment(tab, a, x):
+    """P(x) = -g int_a^x (x - s) q(s) ds - g sum m_k (x - x_k) over payloads in (a, x),
+    by quadrature of the piecewise-constant q (the span with M_a = V_a = 0)."""
+    pts = [p for p in tab.x if a < p < x]
+    dist, _ = quad(lambda s: (x - s) * tab.q[tab.piece_at(s)], a, x, points=pts or None)
+    point = sum(m * (x - p) for p, m in zip(tab.x, tab.mass, strict=True) if a < p < x)
+    return -tab.g * (dist + point)
+
+
+def test_span_integrals_match_quadrature_on_a_piecewise_table():
+    """A0 = int 1/EI, B0 = int (x-a)/EI, B1 = int (x-a)^2/EI, c0 = int y'', c1 =
+    int (x-a) y'' with y'' = kappa0 + P/EI, and P, P' at b: all by adaptive quadrature
+    over a span crossing all three pieces and a 5 g payload."""
+    tab = _three_piece_table([(0.0, 0.005)])
+    a, b = -0.12, 0.11
+    px, EI, kappa, q, mass, g = tab.kernel_arrays
+    got = _kernel.span_integrals(px, EI, kappa, q, mass, g, a, b)
+    pts = [p for p in tab.x if a < p < b]
+
+    def integral(f):
+        return quad(f, a, b, points=pts, epsabs=0.0, epsrel=1e-12, limit=200)[0]
+
+    def curvature(x):
+        j = tab.piece_at(x)
+        return tab.kappa[j] + _particular_moment(tab, a, x) / tab.EI[j]
+
+    expected = [
+        integral(lambda x: 1.0 / tab.EI[tab.piece_at(x)]),
+        integral(lambda x: (x - a) / tab.EI[tab.piece_at(x)]),
+        integral(lambda x: (x - a) ** 2 / tab.EI[tab.piece_at(x)]),
+        integral(curvature),
+        integral(lambda x: (x - a) * curvature(x)),
+        _particular_moment(tab, a, b),
+        -g * (integral(lambda x: tab.q[tab.piece_at(x)]) + 0.005),
+    ]
+    assert got == pytest.approx(expected, rel=1e-10, abs=1e-14)
+
+
+def test_clamped_free_span_has_the_cantilever_moment():
+    """A uniform strip clamped at x0 and free at x1 (length L) carries
+    M(x) = -q g (L - x)^2 / 2: M_a = -q g L^2 / 2, V_a = M'(0) = q g L, nothing at the
+    free end; the clamp holds y = y' = 0."""
+    L, EI, q = 0.1, 0.0104, 0.0366
+    tab = PieceTable.build([0.0, L], [EI], [2.0], [q], [], G)
+    out = np.empty(_kernel.N_SPAN_VALUES)
+    status = _kernel.solve_span(*tab.kernel_arrays, 0.0, L, _kernel.E_CLAMP, _kernel.E_FREE, out)
+    assert status == _kernel.OK
+    scale = q * G * L**2
+    Ma, Va, Mb, Vb, ya, ypa = out
+    assert Ma == pytest.approx(-q * G * L**2 / 2, rel=1e-14)
+    assert Va == pytest.approx(q * G * L, rel=1e-14)
+    assert abs(Mb) < 1e-15 * scale and abs(Vb) < 1e-15 * q * G * L
+    assert ya == 0.0 and ypa == 0.0
+
+
+def test_the_exact_lift_off_length_has_zero_residual_and_newton_finds_it():
+    """A uniform strip of half-length l with natural curvature kappa0 > 0 lies flat in
+    the middle; each end lifts off as a cantilever of length s whose clamp moment
+    -q g s^2 / 2 must equal the flat region's -EI kappa0: s = sqrt(2 EI kappa0 / (q g))
+    (the paper's L_SUS). At that s the kernel's residuals vanish to round-off, and
+    Newton from 2 cm off returns it (both paths, the same bits)."""
+    half, EI, q, kappa = 0.25, 0.0104, 0.0366, 0.8
+    tab = PieceTable.build([-half, half], [EI], [kappa], [q], [], G)
+    s = math.sqrt(2 * EI * kappa / (q * G))
+    topo = np.array([_kernel.K_FLAT]), np.array([0]), np.array([0])
+    m = 2
+    work = (np.empty(m), np.empty(m), np.empty((m, 2), np.int64), np.empty((m, 6)))
+    r = np.empty(2)
+    fa, fb = np.array([-half + s]), np.array([half - s])
+    status, n_res, n_spans = _kernel.residuals(tab.kernel_arrays, topo[0], fa, fb, work, r)
+    assert (status, n_res, n_spans) == (_kernel.OK, 2, 2)
+    assert np.max(np.abs(r)) < 1e-13 * EI * kappa
+    start = [Feature(FLAT, -half + s - 0.02, half - s + 0.01)]
+    solved = {}
+    for compiled in (True, False):
+        previous = _beam.set_compiled(compiled)
+        try:
+            feats, spans, it = _beam.newton(tab, start, scale=EI * kappa)
+        finally:
+            _beam.set_compiled(previous)
+        assert feats[0].a == pytest.approx(-half + s, abs=1e-12)
+        assert feats[0].b == pytest.approx(half - s, abs=1e-12)
+        solved[compiled] = (feats, spans, it)
+    assert solved[True] == solved[False]
+
+
+def _many_contact_problem(n_points=12):
+    """A curled uniform strip with a flat region and many touch points (ordered,
+    invented positions): any ordered positions have a Jacobian."""
+    tab = PieceTable.build(
+        [-0.3, -0.1, 0.1, 0.3],
+        [0.01, 0.02, 0.01],
+        [0.5, -0.4, 0.9],
+        [0.03, 0.04, 0.03],
+        [(0.05, 0.004)],
+        G,
+    )
+    xs = np.linspace(-0.27, 0.27, n_points + 2)
+    feats = [Feature(POINT, float(x), float(x)) for x in xs[:5]]
+    feats.append(Feature(FLAT, float(xs[5]), float(xs[6])))
+    feats += [Feature(POINT, float(x), float(x)) for x in xs[7:]]
+    return tab, feats
+
+
+def _kernel_inputs(tab, feats):
+    slots = _beam.unknowns(tab, feats)
+    kinds = np.array([{POINT: 0, FLAT: 1, CLAMPED: 3}[f.kind] for f in feats])
+    topo = kinds, np.array([i for i, _ in slots]), np.array([s for _, s in slots])
+    fa = np.array([f.a for f in feats])
+    fb = np.array([f.b for f in feats])
+    z = np.array([feats[i].a if s == 0 else feats[i].b for i, s in slots])
+    m = len(feats) + 1
+    work = (np.empty(m), np.empty(m), np.empty((m, 2), np.int64), np.empty((m, 6)))
+    return slots, topo, fa, fb, z, work
+
+
+def test_coloured_jacobian_is_the_dense_one_bit_for_bit():
+    """Every residual depends only on its own and its two neighbouring unknowns, so
+    three residual evaluations (every third unknown stepped at once) give the dense
+    Jacobian exactly, and that is the reference's forward-difference Jacobian. The
+    band is checked too: no entry further than one off the diagonal is non-zero."""
+    tab, feats = _many_contact_problem()
+    slots, topo, fa, fb, z, work = _kernel_inputs(tab, feats)
+    n = len(z)
+    assert n >= 12
+    r = np.empty(n)
+    status, m, _ = _kernel.residuals(tab.kernel_arrays, topo[0], fa, fb, work, r)
+    assert status == _kernel.OK and m == n
+    h = _beam.JACOBIAN_STEP * (tab.x1 - tab.x0)
+    dense, coloured = np.empty((n, n)), np.empty((n, n))
+    for jac, out in ((_kernel.jacobian_dense, dense), (_kernel.jacobian_coloured, coloured)):
+        status = jac(
+            tab.kernel_arrays, topo, fa.copy(), fb.copy(), z, r, 1.0, h, work, out, z.copy()
+        )
+        assert status == _kernel.OK
+    reference = _beam._jacobian(tab, feats, slots, z, r, 1.0, {})
+    assert np.array_equal(dense, reference)
+    assert np.array_equal(coloured, dense)
+    assert np.array_equal(np.signbit(coloured), np.signbit(dense))
+    assert not np.any(np.triu(dense, 2)) and not np.any(np.tril(dense, -2))
+    assert np.all(np.diag(dense) != 0.0)
+
+
+# --------------------------------------------------------------------------- the two paths
+def _recorder():
+    spec = importlib.util.spec_from_file_location(
+        "record_regression", ROOT / "bench" / "record_regression.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+REC = _recorder()
+RECORD = json.loads((ROOT / "tests" / "data" / "regression.json").read_text())
+CONFIGS = RECORD["configurations"]
+FAST_STRIDE = 6
+"""The default run compares every sixth regression configuration; the slow run all."""
+
+
+def _solve_both_ways(cfg):
+    robot = REC.robot_for(cfg["robot"], RECORD["custom_robots"])
+    out = []
+    for compiled in (True, False):
+        previous = _beam.set_compiled(compiled)
+        try:
+            out.append(json.dumps(REC.observe(REC.solve_configuration(robot, cfg))))
+        finally:
+            _beam.set_compiled(previous)
+    return out
+
+
+@pytest.mark.parametrize("index", range(0, len(CONFIGS), FAST_STRIDE))
+def test_compiled_and_reference_agree_bit_for_bit(index):
+    """Everything the regression set observes (contacts, forces, heights, status,
+    iteration counts) is the same, bit for bit, on the two paths."""
+    compiled, reference = _solve_both_ways(CONFIGS[index])
+    assert compiled == reference
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [i for i in range(len(CONFIGS)) if i % FAST_STRIDE])
+def test_compiled_and_reference_agree_on_the_rest_of_the_set(index):
+    compiled, reference = _solve_both_ways(CONFIGS[index])
+    assert compiled == reference
+
+
+def _outcome(tab, feats, **kw):
+    try:
+        return "ok", _beam.newton(tab, feats, **kw)
+    except _beam.NewtonFailure as exc:
+        return type(exc), str(exc), exc.features
+
+
+def _failing_topologies():
+    tab, feats = _many_contact_problem()
+    paper = load_robot("paper").table
+    flat = PieceTable.build(
+        paper.edges, paper.EI, [0.0] * len(paper.EI), paper.mass_per_length, [], G
+    )
+    x0 = flat.x0
+    return [
+        # no contact at all: one span free at both ends cannot be in equilibrium
+        (flat, [], {}),
+        # a touch point on the left end: no span ends there
+        (flat, [Feature(POINT, x0, x0), Feature(POINT, 0.0, 0.0)], {}),
+        # one iteration is not enough from an arbitrary start
+        (tab, feats, {"max_iter": 1}),
+        # three touch points 1 nm apart: the middle one cannot be stepped either way
+        (flat, [Feature(POINT, -0.1 + d, -0.1 + d) for d in (-1e-9, 0.0, 1e-9)], {}),
+    ]
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_failures_are_the_same_on_both_paths(case):
+    """The same exception type, message and last iterate from both paths; at least
+    the degenerate, the iteration-budget and one run-together case fail."""
+    tab, feats, kw = _failing_topologies()[case]
+    previous = _beam.set_compiled(True)
+    try:
+        compiled = _outcome(tab, feats, **kw)
+        _beam.set_compiled(False)
+        reference = _outcome(tab, feats, **kw)
+    finally:
+        _beam.set_compiled(previous)
+    assert compiled == reference
+    if case in (0, 1):
+        assert compiled[0] is _beam.DegenerateTopology
+    if case == 2:
+        assert compiled[0] is _beam.NoConvergence
+    if case == 3:
+        assert compiled[0] is _beam.ContactsCollide
+
+
+def test_every_newton_call_of_real_solves_ends_the_same_on_both_paths(monkeypatch):
+    """The Newton calls the search makes while solving every sixth regression
+    configuration (recorded on the reference path, with its topologies that fail),
+    replayed on both paths: the same solution (features, spans, iterations) or the
+    same failure (type, message, last iterate). Step rejections and budget or
+    singular-Jacobian failures are among them."""
+    calls = []
+    real = _beam.newton
+
+    def record(tab, features, **kw):
+        calls.append((tab, list(features), kw))
+        return real(tab, features, **kw)
+
+    previous = _beam.set_compiled(False)
+    try:
+        monkeypatch.setattr(_beam, "newton", record)
+        for cfg in CONFIGS[::FAST_STRIDE]:
+            robot = REC.robot_for(cfg["robot"], RECORD["custom_robots"])
+            REC.solve_configuration(robot, cfg)
+        monkeypatch.setattr(_beam, "newton", real)
+        reference = [_outcome(tab, f, **kw) for tab, f, kw in calls]
+        _beam.set_compiled(True)
+        compiled = [_outcome(tab, f, **kw) for tab, f, kw in calls]
+    finally:
+        _beam.set_compiled(previous)
+    assert compiled == reference
+    kinds = {o[0] for o in reference}
+    assert {"ok", _beam.StepRejected, _beam.NoConvergence} <= kinds
+
+
+def test_the_setting_selects_the_path(monkeypatch):
+    """set_compiled returns the previous setting; with False the kernels are never
+    called, with True they are."""
+    tab, feats = _many_contact_problem(6)
+    calls = []
+    real = _beam._kernel_module
+
+    def spy():
+        calls.append(1)
+        return real()
+
+    monkeypatch.setattr(_beam, "_kernel_module", spy)
+    previous = _beam.set_compiled(False)
+    try:
+        assert _beam.set_compiled(False) is False
+        _outcome(tab, feats)
+        assert calls == [] and not _beam.compiled()
+        assert _beam.set_compiled(True) is False
+        _outcome(tab, feats)
+        assert calls and _beam.compiled()
+    finally:
+        _beam.set_compiled(previous)
+
+
+@pytest.mark.parametrize(("value", "expected"), [("1", "False"), ("", "True"), ("0", "True")])
+def test_the_environment_variable_selects_the_reference(value, expected):
+    """PIEZOCRAWL_PURE_PYTHON=1, read at import, starts on the reference path."""
+    env = {**os.environ, _beam.PURE_PYTHON_ENV: value}
+    out = subprocess.run(
+        [sys.executable, "-c", "from piezocrawl import _beam; print(_beam.compiled())"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.strip() == expected
