@@ -186,6 +186,13 @@ class PieceTable:
         arrays = (self.x, self.EI, self.kappa, self.q, self.mass)
         return (*(np.array(v, dtype=float) for v in arrays), float(self.g))
 
+    @cached_property
+    def kernel_table(self) -> np.ndarray:
+        """The table packed in one array (:func:`piezocrawl._kernel.pack_table`)."""
+        from . import _kernel
+
+        return _kernel.pack_table(*self.kernel_arrays)
+
     @property
     def x0(self) -> float:
         return self.x[0]
@@ -657,30 +664,25 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
     if not slots:
         return _newton_reference(tab, features, rtol, max_iter, scale)
     kernel = _kernel_module()
-    kinds = np.array([_KIND_CODES[f.kind] for f in features], dtype=np.int64)
-    fa = np.array([f.a for f in features], dtype=float)
-    fb = np.array([f.b for f in features], dtype=float)
-    slot_feature = np.array([i for i, _ in slots], dtype=np.int64)
-    slot_side = np.array([side for _, side in slots], dtype=np.int64)
-    z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
+    n = len(slots)
+    ints = [len(features), n, max_iter, int(_coloured)]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    z = [features[i].a if s == 0 else features[i].b for i, s in slots]
+    floats = [f.a for f in features] + [f.b for f in features] + z
     length = tab.x1 - tab.x0
-    status, it, z_fail, n_spans, work = kernel.newton(
-        tab.kernel_arrays,
-        (kinds, slot_feature, slot_side),
-        fa,
-        fb,
-        z,
-        float(scale),
-        float(rtol),
-        int(max_iter),
-        NEWTON_GAP * length,
-        JACOBIAN_STEP * length,
-        (ARMIJO, ACCEPT_BELOW, REJECT_BELOW),
-        _coloured,
-    )
+    params = (scale, rtol, NEWTON_GAP * length, JACOBIAN_STEP * length)
+    out = kernel.newton_packed(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.array(floats, dtype=np.float64),
+        np.array(params + (ARMIJO, ACCEPT_BELOW, REJECT_BELOW), dtype=np.float64),
+    ).tolist()
+    status, it, n_spans = (int(v) for v in out[: kernel.N_HEADER])
+    z, z_fail = out[kernel.N_HEADER : kernel.N_HEADER + n], out[kernel.N_HEADER + n :][:n]
     if status == kernel.OK:
         feats = set_positions(features, slots, z) if it else features
-        return feats, _spans_from(work, n_spans), it
+        return feats, _spans_from(out[kernel.N_HEADER + 2 * n :], n_spans), it
     if status == kernel.REFERENCE:
         return _newton_reference(tab, features, rtol, max_iter, scale)
     raise _kernel_failure(
@@ -693,12 +695,16 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
     )
 
 
-def _spans_from(work, n_spans: int) -> list[Span]:
-    a, b, ends, values = (w[:n_spans].tolist() for w in work)
-    return [
-        Span(a[s], b[s], _END_NAMES[ends[s][0]], _END_NAMES[ends[s][1]], *values[s])
-        for s in range(n_spans)
-    ]
+def _spans_from(rows: list[float], n_spans: int) -> list[Span]:
+    # rows: per span a, b, left, right (the kernels' end numbers), then its six values
+    width = len(rows) // n_spans if n_spans else 0
+    spans = []
+    for k in range(0, width * n_spans, width):
+        a, b, left, right = rows[k : k + 4]
+        spans.append(
+            Span(a, b, _END_NAMES[int(left)], _END_NAMES[int(right)], *rows[k + 4 : k + width])
+        )
+    return spans
 
 
 def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:

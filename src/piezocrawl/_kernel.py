@@ -494,3 +494,70 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
             have_jacobian = False
         norm = new
     return BUDGET, max_iter, z, 0, work
+
+
+def pack_table(x, EI, kappa, q, mass, g) -> np.ndarray:
+    """A piece table as one float array: [n_pieces, x, EI, kappa, q, mass, g].
+
+    One array instead of six: numba's dispatcher types each argument of every call,
+    and a call with a few flat arrays costs a fraction of one with tuples of arrays."""
+    return np.array([len(EI), *x, *EI, *kappa, *q, *mass, g], dtype=np.float64)
+
+
+@njit(cache=True)
+def unpack_table(table):
+    """(x, EI, kappa, q, mass, g), views of a :func:`pack_table` array."""
+    n = int(table[0])
+    px = table[1 : n + 2]
+    EI = table[n + 2 : 2 * n + 2]
+    kappa = table[2 * n + 2 : 3 * n + 2]
+    q = table[3 * n + 2 : 4 * n + 2]
+    mass = table[4 * n + 2 : 5 * n + 3]
+    return px, EI, kappa, q, mass, table[5 * n + 3]
+
+
+N_HEADER = 3
+"""Leading entries of :func:`newton_packed`'s result: status, iterations, spans."""
+
+
+@njit(cache=True)
+def newton_packed(table, ints, floats, params):
+    """:func:`newton` on packed arguments, for one cheap call from Python.
+
+    ``ints`` = [n_features, n_unknowns, max_iter, coloured, kinds, slot_feature,
+    slot_side]; ``floats`` = [fa, fb, z]; ``params`` = [scale, rtol, gap, step h,
+    Armijo, accept below, reject below]. Returns one float array: [status, iterations,
+    n_spans, last iterate z (n), z_fail (n), then per span a, b, left, right, Ma, Va,
+    Mb, Vb, ya, ypa].
+    """
+    nf, n, max_iter, colour = ints[0], ints[1], ints[2], ints[3] != 0
+    kinds = ints[4 : 4 + nf]
+    topo = (kinds, ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
+    fa, fb, z = floats[:nf].copy(), floats[nf : 2 * nf].copy(), floats[2 * nf :].copy()
+    rules = (params[4], params[5], params[6])
+    status, it, z_fail, n_spans, work = newton(
+        unpack_table(table),
+        topo,
+        fa,
+        fb,
+        z,
+        params[0],
+        params[1],
+        max_iter,
+        params[2],
+        params[3],
+        rules,
+        colour,
+    )
+    width = 4 + N_SPAN_VALUES
+    out = np.empty(N_HEADER + 2 * n + width * n_spans)
+    out[0], out[1], out[2] = status, it, n_spans
+    out[N_HEADER : N_HEADER + n] = z
+    out[N_HEADER + n : N_HEADER + 2 * n] = z_fail
+    base = N_HEADER + 2 * n
+    sa, sb, ends, values = work
+    for s in range(n_spans):
+        row = base + width * s
+        out[row], out[row + 1], out[row + 2], out[row + 3] = sa[s], sb[s], ends[s, 0], ends[s, 1]
+        out[row + 4 : row + width] = values[s]
+    return out

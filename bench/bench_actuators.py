@@ -1,0 +1,163 @@
+"""Benchmark of the compiled Newton (issue #10): Newton alone, and cold solves of 5..40 actuators.
+
+Run: python bench/bench_actuators.py [--n 40] [--sizes 5 10 20 40] [--newton 100]
+
+1. Newton alone: the Newton calls the search makes in ``--newton`` cold solves of the
+   paper robot (random physical voltages over the ratings, recorded on the reference
+   path), replayed on the compiled and the pure-Python path, interleaved; per-call
+   process-time median and mean and the ratio compiled / reference.
+2. Cold solves of robots of 5..40 actuators (the paper's five segments repeated,
+   ``Robot.with_segments``), random voltages over each actuator's rating, ``--n`` per
+   size, the two paths interleaved: median and mean per solve, Newton calls per solve,
+   residual evaluations per solve on the reference path (the compiled one evaluates
+   inside the kernel: a Jacobian costs 3 there instead of n), and the ratios.
+
+Times are process CPU times; absolute figures drift with the machine's load, the
+ratios of the same run much less.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from piezocrawl import _beam, load_robot, solve
+
+
+def random_voltages(robot, n_sets: int, rng) -> np.ndarray:
+    """Physical voltages uniform over each actuator's rating."""
+    k = robot.n_actuators
+    lo = np.array([robot.actuator_type(i).voltage_min for i in range(k)])
+    hi = np.array([robot.actuator_type(i).voltage_max for i in range(k)])
+    return lo + (hi - lo) * rng.random((n_sets, k))
+
+
+class Counter:
+    """Counts calls of a ``_beam`` function while installed (a wrapper, removed after)."""
+
+    def __init__(self, name: str):
+        self.name, self.calls, self.real = name, 0, getattr(_beam, name)
+
+    def __enter__(self):
+        def counted(*args, **kw):
+            self.calls += 1
+            return self.real(*args, **kw)
+
+        setattr(_beam, self.name, counted)
+        return self
+
+    def __exit__(self, *exc):
+        setattr(_beam, self.name, self.real)
+
+
+def newton_calls(robot, volts) -> list:
+    """(table, features, keywords) of every Newton call of cold solves, on the reference."""
+    calls = []
+    real = _beam.newton
+
+    def record(tab, features, **kw):
+        calls.append((tab, list(features), kw))
+        return real(tab, features, **kw)
+
+    previous = _beam.set_compiled(False)
+    _beam.newton = record
+    try:
+        for v in volts:
+            solve(robot, v, raise_on_failure=False)
+    finally:
+        _beam.newton = real
+        _beam.set_compiled(previous)
+    return calls
+
+
+def time_newton(calls, compiled: bool) -> np.ndarray:
+    previous = _beam.set_compiled(compiled)
+    out = np.empty(len(calls))
+    try:
+        for i, (tab, feats, kw) in enumerate(calls):
+            t0 = time.process_time()
+            for _ in range(5):  # process_time ticks are ~1 us: five calls per reading
+                try:
+                    _beam.newton(tab, feats, **kw)
+                except _beam.NewtonFailure:
+                    pass
+            out[i] = (time.process_time() - t0) / 5
+    finally:
+        _beam.set_compiled(previous)
+    return out
+
+
+def newton_bench(n_solves: int, rng) -> None:
+    robot = load_robot("paper")
+    calls = newton_calls(robot, random_voltages(robot, n_solves, rng))
+    time_newton(calls[:5], True)  # compile / load the cache
+    ref, comp = [], []
+    for _ in range(2):  # interleaved rounds
+        ref.append(time_newton(calls, False))
+        comp.append(time_newton(calls, True))
+    r, c = np.concatenate(ref) * 1e6, np.concatenate(comp) * 1e6
+    print(f"Newton alone, paper robot ({len(calls)} calls from {n_solves} cold solves):")
+    print(
+        f"  reference median {np.median(r):7.1f} us, mean {np.mean(r):7.1f} us\n"
+        f"  compiled  median {np.median(c):7.1f} us, mean {np.mean(c):7.1f} us\n"
+        f"  ratio compiled/reference: median {np.median(c) / np.median(r):.3f}, "
+        f"mean {np.mean(c) / np.mean(r):.3f}"
+    )
+
+
+def solve_once(robot, v, compiled: bool):
+    previous = _beam.set_compiled(compiled)
+    try:
+        with Counter("newton") as nc, Counter("residuals") as rc:
+            t0 = time.process_time()
+            eq = solve(robot, v, raise_on_failure=False)
+            elapsed = time.process_time() - t0
+    finally:
+        _beam.set_compiled(previous)
+    return elapsed, nc.calls, rc.calls, eq.success
+
+
+def actuator_bench(sizes, n_sets: int, rng) -> None:
+    paper = load_robot("paper")
+    print(f"\nCold solves, random voltages over the ratings, {n_sets} per size:")
+    print(
+        "  n  | reference median/mean ms | compiled median/mean ms | ratio median/mean"
+        " | Newton calls | residual evals (ref) | certified c/r"
+    )
+    for n in sizes:
+        robot = paper.with_segments([i % 5 for i in range(n)], name=f"paper-{n}")
+        volts = random_voltages(robot, n_sets, rng)
+        solve_once(robot, volts[0], True)
+        rows = {True: [], False: []}
+        for v in volts:
+            for compiled in (False, True):
+                rows[compiled].append(solve_once(robot, v, compiled))
+        ref, comp = np.array(rows[False]), np.array(rows[True])
+        tr, tc = ref[:, 0] * 1e3, comp[:, 0] * 1e3
+        print(
+            f"  {n:2d} | {np.median(tr):8.2f} / {np.mean(tr):8.2f}       "
+            f"| {np.median(tc):8.2f} / {np.mean(tc):8.2f}      "
+            f"| {np.median(tc) / np.median(tr):.3f} / {np.mean(tc) / np.mean(tr):.3f}"
+            f"     | {np.mean(comp[:, 1]):6.1f}       | {np.mean(ref[:, 2]):8.0f}"
+            f"             | {int(comp[:, 3].sum())}/{int(ref[:, 3].sum())}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--n", type=int, default=40, help="cold solves per size")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 40])
+    parser.add_argument("--newton", type=int, default=100, help="solves whose Newton calls")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    if args.newton:
+        newton_bench(args.newton, rng)
+    if args.n:
+        actuator_bench(args.sizes, args.n, rng)
+
+
+if __name__ == "__main__":
+    main()
