@@ -282,34 +282,72 @@ def test_failures_are_the_same_on_both_paths(case):
         assert compiled[0] is _beam.ContactsCollide
 
 
-def test_every_newton_call_of_real_solves_ends_the_same_on_both_paths(monkeypatch):
-    """The Newton calls the search makes while solving every sixth regression
-    configuration (recorded on the reference path, with its topologies that fail),
-    replayed on both paths: the same solution (features, spans, iterations) or the
-    same failure (type, message, last iterate). Step rejections and budget or
-    singular-Jacobian failures are among them."""
-    calls = []
-    real = _beam.newton
+@pytest.fixture(scope="module")
+def recorded_calls():
+    """The Newton and bounded-fallback calls the search makes while solving every
+    sixth regression configuration, recorded on the reference path."""
+    calls = {"newton": [], "solve_bounded": []}
+    real = {name: getattr(_beam, name) for name in calls}
 
-    def record(tab, features, **kw):
-        calls.append((tab, list(features), kw))
-        return real(tab, features, **kw)
+    def recorder(name):
+        def record(tab, features, **kw):
+            calls[name].append((tab, list(features), kw))
+            return real[name](tab, features, **kw)
+
+        return record
 
     previous = _beam.set_compiled(False)
     try:
-        monkeypatch.setattr(_beam, "newton", record)
+        for name in calls:
+            setattr(_beam, name, recorder(name))
         for cfg in CONFIGS[::FAST_STRIDE]:
             robot = REC.robot_for(cfg["robot"], RECORD["custom_robots"])
             REC.solve_configuration(robot, cfg)
-        monkeypatch.setattr(_beam, "newton", real)
-        reference = [_outcome(tab, f, **kw) for tab, f, kw in calls]
+    finally:
+        for name, function in real.items():
+            setattr(_beam, name, function)
+        _beam.set_compiled(previous)
+    return calls
+
+
+def _replay(calls, name):
+    function = getattr(_beam, name)
+
+    def outcome(tab, feats, kw):
+        try:
+            return "ok", function(tab, feats, **kw)
+        except _beam.NewtonFailure as exc:
+            return type(exc), str(exc), exc.features
+
+    previous = _beam.set_compiled(False)
+    try:
+        reference = [outcome(*c) for c in calls]
         _beam.set_compiled(True)
-        compiled = [_outcome(tab, f, **kw) for tab, f, kw in calls]
+        compiled = [outcome(*c) for c in calls]
     finally:
         _beam.set_compiled(previous)
+    return compiled, reference
+
+
+def test_every_newton_call_of_real_solves_ends_the_same_on_both_paths(recorded_calls):
+    """Replayed on both paths, every recorded Newton call gives the same solution
+    (features, spans, iterations) or the same failure (type, message, last iterate).
+    Step rejections and budget or singular-Jacobian failures are among them."""
+    compiled, reference = _replay(recorded_calls["newton"], "newton")
     assert compiled == reference
     kinds = {o[0] for o in reference}
     assert {"ok", _beam.StepRejected, _beam.NoConvergence} <= kinds
+
+
+def test_every_bounded_fallback_of_real_solves_ends_the_same_on_both_paths(recorded_calls):
+    """The bounded fallback (scipy's trust-region least squares on the kernels'
+    residuals, then Newton's polish) ends as on the reference residuals: the same
+    solutions and the same failures, solved and bound-reached cases among them."""
+    calls = recorded_calls["solve_bounded"]
+    compiled, reference = _replay(calls, "solve_bounded")
+    assert compiled == reference
+    kinds = {o[0] for o in reference}
+    assert {"ok", _beam.BoundReached} <= kinds
 
 
 def test_the_setting_selects_the_path(monkeypatch):

@@ -747,7 +747,7 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     z0 = np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN)
     bad = np.full(len(z0), FALLBACK_BAD_RESIDUAL)
 
-    def fun(z):
+    def reference_fun(z):
         try:
             r, _ = residuals(tab, set_positions(features, slots, z))
         except DegenerateTopology:
@@ -757,10 +757,12 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     # scipy refuses empty bounds (two starting positions a hair apart) and a start whose
     # residual is not finite: no bounded solution from this start. Checked here, not by
     # catching scipy's ValueError, which would also swallow a bug raised in residuals
+    # (the start on the reference residuals, so such a bug shows on either path)
     if not (np.all(lo < hi) and np.all((lo <= z0) & (z0 <= hi))):
         raise NoConvergence("least squares cannot start: empty bounds", features)
-    if not np.all(np.isfinite(fun(z0))):
+    if not np.all(np.isfinite(reference_fun(z0))):
         raise NoConvergence("least squares cannot start: residuals not finite", features)
+    fun = _compiled_residuals(tab, features, slots, scale, bad) if _compiled else reference_fun
     sol = least_squares(
         fun,
         z0,
@@ -780,6 +782,27 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     if float(np.max(np.abs(sol.fun))) > FALLBACK_RESIDUAL:
         raise NoConvergence("least squares did not converge", feats)
     return newton(tab, feats, scale=scale)
+
+
+def _compiled_residuals(tab, features, slots, scale, bad):
+    """The fallback's residual function on the kernels: the same values as the reference
+    ``fun`` of :func:`solve_bounded` (``bad`` where the span solution fails), the
+    topology packed once."""
+    kernel = _kernel_module()
+    ints = [len(features), len(slots), 0, 0]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    ints = np.array(ints, dtype=np.int64)
+    ends = np.array([f.a for f in features] + [f.b for f in features], dtype=np.float64)
+    table = tab.kernel_table
+
+    def fun(z):
+        out = kernel.residuals_packed(table, ints, np.concatenate([ends, z]))
+        if out[0] != kernel.OK:  # the reference raises DegenerateTopology there
+            return bad
+        return out[2:] / scale
+
+    return fun
 
 
 # --------------------------------------------------------------------------- polynomials

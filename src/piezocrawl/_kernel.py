@@ -561,3 +561,24 @@ def newton_packed(table, ints, floats, params):
         out[row], out[row + 1], out[row + 2], out[row + 3] = sa[s], sb[s], ends[s, 0], ends[s, 1]
         out[row + 4 : row + width] = values[s]
     return out
+
+
+@njit(cache=True)
+def residuals_packed(table, ints, floats):
+    """:func:`residuals` at the unknowns, packed as for :func:`newton_packed` (``floats``
+    = [fa, fb, z]). Returns [status, number of residuals, the residuals]."""
+    nf, n = ints[0], ints[1]
+    kinds = ints[4 : 4 + nf]
+    topo = (kinds, ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
+    fa, fb = floats[:nf].copy(), floats[nf : 2 * nf].copy()
+    m_max = nf + 1
+    work = (
+        np.empty(m_max),
+        np.empty(m_max),
+        np.empty((m_max, 2), np.int64),
+        np.empty((m_max, N_SPAN_VALUES)),
+    )
+    out = np.empty(2 + 2 * nf + 2)
+    status, m, _ = _evaluate(unpack_table(table), topo, fa, fb, floats[2 * nf :], work, out[2:])
+    out[0], out[1] = status, m
+    return out[: 2 + m]
