@@ -386,3 +386,32 @@ def test_the_environment_variable_selects_the_reference(value, expected):
         check=True,
     )
     assert out.stdout.strip() == expected
+
+
+def test_fallback_jacobian_is_scipys_two_point_one_bit_for_bit():
+    """The compiled fallback's Jacobian (three residual evaluations) against scipy's
+    own "2-point" differences of the reference residuals, in a box where one position
+    sits within a step of its upper bound (scipy steps the other way) and one box is
+    narrower than a step (scipy steps to the farther bound)."""
+    from scipy.optimize._numdiff import approx_derivative
+
+    tab, feats = _many_contact_problem()
+    slots, topo, fa, fb, z, work = _kernel_inputs(tab, feats)
+    n = len(z)
+    lo, hi = z - 1e-3, z + 1e-3
+    z = z.copy()
+    # a step of ~1.5e-8 (its sign is the position's) would leave the box
+    z[3] = lo[3] + 1e-9 if z[3] < 0 else hi[3] - 1e-9
+    lo[7], hi[7] = z[7] - 6e-9, z[7] + 4e-9  # no step of ~1.5e-8 fits either way
+
+    def reference_fun(x):
+        r, _ = _beam.residuals(tab, _beam.set_positions(feats, slots, x))
+        return np.asarray(r) / 2.0
+
+    expected = approx_derivative(reference_fun, z, method="2-point", bounds=(lo, hi))
+    ints = np.concatenate([[len(feats), n, 0, 0], topo[0], topo[1], topo[2]]).astype(np.int64)
+    ok, transposed = _kernel.fallback_jacobian(
+        tab.kernel_table, ints, np.concatenate([fa, fb, z]), lo, hi, 2.0, _beam.SCIPY_REL_STEP
+    )
+    assert ok
+    assert np.array_equal(transposed.T, expected)

@@ -97,6 +97,9 @@ FALLBACK_X_SCALE = 1e-3
 """Relative to the strip length: the position scale of the trust region."""
 FALLBACK_MAX_NFEV = 200
 """Residual evaluations of the fallback before it gives up."""
+SCIPY_REL_STEP = float(np.finfo(np.float64).eps ** 0.5)
+"""The relative step of scipy's "2-point" differences, which the compiled fallback
+Jacobian reproduces (about 1.5e-8)."""
 FALLBACK_BAD_RESIDUAL = 1e6
 """Scaled residual reported for a degenerate iterate, so the trust region shrinks."""
 
@@ -762,10 +765,13 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
         raise NoConvergence("least squares cannot start: empty bounds", features)
     if not np.all(np.isfinite(reference_fun(z0))):
         raise NoConvergence("least squares cannot start: residuals not finite", features)
-    fun = _compiled_residuals(tab, features, slots, scale, bad) if _compiled else reference_fun
+    fun, jac = reference_fun, "2-point"
+    if _compiled:
+        fun, jac = _compiled_residuals(tab, features, slots, scale, bad, lo, hi)
     sol = least_squares(
         fun,
         z0,
+        jac=jac,
         bounds=(lo, hi),
         method="trf",
         xtol=FALLBACK_TOL,
@@ -784,10 +790,13 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     return newton(tab, feats, scale=scale)
 
 
-def _compiled_residuals(tab, features, slots, scale, bad):
-    """The fallback's residual function on the kernels: the same values as the reference
-    ``fun`` of :func:`solve_bounded` (``bad`` where the span solution fails), the
-    topology packed once."""
+def _compiled_residuals(tab, features, slots, scale, bad, lo, hi):
+    """The fallback's residual function and Jacobian on the kernels: the same values as
+    the reference ``fun`` of :func:`solve_bounded` (``bad`` where the span solution
+    fails) and as scipy's ``"2-point"`` differences of it
+    (:func:`piezocrawl._kernel.fallback_jacobian`), the topology packed once."""
+    from scipy.optimize._numdiff import approx_derivative
+
     kernel = _kernel_module()
     ints = [len(features), len(slots), 0, 0]
     ints += [_KIND_CODES[f.kind] for f in features]
@@ -802,7 +811,16 @@ def _compiled_residuals(tab, features, slots, scale, bad):
             return bad
         return out[2:] / scale
 
-    return fun
+    def jac(z):
+        ok, transposed = kernel.fallback_jacobian(
+            table, ints, np.concatenate([ends, z]), lo, hi, float(scale), SCIPY_REL_STEP
+        )
+        if ok:
+            return transposed.T
+        # a failed evaluation near z: scipy's own differences, as on the reference path
+        return approx_derivative(fun, z, method="2-point", bounds=(lo, hi))
+
+    return fun, jac
 
 
 # --------------------------------------------------------------------------- polynomials

@@ -582,3 +582,72 @@ def residuals_packed(table, ints, floats):
     status, m, _ = _evaluate(unpack_table(table), topo, fa, fb, floats[2 * nf :], work, out[2:])
     out[0], out[1] = status, m
     return out[: 2 + m]
+
+
+@njit(cache=True)
+def _fallback_values(tab, topo, fa, fb, x, work, f, scale):
+    # the fallback's residuals at x divided by the scale; False where the reference's
+    # fun would differ from plain residuals (a failed span solution, fewer equations)
+    status, m, _ = _evaluate(tab, topo, fa, fb, x, work, f)
+    if status != OK or m != x.shape[0]:
+        return False
+    for i in range(m):
+        f[i] = f[i] / scale
+    return True
+
+
+@njit(cache=True)
+def fallback_jacobian(table, ints, floats, lo, hi, scale, rel_step):
+    """The Jacobian scipy's ``least_squares(jac="2-point")`` builds for the bounded
+    fallback, from three residual evaluations instead of n, returned transposed (as
+    scipy's ``approx_derivative`` holds it).
+
+    The steps are scipy's: h = rel_step * sign(x) * max(1, |x|), reversed if it leaves
+    the box and fits the other way, else the longer side's distance; the column is
+    (f(x + h e_j) - f(x)) / ((x + h) - x). The residuals are banded
+    (:func:`jacobian_coloured`), so stepping every third position at once gives the same
+    entries bit for bit. Returns (False, anything) where that argument does not hold
+    (a residual evaluation fails): the caller then lets scipy difference as before.
+    """
+    nf, n = ints[0], ints[1]
+    topo = (ints[4 : 4 + nf], ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
+    fa, fb = floats[:nf].copy(), floats[nf : 2 * nf].copy()
+    x = floats[2 * nf :]
+    tab = unpack_table(table)
+    m_max = nf + 1
+    work = (
+        np.empty(m_max),
+        np.empty(m_max),
+        np.empty((m_max, 2), np.int64),
+        np.empty((m_max, N_SPAN_VALUES)),
+    )
+    JT = np.empty((n, n))
+    f0, f1 = np.empty(n), np.empty(n)
+    if not _fallback_values(tab, topo, fa, fb, x, work, f0, scale):
+        return False, JT
+    h, dx = np.empty(n), np.empty(n)
+    for j in range(n):
+        sign = 1.0 if x[j] >= 0 else -1.0
+        step = rel_step * sign * max(1.0, abs(x[j]))
+        lower, upper = x[j] - lo[j], hi[j] - x[j]
+        fitting = abs(step) <= max(lower, upper)
+        if fitting and (x[j] + step < lo[j] or x[j] + step > hi[j]):
+            step = -step
+        elif not fitting:
+            step = upper if upper >= lower else -lower
+        h[j] = step
+        dx[j] = (x[j] + step) - x[j]
+    x1 = x.copy()
+    for colour in range(3):
+        for j in range(colour, n, 3):
+            x1[j] = x[j] + h[j]
+        if not _fallback_values(tab, topo, fa, fb, x1, work, f1, scale):
+            return False, JT
+        for j in range(colour, n, 3):
+            for i in range(n):
+                if j - 1 <= i <= j + 1:
+                    JT[j, i] = (f1[i] - f0[i]) / dx[j]
+                else:
+                    JT[j, i] = (f0[i] - f0[i]) / dx[j]
+            x1[j] = x[j]
+    return True, JT
