@@ -36,6 +36,7 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
+from importlib.util import find_spec
 
 import numpy as np
 
@@ -620,7 +621,8 @@ _KIND_CODES = {POINT: 0, FLAT: 1, TIP: 2, CLAMPED: 3}
 _END_NAMES = (FREE, CLAMP, PIN)
 """Span end conditions by the kernels' number (:data:`piezocrawl._kernel.E_FREE`, ...)."""
 _KERNEL = None
-_compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1"
+# the compiled path needs numba (a dependency; without it, the reference runs)
+_compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1" and find_spec("numba") is not None
 _coloured = True
 
 
