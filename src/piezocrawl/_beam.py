@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import os
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
@@ -151,16 +151,20 @@ class PieceTable:
             if not any(abs(pos - e) <= tol for e in xs):
                 xs.append(float(pos))
         xs.sort()
-        seg_edges = np.asarray(edges, dtype=float)
+        # bisect and min on lists, not numpy per piece: this runs in every solve, and
+        # numpy's per-call overhead made it a tenth of a warm-started one
+        seg_edges = [float(e) for e in edges]
+        last = len(EI) - 1
         ei, ka, qq = [], [], []
         for lo, hi in zip(xs[:-1], xs[1:], strict=True):
-            s = int(np.clip(np.searchsorted(seg_edges, 0.5 * (lo + hi)) - 1, 0, len(EI) - 1))
+            s = min(max(bisect_left(seg_edges, 0.5 * (lo + hi)) - 1, 0), last)
             ei.append(float(EI[s]))
             ka.append(float(kappa[s]))
             qq.append(float(q[s]))
         mass = [0.0] * len(xs)
         for pos, m in point_masses:
-            k = int(np.argmin([abs(pos - e) for e in xs]))
+            # the nearest boundary, the first of equally near ones (as numpy's argmin)
+            k = min(range(len(xs)), key=lambda i, pos=pos: abs(pos - xs[i]))
             mass[k] += float(m)
         return cls(tuple(xs), tuple(ei), tuple(ka), tuple(qq), tuple(mass), float(g))
 
