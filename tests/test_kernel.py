@@ -415,3 +415,33 @@ def test_fallback_jacobian_is_scipys_two_point_one_bit_for_bit():
     )
     assert ok
     assert np.array_equal(transposed.T, expected)
+
+
+def test_shape_pieces_are_the_same_on_both_paths(recorded_calls):
+    """The solution's polynomials (breaks, quartic y and quadratic M coefficients) of
+    every solved recorded topology, compiled and reference, bit for bit; they join up:
+    y and M at each break equal the previous piece's at its end (continuity of the
+    exact solution, to round-off)."""
+    solved = []
+    for tab, feats, kw in recorded_calls["newton"]:
+        try:
+            solved.append((tab, *_beam.newton(tab, feats, **kw)[:2]))
+        except _beam.NewtonFailure:
+            pass
+    assert len(solved) > 20
+    for tab, feats, spans in solved:
+        out = {}
+        for compiled in (True, False):
+            previous = _beam.set_compiled(compiled)
+            try:
+                out[compiled] = _beam.shape_pieces(tab, feats, spans)
+            finally:
+                _beam.set_compiled(previous)
+        for got, ref in zip(out[True], out[False], strict=True):
+            assert got.shape == ref.shape and np.array_equal(got, ref)
+        breaks, ycoef, mcoef = out[True]
+        h = np.diff(breaks)[:-1]
+        y_end = sum(ycoef[i, :-1] * h ** (4 - i) for i in range(5))
+        m_end = sum(mcoef[i, :-1] * h ** (2 - i) for i in range(3))
+        assert np.allclose(y_end, ycoef[4, 1:], rtol=0, atol=1e-12)
+        assert np.allclose(m_end, mcoef[2, 1:], rtol=1e-9, atol=1e-12 * np.max(np.abs(mcoef)))

@@ -835,7 +835,17 @@ def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
 
     Returns (breaks, ycoef, mcoef): ycoef[k] = (c4, c3, c2, c1, c0) of y in powers of
     (x - breaks[k]) (scipy PPoly order, highest first); mcoef[k] = (m2, m1, m0).
+    Compiled (:func:`piezocrawl._kernel.shape_pieces`, the same numbers) unless
+    :func:`set_compiled` chose the reference.
     """
+    if _compiled:
+        rows = [(s.a, s.b, s.Ma, s.Va, s.ya, s.ypa) for s in spans]
+        flats = [(f.a, f.b) for f in features if f.kind == FLAT]
+        return _kernel_module().shape_pieces(
+            tab.kernel_table,
+            np.array(rows, dtype=np.float64).reshape(len(rows), 6),
+            np.array(flats, dtype=np.float64).reshape(len(flats), 2),
+        )
     g = tab.g
     pieces = []  # (x_lo, x_hi, ycoefs, mcoefs)
     for s in spans:

@@ -651,3 +651,64 @@ def fallback_jacobian(table, ints, floats, lo, hi, scale, rel_step):
                     JT[j, i] = (f0[i] - f0[i]) / dx[j]
             x1[j] = x[j]
     return True, JT
+
+
+# --------------------------------------------------------------------------- polynomials
+@njit(cache=True)
+def shape_pieces(table, spans, flats):
+    """The solution's piecewise quartic y and quadratic M (``_beam.shape_pieces``).
+
+    ``spans`` rows are (a, b, Ma, Va, ya, ypa), ``flats`` rows (a, b) of the flat
+    regions. Returns (breaks, ycoef, mcoef) as the reference does.
+    """
+    px, EI, kappa, q, mass, g = unpack_table(table)
+    last = EI.shape[0] - 1
+    cap = (spans.shape[0] + flats.shape[0]) * (px.shape[0] + 1) + 1
+    starts, ends = np.empty(cap), np.empty(cap)
+    yc, mc = np.zeros((cap, 5)), np.zeros((cap, 3))
+    count = 0
+    for s in range(spans.shape[0]):
+        b = spans[s, 1]
+        x = spans[s, 0]
+        M, V, y, yp = spans[s, 2], spans[s, 3], spans[s, 4], spans[s, 5]
+        j = piece_at(px, x)
+        while True:
+            xe = min(px[j + 1] if j < last else px[-1], b)
+            h = xe - x
+            if h > 0:
+                ei, k, gq = EI[j], kappa[j], g * q[j]
+                c2 = k + M / ei
+                c3 = V / ei
+                c4 = -gq / ei
+                starts[count], ends[count] = x, xe
+                yc[count, 0], yc[count, 1], yc[count, 2] = c4 / 24, c3 / 6, c2 / 2
+                yc[count, 3], yc[count, 4] = yp, y
+                mc[count, 0], mc[count, 1], mc[count, 2] = -gq / 2, V, M
+                count += 1
+                y += yp * h + c2 * h * h / 2 + c3 * h**3.0 / 6 + c4 * h**4.0 / 24
+                yp += c2 * h + c3 * h * h / 2 + c4 * h**3.0 / 6
+                M += V * h - gq * h * h / 2
+                V -= gq * h
+            if xe >= b or j >= last:
+                break
+            j += 1
+            x = xe
+            V -= g * mass[j]
+    for f in range(flats.shape[0]):
+        a, b = flats[f, 0], flats[f, 1]
+        p = piece_at(px, 0.5 * (a + b))
+        mf = -EI[p] * kappa[p]
+        lo = a
+        for i in range(px.shape[0] + 1):
+            hi = px[i] if i < px.shape[0] else b
+            if i < px.shape[0] and not (a < hi < b):
+                continue
+            starts[count], ends[count] = lo, hi
+            mc[count, 2] = mf
+            count += 1
+            lo = hi
+    order = np.argsort(starts[:count], kind="mergesort")
+    breaks = np.empty(count + 1)
+    breaks[:count] = starts[:count][order]
+    breaks[count] = ends[order[-1]]
+    return breaks, yc[:count][order].T.copy(), mc[:count][order].T.copy()
