@@ -448,7 +448,9 @@ def set_positions(features: list[Feature], slots, z) -> list[Feature]:
     out = list(features)
     # Python floats, not numpy scalars: every span integral downstream does scalar
     # arithmetic on these positions, several times slower on numpy scalars
-    for (i, side), value in zip(slots, np.asarray(z, dtype=float).tolist(), strict=True):
+    # (a list, as the compiled path passes, holds Python floats already)
+    values = z if isinstance(z, list) else np.asarray(z, dtype=float).tolist()
+    for (i, side), value in zip(slots, values, strict=True):
         f = out[i]
         if f.kind == POINT:
             out[i] = f.moved(value, value)
