@@ -20,6 +20,11 @@ solved by Newton.
 Sign conventions: y up, M = EI (y'' - kappa0), M' = V, M'' = -q g + f with f the
 ground force density (>= 0); a point force F up makes V jump by +F.
 
+The code here is the pure-Python reference. :func:`newton`, the bounded fallback's
+residuals and Jacobian and :func:`shape_pieces` run compiled (:mod:`piezocrawl._kernel`,
+numba) with the same operations and the same results bit for bit, unless
+:func:`set_compiled` or :data:`PURE_PYTHON_ENV` chose the reference.
+
 Why this module is long: it is one idea, the exact solution of a given topology,
 and its parts share the piece walk and the sign conventions above: the piece table,
 the span integrals and end conditions, the residuals, Newton on them (with its
@@ -31,15 +36,21 @@ Newton off would put the residual's conventions in two files.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
+import os
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
+from importlib.util import find_spec
 
 import numpy as np
 
 FREE, CLAMP, PIN = "free", "clamp", "pin"
 """End conditions of a span (plain strings: :func:`solve_span` takes them as given)."""
+
+PURE_PYTHON_ENV = "PIEZOCRAWL_PURE_PYTHON"
+"""Environment variable: ``1`` (read at import) makes :func:`newton` run the pure-Python
+reference instead of the compiled kernels of :mod:`piezocrawl._kernel`."""
 
 
 BOUNDARY_MERGE = 1e-9
@@ -92,6 +103,9 @@ FALLBACK_X_SCALE = 1e-3
 """Relative to the strip length: the position scale of the trust region."""
 FALLBACK_MAX_NFEV = 200
 """Residual evaluations of the fallback before it gives up."""
+SCIPY_REL_STEP = float(np.finfo(np.float64).eps ** 0.5)
+"""The relative step of scipy's "2-point" differences, which the compiled fallback
+Jacobian reproduces (about 1.5e-8)."""
 FALLBACK_BAD_RESIDUAL = 1e6
 """Scaled residual reported for a degenerate iterate, so the trust region shrinks."""
 
@@ -142,16 +156,20 @@ class PieceTable:
             if not any(abs(pos - e) <= tol for e in xs):
                 xs.append(float(pos))
         xs.sort()
-        seg_edges = np.asarray(edges, dtype=float)
+        # bisect and min on lists, not numpy per piece: this runs in every solve, and
+        # numpy's per-call overhead made it a tenth of a warm-started one
+        seg_edges = [float(e) for e in edges]
+        last = len(EI) - 1
         ei, ka, qq = [], [], []
         for lo, hi in zip(xs[:-1], xs[1:], strict=True):
-            s = int(np.clip(np.searchsorted(seg_edges, 0.5 * (lo + hi)) - 1, 0, len(EI) - 1))
+            s = min(max(bisect_left(seg_edges, 0.5 * (lo + hi)) - 1, 0), last)
             ei.append(float(EI[s]))
             ka.append(float(kappa[s]))
             qq.append(float(q[s]))
         mass = [0.0] * len(xs)
         for pos, m in point_masses:
-            k = int(np.argmin([abs(pos - e) for e in xs]))
+            # the nearest boundary, the first of equally near ones (as numpy's argmin)
+            k = min(range(len(xs)), key=lambda i, pos=pos: abs(pos - xs[i]))
             mass[k] += float(m)
         return cls(tuple(xs), tuple(ei), tuple(ka), tuple(qq), tuple(mass), float(g))
 
@@ -174,6 +192,19 @@ class PieceTable:
         ek = [ei * k for ei, k in zip(self.EI, self.kappa, strict=True)]
         inner = [abs(ek[k] - ek[k - 1]) for k in range(1, len(ek))]
         return (0.0, *inner, 0.0)
+
+    @cached_property
+    def kernel_arrays(self) -> tuple:
+        """(x, EI, kappa, q, mass, g) as float arrays: the table as the kernels take it."""
+        arrays = (self.x, self.EI, self.kappa, self.q, self.mass)
+        return (*(np.array(v, dtype=float) for v in arrays), float(self.g))
+
+    @cached_property
+    def kernel_table(self) -> np.ndarray:
+        """The table packed in one array (:func:`piezocrawl._kernel.pack_table`)."""
+        from . import _kernel
+
+        return _kernel.pack_table(*self.kernel_arrays)
 
     @property
     def x0(self) -> float:
@@ -417,7 +448,9 @@ def set_positions(features: list[Feature], slots, z) -> list[Feature]:
     out = list(features)
     # Python floats, not numpy scalars: every span integral downstream does scalar
     # arithmetic on these positions, several times slower on numpy scalars
-    for (i, side), value in zip(slots, np.asarray(z, dtype=float).tolist(), strict=True):
+    # (a list, as the compiled path passes, holds Python floats already)
+    values = z if isinstance(z, list) else np.asarray(z, dtype=float).tolist()
+    for (i, side), value in zip(slots, values, strict=True):
         f = out[i]
         if f.kind == POINT:
             out[i] = f.moved(value, value)
@@ -522,7 +555,18 @@ def newton(
     residual falling fast (a chord step costs one residual instead of n + 1).
     Converged when the residual (moments divided by ``scale``) is below ``rtol``.
     Raises a :class:`NewtonFailure` subclass saying why it failed.
+
+    Runs the compiled kernels (:mod:`piezocrawl._kernel`) unless :func:`set_compiled`
+    or :data:`PURE_PYTHON_ENV` chose the pure-Python reference; both give the same
+    numbers and the same failures.
     """
+    if _compiled:
+        return _newton_compiled(tab, features, rtol, max_iter, scale)
+    return _newton_reference(tab, features, rtol, max_iter, scale)
+
+
+def _newton_reference(tab, features, rtol, max_iter, scale):
+    """The pure-Python :func:`newton`: the reference the kernels reproduce."""
     slots = unknowns(tab, features)
     z = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
     length = tab.x1 - tab.x0
@@ -582,6 +626,124 @@ def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
             raise StepRejected("no damped step keeps the contacts apart", features)
 
 
+# --------------------------------------------------------------------------- compiled path
+_KIND_CODES = {POINT: 0, FLAT: 1, TIP: 2, CLAMPED: 3}
+"""Feature kinds as the kernels number them (:data:`piezocrawl._kernel.K_POINT`, ...)."""
+_END_NAMES = (FREE, CLAMP, PIN)
+"""Span end conditions by the kernels' number (:data:`piezocrawl._kernel.E_FREE`, ...)."""
+_KERNEL = None
+# the compiled path needs numba (a dependency; without it, the reference runs)
+_compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1" and find_spec("numba") is not None
+_coloured = True
+
+
+def _kernel_module():
+    # numba is imported on the first compiled solve, not with the package: importing it
+    # costs a good part of a second that a pure-Python run or the CLI's help need not pay
+    global _KERNEL
+    if _KERNEL is None:
+        from . import _kernel
+
+        _KERNEL = _kernel
+    return _KERNEL
+
+
+def set_compiled(enabled: bool) -> bool:
+    """Run :func:`newton` through the compiled kernels (True) or the pure-Python
+    reference (False); returns the previous setting. The environment variable
+    :data:`PURE_PYTHON_ENV` set to ``1`` at import starts with the reference."""
+    global _compiled
+    previous = _compiled
+    _compiled = bool(enabled)
+    return previous
+
+
+def compiled() -> bool:
+    """True when :func:`newton` runs the compiled kernels."""
+    return _compiled
+
+
+def set_coloured_jacobian(enabled: bool) -> bool:
+    """Let the compiled path read the banded Jacobian off three residual evaluations
+    (True, the default) or build it one column at a time (False, as the reference);
+    returns the previous setting. Both give the same bits; False is there to show it."""
+    global _coloured
+    previous = _coloured
+    _coloured = bool(enabled)
+    return previous
+
+
+def _newton_compiled(tab, features, rtol, max_iter, scale):
+    """:func:`newton` through :func:`piezocrawl._kernel.newton`, failures mapped to the
+    reference's exceptions with the same last iterate."""
+    slots = unknowns(tab, features)
+    if not slots:
+        return _newton_reference(tab, features, rtol, max_iter, scale)
+    kernel = _kernel_module()
+    n = len(slots)
+    ints = [len(features), n, max_iter, int(_coloured)]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    z = [features[i].a if s == 0 else features[i].b for i, s in slots]
+    floats = [f.a for f in features] + [f.b for f in features] + z
+    length = tab.x1 - tab.x0
+    params = (scale, rtol, NEWTON_GAP * length, JACOBIAN_STEP * length)
+    out = kernel.newton_packed(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.array(floats, dtype=np.float64),
+        np.array(params + (ARMIJO, ACCEPT_BELOW, REJECT_BELOW), dtype=np.float64),
+    ).tolist()
+    status, it, n_spans = (int(v) for v in out[: kernel.N_HEADER])
+    z, z_fail = out[kernel.N_HEADER : kernel.N_HEADER + n], out[kernel.N_HEADER + n :][:n]
+    if status == kernel.OK:
+        feats = set_positions(features, slots, z) if it else features
+        return feats, _spans_from(out[kernel.N_HEADER + 2 * n :], n_spans), it
+    if status == kernel.REFERENCE:
+        return _newton_reference(tab, features, rtol, max_iter, scale)
+    raise _kernel_failure(
+        kernel,
+        status,
+        tab,
+        set_positions(features, slots, z),
+        set_positions(features, slots, z_fail),
+        max_iter,
+    )
+
+
+def _spans_from(rows: list[float], n_spans: int) -> list[Span]:
+    # rows: per span a, b, left, right (the kernels' end numbers), then its six values
+    width = len(rows) // n_spans if n_spans else 0
+    spans = []
+    for k in range(0, width * n_spans, width):
+        a, b, left, right = rows[k : k + 4]
+        spans.append(
+            Span(a, b, _END_NAMES[int(left)], _END_NAMES[int(right)], *rows[k + 4 : k + width])
+        )
+    return spans
+
+
+def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:
+    """The reference's exception for a kernel status; ``iterate`` the last Newton iterate,
+    ``evaluated`` the positions whose residuals failed."""
+    if status in (kernel.BAD_ENDS, kernel.ZERO_DETERMINANT, kernel.NO_SPAN_AT_CONTACT):
+        # the reference's residuals raise the same DegenerateTopology, message and all
+        try:
+            residuals(tab, evaluated)
+        except DegenerateTopology as exc:
+            return exc
+        return NoConvergence("the kernel's residuals failed where the reference's do not", iterate)
+    messages = {
+        kernel.COLLIDE: (ContactsCollide, "a difference step crosses a neighbouring contact"),
+        kernel.STEP_REJECTED: (StepRejected, "no damped step keeps the contacts apart"),
+        kernel.SINGULAR: (NoConvergence, "singular Jacobian"),
+        kernel.NON_FINITE: (NoConvergence, "non-finite step"),
+        kernel.BUDGET: (NoConvergence, f"no convergence in {max_iter} iterations"),
+    }
+    kind, message = messages[status]
+    return kind(message, iterate)
+
+
 def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):
     """Robust fallback of :func:`newton`: trust-region least squares (scipy TRF) with
     every position confined between the midpoints to its starting neighbours, so the
@@ -601,7 +763,7 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     z0 = np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN)
     bad = np.full(len(z0), FALLBACK_BAD_RESIDUAL)
 
-    def fun(z):
+    def reference_fun(z):
         try:
             r, _ = residuals(tab, set_positions(features, slots, z))
         except DegenerateTopology:
@@ -611,13 +773,18 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     # scipy refuses empty bounds (two starting positions a hair apart) and a start whose
     # residual is not finite: no bounded solution from this start. Checked here, not by
     # catching scipy's ValueError, which would also swallow a bug raised in residuals
+    # (the start on the reference residuals, so such a bug shows on either path)
     if not (np.all(lo < hi) and np.all((lo <= z0) & (z0 <= hi))):
         raise NoConvergence("least squares cannot start: empty bounds", features)
-    if not np.all(np.isfinite(fun(z0))):
+    if not np.all(np.isfinite(reference_fun(z0))):
         raise NoConvergence("least squares cannot start: residuals not finite", features)
+    fun, jac = reference_fun, "2-point"
+    if _compiled:
+        fun, jac = _compiled_residuals(tab, features, slots, scale, bad, lo, hi)
     sol = least_squares(
         fun,
         z0,
+        jac=jac,
         bounds=(lo, hi),
         method="trf",
         xtol=FALLBACK_TOL,
@@ -636,13 +803,56 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     return newton(tab, feats, scale=scale)
 
 
+def _compiled_residuals(tab, features, slots, scale, bad, lo, hi):
+    """The fallback's residual function and Jacobian on the kernels: the same values as
+    the reference ``fun`` of :func:`solve_bounded` (``bad`` where the span solution
+    fails) and as scipy's ``"2-point"`` differences of it
+    (:func:`piezocrawl._kernel.fallback_jacobian`), the topology packed once."""
+    from scipy.optimize._numdiff import approx_derivative
+
+    kernel = _kernel_module()
+    ints = [len(features), len(slots), 0, 0]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    ints = np.array(ints, dtype=np.int64)
+    ends = np.array([f.a for f in features] + [f.b for f in features], dtype=np.float64)
+    table = tab.kernel_table
+
+    def fun(z):
+        out = kernel.residuals_packed(table, ints, np.concatenate([ends, z]))
+        if out[0] != kernel.OK:  # the reference raises DegenerateTopology there
+            return bad
+        return out[2:] / scale
+
+    def jac(z):
+        ok, transposed = kernel.fallback_jacobian(
+            table, ints, np.concatenate([ends, z]), lo, hi, float(scale), SCIPY_REL_STEP
+        )
+        if ok:
+            return transposed.T
+        # a failed evaluation near z: scipy's own differences, as on the reference path
+        return approx_derivative(fun, z, method="2-point", bounds=(lo, hi))
+
+    return fun, jac
+
+
 # --------------------------------------------------------------------------- polynomials
 def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     """Piecewise quartic y and quadratic M on a common set of breakpoints.
 
     Returns (breaks, ycoef, mcoef): ycoef[k] = (c4, c3, c2, c1, c0) of y in powers of
     (x - breaks[k]) (scipy PPoly order, highest first); mcoef[k] = (m2, m1, m0).
+    Compiled (:func:`piezocrawl._kernel.shape_pieces`, the same numbers) unless
+    :func:`set_compiled` chose the reference.
     """
+    if _compiled:
+        rows = [(s.a, s.b, s.Ma, s.Va, s.ya, s.ypa) for s in spans]
+        flats = [(f.a, f.b) for f in features if f.kind == FLAT]
+        return _kernel_module().shape_pieces(
+            tab.kernel_table,
+            np.array(rows, dtype=np.float64).reshape(len(rows), 6),
+            np.array(flats, dtype=np.float64).reshape(len(flats), 2),
+        )
     g = tab.g
     pieces = []  # (x_lo, x_hi, ycoefs, mcoefs)
     for s in spans:
