@@ -1,56 +1,215 @@
-"""Robustness run of piezocrawl.solve: random voltage sets, count the failures.
+"""Robustness run of piezocrawl.solve over random configurations: failures, certificate
+violations, time and topologies per solve, the worst cases to reproduce.
 
-Run: python bench/stress_solve.py [--preset paper] [--n 3000] [--seed 0] [--small]
-Voltages are drawn over each actuator's rating (30 % exactly zero, 20 % scaled down
-to a few volts); --small draws them log-uniformly from 10 mV to 30 V instead, the
-regime of the known limitation (README). A third of the sets carry 5 g at each end.
+Run: python bench/stress_solve.py [--n 10000] [--seed 0] [--workers 2] [--small]
+
+Each configuration is drawn from its own generator (seed, index), so a worker
+rebuilds it from its index and any case can be re-run alone (``--only INDEX``):
+
+- robot: the ``paper`` or ``datasheet`` preset, 5 actuators as shipped (40 %) or
+  3-9 of its segments in a random order (``Robot.with_segments``; #3 is the P1
+  actuator, the others P2);
+- voltages per actuator: 25 % exactly zero, 25 % log-uniform in magnitude from 10 mV
+  to 30 V (the sub-volt junction bumps), 50 % uniform over the rating; ``--small``:
+  30 % zero, the rest log-uniform from 10 mV to 30 V with either sign;
+- loads: no extra mass (40 %), 0-20 g at each end (30 %), or 1-3 masses of 0-20 g
+  anywhere on the strip, ends included (30 %);
+- clamp: none (80 %), left, right or both; gravity: the robot's (90 %) or zero.
+
+The certificate is checked apart from the solver's own ``success`` flag: the height
+on a grid of 4001 points and at every contact edge >= -HEIGHT_FLOOR, every contact
+force and edge force >= -FORCE_FLOOR x the weight scale, and the force and moment
+balance errors (recomputed by the result from its forces) <= BALANCE_LIMIT. Times
+are process CPU time of ``solve`` alone, per solve. Chunks of CHUNK configurations
+go to the worker processes (2 by default: the machines have 2 cores).
+
+What to run for the issue's figure: ``--n 100000`` (about 2 x 10^5 solve-seconds
+of Python at ~5 ms each: ~10 min on 2 idle cores with the compiled Newton, hours
+without it).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from piezocrawl import NoEquilibriumError, load_robot, solve
 
+HEIGHT_FLOOR = 1e-12
+"""m, absolute: a height below -HEIGHT_FLOOR is a penetration (a picometre, far above
+the quartics' round-off of ~1e-16 m and far below anything physical)."""
+
+FORCE_FLOOR = 1e-9
+"""Relative to the weight (or, clamped without gravity, to 1 N): a contact force below
+-FORCE_FLOOR of it is a pull."""
+
+BALANCE_LIMIT = 1e-9
+"""The force and moment balance errors of a certified solution (relative, as the
+result defines them) may not exceed this."""
+
+CHUNK = 200
+"""Configurations per task sent to a worker."""
+
+WORST = 8
+"""How many of the slowest cases are printed to reproduce."""
+
+
+@functools.cache
+def _robot(preset: str, segments: tuple | None):
+    base = load_robot(preset)
+    return base if segments is None else base.with_segments(list(segments))
+
+
+def configuration(seed: int, index: int, small: bool) -> dict:
+    """The keyword arguments of solve for configuration ``index`` (module docstring)."""
+    rng = np.random.default_rng([seed, index])
+    preset = ("paper", "datasheet")[int(rng.integers(2))]
+    segments = None
+    if rng.random() >= 0.4:
+        segments = tuple(int(k) for k in rng.integers(0, 5, int(rng.integers(3, 10))))
+    robot = _robot(preset, segments)
+    n = robot.n_actuators
+    lo = np.array([robot.actuator_type(k).voltage_min for k in range(n)])
+    hi = np.array([robot.actuator_type(k).voltage_max for k in range(n)])
+    sub_volt = rng.choice([-1.0, 1.0], n) * 10 ** rng.uniform(-2, np.log10(30), n)
+    if small:
+        v = np.where(rng.random(n) < 0.3, 0.0, sub_volt)
+    else:
+        kind = rng.random(n)
+        full = lo + (hi - lo) * rng.random(n)
+        v = np.where(kind < 0.25, 0.0, np.where(kind < 0.5, sub_volt, full))
+    v = np.clip(v, lo, hi)
+    half = robot.total_length / 2
+    load = rng.random()
+    if load < 0.4:
+        masses = []
+    elif load < 0.7:
+        masses = [(-half, 0.02 * rng.random()), (half, 0.02 * rng.random())]
+    else:
+        pos = rng.uniform(-half, half, int(rng.integers(1, 4)))
+        pos[rng.random(pos.size) < 0.2] = half  # a mass exactly at an end now and then
+        masses = [(float(p), 0.02 * rng.random()) for p in pos]
+    clamp = None
+    if rng.random() < 0.2:
+        clamp = ("left", "right", "both")[int(rng.integers(3))]
+    g = 0.0 if rng.random() < 0.1 else None
+    return dict(
+        preset=preset,
+        segments=segments,
+        voltages=[float(x) for x in v],
+        masses=masses,
+        clamp=clamp,
+        g=g,
+    )
+
+
+def reproduce_line(cfg: dict) -> str:
+    """The line of Python that repeats one solve."""
+    robot = f'load_robot("{cfg["preset"]}")'
+    if cfg["segments"] is not None:
+        robot += f".with_segments({list(cfg['segments'])})"
+    v = "[" + ", ".join(f"{x:.6g}" for x in cfg["voltages"]) + "]"
+    m = "[" + ", ".join(f"({p:.6g}, {w:.6g})" for p, w in cfg["masses"]) + "]"
+    return f"solve({robot}, {v}, masses={m}, clamp={cfg['clamp']!r}, g={cfg['g']!r})"
+
+
+def violations(eq) -> list[str]:
+    """The parts of the certificate a solved equilibrium breaks (module docstring)."""
+    out = []
+    x = np.concatenate([eq.grid(4001), [c.x_start for c in eq.contacts]])
+    x = np.concatenate([x, [c.x_end for c in eq.contacts]])
+    low = float(np.min(eq.height(x)))
+    if low < -HEIGHT_FLOOR:
+        out.append(f"height {low:.3g} m")
+    scale = eq.weight if eq.weight > 0 else 1.0
+    forces = [c.force for c in eq.contacts] + [f for c in eq.contacts for f in c.edge_forces]
+    if forces and min(forces) < -FORCE_FLOOR * scale:
+        out.append(f"force {min(forces):.3g} N")
+    if max(eq.force_balance_error, eq.moment_balance_error) > BALANCE_LIMIT:
+        out.append(f"balance {eq.force_balance_error:.2e}/{eq.moment_balance_error:.2e}")
+    return out
+
+
+def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
+    """(index, seconds, topologies, newton iterations, failure or '', violations) per
+    configuration of one chunk."""
+    rows = []
+    for i in range(start, stop):
+        cfg = configuration(seed, i, small)
+        robot = _robot(cfg["preset"], cfg["segments"])
+        t0 = time.process_time()
+        try:
+            eq = solve(robot, cfg["voltages"], masses=cfg["masses"], clamp=cfg["clamp"], g=cfg["g"])
+        except NoEquilibriumError as exc:
+            rows.append((i, time.process_time() - t0, -1, -1, str(exc)[:160], []))
+            continue
+        dt = time.process_time() - t0
+        rows.append((i, dt, eq.topologies_tried, eq.iterations, "", violations(eq)))
+    return rows
+
+
+def _quantiles(values) -> str:
+    q = np.percentile(values, [50, 90, 99, 100])
+    return " / ".join(f"{v:.3g}" for v in q)
+
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--preset", default="paper")
-    parser.add_argument("--n", type=int, default=3000)
+    parser.add_argument("--n", type=int, default=10000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--small", action="store_true")
+    parser.add_argument("--only", type=int, default=None, help="re-run one configuration")
     args = parser.parse_args()
-    robot = load_robot(args.preset)
-    rng = np.random.default_rng(args.seed)
-    lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
-    hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
-    failures, worst_balance = [], 0.0
+    if args.only is not None:
+        cfg = configuration(args.seed, args.only, args.small)
+        print(reproduce_line(cfg))
+        print(run_chunk(args.seed, args.only, args.only + 1, args.small))
+        return
+    bounds = [(a, min(a + CHUNK, args.n)) for a in range(0, args.n, CHUNK)]
     t0 = time.perf_counter()
-    for _ in range(args.n):
-        if args.small:
-            v = rng.choice([-1.0, 1.0], lo.size) * 10 ** rng.uniform(-2, 1.5, lo.size)
-            v = np.clip(v, lo, hi)
-        else:
-            v = lo + (hi - lo) * rng.random(lo.size)
-            if rng.random() < 0.2:
-                v = np.sign(v) * np.clip(np.abs(v) * rng.random(lo.size) * 0.02, 0.1, None)
-        v[rng.random(lo.size) < 0.3] = 0.0
-        masses = [(-0.25, 0.005), (0.25, 0.005)] if rng.random() < 0.3 else []
-        try:
-            eq = solve(robot, v, masses=masses)
-            worst_balance = max(worst_balance, eq.force_balance_error, eq.moment_balance_error)
-        except NoEquilibriumError as exc:
-            failures.append((v.round(4).tolist(), bool(masses), str(exc)[:70]))
-    dt = time.perf_counter() - t0
+    rows: list[tuple] = []
+    if args.workers <= 1:
+        for a, b in bounds:
+            rows += run_chunk(args.seed, a, b, args.small)
+    else:
+        with ProcessPoolExecutor(args.workers) as pool:
+            futures = [pool.submit(run_chunk, args.seed, a, b, args.small) for a, b in bounds]
+            for f in futures:
+                rows += f.result()
+    wall = time.perf_counter() - t0
+    failed = [r for r in rows if r[4]]
+    broken = [r for r in rows if r[5]]
+    ok = [r for r in rows if not r[4]]
+    times_ms = np.array([r[1] for r in rows]) * 1e3
     print(
-        f"{args.preset}: {args.n - len(failures)}/{args.n} solved in {dt:.1f} s, "
-        f"worst balance error {worst_balance:.1e}"
+        f"{len(rows)} configurations ({'--small' if args.small else 'mixed'}, seed "
+        f"{args.seed}) in {wall:.1f} s wall on {args.workers} worker(s)"
     )
-    for f in failures[:20]:
-        print("  failed:", f)
+    print(f"failures (NoEquilibriumError): {len(failed)}")
+    print(f"certificate violations among the solved: {len(broken)}")
+    print(f"CPU time per solve, ms, p50 / p90 / p99 / max: {_quantiles(times_ms)}")
+    print(f"  mean {times_ms.mean():.3g} ms")
+    if ok:
+        print(f"topologies per solve, p50 / p90 / p99 / max: {_quantiles([r[2] for r in ok])}")
+        print(
+            f"Newton iterations per solve, p50 / p90 / p99 / max: {_quantiles([r[3] for r in ok])}"
+        )
+    for label, group in (
+        ("failed", [(r[0], r[4]) for r in failed]),
+        ("violates", [(r[0], r[5]) for r in broken]),
+    ):
+        for i, why in group[:20]:
+            line = reproduce_line(configuration(args.seed, i, args.small))
+            print(f"  {label} #{i}: {why}\n    {line}")
+    print(f"slowest {WORST} (ms, topologies):")
+    for r in sorted(rows, key=lambda r: -r[1])[:WORST]:
+        line = reproduce_line(configuration(args.seed, r[0], args.small))
+        print(f"  #{r[0]}: {r[1] * 1e3:.1f} ms, {r[2]} topologies\n    {line}")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from beam_checks import first_variation, solver_settings, volt_sets
+from beam_checks import first_variation, solver_settings
 from piezocrawl import NoEquilibriumError, load_robot, solve, solve_many
 from piezocrawl import closed_forms as cf
 from piezocrawl.config import preset_path, robot_from_dict
@@ -181,7 +181,7 @@ def test_mass_at_the_end_of_a_long_robot():
         solve(robot, [0] * 9, masses=[(-0.4501, 0.005)])
 
 
-def test_repr_is_a_short_summary():
+def test_repr_is_a_short_summary(monkeypatch):
     eq = solve(PAPER, V_ON, clamp="left")
     text = repr(eq)
     assert len(text) < 600 and "PPoly" not in text and "array" not in text
@@ -189,8 +189,8 @@ def test_repr_is_a_short_summary():
     # the contacts (mm) and the clamp's reaction are readable in it
     assert f"point {eq.contacts[-1].x_start * 1e3:.2f} mm" in text
     assert f"clamp left: {eq.clamp_reactions[0].force:.4g} N" in text
-    with pytest.warns(RuntimeWarning):  # see test_tiny_voltage_bumps_known_limitation
-        failed = solve(PAPER, [6.1e-5] * 5, raise_on_failure=False)
+    with pytest.warns(RuntimeWarning):
+        failed = _failed_solve(monkeypatch)
     text = repr(failed)
     assert len(text) < 600 and "success=False" in text and "message='not certified" in text
 
@@ -222,9 +222,40 @@ def test_solve_many_warm_start_equals_cold():
             assert a.force == pytest.approx(b.force, rel=1e-8, abs=1e-15)
 
 
+def _failed_solve(monkeypatch):
+    """A solve whose every search fails (no solve in the ratings fails any more): the
+    search replaced by one that spends its budget on a topology it cannot certify."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl._search import SearchFailure
+
+    def spent(*args, **kwargs):
+        raise SearchFailure("topology search budget exhausted", 1, 1, 3)
+
+    monkeypatch.setattr(solver_module, "search", spent)
+    return solve(PAPER, V_ON, raise_on_failure=False)
+
+
 # ----------------------------------------------------------------- invariants
+def rated_volt_sets(robot):
+    """Physical voltage sets anywhere in the robot's ratings: per actuator exactly 0 V, a
+    magnitude drawn log-uniformly from 10 uV to 30 V with either sign (the sub-volt
+    junction bumps), or any value of the rating."""
+    per_actuator = []
+    for k in range(robot.n_actuators):
+        lo, hi = robot.actuator_type(k).voltage_min, robot.actuator_type(k).voltage_max
+        small = st.tuples(st.sampled_from([-1.0, 1.0]), st.floats(-5.0, np.log10(30.0)))
+        per_actuator.append(
+            st.one_of(
+                st.just(0.0),
+                small.map(lambda se, lo=lo, hi=hi: float(np.clip(se[0] * 10 ** se[1], lo, hi))),
+                st.floats(lo, hi),
+            )
+        )
+    return st.tuples(*per_actuator)
+
+
 @solver_settings(520)
-@given(volts=volt_sets(PAPER), payload=st.booleans(), seed=st.integers(0, 2**31 - 1))
+@given(volts=rated_volt_sets(PAPER), payload=st.booleans(), seed=st.integers(0, 2**31 - 1))
 def test_equilibrium_invariants(volts, payload, seed):
     masses = [(-0.25, 0.005), (0.25, 0.005)] if payload else []
     eq = solve(PAPER, list(volts), masses=masses)
@@ -275,15 +306,53 @@ def test_equilibrium_invariants(volts, payload, seed):
     assert first_variation(eq, phi, dphi2) == pytest.approx(work, rel=1e-3, abs=1e-9 * w * L)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known limitation: voltages below ~1 V give junction bumps under a millimetre "
-    "wide that the topology search does not always resolve",
+@pytest.mark.parametrize(
+    "volts,masses",
+    [
+        ([6.1e-5] * 5, []),
+        ([0.01, 0.0, -0.02, 0.0, 0.005], []),
+        # found by the property test: two junctions in one flat beside a spurious gap
+        ([-3.98e-31, 0.0, 7.14e-298, -2.6143e-05, 0.0], [(-0.25, 0.005), (0.25, 0.005)]),
+        # a concave-down end under a 5 g mass: its tip touches, lifting behind it
+        ([-3.0e-4, -2.8184, 1.0, -0.019792, -0.0084192], [(-0.25, 0.005), (0.25, 0.005)]),
+    ],
 )
-@pytest.mark.parametrize("volts", [[6.1e-5] * 5])
-def test_tiny_voltage_bumps_known_limitation(volts):
-    eq = solve(PAPER, volts)
-    assert eq.success and eq.moment_balance_error <= 1e-9
+def test_sub_volt_junction_bumps_are_resolved(volts, masses):
+    """Sub-volt voltages give a bump at each junction a tenth of a millimetre wide and
+    femtometres high: with 61 uV on every actuator the jump of -EI kappa0 at +-50 mm is
+    dM = 2.35e-9 N m, so l = sqrt(2 dM / (q g)) = 0.114 mm and the bump reaches
+    1.038 l = 0.119 mm into the centre actuator (kappa0 < 0, the smaller) and
+    0.278 l = 0.032 mm into the neighbour (test_topology's ``_bump_extent``); the
+    ends (kappa0 > 0, M = -1.48e-9 N m) lift off over sqrt(2 |M| / (q g)) = 0.091 mm.
+    Once the search failed on each of these (160 topologies, then NoEquilibriumError)."""
+    eq = solve(PAPER, volts, masses=masses)
+    assert eq.success and eq.moment_balance_error <= 1e-9 and eq.force_balance_error <= 1e-9
+    assert eq.height(eq.grid(4001)).min() >= -1e-12
+    assert all(c.force >= 0 for c in eq.contacts)
+    if volts[0] == 6.1e-5:
+        t = PAPER.table
+        kappa = PAPER.natural_curvature(volts)
+        qg = t.mass_per_length[0] * eq.g
+        dm = t.EI[2] * (kappa[1] - kappa[2])
+        ell = np.sqrt(2 * dm / qg)
+        lift = np.sqrt(2 * t.EI[0] * kappa[0] / qg)
+        flats = [(c.x_start, c.x_end) for c in eq.contacts]
+        assert len(flats) == 3
+        assert flats[0][0] == pytest.approx(t.edges[0] + lift, abs=1e-9)
+        assert flats[0][1] == pytest.approx(-0.05 - 0.27811916 * ell, abs=1e-9)
+        assert flats[1][0] == pytest.approx(-0.05 + 1.03795485 * ell, abs=1e-9)
+
+
+def test_sub_volt_bumps_beside_end_masses_take_few_topologies():
+    """The issue's example: sub-volt voltages with unequal end masses once took 85
+    topologies and 419 Newton iterations (3.1 s). Each bump started at its exact edges
+    (test_sub_volt_junction_bumps_are_resolved) leaves a handful."""
+    eq = solve(
+        load_robot("datasheet"),
+        [0.105, 0.0, -0.473, 0.0, -0.033],
+        masses=[(-0.25, 0.0077), (0.25, 0.0132)],
+    )
+    assert eq.success and eq.topologies_tried <= 4
 
 
 def test_mixed_laminates_and_passive_segments_balance():
@@ -329,7 +398,7 @@ def test_contact_beside_a_payload_counts_its_weight_once():
 # ----------------------------------------------------------------- no memory between calls
 HISTORY_CASES = [
     # (voltages, keywords): free and clamped, with and without gravity and masses,
-    # and one the solver cannot certify (identical failure is part of the claim)
+    # and sub-volt bumps a tenth of a millimetre wide (once a failure)
     (V_ON, {}),
     (V_ON, {"g": 0.0}),
     ([300, 0, 0, 0, 300], {}),

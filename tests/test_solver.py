@@ -2,10 +2,11 @@
 (SciPy's ``OptimizeResult``: ``success``, ``status``, ``message``, ``nit``, the
 certificate), on the paper robot.
 
-The failure case: 6.1e-5 V on every actuator bends the strip by a few nanometres, far
-below what the topology search resolves (see
-``test_equilibrium.test_tiny_voltage_bumps_known_limitation``), so the search spends
-its budget and the solve fails with exact solutions found but none certified.
+The failure case: 6.1e-5 V on every actuator bends the strip by femtometres, in bumps
+a tenth of a millimetre wide (``test_equilibrium.test_sub_volt_junction_bumps_are_resolved``);
+no solve in the ratings fails any more, so the failure tests allow each start one
+topology (``one_topology_per_start``), too few for these bumps: the solve fails with
+exact solutions found but none certified.
 """
 
 import warnings
@@ -22,7 +23,15 @@ def paper():
     return load_robot("paper")
 
 
-def test_a_failure_warning_names_the_callers_line(paper):
+@pytest.fixture
+def one_topology_per_start(monkeypatch):
+    """Each start of a solve may try one topology (module docstring)."""
+    import piezocrawl.solver as solver_module
+
+    monkeypatch.setattr(solver_module, "MAX_ROUNDS", 1)
+
+
+def test_a_failure_warning_names_the_callers_line(paper, one_topology_per_start):
     """raise_on_failure=False warns; the warning points at this file (the line that
     called solve), not inside the package."""
     with warnings.catch_warnings(record=True) as caught:
@@ -119,7 +128,9 @@ def _recording_search(monkeypatch, fail_first=None):
     return log
 
 
-def test_a_failure_reports_its_status_message_and_newton_work(monkeypatch, paper):
+def test_a_failure_reports_its_status_message_and_newton_work(
+    monkeypatch, paper, one_topology_per_start
+):
     """The tiny-voltage failure: exact solutions found, none certified (status 2). Its
     message starts with the status's standard message, then names every start (the
     QPs and the rest position); nit is the Newton iterations of all starts, positive

@@ -70,10 +70,14 @@ def test_two_workers_agree_with_one():
     np.testing.assert_allclose(one.end_clearance, two.end_clearance, rtol=1e-9, atol=1e-15)
 
 
-def test_an_uncertified_row_is_nan_with_its_status():
-    """Tens of microvolts on every actuator: the solver cannot certify the
-    nanometre-scale bumps (the known sub-volt limitation), and the sweep says so in
-    that row (status 2, complementarity) without stopping the others."""
+def test_an_uncertified_row_is_nan_with_its_status(monkeypatch):
+    """Tens of microvolts on every actuator, with one topology allowed per start (too
+    few for their bumps a tenth of a millimetre wide, which a full search certifies):
+    the row is not certified, and the sweep says so in that row (status 2,
+    complementarity) without stopping the others."""
+    import piezocrawl.solver as solver_module
+
+    monkeypatch.setattr(solver_module, "MAX_ROUNDS", 1)
     volts = np.array([[6.1e-5] * 5, [0.0] * 5])
     with pytest.warns(RuntimeWarning):
         res = sweep(PAPER, volts, order="given")

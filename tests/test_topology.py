@@ -26,12 +26,13 @@ from piezocrawl._beam import (
     spans_of,
 )
 from piezocrawl._qp import QPResult
-from piezocrawl._repair import repairs
+from piezocrawl._repair import repairs, reseat_bumps
 from piezocrawl._topology import (
     BUMP_START_FRACTION,
     Tolerances,
     Violation,
     ViolationKind,
+    bump_edges,
     bump_half_width,
     check,
     detach_free_end,
@@ -217,6 +218,70 @@ def test_detached_free_end_lifts_over_the_length_gravity_needs():
     d = math.sqrt(2 * EI * k / (Q * G))
     assert [f.kind for f in feats] == [FLAT]
     assert feats[0].b == pytest.approx(X1 - d, rel=1e-12)
+
+
+def test_a_concave_down_end_with_a_tip_mass_lifts_behind_its_tip():
+    """A flat region ending at a free left end curled down (kappa0 = -k) keeps its tip on
+    the ground and lifts between the tip and the flat: with Mf = EI k the span is
+    S = 2 sqrt(Mf / (q g)) (M(s) = N s - q g s^2 / 2 = Mf at S, and y(tip) = 0 gives
+    N S / 3 - q g S^2 / 8 = Mf / 2, so q g S^2 / 24 = Mf / 6). A mass on the tip is
+    carried by the ground there and leaves S alone; the old start (the overhang a
+    5 g tip mass needs, Mf / (m g) = 0.2 um) was inside the merge gap, so the repair
+    merged back into the flat it came from. Newton from the new start moves nothing
+    and the check passes."""
+    k = 1e-4
+    base = table((-k,))
+    tab = PieceTable.build(list(base.x), [EI], [-k], [Q], [(X0, 0.005)], G)
+    feats = detach_free_end(tab, Feature(FLAT, X0, X1), "left")
+    feats = feats[:1] + detach_free_end(tab, feats[1], "right")
+    s = 2 * math.sqrt(EI * k / (Q * G))
+    assert [f.kind for f in feats] == [TIP, FLAT, TIP]
+    assert feats[1].a == pytest.approx(X0 + s, rel=1e-12)  # the tip mass changes nothing
+    assert feats[1].b == pytest.approx(X1 - s, rel=1e-12)
+    tol = Tolerances.for_table(tab, (Q * L + 0.005) * G)
+    out, spans, _ = _beam.newton(tab, feats, scale=tol.moment_scale)
+    assert (out[1].a, out[1].b) == (pytest.approx(X0 + s, rel=1e-9), pytest.approx(X1 - s))
+    assert check(tab, out, spans, tol).violations == []
+
+
+def test_bump_edges_are_the_exact_bump_either_way_round():
+    """bump_edges puts a junction bump at its exact edges, l = sqrt(2 dM / (q g)):
+    a = 1.038 l into the side of smaller kappa0, b = 0.278 l into the other
+    (:func:`_bump_extent`, solved here apart from the package)."""
+    a, b, _ = _bump_extent()
+    k = 0.3
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    left, right = bump_edges(table((0.0, k)), 0.0)
+    assert (left, right) == (pytest.approx(a * ell, rel=1e-7), pytest.approx(b * ell, rel=1e-7))
+    left, right = bump_edges(table((k, 0.0)), 0.0)
+    assert (left, right) == (pytest.approx(b * ell, rel=1e-7), pytest.approx(a * ell, rel=1e-7))
+    # shifting both sides' kappa0 changes nothing: only the jump and its sign matter
+    left, right = bump_edges(table((-1.0, -1.0 + k)), 0.0)
+    assert (left, right) == (pytest.approx(a * ell, rel=1e-7), pytest.approx(b * ell, rel=1e-7))
+
+
+@pytest.mark.parametrize("k", [1e-7, 1e-5, 1e-4])
+def test_a_bump_reseated_at_its_edges_solves_at_once(k):
+    """Two flats either side of a junction with a bump three times too wide (a coarse
+    QP mesh proposes wider ones): Newton on a sub-volt bump (k = 1e-7 /m: l = 0.04 mm, heights of
+    1e-16 m) may not converge from there. reseat_bumps moves both edges to the exact
+    bump (:func:`_bump_extent`); from there Newton needs at most a step or two and the
+    check passes. A topology without a bump to move is left alone (None)."""
+    a, b, _ = _bump_extent()
+    tab = table((0.0, k))
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    wide = [Feature(FLAT, X0, -3 * a * ell), Feature(FLAT, 3 * b * ell, X1)]
+    # the curled right end (kappa0 = k > 0) lifts off: its flat stops short of it
+    lift = math.sqrt(2 * EI * k / (Q * G))
+    wide[1] = Feature(FLAT, wide[1].a, X1 - lift)
+    moved = reseat_bumps(tab, wide, tol)
+    assert moved[0].b == pytest.approx(-a * ell, rel=1e-7)
+    assert moved[1].a == pytest.approx(b * ell, rel=1e-7)
+    out, spans, it = _beam.newton(tab, moved, scale=tol.moment_scale)
+    assert it <= 2
+    assert check(tab, out, spans, tol).violations == []
+    assert reseat_bumps(tab, out, tol) is None
 
 
 def test_a_topology_tried_again_within_round_off_is_a_cycle():

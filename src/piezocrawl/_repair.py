@@ -16,7 +16,7 @@ from ._topology import (
     Tolerances,
     Violation,
     ViolationKind,
-    bump_half_width,
+    bump_edges,
     detach_free_end,
     junction_between,
     normalize,
@@ -115,28 +115,35 @@ def _below_near_point(feats, i: int, x: float, tab, tol):
 
 
 def _junction(feats, x, tab, tol):
-    """A flat region over a junction is cut: a bump at the junction, each side kept as
-    a flat region if long enough, else dropped or kept as a touch point."""
+    """A flat region over a junction is cut: first every junction at once, at the
+    bumps' exact edges (:func:`~piezocrawl._topology.flat_with_bumps`), then this
+    one: a bump at the junction, each side kept as a flat region if long enough, else
+    dropped or kept as a touch point."""
+    every = flat_with_bumps(tab, feats, tol)
+    first = [every] if every is not None else []
     for i, f in enumerate(feats):
         if f.kind == FLAT and f.a < x < f.b:
-            pad = min(bump_half_width(tab, x), BUMP_FLAT_SHARE * (f.b - f.a))
-            left_ok = x - pad - f.a > pad
-            right_ok = f.b - x - pad > pad
+            # the bump's exact reach either side (where the sections agree), capped
+            # so each side keeps a tenth of the flat
+            share = BUMP_FLAT_SHARE * (f.b - f.a)
+            lo, hi = (min(r, share) for r in bump_edges(tab, x))
+            left_ok = x - lo - f.a > lo
+            right_ok = f.b - x - hi > hi
             end_l = Feature(TIP, tab.x0, tab.x0) if f.a <= tab.x0 else Feature(POINT, f.a, f.a)
             end_r = Feature(TIP, tab.x1, tab.x1) if f.b >= tab.x1 else Feature(POINT, f.b, f.b)
-            flat_l = Feature(FLAT, f.a, x - pad)
-            flat_r = Feature(FLAT, x + pad, f.b)
+            flat_l = Feature(FLAT, f.a, x - lo)
+            flat_r = Feature(FLAT, x + hi, f.b)
             # a side too short for a flat region is either left to the bump or kept
             # as a touch point at the flat's end: both are tried
             dropped = [g for g, ok in ((flat_l, left_ok), (flat_r, right_ok)) if ok]
             kept = [flat_l if left_ok else end_l, flat_r if right_ok else end_r]
-            out = []
+            out = first
             for new in (dropped or [end_l, end_r], kept):
                 cand = feats[:i] + new + feats[i + 1 :]
                 if cand not in out:
                     out.append(cand)
             return out
-    return []
+    return first
 
 
 def _flat_end(feats, x, tab, tol):
@@ -231,3 +238,85 @@ def single_contact_roots(
         elif ra * rb < 0:
             roots.append(brentq(residual, float(a), float(b), xtol=1e-15, rtol=1e-15))
     return sorted(roots, key=lambda r: abs(r - near))[:most]
+
+
+def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """The features with every junction bump between two contacts moved to its exact
+    edges (:func:`bump_edges`), or None if none moves by more than ``tol.merge_gap``.
+
+    A bump is the gap between two neighbouring body features with exactly one
+    junction in it; an edge is moved only where the feature keeps a positive extent
+    (a touch point beside a bump is not widened).
+    """
+    out = list(features)
+    moved = False
+    body = [i for i, f in enumerate(out) if f.kind not in END_KINDS]
+    for i, j in zip(body[:-1], body[1:], strict=True):
+        f, g = out[i], out[j]
+        inside = [
+            k
+            for k in range(1, len(tab.EI))
+            if f.b < tab.x[k] < g.a and tab.moment_jumps[k] > tol.moment
+        ]
+        if len(inside) != 1:
+            continue
+        xj = tab.x[inside[0]]
+        left, right = bump_edges(tab, xj)
+        if f.kind == FLAT and f.a < xj - left and abs(f.b - (xj - left)) > tol.merge_gap:
+            out[i] = f = Feature(FLAT, f.a, xj - left)
+            moved = True
+        if g.kind == FLAT and xj + right < g.b and abs(g.a - (xj + right)) > tol.merge_gap:
+            out[j] = Feature(FLAT, xj + right, g.b)
+            moved = True
+    return out if moved else None
+
+
+def flat_with_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """The topology of a strip lying flat but for a bump at each junction: neighbouring
+    contacts with no junction between them merged into one flat region, every flat cut
+    at each junction inside it at the bump's exact edges (:func:`bump_edges`), a flat
+    reaching a free end with a moment detached from it (:func:`detach_free_end`).
+
+    The answer when the voltages are small (sub-volt: bumps a tenth of a millimetre
+    wide, far apart), where repairing one junction at a time leaves the others, and
+    the spurious gaps a coarse start left, to Newton, which converges on a flat over a
+    junction. Only gaps shorter than ``tol.neighbourhood`` are merged (a longer one is
+    a lifted stretch, not a start's artefact). None if that is the topology already,
+    or a bump does not fit.
+    """
+    ends = [f for f in features if f.kind in END_KINDS]
+    body = [f for f in features if f.kind not in END_KINDS]
+    if not body:
+        return None
+    merged = [body[0]]
+    for g in body[1:]:
+        f = merged[-1]
+        if g.a - f.b < tol.neighbourhood and not junction_between(tab, f.b, g.a, tol.moment):
+            merged[-1] = Feature(FLAT, f.a, g.b)
+        else:
+            merged.append(g)
+    cut: list[Feature] = []
+    for f in merged:
+        a = f.a
+        for k in range(1, len(tab.EI)):
+            xj = tab.x[k]
+            if f.kind == FLAT and a < xj < f.b and tab.moment_jumps[k] > tol.moment:
+                left, right = bump_edges(tab, xj)
+                if xj - left <= a or xj + right >= f.b:
+                    return None  # the bump is wider than the flat it cuts
+                cut.append(Feature(FLAT, a, xj - left))
+                a = xj + right
+        cut.append(Feature(f.kind, a, f.b) if f.kind == FLAT else f)
+    fixed = {e.a for e in ends if e.kind == CLAMPED}
+    for side, x_end in (("left", tab.x0), ("right", tab.x1)):
+        i = 0 if side == "left" else len(cut) - 1
+        f = cut[i]
+        reaches = f.a <= x_end if side == "left" else f.b >= x_end
+        if f.kind == FLAT and reaches and x_end not in fixed:
+            j = tab.piece_at(x_end) if side == "left" else tab.piece_left_of(x_end)
+            if abs(tab.flat_moments[j]) > tol.moment:
+                cut[i : i + 1] = detach_free_end(tab, f, side)
+    # an end the detached flat gives a tip keeps one feature there (normalize keeps
+    # the first of each end)
+    out = normalize(tab, cut + ends, tol.merge_gap)
+    return None if out == features else out

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _beam
 from ._beam import FLAT, ContactsCollide, Feature, NewtonFailure, PieceTable, Span, StepRejected
-from ._repair import repairs
+from ._repair import repairs, reseat_bumps
 from ._topology import (
     CheckResult,
     Tolerances,
@@ -115,7 +115,13 @@ def search(
             feats, spans, it = _solve_topology(tab, features, tol, fallback)
         except NUMERIC_FAILURES as exc:
             last = getattr(exc, "features", None) or features
-            alts = merge_closest(tab, last, tol), collapse_flat(last)
+            # a bump Newton cannot resolve is first re-seated at its exact edges (the
+            # proposal's bumps are a mesh cell wide, a sub-volt bump 0.1 mm)
+            alts = (
+                reseat_bumps(tab, features, tol),
+                merge_closest(tab, last, tol),
+                collapse_flat(last),
+            )
             alts = [a for a in alts if a is not None]
             last_error = f"{type(exc).__name__}: {exc}"
             stack.extend(normalize(tab, a, tol.merge_gap) for a in reversed(alts))

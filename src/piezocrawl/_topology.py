@@ -50,6 +50,22 @@ tests/test_topology.py; the solver agrees to 1e-6). A quarter of l either side i
 start inside the bump on both sides, from which Newton moves the edges out; it is
 the value the search was tuned with (a better start is a behaviour change)."""
 
+BUMP_REACH_UNCURLED = 1.03795485
+"""How far the exact junction bump reaches into the side with the smaller kappa0, in
+units of l = sqrt(2 dM / (q g)) (dM the jump of -EI kappa0).
+
+Between two flat regions of one section (same EI and q either side) the bump is the
+same shape for every curvature once lengths are scaled by l: shifting kappa0 by the
+smaller side's value leaves M'' = -q g and the edge conditions M = the flats' moments,
+y = y' = 0 unchanged. Its three conditions (tests/test_topology.py, ``_bump_extent``)
+give the two reaches: this one and :data:`BUMP_REACH_CURLED`. A bump started at its
+exact edges needs one Newton step where a narrow symmetric start may not converge at
+all: sub-volt bumps are a tenth of a millimetre wide and femtometres high."""
+
+BUMP_REACH_CURLED = 0.27811916
+"""How far the exact junction bump reaches into the side with the larger kappa0, in
+units of l (:data:`BUMP_REACH_UNCURLED`)."""
+
 DETACH_FLAT_FRACTION = 0.8
 """A free end lifting off over more than this fraction of the flat region it ends
 leaves too short a flat (its two edges would start closer than a fifth of its
@@ -168,21 +184,48 @@ def bump_half_width(tab: PieceTable, x: float) -> float:
     return BUMP_START_FRACTION * math.sqrt(2 * tab.moment_jumps[k] / qg)
 
 
+def bump_edges(tab: PieceTable, x: float) -> tuple[float, float]:
+    """How far the exact bump at a junction at ``x`` reaches to its left and its right.
+
+    :data:`BUMP_REACH_UNCURLED` l into the side with the smaller kappa0,
+    :data:`BUMP_REACH_CURLED` l into the other, l = sqrt(2 dM / (q g)): exact between
+    two flat regions of one section, a start near the bump where the sections differ
+    (l then from the lighter side, as :func:`bump_half_width`).
+    """
+    k = tab.piece_right_of(x)
+    qg = max(tab.g * min(tab.q[k], tab.q[k - 1]), 1e-300)
+    ell = math.sqrt(2 * tab.moment_jumps[k] / qg)
+    # flat moment -EI kappa0: the larger one is on the side of the smaller kappa0
+    left_uncurled = -tab.flat_moments[k - 1] / tab.EI[k - 1] < -tab.flat_moments[k] / tab.EI[k]
+    reach = (BUMP_REACH_UNCURLED * ell, BUMP_REACH_CURLED * ell)
+    return reach if left_uncurled else reach[::-1]
+
+
 def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> list[Feature]:
     """Features replacing a flat region that runs into a free end where kappa0 != 0.
 
-    A flat region has M = -EI kappa0, a free end M = 0, so the end cannot lie flat: a
-    concave-up end lifts off over about sqrt(2 |M| / (q g)) (the clamped-actuator
-    formula); a concave-down end presses its tip down and lifts behind it.
+    A flat region has M = -EI kappa0, a free end M = 0, so the end cannot lie flat.
+    A concave-up end (kappa0 > 0) lifts off over the overhang d whose weight builds
+    the moment up, q g d^2 / 2 + m_end g d = EI kappa0 (erratum 8; exact for a
+    uniform end piece). A concave-down end presses its tip down and lifts behind it:
+    between the tip (y = 0, M = 0, net upward force N) and the flat (y = y' = 0,
+    M = Mf = -EI kappa0 > 0) over a length S, M(s) = N s - q g s^2 / 2 with
+    M(S) = Mf, and y(tip) = int_0^S s (M - Mf) / EI ds = 0 gives
+    N S / 3 - q g S^2 / 8 - Mf / 2 = 0; together q g S^2 / 24 = Mf / 6, so
+    S = 2 sqrt(Mf / (q g)) whatever mass sits on the tip (the ground carries it
+    there directly; N > 0, so the tip presses).
     """
     at_left = flat.a <= tab.x0 if side is None else side == "left"
     x_end = tab.x0 if at_left else tab.x1
     j = tab.piece_at(x_end) if at_left else tab.piece_left_of(x_end)
     m = -tab.flat_moments[j]  # EI kappa0 of the end piece
     q = max(tab.q[j], 1e-300)
-    # overhang that gravity needs to build |m| up: q g d^2/2 + m_end g d = |m| (erratum 8)
-    mu = (tab.mass[0] if at_left else tab.mass[-1]) / q
-    d = -mu + math.sqrt(mu * mu + 2 * abs(m) / max(tab.g * q, 1e-300))
+    qg = max(tab.g * q, 1e-300)
+    if m < 0:  # the tip touches: S = 2 sqrt(|m| / (q g)), no end mass in it
+        d = 2 * math.sqrt(abs(m) / qg)
+    else:  # the overhang that gravity needs to build m up (erratum 8)
+        mu = (tab.mass[0] if at_left else tab.mass[-1]) / q
+        d = -mu + math.sqrt(mu * mu + 2 * abs(m) / qg)
     extent = flat.b - flat.a
     out: list[Feature] = []
     if m < 0 and at_left:  # concave down at the left end: the tip touches
