@@ -28,6 +28,7 @@ from scipy.interpolate import PPoly
 
 from . import _beam
 from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, FeatureKind, PieceTable
+from ._lowest import lowest_of_quartics
 from ._tolerances import Tolerances
 
 __all__ = [
@@ -103,19 +104,32 @@ class Violation:
 @dataclass(slots=True)
 class CheckResult:
     """What :func:`check` found: the violations (empty: complementarity holds), the
-    solution's polynomials (:func:`piezocrawl._beam.shape_pieces`) and its y(x), its
-    lowest height (m) and its smallest ground point force (N; None without one)."""
+    solution's polynomials (:func:`piezocrawl._beam.shape_pieces`), its lowest height
+    (m) and its smallest ground point force (N; None without one). Its y(x) as a
+    ``PPoly``, :attr:`shape`, is built on first access: a check that fails never
+    needs one."""
 
     violations: list[Violation]
     pieces: tuple
-    shape: PPoly
     min_height: float
     min_point_force: float | None
+    _shape: PPoly | None = None
+
+    @property
+    def shape(self) -> PPoly:
+        """y(x) of the checked solution (PPoly's default extrapolation)."""
+        if self._shape is None:
+            breaks, yc, _ = self.pieces
+            self._shape = PPoly(yc, breaks)
+        return self._shape
 
 
 def lowest_point(poly: PPoly) -> tuple[float, float]:
     """(x, y) of the lowest point of a piecewise polynomial on its breakpoints' range:
-    its critical points there and the breakpoints are the candidates."""
+    its critical points there and the breakpoints are the candidates (of degree <= 4,
+    :func:`piezocrawl._lowest.lowest_of_quartics`; higher, PPoly's roots)."""
+    if poly.c.shape[0] <= 5 and poly.c.ndim == 2:
+        return lowest_of_quartics(poly.x, poly.c)
     crit = poly.derivative().roots(extrapolate=False)
     crit = crit[np.isfinite(crit)]
     cand = np.concatenate([crit, poly.x])
@@ -129,10 +143,9 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
     regions free of junctions and of free ends with a moment."""
     pieces = _beam.shape_pieces(tab, features, spans)
     breaks, yc, _ = pieces
-    # the result's y(x) itself (PPoly's default extrapolation): the lowest point is
-    # searched inside the breakpoints only, and a passed check hands it on
-    shape = PPoly(yc, breaks)
-    x_low, y_low = lowest_point(shape)
+    # the lowest point inside the breakpoints, from the coefficients themselves (a
+    # passed check builds the result's PPoly from the same arrays, on first access)
+    x_low, y_low = lowest_of_quartics(breaks, yc)
     problems = []
     if y_low < -tol.below:
         problems.append(Violation(ViolationKind.BELOW, x_low, y_low))
@@ -152,7 +165,7 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
         clamped = {g.a for g in features if g.kind == CLAMPED}
         for f in flats:
             problems += _flat_violations(tab, f, clamped, tol)
-    return CheckResult(problems, pieces, shape, y_low, min_force)
+    return CheckResult(problems, pieces, y_low, min_force)
 
 
 def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):
