@@ -313,6 +313,10 @@ def test_equilibrium_invariants(volts, payload, seed):
         ([0.01, 0.0, -0.02, 0.0, 0.005], []),
         # found by the property test: two junctions in one flat beside a spurious gap
         ([-3.98e-31, 0.0, 7.14e-298, -2.6143e-05, 0.0], [(-0.25, 0.005), (0.25, 0.005)]),
+        # a flat solved 0.25 nm short of the end once had Newton step its edge onto the
+        # end (a ValueError); V5 = 0.02 V under 5 g lifts the end over
+        # EI kappa0 / (m g) = 9.9 um
+        ([5e-7, 5e-7, 5e-7, 5e-7, 0.02], [(-0.25, 0.005), (0.25, 0.005)]),
         # a concave-down end under a 5 g mass: its tip touches, lifting behind it
         ([-3.0e-4, -2.8184, 1.0, -0.019792, -0.0084192], [(-0.25, 0.005), (0.25, 0.005)]),
     ],

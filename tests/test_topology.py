@@ -244,6 +244,20 @@ def test_a_concave_down_end_with_a_tip_mass_lifts_behind_its_tip():
     assert check(tab, out, spans, tol).violations == []
 
 
+def test_a_flat_edge_within_newtons_gap_of_an_end_is_at_the_end():
+    """Newton keeps positions NEWTON_GAP L (1e-9 L = 0.1 nm here) from the ends and from
+    each other; a flat edge closer than that to an end is at the end (else a Newton
+    step could put it there, where its equation vanishes). Farther ones are kept."""
+    from piezocrawl._topology import normalize
+
+    tab = table()
+    gap = _beam.NEWTON_GAP * L
+    feats = normalize(tab, [Feature(FLAT, X0 + 0.5 * gap, X1 - 0.5 * gap)], 1e-6 * L)
+    assert feats == [Feature(FLAT, X0, X1)]
+    feats = normalize(tab, [Feature(FLAT, X0 + 2 * gap, X1 - 2 * gap)], 1e-6 * L)
+    assert feats == [Feature(FLAT, X0 + 2 * gap, X1 - 2 * gap)]
+
+
 def test_bump_edges_are_the_exact_bump_either_way_round():
     """bump_edges puts a junction bump at its exact edges, l = sqrt(2 dM / (q g)):
     a = 1.038 l into the side of smaller kappa0, b = 0.278 l into the other

@@ -260,10 +260,19 @@ def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> lis
     ends = [f for f in features if f.kind in END_KINDS]
     body = sorted((f for f in features if f.kind not in END_KINDS), key=lambda f: f.a)
     merged: list[Feature] = []
+    # a flat edge closer to an end than Newton keeps positions from it (NEWTON_GAP) is
+    # at that end: Newton could step it onto the end, where its equation vanishes
+    at_end = _beam.NEWTON_GAP * (tab.x1 - tab.x0)
     for f in body:
         if merged and f.a - merged[-1].b < merge_gap:
             prev = merged.pop()
             f = Feature(FLAT, min(prev.a, f.a), max(prev.b, f.b))
+        if f.kind == FLAT and (f.a - tab.x0 < at_end or tab.x1 - f.b < at_end):
+            f = Feature(
+                FLAT,
+                tab.x0 if f.a - tab.x0 < at_end else f.a,
+                tab.x1 if tab.x1 - f.b < at_end else f.b,
+            )
         merged.append(f)
     out = []
     for e in ends:
