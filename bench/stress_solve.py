@@ -112,8 +112,9 @@ def reproduce_line(cfg: dict) -> str:
     robot = f'load_robot("{cfg["preset"]}")'
     if cfg["segments"] is not None:
         robot += f".with_segments({list(cfg['segments'])})"
-    v = "[" + ", ".join(f"{x:.6g}" for x in cfg["voltages"]) + "]"
-    m = "[" + ", ".join(f"({p:.6g}, {w:.6g})" for p, w in cfg["masses"]) + "]"
+    # every digit (repr): the search can take another path for the sixth digit
+    v = "[" + ", ".join(repr(x) for x in cfg["voltages"]) + "]"
+    m = "[" + ", ".join(f"({p!r}, {w!r})" for p, w in cfg["masses"]) + "]"
     return f"solve({robot}, {v}, masses={m}, clamp={cfg['clamp']!r}, g={cfg['g']!r})"
 
 
@@ -164,6 +165,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--small", action="store_true")
     parser.add_argument("--only", type=int, default=None, help="re-run one configuration")
+    parser.add_argument("--indices", default=None, help="a file of indices to run alone")
+    parser.add_argument("--dump", default=None, help="write index,ms,topologies,newton")
     args = parser.parse_args()
     if args.only is not None:
         cfg = configuration(args.seed, args.only, args.small)
@@ -171,6 +174,8 @@ def main() -> None:
         print(run_chunk(args.seed, args.only, args.only + 1, args.small))
         return
     bounds = [(a, min(a + CHUNK, args.n)) for a in range(0, args.n, CHUNK)]
+    if args.indices:
+        bounds = [(int(i), int(i) + 1) for i in open(args.indices).read().split()]
     t0 = time.perf_counter()
     rows: list[tuple] = []
     if args.workers <= 1:
@@ -182,6 +187,9 @@ def main() -> None:
             for f in futures:
                 rows += f.result()
     wall = time.perf_counter() - t0
+    if args.dump:
+        with open(args.dump, "w") as out:
+            out.writelines(f"{r[0]},{r[1] * 1e3:.3f},{r[2]},{r[3]}\n" for r in rows)
     failed = [r for r in rows if r[4]]
     broken = [r for r in rows if r[5]]
     ok = [r for r in rows if not r[4]]

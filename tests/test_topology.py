@@ -26,7 +26,7 @@ from piezocrawl._beam import (
     spans_of,
 )
 from piezocrawl._qp import QPResult
-from piezocrawl._repair import repairs, reseat_bumps
+from piezocrawl._repair import repairs, reseat_bumps, speculative_repairs
 from piezocrawl._topology import (
     BUMP_START_FRACTION,
     Tolerances,
@@ -296,6 +296,29 @@ def test_a_bump_reseated_at_its_edges_solves_at_once(k):
     assert it <= 2
     assert check(tab, out, spans, tol).violations == []
     assert reseat_bumps(tab, out, tol) is None
+
+
+def test_a_chain_of_touch_points_is_guessed_as_one_flat():
+    """A penetration between two of three consecutive touch points is guessed as the
+    flat the chain converges to: from the first point to the last, cut at the junction
+    inside it at the bump's exact edges (a = 1.038 l into the uncurled side, b = 0.278 l
+    into the curled one, :func:`_bump_extent`). Two points, or another violation, give
+    no guess."""
+    a, b, _ = _bump_extent()
+    k = 1e-5
+    tab = table((0.0, k))
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    pts = [Feature(POINT, x, x) for x in (-0.04, -0.02, 0.03)]
+    below = Violation(ViolationKind.BELOW, -0.01, -1e-9)
+    (guess,) = speculative_repairs(pts, below, tab, tol)
+    assert [f.kind for f in guess] == [FLAT, FLAT]
+    assert guess[0].a == -0.04 and guess[1].b == 0.03
+    assert guess[0].b == pytest.approx(-a * ell, rel=1e-7)
+    assert guess[1].a == pytest.approx(b * ell, rel=1e-7)
+    assert speculative_repairs(pts[1:], below, tab, tol) == []
+    pull = Violation(ViolationKind.PULL, -0.02, -1e-3)
+    assert speculative_repairs(pts, pull, tab, tol) == []
 
 
 def test_a_topology_tried_again_within_round_off_is_a_cycle():

@@ -32,6 +32,44 @@ def repairs(
     return _REPAIRS[problem.kind](list(features), problem.x, tab, tol)
 
 
+CHAIN_POINTS = 3
+"""Consecutive touch points around a penetration read as a flat being approximated
+one point at a time (:func:`speculative_repairs`)."""
+
+
+def speculative_repairs(
+    features: list[Feature], problem: Violation, tab: PieceTable, tol: Tolerances
+) -> list[list[Feature]]:
+    """Topologies worth one Newton solve before the repairs of :func:`repairs`, but
+    not worth the search's alternatives when Newton fails on them (empty: none).
+
+    A penetration between two of :data:`CHAIN_POINTS` or more consecutive touch
+    points: a strip lying flat over a stretch, approached one touch point at a time,
+    dips between every two points by less each time (each new point about halves the
+    spacing; on the paper robot a flat of 9 cm took a chain of 20 points, one topology
+    each, 1.4 s). The chain and the penetration as one flat region, cut at each
+    junction inside it at the bump's exact edges (:func:`flat_with_bumps`), is the
+    flat that chain converges to.
+    """
+    if problem.kind != ViolationKind.BELOW:
+        return []
+    x = problem.x
+    i = next((k for k, f in enumerate(features) if f.a > x), None)
+    if i is None or i == 0 or features[i].kind != POINT or features[i - 1].kind != POINT:
+        return []
+    lo, hi = i - 1, i
+    while lo > 0 and features[lo - 1].kind == POINT:
+        lo -= 1
+    while hi + 1 < len(features) and features[hi + 1].kind == POINT:
+        hi += 1
+    if hi - lo + 1 < CHAIN_POINTS:
+        return []
+    flat = Feature(FLAT, features[lo].a, features[hi].a)
+    merged = [*features[:lo], flat, *features[hi + 1 :]]
+    cut = flat_with_bumps(tab, merged, tol)
+    return [cut if cut is not None else merged]
+
+
 def _close(feats, x, tab, tol):
     return [normalize(tab, feats, tol.close_repair_gap)]
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _beam
 from ._beam import FLAT, ContactsCollide, Feature, NewtonFailure, PieceTable, Span, StepRejected
-from ._repair import repairs, reseat_bumps
+from ._repair import repairs, reseat_bumps, speculative_repairs
 from ._topology import (
     CheckResult,
     Tolerances,
@@ -50,6 +50,14 @@ SEEN_DECIMALS = 7
 this many decimals of a metre do: absolute, 0.1 um (2e-7 of the paper strip's
 0.5 m, below its 0.5 um merge gap), so a repair that leads back to a topology
 already tried, up to round-off of its positions, is a cycle."""
+
+SPECULATIVE_TRIES = 1
+"""Speculative topologies (:func:`~piezocrawl._repair.speculative_repairs`) one search
+tries at most. Each costs a Newton solve. On 2000 stress configurations
+(bench/stress_solve.py, seed 0) one per search took the topologies of all solves
+from 3820 to 3693 and their p99 from 21 to 17 (118 solves one topology dearer, 26
+cheaper, e.g. 81 -> 9); three per search, 3722 and 18. One at every step of a chain
+of touch points, with its repairs followed, doubled the chain's cost instead (4503)."""
 
 MERGING = (ContactsCollide, StepRejected)
 """Newton failures that mean two contacts run together: merge them rather than try
@@ -102,6 +110,10 @@ def search(
     total_it = attempts = solved = 0
     seen = set()
     stack = [normalize(tab, features, tol.merge_gap)]
+    # guesses (speculative_repairs) are tried once: they pass, or nothing follows
+    # from them, and they stay unseen, so the search may still reach them as repairs
+    guesses: set[tuple] = set()
+    guesses_left = SPECULATIVE_TRIES
     last_error = "no topology to try"
     while stack and attempts < max_rounds:
         features = stack.pop()
@@ -109,35 +121,47 @@ def search(
         if sig in seen:
             last_error = "topology repair cycles"
             continue
-        seen.add(sig)
+        guess = sig in guesses
+        guesses.discard(sig)
+        if not guess:
+            seen.add(sig)
         attempts += 1
         try:
             feats, spans, it = _solve_topology(tab, features, tol, fallback)
         except NUMERIC_FAILURES as exc:
-            last = getattr(exc, "features", None) or features
-            # a bump Newton cannot resolve is first re-seated at its exact edges (the
-            # proposal's bumps are a mesh cell wide, a sub-volt bump 0.1 mm)
-            alts = (
-                reseat_bumps(tab, features, tol),
-                merge_closest(tab, last, tol),
-                collapse_flat(last),
-            )
-            alts = [a for a in alts if a is not None]
             last_error = f"{type(exc).__name__}: {exc}"
-            stack.extend(normalize(tab, a, tol.merge_gap) for a in reversed(alts))
+            if not guess:
+                stack.extend(_after_failure(tab, features, exc, tol))
             continue
         total_it += it
         solved += 1
         result = check(tab, feats, spans, tol)
         if not result.violations:
             return ExactSolution(feats, spans, result, total_it, attempts)
+        if guess:
+            continue
         worst = _worst(result.violations, feats)
         fixes = repairs(feats, worst, tab, tol)
         if not fixes:
             last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
         stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
+        for f in speculative_repairs(feats, worst, tab, tol)[:guesses_left]:
+            f = normalize(tab, f, tol.merge_gap)  # on top: tried first
+            guesses.add(_signature(f))
+            stack.append(f)
+            guesses_left -= 1
     message = last_error if stack == [] else "topology search budget exhausted"
     raise SearchFailure(message, solved, attempts, total_it)
+
+
+def _after_failure(tab: PieceTable, features: list[Feature], exc, tol: Tolerances):
+    """What to try after Newton failed on ``features``, in stack order (the last is
+    tried first): its bumps re-seated at their exact edges (the proposal's bumps are a
+    mesh cell wide, a sub-volt bump 0.1 mm), then the closest contacts merged, then the
+    shortest flat collapsed, the last two from where Newton stopped."""
+    last = getattr(exc, "features", None) or features
+    alts = (reseat_bumps(tab, features, tol), merge_closest(tab, last, tol), collapse_flat(last))
+    return [normalize(tab, a, tol.merge_gap) for a in reversed(alts) if a is not None]
 
 
 def _signature(features: list[Feature]) -> tuple:
