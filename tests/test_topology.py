@@ -321,6 +321,26 @@ def test_a_chain_of_touch_points_is_guessed_as_one_flat():
     assert speculative_repairs(pts, pull, tab, tol) == []
 
 
+def test_a_search_skips_what_an_earlier_start_tried():
+    """search(seen=...) shares the record of tried topologies between the starts of a
+    solve: a start whose topology is in it is a cycle at once (nothing tried), and a
+    search adds what it tries. A uniform strip curled up (kappa0 = k) lies on its
+    centre, the start here (one touch point at 0, by symmetry)."""
+    from piezocrawl._search import SearchFailure, _signature, search
+    from piezocrawl._topology import normalize
+
+    tab = table((0.5,))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    start = normalize(tab, [Feature(POINT, 0.0, 0.0)], tol.merge_gap)
+    seen = {_signature(start)}
+    with pytest.raises(SearchFailure) as failure:
+        search(tab, start, tol, seen=seen)
+    assert failure.value.tried == 0 and "cycles" in str(failure.value)
+    fresh: set = set()
+    sol = search(tab, start, tol, seen=fresh)
+    assert _signature(start) in fresh and sol.topologies_tried == len(fresh)
+
+
 def test_a_topology_tried_again_within_round_off_is_a_cycle():
     """The search recognises a topology it already tried by its kinds and positions to
     0.1 um (absolute): a repair that moves a touch point by 10 nm (far below the

@@ -101,14 +101,17 @@ def search(
     tol: Tolerances,
     max_rounds: int = MAX_ROUNDS,
     fallback: bool = True,
+    seen: set | None = None,
 ) -> ExactSolution:
     """Newton + complementarity repair from a starting topology (depth first: each
     exact solution that fails a check proposes its repairs, the likeliest tried first;
     ``max_rounds`` topologies at most). ``fallback=False`` skips the bounded
     least-squares fallback where Newton fails (a warm start Newton cannot solve does
-    not fit, and the fallback costs tens of Newton solves)."""
+    not fit, and the fallback costs tens of Newton solves). ``seen``: the signatures of
+    topologies already tried (by earlier starts of the same solve, if the caller
+    shares one set between them), skipped as cycles; it is updated in place."""
     total_it = attempts = solved = 0
-    seen = set()
+    seen = set() if seen is None else seen
     stack = [normalize(tab, features, tol.merge_gap)]
     # guesses (speculative_repairs) are tried once: they pass, or nothing follows
     # from them, and they stay unseen, so the search may still reach them as repairs
