@@ -19,7 +19,11 @@ rebuilds it from its index and any case can be re-run alone (``--only INDEX``):
 The certificate is checked apart from the solver's own ``success`` flag: the height
 on a grid of 4001 points and at every contact edge >= -HEIGHT_FLOOR, every contact
 force and edge force >= -FORCE_FLOOR x the weight scale, and the force and moment
-balance errors (recomputed by the result from its forces) <= BALANCE_LIMIT. Times
+balance errors (recomputed by the result from its forces) <= BALANCE_LIMIT. An
+exception other than NoEquilibriumError is a defect: counted as an error, with its
+case, and the run goes on. ``--dump FILE`` writes index, ms, topologies, Newton
+iterations per case (-1: not certified, -2: error); ``--indices FILE`` re-runs a
+list of cases. Times
 are process CPU time of ``solve`` alone, per solve. Chunks of CHUNK configurations
 go to the worker processes (2 by default: the machines have 2 cores).
 
@@ -148,6 +152,9 @@ def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
         except NoEquilibriumError as exc:
             rows.append((i, time.process_time() - t0, -1, -1, str(exc)[:160], []))
             continue
+        except Exception as exc:  # a defect, not a failure to certify: count it apart
+            rows.append((i, time.process_time() - t0, -2, -2, f"ERROR {exc!r}"[:160], []))
+            continue
         dt = time.process_time() - t0
         rows.append((i, dt, eq.topologies_tried, eq.iterations, "", violations(eq)))
     return rows
@@ -190,15 +197,17 @@ def main() -> None:
     if args.dump:
         with open(args.dump, "w") as out:
             out.writelines(f"{r[0]},{r[1] * 1e3:.3f},{r[2]},{r[3]}\n" for r in rows)
-    failed = [r for r in rows if r[4]]
+    failed = [r for r in rows if r[4] and r[2] == -1]
+    errors = [r for r in rows if r[2] == -2]
     broken = [r for r in rows if r[5]]
-    ok = [r for r in rows if not r[4]]
+    ok = [r for r in rows if r[2] >= 0]
     times_ms = np.array([r[1] for r in rows]) * 1e3
     print(
         f"{len(rows)} configurations ({'--small' if args.small else 'mixed'}, seed "
         f"{args.seed}) in {wall:.1f} s wall on {args.workers} worker(s)"
     )
     print(f"failures (NoEquilibriumError): {len(failed)}")
+    print(f"errors (any other exception, a defect): {len(errors)}")
     print(f"certificate violations among the solved: {len(broken)}")
     print(f"CPU time per solve, ms, p50 / p90 / p99 / max: {_quantiles(times_ms)}")
     print(f"  mean {times_ms.mean():.3g} ms")
@@ -208,6 +217,7 @@ def main() -> None:
             f"Newton iterations per solve, p50 / p90 / p99 / max: {_quantiles([r[3] for r in ok])}"
         )
     for label, group in (
+        ("error", [(r[0], r[4]) for r in errors]),
         ("failed", [(r[0], r[4]) for r in failed]),
         ("violates", [(r[0], r[5]) for r in broken]),
     ):
