@@ -435,12 +435,13 @@ def test_a_contact_on_a_free_end_and_unbalanced_spans_are_typed_failures():
 def test_a_programming_error_in_the_kernel_is_not_another_topology(monkeypatch):
     """Only the numerics' own failures mean "try another topology": a KeyError from a
     bug in the kernel must reach the caller, not become NoEquilibriumError (the search
-    used to catch KeyError and ValueError with its numerical failures)."""
+    used to catch KeyError and ValueError with its numerical failures). Newton itself
+    is broken here: with the compiled path it no longer calls the Python residuals."""
 
     def broken(*args, **kwargs):
         raise KeyError("a bug")
 
-    monkeypatch.setattr(_beam, "residuals", broken)
+    monkeypatch.setattr(_beam, "newton", broken)
     with pytest.raises(KeyError, match="a bug"):
         solve(load_robot("paper"), [300, 300, 1000, 300, 300])
 
