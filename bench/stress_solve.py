@@ -27,9 +27,9 @@ list of cases. Times
 are process CPU time of ``solve`` alone, per solve. Chunks of CHUNK configurations
 go to the worker processes (2 by default: the machines have 2 cores).
 
-What to run for the issue's figure: ``--n 100000`` (about 2 x 10^5 solve-seconds
-of Python at ~5 ms each: ~10 min on 2 idle cores with the compiled Newton, hours
-without it).
+What to run for the issue's figure: ``--n 100000``. Measured (2 busy cores): 10^4
+configurations in 85 s wall with main's compiled Newton merged in, 454 s on this
+branch's Python Newton; so 10^5 is about 15 min compiled.
 """
 
 from __future__ import annotations
