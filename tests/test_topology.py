@@ -26,12 +26,13 @@ from piezocrawl._beam import (
     spans_of,
 )
 from piezocrawl._qp import QPResult
-from piezocrawl._repair import repairs
+from piezocrawl._repair import repairs, reseat_bumps, speculative_repairs
 from piezocrawl._topology import (
     BUMP_START_FRACTION,
     Tolerances,
     Violation,
     ViolationKind,
+    bump_edges,
     bump_half_width,
     check,
     detach_free_end,
@@ -219,6 +220,127 @@ def test_detached_free_end_lifts_over_the_length_gravity_needs():
     assert feats[0].b == pytest.approx(X1 - d, rel=1e-12)
 
 
+def test_a_concave_down_end_with_a_tip_mass_lifts_behind_its_tip():
+    """A flat region ending at a free left end curled down (kappa0 = -k) keeps its tip on
+    the ground and lifts between the tip and the flat: with Mf = EI k the span is
+    S = 2 sqrt(Mf / (q g)) (M(s) = N s - q g s^2 / 2 = Mf at S, and y(tip) = 0 gives
+    N S / 3 - q g S^2 / 8 = Mf / 2, so q g S^2 / 24 = Mf / 6). A mass on the tip is
+    carried by the ground there and leaves S alone; the old start (the overhang a
+    5 g tip mass needs, Mf / (m g) = 0.2 um) was inside the merge gap, so the repair
+    merged back into the flat it came from. Newton from the new start moves nothing
+    and the check passes."""
+    k = 1e-4
+    base = table((-k,))
+    tab = PieceTable.build(list(base.x), [EI], [-k], [Q], [(X0, 0.005)], G)
+    feats = detach_free_end(tab, Feature(FLAT, X0, X1), "left")
+    feats = feats[:1] + detach_free_end(tab, feats[1], "right")
+    s = 2 * math.sqrt(EI * k / (Q * G))
+    assert [f.kind for f in feats] == [TIP, FLAT, TIP]
+    assert feats[1].a == pytest.approx(X0 + s, rel=1e-12)  # the tip mass changes nothing
+    assert feats[1].b == pytest.approx(X1 - s, rel=1e-12)
+    tol = Tolerances.for_table(tab, (Q * L + 0.005) * G)
+    out, spans, _ = _beam.newton(tab, feats, scale=tol.moment_scale)
+    assert (out[1].a, out[1].b) == (pytest.approx(X0 + s, rel=1e-9), pytest.approx(X1 - s))
+    assert check(tab, out, spans, tol).violations == []
+
+
+def test_a_flat_edge_within_newtons_gap_of_an_end_is_at_the_end():
+    """Newton keeps positions NEWTON_GAP L (1e-9 L = 0.1 nm here) from the ends and from
+    each other; a flat edge closer than that to an end is at the end (else a Newton
+    step could put it there, where its equation vanishes). Farther ones are kept."""
+    from piezocrawl._topology import normalize
+
+    tab = table()
+    gap = _beam.NEWTON_GAP * L
+    feats = normalize(tab, [Feature(FLAT, X0 + 0.5 * gap, X1 - 0.5 * gap)], 1e-6 * L)
+    assert feats == [Feature(FLAT, X0, X1)]
+    feats = normalize(tab, [Feature(FLAT, X0 + 2 * gap, X1 - 2 * gap)], 1e-6 * L)
+    assert feats == [Feature(FLAT, X0 + 2 * gap, X1 - 2 * gap)]
+
+
+def test_bump_edges_are_the_exact_bump_either_way_round():
+    """bump_edges puts a junction bump at its exact edges, l = sqrt(2 dM / (q g)):
+    a = 1.038 l into the side of smaller kappa0, b = 0.278 l into the other
+    (:func:`_bump_extent`, solved here apart from the package)."""
+    a, b, _ = _bump_extent()
+    k = 0.3
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    left, right = bump_edges(table((0.0, k)), 0.0)
+    assert (left, right) == (pytest.approx(a * ell, rel=1e-7), pytest.approx(b * ell, rel=1e-7))
+    left, right = bump_edges(table((k, 0.0)), 0.0)
+    assert (left, right) == (pytest.approx(b * ell, rel=1e-7), pytest.approx(a * ell, rel=1e-7))
+    # shifting both sides' kappa0 changes nothing: only the jump and its sign matter
+    left, right = bump_edges(table((-1.0, -1.0 + k)), 0.0)
+    assert (left, right) == (pytest.approx(a * ell, rel=1e-7), pytest.approx(b * ell, rel=1e-7))
+
+
+@pytest.mark.parametrize("k", [1e-7, 1e-5, 1e-4])
+def test_a_bump_reseated_at_its_edges_solves_at_once(k):
+    """Two flats either side of a junction with a bump three times too wide (a coarse
+    QP mesh proposes wider ones): Newton on a sub-volt bump (k = 1e-7 /m: l = 0.04 mm, heights of
+    1e-16 m) may not converge from there. reseat_bumps moves both edges to the exact
+    bump (:func:`_bump_extent`); from there Newton needs at most a step or two and the
+    check passes. A topology without a bump to move is left alone (None)."""
+    a, b, _ = _bump_extent()
+    tab = table((0.0, k))
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    wide = [Feature(FLAT, X0, -3 * a * ell), Feature(FLAT, 3 * b * ell, X1)]
+    # the curled right end (kappa0 = k > 0) lifts off: its flat stops short of it
+    lift = math.sqrt(2 * EI * k / (Q * G))
+    wide[1] = Feature(FLAT, wide[1].a, X1 - lift)
+    moved = reseat_bumps(tab, wide, tol)
+    assert moved[0].b == pytest.approx(-a * ell, rel=1e-7)
+    assert moved[1].a == pytest.approx(b * ell, rel=1e-7)
+    out, spans, it = _beam.newton(tab, moved, scale=tol.moment_scale)
+    assert it <= 2
+    assert check(tab, out, spans, tol).violations == []
+    assert reseat_bumps(tab, out, tol) is None
+
+
+def test_a_chain_of_touch_points_is_guessed_as_one_flat():
+    """A penetration between two of three consecutive touch points is guessed as the
+    flat the chain converges to: from the first point to the last, cut at the junction
+    inside it at the bump's exact edges (a = 1.038 l into the uncurled side, b = 0.278 l
+    into the curled one, :func:`_bump_extent`). Two points, or another violation, give
+    no guess."""
+    a, b, _ = _bump_extent()
+    k = 1e-5
+    tab = table((0.0, k))
+    ell = math.sqrt(2 * EI * k / (Q * G))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    pts = [Feature(POINT, x, x) for x in (-0.04, -0.02, 0.03)]
+    below = Violation(ViolationKind.BELOW, -0.01, -1e-9)
+    (guess,) = speculative_repairs(pts, below, tab, tol)
+    assert [f.kind for f in guess] == [FLAT, FLAT]
+    assert guess[0].a == -0.04 and guess[1].b == 0.03
+    assert guess[0].b == pytest.approx(-a * ell, rel=1e-7)
+    assert guess[1].a == pytest.approx(b * ell, rel=1e-7)
+    assert speculative_repairs(pts[1:], below, tab, tol) == []
+    pull = Violation(ViolationKind.PULL, -0.02, -1e-3)
+    assert speculative_repairs(pts, pull, tab, tol) == []
+
+
+def test_a_search_skips_what_an_earlier_start_tried():
+    """search(seen=...) shares the record of tried topologies between the starts of a
+    solve: a start whose topology is in it is a cycle at once (nothing tried), and a
+    search adds what it tries. A uniform strip curled up (kappa0 = k) lies on its
+    centre, the start here (one touch point at 0, by symmetry)."""
+    from piezocrawl._search import SearchFailure, _signature, search
+    from piezocrawl._topology import normalize
+
+    tab = table((0.5,))
+    tol = Tolerances.for_table(tab, Q * G * L)
+    start = normalize(tab, [Feature(POINT, 0.0, 0.0)], tol.merge_gap)
+    seen = {_signature(start)}
+    with pytest.raises(SearchFailure) as failure:
+        search(tab, start, tol, seen=seen)
+    assert failure.value.tried == 0 and "cycles" in str(failure.value)
+    fresh: set = set()
+    sol = search(tab, start, tol, seen=fresh)
+    assert _signature(start) in fresh and sol.topologies_tried == len(fresh)
+
+
 def test_a_topology_tried_again_within_round_off_is_a_cycle():
     """The search recognises a topology it already tried by its kinds and positions to
     0.1 um (absolute): a repair that moves a touch point by 10 nm (far below the
@@ -313,12 +435,13 @@ def test_a_contact_on_a_free_end_and_unbalanced_spans_are_typed_failures():
 def test_a_programming_error_in_the_kernel_is_not_another_topology(monkeypatch):
     """Only the numerics' own failures mean "try another topology": a KeyError from a
     bug in the kernel must reach the caller, not become NoEquilibriumError (the search
-    used to catch KeyError and ValueError with its numerical failures)."""
+    used to catch KeyError and ValueError with its numerical failures). Newton itself
+    is broken here: with the compiled path it no longer calls the Python residuals."""
 
     def broken(*args, **kwargs):
         raise KeyError("a bug")
 
-    monkeypatch.setattr(_beam, "residuals", broken)
+    monkeypatch.setattr(_beam, "newton", broken)
     with pytest.raises(KeyError, match="a bug"):
         solve(load_robot("paper"), [300, 300, 1000, 300, 300])
 
