@@ -472,3 +472,28 @@ def test_results_do_not_depend_on_earlier_solves():
         _same(forward[k], backward[k])
         _same(forward[k], fresh[k])
     assert sum(f[0] for f in forward.values()) >= n - 1  # the cases mostly solve
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_step_onto_an_end_is_a_failed_topology_not_a_crash(compiled):
+    """A damped Newton step that puts a flat region's edge on an end of the strip leaves
+    that topology with fewer equations than unknowns: the search must try the next one.
+    It used to raise numpy's ValueError (max of an empty residual). Found by the stress
+    run on a 7-actuator strip; the expectation is physical, not the solver's own flags:
+    y >= 0 on a fine grid, every contact force >= 0, and force balance."""
+    from piezocrawl import _beam
+
+    robot = PAPER.with_segments([0, 1, 2, 0, 4, 2, 1])
+    volts = [88.10214204545946, 344.77492999247704, 1237.1550480845276, 0.0,
+             0.29778543243723093, 101.11494731052392, 286.6182362676172]
+    masses = [(-0.35, 0.007260608442546837), (0.35, 0.018879562163004043)]
+    before = _beam.set_compiled(compiled)
+    try:
+        eq = solve(robot, volts, masses=masses)
+    finally:
+        _beam.set_compiled(before)
+    lo, hi = eq.x_range
+    assert eq.height(np.linspace(lo, hi, 20001)).min() >= -1e-12
+    assert all(c.force >= -1e-12 for c in eq.contacts)
+    weight = eq.weight
+    assert abs(eq.total_contact_force - weight) <= 1e-9 * weight

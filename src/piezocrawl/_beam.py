@@ -617,6 +617,8 @@ def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
             if len(cache) > 4096:
                 cache.clear()
             rt, st = residuals(tab, ft, cache)
+            if len(rt) != len(z):  # the step put a flat edge on an end of the strip
+                raise _equations_changed(features)
             rt = np.asarray(rt) / scale
             new = float(np.max(np.abs(rt)))
             if new <= (1 - ARMIJO * t) * norm or t < ACCEPT_BELOW:
