@@ -557,3 +557,30 @@ def test_with_segments_errors_are_config_errors_naming_the_field():
     bad = {"kind": "passive", "length": -0.01, "laminate": "mfc"}
     with pytest.raises(ConfigError, match=r"segments\[1\]\.length: out of range: allowed > 0 m"):
         paper.with_segments([0, bad])
+
+
+def test_a_copy_with_an_update_is_a_new_validated_robot():
+    """The robot caches what it derives from its fields (actuator indices, ratings, the
+    segment table); pydantic's model_copy(update=...) would carry those over unchanged
+    and skip validation. Expected values by hand: the copy's own ratings and segments."""
+    from piezocrawl import solve
+
+    robot = load_robot("paper")
+    assert robot.n_actuators == 5 and robot.voltage_ratings[1][0] == 360.0  # cached now
+    types = dict(robot.actuator_types)
+    types["P2"] = types["P2"].model_copy(update={"voltage_max": 200.0})
+    lower = robot.model_copy(update={"actuator_types": types, "drive": None})
+    with pytest.raises(VoltageRatingError, match="200 V"):
+        solve(lower, [300, 0, 0, 0, 0])
+    short = robot.model_copy(update={"segments": robot.segments[:3], "drive": None,
+                                     "payloads": []})
+    assert short.n_actuators == 3 and solve(short, [100, 100, 100]).success
+    with pytest.raises(ConfigError, match="width"):
+        robot.model_copy(update={"width": -1.0})
+
+
+def test_the_cached_ratings_cannot_be_widened():
+    """The rating check's fast path reads the cached arrays: they are read-only."""
+    lo, hi = load_robot("paper").voltage_ratings
+    with pytest.raises(ValueError):
+        hi += 100.0

@@ -122,10 +122,25 @@ class Robot(VoltageMethods, BaseModel):
     def voltage_ratings(self) -> tuple[np.ndarray, np.ndarray]:
         """(voltage_min, voltage_max) of every actuator, V: its type's rating."""
         types = [self.actuator_type(k) for k in range(self.n_actuators)]
-        return (
-            np.array([t.voltage_min for t in types], dtype=float),
-            np.array([t.voltage_max for t in types], dtype=float),
-        )
+        lo = np.array([t.voltage_min for t in types], dtype=float)
+        hi = np.array([t.voltage_max for t in types], dtype=float)
+        for a in (lo, hi):  # the check's fast path trusts them: nobody may widen them
+            a.setflags(write=False)
+        return lo, hi
+
+    def model_copy(self, *, update: Mapping | None = None, deep: bool = False) -> Robot:
+        """A copy; with ``update``, a robot validated like a robot file (pydantic's own
+        ``model_copy`` neither validates an update nor forgets the cached values that
+        the robot derives from its fields)."""
+        if not update:
+            return super().model_copy(deep=deep)
+        data = {field: getattr(self, field) for field in type(self).model_fields}
+        try:
+            return Robot.model_validate({**data, **update})
+        except ValidationError as exc:
+            raise ConfigError(
+                format_validation_error(exc, Robot, f"{self.name}.model_copy(update=...)")
+            ) from None
 
     @property
     def n_actuators(self) -> int:
