@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from piezocrawl import ConfigError, load_robot, solve
-from piezocrawl.friction import coulomb_shift, friction_at, stick_slip_shift
+from piezocrawl.friction import _even_edges, coulomb_shift, friction_at, stick_slip_shift
+from piezocrawl.friction_rules import ContactPoints, held_point
 from piezocrawl.gait import Gait, paper_gait, simulate_gait
 
 PAPER = load_robot("paper")
@@ -251,3 +252,42 @@ def test_horizontal_displacement_of_the_shape_change():
     assert np.array_equal(d, hump.horizontal_position(s) - flat.horizontal_position(s))
     assert d[3] == 0.0 and np.all(horizontal_displacement(hump, hump, s) == 0.0)
     assert d[0] > 0 > d[-1]  # the ends come in towards the centre
+
+
+# ----------------------------------------------------------------- float paths
+# The gait's per-substep helpers run in plain floats; these compare them, bit for bit,
+# with the numpy expressions they replace (the reference: the same definition written
+# with array calls, not the function under test).
+@settings(max_examples=200, deadline=None)
+@given(
+    st.floats(-0.3, 0.3, allow_nan=False),
+    st.floats(0.0, 0.2, allow_nan=False),
+    st.integers(1, 20),
+)
+def test_flat_piece_edges_are_numpys_linspace(start, width, pieces):
+    assert (
+        _even_edges(start, start + width, pieces)
+        == np.linspace(start, start + width, pieces + 1).tolist()
+    )
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.sampled_from([0, 1, 2]), min_size=1, max_size=12),
+    st.floats(-0.15, 0.15),
+    st.booleans(),
+)
+def test_held_point_is_the_nearest_inner_point_of_the_nearest_contact(owners, held_at, ties):
+    owner = np.array(sorted(owners))
+    # positions on a coarse grid make equal distances (ties: the first one wins)
+    s = np.round(np.linspace(-0.1, 0.1, owner.size), 2 if ties else 12)
+    inner = np.array([k % 3 != 1 for k in range(owner.size)])
+    points = ContactPoints(s, np.ones(owner.size), owner, inner)
+    got = held_point(points, held_at, 1.0)
+    dist = np.abs(s - held_at)
+    i = int(np.argmin(dist))
+    if dist[i] > 0.05:
+        assert got is None
+        return
+    same = (owner == owner[i]) & inner
+    assert got == int(np.argmin(np.where(same, dist, np.inf)))

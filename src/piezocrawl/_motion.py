@@ -49,10 +49,15 @@ def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, leng
     track no contact continues has lifted off; a contact no track reaches is new.
     """
     alive = [t for t in tracks if not t.lifted]
-    pieces = []
-    for k, c in enumerate(eq.contacts):
-        v = slip[owner == k]
-        pieces.append((0.5 * (c.x_start + c.x_end), float(v[np.argmax(np.abs(v))])))
+    # each contact's largest slip (the first of equal ones, as numpy's argmax), in
+    # floats: a gait asks at every substep, for a dozen points
+    by_contact: dict[int, list[float]] = {}
+    for k, v in zip(np.asarray(owner).tolist(), np.asarray(slip).tolist(), strict=True):
+        by_contact.setdefault(k, []).append(v)
+    pieces = [
+        (0.5 * (c.x_start + c.x_end), max(by_contact[k], key=abs))
+        for k, c in enumerate(eq.contacts)
+    ]
     pairs = sorted(
         (abs(p[0] - t.position), i, j) for i, p in enumerate(pieces) for j, t in enumerate(alive)
     )

@@ -104,11 +104,14 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
     finest = Fraction(1, n * 2**EVENT_BISECTIONS)
     lo_f, hi_f = f0, f1
     width = f1 - f0
+    # the increments tried, by ramp fraction: the event's own is one of them (the rule
+    # is a pure function of the two equilibria and the friction history, all fixed here)
+    tried = {f1: inc}
     while hi_f - lo_f > finest and (
         inc.slides or at_stake * float((hi_f - lo_f) / width) > ramp.event_tolerance
     ):
         mid = lo_f + (hi_f - lo_f) / 2
-        trial = ramp.rule.increment(
+        trial = tried[mid] = ramp.rule.increment(
             k,
             state.eq,
             equilibrium_at(ramp, mid, a, b, cache.get(lo_f, state.eq), None, cache),
@@ -120,8 +123,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
         else:
             lo_f = mid
     f1 = lo_f if lo_f > f0 else hi_f
-    eq = equilibrium_at(ramp, f1, a, b, state.eq, state.older, cache)
-    return f1, eq, ramp.rule.increment(k, state.eq, eq, state.held_at, state.at_rest)
+    return f1, cache[f1], tried[f1]
 
 
 def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) -> StepRun:
@@ -156,10 +158,11 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
 def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
     """Add an increment's slips to the contacts' tracks and the two outermost points."""
     slip = inc.shift + inc.shape_slips
-    s = inc.points.positions
     update_tracks(tracks, eq, slip, inc.points.owner, length)
-    foot_slip[0] += abs(float(slip[np.argmin(s)]))
-    foot_slip[1] += abs(float(slip[np.argmax(s)]))
+    # the outermost points (the first of equal positions, as numpy's argmin/argmax)
+    s, slips = inc.points.positions.tolist(), slip.tolist()
+    foot_slip[0] += abs(slips[min(range(len(s)), key=s.__getitem__)])
+    foot_slip[1] += abs(slips[max(range(len(s)), key=s.__getitem__)])
 
 
 def converged_step(ramp, k, start, a, b, substeps, share, max_substeps, cache):

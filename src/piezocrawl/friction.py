@@ -125,11 +125,11 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
     ends = eq.x_range
     for c in eq.contacts:
         if c.kind == "flat":
-            edges = np.linspace(c.x_start, c.x_end, per_flat + 1)
-            s += (0.5 * (edges[1:] + edges[:-1])).tolist()
+            edges = _even_edges(c.x_start, c.x_end, per_flat)
+            s += [0.5 * (b + a) for a, b in zip(edges[:-1], edges[1:], strict=True)]
             # the point forces that can fall on this flat's pieces, in force_in's order
             near = [(x, f) for x, f in forces if c.x_start - eps <= x <= c.x_end + eps]
-            for a, b in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
+            for a, b in zip(edges[:-1], edges[1:], strict=True):
                 n.append(
                     _piece_force(table, g, a, b, near, ends)
                     - (0.5 * c.edge_forces[0] if a == c.x_start else 0)
@@ -141,6 +141,19 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
             s.append(c.x_start)
             n.append(c.force)
     return np.array(s), np.maximum(np.array(n), 0.0)
+
+
+def _even_edges(start: float, stop: float, pieces: int) -> list[float]:
+    """``np.linspace(start, stop, pieces + 1)`` as floats, bit for bit (numpy's
+    ``i * step + start``, the last edge set to ``stop``): a gait cuts every flat in
+    pieces at every substep, where the array calls cost more than their arithmetic."""
+    step = (stop - start) / pieces
+    if step == 0:  # numpy's branch for a step that underflows (gh-5437)
+        edges = [i / pieces * (stop - start) + start for i in range(pieces + 1)]
+    else:
+        edges = [i * step + start for i in range(pieces + 1)]
+    edges[-1] = stop
+    return edges
 
 
 def _piece_force(table, g: float, a: float, b: float, forces, ends) -> float:
@@ -310,9 +323,13 @@ def stick_slip_shift(
     if math.isfinite(u):
         # the kinetic median is an equilibrium of the stick-slip problem too: its group
         # needs at most mu_k N <= mu_s N (a tie in the middle has no sticking contact)
-        stick = np.abs(u + d) <= 1e-15 + 1e-9 * float(np.max(np.abs(d), initial=0.0))
-        k = int(np.argmax(np.where(stick, n, -1.0))) if np.any(stick) else None
-        return StickSlip(u, stick, k, False)
+        # (in floats, as _still_sticking; k is numpy's argmax: the first largest force)
+        dl = d.tolist()
+        scale = 1e-15 + 1e-9 * max(map(abs, dl), default=0.0)
+        stick = [abs(u + x) <= scale for x in dl]
+        forces = [f if m else -1.0 for f, m in zip(n.tolist(), stick, strict=True)]
+        k = max(range(len(forces)), key=forces.__getitem__) if any(stick) else None
+        return StickSlip(u, np.array(stick, dtype=bool), k, False)
     if at_rest:
         best, best_ratio = None, math.inf
         for k in np.unique(np.round(d, 15), return_index=True)[1]:

@@ -145,15 +145,20 @@ def held_point(points: ContactPoints, held_at: float | None, length: float) -> i
 
     A flat region's inner points stand for it: they lie on the ground before and
     after, so they share one displacement; an edge may just have touched down.
+    In floats (numpy's argmin: the first of equal distances): a gait asks at every
+    substep, for a dozen points, where each numpy call costs more than its arithmetic.
     """
-    s, owner, inner = points.positions, points.owner, points.inner
-    if held_at is None or s.size == 0:
+    if held_at is None or points.positions.size == 0:
         return None
-    i = int(np.argmin(np.abs(s - held_at)))
-    if abs(s[i] - held_at) > SAME_CONTACT_FRACTION * length:
+    dist = [abs(x - held_at) for x in points.positions.tolist()]
+    i = min(range(len(dist)), key=dist.__getitem__)
+    if dist[i] > SAME_CONTACT_FRACTION * length:
         return None  # that contact lifted off
-    same = (owner == owner[i]) & inner
-    return int(np.argmin(np.where(same, np.abs(s - held_at), np.inf)))
+    owner, inner = points.owner.tolist(), points.inner.tolist()
+    same = [j for j, (o, m) in enumerate(zip(owner, inner, strict=True)) if m and o == owner[i]]
+    # an inner point of i's own contact always exists (a flat has inner pieces, a point
+    # is inner); numpy's argmin over all-inf distances would give 0
+    return min(same, key=dist.__getitem__) if same else 0
 
 
 @dataclass(frozen=True)
@@ -182,11 +187,16 @@ class CoulombStickSlip(FrictionRule):
             at_rest=at_rest,
         )
         now_held_at = None
+        owners = owner.tolist()
         if r.held is not None:
-            # remember an inner point of the contact that sticks (see held_point)
-            same = (owner == owner[r.held]) & inner & r.sticking
-            now_held_at = float(s[int(np.argmax(same))] if np.any(same) else s[r.held])
-        moved_on = held is None or r.held is None or owner[r.held] != owner[held]
+            # remember an inner point of the contact that sticks (see held_point): the
+            # first inner, sticking point of its contact
+            same = zip(owners, inner.tolist(), r.sticking.tolist(), strict=True)
+            first = next(
+                (j for j, (o, m, st) in enumerate(same) if m and st and o == owners[r.held]), r.held
+            )
+            now_held_at = float(s[first])
+        moved_on = held is None or r.held is None or owners[r.held] != owners[held]
         lets_go = held_at is not None and not r.kept and moved_on
         kept_shift = -float(d[held]) if held is not None else r.shift
         return FrictionIncrement(r.shift, d, points, now_held_at, lets_go, kept_shift)
