@@ -291,3 +291,31 @@ def test_held_point_is_the_nearest_inner_point_of_the_nearest_contact(owners, he
         return
     same = (owner == owner[i]) & inner
     assert got == int(np.argmin(np.where(same, dist, np.inf)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.sampled_from([-2e-4, -1e-4, 0.0, 1e-4, 3e-4]), st.floats(0.0, 2.0)),
+        min_size=1,
+        max_size=24,
+    ),
+    st.floats(-0.5, 0.5),
+)
+def test_coulomb_shift_minimises_the_dissipation_over_every_candidate(contacts, push_frac):
+    """The objective sum w |u + d| + push u is convex and piecewise linear with kinks
+    at u = -d_i, so its minimum is at one of them: brute force over all of them
+    (shifts drawn from a few values, so equal shifts and ties are common)."""
+    d = np.array([c[0] for c in contacts])
+    w = np.array([c[1] for c in contacts])
+    push = push_frac * float(w.sum())
+    u = coulomb_shift(d, w, push)
+    if float(w.sum()) <= abs(push):
+        assert math.isinf(u)
+        return
+
+    def cost(v):
+        return float(np.sum(w * np.abs(v + d)) + push * v)
+
+    best = min(cost(-x) for x in d)
+    assert cost(u) <= best + 1e-9 * float(w.sum()) * 1e-3

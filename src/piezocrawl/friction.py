@@ -26,6 +26,8 @@ functions, are in :mod:`piezocrawl.friction_rules`.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -194,20 +196,23 @@ def coulomb_shift(slips: np.ndarray, weights: np.ndarray, push: float = 0.0) -> 
     pull down the slope, ``W sin(theta)`` (+x uphill). Returns +-inf when kinetic
     friction cannot hold the robot (``sum w <= |push|``).
     """
-    total = float(np.sum(weights))
+    w_all = np.asarray(weights, dtype=float)
+    total = float(np.sum(w_all))  # numpy's pairwise sum: the floats below add in order
     if total <= abs(push):
         return -math.inf if push > 0 else math.inf
-    a = -np.asarray(slips, dtype=float)
-    order = np.argsort(a)
-    a, w = a[order], np.asarray(weights, dtype=float)[order]
-    cum = np.cumsum(w)
+    # in floats (a gait asks at every substep, for a dozen contacts): a stable sort,
+    # numpy's for these sizes; equal shifts in another order give the same shift
+    a_all = [-x for x in np.asarray(slips, dtype=float).tolist()]
+    order = sorted(range(len(a_all)), key=a_all.__getitem__)
+    a = [a_all[i] for i in order]
+    cum = list(itertools.accumulate(w_all[order].tolist()))  # np.cumsum: in order
     half = 0.5 * (total - push)
-    k = min(int(np.searchsorted(cum, half - 1e-12 * total)), a.size - 1)
-    if abs(cum[k] - half) <= 1e-9 * total and k + 1 < a.size:
+    k = min(bisect.bisect_left(cum, half - 1e-12 * total), len(a) - 1)  # np.searchsorted
+    if abs(cum[k] - half) <= 1e-9 * total and k + 1 < len(a):
         # a tie: every shift between a[k] and a[k+1] dissipates the same; take the
         # middle (equal friction at both ends -> the ends move symmetrically)
-        return float(0.5 * (a[k] + a[k + 1]))
-    return float(a[k])
+        return 0.5 * (a[k] + a[k + 1])
+    return a[k]
 
 
 # ============================================================================ stick-slip
