@@ -82,34 +82,49 @@ class SweepResult:
 
 def _rows(robot: Robot, volts: np.ndarray, model: bool, kwargs: dict) -> dict:
     """Solve ``volts`` in order (warm-started) and keep only the numbers, keyed by
-    :class:`SweepResult`'s field names: what a worker process sends back."""
+    :class:`SweepResult`'s field names: what a worker process sends back.
+
+    The numbers are gathered as Python values and made arrays once at the end: a
+    row's dozen item assignments into arrays cost more than its observables' lists.
+    """
     n, m = volts.shape
-    out = {
-        "success": np.zeros(n, dtype=bool),
-        "status": np.zeros(n, dtype=int),
-        "nit": np.zeros(n, dtype=int),
-        "n_contacts": np.zeros(n, dtype=int),
-        "outer_contacts": np.full((n, 2), np.nan),
-        "actuator_force": np.full((n, m), np.nan),
-        "half_force": np.full((n, 2), np.nan),
-        "max_height": np.full(n, np.nan),
-        "end_clearance": np.full((n, 2), np.nan),
-    }
+    nan2, nan_m = (np.nan, np.nan), (np.nan,) * m
+    success, status, nit, n_contacts = [], [], [], []
+    outer, actuator, half, height, clearance = [], [], [], [], []
     # one equilibrium at a time: a worker's chunk of a 10^6 sweep never holds them all
-    for i, eq in enumerate(iter_solutions(robot, volts, model=model, **kwargs)):
-        out["success"][i] = eq.success
-        out["status"][i] = int(eq.status)
-        out["nit"][i] = eq.nit
+    for eq in iter_solutions(robot, volts, model=model, **kwargs):
+        success.append(eq.success)
+        status.append(int(eq.status))
+        nit.append(eq.nit)
         if not eq.success:
+            n_contacts.append(0)
+            outer.append(nan2)
+            actuator.append(nan_m)
+            half.append(nan2)
+            height.append(np.nan)
+            clearance.append(nan2)
             continue
-        out["n_contacts"][i] = len(eq.contacts)
-        if eq.contacts:
-            out["outer_contacts"][i] = eq.contacts[0].x_start, eq.contacts[-1].x_end
-        out["actuator_force"][i] = eq.actuator_contact_force
-        out["half_force"][i] = eq.half_contact_force
-        out["max_height"][i] = eq.max_height
-        out["end_clearance"][i] = eq.end_clearance
-    return out
+        n_contacts.append(len(eq.contacts))
+        outer.append((eq.contacts[0].x_start, eq.contacts[-1].x_end) if eq.contacts else nan2)
+        actuator.append(eq.actuator_contact_force)
+        half.append(eq.half_contact_force)
+        height.append(eq.max_height)
+        clearance.append(eq.end_clearance)
+
+    def table(values: list, width: int) -> np.ndarray:
+        return np.array(values, dtype=float).reshape(len(values), width)
+
+    return {
+        "success": np.array(success, dtype=bool).reshape(n),
+        "status": np.array(status, dtype=int).reshape(n),
+        "nit": np.array(nit, dtype=int).reshape(n),
+        "n_contacts": np.array(n_contacts, dtype=int).reshape(n),
+        "outer_contacts": table(outer, 2),
+        "actuator_force": table(actuator, m),
+        "half_force": table(half, 2),
+        "max_height": np.array(height, dtype=float).reshape(n),
+        "end_clearance": table(clearance, 2),
+    }
 
 
 def serpentine_order(values: np.ndarray) -> np.ndarray:
