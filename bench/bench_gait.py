@@ -5,7 +5,9 @@ Run: python bench/bench_gait.py [--repeat 5]. Paper robot, mu = 0.3, one cycle w
 place each friction event). Prints the process time per cycle (median of the repeats)
 and where it goes: the solves (those that kept the warm start's contact layout and
 those that changed it), the friction rule's increments (contact samples, horizontal
-positions, stick-slip), the horizontal positions alone, and the rest of the gait loop.
+positions, stick-slip), within them the shape slips (``horizontal_displacement``, which
+builds each new shape's projection table), the horizontal positions alone, and the rest of
+the gait loop.
 The breakdown wraps the functions the gait calls, so it adds a little overhead of its
 own; the per-cycle total is measured without it. Target (issue #10): <= 20 ms.
 """
@@ -20,7 +22,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from piezocrawl import _ramp, load_robot
+from piezocrawl import _ramp, friction_rules, load_robot
 from piezocrawl.equilibrium import Equilibrium
 from piezocrawl.friction_rules import CoulombStickSlip
 from piezocrawl.gait import paper_gait, simulate_gait
@@ -39,6 +41,7 @@ def timed_parts(spent: dict, counts: dict):
     solve0 = _ramp.solve
     inc0 = CoulombStickSlip.increment
     hp0 = Equilibrium.horizontal_position
+    hd0 = friction_rules.horizontal_displacement
 
     def solve(robot, *args, initial=None, **kwargs):
         t0 = time.process_time()
@@ -61,6 +64,13 @@ def timed_parts(spent: dict, counts: dict):
         counts["friction increments"] += 1
         return out
 
+    def horizontal_displacement(before, after, s):
+        t0 = time.process_time()
+        out = hd0(before, after, s)
+        spent["shape slips"] += time.process_time() - t0
+        counts["shape slips"] += 1
+        return out
+
     def horizontal_position(self, s):
         t0 = time.process_time()
         out = hp0(self, s)
@@ -71,12 +81,14 @@ def timed_parts(spent: dict, counts: dict):
     _ramp.solve = solve
     CoulombStickSlip.increment = increment
     Equilibrium.horizontal_position = horizontal_position
+    friction_rules.horizontal_displacement = horizontal_displacement
     try:
         yield
     finally:
         _ramp.solve = solve0
         CoulombStickSlip.increment = inc0
         Equilibrium.horizontal_position = hp0
+        friction_rules.horizontal_displacement = hd0
 
 
 def main() -> None:
@@ -117,6 +129,12 @@ def main() -> None:
     print(
         f"  {'horizontal_position':24s} {ms_hp:7.1f} ms  ({n_hp:.0f} calls; partly inside the "
         "friction increments)"
+    )
+    n_hd = counts["shape slips"] / args.repeat
+    ms_hd = spent["shape slips"] / args.repeat * 1e3
+    print(
+        f"  {'shape slips':24s} {ms_hd:7.1f} ms  ({n_hd:.0f} calls, inside the friction "
+        "increments: equilibrium.horizontal_displacement, with each new shape's projection table)"
     )
     print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
 
