@@ -131,9 +131,12 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
             s += [0.5 * (b + a) for a, b in zip(edges[:-1], edges[1:], strict=True)]
             # the point forces that can fall on this flat's pieces, in force_in's order
             near = [(x, f) for x, f in forces if c.x_start - eps <= x <= c.x_end + eps]
+            # the strip pieces under this flat: the others weigh nothing on its pieces,
+            # so strip_weight sums the same terms in the same order over these alone
+            under = _Spans([p for p in table.piece_spans if p[1] < c.x_end and p[2] > c.x_start])
             for a, b in zip(edges[:-1], edges[1:], strict=True):
                 n.append(
-                    _piece_force(table, g, a, b, near, ends)
+                    _piece_force(under, g, a, b, near, ends)
                     - (0.5 * c.edge_forces[0] if a == c.x_start else 0)
                     - (0.5 * c.edge_forces[1] if b == c.x_end else 0)
                 )
@@ -143,6 +146,13 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
             s.append(c.x_start)
             n.append(c.force)
     return np.array(s), np.maximum(np.array(n), 0.0)
+
+
+@dataclass(frozen=True)
+class _Spans:
+    """Part of a segment table's ``piece_spans``: what :func:`strip_weight` reads."""
+
+    piece_spans: list
 
 
 def _even_edges(start: float, stop: float, pieces: int) -> list[float]:
