@@ -26,6 +26,8 @@ functions, are in :mod:`piezocrawl.friction_rules`.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -125,13 +127,16 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
     ends = eq.x_range
     for c in eq.contacts:
         if c.kind == "flat":
-            edges = np.linspace(c.x_start, c.x_end, per_flat + 1)
-            s += (0.5 * (edges[1:] + edges[:-1])).tolist()
+            edges = _even_edges(c.x_start, c.x_end, per_flat)
+            s += [0.5 * (b + a) for a, b in zip(edges[:-1], edges[1:], strict=True)]
             # the point forces that can fall on this flat's pieces, in force_in's order
             near = [(x, f) for x, f in forces if c.x_start - eps <= x <= c.x_end + eps]
-            for a, b in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
+            # the strip pieces under this flat: the others weigh nothing on its pieces,
+            # so strip_weight sums the same terms in the same order over these alone
+            under = _Spans([p for p in table.piece_spans if p[1] < c.x_end and p[2] > c.x_start])
+            for a, b in zip(edges[:-1], edges[1:], strict=True):
                 n.append(
-                    _piece_force(table, g, a, b, near, ends)
+                    _piece_force(under, g, a, b, near, ends)
                     - (0.5 * c.edge_forces[0] if a == c.x_start else 0)
                     - (0.5 * c.edge_forces[1] if b == c.x_end else 0)
                 )
@@ -141,6 +146,26 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
             s.append(c.x_start)
             n.append(c.force)
     return np.array(s), np.maximum(np.array(n), 0.0)
+
+
+@dataclass(frozen=True)
+class _Spans:
+    """Part of a segment table's ``piece_spans``: what :func:`strip_weight` reads."""
+
+    piece_spans: list
+
+
+def _even_edges(start: float, stop: float, pieces: int) -> list[float]:
+    """``np.linspace(start, stop, pieces + 1)`` as floats, bit for bit (numpy's
+    ``i * step + start``, the last edge set to ``stop``): a gait cuts every flat in
+    pieces at every substep, where the array calls cost more than their arithmetic."""
+    step = (stop - start) / pieces
+    if step == 0:  # numpy's branch for a step that underflows (gh-5437)
+        edges = [i / pieces * (stop - start) + start for i in range(pieces + 1)]
+    else:
+        edges = [i * step + start for i in range(pieces + 1)]
+    edges[-1] = stop
+    return edges
 
 
 def _piece_force(table, g: float, a: float, b: float, forces, ends) -> float:
@@ -181,20 +206,23 @@ def coulomb_shift(slips: np.ndarray, weights: np.ndarray, push: float = 0.0) -> 
     pull down the slope, ``W sin(theta)`` (+x uphill). Returns +-inf when kinetic
     friction cannot hold the robot (``sum w <= |push|``).
     """
-    total = float(np.sum(weights))
+    w_all = np.asarray(weights, dtype=float)
+    total = float(np.sum(w_all))  # numpy's pairwise sum: the floats below add in order
     if total <= abs(push):
         return -math.inf if push > 0 else math.inf
-    a = -np.asarray(slips, dtype=float)
-    order = np.argsort(a)
-    a, w = a[order], np.asarray(weights, dtype=float)[order]
-    cum = np.cumsum(w)
+    # in floats (a gait asks at every substep, for a dozen contacts): a stable sort,
+    # numpy's for these sizes; equal shifts in another order give the same shift
+    a_all = [-x for x in np.asarray(slips, dtype=float).tolist()]
+    order = sorted(range(len(a_all)), key=a_all.__getitem__)
+    a = [a_all[i] for i in order]
+    cum = list(itertools.accumulate(w_all[order].tolist()))  # np.cumsum: in order
     half = 0.5 * (total - push)
-    k = min(int(np.searchsorted(cum, half - 1e-12 * total)), a.size - 1)
-    if abs(cum[k] - half) <= 1e-9 * total and k + 1 < a.size:
+    k = min(bisect.bisect_left(cum, half - 1e-12 * total), len(a) - 1)  # np.searchsorted
+    if abs(cum[k] - half) <= 1e-9 * total and k + 1 < len(a):
         # a tie: every shift between a[k] and a[k+1] dissipates the same; take the
         # middle (equal friction at both ends -> the ends move symmetrically)
-        return float(0.5 * (a[k] + a[k + 1]))
-    return float(a[k])
+        return 0.5 * (a[k] + a[k + 1])
+    return a[k]
 
 
 # ============================================================================ stick-slip
@@ -310,9 +338,13 @@ def stick_slip_shift(
     if math.isfinite(u):
         # the kinetic median is an equilibrium of the stick-slip problem too: its group
         # needs at most mu_k N <= mu_s N (a tie in the middle has no sticking contact)
-        stick = np.abs(u + d) <= 1e-15 + 1e-9 * float(np.max(np.abs(d), initial=0.0))
-        k = int(np.argmax(np.where(stick, n, -1.0))) if np.any(stick) else None
-        return StickSlip(u, stick, k, False)
+        # (in floats, as _still_sticking; k is numpy's argmax: the first largest force)
+        dl = d.tolist()
+        scale = 1e-15 + 1e-9 * max(map(abs, dl), default=0.0)
+        stick = [abs(u + x) <= scale for x in dl]
+        forces = [f if m else -1.0 for f, m in zip(n.tolist(), stick, strict=True)]
+        k = max(range(len(forces)), key=forces.__getitem__) if any(stick) else None
+        return StickSlip(u, np.array(stick, dtype=bool), k, False)
     if at_rest:
         best, best_ratio = None, math.inf
         for k in np.unique(np.round(d, 15), return_index=True)[1]:
