@@ -40,7 +40,6 @@ import os
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
-from functools import cached_property
 from importlib.util import find_spec
 
 import numpy as np
@@ -131,6 +130,29 @@ END_KINDS = (TIP, CLAMPED)
 """Features that sit at an end of the strip and have no free position."""
 
 
+class lazy_attribute:
+    """A method computed on first access and then stored as an instance attribute:
+    :func:`functools.cached_property` without its per-instance lock (Python 3.11 takes
+    an ``RLock`` on every first access, a few microseconds each; a solve builds a
+    piece table and reads three of these once). Two threads may both compute the
+    value; both get the same one (a pure function of a frozen table)."""
+
+    def __init__(self, func):
+        self.func = func
+        self.name = func.__name__
+        self.__doc__ = func.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        # a non-data descriptor: once stored, the instance's __dict__ is read first
+        value = instance.__dict__[self.name] = self.func(instance)
+        return value
+
+
 @dataclass(frozen=True)
 class PieceTable:
     """Piecewise-constant beam data, left to right (whole width, SI)."""
@@ -173,17 +195,17 @@ class PieceTable:
             mass[k] += float(m)
         return cls(tuple(xs), tuple(ei), tuple(ka), tuple(qq), tuple(mass), float(g))
 
-    @cached_property
+    @lazy_attribute
     def flat_moments(self) -> tuple[float, ...]:
         """-EI kappa0 of every piece, N m: the bending moment a flat region there has."""
         return tuple(-ei * k for ei, k in zip(self.EI, self.kappa, strict=True))
 
-    @cached_property
+    @lazy_attribute
     def flat_moment_magnitudes(self) -> tuple[float, ...]:
         """|EI kappa0| of every piece, N m (the natural-curvature moment scale)."""
         return tuple(abs(ei * k) for ei, k in zip(self.EI, self.kappa, strict=True))
 
-    @cached_property
+    @lazy_attribute
     def moment_jumps(self) -> tuple[float, ...]:
         """|jump of EI kappa0| at every piece boundary (n_pieces + 1; 0 at the ends), N m.
 
@@ -193,18 +215,20 @@ class PieceTable:
         inner = [abs(ek[k] - ek[k - 1]) for k in range(1, len(ek))]
         return (0.0, *inner, 0.0)
 
-    @cached_property
+    @lazy_attribute
     def kernel_arrays(self) -> tuple:
         """(x, EI, kappa, q, mass, g) as float arrays: the table as the kernels take it."""
         arrays = (self.x, self.EI, self.kappa, self.q, self.mass)
         return (*(np.array(v, dtype=float) for v in arrays), float(self.g))
 
-    @cached_property
+    @lazy_attribute
     def kernel_table(self) -> np.ndarray:
         """The table packed in one array (:func:`piezocrawl._kernel.pack_table`)."""
         from . import _kernel
 
-        return _kernel.pack_table(*self.kernel_arrays)
+        # from the tuples, not kernel_arrays: five arrays fewer per solve (~10 us of a
+        # warm-started one), the same float64 values
+        return _kernel.pack_table(self.x, self.EI, self.kappa, self.q, self.mass, self.g)
 
     @property
     def x0(self) -> float:

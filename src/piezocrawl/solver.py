@@ -33,7 +33,6 @@ zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
 from __future__ import annotations
 
 import warnings
-import weakref
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -171,23 +170,11 @@ def _voltage_distance(problem: Problem, eq: Equilibrium) -> float:
     same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
     if not same or len(eq.voltages) != len(problem.voltages):
         return 0.0
-    spans = _rated_spans(problem.robot)
-    return float(np.max(np.abs(problem.voltages - eq.voltages) / spans, initial=0.0))
-
-
-_SPANS: dict[int, tuple] = {}  # id -> (weak reference, rated spans) of recent robots
-
-
-def _rated_spans(robot: Robot) -> np.ndarray:
-    """Every actuator's voltage_max - voltage_min, V (kept: ~20 us, a fast warm solve)."""
-    hit = _SPANS.get(id(robot))
-    if hit is None or hit[0]() is not robot:
-        if len(_SPANS) >= 64:  # robots built in a loop: forget the old ones
-            _SPANS.clear()
-        types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
-        spans = np.array([t.voltage_max - t.voltage_min for t in types], dtype=float)
-        hit = _SPANS[id(robot)] = (weakref.ref(robot), spans)
-    return hit[1]
+    lo, hi = problem.robot.voltage_ratings  # cached on the (frozen) robot
+    # plain floats: numpy's max with an initial value was ~8 us of a warm-started solve
+    old, spans = np.asarray(eq.voltages, dtype=float).tolist(), (hi - lo).tolist()
+    steps = zip(problem.voltages.tolist(), old, spans, strict=True)
+    return max((abs(v - u) / s for v, u, s in steps), default=0.0)
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -311,7 +298,6 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
     tab = problem.tab
-    breaks = sol.check.pieces[0]
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
     robot = problem.robot
     contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
@@ -326,7 +312,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
         for c in clamps
     )
     g, payloads = problem.g, problem.payloads
-    x_range = (float(breaks[0]), float(breaks[-1]))
+    x_range = (float(sol.check.pieces[0][0]), float(sol.check.pieces[0][-1]))
     ground = point_forces(contacts, payloads, reactions, g, x_range)
     sums = balance_sums(robot.table, g, payloads, contacts, reactions, ground, x_range)
     f_err, m_err = sums.errors()
