@@ -44,3 +44,72 @@ def test_a_layout_is_never_shared_by_two_robots():
     b = piece_layout(three, ())
     assert a.x == tuple(paper.table.edges) and b.x == tuple(three.table.edges)
     assert a.x != b.x
+
+
+def _voltage_cases(robot, rng):
+    """Voltages over (and, for allow_out_of_rating, beyond) the ratings: zeros, signed
+    zeros, the rating edges, sub-volt and random values."""
+    lo, hi = robot.voltage_ratings
+    n = robot.n_actuators
+    cases = [np.zeros(n), -np.zeros(n), lo.copy(), hi.copy(), 1e-3 * hi]
+    cases += [lo + (hi - lo) * rng.random(n) for _ in range(20)]
+    for v in cases[5:15]:
+        v[rng.random(n) < 0.3] = 0.0
+    return cases
+
+
+@pytest.mark.parametrize("preset", ["paper", "datasheet", "paper-packaged"])
+def test_the_fast_voltage_conversion_gives_the_robots_bits(preset):
+    """The reference is the robot's own natural_curvature and physical_to_model (what
+    setup called before): kappa of every piece (margins included: paper-packaged),
+    the physical and model voltages equal bit for bit, signs of zeros included, with
+    and without allow_out_of_rating (then also twice the ratings)."""
+    robot = load_robot(preset)
+    rng = np.random.default_rng(7)
+    for allow in (False, True):
+        cases = _voltage_cases(robot, rng)
+        if allow:
+            cases += [2.0 * robot.voltage_ratings[1], -3.0 * robot.voltage_ratings[1]]
+        for volts in cases:
+            for given in (volts, volts.tolist()):
+                problem = setup(robot, given, None, (), None, None, allow)
+                kappa = robot.natural_curvature(volts, allow_out_of_rating=allow)
+                ref_tab = _built(robot, kappa, [], robot.gravity)
+                assert problem.tab == ref_tab
+                assert np.array_equal(np.signbit(problem.tab.kappa), np.signbit(ref_tab.kappa))
+                model = robot.physical_to_model(volts)
+                assert problem.voltages.tobytes() == np.asarray(volts, dtype=float).tobytes()
+                assert problem.model_voltages.tobytes() == model.tobytes()
+
+
+@pytest.mark.parametrize(
+    "volts, allow, message",
+    [
+        ([300, 0, 0, 0], False, "expected 5 values"),
+        ([300, 0, np.nan, 0, 0], False, "voltages[2]"),
+        ([300, 0, np.inf, 0, 0], True, "must be a finite number"),
+        ([300, 0, 2000, 0, 0], False, "outside the rated range"),
+        ([[300, 0, 0, 0, 0]], False, None),
+    ],
+)
+def test_inputs_outside_the_fast_path_keep_the_robots_answer(volts, allow, message):
+    """Wrong count, NaN, infinity, out of rating: the robot's own error message (the
+    same as robot.natural_curvature's); a (1, 5) array is read as its five values."""
+    from piezocrawl.errors import ConfigError
+
+    robot = load_robot("paper")
+    try:
+        robot.natural_curvature(volts, allow_out_of_rating=allow)
+    except ConfigError as exc:
+        expected = str(exc)
+    else:
+        expected = None
+    if expected is None:
+        problem = setup(robot, volts, None, (), None, None, allow)
+        kappa = robot.natural_curvature(volts, allow_out_of_rating=allow)
+        assert problem.tab.kappa == tuple(kappa.tolist())
+        return
+    assert message in expected
+    with pytest.raises(ConfigError) as got:
+        setup(robot, volts, None, (), None, None, allow)
+    assert str(got.value) == expected

@@ -191,6 +191,93 @@ def piece_layout(robot: Robot, positions: tuple[float, ...]) -> PieceLayout:
     return layout
 
 
+@dataclass(frozen=True, slots=True)
+class VoltageMap:
+    """A robot's voltage conversions as plain floats, for the common case of
+    :func:`setup`: physical voltages, one finite number per actuator, within the
+    ratings (or out of them when allowed). The same products in the same order as
+    :meth:`Robot.natural_curvature` and :meth:`Robot.physical_to_model`, so the same
+    bits (tests/test_problem.py); ~35 us less than their numpy calls in a solve. Any
+    other input takes the robot's methods, which raise the messages."""
+
+    lo: tuple[float, ...]
+    """Rated minimum of every actuator, V."""
+    hi: tuple[float, ...]
+    """Rated maximum, V."""
+    piece: tuple[int, ...]
+    """Piece (of the segment table) where each actuator's voltage acts."""
+    gamma: tuple[float, ...]
+    """Natural curvature per physical volt of each actuator, 1/(m V)."""
+    reference: tuple[float, ...]
+    """The reference (P2) type's curvature per volt on each actuator's laminate."""
+    n_pieces: int
+
+    @classmethod
+    def build(cls, robot: Robot) -> VoltageMap:
+        t = robot.table
+        lo, hi = robot.voltage_ratings
+        piece = t.actuator_segments.tolist()
+        return cls(
+            tuple(lo.tolist()), tuple(hi.tolist()), tuple(piece),
+            tuple(t.curvature_per_volt[t.actuator_segments].tolist()),
+            tuple(robot.reference_curvature_per_volt_array.tolist()), len(t.EI),
+        )
+
+    def convert(self, volts: list[float], allow_out_of_rating: bool):
+        """(kappa of every piece, model voltages) as lists, or None when ``volts`` are
+        not the common case (wrong count, not finite, out of rating and not allowed)."""
+        if len(volts) != len(self.lo):
+            return None
+        if allow_out_of_rating:
+            if not all(map(math.isfinite, volts)):
+                return None
+        elif not all(a <= v <= b for a, v, b in zip(self.lo, volts, self.hi, strict=True)):
+            return None  # NaN fails both comparisons, so it takes the robot's message
+        kappa = [0.0] * self.n_pieces
+        for k, gam, v in zip(self.piece, self.gamma, volts, strict=True):
+            kappa[k] = gam * v
+        rows = zip(volts, self.gamma, self.reference, strict=True)
+        model = [v * gam / ref for v, gam, ref in rows]
+        return kappa, model
+
+
+_VOLTAGE_MAPS: dict = {}
+
+
+def voltage_map(robot: Robot) -> VoltageMap:
+    """The robot's :class:`VoltageMap` (cached like :func:`piece_layout`: weakly, checked)."""
+    hit = _VOLTAGE_MAPS.get(id(robot))
+    if hit is not None and hit[0]() is robot:
+        return hit[1]
+    if len(_VOLTAGE_MAPS) >= LAYOUT_CACHE_SIZE:
+        del _VOLTAGE_MAPS[next(iter(_VOLTAGE_MAPS))]
+    vmap = VoltageMap.build(robot)
+    _VOLTAGE_MAPS[id(robot)] = (weakref.ref(robot), vmap)
+    return vmap
+
+
+def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool):
+    """(kappa of every piece, physical voltages, model voltages) of the inputs."""
+    if voltages is not None and model_voltages is None:
+        try:
+            v_phys = np.asarray(voltages, dtype=float)
+        except (TypeError, ValueError):
+            v_phys = None  # the robot's method says what is wrong with it
+        if v_phys is not None and v_phys.ndim == 1:
+            fast = voltage_map(robot).convert(v_phys.tolist(), allow_out_of_rating)
+            if fast is not None:
+                return np.array(fast[0]), v_phys, np.array(fast[1])
+    kappa = robot.natural_curvature(
+        voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
+    )
+    if model_voltages is not None:
+        v_phys = robot.model_to_physical(model_voltages)
+    else:
+        v_phys = np.asarray(voltages, dtype=float)
+    v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
+    return kappa, v_phys, v_model
+
+
 def checked_gravity(robot: Robot, g) -> float:
     """``g`` in m/s^2, the robot's own gravity when None."""
     if g is None:
@@ -206,14 +293,7 @@ def checked_gravity(robot: Robot, g) -> float:
 def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating) -> Problem:
     """Validate the inputs and build the piece table and the tolerances."""
     g = checked_gravity(robot, g)
-    kappa = robot.natural_curvature(
-        voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
-    )
-    if model_voltages is not None:
-        v_phys = robot.model_to_physical(model_voltages)
-    else:
-        v_phys = np.asarray(voltages, dtype=float)
-    v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
+    kappa, v_phys, v_model = _converted(robot, voltages, model_voltages, allow_out_of_rating)
     cl, cr = clamp_flags(clamp)
     pm = point_masses(robot, masses)
     layout = piece_layout(robot, tuple(p for p, _ in pm))
