@@ -419,3 +419,23 @@ def test_highest_point_of_random_quartics_against_numpy_roots(paper):
         y = eq.height(np.array(cand))
         assert eq.max_height == pytest.approx(y.max(), abs=1e-12 * (1 + abs(y.max())))
         assert eq.height(eq.max_height_position) == pytest.approx(eq.max_height, abs=1e-15)
+
+
+def test_the_cold_starts_follow_the_warm_ones_and_keep_their_mesh_sizes(paper):
+    """The order the solver docstring states: warm starts, the coarse QP (length/50 by
+    default, else the given mesh size), the rest, then the QP on meshes 4 and 16 times
+    finer; the kept cold starts of one mesh size are never handed to another."""
+    from piezocrawl._problem import StartKind, setup
+    from piezocrawl.solver import _starts
+
+    problem = setup(paper, [300, 0, 0, 0, 0], None, (), None, None, False)
+    prev = solve(paper, [300, 0, 0, 0, 0])
+    h = paper.total_length / 50
+    for mesh, expected_h in ((None, h), (0.002, 0.002), (None, h)):
+        starts = _starts(problem, [prev], mesh)
+        assert [s.kind for s in starts] == [
+            StartKind.WARM, StartKind.QP, StartKind.REST, StartKind.QP, StartKind.QP
+        ]
+        assert starts[0].topology == tuple(prev.topology)
+        sizes = [s.mesh_size for s in starts if s.kind == StartKind.QP]
+        assert sizes == pytest.approx([expected_h, expected_h / 4, expected_h / 16], rel=1e-12)

@@ -211,11 +211,24 @@ def _starts(problem: Problem, initial, mesh_size: float | None) -> list[Start]:
                 candidates.append(Start(StartKind.WARM, tuple(start.topology)))
         elif start:  # a contact topology (a list of features), e.g. an extrapolation
             candidates.append(Start(StartKind.WARM, tuple(start)))
-    # a coarse QP (1 cm elements on the paper robot) nearly always gets the topology
-    # close enough for the repair loop; finer meshes are the fallbacks
-    h = mesh_size or problem.tol.length / 50
-    qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
-    return [*candidates, qp[0], Start(StartKind.REST), qp[1], qp[2]]
+    return [*candidates, *_cold_starts(mesh_size or problem.tol.length / 50)]
+
+
+_COLD_STARTS: dict[float, tuple[Start, ...]] = {}
+
+
+def _cold_starts(h: float) -> tuple[Start, ...]:
+    """The QP and rest starts for QP element size ``h`` (kept: a Start is frozen, and
+    building four per solve was a few percent of a warm-started one)."""
+    hit = _COLD_STARTS.get(h)
+    if hit is None:
+        if len(_COLD_STARTS) >= 64:
+            _COLD_STARTS.clear()
+        # a coarse QP (1 cm elements on the paper robot) nearly always gets the
+        # topology close enough for the repair loop; finer meshes are the fallbacks
+        qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
+        hit = _COLD_STARTS[h] = (qp[0], Start(StartKind.REST), qp[1], qp[2])
+    return hit
 
 
 def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
