@@ -160,9 +160,10 @@ class PieceLayout:
             tuple(probe.x[k] for k in slot), strip_mass(t),
         )
 
-    def table(self, kappa: np.ndarray, masses, g: float) -> PieceTable:
-        """The piece table for the segment curvatures ``kappa`` and payload ``masses``."""
-        kap = kappa.tolist()
+    def table(self, kappa: np.ndarray | list[float], masses, g: float) -> PieceTable:
+        """The piece table for the segment curvatures ``kappa`` (an array or a list of
+        floats) and payload ``masses``."""
+        kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
         mass = [0.0] * len(self.x)
         for k, m in zip(self.slot, masses, strict=True):
             mass[k] += float(m)
@@ -257,7 +258,7 @@ def voltage_map(robot: Robot) -> VoltageMap:
 
 
 def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool):
-    """(kappa of every piece, physical voltages, model voltages) of the inputs."""
+    """(kappa of every piece, an array or a list, physical voltages, model voltages)."""
     if voltages is not None and model_voltages is None:
         try:
             v_phys = np.asarray(voltages, dtype=float)
@@ -266,7 +267,7 @@ def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool
         if v_phys is not None and v_phys.ndim == 1:
             fast = voltage_map(robot).convert(v_phys.tolist(), allow_out_of_rating)
             if fast is not None:
-                return np.array(fast[0]), v_phys, np.array(fast[1])
+                return fast[0], v_phys, np.array(fast[1])  # kappa as floats: table() wants them
     kappa = robot.natural_curvature(
         voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
     )
