@@ -33,7 +33,6 @@ zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
 from __future__ import annotations
 
 import warnings
-import weakref
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -171,23 +170,11 @@ def _voltage_distance(problem: Problem, eq: Equilibrium) -> float:
     same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
     if not same or len(eq.voltages) != len(problem.voltages):
         return 0.0
-    spans = _rated_spans(problem.robot)
-    return float(np.max(np.abs(problem.voltages - eq.voltages) / spans, initial=0.0))
-
-
-_SPANS: dict[int, tuple] = {}  # id -> (weak reference, rated spans) of recent robots
-
-
-def _rated_spans(robot: Robot) -> np.ndarray:
-    """Every actuator's voltage_max - voltage_min, V (kept: ~20 us, a fast warm solve)."""
-    hit = _SPANS.get(id(robot))
-    if hit is None or hit[0]() is not robot:
-        if len(_SPANS) >= 64:  # robots built in a loop: forget the old ones
-            _SPANS.clear()
-        types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
-        spans = np.array([t.voltage_max - t.voltage_min for t in types], dtype=float)
-        hit = _SPANS[id(robot)] = (weakref.ref(robot), spans)
-    return hit[1]
+    lo, hi = problem.robot.voltage_ratings  # cached on the (frozen) robot
+    # plain floats: numpy's max with an initial value was ~8 us of a warm-started solve
+    old, spans = np.asarray(eq.voltages, dtype=float).tolist(), (hi - lo).tolist()
+    steps = zip(problem.voltages.tolist(), old, spans, strict=True)
+    return max((abs(v - u) / s for v, u, s in steps), default=0.0)
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -224,11 +211,24 @@ def _starts(problem: Problem, initial, mesh_size: float | None) -> list[Start]:
                 candidates.append(Start(StartKind.WARM, tuple(start.topology)))
         elif start:  # a contact topology (a list of features), e.g. an extrapolation
             candidates.append(Start(StartKind.WARM, tuple(start)))
-    # a coarse QP (1 cm elements on the paper robot) nearly always gets the topology
-    # close enough for the repair loop; finer meshes are the fallbacks
-    h = mesh_size or problem.tol.length / 50
-    qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
-    return [*candidates, qp[0], Start(StartKind.REST), qp[1], qp[2]]
+    return [*candidates, *_cold_starts(mesh_size or problem.tol.length / 50)]
+
+
+_COLD_STARTS: dict[float, tuple[Start, ...]] = {}
+
+
+def _cold_starts(h: float) -> tuple[Start, ...]:
+    """The QP and rest starts for QP element size ``h`` (kept: a Start is frozen, and
+    building four per solve was a few percent of a warm-started one)."""
+    hit = _COLD_STARTS.get(h)
+    if hit is None:
+        if len(_COLD_STARTS) >= 64:
+            _COLD_STARTS.clear()
+        # a coarse QP (1 cm elements on the paper robot) nearly always gets the
+        # topology close enough for the repair loop; finer meshes are the fallbacks
+        qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
+        hit = _COLD_STARTS[h] = (qp[0], Start(StartKind.REST), qp[1], qp[2])
+    return hit
 
 
 def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
@@ -311,7 +311,6 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
     tab = problem.tab
-    breaks = sol.check.pieces[0]
     forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
     robot = problem.robot
     contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
@@ -326,7 +325,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
         for c in clamps
     )
     g, payloads = problem.g, problem.payloads
-    x_range = (float(breaks[0]), float(breaks[-1]))
+    x_range = (float(sol.check.pieces[0][0]), float(sol.check.pieces[0][-1]))
     ground = point_forces(contacts, payloads, reactions, g, x_range)
     sums = balance_sums(robot.table, g, payloads, contacts, reactions, ground, x_range)
     f_err, m_err = sums.errors()
