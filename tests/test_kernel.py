@@ -445,3 +445,27 @@ def test_shape_pieces_are_the_same_on_both_paths(recorded_calls):
         m_end = sum(mcoef[i, :-1] * h ** (2 - i) for i in range(3))
         assert np.allclose(y_end, ycoef[4, 1:], rtol=0, atol=1e-12)
         assert np.allclose(m_end, mcoef[2, 1:], rtol=1e-9, atol=1e-12 * np.max(np.abs(mcoef)))
+
+
+def test_a_broken_numba_falls_back_to_the_reference(tmp_path):
+    """numba installed but failing to import (a broken install): the solve runs the
+    pure-Python kernels, warns once, and gives the reference's numbers (the paper's
+    hump case, whose contact points the reference path gives at +-141.92 mm)."""
+    fake = tmp_path / "numba"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("raise ImportError('this numba is broken')\n")
+    script = (
+        "import warnings\n"
+        "from piezocrawl import load_robot, solve\n"
+        "with warnings.catch_warnings(record=True) as w:\n"
+        "    warnings.simplefilter('always')\n"
+        "    eq = solve(load_robot('paper'), [300, 300, 1000, 300, 300])\n"
+        "    solve(load_robot('paper'), [300, 300, 900, 300, 300])\n"
+        "print(round(eq.contacts[0].x_start * 1e3, 2), sum('numba' in str(x.message) for x in w))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PIEZOCRAWL_PURE_PYTHON"}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.split() == ["-141.92", "1"], out.stderr

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
@@ -584,7 +585,7 @@ def newton(
     or :data:`PURE_PYTHON_ENV` chose the pure-Python reference; both give the same
     numbers and the same failures.
     """
-    if _compiled:
+    if _use_compiled():
         return _newton_compiled(tab, features, rtol, max_iter, scale)
     return _newton_reference(tab, features, rtol, max_iter, scale)
 
@@ -672,6 +673,25 @@ def _kernel_module():
 
         _KERNEL = _kernel
     return _KERNEL
+
+
+def _use_compiled() -> bool:
+    """Whether to run the compiled kernels: as set, unless numba is installed but cannot
+    be imported (a broken install), which falls back to the reference, once, with a
+    warning."""
+    global _compiled
+    if _compiled and _KERNEL is None:
+        try:
+            _kernel_module()
+        except ImportError as exc:
+            _compiled = False
+            warnings.warn(
+                f"numba could not be imported ({exc}); piezocrawl runs its pure-Python "
+                "kernels (same results, slower)",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+    return _compiled
 
 
 def set_compiled(enabled: bool) -> bool:
@@ -805,7 +825,7 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     if not np.all(np.isfinite(reference_fun(z0))):
         raise NoConvergence("least squares cannot start: residuals not finite", features)
     fun, jac = reference_fun, "2-point"
-    if _compiled:
+    if _use_compiled():
         fun, jac = _compiled_residuals(tab, features, slots, scale, bad, lo, hi)
     sol = least_squares(
         fun,
@@ -871,7 +891,7 @@ def shape_pieces(tab: PieceTable, features: list[Feature], spans: list[Span]):
     Compiled (:func:`piezocrawl._kernel.shape_pieces`, the same numbers) unless
     :func:`set_compiled` chose the reference.
     """
-    if _compiled:
+    if _use_compiled():
         rows = [(s.a, s.b, s.Ma, s.Va, s.ya, s.ypa) for s in spans]
         flats = [(f.a, f.b) for f in features if f.kind == FLAT]
         return _kernel_module().shape_pieces(

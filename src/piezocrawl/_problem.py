@@ -187,7 +187,7 @@ def piece_layout(robot: Robot, positions: tuple[float, ...]) -> PieceLayout:
         return hit[1]
     layout = PieceLayout.build(robot, positions)
     if len(_LAYOUTS) >= LAYOUT_CACHE_SIZE:
-        del _LAYOUTS[next(iter(_LAYOUTS))]
+        _LAYOUTS.pop(next(iter(_LAYOUTS), None), None)  # another thread may have taken it
     _LAYOUTS[key] = (weakref.ref(table), layout)
     return layout
 
@@ -251,7 +251,7 @@ def voltage_map(robot: Robot) -> VoltageMap:
     if hit is not None and hit[0]() is robot:
         return hit[1]
     if len(_VOLTAGE_MAPS) >= LAYOUT_CACHE_SIZE:
-        del _VOLTAGE_MAPS[next(iter(_VOLTAGE_MAPS))]
+        _VOLTAGE_MAPS.pop(next(iter(_VOLTAGE_MAPS), None), None)  # another thread may have taken it
     vmap = VoltageMap.build(robot)
     _VOLTAGE_MAPS[id(robot)] = (weakref.ref(robot), vmap)
     return vmap

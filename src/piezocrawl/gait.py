@@ -311,7 +311,7 @@ def _frequencies(robot: Robot, masses) -> dict:
         return dict(hit[2])
     f_nat = natural_frequencies(robot, masses=masses)
     if len(_FREQUENCIES) >= FREQUENCY_CACHE_SIZE:
-        del _FREQUENCIES[next(iter(_FREQUENCIES))]
+        _FREQUENCIES.pop(next(iter(_FREQUENCIES), None), None)  # another thread may have taken it
     _FREQUENCIES[id(robot)] = (weakref.ref(robot), key, dict(f_nat))
     return f_nat
 
