@@ -590,3 +590,62 @@ def test_clamped_equilibrium_is_the_energy_minimiser(volts, masses, clamp, g, se
         x = 0.5 * (b - a) * nodes + 0.5 * (a + b)
         work += wq * 0.5 * (b - a) * float(np.sum(weights * phi_poly(x)))
     assert dE == pytest.approx(work, rel=1e-9, abs=1e-9 * scale)
+
+
+def _assert_clamped_as_asked(eq, clamp):
+    """What a clamp means, read off the result: a reaction on each clamped side and
+    y = y' = 0 at each clamped end (the shape's own polynomials, not the topology)."""
+    sides = {"left": ["left"], "right": ["right"], "both": ["left", "right"]}[clamp]
+    assert sorted(c.side for c in eq.clamp_reactions) == sides
+    lo, hi = eq.x_range
+    for side in sides:
+        x = lo if side == "left" else hi
+        assert abs(float(eq.height(x))) <= 1e-15
+        assert abs(float(eq.slope(x))) <= 1e-12
+
+
+def test_a_flat_reaching_a_clamped_end_keeps_the_clamp():
+    """Found by review: the junction repair put a tip on the clamped end, the topology
+    kept the tip instead of the clamp, and a later repair dropped the tip, so a
+    clamp="right" solve came back certified with the right end free (y' = 0.025)."""
+    eq = solve(PAPER, [-52.223, 237.148, -497.601, 151.413, 123.4],
+               masses=[(0.15817929576565043, 0.0026165864040730053)], clamp="right")
+    _assert_clamped_as_asked(eq, "right")
+
+
+def test_a_warm_start_keeps_the_clamp():
+    """The same defect from a warm start: an equilibrium clamped at the right, then a
+    solve with other voltages and a mass started from it."""
+    rng = np.random.default_rng(3)
+    lo, hi = PAPER.voltage_ratings
+    for _ in range(3):
+        v0 = lo + (hi - lo) * rng.random(5)
+        v1 = lo + (hi - lo) * rng.random(5)
+        m = [(float(rng.uniform(-0.2, 0.2)), 2e-3)]
+    e0 = solve(PAPER, v0, clamp="right")
+    warm = solve(PAPER, v1, masses=m, clamp="right", initial=e0)
+    _assert_clamped_as_asked(warm, "right")
+    cold = solve(PAPER, v1, masses=m, clamp="right")
+    assert [c.kind for c in warm.contacts] == [c.kind for c in cold.contacts]
+
+
+def test_a_given_topology_without_the_clamp_is_solved_clamped():
+    """A caller's predicted topology that leaves out the clamp: the problem's clamp
+    still holds (the topology is only a start)."""
+    from piezocrawl._beam import Feature
+
+    free = solve(PAPER, [300, 300, 1000, 300, 300])
+    eq = solve(PAPER, [300, 300, 1000, 300, 300], clamp="left",
+               initial=[[Feature(f.kind, f.a, f.b) for f in free.topology]])
+    _assert_clamped_as_asked(eq, "left")
+
+
+@pytest.mark.parametrize("clamp", ["left", "right", "both"])
+def test_every_clamped_solve_is_clamped(clamp):
+    """Random voltages over the ratings with a payload, cold: the clamp always holds."""
+    rng = np.random.default_rng({"left": 1, "right": 2, "both": 3}[clamp])
+    lo, hi = PAPER.voltage_ratings
+    for _ in range(40):
+        v = lo + (hi - lo) * rng.random(5)
+        m = [(float(rng.uniform(-0.25, 0.25)), float(rng.uniform(0, 5e-3)))]
+        _assert_clamped_as_asked(solve(PAPER, v, masses=m, clamp=clamp), clamp)

@@ -291,7 +291,19 @@ def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> lis
     left = [f for f in feats if f.kind in END_KINDS and f.a == tab.x0]
     right = [f for f in feats if f.kind in END_KINDS and f.a == tab.x1]
     mid = [f for f in feats if f not in left and f not in right]
+    # one feature per end, and a clamp before a tip: a repair may put a tip on a
+    # clamped end, and keeping the tip would solve the problem without its clamp
+    left.sort(key=lambda f: f.kind != CLAMPED)
+    right.sort(key=lambda f: f.kind != CLAMPED)
     return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
+
+
+def with_clamps(tab: PieceTable, features, left: bool, right: bool) -> list[Feature]:
+    """``features`` holding the problem's clamps: at a clamped end the clamp, whatever
+    the topology had there (a caller's predicted topology may leave it out)."""
+    ends = [x for x, on in ((tab.x0, left), (tab.x1, right)) if on]
+    kept = [f for f in features if not (f.kind in END_KINDS and f.a in ends)]
+    return kept + [Feature(CLAMPED, x, x) for x in ends]
 
 
 def junction_between(tab: PieceTable, lo: float, hi: float, m_tol: float) -> bool:

@@ -44,7 +44,7 @@ from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
 from ._search import MAX_ROUNDS, WARM_ROUNDS, ExactSolution, SearchFailure, search
-from ._topology import lowest_point
+from ._topology import lowest_point, with_clamps
 from .equilibrium import (
     BALANCE_TOLERANCE,
     CONTACT_KINDS,
@@ -247,7 +247,8 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
             return start.kind, clamps
         com = centre_of_mass(problem.robot.table, problem.payloads, problem.total_mass)
         return start.kind, rest_features(tab, rest_position(tab, com)[1])
-    return start.kind, list(start.topology)
+    # a warm or given topology is a start only: the problem's clamps hold whatever it says
+    return start.kind, with_clamps(tab, start.topology, cl, cr)
 
 
 def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
