@@ -251,12 +251,13 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
 
 
 def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
-    """Search from each start until a solution is certified; else the failure result
-    with the best status reached (balance < complementarity < no convergence). The
-    topologies tried and the Newton iterations are summed over every start."""
+    """Search from each start until one is certified; else the failure result with the
+    best status reached (balance < complementarity < no convergence); topologies tried
+    and Newton iterations summed over the starts. Warm starts share WARM_ROUNDS (past
+    them a cold start is cheaper), cold starts the topologies tried (a later one skips)."""
     failures, tried, nit, status = [], 0, 0, SolveStatus.NO_CONVERGENCE
     best: Certificate | None = None  # of the exact solution closest to balance
-    warm_left = WARM_ROUNDS  # shared by all warm starts: past it a cold start is cheaper
+    warm_left, seen = WARM_ROUNDS, set()
     for start in candidates:
         warm = start.kind == StartKind.WARM
         if warm and warm_left <= 0:
@@ -264,7 +265,7 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
         label, feats = _proposal(problem, start)
         rounds = warm_left if warm else MAX_ROUNDS
         try:
-            sol = search(problem.tab, feats, problem.tol, max_rounds=rounds, fallback=not warm)
+            sol = search(problem.tab, feats, problem.tol, rounds, not warm, None if warm else seen)
         except SearchFailure as exc:
             failures.append(f"{label}: {exc}")
             warm_left -= exc.tried if warm else 0
@@ -281,8 +282,7 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
         if eq.success:
             return eq
         status, cert = SolveStatus.BALANCE, eq.certificate
-        if best is None or _balance_error(cert) < _balance_error(best):
-            best = cert
+        best = min(best or cert, cert, key=_balance_error)  # the first of equals kept
         failures.append(
             f"{label}: force/moment balance errors {cert.force_balance_error:.2e}/"
             f"{cert.moment_balance_error:.2e} above the tolerance {BALANCE_TOLERANCE:g}"
