@@ -547,3 +547,33 @@ def test_junction_bump_matches_its_closed_conditions():
         assert xj - left == pytest.approx(lo * ell, rel=1e-6)
         assert right - xj == pytest.approx(hi * ell, rel=1e-6)
         assert BUMP_START_FRACTION < min(a, b)
+
+
+def test_later_starts_do_not_repeat_the_earlier_starts_topologies():
+    """A 9-actuator paper strip with sub-volt and large voltages side by side and a
+    tip mass (stress_solve.py, seed 0, #48): the coarse QP's start spends its budget,
+    and the later starts led back to its topologies, 105 tried in all when each start
+    kept its own record; the cold starts now share one (solver._search_starts), so a
+    repeat is skipped: 54. The solution is certified either way."""
+    robot = load_robot("paper").with_segments([2, 0, 4, 0, 2, 2, 0, 4, 2])
+    volts = [280.6857741663032, 0.0, -0.9980624066206679, 0.24693577244897436,
+             179.09392739316445, -2.8302410817497794, 230.54024648395148,
+             5.1181739874460925, -40.867127932942424]
+    eq = solve(robot, volts, masses=[(0.45, 0.00260226678672121)])
+    assert eq.success
+    assert eq.topologies_tried <= 60
+
+
+def test_a_flat_over_a_junction_is_cut_before_nanometre_dips_beside_it():
+    """A datasheet strip clamped on the left, at -3.5 V and -75 mV, lying nearly flat
+    (stress_solve.py, seed 0, #208): the first exact solution has two flat regions
+    each over a junction, and a dip of 1 nm between them. Repaired first, the dip came
+    back a few mm away with every new touch point or flat (65 topologies, 2.6 s);
+    cut at the junctions after JUNCTION_PATIENCE rounds, the flats end at the bumps'
+    edges and the solution is certified in 5."""
+    robot = load_robot("datasheet").with_segments([1, 1, 4, 0])
+    volts = [-3.548472165718257, 0.0, -0.07488457553139272, 0.0]
+    eq = solve(robot, volts, masses=[(-0.1669208074056127, 0.005747179093268808)],
+               clamp="left")
+    assert eq.success
+    assert eq.topologies_tried <= 10

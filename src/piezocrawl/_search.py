@@ -59,6 +59,14 @@ from 3820 to 3693 and their p99 from 21 to 17 (118 solves one topology dearer, 2
 cheaper, e.g. 81 -> 9); three per search, 3722 and 18. One at every step of a chain
 of touch points, with its repairs followed, doubled the chain's cost instead (4503)."""
 
+JUNCTION_PATIENCE = 3
+"""Solved rounds in a row with a flat region over a junction (a JUNCTION violation),
+this one included, after which the junction is cut before any other violation. A
+flat over a junction never passes; a penetration of a nanometre beside it, repaired
+first, is re-seated by Newton a few mm away, round after round (stress #208 at seed
+0, a sub-volt datasheet strip lying nearly flat: 65 topologies, a new touch point or
+flat each time). Waiting three rounds keeps the order of the regression set."""
+
 MERGING = (ContactsCollide, StepRejected)
 """Newton failures that mean two contacts run together: merge them rather than try
 the bounded fallback."""
@@ -110,7 +118,7 @@ def search(
     not fit, and the fallback costs tens of Newton solves). ``seen``: the signatures of
     topologies already tried (by earlier starts of the same solve, if the caller
     shares one set between them), skipped as cycles; it is updated in place."""
-    total_it = attempts = solved = 0
+    total_it = attempts = solved = overlooked = 0
     seen = set() if seen is None else seen
     stack = [normalize(tab, features, tol.merge_gap)]
     # guesses (speculative_repairs) are tried once: they pass, or nothing follows
@@ -143,7 +151,9 @@ def search(
             return ExactSolution(feats, spans, result, total_it, attempts)
         if guess:
             continue
-        worst = _worst(result.violations, feats)
+        junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
+        overlooked = overlooked + 1 if junction else 0
+        worst = _worst(result.violations, feats, overlooked)
         fixes = repairs(feats, worst, tab, tol)
         if not fixes:
             last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
@@ -186,12 +196,17 @@ def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances, f
     return _beam.solve_bounded(tab, features, scale=tol.moment_scale)
 
 
-def _worst(problems: list[Violation], feats: list[Feature]) -> Violation:
+def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0) -> Violation:
     """The violation to repair first: two contacts that are one, else the deepest
-    penetration or strongest pull, junctions and ends after."""
+    penetration or strongest pull, junctions and ends after; but a flat region over a
+    junction is cut first once ``overlooked`` (the solved rounds in a row, this one
+    included, with a JUNCTION violation) reaches :data:`JUNCTION_PATIENCE`."""
     closes = [p for p in problems if p.kind == ViolationKind.CLOSE]
     if closes:
         return closes[0]
+    junctions = [p for p in problems if p.kind == ViolationKind.JUNCTION]
+    if junctions and overlooked >= JUNCTION_PATIENCE:
+        return junctions[0]
     worst = min(
         problems,
         key=lambda p: p.value if p.kind in (ViolationKind.BELOW, ViolationKind.PULL) else 0.0,
