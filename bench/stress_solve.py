@@ -139,9 +139,25 @@ def violations(eq) -> list[str]:
     return out
 
 
+_FIRST_CALL: list[float] = []  # CPU seconds of this process's untimed first solve
+
+
+def first_call() -> float:
+    """CPU seconds of an untimed solve (the paper robot, stock voltages) that loads the
+    compiled kernels (numba's disk cache, or the compile when it is cold), done once
+    per process, so that the load is not counted as the time of the chunk's first
+    configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max)."""
+    if not _FIRST_CALL:
+        t0 = time.process_time()
+        solve(_robot("paper", None), [150.0, 0.0, -30.0, 0.0, 150.0])
+        _FIRST_CALL.append(time.process_time() - t0)
+    return _FIRST_CALL[0]
+
+
 def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
     """(index, seconds, topologies, newton iterations, failure or '', violations) per
-    configuration of one chunk."""
+    configuration of one chunk, after :func:`first_call`."""
+    first_call()
     rows = []
     for i in range(start, stop):
         cfg = configuration(seed, i, small)
@@ -188,11 +204,13 @@ def main() -> None:
     if args.workers <= 1:
         for a, b in bounds:
             rows += run_chunk(args.seed, a, b, args.small)
+        firsts = [first_call()]
     else:
         with ProcessPoolExecutor(args.workers) as pool:
             futures = [pool.submit(run_chunk, args.seed, a, b, args.small) for a, b in bounds]
             for f in futures:
                 rows += f.result()
+            firsts = [pool.submit(first_call).result() for _ in range(args.workers)]
     wall = time.perf_counter() - t0
     if args.dump:
         with open(args.dump, "w") as out:
@@ -206,6 +224,7 @@ def main() -> None:
         f"{len(rows)} configurations ({'--small' if args.small else 'mixed'}, seed "
         f"{args.seed}) in {wall:.1f} s wall on {args.workers} worker(s)"
     )
+    print(f"first call per process (kernels loaded, untimed above), s: {max(firsts):.3g}")
     print(f"failures (NoEquilibriumError): {len(failed)}")
     print(f"errors (any other exception, a defect): {len(errors)}")
     print(f"certificate violations among the solved: {len(broken)}")
