@@ -577,3 +577,39 @@ def test_a_flat_over_a_junction_is_cut_before_nanometre_dips_beside_it():
                clamp="left")
     assert eq.success
     assert eq.topologies_tried <= 10
+
+
+def test_a_search_gives_up_the_fallback_after_it_failed_twice(monkeypatch):
+    """A 6-actuator paper strip with three masses (stress_solve.py, seed 0, #639): the
+    coarse QP's start met one topology after another where Newton and then the
+    bounded least-squares fallback failed, the next alternatives near copies of the
+    last (bumps re-seated, contacts merged), six failed fallbacks at ~80 ms each in
+    one search. Past FALLBACK_FAILURES a search tries Newton alone; the solve is
+    still certified (by a later start)."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl import _search
+
+    failed_per_search: list[int] = []
+    bounded, search = _beam.solve_bounded, _search.search
+
+    def counting_bounded(*args, **kwargs):
+        try:
+            return bounded(*args, **kwargs)
+        except _search.NUMERIC_FAILURES:
+            failed_per_search[-1] += 1
+            raise
+
+    def counting_search(*args, **kwargs):
+        failed_per_search.append(0)
+        return search(*args, **kwargs)
+
+    monkeypatch.setattr(_beam, "solve_bounded", counting_bounded)
+    monkeypatch.setattr(solver_module, "search", counting_search)
+    robot = load_robot("paper").with_segments([0, 1, 1, 1, 3, 4])
+    volts = [10.526785081363931, 1.023518753189144, -21.592189822200048,
+             0.26333403625253465, 38.12614061218174, 0.0]
+    masses = [(0.3, 0.01438780992147407), (0.07432538778279585, 0.01287929578835884),
+              (-0.17530610420326764, 0.012302687197387465)]
+    eq = solve(robot, volts, masses=masses)
+    assert eq.success
+    assert max(failed_per_search) <= _search.FALLBACK_FAILURES

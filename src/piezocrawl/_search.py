@@ -67,6 +67,13 @@ first, is re-seated by Newton a few mm away, round after round (stress #208 at s
 0, a sub-volt datasheet strip lying nearly flat: 65 topologies, a new touch point or
 flat each time). Waiting three rounds keeps the order of the regression set."""
 
+FALLBACK_FAILURES = 2
+"""Failed least-squares fallbacks after which a search tries Newton alone. A fallback
+that fails costs ~80 ms on the paper robot (tens of Newton solves), and the
+alternatives tried after one fails are near copies of it (its bumps re-seated, two
+contacts merged), which fail the same way: stress #639 at seed 0 spent six, 0.5 s.
+A later start (a finer QP) has its own."""
+
 MERGING = (ContactsCollide, StepRejected)
 """Newton failures that mean two contacts run together: merge them rather than try
 the bounded fallback."""
@@ -126,6 +133,7 @@ def search(
     guesses: set[tuple] = set()
     guesses_left = SPECULATIVE_TRIES
     last_error = "no topology to try"
+    fallbacks: list[bool] = []  # one entry per fallback run: True if it failed
     while stack and attempts < max_rounds:
         features = stack.pop()
         sig = _signature(features)
@@ -138,7 +146,8 @@ def search(
             seen.add(sig)
         attempts += 1
         try:
-            feats, spans, it = _solve_topology(tab, features, tol, fallback)
+            bounded = fallback and sum(fallbacks) < FALLBACK_FAILURES
+            feats, spans, it = _solve_topology(tab, features, tol, bounded, fallbacks)
         except NUMERIC_FAILURES as exc:
             last_error = f"{type(exc).__name__}: {exc}"
             if not guess:
@@ -182,9 +191,12 @@ def _signature(features: list[Feature]) -> tuple:
     return tuple((f.kind, round(f.a, SEEN_DECIMALS), round(f.b, SEEN_DECIMALS)) for f in features)
 
 
-def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances, fallback: bool):
+def _solve_topology(
+    tab: PieceTable, features: list[Feature], tol: Tolerances, fallback: bool, runs: list
+):
     """Newton on the topology's exact conditions; when it fails without two contacts
-    merging (Newton overshot), the bounded least-squares fallback (if ``fallback``)."""
+    merging (Newton overshot), the bounded least-squares fallback (if ``fallback``;
+    ``runs`` gets True appended when it runs, changed to False if it succeeds)."""
     try:
         return _beam.newton(tab, features, scale=tol.moment_scale)
     except NUMERIC_FAILURES as exc:
@@ -193,7 +205,10 @@ def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances, f
         last = getattr(exc, "features", None) or features
         if not fallback or (isinstance(exc, MERGING) and merge_closest(tab, last, tol)):
             raise
-    return _beam.solve_bounded(tab, features, scale=tol.moment_scale)
+    runs.append(True)
+    solution = _beam.solve_bounded(tab, features, scale=tol.moment_scale)
+    runs[-1] = False
+    return solution
 
 
 def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0) -> Violation:
