@@ -549,19 +549,32 @@ def test_junction_bump_matches_its_closed_conditions():
         assert BUMP_START_FRACTION < min(a, b)
 
 
-def test_later_starts_do_not_repeat_the_earlier_starts_topologies():
+def test_later_starts_do_not_repeat_the_earlier_starts_topologies(monkeypatch):
     """A 9-actuator paper strip with sub-volt and large voltages side by side and a
     tip mass (stress_solve.py, seed 0, #48): the coarse QP's start spends its budget,
-    and the later starts led back to its topologies, 105 tried in all when each start
-    kept its own record; the cold starts now share one (solver._search_starts), so a
-    repeat is skipped: 54. The solution is certified either way."""
+    and the later starts led back to its topologies (105 tried in all, 51 of them a
+    second time, when each start kept its own record). The cold starts share one
+    record (solver._search_starts), so a topology is solved twice in one solve only
+    if it was first a speculative guess, which stays unrecorded by design: at most
+    SPECULATIVE_TRIES per start, of the four cold starts (three QPs, the rest)."""
+    from piezocrawl import _search
+
+    tried: list[tuple] = []
+    solve_topology = _search._solve_topology
+
+    def recording(tab, features, *args):
+        tried.append(_search._signature(features))
+        return solve_topology(tab, features, *args)
+
+    monkeypatch.setattr(_search, "_solve_topology", recording)
     robot = load_robot("paper").with_segments([2, 0, 4, 0, 2, 2, 0, 4, 2])
     volts = [280.6857741663032, 0.0, -0.9980624066206679, 0.24693577244897436,
              179.09392739316445, -2.8302410817497794, 230.54024648395148,
              5.1181739874460925, -40.867127932942424]
     eq = solve(robot, volts, masses=[(0.45, 0.00260226678672121)])
     assert eq.success
-    assert eq.topologies_tried <= 60
+    assert len(tried) > 1
+    assert len(tried) - len(set(tried)) <= 4 * _search.SPECULATIVE_TRIES
 
 
 def test_a_flat_over_a_junction_is_cut_before_nanometre_dips_beside_it():
