@@ -67,12 +67,15 @@ first, is re-seated by Newton a few mm away, round after round (stress #208 at s
 0, a sub-volt datasheet strip lying nearly flat: 65 topologies, a new touch point or
 flat each time). Waiting three rounds keeps the order of the regression set."""
 
-FALLBACK_FAILURES = 2
+FALLBACK_FAILURES = 3
 """Failed least-squares fallbacks after which a search tries Newton alone. A fallback
 that fails costs ~80 ms on the paper robot (tens of Newton solves), and the
-alternatives tried after one fails are near copies of it (its bumps re-seated, two
-contacts merged), which fail the same way: stress #639 at seed 0 spent six, 0.5 s.
-A later start (a finer QP) has its own."""
+alternatives tried after one fails are often near copies of it (its bumps re-seated,
+two contacts merged), which fail the same way: stress #639 at seed 0 spent ten, 0.4 s.
+Two were too few: a clamped strip without gravity (tests/test_clamp.py, touch points
+either side of a junction) is solved by its third fallback. On 2000 stress
+configurations (seed 0) no limit / 3 / 2: CPU p99 38.2 / 33.8 / 28.8 ms, mean 5.1 /
+4.2 / 4.0 ms, no certified case lost. A later start (a finer QP) has its own."""
 
 MERGING = (ContactsCollide, StepRejected)
 """Newton failures that mean two contacts run together: merge them rather than try
