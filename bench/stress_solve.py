@@ -30,6 +30,17 @@ go to the worker processes (2 by default: the machines have 2 cores).
 What to run for the issue's figure: ``--n 100000``. Measured (2 busy cores): 10^4
 configurations in 85 s wall with main's compiled Newton merged in, 454 s on this
 branch's Python Newton; so 10^5 is about 15 min compiled.
+
+Measured, ``--n 2000 --seed 0`` (2 busy cores), CPU ms per solve p50 / p90 / p99 /
+max, topologies p99 / max, failures: main at 5bb511c 2.26 / 7.32 / 49.6 / 24455 (the
+kernels' load in each chunk's first case; 433 ms the slowest solve), 18 / 105, 1;
+with the search changes of round 2 (one record of tried topologies over the cold
+starts, flats over junctions cut after JUNCTION_PATIENCE rounds, FALLBACK_FAILURES)
+and the load untimed 2.37 / 7.37 / 33.8 / 287, 8 / 81, 1 (#1464). ``--seed 1``:
+2.59 / 7.69 / 65.2 / 1768, 23 / 96, 0 on main; 2.53 / 7.55 / 31.1 / 195, 8 / 85, 0
+(with FALLBACK_FAILURES = 2). The targets (p99 <= 5 ms, max <= 50 ms, no failure)
+are not met: the tail is the least-squares fallback (~20-80 ms a call; 71 % of the
+CPU time of the 25 slowest solves at seed 0) and chains of touch points.
 """
 
 from __future__ import annotations
