@@ -30,6 +30,17 @@ go to the worker processes (2 by default: the machines have 2 cores).
 What to run for the issue's figure: ``--n 100000``. Measured (2 busy cores): 10^4
 configurations in 85 s wall with main's compiled Newton merged in, 454 s on this
 branch's Python Newton; so 10^5 is about 15 min compiled.
+
+Measured, ``--n 2000 --seed 0`` (2 busy cores), CPU ms per solve p50 / p90 / p99 /
+max, topologies p99 / max, failures: main at 5bb511c 2.26 / 7.32 / 49.6 / 24455 (the
+kernels' load in each chunk's first case; 433 ms the slowest solve), 18 / 105, 1;
+with the search changes of round 2 (one record of tried topologies over the cold
+starts, flats over junctions cut after JUNCTION_PATIENCE rounds, FALLBACK_FAILURES)
+and the load untimed 2.37 / 7.37 / 33.8 / 287, 8 / 81, 1 (#1464). ``--seed 1``:
+2.59 / 7.69 / 65.2 / 1768, 23 / 96, 0 on main; 2.53 / 7.55 / 31.1 / 195, 8 / 85, 0
+(with FALLBACK_FAILURES = 2). The targets (p99 <= 5 ms, max <= 50 ms, no failure)
+are not met: the tail is the least-squares fallback (~20-80 ms a call; 71 % of the
+CPU time of the 25 slowest solves at seed 0) and chains of touch points.
 """
 
 from __future__ import annotations
@@ -139,9 +150,25 @@ def violations(eq) -> list[str]:
     return out
 
 
+_FIRST_CALL: list[float] = []  # CPU seconds of this process's untimed first solve
+
+
+def first_call() -> float:
+    """CPU seconds of an untimed solve (the paper robot, stock voltages) that loads the
+    compiled kernels (numba's disk cache, or the compile when it is cold), done once
+    per process, so that the load is not counted as the time of the chunk's first
+    configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max)."""
+    if not _FIRST_CALL:
+        t0 = time.process_time()
+        solve(_robot("paper", None), [150.0, 0.0, -30.0, 0.0, 150.0])
+        _FIRST_CALL.append(time.process_time() - t0)
+    return _FIRST_CALL[0]
+
+
 def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
     """(index, seconds, topologies, newton iterations, failure or '', violations) per
-    configuration of one chunk."""
+    configuration of one chunk, after :func:`first_call`."""
+    first_call()
     rows = []
     for i in range(start, stop):
         cfg = configuration(seed, i, small)
@@ -188,11 +215,13 @@ def main() -> None:
     if args.workers <= 1:
         for a, b in bounds:
             rows += run_chunk(args.seed, a, b, args.small)
+        firsts = [first_call()]
     else:
         with ProcessPoolExecutor(args.workers) as pool:
             futures = [pool.submit(run_chunk, args.seed, a, b, args.small) for a, b in bounds]
             for f in futures:
                 rows += f.result()
+            firsts = [pool.submit(first_call).result() for _ in range(args.workers)]
     wall = time.perf_counter() - t0
     if args.dump:
         with open(args.dump, "w") as out:
@@ -206,6 +235,7 @@ def main() -> None:
         f"{len(rows)} configurations ({'--small' if args.small else 'mixed'}, seed "
         f"{args.seed}) in {wall:.1f} s wall on {args.workers} worker(s)"
     )
+    print(f"first call per process (kernels loaded, untimed above), s: {max(firsts):.3g}")
     print(f"failures (NoEquilibriumError): {len(failed)}")
     print(f"errors (any other exception, a defect): {len(errors)}")
     print(f"certificate violations among the solved: {len(broken)}")

@@ -547,3 +547,82 @@ def test_junction_bump_matches_its_closed_conditions():
         assert xj - left == pytest.approx(lo * ell, rel=1e-6)
         assert right - xj == pytest.approx(hi * ell, rel=1e-6)
         assert BUMP_START_FRACTION < min(a, b)
+
+
+def test_later_starts_do_not_repeat_the_earlier_starts_topologies(monkeypatch):
+    """A 9-actuator paper strip with sub-volt and large voltages side by side and a
+    tip mass (stress_solve.py, seed 0, #48): the coarse QP's start spends its budget,
+    and the later starts led back to its topologies (105 tried in all, 51 of them a
+    second time, when each start kept its own record). The cold starts share one
+    record (solver._search_starts), so a topology is solved twice in one solve only
+    if it was first a speculative guess, which stays unrecorded by design: at most
+    SPECULATIVE_TRIES per start, of the four cold starts (three QPs, the rest)."""
+    from piezocrawl import _search
+
+    tried: list[tuple] = []
+    solve_topology = _search._solve_topology
+
+    def recording(tab, features, *args):
+        tried.append(_search._signature(features))
+        return solve_topology(tab, features, *args)
+
+    monkeypatch.setattr(_search, "_solve_topology", recording)
+    robot = load_robot("paper").with_segments([2, 0, 4, 0, 2, 2, 0, 4, 2])
+    volts = [280.6857741663032, 0.0, -0.9980624066206679, 0.24693577244897436,
+             179.09392739316445, -2.8302410817497794, 230.54024648395148,
+             5.1181739874460925, -40.867127932942424]
+    eq = solve(robot, volts, masses=[(0.45, 0.00260226678672121)])
+    assert eq.success
+    assert len(tried) > 1
+    assert len(tried) - len(set(tried)) <= 4 * _search.SPECULATIVE_TRIES
+
+
+def test_a_flat_over_a_junction_is_cut_before_nanometre_dips_beside_it():
+    """A datasheet strip clamped on the left, at -3.5 V and -75 mV, lying nearly flat
+    (stress_solve.py, seed 0, #208): the first exact solution has two flat regions
+    each over a junction, and a dip of 1 nm between them. Repaired first, the dip came
+    back a few mm away with every new touch point or flat (65 topologies, 2.6 s);
+    cut at the junctions after JUNCTION_PATIENCE rounds, the flats end at the bumps'
+    edges and the solution is certified in 5."""
+    robot = load_robot("datasheet").with_segments([1, 1, 4, 0])
+    volts = [-3.548472165718257, 0.0, -0.07488457553139272, 0.0]
+    eq = solve(robot, volts, masses=[(-0.1669208074056127, 0.005747179093268808)],
+               clamp="left")
+    assert eq.success
+    assert eq.topologies_tried <= 10
+
+
+def test_a_search_gives_up_the_fallback_after_it_failed_twice(monkeypatch):
+    """A 6-actuator paper strip with three masses (stress_solve.py, seed 0, #639): the
+    coarse QP's start met one topology after another where Newton and then the
+    bounded least-squares fallback failed, the next alternatives near copies of the
+    last (bumps re-seated, contacts merged), six failed fallbacks at ~80 ms each in
+    one search. Past FALLBACK_FAILURES a search tries Newton alone; the solve is
+    still certified (by a later start)."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl import _search
+
+    failed_per_search: list[int] = []
+    bounded, search = _beam.solve_bounded, _search.search
+
+    def counting_bounded(*args, **kwargs):
+        try:
+            return bounded(*args, **kwargs)
+        except _search.NUMERIC_FAILURES:
+            failed_per_search[-1] += 1
+            raise
+
+    def counting_search(*args, **kwargs):
+        failed_per_search.append(0)
+        return search(*args, **kwargs)
+
+    monkeypatch.setattr(_beam, "solve_bounded", counting_bounded)
+    monkeypatch.setattr(solver_module, "search", counting_search)
+    robot = load_robot("paper").with_segments([0, 1, 1, 1, 3, 4])
+    volts = [10.526785081363931, 1.023518753189144, -21.592189822200048,
+             0.26333403625253465, 38.12614061218174, 0.0]
+    masses = [(0.3, 0.01438780992147407), (0.07432538778279585, 0.01287929578835884),
+              (-0.17530610420326764, 0.012302687197387465)]
+    eq = solve(robot, volts, masses=masses)
+    assert eq.success
+    assert max(failed_per_search) <= _search.FALLBACK_FAILURES

@@ -59,6 +59,24 @@ from 3820 to 3693 and their p99 from 21 to 17 (118 solves one topology dearer, 2
 cheaper, e.g. 81 -> 9); three per search, 3722 and 18. One at every step of a chain
 of touch points, with its repairs followed, doubled the chain's cost instead (4503)."""
 
+JUNCTION_PATIENCE = 3
+"""Solved rounds in a row with a flat region over a junction (a JUNCTION violation),
+this one included, after which the junction is cut before any other violation. A
+flat over a junction never passes; a penetration of a nanometre beside it, repaired
+first, is re-seated by Newton a few mm away, round after round (stress #208 at seed
+0, a sub-volt datasheet strip lying nearly flat: 65 topologies, a new touch point or
+flat each time). Waiting three rounds keeps the order of the regression set."""
+
+FALLBACK_FAILURES = 3
+"""Failed least-squares fallbacks after which a search tries Newton alone. A fallback
+that fails costs ~80 ms on the paper robot (tens of Newton solves), and the
+alternatives tried after one fails are often near copies of it (its bumps re-seated,
+two contacts merged), which fail the same way: stress #639 at seed 0 spent ten, 0.4 s.
+Two were too few: a clamped strip without gravity (tests/test_clamp.py, touch points
+either side of a junction) is solved by its third fallback. On 2000 stress
+configurations (seed 0) no limit / 3 / 2: CPU p99 38.2 / 33.8 / 28.8 ms, mean 5.1 /
+4.2 / 4.0 ms, no certified case lost. A later start (a finer QP) has its own."""
+
 MERGING = (ContactsCollide, StepRejected)
 """Newton failures that mean two contacts run together: merge them rather than try
 the bounded fallback."""
@@ -110,7 +128,7 @@ def search(
     not fit, and the fallback costs tens of Newton solves). ``seen``: the signatures of
     topologies already tried (by earlier starts of the same solve, if the caller
     shares one set between them), skipped as cycles; it is updated in place."""
-    total_it = attempts = solved = 0
+    total_it = attempts = solved = overlooked = 0
     seen = set() if seen is None else seen
     stack = [normalize(tab, features, tol.merge_gap)]
     # guesses (speculative_repairs) are tried once: they pass, or nothing follows
@@ -118,6 +136,7 @@ def search(
     guesses: set[tuple] = set()
     guesses_left = SPECULATIVE_TRIES
     last_error = "no topology to try"
+    fallbacks: list[bool] = []  # one entry per fallback run: True if it failed
     while stack and attempts < max_rounds:
         features = stack.pop()
         sig = _signature(features)
@@ -130,7 +149,8 @@ def search(
             seen.add(sig)
         attempts += 1
         try:
-            feats, spans, it = _solve_topology(tab, features, tol, fallback)
+            bounded = fallback and sum(fallbacks) < FALLBACK_FAILURES
+            feats, spans, it = _solve_topology(tab, features, tol, bounded, fallbacks)
         except NUMERIC_FAILURES as exc:
             last_error = f"{type(exc).__name__}: {exc}"
             if not guess:
@@ -143,7 +163,9 @@ def search(
             return ExactSolution(feats, spans, result, total_it, attempts)
         if guess:
             continue
-        worst = _worst(result.violations, feats)
+        junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
+        overlooked = overlooked + 1 if junction else 0
+        worst = _worst(result.violations, feats, overlooked)
         fixes = repairs(feats, worst, tab, tol)
         if not fixes:
             last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
@@ -172,9 +194,12 @@ def _signature(features: list[Feature]) -> tuple:
     return tuple((f.kind, round(f.a, SEEN_DECIMALS), round(f.b, SEEN_DECIMALS)) for f in features)
 
 
-def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances, fallback: bool):
+def _solve_topology(
+    tab: PieceTable, features: list[Feature], tol: Tolerances, fallback: bool, runs: list
+):
     """Newton on the topology's exact conditions; when it fails without two contacts
-    merging (Newton overshot), the bounded least-squares fallback (if ``fallback``)."""
+    merging (Newton overshot), the bounded least-squares fallback (if ``fallback``;
+    ``runs`` gets True appended when it runs, changed to False if it succeeds)."""
     try:
         return _beam.newton(tab, features, scale=tol.moment_scale)
     except NUMERIC_FAILURES as exc:
@@ -183,15 +208,23 @@ def _solve_topology(tab: PieceTable, features: list[Feature], tol: Tolerances, f
         last = getattr(exc, "features", None) or features
         if not fallback or (isinstance(exc, MERGING) and merge_closest(tab, last, tol)):
             raise
-    return _beam.solve_bounded(tab, features, scale=tol.moment_scale)
+    runs.append(True)
+    solution = _beam.solve_bounded(tab, features, scale=tol.moment_scale)
+    runs[-1] = False
+    return solution
 
 
-def _worst(problems: list[Violation], feats: list[Feature]) -> Violation:
+def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0) -> Violation:
     """The violation to repair first: two contacts that are one, else the deepest
-    penetration or strongest pull, junctions and ends after."""
+    penetration or strongest pull, junctions and ends after; but a flat region over a
+    junction is cut first once ``overlooked`` (the solved rounds in a row, this one
+    included, with a JUNCTION violation) reaches :data:`JUNCTION_PATIENCE`."""
     closes = [p for p in problems if p.kind == ViolationKind.CLOSE]
     if closes:
         return closes[0]
+    junctions = [p for p in problems if p.kind == ViolationKind.JUNCTION]
+    if junctions and overlooked >= JUNCTION_PATIENCE:
+        return junctions[0]
     worst = min(
         problems,
         key=lambda p: p.value if p.kind in (ViolationKind.BELOW, ViolationKind.PULL) else 0.0,
