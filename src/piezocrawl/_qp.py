@@ -315,6 +315,9 @@ def _new_solver(P, q, A, cones, tight: bool = False):
     settings.tol_gap_rel = tol
     settings.tol_feas = tol
     settings.max_iter = QP_TIGHT_MAX_ITER if tight else QP_MAX_ITER
+    # the kept solver takes new data (QPStructure.solve): Clarabel refuses updates once
+    # its presolve has changed a problem (it would only drop infinite bounds: none here)
+    settings.presolve_enable = False
     if not tight:
         # measured on the solver's meshes: equilibration costs iterations and spoils
         # the fine meshes (InsufficientProgress at length/800); iterative refinement
