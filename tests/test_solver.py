@@ -439,3 +439,17 @@ def test_the_cold_starts_follow_the_warm_ones_and_keep_their_mesh_sizes(paper):
         assert starts[0].topology == tuple(prev.topology)
         sizes = [s.mesh_size for s in starts if s.kind == StartKind.QP]
         assert sizes == pytest.approx([expected_h, expected_h / 4, expected_h / 16], rel=1e-12)
+
+
+def test_piece_index_is_ppolys_choice_of_piece():
+    """The projection's piece lookup against its definition, PPoly's: searchsorted to
+    the right, minus one, clipped to the pieces (ties at breakpoints, points beyond
+    either end, NaN and infinities, a single piece)."""
+    from piezocrawl.equilibrium import _piece_index
+
+    rng = np.random.default_rng(0)
+    for n in (2, 3, 5, 40):
+        br = np.sort(rng.random(n))
+        x = np.concatenate([rng.random(500) * 1.4 - 0.2, br, [np.nan, -np.inf, np.inf]])
+        expected = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
+        assert np.array_equal(_piece_index(br, x), expected)

@@ -472,7 +472,7 @@ class Equilibrium:
     def _deficit(self, x: np.ndarray) -> np.ndarray:
         br, cum, slope = self.projection_table
         x = np.atleast_1d(np.asarray(x, dtype=float))
-        k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
+        k = _piece_index(br, x)
         # beyond an end the end piece's polynomial continues (PPoly's extrapolation)
         return cum[k] + _deficits(slope[k], x - br[k])
 
@@ -847,6 +847,14 @@ def _deficits(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
     return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
 
 
+def _piece_index(br: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The piece of breakpoints ``br`` holding each ``x``, the end pieces beyond the ends:
+    ``clip(searchsorted(br, x, "right") - 1, 0, br.size - 2)`` (PPoly's choice, ties to
+    the right) with one array operation instead of three (the gait asks twice per
+    friction increment)."""
+    return np.searchsorted(br[1:-1], x, side="right")
+
+
 def horizontal_displacement(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
     """``after.horizontal_position(s) - before.horizontal_position(s)``, m: how far the
     material points at strip positions ``s`` move horizontally from one shape to the
@@ -856,7 +864,7 @@ def horizontal_displacement(before: Equilibrium, after: Equilibrium, s) -> np.nd
     rows, bases, starts = [], [], []
     for eq in (after, before):
         br, cum, slope = eq.projection_table
-        k = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
+        k = _piece_index(br, x)
         rows.append(slope[k])
         bases.append(cum[k])
         starts.append(x - br[k])
