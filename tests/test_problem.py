@@ -113,3 +113,15 @@ def test_inputs_outside_the_fast_path_keep_the_robots_answer(volts, allow, messa
     with pytest.raises(ConfigError) as got:
         setup(robot, volts, None, (), None, None, allow)
     assert str(got.value) == expected
+
+
+def test_a_result_keeps_its_own_voltages():
+    """A caller who refills one voltage buffer between solves must not rewrite the
+    earlier results (they kept the caller's array before)."""
+    from piezocrawl import solve
+
+    robot = load_robot("paper")
+    volts = np.array([300.0, 300.0, 1000.0, 300.0, 300.0])
+    eq = solve(robot, volts)
+    volts[:] = 0.0
+    assert eq.voltages.tolist() == [300.0, 300.0, 1000.0, 300.0, 300.0]

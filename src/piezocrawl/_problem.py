@@ -261,7 +261,8 @@ def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool
     """(kappa of every piece, an array or a list, physical voltages, model voltages)."""
     if voltages is not None and model_voltages is None:
         try:
-            v_phys = np.asarray(voltages, dtype=float)
+            # a copy: the result keeps it, and the caller may refill their array
+            v_phys = np.array(voltages, dtype=float)
         except (TypeError, ValueError):
             v_phys = None  # the robot's method says what is wrong with it
         if v_phys is not None and v_phys.ndim == 1:
@@ -274,7 +275,7 @@ def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool
     if model_voltages is not None:
         v_phys = robot.model_to_physical(model_voltages)
     else:
-        v_phys = np.asarray(voltages, dtype=float)
+        v_phys = np.array(voltages, dtype=float)  # a copy, as above
     v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
     return kappa, v_phys, v_model
 
