@@ -125,3 +125,32 @@ def test_a_result_keeps_its_own_voltages():
     eq = solve(robot, volts)
     volts[:] = 0.0
     assert eq.voltages.tolist() == [300.0, 300.0, 1000.0, 300.0, 300.0]
+
+
+def test_the_object_cache_never_mixes_objects_and_stays_bounded():
+    """A value is returned only for the very object (and key) it was built for: a new
+    object, even one that reuses a collected object's id, gets its own; past the size
+    the oldest entry goes."""
+    import gc
+
+    from piezocrawl._cache import ObjectCache
+
+    class Frozen:
+        def __init__(self, value):
+            self.value = value
+
+    cache = ObjectCache(2)
+    built = []
+
+    def value_of(obj, key):
+        return cache.get(obj, key, lambda: built.append(obj.value) or (obj.value, key))
+
+    a = Frozen("a")
+    assert value_of(a, 1) == ("a", 1) and value_of(a, 1) == ("a", 1) and built == ["a"]
+    assert value_of(a, 2) == ("a", 2)  # another key: built anew
+    for n in range(50):  # new objects, many at a collected object's address
+        obj = Frozen(f"n{n}")
+        assert value_of(obj, 1) == (f"n{n}", 1)
+        del obj
+        gc.collect()
+    assert len(cache._items) <= 2

@@ -8,13 +8,13 @@ Private module behind :func:`piezocrawl.solve`: bad input raises
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
 
 from ._beam import Feature, PieceTable
+from ._cache import ObjectCache
 from ._tolerances import Tolerances
 from .equilibrium import ClampSpec, strip_mass
 from .errors import ConfigError
@@ -172,24 +172,16 @@ class PieceLayout:
         )
 
 
-_LAYOUTS: dict = {}
 LAYOUT_CACHE_SIZE = 256
-"""Piece layouts kept (robot, payload positions); the oldest go first past it."""
+"""Piece layouts kept (robot, payload positions), and voltage maps (robots)."""
+_LAYOUTS = ObjectCache(LAYOUT_CACHE_SIZE)
 
 
 def piece_layout(robot: Robot, positions: tuple[float, ...]) -> PieceLayout:
     """The robot's :class:`PieceLayout` for payloads at ``positions`` (cached: a robot is
-    frozen, so its table never changes; the key holds the table weakly and checks it)."""
+    frozen, so its table never changes)."""
     table = robot.table
-    key = (id(table), positions)
-    hit = _LAYOUTS.get(key)
-    if hit is not None and hit[0]() is table:
-        return hit[1]
-    layout = PieceLayout.build(robot, positions)
-    if len(_LAYOUTS) >= LAYOUT_CACHE_SIZE:
-        _LAYOUTS.pop(next(iter(_LAYOUTS), None), None)  # another thread may have taken it
-    _LAYOUTS[key] = (weakref.ref(table), layout)
-    return layout
+    return _LAYOUTS.get(table, positions, lambda: PieceLayout.build(robot, positions))
 
 
 @dataclass(frozen=True, slots=True)
@@ -242,19 +234,12 @@ class VoltageMap:
         return kappa, model
 
 
-_VOLTAGE_MAPS: dict = {}
+_VOLTAGE_MAPS = ObjectCache(LAYOUT_CACHE_SIZE)
 
 
 def voltage_map(robot: Robot) -> VoltageMap:
-    """The robot's :class:`VoltageMap` (cached like :func:`piece_layout`: weakly, checked)."""
-    hit = _VOLTAGE_MAPS.get(id(robot))
-    if hit is not None and hit[0]() is robot:
-        return hit[1]
-    if len(_VOLTAGE_MAPS) >= LAYOUT_CACHE_SIZE:
-        _VOLTAGE_MAPS.pop(next(iter(_VOLTAGE_MAPS), None), None)  # another thread may have taken it
-    vmap = VoltageMap.build(robot)
-    _VOLTAGE_MAPS[id(robot)] = (weakref.ref(robot), vmap)
-    return vmap
+    """The robot's :class:`VoltageMap` (cached like :func:`piece_layout`)."""
+    return _VOLTAGE_MAPS.get(robot, None, lambda: VoltageMap.build(robot))
 
 
 def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool):

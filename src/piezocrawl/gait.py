@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import math
 import warnings
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ._cache import ObjectCache
 from ._gait_file import Gait, GaitSpec, GaitStep, load_gait, paper_gait
 from ._motion import ContactSlip, GaitResult, StepMotion
 from ._ramp import Ramp, walk_cycles
@@ -291,13 +291,13 @@ def simulate_gait(
     return _result(args, walk, f_nat, tuple(dict.fromkeys(notes)), beyond_static)
 
 
-_FREQUENCIES: dict[int, tuple] = {}
-"""(robot reference, masses, frequencies) of the last robots simulated, by id: the
-finite-element frequencies take ~12 ms, about a gait cycle's worth of solves, and a
-study runs the same robot many times. Robots are frozen, so a live one never changes."""
-
 FREQUENCY_CACHE_SIZE = 8
-"""Robots whose frequencies :data:`_FREQUENCIES` keeps (the oldest goes first)."""
+"""(robot, masses) pairs whose frequencies :data:`_FREQUENCIES` keeps (the oldest go
+first)."""
+_FREQUENCIES = ObjectCache(FREQUENCY_CACHE_SIZE)
+"""The finite-element frequencies of the last robots simulated: they take ~12 ms, about
+a gait cycle's worth of solves, and a study runs the same robot many times. Robots are
+frozen, so a live one never changes."""
 
 
 def _frequencies(robot: Robot, masses) -> dict:
@@ -306,14 +306,8 @@ def _frequencies(robot: Robot, masses) -> dict:
         key = tuple((float(x), float(m)) for x, m in masses)
     except (TypeError, ValueError):  # e.g. Payload objects: not worth a key
         return natural_frequencies(robot, masses=masses)
-    hit = _FREQUENCIES.get(id(robot))
-    if hit is not None and hit[0]() is robot and hit[1] == key:
-        return dict(hit[2])
-    f_nat = natural_frequencies(robot, masses=masses)
-    if len(_FREQUENCIES) >= FREQUENCY_CACHE_SIZE:
-        _FREQUENCIES.pop(next(iter(_FREQUENCIES), None), None)  # another thread may have taken it
-    _FREQUENCIES[id(robot)] = (weakref.ref(robot), key, dict(f_nat))
-    return f_nat
+    kept = _FREQUENCIES.get(robot, key, lambda: dict(natural_frequencies(robot, masses=masses)))
+    return dict(kept)  # a copy: the caller may add to it
 
 
 def _result(args: _Arguments, walk, f_nat, notes, beyond_static) -> GaitResult:
