@@ -81,3 +81,16 @@ def ideal_steps_from_equilibria(robot, gait):
         moved = after.horizontal_position([s1])[0] - before.horizontal_position([s0])[0]
         steps.append((s1 - s0) - moved)
     return steps
+
+
+def regression_recorder():
+    """bench/record_regression.py as a module: it owns the configuration -> solve ->
+    observation code, so the tests observe exactly what was recorded."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "bench" / "record_regression.py"
+    spec = importlib.util.spec_from_file_location("record_regression", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -9,7 +9,6 @@ bit: the regression configurations solved both ways, failures included.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import os
@@ -21,6 +20,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from beam_checks import regression_recorder
 from piezocrawl import _beam, _kernel, load_robot
 from piezocrawl._beam import CLAMPED, FLAT, POINT, Feature, PieceTable
 
@@ -192,16 +192,7 @@ def test_coloured_jacobian_is_the_dense_one_bit_for_bit():
 
 
 # --------------------------------------------------------------------------- the two paths
-def _recorder():
-    spec = importlib.util.spec_from_file_location(
-        "record_regression", ROOT / "bench" / "record_regression.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-REC = _recorder()
+REC = regression_recorder()
 RECORD = json.loads((ROOT / "tests" / "data" / "regression.json").read_text())
 CONFIGS = RECORD["configurations"]
 FAST_STRIDE = 6

@@ -22,12 +22,12 @@ to 1e-12 m.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
+from beam_checks import regression_recorder
 from piezocrawl import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,18 +37,7 @@ FORCE_REL = 1e-12
 GAIT_ABS = 1e-12
 
 
-def _recorder():
-    # the recorder owns the configuration -> solve -> observation code, so the test
-    # observes exactly what was recorded
-    spec = importlib.util.spec_from_file_location(
-        "record_regression", ROOT / "bench" / "record_regression.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-REC = _recorder()
+REC = regression_recorder()
 RECORD = json.loads(DATA.read_text())
 CUSTOMS = RECORD["custom_robots"]
 CONFIGS = RECORD["configurations"]
