@@ -105,7 +105,9 @@ class Violation:
 class CheckResult:
     """What :func:`check` found: the violations (empty: complementarity holds), the
     solution's polynomials (:func:`piezocrawl._beam.shape_pieces`), its lowest height
-    (m) and its smallest ground point force (N; None without one). Its y(x) as a
+    (m), its smallest ground point force (N; None without one) and the kernel's point
+    forces and clamp forces (:func:`piezocrawl._beam.point_forces`, which the result
+    is built from). Its y(x) as a
     ``PPoly``, :attr:`shape`, is built on first access: a check that fails never
     needs one."""
 
@@ -113,6 +115,8 @@ class CheckResult:
     pieces: tuple
     min_height: float
     min_point_force: float | None
+    kernel_forces: tuple = ((), ())
+    """(ground point forces, clamp forces) as :func:`piezocrawl._beam.point_forces` gives."""
     _shape: PPoly | None = None
 
     @property
@@ -153,7 +157,7 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
     for f, g in zip(body[:-1], body[1:], strict=True):
         if g.a - f.b < tol.close:
             problems.append(Violation(ViolationKind.CLOSE, float(f.b), float(g.a - f.b)))
-    forces, _ = _beam.point_forces(tab, features, spans)
+    forces, clamps = _beam.point_forces(tab, features, spans)
     min_force = None
     for x, f in forces:
         if min_force is None or f < min_force:
@@ -165,7 +169,7 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
         clamped = {g.a for g in features if g.kind == CLAMPED}
         for f in flats:
             problems += _flat_violations(tab, f, clamped, tol)
-    return CheckResult(problems, pieces, y_low, min_force)
+    return CheckResult(problems, pieces, y_low, min_force, (forces, clamps))
 
 
 def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):

@@ -37,7 +37,6 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from . import _beam
 from ._beam import CLAMPED, END_KINDS, FLAT, Feature
 from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
@@ -312,7 +311,7 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
     tab = problem.tab
-    forces, clamps = _beam.point_forces(tab, sol.features, sol.spans)
+    forces, clamps = sol.check.kernel_forces  # of these features and spans
     robot = problem.robot
     contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
     reactions = tuple(
