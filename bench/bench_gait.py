@@ -1,20 +1,28 @@
 """Benchmark of one Coulomb gait cycle: the paper's forward gait, 4 steps x 20 substeps.
 
-Run: python bench/bench_gait.py [--repeat 5]. Paper robot, mu = 0.3, one cycle with
+Run: python bench/bench_gait.py [--repeat 5] [--compare DIR]. Paper robot, mu = 0.3, one cycle with
 ``substeps=20, tolerance=None`` (exactly 20 substeps per step, plus the bisections that
 place each friction event). Prints the process time per cycle (median of the repeats)
 and where it goes: the solves (those that kept the warm start's contact layout and
 those that changed it), the friction rule's increments (contact samples, horizontal
-positions, stick-slip), within them the shape slips (``horizontal_displacement``, which
-builds each new shape's projection table), the horizontal positions alone, and the rest of
-the gait loop.
+positions, stick-slip), within them the shape slips (``friction_rules.shape_slips``,
+which builds each new shape's projection table in the same pass), the horizontal
+positions alone, and the rest of the gait loop.
 The breakdown wraps the functions the gait calls, so it adds a little overhead of its
 own; the per-cycle total is measured without it. Target (issue #10): <= 20 ms.
+
+``--compare DIR``: the same cycle timed on another checkout of the package (its
+``DIR/src``, e.g. an unchanged main: ``git worktree add --detach /tmp/base main``), in
+a child process, interleaved with this one's timings (absolute times drift with the
+machine's load), and printed as a ratio, with both runs' motion per cycle.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
 import time
 import warnings
 from collections import defaultdict
@@ -41,7 +49,7 @@ def timed_parts(spent: dict, counts: dict):
     solve0 = _ramp.solve
     inc0 = CoulombStickSlip.increment
     hp0 = Equilibrium.horizontal_position
-    hd0 = friction_rules.horizontal_displacement
+    hd0 = friction_rules.shape_slips
 
     def solve(robot, *args, initial=None, **kwargs):
         t0 = time.process_time()
@@ -64,7 +72,7 @@ def timed_parts(spent: dict, counts: dict):
         counts["friction increments"] += 1
         return out
 
-    def horizontal_displacement(before, after, s):
+    def shape_slips(before, after, s):
         t0 = time.process_time()
         out = hd0(before, after, s)
         spent["shape slips"] += time.process_time() - t0
@@ -81,29 +89,88 @@ def timed_parts(spent: dict, counts: dict):
     _ramp.solve = solve
     CoulombStickSlip.increment = increment
     Equilibrium.horizontal_position = horizontal_position
-    friction_rules.horizontal_displacement = horizontal_displacement
+    friction_rules.shape_slips = shape_slips
     try:
         yield
     finally:
         _ramp.solve = solve0
         CoulombStickSlip.increment = inc0
         Equilibrium.horizontal_position = hp0
-        friction_rules.horizontal_displacement = hd0
+        friction_rules.shape_slips = hd0
+
+
+CHILD = """
+import sys, time, warnings
+warnings.simplefilter("ignore", RuntimeWarning)
+from piezocrawl import load_robot
+from piezocrawl.gait import paper_gait, simulate_gait
+robot = load_robot("paper")
+gait = paper_gait(robot, "forward")
+def one():
+    return simulate_gait(robot, gait, cycles=1, mode="coulomb", mu=0.3, substeps=20,
+                         tolerance=None)
+res = one()
+print(repr(res.per_cycle), flush=True)
+for line in sys.stdin:
+    t0 = time.process_time()
+    one()
+    print(repr(time.process_time() - t0), flush=True)
+"""
+"""The cycle of :func:`one_cycle` in a child process on another checkout: it answers each
+line of its input with one cycle's process time (after one untimed cycle, whose motion
+per cycle it prints first)."""
+
+
+def compared_cycles(robot, gait, repeat: int, other: str) -> tuple[list, list, float]:
+    """Process times of this checkout's cycle and of ``other``'s (a child process),
+    interleaved; and the other's motion per cycle."""
+    env = dict(os.environ, PYTHONPATH=os.path.join(other, "src"))
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD],
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        other_per_cycle = float(child.stdout.readline())
+        mine, theirs = [], []
+        for _ in range(repeat):
+            t0 = time.process_time()
+            one_cycle(robot, gait)
+            mine.append(time.process_time() - t0)
+            child.stdin.write("\n")
+            child.stdin.flush()
+            theirs.append(float(child.stdout.readline()))
+    finally:
+        child.stdin.close()
+        child.wait()
+    return mine, theirs, other_per_cycle
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--compare", metavar="DIR", help="checkout to time beside this one")
     args = parser.parse_args()
     warnings.simplefilter("ignore", RuntimeWarning)
     robot = load_robot("paper")
     gait = paper_gait(robot, "forward")
     res = one_cycle(robot, gait)  # imports, caches, compilation
-    totals = []
-    for _ in range(args.repeat):
-        t0 = time.process_time()
-        res = one_cycle(robot, gait)
-        totals.append(time.process_time() - t0)
+    if args.compare:
+        totals, other, other_per_cycle = compared_cycles(robot, gait, args.repeat, args.compare)
+        mine_ms, other_ms = (float(np.median(t)) * 1e3 for t in (totals, other))
+        print(
+            f"interleaved with {args.compare} ({args.repeat} cycles each): {mine_ms:.1f} ms "
+            f"against {other_ms:.1f} ms per cycle, ratio {mine_ms / other_ms:.3f}; motion per "
+            f"cycle {res.per_cycle * 1e3:.12f} against {other_per_cycle * 1e3:.12f} mm"
+        )
+    else:
+        totals = []
+        for _ in range(args.repeat):
+            t0 = time.process_time()
+            res = one_cycle(robot, gait)
+            totals.append(time.process_time() - t0)
     cycle_ms = float(np.median(totals)) * 1e3
     spent, counts = defaultdict(float), defaultdict(int)
     with timed_parts(spent, counts):
@@ -134,7 +201,7 @@ def main() -> None:
     ms_hd = spent["shape slips"] / args.repeat * 1e3
     print(
         f"  {'shape slips':24s} {ms_hd:7.1f} ms  ({n_hd:.0f} calls, inside the friction "
-        "increments: equilibrium.horizontal_displacement, with each new shape's projection table)"
+        "increments: friction_rules.shape_slips, with each new shape's projection table)"
     )
     print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
 

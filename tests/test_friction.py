@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from piezocrawl import ConfigError, load_robot, solve
 from piezocrawl.friction import _even_edges, coulomb_shift, friction_at, stick_slip_shift
-from piezocrawl.friction_rules import ContactPoints, held_point
+from piezocrawl.friction_rules import ContactPoints, held_point, shape_slips
 from piezocrawl.gait import Gait, paper_gait, simulate_gait
 
 PAPER = load_robot("paper")
@@ -252,6 +252,29 @@ def test_horizontal_displacement_of_the_shape_change():
     assert np.array_equal(d, hump.horizontal_position(s) - flat.horizontal_position(s))
     assert d[3] == 0.0 and np.all(horizontal_displacement(hump, hump, s) == 0.0)
     assert d[0] > 0 > d[-1]  # the ends come in towards the centre
+
+
+def test_shape_slips_are_the_horizontal_displacement_bit_for_bit():
+    """The gait's shape slips (each new shape's projection table integrated in the same
+    pass as the points, the table kept for the next increment) against the reference,
+    equilibrium.horizontal_displacement (each shape's own table), along a ramp whose
+    contact layout changes (tips touch down, a hump lifts) and back: every slip equal,
+    on first sight of a shape (the fused pass) and on a second (its kept table)."""
+    from piezocrawl.equilibrium import horizontal_displacement
+
+    ramp = [
+        solve(PAPER, [300 * (1 - f), 300 * f, 1000 * f, 300 * f, 300]) for f in np.linspace(0, 1, 9)
+    ]
+    ramp += ramp[-2::-1]
+    kinds = {tuple(c.kind for c in eq.contacts) for eq in ramp}
+    assert len(kinds) >= 3  # the layouts differ along the ramp
+    for _ in range(2):
+        for before, after in zip(ramp[:-1], ramp[1:], strict=True):
+            s = ContactPoints.of(after).positions
+            ref = horizontal_displacement(before, after, s)
+            assert np.array_equal(shape_slips(before, after, s), ref)
+            back = horizontal_displacement(after, before, s)
+            assert np.array_equal(shape_slips(after, before, s), back)
 
 
 # ----------------------------------------------------------------- float paths

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equilibrium import Equilibrium, horizontal_displacement
+from ._cache import ObjectCache
+from .equilibrium import Equilibrium
 from .friction import (
     FrictionSpec,
     contact_samples,
@@ -107,7 +108,104 @@ class FrictionRule(ABC):
 
 def _points_and_shape_slips(prev: Equilibrium, eq: Equilibrium):
     points = ContactPoints.of(eq)
-    return points, horizontal_displacement(prev, eq, points.positions)
+    return points, shape_slips(prev, eq, points.positions)
+
+
+# ============================================================================ shape slips
+_GAUSS16 = np.polynomial.legendre.leggauss(16)
+_UNIT_NODES, _UNIT_WEIGHTS = 0.5 * (_GAUSS16[0] + 1), 0.5 * _GAUSS16[1]
+"""16 Gauss-Legendre nodes and weights on [0, 1]: the rule of
+:attr:`Equilibrium.projection_table` (the integrand is smooth and nearly y'^2/2)."""
+_SLOPE_FACTORS = np.array([[4.0], [3.0], [2.0], [1.0]])
+"""d/dt of t^4, t^3, t^2, t over their powers: a quartic's coefficients to its slope's."""
+PROJECTION_CACHE_SIZE = 64
+"""Equilibria whose projection tables :data:`_PROJECTIONS` keeps (a gait needs only the
+last one or two: each new shape is compared with the one before)."""
+_PROJECTIONS = ObjectCache(PROJECTION_CACHE_SIZE)
+"""Per equilibrium: its :class:`_Projection`, built when it is first the new shape of
+an increment and read when it is the old one in the next."""
+
+
+@dataclass(frozen=True)
+class _Projection:
+    """:attr:`Equilibrium.projection_table` with the inner breakpoints the piece lookup
+    searches: breakpoints (m), cumulative deficit at each (m), y' of each piece as a
+    cubic in x - breaks[k] ((n, 4), highest power first)."""
+
+    breaks: np.ndarray
+    inner: np.ndarray
+    deficit: np.ndarray
+    slope: np.ndarray
+
+
+def _slope_rows(eq: Equilibrium) -> np.ndarray:
+    """y' of every piece of ``eq`` as a cubic, (n, 4), highest power first."""
+    yc = eq.pieces[1]
+    if yc.shape[0] < 5:  # a failure's zero shape: padded to a quartic
+        yc = np.vstack([np.zeros((5 - yc.shape[0], yc.shape[1])), yc])
+    return (yc[:4] * _SLOPE_FACTORS).T
+
+
+def _deficit_integrals(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """int_0^w (1 - cos(atan y'(t))) dt for each row (y' the cubic ``slope[i]`` in the
+    local coordinate t, w = ``widths[i]``): the Gauss rule of
+    :attr:`Equilibrium.projection_table`, the same operations in the same order."""
+    t = widths[:, None] * _UNIT_NODES
+    yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
+    q = yp * yp
+    # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
+    r = np.sqrt(1 + q)
+    return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
+
+
+def _projection(eq: Equilibrium, pieces: np.ndarray | None = None) -> _Projection:
+    """The projection table of ``eq`` (``pieces``: its pieces' deficits, if known)."""
+    br = eq.pieces[0]
+    slope = _slope_rows(eq)
+    if pieces is None:
+        pieces = _deficit_integrals(slope, np.diff(br))
+    return _Projection(br, br[1:-1], np.concatenate([[0.0], np.cumsum(pieces)]), slope)
+
+
+def shape_slips(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
+    """How far the material points at strip positions ``s`` move horizontally from shape
+    ``before`` to ``after``, m: :func:`piezocrawl.equilibrium.horizontal_displacement`,
+    with each shape's projection table kept for the next increment and the new shape's
+    table integrated in the same pass as the points (a gait asks at every substep,
+    where the array calls cost more than their arithmetic).
+
+    Each position is measured from its shape's centre; the piece of a point is the one
+    whose left breakpoint is at or below it, the end pieces continued beyond the ends.
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    x = np.append(s, 0.0)  # each shape's centre, as horizontal_position takes it
+    old = _PROJECTIONS.get(before, "projection", lambda: _projection(before))
+    k_old = np.searchsorted(old.inner, x, side="right")
+    fused = {}
+
+    def build() -> _Projection:
+        # the new shape's pieces and both shapes' points in one vectorised pass
+        br, slope = after.pieces[0], _slope_rows(after)
+        n = br.size - 1
+        k = np.searchsorted(br[1:-1], x, side="right")
+        rows = np.concatenate([slope, slope[k], old.slope[k_old]])
+        widths = np.concatenate([np.diff(br), x - br[k], x - old.breaks[k_old]])
+        out = _deficit_integrals(rows, widths)
+        fused["points"] = k, out[n : n + x.size], out[n + x.size :]
+        return _projection(after, out[:n])
+
+    new = _PROJECTIONS.get(after, "projection", build)
+    if fused:
+        k_new, part_new, part_old = fused["points"]
+    else:
+        k_new = np.searchsorted(new.inner, x, side="right")
+        rows = np.concatenate([new.slope[k_new], old.slope[k_old]])
+        widths = np.concatenate([x - new.breaks[k_new], x - old.breaks[k_old]])
+        part = _deficit_integrals(rows, widths)
+        part_new, part_old = part[: x.size], part[x.size :]
+    d_new = new.deficit[k_new] + part_new
+    d_old = old.deficit[k_old] + part_old
+    return (s - (d_new[:-1] - d_new[-1])) - (s - (d_old[:-1] - d_old[-1]))
 
 
 def ideal_held_sides(raised_ends: tuple[bool, bool], passive: bool) -> tuple[str, ...]:
