@@ -422,7 +422,8 @@ def test_step_labels_name_what_the_step_switches(direction):
 # ----------------------------------------------------------------- long runs (item 6)
 def test_later_cycles_reuse_the_converged_cycle():
     """Three cycles of the 4-step gait against one cycle of a 12-step gait made of
-    the same states three times (simulated throughout, nothing reused). With the same
+    the same states three times (its friction simulated throughout, no cycle copied;
+    the equilibria of voltages it has met before are the same solves). With the same
     fixed ramp both do the same arithmetic but for the solver's warm starts, so they
     agree to the solver's tolerance (nm; the substep tolerance is 0.5 um)."""
     gait = paper_gait(PAPER)
@@ -663,3 +664,72 @@ def test_ideal_incline_warning_threshold_and_plot():
     plt.close(fig)
     assert any(-0.5e-6 < v < 0 for v in feet)  # would print as -0.000 mm
     assert not any("-0.000 " in t for t in texts)
+
+
+# ----------------------------------------------------------------- solves reused
+def _counted_solves(monkeypatch):
+    """Count the gait ramp's calls of the solver."""
+    from piezocrawl import _ramp
+
+    calls = []
+    real = _ramp.solve
+
+    def counted(*args, **kwargs):
+        calls.append(args[1])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(_ramp, "solve", counted)
+    return calls
+
+
+def test_a_held_or_repeated_state_is_not_solved_again(monkeypatch):
+    """The same voltages are the same problem, so the ramp solves each voltage set once.
+
+    Ideal mode (no friction events, so no bisection) with a fixed ramp of 4 substeps:
+    the 4-step cycle needs 4 x 4 equilibria, one of which (the last step's end) is the
+    rest state the run started from: 15 solves (16 before). Holding the second state
+    for one more step adds a step whose voltages never change: no solve, and no motion
+    (the shape does not change, so the held feet do not move). The other steps move as
+    in the 4-step cycle, to the solver's tolerance (their warm starts differ after the
+    hold)."""
+    calls = _counted_solves(monkeypatch)
+    gait = paper_gait(PAPER)
+    plain = run_quiet(PAPER, gait, mode="ideal", cycles=1, substeps=4, tolerance=None)
+    assert len(calls) == 4 * 4 - 1
+    assert len({np.asarray(v).tobytes() for v in calls}) == len(calls)
+    states = np.vstack([gait.states[:2], gait.states[1:]])
+    held = Gait("held", states, (*gait.labels[:2], "hold", *gait.labels[2:]))
+    del calls[:]
+    res = run_quiet(PAPER, held, mode="ideal", cycles=1, substeps=4, tolerance=None)
+    assert len(calls) == 4 * 4 - 1
+    hold = res.steps[2]
+    assert (hold.centre, hold.left_tip, hold.right_tip) == (0.0, 0.0, 0.0)
+    assert (hold.left_foot, hold.right_foot) == (0.0, 0.0)
+    for a, b in zip(plain.steps, res.steps[:2] + res.steps[3:], strict=True):
+        for name in ("centre", "left_tip", "right_tip", "left_foot", "right_foot"):
+            assert getattr(b, name) == pytest.approx(getattr(a, name), rel=0, abs=1e-9)
+
+
+def test_bisection_starts_from_the_layout_of_either_end():
+    """A bisection midpoint starts from ``hi``'s equilibrium first where the two ends'
+    contact layouts differ (else ``lo``'s alone), and the start does not change what is
+    solved: the midpoint from those starts is the cold solve's equilibrium (1e-12 m)."""
+    from piezocrawl._ramp import bisection_starts
+
+    def at(v2):
+        return solve(PAPER, [0, v2, v2 * 10 / 3, v2, 300])
+
+    lo, hi = at(60.0), at(75.0)
+    kinds = [[f.kind for f in eq.topology] for eq in (lo, hi)]
+    assert kinds[0] != kinds[1]
+    assert bisection_starts(lo, hi) == [hi, lo]
+    near = at(61.0)
+    assert [f.kind for f in near.topology] == kinds[0]
+    assert bisection_starts(lo, near) == [lo]
+    v = [0, 67.5, 225.0, 67.5, 300]
+    cold = solve(PAPER, v)
+    for initial in (bisection_starts(lo, hi), [lo]):
+        warm = solve(PAPER, v, initial=initial)
+        assert [c.kind for c in warm.contacts] == [c.kind for c in cold.contacts]
+        for c, w in zip(cold.contacts, warm.contacts, strict=True):
+            assert (w.x_start, w.x_end) == pytest.approx((c.x_start, c.x_end), rel=0, abs=1e-12)

@@ -71,22 +71,56 @@ class Ramp:
     event_tolerance: float
     """A friction event is located when it changes a step's motion by more than this
     (m, shared among the substeps)."""
+    solved: dict = field(default_factory=dict, compare=False, repr=False)
+    """Every equilibrium of the run by its voltages (their bytes): the same voltages are
+    the same problem (robot, masses and gravity are the run's), so a hold step (two
+    equal states), the last step's end (the rest state the run starts from) or a state
+    the gait passes twice is not solved again."""
+
+    def known(self, eq: Equilibrium) -> None:
+        """Let the run reuse ``eq`` (solved with this run's robot, masses and gravity)."""
+        self.solved.setdefault(np.asarray(eq.voltages, dtype=float).tobytes(), eq)
 
 
 def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
-    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``)."""
+    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``, and by
+    its voltages in :attr:`Ramp.solved`).
+
+    ``older`` may also be a list of starts, given to the solver as they are (the
+    bisection's, :func:`bisection_starts`); else the warm start is
+    :func:`~piezocrawl.solver.warm_start` of ``older`` and ``prev``.
+    """
     eq = cache.get(f)
     if eq is None:
-        eq = solve(
-            ramp.robot,
-            a + (b - a) * float(f),
-            masses=ramp.masses,
-            g=ramp.g_normal,
-            initial=warm_start(older, prev),
-            allow_out_of_rating=True,
-        )
+        v = a + (b - a) * float(f)
+        eq = ramp.solved.get(v.tobytes())
+        if eq is None:
+            eq = solve(
+                ramp.robot,
+                v,
+                masses=ramp.masses,
+                g=ramp.g_normal,
+                initial=older if isinstance(older, list) else warm_start(older, prev),
+                allow_out_of_rating=True,
+            )
+            ramp.known(eq)
         cache[f] = eq
     return eq
+
+
+def bisection_starts(lo: Equilibrium, hi: Equilibrium) -> list[Equilibrium]:
+    """Warm starts for a bisection's midpoint between equilibria ``lo`` and ``hi``.
+
+    With the same contact layout at both ends, ``lo``'s (the midpoint nearly always has
+    it). Where the layouts differ, ``hi``'s first: a friction event is often the layout
+    change itself, so the midpoint more often has the layout of the end where the
+    contact has let go (the four Coulomb paper gaits, both presets, two cycles: 116
+    midpoints had ``hi``'s layout, 52 ``lo``'s, 68 neither), and a warm start that does
+    not fit costs the solver's warm rounds and then a cold start (~1.5 ms instead of
+    ~0.4 ms).
+    """
+    same = [f.kind for f in lo.topology] == [f.kind for f in hi.topology]
+    return [lo] if same else [hi, lo]
 
 
 def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilibrium, object]:
@@ -114,7 +148,15 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
         trial = tried[mid] = ramp.rule.increment(
             k,
             state.eq,
-            equilibrium_at(ramp, mid, a, b, cache.get(lo_f, state.eq), None, cache),
+            equilibrium_at(
+                ramp,
+                mid,
+                a,
+                b,
+                None,
+                bisection_starts(cache.get(lo_f, state.eq), cache[hi_f]),
+                cache,
+            ),
             state.held_at,
             state.at_rest,
         )
@@ -282,6 +324,7 @@ def walk_cycles(ramp, gait, rest, cycles, refine, step_notes, step_time, progres
     it did repeats it, so the rest are copies (see :func:`simulate_gait`)."""
     n = gait.n_steps
     walk = Walk()
+    ramp.known(rest)  # the last step ends in the rest state's voltages
     state = RampState(0.0, rest, None, None, True)
     walk.record(state, (outermost_contact(rest, "left"), outermost_contact(rest, "right")))
     starts: list[RampState] = []
