@@ -733,3 +733,39 @@ def test_bisection_starts_from_the_layout_of_either_end():
         assert [c.kind for c in warm.contacts] == [c.kind for c in cold.contacts]
         for c, w in zip(cold.contacts, warm.contacts, strict=True):
             assert (w.x_start, w.x_end) == pytest.approx((c.x_start, c.x_end), rel=0, abs=1e-12)
+
+
+def test_friction_increments_are_computed_once_per_run(monkeypatch):
+    """A later cycle, and each finer ramp of a step, asks again for increments it has
+    had (same step, same two equilibria, same friction history); the rule is a pure
+    function of these, so the run computes each once. Reference: the same run with
+    every increment computed afresh, which must come out the same bit for bit."""
+    from piezocrawl import _ramp
+    from piezocrawl.friction_rules import CoulombStickSlip
+
+    asked, computed = [], []
+    rule_increment, ramp_increment = CoulombStickSlip.increment, _ramp.Ramp.increment
+
+    def counted_rule(self, step, prev, eq, held_at=None, at_rest=False):
+        computed.append((step, id(prev), id(eq), held_at, at_rest))
+        return rule_increment(self, step, prev, eq, held_at, at_rest)
+
+    def counted_ramp(self, k, prev, eq, held_at, at_rest):
+        asked.append(1)
+        return ramp_increment(self, k, prev, eq, held_at, at_rest)
+
+    monkeypatch.setattr(CoulombStickSlip, "increment", counted_rule)
+    monkeypatch.setattr(_ramp.Ramp, "increment", counted_ramp)
+    gait = paper_gait(PAPER)
+    kept = run_quiet(PAPER, gait, cycles=2, substeps=6)
+    assert len(computed) == len(set(computed)) < 0.7 * len(asked)
+
+    def afresh(self, k, prev, eq, held_at, at_rest):
+        return self.rule.increment(k, prev, eq, held_at, at_rest)
+
+    monkeypatch.setattr(_ramp.Ramp, "increment", afresh)
+    fresh = run_quiet(PAPER, gait, cycles=2, substeps=6)
+    assert kept.summary() == fresh.summary()
+    for name in ("centre", "left_tip", "right_tip", "left_foot", "right_foot"):
+        a, b = (getattr(r, f"trajectory_{name}") for r in (kept, fresh))
+        assert np.array_equal(a, b)

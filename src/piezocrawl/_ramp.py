@@ -77,9 +77,30 @@ class Ramp:
     equal states), the last step's end (the rest state the run starts from) or a state
     the gait passes twice is not solved again."""
 
+    increments: dict = field(default_factory=dict, compare=False, repr=False)
+    """Every friction increment of the run by its arguments (:meth:`increment`)."""
+
     def known(self, eq: Equilibrium) -> None:
         """Let the run reuse ``eq`` (solved with this run's robot, masses and gravity)."""
         self.solved.setdefault(np.asarray(eq.voltages, dtype=float).tobytes(), eq)
+
+    def increment(self, k: int, prev, eq, held_at, at_rest: bool) -> FrictionIncrement:
+        """``rule.increment(k, prev, eq, held_at, at_rest)``, each one computed once a run.
+
+        The gait's rules are pure functions of these arguments (the rule's own fields
+        are fixed for the run), and a later cycle, or a finer ramp of the same step,
+        asks again for the same increments (the four Coulomb paper gaits at the default
+        tolerance, three cycles: 440-712 increments, 206-347 distinct). The equilibria
+        are keyed by ``id``, which is safe while they live: the kept entry holds them,
+        and a hit must be the same objects.
+        """
+        key = (k, id(prev), id(eq), held_at, at_rest)
+        hit = self.increments.get(key)
+        if hit is not None and hit[0] is prev and hit[1] is eq:
+            return hit[2]
+        inc = self.rule.increment(k, prev, eq, held_at, at_rest)
+        self.increments[key] = (prev, eq, inc)
+        return inc
 
 
 def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
@@ -131,7 +152,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
     down to 1/2^EVENT_BISECTIONS of a substep.
     """
     eq = equilibrium_at(ramp, f1, a, b, state.eq, state.older, cache)
-    inc = ramp.rule.increment(k, state.eq, eq, state.held_at, state.at_rest)
+    inc = ramp.increment(k, state.eq, eq, state.held_at, state.at_rest)
     at_stake = abs(inc.shift - inc.kept_shift) if inc.lets_go else 0.0
     if not (at_stake > ramp.event_tolerance / n or inc.slides):
         return f1, eq, inc
@@ -145,7 +166,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
         inc.slides or at_stake * float((hi_f - lo_f) / width) > ramp.event_tolerance
     ):
         mid = lo_f + (hi_f - lo_f) / 2
-        trial = tried[mid] = ramp.rule.increment(
+        trial = tried[mid] = ramp.increment(
             k,
             state.eq,
             equilibrium_at(
