@@ -273,6 +273,10 @@ def test_shape_slips_are_the_horizontal_displacement_bit_for_bit():
             s = ContactPoints.of(after).positions
             ref = horizontal_displacement(before, after, s)
             assert np.array_equal(shape_slips(before, after, s), ref)
+            # what ideal anchoring computed its feet's motion from before
+            feet = s[[0, -1]]
+            moved = after.horizontal_position(feet) - before.horizontal_position(feet)
+            assert np.array_equal(shape_slips(before, after, feet), moved)
             back = horizontal_displacement(after, before, s)
             assert np.array_equal(shape_slips(after, before, s), back)
 

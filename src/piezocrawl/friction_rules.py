@@ -233,7 +233,7 @@ class IdealAnchoring(FrictionRule):
     def increment(self, step, prev, eq, held_at=None, at_rest=False) -> FrictionIncrement:
         points, d = _points_and_shape_slips(prev, eq)
         s = np.array([outermost_contact(eq, side) for side in self.held_sides[step]])
-        feet = eq.horizontal_position(s) - prev.horizontal_position(s)
+        feet = shape_slips(prev, eq, s)  # the kept projection tables, not each shape's own
         shift = -float(np.mean(feet))
         return FrictionIncrement(shift, d, points, kept_shift=shift)
 
