@@ -1,20 +1,21 @@
 """Benchmark of one Coulomb gait cycle: the paper's forward gait, 4 steps x 20 substeps.
 
-Run: python bench/bench_gait.py [--repeat 5] [--compare DIR]. Paper robot, mu = 0.3, one cycle with
-``substeps=20, tolerance=None`` (exactly 20 substeps per step, plus the bisections that
-place each friction event). Prints the process time per cycle (median of the repeats)
-and where it goes: the solves (those that kept the warm start's contact layout and
-those that changed it), the friction rule's increments (contact samples, horizontal
-positions, stick-slip), within them the shape slips (``friction_rules.shape_slips``,
-which builds each new shape's projection table in the same pass), the horizontal
-positions alone, and the rest of the gait loop.
+Run: python bench/bench_gait.py [--repeat 5] [--compare DIR]. Paper robot, mu = 0.3,
+one cycle with ``substeps=20, tolerance=None`` (exactly 20 substeps per step, plus the
+bisections that place each friction event). Prints the process time per cycle (median
+of the repeats) and where it goes: the solves (those that kept the warm start's contact
+layout and those that changed it), the friction rule's increments (contact samples,
+horizontal positions, stick-slip), within them the shape slips
+(``friction_rules.shape_slips``, which builds each new shape's projection table in the
+same pass), the horizontal positions alone, and the rest of the gait loop.
 The breakdown wraps the functions the gait calls, so it adds a little overhead of its
 own; the per-cycle total is measured without it. Target (issue #10): <= 20 ms.
 
-``--compare DIR``: the same cycle timed on another checkout of the package (its
-``DIR/src``, e.g. an unchanged main: ``git worktree add --detach /tmp/base main``), in
-a child process, interleaved with this one's timings (absolute times drift with the
-machine's load), and printed as a ratio, with both runs' motion per cycle.
+``--compare DIR``: that cycle, and the default ramp over two cycles (:data:`CASES`),
+timed on another checkout of the package (its ``DIR/src``, e.g. an unchanged main:
+``git worktree add --detach /tmp/base main``) in a child process, interleaved with
+this one's runs (absolute times drift with the machine's load), and printed as ratios,
+with both checkouts' motion per cycle.
 """
 
 from __future__ import annotations
@@ -38,8 +39,17 @@ from piezocrawl.gait import paper_gait, simulate_gait
 TARGET_MS = 20.0
 
 
-def one_cycle(robot, gait):
-    return simulate_gait(robot, gait, cycles=1, mode="coulomb", mu=0.3, substeps=20, tolerance=None)
+CASES = {
+    "4 x 20 substeps, 1 cycle": dict(cycles=1, substeps=20, tolerance=None),
+    "defaults (12 substeps refined to 0.5 um), 2 cycles": dict(cycles=2),
+}
+"""The runs timed against another checkout: the target's fixed cycle, and the default
+ramp (refined until the motion per cycle converges) over two cycles, where the second
+cycle and each finer ramp meet the same friction increments again."""
+
+
+def one_cycle(robot, gait, case: str = "4 x 20 substeps, 1 cycle"):
+    return simulate_gait(robot, gait, mode="coulomb", mu=0.3, **CASES[case])
 
 
 @contextmanager
@@ -106,24 +116,23 @@ from piezocrawl import load_robot
 from piezocrawl.gait import paper_gait, simulate_gait
 robot = load_robot("paper")
 gait = paper_gait(robot, "forward")
-def one():
-    return simulate_gait(robot, gait, cycles=1, mode="coulomb", mu=0.3, substeps=20,
-                         tolerance=None)
-res = one()
-print(repr(res.per_cycle), flush=True)
+cases = CASES
+for kw in cases.values():
+    res = simulate_gait(robot, gait, mode="coulomb", mu=0.3, **kw)
+    print(repr(res.per_cycle), flush=True)
 for line in sys.stdin:
     t0 = time.process_time()
-    one()
+    simulate_gait(robot, gait, mode="coulomb", mu=0.3, **cases[line.strip()])
     print(repr(time.process_time() - t0), flush=True)
-"""
-"""The cycle of :func:`one_cycle` in a child process on another checkout: it answers each
-line of its input with one cycle's process time (after one untimed cycle, whose motion
-per cycle it prints first)."""
+""".replace("CASES", repr(CASES))
+"""The runs of :data:`CASES` in a child process on another checkout: it prints each
+case's motion per cycle (an untimed first run), then answers each line naming a case
+with that run's process time."""
 
 
-def compared_cycles(robot, gait, repeat: int, other: str) -> tuple[list, list, float]:
-    """Process times of this checkout's cycle and of ``other``'s (a child process),
-    interleaved; and the other's motion per cycle."""
+def compared_runs(robot, gait, repeat: int, other: str) -> dict:
+    """Per case of :data:`CASES`: the process times of this checkout's run and of
+    ``other``'s (a child process), interleaved, and both motions per cycle."""
     env = dict(os.environ, PYTHONPATH=os.path.join(other, "src"))
     child = subprocess.Popen(
         [sys.executable, "-c", CHILD],
@@ -132,20 +141,23 @@ def compared_cycles(robot, gait, repeat: int, other: str) -> tuple[list, list, f
         stdout=subprocess.PIPE,
         text=True,
     )
+    out = {}
     try:
-        other_per_cycle = float(child.stdout.readline())
-        mine, theirs = [], []
+        for case in CASES:
+            out[case] = ([], [], one_cycle(robot, gait, case).per_cycle)
+            out[case] += (float(child.stdout.readline()),)
         for _ in range(repeat):
-            t0 = time.process_time()
-            one_cycle(robot, gait)
-            mine.append(time.process_time() - t0)
-            child.stdin.write("\n")
-            child.stdin.flush()
-            theirs.append(float(child.stdout.readline()))
+            for case in CASES:
+                t0 = time.process_time()
+                one_cycle(robot, gait, case)
+                out[case][0].append(time.process_time() - t0)
+                child.stdin.write(case + "\n")
+                child.stdin.flush()
+                out[case][1].append(float(child.stdout.readline()))
     finally:
         child.stdin.close()
         child.wait()
-    return mine, theirs, other_per_cycle
+    return out
 
 
 def main() -> None:
@@ -158,19 +170,20 @@ def main() -> None:
     gait = paper_gait(robot, "forward")
     res = one_cycle(robot, gait)  # imports, caches, compilation
     if args.compare:
-        totals, other, other_per_cycle = compared_cycles(robot, gait, args.repeat, args.compare)
-        mine_ms, other_ms = (float(np.median(t)) * 1e3 for t in (totals, other))
-        print(
-            f"interleaved with {args.compare} ({args.repeat} cycles each): {mine_ms:.1f} ms "
-            f"against {other_ms:.1f} ms per cycle, ratio {mine_ms / other_ms:.3f}; motion per "
-            f"cycle {res.per_cycle * 1e3:.12f} against {other_per_cycle * 1e3:.12f} mm"
-        )
-    else:
-        totals = []
-        for _ in range(args.repeat):
-            t0 = time.process_time()
-            res = one_cycle(robot, gait)
-            totals.append(time.process_time() - t0)
+        runs = compared_runs(robot, gait, args.repeat, args.compare)
+        print(f"interleaved with {args.compare} ({args.repeat} runs each, medians):")
+        for case, (mine, theirs, motion, their_motion) in runs.items():
+            mine_ms, other_ms = (float(np.median(t)) * 1e3 for t in (mine, theirs))
+            print(
+                f"  {case}: {mine_ms:.1f} ms against {other_ms:.1f} ms, ratio "
+                f"{mine_ms / other_ms:.3f}; motion per cycle {motion * 1e3:.12f} against "
+                f"{their_motion * 1e3:.12f} mm"
+            )
+    totals = []
+    for _ in range(args.repeat):
+        t0 = time.process_time()
+        res = one_cycle(robot, gait)
+        totals.append(time.process_time() - t0)
     cycle_ms = float(np.median(totals)) * 1e3
     spent, counts = defaultdict(float), defaultdict(int)
     with timed_parts(spent, counts):
