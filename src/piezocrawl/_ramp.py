@@ -8,6 +8,12 @@ its motion no longer changes by more than its share of the tolerance
 (:func:`converged_step`); the cycles are run step after step, and a cycle that
 starts as the one before it did is not run again but copied
 (:func:`walk_cycles`). Used by :func:`piezocrawl.gait.simulate_gait`.
+
+A run computes nothing twice: each equilibrium once per voltage set
+(:attr:`Ramp.solved`: a finer ramp, a later cycle, a hold step and the return to the
+rest state reuse it) and each friction increment once per step, pair of equilibria
+and friction history (:meth:`Ramp.increment`). Only the run's own equilibria are
+reused, so its numbers never depend on what ran before it.
 """
 
 from __future__ import annotations
