@@ -8,6 +8,12 @@ its motion no longer changes by more than its share of the tolerance
 (:func:`converged_step`); the cycles are run step after step, and a cycle that
 starts as the one before it did is not run again but copied
 (:func:`walk_cycles`). Used by :func:`piezocrawl.gait.simulate_gait`.
+
+A run computes nothing twice: each equilibrium once per voltage set
+(:attr:`Ramp.solved`: a finer ramp, a later cycle, a hold step and the return to the
+rest state reuse it) and each friction increment once per step, pair of equilibria
+and friction history (:meth:`Ramp.increment`). Only the run's own equilibria are
+reused, so its numbers never depend on what ran before it.
 """
 
 from __future__ import annotations
@@ -71,22 +77,77 @@ class Ramp:
     event_tolerance: float
     """A friction event is located when it changes a step's motion by more than this
     (m, shared among the substeps)."""
+    solved: dict = field(default_factory=dict, compare=False, repr=False)
+    """Every equilibrium of the run by its voltages (their bytes): the same voltages are
+    the same problem (robot, masses and gravity are the run's), so a hold step (two
+    equal states), the last step's end (the rest state the run starts from) or a state
+    the gait passes twice is not solved again."""
+
+    increments: dict = field(default_factory=dict, compare=False, repr=False)
+    """Every friction increment of the run by its arguments (:meth:`increment`)."""
+
+    def known(self, eq: Equilibrium) -> None:
+        """Let the run reuse ``eq`` (solved with this run's robot, masses and gravity)."""
+        self.solved.setdefault(np.asarray(eq.voltages, dtype=float).tobytes(), eq)
+
+    def increment(self, k: int, prev, eq, held_at, at_rest: bool) -> FrictionIncrement:
+        """``rule.increment(k, prev, eq, held_at, at_rest)``, each one computed once a run.
+
+        The gait's rules are pure functions of these arguments (the rule's own fields
+        are fixed for the run), and a later cycle, or a finer ramp of the same step,
+        asks again for the same increments (the four Coulomb paper gaits at the default
+        tolerance, three cycles: 440-712 increments, 206-347 distinct). The equilibria
+        are keyed by ``id``, which is safe while they live: the kept entry holds them,
+        and a hit must be the same objects.
+        """
+        key = (k, id(prev), id(eq), held_at, at_rest)
+        hit = self.increments.get(key)
+        if hit is not None and hit[0] is prev and hit[1] is eq:
+            return hit[2]
+        inc = self.rule.increment(k, prev, eq, held_at, at_rest)
+        self.increments[key] = (prev, eq, inc)
+        return inc
 
 
 def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
-    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``)."""
+    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``, and by
+    its voltages in :attr:`Ramp.solved`).
+
+    ``older`` may also be a list of starts, given to the solver as they are (the
+    bisection's, :func:`bisection_starts`); else the warm start is
+    :func:`~piezocrawl.solver.warm_start` of ``older`` and ``prev``.
+    """
     eq = cache.get(f)
     if eq is None:
-        eq = solve(
-            ramp.robot,
-            a + (b - a) * float(f),
-            masses=ramp.masses,
-            g=ramp.g_normal,
-            initial=warm_start(older, prev),
-            allow_out_of_rating=True,
-        )
+        v = a + (b - a) * float(f)
+        eq = ramp.solved.get(v.tobytes())
+        if eq is None:
+            eq = solve(
+                ramp.robot,
+                v,
+                masses=ramp.masses,
+                g=ramp.g_normal,
+                initial=older if isinstance(older, list) else warm_start(older, prev),
+                allow_out_of_rating=True,
+            )
+            ramp.known(eq)
         cache[f] = eq
     return eq
+
+
+def bisection_starts(lo: Equilibrium, hi: Equilibrium) -> list[Equilibrium]:
+    """Warm starts for a bisection's midpoint between equilibria ``lo`` and ``hi``.
+
+    With the same contact layout at both ends, ``lo``'s (the midpoint nearly always has
+    it). Where the layouts differ, ``hi``'s first: a friction event is often the layout
+    change itself, so the midpoint more often has the layout of the end where the
+    contact has let go (the four Coulomb paper gaits, both presets, two cycles: 116
+    midpoints had ``hi``'s layout, 52 ``lo``'s, 68 neither), and a warm start that does
+    not fit costs the solver's warm rounds and then a cold start (~1.5 ms instead of
+    ~0.4 ms).
+    """
+    same = [f.kind for f in lo.topology] == [f.kind for f in hi.topology]
+    return [lo] if same else [hi, lo]
 
 
 def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilibrium, object]:
@@ -97,7 +158,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
     down to 1/2^EVENT_BISECTIONS of a substep.
     """
     eq = equilibrium_at(ramp, f1, a, b, state.eq, state.older, cache)
-    inc = ramp.rule.increment(k, state.eq, eq, state.held_at, state.at_rest)
+    inc = ramp.increment(k, state.eq, eq, state.held_at, state.at_rest)
     at_stake = abs(inc.shift - inc.kept_shift) if inc.lets_go else 0.0
     if not (at_stake > ramp.event_tolerance / n or inc.slides):
         return f1, eq, inc
@@ -111,10 +172,18 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
         inc.slides or at_stake * float((hi_f - lo_f) / width) > ramp.event_tolerance
     ):
         mid = lo_f + (hi_f - lo_f) / 2
-        trial = tried[mid] = ramp.rule.increment(
+        trial = tried[mid] = ramp.increment(
             k,
             state.eq,
-            equilibrium_at(ramp, mid, a, b, cache.get(lo_f, state.eq), None, cache),
+            equilibrium_at(
+                ramp,
+                mid,
+                a,
+                b,
+                None,
+                bisection_starts(cache.get(lo_f, state.eq), cache[hi_f]),
+                cache,
+            ),
             state.held_at,
             state.at_rest,
         )
@@ -282,6 +351,7 @@ def walk_cycles(ramp, gait, rest, cycles, refine, step_notes, step_time, progres
     it did repeats it, so the rest are copies (see :func:`simulate_gait`)."""
     n = gait.n_steps
     walk = Walk()
+    ramp.known(rest)  # the last step ends in the rest state's voltages
     state = RampState(0.0, rest, None, None, True)
     walk.record(state, (outermost_contact(rest, "left"), outermost_contact(rest, "right")))
     starts: list[RampState] = []
