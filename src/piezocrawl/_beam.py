@@ -108,6 +108,9 @@ SCIPY_REL_STEP = float(np.finfo(np.float64).eps ** 0.5)
 Jacobian reproduces (about 1.5e-8)."""
 FALLBACK_BAD_RESIDUAL = 1e6
 """Scaled residual reported for a degenerate iterate, so the trust region shrinks."""
+SCIPY_LAST_RESORT = True
+"""On the compiled path, run scipy's least squares where the kernel's
+(:func:`piezocrawl._kernel.bounded_trf`) did not end in a solution Newton polishes."""
 
 
 class FeatureKind(StrEnum):
@@ -662,6 +665,7 @@ _KERNEL = None
 # the compiled path needs numba (a dependency; without it, the reference runs)
 _compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1" and find_spec("numba") is not None
 _coloured = True
+_trf_kernel = True
 
 
 def _kernel_module():
@@ -707,6 +711,16 @@ def set_compiled(enabled: bool) -> bool:
 def compiled() -> bool:
     """True when :func:`newton` runs the compiled kernels."""
     return _compiled
+
+
+def set_compiled_fallback(enabled: bool) -> bool:
+    """On the compiled path, run the bounded fallback's least squares in the kernel
+    (True, the default; scipy only as :data:`SCIPY_LAST_RESORT`) or in scipy on the
+    compiled residuals (False, as before the kernel); returns the previous setting."""
+    global _trf_kernel
+    previous = _trf_kernel
+    _trf_kernel = bool(enabled)
+    return previous
 
 
 def set_coloured_jacobian(enabled: bool) -> bool:
@@ -791,22 +805,20 @@ def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> Newton
 
 
 def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):
-    """Robust fallback of :func:`newton`: trust-region least squares (scipy TRF) with
-    every position confined between the midpoints to its starting neighbours, so the
-    order cannot change. Ends on a bound mean two contacts want to merge."""
-    from scipy.optimize import least_squares
+    """Robust fallback of :func:`newton`: trust-region reflective least squares (scipy's
+    TRF) with every position confined between the midpoints to its starting neighbours,
+    so the order cannot change. Ends on a bound mean two contacts want to merge
+    (:class:`BoundReached`); a solution is polished by :func:`newton`.
 
+    On the compiled path the least squares run in one kernel
+    (:func:`piezocrawl._kernel.bounded_trf`, scipy's algorithm step for step on the
+    compiled residuals), and scipy itself only where that one fails (if
+    :data:`SCIPY_LAST_RESORT`); on the reference path scipy runs on the Python
+    residuals."""
     slots = unknowns(tab, features)
     if not slots:
         return newton(tab, features, scale=scale)
-    z0 = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
-    zs = np.concatenate([[tab.x0], z0, [tab.x1]])
-    lo = 0.5 * (zs[:-2] + zs[1:-1])
-    hi = 0.5 * (zs[1:-1] + zs[2:])
-    # features with a fixed end (flats at the strip ends) keep their own extent
-    lo = np.maximum(lo, tab.x0 + BOUND_END_MARGIN)
-    hi = np.minimum(hi, tab.x1 - BOUND_END_MARGIN)
-    z0 = np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN)
+    z0, lo, hi = _bounded_box(tab, features, slots)
     bad = np.full(len(z0), FALLBACK_BAD_RESIDUAL)
 
     def reference_fun(z):
@@ -826,7 +838,36 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
         raise NoConvergence("least squares cannot start: residuals not finite", features)
     fun, jac = reference_fun, "2-point"
     if _use_compiled():
+        if _trf_kernel:
+            x, r = _bounded_kernel(tab, features, slots, scale, z0, lo, hi)
+            try:
+                return _bounded_outcome(tab, features, slots, x, r, lo, hi, scale)
+            except NewtonFailure:
+                if not SCIPY_LAST_RESORT:
+                    raise
         fun, jac = _compiled_residuals(tab, features, slots, scale, bad, lo, hi)
+    x, r = _bounded_scipy(tab, fun, jac, z0, lo, hi)
+    return _bounded_outcome(tab, features, slots, x, r, lo, hi, scale)
+
+
+def _bounded_box(tab, features, slots):
+    """(start, lower, upper) of the bounded fallback: each position between the
+    midpoints to its starting neighbours (the strip's ends, :data:`BOUND_END_MARGIN`
+    inside, for the outermost), the start clipped :data:`BOUND_START_MARGIN` inside."""
+    z0 = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
+    zs = np.concatenate([[tab.x0], z0, [tab.x1]])
+    lo = 0.5 * (zs[:-2] + zs[1:-1])
+    hi = 0.5 * (zs[1:-1] + zs[2:])
+    # features with a fixed end (flats at the strip ends) keep their own extent
+    lo = np.maximum(lo, tab.x0 + BOUND_END_MARGIN)
+    hi = np.minimum(hi, tab.x1 - BOUND_END_MARGIN)
+    return np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN), lo, hi
+
+
+def _bounded_scipy(tab, fun, jac, z0, lo, hi):
+    """scipy's TRF on ``fun``: (solution, its scaled residuals)."""
+    from scipy.optimize import least_squares
+
     sol = least_squares(
         fun,
         z0,
@@ -839,12 +880,42 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
         x_scale=FALLBACK_X_SCALE * (tab.x1 - tab.x0),
         max_nfev=FALLBACK_MAX_NFEV,
     )
-    feats = set_positions(features, slots, sol.x)
+    return sol.x, sol.fun
+
+
+def _bounded_kernel(tab, features, slots, scale, z0, lo, hi):
+    """:func:`piezocrawl._kernel.bounded_trf` with :func:`_bounded_scipy`'s settings:
+    (solution, its scaled residuals); a failed kernel step (where scipy would raise)
+    returns the start, whose residuals fail :data:`FALLBACK_RESIDUAL`."""
+    kernel = _kernel_module()
+    ints = [len(features), len(slots), 0, 0]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    ends = [f.a for f in features] + [f.b for f in features]
+    params = (scale, FALLBACK_X_SCALE * (tab.x1 - tab.x0), FALLBACK_TOL, FALLBACK_TOL)
+    params += (FALLBACK_TOL, SCIPY_REL_STEP, FALLBACK_BAD_RESIDUAL)
+    status, x, r, _ = kernel.bounded_trf(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.concatenate([np.array(ends, dtype=np.float64), z0]),
+        lo,
+        hi,
+        np.array(params, dtype=np.float64),
+        FALLBACK_MAX_NFEV,
+    )
+    if status == kernel.TRF_FAILED:
+        return z0, np.full(len(z0), np.inf)
+    return x, r
+
+
+def _bounded_outcome(tab, features, slots, x, r, lo, hi, scale):
+    """What the bounded least squares ended on: :class:`BoundReached` on a bound,
+    :class:`NoConvergence` above :data:`FALLBACK_RESIDUAL`, else Newton's polish."""
+    feats = set_positions(features, slots, x)
     span = hi - lo
-    on_bound = np.any((sol.x - lo < ON_BOUND * span) | (hi - sol.x < ON_BOUND * span))
-    if on_bound:
+    if np.any((x - lo < ON_BOUND * span) | (hi - x < ON_BOUND * span)):
         raise BoundReached("least squares ended on a bound: two contacts merge", feats)
-    if float(np.max(np.abs(sol.fun))) > FALLBACK_RESIDUAL:
+    if float(np.max(np.abs(r))) > FALLBACK_RESIDUAL:
         raise NoConvergence("least squares did not converge", feats)
     return newton(tab, feats, scale=scale)
 

@@ -597,6 +597,24 @@ def _fallback_values(tab, topo, fa, fb, x, work, f, scale):
 
 
 @njit(cache=True)
+def _fallback_steps(x, lo, hi, rel_step, h, dx):
+    """scipy's "2-point" steps in the box into ``h`` and the steps as taken, (x + h) - x,
+    into ``dx``: h = rel_step * sign(x) * max(1, |x|), reversed if it leaves the box and
+    fits the other way, else the longer side's distance."""
+    for j in range(x.shape[0]):
+        sign = 1.0 if x[j] >= 0 else -1.0
+        step = rel_step * sign * max(1.0, abs(x[j]))
+        lower, upper = x[j] - lo[j], hi[j] - x[j]
+        fitting = abs(step) <= max(lower, upper)
+        if fitting and (x[j] + step < lo[j] or x[j] + step > hi[j]):
+            step = -step
+        elif not fitting:
+            step = upper if upper >= lower else -lower
+        h[j] = step
+        dx[j] = (x[j] + step) - x[j]
+
+
+@njit(cache=True)
 def fallback_jacobian(table, ints, floats, lo, hi, scale, rel_step):
     """The Jacobian scipy's ``least_squares(jac="2-point")`` builds for the bounded
     fallback, from three residual evaluations instead of n, returned transposed (as
@@ -626,17 +644,7 @@ def fallback_jacobian(table, ints, floats, lo, hi, scale, rel_step):
     if not _fallback_values(tab, topo, fa, fb, x, work, f0, scale):
         return False, JT
     h, dx = np.empty(n), np.empty(n)
-    for j in range(n):
-        sign = 1.0 if x[j] >= 0 else -1.0
-        step = rel_step * sign * max(1.0, abs(x[j]))
-        lower, upper = x[j] - lo[j], hi[j] - x[j]
-        fitting = abs(step) <= max(lower, upper)
-        if fitting and (x[j] + step < lo[j] or x[j] + step > hi[j]):
-            step = -step
-        elif not fitting:
-            step = upper if upper >= lower else -lower
-        h[j] = step
-        dx[j] = (x[j] + step) - x[j]
+    _fallback_steps(x, lo, hi, rel_step, h, dx)
     x1 = x.copy()
     for colour in range(3):
         for j in range(colour, n, 3):
@@ -651,6 +659,416 @@ def fallback_jacobian(table, ints, floats, lo, hi, scale, rel_step):
                     JT[j, i] = (f0[i] - f0[i]) / dx[j]
             x1[j] = x[j]
     return True, JT
+
+
+# --------------------------------------------------------------------------- bounded fallback
+# scipy's trust-region reflective least squares (scipy.optimize._lsq.trf.trf_bounds with
+# tr_solver="exact", a linear loss and a fixed x_scale, and the helpers of
+# scipy.optimize._lsq.common it calls), step for step on the kernels' residuals and
+# banded Jacobian. Comments name the scipy function each kernel ports; the arithmetic is
+# scipy's in scipy's order, so the iterates agree with scipy's to round-off (BLAS sums
+# may round differently) and the outcomes are the same.
+TRF_BUDGET = 0
+"""scipy's status 0: the evaluation budget ran out."""
+TRF_GTOL, TRF_FTOL, TRF_XTOL, TRF_FTOL_XTOL = 1, 2, 3, 4
+"""scipy's statuses 1-4: a tolerance was met (gradient, cost, step, both of the last)."""
+TRF_FAILED = -1
+"""An SVD failed or a trust-region intersection had no root, where scipy would raise."""
+MACHINE_EPS = float(np.finfo(np.float64).eps)
+"""scipy's ``EPS`` (the rank threshold of the trust-region solve)."""
+TR_RTOL, TR_MAX_ITER = 0.01, 10
+"""scipy's ``solve_lsq_trust_region`` defaults: relative accuracy of the step's norm
+against the radius, and Levenberg-Marquardt parameter iterations."""
+STRICT_START = 1e-10
+"""scipy's ``make_strictly_feasible`` default rstep: ``least_squares`` moves a start
+closer than this (relative, at least absolute) to a bound inside by it."""
+STEP_BACK = 0.995
+"""scipy's least theta: a step to a bound is cut back to this fraction (or 1 - |g|)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _dot(a, b):
+    # np.dot of two vectors, as an explicit loop: numba's BLAS call costs more than
+    # these few terms, and the sum may round differently from numpy's in the last bit
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True, error_model="numpy")
+def _norm(a):
+    # numpy's vector 2-norm: sqrt(x . x)
+    return math.sqrt(_dot(a, a))
+
+
+@njit(cache=True, error_model="numpy")
+def _matvec(A, x):
+    out = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        out[i] = s
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _strictly_feasible(x, lb, ub, rstep):
+    """scipy's ``make_strictly_feasible`` (with its ``find_active_constraints``)."""
+    out = x.copy()
+    for i in range(x.shape[0]):
+        if rstep == 0.0:
+            active = 1 if x[i] >= ub[i] else (-1 if x[i] <= lb[i] else 0)
+        else:
+            lower, upper = x[i] - lb[i], ub[i] - x[i]
+            active = 0
+            if math.isfinite(lb[i]) and lower <= min(upper, rstep * max(1.0, abs(lb[i]))):
+                active = -1
+            if math.isfinite(ub[i]) and upper <= min(lower, rstep * max(1.0, abs(ub[i]))):
+                active = 1
+        if active == -1:
+            out[i] = np.nextafter(lb[i], ub[i]) if rstep == 0.0 else (
+                lb[i] + rstep * max(1.0, abs(lb[i]))
+            )
+        elif active == 1:
+            out[i] = np.nextafter(ub[i], lb[i]) if rstep == 0.0 else (
+                ub[i] - rstep * max(1.0, abs(ub[i]))
+            )
+        if out[i] < lb[i] or out[i] > ub[i]:
+            out[i] = 0.5 * (lb[i] + ub[i])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _scaling_vector(x, g, lb, ub, v, dv):
+    """scipy's ``CL_scaling_vector`` (Coleman-Li) into ``v``, ``dv``."""
+    for i in range(x.shape[0]):
+        v[i], dv[i] = 1.0, 0.0
+        if g[i] < 0 and math.isfinite(ub[i]):
+            v[i], dv[i] = ub[i] - x[i], -1.0
+        if g[i] > 0 and math.isfinite(lb[i]):
+            v[i], dv[i] = x[i] - lb[i], 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _step_to_bound(x, s, lb, ub, hits):
+    """scipy's ``step_size_to_bound``: the step t >= 0 to the first bound along s,
+    ``hits`` -1/+1 where the lower/upper bound is reached, 0 elsewhere."""
+    n = x.shape[0]
+    steps = np.empty(n)
+    for i in range(n):
+        steps[i] = max((lb[i] - x[i]) / s[i], (ub[i] - x[i]) / s[i]) if s[i] != 0 else np.inf
+    least = np.min(steps)
+    for i in range(n):
+        hits[i] = (1.0 if s[i] > 0 else (-1.0 if s[i] < 0 else 0.0)) if steps[i] == least else 0.0
+    return least
+
+
+@njit(cache=True, error_model="numpy")
+def _trust_region_roots(x, s, delta):
+    """scipy's ``intersect_trust_region``: (ok, t_neg, t_pos) with |x + t s| = delta;
+    ok False where scipy raises (s zero, x outside the region)."""
+    a = _dot(s, s)
+    b = _dot(x, s)
+    c = _dot(x, x) - delta**2
+    if a == 0 or c > 0:
+        return False, 0.0, 0.0
+    d = math.sqrt(b * b - a * c)
+    q = -(b + math.copysign(d, b))
+    t1, t2 = q / a, c / q
+    return True, min(t1, t2), max(t1, t2)
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic(J, g, s, diag):
+    """scipy's ``evaluate_quadratic``: 1/2 |J s|^2 + 1/2 s diag s + g s."""
+    Js = _matvec(J, s)
+    return 0.5 * (_dot(Js, Js) + _dot(s * diag, s)) + _dot(s, g)
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic_1d(J, g, s, diag, s0):
+    """scipy's ``build_quadratic_1d``: (a, b, c) of the model along s0 + t s."""
+    v = _matvec(J, s)
+    a = 0.5 * (_dot(v, v) + _dot(s * diag, s))
+    u = _matvec(J, s0)
+    b = _dot(g, s) + _dot(u, v)
+    c = 0.5 * _dot(u, u) + _dot(g, s0)
+    return a, b + _dot(s0 * diag, s), c + 0.5 * _dot(s0 * diag, s0)
+
+
+@njit(cache=True, error_model="numpy")
+def _minimize_1d(a, b, lb, ub, c):
+    """scipy's ``minimize_quadratic_1d``: (t, value) of the least of t (a t + b) + c over
+    [lb, ub] (the first of equal ones, as argmin: lb, ub, the extremum)."""
+    best_t, best = lb, lb * (a * lb + b) + c
+    y = ub * (a * ub + b) + c
+    if y < best:
+        best_t, best = ub, y
+    if a != 0:
+        extremum = -0.5 * b / a
+        if lb < extremum < ub:
+            y = extremum * (a * extremum + b) + c
+            if y < best:
+                best_t, best = extremum, y
+    return best_t, best
+
+
+@njit(cache=True, error_model="numpy")
+def _phi(alpha, suf, s, delta):
+    # scipy's phi_and_derivative of solve_lsq_trust_region
+    denom = s * s + alpha
+    p_norm = _norm(suf / denom)
+    return p_norm - delta, -np.sum(suf * suf / denom**3) / p_norm
+
+
+@njit(cache=True, error_model="numpy")
+def _lsq_trust_region(m, uf, s, V, delta, initial_alpha):
+    """scipy's ``solve_lsq_trust_region``: the step of the least-squares model within the
+    radius delta from the SVD (s, V) of the augmented Jacobian; (step, alpha)."""
+    n = s.shape[0]
+    suf = s * uf
+    full_rank = m >= n and s[-1] > MACHINE_EPS * m * s[0]
+    if full_rank:
+        p = -_matvec(V, uf / s)
+        if _norm(p) <= delta:
+            return p, 0.0
+    alpha_upper = _norm(suf) / delta
+    alpha_lower = 0.0
+    if full_rank:
+        phi, phi_prime = _phi(0.0, suf, s, delta)
+        alpha_lower = -phi / phi_prime
+    if not full_rank and initial_alpha == 0:
+        alpha = max(0.001 * alpha_upper, (alpha_lower * alpha_upper) ** 0.5)
+    else:
+        alpha = initial_alpha
+    for _ in range(TR_MAX_ITER):
+        if alpha < alpha_lower or alpha > alpha_upper:
+            alpha = max(0.001 * alpha_upper, (alpha_lower * alpha_upper) ** 0.5)
+        phi, phi_prime = _phi(alpha, suf, s, delta)
+        if phi < 0:
+            alpha_upper = alpha
+        ratio = phi / phi_prime
+        alpha_lower = max(alpha_lower, alpha - ratio)
+        alpha -= (phi + delta) * ratio / delta
+        if abs(phi) < TR_RTOL * delta:
+            break
+    p = -_matvec(V, suf / (s * s + alpha))
+    p *= delta / _norm(p)
+    return p, alpha
+
+
+@njit(cache=True, error_model="numpy")
+def _select_step(x, J_h, diag_h, g_h, p, p_h, d, delta, lb, ub, theta):
+    """scipy's ``select_step``: the trust-region step if it stays in the box, else the
+    best of the step cut at the bound, its reflection, and the scaled gradient step.
+    Returns (ok, step, step in scaled variables, predicted reduction)."""
+    n = x.shape[0]
+    inside = True
+    for i in range(n):
+        if not (lb[i] <= x[i] + p[i] <= ub[i]):
+            inside = False
+    if inside:
+        return True, p, p_h, -_quadratic(J_h, g_h, p_h, diag_h)
+    hits = np.empty(n)
+    p_stride = _step_to_bound(x, p, lb, ub, hits)
+    r_h = p_h.copy()
+    for i in range(n):
+        if hits[i] != 0:
+            r_h[i] *= -1
+    r = d * r_h
+    p = p * p_stride
+    p_h = p_h * p_stride
+    ok, _, to_tr = _trust_region_roots(p_h, r_h, delta)
+    if not ok:
+        return False, p, p_h, 0.0
+    to_bound = _step_to_bound(x + p, r, lb, ub, hits)
+    r_stride = min(to_bound, to_tr)
+    r_stride_l, r_stride_u = 0.0, -1.0
+    if r_stride > 0:
+        r_stride_l = (1 - theta) * p_stride / r_stride
+        r_stride_u = theta * to_bound if r_stride == to_bound else to_tr
+    r_value = np.inf
+    if r_stride_l <= r_stride_u:
+        a, b, c = _quadratic_1d(J_h, g_h, r_h, diag_h, p_h)
+        r_stride, r_value = _minimize_1d(a, b, r_stride_l, r_stride_u, c)
+        r_h = r_h * r_stride + p_h
+        r = r_h * d
+    p = p * theta
+    p_h = p_h * theta
+    p_value = _quadratic(J_h, g_h, p_h, diag_h)
+    ag_h = -g_h
+    ag = d * ag_h
+    to_tr = delta / _norm(ag_h)
+    to_bound = _step_to_bound(x, ag, lb, ub, hits)
+    ag_stride = theta * to_bound if to_bound < to_tr else to_tr
+    a, b, _ = _quadratic_1d(J_h, g_h, ag_h, diag_h, np.zeros(n))
+    ag_stride, ag_value = _minimize_1d(a, b, 0.0, ag_stride, 0.0)
+    if p_value < r_value and p_value < ag_value:
+        return True, p, p_h, -p_value
+    if r_value < p_value and r_value < ag_value:
+        return True, r, r_h, -r_value
+    return True, ag * ag_stride, ag_h * ag_stride, -ag_value
+
+
+@njit(cache=True, error_model="numpy")
+def _bounded_values(tab, topo, fa, fb, x, work, f, scale, bad):
+    # the fallback's residual function: the residuals over the scale, ``bad`` in every
+    # entry where the spans have no solution (``_beam.solve_bounded``'s reference fun)
+    if not _fallback_values(tab, topo, fa, fb, x, work, f, scale):
+        f[:] = bad
+
+
+@njit(cache=True, error_model="numpy")
+def _bounded_jacobian(tab, topo, fa, fb, x, f0, lo, hi, scale, rel_step, bad, work, J):
+    """scipy's "2-point" Jacobian of the fallback's residuals at x (f0 = its residuals):
+    three evaluations (:func:`fallback_jacobian`), or, where one of them fails, one
+    column at a time with ``bad`` residuals, as scipy's ``approx_derivative``."""
+    n = x.shape[0]
+    h, dx = np.empty(n), np.empty(n)
+    _fallback_steps(x, lo, hi, rel_step, h, dx)
+    f1 = np.empty(n)
+    x1 = x.copy()
+    banded = True
+    for colour in range(3):
+        for j in range(colour, n, 3):
+            x1[j] = x[j] + h[j]
+        if not _fallback_values(tab, topo, fa, fb, x1, work, f1, scale):
+            banded = False
+            break
+        for j in range(colour, n, 3):
+            for i in range(n):
+                if j - 1 <= i <= j + 1:
+                    J[i, j] = (f1[i] - f0[i]) / dx[j]
+                else:
+                    J[i, j] = (f0[i] - f0[i]) / dx[j]
+            x1[j] = x[j]
+    if banded:
+        return
+    for j in range(n):
+        x1[:] = x
+        x1[j] = x[j] + h[j]
+        _bounded_values(tab, topo, fa, fb, x1, work, f1, scale, bad)
+        for i in range(n):
+            J[i, j] = (f1[i] - f0[i]) / dx[j]
+
+
+@njit(cache=True, error_model="numpy")
+def bounded_trf(table, ints, floats, lo, hi, params, max_nfev):
+    """scipy's ``least_squares(method="trf", jac="2-point", x_scale=...)`` on the fallback's
+    residuals in the box [lo, hi], on packed arguments (as :func:`residuals_packed`).
+
+    ``params`` = [scale, x_scale, ftol, xtol, gtol, rel_step, bad]. Returns (status,
+    x, residuals at x, evaluations): status scipy's (:data:`TRF_BUDGET`,
+    :data:`TRF_GTOL`, ...) or :data:`TRF_FAILED`.
+    """
+    nf, n = ints[0], ints[1]
+    topo = (ints[4 : 4 + nf], ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
+    fa, fb = floats[:nf].copy(), floats[nf : 2 * nf].copy()
+    tab = unpack_table(table)
+    scale, x_scale, ftol, xtol = params[0], params[1], params[2], params[3]
+    gtol, rel_step, bad = params[4], params[5], params[6]
+    m_max = nf + 1
+    work = (
+        np.empty(m_max),
+        np.empty(m_max),
+        np.empty((m_max, 2), np.int64),
+        np.empty((m_max, N_SPAN_VALUES)),
+    )
+    x = _strictly_feasible(floats[2 * nf :], lo, hi, STRICT_START)
+    f = np.empty(n)
+    _bounded_values(tab, topo, fa, fb, x, work, f, scale, bad)
+    J = np.empty((n, n))
+    _bounded_jacobian(tab, topo, fa, fb, x, f, lo, hi, scale, rel_step, bad, work, J)
+    nfev = 1
+    cost = 0.5 * _dot(f, f)
+    g = _matvec(J.T.copy(), f)
+    v, dv = np.empty(n), np.empty(n)
+    _scaling_vector(x, g, lo, hi, v, dv)
+    for i in range(n):
+        if dv[i] != 0:
+            v[i] *= 1.0 / x_scale
+    delta = _norm(x * (1.0 / x_scale) / np.sqrt(v))
+    if delta == 0:
+        delta = 1.0
+    f_aug = np.zeros(2 * n)
+    J_aug = np.zeros((2 * n, n))
+    f_new = np.empty(n)
+    alpha = 0.0
+    status = -2  # none yet
+    while True:
+        _scaling_vector(x, g, lo, hi, v, dv)
+        g_norm = np.max(np.abs(g * v))
+        if g_norm < gtol:
+            status = TRF_GTOL
+        if status != -2 or nfev == max_nfev:
+            break
+        for i in range(n):
+            if dv[i] != 0:
+                v[i] *= 1.0 / x_scale
+        d = np.sqrt(v) * x_scale
+        diag_h = g * dv * x_scale
+        g_h = d * g
+        f_aug[:n] = f
+        for i in range(n):
+            for j in range(n):
+                J_aug[i, j] = J[i, j] * d[j]
+                J_aug[n + i, j] = 0.0
+            J_aug[n + i, i] = math.sqrt(diag_h[i])
+        J_h = J_aug[:n]
+        try:
+            U, s, Vt = np.linalg.svd(J_aug, full_matrices=False)
+        except Exception:  # numba raises LinAlgError where LAPACK does not converge
+            return TRF_FAILED, x, f, nfev
+        V = Vt.T.copy()
+        uf = _matvec(U.T.copy(), f_aug)
+        theta = max(STEP_BACK, 1 - g_norm)
+        actual_reduction = -1.0
+        while actual_reduction <= 0 and nfev < max_nfev:
+            p_h, alpha = _lsq_trust_region(n, uf, s, V, delta, alpha)
+            p = d * p_h
+            ok, step, step_h, predicted = _select_step(
+                x, J_h, diag_h, g_h, p, p_h, d, delta, lo, hi, theta
+            )
+            if not ok:
+                return TRF_FAILED, x, f, nfev
+            x_new = _strictly_feasible(x + step, lo, hi, 0.0)
+            _bounded_values(tab, topo, fa, fb, x_new, work, f_new, scale, bad)
+            nfev += 1
+            step_h_norm = _norm(step_h)
+            if not _finite(f_new):
+                delta = 0.25 * step_h_norm
+                continue
+            cost_new = 0.5 * _dot(f_new, f_new)
+            actual_reduction = cost - cost_new
+            # scipy's update_tr_radius
+            if predicted > 0:
+                ratio = actual_reduction / predicted
+            elif predicted == actual_reduction == 0:
+                ratio = 1.0
+            else:
+                ratio = 0.0
+            delta_new = delta
+            if ratio < 0.25:
+                delta_new = 0.25 * step_h_norm
+            elif ratio > 0.75 and step_h_norm > 0.95 * delta:
+                delta_new = 2.0 * delta
+            # scipy's check_termination
+            f_ok = actual_reduction < ftol * cost and ratio > 0.25
+            x_ok = _norm(step) < xtol * (xtol + _norm(x))
+            if f_ok or x_ok:
+                status = TRF_FTOL_XTOL if f_ok and x_ok else (TRF_FTOL if f_ok else TRF_XTOL)
+                break
+            alpha *= delta / delta_new
+            delta = delta_new
+        if actual_reduction > 0:
+            x = x_new
+            f = f_new.copy()
+            cost = cost_new
+            _bounded_jacobian(tab, topo, fa, fb, x, f, lo, hi, scale, rel_step, bad, work, J)
+            g = _matvec(J.T.copy(), f)
+    return max(status, TRF_BUDGET), x, f, nfev
 
 
 # --------------------------------------------------------------------------- polynomials
