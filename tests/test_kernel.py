@@ -460,3 +460,147 @@ def test_a_broken_numba_falls_back_to_the_reference(tmp_path):
         [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
     )
     assert out.stdout.split() == ["-141.92", "1"], out.stderr
+
+
+# --------------------------------------------------------------------------- bounded fallback
+def _lift_off_problem():
+    """A uniform curled strip lying flat from its left end, its right end lifted: one
+    unknown, the flat's right edge b. The overhang is a cantilever of length
+    L = x1 - b whose clamp moment -q g L^2 / 2 must equal the flat's -EI kappa0, so the
+    residual is EI kappa0 - q g (x1 - b)^2 / 2 (increasing in b) and its root
+    b* = x1 - sqrt(2 EI kappa0 / (q g)) (the paper's L_SUS)."""
+    half, EI, q, kappa = 0.25, 0.0104, 0.0366, 0.8
+    tab = PieceTable.build([-half, half], [EI], [kappa], [q], [], G)
+    b_star = half - math.sqrt(2 * EI * kappa / (q * G))
+    return tab, [Feature(FLAT, -half, 0.0)], b_star, EI * kappa
+
+
+def _trf(tab, feats, z0, lo, hi, scale, max_nfev=_beam.FALLBACK_MAX_NFEV):
+    slots = _beam.unknowns(tab, feats)
+    ints = [len(feats), len(slots), 0, 0]
+    ints += [_beam._KIND_CODES[f.kind] for f in feats]
+    ints += [i for i, _ in slots] + [s for _, s in slots]
+    ends = [f.a for f in feats] + [f.b for f in feats]
+    params = [scale, _beam.FALLBACK_X_SCALE * (tab.x1 - tab.x0)] + [_beam.FALLBACK_TOL] * 3
+    params += [_beam.SCIPY_REL_STEP, _beam.FALLBACK_BAD_RESIDUAL]
+    return _kernel.bounded_trf(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.concatenate([ends, np.asarray(z0, dtype=float)]),
+        np.asarray(lo, dtype=float),
+        np.asarray(hi, dtype=float),
+        np.array(params, dtype=float),
+        max_nfev,
+    )
+
+
+def _bisect(f, lo, hi, steps=200):
+    # the root of an increasing function by bisection (brute force, no derivative)
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if f(mid) > 0 else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+def _one_residual(tab, feats):
+    def r(b):
+        res, _ = _beam.residuals(tab, [feats[0].moved(feats[0].a, b)])
+        return res[0]
+
+    return r
+
+
+def test_bounded_trf_finds_the_lift_off_edge_of_one_unknown():
+    """The kernel's least squares in a box [-0.2, 0.2] m around the lift-off edge end
+    at b* = x1 - sqrt(2 EI kappa0 / (q g)) (closed form), which bisection of the
+    reference residual also finds, and say which tolerance stopped them."""
+    tab, feats, b_star, scale = _lift_off_problem()
+    assert _bisect(_one_residual(tab, feats), -0.2, 0.2) == pytest.approx(b_star, abs=1e-14)
+    status, x, r, nfev = _trf(tab, feats, [0.0], [-0.2], [0.2], scale)
+    assert status in (
+        _kernel.TRF_BUDGET,
+        _kernel.TRF_FTOL,
+        _kernel.TRF_XTOL,
+        _kernel.TRF_GTOL,
+        _kernel.TRF_FTOL_XTOL,
+    )
+    assert x[0] == pytest.approx(b_star, abs=1e-12)
+    assert abs(r[0]) < 1e-12 and 1 < nfev <= _beam.FALLBACK_MAX_NFEV
+
+
+def test_bounded_trf_ends_on_the_bound_nearest_an_outside_root():
+    """With the root below the box [b* + 0.03, 0.2] the least squares of a monotone
+    residual are least at the lower bound: the kernel ends there (within ON_BOUND of
+    the box), the case solve_bounded reports as two contacts merging."""
+    tab, feats, b_star, scale = _lift_off_problem()
+    lo, hi = b_star + 0.03, 0.2
+    status, x, r, _ = _trf(tab, feats, [0.1], [lo], [hi], scale)
+    assert status != _kernel.TRF_FAILED
+    assert lo <= x[0] < lo + _beam.ON_BOUND * (hi - lo)
+    assert r[0] == pytest.approx(_one_residual(tab, feats)(lo) / scale, rel=1e-9)
+
+
+def _reference_trf(tab, feats, z0, lo, hi, scale, max_nfev=_beam.FALLBACK_MAX_NFEV):
+    """scipy's least_squares on the pure-Python residuals (the algorithm the kernel ports)."""
+    from scipy.optimize import least_squares
+
+    slots = _beam.unknowns(tab, feats)
+    bad = np.full(len(z0), _beam.FALLBACK_BAD_RESIDUAL)
+
+    def fun(z):
+        try:
+            r, _ = _beam.residuals(tab, _beam.set_positions(feats, slots, z))
+        except _beam.DegenerateTopology:
+            return bad
+        return np.asarray(r) / scale
+
+    return least_squares(
+        fun,
+        z0,
+        bounds=(lo, hi),
+        method="trf",
+        xtol=_beam.FALLBACK_TOL,
+        ftol=_beam.FALLBACK_TOL,
+        gtol=_beam.FALLBACK_TOL,
+        x_scale=_beam.FALLBACK_X_SCALE * (tab.x1 - tab.x0),
+        max_nfev=max_nfev,
+    )
+
+
+def test_bounded_trf_is_scipys_trf_on_the_regression_fallbacks(recorded_calls):
+    """Every bounded fallback the regression solves make, run by the kernel and by
+    scipy's least_squares on the pure-Python residuals from the same start in the same
+    box: the same status, evaluation count, end point and residuals, bit for bit (the
+    kernel's sums are BLAS's, as numpy's), with solved, bound-reached and stalled
+    (a residual above FALLBACK_RESIDUAL) ends among them."""
+    calls = recorded_calls["solve_bounded"]
+    assert len(calls) >= 5
+    ends = set()
+    for tab, feats, kw in calls:
+        slots = _beam.unknowns(tab, feats)
+        z0, lo, hi = _beam._bounded_box(tab, feats, slots)
+        scale = kw.get("scale", 1.0)
+        ref = _reference_trf(tab, feats, z0, lo, hi, scale)
+        status, x, r, nfev = _trf(tab, feats, z0, lo, hi, scale)
+        assert (status, nfev) == (ref.status, ref.nfev)
+        assert np.array_equal(x, ref.x) and np.array_equal(r, ref.fun)
+        span = hi - lo
+        if np.any((x - lo < _beam.ON_BOUND * span) | (hi - x < _beam.ON_BOUND * span)):
+            ends.add("bound")
+        else:
+            ends.add("solved" if np.max(np.abs(r)) <= _beam.FALLBACK_RESIDUAL else "stalled")
+    assert ends == {"solved", "bound", "stalled"}
+
+
+def test_bounded_trf_stops_at_its_budget_where_scipy_does():
+    """Three evaluations from 2 cm off on the many-contact problem: status 0 (the budget),
+    and the iterate scipy's least_squares reaches with the same budget, bit for bit (the
+    third step ends 4 nm from a bound, where the Coleman-Li scaling makes the step
+    sensitive to the last bit of every sum)."""
+    tab, feats = _many_contact_problem(6)
+    slots = _beam.unknowns(tab, feats)
+    z0, lo, hi = _beam._bounded_box(tab, feats, slots)
+    ref = _reference_trf(tab, feats, z0, lo, hi, 1.0, max_nfev=3)
+    status, x, r, nfev = _trf(tab, feats, z0, lo, hi, 1.0, max_nfev=3)
+    assert ref.status == 0 and (status, nfev) == (_kernel.TRF_BUDGET, 3)
+    assert np.array_equal(x, ref.x) and np.array_equal(r, ref.fun) and not np.array_equal(x, z0)

@@ -688,12 +688,8 @@ STEP_BACK = 0.995
 
 @njit(cache=True, error_model="numpy")
 def _dot(a, b):
-    # np.dot of two vectors, as an explicit loop: numba's BLAS call costs more than
-    # these few terms, and the sum may round differently from numpy's in the last bit
-    s = 0.0
-    for i in range(a.shape[0]):
-        s += a[i] * b[i]
-    return s
+    # np.dot of two vectors: BLAS, as numpy's
+    return np.dot(np.ascontiguousarray(a), np.ascontiguousarray(b))
 
 
 @njit(cache=True, error_model="numpy")
@@ -704,13 +700,7 @@ def _norm(a):
 
 @njit(cache=True, error_model="numpy")
 def _matvec(A, x):
-    out = np.empty(A.shape[0])
-    for i in range(A.shape[0]):
-        s = 0.0
-        for j in range(A.shape[1]):
-            s += A[i, j] * x[j]
-        out[i] = s
-    return out
+    return np.dot(np.ascontiguousarray(A), np.ascontiguousarray(x))
 
 
 @njit(cache=True, error_model="numpy")
