@@ -485,3 +485,90 @@ def test_clamp_forces_of_a_cantilever_are_a_named_record(left):
     assert c.force == pytest.approx(W * L, rel=1e-12)
     assert c.couple == pytest.approx((1 if left else -1) * W * L**2 / 2, rel=1e-12)
     assert c.bending_moment == pytest.approx(-W * L**2 / 2, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- bounded fallback
+def _lift_off(start):
+    """A curled uniform strip flat from its left end to b, lifted beyond: the overhang
+    x1 - b is a cantilever whose clamp moment -w (x1 - b)^2 / 2 must be the flat's
+    -EI kappa0, so the edge is b* = x1 - sqrt(2 EI kappa0 / w) (the paper's L_SUS).
+    solve_bounded confines b to the midpoints to its neighbours (the strip's ends):
+    [(x0 + start) / 2, (start + x1) / 2]."""
+    from piezocrawl._beam import FLAT, Feature
+
+    half, kappa = 0.25, 0.8
+    tab = PieceTable.build([-half, half], [EI], [kappa], [Q], [], G)
+    return tab, [Feature(FLAT, -half, start)], half - math.sqrt(2 * EI * kappa / W), EI * kappa
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_bounded_fallback_finds_the_lift_off_edge(compiled, monkeypatch):
+    """From 4.8 cm off (start 0, box [-0.125, 0.125] m) both paths return b* to 1e-12 m;
+    the compiled one never calls scipy (it did before the kernel: this failed there)."""
+    import scipy.optimize
+
+    from piezocrawl import _beam
+
+    tab, feats, b_star, scale = _lift_off(0.0)
+    assert -0.125 < b_star < 0.125
+    calls = []
+    real = scipy.optimize.least_squares
+    monkeypatch.setattr(
+        scipy.optimize, "least_squares", lambda *a, **k: calls.append(1) or real(*a, **k)
+    )
+    previous = _beam.set_compiled(compiled)
+    try:
+        feats, _, _ = _beam.solve_bounded(tab, feats, scale=scale)
+    finally:
+        _beam.set_compiled(previous)
+    assert feats[0].b == pytest.approx(b_star, abs=1e-12)
+    assert len(calls) == (0 if compiled else 1)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_bounded_fallback_reports_a_bound_it_ends_on(compiled):
+    """Started at -0.2 m the box is [-0.225, 0.025] m and b* (48 mm) lies above it: the
+    least squares of the monotone residual end on the upper bound, BoundReached, with
+    the same last iterate on both paths."""
+    from piezocrawl import _beam
+
+    tab, feats, b_star, scale = _lift_off(-0.2)
+    assert b_star > 0.025
+    previous = _beam.set_compiled(compiled)
+    try:
+        with pytest.raises(_beam.BoundReached) as info:
+            _beam.solve_bounded(tab, feats, scale=scale)
+    finally:
+        _beam.set_compiled(previous)
+    b = info.value.features[0].b
+    assert 0.025 - _beam.ON_BOUND * 0.25 < b <= 0.025
+
+
+@pytest.mark.parametrize("last_resort", [True, False])
+def test_scipy_runs_only_where_the_kernel_cannot_go_on(last_resort, monkeypatch):
+    """A kernel that reports TRF_FAILED hands over to scipy's least squares (one call,
+    b* found) when SCIPY_LAST_RESORT is set, and is NoConvergence otherwise."""
+    import scipy.optimize
+
+    from piezocrawl import _beam, _kernel
+
+    tab, feats, b_star, scale = _lift_off(0.0)
+    real = _kernel.bounded_trf
+    monkeypatch.setattr(_kernel, "bounded_trf", lambda *a: (_kernel.TRF_FAILED, *real(*a)[1:]))
+    calls = []
+    real_ls = scipy.optimize.least_squares
+    monkeypatch.setattr(
+        scipy.optimize, "least_squares", lambda *a, **k: calls.append(1) or real_ls(*a, **k)
+    )
+    monkeypatch.setattr(_beam, "SCIPY_LAST_RESORT", last_resort)
+    previous = _beam.set_compiled(True)
+    try:
+        if last_resort:
+            feats, _, _ = _beam.solve_bounded(tab, feats, scale=scale)
+            assert feats[0].b == pytest.approx(b_star, abs=1e-12) and calls == [1]
+        else:
+            with pytest.raises(_beam.NoConvergence):
+                _beam.solve_bounded(tab, feats, scale=scale)
+            assert calls == []
+    finally:
+        _beam.set_compiled(previous)

@@ -110,7 +110,13 @@ FALLBACK_BAD_RESIDUAL = 1e6
 """Scaled residual reported for a degenerate iterate, so the trust region shrinks."""
 SCIPY_LAST_RESORT = True
 """On the compiled path, run scipy's least squares where the kernel's
-(:func:`piezocrawl._kernel.bounded_trf`) did not end in a solution Newton polishes."""
+(:func:`piezocrawl._kernel.bounded_trf`) could not go on (an SVD that did not converge,
+a trust-region step with no intersection: none in 532 calls, 800 random sets of
+bench_solve.py and 2000 stress configurations). Where the
+kernel ends on a bound, stalls or its solution fails Newton's polish, scipy is not
+run: it is the same computation and ends on the same bits (measured on 383 fallbacks
+of 2000 stress configurations and 88 of the bench's random sets: no outcome changed,
+and running it cost 4.6 ms per failed fallback, 25 % of all solve time)."""
 
 
 class FeatureKind(StrEnum):
@@ -811,10 +817,10 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     (:class:`BoundReached`); a solution is polished by :func:`newton`.
 
     On the compiled path the least squares run in one kernel
-    (:func:`piezocrawl._kernel.bounded_trf`, scipy's algorithm step for step on the
-    compiled residuals), and scipy itself only where that one fails (if
-    :data:`SCIPY_LAST_RESORT`); on the reference path scipy runs on the Python
-    residuals."""
+    (:func:`piezocrawl._kernel.bounded_trf`: scipy's algorithm step for step on the
+    compiled residuals, the same iterates bit for bit), and scipy itself only where
+    the kernel cannot go on (:data:`SCIPY_LAST_RESORT`); on the reference path scipy
+    runs on the Python residuals."""
     slots = unknowns(tab, features)
     if not slots:
         return newton(tab, features, scale=scale)
@@ -839,12 +845,11 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
     fun, jac = reference_fun, "2-point"
     if _use_compiled():
         if _trf_kernel:
-            x, r = _bounded_kernel(tab, features, slots, scale, z0, lo, hi)
-            try:
-                return _bounded_outcome(tab, features, slots, x, r, lo, hi, scale)
-            except NewtonFailure:
-                if not SCIPY_LAST_RESORT:
-                    raise
+            end = _bounded_kernel(tab, features, slots, scale, z0, lo, hi)
+            if end is not None:
+                return _bounded_outcome(tab, features, slots, *end, lo, hi, scale)
+            if not SCIPY_LAST_RESORT:
+                raise NoConvergence("least squares failed (kernel)", features)
         fun, jac = _compiled_residuals(tab, features, slots, scale, bad, lo, hi)
     x, r = _bounded_scipy(tab, fun, jac, z0, lo, hi)
     return _bounded_outcome(tab, features, slots, x, r, lo, hi, scale)
@@ -885,8 +890,8 @@ def _bounded_scipy(tab, fun, jac, z0, lo, hi):
 
 def _bounded_kernel(tab, features, slots, scale, z0, lo, hi):
     """:func:`piezocrawl._kernel.bounded_trf` with :func:`_bounded_scipy`'s settings:
-    (solution, its scaled residuals); a failed kernel step (where scipy would raise)
-    returns the start, whose residuals fail :data:`FALLBACK_RESIDUAL`."""
+    (solution, its scaled residuals), or None where the kernel could not go on
+    (:data:`piezocrawl._kernel.TRF_FAILED`)."""
     kernel = _kernel_module()
     ints = [len(features), len(slots), 0, 0]
     ints += [_KIND_CODES[f.kind] for f in features]
@@ -903,9 +908,7 @@ def _bounded_kernel(tab, features, slots, scale, z0, lo, hi):
         np.array(params, dtype=np.float64),
         FALLBACK_MAX_NFEV,
     )
-    if status == kernel.TRF_FAILED:
-        return z0, np.full(len(z0), np.inf)
-    return x, r
+    return None if status == kernel.TRF_FAILED else (x, r)
 
 
 def _bounded_outcome(tab, features, slots, x, r, lo, hi, scale):
