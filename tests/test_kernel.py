@@ -604,3 +604,10 @@ def test_bounded_trf_stops_at_its_budget_where_scipy_does():
     status, x, r, nfev = _trf(tab, feats, z0, lo, hi, 1.0, max_nfev=3)
     assert ref.status == 0 and (status, nfev) == (_kernel.TRF_BUDGET, 3)
     assert np.array_equal(x, ref.x) and np.array_equal(r, ref.fun) and not np.array_equal(x, z0)
+
+
+def test_the_degenerate_statuses_are_the_kernels():
+    """_beam names the kernels' degenerate statuses by number (it imports the kernels
+    lazily); they are the kernel's BAD_ENDS, ZERO_DETERMINANT and NO_SPAN_AT_CONTACT."""
+    expected = (_kernel.BAD_ENDS, _kernel.ZERO_DETERMINANT, _kernel.NO_SPAN_AT_CONTACT)
+    assert _beam._DEGENERATE_STATUSES == expected

@@ -665,6 +665,10 @@ def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
 # --------------------------------------------------------------------------- compiled path
 _KIND_CODES = {POINT: 0, FLAT: 1, TIP: 2, CLAMPED: 3}
 """Feature kinds as the kernels number them (:data:`piezocrawl._kernel.K_POINT`, ...)."""
+_DEGENERATE_STATUSES = (1, 2, 3)
+"""The kernels' statuses of a topology with no span solution
+(:data:`piezocrawl._kernel.BAD_ENDS`, ``ZERO_DETERMINANT``, ``NO_SPAN_AT_CONTACT``; as
+numbers: the kernel module is imported on the first compiled solve only)."""
 _END_NAMES = (FREE, CLAMP, PIN)
 """Span end conditions by the kernels' number (:data:`piezocrawl._kernel.E_FREE`, ...)."""
 _KERNEL = None
@@ -767,13 +771,11 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
         return feats, _spans_from(out[kernel.N_HEADER + 2 * n :], n_spans), it
     if status == kernel.REFERENCE:
         return _newton_reference(tab, features, rtol, max_iter, scale)
+    # the positions whose residuals failed matter only to a degenerate failure: built
+    # there alone (a feature list costs a few microseconds per failed Newton)
+    evaluated = (features, slots, z_fail) if status in _DEGENERATE_STATUSES else None
     raise _kernel_failure(
-        kernel,
-        status,
-        tab,
-        set_positions(features, slots, z),
-        set_positions(features, slots, z_fail),
-        max_iter,
+        kernel, status, tab, set_positions(features, slots, z), evaluated, max_iter
     )
 
 
@@ -791,11 +793,12 @@ def _spans_from(rows: list[float], n_spans: int) -> list[Span]:
 
 def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:
     """The reference's exception for a kernel status; ``iterate`` the last Newton iterate,
-    ``evaluated`` the positions whose residuals failed."""
-    if status in (kernel.BAD_ENDS, kernel.ZERO_DETERMINANT, kernel.NO_SPAN_AT_CONTACT):
+    ``evaluated`` (features, slots, positions) whose residuals failed, for the
+    degenerate statuses."""
+    if status in _DEGENERATE_STATUSES:
         # the reference's residuals raise the same DegenerateTopology, message and all
         try:
-            residuals(tab, evaluated)
+            residuals(tab, set_positions(*evaluated))
         except DegenerateTopology as exc:
             return exc
         return NoConvergence("the kernel's residuals failed where the reference's do not", iterate)
