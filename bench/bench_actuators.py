@@ -10,10 +10,24 @@ Run: python bench/bench_actuators.py [--n 40] [--sizes 5 10 20 40] [--newton 100
    ``Robot.with_segments``), random voltages over each actuator's rating, ``--n`` per
    size, the two paths interleaved: median and mean per solve, Newton calls per solve,
    residual evaluations per solve on the reference path (the compiled one evaluates
-   inside the kernel: a Jacobian costs 3 there instead of n), and the ratios.
+   inside the kernel: a Jacobian costs 3 there instead of n), and the ratios; bounded
+   fallbacks (``_beam.solve_bounded``) per solve, and scipy ``least_squares`` calls per
+   solve on each path (the compiled path runs its fallback in ``_kernel.bounded_trf``
+   and scipy only where that kernel cannot go on).
 
 Times are process CPU times; absolute figures drift with the machine's load, the
-ratios of the same run much less.
+ratios of the same run much less. Before timing, one bounded fallback loads the
+compiled kernels from numba's disk cache (~0.07 s, which counted as the first size's
+fallback before: +0.5 ms on the 5-actuator mean).
+
+Measured (``--newton 0 --n 30``, 2 busy cores, this script on main at 59318a0 and on the
+bounded branch, interleaved twice), compiled median / mean ms, scipy calls per solve:
+40 actuators 7.99 / 18.8 and 8.06 / 18.7, 0.90 on main; 7.69 / 12.2 and 7.79 / 12.4,
+0 on the branch (median 0.96x, mean 0.65x; ratio to the reference path 0.095 -> 0.092
+median, 0.105 -> 0.067 mean). 20 actuators 3.27 / 13.3 -> 3.39 / 4.9 (mean 0.37x).
+All 30 certified per size on both. Issue #10's 5 ms median at 40 actuators is not met:
+of a 7.9 ms solve the compiled Newton is 19 %, the fallback ~4 %; the rest is the QP
+proposal, the zero-gravity rest start and the checks.
 """
 
 from __future__ import annotations
@@ -107,16 +121,38 @@ def newton_bench(n_solves: int, rng) -> None:
     )
 
 
+class ScipyCounter(Counter):
+    """Counts calls of scipy's ``least_squares`` (the bounded fallback's, where it runs)."""
+
+    def __init__(self):
+        import scipy.optimize
+
+        self.module, self.name, self.calls = scipy.optimize, "least_squares", 0
+        self.real = scipy.optimize.least_squares
+
+    def __enter__(self):
+        def counted(*args, **kw):
+            self.calls += 1
+            return self.real(*args, **kw)
+
+        setattr(self.module, self.name, counted)
+        return self
+
+    def __exit__(self, *exc):
+        setattr(self.module, self.name, self.real)
+
+
 def solve_once(robot, v, compiled: bool):
     previous = _beam.set_compiled(compiled)
     try:
         with Counter("newton") as nc, Counter("residuals") as rc:
-            t0 = time.process_time()
-            eq = solve(robot, v, raise_on_failure=False)
-            elapsed = time.process_time() - t0
+            with Counter("solve_bounded") as bc, ScipyCounter() as sc:
+                t0 = time.process_time()
+                eq = solve(robot, v, raise_on_failure=False)
+                elapsed = time.process_time() - t0
     finally:
         _beam.set_compiled(previous)
-    return elapsed, nc.calls, rc.calls, eq.success
+    return elapsed, nc.calls, rc.calls, eq.success, bc.calls, sc.calls
 
 
 def actuator_bench(sizes, n_sets: int, rng) -> None:
@@ -124,7 +160,7 @@ def actuator_bench(sizes, n_sets: int, rng) -> None:
     print(f"\nCold solves, random voltages over the ratings, {n_sets} per size:")
     print(
         "  n  | reference median/mean ms | compiled median/mean ms | ratio median/mean"
-        " | Newton calls | residual evals (ref) | certified c/r"
+        " | Newton calls | residual evals (ref) | certified c/r | fallbacks | scipy c/r"
     )
     for n in sizes:
         robot = paper.with_segments([i % 5 for i in range(n)], name=f"paper-{n}")
@@ -142,7 +178,16 @@ def actuator_bench(sizes, n_sets: int, rng) -> None:
             f"| {np.median(tc) / np.median(tr):.3f} / {np.mean(tc) / np.mean(tr):.3f}"
             f"     | {np.mean(comp[:, 1]):6.1f}       | {np.mean(ref[:, 2]):8.0f}"
             f"             | {int(comp[:, 3].sum())}/{int(ref[:, 3].sum())}"
+            f"         | {np.mean(comp[:, 4]):5.2f}     | {np.mean(comp[:, 5]):.2f}/"
+            f"{np.mean(ref[:, 5]):.2f}"
         )
+
+
+def load_kernels() -> None:
+    """One bounded fallback (a curled strip flat from its left end, its lift-off edge
+    2 cm off), so that loading its kernels is not timed as a solve."""
+    tab = _beam.PieceTable.build([-0.25, 0.25], [0.01], [0.8], [0.04], [], 9.8)
+    _beam.solve_bounded(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
 
 
 def main() -> None:
@@ -153,6 +198,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
+    load_kernels()
     if args.newton:
         newton_bench(args.newton, rng)
     if args.n:

@@ -12,7 +12,9 @@ For each:
    ``_beam.solve_bounded`` call (step rejected, budget, singular, degenerate), the
    fallback's outcome (solved, bound reached, unconverged) and, where it solved, how far
    the solution is from Newton's start (the largest move, in mm and as a fraction of
-   the position's box, the midpoints to its neighbours);
+   the position's box, the midpoints to its neighbours); on the reference path, for the
+   timed sets, the Newton iteration each step rejection ended and how far its full step
+   overshoots the room to the neighbours;
 2. the fallback calls replayed on both least-squares paths, interleaved: the compiled
    kernel (``_kernel.bounded_trf``) and scipy's TRF on the compiled residuals (the path
    before the kernel, ``_beam.set_compiled_fallback(False)``): the same outcome on
@@ -110,6 +112,46 @@ def record_fallbacks(cases):
     finally:
         _beam.newton, _beam.solve_bounded = newton, bounded
     return calls
+
+
+def newton_steps(cases) -> None:
+    """On the reference path: at each step rejection, the Newton iteration it ended and
+    the largest |step| over the room to the nearer neighbour (or end), the full step
+    the halving (t = 1, 1/2, ... 1e-6) could not bring inside the order."""
+    rejected, state = [], {"it": 0}
+    damped, newton = _beam._damped_step, _beam._newton_reference
+
+    def watched_step(tab, features, slots, z, step, *args):
+        state["it"] += 1
+        zs = np.concatenate([[tab.x0], z, [tab.x1]])
+        room = np.minimum(zs[1:-1] - zs[:-2], zs[2:] - zs[1:-1])
+        try:
+            return damped(tab, features, slots, z, step, *args)
+        except _beam.StepRejected:
+            rejected.append((state["it"], float(np.max(np.abs(step) / room))))
+            raise
+
+    def watched_newton(*args, **kw):
+        state["it"] = 0
+        return newton(*args, **kw)
+
+    previous = _beam.set_compiled(False)
+    _beam._damped_step, _beam._newton_reference = watched_step, watched_newton
+    try:
+        for robot, v, kw in cases:
+            solve(robot, v, raise_on_failure=False, **kw)
+    finally:
+        _beam._damped_step, _beam._newton_reference = damped, newton
+        _beam.set_compiled(previous)
+    if rejected:
+        its = collections.Counter(min(it, 3) for it, _ in rejected)
+        ratio = np.array([r for _, r in rejected])
+        print(
+            f"  step rejections (reference path): {len(rejected)}, at Newton iteration 1 / 2 / "
+            f">2: {its[1]} / {its[2]} / {its[3]}; |step| / room p10 / p50 / p90 "
+            f"{np.percentile(ratio, 10):.1e} / {np.median(ratio):.1e} / "
+            f"{np.percentile(ratio, 90):.1e} (a near-singular Jacobian)"
+        )
 
 
 def why(name: str, rows) -> None:
@@ -225,6 +267,8 @@ def main() -> None:
             continue
         rows = record_fallbacks(cases)
         why(f"{name}, {len(cases)} cold solves", rows)
+        if timed:
+            newton_steps(cases)
         replay(rows)
         if timed:
             cold(cases)
