@@ -1,4 +1,5 @@
-"""Compiled Newton for a known contact topology: the numba kernels behind ``_beam.newton``.
+"""Compiled Newton for a known contact topology: the numba kernels behind ``_beam.newton``
+and ``_beam.solve_bounded``.
 
 Private module. The same algorithm as the pure-Python reference in
 :mod:`piezocrawl._beam` (span integrals, span end conditions, the moment residuals,
@@ -23,11 +24,21 @@ that ``_beam.newton`` maps to the reference path's typed failures. Cases the ker
 does not reproduce (a step that puts a flat edge exactly on an end, which changes the
 number of equations) return :data:`REFERENCE`, and ``_beam`` re-runs the reference.
 
-Why this module is long: it is one algorithm, Newton on one topology, and mirrors the
-reference in :mod:`piezocrawl._beam` function by function (span integrals, span ends,
-residuals, the Jacobian, the damped step, the iteration) on the one data layout and
-the one table of status codes above; split, a reader would compare each half with
-the reference through a second file.
+The bounded fallback (:func:`bounded_trf`) is scipy's trust-region reflective least
+squares (``scipy.optimize._lsq.trf.trf_bounds`` with the exact trust-region solve and
+the helpers of ``scipy.optimize._lsq.common`` it calls) ported step for step onto the
+same residuals and banded Jacobian; its sums are BLAS's (``np.dot``) and its SVD
+LAPACK's, as scipy's are, so it ends where scipy ends, bit for bit, without a Python
+call per evaluation. Its reference is scipy itself on the pure-Python residuals.
+
+Why this module is long: it is one algorithm, solving one topology's position
+equations, and mirrors its references function by function: the pure-Python Newton
+of :mod:`piezocrawl._beam` (span integrals, span ends, residuals, the Jacobian, the
+damped step, the iteration) and scipy's bounded least squares (scaling, the
+trust-region step, the reflected and cut steps, the radius update), on the one data
+layout and the one table of status codes above; split, a reader would compare each
+part with its reference through a second file and the shared residuals through a
+third.
 """
 
 from __future__ import annotations
