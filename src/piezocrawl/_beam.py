@@ -20,10 +20,11 @@ solved by Newton.
 Sign conventions: y up, M = EI (y'' - kappa0), M' = V, M'' = -q g + f with f the
 ground force density (>= 0); a point force F up makes V jump by +F.
 
-The code here is the pure-Python reference. :func:`newton`, the bounded fallback's
-residuals and Jacobian and :func:`shape_pieces` run compiled (:mod:`piezocrawl._kernel`,
-numba) with the same operations and the same results bit for bit, unless
-:func:`set_compiled` or :data:`PURE_PYTHON_ENV` chose the reference.
+The code here is the pure-Python reference. :func:`newton` and :func:`shape_pieces`
+run compiled (:mod:`piezocrawl._kernel`, numba) with the same operations and the same
+results bit for bit, and so does the bounded fallback of :func:`solve_bounded` (scipy's
+trust-region least squares, ported into the kernels, on the compiled residuals),
+unless :func:`set_compiled` or :data:`PURE_PYTHON_ENV` chose the reference.
 
 Why this module is long: it is one idea, the exact solution of a given topology,
 and its parts share the piece walk and the sign conventions above: the piece table,
