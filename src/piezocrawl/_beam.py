@@ -20,10 +20,11 @@ solved by Newton.
 Sign conventions: y up, M = EI (y'' - kappa0), M' = V, M'' = -q g + f with f the
 ground force density (>= 0); a point force F up makes V jump by +F.
 
-The code here is the pure-Python reference. :func:`newton`, the bounded fallback's
-residuals and Jacobian and :func:`shape_pieces` run compiled (:mod:`piezocrawl._kernel`,
-numba) with the same operations and the same results bit for bit, unless
-:func:`set_compiled` or :data:`PURE_PYTHON_ENV` chose the reference.
+The code here is the pure-Python reference. :func:`newton` and :func:`shape_pieces`
+run compiled (:mod:`piezocrawl._kernel`, numba) with the same operations and the same
+results bit for bit, and so does the bounded fallback of :func:`solve_bounded` (scipy's
+trust-region least squares, ported into the kernels, on the compiled residuals),
+unless :func:`set_compiled` or :data:`PURE_PYTHON_ENV` chose the reference.
 
 Why this module is long: it is one idea, the exact solution of a given topology,
 and its parts share the piece walk and the sign conventions above: the piece table,
@@ -108,6 +109,15 @@ SCIPY_REL_STEP = float(np.finfo(np.float64).eps ** 0.5)
 Jacobian reproduces (about 1.5e-8)."""
 FALLBACK_BAD_RESIDUAL = 1e6
 """Scaled residual reported for a degenerate iterate, so the trust region shrinks."""
+SCIPY_LAST_RESORT = True
+"""On the compiled path, run scipy's least squares where the kernel's
+(:func:`piezocrawl._kernel.bounded_trf`) could not go on (an SVD that did not converge,
+a trust-region step with no intersection: none in 532 calls, 800 random sets of
+bench_solve.py and 2000 stress configurations). Where the
+kernel ends on a bound, stalls or its solution fails Newton's polish, scipy is not
+run: it is the same computation and ends on the same bits (measured on 383 fallbacks
+of 2000 stress configurations and 88 of the bench's random sets: no outcome changed,
+and running it cost 4.6 ms per failed fallback, 25 % of all solve time)."""
 
 
 class FeatureKind(StrEnum):
@@ -656,12 +666,17 @@ def _damped_step(tab, features, slots, z, step, norm, scale, gap, cache):
 # --------------------------------------------------------------------------- compiled path
 _KIND_CODES = {POINT: 0, FLAT: 1, TIP: 2, CLAMPED: 3}
 """Feature kinds as the kernels number them (:data:`piezocrawl._kernel.K_POINT`, ...)."""
+_DEGENERATE_STATUSES = (1, 2, 3)
+"""The kernels' statuses of a topology with no span solution
+(:data:`piezocrawl._kernel.BAD_ENDS`, ``ZERO_DETERMINANT``, ``NO_SPAN_AT_CONTACT``; as
+numbers: the kernel module is imported on the first compiled solve only)."""
 _END_NAMES = (FREE, CLAMP, PIN)
 """Span end conditions by the kernels' number (:data:`piezocrawl._kernel.E_FREE`, ...)."""
 _KERNEL = None
 # the compiled path needs numba (a dependency; without it, the reference runs)
 _compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1" and find_spec("numba") is not None
 _coloured = True
+_trf_kernel = True
 
 
 def _kernel_module():
@@ -709,6 +724,16 @@ def compiled() -> bool:
     return _compiled
 
 
+def set_compiled_fallback(enabled: bool) -> bool:
+    """On the compiled path, run the bounded fallback's least squares in the kernel
+    (True, the default; scipy only as :data:`SCIPY_LAST_RESORT`) or in scipy on the
+    compiled residuals (False, as before the kernel); returns the previous setting."""
+    global _trf_kernel
+    previous = _trf_kernel
+    _trf_kernel = bool(enabled)
+    return previous
+
+
 def set_coloured_jacobian(enabled: bool) -> bool:
     """Let the compiled path read the banded Jacobian off three residual evaluations
     (True, the default) or build it one column at a time (False, as the reference);
@@ -747,13 +772,11 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
         return feats, _spans_from(out[kernel.N_HEADER + 2 * n :], n_spans), it
     if status == kernel.REFERENCE:
         return _newton_reference(tab, features, rtol, max_iter, scale)
+    # the positions whose residuals failed matter only to a degenerate failure: built
+    # there alone (a feature list costs a few microseconds per failed Newton)
+    evaluated = (features, slots, z_fail) if status in _DEGENERATE_STATUSES else None
     raise _kernel_failure(
-        kernel,
-        status,
-        tab,
-        set_positions(features, slots, z),
-        set_positions(features, slots, z_fail),
-        max_iter,
+        kernel, status, tab, set_positions(features, slots, z), evaluated, max_iter
     )
 
 
@@ -771,11 +794,12 @@ def _spans_from(rows: list[float], n_spans: int) -> list[Span]:
 
 def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:
     """The reference's exception for a kernel status; ``iterate`` the last Newton iterate,
-    ``evaluated`` the positions whose residuals failed."""
-    if status in (kernel.BAD_ENDS, kernel.ZERO_DETERMINANT, kernel.NO_SPAN_AT_CONTACT):
+    ``evaluated`` (features, slots, positions) whose residuals failed, for the
+    degenerate statuses."""
+    if status in _DEGENERATE_STATUSES:
         # the reference's residuals raise the same DegenerateTopology, message and all
         try:
-            residuals(tab, evaluated)
+            residuals(tab, set_positions(*evaluated))
         except DegenerateTopology as exc:
             return exc
         return NoConvergence("the kernel's residuals failed where the reference's do not", iterate)
@@ -791,22 +815,20 @@ def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> Newton
 
 
 def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.0):
-    """Robust fallback of :func:`newton`: trust-region least squares (scipy TRF) with
-    every position confined between the midpoints to its starting neighbours, so the
-    order cannot change. Ends on a bound mean two contacts want to merge."""
-    from scipy.optimize import least_squares
+    """Robust fallback of :func:`newton`: trust-region reflective least squares (scipy's
+    TRF) with every position confined between the midpoints to its starting neighbours,
+    so the order cannot change. Ends on a bound mean two contacts want to merge
+    (:class:`BoundReached`); a solution is polished by :func:`newton`.
 
+    On the compiled path the least squares run in one kernel
+    (:func:`piezocrawl._kernel.bounded_trf`: scipy's algorithm step for step on the
+    compiled residuals, the same iterates bit for bit), and scipy itself only where
+    the kernel cannot go on (:data:`SCIPY_LAST_RESORT`); on the reference path scipy
+    runs on the Python residuals."""
     slots = unknowns(tab, features)
     if not slots:
         return newton(tab, features, scale=scale)
-    z0 = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
-    zs = np.concatenate([[tab.x0], z0, [tab.x1]])
-    lo = 0.5 * (zs[:-2] + zs[1:-1])
-    hi = 0.5 * (zs[1:-1] + zs[2:])
-    # features with a fixed end (flats at the strip ends) keep their own extent
-    lo = np.maximum(lo, tab.x0 + BOUND_END_MARGIN)
-    hi = np.minimum(hi, tab.x1 - BOUND_END_MARGIN)
-    z0 = np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN)
+    z0, lo, hi = _bounded_box(tab, features, slots)
     bad = np.full(len(z0), FALLBACK_BAD_RESIDUAL)
 
     def reference_fun(z):
@@ -826,7 +848,35 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
         raise NoConvergence("least squares cannot start: residuals not finite", features)
     fun, jac = reference_fun, "2-point"
     if _use_compiled():
+        if _trf_kernel:
+            end = _bounded_kernel(tab, features, slots, scale, z0, lo, hi)
+            if end is not None:
+                return _bounded_outcome(tab, features, slots, *end, lo, hi, scale)
+            if not SCIPY_LAST_RESORT:
+                raise NoConvergence("least squares failed (kernel)", features)
         fun, jac = _compiled_residuals(tab, features, slots, scale, bad, lo, hi)
+    x, r = _bounded_scipy(tab, fun, jac, z0, lo, hi)
+    return _bounded_outcome(tab, features, slots, x, r, lo, hi, scale)
+
+
+def _bounded_box(tab, features, slots):
+    """(start, lower, upper) of the bounded fallback: each position between the
+    midpoints to its starting neighbours (the strip's ends, :data:`BOUND_END_MARGIN`
+    inside, for the outermost), the start clipped :data:`BOUND_START_MARGIN` inside."""
+    z0 = np.array([features[i].a if s == 0 else features[i].b for i, s in slots], dtype=float)
+    zs = np.concatenate([[tab.x0], z0, [tab.x1]])
+    lo = 0.5 * (zs[:-2] + zs[1:-1])
+    hi = 0.5 * (zs[1:-1] + zs[2:])
+    # features with a fixed end (flats at the strip ends) keep their own extent
+    lo = np.maximum(lo, tab.x0 + BOUND_END_MARGIN)
+    hi = np.minimum(hi, tab.x1 - BOUND_END_MARGIN)
+    return np.clip(z0, lo + BOUND_START_MARGIN, hi - BOUND_START_MARGIN), lo, hi
+
+
+def _bounded_scipy(tab, fun, jac, z0, lo, hi):
+    """scipy's TRF on ``fun``: (solution, its scaled residuals)."""
+    from scipy.optimize import least_squares
+
     sol = least_squares(
         fun,
         z0,
@@ -839,12 +889,40 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
         x_scale=FALLBACK_X_SCALE * (tab.x1 - tab.x0),
         max_nfev=FALLBACK_MAX_NFEV,
     )
-    feats = set_positions(features, slots, sol.x)
+    return sol.x, sol.fun
+
+
+def _bounded_kernel(tab, features, slots, scale, z0, lo, hi):
+    """:func:`piezocrawl._kernel.bounded_trf` with :func:`_bounded_scipy`'s settings:
+    (solution, its scaled residuals), or None where the kernel could not go on
+    (:data:`piezocrawl._kernel.TRF_FAILED`)."""
+    kernel = _kernel_module()
+    ints = [len(features), len(slots), 0, 0]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    ends = [f.a for f in features] + [f.b for f in features]
+    params = (scale, FALLBACK_X_SCALE * (tab.x1 - tab.x0), FALLBACK_TOL, FALLBACK_TOL)
+    params += (FALLBACK_TOL, SCIPY_REL_STEP, FALLBACK_BAD_RESIDUAL)
+    status, x, r, _ = kernel.bounded_trf(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.concatenate([np.array(ends, dtype=np.float64), z0]),
+        lo,
+        hi,
+        np.array(params, dtype=np.float64),
+        FALLBACK_MAX_NFEV,
+    )
+    return None if status == kernel.TRF_FAILED else (x, r)
+
+
+def _bounded_outcome(tab, features, slots, x, r, lo, hi, scale):
+    """What the bounded least squares ended on: :class:`BoundReached` on a bound,
+    :class:`NoConvergence` above :data:`FALLBACK_RESIDUAL`, else Newton's polish."""
+    feats = set_positions(features, slots, x)
     span = hi - lo
-    on_bound = np.any((sol.x - lo < ON_BOUND * span) | (hi - sol.x < ON_BOUND * span))
-    if on_bound:
+    if np.any((x - lo < ON_BOUND * span) | (hi - x < ON_BOUND * span)):
         raise BoundReached("least squares ended on a bound: two contacts merge", feats)
-    if float(np.max(np.abs(sol.fun))) > FALLBACK_RESIDUAL:
+    if float(np.max(np.abs(r))) > FALLBACK_RESIDUAL:
         raise NoConvergence("least squares did not converge", feats)
     return newton(tab, feats, scale=scale)
 
