@@ -87,17 +87,17 @@ def test_the_starts_are_typed_and_follow_the_documented_order(paper):
 
     from piezocrawl._beam import POINT, Feature
     from piezocrawl._problem import Start, StartKind, setup
-    from piezocrawl.solver import _starts
+    from piezocrawl._starts import start_list
 
     problem = setup(paper, [300, 300, 1000, 300, 300], None, (), None, None, False)
     length = paper.table.edges[-1] - paper.table.edges[0]
-    starts = _starts(problem, None, None)
+    starts = start_list(problem, None, None)
     assert all(isinstance(s, Start) for s in starts)
     assert [s.kind for s in starts] == [StartKind.QP, StartKind.REST, StartKind.QP, StartKind.QP]
     qp_h = [s.mesh_size for s in starts if s.kind == StartKind.QP]
     assert qp_h == pytest.approx([length / 50, length / 200, length / 800], rel=1e-12)
     topology = [Feature(POINT, -0.1, -0.1), Feature(POINT, 0.1, 0.1)]
-    warm = _starts(problem, [topology], None)
+    warm = start_list(problem, [topology], None)
     assert warm[0] == Start(StartKind.WARM, tuple(topology))
     with pytest.raises(dataclasses.FrozenInstanceError):
         problem.g = 0.0
@@ -426,13 +426,13 @@ def test_the_cold_starts_follow_the_warm_ones_and_keep_their_mesh_sizes(paper):
     default, else the given mesh size), the rest, then the QP on meshes 4 and 16 times
     finer; the kept cold starts of one mesh size are never handed to another."""
     from piezocrawl._problem import StartKind, setup
-    from piezocrawl.solver import _starts
+    from piezocrawl._starts import start_list
 
     problem = setup(paper, [300, 0, 0, 0, 0], None, (), None, None, False)
     prev = solve(paper, [300, 0, 0, 0, 0])
     h = paper.total_length / 50
     for mesh, expected_h in ((None, h), (0.002, 0.002), (None, h)):
-        starts = _starts(problem, [prev], mesh)
+        starts = start_list(problem, [prev], mesh)
         assert [s.kind for s in starts] == [
             StartKind.WARM, StartKind.QP, StartKind.REST, StartKind.QP, StartKind.QP
         ]

@@ -16,7 +16,7 @@ import numpy as np
 from ._beam import Feature, PieceTable
 from ._cache import ObjectCache
 from ._tolerances import Tolerances
-from .equilibrium import ClampSpec, strip_mass
+from .equilibrium import ClampSpec, strip_mass, weight_sums
 from .errors import ConfigError
 from .robot import Payload, Robot
 
@@ -90,6 +90,9 @@ class Problem:
     clamp_right: bool
     total_mass: float
     tol: Tolerances
+    weight_sums: tuple[float, float, float] | None = None
+    """(force, moment, magnitude) of the weights alone, where the balance sums start
+    (:attr:`Loads.weight_sums`); None: computed from the robot and payloads."""
 
     def result_fields(self) -> dict:
         """The :class:`~piezocrawl.equilibrium.Equilibrium` fields every result of this
@@ -242,8 +245,9 @@ def voltage_map(robot: Robot) -> VoltageMap:
     return _VOLTAGE_MAPS.get(robot, None, lambda: VoltageMap.build(robot))
 
 
-def _converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool):
-    """(kappa of every piece, an array or a list, physical voltages, model voltages)."""
+def converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool):
+    """(kappa of every piece, an array or a list, physical voltages, model voltages),
+    the voltages checked (:class:`~piezocrawl.errors.ConfigError` naming what is wrong)."""
     if voltages is not None and model_voltages is None:
         try:
             # a copy: the result keeps it, and the caller may refill their array
@@ -277,28 +281,115 @@ def checked_gravity(robot: Robot, g) -> float:
     return float(g)
 
 
-def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating) -> Problem:
-    """Validate the inputs and build the piece table and the tolerances."""
+@dataclass(frozen=True, slots=True)
+class Loads:
+    """What a solve's inputs are apart from the voltages, checked and converted: gravity,
+    clamps, the point masses where the beam carries them, the piece layout, the total
+    mass, the weights' share of the balance sums and the tolerances of a strip whose
+    natural curvature stays below the weight's moment scale. Built once per (robot,
+    masses, clamp, g) (:func:`loads`) and turned into a :class:`Problem` per voltage set
+    (:meth:`problem`): a continuation re-checks only its voltages."""
+
+    g: float
+    """Gravitational acceleration, m/s^2."""
+    clamp: ClampSpec
+    clamp_left: bool
+    clamp_right: bool
+    layout: PieceLayout
+    masses: tuple[float, ...]
+    """Every point mass, kg, in the order of :attr:`payloads`."""
+    payloads: tuple[tuple[float, float], ...]
+    """(position, mass) of every point mass, at the boundary where the beam carries it."""
+    total_mass: float
+    weight_sums: tuple[float, float, float]
+    """(force, moment, magnitude) of the strip's and the payloads' weights
+    (:func:`~piezocrawl.equilibrium.weight_sums`): where every balance sum starts."""
+    gravity_tolerances: Tolerances
+    """The tolerances of this layout and weight with zero natural curvature. Their moment
+    scale is max(weight x length, 1e-12), so a table whose largest |EI kappa0| does not
+    exceed it has the same tolerances (:meth:`problem` reuses them)."""
+
+    @classmethod
+    def build(cls, robot: Robot, masses, clamp: ClampSpec, g: float) -> Loads:
+        """From checked ``g`` (m/s^2); checks ``clamp`` and ``masses`` (setup's order)."""
+        cl, cr = clamp_flags(clamp)
+        pm = point_masses(robot, masses)
+        layout = piece_layout(robot, tuple(p for p, _ in pm))
+        kg = tuple(m for _, m in pm)
+        # report every mass where the beam carries it (the table merges those a hair apart)
+        payloads = tuple((x, m) for x, m in zip(layout.carried_at, kg, strict=True))
+        total_mass = layout.strip_mass + sum(m for _, m in payloads)
+        flat = layout.table([0.0] * len(robot.table.EI), kg, g)
+        return cls(
+            g, clamp, cl, cr, layout, kg, payloads, total_mass,
+            weight_sums(robot.table, g, payloads), Tolerances.for_table(flat, g * total_mass),
+        )
+
+    def problem(self, robot: Robot, kappa, v_phys: np.ndarray, v_model: np.ndarray) -> Problem:
+        """The :class:`Problem` of these loads for the piece curvatures ``kappa`` (from
+        the voltages ``v_phys`` and ``v_model``, :func:`converted`)."""
+        tab = self.layout.table(kappa, self.masses, self.g)
+        tol = self.gravity_tolerances
+        if max(tab.flat_moment_magnitudes) > tol.moment_scale:
+            tol = Tolerances.for_table(tab, self.g * self.total_mass)
+        return Problem(
+            robot=robot,
+            voltages=v_phys,
+            model_voltages=v_model,
+            g=self.g,
+            clamp=self.clamp,
+            payloads=self.payloads,
+            tab=tab,
+            clamp_left=self.clamp_left,
+            clamp_right=self.clamp_right,
+            total_mass=self.total_mass,
+            tol=tol,
+            weight_sums=self.weight_sums,
+        )
+
+
+_LOADS = ObjectCache(LAYOUT_CACHE_SIZE)
+
+
+def loads(robot: Robot, masses, clamp: ClampSpec, g) -> Loads:
+    """The robot's :class:`Loads` for ``masses``, ``clamp`` and ``g`` (None: the robot's
+    gravity), checked (:class:`~piezocrawl.errors.ConfigError`, in setup's order: g,
+    clamp, masses). Kept per robot when the masses are plain numbers or payloads, so a
+    loop of solves with the same loads checks and builds them once."""
     g = checked_gravity(robot, g)
-    kappa, v_phys, v_model = _converted(robot, voltages, model_voltages, allow_out_of_rating)
-    cl, cr = clamp_flags(clamp)
-    pm = point_masses(robot, masses)
-    layout = piece_layout(robot, tuple(p for p, _ in pm))
-    tab = layout.table(kappa, [m for _, m in pm], g)
-    # report every mass where the beam carries it (the table merges those a hair apart)
-    pm = [(x, m) for x, (_, m) in zip(layout.carried_at, pm, strict=True)]
-    total_mass = layout.strip_mass + sum(m for _, m in pm)
-    tol = Tolerances.for_table(tab, g * total_mass)
-    return Problem(
-        robot=robot,
-        voltages=v_phys,
-        model_voltages=v_model,
-        g=g,
-        clamp=clamp,
-        payloads=tuple(pm),
-        tab=tab,
-        clamp_left=cl,
-        clamp_right=cr,
-        total_mass=total_mass,
-        tol=tol,
-    )
+    key = _loads_key(masses, clamp, g)
+    if key is None:
+        return Loads.build(robot, masses, clamp, g)
+    return _LOADS.get(robot, key, lambda: Loads.build(robot, masses, clamp, g))
+
+
+def _loads_key(masses, clamp, g: float):
+    """A hashable key that determines :meth:`Loads.build`'s result, or None (not kept:
+    anything but plain (position, mass) numbers or payloads, or a clamp it would reject,
+    which the build reports)."""
+    if clamp not in (None, "left", "right", "both"):
+        return None
+    if isinstance(masses, list | tuple) and not masses:
+        return ((), clamp, g)
+    if not isinstance(masses, list | tuple):
+        return None  # an iterator: read once, by the build
+    key = []
+    for m in masses:
+        if isinstance(m, Payload):
+            key.append(("payload", m.position, m.mass))
+        elif isinstance(m, list | tuple | np.ndarray) and len(m) == 2:
+            try:
+                key.append(tuple(float(v) for v in m))  # point_masses converts the same way
+            except (TypeError, ValueError):
+                return None
+        else:
+            return None
+    return (tuple(key), clamp, g)
+
+
+def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating) -> Problem:
+    """Validate the inputs (g, voltages, clamp, masses, in that order: the first wrong
+    one is reported) and build the piece table and the tolerances."""
+    g = checked_gravity(robot, g)
+    kappa, v_phys, v_model = converted(robot, voltages, model_voltages, allow_out_of_rating)
+    return loads(robot, masses, clamp, g).problem(robot, kappa, v_phys, v_model)

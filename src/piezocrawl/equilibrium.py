@@ -23,6 +23,7 @@ are built only on first access, since building them cost more than those numbers
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
@@ -716,6 +717,34 @@ class Equilibrium:
         }
 
 
+def new_frozen(cls, **fields):
+    """``cls(**fields)`` for a frozen dataclass without ``__post_init__`` whose every
+    field is given: what its ``__init__`` does (each field set through
+    ``object.__setattr__``, a microsecond for an :class:`Equilibrium`'s fifteen),
+    done at once; the instance stays frozen. The results of a warm-started solve
+    build a handful of these (tests/test_solver.py compares them with ``cls(**fields)``)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
+def new_equilibrium(**fields) -> Equilibrium:
+    """``Equilibrium(**fields)`` (the defaults where not given, the status checked
+    against ``success`` as ``__post_init__`` does) through :func:`new_frozen`."""
+    fields = {**_EQUILIBRIUM_DEFAULTS, **fields}
+    if bool(fields["success"]) != (fields["status"] in SUCCESS_STATUSES):
+        return Equilibrium(**fields)  # its __post_init__ raises the message
+    return new_frozen(Equilibrium, **fields)
+
+
+_EQUILIBRIUM_DEFAULTS = {
+    name: f.default
+    for name, f in Equilibrium.__dataclass_fields__.items()
+    if f.default is not dataclasses.MISSING
+}
+"""The fields of :class:`Equilibrium` that have a default."""
+
+
 CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
 """Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
 
@@ -734,8 +763,19 @@ def ground_contacts(tab: PieceTable, table, feats, forces, width: float) -> tupl
             contacts.append(flat_contact(tab, table, f, fmap, clamped, width))
         elif f.kind in (POINT, TIP):
             F = float(fmap.get(f.a, 0.0))
-            kind = CONTACT_KINDS[f.kind]
-            contacts.append(Contact(kind, float(f.a), float(f.a), F, force_per_width=F / width))
+            a = float(f.a)
+            contacts.append(
+                new_frozen(
+                    Contact,
+                    kind=CONTACT_KINDS[f.kind],
+                    x_start=a,
+                    x_end=a,
+                    force=F,
+                    distributed_force=0.0,
+                    edge_forces=(0.0, 0.0),
+                    force_per_width=F / width,
+                )
+            )
     return tuple(contacts)
 
 
@@ -752,14 +792,15 @@ def flat_contact(tab: PieceTable, table, f: Feature, fmap, clamped, width: float
     if f.b >= tab.x1 and tab.x1 not in clamped:
         dist += tab.g * tab.mass[-1]
     total = float(dist + left + right)
-    return Contact(
-        ContactKind.FLAT,
-        float(f.a),
-        float(f.b),
-        total,
-        float(dist),
-        (float(left), float(right)),
-        total / width,
+    return new_frozen(
+        Contact,
+        kind=ContactKind.FLAT,
+        x_start=float(f.a),
+        x_end=float(f.b),
+        force=total,
+        distributed_force=float(dist),
+        edge_forces=(float(left), float(right)),
+        force_per_width=total / width,
     )
 
 
@@ -919,14 +960,12 @@ class BalanceSums:
         )
 
 
-def balance_sums(
-    table, g: float, payloads, contacts, clamp_reactions, forces, x_range
-) -> BalanceSums:
-    """Force and moment sums of every load on the strip: the weights of strip
-    (``table``, the robot's segment table) and payloads, the ground's densities and
-    point ``forces``, clamp forces and couples."""
-    lo, hi = x_range
-    force = moment = magnitude = couples = 0.0
+def weight_sums(table, g: float, payloads) -> tuple[float, float, float]:
+    """(force, moment about the centre, magnitude) of the weights alone: the strip
+    (``table``, the robot's segment table) and the payloads, N and N m. Where
+    :func:`balance_sums` starts; it depends only on the loads, so a continuation
+    computes it once (the same sums in the same order, so the same bits)."""
+    force = moment = magnitude = 0.0
     for w, a, b in strip_weight_pieces(table, g, -math.inf, math.inf):
         force -= w * (b - a)
         moment -= w * 0.5 * (b * b - a * a)
@@ -935,6 +974,19 @@ def balance_sums(
         force -= g * m
         moment -= g * m * p
         magnitude += g * m
+    return force, moment, magnitude
+
+
+def balance_sums(
+    table, g: float, payloads, contacts, clamp_reactions, forces, x_range, weights=None
+) -> BalanceSums:
+    """Force and moment sums of every load on the strip: the weights of strip
+    (``table``, the robot's segment table) and payloads, the ground's densities and
+    point ``forces``, clamp forces and couples. ``weights``: :func:`weight_sums` of
+    these ``table``, ``g`` and ``payloads`` if already computed."""
+    lo, hi = x_range
+    force, moment, magnitude = weight_sums(table, g, payloads) if weights is None else weights
+    couples = 0.0
     for c in contacts:
         if c.kind == ContactKind.FLAT:
             for w, a, b in strip_weight_pieces(table, g, c.x_start, c.x_end):

@@ -18,11 +18,12 @@ all contact forces zero (status 4). With a clamp and ``g=0`` it is the free shap
 held flat at the clamp, pressed onto the ground where it would pass below it (the
 clamp then pulls and the ground pushes).
 
-Where the work is done: inputs and tolerances in :mod:`piezocrawl._problem`, the
-QP in :mod:`piezocrawl._qp` and its proposal in :mod:`piezocrawl._proposal`, the
-search in :mod:`piezocrawl._search` (checks in :mod:`piezocrawl._topology`, repairs
-in :mod:`piezocrawl._repair`), the exact kernel in :mod:`piezocrawl._beam`, the
-zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
+Where the work is done: inputs, loads and tolerances in :mod:`piezocrawl._problem`,
+the starts in :mod:`piezocrawl._starts`, the QP in :mod:`piezocrawl._qp` (its proposal:
+:mod:`piezocrawl._proposal`), the search in :mod:`piezocrawl._search` (checks:
+:mod:`piezocrawl._topology`, repairs: :mod:`piezocrawl._repair`), the exact kernel in
+:mod:`piezocrawl._beam`, the zero-gravity rest in :mod:`piezocrawl._rest`. This module
+is the driver; :class:`Prepared` keeps what a continuation's solves share.
 
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
@@ -37,13 +38,21 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, END_KINDS, FLAT, Feature
-from ._problem import Problem, Start, StartKind, setup
+from ._beam import CLAMPED, Feature, newton
+from ._problem import Loads, Problem, Start, StartKind, converted, loads, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
-from ._search import MAX_ROUNDS, WARM_ROUNDS, ExactSolution, SearchFailure, search
-from ._topology import lowest_point, with_clamps
+from ._search import (
+    MAX_ROUNDS,
+    NUMERIC_FAILURES,
+    WARM_ROUNDS,
+    ExactSolution,
+    SearchFailure,
+    search,
+)
+from ._starts import WARM_FIT_FRACTION, fitting, start_list, warm_start  # noqa: F401
+from ._topology import check, lowest_point, normalize, with_clamps
 from .equilibrium import (
     BALANCE_TOLERANCE,
     CONTACT_KINDS,
@@ -56,9 +65,10 @@ from .equilibrium import (
     SolveStatus,
     balance_sums,
     ground_contacts,
+    new_equilibrium,
     point_forces,
 )
-from .errors import NoEquilibriumError
+from .errors import ConfigError, NoEquilibriumError
 from .robot import Robot
 
 
@@ -118,17 +128,73 @@ def solve(
     >>> round(eq.contacts[1].x_start * 1e3, 2)
     148.04
     """
-    problem = setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating)
+    volts = (voltages, model_voltages, allow_out_of_rating)
+    prepared = _prepared(robot, masses, clamp, g, volts)
+    return _run(prepared, volts, initial, mesh_size, raise_on_failure)
+
+
+class Prepared:
+    """A robot with its loads (masses, clamp, gravity), checked once, for many solves.
+
+    ``Prepared(robot, masses=m, clamp=c, g=g).solve(v, initial=prev)`` is ``solve(robot,
+    v, masses=m, clamp=c, g=g, initial=prev)`` bit for bit, without checking and building
+    again what does not depend on the voltages (:class:`~piezocrawl._problem.Loads`),
+    as a continuation (a gait, a sweep) repeats. The voltages are checked every call.
+
+    Examples
+    --------
+    >>> from piezocrawl import load_robot
+    >>> prepared = Prepared(load_robot("paper"), masses=[(-0.25, 0.005)])
+    >>> first = prepared.solve([300, 300, 1000, 300, 300])
+    >>> prepared.solve([300, 300, 990, 300, 300], initial=first).topologies_tried
+    1
+    """
+
+    __slots__ = ("robot", "loads")
+
+    def __init__(self, robot: Robot, *, masses: Iterable = (), clamp: ClampSpec = None, g=None):
+        self.robot = robot
+        self.loads: Loads = loads(robot, masses, clamp, g)
+
+    def solve(
+        self,
+        voltages: Sequence[float] | None = None,
+        *,
+        model_voltages: Sequence[float] | None = None,
+        allow_out_of_rating: bool = False,
+        initial: Equilibrium | list | None = None,
+        mesh_size: float | None = None,
+        raise_on_failure: bool = True,
+    ) -> Equilibrium:
+        """:func:`solve` of this robot and these loads (its parameters)."""
+        volts = (voltages, model_voltages, allow_out_of_rating)
+        return _run(self, volts, initial, mesh_size, raise_on_failure)
+
+
+def _prepared(robot: Robot, masses, clamp, g, volts: tuple) -> Prepared:
+    """``Prepared(robot, ...)``; a wrong input raises :func:`setup`'s error (its order)."""
+    try:
+        return Prepared(robot, masses=masses, clamp=clamp, g=g)
+    except ConfigError:
+        setup(robot, volts[0], volts[1], masses, clamp, g, volts[2])
+        raise  # setup found nothing wrong (masses given as an iterator, read once)
+
+
+def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure) -> Equilibrium:
+    """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating)."""
+    kappa, v_phys, v_model = converted(prepared.robot, *volts)
+    problem = prepared.loads.problem(prepared.robot, kappa, v_phys, v_model)
     eq = _solve(problem, initial, mesh_size)
     if not eq.success:
         if raise_on_failure:
             raise NoEquilibriumError(eq.message)
-        warnings.warn(eq.message, RuntimeWarning, stacklevel=2)  # the caller's line
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=3)  # the caller's line
     return eq
 
 
 def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
-    """The rest position without gravity, else the search from every start."""
+    """The rest position without gravity, else the first warm start if it fits as it
+    is, else the search from every start."""
     if not (problem.clamp_left or problem.clamp_right):
         if problem.total_mass <= 0:
             raise NoEquilibriumError(
@@ -137,43 +203,28 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
             )
         if problem.tab.g == 0:
             return _rest_result(problem)
-    return _search_starts(problem, _starts(problem, _fitting(problem, initial), mesh_size))
+    starts = start_list(problem, fitting(problem, initial), mesh_size)
+    eq = _warm_fit(problem, starts[0]) if starts[0].kind == StartKind.WARM else None
+    return eq if eq is not None else _search_starts(problem, starts)
 
 
-WARM_FIT_FRACTION = 0.25
-"""A warm start from an equilibrium whose voltages differ from the new ones by more
-than this fraction of an actuator's rated span (any actuator) is not tried: it costs
-more than it saves (bench/warm_start.py, unrelated solutions: warm / cold median 1.32
-without the bound, 1.02 / 1.02 / 1.01 with 0.5 / 0.35 / 0.25, p90 1.5 / 1.09 / 1.03).
-A gait substep moves a voltage by at most a sixth of a step, under a sixth of a rating."""
+def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
+    """The certified result when the warm ``start``'s topology holds as it is, else None.
 
-
-def _fitting(problem: Problem, initial):
-    """The warm starts in ``initial`` that may fit (:data:`WARM_FIT_FRACTION`): an
-    equilibrium of the same robot whose voltages are near, and the predicted
-    topologies (extrapolations) unless every equilibrium given is far."""
-    if initial is None:
+    The search's first round (:func:`~piezocrawl._search.search`: normalised, Newton
+    without the fallback, checked) without its bookkeeping. None (Newton, a check or the
+    balance fails): the full search runs from every start, this one first, as before."""
+    tab, tol = problem.tab, problem.tol
+    features = normalize(tab, _proposal(problem, start)[1], tol.merge_gap)
+    try:
+        features, spans, iterations = newton(tab, features, scale=tol.moment_scale)
+    except NUMERIC_FAILURES:
         return None
-    starts = initial if isinstance(initial, list | tuple) else [initial]
-    eqs = [s for s in starts if isinstance(s, Equilibrium)]
-    far = {id(s) for s in eqs if _voltage_distance(problem, s) > WARM_FIT_FRACTION}
-    if eqs and len(far) == len(eqs):
-        return []  # a prediction made from far equilibria is no better than they are
-    return [s for s in starts if id(s) not in far]
-
-
-def _voltage_distance(problem: Problem, eq: Equilibrium) -> float:
-    """Largest voltage change from ``eq`` to ``problem``, as a fraction of each
-    actuator's rated span (0 when not comparable: another robot's equilibrium or
-    other loads, which the voltages do not measure)."""
-    same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
-    if not same or len(eq.voltages) != len(problem.voltages):
-        return 0.0
-    lo, hi = problem.robot.voltage_ratings  # cached on the (frozen) robot
-    # plain floats: numpy's max with an initial value was ~8 us of a warm-started solve
-    old, spans = np.asarray(eq.voltages, dtype=float).tolist(), (hi - lo).tolist()
-    steps = zip(problem.voltages.tolist(), old, spans, strict=True)
-    return max((abs(v - u) / s for v, u, s in steps), default=0.0)
+    checked = check(tab, features, spans, tol)
+    if checked.violations:
+        return None
+    eq = _result(problem, ExactSolution(features, spans, checked, iterations, 1), 1, iterations)
+    return eq if eq.success else None
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -183,9 +234,8 @@ def _rest_result(problem: Problem) -> Equilibrium:
     poly, pts = rest_position(tab, com)
     topology = rest_features(tab, pts)
     contacts = tuple(Contact(CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
-    # nothing weighs anything, so no moment anywhere: M = 0 on the shape's pieces
+    # nothing weighs anything: no moment anywhere (M = 0), every force and sum zero
     pieces = (poly.x, poly.c, np.zeros((1, poly.c.shape[1])))
-    # nothing weighs anything: every force and both balance sums are zero
     certificate = Certificate(0.0, 0.0, lowest_point(poly)[1], 0.0)
     return Equilibrium(
         contacts=contacts,
@@ -198,36 +248,6 @@ def _rest_result(problem: Problem) -> Equilibrium:
         certificate=certificate,
         **problem.result_fields(),
     )
-
-
-def _starts(problem: Problem, initial, mesh_size: float | None) -> list[Start]:
-    """The starts of the search, in order: warm starts, then the QP's."""
-    candidates = []
-    starts = initial if isinstance(initial, list | tuple) else [initial]
-    for start in starts:
-        if isinstance(start, Equilibrium):
-            if start.topology and start.clamp == problem.clamp:
-                candidates.append(Start(StartKind.WARM, tuple(start.topology)))
-        elif start:  # a contact topology (a list of features), e.g. an extrapolation
-            candidates.append(Start(StartKind.WARM, tuple(start)))
-    return [*candidates, *_cold_starts(mesh_size or problem.tol.length / 50)]
-
-
-_COLD_STARTS: dict[float, tuple[Start, ...]] = {}
-
-
-def _cold_starts(h: float) -> tuple[Start, ...]:
-    """The QP and rest starts for QP element size ``h`` (kept: a Start is frozen, and
-    building four per solve was a few percent of a warm-started one)."""
-    hit = _COLD_STARTS.get(h)
-    if hit is None:
-        if len(_COLD_STARTS) >= 64:
-            _COLD_STARTS.clear()
-        # a coarse QP (1 cm elements on the paper robot) nearly always gets the
-        # topology close enough for the repair loop; finer meshes are the fallbacks
-        qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
-        hit = _COLD_STARTS[h] = (qp[0], Start(StartKind.REST), qp[1], qp[2])
-    return hit
 
 
 def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
@@ -325,21 +345,25 @@ def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equil
         for c in clamps
     )
     g, payloads = problem.g, problem.payloads
-    x_range = (float(sol.check.pieces[0][0]), float(sol.check.pieces[0][-1]))
+    breaks = sol.check.pieces[0]
+    x_range = (float(breaks[0]), float(breaks[-1]))
     ground = point_forces(contacts, payloads, reactions, g, x_range)
-    sums = balance_sums(robot.table, g, payloads, contacts, reactions, ground, x_range)
+    sums = balance_sums(
+        robot.table, g, payloads, contacts, reactions, ground, x_range, problem.weight_sums
+    )
     f_err, m_err = sums.errors()
     certificate = Certificate(f_err, m_err, sol.check.min_height, sol.check.min_point_force)
     certified = _balance_error(certificate) <= BALANCE_TOLERANCE
-    return Equilibrium(
+    status = SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE
+    return new_equilibrium(
         contacts=contacts,
         clamp_reactions=reactions,
         pieces=sol.check.pieces,
         success=certified,
-        message=STATUS_MESSAGES[SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE],
+        message=STATUS_MESSAGES[status],
         iterations=nit,
         topology=tuple(sol.features),
-        status=SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE,
+        status=status,
         topologies_tried=tried,
         certificate=certificate,
         **problem.result_fields(),
@@ -360,40 +384,15 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
     """:func:`solve_many` as a generator: each equilibrium yielded once solved, not kept."""
     prev = older = None
     kwargs.setdefault("raise_on_failure", False)
-    for v in np.atleast_2d(np.asarray(voltage_sets, dtype=float)):
+    rows = np.atleast_2d(np.asarray(voltage_sets, dtype=float))
+    if not len(rows):
+        return
+    fixed = {k: kwargs.pop(k) for k in ("masses", "clamp", "g") if k in kwargs}
+    first = (None, rows[0]) if model else (rows[0], None)
+    volts = (*first, kwargs.get("allow_out_of_rating", False))
+    prepared = _prepared(robot, fixed.get("masses", ()), fixed.get("clamp"), fixed.get("g"), volts)
+    for v in rows:
         key = {"model_voltages": v} if model else {"voltages": v}
-        eq = solve(robot, **key, initial=warm_start(older, prev), **kwargs)
+        eq = prepared.solve(**key, initial=warm_start(older, prev), **kwargs)
         yield eq
         older, prev = (prev, eq) if eq.success else (None, None)
-
-
-def warm_start(older: Equilibrium | None, prev: Equilibrium | None) -> list:
-    """Starting topologies for the next solve of a continuation, best first.
-
-    ``prev`` is the last solution and ``older`` the one before it (or None). When
-    both have the same contact layout, its contact positions are extrapolated
-    linearly one step ahead (a tip or a clamp stays at its end); ``prev`` itself
-    follows. Pass the list as ``solve(..., initial=...)``: the one warm-start
-    strategy of :func:`solve_many` and of the gait loop.
-    """
-    if prev is None:
-        return []
-    return [t for t in (_extrapolate(older, prev), prev) if t is not None]
-
-
-def _extrapolate(older: Equilibrium | None, prev: Equilibrium):
-    """Contact positions one step ahead (linear), when the topology did not change."""
-    if older is None or len(older.topology) != len(prev.topology):
-        return None
-    out = []
-    for f0, f1 in zip(older.topology, prev.topology, strict=True):
-        if f0.kind != f1.kind:
-            return None
-        a = f1.a if f1.kind in END_KINDS else 2 * f1.a - f0.a
-        b = f1.b if f1.kind in END_KINDS else 2 * f1.b - f0.b
-        if f1.kind == FLAT:  # an end a flat region shares with the strip stays there
-            lo, hi = prev.x_range
-            a = lo if f1.a <= lo else a
-            b = hi if f1.b >= hi else b
-        out.append(f1.moved(a, b))
-    return out

@@ -1,0 +1,247 @@
+"""The lean warm path and the prepared problem (issue #10, "warm"): the same results
+bit for bit as the full search and as :func:`piezocrawl.solve`, the same errors.
+
+The reference of every comparison here is the code path the shortcut replaces: the
+full search from every start (``solver._warm_fit`` switched off), a fresh
+:func:`~piezocrawl._problem.setup`, ``Tolerances.for_table`` on the solve's own table,
+a dataclass's own constructor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from piezocrawl import load_robot, solve
+from piezocrawl import solver as solver_module
+from piezocrawl._problem import Loads, loads, setup
+from piezocrawl._tolerances import Tolerances
+from piezocrawl.equilibrium import (
+    Contact,
+    ContactKind,
+    Equilibrium,
+    SolveStatus,
+    new_equilibrium,
+    new_frozen,
+    weight_sums,
+)
+from piezocrawl.errors import ConfigError
+from piezocrawl.robot import Payload
+from piezocrawl.solver import Prepared, iter_solutions
+
+FIELDS = [f.name for f in dataclasses.fields(Equilibrium)]
+
+
+def assert_same_result(a: Equilibrium, b: Equilibrium) -> None:
+    """Every field equal bit for bit (arrays: same dtype, shape and values)."""
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        if name == "pieces":
+            for u, v in zip(x, y, strict=True):
+                assert u.dtype == v.dtype and u.shape == v.shape
+                assert np.array_equal(u, v), name
+        elif isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and np.array_equal(x, y), name
+        else:
+            assert x == y, name
+
+
+def _continuations():
+    """(robot, voltage rows, loads) of continuations that keep and change contact
+    layouts: the bench's ramp, a datasheet ramp with end masses, a clamped strip, a
+    three-actuator strip at lunar gravity, a sub-volt ramp."""
+    paper, datasheet = load_robot("paper"), load_robot("datasheet")
+    v3 = np.linspace(0.0, 1000.0, 40)
+    ramp = np.column_stack([np.full(40, 300.0), 0.3 * v3, v3, 0.3 * v3, np.zeros(40)])
+    three = paper.with_segments([1, 2, 3])
+    t = np.linspace(0.0, 1.0, 25)[:, None]
+    return [
+        (paper, ramp, {}),
+        (datasheet, ramp[::-1], {"masses": [(-0.25, 0.005), (0.25, 0.012)]}),
+        (paper, ramp[:25], {"clamp": "left"}),
+        (three, t * np.array([200.0, 900.0, -40.0]), {"g": 1.62}),
+        (paper, t * np.array([0.4, 0.0, -0.9, 0.2, 0.05]), {}),
+    ]
+
+
+@pytest.mark.parametrize("case", range(5))
+def test_the_lean_warm_path_gives_the_full_searchs_results_bit_for_bit(case, monkeypatch):
+    """Each continuation solved twice: as shipped, and with the lean warm path off (the
+    full search from every start, warm ones first: the code before it). Every result
+    equal in every field, bit for bit, and the lean path taken on most steps (else this
+    would compare the full search with itself)."""
+    robot, rows, kw = _continuations()[case]
+    taken = []
+    lean = solver_module._warm_fit
+
+    def counting(problem, start):
+        eq = lean(problem, start)
+        taken.append(eq is not None)
+        return eq
+
+    monkeypatch.setattr(solver_module, "_warm_fit", counting)
+    fast = list(iter_solutions(robot, rows, **kw))
+    monkeypatch.setattr(solver_module, "_warm_fit", lambda problem, start: None)
+    full = list(iter_solutions(robot, rows, **kw))
+    assert all(eq.success for eq in fast)
+    for a, b in zip(fast, full, strict=True):
+        assert_same_result(a, b)
+    assert sum(taken) >= len(rows) // 2
+
+
+def test_prepared_solve_is_solve_bit_for_bit():
+    """Prepared(robot, loads).solve(v) against solve(robot, v, loads): masses as
+    tuples, arrays and payloads, a clamp, another gravity, model voltages, a warm start
+    and out-of-rating voltages allowed."""
+    paper = load_robot("paper")
+    volts = [300.0, 300.0, 1000.0, 300.0, 300.0]
+    cases = [
+        ({}, {"voltages": volts}),
+        ({"masses": [(-0.25, 0.005), np.array([0.1, 0.002])]}, {"voltages": volts}),
+        ({"masses": [Payload(position=0.25, mass=0.01)]}, {"voltages": volts}),
+        ({"clamp": "right", "g": 1.62}, {"voltages": [0.0, 0.0, 200.0, 100.0, 50.0]}),
+        ({}, {"model_voltages": [300.0, 300.0, -588.0, 300.0, 300.0]}),
+        ({}, {"voltages": [400.0, 0.0, 0.0, 0.0, 0.0], "allow_out_of_rating": True}),
+    ]
+    for fixed, solve_kw in cases:
+        prepared = Prepared(paper, **fixed)
+        first = prepared.solve(**solve_kw)
+        assert_same_result(first, solve(paper, **fixed, **solve_kw))
+        near = {k: np.asarray(v) * 0.99 if k != "allow_out_of_rating" else v
+                for k, v in solve_kw.items()}
+        assert_same_result(
+            prepared.solve(**near, initial=first), solve(paper, **fixed, **near, initial=first)
+        )
+
+
+def _error(call):
+    with pytest.raises((ConfigError, ValueError, TypeError)) as info:
+        call()
+    return type(info.value), str(info.value)
+
+
+BAD_INPUTS = [
+    {"voltages": [300.0, 300.0, 1000.0, 300.0, 400.0]},  # above the P2 rating
+    {"voltages": [300.0, math.nan, 1000.0, 300.0, 300.0]},
+    {"voltages": [300.0, 300.0, 1000.0]},  # the wrong count
+    {"voltages": ["x"] * 5},
+    {"voltages": [300.0] * 5, "clamp": "middle"},
+    {"voltages": [300.0] * 5, "masses": [(0.3, 0.01)]},  # beyond the strip's end
+    {"voltages": [300.0] * 5, "masses": [(0.1, -0.01)]},
+    {"voltages": [300.0] * 5, "masses": [(0.1,)]},
+    {"voltages": [300.0] * 5, "g": 1000.0},
+    # two wrong at once: the first in setup's order (g, voltages, clamp, masses) is named
+    {"voltages": [900.0] * 5, "clamp": "middle"},
+    {"voltages": [900.0] * 5, "masses": [(9.0, 0.01)]},
+    {"voltages": [900.0] * 5, "g": -1.0},
+    {"voltages": [300.0] * 5, "clamp": "middle", "masses": [(9.0, 0.01)]},
+]
+
+
+@pytest.mark.parametrize("bad", BAD_INPUTS)
+def test_solve_prepared_and_iter_solutions_raise_setups_errors(bad):
+    """The reference is setup, what solve called before Prepared existed: the same
+    exception type and message from solve, from Prepared(...).solve (the loads'
+    error at construction), and from iter_solutions' first row."""
+    paper = load_robot("paper")
+    fixed = {k: bad[k] for k in ("masses", "clamp", "g") if k in bad}
+    def setup_error(volts):
+        masses, clamp, g = fixed.get("masses", ()), fixed.get("clamp"), fixed.get("g")
+        return _error(lambda: setup(paper, volts, None, masses, clamp, g, False))
+
+    ref = setup_error(bad["voltages"])
+    assert _error(lambda: solve(paper, **bad)) == ref
+    try:
+        prepared = Prepared(paper, **fixed)
+    except ConfigError as exc:
+        # a wrong load is named when the loads are prepared, before any voltages
+        assert (type(exc), str(exc)) == setup_error([300.0] * 5)
+    else:
+        assert _error(lambda: prepared.solve(bad["voltages"])) == ref
+    if np.ndim(bad["voltages"]) == 1 and not isinstance(bad["voltages"][0], str):
+        assert _error(lambda: list(iter_solutions(paper, [bad["voltages"]], **fixed))) == ref
+
+
+def test_masses_read_once_from_an_iterator():
+    """A generator of masses is read once (not kept): the result carries them."""
+    paper = load_robot("paper")
+    eq = solve(paper, [300.0] * 5, masses=((x, 0.004) for x in (-0.25, 0.25)))
+    assert eq.payloads == ((-0.25, 0.004), (0.25, 0.004))
+    with pytest.raises(ConfigError, match=r"masses\[0\].position"):
+        solve(paper, [300.0] * 5, masses=((x, 0.004) for x in (0.3,)))
+
+
+@pytest.mark.parametrize("preset", ["paper", "datasheet", "paper-packaged"])
+@pytest.mark.parametrize("g", [9.8, 0.05, 1e-6])
+def test_the_kept_tolerances_are_those_of_the_solves_table(preset, g):
+    """Loads.problem reuses the zero-curvature tolerances when the natural curvature's
+    moment is below the weight's; the reference is Tolerances.for_table on the table of
+    the solve itself, every field equal. At g = 0.05 and 1e-6 m/s^2 the curvature's
+    moment |EI kappa0| exceeds weight x length for most voltages, the other branch."""
+    robot = load_robot(preset)
+    rng = np.random.default_rng(7)
+    lo, hi = robot.voltage_ratings
+    branches = set()
+    for _ in range(30):
+        v = lo + (hi - lo) * rng.random(robot.n_actuators)
+        v[rng.random(v.size) < 0.3] = 0.0
+        problem = setup(robot, v, None, [(-0.25, 0.003)], None, g, False)
+        weight = g * problem.total_mass
+        assert problem.tol == Tolerances.for_table(problem.tab, weight)
+        length = problem.tab.x1 - problem.tab.x0
+        branches.add(max(problem.tab.flat_moment_magnitudes) > weight * length)
+    assert branches == ({False, True} if g < 1 else {False})
+
+
+def test_the_loads_are_kept_per_robot_and_loads():
+    """Same robot and loads: the same Loads object (checked and built once); other
+    masses, clamp or gravity, or another robot: another."""
+    paper, datasheet = load_robot("paper"), load_robot("datasheet")
+    a = loads(paper, [(-0.25, 0.005)], None, None)
+    assert isinstance(a, Loads)
+    assert loads(paper, [(-0.25, 0.005)], None, None) is a
+    assert loads(paper, [np.array([-0.25, 0.005])], None, 9.8) is a  # the same numbers
+    for other in (
+        loads(paper, [(-0.25, 0.006)], None, None),
+        loads(paper, [(-0.25, 0.005)], "left", None),
+        loads(paper, [(-0.25, 0.005)], None, 1.62),
+        loads(datasheet, [(-0.25, 0.005)], None, None),
+    ):
+        assert other is not a
+
+
+def test_the_weights_sum_to_the_robots_weight_by_hand():
+    """weight_sums: the force is -g (strip mass + payloads), the moment about the
+    centre -g sum m x (the symmetric strip adds nothing), the magnitude g x the mass."""
+    paper = load_robot("paper")
+    g, payloads = 9.8, ((-0.25, 0.005), (0.1, 0.002))
+    force, moment, magnitude = weight_sums(paper.table, g, payloads)
+    mass = paper.strip_mass + 0.007
+    assert force == pytest.approx(-g * mass, rel=1e-14)
+    assert magnitude == pytest.approx(g * mass, rel=1e-14)
+    assert moment == pytest.approx(-g * (-0.25 * 0.005 + 0.1 * 0.002), rel=1e-12, abs=1e-16)
+
+
+def test_fast_construction_is_the_constructor():
+    """new_frozen and new_equilibrium against the dataclasses' own __init__: equal
+    instances, still frozen, and an inconsistent status refused with __post_init__'s
+    message."""
+    fields = dict(kind=ContactKind.FLAT, x_start=-0.1, x_end=0.1, force=0.2,
+                  distributed_force=0.15, edge_forces=(0.02, 0.03), force_per_width=8.0)
+    c = new_frozen(Contact, **fields)
+    assert c == Contact(**fields) and vars(c) == vars(Contact(**fields))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.force = 1.0
+    eq = solve(load_robot("paper"), [300.0] * 5)
+    given = {k: getattr(eq, k) for k in ("robot", "voltages", "model_voltages", "g", "clamp",
+                                         "contacts", "clamp_reactions", "pieces", "success",
+                                         "message")}
+    built = new_equilibrium(**given)
+    assert_same_result(built, Equilibrium(**given))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        built.g = 0.0
+    bad = dict(given, success=True, status=SolveStatus.BALANCE)
+    assert _error(lambda: new_equilibrium(**bad)) == _error(lambda: Equilibrium(**bad))
