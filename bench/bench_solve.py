@@ -20,6 +20,14 @@ Then it runs itself in a subprocess with ``PIEZOCRAWL_PURE_PYTHON=1`` (the refer
 path: the pure-Python kernel instead of the compiled one, where there is one) and
 prints each figure beside the reference's, their ratio and the issue's target. The
 default takes well under a minute; ``--n`` sets the sample sizes.
+
+``--stages`` prints where a warm-started solve of the ramp goes when its start fits
+(the lean path of :func:`piezocrawl.solver.Prepared.solve`): each stage timed on its
+own, repeated, medians over the ramp's steps. ``--base SRC`` measures the cold and
+warm medians of this checkout and of the package at ``SRC`` (e.g. a worktree of the
+unchanged main: ``SRC/src`` on ``PYTHONPATH``) in alternating subprocesses and prints
+their ratios (absolute times drift with the machine's load; the ratio of interleaved
+runs does not).
 """
 
 from __future__ import annotations
@@ -135,13 +143,137 @@ def measure(n: int) -> dict[str, float]:
     }
 
 
+def measure_solves(n: int) -> dict[str, float]:
+    """The cold and warm-started medians only (what ``--base`` compares)."""
+    warnings.simplefilter("ignore", RuntimeWarning)
+    robot = load_robot("paper")
+    solve(robot, [300, 300, 1000, 300, 300])
+    cold = cold_times(robot, random_sets(robot, n, np.random.default_rng(0))) * 1e3
+    return {
+        "cold median": float(np.median(cold)),
+        "warm-started median": float(np.median(warm_times(robot, n) * 1e3)),
+    }
+
+
+def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
+    """Microseconds per stage of a warm-started ramp solve whose first start fits."""
+    from piezocrawl import solver
+    from piezocrawl._beam import newton
+    from piezocrawl._problem import converted
+    from piezocrawl._search import ExactSolution
+    from piezocrawl._starts import fitting, start_list
+    from piezocrawl._topology import check, normalize
+
+    robot = load_robot("paper")
+    prepared = solver.Prepared(robot)
+    v3 = np.linspace(0.0, 1000.0, n)
+    ramp = np.column_stack([np.full(n, 300.0), 0.3 * v3, v3, 0.3 * v3, np.zeros(n)])
+    eqs = list(solver.iter_solutions(robot, ramp))
+    rows: dict[str, list[float]] = {}
+
+    def timed(name, call):
+        t0 = time.process_time()
+        for _ in range(repeat):
+            out = call()
+        rows.setdefault(name, []).append((time.process_time() - t0) / repeat * 1e6)
+        return out
+
+    def step(initial, v):
+        conv = timed("voltages checked and converted", lambda: converted(robot, v, None, False))
+        problem = timed(
+            "piece table, tolerances (Loads.problem)", lambda: prepared.loads.problem(robot, *conv)
+        )
+        starts = timed(
+            "starts (fitting, start_list)",
+            lambda: start_list(problem, fitting(problem, initial), None),
+        )
+        if solver._warm_fit(problem, starts[0]) is None:
+            return  # a layout change: the full search, not the lean path
+        tab, tol = problem.tab, problem.tol
+        feats = timed(
+            "topology: clamps, normalize",
+            lambda: normalize(tab, solver._proposal(problem, starts[0])[1], tol.merge_gap),
+        )
+        # a fresh table each time: the first kernel call packs it (as every solve does);
+        # the table's own cost (the row above) is taken off
+        sol = timed(
+            "Newton (_beam.newton, compiled)",
+            lambda: newton(prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale),
+        )
+        rows["Newton (_beam.newton, compiled)"][-1] -= rows[
+            "piece table, tolerances (Loads.problem)"
+        ][-1]
+        checked = timed("check (_topology.check)", lambda: check(tab, sol[0], sol[1], tol))
+        exact = ExactSolution(sol[0], sol[1], checked, sol[2], 1)
+        timed(
+            "result and certificate (solver._result)",
+            lambda: solver._result(problem, exact, 1, sol[2]),
+        )
+        timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
+        timed("whole solve()", lambda: solve(robot, v, initial=initial))
+
+    for k in range(2, n, max(n // 25, 1)):
+        step(solver.warm_start(eqs[k - 2], eqs[k - 1]), ramp[k])
+    return {name: float(np.median(t)) for name, t in rows.items()}
+
+
+def print_stages(n: int) -> None:
+    stages = warm_stages(n)
+    whole = stages["whole Prepared.solve"]
+    print("where a warm-started solve goes (lean path, paper ramp, medians over its steps)")
+    parts = 0.0
+    for name, us in stages.items():
+        share = f"{100 * us / whole:5.1f} %" if not name.startswith("whole") else ""
+        parts += us if not name.startswith("whole") else 0.0
+        print(f"  {name:42s} {us:7.1f} us {share}")
+    print(f"  {'sum of the stages':42s} {parts:7.1f} us (the rest: glue between them)")
+
+
+def compare_with(base: str, n: int, rounds: int = 3) -> None:
+    """This checkout against the package at ``base``, alternating subprocesses."""
+    here_src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    runs: dict[str, list[dict]] = {"this": [], "base": []}
+    for _ in range(rounds):
+        for name, src in (("base", base), ("this", here_src)):
+            env = dict(os.environ, PYTHONPATH=src)
+            out = subprocess.run(
+                [sys.executable, __file__, "--n", str(n), "--solves-json"],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            runs[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
+    print(f"this checkout against {base} ({rounds} alternating runs each, n = {n})")
+    for key in ("cold median", "warm-started median"):
+        this = [r[key] for r in runs["this"]]
+        ref = [r[key] for r in runs["base"]]
+        ratios = [a / b for a, b in zip(this, ref, strict=True)]
+        print(
+            f"  {key:22s} this {np.median(this):.3f} ms, base {np.median(ref):.3f} ms, "
+            f"ratio {np.median(ratios):.2f} (runs {', '.join(f'{r:.2f}' for r in ratios)})"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n", type=int, default=200, help="solves per sample")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON only")
+    parser.add_argument("--solves-json", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--stages", action="store_true", help="the warm solve's stages")
+    parser.add_argument("--base", help="compare with the package at this src directory")
     args = parser.parse_args()
     if args.json:
         print(json.dumps(measure(args.n)))
+        return
+    if args.solves_json:
+        print(json.dumps(measure_solves(args.n)))
+        return
+    if args.stages:
+        print_stages(args.n)
+        return
+    if args.base:
+        compare_with(args.base, args.n)
         return
     env = dict(os.environ, **{PURE_PYTHON_ENV: "1"})
     here = measure(args.n)

@@ -207,6 +207,8 @@ class VoltageMap:
     reference: tuple[float, ...]
     """The reference (P2) type's curvature per volt on each actuator's laminate."""
     n_pieces: int
+    span: tuple[float, ...]
+    """Rated span (maximum - minimum) of every actuator, V."""
 
     @classmethod
     def build(cls, robot: Robot) -> VoltageMap:
@@ -217,6 +219,7 @@ class VoltageMap:
             tuple(lo.tolist()), tuple(hi.tolist()), tuple(piece),
             tuple(t.curvature_per_volt[t.actuator_segments].tolist()),
             tuple(robot.reference_curvature_per_volt_array.tolist()), len(t.EI),
+            tuple((hi - lo).tolist()),
         )
 
     def convert(self, volts: list[float], allow_out_of_rating: bool):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._beam import END_KINDS, FLAT
-from ._problem import Problem, Start, StartKind
+from ._problem import Problem, Start, StartKind, voltage_map
 from .equilibrium import Equilibrium
 
 WARM_FIT_FRACTION = 0.25
@@ -45,11 +45,16 @@ def voltage_distance(problem: Problem, eq: Equilibrium) -> float:
     same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
     if not same or len(eq.voltages) != len(problem.voltages):
         return 0.0
-    lo, hi = problem.robot.voltage_ratings  # cached on the (frozen) robot
-    # plain floats: numpy's max with an initial value was ~8 us of a warm-started solve
-    old, spans = np.asarray(eq.voltages, dtype=float).tolist(), (hi - lo).tolist()
-    steps = zip(problem.voltages.tolist(), old, spans, strict=True)
-    return max((abs(v - u) / s for v, u, s in steps), default=0.0)
+    # plain floats and a loop: numpy's max with an initial value was ~8 us of a
+    # warm-started solve, max over a generator half of that
+    spans = voltage_map(problem.robot).span  # cached per (frozen) robot
+    worst = 0.0
+    old = np.asarray(eq.voltages, dtype=float).tolist()  # an Equilibrium built by hand
+    for v, u, s in zip(problem.voltages.tolist(), old, spans, strict=True):
+        d = abs(v - u) / s
+        if d > worst:
+            worst = d
+    return worst
 
 
 def start_list(problem: Problem, initial, mesh_size: float | None) -> list[Start]:
