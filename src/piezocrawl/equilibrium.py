@@ -722,7 +722,7 @@ def new_frozen(cls, **fields):
     field is given: what its ``__init__`` does (each field set through
     ``object.__setattr__``, a microsecond for an :class:`Equilibrium`'s fifteen),
     done at once; the instance stays frozen. The results of a warm-started solve
-    build a handful of these (tests/test_solver.py compares them with ``cls(**fields)``)."""
+    build a handful of these (tests/test_warm.py compares them with ``cls(**fields)``)."""
     obj = object.__new__(cls)
     obj.__dict__.update(fields)
     return obj
@@ -731,10 +731,14 @@ def new_frozen(cls, **fields):
 def new_equilibrium(**fields) -> Equilibrium:
     """``Equilibrium(**fields)`` (the defaults where not given, the status checked
     against ``success`` as ``__post_init__`` does) through :func:`new_frozen`."""
-    fields = {**_EQUILIBRIUM_DEFAULTS, **fields}
+    if "status" not in fields:
+        fields["status"] = _EQUILIBRIUM_DEFAULTS["status"]
     if bool(fields["success"]) != (fields["status"] in SUCCESS_STATUSES):
         return Equilibrium(**fields)  # its __post_init__ raises the message
-    return new_frozen(Equilibrium, **fields)
+    obj = object.__new__(Equilibrium)
+    obj.__dict__.update(_EQUILIBRIUM_DEFAULTS)
+    obj.__dict__.update(fields)  # the given fields over the defaults
+    return obj
 
 
 _EQUILIBRIUM_DEFAULTS = {
