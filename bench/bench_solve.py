@@ -159,10 +159,10 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
     from piezocrawl import solver
     from piezocrawl._beam import newton
-    from piezocrawl._problem import converted
+    from piezocrawl._problem import fitting, start_list
     from piezocrawl._search import ExactSolution
-    from piezocrawl._starts import fitting, start_list
     from piezocrawl._topology import check, normalize
+    from piezocrawl._voltages import converted
 
     robot = load_robot("paper")
     prepared = solver.Prepared(robot)

@@ -86,8 +86,7 @@ def test_the_starts_are_typed_and_follow_the_documented_order(paper):
     import dataclasses
 
     from piezocrawl._beam import POINT, Feature
-    from piezocrawl._problem import Start, StartKind, setup
-    from piezocrawl._starts import start_list
+    from piezocrawl._problem import Start, StartKind, setup, start_list
 
     problem = setup(paper, [300, 300, 1000, 300, 300], None, (), None, None, False)
     length = paper.table.edges[-1] - paper.table.edges[0]
@@ -425,8 +424,7 @@ def test_the_cold_starts_follow_the_warm_ones_and_keep_their_mesh_sizes(paper):
     """The order the solver docstring states: warm starts, the coarse QP (length/50 by
     default, else the given mesh size), the rest, then the QP on meshes 4 and 16 times
     finer; the kept cold starts of one mesh size are never handed to another."""
-    from piezocrawl._problem import StartKind, setup
-    from piezocrawl._starts import start_list
+    from piezocrawl._problem import StartKind, setup, start_list
 
     problem = setup(paper, [300, 0, 0, 0, 0], None, (), None, None, False)
     prev = solve(paper, [300, 0, 0, 0, 0])

@@ -204,6 +204,8 @@ def test_the_loads_are_kept_per_robot_and_loads():
     assert isinstance(a, Loads)
     assert loads(paper, [(-0.25, 0.005)], None, None) is a
     assert loads(paper, [np.array([-0.25, 0.005])], None, 9.8) is a  # the same numbers
+    assert loads(paper, np.array([[-0.25, 0.005]]), None, 9.8) is a
+    assert loads(paper, np.zeros((0, 2)), None, None) is loads(paper, (), None, None)
     for other in (
         loads(paper, [(-0.25, 0.006)], None, None),
         loads(paper, [(-0.25, 0.005)], "left", None),

@@ -1,8 +1,17 @@
 """One solve's inputs, checked and converted: the piece table, clamps, masses, tolerances.
 
 Private module behind :func:`piezocrawl.solve`: bad input raises
-:class:`~piezocrawl.errors.ConfigError` naming the field and its allowed range. A
-:class:`Start` says where one start topology of the search comes from.
+:class:`~piezocrawl.errors.ConfigError` naming the field and its allowed range. What
+does not depend on the voltages is checked and built once per robot and loads
+(:class:`Loads`). A :class:`Start` says where one start topology of the search comes
+from; :func:`start_list` orders them (the warm starts that may fit first,
+:func:`warm_start` the continuation's guess).
+
+Why this module is long: it holds everything a solve starts from, in the order the
+driver uses it: the checked inputs (:class:`Problem`, the piece layout), the loads a
+continuation shares (:class:`Loads`) and the start topologies (:class:`Start`, the warm
+starts that fit, the extrapolation, the cold starts). Each part is small and they are
+read together; the piece layout and the starts were here before the loads joined them.
 """
 
 from __future__ import annotations
@@ -13,10 +22,11 @@ from enum import StrEnum
 
 import numpy as np
 
-from ._beam import Feature, PieceTable
+from ._beam import END_KINDS, FLAT, Feature, PieceTable
 from ._cache import ObjectCache
 from ._tolerances import Tolerances
-from .equilibrium import ClampSpec, strip_mass, weight_sums
+from ._voltages import converted, voltage_map
+from .equilibrium import ClampSpec, Equilibrium, strip_mass, weight_sums
 from .errors import ConfigError
 from .robot import Payload, Robot
 
@@ -187,91 +197,6 @@ def piece_layout(robot: Robot, positions: tuple[float, ...]) -> PieceLayout:
     return _LAYOUTS.get(table, positions, lambda: PieceLayout.build(robot, positions))
 
 
-@dataclass(frozen=True, slots=True)
-class VoltageMap:
-    """A robot's voltage conversions as plain floats, for the common case of
-    :func:`setup`: physical voltages, one finite number per actuator, within the
-    ratings (or out of them when allowed). The same products in the same order as
-    :meth:`Robot.natural_curvature` and :meth:`Robot.physical_to_model`, so the same
-    bits (tests/test_problem.py); ~35 us less than their numpy calls in a solve. Any
-    other input takes the robot's methods, which raise the messages."""
-
-    lo: tuple[float, ...]
-    """Rated minimum of every actuator, V."""
-    hi: tuple[float, ...]
-    """Rated maximum, V."""
-    piece: tuple[int, ...]
-    """Piece (of the segment table) where each actuator's voltage acts."""
-    gamma: tuple[float, ...]
-    """Natural curvature per physical volt of each actuator, 1/(m V)."""
-    reference: tuple[float, ...]
-    """The reference (P2) type's curvature per volt on each actuator's laminate."""
-    n_pieces: int
-    span: tuple[float, ...]
-    """Rated span (maximum - minimum) of every actuator, V."""
-
-    @classmethod
-    def build(cls, robot: Robot) -> VoltageMap:
-        t = robot.table
-        lo, hi = robot.voltage_ratings
-        piece = t.actuator_segments.tolist()
-        return cls(
-            tuple(lo.tolist()), tuple(hi.tolist()), tuple(piece),
-            tuple(t.curvature_per_volt[t.actuator_segments].tolist()),
-            tuple(robot.reference_curvature_per_volt_array.tolist()), len(t.EI),
-            tuple((hi - lo).tolist()),
-        )
-
-    def convert(self, volts: list[float], allow_out_of_rating: bool):
-        """(kappa of every piece, model voltages) as lists, or None when ``volts`` are
-        not the common case (wrong count, not finite, out of rating and not allowed)."""
-        if len(volts) != len(self.lo):
-            return None
-        if allow_out_of_rating:
-            if not all(map(math.isfinite, volts)):
-                return None
-        elif not all(a <= v <= b for a, v, b in zip(self.lo, volts, self.hi, strict=True)):
-            return None  # NaN fails both comparisons, so it takes the robot's message
-        kappa = [0.0] * self.n_pieces
-        for k, gam, v in zip(self.piece, self.gamma, volts, strict=True):
-            kappa[k] = gam * v
-        rows = zip(volts, self.gamma, self.reference, strict=True)
-        model = [v * gam / ref for v, gam, ref in rows]
-        return kappa, model
-
-
-_VOLTAGE_MAPS = ObjectCache(LAYOUT_CACHE_SIZE)
-
-
-def voltage_map(robot: Robot) -> VoltageMap:
-    """The robot's :class:`VoltageMap` (cached like :func:`piece_layout`)."""
-    return _VOLTAGE_MAPS.get(robot, None, lambda: VoltageMap.build(robot))
-
-
-def converted(robot: Robot, voltages, model_voltages, allow_out_of_rating: bool):
-    """(kappa of every piece, an array or a list, physical voltages, model voltages),
-    the voltages checked (:class:`~piezocrawl.errors.ConfigError` naming what is wrong)."""
-    if voltages is not None and model_voltages is None:
-        try:
-            # a copy: the result keeps it, and the caller may refill their array
-            v_phys = np.array(voltages, dtype=float)
-        except (TypeError, ValueError):
-            v_phys = None  # the robot's method says what is wrong with it
-        if v_phys is not None and v_phys.ndim == 1:
-            fast = voltage_map(robot).convert(v_phys.tolist(), allow_out_of_rating)
-            if fast is not None:
-                return fast[0], v_phys, np.array(fast[1])  # kappa as floats: table() wants them
-    kappa = robot.natural_curvature(
-        voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
-    )
-    if model_voltages is not None:
-        v_phys = robot.model_to_physical(model_voltages)
-    else:
-        v_phys = np.array(voltages, dtype=float)  # a copy, as above
-    v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
-    return kappa, v_phys, v_model
-
-
 def checked_gravity(robot: Robot, g) -> float:
     """``g`` in m/s^2, the robot's own gravity when None."""
     if g is None:
@@ -372,10 +297,10 @@ def _loads_key(masses, clamp, g: float):
     which the build reports)."""
     if clamp not in (None, "left", "right", "both"):
         return None
-    if isinstance(masses, list | tuple) and not masses:
-        return ((), clamp, g)
-    if not isinstance(masses, list | tuple):
+    if not isinstance(masses, list | tuple | np.ndarray):
         return None  # an iterator: read once, by the build
+    if len(masses) == 0:
+        return ((), clamp, g)
     key = []
     for m in masses:
         if isinstance(m, Payload):
@@ -396,3 +321,106 @@ def setup(robot, voltages, model_voltages, masses, clamp, g, allow_out_of_rating
     g = checked_gravity(robot, g)
     kappa, v_phys, v_model = converted(robot, voltages, model_voltages, allow_out_of_rating)
     return loads(robot, masses, clamp, g).problem(robot, kappa, v_phys, v_model)
+
+
+WARM_FIT_FRACTION = 0.25
+"""A warm start from an equilibrium whose voltages differ from the new ones by more
+than this fraction of an actuator's rated span (any actuator) is not tried: it costs
+more than it saves (bench/warm_start.py, unrelated solutions: warm / cold median 1.32
+without the bound, 1.02 / 1.02 / 1.01 with 0.5 / 0.35 / 0.25, p90 1.5 / 1.09 / 1.03).
+A gait substep moves a voltage by at most a sixth of a step, under a sixth of a rating."""
+
+
+def fitting(problem: Problem, initial):
+    """The warm starts in ``initial`` that may fit (:data:`WARM_FIT_FRACTION`): an
+    equilibrium of the same robot whose voltages are near, and the predicted
+    topologies (extrapolations) unless every equilibrium given is far."""
+    if initial is None:
+        return None
+    starts = initial if isinstance(initial, list | tuple) else [initial]
+    eqs = [s for s in starts if isinstance(s, Equilibrium)]
+    far = {id(s) for s in eqs if voltage_distance(problem, s) > WARM_FIT_FRACTION}
+    if eqs and len(far) == len(eqs):
+        return []  # a prediction made from far equilibria is no better than they are
+    return [s for s in starts if id(s) not in far]
+
+
+def voltage_distance(problem: Problem, eq: Equilibrium) -> float:
+    """Largest voltage change from ``eq`` to ``problem``, as a fraction of each
+    actuator's rated span (0 when not comparable: another robot's equilibrium or
+    other loads, which the voltages do not measure)."""
+    same = eq.robot is problem.robot and eq.g == problem.g and eq.payloads == problem.payloads
+    if not same or len(eq.voltages) != len(problem.voltages):
+        return 0.0
+    # plain floats and a loop: numpy's max with an initial value was ~8 us of a
+    # warm-started solve, max over a generator half of that
+    spans = voltage_map(problem.robot).span  # cached per (frozen) robot
+    worst = 0.0
+    old = np.asarray(eq.voltages, dtype=float).tolist()  # an Equilibrium built by hand
+    for v, u, s in zip(problem.voltages.tolist(), old, spans, strict=True):
+        d = abs(v - u) / s
+        if d > worst:
+            worst = d
+    return worst
+
+
+def start_list(problem: Problem, initial, mesh_size: float | None) -> list[Start]:
+    """The starts of the search, in order: warm starts, then the QP's."""
+    candidates = []
+    starts = initial if isinstance(initial, list | tuple) else [initial]
+    for start in starts:
+        if isinstance(start, Equilibrium):
+            if start.topology and start.clamp == problem.clamp:
+                candidates.append(Start(StartKind.WARM, tuple(start.topology)))
+        elif start:  # a contact topology (a list of features), e.g. an extrapolation
+            candidates.append(Start(StartKind.WARM, tuple(start)))
+    return [*candidates, *cold_starts(mesh_size or problem.tol.length / 50)]
+
+
+COLD_STARTS: dict[float, tuple[Start, ...]] = {}
+
+
+def cold_starts(h: float) -> tuple[Start, ...]:
+    """The QP and rest starts for QP element size ``h`` (kept: a Start is frozen, and
+    building four per solve was a few percent of a warm-started one)."""
+    hit = COLD_STARTS.get(h)
+    if hit is None:
+        if len(COLD_STARTS) >= 64:
+            COLD_STARTS.clear()
+        # a coarse QP (1 cm elements on the paper robot) nearly always gets the
+        # topology close enough for the repair loop; finer meshes are the fallbacks
+        qp = [Start(StartKind.QP, mesh_size=h / d) for d in (1, 4, 16)]
+        hit = COLD_STARTS[h] = (qp[0], Start(StartKind.REST), qp[1], qp[2])
+    return hit
+
+
+def warm_start(older: Equilibrium | None, prev: Equilibrium | None) -> list:
+    """Starting topologies for the next solve of a continuation, best first.
+
+    ``prev`` is the last solution and ``older`` the one before it (or None). When
+    both have the same contact layout, its contact positions are extrapolated
+    linearly one step ahead (a tip or a clamp stays at its end); ``prev`` itself
+    follows. Pass the list as ``solve(..., initial=...)``: the one warm-start
+    strategy of :func:`solve_many` and of the gait loop.
+    """
+    if prev is None:
+        return []
+    return [t for t in (extrapolate(older, prev), prev) if t is not None]
+
+
+def extrapolate(older: Equilibrium | None, prev: Equilibrium):
+    """Contact positions one step ahead (linear), when the topology did not change."""
+    if older is None or len(older.topology) != len(prev.topology):
+        return None
+    out = []
+    for f0, f1 in zip(older.topology, prev.topology, strict=True):
+        if f0.kind != f1.kind:
+            return None
+        a = f1.a if f1.kind in END_KINDS else 2 * f1.a - f0.a
+        b = f1.b if f1.kind in END_KINDS else 2 * f1.b - f0.b
+        if f1.kind == FLAT:  # an end a flat region shares with the strip stays there
+            lo, hi = prev.x_range
+            a = lo if f1.a <= lo else a
+            b = hi if f1.b >= hi else b
+        out.append(f1.moved(a, b))
+    return out

@@ -10,10 +10,13 @@ drives it. The conversions are on every solve's path, so what depends only on th
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
+from ._cache import ObjectCache
 from .errors import ConfigError, VoltageRatingError
 
 
@@ -188,3 +191,89 @@ class VoltageMethods:
         out[self.actuator_indices] = kappa[self.table.actuator_segments]
         return out
 
+
+@dataclass(frozen=True, slots=True)
+class VoltageMap:
+    """A robot's voltage conversions as plain floats, for the common case of
+    :func:`setup`: physical voltages, one finite number per actuator, within the
+    ratings (or out of them when allowed). The same products in the same order as
+    :meth:`Robot.natural_curvature` and :meth:`Robot.physical_to_model`, so the same
+    bits (tests/test_problem.py); ~35 us less than their numpy calls in a solve. Any
+    other input takes the robot's methods, which raise the messages."""
+
+    lo: tuple[float, ...]
+    """Rated minimum of every actuator, V."""
+    hi: tuple[float, ...]
+    """Rated maximum, V."""
+    piece: tuple[int, ...]
+    """Piece (of the segment table) where each actuator's voltage acts."""
+    gamma: tuple[float, ...]
+    """Natural curvature per physical volt of each actuator, 1/(m V)."""
+    reference: tuple[float, ...]
+    """The reference (P2) type's curvature per volt on each actuator's laminate."""
+    n_pieces: int
+    span: tuple[float, ...]
+    """Rated span (maximum - minimum) of every actuator, V."""
+
+    @classmethod
+    def build(cls, robot) -> VoltageMap:
+        t = robot.table
+        lo, hi = robot.voltage_ratings
+        piece = t.actuator_segments.tolist()
+        return cls(
+            tuple(lo.tolist()), tuple(hi.tolist()), tuple(piece),
+            tuple(t.curvature_per_volt[t.actuator_segments].tolist()),
+            tuple(robot.reference_curvature_per_volt_array.tolist()), len(t.EI),
+            tuple((hi - lo).tolist()),
+        )
+
+    def convert(self, volts: list[float], allow_out_of_rating: bool):
+        """(kappa of every piece, model voltages) as lists, or None when ``volts`` are
+        not the common case (wrong count, not finite, out of rating and not allowed)."""
+        if len(volts) != len(self.lo):
+            return None
+        if allow_out_of_rating:
+            if not all(map(math.isfinite, volts)):
+                return None
+        elif not all(a <= v <= b for a, v, b in zip(self.lo, volts, self.hi, strict=True)):
+            return None  # NaN fails both comparisons, so it takes the robot's message
+        kappa = [0.0] * self.n_pieces
+        for k, gam, v in zip(self.piece, self.gamma, volts, strict=True):
+            kappa[k] = gam * v
+        rows = zip(volts, self.gamma, self.reference, strict=True)
+        model = [v * gam / ref for v, gam, ref in rows]
+        return kappa, model
+
+
+VOLTAGE_MAP_CACHE_SIZE = 256
+"""Voltage maps kept (robots)."""
+_VOLTAGE_MAPS = ObjectCache(VOLTAGE_MAP_CACHE_SIZE)
+
+
+def voltage_map(robot) -> VoltageMap:
+    """The robot's :class:`VoltageMap` (cached: a robot is frozen)."""
+    return _VOLTAGE_MAPS.get(robot, None, lambda: VoltageMap.build(robot))
+
+
+def converted(robot, voltages, model_voltages, allow_out_of_rating: bool):
+    """(kappa of every piece, an array or a list, physical voltages, model voltages),
+    the voltages checked (:class:`~piezocrawl.errors.ConfigError` naming what is wrong)."""
+    if voltages is not None and model_voltages is None:
+        try:
+            # a copy: the result keeps it, and the caller may refill their array
+            v_phys = np.array(voltages, dtype=float)
+        except (TypeError, ValueError):
+            v_phys = None  # the robot's method says what is wrong with it
+        if v_phys is not None and v_phys.ndim == 1:
+            fast = voltage_map(robot).convert(v_phys.tolist(), allow_out_of_rating)
+            if fast is not None:
+                return fast[0], v_phys, np.array(fast[1])  # kappa as floats: table() wants them
+    kappa = robot.natural_curvature(
+        voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
+    )
+    if model_voltages is not None:
+        v_phys = robot.model_to_physical(model_voltages)
+    else:
+        v_phys = np.array(voltages, dtype=float)  # a copy, as above
+    v_model = robot.physical_to_model(v_phys) if robot.n_actuators else np.zeros(0)
+    return kappa, v_phys, v_model

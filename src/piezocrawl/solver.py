@@ -19,7 +19,7 @@ held flat at the clamp, pressed onto the ground where it would pass below it (th
 clamp then pulls and the ground pushes).
 
 Where the work is done: inputs, loads and tolerances in :mod:`piezocrawl._problem`,
-the starts in :mod:`piezocrawl._starts`, the QP in :mod:`piezocrawl._qp` (its proposal:
+the QP in :mod:`piezocrawl._qp` (its proposal:
 :mod:`piezocrawl._proposal`), the search in :mod:`piezocrawl._search` (checks:
 :mod:`piezocrawl._topology`, repairs: :mod:`piezocrawl._repair`), the exact kernel in
 :mod:`piezocrawl._beam`, the zero-gravity rest in :mod:`piezocrawl._rest`. This module
@@ -39,20 +39,23 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from ._beam import CLAMPED, Feature, newton
-from ._problem import Loads, Problem, Start, StartKind, converted, loads, setup
+from ._problem import (
+    WARM_FIT_FRACTION,
+    Problem,
+    Start,
+    StartKind,
+    fitting,
+    loads,
+    setup,
+    start_list,
+    warm_start,
+)
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
-from ._search import (
-    MAX_ROUNDS,
-    NUMERIC_FAILURES,
-    WARM_ROUNDS,
-    ExactSolution,
-    SearchFailure,
-    search,
-)
-from ._starts import WARM_FIT_FRACTION, fitting, start_list, warm_start  # noqa: F401
+from ._search import MAX_ROUNDS, NUMERIC_FAILURES, WARM_ROUNDS, ExactSolution, SearchFailure, search
 from ._topology import check, lowest_point, normalize, with_clamps
+from ._voltages import converted
 from .equilibrium import (
     BALANCE_TOLERANCE,
     CONTACT_KINDS,
@@ -70,6 +73,8 @@ from .equilibrium import (
 )
 from .errors import ConfigError, NoEquilibriumError
 from .robot import Robot
+
+__all__ = ["Prepared", "WARM_FIT_FRACTION", "iter_solutions", "solve", "solve_many", "warm_start"]
 
 
 def solve(
@@ -138,8 +143,7 @@ class Prepared:
 
     ``Prepared(robot, masses=m, clamp=c, g=g).solve(v, initial=prev)`` is ``solve(robot,
     v, masses=m, clamp=c, g=g, initial=prev)`` bit for bit, without checking and building
-    again what does not depend on the voltages (:class:`~piezocrawl._problem.Loads`),
-    as a continuation (a gait, a sweep) repeats. The voltages are checked every call.
+    again what does not depend on the voltages (:class:`~piezocrawl._problem.Loads`).
 
     Examples
     --------
@@ -154,7 +158,7 @@ class Prepared:
 
     def __init__(self, robot: Robot, *, masses: Iterable = (), clamp: ClampSpec = None, g=None):
         self.robot = robot
-        self.loads: Loads = loads(robot, masses, clamp, g)
+        self.loads = loads(robot, masses, clamp, g)
 
     def solve(
         self,
@@ -182,8 +186,7 @@ def _prepared(robot: Robot, masses, clamp, g, volts: tuple) -> Prepared:
 
 def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure) -> Equilibrium:
     """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating)."""
-    kappa, v_phys, v_model = converted(prepared.robot, *volts)
-    problem = prepared.loads.problem(prepared.robot, kappa, v_phys, v_model)
+    problem = prepared.loads.problem(prepared.robot, *converted(prepared.robot, *volts))
     eq = _solve(problem, initial, mesh_size)
     if not eq.success:
         if raise_on_failure:
@@ -193,8 +196,7 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
 
 
 def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
-    """The rest position without gravity, else the first warm start if it fits as it
-    is, else the search from every start."""
+    """The rest without gravity, else the first warm start if it fits, else the search."""
     if not (problem.clamp_left or problem.clamp_right):
         if problem.total_mass <= 0:
             raise NoEquilibriumError(
@@ -209,11 +211,9 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
 
 
 def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
-    """The certified result when the warm ``start``'s topology holds as it is, else None.
-
-    The search's first round (:func:`~piezocrawl._search.search`: normalised, Newton
-    without the fallback, checked) without its bookkeeping. None (Newton, a check or the
-    balance fails): the full search runs from every start, this one first, as before."""
+    """The certified result when the warm ``start``'s topology holds as it is: the
+    search's first round (:func:`~piezocrawl._search.search`: normalised, Newton without
+    the fallback, checked) without its bookkeeping. Else None: the full search runs."""
     tab, tol = problem.tab, problem.tol
     features = normalize(tab, _proposal(problem, start)[1], tol.merge_gap)
     try:
