@@ -749,6 +749,25 @@ _EQUILIBRIUM_DEFAULTS = {
 """The fields of :class:`Equilibrium` that have a default."""
 
 
+def rest_equilibrium(shape: PPoly, topology, min_height: float, inputs: dict) -> Equilibrium:
+    """The result of the rest position without gravity (status 4): the free ``shape`` on
+    its supporting contacts ``topology``, lowest at ``min_height``; ``inputs`` the
+    solve's input fields (voltages, robot, ...). Nothing weighs anything: no moment
+    anywhere (M = 0), every force and both balance sums zero."""
+    contacts = tuple(Contact(CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
+    return Equilibrium(
+        contacts=contacts,
+        clamp_reactions=(),
+        pieces=(shape.x, shape.c, np.zeros((1, shape.c.shape[1]))),
+        success=True,
+        message=STATUS_MESSAGES[SolveStatus.REST_WITHOUT_GRAVITY],
+        topology=tuple(topology),
+        status=SolveStatus.REST_WITHOUT_GRAVITY,
+        certificate=Certificate(0.0, 0.0, min_height, 0.0),
+        **inputs,
+    )
+
+
 CONTACT_KINDS = {POINT: ContactKind.POINT, TIP: ContactKind.TIP, FLAT: ContactKind.FLAT}
 """Contact kind of a feature kind (a dict: calling the enum costs a microsecond)."""
 

@@ -58,18 +58,17 @@ from ._topology import check, lowest_point, normalize, with_clamps
 from ._voltages import converted
 from .equilibrium import (
     BALANCE_TOLERANCE,
-    CONTACT_KINDS,
     STATUS_MESSAGES,
     Certificate,
     ClampReaction,
     ClampSpec,
-    Contact,
     Equilibrium,
     SolveStatus,
     balance_sums,
     ground_contacts,
     new_equilibrium,
     point_forces,
+    rest_equilibrium,
 )
 from .errors import ConfigError, NoEquilibriumError
 from .robot import Robot
@@ -205,9 +204,19 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
             )
         if problem.tab.g == 0:
             return _rest_result(problem)
-    starts = start_list(problem, fitting(problem, initial), mesh_size)
-    eq = _warm_fit(problem, starts[0]) if starts[0].kind == StartKind.WARM else None
+    fitted = fitting(problem, initial)
+    starts = start_list(problem, fitted, mesh_size)
+    # lean only from a predicted topology (two solutions of one layout in a row): from an
+    # equilibrium alone 4 in 10 misfit (bench/warm_start.py's near starts) and pay twice
+    lean = bool(fitted) and isinstance(fitted[0], list | tuple) and bool(fitted[0])
+    eq = _warm_fit(problem, starts[0]) if lean and starts[0].kind == StartKind.WARM else None
     return eq if eq is not None else _search_starts(problem, starts)
+
+
+LEAN_NEWTON_ITERATIONS = 12
+"""Newton iterations the lean warm path allows before it gives the start to the full
+search, which repeats them (Newton's iterates are the same up to there). Fits took 2-12
+on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21."""
 
 
 def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
@@ -217,7 +226,9 @@ def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
     tab, tol = problem.tab, problem.tol
     features = normalize(tab, _proposal(problem, start)[1], tol.merge_gap)
     try:
-        features, spans, iterations = newton(tab, features, scale=tol.moment_scale)
+        features, spans, iterations = newton(
+            tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
+        )
     except NUMERIC_FAILURES:
         return None
     checked = check(tab, features, spans, tol)
@@ -229,25 +240,10 @@ def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
 
 def _rest_result(problem: Problem) -> Equilibrium:
     """Zero gravity, no clamp: the rest position in the limit of vanishing gravity."""
-    tab = problem.tab
     com = centre_of_mass(problem.robot.table, problem.payloads, problem.total_mass)
-    poly, pts = rest_position(tab, com)
-    topology = rest_features(tab, pts)
-    contacts = tuple(Contact(CONTACT_KINDS[f.kind], f.a, f.b, 0.0) for f in topology)
-    # nothing weighs anything: no moment anywhere (M = 0), every force and sum zero
-    pieces = (poly.x, poly.c, np.zeros((1, poly.c.shape[1])))
-    certificate = Certificate(0.0, 0.0, lowest_point(poly)[1], 0.0)
-    return Equilibrium(
-        contacts=contacts,
-        clamp_reactions=(),
-        pieces=pieces,
-        success=True,
-        message=STATUS_MESSAGES[SolveStatus.REST_WITHOUT_GRAVITY],
-        topology=tuple(topology),
-        status=SolveStatus.REST_WITHOUT_GRAVITY,
-        certificate=certificate,
-        **problem.result_fields(),
-    )
+    poly, pts = rest_position(problem.tab, com)
+    topology = rest_features(problem.tab, pts)
+    return rest_equilibrium(poly, topology, lowest_point(poly)[1], problem.result_fields())
 
 
 def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
