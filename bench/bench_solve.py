@@ -22,12 +22,15 @@ prints each figure beside the reference's, their ratio and the issue's target. T
 default takes well under a minute; ``--n`` sets the sample sizes.
 
 ``--stages`` prints where a warm-started solve of the ramp goes when its start fits
-(the lean path of :func:`piezocrawl.solver.Prepared.solve`): each stage timed on its
-own, repeated, medians over the ramp's steps. ``--base SRC`` measures the cold and
-warm medians of this checkout and of the package at ``SRC`` (e.g. a worktree of the
-unchanged main: ``SRC/src`` on ``PYTHONPATH``) in alternating subprocesses and prints
-their ratios (absolute times drift with the machine's load; the ratio of interleaved
-runs does not).
+(the lean path of :func:`piezocrawl.solver.Prepared.solve`, from the continuation's
+predicted topology): each stage timed on its own, repeated, medians over the ramp's
+steps. The stages sum to less than the whole solve: the calls between them, and a
+fresh piece table's arrays built on first use, are not in any row.
+
+``--base SRC`` measures the cold and warm medians of this checkout and of the package
+at ``SRC`` (e.g. the ``src`` of a worktree of the unchanged main, put on
+``PYTHONPATH``) in alternating subprocesses and prints their ratios (absolute times
+drift with the machine's load; the ratio of interleaved runs does not).
 """
 
 from __future__ import annotations
@@ -187,8 +190,8 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
             "starts (fitting, start_list)",
             lambda: start_list(problem, fitting(problem, initial), None),
         )
-        if solver._warm_fit(problem, starts[0]) is None:
-            return  # a layout change: the full search, not the lean path
+        if not isinstance(initial[0], list) or solver._warm_fit(problem, starts[0]) is None:
+            return  # no predicted topology, or a layout change: the full search
         tab, tol = problem.tab, problem.tol
         feats = timed(
             "topology: clamps, normalize",
@@ -226,7 +229,8 @@ def print_stages(n: int) -> None:
         share = f"{100 * us / whole:5.1f} %" if not name.startswith("whole") else ""
         parts += us if not name.startswith("whole") else 0.0
         print(f"  {name:42s} {us:7.1f} us {share}")
-    print(f"  {'sum of the stages':42s} {parts:7.1f} us (the rest: glue between them)")
+    rest = "the rest: calls between them, a fresh table's lazy arrays"
+    print(f"  {'sum of the stages':42s} {parts:7.1f} us ({rest})")
 
 
 def compare_with(base: str, n: int, rounds: int = 3) -> None:
