@@ -154,13 +154,18 @@ _FIRST_CALL: list[float] = []  # CPU seconds of this process's untimed first sol
 
 
 def first_call() -> float:
-    """CPU seconds of an untimed solve (the paper robot, stock voltages) that loads the
-    compiled kernels (numba's disk cache, or the compile when it is cold), done once
-    per process, so that the load is not counted as the time of the chunk's first
-    configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max)."""
+    """CPU seconds of two untimed solves (the paper robot; a sub-volt strip that needs
+    the least-squares fallback) that load the compiled kernels (numba's disk cache, or
+    the compile when it is cold), done once per process, so that the load is not
+    counted as the time of the chunk's first configuration (it was: 0.34 s with a warm
+    cache, 24 s cold, in the max)."""
     if not _FIRST_CALL:
         t0 = time.process_time()
         solve(_robot("paper", None), [150.0, 0.0, -30.0, 0.0, 150.0])
+        # a sub-volt strip whose search runs the least-squares fallback, which has
+        # kernels of its own: with numba's cache cold (a new checkout) their compile
+        # was counted as the 2.5 s of configuration #2 at seed 0
+        solve(_robot("datasheet", (1, 3, 4)), [-0.137026796868, -0.0257922000811, -0.20429684671])
         _FIRST_CALL.append(time.process_time() - t0)
     return _FIRST_CALL[0]
 
