@@ -32,17 +32,20 @@ zero-gravity rest in :mod:`piezocrawl._rest`; this module is the driver.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 
 from ._beam import CLAMPED, END_KINDS, FLAT, Feature
+from ._limit import limit_case
 from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
-from ._search import MAX_ROUNDS, WARM_ROUNDS, ExactSolution, SearchFailure, search
+from ._search import MAX_ROUNDS, ExactSolution, search
+from ._search_run import LIMIT_PATIENCE, Run, search_each
 from ._topology import lowest_point, with_clamps
 from .equilibrium import (
     BALANCE_TOLERANCE,
@@ -251,54 +254,41 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
 
 
 def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
-    """Search from each start until one is certified; else the failure result with the
-    best status reached (balance < complementarity < no convergence); topologies tried
-    and Newton iterations summed over the starts. Warm starts share WARM_ROUNDS (past
-    them a cold start is cheaper), cold starts the topologies tried (a later one skips)."""
-    failures, tried, nit, status = [], 0, 0, SolveStatus.NO_CONVERGENCE
-    best: Certificate | None = None  # of the exact solution closest to balance
-    warm_left, seen = WARM_ROUNDS, set()
-    for start in candidates:
-        warm = start.kind == StartKind.WARM
-        if warm and warm_left <= 0:
-            continue
-        label, feats = _proposal(problem, start)
-        rounds = warm_left if warm else MAX_ROUNDS
-        try:
-            sol = search(problem.tab, feats, problem.tol, rounds, not warm, None if warm else seen)
-        except SearchFailure as exc:
-            failures.append(f"{label}: {exc}")
-            warm_left -= exc.tried if warm else 0
-            tried += exc.tried
-            nit += exc.iterations
-            if exc.solved:
-                status = min(status, SolveStatus.COMPLEMENTARITY)
-            continue
-        tried += sol.topologies_tried
-        nit += sol.iterations
-        # the certificate: complementarity was checked by the search; the balance of
-        # every load, clamp reactions included, is checked by _result from the forces
-        eq = _result(problem, sol, tried, nit)
-        if eq.success:
-            return eq
-        status, cert = SolveStatus.BALANCE, eq.certificate
-        best = min(best or cert, cert, key=_balance_error)  # the first of equals kept
-        failures.append(
-            f"{label}: force/moment balance errors {cert.force_balance_error:.2e}/"
-            f"{cert.moment_balance_error:.2e} above the tolerance {BALANCE_TOLERANCE:g}"
-        )
+    """Search from each start until one is certified; if the problem has junction bumps
+    lower than BUMP_HEIGHT_LIMIT and that fails (or spends LIMIT_PATIENCE topologies),
+    the limit case without them (its message says so), then the rest of the exact
+    search. Else the failure result with the best status reached (balance <
+    complementarity < no convergence); topologies tried and Newton iterations summed
+    over every start. Warm starts share WARM_ROUNDS (past them a cold start is
+    cheaper), cold starts the topologies tried (a later one skips)."""
+    limit = limit_case(problem.tab, problem.tol.moment)
+    run = Run()
+
+    def each(prob: Problem, starts: list[Start], budget, tag: str = ""):
+        return search_each(prob, starts, run, budget, _proposal, search, _result, tag, MAX_ROUNDS)
+
+    eq = each(problem, candidates, None if limit is None else LIMIT_PATIENCE)
+    if eq is None and limit is not None:
+        cold = [s for s in candidates if s.kind != StartKind.WARM]
+        eq = each(dataclasses.replace(problem, tab=limit.tab), cold, None, "limit case, ")
+        if eq is not None:
+            return dataclasses.replace(eq, message=f"{eq.message} ({limit.describe()})")
+        if run.cut_short:  # the exact search again, its own budgets only
+            eq = each(problem, cold, None)
+    if eq is not None:
+        return eq
     tab = problem.tab
     return Equilibrium(
         contacts=(),
         clamp_reactions=(),
         pieces=(np.array([tab.x0, tab.x1]), np.zeros((1, 1)), np.zeros((1, 1))),
         success=False,
-        message=f"{STATUS_MESSAGES[status]} (the solver could not certify an equilibrium "
-        f"from any start: {'; '.join(failures)})",
-        iterations=nit,
-        status=status,
-        topologies_tried=tried,
-        certificate=best,
+        message=f"{STATUS_MESSAGES[run.status]} (the solver could not certify an "
+        f"equilibrium from any start: {'; '.join(run.failures)})",
+        iterations=run.nit,
+        status=run.status,
+        topologies_tried=run.tried,
+        certificate=run.best,
         **problem.result_fields(),
     )
 

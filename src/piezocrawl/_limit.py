@@ -1,0 +1,117 @@
+"""The limit case of junction bumps lower than a stated height.
+
+Private module. Where the natural curvature -EI kappa0 jumps by dM at a junction of a
+strip lying flat, the strip lifts off in a bump l ~ sqrt(2 dM / (q g)) wide and
+:data:`BUMP_HEIGHT_COEFFICIENT` dM l^2 / EI high: at sub-volt voltages a tenth of a
+millimetre wide and picometres to nanometres high. Next to a payload, or several in a
+row, such bumps can defeat the topology search (stress run of issue #10: 31 of 10^5
+configurations). Their *limit* is the same problem with those junctions gone: every
+run of pieces joined by junctions whose bumps are lower than :data:`BUMP_HEIGHT_LIMIT`
+takes one natural-curvature moment, that of its piece with the smallest |EI kappa0|
+(a sub-volt actuator beside unpowered ones is taken as unpowered). :func:`limit_case`
+builds that problem's piece table; the solver certifies its solution exactly as any
+other (y >= 0, contact forces >= 0, balance, complementarity on the exact
+polynomials) and says in the result's message which junctions it dropped, the highest
+of their bumps and the largest change of natural curvature (:meth:`LimitCase.describe`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ._beam import PieceTable
+
+BUMP_HEIGHT_COEFFICIENT = 0.013461894
+"""Height of the exact junction bump between two flat regions of one section, in units
+of dM l^2 / EI, l = sqrt(2 dM / (q g)): the bump's three edge conditions
+(:data:`piezocrawl._topology.BUMP_REACH_UNCURLED`) give M on it, and y is its double
+integral from the uncurled edge (highest 0.834 l from that edge). tests/test_limit.py
+derives it apart from the package."""
+
+BUMP_HEIGHT_LIMIT = 1e-9
+"""m, absolute: a junction whose bump would be lower than this (one nanometre, a few
+atomic spacings, far below any flatness of a real strip or ground) may be dropped in
+the limit case. It is used only when the exact search has failed or spent
+:data:`piezocrawl.solver.LIMIT_PATIENCE` topologies; no certificate tolerance moves."""
+
+
+@dataclass(frozen=True)
+class LimitCase:
+    """A problem's limit with its low junction bumps dropped (:func:`limit_case`)."""
+
+    tab: PieceTable
+    """The piece table of the limit problem (natural curvatures changed, all else kept)."""
+    junctions: tuple[float, ...]
+    """Positions of the dropped junctions, m."""
+    bump_height: float
+    """The highest bump dropped (its estimate, :func:`bump_height`), m."""
+    curvature_change: float
+    """The largest change of a piece's natural curvature kappa0, 1/m."""
+    height_limit: float
+    """The height limit it was built with, m (:data:`BUMP_HEIGHT_LIMIT`)."""
+
+    def describe(self) -> str:
+        """One line for the result's message: what was dropped and the tolerance."""
+        where = ", ".join(f"{x * 1e3:.4g}" for x in self.junctions)
+        return (
+            f"limit case: junction bumps lower than {self.height_limit:.3g} m dropped at "
+            f"x = {where} mm (highest {self.bump_height:.3g} m, natural curvature changed "
+            f"by at most {self.curvature_change:.3g} 1/m)"
+        )
+
+
+def bump_height(tab: PieceTable, jump: float, k: int) -> float:
+    """Height, m, of the bump a jump ``jump`` (N m) of -EI kappa0 raises at boundary ``k``.
+
+    Exact between two flat regions of one section (:data:`BUMP_HEIGHT_COEFFICIENT`);
+    where the sections differ, the stiffer side's EI and the lighter side's q (a higher
+    bump than either section alone). Infinite without gravity: nothing flattens it.
+    """
+    qg = tab.g * min(tab.q[k - 1], tab.q[k])
+    if qg <= 0.0:
+        return math.inf
+    ei = min(tab.EI[k - 1], tab.EI[k])
+    # l^2 = 2 dM / (q g), so dM l^2 / EI = 2 dM^2 / (EI q g)
+    return BUMP_HEIGHT_COEFFICIENT * 2.0 * jump * jump / (ei * qg)
+
+
+def limit_case(
+    tab: PieceTable, moment_tolerance: float, height_limit: float = BUMP_HEIGHT_LIMIT
+) -> LimitCase | None:
+    """The limit problem without the junctions whose bumps are lower than
+    ``height_limit`` (module docstring), or None if there is no such junction (a jump
+    below ``moment_tolerance``, N m, is no junction: the checks ignore it already).
+
+    Each run of pieces joined by such junctions (or by none) takes the flat moment of
+    its piece with the smallest |EI kappa0|; a piece whose own change would raise a
+    bump higher than ``height_limit`` (a staircase of small steps) makes the limit not
+    apply (None)."""
+    moments = tab.flat_moments
+    n = len(moments)
+    low = [
+        bump_height(tab, tab.moment_jumps[k], k) <= height_limit for k in range(1, n)
+    ]  # low[k - 1]: boundary k joins pieces k - 1 and k
+    if not any(ok and tab.moment_jumps[k + 1] > moment_tolerance for k, ok in enumerate(low)):
+        return None
+    kappa = list(tab.kappa)
+    dropped, highest, change = [], 0.0, 0.0
+    start = 0
+    for stop in range(1, n + 1):
+        if stop < n and low[stop - 1]:
+            continue  # the run goes on past boundary ``stop``
+        run = range(start, stop)
+        target = min((moments[i] for i in run), key=abs)
+        for i in run:
+            if moments[i] != target:
+                if bump_height(tab, abs(moments[i] - target), max(i, 1)) > height_limit:
+                    return None
+                kappa[i] = -target / tab.EI[i]
+                change = max(change, abs(kappa[i] - tab.kappa[i]))
+        for k in range(start + 1, stop):
+            if tab.moment_jumps[k] > moment_tolerance:
+                dropped.append(tab.x[k])
+                highest = max(highest, bump_height(tab, tab.moment_jumps[k], k))
+        start = stop
+    limit = PieceTable(tab.x, tab.EI, tuple(kappa), tab.q, tab.mass, tab.g)
+    return LimitCase(limit, tuple(dropped), highest, change, height_limit)

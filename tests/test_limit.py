@@ -1,0 +1,171 @@
+"""The limit case of junction bumps lower than BUMP_HEIGHT_LIMIT (piezocrawl._limit)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.polynomial import polynomial as P
+from scipy.optimize import least_squares, minimize_scalar
+
+from piezocrawl import load_robot, solve
+from piezocrawl._beam import PieceTable
+from piezocrawl._limit import BUMP_HEIGHT_COEFFICIENT, BUMP_HEIGHT_LIMIT, bump_height, limit_case
+from piezocrawl._search_run import LIMIT_PATIENCE
+
+EI = 0.41641 * 0.025  # N m^2, whole width (the paper laminate)
+Q = 1.46362 * 0.025  # kg/m
+G = 9.8
+MOMENT_TOL = 1e-15  # N m: below every jump of these tables
+
+
+def table(kappa, g=G, length=0.4):
+    n = len(kappa)
+    edges = [-length / 2 + length * k / n for k in range(n + 1)]
+    return PieceTable.build(edges, [EI] * n, list(kappa), [Q] * n, [], g)
+
+
+def _exact_bump_height() -> float:
+    """Height of the bump between two flat regions, in units of dM l^2 / EI, derived
+    apart from the package. Units EI = q g = 1, flat moment 0 on the left (kappa0 = 0),
+    -1/2 on the right (kappa0 = 1/2), so dM = 1/2 and l = sqrt(2 dM / (q g)) = 1; the
+    bump spans s in [0, a + b] from its left edge. There M = V s - s^2 / 2 (M = 0 at
+    s = 0, M'' = -q g), and y = y' = 0 at both edges, y'' = kappa0 + M:
+      V L - L^2 / 2 + 1/2 = 0,  b / 2 + V L^2 / 2 - L^3 / 6 = 0,
+      (L^2 - a^2) / 4 + V L^3 / 3 - L^4 / 8 = 0,  L = a + b.
+    y is then the double integral of y'' from the left edge (polynomials, exactly), and
+    its maximum over the bump, divided by dM l^2 / EI = 1/2, is the coefficient."""
+
+    def eqs(p):
+        V, a, b = p
+        L = a + b
+        return [
+            V * L - L**2 / 2 + 0.5,
+            0.5 * b + V * L**2 / 2 - L**3 / 6,
+            0.5 * (L**2 - a**2) / 2 + V * L**3 / 3 - L**4 / 8,
+        ]
+
+    sol = least_squares(eqs, [0.3, 1.0, 0.3], bounds=([-10, 0.05, 0.05], [10, 10, 10]))
+    V, a, b = least_squares(eqs, sol.x, xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+    m = np.array([0.0, V, -0.5])  # M(s), powers of s
+    y_left = P.polyint(m, 2)  # y'' = M before the junction, y(0) = y'(0) = 0
+    y_right = P.polyint(m + [0.5, 0.0, 0.0], 2)  # y'' = M + 1/2 after it
+    # continuity at s = a: the right polynomial plus the line matching y and y' there
+    dy = P.polyval(a, P.polyder(y_left)) - P.polyval(a, P.polyder(y_right))
+    y0 = P.polyval(a, y_left) - P.polyval(a, y_right) - dy * a
+
+    def y(s):
+        return P.polyval(s, y_left) if s <= a else P.polyval(s, y_right) + y0 + dy * s
+
+    assert abs(y(a + b)) < 1e-14  # it lands flat on the ground again
+    top = minimize_scalar(lambda s: -y(s), bounds=(0.0, a + b), method="bounded",
+                          options={"xatol": 1e-12})  # fmt: skip
+    return -top.fun / 0.5
+
+
+def test_bump_height_coefficient_is_the_exact_bumps_height():
+    assert BUMP_HEIGHT_COEFFICIENT == pytest.approx(_exact_bump_height(), rel=1e-7)
+
+
+def test_bump_height_agrees_with_a_certified_bump():
+    """The paper strip with 5 V on actuator #2 lies flat but for a bump at each junction
+    of #2 (test_topology's test_junction_bump_matches_its_closed_conditions): the highest
+    point within 2 l of the junction at -150 mm is the bump's, and bump_height gives it
+    from dM = EI |kappa0| alone."""
+    robot = load_robot("paper")
+    volts = [0, 5, 0, 0, 0]
+    eq = solve(robot, volts)
+    t = robot.table
+    kappa = robot.natural_curvature(volts)
+    dm = t.EI[1] * abs(kappa[1])
+    qg = t.mass_per_length[1] * eq.g
+    ell = math.sqrt(2 * dm / qg)
+    x = np.linspace(-0.15 - 2 * ell, -0.15 + 2 * ell, 20001)
+    tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, [], eq.g)
+    assert float(eq.height(x).max()) == pytest.approx(bump_height(tab, dm, 1), rel=1e-6)
+
+
+def test_limit_case_drops_only_the_low_junctions():
+    """Pieces 0-2 are joined by junctions whose bumps are lower than the limit (piece 1
+    curled by k, bump height 0.0269 (EI k)^2 / (EI q g) = 7.8e-12 m for k = 1e-4 /m):
+    piece 1 takes the flat moment of the run's smallest |EI kappa0|, 0. The junction
+    to piece 3 (k = 0.5 /m, a bump of 0.2 mm) stays; so does every other number."""
+    k = 1e-4
+    tab = table((0.0, k, 0.0, 0.5))
+    assert bump_height(tab, EI * k, 1) == pytest.approx(
+        _exact_bump_height() * 2 * (EI * k) ** 2 / (EI * Q * G), rel=1e-7
+    )
+    limit = limit_case(tab, MOMENT_TOL)
+    assert limit.tab.kappa == (0.0, 0.0, 0.0, 0.5)
+    assert limit.tab.x == tab.x and limit.tab.EI == tab.EI and limit.tab.mass == tab.mass
+    assert limit.junctions == (tab.x[1], tab.x[2])
+    assert limit.bump_height == pytest.approx(bump_height(tab, EI * k, 1), rel=1e-12)
+    assert limit.bump_height < BUMP_HEIGHT_LIMIT
+    assert limit.curvature_change == k
+    text = limit.describe()
+    assert "1e-09 m" in text and "-100, 0 mm" in text
+
+
+def test_no_limit_without_low_junctions_or_gravity():
+    """No limit case where no junction's bump is below the limit, without gravity
+    (nothing flattens a bump), or where a run's pieces would change by more than one
+    low step (a staircase of low steps is not one low bump)."""
+    assert limit_case(table((0.0, 0.5)), MOMENT_TOL) is None
+    assert limit_case(table((0.0, 0.0)), MOMENT_TOL) is None
+    assert limit_case(table((0.0, 1e-4), g=0.0), MOMENT_TOL) is None
+    # steps of 2.5e-3 /m: each bump 4.9e-9 m, below a limit of 1e-8 m; the run's
+    # pieces would move by up to 7.5e-3 /m, a bump of 4.4e-8 m
+    assert limit_case(table((0.0, 2.5e-3, 5e-3, 7.5e-3)), MOMENT_TOL, 1e-8) is None
+
+
+def _independent_balance(eq, robot, masses):
+    """Vertical force and moment (about the centre) of ground and weight, N and N m,
+    from the robot's own table: the weight integrated per segment, the ground force
+    as its point forces plus q g over every flat."""
+    t = robot.table
+    qg = t.mass_per_length * eq.g
+    weight = float(np.sum(qg * np.diff(t.edges))) + sum(m * eq.g for _, m in masses)
+    w_moment = float(np.sum(qg * np.diff(t.edges**2) / 2)) + sum(m * eq.g * x for x, m in masses)
+    pts = eq.point_forces()
+    ground = sum(f for _, f in pts)
+    g_moment = sum(f * x for x, f in pts)
+    for c in eq.contacts:
+        if c.kind == "flat":
+            for k in range(len(t.EI)):
+                a, b = max(c.x_start, t.edges[k]), min(c.x_end, t.edges[k + 1])
+                if b > a:
+                    ground += qg[k] * (b - a)
+                    g_moment += qg[k] * (b * b - a * a) / 2
+    return ground - weight, g_moment - w_moment, weight
+
+
+def test_stress_case_1464_is_certified_as_a_limit_case():
+    """bench/stress_solve.py seed 0 #1464, a NoEquilibriumError on main after 2.8 s:
+    actuator #7 at -0.049 V (P1, model +0.028 V, EI kappa0 = 1.2e-6 N m whole width)
+    between unpowered ones, a 17 g payload 1.4 mm right of its junction at 300 mm,
+    inside the 2 mm bump there. Both bumps (junctions at 200 and 300 mm) are 1e-11 m
+    high: the limit without them, #7 unpowered, is certified, and the message says so
+    with the tolerance. Checked here apart from the solver: y >= 0 on a dense grid and
+    at the shape's critical points, every ground force >= 0, force and moment balance
+    from the robot's table."""
+    robot = load_robot("datasheet").with_segments([1, 3, 1, 3, 4, 4, 2, 3])
+    volts = [292.8351579784083, -21.58119587341461, 155.92302055875226, -0.5257661075233832,
+             0.0, 0.0, -0.04897714728518955, 0.0]  # fmt: skip
+    masses = [(0.30135672255670515, 0.017421539099128035),
+              (-0.3574775697906359, 0.014975131118452641)]  # fmt: skip
+    eq = solve(robot, volts, masses=masses)
+    assert eq.success
+    assert "limit case: junction bumps lower than 1e-09 m dropped at x = 200, 300 mm" in (
+        eq.message
+    )
+    assert eq.topologies_tried <= LIMIT_PATIENCE + 5
+    x = np.linspace(*eq.x_range, 80001)
+    crit = eq.shape.derivative().roots(extrapolate=False)
+    crit = crit[np.isfinite(crit)]
+    assert eq.height(np.concatenate([x, crit])).min() >= -1e-12
+    assert all(f >= 0.0 for _, f in eq.point_forces())
+    assert all(c.force >= 0.0 for c in eq.contacts)
+    df, dm, weight = _independent_balance(eq, robot, masses)
+    assert abs(df) <= 1e-9 * weight
+    assert abs(dm) <= 1e-9 * weight * (eq.x_range[1] - eq.x_range[0])
