@@ -169,3 +169,56 @@ def test_stress_case_1464_is_certified_as_a_limit_case():
     df, dm, weight = _independent_balance(eq, robot, masses)
     assert abs(df) <= 1e-9 * weight
     assert abs(dm) <= 1e-9 * weight * (eq.x_range[1] - eq.x_range[0])
+
+
+@pytest.mark.parametrize(
+    "robot, volts, masses",
+    [
+        ("paper", [6.1e-5] * 5, []),
+        ("datasheet", [0.105, 0.0, -0.473, 0.0, -0.033], [(-0.25, 0.0077), (0.25, 0.0132)]),
+    ],
+)
+def test_an_exact_answer_within_the_budget_is_never_a_limit(robot, volts, masses):
+    """Sub-volt strips whose junction bumps are far below 1 nm (61 uV: 1e-24 m) but
+    which the exact search certifies within LIMIT_PATIENCE topologies come out exact:
+    the limit case is a last resort, never a shortcut."""
+    robot = load_robot(robot)
+    eq = solve(robot, volts, masses=masses)
+    t = robot.table
+    kappa = robot.natural_curvature(volts)
+    tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, [], eq.g)
+    assert limit_case(tab, MOMENT_TOL) is not None  # a limit exists, and is not taken
+    assert eq.success and "limit case" not in eq.message
+    assert eq.topologies_tried <= LIMIT_PATIENCE
+
+
+def test_a_cut_short_search_tries_the_limit_then_resumes(monkeypatch):
+    """With a limit available the exact search stops after LIMIT_PATIENCE topologies
+    (here 1), the limit problem's cold starts are searched, and when they fail too the
+    exact search runs again from every cold start with its own budgets. Every search
+    here is made to fail after one topology (with 2 Newton iterations): 1 + 4 + 4
+    searches, the failure message names the limit case's starts, and the counts add
+    up over all of them."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl._search import SearchFailure
+
+    calls = []
+
+    def failing(tab, *args, **kwargs):
+        calls.append(tab)
+        raise SearchFailure("made to fail", 1, 1, 2)
+
+    monkeypatch.setattr(solver_module, "search", failing)
+    monkeypatch.setattr(solver_module, "LIMIT_PATIENCE", 1)
+    robot = load_robot("paper")
+    with pytest.warns(RuntimeWarning, match="not certified"):
+        eq = solve(robot, [6.1e-5] * 5, raise_on_failure=False)
+    assert not eq.success
+    assert len(calls) == 9
+    kappas = [tab.kappa for tab in calls]
+    assert kappas[0] == kappas[5] != kappas[1] == kappas[4]  # exact, limit, exact again
+    # 61 uV everywhere (one section): the run of all five takes the curvature of the
+    # weakest, the P1 actuator #3 (its model voltage 61 uV / 1.7)
+    assert set(kappas[1]) == {kappas[0][2]}
+    assert eq.message.count("limit case, ") == 4
+    assert eq.topologies_tried == 9 and eq.iterations == 18
