@@ -188,7 +188,9 @@ def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
             rows.append((i, time.process_time() - t0, -2, -2, f"ERROR {exc!r}"[:160], []))
             continue
         dt = time.process_time() - t0
-        rows.append((i, dt, eq.topologies_tried, eq.iterations, "", violations(eq)))
+        # a certified limit case (piezocrawl._limit) is a success; it is counted apart
+        limit = "limit" if "limit case:" in eq.message else ""
+        rows.append((i, dt, eq.topologies_tried, eq.iterations, limit, violations(eq)))
     return rows
 
 
@@ -244,6 +246,8 @@ def main() -> None:
     print(f"failures (NoEquilibriumError): {len(failed)}")
     print(f"errors (any other exception, a defect): {len(errors)}")
     print(f"certificate violations among the solved: {len(broken)}")
+    limits = [r for r in rows if r[4] == "limit"]
+    print(f"certified as a limit case (junction bumps below 1 nm dropped): {len(limits)}")
     print(f"CPU time per solve, ms, p50 / p90 / p99 / max: {_quantiles(times_ms)}")
     print(f"  mean {times_ms.mean():.3g} ms")
     if ok:
@@ -255,6 +259,7 @@ def main() -> None:
         ("error", [(r[0], r[4]) for r in errors]),
         ("failed", [(r[0], r[4]) for r in failed]),
         ("violates", [(r[0], r[5]) for r in broken]),
+        ("limit case", [(r[0], "certified limit") for r in limits]),
     ):
         for i, why in group[:20]:
             line = reproduce_line(configuration(args.seed, i, args.small))
