@@ -12,7 +12,7 @@ from scipy.optimize import least_squares, minimize_scalar
 from piezocrawl import load_robot, solve
 from piezocrawl._beam import PieceTable
 from piezocrawl._limit import BUMP_HEIGHT_COEFFICIENT, BUMP_HEIGHT_LIMIT, bump_height, limit_case
-from piezocrawl._search_run import LIMIT_PATIENCE
+from piezocrawl._search import LIMIT_PATIENCE, MAX_ROUNDS
 
 EI = 0.41641 * 0.025  # N m^2, whole width (the paper laminate)
 Q = 1.46362 * 0.025  # kg/m
@@ -145,10 +145,10 @@ def test_stress_case_1464_is_certified_as_a_limit_case():
     actuator #7 at -0.049 V (P1, model +0.028 V, EI kappa0 = 1.2e-6 N m whole width)
     between unpowered ones, a 17 g payload 1.4 mm right of its junction at 300 mm,
     inside the 2 mm bump there. Both bumps (junctions at 200 and 300 mm) are 1e-11 m
-    high: the limit without them, #7 unpowered, is certified, and the message says so
-    with the tolerance. Checked here apart from the solver: y >= 0 on a dense grid and
-    at the shape's critical points, every ground force >= 0, force and moment balance
-    from the robot's table."""
+    high: the limit without them, #7 unpowered, is certified (81 topologies, 0.1 s),
+    and the message says so with the tolerance. Checked here apart from the solver:
+    y >= 0 on a dense grid and at the shape's critical points, every ground force >= 0,
+    force and moment balance from the robot's table."""
     robot = load_robot("datasheet").with_segments([1, 3, 1, 3, 4, 4, 2, 3])
     volts = [292.8351579784083, -21.58119587341461, 155.92302055875226, -0.5257661075233832,
              0.0, 0.0, -0.04897714728518955, 0.0]  # fmt: skip
@@ -159,7 +159,8 @@ def test_stress_case_1464_is_certified_as_a_limit_case():
     assert "limit case: junction bumps lower than 1e-09 m dropped at x = 200, 300 mm" in (
         eq.message
     )
-    assert eq.topologies_tried <= LIMIT_PATIENCE + 5
+    # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
+    assert eq.topologies_tried <= LIMIT_PATIENCE + MAX_ROUNDS + 5
     x = np.linspace(*eq.x_range, 80001)
     crit = eq.shape.derivative().roots(extrapolate=False)
     crit = crit[np.isfinite(crit)]
@@ -192,11 +193,11 @@ def test_an_exact_answer_within_the_budget_is_never_a_limit(robot, volts, masses
     assert eq.topologies_tried <= LIMIT_PATIENCE
 
 
-def test_a_cut_short_search_tries_the_limit_then_resumes(monkeypatch):
-    """With a limit available the exact search stops after LIMIT_PATIENCE topologies
-    (here 1), the limit problem's cold starts are searched, and when they fail too the
-    exact search runs again from every cold start with its own budgets. Every search
-    here is made to fail after one topology (with 2 Newton iterations): 1 + 4 + 4
+def test_a_paused_search_tries_the_limit_then_resumes(monkeypatch):
+    """With a limit available no start begins past LIMIT_PATIENCE topologies (here 1):
+    after the first start the limit problem's cold starts are searched, and when they
+    fail too the exact search goes on with the three starts it held back. Every search
+    here is made to fail after one topology (with 2 Newton iterations): 1 + 4 + 3
     searches, the failure message names the limit case's starts, and the counts add
     up over all of them."""
     import piezocrawl.solver as solver_module
@@ -214,11 +215,11 @@ def test_a_cut_short_search_tries_the_limit_then_resumes(monkeypatch):
     with pytest.warns(RuntimeWarning, match="not certified"):
         eq = solve(robot, [6.1e-5] * 5, raise_on_failure=False)
     assert not eq.success
-    assert len(calls) == 9
+    assert len(calls) == 8
     kappas = [tab.kappa for tab in calls]
-    assert kappas[0] == kappas[5] != kappas[1] == kappas[4]  # exact, limit, exact again
+    assert kappas[0] == kappas[5] == kappas[7] != kappas[1] == kappas[4]  # exact, limit
     # 61 uV everywhere (one section): the run of all five takes the curvature of the
     # weakest, the P1 actuator #3 (its model voltage 61 uV / 1.7)
     assert set(kappas[1]) == {kappas[0][2]}
     assert eq.message.count("limit case, ") == 4
-    assert eq.topologies_tried == 9 and eq.iterations == 18
+    assert eq.topologies_tried == 8 and eq.iterations == 16

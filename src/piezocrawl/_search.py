@@ -5,17 +5,21 @@ conditions (:func:`piezocrawl._beam.newton`, with the bounded least-squares
 fallback), checks the solution (:func:`piezocrawl._topology.check`) and tries the
 repairs of its worst violation depth first, until a topology passes or the budget
 is spent. Its outcome is typed: an :class:`ExactSolution` or a
-:class:`SearchFailure`.
+:class:`SearchFailure`. :func:`search_each` runs it from each start of a solve in
+turn, a :class:`Run` gathering what the searches of one solve did (the exact problem,
+then perhaps its limit case, :mod:`piezocrawl._limit`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _beam
 from ._beam import FLAT, ContactsCollide, Feature, NewtonFailure, PieceTable, Span, StepRejected
+from ._problem import Problem, Start, StartKind
 from ._repair import repairs, reseat_bumps, speculative_repairs
 from ._topology import (
     CheckResult,
@@ -27,6 +31,7 @@ from ._topology import (
     merge_closest,
     normalize,
 )
+from .equilibrium import BALANCE_TOLERANCE, Certificate, SolveStatus
 
 NUMERIC_FAILURES = (NewtonFailure, np.linalg.LinAlgError, FloatingPointError)
 """What solving a topology's exact conditions can raise: the typed failures of the
@@ -238,3 +243,103 @@ def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0)
             ):
                 return p
     return worst
+
+
+LIMIT_PATIENCE = 48
+"""Topologies tried, over all starts, after which no further start begins before the
+limit case without the junction bumps lower than
+:data:`piezocrawl._limit.BUMP_HEIGHT_LIMIT` (:func:`piezocrawl._limit.limit_case`) is
+tried, if the problem has such bumps; if it has none, or the limit is not certified
+either, the remaining starts follow as before (the same path as without the pause).
+Those bumps are what sends the search round in circles (stress #1464 at seed 0: a
+touch point re-seated 6 mm along round after round, 2.8 s, then NoEquilibriumError).
+48 is above the 46 of the regression set's dearest equilibrium (tests/data), so
+none of those pauses."""
+
+
+@dataclass(slots=True)
+class Run:
+    """What the searches of one solve gathered (:func:`search_each`)."""
+
+    failures: list = field(default_factory=list)
+    """One line per failed start: its label and what failed."""
+    tried: int = 0
+    """Topologies tried, over every start."""
+    nit: int = 0
+    """Newton iterations of the solved topologies, over every start."""
+    status: SolveStatus = SolveStatus.NO_CONVERGENCE
+    """The best failure status reached (balance < complementarity < no convergence)."""
+    best: Certificate | None = None
+    """The certificate of the exact solution closest to balance."""
+    pending: list = field(default_factory=list)
+    """The starts a budget held back (:func:`search_each`), to resume with."""
+    shared: dict = field(default_factory=dict)
+    """Per problem (by id): [warm rounds left, topologies tried by its cold starts],
+    so that resuming goes on as if nothing had paused."""
+    proposals: dict = field(default_factory=dict)
+    """Each start's (label, topology) per problem, proposed once (a QP solve)."""
+
+
+def balance_error(cert: Certificate) -> float:
+    """The larger of a certificate's force and moment balance errors."""
+    return max(cert.force_balance_error, cert.moment_balance_error)
+
+
+def search_each(
+    problem: Problem,
+    candidates: list[Start],
+    run: Run,
+    budget: int | None,
+    propose: Callable,
+    searcher: Callable,
+    build: Callable,
+    tag: str = "",
+    max_rounds: int = MAX_ROUNDS,
+):
+    """The certified result of the first start whose search succeeds, or None (``run``
+    gathers the failures, labelled with ``tag``). ``propose(problem, start)`` gives a
+    start's (label, topology), ``searcher`` is :func:`search` (or a test's stand-in),
+    ``build(problem, solution, tried, nit)`` the result. Warm starts share WARM_ROUNDS
+    (past them a cold start is cheaper), cold starts the topologies tried (a later one
+    skips). ``budget``: once ``run`` has tried that many topologies no further start
+    begins; the rest are left in ``run.pending``. ``max_rounds``: a cold start's own
+    budget."""
+    state = run.shared.setdefault(id(problem), [WARM_ROUNDS, set()])
+    run.pending = []
+    for k, start in enumerate(candidates):
+        warm = start.kind == StartKind.WARM
+        if warm and state[0] <= 0:
+            continue
+        if budget is not None and run.tried >= budget:
+            run.pending = list(candidates[k:])
+            return None
+        key = (id(problem), start)
+        if key not in run.proposals:
+            run.proposals[key] = propose(problem, start)
+        label, feats = run.proposals[key]
+        rounds = state[0] if warm else max_rounds
+        try:
+            seen = None if warm else state[1]
+            sol = searcher(problem.tab, feats, problem.tol, rounds, not warm, seen)
+        except SearchFailure as exc:
+            run.failures.append(f"{tag}{label}: {exc}")
+            state[0] -= exc.tried if warm else 0
+            run.tried += exc.tried
+            run.nit += exc.iterations
+            if exc.solved:
+                run.status = min(run.status, SolveStatus.COMPLEMENTARITY)
+            continue
+        run.tried += sol.topologies_tried
+        run.nit += sol.iterations
+        # the certificate: complementarity was checked by the search; the balance of
+        # every load, clamp reactions included, is checked by build from the forces
+        eq = build(problem, sol, run.tried, run.nit)
+        if eq.success:
+            return eq
+        run.status, cert = SolveStatus.BALANCE, eq.certificate
+        run.best = min(run.best or cert, cert, key=balance_error)  # the first of equals kept
+        run.failures.append(
+            f"{tag}{label}: force/moment balance errors {cert.force_balance_error:.2e}/"
+            f"{cert.moment_balance_error:.2e} above the tolerance {BALANCE_TOLERANCE:g}"
+        )
+    return None

@@ -44,8 +44,7 @@ from ._problem import Problem, Start, StartKind, setup
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
 from ._rest import centre_of_mass, rest_features, rest_position
-from ._search import MAX_ROUNDS, ExactSolution, search
-from ._search_run import LIMIT_PATIENCE, Run, search_each
+from ._search import LIMIT_PATIENCE, MAX_ROUNDS, ExactSolution, Run, search, search_each
 from ._topology import lowest_point, with_clamps
 from .equilibrium import (
     BALANCE_TOLERANCE,
@@ -254,27 +253,29 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
 
 
 def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
-    """Search from each start until one is certified; if the problem has junction bumps
-    lower than BUMP_HEIGHT_LIMIT and that fails (or spends LIMIT_PATIENCE topologies),
-    the limit case without them (its message says so), then the rest of the exact
-    search. Else the failure result with the best status reached (balance <
-    complementarity < no convergence); topologies tried and Newton iterations summed
-    over every start. Warm starts share WARM_ROUNDS (past them a cold start is
-    cheaper), cold starts the topologies tried (a later one skips)."""
-    limit = limit_case(problem.tab, problem.tol.moment)
+    """Search from each start until one is certified, no start begun past
+    LIMIT_PATIENCE topologies; if that fails and the problem has junction bumps lower
+    than BUMP_HEIGHT_LIMIT, the limit case without them (its message says so); then
+    the starts held back. Else the failure result with the best status reached
+    (balance < complementarity < no convergence); topologies tried and Newton
+    iterations summed over every search. Warm starts share WARM_ROUNDS (past them a
+    cold start is cheaper), cold starts the topologies tried (a later one skips)."""
     run = Run()
 
     def each(prob: Problem, starts: list[Start], budget, tag: str = ""):
         return search_each(prob, starts, run, budget, _proposal, search, _result, tag, MAX_ROUNDS)
 
-    eq = each(problem, candidates, None if limit is None else LIMIT_PATIENCE)
-    if eq is None and limit is not None:
+    eq = each(problem, candidates, LIMIT_PATIENCE)
+    held_back = run.pending
+    # only now: the limit's look at every junction costs ~10 us, a warm solve ~300
+    limit = None if eq is not None else limit_case(problem.tab, problem.tol.moment)
+    if limit is not None:
         cold = [s for s in candidates if s.kind != StartKind.WARM]
         eq = each(dataclasses.replace(problem, tab=limit.tab), cold, None, "limit case, ")
         if eq is not None:
             return dataclasses.replace(eq, message=f"{eq.message} ({limit.describe()})")
-        if run.cut_short:  # the exact search again, its own budgets only
-            eq = each(problem, cold, None)
+    if eq is None and held_back:  # the exact search goes on where it paused
+        eq = each(problem, held_back, None)
     if eq is not None:
         return eq
     tab = problem.tab
