@@ -276,8 +276,6 @@ class Run:
     shared: dict = field(default_factory=dict)
     """Per problem (by id): [warm rounds left, topologies tried by its cold starts],
     so that resuming goes on as if nothing had paused."""
-    proposals: dict = field(default_factory=dict)
-    """Each start's (label, topology) per problem, proposed once (a QP solve)."""
 
 
 def balance_error(cert: Certificate) -> float:
@@ -313,10 +311,7 @@ def search_each(
         if budget is not None and run.tried >= budget:
             run.pending = list(candidates[k:])
             return None
-        key = (id(problem), start)
-        if key not in run.proposals:
-            run.proposals[key] = propose(problem, start)
-        label, feats = run.proposals[key]
+        label, feats = propose(problem, start)
         rounds = state[0] if warm else max_rounds
         try:
             seen = None if warm else state[1]
