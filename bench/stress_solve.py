@@ -154,13 +154,18 @@ _FIRST_CALL: list[float] = []  # CPU seconds of this process's untimed first sol
 
 
 def first_call() -> float:
-    """CPU seconds of an untimed solve (the paper robot, stock voltages) that loads the
-    compiled kernels (numba's disk cache, or the compile when it is cold), done once
-    per process, so that the load is not counted as the time of the chunk's first
-    configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max)."""
+    """CPU seconds of two untimed solves (the paper robot; a sub-volt strip that needs
+    the least-squares fallback) that load the compiled kernels (numba's disk cache, or
+    the compile when it is cold), done once per process, so that the load is not
+    counted as the time of the chunk's first configuration (it was: 0.34 s with a warm
+    cache, 24 s cold, in the max)."""
     if not _FIRST_CALL:
         t0 = time.process_time()
         solve(_robot("paper", None), [150.0, 0.0, -30.0, 0.0, 150.0])
+        # a sub-volt strip whose search runs the least-squares fallback, which has
+        # kernels of its own: with numba's cache cold (a new checkout) their compile
+        # was counted as the 2.5 s of configuration #2 at seed 0
+        solve(_robot("datasheet", (1, 3, 4)), [-0.137026796868, -0.0257922000811, -0.20429684671])
         _FIRST_CALL.append(time.process_time() - t0)
     return _FIRST_CALL[0]
 
@@ -183,7 +188,9 @@ def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
             rows.append((i, time.process_time() - t0, -2, -2, f"ERROR {exc!r}"[:160], []))
             continue
         dt = time.process_time() - t0
-        rows.append((i, dt, eq.topologies_tried, eq.iterations, "", violations(eq)))
+        # a certified limit case (piezocrawl._limit) is a success; it is counted apart
+        limit = "limit" if "limit case:" in eq.message else ""
+        rows.append((i, dt, eq.topologies_tried, eq.iterations, limit, violations(eq)))
     return rows
 
 
@@ -239,6 +246,8 @@ def main() -> None:
     print(f"failures (NoEquilibriumError): {len(failed)}")
     print(f"errors (any other exception, a defect): {len(errors)}")
     print(f"certificate violations among the solved: {len(broken)}")
+    limits = [r for r in rows if r[4] == "limit"]
+    print(f"certified as a limit case (junction bumps below 1 nm dropped): {len(limits)}")
     print(f"CPU time per solve, ms, p50 / p90 / p99 / max: {_quantiles(times_ms)}")
     print(f"  mean {times_ms.mean():.3g} ms")
     if ok:
@@ -250,6 +259,7 @@ def main() -> None:
         ("error", [(r[0], r[4]) for r in errors]),
         ("failed", [(r[0], r[4]) for r in failed]),
         ("violates", [(r[0], r[5]) for r in broken]),
+        ("limit case", [(r[0], "certified limit") for r in limits]),
     ):
         for i, why in group[:20]:
             line = reproduce_line(configuration(args.seed, i, args.small))
