@@ -135,7 +135,10 @@ def test_a_failure_reports_its_status_message_and_newton_work(
     message starts with the status's standard message, then names every start (the
     QPs and the rest position); nit is the Newton iterations of all starts, positive
     since exact solutions were found, and topologies_tried their topologies. No
-    solution passed the checks, so there is no certificate."""
+    solution passed the checks, so there is no certificate. Its junction bumps are
+    far below a nanometre, so after the four exact starts fail the same four run on
+    the limit problem (piezocrawl._limit), which also fails under this budget and is
+    named in the message."""
     from piezocrawl.equilibrium import STATUS_MESSAGES, SolveStatus
 
     log = _recording_search(monkeypatch)
@@ -145,7 +148,8 @@ def test_a_failure_reports_its_status_message_and_newton_work(
     assert (eq.success, eq.status) == (False, SolveStatus.COMPLEMENTARITY)
     assert eq.message.startswith(STATUS_MESSAGES[SolveStatus.COMPLEMENTARITY] + " (")
     assert "qp" in eq.message and "rest:" in eq.message
-    assert len(log) == 4  # QP, rest, two finer QPs: no start certified
+    assert "limit case, " in eq.message
+    assert len(log) == 8  # QP, rest, two finer QPs, then the same on the limit problem
     assert eq.nit == eq.iterations == sum(it for _, it in log) > 0
     assert eq.topologies_tried == sum(n for n, _ in log)
     assert eq.certificate is None
