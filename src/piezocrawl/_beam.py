@@ -396,8 +396,20 @@ class Feature:
     b: float
 
     def moved(self, a: float, b: float) -> Feature:
-        """The same feature at new positions."""
-        return Feature(self.kind, a, b)
+        """The same feature at new positions.
+
+        Filled in directly, as the frozen dataclass's ``__init__`` would (its three
+        ``object.__setattr__`` calls cost as much again: Newton's result and every
+        iterate of a failure move each contact, a dozen or more per call)."""
+        out = _new_object(Feature)
+        fields = out.__dict__
+        fields["kind"] = self.kind
+        fields["a"] = a
+        fields["b"] = b
+        return out
+
+
+_new_object = object.__new__
 
 
 def flat_moment(tab: PieceTable, a: float, b: float) -> float:
@@ -781,15 +793,22 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
 
 
 def _spans_from(rows: list[float], n_spans: int) -> list[Span]:
-    # rows: per span a, b, left, right (the kernels' end numbers), then its six values
-    width = len(rows) // n_spans if n_spans else 0
-    spans = []
-    for k in range(0, width * n_spans, width):
-        a, b, left, right = rows[k : k + 4]
-        spans.append(
-            Span(a, b, _END_NAMES[int(left)], _END_NAMES[int(right)], *rows[k + 4 : k + width])
-        )
-    return spans
+    # rows: per span a, b, left, right (the kernels' end numbers), then its six values;
+    # one pass over ten-tuples (slicing and int() per span cost as much as the Span)
+    if not n_spans:
+        return []
+    ends = _END_BY_CODE
+    tuples = zip(*[iter(rows)] * _SPAN_ROW, strict=True)
+    return [
+        Span(a, b, ends[left], ends[right], Ma, Va, Mb, Vb, ya, ypa)
+        for a, b, left, right, Ma, Va, Mb, Vb, ya, ypa in tuples
+    ]
+
+
+_SPAN_ROW = 10
+"""Entries per span in the kernels' output: a, b, left, right and the six values."""
+_END_BY_CODE = {float(code): name for code, name in enumerate(_END_NAMES)}
+"""Span end conditions by the kernels' number as it comes back, a float."""
 
 
 def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:
