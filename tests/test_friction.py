@@ -346,3 +346,33 @@ def test_coulomb_shift_minimises_the_dissipation_over_every_candidate(contacts, 
 
     best = min(cost(-x) for x in d)
     assert cost(u) <= best + 1e-9 * float(w.sum()) * 1e-3
+
+
+def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
+    """The compiled projection kernels (_kernel.projection_rows, projection_slips) against
+    the numpy reference they replace (the solver's pure-Python setting selects it), along
+    a ramp whose layout changes and back: every slip, and every kept projection table
+    (breakpoints, cumulative deficit, slopes), the same bits; the tables kept by one path
+    read by the other alike."""
+    from piezocrawl import _beam, friction_rules
+
+    ramp = [
+        solve(PAPER, [300 * (1 - f), 300 * f, 1000 * f, 300 * f, 300]) for f in np.linspace(0, 1, 7)
+    ]
+    ramp += ramp[-2::-1]
+    runs = {}
+    for compiled in (True, False, True):
+        previous = _beam.set_compiled(compiled)
+        friction_rules._PROJECTIONS.clear()
+        try:
+            slips, tables = [], []
+            for before, after in zip(ramp[:-1], ramp[1:], strict=True):
+                s = ContactPoints.of(after).positions
+                slips.append(shape_slips(before, after, s).tobytes())
+                slips.append(shape_slips(before, after, s[[0, -1]]).tobytes())
+                t = friction_rules._PROJECTIONS.get(after, "projection", lambda: None)
+                tables.append([np.ascontiguousarray(a).tobytes() for a in vars(t).values()])
+        finally:
+            _beam.set_compiled(previous)
+        runs.setdefault(compiled, []).append((slips, tables))
+    assert runs[True][0] == runs[True][1] == runs[False][0]

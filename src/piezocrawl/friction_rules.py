@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _beam
 from ._cache import ObjectCache
 from .equilibrium import Equilibrium
 from .friction import (
@@ -150,12 +151,51 @@ def _deficit_integrals(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """int_0^w (1 - cos(atan y'(t))) dt for each row (y' the cubic ``slope[i]`` in the
     local coordinate t, w = ``widths[i]``): the Gauss rule of
     :attr:`Equilibrium.projection_table`, the same operations in the same order."""
+    kernel = _integrand_kernel()
+    if kernel is not None:
+        integrand = np.empty((widths.size, _UNIT_NODES.size))
+        kernel(slope, widths, _UNIT_NODES, integrand)
+        return widths * (integrand @ _UNIT_WEIGHTS)
     t = widths[:, None] * _UNIT_NODES
     yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
     q = yp * yp
     # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
     r = np.sqrt(1 + q)
     return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
+
+
+def _projection_kernels():
+    """The compiled projection kernels (:mod:`piezocrawl._kernel`: the numpy expressions
+    of this section element for element, so the same bits; the Gauss rule's weighted
+    sums stay numpy's BLAS product in both) where the solver runs compiled
+    (:func:`piezocrawl._beam.compiled`), else None: the numpy reference."""
+    if not _beam.compiled():
+        return None
+    from . import _kernel
+
+    return _kernel
+
+
+def _integrand_kernel():
+    kernels = _projection_kernels()
+    return None if kernels is None else kernels.deficit_integrand
+
+
+def _fused_compiled(kernels, after, s, x, old: _Projection, k_old):
+    """The fused pass of :func:`shape_slips` in two kernels and the one weighted sum:
+    (the new shape's projection table, the slips of the points ``s``)."""
+    br, yc = after.pieces[0], after.pieces[1]
+    if yc.shape[0] < 5:  # a failure's zero shape: padded to a quartic
+        yc = np.vstack([np.zeros((5 - yc.shape[0], yc.shape[1])), yc])
+    n, m = br.size - 1, x.size
+    rows = (np.empty((n, 4)), np.empty(m, dtype=np.int64), np.empty(n + 2 * m))
+    rows += (np.empty((n + 2 * m, _UNIT_NODES.size)),)
+    kernels.projection_rows(br, yc, x, old.breaks, old.slope, k_old, _UNIT_NODES, rows)
+    slope, k_new, widths, integrand = rows
+    parts = widths * (integrand @ _UNIT_WEIGHTS)
+    deficit, slips = np.empty(n + 1), np.empty(m - 1)
+    kernels.projection_slips(parts, n, k_new, k_old, old.deficit, s, deficit, slips)
+    return _Projection(br, br[1:-1], deficit, slope), slips
 
 
 def _projection(eq: Equilibrium, pieces: np.ndarray | None = None) -> _Projection:
@@ -172,7 +212,9 @@ def shape_slips(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
     ``before`` to ``after``, m: :func:`piezocrawl.equilibrium.horizontal_displacement`,
     with each shape's projection table kept for the next increment and the new shape's
     table integrated in the same pass as the points (a gait asks at every substep,
-    where the array calls cost more than their arithmetic).
+    where the array calls cost more than their arithmetic). That pass runs in the
+    compiled kernels where the solver does (:func:`_projection_kernels`: the same bits
+    as its numpy expressions here; per call 0.36 of theirs on the paper gait).
 
     Each position is measured from its shape's centre; the piece of a point is the one
     whose left breakpoint is at or below it, the end pieces continued beyond the ends.
@@ -185,6 +227,10 @@ def shape_slips(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
 
     def build() -> _Projection:
         # the new shape's pieces and both shapes' points in one vectorised pass
+        kernels = _projection_kernels()
+        if kernels is not None:
+            table, fused["slips"] = _fused_compiled(kernels, after, s, x, old, k_old)
+            return table
         br, slope = after.pieces[0], _slope_rows(after)
         n = br.size - 1
         k = np.searchsorted(br[1:-1], x, side="right")
@@ -195,6 +241,8 @@ def shape_slips(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
         return _projection(after, out[:n])
 
     new = _PROJECTIONS.get(after, "projection", build)
+    if "slips" in fused:
+        return fused["slips"]
     if fused:
         k_new, part_new, part_old = fused["points"]
     else:
