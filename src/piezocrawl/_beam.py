@@ -396,20 +396,13 @@ class Feature:
     b: float
 
     def moved(self, a: float, b: float) -> Feature:
-        """The same feature at new positions.
-
-        Filled in directly, as the frozen dataclass's ``__init__`` would (its three
-        ``object.__setattr__`` calls cost as much again: Newton's result and every
-        iterate of a failure move each contact, a dozen or more per call)."""
-        out = _new_object(Feature)
-        fields = out.__dict__
-        fields["kind"] = self.kind
-        fields["a"] = a
-        fields["b"] = b
-        return out
-
-
-_new_object = object.__new__
+        """The same feature at new positions."""
+        # through __init__: filling a new instance's __dict__ directly was faster to
+        # build, but a materialised __dict__ makes every later read of kind, a and b
+        # ~3x slower (CPython 3.11's inline attribute values are lost), and the search
+        # reads them far more often than Newton builds features: 40-actuator cold
+        # solves 3-10 % slower, interleaved with main
+        return Feature(self.kind, a, b)
 
 
 def flat_moment(tab: PieceTable, a: float, b: float) -> float:
