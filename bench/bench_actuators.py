@@ -15,6 +15,13 @@ Run: python bench/bench_actuators.py [--n 40] [--sizes 5 10 20 40] [--newton 100
    solve on each path (the compiled path runs its fallback in ``_kernel.bounded_trf``
    and scipy only where that kernel cannot go on).
 
+``--compare DIR``: the cold solves of ``--compare-size`` actuators (40) timed on
+another checkout of the package too (its ``DIR/src``, e.g. an unchanged main:
+``git worktree add --detach /tmp/base main``), compiled, in a child process that solves
+the same voltage sets one at a time, interleaved with this checkout's solves of them
+(``--n`` sets, ``--repeat`` rounds): medians and means of both and their ratios, and
+whether both certified each set.
+
 Times are process CPU times; absolute figures drift with the machine's load, the
 ratios of the same run much less. Before timing, one bounded fallback loads the
 compiled kernels from numba's disk cache (~0.07 s, which counted as the first size's
@@ -190,15 +197,84 @@ def load_kernels() -> None:
     _beam.solve_bounded(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
 
 
+CHILD = """
+import sys, time, warnings
+import numpy as np
+warnings.simplefilter("ignore")
+from piezocrawl import load_robot, solve
+n = int(sys.argv[1])
+robot = load_robot("paper").with_segments([i % 5 for i in range(n)], name=f"paper-{n}")
+solve(robot, [10.0] * n, raise_on_failure=False)
+print("ready", flush=True)
+for line in sys.stdin:
+    v = np.array([float(x) for x in line.split()])
+    t0 = time.process_time()
+    eq = solve(robot, v, raise_on_failure=False)
+    print(repr(time.process_time() - t0), int(eq.success), flush=True)
+"""
+"""Cold solves on another checkout (``--compare``): one voltage set a line in, its
+process time and success out."""
+
+
+def compare_bench(other: str, n: int, n_sets: int, repeat: int, rng) -> None:
+    """Cold solves of ``n`` actuators here and on ``other`` (a child), interleaved."""
+    import os
+    import subprocess
+    import sys
+
+    robot = load_robot("paper").with_segments([i % 5 for i in range(n)], name=f"paper-{n}")
+    volts = random_voltages(robot, n_sets, rng)
+    env = dict(os.environ, PYTHONPATH=os.path.join(other, "src"))
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(n)],
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    mine, theirs, ok = [], [], [0, 0]
+    try:
+        child.stdout.readline()
+        solve(robot, volts[0], raise_on_failure=False)
+        for _ in range(repeat):
+            for v in volts:
+                t0 = time.process_time()
+                eq = solve(robot, v, raise_on_failure=False)
+                mine.append(time.process_time() - t0)
+                ok[0] += eq.success
+                child.stdin.write(" ".join(repr(float(x)) for x in v) + "\n")
+                child.stdin.flush()
+                t, success = child.stdout.readline().split()
+                theirs.append(float(t))
+                ok[1] += int(success)
+    finally:
+        child.stdin.close()
+        child.wait()
+    a, b = np.array(mine) * 1e3, np.array(theirs) * 1e3
+    print(
+        f"\n{n} actuators, cold, compiled, interleaved with {other} ({n_sets} sets x {repeat}):"
+        f"\n  this checkout median {np.median(a):.2f} ms, mean {np.mean(a):.2f} ms;"
+        f" other median {np.median(b):.2f} ms, mean {np.mean(b):.2f} ms"
+        f"\n  ratio median {np.median(a) / np.median(b):.3f}, mean {np.mean(a) / np.mean(b):.3f};"
+        f" certified {ok[0]}/{len(a)} and {ok[1]}/{len(b)}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n", type=int, default=40, help="cold solves per size")
     parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 40])
     parser.add_argument("--newton", type=int, default=100, help="solves whose Newton calls")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--compare", metavar="DIR", help="checkout to time beside this one")
+    parser.add_argument("--compare-size", type=int, default=40)
+    parser.add_argument("--repeat", type=int, default=2, help="rounds of --compare")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     load_kernels()
+    if args.compare:
+        compare_bench(args.compare, args.compare_size, args.n, args.repeat, rng)
+        return
     if args.newton:
         newton_bench(args.newton, rng)
     if args.n:
