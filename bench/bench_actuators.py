@@ -15,6 +15,12 @@ Run: python bench/bench_actuators.py [--n 40] [--sizes 5 10 20 40] [--newton 100
    solve on each path (the compiled path runs its fallback in ``_kernel.bounded_trf``
    and scipy only where that kernel cannot go on).
 
+``--breakdown``: where the compiled cold solves of ``--compare-size`` actuators spend
+their time (``--n`` sets): the parts the solve calls wrapped and timed (the QP
+proposal, Newton's kernel and the Python around it, the bounded fallback, the checks,
+the repairs, the result), per solve, with Newton's calls, iterations and how many of
+them ran out of iterations.
+
 ``--compare DIR``: the cold solves of ``--compare-size`` actuators (40) timed on
 another checkout of the package too (its ``DIR/src``, e.g. an unchanged main:
 ``git worktree add --detach /tmp/base main``), compiled, in a child process that solves
@@ -35,6 +41,15 @@ median, 0.105 -> 0.067 mean). 20 actuators 3.27 / 13.3 -> 3.39 / 4.9 (mean 0.37x
 All 30 certified per size on both. Issue #10's 5 ms median at 40 actuators is not met:
 of a 7.9 ms solve the compiled Newton is 19 %, the fallback ~4 %; the rest is the QP
 proposal, the zero-gravity rest start and the checks.
+
+Measured on the actuators2 branch (2 cores, load 4-7, so the absolute figures are
+inflated; ``--breakdown --n 30``): of a 13.7 ms mean 40-actuator solve, the QP proposal
+31 %, Newton 27 % (the kernel 18 %: 8.8 calls per solve, 9.7 iterations per call, 20
+of 263 calls run all 40 iterations without converging, 31 % of the iterations; a
+Jacobian is 3 residual evaluations whatever n), the bounded fallback 10 % (0.73 per
+solve, its kernel 6.5 %), the checks 11 %, normalize and repairs 9 %, the result 4 %.
+``--compare`` against main at 719b6d6, both ways round (parent / child bias a few per
+cent): median 0.975 and 0.987, mean 0.94-0.97, 120/120 certified on both.
 """
 
 from __future__ import annotations
@@ -260,6 +275,73 @@ def compare_bench(other: str, n: int, n_sets: int, repeat: int, rng) -> None:
     )
 
 
+def breakdown(n: int, n_sets: int, rng) -> None:
+    """Print where cold solves of ``n`` actuators spend their time (``--breakdown``)."""
+    from collections import defaultdict
+
+    from piezocrawl import _kernel, _search, solver
+
+    robot = load_robot("paper").with_segments([i % 5 for i in range(n)], name=f"paper-{n}")
+    volts = random_voltages(robot, n_sets, rng)
+    solve(robot, volts[0], raise_on_failure=False)
+    spent, calls, newton_out = defaultdict(float), defaultdict(int), []
+    wrapped = [
+        (solver, "_proposal", "QP proposal (solver._proposal)"),  # private-ok: a bench probe
+        (_kernel, "newton_packed", "Newton, compiled kernel"),
+        (_beam, "newton", "Newton, all (kernel and Python)"),
+        (_kernel, "bounded_trf", "bounded fallback, kernel"),
+        (_beam, "solve_bounded", "bounded fallback, all (with its polish)"),
+        (_search, "check", "checks (_topology.check)"),
+        (_kernel, "shape_pieces", "  of which shape_pieces (kernel)"),
+        (_search, "normalize", "normalize"),
+        (_search, "repairs", "repairs"),
+        (_search, "speculative_repairs", "speculative repairs"),
+        (solver, "_result", "result (solver._result)"),  # private-ok: a bench probe
+    ]
+    originals = [(mod, name, getattr(mod, name)) for mod, name, _ in wrapped]
+
+    def timed(real, key):
+        def call(*args, **kw):
+            t0 = time.process_time()
+            try:
+                out = real(*args, **kw)
+            finally:
+                spent[key] += time.process_time() - t0
+                calls[key] += 1
+            if real is originals[1][2]:
+                newton_out.append((out[0], out[1]))
+            return out
+
+        return call
+
+    for (mod, name, key), (_, _, real) in zip(wrapped, originals, strict=True):
+        setattr(mod, name, timed(real, key))
+    try:
+        total = 0.0
+        for v in volts:
+            t0 = time.process_time()
+            solve(robot, v, raise_on_failure=False)
+            total += time.process_time() - t0
+    finally:
+        for mod, name, real in originals:
+            setattr(mod, name, real)
+    per = 1e3 / n_sets
+    print(f"\n{n} actuators, cold, compiled: {total * per:.2f} ms per solve (mean, wrapped)")
+    for _, _, key in wrapped:
+        share = spent[key] / total
+        print(
+            f"  {key:42s} {spent[key] * per:7.3f} ms {share:6.1%}  {calls[key] / n_sets:5.2f} calls"
+        )
+    status = np.array([s for s, _ in newton_out])
+    its = np.array([i for _, i in newton_out])
+    budget = status == _kernel.BUDGET
+    print(
+        f"  Newton: {its.mean():.1f} iterations per call; {budget.sum()} of {its.size} calls "
+        f"ran out of iterations, {its[budget].sum() / its.sum():.0%} of all iterations; "
+        "a Jacobian costs 3 residual evaluations (coloured), whatever n"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n", type=int, default=40, help="cold solves per size")
@@ -269,9 +351,13 @@ def main() -> None:
     parser.add_argument("--compare", metavar="DIR", help="checkout to time beside this one")
     parser.add_argument("--compare-size", type=int, default=40)
     parser.add_argument("--repeat", type=int, default=2, help="rounds of --compare")
+    parser.add_argument("--breakdown", action="store_true", help="where the time goes")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     load_kernels()
+    if args.breakdown:
+        breakdown(args.compare_size, args.n, rng)
+        return
     if args.compare:
         compare_bench(args.compare, args.compare_size, args.n, args.repeat, rng)
         return
