@@ -376,3 +376,28 @@ def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
             _beam.set_compiled(previous)
         runs.setdefault(compiled, []).append((slips, tables))
     assert runs[True][0] == runs[True][1] == runs[False][0]
+
+
+def test_coulomb_rule_keeps_a_one_number_coefficient_array_and_asks_a_field_every_time():
+    """CoulombStickSlip.coefficients: for one number, the array of the first call with as
+    many points, which holds that number wherever the points are (friction_at's own
+    answer for the new points, compared); a per-position field is evaluated anew."""
+    from piezocrawl.friction_rules import CoulombStickSlip
+
+    rule = CoulombStickSlip(PAPER, 0.3, 0.5)
+    first = rule.coefficients(0.3, np.array([-0.2, 0.0, 0.1]), "mu")
+    moved = np.array([-0.1, 0.05, 0.2])
+    again = rule.coefficients(0.3, moved, "mu")
+    assert again is first and np.array_equal(again, friction_at(0.3, PAPER, moved, "mu"))
+    assert np.array_equal(rule.coefficients(0.5, moved[:2], "mu_static"), [0.5, 0.5])
+    calls = []
+
+    def field(s):
+        calls.append(s.copy())
+        return 0.2 + s
+
+    assert np.array_equal(rule.coefficients(field, moved, "mu"), 0.2 + moved)
+    assert np.array_equal(rule.coefficients(field, moved + 0.01, "mu"), 0.2 + (moved + 0.01))
+    assert len(calls) == 2
+    with pytest.raises(ConfigError, match="mu"):
+        CoulombStickSlip(PAPER, -0.3, 0.5).coefficients(-0.3, moved, "mu")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -318,6 +318,22 @@ class CoulombStickSlip(FrictionRule):
     mu: FrictionSpec
     mu_static: FrictionSpec
     push: float = 0.0
+    kept: dict = field(default_factory=dict, compare=False, repr=False)
+    """The coefficient arrays of a one-number ``mu`` or ``mu_static``, per name and number
+    of contact points (:meth:`coefficients`)."""
+
+    def coefficients(self, mu: FrictionSpec, s: np.ndarray, name: str) -> np.ndarray:
+        """``friction_at(mu, robot, s, name)``; for one number (a float or an int), the
+        array of the first call with as many points, kept: it holds that number at every
+        point, wherever they are (a gait asks at every substep, and the checks and the
+        array cost more than the rest of the rule's Python)."""
+        if type(mu) not in (float, int):
+            return friction_at(mu, self.robot, s, name)
+        key = (name, s.size)
+        out = self.kept.get(key)
+        if out is None:
+            out = self.kept[key] = friction_at(mu, self.robot, s, name)
+        return out
 
     def increment(self, step, prev, eq, held_at=None, at_rest=False) -> FrictionIncrement:
         points, d = _points_and_shape_slips(prev, eq)
@@ -326,8 +342,8 @@ class CoulombStickSlip(FrictionRule):
         r = stick_slip_shift(
             d,
             points.normal,
-            friction_at(self.mu, self.robot, s, "mu"),
-            friction_at(self.mu_static, self.robot, s, "mu_static"),
+            self.coefficients(self.mu, s, "mu"),
+            self.coefficients(self.mu_static, s, "mu_static"),
             self.push,
             held=held,
             at_rest=at_rest,
