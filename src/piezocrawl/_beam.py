@@ -852,18 +852,14 @@ def solve_bounded(tab: PieceTable, features: list[Feature], *, scale: float = 1.
 
     # scipy refuses empty bounds (two starting positions a hair apart) and a start whose
     # residual is not finite: no bounded solution from this start. Checked here, not by
-    # catching scipy's ValueError, which would also swallow a bug raised in residuals.
-    # The start's residuals on the path that runs: the kernels' are the reference's bit
-    # for bit (tests/test_kernel.py), and the Python ones cost a fallback on 40
-    # actuators as much as a tenth of its kernel
-    compiled = _use_compiled()
+    # catching scipy's ValueError, which would also swallow a bug raised in residuals
+    # (the start on the reference residuals, so such a bug shows on either path)
     if not (np.all(lo < hi) and np.all((lo <= z0) & (z0 <= hi))):
         raise NoConvergence("least squares cannot start: empty bounds", features)
-    start = _kernel_fun(tab, features, slots, scale, bad)(z0) if compiled else reference_fun(z0)
-    if not np.all(np.isfinite(start)):
+    if not np.all(np.isfinite(reference_fun(z0))):
         raise NoConvergence("least squares cannot start: residuals not finite", features)
     fun, jac = reference_fun, "2-point"
-    if compiled:
+    if _use_compiled():
         if _trf_kernel:
             end = _bounded_kernel(tab, features, slots, scale, z0, lo, hi)
             if end is not None:
@@ -951,8 +947,18 @@ def _compiled_residuals(tab, features, slots, scale, bad, lo, hi):
     from scipy.optimize._numdiff import approx_derivative
 
     kernel = _kernel_module()
-    ints, ends, table = _packed_topology(tab, features, slots)
-    fun = _kernel_fun(tab, features, slots, scale, bad)
+    ints = [len(features), len(slots), 0, 0]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    ints = np.array(ints, dtype=np.int64)
+    ends = np.array([f.a for f in features] + [f.b for f in features], dtype=np.float64)
+    table = tab.kernel_table
+
+    def fun(z):
+        out = kernel.residuals_packed(table, ints, np.concatenate([ends, z]))
+        if out[0] != kernel.OK:  # the reference raises DegenerateTopology there
+            return bad
+        return out[2:] / scale
 
     def jac(z):
         ok, transposed = kernel.fallback_jacobian(
@@ -964,30 +970,6 @@ def _compiled_residuals(tab, features, slots, scale, bad, lo, hi):
         return approx_derivative(fun, z, method="2-point", bounds=(lo, hi))
 
     return fun, jac
-
-
-def _packed_topology(tab, features, slots):
-    """(ints, feature ends, table) of a topology as the kernels' packed calls take them."""
-    ints = [len(features), len(slots), 0, 0]
-    ints += [_KIND_CODES[f.kind] for f in features]
-    ints += [i for i, _ in slots] + [side for _, side in slots]
-    ends = np.array([f.a for f in features] + [f.b for f in features], dtype=np.float64)
-    return np.array(ints, dtype=np.int64), ends, tab.kernel_table
-
-
-def _kernel_fun(tab, features, slots, scale, bad):
-    """The fallback's residual function on the kernels: the reference ``fun`` of
-    :func:`solve_bounded`'s values (``bad`` where the span solution fails)."""
-    kernel = _kernel_module()
-    ints, ends, table = _packed_topology(tab, features, slots)
-
-    def fun(z):
-        out = kernel.residuals_packed(table, ints, np.concatenate([ends, z]))
-        if out[0] != kernel.OK:  # the reference raises DegenerateTopology there
-            return bad
-        return out[2:] / scale
-
-    return fun
 
 
 # --------------------------------------------------------------------------- polynomials
