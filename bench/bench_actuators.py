@@ -49,7 +49,16 @@ of 263 calls run all 40 iterations without converging, 31 % of the iterations; a
 Jacobian is 3 residual evaluations whatever n), the bounded fallback 10 % (0.73 per
 solve, its kernel 6.5 %), the checks 11 %, normalize and repairs 9 %, the result 4 %.
 ``--compare`` against main at 719b6d6, both ways round (parent / child bias a few per
-cent): median 0.975 and 0.987, mean 0.94-0.97, 120/120 certified on both.
+cent), 40 sets x 3, two seeds: median 0.97-1.00, mean 0.98-1.02, 120/120 certified on
+both: unchanged within the noise (the branch's cut, the Python around the Newton
+kernel, is a few per cent of Newton's 27 %). What is left in Newton: the calls that run
+out of iterations stall (a residual that no longer falls, forced line-search steps);
+a stall rule (stop when the best residual has not fallen below 0.9 of its value 8
+iterations before) fires on all 46 such calls of the regression set, its gaits and
+these solves and stops no call that converges, but it also ends 31 calls that end in
+StepRejected as NoConvergence earlier, which the search treats differently, and a
+failure's last iterate is what the search repairs from where no fallback follows: a
+search decision, not a kernel one.
 """
 
 from __future__ import annotations

@@ -16,6 +16,14 @@ timed on another checkout of the package (its ``DIR/src``, e.g. an unchanged mai
 ``git worktree add --detach /tmp/base main``) in a child process, interleaved with
 this one's runs (absolute times drift with the machine's load), and printed as ratios,
 with both checkouts' motion per cycle.
+
+Measured on the actuators2 branch against main at 719b6d6 (2 busy cores, both ways
+round, 7 runs each): the 4 x 20 cycle 0.85-0.89 of main, the default two-cycle ramp
+0.87-0.89, the same motion per cycle to 12 digits; in the breakdown the friction
+increments 51 -> 38 ms per cycle, of which the shape slips 25.5 -> 13 ms (compiled
+projection kernels); the solves (~80 ms, the warm path's) and the rest of the loop
+(~20 ms: the contact tracks of ``_motion``, the ramp's bookkeeping, the wrappers)
+unchanged.
 """
 
 from __future__ import annotations
