@@ -346,3 +346,58 @@ def test_coulomb_shift_minimises_the_dissipation_over_every_candidate(contacts, 
 
     best = min(cost(-x) for x in d)
     assert cost(u) <= best + 1e-9 * float(w.sum()) * 1e-3
+
+
+def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
+    """The compiled projection kernels (_kernel.projection_rows, projection_slips) against
+    the numpy reference they replace (the solver's pure-Python setting selects it), along
+    a ramp whose layout changes and back: every slip, and every kept projection table
+    (breakpoints, cumulative deficit, slopes), the same bits; the tables kept by one path
+    read by the other alike."""
+    from piezocrawl import _beam, friction_rules
+
+    ramp = [
+        solve(PAPER, [300 * (1 - f), 300 * f, 1000 * f, 300 * f, 300]) for f in np.linspace(0, 1, 7)
+    ]
+    ramp += ramp[-2::-1]
+    runs = {}
+    for compiled in (True, False, True):
+        previous = _beam.set_compiled(compiled)
+        friction_rules._PROJECTIONS.clear()
+        try:
+            slips, tables = [], []
+            for before, after in zip(ramp[:-1], ramp[1:], strict=True):
+                s = ContactPoints.of(after).positions
+                slips.append(shape_slips(before, after, s).tobytes())
+                slips.append(shape_slips(before, after, s[[0, -1]]).tobytes())
+                t = friction_rules._PROJECTIONS.get(after, "projection", lambda: None)
+                tables.append([np.ascontiguousarray(a).tobytes() for a in vars(t).values()])
+        finally:
+            _beam.set_compiled(previous)
+        runs.setdefault(compiled, []).append((slips, tables))
+    assert runs[True][0] == runs[True][1] == runs[False][0]
+
+
+def test_coulomb_rule_keeps_a_one_number_coefficient_array_and_asks_a_field_every_time():
+    """CoulombStickSlip.coefficients: for one number, the array of the first call with as
+    many points, which holds that number wherever the points are (friction_at's own
+    answer for the new points, compared); a per-position field is evaluated anew."""
+    from piezocrawl.friction_rules import CoulombStickSlip
+
+    rule = CoulombStickSlip(PAPER, 0.3, 0.5)
+    first = rule.coefficients(0.3, np.array([-0.2, 0.0, 0.1]), "mu")
+    moved = np.array([-0.1, 0.05, 0.2])
+    again = rule.coefficients(0.3, moved, "mu")
+    assert again is first and np.array_equal(again, friction_at(0.3, PAPER, moved, "mu"))
+    assert np.array_equal(rule.coefficients(0.5, moved[:2], "mu_static"), [0.5, 0.5])
+    calls = []
+
+    def field(s):
+        calls.append(s.copy())
+        return 0.2 + s
+
+    assert np.array_equal(rule.coefficients(field, moved, "mu"), 0.2 + moved)
+    assert np.array_equal(rule.coefficients(field, moved + 0.01, "mu"), 0.2 + (moved + 0.01))
+    assert len(calls) == 2
+    with pytest.raises(ConfigError, match="mu"):
+        CoulombStickSlip(PAPER, -0.3, 0.5).coefficients(-0.3, moved, "mu")

@@ -397,6 +397,11 @@ class Feature:
 
     def moved(self, a: float, b: float) -> Feature:
         """The same feature at new positions."""
+        # through __init__: filling a new instance's __dict__ directly was faster to
+        # build, but a materialised __dict__ makes every later read of kind, a and b
+        # ~3x slower (CPython 3.11's inline attribute values are lost), and the search
+        # reads them far more often than Newton builds features: 40-actuator cold
+        # solves 3-10 % slower, interleaved with main
         return Feature(self.kind, a, b)
 
 
@@ -781,15 +786,22 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
 
 
 def _spans_from(rows: list[float], n_spans: int) -> list[Span]:
-    # rows: per span a, b, left, right (the kernels' end numbers), then its six values
-    width = len(rows) // n_spans if n_spans else 0
-    spans = []
-    for k in range(0, width * n_spans, width):
-        a, b, left, right = rows[k : k + 4]
-        spans.append(
-            Span(a, b, _END_NAMES[int(left)], _END_NAMES[int(right)], *rows[k + 4 : k + width])
-        )
-    return spans
+    # rows: per span a, b, left, right (the kernels' end numbers), then its six values;
+    # one pass over ten-tuples (slicing and int() per span cost as much as the Span)
+    if not n_spans:
+        return []
+    ends = _END_BY_CODE
+    tuples = zip(*[iter(rows)] * _SPAN_ROW, strict=True)
+    return [
+        Span(a, b, ends[left], ends[right], Ma, Va, Mb, Vb, ya, ypa)
+        for a, b, left, right, Ma, Va, Mb, Vb, ya, ypa in tuples
+    ]
+
+
+_SPAN_ROW = 10
+"""Entries per span in the kernels' output: a, b, left, right and the six values."""
+_END_BY_CODE = {float(code): name for code, name in enumerate(_END_NAMES)}
+"""Span end conditions by the kernels' number as it comes back, a float."""
 
 
 def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> NewtonFailure:
