@@ -29,8 +29,10 @@ fresh piece table's arrays built on first use, are not in any row.
 
 ``--base SRC`` measures the cold and warm medians of this checkout and of the package
 at ``SRC`` (e.g. the ``src`` of a worktree of the unchanged main, put on
-``PYTHONPATH``) in alternating subprocesses and prints their ratios (absolute times
-drift with the machine's load; the ratio of interleaved runs does not).
+``PYTHONPATH``): one worker process each, asked in turn for a batch (``--n`` cold
+solves and a ramp of ``--n`` warm-started ones), ``--rounds`` times, and prints the
+median of the rounds' ratios (absolute times drift with the machine's load; the
+ratio of back-to-back batches much less).
 """
 
 from __future__ import annotations
@@ -233,30 +235,57 @@ def print_stages(n: int) -> None:
     print(f"  {'sum of the stages':42s} {parts:7.1f} us ({rest})")
 
 
-def compare_with(base: str, n: int, rounds: int = 3) -> None:
-    """This checkout against the package at ``base``, alternating subprocesses."""
+def compare_with(base: str, n: int, rounds: int = 12) -> None:
+    """This checkout against the package at ``base``: one worker process each, kept
+    alive, asked in turn (the order swapped every round) for a batch of cold solves
+    and a warm-started ramp; each round's ratio is this / base from back-to-back
+    batches, so the machine's drift cancels; medians over the rounds."""
     here_src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
-    runs: dict[str, list[dict]] = {"this": [], "base": []}
-    for _ in range(rounds):
-        for name, src in (("base", base), ("this", here_src)):
-            env = dict(os.environ, PYTHONPATH=src)
-            out = subprocess.run(
-                [sys.executable, __file__, "--n", str(n), "--solves-json"],
-                env=env,
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            runs[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
-    print(f"this checkout against {base} ({rounds} alternating runs each, n = {n})")
-    for key in ("cold median", "warm-started median"):
-        this = [r[key] for r in runs["this"]]
-        ref = [r[key] for r in runs["base"]]
-        ratios = [a / b for a, b in zip(this, ref, strict=True)]
-        print(
-            f"  {key:22s} this {np.median(this):.3f} ms, base {np.median(ref):.3f} ms, "
-            f"ratio {np.median(ratios):.2f} (runs {', '.join(f'{r:.2f}' for r in ratios)})"
+    workers = {}
+    for name, src in (("base", base), ("this", here_src)):
+        workers[name] = subprocess.Popen(
+            [sys.executable, __file__, "--n", str(n), "--worker"],
+            env=dict(os.environ, PYTHONPATH=src),
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
         )
+    ratios: dict[str, list[float]] = {"cold median": [], "warm-started median": []}
+    medians: dict[str, dict[str, list[float]]] = {"this": {}, "base": {}}
+    for r in range(rounds):
+        got = {}
+        for name in ("base", "this") if r % 2 == 0 else ("this", "base"):
+            workers[name].stdin.write("go\n")
+            workers[name].stdin.flush()
+            got[name] = json.loads(workers[name].stdout.readline())
+            for key, value in got[name].items():
+                medians[name].setdefault(key, []).append(value)
+        for key in ratios:
+            ratios[key].append(got["this"][key] / got["base"][key])
+    for w in workers.values():
+        w.stdin.close()
+        w.wait()
+    print(f"this checkout against {base} ({rounds} rounds of back-to-back batches, n = {n})")
+    for key, rs in ratios.items():
+        this, ref = np.median(medians["this"][key]), np.median(medians["base"][key])
+        print(
+            f"  {key:22s} this {this:.3f} ms, base {ref:.3f} ms, ratio {np.median(rs):.3f} "
+            f"(rounds' ratios p10 {np.percentile(rs, 10):.3f}, p90 {np.percentile(rs, 90):.3f})"
+        )
+
+
+def serve(n: int) -> None:
+    """The worker of :func:`compare_with`: one line in, the medians of a batch out."""
+    warnings.simplefilter("ignore", RuntimeWarning)
+    robot = load_robot("paper")
+    solve(robot, [300, 300, 1000, 300, 300])
+    sets = random_sets(robot, n, np.random.default_rng(0))
+    warm_times(robot, n)  # every kernel the ramp needs loaded before timing
+    for _ in sys.stdin:
+        cold = cold_times(robot, sets) * 1e3
+        warm = warm_times(robot, n) * 1e3
+        out = {"cold median": float(np.median(cold)), "warm-started median": float(np.median(warm))}
+        print(json.dumps(out), flush=True)
 
 
 def main() -> None:
@@ -266,6 +295,8 @@ def main() -> None:
     parser.add_argument("--solves-json", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--stages", action="store_true", help="the warm solve's stages")
     parser.add_argument("--base", help="compare with the package at this src directory")
+    parser.add_argument("--rounds", type=int, default=12, help="rounds of --base")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.json:
         print(json.dumps(measure(args.n)))
@@ -276,8 +307,11 @@ def main() -> None:
     if args.stages:
         print_stages(args.n)
         return
+    if args.worker:
+        serve(args.n)
+        return
     if args.base:
-        compare_with(args.base, args.n)
+        compare_with(args.base, args.n, args.rounds)
         return
     env = dict(os.environ, **{PURE_PYTHON_ENV: "1"})
     here = measure(args.n)

@@ -247,3 +247,84 @@ def test_fast_construction_is_the_constructor():
         built.g = 0.0
     bad = dict(given, success=True, status=SolveStatus.BALANCE)
     assert _error(lambda: new_equilibrium(**bad)) == _error(lambda: Equilibrium(**bad))
+
+
+def _topology(rng, x0: float, x1: float, gap: float, at_end: float) -> list:
+    """A random topology of touch points, flats, tips and clamps, often normal, often
+    a hair from being so: positions on and near the ends (within and beyond NEWTON_GAP
+    x length and the merge gap), neighbours at about the merge gap, ends misplaced or
+    doubled, the order sometimes shuffled."""
+    from piezocrawl._beam import CLAMPED, FLAT, POINT, TIP, Feature
+
+    near = max(at_end, gap)
+
+    def position():
+        return [
+            x0, x1, x0 + rng.uniform(0, 3) * near, x1 - rng.uniform(0, 3) * near,
+            rng.uniform(x0, x1),
+        ][rng.integers(5)]
+
+    body = []
+    for _ in range(rng.integers(0, 5)):
+        if body and rng.random() < 0.4:  # right after the one before, about the gap
+            a = body[-1].b + gap * float(rng.choice([0.5, 1.0, 1.0 + 1e-9, 1.5, 0.0]))
+        else:
+            a = position()
+        if rng.random() < 0.5:
+            body.append(Feature(POINT, a, a))
+        else:
+            b = a + float(rng.choice([0.0, 0.5 * gap, 2 * gap, rng.uniform(0, 0.1)]))
+            body.append(Feature(FLAT, a, min(b, x1) if rng.random() < 0.8 else b))
+    if rng.random() < 0.8:
+        body.sort(key=lambda f: f.a)
+    else:
+        rng.shuffle(body)
+    ends = {0: [], 1: [TIP], 2: [CLAMPED], 3: [TIP, CLAMPED]}
+    left = [Feature(k, x0, x0) for k in ends[int(rng.integers(4))]]
+    right = [Feature(k, x1, x1) for k in ends[int(rng.integers(4))]]
+    if rng.random() < 0.1:
+        left, right = right, left  # each end feature at the other end of the list
+    return left + body + right
+
+
+def test_is_normal_only_where_normalize_changes_nothing():
+    """solver.is_normal against normalize itself (the reference), on 20,000 random
+    topologies of the paper strip built to sit on and about every threshold: where it
+    says normal, normalize returns the same features in the same order; and it says so
+    for most of normalize's fixed points (else the lean path would gain nothing)."""
+    from piezocrawl._beam import NEWTON_GAP
+    from piezocrawl._topology import normalize
+
+    paper = load_robot("paper")
+    problem = setup(paper, [300.0] * 5, None, (), None, None, False)
+    tab, gap = problem.tab, problem.tol.merge_gap
+    rng = np.random.default_rng(3)
+    said = fixed = both = 0
+    for _ in range(20000):
+        features = _topology(rng, tab.x0, tab.x1, gap, NEWTON_GAP * (tab.x1 - tab.x0))
+        normal = solver_module.is_normal(tab, features, gap)
+        unchanged = normalize(tab, features, gap) == features
+        assert unchanged or not normal, features
+        said += normal
+        fixed += unchanged
+        both += normal and unchanged
+    assert said > 2000 and both >= 0.8 * fixed
+
+
+def test_a_continuations_predicted_topologies_are_normal():
+    """On the bench's ramp every predicted topology the lean path starts from is normal
+    (so normalize is skipped), and normalize agrees."""
+    from piezocrawl._problem import extrapolate
+    from piezocrawl._topology import normalize
+
+    paper = load_robot("paper")
+    robot, rows, _ = _continuations()[0]
+    eqs = list(iter_solutions(robot, rows))
+    tab_problem = setup(paper, rows[0], None, (), None, None, False)
+    gap = tab_problem.tol.merge_gap
+    predicted = [extrapolate(a, b) for a, b in zip(eqs[:-1], eqs[1:], strict=True)]
+    predicted = [p for p in predicted if p]
+    assert len(predicted) > len(rows) // 2
+    for p in predicted:
+        assert solver_module.is_normal(tab_problem.tab, p, gap)
+        assert normalize(tab_problem.tab, p, gap) == p

@@ -26,7 +26,7 @@ from ._beam import END_KINDS, FLAT, Feature, PieceTable
 from ._cache import ObjectCache
 from ._tolerances import Tolerances
 from ._voltages import converted, voltage_map
-from .equilibrium import ClampSpec, Equilibrium, strip_mass, weight_sums
+from .equilibrium import ClampSpec, Equilibrium, new_frozen, strip_mass, weight_sums
 from .errors import ConfigError
 from .robot import Payload, Robot
 
@@ -81,9 +81,11 @@ def point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
     return out
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)
 class Problem:
-    """One solve's inputs, checked and in SI units, with its tolerances."""
+    """One solve's inputs, checked and in SI units, with its tolerances. (No slots:
+    :meth:`Loads.problem` builds one per solve through
+    :func:`~piezocrawl.equilibrium.new_frozen`, ~3 us less than the constructor.)"""
 
     robot: Robot
     voltages: np.ndarray
@@ -177,11 +179,21 @@ class PieceLayout:
         """The piece table for the segment curvatures ``kappa`` (an array or a list of
         floats) and payload ``masses``."""
         kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
+        return self.table_of(tuple([kap[s] for s in self.segment]), self.masses(masses), g)
+
+    def masses(self, masses) -> tuple[float, ...]:
+        """The point mass at every boundary, kg, for payload ``masses``."""
         mass = [0.0] * len(self.x)
         for k, m in zip(self.slot, masses, strict=True):
             mass[k] += float(m)
-        return PieceTable(
-            self.x, self.EI, tuple(kap[s] for s in self.segment), self.q, tuple(mass), float(g)
+        return tuple(mass)
+
+    def table_of(self, kappa: tuple, mass: tuple, g: float) -> PieceTable:
+        """``PieceTable(x, EI, kappa, q, mass, g)`` of this layout for the piece
+        curvatures ``kappa`` and boundary masses ``mass`` (:meth:`masses`), built through
+        :func:`~piezocrawl.equilibrium.new_frozen` (its six fields at once)."""
+        return new_frozen(
+            PieceTable, x=self.x, EI=self.EI, kappa=kappa, q=self.q, mass=mass, g=float(g)
         )
 
 
@@ -236,6 +248,8 @@ class Loads:
     """The tolerances of this layout and weight with zero natural curvature. Their moment
     scale is max(weight x length, 1e-12), so a table whose largest |EI kappa0| does not
     exceed it has the same tolerances (:meth:`problem` reuses them)."""
+    boundary_masses: tuple[float, ...]
+    """The piece table's point mass at every boundary, kg (:meth:`PieceLayout.masses`)."""
 
     @classmethod
     def build(cls, robot: Robot, masses, clamp: ClampSpec, g: float) -> Loads:
@@ -251,16 +265,21 @@ class Loads:
         return cls(
             g, clamp, cl, cr, layout, kg, payloads, total_mass,
             weight_sums(robot.table, g, payloads), Tolerances.for_table(flat, g * total_mass),
+            flat.mass,
         )
 
     def problem(self, robot: Robot, kappa, v_phys: np.ndarray, v_model: np.ndarray) -> Problem:
         """The :class:`Problem` of these loads for the piece curvatures ``kappa`` (from
         the voltages ``v_phys`` and ``v_model``, :func:`converted`)."""
-        tab = self.layout.table(kappa, self.masses, self.g)
+        layout = self.layout
+        kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
+        piece_kappa = tuple([kap[s] for s in layout.segment])
+        tab = layout.table_of(piece_kappa, self.boundary_masses, self.g)
         tol = self.gravity_tolerances
         if max(tab.flat_moment_magnitudes) > tol.moment_scale:
             tol = Tolerances.for_table(tab, self.g * self.total_mass)
-        return Problem(
+        return new_frozen(
+            Problem,
             robot=robot,
             voltages=v_phys,
             model_voltages=v_model,

@@ -749,6 +749,68 @@ _EQUILIBRIUM_DEFAULTS = {
 """The fields of :class:`Equilibrium` that have a default."""
 
 
+def checked_result(
+    problem, features, checked, tried: int, nit: int, tolerance: float = BALANCE_TOLERANCE
+) -> Equilibrium:
+    """The result of an exact solution of ``problem`` (a solve's
+    :class:`~piezocrawl._problem.Problem`) on the topology ``features`` that passed the
+    complementarity checks (``checked``, its :class:`~piezocrawl._topology.CheckResult`):
+    its contacts, clamp reactions and certificate, the balance of every load checked
+    from the kernel's forces; ``tried`` and ``nit`` the topologies and Newton
+    iterations of the whole solve. Success if both balance errors are at most
+    ``tolerance`` (:data:`BALANCE_TOLERANCE`), else status 1."""
+    tab, robot = problem.tab, problem.robot
+    table = robot.table
+    forces, clamps = checked.kernel_forces  # of these features and spans
+    contacts = ground_contacts(tab, table, features, forces, robot.width)
+    reactions = tuple(map(clamp_reaction, clamps)) if clamps else ()
+    g, payloads = problem.g, problem.payloads
+    breaks = checked.pieces[0]
+    x_range = (float(breaks[0]), float(breaks[-1]))
+    ground = point_forces(contacts, payloads, reactions, g, x_range)
+    f_err, m_err = balance_errors(
+        _load_sums(table, g, payloads, contacts, reactions, ground, x_range, problem.weight_sums)
+    )
+    certificate = new_frozen(
+        Certificate,
+        force_balance_error=f_err,
+        moment_balance_error=m_err,
+        min_height_m=checked.min_height,
+        min_point_force_N=checked.min_point_force,
+    )
+    certified = max(f_err, m_err) <= tolerance
+    status = SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE
+    eq = new_equilibrium(
+        contacts=contacts,
+        clamp_reactions=reactions,
+        pieces=checked.pieces,
+        success=certified,
+        message=STATUS_MESSAGES[status],
+        iterations=nit,
+        topology=tuple(features),
+        status=status,
+        topologies_tried=tried,
+        certificate=certificate,
+        **problem.result_fields(),
+    )
+    # what Equilibrium.point_forces() would compute from the same fields, kept
+    eq.__dict__["_point_forces"] = tuple(ground)
+    return eq
+
+
+def clamp_reaction(c) -> ClampReaction:
+    """The :class:`ClampReaction` of the kernel's clamp forces ``c``
+    (:class:`~piezocrawl._beam.ClampForces`)."""
+    return new_frozen(
+        ClampReaction,
+        side="left" if c.left else "right",
+        force=float(c.force),
+        moment=float(c.couple),
+        bending_moment=float(c.bending_moment),
+        position=float(c.position),
+    )
+
+
 def rest_equilibrium(shape: PPoly, topology, min_height: float, inputs: dict) -> Equilibrium:
     """The result of the rest position without gravity (status 4): the free ``shape`` on
     its supporting contacts ``topology``, lowest at ``min_height``; ``inputs`` the
@@ -1007,6 +1069,23 @@ def balance_sums(
     (``table``, the robot's segment table) and payloads, the ground's densities and
     point ``forces``, clamp forces and couples. ``weights``: :func:`weight_sums` of
     these ``table``, ``g`` and ``payloads`` if already computed."""
+    return BalanceSums(
+        *_load_sums(table, g, payloads, contacts, clamp_reactions, forces, x_range, weights)
+    )
+
+
+def balance_errors(sums: tuple[float, float, float, float]) -> tuple[float, float]:
+    """:meth:`BalanceSums.errors` of the sums (force, moment, force scale, moment
+    scale), without building the object (every certified result computes them)."""
+    force, moment, force_scale, moment_scale = sums
+    return (
+        abs(force) / force_scale if force_scale > 0 else 0.0,
+        abs(moment) / moment_scale if moment_scale > 0 else 0.0,
+    )
+
+
+def _load_sums(table, g, payloads, contacts, clamp_reactions, forces, x_range, weights):
+    """The fields of :func:`balance_sums`' result, as a tuple."""
     lo, hi = x_range
     force, moment, magnitude = weight_sums(table, g, payloads) if weights is None else weights
     couples = 0.0
@@ -1025,7 +1104,7 @@ def balance_sums(
         moment += r.force * r.position + r.moment
         magnitude += abs(r.force)
         couples += abs(r.moment)
-    return BalanceSums(force, moment, magnitude, magnitude * (hi - lo) + couples)
+    return force, moment, magnitude, magnitude * (hi - lo) + couples
 
 
 def strip_weight_pieces(table, g: float, lo: float, hi: float) -> list:

@@ -34,12 +34,13 @@ is the driver; :class:`Prepared` keeps what a continuation's solves share.
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, Feature, newton
+from ._beam import CLAMPED, END_KINDS, FLAT, NEWTON_GAP, Feature, PieceTable, newton
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -69,15 +70,9 @@ from ._voltages import converted
 from .equilibrium import (
     BALANCE_TOLERANCE,
     STATUS_MESSAGES,
-    Certificate,
-    ClampReaction,
     ClampSpec,
     Equilibrium,
-    SolveStatus,
-    balance_sums,
-    ground_contacts,
-    new_equilibrium,
-    point_forces,
+    checked_result,
     rest_equilibrium,
 )
 from .errors import ConfigError, NoEquilibriumError
@@ -215,12 +210,13 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         if problem.tab.g == 0:
             return _rest_result(problem)
     fitted = fitting(problem, initial)
-    starts = start_list(problem, fitted, mesh_size)
     # lean only from a predicted topology (two solutions of one layout in a row): from an
     # equilibrium alone 4 in 10 misfit (bench/warm_start.py's near starts) and pay twice
-    lean = bool(fitted) and isinstance(fitted[0], list | tuple) and bool(fitted[0])
-    eq = _warm_fit(problem, starts[0]) if lean and starts[0].kind == StartKind.WARM else None
-    return eq if eq is not None else _search_starts(problem, starts)
+    if fitted and isinstance(fitted[0], list | tuple) and fitted[0]:
+        eq = _warm_fit(problem, fitted[0])  # the first start (start_list's order)
+        if eq is not None:
+            return eq
+    return _search_starts(problem, start_list(problem, fitted, mesh_size))
 
 
 LEAN_NEWTON_ITERATIONS = 12
@@ -229,12 +225,17 @@ search, which repeats them (Newton's iterates are the same up to there). Fits to
 on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21."""
 
 
-def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
-    """The certified result when the warm ``start``'s topology holds as it is: the
-    search's first round (:func:`~piezocrawl._search.search`: normalised, Newton without
-    the fallback, checked) without its bookkeeping. Else None: the full search runs."""
+def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
+    """The certified result when the predicted ``topology`` (the first warm start) holds
+    as it is: the search's first round (:func:`~piezocrawl._search.search`: the start
+    as :func:`_proposal` gives it, normalised, Newton without the fallback, checked)
+    without its bookkeeping. Else None: the full search runs."""
     tab, tol = problem.tab, problem.tol
-    features = normalize(tab, _proposal(problem, start)[1], tol.merge_gap)
+    cl, cr = problem.clamp_left, problem.clamp_right
+    # with_clamps without clamps is a copy of the list
+    start = with_clamps(tab, tuple(topology), cl, cr) if cl or cr else list(topology)
+    gap = tol.merge_gap
+    features = start if is_normal(tab, start, gap) else normalize(tab, start, gap)
     try:
         features, spans, iterations = newton(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
@@ -246,6 +247,40 @@ def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
         return None
     eq = _result(problem, ExactSolution(features, spans, checked, iterations, 1), 1, iterations)
     return eq if eq.success else None
+
+
+def is_normal(tab: PieceTable, features: list[Feature], merge_gap: float) -> bool:
+    """True only if :func:`~piezocrawl._topology.normalize` would return ``features``
+    unchanged (equal features, same order): at most one end feature (tip or clamp) at
+    each end, first and last, no other feature within ``merge_gap`` of it; between
+    them touch points and flats in increasing order, each at least ``merge_gap`` after
+    the one before, every flat edge on an end or at least NEWTON_GAP x length from it.
+    False says nothing (normalize decides): a cheap test that lets a warm start that is
+    normal already (a continuation's usually is) skip it."""
+    x0, x1 = tab.x0, tab.x1
+    at_end = NEWTON_GAP * (x1 - x0)
+    first, last = 0, len(features)
+    if last and features[0].kind in END_KINDS:
+        first = 1
+        if features[0].a != x0:
+            return False
+    if last > first and features[-1].kind in END_KINDS:
+        last -= 1
+        if features[-1].a != x1:
+            return False
+    ends = [x for x, on in ((x0, first == 1), (x1, last < len(features))) if on]
+    prev_a = prev_b = -math.inf
+    for f in features[first:last]:
+        a, b = f.a, f.b
+        if f.kind in END_KINDS or not (a > prev_a and a - prev_b >= merge_gap):
+            return False  # (written so that a NaN position fails)
+        if f.kind == FLAT and not ((a == x0 or a - x0 >= at_end) and (b == x1 or x1 - b >= at_end)):
+            return False
+        for x in ends:
+            if not (abs(a - x) >= merge_gap and abs(b - x) >= merge_gap):
+                return False
+        prev_a, prev_b = a, b
+    return True
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -318,51 +353,10 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     )
 
 
-def _balance_error(cert: Certificate) -> float:
-    return max(cert.force_balance_error, cert.moment_balance_error)
-
-
 def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equilibrium:
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
-    tab = problem.tab
-    forces, clamps = sol.check.kernel_forces  # of these features and spans
-    robot = problem.robot
-    contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
-    reactions = tuple(
-        ClampReaction(
-            "left" if c.left else "right",
-            float(c.force),
-            float(c.couple),
-            float(c.bending_moment),
-            float(c.position),
-        )
-        for c in clamps
-    )
-    g, payloads = problem.g, problem.payloads
-    breaks = sol.check.pieces[0]
-    x_range = (float(breaks[0]), float(breaks[-1]))
-    ground = point_forces(contacts, payloads, reactions, g, x_range)
-    sums = balance_sums(
-        robot.table, g, payloads, contacts, reactions, ground, x_range, problem.weight_sums
-    )
-    f_err, m_err = sums.errors()
-    certificate = Certificate(f_err, m_err, sol.check.min_height, sol.check.min_point_force)
-    certified = _balance_error(certificate) <= BALANCE_TOLERANCE
-    status = SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE
-    return new_equilibrium(
-        contacts=contacts,
-        clamp_reactions=reactions,
-        pieces=sol.check.pieces,
-        success=certified,
-        message=STATUS_MESSAGES[status],
-        iterations=nit,
-        topology=tuple(sol.features),
-        status=status,
-        topologies_tried=tried,
-        certificate=certificate,
-        **problem.result_fields(),
-    )
+    return checked_result(problem, sol.features, sol.check, tried, nit, BALANCE_TOLERANCE)
 
 
 def solve_many(robot: Robot, voltage_sets, *, model: bool = False, **kwargs) -> list[Equilibrium]:
