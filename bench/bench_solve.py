@@ -160,14 +160,18 @@ def measure_solves(n: int) -> dict[str, float]:
     }
 
 
+INSIDE = "  inside: "
+"""Rows that time part of another row (not summed): the kernels without their wrappers."""
+
+
 def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
     from piezocrawl import solver
     from piezocrawl._beam import newton
-    from piezocrawl._problem import fitting, start_list
-    from piezocrawl._search import ExactSolution
+    from piezocrawl._problem import fitting
     from piezocrawl._topology import check, normalize
     from piezocrawl._voltages import converted
+    from piezocrawl.equilibrium import checked_result
 
     robot = load_robot("paper")
     prepared = solver.Prepared(robot)
@@ -183,43 +187,89 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         rows.setdefault(name, []).append((time.process_time() - t0) / repeat * 1e6)
         return out
 
-    def step(initial, v):
+    def step(older, prev, v):
+        initial = timed(
+            "next start (warm_start), outside the solve", lambda: solver.warm_start(older, prev)
+        )
         conv = timed("voltages checked and converted", lambda: converted(robot, v, None, False))
-        problem = timed(
-            "piece table, tolerances (Loads.problem)", lambda: prepared.loads.problem(robot, *conv)
-        )
-        starts = timed(
-            "starts (fitting, start_list)",
-            lambda: start_list(problem, fitting(problem, initial), None),
-        )
-        if not isinstance(initial[0], list) or solver._warm_fit(problem, starts[0]) is None:
+        table = "piece table, tolerances (Loads.problem)"
+        problem = timed(table, lambda: prepared.loads.problem(robot, *conv))
+        fitted = timed("warm starts that fit (fitting)", lambda: fitting(problem, initial))
+        if not isinstance(fitted[0], list) or solver._warm_fit(problem, fitted[0]) is None:
             return  # no predicted topology, or a layout change: the full search
         tab, tol = problem.tab, problem.tol
-        feats = timed(
-            "topology: clamps, normalize",
-            lambda: normalize(tab, solver._proposal(problem, starts[0])[1], tol.merge_gap),
-        )
+
+        def topology():
+            start = list(fitted[0])
+            return (
+                start
+                if solver.is_normal(tab, start, tol.merge_gap)
+                else normalize(tab, start, tol.merge_gap)
+            )
+
+        feats = timed("topology: is_normal (else normalize)", topology)
         # a fresh table each time: the first kernel call packs it (as every solve does);
         # the table's own cost (the row above) is taken off
+        name = "Newton (_beam.newton, compiled)"
         sol = timed(
-            "Newton (_beam.newton, compiled)",
-            lambda: newton(prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale),
+            name,
+            lambda: newton(
+                prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale, max_iter=12
+            ),
         )
-        rows["Newton (_beam.newton, compiled)"][-1] -= rows[
-            "piece table, tolerances (Loads.problem)"
-        ][-1]
+        rows[name][-1] -= rows[table][-1]
+        kernel_rows(timed, tab, feats, tol.moment_scale)
         checked = timed("check (_topology.check)", lambda: check(tab, sol[0], sol[1], tol))
-        exact = ExactSolution(sol[0], sol[1], checked, sol[2], 1)
         timed(
-            "result and certificate (solver._result)",
-            lambda: solver._result(problem, exact, 1, sol[2]),
+            "result and certificate (checked_result)",
+            lambda: checked_result(problem, sol[0], checked, 1, sol[2]),
         )
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
         timed("whole solve()", lambda: solve(robot, v, initial=initial))
 
     for k in range(2, n, max(n // 25, 1)):
-        step(solver.warm_start(eqs[k - 2], eqs[k - 1]), ramp[k])
+        step(eqs[k - 2], eqs[k - 1], ramp[k])
     return {name: float(np.median(t)) for name, t in rows.items()}
+
+
+def kernel_rows(timed, tab, feats, scale) -> None:
+    """The compiled kernels of a lean solve called directly on packed arguments, without
+    _beam's wrappers: Newton (_kernel.newton_packed) and the polynomials and lowest point
+    of the check (_kernel.shape_pieces, _lowest): what the wrappers add is the difference."""
+    from piezocrawl import _beam, _kernel
+    from piezocrawl._lowest import lowest_of_quartics
+
+    slots = _beam.unknowns(tab, feats)
+    ints = [len(feats), len(slots), 12, 1] + [_beam._KIND_CODES[f.kind] for f in feats]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    z = [feats[i].a if side == 0 else feats[i].b for i, side in slots]
+    floats = np.array([f.a for f in feats] + [f.b for f in feats] + z)
+    length = tab.x1 - tab.x0
+    params = np.array(
+        [
+            scale,
+            _beam.NEWTON_RTOL,
+            _beam.NEWTON_GAP * length,
+            _beam.JACOBIAN_STEP * length,
+            _beam.ARMIJO,
+            _beam.ACCEPT_BELOW,
+            _beam.REJECT_BELOW,
+        ]
+    )
+    ints = np.array(ints, dtype=np.int64)
+    table = tab.kernel_table
+    out = timed(
+        f"{INSIDE}Newton kernel alone", lambda: _kernel.newton_packed(table, ints, floats, params)
+    )
+    n, n_spans = len(slots), int(out[2])
+    spans = out[_kernel.N_HEADER + 2 * n :].reshape(n_spans, -1)[:, [0, 1, 4, 5, 8, 9]].copy()
+    flats = np.array([(f.a, f.b) for f in feats if f.kind == _beam.FLAT]).reshape(-1, 2)
+
+    def polynomials():
+        breaks, yc, _ = _kernel.shape_pieces(table, spans, flats)
+        return lowest_of_quartics(breaks, yc)
+
+    timed(f"{INSIDE}check's kernels alone (polynomials, lowest point)", polynomials)
 
 
 def print_stages(n: int) -> None:
@@ -228,11 +278,12 @@ def print_stages(n: int) -> None:
     print("where a warm-started solve goes (lean path, paper ramp, medians over its steps)")
     parts = 0.0
     for name, us in stages.items():
-        share = f"{100 * us / whole:5.1f} %" if not name.startswith("whole") else ""
-        parts += us if not name.startswith("whole") else 0.0
-        print(f"  {name:42s} {us:7.1f} us {share}")
+        counted = not name.startswith(("whole", INSIDE)) and "outside" not in name
+        share = f"{100 * us / whole:5.1f} %" if counted else ""
+        parts += us if counted else 0.0
+        print(f"  {name:52s} {us:7.1f} us {share}")
     rest = "the rest: calls between them, a fresh table's lazy arrays"
-    print(f"  {'sum of the stages':42s} {parts:7.1f} us ({rest})")
+    print(f"  {'sum of the stages':52s} {parts:7.1f} us ({rest})")
 
 
 def compare_with(base: str, n: int, rounds: int = 12) -> None:

@@ -328,3 +328,24 @@ def test_a_continuations_predicted_topologies_are_normal():
     for p in predicted:
         assert solver_module.is_normal(tab_problem.tab, p, gap)
         assert normalize(tab_problem.tab, p, gap) == p
+
+
+def test_checked_results_are_the_constructors():
+    """equilibrium.checked_result builds its Equilibrium without the constructor: against
+    Equilibrium(**its fields) every field equal bit for bit, the instance frozen, and the
+    point forces it keeps those the constructor's result computes from the same fields
+    (touch points, end masses, a clamp holding a flat region)."""
+    paper = load_robot("paper")
+    cases = [
+        ({}, [300.0, 300.0, 1000.0, 300.0, 300.0]),
+        ({"masses": [(-0.25, 0.005), (0.25, 0.012)]}, [300.0, 0.0, 1000.0, 0.0, 300.0]),
+        ({"clamp": "left"}, [0.0, 0.0, 0.0, 300.0, 300.0]),  # a flat held by the clamp
+    ]
+    for fixed, volts in cases:
+        eq = solve(paper, volts, **fixed)
+        fresh = Equilibrium(**{name: getattr(eq, name) for name in FIELDS})
+        assert_same_result(eq, fresh)
+        assert eq.point_forces() == fresh.point_forces()
+        assert {k for k in vars(eq) if not k.startswith("_")} == set(FIELDS)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            eq.success = False

@@ -357,9 +357,15 @@ def fitting(problem: Problem, initial):
     if initial is None:
         return None
     starts = initial if isinstance(initial, list | tuple) else [initial]
-    eqs = [s for s in starts if isinstance(s, Equilibrium)]
-    far = {id(s) for s in eqs if voltage_distance(problem, s) > WARM_FIT_FRACTION}
-    if eqs and len(far) == len(eqs):
+    n_eqs, far = 0, set()
+    for s in starts:
+        if isinstance(s, Equilibrium):
+            n_eqs += 1
+            if voltage_distance(problem, s) > WARM_FIT_FRACTION:
+                far.add(id(s))
+    if not far:
+        return list(starts)
+    if len(far) == n_eqs:
         return []  # a prediction made from far equilibria is no better than they are
     return [s for s in starts if id(s) not in far]
 

@@ -230,18 +230,21 @@ class VoltageMap:
     def convert(self, volts: list[float], allow_out_of_rating: bool):
         """(kappa of every piece, model voltages) as lists, or None when ``volts`` are
         not the common case (wrong count, not finite, out of rating and not allowed)."""
-        if len(volts) != len(self.lo):
+        lo, hi = self.lo, self.hi
+        if len(volts) != len(lo):
             return None
         if allow_out_of_rating:
             if not all(map(math.isfinite, volts)):
                 return None
-        elif not all(a <= v <= b for a, v, b in zip(self.lo, volts, self.hi, strict=True)):
-            return None  # NaN fails both comparisons, so it takes the robot's message
+        else:
+            for a, v, b in zip(lo, volts, hi, strict=True):  # all() over a generator: more
+                if not a <= v <= b:
+                    return None  # NaN fails both comparisons, so it takes the robot's message
+        gamma = self.gamma
         kappa = [0.0] * self.n_pieces
-        for k, gam, v in zip(self.piece, self.gamma, volts, strict=True):
+        for k, gam, v in zip(self.piece, gamma, volts, strict=True):
             kappa[k] = gam * v
-        rows = zip(volts, self.gamma, self.reference, strict=True)
-        model = [v * gam / ref for v, gam, ref in rows]
+        model = [v * gam / ref for v, gam, ref in zip(volts, gamma, self.reference, strict=True)]
         return kappa, model
 
 

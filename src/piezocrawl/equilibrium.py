@@ -780,7 +780,9 @@ def checked_result(
     )
     certified = max(f_err, m_err) <= tolerance
     status = SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE
-    eq = new_equilibrium(
+    # every field given, status and success agree: new_equilibrium's work, done at once
+    fields = problem.result_fields()
+    fields.update(
         contacts=contacts,
         clamp_reactions=reactions,
         pieces=checked.pieces,
@@ -791,10 +793,11 @@ def checked_result(
         status=status,
         topologies_tried=tried,
         certificate=certificate,
-        **problem.result_fields(),
+        # what Equilibrium.point_forces() would compute from the same fields, kept
+        _point_forces=tuple(ground),
     )
-    # what Equilibrium.point_forces() would compute from the same fields, kept
-    eq.__dict__["_point_forces"] = tuple(ground)
+    eq = object.__new__(Equilibrium)
+    eq.__dict__.update(fields)
     return eq
 
 
@@ -841,26 +844,28 @@ def ground_contacts(tab: PieceTable, table, feats, forces, width: float) -> tupl
     fmap: dict[float, float] = {}
     for x, f in forces:
         fmap[x] = fmap.get(x, 0.0) + f
-    clamped = {g.a for g in feats if g.kind == CLAMPED}
+    clamped = None
     contacts = []
     for f in feats:
-        if f.kind == FLAT:
+        kind = f.kind
+        if kind == FLAT:
+            if clamped is None:
+                clamped = {g.a for g in feats if g.kind == CLAMPED}
             contacts.append(flat_contact(tab, table, f, fmap, clamped, width))
-        elif f.kind in (POINT, TIP):
+        elif kind == POINT or kind == TIP:
             F = float(fmap.get(f.a, 0.0))
             a = float(f.a)
-            contacts.append(
-                new_frozen(
-                    Contact,
-                    kind=CONTACT_KINDS[f.kind],
-                    x_start=a,
-                    x_end=a,
-                    force=F,
-                    distributed_force=0.0,
-                    edge_forces=(0.0, 0.0),
-                    force_per_width=F / width,
-                )
+            contact = object.__new__(Contact)  # new_frozen's work, without its call
+            contact.__dict__.update(
+                kind=CONTACT_KINDS[kind],
+                x_start=a,
+                x_end=a,
+                force=F,
+                distributed_force=0.0,
+                edge_forces=(0.0, 0.0),
+                force_per_width=F / width,
             )
+            contacts.append(contact)
     return tuple(contacts)
 
 
