@@ -168,7 +168,7 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
     from piezocrawl import solver
     from piezocrawl._beam import newton
-    from piezocrawl._problem import fitting
+    from piezocrawl._problem import fitting, is_normal
     from piezocrawl._topology import check, normalize
     from piezocrawl._voltages import converted
     from piezocrawl.equilibrium import checked_result
@@ -203,7 +203,7 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
             start = list(fitted[0])
             return (
                 start
-                if solver.is_normal(tab, start, tol.merge_gap)
+                if is_normal(tab, start, tol.merge_gap)
                 else normalize(tab, start, tol.merge_gap)
             )
 

@@ -5,9 +5,12 @@ a cold one).
 Run: python bench/warm_start.py [--n 150]. Paper robot, random physical voltages over
 the ratings (30 % all zero); each set is solved cold, then warm-started from the
 previous set's solution (an unrelated shape), then warm-started from the solution of
-a near set (every voltage 1 % of its rating away, solved beforehand). Prints
-process-time medians, p90 and maxima, the topologies each tried, and the ratios
-warm-unrelated / cold (target <= 1 in median and p90) and warm-near / cold.
+a near set (every voltage 1 % of its rating away, solved beforehand). The three
+solves of a set take turns going first (a solve that follows another of the same
+voltages finds the caches warm: with cold always first, as before, the warm starts
+gained a few percent from going second). Prints process-time medians, p90 and
+maxima, the topologies each tried, and the ratios warm-unrelated / cold (target <= 1
+in median and p90) and warm-near / cold.
 """
 
 from __future__ import annotations
@@ -35,15 +38,19 @@ def main() -> None:
     spans = hi - lo
     prev = solve(robot, sets[0])
     runs = {"cold": ([], []), "warm, unrelated start": ([], []), "warm, near start": ([], [])}
-    for v in sets[1:]:
+    names = list(runs)
+    for k, v in enumerate(sets[1:]):
         near = solve(robot, np.clip(v + 0.01 * spans, lo, hi), raise_on_failure=False)
         starts = {"cold": None, "warm, unrelated start": prev, "warm, near start": near}
-        for name, initial in starts.items():
+        for name in names[k % 3 :] + names[: k % 3]:
+            initial = starts[name]
             t0 = time.process_time()
             eq = solve(robot, v, initial=initial, raise_on_failure=False)
             runs[name][0].append(time.process_time() - t0)
             runs[name][1].append(eq.topologies_tried)
-        prev = eq
+            if name == "warm, near start":
+                last = eq
+        prev = last
     for name, (t, tried) in runs.items():
         ms = np.array(t) * 1e3
         print(

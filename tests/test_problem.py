@@ -154,3 +154,35 @@ def test_the_object_cache_never_mixes_objects_and_stays_bounded():
         del obj
         gc.collect()
     assert len(cache._items) <= 2
+
+
+@pytest.mark.parametrize("preset", ["paper", "datasheet"])
+@pytest.mark.parametrize("allow", [False, True])
+def test_rows_converted_at_once_give_each_rows_conversion(preset, allow):
+    """VoltageMap.convert_rows against convert, row by row (the reference, plain floats):
+    the same rows taken as the common case, and for them the same kappa and model
+    voltages bit for bit; rows over the ratings, with NaN or inf, zeros and -0.0 mixed
+    in."""
+    from piezocrawl._voltages import voltage_map
+
+    robot = load_robot(preset)
+    vm = voltage_map(robot)
+    lo, hi = robot.voltage_ratings
+    rng = np.random.default_rng(11)
+    rows = lo - 0.2 * (hi - lo) + 1.4 * (hi - lo) * rng.random((400, robot.n_actuators))
+    rows[rng.random(rows.shape) < 0.2] = 0.0
+    rows[rng.random(rows.shape) < 0.05] = -0.0
+    rows[rng.random(rows.shape) < 0.02] = np.nan
+    rows[rng.random(rows.shape) < 0.02] = np.inf
+    common, kappa, model = vm.convert_rows(rows, allow)
+    taken = 0
+    for k, row in enumerate(rows):
+        one = vm.convert(row.tolist(), allow)
+        assert common[k] == (one is not None)
+        if one is not None:
+            taken += 1
+            assert np.array_equal(kappa[k], np.array(one[0]))
+            assert np.array_equal(np.signbit(kappa[k]), np.signbit(one[0]))
+            assert np.array_equal(model[k], np.array(one[1]))
+    assert 20 < taken < len(rows)
+    assert vm.convert_rows(rows[:, :-1], allow) is None

@@ -17,7 +17,7 @@ import pytest
 
 from piezocrawl import load_robot, solve
 from piezocrawl import solver as solver_module
-from piezocrawl._problem import Loads, loads, setup
+from piezocrawl._problem import Loads, is_normal, loads, setup
 from piezocrawl._tolerances import Tolerances
 from piezocrawl.equilibrium import (
     Contact,
@@ -288,7 +288,7 @@ def _topology(rng, x0: float, x1: float, gap: float, at_end: float) -> list:
 
 
 def test_is_normal_only_where_normalize_changes_nothing():
-    """solver.is_normal against normalize itself (the reference), on 20,000 random
+    """_problem.is_normal against normalize itself (the reference), on 20,000 random
     topologies of the paper strip built to sit on and about every threshold: where it
     says normal, normalize returns the same features in the same order; and it says so
     for most of normalize's fixed points (else the lean path would gain nothing)."""
@@ -302,7 +302,7 @@ def test_is_normal_only_where_normalize_changes_nothing():
     said = fixed = both = 0
     for _ in range(20000):
         features = _topology(rng, tab.x0, tab.x1, gap, NEWTON_GAP * (tab.x1 - tab.x0))
-        normal = solver_module.is_normal(tab, features, gap)
+        normal = is_normal(tab, features, gap)
         unchanged = normalize(tab, features, gap) == features
         assert unchanged or not normal, features
         said += normal
@@ -326,7 +326,7 @@ def test_a_continuations_predicted_topologies_are_normal():
     predicted = [p for p in predicted if p]
     assert len(predicted) > len(rows) // 2
     for p in predicted:
-        assert solver_module.is_normal(tab_problem.tab, p, gap)
+        assert is_normal(tab_problem.tab, p, gap)
         assert normalize(tab_problem.tab, p, gap) == p
 
 
@@ -349,3 +349,18 @@ def test_checked_results_are_the_constructors():
         assert {k for k in vars(eq) if not k.startswith("_")} == set(FIELDS)
         with pytest.raises(dataclasses.FrozenInstanceError):
             eq.success = False
+
+
+@pytest.mark.parametrize("case", range(5))
+def test_iter_solutions_is_a_loop_of_prepared_solves(case):
+    """iter_solutions converts its rows at once; the reference is the loop it replaces:
+    Prepared.solve of each row, warm-started with warm_start of the two before (none
+    after a failure). Every result equal bit for bit."""
+    robot, rows, kw = _continuations()[case]
+    fixed = {k: kw[k] for k in ("masses", "clamp", "g") if k in kw}
+    prepared = Prepared(robot, **fixed)
+    older = prev = None
+    for row, eq in zip(rows, iter_solutions(robot, rows, **kw), strict=True):
+        ref = prepared.solve(row, initial=solver_module.warm_start(older, prev))
+        assert_same_result(eq, ref)
+        older, prev = (prev, ref) if ref.success else (None, None)

@@ -22,7 +22,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from ._beam import END_KINDS, FLAT, Feature, PieceTable
+from ._beam import END_KINDS, FLAT, NEWTON_GAP, Feature, PieceTable
 from ._cache import ObjectCache
 from ._tolerances import Tolerances
 from ._voltages import converted, voltage_map
@@ -400,6 +400,40 @@ def start_list(problem: Problem, initial, mesh_size: float | None) -> list[Start
         elif start:  # a contact topology (a list of features), e.g. an extrapolation
             candidates.append(Start(StartKind.WARM, tuple(start)))
     return [*candidates, *cold_starts(mesh_size or problem.tol.length / 50)]
+
+
+def is_normal(tab: PieceTable, features: list[Feature], merge_gap: float) -> bool:
+    """True only if :func:`~piezocrawl._topology.normalize` would return ``features``
+    unchanged (equal features, same order): at most one end feature (tip or clamp) at
+    each end, first and last, no other feature within ``merge_gap`` of it; between
+    them touch points and flats in increasing order, each at least ``merge_gap`` after
+    the one before, every flat edge on an end or at least NEWTON_GAP x length from it.
+    False says nothing (normalize decides): a cheap test that lets a warm start that is
+    normal already (a continuation's usually is) skip it."""
+    x0, x1 = tab.x0, tab.x1
+    at_end = NEWTON_GAP * (x1 - x0)
+    first, last = 0, len(features)
+    if last and features[0].kind in END_KINDS:
+        first = 1
+        if features[0].a != x0:
+            return False
+    if last > first and features[-1].kind in END_KINDS:
+        last -= 1
+        if features[-1].a != x1:
+            return False
+    ends = [x for x, on in ((x0, first == 1), (x1, last < len(features))) if on]
+    prev_a = prev_b = -math.inf
+    for f in features[first:last]:
+        a, b = f.a, f.b
+        if f.kind in END_KINDS or not (a > prev_a and a - prev_b >= merge_gap):
+            return False  # (written so that a NaN position fails)
+        if f.kind == FLAT and not ((a == x0 or a - x0 >= at_end) and (b == x1 or x1 - b >= at_end)):
+            return False
+        for x in ends:
+            if not (abs(a - x) >= merge_gap and abs(b - x) >= merge_gap):
+                return False
+        prev_a, prev_b = a, b
+    return True
 
 
 COLD_STARTS: dict[float, tuple[Start, ...]] = {}

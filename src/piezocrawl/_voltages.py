@@ -248,6 +248,25 @@ class VoltageMap:
         return kappa, model
 
 
+    def convert_rows(self, rows: np.ndarray, allow_out_of_rating: bool):
+        """:meth:`convert` of every row of an (n, n_actuators) float array at once:
+        ``(common, kappa, model)``, ``common[i]`` False where row i is not the common
+        case (its solve takes the robot's checks), and the (n, n_pieces) and (n,
+        n_actuators) arrays whose row i holds the same numbers as ``convert(rows[i])``
+        (the same products and quotients, elementwise: the same bits); None if the rows
+        are not n_actuators wide."""
+        if rows.ndim != 2 or rows.shape[1] != len(self.lo):
+            return None
+        if allow_out_of_rating:
+            common = np.isfinite(rows).all(axis=1)
+        else:  # NaN fails both comparisons
+            common = ((np.array(self.lo) <= rows) & (rows <= np.array(self.hi))).all(axis=1)
+        gamma = np.array(self.gamma)
+        kappa = np.zeros((rows.shape[0], self.n_pieces))
+        kappa[:, list(self.piece)] = rows * gamma
+        return common, kappa, rows * gamma / np.array(self.reference)
+
+
 VOLTAGE_MAP_CACHE_SIZE = 256
 """Voltage maps kept (robots)."""
 _VOLTAGE_MAPS = ObjectCache(VOLTAGE_MAP_CACHE_SIZE)

@@ -34,13 +34,12 @@ is the driver; :class:`Prepared` keeps what a continuation's solves share.
 from __future__ import annotations
 
 import dataclasses
-import math
 import warnings
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, END_KINDS, FLAT, NEWTON_GAP, Feature, PieceTable, newton
+from ._beam import CLAMPED, Feature, newton
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -48,6 +47,7 @@ from ._problem import (
     Start,
     StartKind,
     fitting,
+    is_normal,
     loads,
     setup,
     start_list,
@@ -66,7 +66,7 @@ from ._search import (
     search_each,
 )
 from ._topology import check, lowest_point, normalize, with_clamps
-from ._voltages import converted
+from ._voltages import converted, voltage_map
 from .equilibrium import (
     BALANCE_TOLERANCE,
     STATUS_MESSAGES,
@@ -191,11 +191,16 @@ def _prepared(robot: Robot, masses, clamp, g, volts: tuple) -> Prepared:
 def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure) -> Equilibrium:
     """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating)."""
     problem = prepared.loads.problem(prepared.robot, *converted(prepared.robot, *volts))
+    return _answer(problem, initial, mesh_size, raise_on_failure, 4)  # solve's caller
+
+
+def _answer(problem: Problem, initial, mesh_size, raise_on_failure, level: int) -> Equilibrium:
+    """:func:`_solve`, a failure raised or warned about (``level``: the caller's frame)."""
     eq = _solve(problem, initial, mesh_size)
     if not eq.success:
         if raise_on_failure:
             raise NoEquilibriumError(eq.message)
-        warnings.warn(eq.message, RuntimeWarning, stacklevel=3)  # the caller's line
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=level)
     return eq
 
 
@@ -247,40 +252,6 @@ def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
         return None
     eq = _result(problem, ExactSolution(features, spans, checked, iterations, 1), 1, iterations)
     return eq if eq.success else None
-
-
-def is_normal(tab: PieceTable, features: list[Feature], merge_gap: float) -> bool:
-    """True only if :func:`~piezocrawl._topology.normalize` would return ``features``
-    unchanged (equal features, same order): at most one end feature (tip or clamp) at
-    each end, first and last, no other feature within ``merge_gap`` of it; between
-    them touch points and flats in increasing order, each at least ``merge_gap`` after
-    the one before, every flat edge on an end or at least NEWTON_GAP x length from it.
-    False says nothing (normalize decides): a cheap test that lets a warm start that is
-    normal already (a continuation's usually is) skip it."""
-    x0, x1 = tab.x0, tab.x1
-    at_end = NEWTON_GAP * (x1 - x0)
-    first, last = 0, len(features)
-    if last and features[0].kind in END_KINDS:
-        first = 1
-        if features[0].a != x0:
-            return False
-    if last > first and features[-1].kind in END_KINDS:
-        last -= 1
-        if features[-1].a != x1:
-            return False
-    ends = [x for x, on in ((x0, first == 1), (x1, last < len(features))) if on]
-    prev_a = prev_b = -math.inf
-    for f in features[first:last]:
-        a, b = f.a, f.b
-        if f.kind in END_KINDS or not (a > prev_a and a - prev_b >= merge_gap):
-            return False  # (written so that a NaN position fails)
-        if f.kind == FLAT and not ((a == x0 or a - x0 >= at_end) and (b == x1 or x1 - b >= at_end)):
-            return False
-        for x in ends:
-            if not (abs(a - x) >= merge_gap and abs(b - x) >= merge_gap):
-                return False
-        prev_a, prev_b = a, b
-    return True
 
 
 def _rest_result(problem: Problem) -> Equilibrium:
@@ -380,8 +351,17 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
     first = (None, rows[0]) if model else (rows[0], None)
     volts = (*first, kwargs.get("allow_out_of_rating", False))
     prepared = _prepared(robot, fixed.get("masses", ()), fixed.get("clamp"), fixed.get("g"), volts)
-    for v in rows:
-        key = {"model_voltages": v} if model else {"voltages": v}
-        eq = prepared.solve(**key, initial=warm_start(older, prev), **kwargs)
+    # physical voltages converted all at once (the same bits, VoltageMap.convert_rows);
+    # a row that is not the common case, or other keywords, take Prepared.solve
+    plain = not model and set(kwargs) <= {"allow_out_of_rating", "mesh_size", "raise_on_failure"}
+    batch = voltage_map(robot).convert_rows(rows, volts[2]) if plain else None
+    for k, v in enumerate(rows):
+        if batch is not None and batch[0][k]:
+            problem = prepared.loads.problem(robot, batch[1][k], v.copy(), batch[2][k].copy())
+            initial = warm_start(older, prev)
+            eq = _answer(problem, initial, kwargs.get("mesh_size"), kwargs["raise_on_failure"], 2)
+        else:
+            key = {"model_voltages": v} if model else {"voltages": v}
+            eq = prepared.solve(**key, initial=warm_start(older, prev), **kwargs)
         yield eq
         older, prev = (prev, eq) if eq.success else (None, None)
