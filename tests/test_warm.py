@@ -364,3 +364,31 @@ def test_iter_solutions_is_a_loop_of_prepared_solves(case):
         ref = prepared.solve(row, initial=solver_module.warm_start(older, prev))
         assert_same_result(eq, ref)
         older, prev = (prev, ref) if ref.success else (None, None)
+
+
+def test_warm_start_extrapolates_by_hand():
+    """warm_start of two results with one layout: each touch point and flat edge one
+    step further on the line through its two positions (2 x1 - x0), a tip or clamp
+    left at its end, a flat edge on an end kept there; prev follows. Another layout,
+    or no older result: prev alone. Results built by hand (only the fields read)."""
+    from piezocrawl._beam import FLAT, POINT, TIP, Feature
+
+    def result(*features):
+        breaks = np.array([-0.25, 0.25])
+        return new_equilibrium(
+            robot=None, voltages=np.zeros(5), model_voltages=np.zeros(5), g=9.8, clamp=None,
+            contacts=(), clamp_reactions=(), success=True, message="",
+            pieces=(breaks, np.zeros((5, 1)), np.zeros((3, 1))), topology=tuple(features),
+        )
+
+    older = result(Feature(FLAT, -0.25, -0.1), Feature(POINT, 0.1, 0.1), Feature(TIP, 0.25, 0.25))
+    prev = result(Feature(FLAT, -0.25, -0.125), Feature(POINT, 0.125, 0.125),
+                  Feature(TIP, 0.25, 0.25))
+    assert solver_module.warm_start(older, prev) == [
+        [Feature(FLAT, -0.25, -0.15), Feature(POINT, 0.15, 0.15), Feature(TIP, 0.25, 0.25)],
+        prev,
+    ]
+    other = result(Feature(POINT, -0.1, -0.1), Feature(POINT, 0.1, 0.1), Feature(TIP, 0.25, 0.25))
+    assert solver_module.warm_start(other, prev) == [prev]
+    assert solver_module.warm_start(None, prev) == [prev]
+    assert solver_module.warm_start(older, None) == []

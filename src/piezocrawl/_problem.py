@@ -472,13 +472,17 @@ def extrapolate(older: Equilibrium | None, prev: Equilibrium):
     if older is None or len(older.topology) != len(prev.topology):
         return None
     out = []
+    x_range = None
     for f0, f1 in zip(older.topology, prev.topology, strict=True):
-        if f0.kind != f1.kind:
+        kind = f1.kind
+        if f0.kind != kind:
             return None
-        a = f1.a if f1.kind in END_KINDS else 2 * f1.a - f0.a
-        b = f1.b if f1.kind in END_KINDS else 2 * f1.b - f0.b
-        if f1.kind == FLAT:  # an end a flat region shares with the strip stays there
-            lo, hi = prev.x_range
+        if kind in END_KINDS:  # a tip or a clamp stays at its end: the feature itself
+            out.append(f1)
+            continue
+        a, b = 2 * f1.a - f0.a, 2 * f1.b - f0.b
+        if kind == FLAT:  # an end a flat region shares with the strip stays there
+            lo, hi = x_range = x_range or prev.x_range
             a = lo if f1.a <= lo else a
             b = hi if f1.b >= hi else b
         out.append(f1.moved(a, b))
