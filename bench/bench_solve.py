@@ -170,7 +170,7 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     from piezocrawl._beam import newton
     from piezocrawl._problem import fitting, is_normal
     from piezocrawl._topology import check, normalize
-    from piezocrawl._voltages import converted
+    from piezocrawl._voltages import converted, voltage_map
     from piezocrawl.equilibrium import checked_result
 
     robot = load_robot("paper")
@@ -191,7 +191,11 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         initial = timed(
             "next start (warm_start), outside the solve", lambda: solver.warm_start(older, prev)
         )
-        conv = timed("voltages checked and converted", lambda: converted(robot, v, None, False))
+        conv = timed(
+            "voltages checked and converted (Prepared.solve)",
+            lambda: converted(robot, v, None, False),
+        )
+        timed(f"{INSIDE}in solve_many instead, a row of its batch", lambda: per_row(v))
         table = "piece table, tolerances (Loads.problem)"
         problem = timed(table, lambda: prepared.loads.problem(robot, *conv))
         fitted = timed("warm starts that fit (fitting)", lambda: fitting(problem, initial))
@@ -227,8 +231,19 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
         timed("whole solve()", lambda: solve(robot, v, initial=initial))
 
+    vm = voltage_map(robot)
+
+    def per_row(v):
+        """What iter_solutions spends per row on its voltages: its share of the batch
+        conversion of the ramp, and the row's copies the result keeps."""
+        batch = vm.convert_rows(ramp, False)
+        return [(v.copy(), batch[1][k], batch[2][k].copy()) for k in range(len(ramp))]
+
     for k in range(2, n, max(n // 25, 1)):
         step(eqs[k - 2], eqs[k - 1], ramp[k])
+    for name, times in rows.items():  # the batch row timed the whole ramp: per row
+        if name.endswith("a row of its batch"):
+            rows[name] = [t / len(ramp) for t in times]
     return {name: float(np.median(t)) for name, t in rows.items()}
 
 

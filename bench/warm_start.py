@@ -10,7 +10,9 @@ solves of a set take turns going first (a solve that follows another of the same
 voltages finds the caches warm: with cold always first, as before, the warm starts
 gained a few percent from going second). Prints process-time medians, p90 and
 maxima, the topologies each tried, and the ratios warm-unrelated / cold (target <= 1
-in median and p90) and warm-near / cold.
+in median and p90) and warm-near / cold. The bounded fallback's kernels are loaded
+before timing (their first use in a process costs ~55 ms, once: without this it was
+the warm-unrelated maximum, set 131, on main as on the branch).
 """
 
 from __future__ import annotations
@@ -21,7 +23,14 @@ import warnings
 
 import numpy as np
 
-from piezocrawl import load_robot, solve
+from piezocrawl import _beam, load_robot, solve
+
+
+def load_kernels() -> None:
+    """One bounded fallback (bench_actuators.py's), so that loading its kernels is not
+    timed as a solve."""
+    tab = _beam.PieceTable.build([-0.25, 0.25], [0.01], [0.8], [0.04], [], 9.8)
+    _beam.solve_bounded(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
 
 
 def main() -> None:
@@ -37,6 +46,7 @@ def main() -> None:
     sets[rng.random(args.n) < 0.3] = 0.0
     spans = hi - lo
     prev = solve(robot, sets[0])
+    load_kernels()
     runs = {"cold": ([], []), "warm, unrelated start": ([], []), "warm, near start": ([], [])}
     names = list(runs)
     for k, v in enumerate(sets[1:]):

@@ -1014,12 +1014,14 @@ _BUILT_ON_ACCESS = frozenset(
 def point_forces(contacts, payloads, clamp_reactions, g: float, x_range) -> list:
     """(x, F) of every concentrated ground force (:meth:`Equilibrium.point_forces`)."""
     out = []
-    lo, hi = x_range
-    # a payload on a free end lying flat rests on the ground; on a clamped end the
-    # clamp carries it
-    free_ends = {lo, hi} - {r.position for r in clamp_reactions}
+    free_ends = None
     for c in contacts:
         if c.kind == ContactKind.FLAT:
+            if free_ends is None:  # only a flat region asks (touch points alone: none)
+                # a payload on a free end lying flat rests on the ground; on a clamped
+                # end the clamp carries it
+                lo, hi = x_range
+                free_ends = {lo, hi} - {r.position for r in clamp_reactions}
             out += [(c.x_start, c.edge_forces[0]), (c.x_end, c.edge_forces[1])]
             out += [
                 (p, m * g)
