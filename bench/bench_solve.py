@@ -29,8 +29,10 @@ fresh piece table's arrays built on first use, are not in any row.
 
 ``--base SRC`` measures the cold and warm medians of this checkout and of the package
 at ``SRC`` (e.g. the ``src`` of a worktree of the unchanged main, put on
-``PYTHONPATH``) in alternating subprocesses and prints their ratios (absolute times
-drift with the machine's load; the ratio of interleaved runs does not).
+``PYTHONPATH``): one worker process each, asked in turn for a batch (``--n`` cold
+solves and a ramp of ``--n`` warm-started ones), ``--rounds`` times, and prints the
+median of the rounds' ratios (absolute times drift with the machine's load; the
+ratio of back-to-back batches much less).
 """
 
 from __future__ import annotations
@@ -158,14 +160,18 @@ def measure_solves(n: int) -> dict[str, float]:
     }
 
 
+INSIDE = "  inside: "
+"""Rows that time part of another row (not summed): the kernels without their wrappers."""
+
+
 def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
     from piezocrawl import solver
     from piezocrawl._beam import newton
-    from piezocrawl._problem import fitting, start_list
-    from piezocrawl._search import ExactSolution
+    from piezocrawl._problem import fitting, is_normal
     from piezocrawl._topology import check, normalize
-    from piezocrawl._voltages import converted
+    from piezocrawl._voltages import converted, voltage_map
+    from piezocrawl.equilibrium import checked_result
 
     robot = load_robot("paper")
     prepared = solver.Prepared(robot)
@@ -181,43 +187,104 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         rows.setdefault(name, []).append((time.process_time() - t0) / repeat * 1e6)
         return out
 
-    def step(initial, v):
-        conv = timed("voltages checked and converted", lambda: converted(robot, v, None, False))
-        problem = timed(
-            "piece table, tolerances (Loads.problem)", lambda: prepared.loads.problem(robot, *conv)
+    def step(older, prev, v):
+        initial = timed(
+            "next start (warm_start), outside the solve", lambda: solver.warm_start(older, prev)
         )
-        starts = timed(
-            "starts (fitting, start_list)",
-            lambda: start_list(problem, fitting(problem, initial), None),
+        conv = timed(
+            "voltages checked and converted (Prepared.solve)",
+            lambda: converted(robot, v, None, False),
         )
-        if not isinstance(initial[0], list) or solver._warm_fit(problem, starts[0]) is None:
+        timed(f"{INSIDE}in solve_many instead, a row of its batch", lambda: per_row(v))
+        table = "piece table, tolerances (Loads.problem)"
+        problem = timed(table, lambda: prepared.loads.problem(robot, *conv))
+        fitted = timed("warm starts that fit (fitting)", lambda: fitting(problem, initial))
+        if not isinstance(fitted[0], list) or solver._warm_fit(problem, fitted[0]) is None:
             return  # no predicted topology, or a layout change: the full search
         tab, tol = problem.tab, problem.tol
-        feats = timed(
-            "topology: clamps, normalize",
-            lambda: normalize(tab, solver._proposal(problem, starts[0])[1], tol.merge_gap),
-        )
+
+        def topology():
+            start = list(fitted[0])
+            return (
+                start
+                if is_normal(tab, start, tol.merge_gap)
+                else normalize(tab, start, tol.merge_gap)
+            )
+
+        feats = timed("topology: is_normal (else normalize)", topology)
         # a fresh table each time: the first kernel call packs it (as every solve does);
         # the table's own cost (the row above) is taken off
+        name = "Newton (_beam.newton, compiled)"
         sol = timed(
-            "Newton (_beam.newton, compiled)",
-            lambda: newton(prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale),
+            name,
+            lambda: newton(
+                prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale, max_iter=12
+            ),
         )
-        rows["Newton (_beam.newton, compiled)"][-1] -= rows[
-            "piece table, tolerances (Loads.problem)"
-        ][-1]
+        rows[name][-1] -= rows[table][-1]
+        kernel_rows(timed, tab, feats, tol.moment_scale)
         checked = timed("check (_topology.check)", lambda: check(tab, sol[0], sol[1], tol))
-        exact = ExactSolution(sol[0], sol[1], checked, sol[2], 1)
         timed(
-            "result and certificate (solver._result)",
-            lambda: solver._result(problem, exact, 1, sol[2]),
+            "result and certificate (checked_result)",
+            lambda: checked_result(problem, sol[0], checked, 1, sol[2]),
         )
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
         timed("whole solve()", lambda: solve(robot, v, initial=initial))
 
+    vm = voltage_map(robot)
+
+    def per_row(v):
+        """What iter_solutions spends per row on its voltages: its share of the batch
+        conversion of the ramp, and the row's copies the result keeps."""
+        batch = vm.convert_rows(ramp, False)
+        return [(v.copy(), batch[1][k], batch[2][k].copy()) for k in range(len(ramp))]
+
     for k in range(2, n, max(n // 25, 1)):
-        step(solver.warm_start(eqs[k - 2], eqs[k - 1]), ramp[k])
+        step(eqs[k - 2], eqs[k - 1], ramp[k])
+    for name, times in rows.items():  # the batch row timed the whole ramp: per row
+        if name.endswith("a row of its batch"):
+            rows[name] = [t / len(ramp) for t in times]
     return {name: float(np.median(t)) for name, t in rows.items()}
+
+
+def kernel_rows(timed, tab, feats, scale) -> None:
+    """The compiled kernels of a lean solve called directly on packed arguments, without
+    _beam's wrappers: Newton (_kernel.newton_packed) and the polynomials and lowest point
+    of the check (_kernel.shape_pieces, _lowest): what the wrappers add is the difference."""
+    from piezocrawl import _beam, _kernel
+    from piezocrawl._lowest import lowest_of_quartics
+
+    slots = _beam.unknowns(tab, feats)
+    ints = [len(feats), len(slots), 12, 1] + [_beam._KIND_CODES[f.kind] for f in feats]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    z = [feats[i].a if side == 0 else feats[i].b for i, side in slots]
+    floats = np.array([f.a for f in feats] + [f.b for f in feats] + z)
+    length = tab.x1 - tab.x0
+    params = np.array(
+        [
+            scale,
+            _beam.NEWTON_RTOL,
+            _beam.NEWTON_GAP * length,
+            _beam.JACOBIAN_STEP * length,
+            _beam.ARMIJO,
+            _beam.ACCEPT_BELOW,
+            _beam.REJECT_BELOW,
+        ]
+    )
+    ints = np.array(ints, dtype=np.int64)
+    table = tab.kernel_table
+    out = timed(
+        f"{INSIDE}Newton kernel alone", lambda: _kernel.newton_packed(table, ints, floats, params)
+    )
+    n, n_spans = len(slots), int(out[2])
+    spans = out[_kernel.N_HEADER + 2 * n :].reshape(n_spans, -1)[:, [0, 1, 4, 5, 8, 9]].copy()
+    flats = np.array([(f.a, f.b) for f in feats if f.kind == _beam.FLAT]).reshape(-1, 2)
+
+    def polynomials():
+        breaks, yc, _ = _kernel.shape_pieces(table, spans, flats)
+        return lowest_of_quartics(breaks, yc)
+
+    timed(f"{INSIDE}check's kernels alone (polynomials, lowest point)", polynomials)
 
 
 def print_stages(n: int) -> None:
@@ -226,37 +293,65 @@ def print_stages(n: int) -> None:
     print("where a warm-started solve goes (lean path, paper ramp, medians over its steps)")
     parts = 0.0
     for name, us in stages.items():
-        share = f"{100 * us / whole:5.1f} %" if not name.startswith("whole") else ""
-        parts += us if not name.startswith("whole") else 0.0
-        print(f"  {name:42s} {us:7.1f} us {share}")
+        counted = not name.startswith(("whole", INSIDE)) and "outside" not in name
+        share = f"{100 * us / whole:5.1f} %" if counted else ""
+        parts += us if counted else 0.0
+        print(f"  {name:52s} {us:7.1f} us {share}")
     rest = "the rest: calls between them, a fresh table's lazy arrays"
-    print(f"  {'sum of the stages':42s} {parts:7.1f} us ({rest})")
+    print(f"  {'sum of the stages':52s} {parts:7.1f} us ({rest})")
 
 
-def compare_with(base: str, n: int, rounds: int = 3) -> None:
-    """This checkout against the package at ``base``, alternating subprocesses."""
+def compare_with(base: str, n: int, rounds: int = 12) -> None:
+    """This checkout against the package at ``base``: one worker process each, kept
+    alive, asked in turn (the order swapped every round) for a batch of cold solves
+    and a warm-started ramp; each round's ratio is this / base from back-to-back
+    batches, so the machine's drift cancels; medians over the rounds."""
     here_src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
-    runs: dict[str, list[dict]] = {"this": [], "base": []}
-    for _ in range(rounds):
-        for name, src in (("base", base), ("this", here_src)):
-            env = dict(os.environ, PYTHONPATH=src)
-            out = subprocess.run(
-                [sys.executable, __file__, "--n", str(n), "--solves-json"],
-                env=env,
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            runs[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
-    print(f"this checkout against {base} ({rounds} alternating runs each, n = {n})")
-    for key in ("cold median", "warm-started median"):
-        this = [r[key] for r in runs["this"]]
-        ref = [r[key] for r in runs["base"]]
-        ratios = [a / b for a, b in zip(this, ref, strict=True)]
-        print(
-            f"  {key:22s} this {np.median(this):.3f} ms, base {np.median(ref):.3f} ms, "
-            f"ratio {np.median(ratios):.2f} (runs {', '.join(f'{r:.2f}' for r in ratios)})"
+    workers = {}
+    for name, src in (("base", base), ("this", here_src)):
+        workers[name] = subprocess.Popen(
+            [sys.executable, __file__, "--n", str(n), "--worker"],
+            env=dict(os.environ, PYTHONPATH=src),
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
         )
+    ratios: dict[str, list[float]] = {"cold median": [], "warm-started median": []}
+    medians: dict[str, dict[str, list[float]]] = {"this": {}, "base": {}}
+    for r in range(rounds):
+        got = {}
+        for name in ("base", "this") if r % 2 == 0 else ("this", "base"):
+            workers[name].stdin.write("go\n")
+            workers[name].stdin.flush()
+            got[name] = json.loads(workers[name].stdout.readline())
+            for key, value in got[name].items():
+                medians[name].setdefault(key, []).append(value)
+        for key in ratios:
+            ratios[key].append(got["this"][key] / got["base"][key])
+    for w in workers.values():
+        w.stdin.close()
+        w.wait()
+    print(f"this checkout against {base} ({rounds} rounds of back-to-back batches, n = {n})")
+    for key, rs in ratios.items():
+        this, ref = np.median(medians["this"][key]), np.median(medians["base"][key])
+        print(
+            f"  {key:22s} this {this:.3f} ms, base {ref:.3f} ms, ratio {np.median(rs):.3f} "
+            f"(rounds' ratios p10 {np.percentile(rs, 10):.3f}, p90 {np.percentile(rs, 90):.3f})"
+        )
+
+
+def serve(n: int) -> None:
+    """The worker of :func:`compare_with`: one line in, the medians of a batch out."""
+    warnings.simplefilter("ignore", RuntimeWarning)
+    robot = load_robot("paper")
+    solve(robot, [300, 300, 1000, 300, 300])
+    sets = random_sets(robot, n, np.random.default_rng(0))
+    warm_times(robot, n)  # every kernel the ramp needs loaded before timing
+    for _ in sys.stdin:
+        cold = cold_times(robot, sets) * 1e3
+        warm = warm_times(robot, n) * 1e3
+        out = {"cold median": float(np.median(cold)), "warm-started median": float(np.median(warm))}
+        print(json.dumps(out), flush=True)
 
 
 def main() -> None:
@@ -266,6 +361,8 @@ def main() -> None:
     parser.add_argument("--solves-json", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--stages", action="store_true", help="the warm solve's stages")
     parser.add_argument("--base", help="compare with the package at this src directory")
+    parser.add_argument("--rounds", type=int, default=12, help="rounds of --base")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.json:
         print(json.dumps(measure(args.n)))
@@ -276,8 +373,11 @@ def main() -> None:
     if args.stages:
         print_stages(args.n)
         return
+    if args.worker:
+        serve(args.n)
+        return
     if args.base:
-        compare_with(args.base, args.n)
+        compare_with(args.base, args.n, args.rounds)
         return
     env = dict(os.environ, **{PURE_PYTHON_ENV: "1"})
     here = measure(args.n)

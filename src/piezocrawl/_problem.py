@@ -22,11 +22,11 @@ from enum import StrEnum
 
 import numpy as np
 
-from ._beam import END_KINDS, FLAT, Feature, PieceTable
+from ._beam import END_KINDS, FLAT, NEWTON_GAP, Feature, PieceTable
 from ._cache import ObjectCache
 from ._tolerances import Tolerances
 from ._voltages import converted, voltage_map
-from .equilibrium import ClampSpec, Equilibrium, strip_mass, weight_sums
+from .equilibrium import ClampSpec, Equilibrium, new_frozen, strip_mass, weight_sums
 from .errors import ConfigError
 from .robot import Payload, Robot
 
@@ -81,9 +81,11 @@ def point_masses(robot: Robot, masses) -> list[tuple[float, float]]:
     return out
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)
 class Problem:
-    """One solve's inputs, checked and in SI units, with its tolerances."""
+    """One solve's inputs, checked and in SI units, with its tolerances. (No slots:
+    :meth:`Loads.problem` builds one per solve through
+    :func:`~piezocrawl.equilibrium.new_frozen`, ~3 us less than the constructor.)"""
 
     robot: Robot
     voltages: np.ndarray
@@ -177,11 +179,21 @@ class PieceLayout:
         """The piece table for the segment curvatures ``kappa`` (an array or a list of
         floats) and payload ``masses``."""
         kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
+        return self.table_of(tuple([kap[s] for s in self.segment]), self.masses(masses), g)
+
+    def masses(self, masses) -> tuple[float, ...]:
+        """The point mass at every boundary, kg, for payload ``masses``."""
         mass = [0.0] * len(self.x)
         for k, m in zip(self.slot, masses, strict=True):
             mass[k] += float(m)
-        return PieceTable(
-            self.x, self.EI, tuple(kap[s] for s in self.segment), self.q, tuple(mass), float(g)
+        return tuple(mass)
+
+    def table_of(self, kappa: tuple, mass: tuple, g: float) -> PieceTable:
+        """``PieceTable(x, EI, kappa, q, mass, g)`` of this layout for the piece
+        curvatures ``kappa`` and boundary masses ``mass`` (:meth:`masses`), built through
+        :func:`~piezocrawl.equilibrium.new_frozen` (its six fields at once)."""
+        return new_frozen(
+            PieceTable, x=self.x, EI=self.EI, kappa=kappa, q=self.q, mass=mass, g=float(g)
         )
 
 
@@ -236,6 +248,8 @@ class Loads:
     """The tolerances of this layout and weight with zero natural curvature. Their moment
     scale is max(weight x length, 1e-12), so a table whose largest |EI kappa0| does not
     exceed it has the same tolerances (:meth:`problem` reuses them)."""
+    boundary_masses: tuple[float, ...]
+    """The piece table's point mass at every boundary, kg (:meth:`PieceLayout.masses`)."""
 
     @classmethod
     def build(cls, robot: Robot, masses, clamp: ClampSpec, g: float) -> Loads:
@@ -251,16 +265,21 @@ class Loads:
         return cls(
             g, clamp, cl, cr, layout, kg, payloads, total_mass,
             weight_sums(robot.table, g, payloads), Tolerances.for_table(flat, g * total_mass),
+            flat.mass,
         )
 
     def problem(self, robot: Robot, kappa, v_phys: np.ndarray, v_model: np.ndarray) -> Problem:
         """The :class:`Problem` of these loads for the piece curvatures ``kappa`` (from
         the voltages ``v_phys`` and ``v_model``, :func:`converted`)."""
-        tab = self.layout.table(kappa, self.masses, self.g)
+        layout = self.layout
+        kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
+        piece_kappa = tuple([kap[s] for s in layout.segment])
+        tab = layout.table_of(piece_kappa, self.boundary_masses, self.g)
         tol = self.gravity_tolerances
         if max(tab.flat_moment_magnitudes) > tol.moment_scale:
             tol = Tolerances.for_table(tab, self.g * self.total_mass)
-        return Problem(
+        return new_frozen(
+            Problem,
             robot=robot,
             voltages=v_phys,
             model_voltages=v_model,
@@ -338,9 +357,15 @@ def fitting(problem: Problem, initial):
     if initial is None:
         return None
     starts = initial if isinstance(initial, list | tuple) else [initial]
-    eqs = [s for s in starts if isinstance(s, Equilibrium)]
-    far = {id(s) for s in eqs if voltage_distance(problem, s) > WARM_FIT_FRACTION}
-    if eqs and len(far) == len(eqs):
+    n_eqs, far = 0, set()
+    for s in starts:
+        if isinstance(s, Equilibrium):
+            n_eqs += 1
+            if voltage_distance(problem, s) > WARM_FIT_FRACTION:
+                far.add(id(s))
+    if not far:
+        return list(starts)
+    if len(far) == n_eqs:
         return []  # a prediction made from far equilibria is no better than they are
     return [s for s in starts if id(s) not in far]
 
@@ -375,6 +400,40 @@ def start_list(problem: Problem, initial, mesh_size: float | None) -> list[Start
         elif start:  # a contact topology (a list of features), e.g. an extrapolation
             candidates.append(Start(StartKind.WARM, tuple(start)))
     return [*candidates, *cold_starts(mesh_size or problem.tol.length / 50)]
+
+
+def is_normal(tab: PieceTable, features: list[Feature], merge_gap: float) -> bool:
+    """True only if :func:`~piezocrawl._topology.normalize` would return ``features``
+    unchanged (equal features, same order): at most one end feature (tip or clamp) at
+    each end, first and last, no other feature within ``merge_gap`` of it; between
+    them touch points and flats in increasing order, each at least ``merge_gap`` after
+    the one before, every flat edge on an end or at least NEWTON_GAP x length from it.
+    False says nothing (normalize decides): a cheap test that lets a warm start that is
+    normal already (a continuation's usually is) skip it."""
+    x0, x1 = tab.x0, tab.x1
+    at_end = NEWTON_GAP * (x1 - x0)
+    first, last = 0, len(features)
+    if last and features[0].kind in END_KINDS:
+        first = 1
+        if features[0].a != x0:
+            return False
+    if last > first and features[-1].kind in END_KINDS:
+        last -= 1
+        if features[-1].a != x1:
+            return False
+    ends = [x for x, on in ((x0, first == 1), (x1, last < len(features))) if on]
+    prev_a = prev_b = -math.inf
+    for f in features[first:last]:
+        a, b = f.a, f.b
+        if f.kind in END_KINDS or not (a > prev_a and a - prev_b >= merge_gap):
+            return False  # (written so that a NaN position fails)
+        if f.kind == FLAT and not ((a == x0 or a - x0 >= at_end) and (b == x1 or x1 - b >= at_end)):
+            return False
+        for x in ends:
+            if not (abs(a - x) >= merge_gap and abs(b - x) >= merge_gap):
+                return False
+        prev_a, prev_b = a, b
+    return True
 
 
 COLD_STARTS: dict[float, tuple[Start, ...]] = {}
@@ -413,13 +472,17 @@ def extrapolate(older: Equilibrium | None, prev: Equilibrium):
     if older is None or len(older.topology) != len(prev.topology):
         return None
     out = []
+    x_range = None
     for f0, f1 in zip(older.topology, prev.topology, strict=True):
-        if f0.kind != f1.kind:
+        kind = f1.kind
+        if f0.kind != kind:
             return None
-        a = f1.a if f1.kind in END_KINDS else 2 * f1.a - f0.a
-        b = f1.b if f1.kind in END_KINDS else 2 * f1.b - f0.b
-        if f1.kind == FLAT:  # an end a flat region shares with the strip stays there
-            lo, hi = prev.x_range
+        if kind in END_KINDS:  # a tip or a clamp stays at its end: the feature itself
+            out.append(f1)
+            continue
+        a, b = 2 * f1.a - f0.a, 2 * f1.b - f0.b
+        if kind == FLAT:  # an end a flat region shares with the strip stays there
+            lo, hi = x_range = x_range or prev.x_range
             a = lo if f1.a <= lo else a
             b = hi if f1.b >= hi else b
         out.append(f1.moved(a, b))

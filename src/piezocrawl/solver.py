@@ -47,6 +47,7 @@ from ._problem import (
     Start,
     StartKind,
     fitting,
+    is_normal,
     loads,
     setup,
     start_list,
@@ -65,19 +66,13 @@ from ._search import (
     search_each,
 )
 from ._topology import check, lowest_point, normalize, with_clamps
-from ._voltages import converted
+from ._voltages import converted, voltage_map
 from .equilibrium import (
     BALANCE_TOLERANCE,
     STATUS_MESSAGES,
-    Certificate,
-    ClampReaction,
     ClampSpec,
     Equilibrium,
-    SolveStatus,
-    balance_sums,
-    ground_contacts,
-    new_equilibrium,
-    point_forces,
+    checked_result,
     rest_equilibrium,
 )
 from .errors import ConfigError, NoEquilibriumError
@@ -196,11 +191,16 @@ def _prepared(robot: Robot, masses, clamp, g, volts: tuple) -> Prepared:
 def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure) -> Equilibrium:
     """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating)."""
     problem = prepared.loads.problem(prepared.robot, *converted(prepared.robot, *volts))
+    return _answer(problem, initial, mesh_size, raise_on_failure, 4)  # solve's caller
+
+
+def _answer(problem: Problem, initial, mesh_size, raise_on_failure, level: int) -> Equilibrium:
+    """:func:`_solve`, a failure raised or warned about (``level``: the caller's frame)."""
     eq = _solve(problem, initial, mesh_size)
     if not eq.success:
         if raise_on_failure:
             raise NoEquilibriumError(eq.message)
-        warnings.warn(eq.message, RuntimeWarning, stacklevel=3)  # the caller's line
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=level)
     return eq
 
 
@@ -215,12 +215,13 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         if problem.tab.g == 0:
             return _rest_result(problem)
     fitted = fitting(problem, initial)
-    starts = start_list(problem, fitted, mesh_size)
     # lean only from a predicted topology (two solutions of one layout in a row): from an
     # equilibrium alone 4 in 10 misfit (bench/warm_start.py's near starts) and pay twice
-    lean = bool(fitted) and isinstance(fitted[0], list | tuple) and bool(fitted[0])
-    eq = _warm_fit(problem, starts[0]) if lean and starts[0].kind == StartKind.WARM else None
-    return eq if eq is not None else _search_starts(problem, starts)
+    if fitted and isinstance(fitted[0], list | tuple) and fitted[0]:
+        eq = _warm_fit(problem, fitted[0])  # the first start (start_list's order)
+        if eq is not None:
+            return eq
+    return _search_starts(problem, start_list(problem, fitted, mesh_size))
 
 
 LEAN_NEWTON_ITERATIONS = 12
@@ -229,12 +230,17 @@ search, which repeats them (Newton's iterates are the same up to there). Fits to
 on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21."""
 
 
-def _warm_fit(problem: Problem, start: Start) -> Equilibrium | None:
-    """The certified result when the warm ``start``'s topology holds as it is: the
-    search's first round (:func:`~piezocrawl._search.search`: normalised, Newton without
-    the fallback, checked) without its bookkeeping. Else None: the full search runs."""
+def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
+    """The certified result when the predicted ``topology`` (the first warm start) holds
+    as it is: the search's first round (:func:`~piezocrawl._search.search`: the start
+    as :func:`_proposal` gives it, normalised, Newton without the fallback, checked)
+    without its bookkeeping. Else None: the full search runs."""
     tab, tol = problem.tab, problem.tol
-    features = normalize(tab, _proposal(problem, start)[1], tol.merge_gap)
+    cl, cr = problem.clamp_left, problem.clamp_right
+    # with_clamps without clamps is a copy of the list
+    start = with_clamps(tab, tuple(topology), cl, cr) if cl or cr else list(topology)
+    gap = tol.merge_gap
+    features = start if is_normal(tab, start, gap) else normalize(tab, start, gap)
     try:
         features, spans, iterations = newton(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
@@ -318,51 +324,10 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     )
 
 
-def _balance_error(cert: Certificate) -> float:
-    return max(cert.force_balance_error, cert.moment_balance_error)
-
-
 def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equilibrium:
     """The result object of a checked exact solution, with its certificate (``tried``
     and ``nit``: the topologies and Newton iterations of the whole solve)."""
-    tab = problem.tab
-    forces, clamps = sol.check.kernel_forces  # of these features and spans
-    robot = problem.robot
-    contacts = ground_contacts(tab, robot.table, sol.features, forces, robot.width)
-    reactions = tuple(
-        ClampReaction(
-            "left" if c.left else "right",
-            float(c.force),
-            float(c.couple),
-            float(c.bending_moment),
-            float(c.position),
-        )
-        for c in clamps
-    )
-    g, payloads = problem.g, problem.payloads
-    breaks = sol.check.pieces[0]
-    x_range = (float(breaks[0]), float(breaks[-1]))
-    ground = point_forces(contacts, payloads, reactions, g, x_range)
-    sums = balance_sums(
-        robot.table, g, payloads, contacts, reactions, ground, x_range, problem.weight_sums
-    )
-    f_err, m_err = sums.errors()
-    certificate = Certificate(f_err, m_err, sol.check.min_height, sol.check.min_point_force)
-    certified = _balance_error(certificate) <= BALANCE_TOLERANCE
-    status = SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE
-    return new_equilibrium(
-        contacts=contacts,
-        clamp_reactions=reactions,
-        pieces=sol.check.pieces,
-        success=certified,
-        message=STATUS_MESSAGES[status],
-        iterations=nit,
-        topology=tuple(sol.features),
-        status=status,
-        topologies_tried=tried,
-        certificate=certificate,
-        **problem.result_fields(),
-    )
+    return checked_result(problem, sol.features, sol.check, tried, nit, BALANCE_TOLERANCE)
 
 
 def solve_many(robot: Robot, voltage_sets, *, model: bool = False, **kwargs) -> list[Equilibrium]:
@@ -386,8 +351,17 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
     first = (None, rows[0]) if model else (rows[0], None)
     volts = (*first, kwargs.get("allow_out_of_rating", False))
     prepared = _prepared(robot, fixed.get("masses", ()), fixed.get("clamp"), fixed.get("g"), volts)
-    for v in rows:
-        key = {"model_voltages": v} if model else {"voltages": v}
-        eq = prepared.solve(**key, initial=warm_start(older, prev), **kwargs)
+    # physical voltages converted all at once (the same bits, VoltageMap.convert_rows);
+    # a row that is not the common case, or other keywords, take Prepared.solve
+    plain = not model and set(kwargs) <= {"allow_out_of_rating", "mesh_size", "raise_on_failure"}
+    batch = voltage_map(robot).convert_rows(rows, volts[2]) if plain else None
+    for k, v in enumerate(rows):
+        if batch is not None and batch[0][k]:
+            problem = prepared.loads.problem(robot, batch[1][k], v.copy(), batch[2][k].copy())
+            initial = warm_start(older, prev)
+            eq = _answer(problem, initial, kwargs.get("mesh_size"), kwargs["raise_on_failure"], 2)
+        else:
+            key = {"model_voltages": v} if model else {"voltages": v}
+            eq = prepared.solve(**key, initial=warm_start(older, prev), **kwargs)
         yield eq
         older, prev = (prev, eq) if eq.success else (None, None)
