@@ -1,20 +1,28 @@
-"""Benchmark of the QP start (issue #10): the cached, lean QP against the reference.
+"""Benchmark of the QP start (issue #10): the banded QP against Clarabel's.
 
 Run: python bench/bench_qp.py [--n 300] [--seed 1]
 
-The reference is ``solve_qp(..., reference=True)``: the QP as it was before the
-cache, its mesh, stiffness, constraints and Clarabel solver built afresh on every
-call with Clarabel's full settings (tolerance 1e-11, equilibration, iterative
-refinement). Configurations: both presets, voltages drawn over the ratings (30 %
+The solver's first QP (length / 50) is solved by the banded interior-point kernel
+(``piezocrawl._obstacle``); ``solve_qp(..., banded=False)`` is the same cached QP
+solved by Clarabel with the lean settings (what the solver used before the kernel),
+and ``solve_qp(..., reference=True)`` the QP as it was before the cache, its mesh,
+stiffness, constraints and Clarabel solver built afresh on every call with
+Clarabel's full settings (tolerance 1e-11, equilibration, iterative refinement).
+Configurations: both presets, voltages drawn over the ratings (30 %
 exactly zero, 20 % scaled down to a few volts), a third with end masses, a fifth
 clamped, 5 % without gravity. Each configuration is solved by both paths back to
-back (which one first alternates), so the machine's drifting load affects both
+back (which one first rotates), so the machine's drifting load affects them
 alike; times are process CPU time. Prints:
 
-* the QP on the solver's first mesh (length / 50), per call, and its ratio;
-* the whole cold ``solve`` with each QP, median / p90 / mean, and the ratios;
-* the topologies tried and the certified count of each, and in how many
-  configurations the two certified a different contact topology;
+* the QP on the solver's first mesh (length / 50), per call, banded against lean
+  Clarabel and against the reference, and the ratios; how often the banded kernel
+  reported a failure (Clarabel then solves it) and its iterations;
+* the topologies the banded and the lean Clarabel QP propose: in how many
+  configurations they differ, and for those whether the exact search still certifies
+  the same equilibrium (contact kinds, and every feature end to 1 nm);
+* the whole cold ``solve`` with each first QP (banded, lean Clarabel), median / p90 /
+  mean, and the ratios; the topologies tried and the certified count of each, and in
+  how many configurations the two certified a different contact topology;
 * with ``--first-meshes 25,35``: the cold solve with a coarser first QP mesh
   (``solve(..., mesh_size=length / N)``, its fallbacks N/4 and N/16 finer), against
   the default length / 50 in the same run.
@@ -31,7 +39,8 @@ import numpy as np
 import piezocrawl.solver as solver_module
 from piezocrawl import load_robot, solve
 from piezocrawl._problem import setup
-from piezocrawl._qp import solve_qp
+from piezocrawl._proposal import topology_from_qp
+from piezocrawl._qp import MM, qp_structure, solve_qp
 
 PRESETS = ("paper", "datasheet")
 
@@ -69,30 +78,100 @@ def _cpu(f):
     return time.process_time() - t0, out
 
 
-def time_qp(robots, configs) -> tuple[np.ndarray, np.ndarray]:
-    """CPU seconds of the first-mesh QP per configuration: (cached, reference)."""
-    new, ref = [], []
+def time_qp(robots, configs) -> dict[str, np.ndarray]:
+    """CPU seconds of the first-mesh QP per configuration: banded, lean Clarabel and
+    the reference, the order rotated from one configuration to the next."""
+    times: dict[str, list[float]] = {"banded": [], "lean": [], "ref": []}
     for i, (preset, v, m, clamp, g) in enumerate(configs):
         p = setup(robots[preset], v, None, m, clamp, g, False)
         args = (p.tab, p.clamp_left, p.clamp_right, p.tol.length / 50)
         runs = [
-            ("new", partial(solve_qp, *args)),
+            ("banded", partial(solve_qp, *args)),
+            ("lean", partial(solve_qp, *args, banded=False)),
             ("ref", partial(solve_qp, *args, reference=True)),
         ]
-        for name, f in runs if i % 2 == 0 else runs[::-1]:
-            (new if name == "new" else ref).append(_cpu(f)[0])
-    return np.array(new), np.array(ref)
+        k = i % 3
+        for name, f in runs[k:] + runs[:k]:
+            times[name].append(_cpu(f)[0])
+    return {k: np.array(v) for k, v in times.items()}
+
+
+def banded_record(robots, configs) -> tuple[int, int, list[int]]:
+    """(QPs given to the kernel, its failures, its iteration counts) on the first mesh."""
+    given, failed, iterations = 0, 0, []
+    for preset, v, m, clamp, g in configs:
+        p = setup(robots[preset], v, None, m, clamp, g, False)
+        tab = p.tab
+        st = qp_structure(tab.x, tab.EI, p.clamp_left, p.clamp_right, p.tol.length / 50)
+        c = st.linear_term(tab)
+        load = float(np.max(np.abs(c)))
+        if tab.g == 0.0 or load == 0.0:
+            continue  # solve_qp gives these to Clarabel's full settings, or needs no QP
+        obj = 1.0 / (load * MM)  # solve_qp's scaling
+        res = st.solve_banded(MM * MM * obj, c * (MM * obj))
+        given += 1
+        failed += not res.converged
+        iterations.append(res.iterations)
+    return given, failed, iterations
+
+
+def _features(eq):
+    return [(f.kind, f.a, f.b) for f in eq.topology] if eq.success else None
+
+
+def _same_equilibrium(a, b, tol: float = 1e-9) -> bool:
+    fa, fb = _features(a), _features(b)
+    if fa is None or fb is None or len(fa) != len(fb):
+        return fa == fb
+    return all(
+        x[0] == y[0] and abs(x[1] - y[1]) <= tol and abs(x[2] - y[2]) <= tol
+        for x, y in zip(fa, fb, strict=True)
+    )
+
+
+def compare_proposals(robots, configs) -> tuple[int, int, int]:
+    """(configurations whose first QP went to the kernel, proposals that differ from
+    lean Clarabel's, of those the ones whose certified equilibrium differs too)."""
+    banded, differ, certified_differ = 0, 0, 0
+    for preset, v, m, clamp, g in configs:
+        p = setup(robots[preset], v, None, m, clamp, g, False)
+        args = (p.tab, p.clamp_left, p.clamp_right, p.tol.length / 50)
+        new, lean = solve_qp(*args), solve_qp(*args, banded=False)
+        if new.method != "banded":
+            continue
+        banded += 1
+        flags = (p.clamp_left, p.clamp_right, p.tol)
+        got = [(f.kind, f.a, f.b) for f in topology_from_qp(p.tab, new, *flags)]
+        want = [(f.kind, f.a, f.b) for f in topology_from_qp(p.tab, lean, *flags)]
+        same = [k for k, _, _ in got] == [k for k, _, _ in want] and all(
+            abs(x[1] - y[1]) <= 1e-6 and abs(x[2] - y[2]) <= 1e-6
+            for x, y in zip(got, want, strict=True)
+        )
+        if same:
+            continue
+        differ += 1
+        eqs = []
+        for use_banded in (True, False):
+            solver_module.solve_qp = partial(solve_qp, banded=use_banded)
+            try:
+                eqs.append(
+                    solve(robots[preset], v, masses=m, clamp=clamp, g=g, raise_on_failure=False)
+                )
+            finally:
+                solver_module.solve_qp = solve_qp
+        certified_differ += not _same_equilibrium(*eqs)
+    return banded, differ, certified_differ
 
 
 def time_solves(robots, configs):
-    """Per configuration and path: CPU seconds, success, topologies tried, topology."""
+    """Per configuration and path: CPU seconds, success, topologies tried, equilibrium."""
     qp_new = solver_module.solve_qp
-    qp_ref = partial(solve_qp, reference=True)
-    rows = {"new": [], "ref": []}
+    qp_lean = partial(solve_qp, banded=False)
+    rows = {"new": [], "lean": []}
     for i, (preset, v, m, clamp, g) in enumerate(configs):
-        order = ("new", "ref") if i % 2 == 0 else ("ref", "new")
+        order = ("new", "lean") if i % 2 == 0 else ("lean", "new")
         for name in order:
-            solver_module.solve_qp = qp_new if name == "new" else qp_ref
+            solver_module.solve_qp = qp_new if name == "new" else qp_lean
             try:
                 dt, eq = _cpu(
                     partial(
@@ -101,8 +180,7 @@ def time_solves(robots, configs):
                 )
             finally:
                 solver_module.solve_qp = qp_new
-            kinds = tuple(f.kind for f in eq.topology) if eq.success else None
-            rows[name].append((dt, eq.success, eq.topologies_tried, kinds))
+            rows[name].append((dt, eq.success, eq.topologies_tried, eq))
     return rows
 
 
@@ -150,19 +228,32 @@ def main() -> None:
     configs = configurations(robots, args.n, args.seed)
     solve(robots["paper"], [300] * 5)  # imports, first structures
 
-    new, ref = time_qp(robots, configs)
-    print(f"QP on the first mesh (length/50), n={args.n}, per call:")
+    t = time_qp(robots, configs)
+    med = {k: np.median(v) * 1e3 for k, v in t.items()}
+    print(f"QP on the first mesh (length/50), n={args.n}, per call (ms, median / mean):")
+    for name, label in (("banded", "banded"), ("lean", "lean Clarabel"), ("ref", "reference")):
+        print(f"  {label:14s} {med[name]:.3f} / {np.mean(t[name]) * 1e3:.3f}")
+    for other in ("lean", "ref"):
+        print(
+            f"  ratio banded/{other}: {med['banded'] / med[other]:.2f} (median), "
+            f"{np.mean(t['banded']) / np.mean(t[other]):.2f} (mean)"
+        )
+    given, failed, its = banded_record(robots, configs)
     print(
-        f"  cached + lean {np.median(new) * 1e3:.3f} ms median, {np.mean(new) * 1e3:.3f} ms mean;"
-        f" reference {np.median(ref) * 1e3:.3f} / {np.mean(ref) * 1e3:.3f} ms;"
-        f" ratio {np.median(new) / np.median(ref):.2f} (median), {np.mean(new) / np.mean(ref):.2f}"
-        " (mean)"
+        f"  banded kernel: {given} QPs (the rest at g = 0 go to Clarabel's full settings), "
+        f"{failed} reported failures (Clarabel solved them), iterations median "
+        f"{np.median(its):.0f}, max {max(its)}"
+    )
+    banded, differ, cert = compare_proposals(robots, configs)
+    print(
+        f"proposals: of {banded} banded first QPs, {differ} propose another topology than "
+        f"lean Clarabel; of those, {cert} certify a different equilibrium"
     )
 
     rows = time_solves(robots, configs)
     t = {k: np.array([r[0] for r in v]) * 1e3 for k, v in rows.items()}
     print(f"whole cold solve, n={args.n} (both presets, masses, clamps, g = 0):")
-    for name, label in (("new", "cached + lean QP"), ("ref", "reference QP")):
+    for name, label in (("new", "banded first QP"), ("lean", "lean Clarabel QP")):
         ok = sum(r[1] for r in rows[name])
         tried = sum(r[2] for r in rows[name])
         print(
@@ -171,16 +262,17 @@ def main() -> None:
             f"{ok}/{args.n} certified, {tried} topologies tried"
         )
     print(
-        f"  ratio new/reference: median {np.median(t['new']) / np.median(t['ref']):.2f}, "
-        f"p90 {np.percentile(t['new'], 90) / np.percentile(t['ref'], 90):.2f}, "
-        f"mean {np.mean(t['new']) / np.mean(t['ref']):.2f}"
+        f"  ratio banded/lean: median {np.median(t['new']) / np.median(t['lean']):.2f}, "
+        f"p90 {np.percentile(t['new'], 90) / np.percentile(t['lean'], 90):.2f}, "
+        f"mean {np.mean(t['new']) / np.mean(t['lean']):.2f}"
     )
-    differ = sum(a[3] != b[3] for a, b in zip(rows["new"], rows["ref"], strict=True))
-    more = sum(a[2] > b[2] for a, b in zip(rows["new"], rows["ref"], strict=True))
-    fewer = sum(a[2] < b[2] for a, b in zip(rows["new"], rows["ref"], strict=True))
+    pairs = list(zip(rows["new"], rows["lean"], strict=True))
+    differ = sum(not _same_equilibrium(a[3], b[3]) for a, b in pairs)
+    more = sum(a[2] > b[2] for a, b in pairs)
+    fewer = sum(a[2] < b[2] for a, b in pairs)
     print(
-        f"  certified topology differs in {differ} configurations; the new QP tried more "
-        f"topologies in {more}, fewer in {fewer}"
+        f"  certified equilibrium differs in {differ} configurations; the banded QP tried "
+        f"more topologies in {more}, fewer in {fewer}"
     )
     if args.first_meshes:
         print("first QP mesh (cached + lean QP):")

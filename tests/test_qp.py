@@ -401,23 +401,25 @@ def test_the_lean_qp_proposes_what_the_reference_proposes(preset, volts, masses,
 
 
 def test_a_failed_qp_still_proposes(paper, monkeypatch):
-    """A QP that stops short (here the lean settings' iteration limit cut to 4, so the
-    first mesh's QP ends MaxIterations) still proposes from its last iterate, and the exact search
-    certifies from it the same equilibrium as from a solved QP: the paper case's two
-    contact points at +-141.9 mm, each carrying half the weight. (Measured on 200
-    random configurations with the first QP cut at 5 iterations: proposing from it
-    tried 1,040 topologies against 1,802 when that start is skipped, at the same mean
-    time, 79 ms; every configuration certified either way: bench/bench_qp.py's
-    configurations, see the final report of issue #10.)"""
+    """A QP that stops short (here the banded kernel's iteration limit cut to 2, so it reports
+    a failure and Clarabel solves the first mesh's QP instead, and the lean settings'
+    iteration limit cut to 4, so that QP ends MaxIterations) still proposes from its
+    last iterate, and the exact search certifies from it the same equilibrium as from a
+    solved QP: the paper case's two contact points at +-141.9 mm, each carrying half the
+    weight. (Measured on 200 random configurations with the first QP cut at 5
+    iterations: proposing from it tried 1,040 topologies against 1,802 when that start
+    is skipped, at the same mean time, 79 ms; every configuration certified either way:
+    bench/bench_qp.py's configurations, see the final report of issue #10.)"""
     import piezocrawl._qp as qp_module
 
     v = [300, 300, 1000, 300, 300]
     monkeypatch.setattr(qp_module, "QP_MAX_ITER", 4)
+    monkeypatch.setattr(qp_module, "BANDED_MAX_ITER", 2)
     qp_module.qp_structure.cache_clear()  # the kept solvers hold the settings
     try:
         tab = paper_table(paper, paper.natural_curvature(v))
         cut = solve_qp(tab, False, False, paper.total_length / 50)
-        assert cut.failed and cut.status == "MaxIterations"
+        assert cut.failed and cut.status == "MaxIterations" and cut.method == "clarabel"
         eq = solve(paper, v)
     finally:
         qp_module.qp_structure.cache_clear()

@@ -3,9 +3,9 @@
 Private module. Hermite cubic beam elements on a mesh that contains every
 piece boundary; nodal heights bounded below by the ground (y_i >= 0); the
 quadratic energy 1/2 int EI (y'' - kappa0)^2 + int q g y + sum m g y minimised
-with the Clarabel interior-point QP solver. The duals of the bounds are the
-nodal contact forces. The result is only a first guess of *where* the strip
-touches: the exact piecewise-quartic solution is found afterwards.
+by an interior-point QP solver (the banded kernel of :mod:`piezocrawl._obstacle` or
+Clarabel). The duals of the bounds are the nodal contact forces. The result is only
+a first guess of *where* the strip touches: the exact solution is found afterwards.
 
 For speed (issue #10) everything but the linear term is built once per robot,
 payload layout, clamp and mesh (:func:`qp_structure`, cached) with one Clarabel
@@ -15,6 +15,10 @@ the whole cold solve: the solver's first, coarse QP uses lean ones
 of the time, the same proposals); the finer fallback meshes, the zero-gravity QPs
 and the reference path keep Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`),
 for the hard cases and for contact lists that follow the QP's last digits.
+
+The first QP is now solved by the banded kernel instead, Clarabel's lean settings
+its fallback: a failed banded solve is never read as a solution, and a nearly flat
+one is Clarabel's too (:data:`NEAR_FLAT_HEIGHT`). bench/bench_qp.py compares them.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
+from . import _obstacle
 from ._beam import PieceTable
 
 QP_SOLVED = "Solved"
@@ -52,6 +57,18 @@ MM = 1e-3
 """The QP's unit of length, m: heights of O(1) for the interior-point method."""
 STRUCTURE_CACHE_SIZE = 32
 """How many QP structures (robot, payload layout, clamps, mesh) are kept."""
+BANDED_TOLERANCE = 1e-9
+"""The banded kernel's (:mod:`piezocrawl._obstacle`) absolute bound on its largest
+stationarity and feasibility residuals and on the gap s'z, in the scaled QP's units."""
+NEAR_FLAT_HEIGHT = 1e-6
+"""m: a banded solution lower than this everywhere is handed to Clarabel's lean QP.
+Such a strip lies within the QP's noise of the ground, the proposal reads contact at
+the solver's last digits, and the certified digits follow them (regression set
+configuration 222, 75 nm high: 5.7e-13 N off the record from the banded proposal,
+past the set's tolerance; all higher ones within it). 21 % of bench_solve's sets."""
+BANDED_MAX_ITER = 60
+"""The banded method's iteration limit (it needs 10-25 on the solver's first mesh);
+past it Clarabel solves the QP."""
 
 
 @dataclass(frozen=True)
@@ -64,7 +81,11 @@ class QPResult:
     force: np.ndarray
     """Nodal contact force, N (0 at clamped nodes)."""
     status: str
-    """Clarabel's solver status, e.g. 'Solved', 'AlmostSolved', 'NumericalError'."""
+    """Clarabel's solver status, e.g. 'Solved', 'AlmostSolved', 'NumericalError'
+    ('Solved' also when the banded solver solved it)."""
+    method: str = "clarabel"
+    """Which solver's answer this is: 'banded' (:mod:`piezocrawl._obstacle`) or
+    'clarabel'."""
 
     @property
     def solved(self) -> bool:
@@ -100,7 +121,13 @@ def _mesh(x, h_max: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def solve_qp(
-    tab: PieceTable, clamp_left: bool, clamp_right: bool, h_max: float, *, reference=False
+    tab: PieceTable,
+    clamp_left: bool,
+    clamp_right: bool,
+    h_max: float,
+    *,
+    reference=False,
+    banded=True,
 ) -> QPResult:
     """Minimise the discretised energy on a mesh of elements at most ``h_max`` long
     with every node and element midpoint on or above the ground (and the clamped ends
@@ -110,8 +137,12 @@ def solve_qp(
     Everything but the linear term (the stiffness, the constraints, Clarabel's solver
     and its KKT factorisation's symbolic part) depends only on the piece boundaries,
     EI, the clamps and the mesh size, and is reused from :func:`qp_structure`.
-    Meshes of at most :data:`LEAN_MAX_ELEMENTS` elements are solved with the lean
-    settings, finer ones and any at zero gravity with the full settings
+    Meshes of at most :data:`LEAN_MAX_ELEMENTS` elements (the solver's first QP) are
+    solved by the banded interior-point kernel (:meth:`QPStructure.solve_banded`,
+    :mod:`piezocrawl._obstacle`), and by Clarabel with the lean settings when that
+    reports a failure or the strip lies lower than :data:`NEAR_FLAT_HEIGHT` (or with
+    ``banded=False``: the benchmark's comparison); finer
+    ones and any at zero gravity by Clarabel with the full settings
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean).
     ``reference=True`` builds everything afresh and solves with the full settings:
     the QP as it was before the cache, the reference the benchmark
@@ -133,16 +164,21 @@ def solve_qp(
         return QPResult(st.nodes, zero, zero.copy(), QP_SOLVED)
     obj = 1.0 / (load * MM)
     fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
+    method = "clarabel"
     if reference or tab.g == 0.0 or fine:
-        sol = st.solve_tight(obj, c * MM * obj)
-        if fine and not reference and str(sol.status) not in (QP_SOLVED, *QP_INACCURATE):
+        u, z, status = _clarabel(st.solve_tight(obj, c * MM * obj), st.n_eq)
+        if fine and not reference and status not in (QP_SOLVED, *QP_INACCURATE):
             # equilibration fails the badly scaled fine QPs of large voltages
             # (InsufficientProgress at length/800): the lean settings solve them
-            sol = st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj))
+            u, z, status = _lean_clarabel(st, obj, c)
     else:
-        sol = st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj))
-    u = np.array(sol.x) * MM
-    z = np.array(sol.z)[st.n_eq :] / (MM * obj)  # duals of the scaled problem -> newtons
+        ip = st.solve_banded(MM * MM * obj, c * (MM * obj)) if banded else None
+        if ip is not None and ip.converged and np.max(ip.u[0::2]) * MM >= NEAR_FLAT_HEIGHT:
+            u, z, status, method = ip.u, ip.z, QP_SOLVED, "banded"
+        else:  # never a failed solve as a solution, nor a nearly flat one: Clarabel
+            u, z, status = _lean_clarabel(st, obj, c)
+    u = u * MM
+    z = z / (MM * obj)  # duals of the scaled problem -> newtons
     n = st.nodes.size
     force = np.zeros(n)
     force[st.bounded] = z[: st.bounded.size]
@@ -150,7 +186,17 @@ def solve_qp(
     # a midpoint force is shared by the element's two nodes
     force[:-1] += 0.5 * mid
     force[1:] += 0.5 * mid
-    return QPResult(st.nodes, u[0::2], force, str(sol.status))
+    return QPResult(st.nodes, u[0::2], force, status, method)
+
+
+def _clarabel(sol, n_eq: int):
+    """Clarabel's solution as (dofs, the bounds' duals, status)."""
+    return np.array(sol.x), np.array(sol.z)[n_eq:], str(sol.status)
+
+
+def _lean_clarabel(st: QPStructure, obj: float, c: np.ndarray):
+    """:func:`_clarabel` of the structure's kept solver (the lean settings)."""
+    return _clarabel(st.solve(st.stiffness * (MM * MM * obj), c * (MM * obj)), st.n_eq)
 
 
 class QPStructure:
@@ -180,6 +226,17 @@ class QPStructure:
         self.cones.append(clarabel.NonnegativeConeT(self.A.shape[0] - self.n_eq))
         self._load_index, self._ell = _load_layout(self.nodes)
         self._mass_nodes = np.array([int(np.argmin(np.abs(self.nodes - xb))) for xb in x])
+        # the banded solver's view of the same QP, built apart from the sparse one
+        self.element_stiffness = _obstacle.element_stiffness(
+            np.diff(self.nodes), np.asarray(EI)[self.piece]
+        )
+        """The Hermite element stiffnesses, N m per dof^2, shape (elements, 4, 4)."""
+        self.fixed = np.zeros(2 * n, dtype=bool)
+        """The dofs a clamp holds at 0."""
+        self.fixed[:2] = clamp_left
+        self.fixed[-2:] = clamp_right
+        self.rows = _obstacle.constraint_rows(self.nodes, self.bounded)
+        """The ground bounds as :func:`piezocrawl._obstacle.constraint_rows` gives them."""
         self._solver = None
         self._lock = threading.Lock()
 
@@ -214,6 +271,21 @@ class QPStructure:
             return self._solver.solve()
         finally:
             self._lock.release()
+
+    def solve_banded(self, scale: float, q: np.ndarray) -> _obstacle.ObstacleResult:
+        """The banded interior-point solution (:mod:`piezocrawl._obstacle`) of
+        min 1/2 u^T (``scale`` K) u + q^T u subject to the ground bounds and the clamps;
+        read its status: only a converged one is a solution."""
+        nodes_b, mid = self.rows
+        return _obstacle.solve_obstacle(
+            self.element_stiffness * scale,
+            self.fixed,
+            nodes_b,
+            mid,
+            q,
+            BANDED_TOLERANCE,
+            BANDED_MAX_ITER,
+        )
 
     def solve_tight(self, obj: float, q: np.ndarray):
         """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,

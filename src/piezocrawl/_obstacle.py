@@ -1,0 +1,394 @@
+"""The coarse contact QP solved on its own banded structure (a small compiled kernel).
+
+Private module. The solver's first QP (:func:`piezocrawl._qp.solve_qp` on the coarse
+mesh) is small and structured: Hermite cubic elements, so the stiffness P couples only
+the four dofs (y_i, y'_i, y_i+1, y'_i+1) of an element (half-bandwidth 3), and every
+constraint row is local too (a node's height, or an element midpoint's height
+(y_i + y_i+1) / 2 + l (y'_i - y'_i+1) / 8). The problem is
+
+    min 1/2 u'Pu + q'u   subject to   s = B u >= 0,
+
+with clamped dofs held at 0. :func:`solve_obstacle` solves it by Mehrotra's
+predictor-corrector primal-dual interior-point method for convex QPs (Nocedal &
+Wright, *Numerical Optimization*, 2nd ed., Sec. 16.6, Algorithm 16.4, with their
+starting-point heuristic): each iteration is one banded Cholesky of P + B'(Z/S)B
+(half-bandwidth 3) and two pairs of banded triangular solves, a few microseconds
+compiled on the coarse mesh, against Clarabel's general sparse LDL' and cone
+machinery.
+
+Why not a primal-dual active-set (semismooth Newton) method (Hintermueller, Ito &
+Kunisch 2002): measured by the draft of this module on 289 of bench/bench_qp.py's
+random configurations, the plain active-set iteration on this fourth-order problem
+alternates between releasing every other node and re-adding them (the stiffness is
+not an M-matrix, the condition under which that method converges globally). The
+interior-point method needs no start that pins the rigid-body modes: with every
+constraint weighted (Z/S > 0) the matrix P + B'(Z/S)B is positive definite whenever
+two distinct constraint points exist, which a free strip always has; a clamp
+removes the modes itself.
+
+A failed solve is reported, never returned as a solution: a Cholesky pivot that is
+not positive (:data:`NOT_POSITIVE`), a non-finite value or a division by zero
+(:data:`NON_FINITE`), or the iteration limit (:data:`MAX_ITERATIONS`); the caller
+then falls back to Clarabel. The kernels are compiled with numba (``cache=True``, no
+``fastmath``, numba's default Python error model, so a division by zero raises in
+both paths) unless ``piezocrawl._beam``'s switch (``set_compiled``,
+``PIEZOCRAWL_PURE_PYTHON``) selects the reference: the same functions run as plain
+Python, the same operations in the same order, so both give the same bits
+(tests/test_obstacle.py checks it).
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _beam
+
+__all__ = [
+    "CONVERGED",
+    "MAX_ITERATIONS",
+    "NON_FINITE",
+    "NOT_POSITIVE",
+    "ObstacleResult",
+    "constraint_rows",
+    "element_stiffness",
+    "solve_obstacle",
+]
+
+CONVERGED = 0
+"""The residuals (stationarity, feasibility) and the gap s'z below the tolerance."""
+MAX_ITERATIONS = 1
+"""The iteration limit ran out first."""
+NOT_POSITIVE = 2
+"""A Cholesky pivot of the Newton matrix was not positive: singular (or worse)."""
+NON_FINITE = 3
+"""An iterate that is not finite, or a division by zero."""
+STATUS_NAMES = ("Solved", "MaxIterations", "NotPositiveDefinite", "NonFinite")
+"""The status codes' names, as :class:`ObstacleResult` reports them ("Solved" is
+Clarabel's name of the same outcome, which the solver's messages read)."""
+
+BANDWIDTH = 3
+"""Half-bandwidth of P + B'WB in the dofs (y_0, y'_0, y_1, ...): one element's four."""
+STEP_TO_BOUNDARY = 0.99
+"""Fraction of the largest step that keeps s and z positive (Nocedal & Wright's tau)."""
+PIVOT_FLOOR = 1e-300
+"""A Cholesky pivot at or below this (absolute, in the scaled units) is not positive."""
+
+
+@dataclass(frozen=True)
+class ObstacleResult:
+    """The kernel's answer: dofs ``u`` (y_0, y'_0, y_1, ...), constraint values ``s``
+    (heights, B u), multipliers ``z`` (the constraints' ground forces), all in the
+    caller's scaled units; ``status`` (a code above) and the iterations taken."""
+
+    u: np.ndarray
+    s: np.ndarray
+    z: np.ndarray
+    status: int
+    iterations: int
+
+    @property
+    def converged(self) -> bool:
+        """Whether the tolerances were met (only then are u, s, z a solution)."""
+        return self.status == CONVERGED
+
+    @property
+    def status_name(self) -> str:
+        return STATUS_NAMES[self.status]
+
+
+def element_stiffness(ell: np.ndarray, EI: np.ndarray) -> np.ndarray:
+    """The Hermite element stiffnesses EI/l^3 [[12, 6l, -12, 6l], [6l, 4l^2, -6l, 2l^2],
+    [-12, -6l, 12, -6l], [6l, 2l^2, -6l, 4l^2]], shape (elements, 4, 4)."""
+    l1, l2 = ell, ell * ell
+    one = np.ones_like(ell)
+    K = np.stack(
+        [
+            np.stack([12 * one, 6 * l1, -12 * one, 6 * l1], axis=1),
+            np.stack([6 * l1, 4 * l2, -6 * l1, 2 * l2], axis=1),
+            np.stack([-12 * one, -6 * l1, 12 * one, -6 * l1], axis=1),
+            np.stack([6 * l1, 2 * l2, -6 * l1, 4 * l2], axis=1),
+        ],
+        axis=1,
+    )
+    return K * (EI / ell**3)[:, None, None]
+
+
+def constraint_rows(nodes: np.ndarray, bounded: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """B in two parts: the bounded nodes (row r < len(bounded) is the height y of node
+    ``bounded[r]``), then every element's midpoint height, whose four weights on the
+    element's dofs (y_i, y'_i, y_i+1, y'_i+1) are (1/2, l/8, 1/2, -l/8): the Hermite
+    cubic at the element's centre. The rows of ``_qp``'s Clarabel constraints, in the
+    same order, with the opposite sign (there A u + s = 0)."""
+    ell = np.diff(nodes)
+    mid = np.stack([0.5 + 0 * ell, ell / 8, 0.5 + 0 * ell, -ell / 8], axis=1)
+    return np.ascontiguousarray(bounded, dtype=np.int64), mid
+
+
+def _assemble(K, fixed, nodes_b, mid, weight, band):
+    """The lower band (band[k, j] = M[j + k, j]) of M = P + B' diag(weight) B, with
+    every fixed dof's row and column replaced by the identity's."""
+    n, nb = band.shape[1], nodes_b.shape[0]
+    for k in range(BANDWIDTH + 1):
+        for j in range(n):
+            band[k, j] = 0.0
+    for e in range(K.shape[0]):
+        we = weight[nb + e]
+        for a in range(4):
+            for b in range(a + 1):
+                i, j = 2 * e + a, 2 * e + b
+                if not (fixed[i] or fixed[j]):
+                    band[i - j, j] += K[e, a, b] + we * mid[e, a] * mid[e, b]
+    for r in range(nb):
+        band[0, 2 * nodes_b[r]] += weight[r]
+    for j in range(n):
+        if fixed[j]:
+            band[0, j] = 1.0
+
+
+def _cholesky(band):
+    """In place: the banded Cholesky factor L (M = L L'), lower band as in
+    :func:`_assemble`. False if a pivot is not positive (M not positive definite)."""
+    n = band.shape[1]
+    for j in range(n):
+        d = band[0, j]
+        for k in range(max(0, j - BANDWIDTH), j):
+            d -= band[j - k, k] * band[j - k, k]
+        if not d > PIVOT_FLOOR:
+            return False
+        d = math.sqrt(d)
+        band[0, j] = d
+        for i in range(j + 1, min(n, j + BANDWIDTH + 1)):
+            v = band[i - j, j]
+            for k in range(max(0, i - BANDWIDTH), j):
+                v -= band[i - k, k] * band[j - k, k]
+            band[i - j, j] = v / d
+    return True
+
+
+def _solve_factored(band, rhs, x):
+    """x = M^-1 rhs from the factor of :func:`_cholesky` (forward, then back)."""
+    n = band.shape[1]
+    for i in range(n):
+        v = rhs[i]
+        for k in range(max(0, i - BANDWIDTH), i):
+            v -= band[i - k, k] * x[k]
+        x[i] = v / band[0, i]
+    for i in range(n - 1, -1, -1):
+        v = x[i]
+        for k in range(i + 1, min(n, i + BANDWIDTH + 1)):
+            v -= band[k - i, i] * x[k]
+        x[i] = v / band[0, i]
+
+
+def _rows_times(nodes_b, mid, u, out):
+    """out = B u."""
+    nb = nodes_b.shape[0]
+    for r in range(nb):
+        out[r] = u[2 * nodes_b[r]]
+    for e in range(mid.shape[0]):
+        k = 2 * e
+        out[nb + e] = (
+            mid[e, 0] * u[k] + mid[e, 1] * u[k + 1] + mid[e, 2] * u[k + 2] + mid[e, 3] * u[k + 3]
+        )
+
+
+def _rows_transpose_times(nodes_b, mid, z, fixed, out):
+    """out = B' z (fixed dofs 0)."""
+    nb = nodes_b.shape[0]
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for r in range(nb):
+        out[2 * nodes_b[r]] += z[r]
+    for e in range(mid.shape[0]):
+        for a in range(4):
+            out[2 * e + a] += mid[e, a] * z[nb + e]
+    for i in range(out.shape[0]):
+        if fixed[i]:
+            out[i] = 0.0
+
+
+def _max_step(v, dv):
+    """The largest alpha in (0, 1] with v + alpha dv >= 0 (v > 0)."""
+    alpha = 1.0
+    for i in range(v.shape[0]):
+        if dv[i] < 0.0:
+            alpha = min(alpha, -v[i] / dv[i])
+    return alpha
+
+
+def _residuals(K, fixed, nodes_b, mid, q, u, s, z, rd, rp):
+    """The dual residual rd = P u + q - B'z (0 at fixed dofs) and the primal one
+    rp = B u - s, in place; returns (max |rd|, max |rp|, s'z: the duality gap)."""
+    n, m = u.shape[0], s.shape[0]
+    _rows_transpose_times(nodes_b, mid, z, fixed, rd)
+    for i in range(n):
+        rd[i] = q[i] - rd[i]
+    for e in range(K.shape[0]):
+        for a in range(4):
+            i = 2 * e + a
+            for b in range(4):
+                rd[i] += K[e, a, b] * u[2 * e + b]
+    rd_max = 0.0
+    for i in range(n):
+        if fixed[i]:
+            rd[i] = 0.0
+        rd_max = max(rd_max, abs(rd[i]))
+    _rows_times(nodes_b, mid, u, rp)
+    rp_max, gap = 0.0, 0.0
+    for r in range(m):
+        rp[r] -= s[r]
+        rp_max = max(rp_max, abs(rp[r]))
+        gap += s[r] * z[r]
+    return rd_max, rp_max, gap
+
+
+def _newton_direction(fixed, nodes_b, mid, s, z, rd, rp, comp, band, du, ds, dz, tmp_n, tmp_m):
+    """One Newton direction of the perturbed KKT system: P du - B'dz = -rd,
+    B du - ds = -rp, Z ds + S dz = comp. Eliminating ds and dz leaves
+    (P + B'(Z/S)B) du = -rd + B'((comp - Z rp) / S), whose factor ``band`` holds
+    (assembled and factored by the caller); tmp_n and tmp_m are scratch."""
+    n, m = du.shape[0], s.shape[0]
+    for r in range(m):
+        tmp_m[r] = (comp[r] - z[r] * rp[r]) / s[r]
+    _rows_transpose_times(nodes_b, mid, tmp_m, fixed, tmp_n)
+    for i in range(n):
+        tmp_n[i] -= rd[i]
+    _solve_factored(band, tmp_n, du)
+    _rows_times(nodes_b, mid, du, ds)
+    for r in range(m):
+        ds[r] += rp[r]
+        dz[r] = (comp[r] - z[r] * ds[r]) / s[r]
+
+
+def _start(K, fixed, nodes_b, mid, q, u, s, z, band, rhs):
+    """Mehrotra's heuristic start: u minimising 1/2 u'Pu + q'u + 1/2 |Bu|^2, s = B u and
+    z = 1 shifted into the positive orthant and balanced (Nocedal & Wright Sec. 16.6).
+    False if the matrix is not positive definite or s is not positive after all."""
+    n, m = u.shape[0], s.shape[0]
+    for r in range(m):
+        z[r] = 1.0
+    _assemble(K, fixed, nodes_b, mid, z, band)
+    if not _cholesky(band):
+        return False
+    for i in range(n):
+        rhs[i] = 0.0 if fixed[i] else -q[i]
+    _solve_factored(band, rhs, u)
+    _rows_times(nodes_b, mid, u, s)
+    lo = 0.0
+    for r in range(m):
+        lo = min(lo, s[r])
+    for r in range(m):
+        s[r] += -1.5 * lo
+    sz, ssum, zsum = 0.0, 0.0, 0.0
+    for r in range(m):
+        sz += s[r] * z[r]
+        ssum += s[r]
+        zsum += z[r]
+    if not (sz > 0.0 and ssum > 0.0):
+        return False
+    for r in range(m):
+        s[r] += 0.5 * sz / zsum
+        z[r] += 0.5 * sz / ssum
+        if not s[r] > 0.0:
+            return False
+    return True
+
+
+def _interior_point(K, fixed, nodes_b, mid, q, tol, max_iter, u, s, z):
+    """Mehrotra's predictor-corrector (module docstring) from :func:`_start`; (status,
+    iterations). Stops when max |P u + q - B'z|, max |B u - s| and the gap s'z are all
+    below ``tol`` (absolute, in the caller's scaled units)."""
+    n, m = u.shape[0], s.shape[0]
+    band = np.empty((BANDWIDTH + 1, n))
+    du, rd, tmp_n = np.empty(n), np.empty(n), np.empty(n)
+    ds, dz, comp, rp, tmp_m = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    ds_a, dz_a = np.empty(m), np.empty(m)
+    if not _start(K, fixed, nodes_b, mid, q, u, s, z, band, tmp_n):
+        return NOT_POSITIVE, 0
+    for it in range(max_iter):
+        rd_max, rp_max, gap = _residuals(K, fixed, nodes_b, mid, q, u, s, z, rd, rp)
+        if not (math.isfinite(rd_max) and math.isfinite(rp_max) and math.isfinite(gap)):
+            return NON_FINITE, it
+        if rd_max <= tol and rp_max <= tol and gap <= tol:
+            return CONVERGED, it
+        mu = gap / m
+        for r in range(m):
+            tmp_m[r] = z[r] / s[r]
+        _assemble(K, fixed, nodes_b, mid, tmp_m, band)
+        if not _cholesky(band):
+            return NOT_POSITIVE, it
+        # predictor (affine scaling): comp = -S Z e
+        for r in range(m):
+            comp[r] = -s[r] * z[r]
+        _newton_direction(
+            fixed, nodes_b, mid, s, z, rd, rp, comp, band, du, ds_a, dz_a, tmp_n, tmp_m
+        )
+        alpha = min(_max_step(s, ds_a), _max_step(z, dz_a))
+        mu_aff = 0.0
+        for r in range(m):
+            mu_aff += (s[r] + alpha * ds_a[r]) * (z[r] + alpha * dz_a[r])
+        mu_aff /= m
+        ratio_aff = mu_aff / mu
+        sigma = ratio_aff * ratio_aff * ratio_aff  # not ** 3: libm's pow and numba's differ
+        # corrector: centring sigma mu and Mehrotra's second-order term
+        for r in range(m):
+            comp[r] = -s[r] * z[r] + sigma * mu - ds_a[r] * dz_a[r]
+        _newton_direction(fixed, nodes_b, mid, s, z, rd, rp, comp, band, du, ds, dz, tmp_n, tmp_m)
+        alpha = min(1.0, STEP_TO_BOUNDARY * min(_max_step(s, ds), _max_step(z, dz)))
+        for i in range(n):
+            u[i] += alpha * du[i]
+        for r in range(m):
+            s[r] += alpha * ds[r]
+            z[r] += alpha * dz[r]
+    return MAX_ITERATIONS, max_iter
+
+
+_KERNEL_NAMES = (
+    "_assemble",
+    "_cholesky",
+    "_solve_factored",
+    "_rows_times",
+    "_rows_transpose_times",
+    "_max_step",
+    "_newton_direction",
+    "_residuals",
+    "_start",
+    "_interior_point",
+)
+# the reference: the same functions as plain Python, bound to a namespace of their own
+# so that they call one another uncompiled whatever numba does to this module's names
+_REFERENCE = dict(globals())
+for _name in _KERNEL_NAMES:
+    _f = globals()[_name]
+    _REFERENCE[_name] = types.FunctionType(_f.__code__, _REFERENCE, _f.__name__, _f.__defaults__)
+try:  # numba is optional: without it the kernel runs as Python
+    import numba
+
+    for _name in _KERNEL_NAMES:
+        # compiled on the first call, cached on disk; each calls the others compiled,
+        # by this module's names
+        globals()[_name] = numba.njit(cache=True)(globals()[_name])
+    COMPILED = True
+except ImportError:  # pragma: no cover - numba is installed with the package
+    COMPILED = False
+"""Whether the compiled kernel exists (numba installed and importable)."""
+
+
+def solve_obstacle(K, fixed, nodes_b, mid, q, tol: float, max_iter: int) -> ObstacleResult:
+    """Solve min 1/2 u'Pu + q'u subject to B u >= 0 (module docstring): P assembled from
+    the element stiffnesses ``K`` (:func:`element_stiffness`, in the caller's scaled
+    units), B the rows (``nodes_b``, ``mid``) of :func:`constraint_rows`, the dofs flagged
+    in ``fixed`` held at 0. Compiled unless numba is missing or ``_beam``'s switch chose
+    the reference; both give the same bits and the same status."""
+    n, m = q.shape[0], nodes_b.shape[0] + mid.shape[0]
+    u, s, z = np.zeros(n), np.zeros(m), np.zeros(m)
+    run = _interior_point if COMPILED and _beam.compiled() else _REFERENCE["_interior_point"]
+    try:
+        status, it = run(K, fixed, nodes_b, mid, q, tol, max_iter, u, s, z)
+    except ZeroDivisionError:  # a zero slack or a zero pivot: raised by both paths
+        status, it = NON_FINITE, -1
+    return ObstacleResult(u, s, z, int(status), int(it))
