@@ -40,7 +40,7 @@ import piezocrawl.solver as solver_module
 from piezocrawl import load_robot, solve
 from piezocrawl._problem import setup
 from piezocrawl._proposal import topology_from_qp
-from piezocrawl._qp import MM, qp_structure, solve_qp
+from piezocrawl._qp import MM, NEAR_FLAT_HEIGHT, qp_structure, solve_qp
 
 PRESETS = ("paper", "datasheet")
 
@@ -96,9 +96,10 @@ def time_qp(robots, configs) -> dict[str, np.ndarray]:
     return {k: np.array(v) for k, v in times.items()}
 
 
-def banded_record(robots, configs) -> tuple[int, int, list[int]]:
-    """(QPs given to the kernel, its failures, its iteration counts) on the first mesh."""
-    given, failed, iterations = 0, 0, []
+def banded_record(robots, configs) -> tuple[int, int, int, list[int]]:
+    """(QPs given to the kernel, its failures, its solutions lower than
+    NEAR_FLAT_HEIGHT, which Clarabel solves again, its iteration counts)."""
+    given, failed, flat, iterations = 0, 0, 0, []
     for preset, v, m, clamp, g in configs:
         p = setup(robots[preset], v, None, m, clamp, g, False)
         tab = p.tab
@@ -111,8 +112,9 @@ def banded_record(robots, configs) -> tuple[int, int, list[int]]:
         res = st.solve_banded(MM * MM * obj, c * (MM * obj))
         given += 1
         failed += not res.converged
+        flat += res.converged and float(np.max(res.u[0::2])) * MM < NEAR_FLAT_HEIGHT
         iterations.append(res.iterations)
-    return given, failed, iterations
+    return given, failed, flat, iterations
 
 
 def _features(eq):
@@ -238,11 +240,11 @@ def main() -> None:
             f"  ratio banded/{other}: {med['banded'] / med[other]:.2f} (median), "
             f"{np.mean(t['banded']) / np.mean(t[other]):.2f} (mean)"
         )
-    given, failed, its = banded_record(robots, configs)
+    given, failed, flat, its = banded_record(robots, configs)
     print(
         f"  banded kernel: {given} QPs (the rest at g = 0 go to Clarabel's full settings), "
-        f"{failed} reported failures (Clarabel solved them), iterations median "
-        f"{np.median(its):.0f}, max {max(its)}"
+        f"{failed} reported failures, {flat} lower than {NEAR_FLAT_HEIGHT:g} m (Clarabel "
+        f"solved those), iterations median {np.median(its):.0f}, max {max(its)}"
     )
     banded, differ, cert = compare_proposals(robots, configs)
     print(
@@ -250,6 +252,7 @@ def main() -> None:
         f"lean Clarabel; of those, {cert} certify a different equilibrium"
     )
 
+    time_solves(robots, configs[:20])  # warm-up: first calls load compiled kernels
     rows = time_solves(robots, configs)
     t = {k: np.array([r[0] for r in v]) * 1e3 for k, v in rows.items()}
     print(f"whole cold solve, n={args.n} (both presets, masses, clamps, g = 0):")
