@@ -2,11 +2,17 @@
 
 Private module. :func:`topology_from_qp` turns the nodal heights and forces of
 :func:`piezocrawl._qp.solve_qp` into a first topology for the exact search.
+
+The coarse mesh has some fifty nodes, where numpy's per-call overhead is most of
+the cost: past the contact flags the reading runs on Python lists (bisection for
+numpy's ``searchsorted``, the same sums in the same order), the same features bit
+for bit as on arrays, in a fraction of the time (~150 -> ~60 us on the machine
+that measured it, loaded).
 """
 
 from __future__ import annotations
 
-import numpy as np
+from bisect import bisect_left, bisect_right
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
 from ._qp import QPResult
@@ -23,19 +29,21 @@ def topology_from_qp(
     scale or its height within ``tol.qp_height_noise`` of the highest node's; every run
     of such nodes becomes a contact, cut at junctions (a flat region cannot hold one).
     """
-    nodes, f = qp.nodes, qp.force
-    scale = max(tol.force_scale, float(np.max(f)) if f.size else 0.0, 1e-300)
-    y_tol = max(tol.qp_height_noise * float(np.max(qp.y)), tol.qp_height_floor)
-    contact = (f > tol.qp_force_noise * scale) | (qp.y < y_tol)
+    f = qp.force
+    scale = max(tol.force_scale, float(f.max()) if f.size else 0.0, 1e-300)
+    y_tol = max(tol.qp_height_noise * float(qp.y.max()), tol.qp_height_floor)
+    contact = ((f > tol.qp_force_noise * scale) | (qp.y < y_tol)).tolist()
     if clamp_left:
         contact[0] = True
     if clamp_right:
         contact[-1] = True
-    junction_x = [tab.x[k] for k in range(1, len(tab.EI)) if tab.moment_jumps[k] > tol.moment]
+    jumps = tab.moment_jumps
+    junction_x = [tab.x[k] for k in range(1, len(tab.EI)) if jumps[k] > tol.moment]
+    nodes, force = qp.nodes.tolist(), f.tolist()
     features: list[Feature] = []
     for i, j in _runs(contact):
         for a, b in _cut_at_junctions(tab, nodes, i, j, junction_x, tol):
-            features += _run_features(tab, qp, a, b, clamp_left, clamp_right, tol)
+            features += _run_features(tab, nodes, force, a, b, clamp_left, clamp_right, tol)
     # a clamp holds its end whatever the QP's contact runs say (a run cut at a
     # junction next to the end would otherwise drop it)
     if clamp_left and not any(g.kind == CLAMPED and g.a == tab.x0 for g in features):
@@ -45,12 +53,29 @@ def topology_from_qp(
     return features
 
 
-def _runs(contact: np.ndarray) -> list[tuple[int, int]]:
+def _runs(contact) -> list[tuple[int, int]]:
     """(first, last) node index of every run of consecutive True values."""
-    edges = np.diff(np.concatenate(([0], contact.astype(np.int8), [0])))
-    first = np.flatnonzero(edges == 1)
-    last = np.flatnonzero(edges == -1) - 1
-    return list(zip(first.tolist(), last.tolist(), strict=True))
+    runs, start = [], -1
+    for k, on in enumerate(contact):
+        if on and start < 0:
+            start = k
+        elif not on and start >= 0:
+            runs.append((start, k - 1))
+            start = -1
+    if start >= 0:
+        runs.append((start, len(contact) - 1))
+    return runs
+
+
+def _nearest(nodes: list[float], x: float) -> int:
+    """The index of the node nearest ``x``, the first of two as near (numpy's
+    ``argmin(abs(nodes - x))`` on the ascending nodes)."""
+    k = bisect_left(nodes, x)
+    if k == 0:
+        return 0
+    if k == len(nodes):
+        return k - 1
+    return k if abs(nodes[k] - x) < abs(nodes[k - 1] - x) else k - 1
 
 
 def _cut_at_junctions(tab, nodes, i: int, j: int, junction_x, tol: Tolerances):
@@ -59,9 +84,9 @@ def _cut_at_junctions(tab, nodes, i: int, j: int, junction_x, tol: Tolerances):
     sub, start = [], i
     for xj in (x for x in junction_x if nodes[i] < x < nodes[j]):
         pad = max(bump_half_width(tab, xj), tol.bump_floor)
-        lo_k = int(np.searchsorted(nodes, xj - pad, side="right")) - 1
-        hi_k = int(np.searchsorted(nodes, xj + pad, side="left"))
-        k = int(np.argmin(np.abs(nodes - xj)))
+        lo_k = bisect_right(nodes, xj - pad) - 1
+        hi_k = bisect_left(nodes, xj + pad)
+        k = _nearest(nodes, xj)
         lo_k, hi_k = min(lo_k, k - 1), max(hi_k, k + 1)
         if lo_k >= start:
             sub.append((start, lo_k))
@@ -71,32 +96,34 @@ def _cut_at_junctions(tab, nodes, i: int, j: int, junction_x, tol: Tolerances):
     return sub
 
 
-def _run_features(tab, qp: QPResult, a: int, b: int, clamp_left, clamp_right, tol):
-    """The features of one contact run of nodes a..b."""
-    nodes, n = qp.nodes, qp.nodes.size
+def _run_features(tab, nodes, force, a: int, b: int, clamp_left, clamp_right, tol):
+    """The features of one contact run of nodes a..b (``nodes`` and their ``force`` as
+    lists)."""
+    n = len(nodes)
     at_left, at_right = a == 0, b == n - 1
     if at_left and clamp_left:
-        flat = [Feature(FLAT, tab.x0, float(nodes[b]))] if b > a else []
+        flat = [Feature(FLAT, tab.x0, nodes[b])] if b > a else []
         return [Feature(CLAMPED, tab.x0, tab.x0), *flat]
     if at_right and clamp_right:
-        flat = [Feature(FLAT, float(nodes[a]), tab.x1)] if b > a else []
+        flat = [Feature(FLAT, nodes[a], tab.x1)] if b > a else []
         return [*flat, Feature(CLAMPED, tab.x1, tab.x1)]
     if (at_left or at_right) and b == a:
         x_end = tab.x0 if at_left else tab.x1
         return [Feature(TIP, x_end, x_end)]
     if at_left or at_right:
-        flat = Feature(FLAT, float(nodes[a]), float(nodes[b]))
+        flat = Feature(FLAT, nodes[a], nodes[b])
         j = tab.piece_at(tab.x0) if at_left else tab.piece_left_of(tab.x1)
         # a free end cannot lie flat unless kappa0 = 0 there
         if tab.flat_moment_magnitudes[j] > tol.moment:
             return detach_free_end(tab, flat)
         return [flat]
     if b - a >= 2:
-        return [Feature(FLAT, float(nodes[a]), float(nodes[b]))]
-    w = qp.force[a : b + 1]
-    x = (
-        float(np.sum(w * nodes[a : b + 1]) / np.sum(w))
-        if np.sum(w) > 0
-        else float(np.mean(nodes[a : b + 1]))
-    )
-    return [Feature(POINT, x, x)]
+        return [Feature(FLAT, nodes[a], nodes[b])]
+    # one or two nodes: their force-weighted mean, summed as numpy sums them
+    w, x = force[a : b + 1], nodes[a : b + 1]
+    total = w[0] + w[1] if len(w) == 2 else w[0]
+    if total > 0:
+        moment = w[0] * x[0] + w[1] * x[1] if len(w) == 2 else w[0] * x[0]
+        return [Feature(POINT, moment / total, moment / total)]
+    mean = (x[0] + x[1]) / 2 if len(x) == 2 else x[0]
+    return [Feature(POINT, mean, mean)]
