@@ -224,7 +224,7 @@ class QPStructure:
         if self.n_eq:
             self.cones.append(clarabel.ZeroConeT(self.n_eq))
         self.cones.append(clarabel.NonnegativeConeT(self.A.shape[0] - self.n_eq))
-        self._load_index, self._ell = _load_layout(self.nodes)
+        self._ell = np.diff(self.nodes)
         self._mass_nodes = np.array([int(np.argmin(np.abs(self.nodes - xb))) for xb in x])
         # the banded solver's view of the same QP, built apart from the sparse one
         self.element_stiffness = _obstacle.element_stiffness(
@@ -243,17 +243,20 @@ class QPStructure:
     def linear_term(self, tab: PieceTable) -> np.ndarray:
         """c of the energy 1/2 u^T K u + c^T u: the consistent gravity load, the
         natural curvature's -EI kappa0 (theta2 - theta1) and the point masses' weights."""
-        wq = tab.g * np.asarray(tab.q)[self.piece]
-        ek = (np.asarray(tab.EI) * np.asarray(tab.kappa))[self.piece]
-        ell = self._ell
-        load = np.stack(
-            [wq * ell / 2, wq * ell * ell / 12 + ek, wq * ell / 2, -wq * ell * ell / 12 - ek],
-            axis=1,
-        )
-        c = np.bincount(self._load_index, load.ravel(), minlength=2 * self.nodes.size)
-        mass = np.asarray(tab.mass)
-        if np.any(mass):
-            np.add.at(c, 2 * self._mass_nodes, tab.g * mass)
+        wq = (tab.g * np.array(tab.q))[self.piece]
+        ek = (np.array(tab.EI) * np.array(tab.kappa))[self.piece]
+        wl = wq * self._ell
+        shear, moment = wl / 2, wl * self._ell / 12 + ek
+        # each node's two elements in the order a bincount over the elements' entries
+        # adds them (the left one first, onto 0.0): the bits of the former assembly
+        c = np.zeros(2 * self.nodes.size)
+        cy, ct = c[0::2], c[1::2]
+        cy[1:] += shear
+        cy[:-1] += shear
+        ct[1:] -= moment
+        ct[:-1] += moment
+        if any(tab.mass):
+            np.add.at(c, 2 * self._mass_nodes, tab.g * np.array(tab.mass))
         return c
 
     def solve(self, P_values: np.ndarray, q: np.ndarray):
@@ -339,12 +342,6 @@ def _stiffness(EI: np.ndarray, nodes: np.ndarray):
     rows = (base + np.array([a for a, _ in pairs])[None, :]).ravel()
     cols = (base + np.array([b for _, b in pairs])[None, :]).ravel()
     return rows, cols, entries.ravel()
-
-
-def _load_layout(nodes: np.ndarray):
-    """The dof of each element's four load entries (flattened) and the element lengths."""
-    ne = nodes.size - 1
-    return (2 * np.arange(ne)[:, None] + np.arange(4)[None, :]).ravel(), np.diff(nodes)
 
 
 def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
