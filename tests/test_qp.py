@@ -236,9 +236,10 @@ def test_qp_finds_where_the_paper_robot_touches(paper):
 
 @pytest.mark.parametrize("n_elements", [50, 200])
 def test_a_solved_qp_carries_the_weight(paper, n_elements):
-    """On the meshes the solver uses first (L/50, and its first fallback L/200) Clarabel
-    reports "Solved" and the nodal forces, the duals of y >= 0, balance the weight: the
-    QP is a complete force balance of the discretised strip (no clamp here)."""
+    """On the meshes the solver uses first (L/50, solved by the banded kernel, and its
+    first fallback L/200, by Clarabel) the QP reports "Solved" and the nodal forces,
+    the duals of y >= 0, balance the weight: the QP is a complete force balance of
+    the discretised strip (no clamp here)."""
     v = [300, 300, 1000, 300, 300]
     tab = paper_table(paper, paper.natural_curvature(v))
     res = solve_qp(tab, False, False, paper.total_length / n_elements)
@@ -280,13 +281,14 @@ def test_qp_solves_on_the_solvers_finest_fallback_mesh(paper):
 
 
 def test_the_paper_case_reads_as_solved(paper):
-    """What the driver acts on is the status's reading, not its text: on the paper
-    robot at (300, 300, 1000, 300, 300) V on the default mesh (length / 50) Clarabel
-    meets its full tolerances (see test_a_solved_qp_carries_the_weight), so the result
-    says solved, neither inaccurate nor failed, and its status is Clarabel's own
-    Solved. The readings of the other statuses follow Clarabel's documentation:
-    AlmostSolved met only the reduced tolerances; NumericalError and
-    InsufficientProgress (seen at L/800 with Clarabel's default settings) are failures."""
+    """What the driver acts on is the status's reading, not its text: on the paper robot at
+    (300, 300, 1000, 300, 300) V on the default mesh (length / 50) the banded kernel
+    meets its tolerances (see test_a_solved_qp_carries_the_weight), so the result
+    says solved, neither inaccurate nor failed, and its status is Clarabel's name of
+    that outcome, Solved. The readings of the other statuses follow Clarabel's
+    documentation: AlmostSolved met only the reduced tolerances; NumericalError and
+    InsufficientProgress (seen at L/800 with Clarabel's default settings) are
+    failures."""
     import clarabel
 
     from piezocrawl._qp import QPResult
@@ -374,14 +376,15 @@ def test_a_different_robot_or_mesh_never_reuses_a_structure(paper):
     ],
 )
 def test_the_lean_qp_proposes_what_the_reference_proposes(preset, volts, masses, clamp):
-    """The cached QP stops at a looser tolerance without equilibration or iterative
-    refinement; the reference (``reference=True``: built afresh, Clarabel's full
+    """The cached QP (the banded kernel on this mesh; in the nearly flat last case the lean
+    Clarabel QP, without equilibration or iterative refinement) stops at a looser
+    tolerance; the reference (``reference=True``: built afresh, Clarabel's full
     settings at 1e-11) is the QP as it was. The QP only proposes: on a few
     configurations (both presets, masses, clamps) both propose the same contact
-    topology (points within a micrometre), and their nodal heights differ by less than
-    1e-3 of the highest node. (In the nearly flat last case, 36 nm high, the lean QP
-    leaves the nodes on the ground up to 2.6 pm up, above the proposal's height floor;
-    the ground forces mark them, and the topology is the same.)"""
+    topology (points within a micrometre), and their nodal heights differ by less
+    than 1e-3 of the highest node. (In the nearly flat last case, 36 nm high, the
+    lean QP leaves the nodes on the ground up to 2.6 pm up, above the proposal's
+    height floor; the ground forces mark them, and the topology is the same.)"""
     from piezocrawl._problem import setup
     from piezocrawl._proposal import topology_from_qp
 
