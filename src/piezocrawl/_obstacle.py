@@ -12,9 +12,11 @@ with clamped dofs held at 0. :func:`solve_obstacle` solves it by Mehrotra's
 predictor-corrector primal-dual interior-point method for convex QPs (Nocedal &
 Wright, *Numerical Optimization*, 2nd ed., Sec. 16.6, Algorithm 16.4, with their
 starting-point heuristic): each iteration is one banded Cholesky of P + B'(Z/S)B
-(half-bandwidth 3) and two pairs of banded triangular solves, a few microseconds
-compiled on the coarse mesh, against Clarabel's general sparse LDL' and cone
-machinery.
+(half-bandwidth 3) and two pairs of banded triangular solves. Measured on the
+coarse mesh (~100 dofs, 2 busy cores): 12 iterations median (max 16 over 191
+configurations), ~15 us each, the whole QP 0.45 of Clarabel's lean one per call
+(bench/bench_qp.py). numba compiles the kernel on its first use (~34 s on those
+busy cores) and caches it on disk (~1 s to load in a new process).
 
 Why not a primal-dual active-set (semismooth Newton) method (Hintermueller, Ito &
 Kunisch 2002): measured by the draft of this module on 289 of bench/bench_qp.py's
