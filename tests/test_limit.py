@@ -140,27 +140,9 @@ def _independent_balance(eq, robot, masses):
     return ground - weight, g_moment - w_moment, weight
 
 
-def test_stress_case_1464_is_certified_as_a_limit_case():
-    """bench/stress_solve.py seed 0 #1464, a NoEquilibriumError on main after 2.8 s:
-    actuator #7 at -0.049 V (P1, model +0.028 V, EI kappa0 = 1.2e-6 N m whole width)
-    between unpowered ones, a 17 g payload 1.4 mm right of its junction at 300 mm,
-    inside the 2 mm bump there. Both bumps (junctions at 200 and 300 mm) are 1e-11 m
-    high: the limit without them, #7 unpowered, is certified (81 topologies, 0.1 s),
-    and the message says so with the tolerance. Checked here apart from the solver:
-    y >= 0 on a dense grid and at the shape's critical points, every ground force >= 0,
-    force and moment balance from the robot's table."""
-    robot = load_robot("datasheet").with_segments([1, 3, 1, 3, 4, 4, 2, 3])
-    volts = [292.8351579784083, -21.58119587341461, 155.92302055875226, -0.5257661075233832,
-             0.0, 0.0, -0.04897714728518955, 0.0]  # fmt: skip
-    masses = [(0.30135672255670515, 0.017421539099128035),
-              (-0.3574775697906359, 0.014975131118452641)]  # fmt: skip
-    eq = solve(robot, volts, masses=masses)
-    assert eq.success
-    assert "limit case: junction bumps lower than 1e-09 m dropped at x = 200, 300 mm" in (
-        eq.message
-    )
-    # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
-    assert eq.topologies_tried <= LIMIT_PATIENCE + MAX_ROUNDS + 5
+def _certified_apart(eq, robot, masses):
+    """y >= 0 on a dense grid and at the shape's critical points, every ground force
+    >= 0, force and moment balance from the robot's table: checked apart from the solver."""
     x = np.linspace(*eq.x_range, 80001)
     crit = eq.shape.derivative().roots(extrapolate=False)
     crit = crit[np.isfinite(crit)]
@@ -170,6 +152,45 @@ def test_stress_case_1464_is_certified_as_a_limit_case():
     df, dm, weight = _independent_balance(eq, robot, masses)
     assert abs(df) <= 1e-9 * weight
     assert abs(dm) <= 1e-9 * weight * (eq.x_range[1] - eq.x_range[0])
+
+
+def test_stress_case_1464_is_exact_with_the_payload_pinning_its_bump():
+    """bench/stress_solve.py seed 0 #1464, once a NoEquilibriumError (2.8 s), then a
+    limit case (81 topologies): actuator #7 at -0.049 V (P1, model +0.028 V, EI kappa0
+    = 1.2e-6 N m whole width) between unpowered ones, a 17 g payload 1.4 mm right of
+    its junction at 300 mm, inside the 2.7 mm the bump there would reach. The payload
+    pins the strip: the flat's edge sits just beyond it, and a bump started there
+    (_repair.bump_reach) is the exact solution, certified in a few topologies."""
+    robot = load_robot("datasheet").with_segments([1, 3, 1, 3, 4, 4, 2, 3])
+    volts = [292.8351579784083, -21.58119587341461, 155.92302055875226, -0.5257661075233832,
+             0.0, 0.0, -0.04897714728518955, 0.0]  # fmt: skip
+    masses = [(0.30135672255670515, 0.017421539099128035),
+              (-0.3574775697906359, 0.014975131118452641)]  # fmt: skip
+    eq = solve(robot, volts, masses=masses)
+    assert eq.success and "limit case" not in eq.message
+    assert eq.topologies_tried <= 4
+    x_payload = masses[0][0]
+    edges = [c.x_start for c in eq.contacts if c.x_start > 0.3]
+    # the flat right of the 300 mm junction starts beyond the payload, within 10 um
+    assert edges and 0.0 < edges[0] - x_payload < 1e-5
+    _certified_apart(eq, robot, masses)
+
+
+def test_stress_case_11691_is_certified_as_a_limit_case():
+    """bench/stress_solve.py seed 0 #11691: -0.437 V on actuator #6 between unpowered
+    ones (bumps of 8e-10 m at its junctions, 150 and 250 mm) and 0.023 V on #4, beside
+    a strip pressed down by 518 V on its P1 actuator. The exact search cycles over touch
+    points a few um apart; the limit without the low bumps is certified, and the
+    message says so with the tolerance."""
+    robot = load_robot("paper").with_segments([0, 4, 2, 0, 0, 1, 3])
+    volts = [0.0, 54.53835611477102, 517.997133130147, 0.022784518982769564, 0.0,
+             -0.43664232550593496, 0.0]  # fmt: skip
+    eq = solve(robot, volts)
+    assert eq.success
+    assert "limit case: junction bumps lower than 1e-09 m dropped at x = " in eq.message
+    # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
+    assert eq.topologies_tried <= LIMIT_PATIENCE + MAX_ROUNDS + 5
+    _certified_apart(eq, robot, [])
 
 
 @pytest.mark.parametrize(
@@ -223,3 +244,57 @@ def test_a_paused_search_tries_the_limit_then_resumes(monkeypatch):
     assert set(kappas[1]) == {kappas[0][2]}
     assert eq.message.count("limit case, ") == 4
     assert eq.topologies_tried == 8 and eq.iterations == 16
+
+
+def _mixed_bump_height(ei_ratio: float, q_ratio: float, uncurled_left: bool) -> float:
+    """Height of the exact bump over a junction between two sections (left EI = q g = 1,
+    right EI = ei_ratio, q g = q_ratio; dM = 1/2 between the flats), derived apart
+    from the package: M = Mf_L + V s - s^2 / 2 from the left edge to the junction (a
+    from it), then M'' = -q_ratio to the right edge (b beyond it), y'' = (M - Mf)/EI
+    on each side, y = y' = 0 at both edges and M = Mf_R at the right one. Several
+    starts: the bump's reaches depend on the ratios."""
+    mf_l, mf_r = (0.5, 0.0) if uncurled_left else (0.0, 0.5)
+
+    def pieces(p):
+        V, a, b = p
+        m_l = np.array([mf_l, V, -0.5])
+        y_l = P.polyint(m_l - [mf_l, 0.0, 0.0], 2)
+        mj, dmj = P.polyval(a, m_l), P.polyval(a, P.polyder(m_l))
+        yj, dyj = P.polyval(a, y_l), P.polyval(a, P.polyder(y_l))
+        m_r = np.array([mj, dmj, -0.5 * q_ratio])
+        y_r = P.polyint((m_r - [mf_r, 0.0, 0.0]) / ei_ratio, 2) + [yj, dyj, 0, 0, 0]
+        return y_l, m_r, y_r
+
+    def eqs(p):
+        y_l, m_r, y_r = pieces(p)
+        b = p[2]
+        return [P.polyval(b, m_r) - mf_r, P.polyval(b, y_r), P.polyval(b, P.polyder(y_r))]
+
+    sizes = (0.3, 1.0, 3.0)
+    starts = [(v, a, b) for v in (0.3, -0.3, 1.0, -1.0) for a in sizes for b in sizes]
+    for start in starts:
+        sol = least_squares(eqs, start, bounds=([-10, 1e-3, 1e-3], [10, 20, 20]),
+                            xtol=1e-15, ftol=1e-15, gtol=1e-15)  # fmt: skip
+        if max(abs(r) for r in sol.fun) > 1e-12:
+            continue
+        y_l, _, y_r = pieces(sol.x)
+        ys = np.concatenate([P.polyval(np.linspace(0, sol.x[1], 2001), y_l),
+                             P.polyval(np.linspace(0, sol.x[2], 2001), y_r)])  # fmt: skip
+        if ys.min() >= -1e-9 * ys.max():
+            return float(ys.max())
+    raise AssertionError("no bump found")
+
+
+@pytest.mark.parametrize("ei_ratio", [0.2, 1.0, 5.0])
+@pytest.mark.parametrize("q_ratio", [0.2, 1.0, 5.0])
+@pytest.mark.parametrize("uncurled_left", [True, False])
+def test_bump_height_bounds_the_bump_where_the_sections_differ(ei_ratio, q_ratio, uncurled_left):
+    """Where the two sides' sections differ, bump_height (the more flexible side's EI,
+    the lighter side's q) is an upper bound of the exact bump (equal for one section):
+    the limit never drops a bump higher than it says."""
+    exact = _mixed_bump_height(ei_ratio, q_ratio, uncurled_left)
+    # bump_height needs the two sections and the jump only (here 1/2)
+    tab = PieceTable.build([0.0, 50.0, 100.0], [1.0, ei_ratio], [0.0, 0.0], [1.0, q_ratio], [], 1.0)
+    assert exact <= bump_height(tab, 0.5, 1) * (1 + 1e-9)
+    if ei_ratio == q_ratio == 1.0:
+        assert exact == pytest.approx(bump_height(tab, 0.5, 1), rel=1e-6)

@@ -164,7 +164,7 @@ def _junction(feats, x, tab, tol):
             # the bump's exact reach either side (where the sections agree), capped
             # so each side keeps a tenth of the flat
             share = BUMP_FLAT_SHARE * (f.b - f.a)
-            lo, hi = (min(r, share) for r in bump_edges(tab, x))
+            lo, hi = (min(r, share) for r in bump_reach(tab, x))
             left_ok = x - lo - f.a > lo
             right_ok = f.b - x - hi > hi
             end_l = Feature(TIP, tab.x0, tab.x0) if f.a <= tab.x0 else Feature(POINT, f.a, f.a)
@@ -280,7 +280,7 @@ def single_contact_roots(
 
 def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
     """The features with every junction bump between two contacts moved to its exact
-    edges (:func:`bump_edges`), or None if none moves by more than ``tol.merge_gap``.
+    edges (:func:`bump_reach`), or None if none moves by more than ``tol.merge_gap``.
 
     A bump is the gap between two neighbouring body features with exactly one
     junction in it; an edge is moved only where the feature keeps a positive extent
@@ -299,7 +299,7 @@ def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
         if len(inside) != 1:
             continue
         xj = tab.x[inside[0]]
-        left, right = bump_edges(tab, xj)
+        left, right = bump_reach(tab, xj)
         if f.kind == FLAT and f.a < xj - left and abs(f.b - (xj - left)) > tol.merge_gap:
             out[i] = f = Feature(FLAT, f.a, xj - left)
             moved = True
@@ -312,7 +312,7 @@ def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
 def flat_with_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
     """The topology of a strip lying flat but for a bump at each junction: neighbouring
     contacts with no junction between them merged into one flat region, every flat cut
-    at each junction inside it at the bump's exact edges (:func:`bump_edges`), a flat
+    at each junction inside it at the bump's exact edges (:func:`bump_reach`), a flat
     reaching a free end with a moment detached from it (:func:`detach_free_end`).
 
     The answer when the voltages are small (sub-volt: bumps a tenth of a millimetre
@@ -339,7 +339,7 @@ def flat_with_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
         for k in range(1, len(tab.EI)):
             xj = tab.x[k]
             if f.kind == FLAT and a < xj < f.b and tab.moment_jumps[k] > tol.moment:
-                left, right = bump_edges(tab, xj)
+                left, right = bump_reach(tab, xj)
                 if xj - left <= a or xj + right >= f.b:
                     return None  # the bump is wider than the flat it cuts
                 cut.append(Feature(FLAT, a, xj - left))
@@ -358,3 +358,32 @@ def flat_with_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
     # the first of each end)
     out = normalize(tab, cut + ends, tol.merge_gap)
     return None if out == features else out
+
+
+PAYLOAD_EDGE_SHARE = 0.01
+"""A payload inside a junction bump's reach pins the bump's edge just outside it
+(:func:`bump_reach`): the edge starts this share of the way from the payload to
+where it would be without it."""
+
+
+def bump_reach(tab: PieceTable, x: float) -> tuple[float, float]:
+    """How far the bump at a junction at ``x`` reaches to its left and its right:
+    :func:`~piezocrawl._topology.bump_edges`, each side cut back to just beyond the
+    nearest payload inside it.
+
+    A payload near a junction pins the strip: the bump cannot end beyond it (the
+    payload's weight, far above the bump's own ground forces, would push the strip
+    below the ground there), so the flat region's edge sits a few um beyond the payload
+    (stress #7757 at seed 0: 10 g 0.51 mm left of a junction whose bump reaches 0.88 mm;
+    the exact edge 4.9 um beyond the payload, where a start at the bump's own edges
+    cycled over touch points until the limit case took over)."""
+    out = []
+    for side, reach in zip((-1.0, 1.0), bump_edges(tab, x), strict=True):
+        near = [
+            abs(xk - x)
+            for xk, m in zip(tab.x, tab.mass, strict=True)
+            if m > 0.0 and 0.0 < side * (xk - x) < reach
+        ]
+        d = min(near, default=reach)
+        out.append(d + PAYLOAD_EDGE_SHARE * (reach - d))
+    return out[0], out[1]
