@@ -298,3 +298,24 @@ def test_bump_height_bounds_the_bump_where_the_sections_differ(ei_ratio, q_ratio
     assert exact <= bump_height(tab, 0.5, 1) * (1 + 1e-9)
     if ei_ratio == q_ratio == 1.0:
         assert exact == pytest.approx(bump_height(tab, 0.5, 1), rel=1e-6)
+
+
+def test_the_limit_of_11691_changes_a_lifted_piece():
+    """The limit of #11691 also changes actuator #4 (0.023 V, kappa0 5.3e-5 1/m), which
+    its solution holds 0.7 mm above the ground: there the limit is not faithful to 1 nm
+    (a lifted piece bends with its curvature: ~0.27 um over its 0.1 m). #6 (-0.437 V)
+    lies flat and is. Checked from the solution's own flats and heights."""
+    robot = load_robot("paper").with_segments([0, 4, 2, 0, 0, 1, 3])
+    volts = [0.0, 54.53835611477102, 517.997133130147, 0.022784518982769564, 0.0,
+             -0.43664232550593496, 0.0]  # fmt: skip
+    eq = solve(robot, volts)
+    t = robot.table
+    tab = PieceTable.build(t.edges, t.EI, robot.natural_curvature(volts), t.mass_per_length,
+                           [], eq.g)  # fmt: skip
+    limit = limit_case(tab, MOMENT_TOL)
+    flats = [(c.x_start, c.x_end) for c in eq.contacts if c.kind == "flat"]
+    assert limit.lifted_pieces(flats) == (3,)
+    assert eq.height(np.linspace(-0.05, 0.05, 101)).max() > 1e-4  # #4 is lifted
+    assert eq.height(np.linspace(0.15, 0.25, 101)).max() == 0.0  # #6 lies flat
+    # a solution lying flat over every changed piece is faithful
+    assert limit.lifted_pieces([(t.edges[0], t.edges[-1])]) == ()

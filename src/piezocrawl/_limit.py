@@ -50,6 +50,23 @@ class LimitCase:
     """The largest change of a piece's natural curvature kappa0, 1/m."""
     height_limit: float
     """The height limit it was built with, m (:data:`BUMP_HEIGHT_LIMIT`)."""
+    original: tuple[float, ...] = ()
+    """The natural curvatures of the problem's own pieces, 1/m."""
+
+    def lifted_pieces(self, flats) -> tuple[int, ...]:
+        """The pieces whose natural curvature the limit changed but which the flat
+        regions ``flats`` ((start, end) pairs, m) of its solution do not cover.
+
+        Only where a changed piece lies flat is the limit the exact solution but for
+        bumps of at most :attr:`bump_height`: a lifted piece's shape changes with its
+        curvature, by about curvature_change x length^2 (0.27 um over 0.1 m at
+        5.3e-5 1/m, stress #11691 at seed 0), far above the height limit. Empty: the
+        limit is faithful to the height limit."""
+        x = self.tab.x
+        changed = [i for i, k in enumerate(self.tab.kappa) if k != self.original[i]]
+        return tuple(
+            i for i in changed if not any(a <= x[i] and x[i + 1] <= b for a, b in flats)
+        )
 
     def describe(self) -> str:
         """One line for the result's message: what was dropped and the tolerance."""
@@ -65,8 +82,10 @@ def bump_height(tab: PieceTable, jump: float, k: int) -> float:
     """Height, m, of the bump a jump ``jump`` (N m) of -EI kappa0 raises at boundary ``k``.
 
     Exact between two flat regions of one section (:data:`BUMP_HEIGHT_COEFFICIENT`);
-    where the sections differ, the stiffer side's EI and the lighter side's q (a higher
-    bump than either section alone). Infinite without gravity: nothing flattens it.
+    where the sections differ, the more flexible side's EI and the lighter side's q: an
+    upper bound of the exact bump (tests/test_limit.py solves it for EI and q ratios of
+    0.2-5 either way round: 2-100 % of this). Infinite without gravity: nothing
+    flattens it.
     """
     qg = tab.g * min(tab.q[k - 1], tab.q[k])
     if qg <= 0.0:
@@ -114,4 +133,4 @@ def limit_case(
                 highest = max(highest, bump_height(tab, tab.moment_jumps[k], k))
         start = stop
     limit = PieceTable(tab.x, tab.EI, tuple(kappa), tab.q, tab.mass, tab.g)
-    return LimitCase(limit, tuple(dropped), highest, change, height_limit)
+    return LimitCase(limit, tuple(dropped), highest, change, height_limit, tab.kappa)
