@@ -11,14 +11,22 @@ from piezocrawl import load_robot
 
 
 def volt_sets(robot=None):
-    """Physical voltage sets over the paper robot's ratings: per actuator 0 V, or at least
-    1 V in magnitude (below that, junction bumps under a millimetre wide and nanometres
-    high are not always resolved: test_tiny_voltage_bumps_known_limitation)."""
+    """Physical voltage sets anywhere in the robot's ratings (the paper robot's by
+    default): per actuator exactly 0 V, a magnitude drawn log-uniformly from 10 mV to
+    30 V with either sign (sub-volt values raise the junction bumps a tenth of a
+    millimetre wide and picometres high), or any value of the rating."""
     robot = robot or load_robot("paper")
     per_actuator = []
     for k in range(robot.n_actuators):
         lo, hi = robot.actuator_type(k).voltage_min, robot.actuator_type(k).voltage_max
-        per_actuator.append(st.one_of(st.just(0.0), st.floats(1.0, hi), st.floats(lo, -1.0)))
+        small = st.tuples(st.sampled_from([-1.0, 1.0]), st.floats(-2.0, np.log10(30.0)))
+        per_actuator.append(
+            st.one_of(
+                st.just(0.0),
+                small.map(lambda se, lo=lo, hi=hi: float(np.clip(se[0] * 10 ** se[1], lo, hi))),
+                st.floats(lo, hi),
+            )
+        )
     return st.tuples(*per_actuator)
 
 

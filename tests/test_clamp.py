@@ -580,7 +580,11 @@ def test_clamped_equilibrium_is_the_energy_minimiser(volts, masses, clamp, g, se
     phi_poly = hold * (base(s) + shift)
     d2 = phi_poly.deriv(2)
     w = eq.g * (PAPER.strip_mass + sum(m for _, m in masses)) + abs(eq.total_contact_force)
-    scale = max(w, 1e-3 * max(abs(r.force) for r in eq.clamp_reactions)) * length
+    # dE holds int M phi'' (M up to max |EI kappa0|, phi'' ~ 1/L^2): without gravity its
+    # round-off (1e-21 J at 1 V) is far above the clamp forces' share of the scale
+    m0 = max(abs(m) for m in PAPER.table.EI * PAPER.natural_curvature(list(volts)))
+    clamp_force = max(abs(r.force) for r in eq.clamp_reactions)
+    scale = max(w, 1e-3 * clamp_force, m0 / length**2) * length
     dE = first_variation(eq, phi_poly, d2)
     assert dE >= -1e-9 * scale
     uniform, points = ground_loads(eq)
