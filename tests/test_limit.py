@@ -176,21 +176,44 @@ def test_stress_case_1464_is_exact_with_the_payload_pinning_its_bump():
     _certified_apart(eq, robot, masses)
 
 
-def test_stress_case_11691_is_certified_as_a_limit_case():
-    """bench/stress_solve.py seed 0 #11691: -0.437 V on actuator #6 between unpowered
-    ones (bumps of 8e-10 m at its junctions, 150 and 250 mm) and 0.023 V on #4, beside
-    a strip pressed down by 518 V on its P1 actuator. The exact search cycles over touch
-    points a few um apart; the limit without the low bumps is certified, and the
-    message says so with the tolerance."""
+def test_stress_case_11691_is_exact_once_near_cycles_are_cut():
+    """bench/stress_solve.py seed 0 #11691, once a limit case (54 topologies): -0.437 V
+    on actuator #6 between unpowered ones (bumps of 8e-10 m at 150 and 250 mm) and
+    0.023 V on #4, beside a strip pressed down by 518 V on its P1 actuator. The exact
+    search cycled over touch points re-seated a few um along each round; with those
+    cycles cut (_search.NEAR_DECIMALS) a later start certifies the exact solution."""
     robot = load_robot("paper").with_segments([0, 4, 2, 0, 0, 1, 3])
     volts = [0.0, 54.53835611477102, 517.997133130147, 0.022784518982769564, 0.0,
              -0.43664232550593496, 0.0]  # fmt: skip
     eq = solve(robot, volts)
+    assert eq.success and "limit case" not in eq.message
+    assert eq.topologies_tried <= LIMIT_PATIENCE
+    _certified_apart(eq, robot, [])
+
+
+STRESS_8041 = (
+    [4, 0, 3, 2, 3, 1, 2, 0],
+    [42.90289352114253, -0.21051821377618016, 0.0, 15.040021125860628, 0.0,
+     185.804926086702, -53.32650584004716, 0.7727441938651651],
+    [(0.16668769279370105, 0.003911169757532498), (0.022706223521917757, 0.0022587000360501717),
+     (0.04218042288844848, 0.010705805329027566)],
+)  # fmt: skip
+"""bench/stress_solve.py seed 0 #8041 (paper preset): segments, voltages, masses."""
+
+
+def test_stress_case_8041_is_certified_as_a_limit_case():
+    """#8041: -0.21 V on actuator #2 between a 43 V and an unpowered one (bumps of
+    1e-11 m and below). The exact search spends its patience; the limit without the
+    low bumps is certified, and the message says so with the tolerance. Checked apart
+    from the solver (y >= 0, forces >= 0, balance from the robot's table)."""
+    segments, volts, masses = STRESS_8041
+    robot = load_robot("paper").with_segments(segments)
+    eq = solve(robot, volts, masses=masses)
     assert eq.success
     assert "limit case: junction bumps lower than 1e-09 m dropped at x = " in eq.message
     # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
-    assert eq.topologies_tried <= LIMIT_PATIENCE + MAX_ROUNDS + 5
-    _certified_apart(eq, robot, [])
+    assert eq.topologies_tried <= 4 * MAX_ROUNDS + 10
+    _certified_apart(eq, robot, masses)
 
 
 @pytest.mark.parametrize(
@@ -300,22 +323,52 @@ def test_bump_height_bounds_the_bump_where_the_sections_differ(ei_ratio, q_ratio
         assert exact == pytest.approx(bump_height(tab, 0.5, 1), rel=1e-6)
 
 
-def test_the_limit_of_11691_changes_a_lifted_piece():
-    """The limit of #11691 also changes actuator #4 (0.023 V, kappa0 5.3e-5 1/m), which
-    its solution holds 0.7 mm above the ground: there the limit is not faithful to 1 nm
-    (a lifted piece bends with its curvature: ~0.27 um over its 0.1 m). #6 (-0.437 V)
-    lies flat and is. Checked from the solution's own flats and heights."""
-    robot = load_robot("paper").with_segments([0, 4, 2, 0, 0, 1, 3])
-    volts = [0.0, 54.53835611477102, 517.997133130147, 0.022784518982769564, 0.0,
-             -0.43664232550593496, 0.0]  # fmt: skip
-    eq = solve(robot, volts)
+def test_the_limit_of_8041_changes_a_lifted_piece():
+    """The limit of #8041 changes actuator #2 (-0.21 V), which its solution holds above
+    the ground: there the limit is not faithful to 1 nm (a lifted piece bends with its
+    curvature). Checked from the solution's own flats and heights."""
+    segments, volts, masses = STRESS_8041
+    robot = load_robot("paper").with_segments(segments)
+    eq = solve(robot, volts, masses=masses)
     t = robot.table
     tab = PieceTable.build(t.edges, t.EI, robot.natural_curvature(volts), t.mass_per_length,
                            [], eq.g)  # fmt: skip
     limit = limit_case(tab, MOMENT_TOL)
     flats = [(c.x_start, c.x_end) for c in eq.contacts if c.kind == "flat"]
-    assert limit.lifted_pieces(flats) == (3,)
-    assert eq.height(np.linspace(-0.05, 0.05, 101)).max() > 1e-4  # #4 is lifted
-    assert eq.height(np.linspace(0.15, 0.25, 101)).max() == 0.0  # #6 lies flat
+    assert limit.lifted_pieces(flats) == (1,)
+    assert eq.height(np.linspace(t.edges[1], t.edges[2], 101)).max() > 1e-9  # #2 is lifted
     # a solution lying flat over every changed piece is faithful
     assert limit.lifted_pieces([(t.edges[0], t.edges[-1])]) == ()
+
+
+def test_the_exact_solution_starts_from_the_limit_of_4132():
+    """#4132 (paper robot clamped both ends, 0.024 V on the P1 actuator #3 between
+    unpowered ones, 6 V and 162 V on the ends, two payloads) ends in a limit case after
+    81 topologies. Its topology with the bumps cut (LimitCase.exact_start) is the exact
+    solution: one Newton solve certifies it, and the flats either side of the junction
+    at -50 mm end where the exact bump between two flats of one section does, 0.278 l
+    into the unpowered #2 and 1.038 l into #3 (kappa0 < 0, the uncurled side),
+    l = sqrt(2 EI |kappa0| / (q g)) = 1.38 mm."""
+    from piezocrawl._search import search
+    from piezocrawl._voltages import converted
+    from piezocrawl.solver import Prepared
+
+    robot = load_robot("paper")
+    volts = [6.219464699689354, 0.0, 0.02401749622638137, 0.0, 161.6353653841037]
+    masses = [(0.24414115242809364, 0.01748132656550132),
+              (0.19176285798394443, 0.019905740614256106)]  # fmt: skip
+    eq = solve(robot, volts, masses=masses, clamp="both")
+    assert "limit case" in eq.message
+    problem = Prepared(robot, masses=masses, clamp="both").loads.problem(
+        robot, *converted(robot, volts, None, False)
+    )
+    limit = limit_case(problem.tab, problem.tol.moment)
+    sol = search(problem.tab, limit.exact_start(list(eq.topology), problem.tol), problem.tol, 1)
+    assert sol.topologies_tried == 1 and not sol.check.violations
+    t = robot.table
+    kappa3 = robot.natural_curvature(volts)[2]
+    ell = math.sqrt(2 * t.EI[2] * abs(kappa3) / (t.mass_per_length[2] * eq.g))
+    ends = [f.b for f in sol.features if f.kind == "flat" and f.b < -0.05]
+    starts = [f.a for f in sol.features if f.kind == "flat" and f.a > -0.05]
+    assert -0.05 - max(ends) == pytest.approx(0.27811916 * ell, rel=1e-4)
+    assert min(starts) + 0.05 == pytest.approx(1.03795485 * ell, rel=1e-4)

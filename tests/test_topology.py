@@ -338,7 +338,8 @@ def test_a_search_skips_what_an_earlier_start_tried():
     assert failure.value.tried == 0 and "cycles" in str(failure.value)
     fresh: set = set()
     sol = search(tab, start, tol, seen=fresh)
-    assert _signature(start) in fresh and sol.topologies_tried == len(fresh)
+    tried = [k for k in fresh if k[0] != "near"]  # beside each, its near keys
+    assert _signature(start) in fresh and sol.topologies_tried == len(tried)
 
 
 def test_a_topology_tried_again_within_round_off_is_a_cycle():
@@ -355,6 +356,22 @@ def test_a_topology_tried_again_within_round_off_is_a_cycle():
     assert key(x + 1e-8) == key(x)
     assert key(x + 1e-6) != key(x)
     assert key(x, TIP) != key(x)
+
+
+def test_a_topology_a_few_um_from_one_tried_is_a_cycle():
+    """Beside the exact key, the search keeps two keys rounded to 10 um (on grids half a
+    cell apart): a touch point re-seated up to 5 um along, with the same kinds, is
+    always caught by one of them (repairs that cycle move their points by 1-50 um each
+    round); one moved by 30 um, or of another kind, is not."""
+    from piezocrawl._search import _near_signatures
+
+    def keys(x, kind=POINT):
+        return set(_near_signatures([Feature(TIP, X0, X0), Feature(kind, x, x)]))
+
+    for x in np.linspace(0.0123, 0.0124, 41):
+        assert keys(x) & keys(x + 4.9e-6)
+        assert not keys(x) & keys(x + 3e-5)
+        assert not keys(x) & keys(x, TIP)
 
 
 def test_a_strip_lying_flat_passes_every_check():

@@ -20,7 +20,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._beam import PieceTable
+from ._beam import Feature, PieceTable
+from ._repair import flat_with_bumps
+from ._tolerances import Tolerances
 
 BUMP_HEIGHT_COEFFICIENT = 0.013461894
 """Height of the exact junction bump between two flat regions of one section, in units
@@ -50,8 +52,8 @@ class LimitCase:
     """The largest change of a piece's natural curvature kappa0, 1/m."""
     height_limit: float
     """The height limit it was built with, m (:data:`BUMP_HEIGHT_LIMIT`)."""
-    original: tuple[float, ...] = ()
-    """The natural curvatures of the problem's own pieces, 1/m."""
+    source: PieceTable | None = None
+    """The piece table of the problem itself (its own natural curvatures)."""
 
     def lifted_pieces(self, flats) -> tuple[int, ...]:
         """The pieces whose natural curvature the limit changed but which the flat
@@ -63,10 +65,23 @@ class LimitCase:
         5.3e-5 1/m, stress #11691 at seed 0), far above the height limit. Empty: the
         limit is faithful to the height limit."""
         x = self.tab.x
-        changed = [i for i, k in enumerate(self.tab.kappa) if k != self.original[i]]
+        changed = [i for i, k in enumerate(self.tab.kappa) if k != self.source.kappa[i]]
         return tuple(
             i for i in changed if not any(a <= x[i] and x[i + 1] <= b for a, b in flats)
         )
+
+    def exact_start(self, features: list[Feature], tol: Tolerances) -> list[Feature]:
+        """A start for the problem itself from the topology ``features`` of a certified
+        limit solution: every flat cut at each junction inside it at the bump's exact
+        edges (:func:`~piezocrawl._repair.flat_with_bumps`, on :attr:`source`).
+
+        Where the limit's flats cover its dropped junctions this is the exact topology
+        but for the bumps: on the four limit cases left of seed 0's first 20000 stress
+        configurations (#4132, #8041, #10939, #18608), each certified exactly in one
+        Newton solve from it (under 1 ms), after 81-169 topologies that ended in the
+        limit."""
+        cut = flat_with_bumps(self.source, list(features), tol)
+        return list(features) if cut is None else cut
 
     def describe(self) -> str:
         """One line for the result's message: what was dropped and the tolerance."""
@@ -133,4 +148,4 @@ def limit_case(
                 highest = max(highest, bump_height(tab, tab.moment_jumps[k], k))
         start = stop
     limit = PieceTable(tab.x, tab.EI, tuple(kappa), tab.q, tab.mass, tab.g)
-    return LimitCase(limit, tuple(dropped), highest, change, height_limit, tab.kappa)
+    return LimitCase(limit, tuple(dropped), highest, change, height_limit, tab)

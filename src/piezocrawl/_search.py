@@ -145,13 +145,15 @@ def search(
     while stack and attempts < max_rounds:
         features = stack.pop()
         sig = _signature(features)
-        if sig in seen:
+        guess = sig in guesses
+        near = () if guess else _near_signatures(features)
+        if sig in seen or any(k in seen for k in near):
             last_error = "topology repair cycles"
             continue
-        guess = sig in guesses
         guesses.discard(sig)
         if not guess:
             seen.add(sig)
+            seen.update(near)
         attempts += 1
         try:
             bounded = fallback and sum(fallbacks) < FALLBACK_FAILURES
@@ -197,6 +199,28 @@ def _after_failure(tab: PieceTable, features: list[Feature], exc, tol: Tolerance
 def _signature(features: list[Feature]) -> tuple:
     """The key by which the search recognises a topology it tried (:data:`SEEN_DECIMALS`)."""
     return tuple((f.kind, round(f.a, SEEN_DECIMALS), round(f.b, SEEN_DECIMALS)) for f in features)
+
+
+NEAR_DECIMALS = 5
+"""A topology whose positions all round, to this many decimals of a metre (10 um, on
+one of two grids half a cell apart), as those of one already tried with the same kinds
+is a cycle too: repairs that lead round and round re-seat their touch points a few um
+along each time (stress #11691 at seed 0: 40 topologies whose points and flat edges
+moved by 1-50 um, every one with the same violations). A bump start differs by far
+more: a sub-volt bump is 0.1 mm wide, and reseat_bumps moves edges by more than that."""
+
+
+def _near_signatures(features: list[Feature]) -> tuple:
+    """The keys by which :func:`search` recognises a topology near one it tried
+    (:data:`NEAR_DECIMALS`), on two grids half a cell apart."""
+    half = 0.5 * 10.0**-NEAR_DECIMALS
+    return tuple(
+        ("near", shift, tuple(
+            (f.kind, round(f.a + shift, NEAR_DECIMALS), round(f.b + shift, NEAR_DECIMALS))
+            for f in features
+        ))
+        for shift in (0.0, half)
+    )  # fmt: skip
 
 
 def _solve_topology(
