@@ -12,6 +12,7 @@ then perhaps its limit case, :mod:`piezocrawl._limit`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -146,7 +147,9 @@ def search(
         features = stack.pop()
         sig = _signature(features)
         guess = sig in guesses
-        near = () if guess else _near_signatures(features)
+        # a search's first topology is a start, not a repair: no near key (a solve
+        # certified at once pays nothing for them)
+        near = () if guess or not attempts else _near_signatures(features)
         if sig in seen or any(k in seen for k in near):
             last_error = "topology repair cycles"
             continue
@@ -202,24 +205,25 @@ def _signature(features: list[Feature]) -> tuple:
 
 
 NEAR_DECIMALS = 5
-"""A topology whose positions all round, to this many decimals of a metre (10 um, on
-one of two grids half a cell apart), as those of one already tried with the same kinds
-is a cycle too: repairs that lead round and round re-seat their touch points a few um
-along each time (stress #11691 at seed 0: 40 topologies whose points and flat edges
-moved by 1-50 um, every one with the same violations). A bump start differs by far
-more: a sub-volt bump is 0.1 mm wide, and reseat_bumps moves edges by more than that."""
+"""A topology (not a search's first) whose positions all fall in the same cells of
+10^-NEAR_DECIMALS m (10 um, on one of two grids half a cell apart) as those of one
+already tried with the same kinds is a cycle too: repairs that lead round and round
+re-seat their touch points a few um along each time (stress #11691 at seed 0: 40
+topologies whose points and flat edges moved by 1-50 um, every one with the same
+violations). A bump start differs by far more: a sub-volt bump is 0.1 mm wide, and
+reseat_bumps moves edges by more than that."""
 
 
 def _near_signatures(features: list[Feature]) -> tuple:
     """The keys by which :func:`search` recognises a topology near one it tried
     (:data:`NEAR_DECIMALS`), on two grids half a cell apart."""
-    half = 0.5 * 10.0**-NEAR_DECIMALS
+    scale = 10.0**NEAR_DECIMALS
     return tuple(
         ("near", shift, tuple(
-            (f.kind, round(f.a + shift, NEAR_DECIMALS), round(f.b + shift, NEAR_DECIMALS))
+            (f.kind, math.floor(f.a * scale + shift), math.floor(f.b * scale + shift))
             for f in features
         ))
-        for shift in (0.0, half)
+        for shift in (0.0, 0.5)
     )  # fmt: skip
 
 
