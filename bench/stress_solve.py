@@ -41,6 +41,15 @@ and the load untimed 2.37 / 7.37 / 33.8 / 287, 8 / 81, 1 (#1464). ``--seed 1``:
 (with FALLBACK_FAILURES = 2). The targets (p99 <= 5 ms, max <= 50 ms, no failure)
 are not met: the tail is the least-squares fallback (~20-80 ms a call; 71 % of the
 CPU time of the 25 slowest solves at seed 0) and chains of touch points.
+
+Measured, ``--n 20000 --seed 0 --workers 2`` (2 cores at load 6-7, so absolute times
+are inflated), failures / limit cases / violations, CPU ms p50 / p90 / p99 / max,
+solves over 50 ms: main at 719b6d6 1 / 15 / 0, 3.25 / 6.17 / 18.9 / 292, 30; with a
+payload pinning its bump's edge (_repair.bump_reach) 1 / 5 / 0, 3.15 / 5.91 / 18.1 /
+344, 20; with near-copy cycles cut too (_search.NEAR_DECIMALS) 1 / 4 / 0, 3.17 /
+6.02 / 18.0 / 343, 19 (topologies p99 8 -> 7; solves of 48 topologies or more 24 ->
+9). The failure is #8008 (clamped both ends); the max is #8041 (169 topologies, a
+limit case whose exact solution LimitCase.exact_start finds in one Newton solve).
 """
 
 from __future__ import annotations
