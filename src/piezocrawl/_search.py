@@ -147,8 +147,7 @@ def search(
         features = stack.pop()
         sig = _signature(features)
         guess = sig in guesses
-        # a search's first topology is a start, not a repair: no near key (a solve
-        # certified at once pays nothing for them)
+        # a search's first topology is a start, not a repair: no near keys (NEAR_DECIMALS)
         near = () if guess or not attempts else _near_signatures(features)
         if sig in seen or any(k in seen for k in near):
             last_error = "topology repair cycles"
