@@ -140,27 +140,9 @@ def _independent_balance(eq, robot, masses):
     return ground - weight, g_moment - w_moment, weight
 
 
-def test_stress_case_1464_is_certified_as_a_limit_case():
-    """bench/stress_solve.py seed 0 #1464, a NoEquilibriumError on main after 2.8 s:
-    actuator #7 at -0.049 V (P1, model +0.028 V, EI kappa0 = 1.2e-6 N m whole width)
-    between unpowered ones, a 17 g payload 1.4 mm right of its junction at 300 mm,
-    inside the 2 mm bump there. Both bumps (junctions at 200 and 300 mm) are 1e-11 m
-    high: the limit without them, #7 unpowered, is certified (81 topologies, 0.1 s),
-    and the message says so with the tolerance. Checked here apart from the solver:
-    y >= 0 on a dense grid and at the shape's critical points, every ground force >= 0,
-    force and moment balance from the robot's table."""
-    robot = load_robot("datasheet").with_segments([1, 3, 1, 3, 4, 4, 2, 3])
-    volts = [292.8351579784083, -21.58119587341461, 155.92302055875226, -0.5257661075233832,
-             0.0, 0.0, -0.04897714728518955, 0.0]  # fmt: skip
-    masses = [(0.30135672255670515, 0.017421539099128035),
-              (-0.3574775697906359, 0.014975131118452641)]  # fmt: skip
-    eq = solve(robot, volts, masses=masses)
-    assert eq.success
-    assert "limit case: junction bumps lower than 1e-09 m dropped at x = 200, 300 mm" in (
-        eq.message
-    )
-    # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
-    assert eq.topologies_tried <= LIMIT_PATIENCE + MAX_ROUNDS + 5
+def _certified_apart(eq, robot, masses):
+    """y >= 0 on a dense grid and at the shape's critical points, every ground force
+    >= 0, force and moment balance from the robot's table: checked apart from the solver."""
     x = np.linspace(*eq.x_range, 80001)
     crit = eq.shape.derivative().roots(extrapolate=False)
     crit = crit[np.isfinite(crit)]
@@ -170,6 +152,68 @@ def test_stress_case_1464_is_certified_as_a_limit_case():
     df, dm, weight = _independent_balance(eq, robot, masses)
     assert abs(df) <= 1e-9 * weight
     assert abs(dm) <= 1e-9 * weight * (eq.x_range[1] - eq.x_range[0])
+
+
+def test_stress_case_1464_is_exact_with_the_payload_pinning_its_bump():
+    """bench/stress_solve.py seed 0 #1464, once a NoEquilibriumError (2.8 s), then a
+    limit case (81 topologies): actuator #7 at -0.049 V (P1, model +0.028 V, EI kappa0
+    = 1.2e-6 N m whole width) between unpowered ones, a 17 g payload 1.4 mm right of
+    its junction at 300 mm, inside the 2.7 mm the bump there would reach. The payload
+    pins the strip: the flat's edge sits just beyond it, and a bump started there
+    (_repair.bump_reach) is the exact solution, certified in a few topologies."""
+    robot = load_robot("datasheet").with_segments([1, 3, 1, 3, 4, 4, 2, 3])
+    volts = [292.8351579784083, -21.58119587341461, 155.92302055875226, -0.5257661075233832,
+             0.0, 0.0, -0.04897714728518955, 0.0]  # fmt: skip
+    masses = [(0.30135672255670515, 0.017421539099128035),
+              (-0.3574775697906359, 0.014975131118452641)]  # fmt: skip
+    eq = solve(robot, volts, masses=masses)
+    assert eq.success and "limit case" not in eq.message
+    assert eq.topologies_tried <= 4
+    x_payload = masses[0][0]
+    edges = [c.x_start for c in eq.contacts if c.x_start > 0.3]
+    # the flat right of the 300 mm junction starts beyond the payload, within 10 um
+    assert edges and 0.0 < edges[0] - x_payload < 1e-5
+    _certified_apart(eq, robot, masses)
+
+
+def test_stress_case_11691_is_exact_once_near_cycles_are_cut():
+    """bench/stress_solve.py seed 0 #11691, once a limit case (54 topologies): -0.437 V
+    on actuator #6 between unpowered ones (bumps of 8e-10 m at 150 and 250 mm) and
+    0.023 V on #4, beside a strip pressed down by 518 V on its P1 actuator. The exact
+    search cycled over touch points re-seated a few um along each round; with those
+    cycles cut (_search.NEAR_DECIMALS) a later start certifies the exact solution."""
+    robot = load_robot("paper").with_segments([0, 4, 2, 0, 0, 1, 3])
+    volts = [0.0, 54.53835611477102, 517.997133130147, 0.022784518982769564, 0.0,
+             -0.43664232550593496, 0.0]  # fmt: skip
+    eq = solve(robot, volts)
+    assert eq.success and "limit case" not in eq.message
+    assert eq.topologies_tried <= LIMIT_PATIENCE
+    _certified_apart(eq, robot, [])
+
+
+STRESS_8041 = (
+    [4, 0, 3, 2, 3, 1, 2, 0],
+    [42.90289352114253, -0.21051821377618016, 0.0, 15.040021125860628, 0.0,
+     185.804926086702, -53.32650584004716, 0.7727441938651651],
+    [(0.16668769279370105, 0.003911169757532498), (0.022706223521917757, 0.0022587000360501717),
+     (0.04218042288844848, 0.010705805329027566)],
+)  # fmt: skip
+"""bench/stress_solve.py seed 0 #8041 (paper preset): segments, voltages, masses."""
+
+
+def test_stress_case_8041_is_certified_as_a_limit_case():
+    """#8041: -0.21 V on actuator #2 between a 43 V and an unpowered one (bumps of
+    1e-11 m and below). The exact search spends its patience; the limit without the
+    low bumps is certified, and the message says so with the tolerance. Checked apart
+    from the solver (y >= 0, forces >= 0, balance from the robot's table)."""
+    segments, volts, masses = STRESS_8041
+    robot = load_robot("paper").with_segments(segments)
+    eq = solve(robot, volts, masses=masses)
+    assert eq.success
+    assert "limit case: junction bumps lower than 1e-09 m dropped at x = " in eq.message
+    # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
+    assert eq.topologies_tried <= 4 * MAX_ROUNDS + 10
+    _certified_apart(eq, robot, masses)
 
 
 @pytest.mark.parametrize(
@@ -223,3 +267,108 @@ def test_a_paused_search_tries_the_limit_then_resumes(monkeypatch):
     assert set(kappas[1]) == {kappas[0][2]}
     assert eq.message.count("limit case, ") == 4
     assert eq.topologies_tried == 8 and eq.iterations == 16
+
+
+def _mixed_bump_height(ei_ratio: float, q_ratio: float, uncurled_left: bool) -> float:
+    """Height of the exact bump over a junction between two sections (left EI = q g = 1,
+    right EI = ei_ratio, q g = q_ratio; dM = 1/2 between the flats), derived apart
+    from the package: M = Mf_L + V s - s^2 / 2 from the left edge to the junction (a
+    from it), then M'' = -q_ratio to the right edge (b beyond it), y'' = (M - Mf)/EI
+    on each side, y = y' = 0 at both edges and M = Mf_R at the right one. Several
+    starts: the bump's reaches depend on the ratios."""
+    mf_l, mf_r = (0.5, 0.0) if uncurled_left else (0.0, 0.5)
+
+    def pieces(p):
+        V, a, b = p
+        m_l = np.array([mf_l, V, -0.5])
+        y_l = P.polyint(m_l - [mf_l, 0.0, 0.0], 2)
+        mj, dmj = P.polyval(a, m_l), P.polyval(a, P.polyder(m_l))
+        yj, dyj = P.polyval(a, y_l), P.polyval(a, P.polyder(y_l))
+        m_r = np.array([mj, dmj, -0.5 * q_ratio])
+        y_r = P.polyint((m_r - [mf_r, 0.0, 0.0]) / ei_ratio, 2) + [yj, dyj, 0, 0, 0]
+        return y_l, m_r, y_r
+
+    def eqs(p):
+        y_l, m_r, y_r = pieces(p)
+        b = p[2]
+        return [P.polyval(b, m_r) - mf_r, P.polyval(b, y_r), P.polyval(b, P.polyder(y_r))]
+
+    sizes = (0.3, 1.0, 3.0)
+    starts = [(v, a, b) for v in (0.3, -0.3, 1.0, -1.0) for a in sizes for b in sizes]
+    for start in starts:
+        sol = least_squares(eqs, start, bounds=([-10, 1e-3, 1e-3], [10, 20, 20]),
+                            xtol=1e-15, ftol=1e-15, gtol=1e-15)  # fmt: skip
+        if max(abs(r) for r in sol.fun) > 1e-12:
+            continue
+        y_l, _, y_r = pieces(sol.x)
+        ys = np.concatenate([P.polyval(np.linspace(0, sol.x[1], 2001), y_l),
+                             P.polyval(np.linspace(0, sol.x[2], 2001), y_r)])  # fmt: skip
+        if ys.min() >= -1e-9 * ys.max():
+            return float(ys.max())
+    raise AssertionError("no bump found")
+
+
+@pytest.mark.parametrize("ei_ratio", [0.2, 1.0, 5.0])
+@pytest.mark.parametrize("q_ratio", [0.2, 1.0, 5.0])
+@pytest.mark.parametrize("uncurled_left", [True, False])
+def test_bump_height_bounds_the_bump_where_the_sections_differ(ei_ratio, q_ratio, uncurled_left):
+    """Where the two sides' sections differ, bump_height (the more flexible side's EI,
+    the lighter side's q) is an upper bound of the exact bump (equal for one section):
+    the limit never drops a bump higher than it says."""
+    exact = _mixed_bump_height(ei_ratio, q_ratio, uncurled_left)
+    # bump_height needs the two sections and the jump only (here 1/2)
+    tab = PieceTable.build([0.0, 50.0, 100.0], [1.0, ei_ratio], [0.0, 0.0], [1.0, q_ratio], [], 1.0)
+    assert exact <= bump_height(tab, 0.5, 1) * (1 + 1e-9)
+    if ei_ratio == q_ratio == 1.0:
+        assert exact == pytest.approx(bump_height(tab, 0.5, 1), rel=1e-6)
+
+
+def test_the_limit_of_8041_changes_a_lifted_piece():
+    """The limit of #8041 changes actuator #2 (-0.21 V), which its solution holds above
+    the ground: there the limit is not faithful to 1 nm (a lifted piece bends with its
+    curvature). Checked from the solution's own flats and heights."""
+    segments, volts, masses = STRESS_8041
+    robot = load_robot("paper").with_segments(segments)
+    eq = solve(robot, volts, masses=masses)
+    t = robot.table
+    tab = PieceTable.build(t.edges, t.EI, robot.natural_curvature(volts), t.mass_per_length,
+                           [], eq.g)  # fmt: skip
+    limit = limit_case(tab, MOMENT_TOL)
+    flats = [(c.x_start, c.x_end) for c in eq.contacts if c.kind == "flat"]
+    assert limit.lifted_pieces(flats) == (1,)
+    assert eq.height(np.linspace(t.edges[1], t.edges[2], 101)).max() > 1e-9  # #2 is lifted
+    # a solution lying flat over every changed piece is faithful
+    assert limit.lifted_pieces([(t.edges[0], t.edges[-1])]) == ()
+
+
+def test_the_exact_solution_starts_from_the_limit_of_4132():
+    """#4132 (paper robot clamped both ends, 0.024 V on the P1 actuator #3 between
+    unpowered ones, 6 V and 162 V on the ends, two payloads) ends in a limit case after
+    81 topologies. Its topology with the bumps cut (LimitCase.exact_start) is the exact
+    solution: one Newton solve certifies it, and the flats either side of the junction
+    at -50 mm end where the exact bump between two flats of one section does, 0.278 l
+    into the unpowered #2 and 1.038 l into #3 (kappa0 < 0, the uncurled side),
+    l = sqrt(2 EI |kappa0| / (q g)) = 1.38 mm."""
+    from piezocrawl._search import search
+    from piezocrawl._voltages import converted
+    from piezocrawl.solver import Prepared
+
+    robot = load_robot("paper")
+    volts = [6.219464699689354, 0.0, 0.02401749622638137, 0.0, 161.6353653841037]
+    masses = [(0.24414115242809364, 0.01748132656550132),
+              (0.19176285798394443, 0.019905740614256106)]  # fmt: skip
+    eq = solve(robot, volts, masses=masses, clamp="both")
+    assert "limit case" in eq.message
+    problem = Prepared(robot, masses=masses, clamp="both").loads.problem(
+        robot, *converted(robot, volts, None, False)
+    )
+    limit = limit_case(problem.tab, problem.tol.moment)
+    sol = search(problem.tab, limit.exact_start(list(eq.topology), problem.tol), problem.tol, 1)
+    assert sol.topologies_tried == 1 and not sol.check.violations
+    t = robot.table
+    kappa3 = robot.natural_curvature(volts)[2]
+    ell = math.sqrt(2 * t.EI[2] * abs(kappa3) / (t.mass_per_length[2] * eq.g))
+    ends = [f.b for f in sol.features if f.kind == "flat" and f.b < -0.05]
+    starts = [f.a for f in sol.features if f.kind == "flat" and f.a > -0.05]
+    assert -0.05 - max(ends) == pytest.approx(0.27811916 * ell, rel=1e-4)
+    assert min(starts) + 0.05 == pytest.approx(1.03795485 * ell, rel=1e-4)
