@@ -12,7 +12,7 @@ from scipy.optimize import least_squares, minimize_scalar
 from piezocrawl import load_robot, solve
 from piezocrawl._beam import PieceTable
 from piezocrawl._limit import BUMP_HEIGHT_COEFFICIENT, BUMP_HEIGHT_LIMIT, bump_height, limit_case
-from piezocrawl._search import LIMIT_PATIENCE, MAX_ROUNDS
+from piezocrawl._search import LIMIT_PATIENCE
 
 EI = 0.41641 * 0.025  # N m^2, whole width (the paper laminate)
 Q = 1.46362 * 0.025  # kg/m
@@ -84,6 +84,26 @@ def test_bump_height_agrees_with_a_certified_bump():
     x = np.linspace(-0.15 - 2 * ell, -0.15 + 2 * ell, 20001)
     tab = PieceTable.build(t.edges, t.EI, kappa, t.mass_per_length, [], eq.g)
     assert float(eq.height(x).max()) == pytest.approx(bump_height(tab, dm, 1), rel=1e-6)
+
+
+def test_force_shift_is_the_weight_a_certified_bump_moves():
+    """LimitCase.force_shift against the exact solver: with 5 V on actuator #2 the
+    paper strip lies flat but for a bump at each junction of #2, and the ground under
+    the unpowered #1 (left of the junction at -150 mm, the bump's uncurled side)
+    carries #1's weight less (a - b) q g l, a = 1.038, b = 0.278 (the bump's edge
+    forces q g b l and q g a l; derived apart by the review of issue #10). Limit
+    built with a 1 m height limit so that both junctions are dropped."""
+    robot = load_robot("paper")
+    volts = [0, 5, 0, 0, 0]
+    eq = solve(robot, volts)
+    t = robot.table
+    tab = PieceTable.build(t.edges, t.EI, robot.natural_curvature(volts), t.mass_per_length,
+                           [], eq.g)  # fmt: skip
+    limit = limit_case(tab, MOMENT_TOL, height_limit=1.0)
+    weight_1 = t.mass_per_length[0] * (t.edges[1] - t.edges[0]) * eq.g
+    under_1 = sum(c.force for c in eq.contacts if c.x_end <= t.edges[1])
+    assert weight_1 - under_1 == pytest.approx(limit.force_shift, rel=1e-7)
+    assert "N of weight moved across a dropped junction" in limit.describe()
 
 
 def test_limit_case_drops_only_the_low_junctions():
@@ -201,19 +221,52 @@ STRESS_8041 = (
 """bench/stress_solve.py seed 0 #8041 (paper preset): segments, voltages, masses."""
 
 
-def test_stress_case_8041_is_certified_as_a_limit_case():
+def test_stress_case_8041_is_exact_from_its_limit():
     """#8041: -0.21 V on actuator #2 between a 43 V and an unpowered one (bumps of
     1e-11 m and below). The exact search spends its patience; the limit without the
-    low bumps is certified, and the message says so with the tolerance. Checked apart
-    from the solver (y >= 0, forces >= 0, balance from the robot's table)."""
+    low bumps is certified, and the exact problem searched from the limit's topology
+    with the bumps cut back in (LimitCase.exact_start) is certified too: the result is
+    exact (no ``limit``, no limit in the message). Checked apart from the solver
+    (y >= 0, forces >= 0, balance from the robot's table)."""
     segments, volts, masses = STRESS_8041
     robot = load_robot("paper").with_segments(segments)
     eq = solve(robot, volts, masses=masses)
-    assert eq.success
-    assert "limit case: junction bumps lower than 1e-09 m dropped at x = " in eq.message
-    # no start begins past LIMIT_PATIENCE, the last one begun may use its own budget
-    assert eq.topologies_tried <= 4 * MAX_ROUNDS + 10
+    assert eq.success and eq.limit is None and "limit case" not in eq.message
+    assert eq.summary()["limit_case"] is None
+    assert eq.topologies_tried > LIMIT_PATIENCE  # the limit was needed to get there
     _certified_apart(eq, robot, masses)
+
+
+def test_a_faithful_limit_is_returned_as_a_limit_case(monkeypatch):
+    """Where no exact search succeeds but the limit's solution lies flat over every
+    piece whose curvature it changed, the result is the limit's, flagged: ``limit``
+    holds the dropped junctions, the height limit and the force shift, the message and
+    the summary say so, and success stays True. Made so by failing every search of
+    the exact problem (61 uV on actuator #2 alone: the limit is the unpowered strip,
+    flat from end to end, the two junctions of #2 dropped)."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl._search import SearchFailure, search
+
+    robot = load_robot("paper")
+    volts = [0.0, 6.1e-5, 0.0, 0.0, 0.0]
+    exact_kappa = tuple(robot.natural_curvature(volts))
+
+    def exact_fails(tab, *args, **kwargs):
+        if tab.kappa == exact_kappa:
+            raise SearchFailure("made to fail", 1, 1, 2)
+        return search(tab, *args, **kwargs)
+
+    monkeypatch.setattr(solver_module, "search", exact_fails)
+    eq = solve(robot, volts)
+    assert eq.success and eq.limit is not None
+    assert eq.limit.junctions == tuple(robot.table.edges[1:3])
+    assert eq.limit.bump_height < eq.limit.height_limit == BUMP_HEIGHT_LIMIT
+    assert "limit case: junction bumps lower than 1e-09 m dropped at x = " in eq.message
+    summary = eq.summary()["limit_case"]
+    assert summary["junctions_m"] == list(eq.limit.junctions)
+    assert summary["force_shift_N"] == eq.limit.force_shift > 0
+    assert [c.kind for c in eq.contacts] == ["flat"]  # the limit: flat end to end
+    _certified_apart(eq, robot, [])
 
 
 @pytest.mark.parametrize(
@@ -324,19 +377,26 @@ def test_bump_height_bounds_the_bump_where_the_sections_differ(ei_ratio, q_ratio
 
 
 def test_the_limit_of_8041_changes_a_lifted_piece():
-    """The limit of #8041 changes actuator #2 (-0.21 V), which its solution holds above
-    the ground: there the limit is not faithful to 1 nm (a lifted piece bends with its
-    curvature). Checked from the solution's own flats and heights."""
+    """The limit of #8041 changes actuator #2 (-0.21 V) to the curvature of its
+    unpowered neighbour: it is #8041 with 0 V on #2, whose solution holds #2 above the
+    ground. There the limit is not faithful to 1 nm (a lifted piece bends with its
+    curvature), so the solver would not return it (solver._faithful_limit). Checked
+    from that solution's own flats and heights."""
+    from piezocrawl.solver import _faithful_limit
+
     segments, volts, masses = STRESS_8041
     robot = load_robot("paper").with_segments(segments)
-    eq = solve(robot, volts, masses=masses)
+    limit_volts = [0.0 if k == 1 else v for k, v in enumerate(volts)]
+    eq = solve(robot, limit_volts, masses=masses)
     t = robot.table
     tab = PieceTable.build(t.edges, t.EI, robot.natural_curvature(volts), t.mass_per_length,
                            [], eq.g)  # fmt: skip
     limit = limit_case(tab, MOMENT_TOL)
+    assert np.array_equal(limit.tab.kappa, robot.natural_curvature(limit_volts))
     flats = [(c.x_start, c.x_end) for c in eq.contacts if c.kind == "flat"]
     assert limit.lifted_pieces(flats) == (1,)
     assert eq.height(np.linspace(t.edges[1], t.edges[2], 101)).max() > 1e-9  # #2 is lifted
+    assert _faithful_limit(eq, limit) is None
     # a solution lying flat over every changed piece is faithful
     assert limit.lifted_pieces([(t.edges[0], t.edges[-1])]) == ()
 
@@ -357,14 +417,22 @@ def test_the_exact_solution_starts_from_the_limit_of_4132():
     volts = [6.219464699689354, 0.0, 0.02401749622638137, 0.0, 161.6353653841037]
     masses = [(0.24414115242809364, 0.01748132656550132),
               (0.19176285798394443, 0.019905740614256106)]  # fmt: skip
-    eq = solve(robot, volts, masses=masses, clamp="both")
-    assert "limit case" in eq.message
     problem = Prepared(robot, masses=masses, clamp="both").loads.problem(
         robot, *converted(robot, volts, None, False)
     )
     limit = limit_case(problem.tab, problem.tol.moment)
-    sol = search(problem.tab, limit.exact_start(list(eq.topology), problem.tol), problem.tol, 1)
+    # the limit is #4132 with #3 unpowered (0.024 V beside two unpowered actuators)
+    limit_volts = [0.0 if k == 2 else v for k, v in enumerate(volts)]
+    approx = solve(robot, limit_volts, masses=masses, clamp="both")
+    start = limit.exact_start(list(approx.topology), problem.tol)
+    sol = search(problem.tab, start, problem.tol, 1)
     assert sol.topologies_tried == 1 and not sol.check.violations
+    # and the solver's own answer is that exact one, not the limit
+    eq = solve(robot, volts, masses=masses, clamp="both")
+    assert eq.success and eq.limit is None and "limit case" not in eq.message
+    assert [f.kind for f in eq.topology] == [f.kind for f in sol.features]
+    ours = [(f.a, f.b) for f in eq.topology]
+    assert np.allclose(ours, [(f.a, f.b) for f in sol.features], rtol=0, atol=1e-12)
     t = robot.table
     kappa3 = robot.natural_curvature(volts)[2]
     ell = math.sqrt(2 * t.EI[2] * abs(kappa3) / (t.mass_per_length[2] * eq.g))

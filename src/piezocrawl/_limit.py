@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from ._beam import Feature, PieceTable
 from ._repair import flat_with_bumps
 from ._tolerances import Tolerances
+from ._topology import BUMP_REACH_CURLED, BUMP_REACH_UNCURLED
 
 BUMP_HEIGHT_COEFFICIENT = 0.013461894
 """Height of the exact junction bump between two flat regions of one section, in units
@@ -54,6 +55,15 @@ class LimitCase:
     """The height limit it was built with, m (:data:`BUMP_HEIGHT_LIMIT`)."""
     source: PieceTable | None = None
     """The piece table of the problem itself (its own natural curvatures)."""
+    force_shift: float = 0.0
+    """N: the largest weight one dropped bump moves across its junction, an estimate
+    of how far the limit's contact forces on either side of it may be off. The exact
+    bump between two flats of one section rests on point forces q g b l and q g a l at
+    its edges (a = :data:`~piezocrawl._topology.BUMP_REACH_UNCURLED` into the uncurled
+    side, b = :data:`~piezocrawl._topology.BUMP_REACH_CURLED`), so it carries
+    (a - b) q g l = 0.760 q g l = 0.760 sqrt(2 dM q g) of weight over to the curled side
+    (the independent review of issue #10 derived it; 4-11 % of an actuator's weight on
+    the stress cases where the limit was once returned); the heavier side's q here."""
 
     def lifted_pieces(self, flats) -> tuple[int, ...]:
         """The pieces whose natural curvature the limit changed but which the flat
@@ -89,7 +99,8 @@ class LimitCase:
         return (
             f"limit case: junction bumps lower than {self.height_limit:.3g} m dropped at "
             f"x = {where} mm (highest {self.bump_height:.3g} m, natural curvature changed "
-            f"by at most {self.curvature_change:.3g} 1/m)"
+            f"by at most {self.curvature_change:.3g} 1/m, up to {self.force_shift:.3g} N "
+            f"of weight moved across a dropped junction)"
         )
 
 
@@ -129,7 +140,7 @@ def limit_case(
     if not any(ok and tab.moment_jumps[k + 1] > moment_tolerance for k, ok in enumerate(low)):
         return None
     kappa = list(tab.kappa)
-    dropped, highest, change = [], 0.0, 0.0
+    dropped, highest, change, shift = [], 0.0, 0.0, 0.0
     start = 0
     for stop in range(1, n + 1):
         if stop < n and low[stop - 1]:
@@ -146,6 +157,15 @@ def limit_case(
             if tab.moment_jumps[k] > moment_tolerance:
                 dropped.append(tab.x[k])
                 highest = max(highest, bump_height(tab, tab.moment_jumps[k], k))
+                shift = max(shift, bump_force_shift(tab, tab.moment_jumps[k], k))
         start = stop
     limit = PieceTable(tab.x, tab.EI, tuple(kappa), tab.q, tab.mass, tab.g)
-    return LimitCase(limit, tuple(dropped), highest, change, height_limit, tab)
+    return LimitCase(limit, tuple(dropped), highest, change, height_limit, tab, shift)
+
+
+def bump_force_shift(tab: PieceTable, jump: float, k: int) -> float:
+    """N: the weight the bump of a jump ``jump`` (N m) of -EI kappa0 at boundary ``k``
+    moves across it, (a - b) sqrt(2 jump q g) with the heavier side's q
+    (:attr:`LimitCase.force_shift`)."""
+    qg = tab.g * max(tab.q[k - 1], tab.q[k])
+    return (BUMP_REACH_UNCURLED - BUMP_REACH_CURLED) * math.sqrt(2.0 * jump * qg)

@@ -28,12 +28,16 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.interpolate import PPoly
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
 from .robot import Robot
+
+if TYPE_CHECKING:
+    from ._limit import LimitCase
 
 ClampSpec = str | None  # None, "left", "right" or "both"
 
@@ -245,6 +249,16 @@ class Equilibrium:
     """What was checked. On a status-1 failure, the certificate of the exact solution
     closest to balance (that solution itself is not returned); None for statuses 2
     and 3, where no solution passed the complementarity checks."""
+    limit: LimitCase | None = None
+    """None for an exact solution of the problem as given. Otherwise the search found
+    none and this is the certified solution of the problem's *limit case*
+    (:class:`piezocrawl._limit.LimitCase`): the problem with junctions dropped whose
+    bumps would be lower than ``limit.height_limit`` (1 nm), at ``limit.junctions``
+    (m); ``limit.bump_height`` (m) bounds the shape error where the strip lies flat
+    across them and ``limit.force_shift`` (N) estimates the contact-force error either
+    side. ``success`` stays True, the certificate is the limit problem's and the
+    message says so; it is returned only where the limit's flats cover every piece
+    whose curvature it changed (else the solve fails)."""
 
     @cached_property
     def shape(self) -> PPoly:
@@ -695,6 +709,7 @@ class Equilibrium:
             "status": int(self.status),
             "iterations": self.iterations,
             "topologies_tried": self.topologies_tried,
+            "limit_case": _limit_summary(self.limit),
             "certificate": None
             if self.certificate is None
             else {
@@ -715,6 +730,19 @@ class Equilibrium:
             "projected_length_m": self.projected_length,
             "contraction_m": self.contraction,
         }
+
+
+def _limit_summary(limit: LimitCase | None) -> dict | None:
+    """The ``limit_case`` entry of :meth:`Equilibrium.summary` (None: exact)."""
+    if limit is None:
+        return None
+    return {
+        "junctions_m": list(limit.junctions),
+        "bump_height_m": limit.bump_height,
+        "height_limit_m": limit.height_limit,
+        "force_shift_N": limit.force_shift,
+        "curvature_change_1_m": limit.curvature_change,
+    }
 
 
 def new_frozen(cls, **fields):

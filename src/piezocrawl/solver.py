@@ -39,7 +39,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, Feature, newton
+from ._beam import CLAMPED, FLAT, Feature, newton
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -299,13 +299,17 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     held_back = run.pending
     # only now: the limit's look at every junction costs ~10 us, a warm solve ~300
     limit = None if eq is not None else limit_case(problem.tab, problem.tol.moment)
+    approx = None
     if limit is not None:
         cold = [s for s in candidates if s.kind != StartKind.WARM]
-        eq = each(dataclasses.replace(problem, tab=limit.tab), cold, None, "limit case, ")
-        if eq is not None:
-            return dataclasses.replace(eq, message=f"{eq.message} ({limit.describe()})")
+        approx = each(dataclasses.replace(problem, tab=limit.tab), cold, None, "limit case, ")
+    if approx is not None:  # the exact problem from the limit's topology, bumps cut in
+        start = Start(StartKind.WARM, tuple(limit.exact_start(list(approx.topology), problem.tol)))
+        eq = each(dataclasses.replace(problem), [start], None, "from the limit case, ")
     if eq is None and held_back:  # the exact search goes on where it paused
         eq = each(problem, held_back, None)
+    if eq is None and approx is not None:
+        eq = _faithful_limit(approx, limit)
     if eq is not None:
         return eq
     tab = problem.tab
@@ -322,6 +326,18 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
         certificate=run.best,
         **problem.result_fields(),
     )
+
+
+def _faithful_limit(approx: Equilibrium, limit) -> Equilibrium | None:
+    """The limit case's result (its ``limit`` field and message say so) where its flats
+    cover every piece whose curvature the limit changed, so that only bumps of at most
+    ``limit.bump_height`` separate it from the exact solution; else None (a lifted
+    piece bends with its changed curvature, far more than the height limit)."""
+    flats = [(c.x_start, c.x_end) for c in approx.contacts if c.kind == FLAT]
+    if limit.lifted_pieces(flats):
+        return None
+    message = f"{approx.message} ({limit.describe()})"
+    return dataclasses.replace(approx, message=message, limit=limit)
 
 
 def _result(problem: Problem, sol: ExactSolution, tried: int, nit: int) -> Equilibrium:
