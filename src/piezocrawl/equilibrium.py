@@ -821,6 +821,7 @@ def checked_result(
         status=status,
         topologies_tried=tried,
         certificate=certificate,
+        limit=None,
         # what Equilibrium.point_forces() would compute from the same fields, kept
         _point_forces=tuple(ground),
     )
