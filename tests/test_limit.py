@@ -261,7 +261,9 @@ def test_a_faithful_limit_is_returned_as_a_limit_case(monkeypatch):
     assert eq.success and eq.limit is not None
     assert eq.limit.junctions == tuple(robot.table.edges[1:3])
     assert eq.limit.bump_height < eq.limit.height_limit == BUMP_HEIGHT_LIMIT
+    assert eq.message.startswith("limit case, not the exact solution: ")
     assert "limit case: junction bumps lower than 1e-09 m dropped at x = " in eq.message
+    assert "limit case (Equilibrium.limit)" in repr(eq)
     summary = eq.summary()["limit_case"]
     assert summary["junctions_m"] == list(eq.limit.junctions)
     assert summary["force_shift_N"] == eq.limit.force_shift > 0
@@ -396,7 +398,10 @@ def test_the_limit_of_8041_changes_a_lifted_piece():
     flats = [(c.x_start, c.x_end) for c in eq.contacts if c.kind == "flat"]
     assert limit.lifted_pieces(flats) == (1,)
     assert eq.height(np.linspace(t.edges[1], t.edges[2], 101)).max() > 1e-9  # #2 is lifted
-    assert _faithful_limit(eq, limit) is None
+    failures = []
+    assert _faithful_limit(eq, limit, failures) is None
+    assert failures == ["limit case certified but not faithful (pieces [1] lifted, bumps at "
+                        "x = [] mm past a flat's edge)"]  # fmt: skip
     # a solution lying flat over every changed piece is faithful
     assert limit.lifted_pieces([(t.edges[0], t.edges[-1])]) == ()
 
@@ -440,3 +445,32 @@ def test_the_exact_solution_starts_from_the_limit_of_4132():
     starts = [f.a for f in sol.features if f.kind == "flat" and f.a > -0.05]
     assert -0.05 - max(ends) == pytest.approx(0.27811916 * ell, rel=1e-4)
     assert min(starts) + 0.05 == pytest.approx(1.03795485 * ell, rel=1e-4)
+
+
+def test_a_limit_whose_bump_reaches_past_a_flats_edge_is_not_returned(monkeypatch):
+    """Paper robot, [76.8, 0, -0.48, 0, 0] V (found by the second review of issue #10):
+    the limit drops the junctions of #3 (-0.48 V), but its flat starts 0.16 mm right of
+    the junction at -50 mm, whose exact bump would reach 1.7 mm left and 6.4 mm right
+    of it, so the limit's shape there is off by more than its bump height (2.4e-9 m
+    against the exact solution, 7 x). With every exact search made to fail the solve
+    fails, naming the crowded junction, instead of returning the limit."""
+    import piezocrawl.solver as solver_module
+    from piezocrawl._search import SearchFailure, search
+
+    robot = load_robot("paper")
+    volts = [76.8, 0.0, -0.48, 0.0, 0.0]
+    exact_kappa = tuple(robot.natural_curvature(volts))
+
+    def exact_fails(tab, *args, **kwargs):
+        if tab.kappa == exact_kappa:
+            raise SearchFailure("made to fail", 1, 1, 2)
+        return search(tab, *args, **kwargs)
+
+    assert solve(robot, volts).success  # unpatched: exact
+    monkeypatch.setattr(solver_module, "search", exact_fails)
+    with pytest.warns(RuntimeWarning, match="not certified"):
+        eq = solve(robot, volts, raise_on_failure=False)
+    assert not eq.success and eq.limit is None
+    assert "limit case certified but not faithful (pieces [] lifted, bumps at x = [-50] mm" in (
+        eq.message
+    )

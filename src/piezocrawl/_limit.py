@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from ._beam import Feature, PieceTable
-from ._repair import flat_with_bumps
+from ._repair import bump_reach, flat_with_bumps
 from ._tolerances import Tolerances
 from ._topology import BUMP_REACH_CURLED, BUMP_REACH_UNCURLED
 
@@ -63,7 +63,10 @@ class LimitCase:
     side, b = :data:`~piezocrawl._topology.BUMP_REACH_CURLED`), so it carries
     (a - b) q g l = 0.760 q g l = 0.760 sqrt(2 dM q g) of weight over to the curled side
     (the independent review of issue #10 derived it; 4-11 % of an actuator's weight on
-    the stress cases where the limit was once returned); the heavier side's q here."""
+    the stress cases where the limit was once returned); the heavier side's q here.
+    Exact for one section; where the sections differ it is an estimate, not a bound
+    (the second review solved the two-section bump: 0.3-1.2 x this for EI and q
+    ratios of 0.2-5)."""
 
     def lifted_pieces(self, flats) -> tuple[int, ...]:
         """The pieces whose natural curvature the limit changed but which the flat
@@ -76,9 +79,24 @@ class LimitCase:
         limit is faithful to the height limit."""
         x = self.tab.x
         changed = [i for i, k in enumerate(self.tab.kappa) if k != self.source.kappa[i]]
-        return tuple(
-            i for i in changed if not any(a <= x[i] and x[i + 1] <= b for a, b in flats)
-        )
+        return tuple(i for i in changed if not any(a <= x[i] and x[i + 1] <= b for a, b in flats))
+
+    def crowded_junctions(self, flats) -> tuple[float, ...]:
+        """The dropped junctions whose bump (its reach either side,
+        :func:`~piezocrawl._repair.bump_reach` on :attr:`source`) does not fit inside
+        one of the flat regions ``flats`` ((start, end) pairs, m) of the limit's
+        solution. Where a bump would reach past a flat's edge the exact strip lifts
+        off differently there, by more than :attr:`bump_height` (paper robot,
+        [76.8, 0, -0.48, 0, 0] V: the limit's flat starts 0.16 mm past the junction
+        at -50 mm, whose bump reaches 1.7 and 6.4 mm; the limit's height is off by
+        2.4e-9 m, 7 x its bump height; found by the second review of issue #10).
+        Empty (with no :meth:`lifted_pieces`): the limit is faithful."""
+        out = []
+        for xj in self.junctions:
+            left, right = bump_reach(self.source, xj)
+            if not any(a < xj - left and xj + right < b for a, b in flats):
+                out.append(xj)
+        return tuple(out)
 
     def exact_start(self, features: list[Feature], tol: Tolerances) -> list[Feature]:
         """A start for the problem itself from the topology ``features`` of a certified

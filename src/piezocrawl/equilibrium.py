@@ -301,6 +301,8 @@ class Equilibrium:
             parts.append(f"clamp={self.clamp!r}")
         if self.payloads:
             parts.append(f"payloads={len(self.payloads)}")
+        if self.limit is not None:
+            parts.append("limit case (Equilibrium.limit)")
         if self.success:
 
             def contact(c: Contact) -> str:

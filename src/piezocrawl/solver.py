@@ -309,7 +309,7 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     if eq is None and held_back:  # the exact search goes on where it paused
         eq = each(problem, held_back, None)
     if eq is None and approx is not None:
-        eq = _faithful_limit(approx, limit)
+        eq = _faithful_limit(approx, limit, run.failures)
     if eq is not None:
         return eq
     tab = problem.tab
@@ -328,15 +328,23 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     )
 
 
-def _faithful_limit(approx: Equilibrium, limit) -> Equilibrium | None:
+def _faithful_limit(approx: Equilibrium, limit, failures: list[str]) -> Equilibrium | None:
     """The limit case's result (its ``limit`` field and message say so) where its flats
-    cover every piece whose curvature the limit changed, so that only bumps of at most
-    ``limit.bump_height`` separate it from the exact solution; else None (a lifted
-    piece bends with its changed curvature, far more than the height limit)."""
+    cover every piece whose curvature the limit changed and every dropped junction's
+    bump, so that only bumps of at most ``limit.bump_height`` separate it from the
+    exact solution; else None, with the reason added to ``failures`` (a lifted piece
+    bends with its changed curvature, a bump past a flat's edge lifts the strip
+    differently: both far more than the height limit)."""
     flats = [(c.x_start, c.x_end) for c in approx.contacts if c.kind == FLAT]
-    if limit.lifted_pieces(flats):
+    lifted, crowded = limit.lifted_pieces(flats), limit.crowded_junctions(flats)
+    if lifted or crowded:
+        where = ", ".join(f"{x * 1e3:.4g}" for x in crowded)
+        failures.append(
+            f"limit case certified but not faithful (pieces {list(lifted)} lifted, "
+            f"bumps at x = [{where}] mm past a flat's edge)"
+        )
         return None
-    message = f"{approx.message} ({limit.describe()})"
+    message = f"limit case, not the exact solution: {approx.message} ({limit.describe()})"
     return dataclasses.replace(approx, message=message, limit=limit)
 
 
