@@ -258,7 +258,8 @@ class Equilibrium:
     across them and ``limit.force_shift`` (N) estimates the contact-force error either
     side. ``success`` stays True, the certificate is the limit problem's and the
     message says so; it is returned only where the limit's flats cover every piece
-    whose curvature it changed (else the solve fails)."""
+    whose curvature it changed and every dropped junction's bump (else the solve
+    fails)."""
 
     @cached_property
     def shape(self) -> PPoly:
