@@ -10,7 +10,7 @@ sees), in one process and on two worker processes, and prints:
   two cores); the two workers' time is taken less their start-up (a new process
   imports the package and, with the compiled kernels, loads them), measured on a
   two-row sweep, since a 10^6 sweep pays it once;
-- where a configuration's time goes in one process: inside ``solve`` and outside it
+- where a configuration's time goes in one process: inside the solve proper (``solver._answer``) and outside it
   (the warm-start chain, the numbers kept per row, the arrays);
 - for comparison, cold solves of the same rows one by one.
 """
@@ -52,21 +52,23 @@ def main() -> None:
     solve(robot, rows[0])  # imports, caches, compilation
 
     inside = [0.0]
-    real_solve = solver.solve
+    real_answer = solver._answer
 
-    def timed_solve(*a, **k):
+    def timed_answer(*a, **k):
         t = time.perf_counter()
-        eq = real_solve(*a, **k)
+        eq = real_answer(*a, **k)
         inside[0] += time.perf_counter() - t
         return eq
 
-    solver.solve = timed_solve  # iter_solutions calls it through the module
+    # iter_solutions builds each row's problem and calls _answer (the solve proper:
+    # starts, search, result) through the module; it no longer calls solve
+    solver._answer = timed_answer
     try:
         t0 = time.perf_counter()
         res = sweep(robot, rows, order="given")
         one = (time.perf_counter() - t0) / len(rows)
     finally:
-        solver.solve = real_solve
+        solver._answer = real_answer
     per_solve = inside[0] / len(rows)
     t0 = time.perf_counter()
     sweep(robot, rows[:2], order="given", workers=2)  # each worker: start, import, 1 solve
