@@ -10,8 +10,9 @@ sees), in one process and on two worker processes, and prints:
   two cores); the two workers' time is taken less their start-up (a new process
   imports the package and, with the compiled kernels, loads them), measured on a
   two-row sweep, since a 10^6 sweep pays it once;
-- where a configuration's time goes in one process: inside the solve proper (``solver._answer``) and outside it
-  (the warm-start chain, the numbers kept per row, the arrays);
+- where a configuration's time goes in one process: inside the solve proper
+  (``solver._answer``) and outside it (the warm-start chain, each row's problem,
+  the numbers kept per row, the arrays);
 - for comparison, cold solves of the same rows one by one.
 """
 
