@@ -10,16 +10,18 @@ from hypothesis import strategies as st
 from piezocrawl import load_robot
 
 
-def volt_sets(robot=None):
+def volt_sets(robot=None, smallest: float = 1e-2):
     """Physical voltage sets anywhere in the robot's ratings (the paper robot's by
-    default): per actuator exactly 0 V, a magnitude drawn log-uniformly from 10 mV to
-    30 V with either sign (sub-volt values raise the junction bumps a tenth of a
-    millimetre wide and picometres high), or any value of the rating."""
+    default): per actuator exactly 0 V, a magnitude drawn log-uniformly from
+    ``smallest`` (V, 10 mV by default) to 30 V with either sign (sub-volt values raise
+    the junction bumps a tenth of a millimetre wide and picometres high), or any value
+    of the rating."""
     robot = robot or load_robot("paper")
     per_actuator = []
     for k in range(robot.n_actuators):
         lo, hi = robot.actuator_type(k).voltage_min, robot.actuator_type(k).voltage_max
-        small = st.tuples(st.sampled_from([-1.0, 1.0]), st.floats(-2.0, np.log10(30.0)))
+        exponent = st.floats(np.log10(smallest), np.log10(30.0))
+        small = st.tuples(st.sampled_from([-1.0, 1.0]), exponent)
         per_actuator.append(
             st.one_of(
                 st.just(0.0),

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from beam_checks import first_variation, solver_settings
+from beam_checks import first_variation, solver_settings, volt_sets
 from piezocrawl import NoEquilibriumError, load_robot, solve, solve_many
 from piezocrawl import closed_forms as cf
 from piezocrawl.config import preset_path, robot_from_dict
@@ -239,19 +239,8 @@ def _failed_solve(monkeypatch):
 def rated_volt_sets(robot):
     """Physical voltage sets anywhere in the robot's ratings: per actuator exactly 0 V, a
     magnitude drawn log-uniformly from 10 uV to 30 V with either sign (the sub-volt
-    junction bumps), or any value of the rating."""
-    per_actuator = []
-    for k in range(robot.n_actuators):
-        lo, hi = robot.actuator_type(k).voltage_min, robot.actuator_type(k).voltage_max
-        small = st.tuples(st.sampled_from([-1.0, 1.0]), st.floats(-5.0, np.log10(30.0)))
-        per_actuator.append(
-            st.one_of(
-                st.just(0.0),
-                small.map(lambda se, lo=lo, hi=hi: float(np.clip(se[0] * 10 ** se[1], lo, hi))),
-                st.floats(lo, hi),
-            )
-        )
-    return st.tuples(*per_actuator)
+    junction bumps), or any value of the rating (beam_checks.volt_sets)."""
+    return volt_sets(robot, smallest=1e-5)
 
 
 @solver_settings(520)
