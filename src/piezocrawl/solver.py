@@ -284,12 +284,15 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
 
 def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     """Search from each start until one is certified, no start begun past
-    LIMIT_PATIENCE topologies; if that fails and the problem has junction bumps lower
-    than BUMP_HEIGHT_LIMIT, the limit case without them (its message says so); then
-    the starts held back. Else the failure result with the best status reached
-    (balance < complementarity < no convergence); topologies tried and Newton
-    iterations summed over every search. Warm starts share WARM_ROUNDS (past them a
-    cold start is cheaper), cold starts the topologies tried (a later one skips)."""
+    LIMIT_PATIENCE topologies. If that fails and the problem has junction bumps lower
+    than BUMP_HEIGHT_LIMIT: the limit case without them, whose certified topology with
+    the bumps cut back in starts the exact problem. Then the starts held back; only
+    if all of these fail, the limit's own solution where it is faithful
+    (:func:`_faithful_limit`, flagged). Else the failure result with the best status
+    reached (balance < complementarity < no convergence); topologies tried and Newton
+    iterations summed over every search. Warm starts share WARM_ROUNDS per problem
+    (past them a cold start is cheaper), cold starts the topologies tried (a later one
+    skips)."""
     run = Run()
 
     def each(prob: Problem, starts: list[Start], budget, tag: str = ""):
@@ -302,10 +305,14 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     approx = None
     if limit is not None:
         cold = [s for s in candidates if s.kind != StartKind.WARM]
-        approx = each(dataclasses.replace(problem, tab=limit.tab), cold, None, "limit case, ")
+        limit_problem = dataclasses.replace(problem, tab=limit.tab)
+        approx = each(limit_problem, cold, None, "limit case, ")
     if approx is not None:  # the exact problem from the limit's topology, bumps cut in
         start = Start(StartKind.WARM, tuple(limit.exact_start(list(approx.topology), problem.tol)))
-        eq = each(dataclasses.replace(problem), [start], None, "from the limit case, ")
+        # a copy of the problem: its own WARM_ROUNDS (the run keeps budgets per problem
+        # by id, and both copies stay bound here, so no id is reused within the run)
+        fresh = dataclasses.replace(problem)
+        eq = each(fresh, [start], None, "from the limit case, ")
     if eq is None and held_back:  # the exact search goes on where it paused
         eq = each(problem, held_back, None)
     if eq is None and approx is not None:
