@@ -26,9 +26,14 @@ from .units import (
     PLAUSIBLE_FREE_STRAIN,
     PLAUSIBLE_LENGTH,
     PLAUSIBLE_MASS,
+    Plausible,
     Quantity,
     to_si,
 )
+
+PLAUSIBLE_RESIDUAL_CURVATURE = Plausible(0.0, 100.0, "1/m", "a residual curvature")
+"""Beyond 100 1/m (a 1 cm radius) a fabrication curl is a slip of units or sign of
+the radius, not a strip: a warning, never an error."""
 
 
 class ActuatorType(BaseModel):
@@ -108,6 +113,12 @@ class Segment(BaseModel):
     ``package_mass_per_area``). ``package_mass_per_area`` is mass per strip area that
     the laminate's layers do not describe (an MFC's electrodes, Kapton and epoxy),
     added to the laminate's own; it adds no stiffness.
+
+    ``residual_curvature`` (1/m, positive = concave up like a positive P2 voltage) is
+    the curvature the unpowered segment has off the ground, e.g. from the bonding
+    cure: it is added to the natural curvature kappa0 of every piece of the segment,
+    inactive margins included (the cure curls the whole bonded laminate; a segment
+    whose margins curl otherwise is two segments).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -124,6 +135,7 @@ class Segment(BaseModel):
     inactive_package_mass_per_area: (
         Quantity("kg/m^2", ge=0, plausible=PLAUSIBLE_AREAL_MASS) | None
     ) = None
+    residual_curvature: Quantity("1/m", plausible=PLAUSIBLE_RESIDUAL_CURVATURE) = 0.0
 
     @property
     def active_length(self) -> float:
@@ -181,6 +193,11 @@ class SegmentTable:
     """Segment index of every piece."""
     segment_edges: np.ndarray
     """Segment boundaries, m from the centre (n_segments + 1 values, overall lengths)."""
+    residual_curvature: np.ndarray | None = None
+    """Natural curvature of every piece at zero voltage, 1/m (its segment's
+    ``residual_curvature``); None when every segment has none, so that a perfect strip's
+    curvatures are the products of voltages alone, bit for bit (signs of zeros
+    included)."""
 
     @cached_property
     def piece_spans(self) -> tuple[tuple[float, float, float], ...]:
@@ -249,6 +266,7 @@ def segment_table(
         )
         if seg.inactive_right > 0:
             add(b, margin_lam, margin_package, 0.0, i)
+    residual = [segments[i].residual_curvature for i in owner]
     return SegmentTable(
         edges=np.array(edges),
         EI=np.array(ei),
@@ -257,6 +275,7 @@ def segment_table(
         actuator_segments=np.array(active, dtype=int),
         piece_segment=np.array(owner, dtype=int),
         segment_edges=seg_edges,
+        residual_curvature=np.array(residual) if any(residual) else None,
     )
 
 
@@ -327,3 +346,45 @@ def pick_segments(choices: Sequence, available: Sequence[Segment]) -> list:
                 f"{len(available) - 1}, got {seg!r}"
             )
     return chosen
+
+
+def residual_curvatures(values, segments: Sequence[Segment]) -> list[float]:
+    """:meth:`Robot.with_residual_curvature`'s ``curvatures`` checked: one finite number
+    (1/m, or a string with a unit) per segment, else :class:`ConfigError` naming the
+    entry and what is allowed."""
+    if isinstance(values, str | bytes) or not isinstance(values, Sequence | np.ndarray):
+        raise ConfigError(
+            f"residual_curvature: expected {len(segments)} numbers in 1/m (one per "
+            f"segment), got {values!r}"
+        )
+    if len(values) != len(segments):
+        raise ConfigError(
+            f"residual_curvature: expected {len(segments)} values (one per segment, "
+            f"left to right), got {len(values)}"
+        )
+    out = []
+    for k, value in enumerate(values):
+        where = f"residual_curvature[{k}]"
+        if isinstance(value, bool | np.bool_):
+            raise ConfigError(f"{where}: expected a number in 1/m, got {value!r}")
+        if isinstance(value, np.integer | np.floating):
+            value = float(value)
+        try:
+            k_si = to_si(value, "1/m")
+        except ValueError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        if not math.isfinite(k_si):
+            raise ConfigError(f"{where}: must be a finite number in 1/m, got {k_si!r}")
+        out.append(k_si)
+    return out
+
+
+def implausible_curvatures(values: Sequence[float]) -> list[str]:
+    """``residual_curvature[k]: ...`` for every value outside
+    :data:`PLAUSIBLE_RESIDUAL_CURVATURE`."""
+    out = []
+    for k, value in enumerate(values):
+        text = PLAUSIBLE_RESIDUAL_CURVATURE.message(value, False)
+        if text:
+            out.append(f"residual_curvature[{k}]: {text}")
+    return out

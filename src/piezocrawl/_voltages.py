@@ -65,9 +65,10 @@ class VoltageMethods:
 
         An end is raised when the segment at that end is an actuator whose natural
         curvature is concave up (``kappa0 > 0``: its free end curls off the ground);
-        a passive end segment is never raised. The paper's seesaw rule (Sec. IV-B)
-        and its ideal anchoring decide by this, not by the solved shape. Ratings
-        are not checked (this asks about the geometry of any state).
+        a passive end segment is raised only by a positive residual curvature. The
+        paper's seesaw rule (Sec. IV-B) and its ideal anchoring decide by this, not by
+        the solved shape. Ratings are not checked (this asks about the geometry of any
+        state).
 
         Parameters
         ----------
@@ -152,7 +153,8 @@ class VoltageMethods:
         self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
     ) -> np.ndarray:
         """Natural curvature kappa0 of every piece of :attr:`table` (1/m; positive = concave
-        up): the segments, unless an actuator has inactive margins (then 0 on them).
+        up): the segments, unless an actuator has inactive margins (then 0 on them),
+        plus every segment's ``residual_curvature`` on all its pieces.
 
         Give either physical ``voltages`` (checked against the ratings unless
         ``allow_out_of_rating``) or the paper's ``model_voltages``.
@@ -173,12 +175,16 @@ class VoltageMethods:
         kappa = np.zeros(len(self.table.EI))
         seg = self.table.actuator_segments
         kappa[seg] = self.table.curvature_per_volt[seg] * v
+        residual = self.table.residual_curvature
+        if residual is not None:  # VoltageMap.convert adds it in the same order
+            kappa = kappa + residual
         return kappa
 
     def segment_natural_curvature(
         self, voltages=None, *, model_voltages=None, allow_out_of_rating: bool = False
     ) -> np.ndarray:
-        """Natural curvature of every segment's active part (1/m; 0 for passive segments).
+        """Natural curvature of every segment's active part (1/m; a passive segment's
+        is its residual curvature, 0 unless it has one).
 
         One value per segment, margins or not: the test for "is the end actuator
         curled up" (``[0] > 0``) that :meth:`natural_curvature` answers only without
@@ -188,6 +194,9 @@ class VoltageMethods:
             voltages, model_voltages=model_voltages, allow_out_of_rating=allow_out_of_rating
         )
         out = np.zeros(len(self.segments))
+        residual = self.table.residual_curvature
+        if residual is not None:
+            out = np.array([seg.residual_curvature for seg in self.segments])
         out[self.actuator_indices] = kappa[self.table.actuator_segments]
         return out
 
@@ -214,6 +223,9 @@ class VoltageMap:
     n_pieces: int
     span: tuple[float, ...]
     """Rated span (maximum - minimum) of every actuator, V."""
+    residual: tuple[float, ...] | None = None
+    """Residual curvature of every piece, 1/m, added after the products (None: the
+    strip has none, and nothing is added)."""
 
     @classmethod
     def build(cls, robot) -> VoltageMap:
@@ -225,6 +237,7 @@ class VoltageMap:
             tuple(t.curvature_per_volt[t.actuator_segments].tolist()),
             tuple(robot.reference_curvature_per_volt_array.tolist()), len(t.EI),
             tuple((hi - lo).tolist()),
+            None if t.residual_curvature is None else tuple(t.residual_curvature.tolist()),
         )
 
     def convert(self, volts: list[float], allow_out_of_rating: bool):
@@ -244,6 +257,8 @@ class VoltageMap:
         kappa = [0.0] * self.n_pieces
         for k, gam, v in zip(self.piece, gamma, volts, strict=True):
             kappa[k] = gam * v
+        if self.residual is not None:
+            kappa = [k + r for k, r in zip(kappa, self.residual, strict=True)]
         model = [v * gam / ref for v, gam, ref in zip(volts, gamma, self.reference, strict=True)]
         return kappa, model
 
@@ -264,6 +279,8 @@ class VoltageMap:
         gamma = np.array(self.gamma)
         kappa = np.zeros((rows.shape[0], self.n_pieces))
         kappa[:, list(self.piece)] = rows * gamma
+        if self.residual is not None:
+            kappa += np.array(self.residual)
         return common, kappa, rows * gamma / np.array(self.reference)
 
 

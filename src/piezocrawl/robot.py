@@ -11,17 +11,20 @@ explicit alternative).
 An actuator segment may also carry inactive margins at its ends (no piezo
 curvature, their own laminate and added mass), a package mass per strip area
 that adds mass but no stiffness, and laminates whose layers cover only part of
-the strip's width (``width_fraction``); docs/model.md, section 3, says how each
-enters the model.
+the strip's width (``width_fraction``); any segment a residual (fabrication)
+curvature (``residual_curvature``, :meth:`Robot.with_residual_curvature`);
+docs/model.md, section 3, says how each enters the model.
 
 Robots are data: the built-in presets are TOML files shipped with the package
 (see :mod:`piezocrawl.config`): ``paper`` (the free strain per volt the paper's
 model numbers need), ``datasheet`` (the physically consistent reading) and
-``paper-packaged`` (``paper`` with the MFC's inactive margins and package mass).
+``paper-packaged`` (``paper`` with the MFC's inactive margins and package mass) and
+``paper-imperfect`` (``paper-packaged`` with the narrower PZT; residual curvature 0).
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from functools import cached_property
 
@@ -35,12 +38,14 @@ from ._segments import (
     Segment,
     SegmentTable,
     check_segment,
+    implausible_curvatures,
     pick_segments,
+    residual_curvatures,
     segment_table,
 )
 from ._validation import format_validation_error
 from ._voltages import VoltageMethods
-from .errors import ConfigError
+from .errors import ConfigError, PlausibilityWarning
 from .laminate import Laminate
 from .units import PLAUSIBLE_LENGTH, Quantity
 
@@ -209,6 +214,47 @@ class Robot(VoltageMethods, BaseModel):
             if seg["inactive_package_mass_per_area"] is not None:
                 seg["inactive_package_mass_per_area"] *= mass_factor
         return Robot.model_validate(data)
+
+    def with_residual_curvature(self, curvatures: Sequence) -> Robot:
+        """A copy whose segments have the residual (fabrication) curvatures ``curvatures``.
+
+        Everything else is kept (payloads and drive included). Each value replaces the
+        segment's ``residual_curvature``: the curvature the unpowered segment has, added
+        to kappa0 on all its pieces (docs/model.md, section 3).
+
+        Parameters
+        ----------
+        curvatures
+            One value per segment, left to right, 1/m (or a string with a unit);
+            positive = concave up, like a positive voltage on a P2 actuator.
+
+        Returns
+        -------
+        Robot
+            Validated like a robot file; a value beyond 100 1/m (a 1 cm radius) gets a
+            :class:`~piezocrawl.errors.PlausibilityWarning`.
+
+        Raises
+        ------
+        ConfigError
+            If the count is not one per segment or a value is not a finite number,
+            naming it.
+
+        Examples
+        --------
+        >>> from piezocrawl import load_robot
+        >>> bent = load_robot("paper").with_residual_curvature([0.1, 0, 0, 0, 0])
+        >>> [s.residual_curvature for s in bent.segments][:2]
+        [0.1, 0.0]
+        """
+        values = residual_curvatures(curvatures, self.segments)
+        for message in implausible_curvatures(values):
+            warnings.warn(f"{self.name}: {message}", PlausibilityWarning, stacklevel=2)
+        segments = [
+            seg.model_copy(update={"residual_curvature": k})
+            for seg, k in zip(self.segments, values, strict=True)
+        ]
+        return self.model_copy(update={"segments": segments})
 
     def with_segments(
         self,

@@ -38,6 +38,31 @@ def _volt_list(text: str, option: str) -> list[float]:
     return volts
 
 
+def _residual_curvature(robot, text: str):
+    """``robot`` with ``--residual-curvature K1,...,Kn`` (1/m, one per segment)."""
+    option = "--residual-curvature"
+    items = [item.strip() for item in text.split(",")] if text.strip() else []
+    n = len(robot.segments)
+    if len(items) != n:
+        raise PiezocrawlError(
+            f"{option}: expected {n} values in 1/m (one per segment of {robot.name!r}, "
+            f"left to right), got {len(items)}"
+        )
+    values = []
+    for k, item in enumerate(items):
+        try:
+            values.append(float(item))
+        except ValueError:
+            raise PiezocrawlError(
+                f"{option}: value {k + 1} ({item!r}): expected a number in 1/m "
+                "(positive = concave up), comma-separated"
+            ) from None
+    try:
+        return robot.with_residual_curvature(values)
+    except PiezocrawlError as exc:
+        raise PiezocrawlError(f"{option}: {exc}") from None
+
+
 def _mass(text: str) -> tuple[float, float]:
     """``X_MM:GRAMS`` as (position in m, mass in kg)."""
     try:
@@ -77,6 +102,8 @@ def cmd_shape(args) -> int:
     from ..asymmetry import asymmetry_of
 
     robot = robot_from_args(args)
+    if args.residual_curvature is not None:
+        robot = _residual_curvature(robot, args.residual_curvature)
     eq = _solve(robot, args)
     summary = eq.summary()
     # the seesaw formula needs actuators (and its reference type); the exact
@@ -252,6 +279,12 @@ def add_command(parser: Parser) -> None:
         choices=["left", "right", "both"],
         help="hold that end flat at y = 0 (the paper's clamped-actuator set-ups); the clamp's "
         "force and couple are reported",
+    )
+    p.add_argument(
+        "--residual-curvature",
+        metavar="K1,...,KN",
+        help="residual (fabrication) curvature of each segment in 1/m, comma-separated, "
+        "positive = concave up like a positive P2 voltage (replaces the robot file's)",
     )
     add_output_args(p, "save the shape and contact forces")
     p.set_defaults(func=cmd_shape)
