@@ -110,6 +110,9 @@ def cmd_shape(args) -> int:
     # halves are in the summary either way
     asym = asymmetry_of(eq) if eq.g > 0 and robot.n_actuators else None
     summary["asymmetry"] = asym.summary() if asym is not None else None
+    sens = _sensitivity(robot, eq, args) if args.sensitivity else None
+    if sens is not None:
+        summary["sensitivity"] = sens.summary()
     if args.plot:
         from ..plotting import plot_equilibrium
 
@@ -118,7 +121,41 @@ def cmd_shape(args) -> int:
         print_json(summary)
         return 0
     _print_shape(robot, eq, asym)
+    if sens is not None:
+        _print_sensitivity(sens)
     return 0
+
+
+def _sensitivity(robot, eq, args):
+    """:func:`piezocrawl.sensitivity.sensitivity` of the state ``eq`` was solved for."""
+    from ..sensitivity import sensitivity
+
+    return sensitivity(
+        robot, eq.voltages, masses=_check_masses(robot, args.mass), clamp=args.clamp,
+        g=eq.g, allow_out_of_rating=args.allow_out_of_rating,
+    )
+
+
+def _print_sensitivity(result) -> None:
+    """One row per parameter: the half forces' derivatives (mN per unit), their error
+    estimate and kind, and the anchoring margin."""
+    print(f"sensitivity ({result.solves} solves; heavier end: {result.heavier_end}):")
+    rows = []
+    for p, d, m in zip(result.perturbations, result.derivatives, result.margins, strict=True):
+        dl, dr = d.half_forces if d.half_forces is not None else ("-", "-")
+        cells = [f"{1e3 * v:.5g}" if v != "-" else v for v in (dl, dr)]
+        error = f"{1e3 * d.error:.2g}" if d.error is not None else "-"
+        margin = f"{m.value:.6g}" if m is not None and m.value is not None else "-"
+        rows.append([p.name, p.unit, *cells, error, d.kind, margin, m.kind if m else "-"])
+    headers = [
+        "parameter", "unit", "d left (mN/unit)", "d right (mN/unit)", "+- (mN/unit)",
+        "derivative", "anchoring margin", "margin",
+    ]
+    print(format_table(headers, rows))
+    for p, m in zip(result.perturbations, result.margins, strict=True):
+        if m is not None and m.kind == "none":
+            lo, hi = m.searched
+            print(f"  {p.name}: no reversal within {lo:g} .. {hi:g} {p.unit}")
 
 
 def _solve(robot, args):
@@ -285,6 +322,13 @@ def add_command(parser: Parser) -> None:
         metavar="K1,...,KN",
         help="residual (fabrication) curvature of each segment in 1/m, comma-separated, "
         "positive = concave up like a positive P2 voltage (replaces the robot file's)",
+    )
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="derivatives of the ground forces with respect to each imperfection "
+        "(residual curvature, mass placement) and the smallest change that reverses "
+        "which end carries more (piezocrawl.sensitivity); JSON key 'sensitivity'",
     )
     add_output_args(p, "save the shape and contact forces")
     p.set_defaults(func=cmd_shape)
