@@ -280,3 +280,24 @@ def test_a_state_without_equilibrium_is_refused():
             layer["density"] = 0.0
     with pytest.raises(NoEquilibriumError):
         sens.sensitivity(type(PAPER).model_validate(d), RAISED_LEFT)
+
+
+def test_a_payload_margin_is_the_move_to_the_centre_of_a_symmetric_strip():
+    """On a strip that hovers on its two hump feet (both ends at 300 V: a symmetric
+    robot), a payload at -0.1 m makes the left half heavier; moved to the centre it
+    leaves the robot symmetric, so the reversal is at +0.1 m, and nowhere nearer
+    (a dense scan, 2.5 mm apart, finds the same bracket)."""
+    from piezocrawl.robot import Payload
+
+    volts = [300, 300, 1000, 300, 300]
+    robot = PAPER.model_copy(update={"payloads": [Payload(position=-0.1, mass=0.003)]})
+    result = sens.sensitivity(robot, volts, perturbations=[sens.payload_position(0)])
+    assert result.heavier_end == "left"
+    assert result.margins[0].value == pytest.approx(0.1, abs=1e-6)
+
+    def solve_at(dx):
+        moved = PAPER.model_copy(update={"payloads": [Payload(position=-0.1 + dx, mass=0.003)]})
+        return solve(moved, volts)
+
+    lo, hi = sorted(_scan_margin(solve_at, 0.14, 57))
+    assert lo - 1e-9 <= result.margins[0].value <= hi + 1e-9
