@@ -38,6 +38,31 @@ def _volt_list(text: str, option: str) -> list[float]:
     return volts
 
 
+def _residual_curvature(robot, text: str):
+    """``robot`` with ``--residual-curvature K1,...,Kn`` (1/m, one per segment)."""
+    option = "--residual-curvature"
+    items = [item.strip() for item in text.split(",")] if text.strip() else []
+    n = len(robot.segments)
+    if len(items) != n:
+        raise PiezocrawlError(
+            f"{option}: expected {n} values in 1/m (one per segment of {robot.name!r}, "
+            f"left to right), got {len(items)}"
+        )
+    values = []
+    for k, item in enumerate(items):
+        try:
+            values.append(float(item))
+        except ValueError:
+            raise PiezocrawlError(
+                f"{option}: value {k + 1} ({item!r}): expected a number in 1/m "
+                "(positive = concave up), comma-separated"
+            ) from None
+    try:
+        return robot.with_residual_curvature(values)
+    except PiezocrawlError as exc:
+        raise PiezocrawlError(f"{option}: {exc}") from None
+
+
 def _mass(text: str) -> tuple[float, float]:
     """``X_MM:GRAMS`` as (position in m, mass in kg)."""
     try:
@@ -77,12 +102,17 @@ def cmd_shape(args) -> int:
     from ..asymmetry import asymmetry_of
 
     robot = robot_from_args(args)
+    if args.residual_curvature is not None:
+        robot = _residual_curvature(robot, args.residual_curvature)
     eq = _solve(robot, args)
     summary = eq.summary()
     # the seesaw formula needs actuators (and its reference type); the exact
     # halves are in the summary either way
     asym = asymmetry_of(eq) if eq.g > 0 and robot.n_actuators else None
     summary["asymmetry"] = asym.summary() if asym is not None else None
+    sens = _sensitivity(robot, eq, args) if args.sensitivity else None
+    if sens is not None:
+        summary["sensitivity"] = sens.summary()
     if args.plot:
         from ..plotting import plot_equilibrium
 
@@ -91,7 +121,41 @@ def cmd_shape(args) -> int:
         print_json(summary)
         return 0
     _print_shape(robot, eq, asym)
+    if sens is not None:
+        _print_sensitivity(sens)
     return 0
+
+
+def _sensitivity(robot, eq, args):
+    """:func:`piezocrawl.sensitivity.sensitivity` of the state ``eq`` was solved for."""
+    from ..sensitivity import sensitivity
+
+    return sensitivity(
+        robot, eq.voltages, masses=_check_masses(robot, args.mass), clamp=args.clamp,
+        g=eq.g, allow_out_of_rating=args.allow_out_of_rating,
+    )
+
+
+def _print_sensitivity(result) -> None:
+    """One row per parameter: the half forces' derivatives (mN per unit), their error
+    estimate and kind, and the anchoring margin."""
+    print(f"sensitivity ({result.solves} solves; heavier end: {result.heavier_end}):")
+    rows = []
+    for p, d, m in zip(result.perturbations, result.derivatives, result.margins, strict=True):
+        dl, dr = d.half_forces if d.half_forces is not None else ("-", "-")
+        cells = [f"{1e3 * v:.5g}" if v != "-" else v for v in (dl, dr)]
+        error = f"{1e3 * d.error:.2g}" if d.error is not None else "-"
+        margin = f"{m.value:.6g}" if m is not None and m.value is not None else "-"
+        rows.append([p.name, p.unit, *cells, error, d.kind, margin, m.kind if m else "-"])
+    headers = [
+        "parameter", "unit", "d left (mN/unit)", "d right (mN/unit)", "+- (mN/unit)",
+        "derivative", "anchoring margin", "margin",
+    ]
+    print(format_table(headers, rows))
+    for p, m in zip(result.perturbations, result.margins, strict=True):
+        if m is not None and m.kind == "none":
+            lo, hi = m.searched
+            print(f"  {p.name}: no reversal within {lo:g} .. {hi:g} {p.unit}")
 
 
 def _solve(robot, args):
@@ -252,6 +316,19 @@ def add_command(parser: Parser) -> None:
         choices=["left", "right", "both"],
         help="hold that end flat at y = 0 (the paper's clamped-actuator set-ups); the clamp's "
         "force and couple are reported",
+    )
+    p.add_argument(
+        "--residual-curvature",
+        metavar="K1,...,KN",
+        help="residual (fabrication) curvature of each segment in 1/m, comma-separated, "
+        "positive = concave up like a positive P2 voltage (replaces the robot file's)",
+    )
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="derivatives of the ground forces with respect to each imperfection "
+        "(residual curvature, mass placement) and the smallest change that reverses "
+        "which end carries more (piezocrawl.sensitivity); JSON key 'sensitivity'",
     )
     add_output_args(p, "save the shape and contact forces")
     p.set_defaults(func=cmd_shape)
