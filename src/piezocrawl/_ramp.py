@@ -77,6 +77,9 @@ class Ramp:
     event_tolerance: float
     """A friction event is located when it changes a step's motion by more than this
     (m, shared among the substeps)."""
+    ground: object = None
+    """What the strip stands on (:mod:`piezocrawl.ground`; None: the rigid flat ground),
+    fixed in the robot's frame for the whole run (see :func:`solve_keywords`)."""
     solved: dict = field(default_factory=dict, compare=False, repr=False)
     """Every equilibrium of the run by its voltages (their bytes): the same voltages are
     the same problem (robot, masses and gravity are the run's), so a hold step (two
@@ -109,6 +112,18 @@ class Ramp:
         return inc
 
 
+def solve_keywords(ground) -> dict:
+    """The ground keyword of a gait's solves: ``{"ground": ground}``, or nothing for the
+    rigid flat ground (None), so that a gait on flat ground calls ``solve`` as before.
+
+    The ground is fixed in the robot's frame for the whole run: a cycle moves the strip
+    by under a millimetre (Fig. 20: 0.78 mm) against grounds whose features (the force
+    rig's 9 cm platforms and their gaps) are centimetres, so where the strip lies on
+    them is taken as where it starts.
+    """
+    return {} if ground is None else {"ground": ground}
+
+
 def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
     """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``, and by
     its voltages in :attr:`Ramp.solved`).
@@ -129,6 +144,7 @@ def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilib
                 g=ramp.g_normal,
                 initial=older if isinstance(older, list) else warm_start(older, prev),
                 allow_out_of_rating=True,
+                **solve_keywords(ramp.ground),
             )
             ramp.known(eq)
         cache[f] = eq

@@ -39,7 +39,7 @@ import numpy as np
 from ._cache import ObjectCache
 from ._gait_file import Gait, GaitSpec, GaitStep, load_gait, paper_gait
 from ._motion import ContactSlip, GaitResult, StepMotion
-from ._ramp import Ramp, walk_cycles
+from ._ramp import Ramp, solve_keywords, walk_cycles
 from .energy import supply_energy_per_cycle
 from .errors import ConfigError
 from .friction import (
@@ -98,6 +98,7 @@ class _Arguments:
     allow_out_of_rating: bool
     capacitances: Sequence[float] | None
     progress: bool
+    ground: object
 
     def checked(self) -> _Arguments:
         """Raise ConfigError naming the first bad argument; fill in the defaults of
@@ -228,6 +229,7 @@ def simulate_gait(
     allow_out_of_rating: bool = False,
     capacitances: Sequence[float] | None = None,
     progress: bool = False,
+    ground=None,
 ) -> GaitResult:
     """Run ``cycles`` of ``gait`` quasi-statically. See the module docstring.
 
@@ -252,6 +254,12 @@ def simulate_gait(
         changes by at most ``tolerance / n_steps``. None: ``substeps`` as given.
     progress
         Show a progress bar (stderr) over the steps simulated.
+    ground
+        What the strip stands on (:mod:`piezocrawl.ground`), given to every solve of the
+        run; None (the default): the rigid flat ground, and ``solve`` is called without
+        it. The ground is fixed in the robot's frame over the run: the motion per cycle
+        (under a millimetre) is small against the grounds' features (the force rig's
+        9 cm platforms), so the strip is solved where it starts.
 
     Notes
     -----
@@ -268,7 +276,14 @@ def simulate_gait(
     theta = math.radians(incline_deg)
     g_normal = robot.gravity * math.cos(theta)  # the equilibria carry gravity's normal part
     lo, hi = -robot.total_length / 2, robot.total_length / 2
-    rest = solve(robot, gait.states[-1], masses=masses, g=g_normal, allow_out_of_rating=True)
+    rest = solve(
+        robot,
+        gait.states[-1],
+        masses=masses,
+        g=g_normal,
+        allow_out_of_rating=True,
+        **solve_keywords(ground),
+    )
     s_rest = contact_samples(rest)[0]
     check_friction(robot, mu, args.mu_static, np.concatenate([s_rest, np.linspace(lo, hi, 101)]))
     passive = tuple(_passive_ends(robot)) if mode == "ideal" else ()
@@ -280,7 +295,7 @@ def simulate_gait(
     n = gait.n_steps
     share = None if tolerance is None else tolerance / n
     event_tolerance = 0.25 * (DEFAULT_TOLERANCE if tolerance is None else tolerance) / n
-    ramp = Ramp(robot, rule, g_normal, masses, event_tolerance)
+    ramp = Ramp(robot, rule, g_normal, masses, event_tolerance, ground)
     step_notes = _step_notes(robot, gait, mode, passive)
     refine = (substeps, share, args.max_substeps)
     walk = walk_cycles(ramp, gait, rest, cycles, refine, step_notes, args.step_time, progress)
