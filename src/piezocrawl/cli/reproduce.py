@@ -16,12 +16,14 @@ def cmd_reproduce(args) -> int:
         quick=args.quick,
         force=args.force,
         progress=not args.no_progress,
+        hypotheses=args.hypotheses,
     )
     print(
         f"wrote {len(data['figures'])} figures, report.html, report.md and report.json "
         f"to {args.out}"
     )
     print(data["summary"])
+    print("hypotheses: " + data["hypotheses"]["verdict"]["headline"])
     return 0
 
 
@@ -41,6 +43,13 @@ def add_command(parser: Parser) -> None:
         help="robot of the figures (the claims table shows both presets)",
     )
     p.add_argument("--quick", action="store_true", help="coarser sweeps (under 20 s)")
+    p.add_argument(
+        "--hypotheses",
+        choices=("quick", "coarse", "full"),
+        default=None,
+        help="grid of the 'which hypothesis explains the experiment' section "
+        "(default: quick with --quick, else coarse; full: every range finely)",
+    )
     p.add_argument("--force", action="store_true", help="overwrite a non-empty DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_reproduce)

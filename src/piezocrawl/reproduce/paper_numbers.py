@@ -197,3 +197,109 @@ GAIT_STEP_TABLE = (
     (4, ("0", "0.6", "1.2"), ("0", "0.5", "1.0")),
 )
 """The paper's Fig. 19(c) table: lateral movement in each step of the forward cycle."""
+
+
+# ------------------------------------------------------- held-out measurements
+@dataclass(frozen=True)
+class Measurement:
+    """A number the paper reports, set beside the hypotheses' predictions (never fitted).
+
+    ``kind`` says what the paper's text makes of it: ``"experiment"`` (measured on the
+    prototype: it scores the hypotheses) or ``"model"`` (the paper's own model number:
+    shown beside the predictions, never scored). The band is ``value +- band``; the
+    paper gives no error bars as numbers for the force asymmetry, so its band is a
+    reading uncertainty chosen here and said so in ``band_source``.
+    """
+
+    key: str
+    what: str
+    value: float
+    unit: str
+    band: float
+    band_source: str
+    kind: str
+    cites: str
+    quote: str
+
+    @property
+    def low(self) -> float:
+        return self.value - self.band
+
+    @property
+    def high(self) -> float:
+        return self.value + self.band
+
+    def holds(self, predicted: float) -> bool:
+        """Whether ``predicted`` falls within the band (nan never does)."""
+        return bool(self.low <= predicted <= self.high)
+
+
+M = Measurement
+MEASUREMENTS: dict[str, Measurement] = {
+    m.key: m
+    for m in (
+        M(
+            "asymmetry",
+            "five-scale force asymmetry, no end masses: (left - right) / right, the largest "
+            "over V1 and the two voltage sets",
+            0.30,
+            "",
+            0.10,
+            "chosen reading uncertainty: the paper plots standard-deviation error bars "
+            "without giving them as numbers and states the value as 'as much as 30 %'; "
+            "+-10 percentage points (a third of the value) is taken as the reading "
+            "uncertainty of that statement",
+            "experiment",
+            f"{fig('asymmetry', 'a')}; Sec. IV-B, 'Experiments'",
+            "Model and experiments match well. For our parameters with real-world "
+            "actuators, the ground contact force is as much as 30% higher on the left end "
+            "than on the right end.",
+        ),
+        M(
+            "asymmetry_5g",
+            "force asymmetry with 5 g at each end (the paper's model number)",
+            0.70,
+            "",
+            0.10,
+            "the same reading uncertainty as without masses",
+            "model",
+            f"{fig('asymmetry', 'b')}; Sec. IV-B, 'Discrete masses'; Sec. VI, 'Surface "
+            "variability or incline'",
+            "The difference is boosted to 70% from an earlier value of 30%. (Sec. VI: "
+            "'Without an extra payload, the difference reaches 14% and with an extra 5 "
+            "grams on both ends, it reaches 70%': beside the 14 % of the seesaw's worked "
+            f"example, a model number; the seesaw formula, {eq('asymmetry_end_masses')}, "
+            "gives 68 % at set (ii), V1 = 300 V; the figure's measured points are not "
+            "given as numbers)",
+        ),
+        M(
+            "forward",
+            "motion per cycle, forward gait",
+            0.78e-3,
+            "m",
+            0.2e-3,
+            f"the paper's stated experimental error of every movement ({fig('gait', 'c')})",
+            "experiment",
+            f"{fig('motion_experiment')}; Sec. V",
+            "The robot moves 0.78 mm on average for each cycle of forward motion",
+        ),
+        M(
+            "backward",
+            "motion per cycle, backward gait (in its own direction)",
+            0.66e-3,
+            "m",
+            0.2e-3,
+            f"the paper's stated experimental error of every movement ({fig('gait', 'c')})",
+            "experiment",
+            f"{fig('motion_experiment')}; Sec. V",
+            "and 0.66 mm/cycle for backward motion",
+        ),
+    )
+}
+"""The held-out measurements of issue #11 item 5, with where each comes from."""
+
+INCLINE_NOTE = (
+    "The paper measured no motion on an incline: Sec. VI, 'Surface variability or "
+    "incline', gives only the no-slide condition theta_slope < arctan(mu) (35 deg for "
+    "mu = 0.7). The incline columns are predictions only."
+)

@@ -10,6 +10,7 @@ import base64
 import html
 from pathlib import Path
 
+from . import report_hypotheses
 from .claims import PRESETS, THRESHOLDS
 
 
@@ -99,6 +100,8 @@ def markdown(data: dict, figures) -> str:
         f"| {e['number']} | {_md(e['where'])} | {_md(e['printed'])} | {_md(e['corrected'])} |"
         for e in data["errata"]
     ]
+    if "hypotheses" in data:
+        lines += ["", report_hypotheses.markdown(data["hypotheses"]).rstrip("\n")]
     lines += ["", "## Figures", ""]
     for name, caption in figures:
         lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
@@ -152,7 +155,10 @@ def html_page(data: dict, figures, out: Path) -> str:
             f"<tr><td>{er['number']}</td><td>{e(er['where'])}</td><td>{e(er['printed'])}</td>"
             f"<td>{e(er['corrected'])}</td></tr>"
         )
-    parts.append("</table><h2>Figures</h2>")
+    parts.append("</table>")
+    if "hypotheses" in data:
+        parts.append(report_hypotheses.html(data["hypotheses"]))
+    parts.append("<h2>Figures</h2>")
     for name, caption in figures:
         b64 = base64.b64encode((out / name).read_bytes()).decode("ascii")
         parts.append(

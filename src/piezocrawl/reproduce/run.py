@@ -9,7 +9,10 @@ from ..errors import PiezocrawlError
 from . import scenarios
 from .claims import PRESETS, THRESHOLDS, VERDICTS, claim_rows
 from .errata import errata_rows
+from .evidence import section as hypotheses_section
 from .figures import FIGURES, render, use_file_backend, write_png
+from .figures_hypotheses import HYPOTHESIS_FIGURES, figure_spec, stamp
+from .hypotheses import LEVELS
 from .report import html_page, markdown
 
 REPORT_FILES = ("report.html", "report.md", "report.json")
@@ -37,7 +40,8 @@ def _prepare(out: Path, force: bool) -> None:
             )
         if not out.is_dir():
             raise PiezocrawlError(f"--out: {out} is a file, not a directory")
-        for name in [f.file_name for f in FIGURES] + list(REPORT_FILES) + list(LEGACY_FILES):
+        names = [f.file_name for f in FIGURES] + [f.file_name for f in HYPOTHESIS_FIGURES]
+        for name in names + list(REPORT_FILES) + list(LEGACY_FILES):
             (out / name).unlink(missing_ok=True)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -66,6 +70,7 @@ def run(
     quick: bool = False,
     force: bool = False,
     progress: bool = True,
+    hypotheses: str | None = None,
 ) -> dict:
     """Write the figures, report.html, report.md and report.json into ``out``.
 
@@ -81,6 +86,9 @@ def run(
         Replace the report's own files in an existing ``out``; nothing else there.
     progress
         Show a progress bar.
+    hypotheses
+        The grid of the hypotheses section (:mod:`.hypotheses`): ``"quick"``,
+        ``"coarse"`` or ``"full"``; None: ``"quick"`` with ``quick``, else ``"coarse"``.
 
     Returns
     -------
@@ -91,12 +99,15 @@ def run(
 
     if preset not in PRESETS:
         raise PiezocrawlError(f"preset: allowed {', '.join(PRESETS)}, got {preset!r}")
+    level = hypotheses or ("quick" if quick else "coarse")
+    if level not in LEVELS:
+        raise PiezocrawlError(f"hypotheses: allowed {', '.join(LEVELS)}, got {level!r}")
     out = Path(out)
     _prepare(out, force)
     use_file_backend()
     scenarios.clear()  # a run sees the preset files as they are now
     bar = tqdm(
-        total=len(FIGURES) + 1, desc="piezocrawl reproduce", unit="task", disable=not progress
+        total=len(FIGURES) + 2, desc="piezocrawl reproduce", unit="task", disable=not progress
     )
     figures = []
     for spec in FIGURES:
@@ -106,6 +117,13 @@ def run(
         bar.update()
     bar.set_postfix_str("claims")
     rows = claim_rows(preset)
+    bar.update()
+    bar.set_postfix_str(f"hypotheses ({level})")
+    section = hypotheses_section(level)
+    for spec in HYPOTHESIS_FIGURES:
+        drawn = render(figure_spec(spec, section), stamp(section))
+        write_png(drawn, out / spec.file_name, stamp(section))
+        figures.append((spec.file_name, spec.caption))
     bar.update()
     bar.close()
     data = {
@@ -117,6 +135,7 @@ def run(
         "claims": rows,
         "errata": errata_rows(preset),
         "gait_steps": _gait_steps(preset),
+        "hypotheses": section,
     }
     data["verdict_counts"] = verdict_counts(rows)
     data["summary"] = summary(data["verdict_counts"], preset)
