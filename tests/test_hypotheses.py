@@ -126,7 +126,7 @@ def test_verdict_counts_support_and_margin():
     v = evidence.verdict(rows)
     assert (v["favoured"], v["strength"], v["margin"]) == ("b", "strongly", 3)
     assert v["supports"][0]["at_edge"] and v["supports"][0]["all_within"] == 1
-    assert "1 of its 3 combinations, at an end of its range" in v["text"]
+    assert "1 of its 3 combinations, one at an end of its range" in v["text"]
     rows[0] = _row("a", "p", None, (True, True, False))
     v = evidence.verdict(rows)
     assert (v["favoured"], v["strength"]) == ("b", "weakly")

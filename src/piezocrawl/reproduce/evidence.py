@@ -125,7 +125,7 @@ def supports(rows: list[dict]) -> list[Support]:
 def _reach(s: Support) -> str:
     where = "; ".join(f"{p}{', ' + t if t else ''}" for p, t in s.at[:4])
     more = f" and {len(s.at) - 4} more" if len(s.at) > 4 else ""
-    edge = ", at an end of its range" if s.at_edge and s.support else ""
+    edge = ", one at an end of its range" if s.at_edge and s.support else ""
     return (
         f"{s.label}: {s.support} of {len(SCORED)} measurements within their bands at best "
         f"({where}{more}; {len(s.at)} of its {s.combinations} combinations{edge})"

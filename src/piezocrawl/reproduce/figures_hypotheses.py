@@ -106,7 +106,7 @@ def _legend(figure, axes) -> None:
                 labels.append(label)
     figure.legend(
         [handles[label] for label in labels], labels, loc="upper center", ncol=len(labels),
-        fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.95),
+        fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.955),
     )  # fmt: skip
 
 
@@ -127,8 +127,9 @@ def draw_measurements(figure, section: dict) -> None:
         "Which hypothesis explains the experiment? Predictions (markers) against the\n"
         "measurements (bands; the 5 g line is the paper's model number, not scored)",
         fontsize=10,
+        y=0.995,
     )
-    figure.tight_layout(rect=(0, 0, 1, 0.92))
+    figure.tight_layout(rect=(0, 0, 1, 0.935))
 
 
 def draw_incline(figure, section: dict) -> None:
@@ -146,14 +147,15 @@ def draw_incline(figure, section: dict) -> None:
             _plot_column(ax, section, column, pick, 1e3)
             ax.tick_params(labelsize=7)
             ax.grid(alpha=0.3)
-        axes[i, 0].set_ylabel(f"uphill at {slope:g} deg\n(mm/cycle)", fontsize=8)
+        axes[i, 0].set_ylabel(f"{slope:g} deg:\nmm/cycle", fontsize=7)
     _legend(figure, axes)
     figure.suptitle(
-        "Climbing: the forward gait uphill, motion per cycle (> 0 climbs)\n"
-        "no measurement in the paper: predictions only",
+        "Climbing: the forward gait's motion per cycle uphill, one row per slope (> 0 "
+        "climbs)\nno measurement in the paper: predictions only",
         fontsize=10,
+        y=0.995,
     )
-    figure.tight_layout(rect=(0, 0, 1, 0.92))
+    figure.tight_layout(rect=(0, 0, 1, 0.935))
 
 
 @dataclass(frozen=True)
@@ -178,7 +180,7 @@ HYPOTHESIS_FIGURES = (
         "Climbing: the forward gait's motion per cycle uphill at a few slopes "
         "(predictions only: the paper measured none)",
         draw_incline,
-        (9.0, 6.0),
+        (9.0, 7.5),
     ),
 )
 

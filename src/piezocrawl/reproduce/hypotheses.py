@@ -113,7 +113,7 @@ FOUNDATION = Idealisation(
     "foundation", "compliant ground", "Winkler modulus", "N/m^3",
     {
         "quick": (1e6, 1e10),
-        "coarse": (1e6, 1e7, 1e8, 1e9, 1e10),
+        "coarse": (1e6, 1e8, 1e10),
         "full": tuple(10.0 ** (6 + k / 2) for k in range(9)),
     },
     True,
