@@ -84,16 +84,24 @@ def test_scales_read_the_whole_weight_and_a_symmetric_state_reads_symmetric(pres
 
 
 def test_rigid_flat_is_residual_curvature_zero_and_gaits_mirror(quick):
-    """Residual curvature 0 is the rigid flat ground: the same rows. The backward gait is
-    the forward one mirrored on a symmetric robot, so both move alike in their own
+    """Residual curvature 0 is the rigid flat ground (the section reuses its row): a robot
+    given zero residual curvature explicitly reads and walks the same. The backward gait
+    is the forward one mirrored on a symmetric robot, so both move alike in their own
     directions, to the gaits' substep tolerance (0.5 um per cycle each: the mirrored
     ramps are refined independently)."""
     rows = {(r["preset"], r["idealisation"], r["parameter"]): r for r in quick["rows"]}
+    robot = load_robot("paper")
+    zero = robot.with_residual_curvature([0.0] * len(robot.segments))
+    flat = rows["paper", "rigid_flat", None]
+    reading = h._reading(zero, None, h.platform_edges(zero), "i", 0.0, 300.0)
+    same = next(
+        x for x in flat["readings"] if (x["v_set"], x["end_mass_kg"], x["v1_V"]) == ("i", 0, 300)
+    )
+    assert reading.forces == pytest.approx(same["forces_N"], abs=1e-12)
+    assert h._gait(zero, None, "forward") == pytest.approx(flat["values"]["forward"], abs=1e-12)
+    assert rows["paper", "residual_curvature", 0.0]["values"] == flat["values"]
     for preset in h.HYPOTHESIS_PRESETS:
-        flat = rows[preset, "rigid_flat", None]
-        zero = rows[preset, "residual_curvature", 0.0]
-        assert flat["values"] == zero["values"] and flat["climb"] == zero["climb"]
-        for r in (flat, rows[preset, "residual_curvature", -0.5]):
+        for r in (rows[preset, "rigid_flat", None], rows[preset, "residual_curvature", -0.5]):
             assert r["values"]["forward"] == pytest.approx(r["values"]["backward"], abs=1e-6)
 
 

@@ -29,6 +29,7 @@ with the other scenarios). ``level`` is the grid: ``"quick"`` (``reproduce --qui
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Callable
@@ -280,6 +281,10 @@ def _gait(robot, ground, direction: str, incline_deg: float = 0.0) -> float:
 @cached
 def predict(preset: str, key: str, value: float | None, level: str) -> Prediction:
     """Every held-out quantity for one preset, idealisation and parameter value."""
+    if key == RESIDUAL_CURVATURE.key and value == 0.0:
+        # no residual curvature is the rigid flat ground: the same solves, computed once
+        return dataclasses.replace(predict(preset, RIGID_FLAT.key, None, level), idealisation=key,
+                                   value=value)  # fmt: skip
     base = preset_robot(preset)
     robot, ground = idealisation(key).make(base, value)
     edges = platform_edges(robot)
