@@ -332,6 +332,13 @@ def _integrals(tab: PieceTable, a: float, b: float):
     return A0, B0, B1, c0, c1, Pv, Ps
 
 
+def span_integrals(tab: PieceTable, a: float, b: float):
+    """The compatibility integrals of a span and their coefficients (A0, B0, B1, c0, c1,
+    Pv, Ps; :func:`solve_span`'s), for the spans of a ground whose ends are held at
+    heights and slopes other than 0 (:mod:`piezocrawl._grounded`)."""
+    return _integrals(tab, a, b)
+
+
 def solve_span(tab: PieceTable, a: float, b: float, left: str, right: str) -> Span:
     """Solve one span for its moment and starting height/slope given its end conditions.
 

@@ -210,7 +210,7 @@ class QPStructure:
     def __init__(self, x, EI, clamp_left: bool, clamp_right: bool, h_max: float):
         self.nodes, self.piece = _mesh(x, h_max)
         n = self.nodes.size
-        rows, cols, vals = _stiffness(np.asarray(EI)[self.piece], self.nodes)
+        rows, cols, vals = stiffness(np.asarray(EI)[self.piece], self.nodes)
         P = sparse.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
         self._triplets = rows, cols, vals
         P.sum_duplicates()
@@ -320,7 +320,7 @@ def qp_structure(x: tuple, EI: tuple, clamp_left: bool, clamp_right: bool, h_max
     return QPStructure(x, EI, clamp_left, clamp_right, h_max)
 
 
-def _stiffness(EI: np.ndarray, nodes: np.ndarray):
+def stiffness(EI: np.ndarray, nodes: np.ndarray):
     """Upper triangle (rows, cols, values) of the stiffness of u = (y_0, y'_0, y_1, ...),
     EI given per element."""
     ell = np.diff(nodes)

@@ -260,6 +260,18 @@ class Equilibrium:
     message says so; it is returned only where the limit's flats cover every piece
     whose curvature it changed and every dropped junction's bump (else the solve
     fails)."""
+    ground: object = None
+    """The ground it stands on: None for the rigid flat one, else the
+    :class:`~piezocrawl.ground.Platforms` or :class:`~piezocrawl.ground.Profile` given."""
+    platform_forces: tuple[float, ...] | None = None
+    """On :class:`~piezocrawl.ground.Platforms`: the total ground force on each platform,
+    N (whole width: what each scale shows), in the platforms' order; None otherwise."""
+    platform_heights: tuple[float, ...] | None = None
+    """On platforms: the height of each platform's top, m (a spring-mounted one's
+    sunk by its force over its stiffness); None otherwise."""
+    spring_residual: float | None = None
+    """On spring-mounted platforms: max |k (height - h) - F| over them, N, where the
+    outer iteration stopped (below 1e-9 of the weight when certified); None otherwise."""
 
     @cached_property
     def shape(self) -> PPoly:
@@ -732,7 +744,33 @@ class Equilibrium:
             "end_clearance_m": list(self.end_clearance),
             "projected_length_m": self.projected_length,
             "contraction_m": self.contraction,
+            **_ground_summary(self),
         }
+
+
+def _ground_summary(eq: Equilibrium) -> dict:
+    """The ground's entries of :meth:`Equilibrium.summary` (none on the flat ground)."""
+    if eq.ground is None:
+        return {}
+    out = {"ground": type(eq.ground).__name__}
+    if eq.platform_forces is not None:
+        out["platform_forces_N"] = list(eq.platform_forces)
+        out["platform_heights_m"] = list(eq.platform_heights or ())
+        out["spring_residual_N"] = eq.spring_residual
+    return out
+
+
+def with_ground(eq: Equilibrium, ground, touches, forces, heights, residual) -> Equilibrium:
+    """``eq`` (a fresh result) with its ground, its topology ``touches`` (contacts as the
+    ground search holds them) and the platforms' forces, heights and spring residual."""
+    eq.__dict__.update(
+        ground=ground,
+        topology=tuple(touches),
+        platform_forces=None if forces is None else tuple(float(f) for f in forces),
+        platform_heights=None if heights is None else tuple(float(h) for h in heights),
+        spring_residual=residual,
+    )
+    return eq
 
 
 def _limit_summary(limit: LimitCase | None) -> dict | None:

@@ -5,25 +5,27 @@ payloads and clamps without assuming where it touches: it minimises
 
     E[y] = 1/2 int EI (y'' - kappa0)^2 dx + int q g y dx + sum m_k g y(x_k),  y >= 0.
 
-A discretised QP (Hermite elements, Clarabel) proposes the contact topology;
-the exact piecewise-quartic conditions of that topology are then solved by
-Newton for the contact positions; complementarity (y >= 0, every contact force
->= 0) is checked on the exact solution and the topology corrected until it
-holds. A converged, checked solution satisfies the optimality conditions of a
-convex problem, so it is *the* minimiser.
+A discretised QP (Hermite elements, Clarabel) proposes the contact topology; the exact
+piecewise-quartic conditions of that topology are then solved by Newton for the contact
+positions; complementarity (y >= 0, every contact force >= 0) is checked on the exact
+solution and the topology corrected until it holds. A converged, checked solution
+satisfies the optimality conditions of a convex problem, so it is *the* minimiser.
 
-With ``g=0`` and no clamp the result is the limit of vanishing gravity: the free
-shape on the supporting line of its lower convex hull beneath the centre of mass,
-all contact forces zero (status 4). With a clamp and ``g=0`` it is the free shape
-held flat at the clamp, pressed onto the ground where it would pass below it (the
-clamp then pulls and the ground pushes).
+With ``g=0`` and no clamp the result is the limit of vanishing gravity: the free shape
+on the supporting line of its lower convex hull beneath the centre of mass, all contact
+forces zero (status 4). With a clamp and ``g=0`` it is the free shape held flat at the
+clamp, pressed onto the ground where it would pass below it (the clamp then pulls and
+the ground pushes).
 
-Where the work is done: inputs, loads and tolerances in :mod:`piezocrawl._problem`,
-the QP in :mod:`piezocrawl._qp` (its proposal:
-:mod:`piezocrawl._proposal`), the search in :mod:`piezocrawl._search` (checks:
-:mod:`piezocrawl._topology`, repairs: :mod:`piezocrawl._repair`), the exact kernel in
-:mod:`piezocrawl._beam`, the zero-gravity rest in :mod:`piezocrawl._rest`. This module
-is the driver; :class:`Prepared` keeps what a continuation's solves share.
+Where the work is done: inputs, loads and tolerances in :mod:`piezocrawl._problem`, the
+QP in :mod:`piezocrawl._qp` (its proposal: :mod:`piezocrawl._proposal`), the search in
+:mod:`piezocrawl._search` (checks: :mod:`piezocrawl._topology`, repairs:
+:mod:`piezocrawl._repair`), the exact kernel in :mod:`piezocrawl._beam`, the zero-gravity
+rest in :mod:`piezocrawl._rest`; other grounds in :mod:`piezocrawl._ground_solve`. This
+module is the driver; :class:`Prepared` keeps what a continuation's solves share.
+
+Why this module is long: it is the one front door, and the order of the flat ground's
+starts (warm fit, search, limit case, held-back starts) reads best in one place.
 
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
@@ -40,6 +42,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from ._beam import CLAMPED, FLAT, Feature, newton
+from ._ground_solve import solve_ground
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -93,8 +96,9 @@ def solve(
     initial: Equilibrium | list | None = None,
     mesh_size: float | None = None,
     raise_on_failure: bool = True,
+    ground=None,
 ) -> Equilibrium:
-    """Quasi-static equilibrium of ``robot`` on flat ground.
+    """Quasi-static equilibrium of ``robot`` on flat ground (or on ``ground``).
 
     Parameters
     ----------
@@ -129,6 +133,9 @@ def solve(
         If False, a solution that could not be certified is returned with
         ``success=False`` and its ``status`` instead of raising
         :class:`NoEquilibriumError`. What certified means: :class:`Certificate`.
+    ground
+        None (flat), :class:`~piezocrawl.ground.Platforms` or a ``Profile``: solved and
+        certified alike (:mod:`piezocrawl._ground_solve`; ``initial`` unused).
 
     Examples
     --------
@@ -139,6 +146,9 @@ def solve(
     """
     volts = (voltages, model_voltages, allow_out_of_rating)
     prepared = _prepared(robot, masses, clamp, g, volts)
+    if ground is not None:
+        problem = prepared.loads.problem(robot, *converted(robot, *volts))
+        return solve_ground(problem, ground, mesh_size, raise_on_failure)
     return _run(prepared, volts, initial, mesh_size, raise_on_failure)
 
 

@@ -1,0 +1,210 @@
+"""The driver of a solve on platforms or a profile: checks, springs, the result.
+
+Private module. :func:`solve_ground` is what :func:`piezocrawl.solve` runs when given
+``ground=`` :class:`~piezocrawl.ground.Platforms` or
+:class:`~piezocrawl.ground.Profile`. Rigid grounds take one exact search
+(:func:`piezocrawl._ground_search.solve_on_ground`). Spring-mounted platforms (scales)
+take an outer iteration on their heights: each platform's top sits at
+``h_i = height_i - F_i / k_i`` under the total force ``F_i`` on it, so Newton (a
+difference Jacobian, backtracking on the residual) solves
+``R_i(h) = k_i (height_i - h_i) - F_i(h) = 0``, every inner solve exact and certified,
+until ``max |R_i| <= SPRING_TOLERANCE`` times the weight; the residual reached is
+:attr:`~piezocrawl.equilibrium.Equilibrium.spring_residual`.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ._ground_qp import platform_of
+from ._ground_search import solve_on_ground
+from ._grounded import beam_features
+from .equilibrium import (
+    BALANCE_TOLERANCE,
+    STATUS_MESSAGES,
+    Certificate,
+    Equilibrium,
+    SolveStatus,
+    checked_result,
+    with_ground,
+)
+from .errors import ConfigError, NoEquilibriumError
+from .ground import Foundation, Platforms, Profile
+
+SPRING_TOLERANCE = 1e-9
+"""Relative to the weight: the spring iteration stops when every platform's spring
+force k (height - h) equals the force on it to this (what the result reports as
+``spring_residual``, N)."""
+SPRING_MAX_ITER = 30
+HEIGHT_STEP = 1e-8
+"""Relative to the strip length: the difference step of a platform height."""
+
+
+def check_ground(ground, problem) -> None:
+    """Raise :class:`ConfigError` for a ground the exact solver cannot take, and
+    :class:`NoEquilibriumError` for one that cannot carry the strip."""
+    if isinstance(ground, Foundation):
+        raise ConfigError(
+            "ground: a Foundation (Winkler) is not supported by the exact solver; "
+            "give Platforms or a Profile"
+        )
+    if not isinstance(ground, Platforms | Profile):
+        raise ConfigError(f"ground: expected None, Platforms or Profile, got {ground!r}")
+    if isinstance(ground, Profile):
+        raise ConfigError("ground: a Profile is not supported yet (platforms only)")
+    if isinstance(ground, Platforms) and not ground.rigid:
+        raise ConfigError("ground: spring-mounted platforms are not supported yet")
+    if problem.clamp_left or problem.clamp_right:
+        raise ConfigError("clamp: not supported with a ground other than the flat one")
+    if problem.g == 0:
+        raise ConfigError("g: 0 is not supported with a ground other than the flat one")
+    if isinstance(ground, Platforms):
+        _check_carried(ground, problem)
+
+
+def _check_carried(ground: Platforms, problem) -> None:
+    tab = problem.tab
+    idx = platform_of(ground, tab.x0, tab.x1)
+    if not idx:
+        raise NoEquilibriumError(
+            "no equilibrium: no platform lies under the strip "
+            f"({tab.x0 * 1e3:g} .. {tab.x1 * 1e3:g} mm)"
+        )
+    lo = max(ground.platforms[idx[0]].start, tab.x0)
+    hi = min(ground.platforms[idx[-1]].end, tab.x1)
+    sums = problem.weight_sums
+    # the weights' moment about the centre over their force: the centre of mass
+    com = sums[1] / sums[0] if sums and sums[0] else 0.0
+    if not lo < com < hi:
+        raise NoEquilibriumError(
+            f"no equilibrium: the platforms do not carry the strip (its centre of mass at "
+            f"{com * 1e3:.4g} mm is not over {lo * 1e3:g} .. {hi * 1e3:g} mm, where the "
+            "platforms under it reach): it would tip off"
+        )
+
+
+def solve_ground(problem, ground, mesh_size=None, raise_on_failure=True) -> Equilibrium:
+    """The certified equilibrium of ``problem`` on ``ground`` (module docstring); a
+    failure raises :class:`NoEquilibriumError` or, if not ``raise_on_failure``, has
+    ``success=False`` (with a warning) and says why."""
+    check_ground(ground, problem)
+    if isinstance(ground, Platforms) and not ground.rigid:
+        eq = _springs(problem, ground, mesh_size)
+    else:
+        eq = _rigid(problem, ground, None, mesh_size)
+    if not eq.success:
+        if raise_on_failure:
+            raise NoEquilibriumError(eq.message)
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=4)
+    return eq
+
+
+def _rigid(problem, ground, heights, mesh_size, nit=0, tried=0) -> Equilibrium:
+    sol, run = solve_on_ground(problem, ground, heights, mesh_size)
+    tried += run["tried"]
+    nit += run["nit"]
+    if sol is None:
+        return _failure(problem, ground, run, tried, nit)
+    features = beam_features(sol.touches)
+    eq = checked_result(problem, features, sol.check, tried, nit, BALANCE_TOLERANCE)
+    forces = None
+    if isinstance(ground, Platforms):
+        forces = [0.0] * len(ground)
+        owner = platform_of(ground, problem.tab.x0, problem.tab.x1)
+        for t, c in zip(sol.touches, eq.contacts, strict=True):
+            forces[owner[t.support]] += c.force
+        if heights is None:
+            heights = [p.height for p in ground]
+    return with_ground(eq, ground, sol.touches, forces, heights, None)
+
+
+def _failure(problem, ground, run, tried, nit) -> Equilibrium:
+    tab = problem.tab
+    status = SolveStatus.COMPLEMENTARITY
+    eq = Equilibrium(
+        contacts=(),
+        clamp_reactions=(),
+        pieces=(np.array([tab.x0, tab.x1]), np.zeros((1, 1)), np.zeros((1, 1))),
+        success=False,
+        message=f"{STATUS_MESSAGES[status]} (on the given ground, from every QP start; "
+        f"last: {run['last'] or 'no topology solved'})",
+        iterations=nit,
+        status=status,
+        topologies_tried=tried,
+        **problem.result_fields(),
+    )
+    return with_ground(eq, ground, (), None, None, None)
+
+
+def _springs(problem, ground: Platforms, mesh_size) -> Equilibrium:
+    """The outer Newton iteration on the spring-mounted platforms' heights."""
+    tops = np.array([p.height for p in ground])
+    k = np.array([p.stiffness if p.stiffness is not None else np.inf for p in ground])
+    springs = np.flatnonzero(np.isfinite(k))
+    tol = SPRING_TOLERANCE * problem.g * problem.total_mass
+    step = HEIGHT_STEP * (problem.tab.x1 - problem.tab.x0)
+    counts = [0, 0]
+
+    def forces(h):
+        eq = _rigid(problem, ground, h, mesh_size, *counts)
+        counts[:] = [eq.iterations, eq.topologies_tried]
+        if not eq.success:
+            raise _Failed(eq)
+        return eq, np.array(eq.platform_forces)
+
+    def residual(h, F):
+        return (k[springs] * (tops[springs] - h[springs]) - F[springs])
+
+    h = tops.copy()
+    try:
+        eq, F = forces(h)
+        h[springs] = tops[springs] - F[springs] / k[springs]
+        eq, F = forces(h)
+        r = residual(h, F)
+        for _ in range(SPRING_MAX_ITER):
+            if np.max(np.abs(r)) <= tol:
+                return with_ground(eq, ground, eq.topology, F.tolist(), h.tolist(),
+                                   float(np.max(np.abs(r))))
+            J = np.empty((springs.size, springs.size))
+            for j, s in enumerate(springs):
+                hj = h.copy()
+                hj[s] += step
+                J[:, j] = (residual(hj, forces(hj)[1]) - r) / step
+            dh = np.linalg.solve(J, -r)
+            t = 1.0
+            while True:
+                trial = h.copy()
+                trial[springs] += t * dh
+                eq_t, F_t = forces(trial)
+                r_t = residual(trial, F_t)
+                if np.max(np.abs(r_t)) < np.max(np.abs(r)) or t < 1e-3:
+                    break
+                t *= 0.5
+            h, eq, F, r = trial, eq_t, F_t, r_t
+    except _Failed as failed:
+        return failed.eq
+    eq = dataclasses_replace_failure(eq, float(np.max(np.abs(r))), tol)
+    return with_ground(eq, ground, eq.topology, F.tolist(), h.tolist(), float(np.max(np.abs(r))))
+
+
+class _Failed(Exception):
+    def __init__(self, eq):
+        super().__init__(eq.message)
+        self.eq = eq
+
+
+def dataclasses_replace_failure(eq: Equilibrium, residual: float, tol: float) -> Equilibrium:
+    """``eq`` marked failed: the spring iteration did not converge."""
+    import dataclasses
+
+    status = SolveStatus.BALANCE
+    return dataclasses.replace(
+        eq,
+        success=False,
+        status=status,
+        message=f"{STATUS_MESSAGES[status]} (the platforms' springs: residual "
+        f"{residual:.3g} N after {SPRING_MAX_ITER} iterations, above {tol:.3g} N)",
+        certificate=eq.certificate or Certificate(0.0, 0.0, 0.0, None),
+    )
