@@ -215,3 +215,48 @@ def test_a_failure_is_returned_when_asked(monkeypatch):
     assert not eq.success and eq.status == 2 and eq.ground is RIG
     with pytest.raises(NoEquilibriumError):
         solve(PAPER, V_ON, ground=RIG)
+
+
+# ------------------------------------------------------------ spring-mounted platforms
+@pytest.mark.parametrize("volts", [[0] * 5, [300] * 5, V_ON])
+def test_a_strip_on_one_spring_platform_sinks_by_its_weight_over_k(volts):
+    k = 1000.0
+    eq = solve(PAPER, volts, ground=Platforms((Platform(-1.0, 1.0, stiffness=k),)))
+    flat = solve(PAPER, volts)
+    assert eq.success
+    assert eq.platform_heights[0] == pytest.approx(-eq.weight / k, rel=1e-12)
+    x = _grid()
+    assert np.max(np.abs(eq.height(x) - (flat.height(x) - eq.weight / k))) < 1e-12
+    assert eq.spring_residual <= 1e-9 * eq.weight
+
+
+def test_stiff_scales_approach_the_rigid_rig():
+    """The readings differ from the rigid rig's by O(1/k): a hundred times stiffer, a
+    hundred times closer."""
+    volts = [0, 100, 0, 0, 50]
+    rigid = np.array(solve(PAPER, volts, ground=RIG).platform_forces)
+    gaps = []
+    for k in (1e6, 1e8):
+        eq = solve(PAPER, volts, ground=paper_rig(stiffness=k))
+        gaps.append(np.max(np.abs(np.array(eq.platform_forces) - rigid)))
+    assert gaps[1] < 1e-6 * rigid.sum()
+    assert 50 < gaps[0] / gaps[1] < 200
+
+
+@pytest.mark.parametrize("volts", [[300, 300, 1000, 300, 250], [0, 100, 0, 0, 50]])
+def test_soft_scales_hold_their_own_spring_law(volts):
+    k = [1000.0, 500.0, None, 2000.0, 1000.0]
+    rig = Platforms(tuple(Platform(p.start, p.end, s, 0.001 * i)
+                          for i, (p, s) in enumerate(zip(RIG, k, strict=True))))
+    eq = solve(PAPER, volts, ground=rig)
+    _invariants(eq, Platforms(tuple(Platform(p.start, p.end, None, h) for p, h in
+                                    zip(rig, eq.platform_heights, strict=True))))
+    for p, h, f in zip(rig, eq.platform_heights, eq.platform_forces, strict=True):
+        if p.stiffness is None:
+            assert h == p.height
+        else:
+            assert p.stiffness * (p.height - h) == pytest.approx(f, abs=1e-9 * eq.weight)
+    assert eq.spring_residual <= 1e-9 * eq.weight
+    summary = eq.summary()
+    assert summary["platform_forces_N"] == list(eq.platform_forces)
+    assert summary["spring_residual_N"] == eq.spring_residual

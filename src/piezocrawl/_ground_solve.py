@@ -14,6 +14,7 @@ until ``max |R_i| <= SPRING_TOLERANCE`` times the weight; the residual reached i
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -24,7 +25,6 @@ from ._grounded import beam_features
 from .equilibrium import (
     BALANCE_TOLERANCE,
     STATUS_MESSAGES,
-    Certificate,
     Equilibrium,
     SolveStatus,
     checked_result,
@@ -40,6 +40,8 @@ force k (height - h) equals the force on it to this (what the result reports as
 SPRING_MAX_ITER = 30
 HEIGHT_STEP = 1e-8
 """Relative to the strip length: the difference step of a platform height."""
+MIN_STEP = 1e-3
+"""The smallest fraction of a Newton step on the heights the line search tries."""
 
 
 def check_ground(ground, problem) -> None:
@@ -54,8 +56,6 @@ def check_ground(ground, problem) -> None:
         raise ConfigError(f"ground: expected None, Platforms or Profile, got {ground!r}")
     if isinstance(ground, Profile):
         raise ConfigError("ground: a Profile is not supported yet (platforms only)")
-    if isinstance(ground, Platforms) and not ground.rigid:
-        raise ConfigError("ground: spring-mounted platforms are not supported yet")
     if problem.clamp_left or problem.clamp_right:
         raise ConfigError("clamp: not supported with a ground other than the flat one")
     if problem.g == 0:
@@ -139,72 +139,71 @@ def _failure(problem, ground, run, tried, nit) -> Equilibrium:
 
 
 def _springs(problem, ground: Platforms, mesh_size) -> Equilibrium:
-    """The outer Newton iteration on the spring-mounted platforms' heights."""
+    """The outer Newton iteration on the spring-mounted platforms' heights (module
+    docstring): a fixed-point step from the rigid solution first, then Newton steps
+    with a difference Jacobian, each halved until the residual falls."""
     tops = np.array([p.height for p in ground])
-    k = np.array([p.stiffness if p.stiffness is not None else np.inf for p in ground])
+    k = np.array([np.inf if p.stiffness is None else p.stiffness for p in ground])
     springs = np.flatnonzero(np.isfinite(k))
     tol = SPRING_TOLERANCE * problem.g * problem.total_mass
     step = HEIGHT_STEP * (problem.tab.x1 - problem.tab.x0)
     counts = [0, 0]
 
-    def forces(h):
+    def state(h):
+        """(result, residual) with the platform tops at ``h``."""
         eq = _rigid(problem, ground, h, mesh_size, *counts)
         counts[:] = [eq.iterations, eq.topologies_tried]
         if not eq.success:
-            raise _Failed(eq)
-        return eq, np.array(eq.platform_forces)
-
-    def residual(h, F):
-        return (k[springs] * (tops[springs] - h[springs]) - F[springs])
+            raise _InnerFailure(eq)
+        F = np.array(eq.platform_forces)
+        return eq, k[springs] * (tops[springs] - h[springs]) - F[springs]
 
     h = tops.copy()
     try:
-        eq, F = forces(h)
-        h[springs] = tops[springs] - F[springs] / k[springs]
-        eq, F = forces(h)
-        r = residual(h, F)
+        eq, r = state(h)
+        h[springs] -= r / k[springs]  # the sink of the rigid solution's forces
+        eq, r = state(h)
         for _ in range(SPRING_MAX_ITER):
             if np.max(np.abs(r)) <= tol:
-                return with_ground(eq, ground, eq.topology, F.tolist(), h.tolist(),
-                                   float(np.max(np.abs(r))))
+                break
             J = np.empty((springs.size, springs.size))
             for j, s in enumerate(springs):
                 hj = h.copy()
                 hj[s] += step
-                J[:, j] = (residual(hj, forces(hj)[1]) - r) / step
-            dh = np.linalg.solve(J, -r)
-            t = 1.0
+                J[:, j] = (state(hj)[1] - r) / step
+            dh, t = np.linalg.solve(J, -r), 1.0
             while True:
                 trial = h.copy()
                 trial[springs] += t * dh
-                eq_t, F_t = forces(trial)
-                r_t = residual(trial, F_t)
-                if np.max(np.abs(r_t)) < np.max(np.abs(r)) or t < 1e-3:
+                eq_t, r_t = state(trial)
+                if np.max(np.abs(r_t)) < np.max(np.abs(r)) or t < MIN_STEP:
                     break
                 t *= 0.5
-            h, eq, F, r = trial, eq_t, F_t, r_t
-    except _Failed as failed:
+            h, eq, r = trial, eq_t, r_t
+    except _InnerFailure as failed:
         return failed.eq
-    eq = dataclasses_replace_failure(eq, float(np.max(np.abs(r))), tol)
-    return with_ground(eq, ground, eq.topology, F.tolist(), h.tolist(), float(np.max(np.abs(r))))
+    residual = float(np.max(np.abs(r)))
+    if residual > tol:
+        eq = _not_converged(eq, residual, tol)
+    return with_ground(eq, ground, eq.topology, eq.platform_forces, h.tolist(), residual)
 
 
-class _Failed(Exception):
+class _InnerFailure(Exception):
+    """An inner solve of the spring iteration was not certified (``eq`` says why)."""
+
     def __init__(self, eq):
         super().__init__(eq.message)
         self.eq = eq
 
 
-def dataclasses_replace_failure(eq: Equilibrium, residual: float, tol: float) -> Equilibrium:
-    """``eq`` marked failed: the spring iteration did not converge."""
-    import dataclasses
-
+def _not_converged(eq: Equilibrium, residual: float, tol: float) -> Equilibrium:
+    """``eq`` marked failed (status 1): the spring iteration did not converge."""
     status = SolveStatus.BALANCE
-    return dataclasses.replace(
+    failed = dataclasses.replace(
         eq,
         success=False,
         status=status,
         message=f"{STATUS_MESSAGES[status]} (the platforms' springs: residual "
         f"{residual:.3g} N after {SPRING_MAX_ITER} iterations, above {tol:.3g} N)",
-        certificate=eq.certificate or Certificate(0.0, 0.0, 0.0, None),
     )
+    return failed
