@@ -114,11 +114,26 @@ def test_invariants_on_a_rig_with_wider_gaps(volts):
 
 # ------------------------------------------------------------ brute force
 def _brute_force(robot, volts, platforms, n_elements):
-    """Scale readings of the discretised problem: Hermite cubic elements, every node
-    over a platform (edges included) bounded by y >= 0, none in the gaps; Clarabel."""
+    """Scale readings of the discretised problem (:func:`brute_force_qp`, every node over
+    a platform, edges included, bounded by y >= its height, none in the gaps)."""
     t = robot.table
-    x0, x1 = t.edges[0], t.edges[-1]
-    nodes = np.linspace(x0, x1, n_elements + 1)
+    nodes = np.linspace(t.edges[0], t.edges[-1], n_elements + 1)
+
+    def bound(x):
+        tops = [p.height for p in platforms if p.start - 1e-12 <= x <= p.end + 1e-12]
+        return max(tops) if tops else None
+
+    y, force = brute_force_qp(robot, volts, nodes, bound)
+    forces = [force[(nodes >= p.start - 1e-12) & (nodes <= p.end + 1e-12)].sum()
+              for p in platforms]
+    return np.array(forces), nodes, y
+
+
+def brute_force_qp(robot, volts, nodes, bound):
+    """(nodal heights, nodal ground forces) of the discretised problem: Hermite cubic
+    elements on ``nodes``, each node with ``bound(x)`` not None held above that height;
+    Clarabel."""
+    t = robot.table
     kappa = robot.natural_curvature(volts)
     mid = 0.5 * (nodes[1:] + nodes[:-1])
     seg = np.clip(np.searchsorted(t.edges, mid) - 1, 0, len(t.EI) - 1)
@@ -141,8 +156,8 @@ def _brute_force(robot, volts, platforms, n_elements):
             c[dofs[i]] += fe[i]
             for j in range(4):
                 P[dofs[i], dofs[j]] += ke[i, j]
-    bounded = [i for i, x in enumerate(nodes)
-               if any(p.start - 1e-12 <= x <= p.end + 1e-12 for p in platforms)]
+    bounded = [i for i, x in enumerate(nodes) if bound(x) is not None]
+    heights = np.array([bound(nodes[i]) for i in bounded])
     A = sparse.csc_matrix(
         (-np.ones(len(bounded)), (np.arange(len(bounded)), 2 * np.array(bounded))),
         shape=(len(bounded), 2 * n),
@@ -151,20 +166,17 @@ def _brute_force(robot, volts, platforms, n_elements):
     obj = 1.0 / (np.max(np.abs(c)) / scale)
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-10
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-9
     settings.max_iter = 500
     solver = clarabel.DefaultSolver(
         sparse.triu(P.tocsc(), format="csc") * (obj / scale**2), c * (obj / scale), A,
-        np.zeros(len(bounded)), [clarabel.NonnegativeConeT(len(bounded))], settings,
+        -heights * scale, [clarabel.NonnegativeConeT(len(bounded))], settings,
     )
     sol = solver.solve()
     assert str(sol.status) in ("Solved", "AlmostSolved"), sol.status
     force = np.zeros(n)
     force[bounded] = np.array(sol.z) * (scale / obj)  # the duals of the scaled problem
-    y = np.array(sol.x)[0::2] / scale
-    forces = [force[(nodes >= p.start - 1e-12) & (nodes <= p.end + 1e-12)].sum()
-              for p in platforms]
-    return np.array(forces), nodes, y
+    return np.array(sol.x)[0::2] / scale, force
 
 
 @pytest.mark.parametrize("rig", [RIG, WIDE])

@@ -33,6 +33,11 @@ FORCE_NOISE = 1e-6
 LOADED_SHARE = 0.1
 """A node on the ground is a contact if it carries more than this share of the weight
 beside it (:func:`_tributary_weights`)."""
+MERGE = 1e-9
+"""Relative to the strip length: mesh cuts closer than this are one node."""
+QP_TOLERANCE = 1e-10
+"""Clarabel's gap and feasibility tolerances on the scaled QP (mm, loads in units of
+the largest): it only proposes."""
 SHORT_RUN = 3
 """Active nodes in a row read as one touch point (or corner) rather than a flat."""
 
@@ -102,7 +107,14 @@ def _continues(seg, x: float, h: float, slope: float) -> bool:
 
 def mesh(tab: PieceTable, sups, h_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Nodes (every piece boundary, every support end) and each element's piece."""
-    cuts = sorted(set(tab.x) | {s.lo for s in sups} | {s.hi for s in sups})
+    every = sorted(set(tab.x) | {s.lo for s in sups} | {s.hi for s in sups})
+    # a support's end a hair from a piece boundary (a profile vertex on a junction, to
+    # round-off) would make an element of no length, and the QP singular
+    cuts = [every[0]]
+    for x in every[1:]:
+        if x - cuts[-1] > MERGE * (tab.x1 - tab.x0):
+            cuts.append(x)
+    cuts[-1] = every[-1]
     nodes = [cuts[0]]
     for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
         n = max(1, math.ceil((hi - lo) / h_max - 1e-9))
@@ -136,7 +148,7 @@ def solve_qp(tab: PieceTable, sups, h_max: float):
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
-        setattr(settings, name, 1e-10)
+        setattr(settings, name, QP_TOLERANCE)
     settings.max_iter = 400
     cones = [clarabel.NonnegativeConeT(A.shape[0])]
     sol = clarabel.DefaultSolver(P, c * (MM * obj), A, b / MM, cones, settings).solve()
@@ -245,6 +257,15 @@ def _tributary_weights(tab: PieceTable, nodes: np.ndarray) -> np.ndarray:
     return out
 
 
+def corner_owner(sups, x: float) -> int | None:
+    """The support that has a corner at ``x`` (m), if any (a ridge's belongs to the
+    support left of it)."""
+    for k, s in enumerate(sups):
+        if (s.corner_lo and s.lo == x) or (s.corner_hi and s.hi == x):
+            return k
+    return None
+
+
 def _run(tab, sups, k, xs, forces) -> list[Touch]:
     """The contacts of one run of active nodes ``xs`` on support ``k`` (``forces`` their
     nodal forces): a short run inside the strip is one contact at its forces' centre
@@ -254,19 +275,21 @@ def _run(tab, sups, k, xs, forces) -> list[Touch]:
         w = np.maximum(np.asarray(forces, dtype=float), 0.0)
         x = float(np.dot(w, xs) / w.sum()) if w.sum() > 0 else float(np.mean(xs))
         near = 0.5 * float(np.min(np.diff(xs)))
-        if s.corner_lo and x - s.lo < near:
-            return [Touch(CORNER, s.lo, s.lo, k, s.slope)]
-        if s.corner_hi and s.hi - x < near:
-            return [Touch(CORNER, s.hi, s.hi, k, s.slope)]
+        for edge in (s.lo, s.hi):
+            owner = corner_owner(sups, edge)
+            if owner is not None and abs(x - edge) < near:
+                return [Touch(CORNER, edge, edge, owner, sups[owner].slope)]
+        x = min(max(x, s.lo + near), s.hi - near)
         return [Touch(POINT, x, x, k, s.slope)]
-    lo_corner = s.corner_lo and abs(xs[0] - s.lo) < 1e-12
-    hi_corner = s.corner_hi and abs(xs[-1] - s.hi) < 1e-12
+    lo_owner = corner_owner(sups, s.lo) if abs(xs[0] - s.lo) < 1e-12 else None
+    hi_owner = corner_owner(sups, s.hi) if abs(xs[-1] - s.hi) < 1e-12 else None
     out = []
-    if lo_corner:
-        out.append(Touch(CORNER, s.lo, s.lo, k, s.slope))
+    if lo_owner is not None:
+        out.append(Touch(CORNER, s.lo, s.lo, lo_owner, sups[lo_owner].slope))
         xs = xs[1:]
-    tail = [Touch(CORNER, s.hi, s.hi, k, s.slope)] if hi_corner else []
-    if hi_corner:
+    tail = []
+    if hi_owner is not None and len(xs):
+        tail = [Touch(CORNER, s.hi, s.hi, hi_owner, sups[hi_owner].slope)]
         xs = xs[:-1]
     if len(xs) == 1:
         x = float(xs[0])

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import _beam
 from ._beam import FLAT, POINT, TIP, PieceTable
-from ._ground_qp import solve_qp, supports, topology_from_qp
+from ._ground_qp import corner_owner, solve_qp, supports, topology_from_qp
 from ._grounded import (
     CORNER,
     EdgeReached,
@@ -149,6 +149,11 @@ def repairs(tab, sups, touches, violation: Violation, tol) -> list[list[Touch]]:
         if k is None:
             return []
         point = _near(sups, k, x, pad)
+        if min(x - tab.x0, tab.x1 - x) <= pad:  # at an end: the tip touches there
+            end = tab.x0 if x - tab.x0 <= pad else tab.x1
+            tip = Touch(TIP, end, end, k, sups[k].slope)
+            if not any(t.kind == TIP and t.a == end for t in touches):
+                return [_insert(touches, tip), _insert(touches, point)]
         added = [_insert(touches, point)]
         # beside a corner on this support: the strip dips into the support next to it
         # (the corner's one-sided slope condition fails), so the contact moves inside
@@ -253,7 +258,7 @@ def edge_repairs(sups, failure: EdgeReached, pad: float) -> list[list[Touch]]:
     t = touches[i]
     s = sups[t.support]
     # a ridge's corner belongs to the support left of it: look at every support
-    owner = _corner_at(sups, edge)
+    owner = corner_owner(sups, edge)
     is_corner = owner is not None
     rest = touches[:i] + touches[i + 1 :]
     corner = Touch(CORNER, edge, edge, t.support if owner is None else owner, s.slope)
@@ -282,14 +287,6 @@ def failure_repairs(sups, touches) -> list[list[Touch]]:
     order = sorted(range(len(touches)), key=lambda i: touches[i].kind != CORNER)
     out += [touches[:i] + touches[i + 1 :] for i in order]
     return [o for o in out if o]
-
-
-def _corner_at(sups, x: float) -> int | None:
-    """The support that has a corner at ``x`` (m), if any."""
-    for k, s in enumerate(sups):
-        if (s.corner_lo and s.lo == x) or (s.corner_hi and s.hi == x):
-            return k
-    return None
 
 
 def key(touches) -> tuple:
@@ -324,11 +321,48 @@ def search(tab, sups, start, tol, run: dict) -> GroundSolution | None:
         run["nit"] += it
         checked = check(tab, sups, touches, spans, tol)
         if not checked.violations:
-            return GroundSolution(touches, spans, checked, it)
+            return _lying_merged(tab, sups, GroundSolution(touches, spans, checked, it), tol)
         worst = _worst(checked.violations)
         run["last"] = f"{worst.kind} at {worst.x * 1e3:.4g} mm"
         stack += repairs(tab, sups, touches, worst, tol)[::-1]
     return None
+
+
+def _lying_merged(tab, sups, sol: GroundSolution, tol) -> GroundSolution:
+    """The certified ``sol`` with neighbouring contacts on one support merged into one
+    flat region wherever the strip lies on the ground between them (to ``tol.below``):
+    the same solution, as the flat ground's search would report it."""
+    while True:
+        touches = sol.touches
+        breaks, yc, _ = sol.check.pieces
+        merged = None
+        for i in range(len(touches) - 1):
+            t, u = touches[i], touches[i + 1]
+            if t.support != u.support or CORNER in (t.kind, u.kind) or TIP in (t.kind, u.kind):
+                continue
+            s = sups[t.support]
+            x = np.linspace(t.b, u.a, 9)
+            gap = _heights(breaks, yc, x) - (s.y_lo + s.slope * (x - s.lo))
+            if np.max(np.abs(gap)) <= tol.below:
+                flat = Touch(FLAT, t.a, u.b, t.support, s.slope)
+                merged = touches[:i] + [flat] + touches[i + 2 :]
+                break
+        if merged is None:
+            return sol
+        try:
+            found, spans, it = newton(tab, sups, merged, tol.moment_scale)
+        except GroundFailure:
+            return sol
+        checked = check(tab, sups, found, spans, tol)
+        if checked.violations:
+            return sol
+        sol = GroundSolution(found, spans, checked, sol.iterations + it)
+
+
+def _heights(breaks, yc, x):
+    k = np.clip(np.searchsorted(breaks, x, side="right") - 1, 0, len(breaks) - 2)
+    t = x - breaks[k]
+    return (((yc[0, k] * t + yc[1, k]) * t + yc[2, k]) * t + yc[3, k]) * t + yc[4, k]
 
 
 def _worst(violations):

@@ -40,6 +40,9 @@ force k (height - h) equals the force on it to this (what the result reports as
 SPRING_MAX_ITER = 30
 HEIGHT_STEP = 1e-8
 """Relative to the strip length: the difference step of a platform height."""
+CARRY_MARGIN = 1e-9
+"""Relative to the strip length: a centre of mass closer than this to the outer edge of
+the platforms under the strip balances on it, a knife edge taken as not carried."""
 MIN_STEP = 1e-3
 """The smallest fraction of a Newton step on the heights the line search tries."""
 
@@ -55,7 +58,7 @@ def check_ground(ground, problem) -> None:
     if not isinstance(ground, Platforms | Profile):
         raise ConfigError(f"ground: expected None, Platforms or Profile, got {ground!r}")
     if isinstance(ground, Profile):
-        raise ConfigError("ground: a Profile is not supported yet (platforms only)")
+        ground.check_covers(problem.tab.x0, problem.tab.x1)
     if problem.clamp_left or problem.clamp_right:
         raise ConfigError("clamp: not supported with a ground other than the flat one")
     if problem.g == 0:
@@ -77,7 +80,8 @@ def _check_carried(ground: Platforms, problem) -> None:
     sums = problem.weight_sums
     # the weights' moment about the centre over their force: the centre of mass
     com = sums[1] / sums[0] if sums and sums[0] else 0.0
-    if not lo < com < hi:
+    margin = CARRY_MARGIN * (tab.x1 - tab.x0)
+    if not lo + margin < com < hi - margin:
         raise NoEquilibriumError(
             f"no equilibrium: the platforms do not carry the strip (its centre of mass at "
             f"{com * 1e3:.4g} mm is not over {lo * 1e3:g} .. {hi * 1e3:g} mm, where the "
