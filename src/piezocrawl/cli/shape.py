@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import PiezocrawlError
+from ..errors import ConfigError, PiezocrawlError
 from ..units import to_si
-from .files import save_figure
+from .files import check_text_file, save_figure
 from .format import ROUND_OFF, format_number, format_table, print_json
 from .options import add_output_args, add_robot_args, robot_from_args
 from .parser import Parser
@@ -125,7 +126,29 @@ def _solve(robot, args):
         g=0.0 if args.no_gravity else args.g,
         clamp=args.clamp,
         allow_out_of_rating=args.allow_out_of_rating,
+        ground=_ground(args),
     )
+
+
+def _ground(args):
+    """``--platforms`` or ``--ground FILE`` as the solver's ground (None: flat)."""
+    from ..ground import load_profile, parse_platforms
+
+    if getattr(args, "platforms", None) is not None:
+        try:
+            return parse_platforms(args.platforms)
+        except ConfigError as exc:
+            message = str(exc)
+            if not message.startswith("--platforms"):
+                message = f"--platforms {args.platforms}: {message}"
+            raise ConfigError(message) from None
+    path = getattr(args, "ground", None)
+    if path is None:
+        return None
+    if not Path(path).is_file():
+        raise ConfigError(f"--ground: no such file: {path} (a CSV of x_mm,height_mm)")
+    check_text_file(path, "--ground", "CSV")
+    return load_profile(path)
 
 
 @dataclass(frozen=True)
@@ -188,6 +211,8 @@ def _print_shape(robot, eq, asym) -> None:
     if robot.n_actuators:
         forces = ", ".join(p.mn(f, 3) for f in eq.actuator_contact_force)
         print(f"  contact force per actuator (mN): {forces}")
+    if eq.platform_forces is not None:
+        print(f"  force on each platform (mN): {', '.join(p.mn(f, 3) for f in eq.platform_forces)}")
     for r in eq.clamp_reactions:
         print(
             f"  clamp {r.side}: force {p.mn(r.force, 4)} mN (up), couple "
@@ -252,6 +277,18 @@ def add_command(parser: Parser) -> None:
         choices=["left", "right", "both"],
         help="hold that end flat at y = 0 (the paper's clamped-actuator set-ups); the clamp's "
         "force and couple are reported",
+    )
+    ground = p.add_mutually_exclusive_group()
+    ground.add_argument(
+        "--platforms",
+        metavar="START_MM:END_MM[:STIFFNESS_N_PER_M],...",
+        help="rigid flat platforms (or scales on springs) from the centre, gaps between "
+        "them, e.g. -245:-155,-145:-55,-45:45,55:145,155:245 (the paper's rig)",
+    )
+    ground.add_argument(
+        "--ground",
+        metavar="FILE",
+        help="a piecewise-linear ground: a CSV of x_mm,height_mm (steps: two rows at one x)",
     )
     add_output_args(p, "save the shape and contact forces")
     p.set_defaults(func=cmd_shape)
