@@ -272,3 +272,21 @@ def test_soft_scales_hold_their_own_spring_law(volts):
     summary = eq.summary()
     assert summary["platform_forces_N"] == list(eq.platform_forces)
     assert summary["spring_residual_N"] == eq.spring_residual
+
+
+# ------------------------------------------------------------ compiled and reference
+@pytest.mark.parametrize("volts", [V_ON, [0, 100, 0, 0, 50], [300, 0, -200, 200, 200]])
+def test_compiled_and_reference_paths_give_the_same_bits(volts):
+    from piezocrawl import _beam
+
+    results = []
+    for compiled in (True, False):
+        previous = _beam.set_compiled(compiled)
+        try:
+            results.append(solve(PAPER, volts, ground=RIG))
+        finally:
+            _beam.set_compiled(previous)
+    fast, slow = results
+    assert fast.platform_forces == slow.platform_forces
+    for a, b in zip(fast.pieces, slow.pieces, strict=True):
+        assert np.array_equal(a, b)

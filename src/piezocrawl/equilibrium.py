@@ -863,6 +863,10 @@ def checked_result(
         topologies_tried=tried,
         certificate=certificate,
         limit=None,
+        ground=None,
+        platform_forces=None,
+        platform_heights=None,
+        spring_residual=None,
         # what Equilibrium.point_forces() would compute from the same fields, kept
         _point_forces=tuple(ground),
     )
