@@ -290,3 +290,15 @@ def test_compiled_and_reference_paths_give_the_same_bits(volts):
     assert fast.platform_forces == slow.platform_forces
     for a, b in zip(fast.pieces, slow.pieces, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_solve_many_and_prepared_take_the_ground():
+    from piezocrawl import solve_many
+    from piezocrawl.solver import Prepared
+
+    rows = [[0, 100, 0, 0, 50], [0, 110, 0, 0, 50]]
+    many = solve_many(PAPER, rows, ground=RIG)
+    for eq, volts in zip(many, rows, strict=True):
+        alone = solve(PAPER, volts, ground=RIG)
+        assert eq.platform_forces == alone.platform_forces
+        assert Prepared(PAPER).solve(volts, ground=RIG).platform_forces == alone.platform_forces

@@ -147,8 +147,9 @@ def solve(
     volts = (voltages, model_voltages, allow_out_of_rating)
     prepared = _prepared(robot, masses, clamp, g, volts)
     if ground is not None:
-        problem = prepared.loads.problem(robot, *converted(robot, *volts))
-        return solve_ground(problem, ground, mesh_size, raise_on_failure)
+        return prepared.solve(voltages, model_voltages=model_voltages, ground=ground,
+                              allow_out_of_rating=allow_out_of_rating, mesh_size=mesh_size,
+                              raise_on_failure=raise_on_failure)
     return _run(prepared, volts, initial, mesh_size, raise_on_failure)
 
 
@@ -183,9 +184,13 @@ class Prepared:
         initial: Equilibrium | list | None = None,
         mesh_size: float | None = None,
         raise_on_failure: bool = True,
+        ground=None,
     ) -> Equilibrium:
         """:func:`solve` of this robot and these loads (its parameters)."""
         volts = (voltages, model_voltages, allow_out_of_rating)
+        if ground is not None:
+            problem = self.loads.problem(self.robot, *converted(self.robot, *volts))
+            return solve_ground(problem, ground, mesh_size, raise_on_failure)
         return _run(self, volts, initial, mesh_size, raise_on_failure)
 
 
