@@ -39,12 +39,19 @@ NEWTON_ACCEPT = 1e-12
 """Relative to the moment scale: a residual that stops falling below this is
 converged too (round-off of the span integrals of a long topology)."""
 NEWTON_MAX_ITER = 40
+NEWTON_PATIENCE = 15
+"""Iterations after which a residual still above :data:`NEWTON_STALLED` ends the
+topology: converging solves were far below it by then (a stalled one took the whole
+budget, 40 Jacobians, a third of the slow solves' time)."""
+NEWTON_STALLED = 1e-6
 GAP = 1e-9
 """Relative to the strip length: positions stay this far apart and inside supports."""
 POSITION_STEP = 1e-8
 """Relative to the strip length: the difference step of a position."""
 SLOPE_STEP = 1e-6
 """The difference step of a corner's slope (the residuals are linear in it)."""
+CACHE_SIZE = 4096
+"""Spans one Newton solve keeps (:func:`residuals`)."""
 OUT_OF_SUPPORT = 5
 """Full Newton steps in a row that would take a contact off its support before the
 topology is given up for the edge (:class:`EdgeReached`)."""
@@ -194,10 +201,21 @@ def unknowns(tab: PieceTable, touches) -> list[tuple[int, int]]:
     return out
 
 
-def residuals(tab: PieceTable, sups, touches):
+def residuals(tab: PieceTable, sups, touches, cache: dict | None = None):
     """(moment residuals, spans): moment continuity at touch points and corners,
-    M = -EI kappa0 at the inner edges of flat regions."""
-    spans = [solve_span(tab, *s) for s in spans_of(tab, sups, touches)]
+    M = -EI kappa0 at the inner edges of flat regions. ``cache`` memoises the spans
+    by their ends (a difference column moves one unknown: one or two spans change)."""
+    if cache is None:
+        spans = [solve_span(tab, *s) for s in spans_of(tab, sups, touches)]
+    else:
+        if len(cache) > CACHE_SIZE:
+            cache.clear()
+        spans = []
+        for s in spans_of(tab, sups, touches):
+            sp = cache.get(s)
+            if sp is None:
+                sp = cache[s] = solve_span(tab, *s)
+            spans.append(sp)
     by_end = {s.b: s for s in spans}
     by_start = {s.a: s for s in spans}
     res = []
@@ -277,7 +295,8 @@ def newton(tab: PieceTable, sups, touches, scale: float):
     slots = unknowns(tab, touches)
     length = tab.x1 - tab.x0
     gap = GAP * length
-    r, spans = residuals(tab, sups, touches)
+    cache: dict = {}
+    r, spans = residuals(tab, sups, touches, cache)
     if len(r) != len(slots):
         raise GroundFailure("the topology's equations do not match its unknowns", touches)
     if not slots:
@@ -290,7 +309,7 @@ def newton(tab: PieceTable, sups, touches, scale: float):
     for it in range(1, NEWTON_MAX_ITER + 1):
         if norm < NEWTON_RTOL:
             return touches, spans, it - 1
-        J = _jacobian(tab, sups, touches, slots, z, r, scale, steps, gap)
+        J = _jacobian(tab, sups, touches, slots, z, r, scale, steps, cache)
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
@@ -302,7 +321,7 @@ def newton(tab: PieceTable, sups, touches, scale: float):
         outside = outside + 1 if away is not None else 0
         if outside >= OUT_OF_SUPPORT:
             raise EdgeReached("a contact runs off its support", touches, *away)
-        found = _damped(tab, sups, touches, slots, z, step, norm, scale, gap)
+        found = _damped(tab, sups, touches, slots, z, step, norm, scale, gap, cache)
         if found is None:
             if away is not None:
                 raise EdgeReached("a contact runs off its support", touches, *away)
@@ -310,13 +329,15 @@ def newton(tab: PieceTable, sups, touches, scale: float):
         t, z, r, spans, touches, new = found
         if new < NEWTON_ACCEPT and new >= 0.5 * norm:
             return touches, spans, it
+        if it >= NEWTON_PATIENCE and new > NEWTON_STALLED:
+            raise GroundFailure(f"no convergence in {it} iterations (stalled)", touches)
         norm = new
     if norm < NEWTON_ACCEPT:
         return touches, spans, NEWTON_MAX_ITER
     raise GroundFailure(f"no convergence in {NEWTON_MAX_ITER} iterations", touches)
 
 
-def _jacobian(tab, sups, touches, slots, z, r, scale, steps, gap):
+def _jacobian(tab, sups, touches, slots, z, r, scale, steps, cache):
     n = len(z)
     J = np.empty((n, n))
     for k in range(n):
@@ -329,19 +350,19 @@ def _jacobian(tab, sups, touches, slots, z, r, scale, steps, gap):
                 break
         else:
             raise GroundFailure("a difference step crosses a neighbouring contact", touches)
-        rk, _ = residuals(tab, sups, fk)
+        rk, _ = residuals(tab, sups, fk, cache)
         J[:, k] = (np.asarray(rk) / scale - r) / (sign * h)
     return J
 
 
-def _damped(tab, sups, touches, slots, z, step, norm, scale, gap):
+def _damped(tab, sups, touches, slots, z, step, norm, scale, gap, cache):
     t = 1.0
     while t >= 1e-6:
         zt = z + t * step
         ft = with_values(touches, slots, zt)
         if ordered(tab, sups, ft, gap):
             try:
-                rt, st = residuals(tab, sups, ft)
+                rt, st = residuals(tab, sups, ft, cache)
             except GroundFailure:
                 rt = None
             if rt is not None:
