@@ -129,7 +129,9 @@ class Certificate:
     moment_balance_error: float
     """|sum of moments about the centre| / (force scale x length + couples)."""
     min_height_m: float
-    """Lowest height of the exact solution, m (0 where it touches; round-off below)."""
+    """Lowest height of the exact solution, m (0 where it touches; round-off below); on
+    platforms or a profile (``solve(..., ground=)``) the least height above the ground,
+    over the stretches that have ground."""
     min_point_force_N: float | None
     """Smallest ground point force (touch points, tips, flat edges), N; None if none."""
 
