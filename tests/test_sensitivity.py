@@ -60,9 +60,15 @@ def test_the_residual_curvature_derivative_is_the_voltage_derivative_over_gamma(
 
 def test_derivatives_agree_with_a_64_times_finer_step():
     """Central differences at 1/64 of the module's step, taken here, lie within the
-    module's error estimate (plus round-off)."""
+    module's error estimate (plus round-off). The robot's own parameters only: the
+    ground step's is checked against plain solves at 1 um (its solver certifies
+    positions to ~1e-9 of the length, too coarse for differences 64 times finer)."""
     masses = [(-0.1, 0.004), (0.2, 0.003)]
-    result = sens.sensitivity(PAPER, RAISED_LEFT, masses=masses, margins=False)
+    state = sens.State(PAPER, tuple(RAISED_LEFT), masses=tuple(masses))
+    own = [p for p in sens.default_perturbations(state) if not p.name.startswith("ground")]
+    result = sens.sensitivity(
+        PAPER, RAISED_LEFT, masses=masses, perturbations=own, margins=False
+    )
     for p, d in zip(result.perturbations, result.derivatives, strict=True):
         assert d.kind == "central", p.name
         h = d.step / 64
@@ -213,7 +219,7 @@ def test_no_reversal_within_the_range_says_so():
 def test_the_summary_is_json_ready():
     result = sens.sensitivity(PAPER, RAISED_LEFT, masses=END_MASSES)
     data = json.loads(json.dumps(result.summary()))
-    assert data["heavier_end"] == "left" and len(data["parameters"]) == 7
+    assert data["heavier_end"] == "left" and len(data["parameters"]) == 8
     row = data["parameters"][0]
     assert row["name"] == "residual_curvature[0]" and row["unit"] == "1/m"
     assert len(row["derivative"]["d_actuator_contact_force_N_per_unit"]) == 5
@@ -241,17 +247,30 @@ def test_the_ground_perturbations_build_their_grounds():
     assert sens.foundation_modulus().apply(state, 5e4).ground.modulus == pytest.approx(1.05e6)
 
 
-def test_ground_perturbations_are_listed_once_solve_takes_a_ground(monkeypatch):
-    from piezocrawl import _perturbations
-
-    names = [p.name for p in sens.default_perturbations(sens.State(PAPER, (0,) * 5))]
-    if not sens.GROUND_PERTURBATIONS:
-        assert not any(n.startswith(("ground", "foundation")) for n in names)
-    monkeypatch.setattr(_perturbations, "GROUND_PERTURBATIONS", True)
+def test_the_ground_step_is_listed_and_its_derivative_matches_plain_solves():
+    """A step of the flat ground at x = 0 (everything right of it raised): the default
+    list has it, a step of 0 is the flat ground, and the derivative agrees with central
+    differences of plain solves on hand-built profiles (h = 1 um, far finer than the
+    sensitivity's 10 um step: O(h^2) apart)."""
     names = [p.name for p in sens.default_perturbations(sens.State(PAPER, (0,) * 5))]
     assert "ground_step[0 m]" in names
     on_soil = sens.State(PAPER, (0,) * 5, ground=Foundation(1e6))
     assert [p.name for p in sens.default_perturbations(on_soil)][-1] == "foundation_modulus"
+    step = [p for p in sens.default_perturbations(sens.State(PAPER, tuple(RAISED_LEFT)))
+            if p.name.startswith("ground_step")]
+    result = sens.sensitivity(PAPER, RAISED_LEFT, perturbations=step, margins=False)
+    (derivative,) = result.derivatives
+
+    def halves(height):
+        ground = Profile((-1.0, 0.0, 0.0, 1.0), (0.0, 0.0, height, height))
+        eq = solve(PAPER, RAISED_LEFT, ground=ground)
+        return np.array(eq.half_contact_force)
+
+    flat = np.array(solve(PAPER, RAISED_LEFT).half_contact_force)
+    assert halves(0.0) == pytest.approx(flat, abs=1e-12)
+    h = 1e-6
+    expected = (halves(h) - halves(-h)) / (2 * h)
+    assert np.array(derivative.half_forces) == pytest.approx(expected, rel=0.02, abs=1.0)
 
 
 def test_cli_prints_the_sensitivity(capsys):

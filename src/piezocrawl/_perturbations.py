@@ -12,7 +12,6 @@ to a state. A new one is a factory of a few lines.
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,9 +22,6 @@ from .ground import Foundation, Platform, Platforms, Profile
 from .robot import Robot
 from .solver import solve
 
-GROUND_PERTURBATIONS = "ground" in inspect.signature(solve).parameters
-"""Whether :func:`solve` takes ``ground=`` (then :func:`default_perturbations` lists
-the ground step and the foundation modulus)."""
 RESIDUAL_CURVATURE_SCALE = 0.01
 """1/m: 1.4 % of what 300 V gives a P2 actuator of the presets (0.70 1/m)."""
 RESIDUAL_CURVATURE_REACH = 1.0
@@ -204,16 +200,15 @@ def foundation_modulus() -> Perturbation:
 
 def default_perturbations(state: State) -> list[Perturbation]:
     """Residual curvature of every segment, position of every mass and payload, and the
-    ground ones when :data:`GROUND_PERTURBATIONS`: a step at the centre (not on a
-    foundation) or the foundation's modulus."""
+    ground's: a step at the centre (not on a foundation or a platform there) or the
+    foundation's modulus."""
     out = [residual_curvature(i) for i in range(len(state.robot.segments))]
     out += [mass_position(k) for k in range(len(state.masses))]
     out += [payload_position(k) for k in range(len(state.robot.payloads))]
-    if GROUND_PERTURBATIONS:
-        if isinstance(state.ground, Foundation):
-            out.append(foundation_modulus())
-        elif not _centre_on_platform(state.ground):
-            out.append(ground_step(0.0))
+    if isinstance(state.ground, Foundation):
+        out.append(foundation_modulus())
+    elif not _centre_on_platform(state.ground):
+        out.append(ground_step(0.0))
     return out
 
 

@@ -22,9 +22,9 @@ of left minus right half force).
 
 Perturbations are data (:class:`Perturbation`: name, unit, natural scale, reach, and
 how it changes a :class:`State`); :func:`default_perturbations` lists the residual
-curvature of every segment, the position of every point mass and payload, and, when
-:func:`~piezocrawl.solver.solve` takes a ``ground``, a ground step under the strip's
-centre and the foundation modulus (:data:`GROUND_PERTURBATIONS`).
+curvature of every segment, the position of every point mass and payload, and a ground
+step under the strip's centre (a step at x = 0 of the flat ground or a profile, the
+platforms right of a gap there) or, on a foundation, its modulus.
 """
 
 from __future__ import annotations
@@ -38,7 +38,6 @@ from scipy.optimize import brentq
 
 from ._perturbations import (
     BALANCED,
-    GROUND_PERTURBATIONS,
     Perturbation,
     State,
     default_perturbations,
@@ -53,7 +52,6 @@ from .equilibrium import Equilibrium
 from .errors import ConfigError
 
 __all__ = [
-    "GROUND_PERTURBATIONS",
     "Derivative",
     "Margin",
     "Perturbation",
