@@ -1,0 +1,500 @@
+"""The discretised Winkler-foundation problem: a Hermite-cubic mesh, the foundation's
+energy integrated exactly on each element's pressed part, and the damped Newton that
+minimises it (private; :mod:`piezocrawl._foundation` is the driver and documents the
+method, its error bound and its limits).
+
+The discrete energy of the nodal heights and slopes u is
+
+    E(u) = 1/2 u'Ku + c'u + 1/2 k_w sum_e l_e int_0^1 (y_e(t)^-)^2 dt,
+
+K the Hermite bending stiffness, c the consistent loads (weights, payloads and the
+natural curvature's -EI kappa0 [theta]), y_e the element's cubic in t in [0, 1]. An
+element's Bernstein coefficients bound its cubic: all negative, it is fully pressed;
+all >= 0, lifted; otherwise its roots (a safeguarded Newton on each monotone stretch,
+to a few ulps) cut it into pressed and lifted stretches, on which the monomial moments
+of t^0..t^6 give the element's energy, gradient and Hessian exactly (the integrand
+vanishes at a root, so a moving root adds nothing to either). Everything is numpy on
+arrays, plain floats only for the few elements a root cuts: no compiled code.
+
+Why this module is long: it is one idea, the discrete problem and its solver, whose
+parts (the mesh data, the exact pressed moments, the energy and its derivatives, the
+banded step, the Newton with its line search and stopping rules, and the pressure field
+of a solution) are read together; the driver and the result live in
+:mod:`piezocrawl._foundation`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.linalg import LinAlgError, solveh_banded
+
+__all__ = [
+    "FULL",
+    "MAX_NEWTON",
+    "MeshSolution",
+    "PressureField",
+    "WinklerMesh",
+    "bonded_solution",
+    "build_mesh",
+    "coefficients",
+    "cubic",
+    "full_gradient",
+    "newton",
+    "pressed_moments",
+    "pressed_stretches",
+    "refined",
+    "residual",
+]
+
+MAX_NEWTON = 100
+"""Newton steps allowed per mesh; past it the solve fails (status 3)."""
+STEP_TOLERANCE = 1e-10
+"""Newton stops after a full step that moves no height by more than this fraction of
+the height scale (the largest |y|, at least the uniform sink q g / k_w)."""
+ARMIJO = 1e-4
+"""Sufficient decrease of the line search: E(u + s d) <= E(u) + ARMIJO s grad.d."""
+ROUND_OFF_STEP = 1e-7
+"""A step below this fraction of the heights that is no longer contracting
+(:data:`STAGNATION`) is round-off: Newton has converged (:func:`_newton`)."""
+STAGNATION = 0.9
+"""A step at least this fraction of the one before is no longer contracting."""
+RIGID_CONDITION = 1e-9
+"""A free strip's pressed set pins its rigid-body modes when the determinant of its
+second-moment matrix exceeds this fraction of the whole strip's scale (length^4)."""
+ROUND_OFF = 1e-12
+"""A predicted decrease grad.d below this fraction of the energy's terms is not
+resolved by the energy's round-off: the line search then takes the full step (the
+iterate is within Newton's quadratic convergence there)."""
+MAX_HALVINGS = 40
+ROOT_STEPS = 80
+# Hermite basis on t in [0, 1], dofs (y_i, l y'_i, y_i+1, l y'_i+1): rows are the
+# monomial coefficients (1, t, t^2, t^3) of each basis function
+_BASIS = np.array(
+    [[1.0, 0.0, -3.0, 2.0], [0.0, 1.0, -2.0, 1.0], [0.0, 0.0, 3.0, -2.0], [0.0, 0.0, -1.0, 1.0]]
+)
+_HANKEL = np.add.outer(np.arange(4), np.arange(4))  # M[i, j] = moment of t^(i+j)
+_MOMENT_FORMS = np.einsum(
+    "jp,spq,kq->sjk", _BASIS, (_HANKEL == np.arange(7)[:, None, None]).astype(float), _BASIS
+).reshape(7, 16)
+"""B H_p B' for p = 0..6 (H_p[i, j] = 1 where i + j = p), flattened: the foundation's
+element Hessian per unit pressed moment of t^p, before the dofs' scaling."""
+
+
+@dataclass(frozen=True)
+class WinklerMesh:
+    """One mesh's data: nodes, element lengths, EI and kappa0 per element, the linear
+    term c of E = 1/2 u'Ku + c'u + foundation, the element stiffnesses, fixed dofs."""
+
+    nodes: np.ndarray
+    ell: np.ndarray
+    EI: np.ndarray
+    kappa: np.ndarray
+    load: np.ndarray
+    stiffness: np.ndarray
+    fixed: np.ndarray
+    kw: float
+    dof_scale: np.ndarray
+    """(ne, 4): (1, l, 1, l): the element's dofs (y_i, y'_i, y_i+1, y'_i+1) times this
+    are those of the basis :data:`_BASIS` in t."""
+    outer_scale: np.ndarray
+    """(ne, 4, 4): k_w l dof_scale_j dof_scale_k, the foundation blocks' scale."""
+
+    @property
+    def n_dof(self) -> int:
+        return 2 * self.nodes.size
+
+
+def build_mesh(tab, nodes, piece, clamp_left, clamp_right, kw) -> WinklerMesh:
+    """The mesh ``nodes`` (element ``piece`` indices into the table ``tab``)."""
+    ell = np.diff(nodes)
+    EI = np.asarray(tab.EI)[piece]
+    kappa = np.asarray(tab.kappa)[piece]
+    w = tab.g * np.asarray(tab.q)[piece] * ell  # each element's weight
+    ek = EI * kappa
+    c = np.zeros(2 * nodes.size)
+    c[0:-2:2] += w / 2
+    c[2::2] += w / 2
+    c[1:-2:2] += w * ell / 12 + ek  # -int EI kappa0 N'' for the slope dofs
+    c[3::2] -= w * ell / 12 + ek
+    mass_nodes = np.searchsorted(nodes, np.asarray(tab.x))
+    np.add.at(c, 2 * mass_nodes, tab.g * np.asarray(tab.mass))
+    l1, l2 = ell, ell * ell
+    one = np.ones_like(ell)
+    K = (
+        np.stack(
+            [
+                np.stack([12 * one, 6 * l1, -12 * one, 6 * l1], axis=1),
+                np.stack([6 * l1, 4 * l2, -6 * l1, 2 * l2], axis=1),
+                np.stack([-12 * one, -6 * l1, 12 * one, -6 * l1], axis=1),
+                np.stack([6 * l1, 2 * l2, -6 * l1, 4 * l2], axis=1),
+            ],
+            axis=1,
+        )
+        * (EI / ell**3)[:, None, None]
+    )
+    fixed = np.zeros(2 * nodes.size, dtype=bool)
+    fixed[:2] = clamp_left
+    fixed[-2:] = clamp_right
+    scale = np.stack([one, ell, one, ell], axis=1)
+    outer = (kw * ell)[:, None, None] * scale[:, :, None] * scale[:, None, :]
+    return WinklerMesh(nodes, ell, EI, kappa, c, K, fixed, kw, scale, outer)
+
+
+def coefficients(m: WinklerMesh, u: np.ndarray) -> np.ndarray:
+    """Each element's cubic y(t) = a0 + a1 t + a2 t^2 + a3 t^3, t in [0, 1], (ne, 4)."""
+    return (element_dofs(u) * m.dof_scale) @ _BASIS
+
+
+def element_dofs(u: np.ndarray) -> np.ndarray:
+    """(ne, 4): every element's dofs (y_i, y'_i, y_i+1, y'_i+1)."""
+    return np.stack([u[0:-2:2], u[1:-2:2], u[2::2], u[3::2]], axis=1)
+
+
+def _foundation_blocks(m: WinklerMesh, mom: np.ndarray) -> np.ndarray:
+    """The foundation's element Hessians k_w l D M D' (D = diag(dof_scale) _BASIS, M the
+    pressed moments of t^(i+j)), as sum_p mom_p (k_w l S B H_p B' S): one product with
+    the constant :data:`_MOMENT_FORMS`."""
+    return (mom @ _MOMENT_FORMS).reshape(-1, 4, 4) * m.outer_scale
+
+
+def cubic(a: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return ((a[..., 3] * t + a[..., 2]) * t + a[..., 1]) * t + a[..., 0]
+
+
+def _element_stretches(c0: float, c1: float, c2: float, c3: float) -> list:
+    """The stretches [t0, t1] of [0, 1] where the cubic c0 + c1 t + c2 t^2 + c3 t^3 is
+    below 0, in order: its stationary points split [0, 1] into monotone stretches,
+    each sign change there is a root (:func:`_root`), and y keeps its sign between
+    neighbouring cuts. Plain floats: only the few elements a root may cut ask."""
+
+    def y(t):
+        return ((c3 * t + c2) * t + c1) * t + c0
+
+    A, B, C = 3 * c3, 2 * c2, c1  # y' = A t^2 + B t + C
+    stat = []
+    if A != 0.0:
+        disc = B * B - 4 * A * C
+        if disc > 0:
+            q = -0.5 * (B + math.copysign(math.sqrt(disc), B))
+            stat = [q / A] + ([C / q] if q != 0.0 else [])
+    elif B != 0.0:
+        stat = [-C / B]
+    ends = [0.0, *sorted(t for t in stat if 0.0 < t < 1.0), 1.0]
+    cuts = [0.0]
+    for lo, hi in zip(ends[:-1], ends[1:], strict=True):
+        flo, fhi = y(lo), y(hi)
+        if (flo < 0) != (fhi < 0):
+            cuts.append(_root(y, (c1, 2 * c2, 3 * c3), lo, hi, flo < 0))
+    cuts.append(1.0)
+    out = []
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        if b > a and y(0.5 * (a + b)) < 0:
+            if out and out[-1][1] == a:  # a root at a zero of y' (y touches 0): one stretch
+                a = out.pop()[0]
+            out.append((a, b))
+    return out
+
+
+def _root(y, d, lo: float, hi: float, neg_lo: bool) -> float:
+    """The root of ``y`` (a cubic, monotone on [lo, hi], its sign there changing;
+    ``d``: y' = d0 + d1 t + d2 t^2): Newton inside the bracket, bisection when a step
+    leaves it, until a step is a few ulps (3-6 Newton steps)."""
+    t = 0.5 * (lo + hi)
+    for _ in range(ROOT_STEPS):
+        f = y(t)
+        if f == 0.0:
+            return t
+        if (f < 0) == neg_lo:
+            lo = t
+        else:
+            hi = t
+        df = (d[2] * t + d[1]) * t + d[0]
+        step = t - f / df if df != 0.0 else math.nan
+        new = step if lo < step < hi else 0.5 * (lo + hi)
+        if abs(new - t) <= 4e-16 or hi - lo <= 4e-16:
+            return new
+        t = new
+    return t
+
+
+FULL = 1.0 / np.arange(1.0, 8.0)
+"""int_0^1 t^p dt, p = 0..6: a fully pressed element's moments."""
+_BERNSTEIN = np.array(
+    [[1.0, 1.0, 1.0, 1.0], [0.0, 1 / 3, 2 / 3, 1.0], [0.0, 0.0, 1 / 3, 1.0], [0.0, 0.0, 0.0, 1.0]]
+)
+"""Monomial (rows) to Bernstein coefficients (columns) of a cubic on [0, 1]."""
+
+
+def pressed_moments(a: np.ndarray) -> np.ndarray:
+    """int over the pressed part of [0, 1] of t^p, p = 0..6, per element (ne, 7). The
+    cubic lies in the hull of its Bernstein coefficients: all < 0, the element is fully
+    pressed; all >= 0, lifted; only the others are cut at their roots
+    (:func:`_element_stretches`)."""
+    b = a @ _BERNSTEIN
+    neg = b < 0
+    full = neg.all(axis=1)
+    mom = np.where(full[:, None], FULL[None, :], 0.0)
+    for e in np.flatnonzero(neg.any(axis=1) & ~full).tolist():
+        row = [0.0] * 7
+        for t0, t1 in _element_stretches(*a[e].tolist()):
+            p0 = p1 = 1.0
+            for p in range(7):
+                p0, p1 = p0 * t0, p1 * t1
+                row[p] += (p1 - p0) / (p + 1)
+        mom[e] = row
+    return mom
+
+
+def pressed_stretches(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every pressed stretch of the mesh: (element, t0, t1) arrays, left to right."""
+    neg = (a @ _BERNSTEIN) < 0
+    full = neg.all(axis=1)
+    rows = [(e, 0.0, 1.0) for e in np.flatnonzero(full).tolist()]
+    for e in np.flatnonzero(neg.any(axis=1) & ~full).tolist():
+        rows += [(e, t0, t1) for t0, t1 in _element_stretches(*a[e].tolist())]
+    if not rows:
+        return np.zeros(0, dtype=int), np.zeros(0), np.zeros(0)
+    rows.sort()
+    arr = np.array(rows)
+    return arr[:, 0].astype(int), arr[:, 1].copy(), arr[:, 2].copy()
+
+
+def _state(m: WinklerMesh, u: np.ndarray):
+    """E(u), its gradient (0 at fixed dofs), the Hessian's element blocks (ne, 4, 4)
+    (bending plus the foundation on the pressed part of each element) and the pressed
+    moments (:func:`_moments`). The foundation's element energy 1/2 k_w l a'Ma (a the
+    cubic's coefficients, M the pressed moments of t^(i+j)) is 1/2 u_e' H_e u_e with
+    H_e = k_w l D M D' = sum_p mom_p G_p (:attr:`WinklerMesh.moment_blocks`), and so are its
+    gradient H_e u_e and Hessian H_e: the integrand vanishes where a root moves."""
+    ue = element_dofs(u)
+    mom = pressed_moments((ue * m.dof_scale) @ _BASIS)
+    blocks = m.stiffness + _foundation_blocks(m, mom)
+    fe = np.matmul(blocks, ue[:, :, None])[:, :, 0]
+    energy = 0.5 * float(np.sum(ue * fe)) + float(m.load @ u)
+    grad = _scatter(m, fe) + m.load
+    grad[m.fixed] = 0.0
+    return energy, grad, blocks, mom
+
+
+def _scatter(m: WinklerMesh, fe: np.ndarray) -> np.ndarray:
+    """Element vectors (ne, 4) summed into the global dof vector."""
+    out = np.zeros(m.n_dof)
+    for j in range(4):
+        out[j : m.n_dof - 2 + j : 2] += fe[:, j]
+    return out
+
+
+_UPPER = [(p, q) for q in range(4) for p in range(q + 1)]
+
+
+def _banded(m: WinklerMesh, blocks: np.ndarray) -> np.ndarray:
+    """The element blocks assembled in LAPACK's upper banded storage (4, n_dof), the
+    fixed dofs' rows and columns replaced by the identity."""
+    ab = np.zeros((4, m.n_dof))
+    for p, q in _UPPER:
+        ab[3 + p - q, q : m.n_dof - 2 + q : 2] += blocks[:, p, q]
+    for i in np.flatnonzero(m.fixed):
+        ab[:3, i] = 0.0
+        ab[3, i] = 1.0
+        for d in range(1, 4):
+            if i + d < m.n_dof:
+                ab[3 - d, i + d] = 0.0
+    return ab
+
+
+def _bonded_blocks(m: WinklerMesh) -> np.ndarray:
+    """Hessian blocks with every element fully pressed (positive definite)."""
+    return m.stiffness + _foundation_blocks(m, np.broadcast_to(FULL, (m.ell.size, 7)))
+
+
+def _step(m: WinklerMesh, mom: np.ndarray, blocks: np.ndarray, grad: np.ndarray) -> np.ndarray:
+    """The Newton step -H^-1 grad; the fully bonded H where the pressed set does not
+    pin the rigid-body modes of a free strip (:func:`_pins_rigid_modes`): still a
+    descent direction."""
+    if not (m.fixed.any() or _pins_rigid_modes(m, mom)):
+        blocks = _bonded_blocks(m)
+    try:
+        return -solveh_banded(_banded(m, blocks), grad, check_finite=False)
+    except LinAlgError:
+        return -solveh_banded(_banded(m, _bonded_blocks(m)), grad, check_finite=False)
+
+
+def _pins_rigid_modes(m: WinklerMesh, mom: np.ndarray) -> bool:
+    """Whether the foundation's stiffness on the pressed set holds the rigid-body modes
+    y = 1 and y = x - xc of a free strip: the 2x2 matrix int_pressed [1, s; s, s^2] dx
+    (s about the mid-point) is well conditioned against the whole strip's."""
+    x0, xc = m.nodes[:-1], 0.5 * (m.nodes[0] + m.nodes[-1])
+    s0 = x0 - xc
+    i0 = m.ell * mom[:, 0]
+    i1 = m.ell * (s0 * mom[:, 0] + m.ell * mom[:, 1])
+    i2 = m.ell * (s0 * s0 * mom[:, 0] + 2 * s0 * m.ell * mom[:, 1] + m.ell**2 * mom[:, 2])
+    a, b, c = i0.sum(), i1.sum(), i2.sum()
+    length = m.nodes[-1] - m.nodes[0]
+    det = a * c - b * b
+    return bool(det > RIGID_CONDITION * length**4 and a > 0)
+
+
+def newton(m: WinklerMesh, u: np.ndarray, scale: float) -> tuple[np.ndarray, int, bool]:
+    """Damped Newton from ``u``: (solution, steps, converged). ``scale``: the height
+    scale of :data:`STEP_TOLERANCE`. Converged after a full step below
+    STEP_TOLERANCE of the heights, or below :data:`ROUND_OFF_STEP` of them that is no
+    smaller than :data:`STAGNATION` times the step before: the round-off floor of a
+    fine mesh (its stiffness grows as h^-3), where Newton stops contracting."""
+    energy, grad, blocks, mom = _state(m, u)
+    previous = math.inf
+    for it in range(1, MAX_NEWTON + 1):
+        d = _step(m, mom, blocks, grad)
+        size = float(np.max(np.abs(d[0::2])))
+        height = max(scale, float(np.max(np.abs(u[0::2]))))
+        small = size <= STEP_TOLERANCE * height or (
+            size <= ROUND_OFF_STEP * height and size >= STAGNATION * previous
+        )
+        previous = size
+        slope = float(grad @ d)
+        # a decrease below the energy's round-off cannot be measured: the full step
+        resolved = -slope > ROUND_OFF * (abs(energy) + abs(float(m.load @ u)))
+        s = 1.0
+        for _ in range(MAX_HALVINGS):
+            trial = u + s * d
+            e_trial, g_trial, b_trial, m_trial = _state(m, trial)
+            if small or not resolved or e_trial <= energy + ARMIJO * s * slope:
+                break
+            s *= 0.5
+        u, energy, grad, blocks, mom = trial, e_trial, g_trial, b_trial, m_trial
+        if small and s == 1.0:
+            return u, it, True
+    return u, MAX_NEWTON, False
+
+
+def bonded_solution(m: WinklerMesh, near: np.ndarray) -> np.ndarray:
+    """The linear solution with the foundation bonded (pressing and pulling) on the
+    elements ``near`` and nowhere else; bonded everywhere where that leaves a free
+    strip's rigid-body modes unpinned (the matrix is then not positive definite)."""
+    mom = np.where(near[:, None], FULL[None, :], 0.0)
+    blocks = m.stiffness + _foundation_blocks(m, mom)
+    load = np.where(m.fixed, 0.0, m.load)  # a clamp holds its dofs at 0
+    try:
+        return -solveh_banded(_banded(m, blocks), load, check_finite=False)
+    except LinAlgError:
+        return -solveh_banded(_banded(m, _bonded_blocks(m)), load, check_finite=False)
+
+
+@dataclass(frozen=True)
+class MeshSolution:
+    mesh: WinklerMesh
+    u: np.ndarray
+    steps: int
+    converged: bool
+
+    @cached_property
+    def coefficients(self) -> np.ndarray:
+        return coefficients(self.mesh, self.u)
+
+    @cached_property
+    def pressure(self) -> PressureField:
+        e, t0, t1 = pressed_stretches(self.coefficients)
+        return PressureField(self.mesh.nodes, self.coefficients, e, t0, t1, self.mesh.kw)
+
+
+@dataclass(frozen=True)
+class PressureField:
+    """The foundation's pressure on a solution, N/m (whole width): k_w (-y)^+, y the
+    mesh's cubics, and the pressed stretches ``t0..t1`` of ``element`` (local t in
+    [0, 1]) on which it is not zero. Integrals are exact (polynomials)."""
+
+    nodes: np.ndarray
+    coefficients: np.ndarray
+    """(ne, 4): y = a0 + a1 t + a2 t^2 + a3 t^3 on each element, t = (x - x_e) / l."""
+    element: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    kw: float
+
+    def _integrals(self, lo: float, hi: float, weight_x: bool) -> float:
+        """int_lo^hi of the pressure (times x if ``weight_x``): the stretches' parts in
+        [lo, hi], each cubic's moments of t^0..t^4 there, exact."""
+        xa, xb = self.spans
+        on = np.flatnonzero((xb > lo) & (xa < hi))
+        if on.size == 0 or not hi > lo:
+            return 0.0
+        e = self.element[on]
+        x0 = self.nodes[e]
+        ell = self.nodes[e + 1] - x0
+        t0 = np.maximum(self.t0[on], (lo - x0) / ell)
+        t1 = np.maximum(np.minimum(self.t1[on], (hi - x0) / ell), t0)
+        mom = np.empty((on.size, 5))
+        p0, p1 = t0.copy(), t1.copy()
+        for p in range(5):  # int t^p = (t1^(p+1) - t0^(p+1)) / (p + 1)
+            mom[:, p] = (p1 - p0) / (p + 1)
+            p0 *= t0
+            p1 *= t1
+        a = self.coefficients[e]
+        y_int = np.sum(a * mom[:, :4], axis=1)
+        if weight_x:
+            y_int = x0 * y_int + ell * np.sum(a * mom[:, 1:5], axis=1)
+        return float(-self.kw * np.sum(ell * y_int))
+
+    @cached_property
+    def spans(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where each pressed stretch starts and ends, m."""
+        x0 = self.nodes[self.element]
+        ell = self.nodes[self.element + 1] - x0
+        return x0 + ell * self.t0, x0 + ell * self.t1
+
+    def force_between(self, lo: float, hi: float) -> float:
+        """int_lo^hi of the pressure, N."""
+        return self._integrals(lo, hi, False)
+
+    def moment_between(self, lo: float, hi: float) -> float:
+        """int_lo^hi x times the pressure (about the centre), N m."""
+        return self._integrals(lo, hi, True)
+
+    def regions(self) -> list[tuple[float, float]]:
+        """The connected pressed intervals (x_start, x_end), m, left to right: stretches
+        that meet at a node (one ends at t = 1, the next element's starts at t = 0)
+        are one interval."""
+        e = self.element
+        if e.size == 0:
+            return []
+        nodes = self.nodes
+        ell = nodes[e + 1] - nodes[e]
+        a = np.where(self.t0 == 0.0, nodes[e], nodes[e] + ell * self.t0)
+        b = np.where(self.t1 == 1.0, nodes[e + 1], nodes[e] + ell * self.t1)
+        joins = (self.t1[:-1] == 1.0) & (self.t0[1:] == 0.0) & (e[1:] == e[:-1] + 1)
+        starts = np.flatnonzero(np.concatenate([[True], ~joins]))
+        ends = np.append(starts[1:] - 1, e.size - 1)
+        return list(zip(a[starts].tolist(), b[ends].tolist(), strict=True))
+
+
+def refined(coarse: MeshSolution) -> np.ndarray:
+    """The coarse solution on its bisected mesh (Hermite: exact at the midpoints)."""
+    a, u, ell = coarse.coefficients, coarse.u, coarse.mesh.ell
+    out = np.empty(2 * (2 * ell.size + 1))
+    out[0::4], out[1::4] = u[0::2], u[1::2]
+    out[2::4] = a[:, 0] + 0.5 * a[:, 1] + 0.25 * a[:, 2] + 0.125 * a[:, 3]
+    out[3::4] = (a[:, 1] + a[:, 2] + 0.75 * a[:, 3]) / ell
+    return out
+
+
+def full_gradient(sol: MeshSolution) -> np.ndarray:
+    """The discrete energy's gradient at every dof (the clamps' rows included)."""
+    m, ue = sol.mesh, element_dofs(sol.u)
+    blocks = m.stiffness + _foundation_blocks(m, pressed_moments(sol.coefficients))
+    return _scatter(m, np.matmul(blocks, ue[:, :, None])[:, :, 0]) + m.load
+
+
+def residual(sol: MeshSolution) -> float:
+    """Largest |gradient| at a free dof over the magnitudes of the terms it sums there
+    (bending, foundation, loads): 0 at the exact discrete minimiser, round-off
+    (~1e-16 x the stiffness's condition) in practice."""
+    m, ue = sol.mesh, element_dofs(sol.u)
+    blocks = m.stiffness + _foundation_blocks(m, pressed_moments(sol.coefficients))
+    grad = full_gradient(sol)
+    terms = _scatter(m, np.matmul(np.abs(blocks), np.abs(ue)[:, :, None])[:, :, 0])
+    terms += np.abs(m.load)
+    free = ~m.fixed & (terms > 0)
+    return float(np.max(np.abs(grad[free]) / terms[free], initial=0.0))
