@@ -25,12 +25,13 @@ of a solution) are read together; the driver and the result live in
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import LinAlgError, solveh_banded
+from scipy.linalg.lapack import dpbsv
 
 __all__ = [
     "FULL",
@@ -288,22 +289,40 @@ def _scatter(m: WinklerMesh, fe: np.ndarray) -> np.ndarray:
     return out
 
 
-_UPPER = [(p, q) for q in range(4) for p in range(q + 1)]
+_UPPER_P = np.array([0, 0, 1, 0, 1, 2, 0, 1, 2, 3])
+_UPPER_Q = np.array([0, 1, 1, 2, 2, 2, 3, 3, 3, 3])
+"""The upper triangle's (row, column) pairs of an element block."""
+
+
+@functools.lru_cache(maxsize=64)
+def _band_index(ne: int) -> np.ndarray:
+    """Where every upper entry of every element block goes in the flattened upper
+    banded storage (4, n_dof): row 3 + p - q, column 2 e + q."""
+    n_dof = 2 * (ne + 1)
+    e = np.arange(ne)[:, None]
+    return ((3 + _UPPER_P - _UPPER_Q)[None, :] * n_dof + 2 * e + _UPPER_Q[None, :]).ravel()
 
 
 def _banded(m: WinklerMesh, blocks: np.ndarray) -> np.ndarray:
     """The element blocks assembled in LAPACK's upper banded storage (4, n_dof), the
     fixed dofs' rows and columns replaced by the identity."""
-    ab = np.zeros((4, m.n_dof))
-    for p, q in _UPPER:
-        ab[3 + p - q, q : m.n_dof - 2 + q : 2] += blocks[:, p, q]
-    for i in np.flatnonzero(m.fixed):
+    n = m.n_dof
+    entries = blocks[:, _UPPER_P, _UPPER_Q].ravel()
+    ab = np.bincount(_band_index(m.ell.size), weights=entries, minlength=4 * n).reshape(4, n)
+    for i in np.flatnonzero(m.fixed).tolist():
         ab[:3, i] = 0.0
         ab[3, i] = 1.0
         for d in range(1, 4):
-            if i + d < m.n_dof:
+            if i + d < n:
                 ab[3 - d, i + d] = 0.0
     return ab
+
+
+def _solve(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+    """The banded Cholesky solve (LAPACK dpbsv); None if the matrix is not positive
+    definite."""
+    _, x, info = dpbsv(ab, rhs, lower=0)
+    return x if info == 0 else None
 
 
 def _bonded_blocks(m: WinklerMesh) -> np.ndarray:
@@ -313,14 +332,14 @@ def _bonded_blocks(m: WinklerMesh) -> np.ndarray:
 
 def _step(m: WinklerMesh, mom: np.ndarray, blocks: np.ndarray, grad: np.ndarray) -> np.ndarray:
     """The Newton step -H^-1 grad; the fully bonded H where the pressed set does not
-    pin the rigid-body modes of a free strip (:func:`_pins_rigid_modes`): still a
-    descent direction."""
-    if not (m.fixed.any() or _pins_rigid_modes(m, mom)):
-        blocks = _bonded_blocks(m)
-    try:
-        return -solveh_banded(_banded(m, blocks), grad, check_finite=False)
-    except LinAlgError:
-        return -solveh_banded(_banded(m, _bonded_blocks(m)), grad, check_finite=False)
+    pin the rigid-body modes of a free strip (:func:`_pins_rigid_modes`), or H is not
+    positive definite: still a descent direction."""
+    x = None
+    if m.fixed.any() or _pins_rigid_modes(m, mom):
+        x = _solve(_banded(m, blocks), grad)
+    if x is None:
+        x = _solve(_banded(m, _bonded_blocks(m)), grad)
+    return -x
 
 
 def _pins_rigid_modes(m: WinklerMesh, mom: np.ndarray) -> bool:
@@ -377,10 +396,10 @@ def bonded_solution(m: WinklerMesh, near: np.ndarray) -> np.ndarray:
     mom = np.where(near[:, None], FULL[None, :], 0.0)
     blocks = m.stiffness + _foundation_blocks(m, mom)
     load = np.where(m.fixed, 0.0, m.load)  # a clamp holds its dofs at 0
-    try:
-        return -solveh_banded(_banded(m, blocks), load, check_finite=False)
-    except LinAlgError:
-        return -solveh_banded(_banded(m, _bonded_blocks(m)), load, check_finite=False)
+    x = _solve(_banded(m, blocks), load)
+    if x is None:
+        x = _solve(_banded(m, _bonded_blocks(m)), load)
+    return -x
 
 
 @dataclass(frozen=True)
