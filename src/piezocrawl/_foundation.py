@@ -37,7 +37,8 @@ bonded next to the rigid-ground QP's contacts (:func:`_start`). Measured on the 
 robot: 5-17 steps on the coarse mesh for two touch points over 1e7-1e11 N/m^3, 7-68
 with a touching tip (a stiff bed's tiny pressed stretches shrink by a constant factor
 per step, 1/3 at a touch point, 1/2 at a tip, until resolved), 2-4 on the fine mesh
-started from the coarse solution.
+started from the coarse solution; up to ~200 for a clamped strip without gravity on a
+stiff bed, whose weak contacts wander (hence the limit of 400).
 
 What is certified. The discrete solution is the exact minimiser of the discrete
 energy: its gradient is round-off relative to the terms it sums
@@ -48,7 +49,12 @@ integrated exactly on the mesh, and ``success`` needs both errors within
 :data:`~piezocrawl.equilibrium.BALANCE_TOLERANCE`. The rigid-body rows of the
 stiffness vanish, so the balance holds whatever the mesh, but to the round-off of
 terms that grow as EI y / h^3: ~1e-13 on the default meshes, ~1e-9 at 0.2 mm
-elements on the paper robot; a mesh_size that fine fails honestly (status 1). The
+elements on the paper robot; a mesh_size that fine fails honestly (status 1). So do
+3 of 480 random configurations (both presets, voltages over the ratings, end masses,
+clamps, k = 1e6-1e11 N/m^3), all clamped strips without gravity on beds above
+2e9 N/m^3, whose forces (the natural curvature's alone, down to 1e-13 N) leave the
+balance at that round-off, 1.6e-9; the other 477 are certified (worst 9e-10; solve
+median 12 ms, p90 28 ms, max 1.6 s). The
 strip sinks into the ground: ``certificate.min_height_m`` is minus the deepest
 penetration, not a check of y >= 0, and ``min_point_force_N`` is None.
 

@@ -51,7 +51,7 @@ __all__ = [
     "residual",
 ]
 
-MAX_NEWTON = 100
+MAX_NEWTON = 400
 """Newton steps allowed per mesh; past it the solve fails (status 3)."""
 STEP_TOLERANCE = 1e-10
 """Newton stops after a full step that moves no height by more than this fraction of
