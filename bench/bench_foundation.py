@@ -14,7 +14,11 @@ voltages (physical (300, 300, 1000, 300, 300) V), process CPU time, medians:
   forces) over moduli 1e7..1e12 and their slope per decade (theory: -2/3, the
   Hertz-like contact law in piezocrawl._foundation).
 
-The default run takes well under a minute.
+The default run takes well under a minute. ``--stress N`` instead solves N random
+configurations per preset (voltages over the ratings, 30 % of them zero, a fifth
+scaled to a few volts; end masses in 30 %; a clamp in half, a third of those without
+gravity; k log-uniform over 1e6..1e11 N/m^3) and prints the counts of certified and
+failed solves, the worst certified balance error, Newton's most steps and the times.
 """
 
 from __future__ import annotations
@@ -111,10 +115,52 @@ def rigid_limit(robot) -> None:
     print("slope per decade, 1e9..1e12 (theory -2/3):", ", ".join(f"{s:.3f}" for s in slopes))
 
 
+def stress(n: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    failures, times, steps, worst = [], [], [], 0.0
+    for name in ("paper", "datasheet"):
+        robot = load_robot(name)
+        lo, hi = robot.voltage_ratings
+        for _ in range(n):
+            volts = rng.uniform(lo, hi)
+            volts[rng.random(volts.size) < 0.3] = 0.0
+            if rng.random() < 0.2:
+                volts *= 0.01
+            masses = []
+            if rng.random() < 0.3:
+                masses = [(-0.25, rng.uniform(0.002, 0.015)), (0.25, rng.uniform(0, 0.015))]
+            clamp = [None, None, None, "left", "right", "both"][rng.integers(6)]
+            g = 0.0 if clamp is not None and rng.random() < 1 / 3 else None
+            k = 10 ** rng.uniform(6, 11)
+            t = time.process_time()
+            eq = solve_on_foundation(
+                robot, volts, masses=masses, clamp=clamp, g=g, foundation=Foundation(k)
+            )
+            times.append(time.process_time() - t)
+            if not eq.success:
+                failures.append((name, volts.tolist(), masses, clamp, g, k, int(eq.status)))
+                continue
+            steps.append(sum(eq.foundation.newton_steps))
+            worst = max(worst, eq.force_balance_error, eq.moment_balance_error)
+    ms = np.array(times) * 1e3
+    print(
+        f"{len(times)} solves: {len(times) - len(failures)} certified, {len(failures)} not; "
+        f"worst certified balance {worst:.1e}; most Newton steps (both meshes) {max(steps)}"
+    )
+    print(f"ms: median {np.median(ms):.1f}, p90 {np.percentile(ms, 90):.1f}, max {ms.max():.0f}")
+    for f in failures:
+        print("  not certified:", f)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--stress", type=int, default=0, metavar="N")
+    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    if args.stress:
+        stress(args.stress, args.seed)
+        return
     robot = load_robot("paper")
     speed(robot, args.repeats)
     refinement(robot)

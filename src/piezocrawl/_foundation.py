@@ -26,14 +26,17 @@ and Hessian k_w int_{y<0} N N^T). The integrand vanishes at a root, so a moving 
 changes neither to first order: the Hessian is continuous where y crosses zero, and
 Newton converges quadratically once the pressed stretches are resolved (no active-set
 cycling, the failure :mod:`piezocrawl._obstacle` reports for the rigid obstacle
-problem). Each step is one banded Cholesky (half-bandwidth 3); an Armijo line search
-on E makes it globally convergent (E is convex and, with gravity or a clamp,
-coercive; a Hessian that does not pin a free strip's rigid modes is replaced by the
-fully bonded one, still a descent direction). It stops after a full step below
+problem). Each step is one banded Cholesky (half-bandwidth 3); a line search on the
+slope of the convex E along the step (its root by regula falsi, where the whole step
+overshoots: slopes keep their digits where E's differences are round-off) makes it
+globally convergent (E is convex and, with gravity or a clamp, coercive; a Hessian
+that does not pin a free strip's rigid modes is replaced by the fully bonded one,
+still a descent direction). It stops after a full step below
 :data:`~piezocrawl._winkler.STEP_TOLERANCE` of the heights, or below 1e-7 of them and
 no longer contracting (round-off), and fails (status 3, never returned as a solution)
-after :data:`~piezocrawl._winkler.MAX_NEWTON` steps. It starts from the linear solution
-bonded next to the rigid-ground QP's contacts (:func:`_start`). Measured on the paper
+without a descent or after :data:`~piezocrawl._winkler.MAX_NEWTON` steps. It starts
+from the linear solution bonded next to the rigid-ground QP's contacts
+(:func:`_start`). Measured on the paper
 robot: 5-17 steps on the coarse mesh for two touch points over 1e7-1e11 N/m^3, 7-68
 with a touching tip (a stiff bed's tiny pressed stretches shrink by a constant factor
 per step, 1/3 at a touch point, 1/2 at a tip, until resolved), 2-4 on the fine mesh
@@ -49,12 +52,15 @@ integrated exactly on the mesh, and ``success`` needs both errors within
 :data:`~piezocrawl.equilibrium.BALANCE_TOLERANCE`. The rigid-body rows of the
 stiffness vanish, so the balance holds whatever the mesh, but to the round-off of
 terms that grow as EI y / h^3: ~1e-13 on the default meshes, ~1e-9 at 0.2 mm
-elements on the paper robot; a mesh_size that fine fails honestly (status 1). So do
-3 of 480 random configurations (both presets, voltages over the ratings, end masses,
-clamps, k = 1e6-1e11 N/m^3), all clamped strips without gravity on beds above
-2e9 N/m^3, whose forces (the natural curvature's alone, down to 1e-13 N) leave the
-balance at that round-off, 1.6e-9; the other 477 are certified (worst 9e-10; solve
-median 12 ms, p90 28 ms, max 1.6 s). The
+elements on the paper robot; a mesh_size that fine fails honestly (status 1). A
+strip held by one clamp bends from its stress-free shape
+(:attr:`~piezocrawl._winkler.WinklerMesh.reference`), so its natural curvature's
+large cancelling terms never meet in floats: clamped strips without gravity, whose
+forces may be 1e-13 N, keep their balance (1.6e-9 -> 3e-11 on the worst measured).
+Measured on 480 random configurations (bench/bench_foundation.py --stress 120, seeds
+0 and 1: both presets, voltages over the ratings, end masses, clamps with and
+without gravity, k = 1e6-1e11 N/m^3): all certified, worst balance 5.9e-10, solve
+median 15 ms, p90 40-48 ms, max 0.4 s, at most 174 Newton steps. The
 strip sinks into the ground: ``certificate.min_height_m`` is minus the deepest
 penetration, not a check of y >= 0, and ``min_point_force_N`` is None.
 

@@ -56,8 +56,6 @@ MAX_NEWTON = 400
 STEP_TOLERANCE = 1e-10
 """Newton stops after a full step that moves no height by more than this fraction of
 the height scale (the largest |y|, at least the uniform sink q g / k_w)."""
-ARMIJO = 1e-4
-"""Sufficient decrease of the line search: E(u + s d) <= E(u) + ARMIJO s grad.d."""
 ROUND_OFF_STEP = 1e-7
 """A step below this fraction of the heights that is no longer contracting
 (:data:`STAGNATION`) is round-off: Newton has converged (:func:`_newton`)."""
@@ -66,11 +64,8 @@ STAGNATION = 0.9
 RIGID_CONDITION = 1e-9
 """A free strip's pressed set pins its rigid-body modes when the determinant of its
 second-moment matrix exceeds this fraction of the whole strip's scale (length^4)."""
-ROUND_OFF = 1e-12
-"""A predicted decrease grad.d below this fraction of the energy's terms is not
-resolved by the energy's round-off: the line search then takes the full step (the
-iterate is within Newton's quadratic convergence there)."""
-MAX_HALVINGS = 40
+LINE_STEPS = 30
+"""Regula-falsi steps of the line search (:func:`_line_search`)."""
 ROOT_STEPS = 80
 # Hermite basis on t in [0, 1], dofs (y_i, l y'_i, y_i+1, l y'_i+1): rows are the
 # monomial coefficients (1, t, t^2, t^3) of each basis function
@@ -103,6 +98,13 @@ class WinklerMesh:
     are those of the basis :data:`_BASIS` in t."""
     outer_scale: np.ndarray
     """(ne, 4, 4): k_w l dof_scale_j dof_scale_k, the foundation blocks' scale."""
+    reference: np.ndarray | None
+    """The stress-free shape (y'' = kappa0, in the cubics' space) held by a single
+    clamp, or None: bending is computed as K (u - reference), and :attr:`load` then
+    leaves out the natural curvature's part, since K reference + that part is 0 in
+    exact arithmetic. The large cancelling terms of a curled strip (EI y / h^3 against
+    loads of EI kappa0 / h) never meet in floats: a clamped strip's forces keep their
+    digits however small they are."""
 
     @property
     def n_dof(self) -> int:
@@ -119,6 +121,9 @@ def build_mesh(tab, nodes, piece, clamp_left, clamp_right, kw) -> WinklerMesh:
     c = np.zeros(2 * nodes.size)
     c[0:-2:2] += w / 2
     c[2::2] += w / 2
+    reference = _stress_free(nodes, kappa, clamp_left, clamp_right)
+    if reference is not None:
+        ek = 0.0 * ek  # K reference cancels it (the reference's docstring)
     c[1:-2:2] += w * ell / 12 + ek  # -int EI kappa0 N'' for the slope dofs
     c[3::2] -= w * ell / 12 + ek
     mass_nodes = np.searchsorted(nodes, np.asarray(tab.x))
@@ -142,7 +147,25 @@ def build_mesh(tab, nodes, piece, clamp_left, clamp_right, kw) -> WinklerMesh:
     fixed[-2:] = clamp_right
     scale = np.stack([one, ell, one, ell], axis=1)
     outer = (kw * ell)[:, None, None] * scale[:, :, None] * scale[:, None, :]
-    return WinklerMesh(nodes, ell, EI, kappa, c, K, fixed, kw, scale, outer)
+    return WinklerMesh(nodes, ell, EI, kappa, c, K, fixed, kw, scale, outer, reference)
+
+
+def _stress_free(nodes, kappa, clamp_left: bool, clamp_right: bool) -> np.ndarray:
+    """The dofs of y'' = kappa0 with y = y' = 0 at the one clamped end (None without a
+    clamp or with two: no stress-free shape then satisfies the clamps, and a free
+    strip's rigid position is unknown)."""
+    if clamp_left == clamp_right:
+        return None
+    ell = np.diff(nodes)
+    theta = np.concatenate([[0.0], np.cumsum(kappa * ell)])
+    y = np.concatenate([[0.0], np.cumsum(theta[:-1] * ell + 0.5 * kappa * ell * ell)])
+    if clamp_right:  # the same shape moved rigidly onto the right clamp
+        y = y - y[-1] - theta[-1] * (nodes - nodes[-1])
+        theta = theta - theta[-1]
+        y[-1] = theta[-1] = 0.0
+    out = np.empty(2 * nodes.size)
+    out[0::2], out[1::2] = y, theta
+    return out
 
 
 def coefficients(m: WinklerMesh, u: np.ndarray) -> np.ndarray:
@@ -273,9 +296,17 @@ def _state(m: WinklerMesh, u: np.ndarray):
     gradient H_e u_e and Hessian H_e: the integrand vanishes where a root moves."""
     ue = element_dofs(u)
     mom = pressed_moments((ue * m.dof_scale) @ _BASIS)
-    blocks = m.stiffness + _foundation_blocks(m, mom)
-    fe = np.matmul(blocks, ue[:, :, None])[:, :, 0]
-    energy = 0.5 * float(np.sum(ue * fe)) + float(m.load @ u)
+    found = _foundation_blocks(m, mom)
+    blocks = m.stiffness + found
+    if m.reference is None:
+        fe = np.matmul(blocks, ue[:, :, None])[:, :, 0]
+        energy = 0.5 * float(np.sum(ue * fe)) + float(m.load @ u)
+    else:
+        we = element_dofs(u - m.reference)
+        bend = np.matmul(m.stiffness, we[:, :, None])[:, :, 0]
+        press = np.matmul(found, ue[:, :, None])[:, :, 0]
+        fe = bend + press
+        energy = 0.5 * float(np.sum(we * bend) + np.sum(ue * press)) + float(m.load @ u)
     grad = _scatter(m, fe) + m.load
     grad[m.fixed] = 0.0
     return energy, grad, blocks, mom
@@ -362,10 +393,12 @@ def newton(m: WinklerMesh, u: np.ndarray, scale: float) -> tuple[np.ndarray, int
     scale of :data:`STEP_TOLERANCE`. Converged after a full step below
     STEP_TOLERANCE of the heights, or below :data:`ROUND_OFF_STEP` of them that is no
     smaller than :data:`STAGNATION` times the step before: the round-off floor of a
-    fine mesh (its stiffness grows as h^-3), where Newton stops contracting."""
-    energy, grad, blocks, mom = _state(m, u)
+    fine mesh (its stiffness grows as h^-3), where Newton stops contracting. Fails at
+    once (not converged) if the line search finds no descent."""
+    state = _state(m, u)
     previous = math.inf
     for it in range(1, MAX_NEWTON + 1):
+        _, grad, blocks, mom = state
         d = _step(m, mom, blocks, grad)
         size = float(np.max(np.abs(d[0::2])))
         height = max(scale, float(np.max(np.abs(u[0::2]))))
@@ -373,20 +406,48 @@ def newton(m: WinklerMesh, u: np.ndarray, scale: float) -> tuple[np.ndarray, int
             size <= ROUND_OFF_STEP * height and size >= STAGNATION * previous
         )
         previous = size
-        slope = float(grad @ d)
-        # a decrease below the energy's round-off cannot be measured: the full step
-        resolved = -slope > ROUND_OFF * (abs(energy) + abs(float(m.load @ u)))
-        s = 1.0
-        for _ in range(MAX_HALVINGS):
-            trial = u + s * d
-            e_trial, g_trial, b_trial, m_trial = _state(m, trial)
-            if small or not resolved or e_trial <= energy + ARMIJO * s * slope:
-                break
-            s *= 0.5
-        u, energy, grad, blocks, mom = trial, e_trial, g_trial, b_trial, m_trial
+        found = _line_search(m, u, d, state, small)
+        if found is None:
+            return u, it, False
+        u, state, s = found
         if small and s == 1.0:
             return u, it, True
     return u, MAX_NEWTON, False
+
+
+def _line_search(m: WinklerMesh, u, d, state, small: bool):
+    """A step along ``d`` from ``u`` (``state``: :func:`_state` there) that decreases E:
+    (new u, its state, step), or None if there is none. E is convex, so its slope
+    along d, phi'(s) = grad E(u + s d) . d, increases with s: the whole step is taken
+    where phi'(1) <= 0 (E falls all along it), else the step where phi' has come
+    within a half of 0 from below, by regula falsi (Illinois) on [0, 1]. Slopes, not
+    energies: they keep their digits where E's differences are round-off."""
+    slope = float(state[1] @ d)
+    whole = _state(m, u + d)
+    if small or float(whole[1] @ d) <= 0.0:
+        return u + d, whole, 1.0
+    if not slope < 0.0:
+        return None  # no descent: round-off
+    lo, f_lo, hi, f_hi = 0.0, slope, 1.0, float(whole[1] @ d)
+    best, side = None, 0
+    for _ in range(LINE_STEPS):
+        s = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        if not lo < s < hi:
+            s = 0.5 * (lo + hi)
+        new = _state(m, u + s * d)
+        f = float(new[1] @ d)
+        if f <= 0.0:
+            best = (u + s * d, new, s)
+            if f >= 0.5 * slope:
+                return best
+            lo, f_lo = s, f
+            f_hi = 0.5 * f_hi if side == -1 else f_hi  # Illinois: the stale end halves
+            side = -1
+        else:
+            hi, f_hi = s, f
+            f_lo = 0.5 * f_lo if side == 1 else f_lo
+            side = 1
+    return best
 
 
 def bonded_solution(m: WinklerMesh, near: np.ndarray) -> np.ndarray:
@@ -395,11 +456,15 @@ def bonded_solution(m: WinklerMesh, near: np.ndarray) -> np.ndarray:
     strip's rigid-body modes unpinned (the matrix is then not positive definite)."""
     mom = np.where(near[:, None], FULL[None, :], 0.0)
     blocks = m.stiffness + _foundation_blocks(m, mom)
-    load = np.where(m.fixed, 0.0, m.load)  # a clamp holds its dofs at 0
-    x = _solve(_banded(m, blocks), load)
+    rhs = -m.load
+    if m.reference is not None:
+        ref = element_dofs(m.reference)[:, :, None]
+        rhs = rhs + _scatter(m, np.matmul(m.stiffness, ref)[:, :, 0])
+    rhs[m.fixed] = 0.0  # a clamp holds its dofs at 0
+    x = _solve(_banded(m, blocks), rhs)
     if x is None:
-        x = _solve(_banded(m, _bonded_blocks(m)), load)
-    return -x
+        x = _solve(_banded(m, _bonded_blocks(m)), rhs)
+    return x
 
 
 @dataclass(frozen=True)
@@ -499,21 +564,29 @@ def refined(coarse: MeshSolution) -> np.ndarray:
     return out
 
 
+def _bending_dofs(sol: MeshSolution) -> np.ndarray:
+    """The element dofs bending acts on: of u - reference (:attr:`WinklerMesh.reference`)."""
+    ref = sol.mesh.reference
+    return element_dofs(sol.u if ref is None else sol.u - ref)
+
+
 def full_gradient(sol: MeshSolution) -> np.ndarray:
     """The discrete energy's gradient at every dof (the clamps' rows included)."""
-    m, ue = sol.mesh, element_dofs(sol.u)
-    blocks = m.stiffness + _foundation_blocks(m, pressed_moments(sol.coefficients))
-    return _scatter(m, np.matmul(blocks, ue[:, :, None])[:, :, 0]) + m.load
+    m, ue, we = sol.mesh, element_dofs(sol.u), _bending_dofs(sol)
+    found = _foundation_blocks(m, pressed_moments(sol.coefficients))
+    bend = np.matmul(m.stiffness, we[:, :, None])[:, :, 0]
+    return _scatter(m, bend + np.matmul(found, ue[:, :, None])[:, :, 0]) + m.load
 
 
 def residual(sol: MeshSolution) -> float:
     """Largest |gradient| at a free dof over the magnitudes of the terms it sums there
     (bending, foundation, loads): 0 at the exact discrete minimiser, round-off
     (~1e-16 x the stiffness's condition) in practice."""
-    m, ue = sol.mesh, element_dofs(sol.u)
-    blocks = m.stiffness + _foundation_blocks(m, pressed_moments(sol.coefficients))
+    m, ue, we = sol.mesh, element_dofs(sol.u), _bending_dofs(sol)
+    found = _foundation_blocks(m, pressed_moments(sol.coefficients))
     grad = full_gradient(sol)
-    terms = _scatter(m, np.matmul(np.abs(blocks), np.abs(ue)[:, :, None])[:, :, 0])
+    terms = _scatter(m, np.matmul(np.abs(m.stiffness), np.abs(we)[:, :, None])[:, :, 0])
+    terms += _scatter(m, np.matmul(np.abs(found), np.abs(ue)[:, :, None])[:, :, 0])
     terms += np.abs(m.load)
     free = ~m.fixed & (terms > 0)
     return float(np.max(np.abs(grad[free]) / terms[free], initial=0.0))
