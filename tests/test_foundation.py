@@ -264,3 +264,42 @@ def test_the_compiled_and_the_pure_python_paths_give_the_same_bits():
     finally:
         _beam.set_compiled(previous)
     assert all(np.array_equal(a, b) for a, b in zip(compiled, reference, strict=True))
+
+
+def random_configurations(n: int, seed: int):
+    """Voltages over the ratings (30 % zero, a fifth scaled to a few volts), end masses
+    in 30 %, a clamp in half (a third of those without gravity), k log-uniform over
+    1e6..1e11 N/m^3: bench/bench_foundation.py --stress's draws."""
+    rng = np.random.default_rng(seed)
+    for k in range(n):
+        robot = load_robot(("paper", "datasheet")[k % 2])
+        lo, hi = robot.voltage_ratings
+        volts = rng.uniform(lo, hi)
+        volts[rng.random(volts.size) < 0.3] = 0.0
+        if rng.random() < 0.2:
+            volts *= 0.01
+        masses = []
+        if rng.random() < 0.3:
+            masses = [(-0.25, rng.uniform(0.002, 0.015)), (0.25, rng.uniform(0, 0.015))]
+        clamp = [None, None, None, "left", "right", "both"][rng.integers(6)]
+        g = 0.0 if clamp is not None and rng.random() < 1 / 3 else None
+        yield robot, volts, masses, clamp, g, 10 ** rng.uniform(6, 11)
+
+
+@pytest.mark.parametrize("config", list(random_configurations(16, seed=11)))
+def test_random_configurations_are_certified_with_their_invariants(config):
+    robot, volts, masses, clamp, g, k = config
+    eq = solve_on_foundation(
+        robot, volts, masses=masses, clamp=clamp, g=g, foundation=Foundation(k)
+    )
+    assert eq.success, eq.message
+    assert max(eq.force_balance_error, eq.moment_balance_error) <= 1e-9
+    x = eq.grid(4001)
+    y, p = eq.height(x), eq.force_density(x)
+    assert np.all(p >= 0) and np.all(p[y >= 0] == 0.0)
+    # the ground and the clamps carry the weight (independent sums: the weight from the
+    # robot's masses, the ground's force from each half)
+    clamps = sum(r.force for r in eq.clamp_reactions)
+    assert sum(eq.half_contact_force) + clamps == pytest.approx(
+        eq.weight, abs=1e-9 * max(eq.weight, eq.foundation.force_floor)
+    )
