@@ -264,8 +264,9 @@ class FoundationEquilibrium(Equilibrium):
         return self.foundation.pressure.force_between(lo, hi)
 
     def forces_on(self, edges) -> np.ndarray:
-        edges = [float(e) for e in edges]
-        return np.array([self.force_in(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)])
+        """Ground force on every stretch [edges[k], edges[k + 1]], N: the pressure
+        integrated exactly, all stretches at once."""
+        return self.foundation.pressure.forces_on(edges)
 
     def point_forces(self) -> list[tuple[float, float]]:
         """None: a foundation pushes only with its pressure."""
@@ -513,9 +514,7 @@ def _error_bound(robot, coarse: MeshSolution, fine: MeshSolution) -> FoundationE
 
     def forces(sol):
         p = sol.pressure
-        halves = np.array([p.force_between(lo, 0.0), p.force_between(0.0, hi)])
-        segs = np.array([p.force_between(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)])
-        return halves, segs[robot.actuator_indices]
+        return p.forces_on([lo, 0.0, hi]), p.forces_on(edges)[robot.actuator_indices]
 
     (hf, af), (hc, ac) = forces(fine), forces(coarse)
     return FoundationError(

@@ -479,6 +479,11 @@ class MeshSolution:
         return coefficients(self.mesh, self.u)
 
     @cached_property
+    def moments(self) -> np.ndarray:
+        """The pressed moments of the solution (:func:`pressed_moments`)."""
+        return pressed_moments(self.coefficients)
+
+    @cached_property
     def pressure(self) -> PressureField:
         e, t0, t1 = pressed_stretches(self.coefficients)
         return PressureField(self.mesh.nodes, self.coefficients, e, t0, t1, self.mesh.kw)
@@ -498,29 +503,40 @@ class PressureField:
     t1: np.ndarray
     kw: float
 
-    def _integrals(self, lo: float, hi: float, weight_x: bool) -> float:
-        """int_lo^hi of the pressure (times x if ``weight_x``): the stretches' parts in
-        [lo, hi], each cubic's moments of t^0..t^4 there, exact."""
-        xa, xb = self.spans
-        on = np.flatnonzero((xb > lo) & (xa < hi))
-        if on.size == 0 or not hi > lo:
-            return 0.0
-        e = self.element[on]
-        x0 = self.nodes[e]
-        ell = self.nodes[e + 1] - x0
-        t0 = np.maximum(self.t0[on], (lo - x0) / ell)
-        t1 = np.maximum(np.minimum(self.t1[on], (hi - x0) / ell), t0)
-        mom = np.empty((on.size, 5))
+    def _integrals(self, edges, weight_x: bool) -> np.ndarray:
+        """int of the pressure (times x if ``weight_x``) over every stretch [edges[i],
+        edges[i + 1]], N (N m): each pressed stretch's part there, each cubic's moments
+        of t^0..t^4 on it, exact; all stretches and intervals at once."""
+        edges = np.asarray(edges, dtype=float)
+        lo, hi = edges[:-1], edges[1:]
+        if self.element.size == 0:
+            return np.zeros(lo.size)
+        e = self.element
+        x0 = self.nodes[e][:, None]
+        ell = self.nodes[e + 1][:, None] - x0
+        t0 = np.maximum(self.t0[:, None], (lo[None, :] - x0) / ell)
+        t1 = np.maximum(np.minimum(self.t1[:, None], (hi[None, :] - x0) / ell), t0)
+        xa, xb = self.spans  # a stretch that only meets an interval's end adds nothing
+        t1 = np.where((xb[:, None] > lo[None, :]) & (xa[:, None] < hi[None, :]), t1, t0)
+        a = self.coefficients[e][:, :, None]
         p0, p1 = t0.copy(), t1.copy()
+        y_int = np.zeros(t0.shape)
+        xy_int = np.zeros(t0.shape)
         for p in range(5):  # int t^p = (t1^(p+1) - t0^(p+1)) / (p + 1)
-            mom[:, p] = (p1 - p0) / (p + 1)
+            mom = (p1 - p0) / (p + 1)
+            if p < 4:
+                y_int += a[:, p] * mom
+            if p > 0:
+                xy_int += a[:, p - 1] * mom
             p0 *= t0
             p1 *= t1
-        a = self.coefficients[e]
-        y_int = np.sum(a * mom[:, :4], axis=1)
         if weight_x:
-            y_int = x0 * y_int + ell * np.sum(a * mom[:, 1:5], axis=1)
-        return float(-self.kw * np.sum(ell * y_int))
+            y_int = x0 * y_int + ell * xy_int
+        return -self.kw * np.sum(ell * y_int, axis=0)
+
+    def forces_on(self, edges) -> np.ndarray:
+        """int of the pressure over every stretch [edges[i], edges[i + 1]], N."""
+        return self._integrals(edges, False)
 
     @cached_property
     def spans(self) -> tuple[np.ndarray, np.ndarray]:
@@ -531,11 +547,11 @@ class PressureField:
 
     def force_between(self, lo: float, hi: float) -> float:
         """int_lo^hi of the pressure, N."""
-        return self._integrals(lo, hi, False)
+        return float(self._integrals([lo, hi], False)[0]) if hi > lo else 0.0
 
     def moment_between(self, lo: float, hi: float) -> float:
         """int_lo^hi x times the pressure (about the centre), N m."""
-        return self._integrals(lo, hi, True)
+        return float(self._integrals([lo, hi], True)[0]) if hi > lo else 0.0
 
     def regions(self) -> list[tuple[float, float]]:
         """The connected pressed intervals (x_start, x_end), m, left to right: stretches
@@ -573,7 +589,7 @@ def _bending_dofs(sol: MeshSolution) -> np.ndarray:
 def full_gradient(sol: MeshSolution) -> np.ndarray:
     """The discrete energy's gradient at every dof (the clamps' rows included)."""
     m, ue, we = sol.mesh, element_dofs(sol.u), _bending_dofs(sol)
-    found = _foundation_blocks(m, pressed_moments(sol.coefficients))
+    found = _foundation_blocks(m, sol.moments)
     bend = np.matmul(m.stiffness, we[:, :, None])[:, :, 0]
     return _scatter(m, bend + np.matmul(found, ue[:, :, None])[:, :, 0]) + m.load
 
@@ -583,7 +599,7 @@ def residual(sol: MeshSolution) -> float:
     (bending, foundation, loads): 0 at the exact discrete minimiser, round-off
     (~1e-16 x the stiffness's condition) in practice."""
     m, ue, we = sol.mesh, element_dofs(sol.u), _bending_dofs(sol)
-    found = _foundation_blocks(m, pressed_moments(sol.coefficients))
+    found = _foundation_blocks(m, sol.moments)
     grad = full_gradient(sol)
     terms = _scatter(m, np.matmul(np.abs(m.stiffness), np.abs(we)[:, :, None])[:, :, 0])
     terms += _scatter(m, np.matmul(np.abs(found), np.abs(ue)[:, :, None])[:, :, 0])
