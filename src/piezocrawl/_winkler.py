@@ -290,9 +290,9 @@ def pressed_stretches(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
 def _state(m: WinklerMesh, u: np.ndarray):
     """E(u), its gradient (0 at fixed dofs), the Hessian's element blocks (ne, 4, 4)
     (bending plus the foundation on the pressed part of each element) and the pressed
-    moments (:func:`_moments`). The foundation's element energy 1/2 k_w l a'Ma (a the
+    moments (:func:`pressed_moments`). The foundation's element energy 1/2 k_w l a'Ma (a the
     cubic's coefficients, M the pressed moments of t^(i+j)) is 1/2 u_e' H_e u_e with
-    H_e = k_w l D M D' = sum_p mom_p G_p (:attr:`WinklerMesh.moment_blocks`), and so are its
+    H_e = k_w l D M D' = sum_p mom_p G_p (:func:`_foundation_blocks`), and so are its
     gradient H_e u_e and Hessian H_e: the integrand vanishes where a root moves."""
     ue = element_dofs(u)
     mom = pressed_moments((ue * m.dof_scale) @ _BASIS)
