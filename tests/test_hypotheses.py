@@ -6,7 +6,6 @@ force balance (the scales read the whole weight off the rig), the rigid flat gro
 as residual curvature's zero, hand-made tables for the counting rules, and the
 paper's own words for the measurements."""
 
-import inspect
 import json
 import math
 
@@ -17,13 +16,6 @@ from piezocrawl.reproduce import evidence, report_hypotheses
 from piezocrawl.reproduce import hypotheses as h
 from piezocrawl.reproduce.paper_numbers import MEASUREMENTS
 from piezocrawl.solver import solve
-
-HAS_GROUND = "ground" in inspect.signature(solve).parameters
-NEEDS_GROUND = pytest.mark.skipif(
-    not HAS_GROUND,
-    reason="solve(..., ground=...) is not on this branch yet (the rig and foundation "
-    "helpers add it); remove this skip when they are merged",
-)
 
 
 @pytest.fixture(scope="module")
@@ -108,12 +100,11 @@ def test_rigid_flat_is_residual_curvature_zero_and_gaits_mirror(quick):
 def test_the_ranges_are_fixed_and_nested():
     """The grids are stated beforehand and each level refines the one below (a coarse
     point is also a full one), so a finer run cannot move the band hits elsewhere."""
-    for i in h.ALL_IDEALISATIONS:
+    for i in h.IDEALISATIONS:
         quick, coarse, full = (set(i.values[level]) for level in h.LEVELS)
         assert quick <= coarse <= full and i.why
     for grid in (h.V1_SWEEP, h.SLOPES_DEG):
         assert set(grid["quick"]) <= set(grid["coarse"]) <= set(grid["full"])
-    assert h.IDEALISATIONS == (h.RIGID_FLAT, h.RESIDUAL_CURVATURE) or HAS_GROUND
 
 
 # ------------------------------------------------------------------ the counting
@@ -192,7 +183,6 @@ def test_figures_draw_from_the_section_alone(quick, tmp_path, monkeypatch):
 
 
 # ------------------------------------------------------------------ grounds (at merge)
-@NEEDS_GROUND
 def test_force_rig_reads_the_platform_forces():
     """On the rig the scales are its platforms: their forces carry the whole weight
     (nothing touches in the gaps) and the mirror-symmetric state reads symmetric."""
@@ -204,7 +194,6 @@ def test_force_rig_reads_the_platform_forces():
     assert reading.asymmetry == pytest.approx(0.0, abs=1e-6)
 
 
-@NEEDS_GROUND
 def test_stiff_foundation_approaches_the_rigid_ground():
     """As the Winkler modulus grows the readings tend to the rigid flat ground's: at
     1e10 N/m^3 closer than at 1e8."""

@@ -198,9 +198,14 @@ def test_scale_readings_converge_to_the_brute_force_qp(rig):
 
 
 # ------------------------------------------------------------ errors
-def test_a_foundation_is_not_for_the_exact_solver():
-    with pytest.raises(ConfigError, match="not supported by the exact solver"):
-        solve(PAPER, V_ON, ground=Foundation(1e6))
+def test_a_foundation_goes_to_its_own_solver_and_not_through_prepared():
+    from piezocrawl.solver import Prepared
+
+    eq = solve(PAPER, V_ON, ground=Foundation(1e6))
+    assert eq.success and "Winkler foundation" in eq.message
+    assert sum(c.force for c in eq.contacts) == pytest.approx(eq.weight, rel=1e-9)
+    with pytest.raises(ConfigError, match="solved by solve"):
+        Prepared(PAPER).solve(V_ON, ground=Foundation(1e6))
 
 
 def test_platforms_that_cannot_carry_the_strip():

@@ -52,8 +52,8 @@ def check_ground(ground, problem) -> None:
     :class:`NoEquilibriumError` for one that cannot carry the strip."""
     if isinstance(ground, Foundation):
         raise ConfigError(
-            "ground: a Foundation (Winkler) is not supported by the exact solver; "
-            "give Platforms or a Profile"
+            "ground: a Foundation (Winkler) is solved by solve(..., ground=Foundation(k)) "
+            "alone (a discretised solution), not by Prepared.solve or solve_many"
         )
     if not isinstance(ground, Platforms | Profile):
         raise ConfigError(f"ground: expected None, Platforms or Profile, got {ground!r}")

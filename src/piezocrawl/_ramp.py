@@ -142,13 +142,21 @@ def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilib
                 v,
                 masses=ramp.masses,
                 g=ramp.g_normal,
-                initial=older if isinstance(older, list) else warm_start(older, prev),
+                initial=_initial(ramp, older, prev),
                 allow_out_of_rating=True,
                 **solve_keywords(ramp.ground),
             )
             ramp.known(eq)
         cache[f] = eq
     return eq
+
+
+def _initial(ramp: Ramp, older, prev):
+    """The solve's warm starts; none on a ground other than the flat one, whose solves
+    start afresh (their topologies hold ground contacts the flat search does not take)."""
+    if ramp.ground is not None:
+        return None
+    return older if isinstance(older, list) else warm_start(older, prev)
 
 
 def bisection_starts(lo: Equilibrium, hi: Equilibrium) -> list[Equilibrium]:

@@ -42,6 +42,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from ._beam import CLAMPED, FLAT, Feature, newton
+from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
 from ._limit import limit_case
 from ._problem import (
@@ -79,6 +80,7 @@ from .equilibrium import (
     rest_equilibrium,
 )
 from .errors import ConfigError, NoEquilibriumError
+from .ground import Foundation
 from .robot import Robot
 
 __all__ = ["Prepared", "WARM_FIT_FRACTION", "iter_solutions", "solve", "solve_many", "warm_start"]
@@ -135,7 +137,9 @@ def solve(
         :class:`NoEquilibriumError`. What certified means: :class:`Certificate`.
     ground
         None (flat), :class:`~piezocrawl.ground.Platforms` or a ``Profile``: solved and
-        certified alike (:mod:`piezocrawl._ground_solve`; ``initial`` unused).
+        certified alike (:mod:`piezocrawl._ground_solve`; ``initial`` unused); or a
+        :class:`~piezocrawl.ground.Foundation`: the discretised solution with its error
+        bound (:mod:`piezocrawl._foundation`; ``initial`` unused).
 
     Examples
     --------
@@ -144,6 +148,9 @@ def solve(
     >>> round(eq.contacts[1].x_start * 1e3, 2)
     148.04
     """
+    if isinstance(ground, Foundation):
+        return _on_foundation(robot, voltages, model_voltages, masses, clamp, g, ground,
+                              mesh_size, allow_out_of_rating, raise_on_failure)
     volts = (voltages, model_voltages, allow_out_of_rating)
     prepared = _prepared(robot, masses, clamp, g, volts)
     if ground is not None:
@@ -192,6 +199,20 @@ class Prepared:
             problem = self.loads.problem(self.robot, *converted(self.robot, *volts))
             return solve_ground(problem, ground, mesh_size, raise_on_failure)
         return _run(self, volts, initial, mesh_size, raise_on_failure)
+
+
+def _on_foundation(robot, voltages, model_voltages, masses, clamp, g, foundation, mesh_size,
+                   allow_out_of_rating, raise_on_failure) -> Equilibrium:
+    """:func:`~piezocrawl._foundation.solve_on_foundation`, a failure raised or warned
+    about as :func:`_answer` does (``initial`` does not apply: nothing warm-starts)."""
+    eq = solve_on_foundation(robot, voltages, model_voltages=model_voltages, masses=masses,
+                             clamp=clamp, g=g, foundation=foundation, mesh_size=mesh_size,
+                             allow_out_of_rating=allow_out_of_rating)
+    if not eq.success:
+        if raise_on_failure:
+            raise NoEquilibriumError(eq.message)
+        warnings.warn(eq.message, RuntimeWarning, stacklevel=3)
+    return eq
 
 
 def _prepared(robot: Robot, masses, clamp, g, volts: tuple) -> Prepared:

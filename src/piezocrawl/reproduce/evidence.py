@@ -189,10 +189,8 @@ def _idealisation_info(i) -> dict:
 def section(level: str = "coarse") -> dict:
     """The report's hypotheses section as data (what report.json holds under
     ``hypotheses``): the presets, idealisations and their ranges, the measurements
-    with their bands and provenance, the table, the verdict, the incline note, and the
-    idealisations written but not yet solvable here."""
+    with their bands and provenance, the table, the verdict and the incline note."""
     from .hypotheses import (
-        ALL_IDEALISATIONS,
         HYPOTHESIS_PRESETS,
         IDEALISATIONS,
         SLOPES_DEG,
@@ -207,11 +205,6 @@ def section(level: str = "coarse") -> dict:
         "presets": list(HYPOTHESIS_PRESETS),
         "idealisations": [
             dict(_idealisation_info(i), values=list(i.values[level])) for i in IDEALISATIONS
-        ],
-        "pending": [
-            dict(_idealisation_info(i), reason="needs solve(..., ground=...)")
-            for i in ALL_IDEALISATIONS
-            if i not in IDEALISATIONS
         ],
         "v1_V": list(V1_SWEEP[level]),
         "slopes_deg": list(SLOPES_DEG[level]),

@@ -136,16 +136,12 @@ RESIDUAL_CURVATURE = Idealisation(
     "warm-cured MFC on thin foil (a 2 m radius), of either sign", _residual,
 )  # fmt: skip
 
-IDEALISATIONS = (RIGID_FLAT, RESIDUAL_CURVATURE)
-"""The idealisations the section runs: those the solver on this branch can solve.
-FORCE_RIG and FOUNDATION need ``solve(..., ground=...)``; at that merge they join this
-tuple (in the order rigid flat, force rig, compliant ground, residual curvature)."""
-ALL_IDEALISATIONS = (RIGID_FLAT, FORCE_RIG, FOUNDATION, RESIDUAL_CURVATURE)
-"""Every idealisation written, whether or not the solver can run it yet."""
+IDEALISATIONS = (RIGID_FLAT, FORCE_RIG, FOUNDATION, RESIDUAL_CURVATURE)
+"""The idealisations the section runs, in the order of its table."""
 
 
 def idealisation(key: str) -> Idealisation:
-    return next(i for i in ALL_IDEALISATIONS if i.key == key)
+    return next(i for i in IDEALISATIONS if i.key == key)
 
 
 # ------------------------------------------------------------------ the predictions

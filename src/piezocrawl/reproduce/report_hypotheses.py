@@ -93,10 +93,6 @@ def blocks(section: dict) -> list[tuple]:
                     i["why"],
                 ]
                 for i in section["idealisations"]
-            ]
-            + [
-                [i["label"], i["parameter"], "not run here", f"{i['why']} ({i['reason']})"]
-                for i in section["pending"]
             ],
         ),
         ("h3", "The measurements (held out, never fitted)"),
