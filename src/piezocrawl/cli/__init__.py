@@ -1,7 +1,7 @@
 """Command-line interface: ``piezocrawl laminate|shape|...``.
 
 One module per command (:mod:`.laminate`, :mod:`.shape`, :mod:`.gait`,
-:mod:`.reproduce`), each adding its sub-command to the parser; :mod:`.options`
+:mod:`.reproduce`, :mod:`.fit`), each adding its sub-command to the parser; :mod:`.options`
 holds the options several commands share, :mod:`.files` the checks of the
 files they read and write, :mod:`.format` how numbers, tables and warnings are
 printed and :mod:`.parser` how the argument parser behaves.
@@ -15,7 +15,7 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import PiezocrawlError
-from . import gait, laminate, reproduce, shape
+from . import fit, gait, laminate, reproduce, shape
 from .files import check_out_dir, check_paths, check_plot_path
 from .format import ROUND_OFF, error_line, format_number, format_table, one_line_warnings
 from .laminate import laminate_report
@@ -47,7 +47,7 @@ def build_parser() -> Parser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
 
-    for command in (laminate, shape, gait, reproduce):
+    for command in (laminate, shape, gait, reproduce, fit):
         command.add_command(parser)
     return parser
 

@@ -1,0 +1,163 @@
+"""The result of a fit (:class:`FitResult`) and of its bootstrap (:class:`Bootstrap`),
+re-exported by :mod:`piezocrawl.fit`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from ._fit_model import Measurement, Measurements
+
+
+@dataclass(frozen=True)
+class Bootstrap:
+    """A seeded bootstrap of the fit: the spread of refitted values."""
+
+    method: str
+    n: int
+    n_failed: int
+    seed: int
+    std: dict[str, float]
+    interval: dict[str, tuple[float, float]]
+    """2.5 and 97.5 % (for ``level`` 0.95) percentiles of each refitted value, SI."""
+
+    def summary(self) -> dict:
+        return {
+            "method": self.method,
+            "n": self.n,
+            "n_failed": self.n_failed,
+            "seed": self.seed,
+            "std": self.std,
+            "interval": {k: list(v) for k, v in self.interval.items()},
+        }
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The outcome of :func:`fit_measurements`. Values are SI (alpha in 1/V)."""
+
+    robot: object
+    """The base robot."""
+    data: Measurements
+    parameters: tuple[str, ...]
+    values: dict[str, float]
+    covariance: np.ndarray | None
+    """In the order of :attr:`parameters`, SI; None when it cannot be estimated."""
+    dof: int
+    chi2: float
+    """Sum of the squared weighted residuals."""
+    level: float
+    predictions: np.ndarray
+    """The model's value of every row (used or not), SI."""
+    used: tuple[bool, ...]
+    unused: dict[int, str]
+    """Line of each row not used, and why."""
+    not_fitted: dict[str, str]
+    covariance_note: str = ""
+    bootstrap: Bootstrap | None = None
+    bootstrap_note: str = ""
+    nfev: int = 0
+    message: str = ""
+
+    @property
+    def std(self) -> dict[str, float] | None:
+        if self.covariance is None:
+            return None
+        return dict(zip(self.parameters, np.sqrt(np.diag(self.covariance)).tolist(), strict=True))
+
+    @property
+    def critical_value(self) -> float:
+        """c of the reported interval value +- c std."""
+        q = 0.5 + self.level / 2
+        return float(stats.norm.ppf(q) if self.data.has_std else stats.t.ppf(q, self.dof))
+
+    @property
+    def interval(self) -> dict[str, tuple[float, float]] | None:
+        std = self.std
+        if std is None:
+            return None
+        c = self.critical_value
+        return {k: (self.values[k] - c * s, self.values[k] + c * s) for k, s in std.items()}
+
+    @property
+    def alpha_per_V(self) -> dict[str, float]:
+        return {k[6:]: v for k, v in self.values.items() if k.startswith("alpha_")}
+
+    @property
+    def alpha_std_per_V(self) -> dict[str, float] | None:
+        std = self.std
+        return None if std is None else {k[6:]: v for k, v in std.items() if k.startswith("alpha_")}
+
+    @property
+    def mass_factor(self) -> float | None:
+        return self.values.get("mass_factor")
+
+    @property
+    def residual_curvature(self) -> float | None:
+        return self.values.get("residual_curvature")
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """Measured minus predicted, SI, every row."""
+        return np.array([r.value for r in self.data.rows]) - self.predictions
+
+    def fitted_robot(self, name: str | None = None):
+        """The base robot with the fitted alpha and mass factor (a residual curvature is
+        not a field of the robot yet, so it is left out)."""
+        robot = self.robot
+        types = dict(robot.actuator_types)
+        for t, a in self.alpha_per_V.items():
+            types[t] = types[t].model_copy(update={"free_strain_per_volt": a})
+        update = {"actuator_types": types}
+        if name is not None:
+            update["name"] = name
+        robot = robot.model_copy(update=update)
+        return robot.scaled(mass_factor=self.mass_factor) if self.mass_factor else robot
+
+    def summary(self) -> dict:
+        """JSON-ready (SI): values, std, covariance, intervals, bootstrap, residuals."""
+        interval = self.interval
+        return {
+            "robot": self.robot.name,
+            "data": self.data.path,
+            "parameters": list(self.parameters),
+            "values": self.values,
+            "alpha_per_V": self.alpha_per_V,
+            "alpha_std_per_V": self.alpha_std_per_V,
+            "mass_factor": self.mass_factor,
+            "residual_curvature_per_m": self.residual_curvature,
+            "std": self.std,
+            "covariance": None if self.covariance is None else self.covariance.tolist(),
+            "covariance_note": self.covariance_note,
+            "dof": self.dof,
+            "chi2": self.chi2,
+            "interval_level": self.level,
+            "interval_critical_value": self.critical_value if interval else None,
+            "interval": None if interval is None else {k: list(v) for k, v in interval.items()},
+            "bootstrap": None if self.bootstrap is None else self.bootstrap.summary(),
+            "bootstrap_note": self.bootstrap_note,
+            "not_fitted": self.not_fitted,
+            "rows": [
+                _row_summary(r, p, u, self.unused.get(r.line))
+                for r, p, u in zip(self.data.rows, self.predictions, self.used, strict=True)
+            ],
+            "message": self.message,
+            "nfev": self.nfev,
+        }
+
+
+def _row_summary(row: Measurement, predicted: float, used: bool, why: str | None) -> dict:
+    return {
+        "line": row.line,
+        "measurement": row.measurement,
+        "type": row.type,
+        "voltage_V": row.voltage,
+        "measured": row.value,
+        "std": row.std,
+        "predicted": float(predicted),
+        "residual": row.value - float(predicted),
+        "used": used,
+        "why_not_used": why,
+    }

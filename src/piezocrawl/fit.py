@@ -1,0 +1,368 @@
+"""Calibration from measurements (issue #11): the free strain per volt of each actuator
+type, and optionally the areal mass and a residual curvature, fitted by least squares.
+
+The measurements (:func:`read_measurements`, the file format in
+:mod:`piezocrawl._fit_model` and docs/cli.md) are predicted by the package's closed
+forms: a clamped actuator's tip in air (Eq. 18), its suspended length on the ground
+(Eq. 2) and its first cantilever frequency (:mod:`piezocrawl.vibration`).
+
+Parameters. ``alpha_T`` (free strain per volt, 1/V) of every actuator type ``T`` with a
+``cantilever_tip`` or ``lift_off_length`` row; a type without one is not fitted
+(:attr:`FitResult.not_fitted` says so) and keeps the base robot's value. With
+``fit_mass``, ``mass_factor``: a factor on every layer density and package mass of the
+robot (:meth:`Robot.scaled`), so it changes q and not EI. With
+``fit_residual_curvature``, ``residual_curvature`` (1/m, positive = concave up): one
+curvature added to every actuator's natural curvature. A ``resonance`` row informs
+only the mass factor: without ``fit_mass`` it is not used (and said so).
+
+Weights and uncertainties. With a ``std`` column each residual is divided by its row's
+std and the covariance is (J^T W J)^-1, W = diag(1/std^2). Without one the rows are
+taken to share one unknown *relative* uncertainty: each residual is divided by the
+measured value (a zero value is then refused), and the covariance is scaled by the
+residual variance chi^2/dof, dof = rows used - parameters; with zero dof there is no
+variance to scale with, so the covariance (and the residual bootstrap) is not given.
+The interval reported is the two-sided 95 % (``level``) interval value +- c std, with
+c the normal quantile (1.960) when the std are stated and Student's t at dof
+otherwise. The bootstrap (seeded) refits ``n_bootstrap`` data sets: drawn from the
+stated std around the fitted predictions (parametric), or, without std, the fitted
+predictions plus the weighted residuals resampled with replacement (scaled by
+sqrt(n/dof)); it reports the std of the refitted values and their 2.5 / 97.5 %
+percentiles.
+
+>>> from piezocrawl import load_robot
+>>> fit = fit_measurements(load_robot("paper"), read_measurements(MEASURED_DATA),
+...                        fit_mass=True, n_bootstrap=0)
+>>> {t: round(a * 1e6, 3) for t, a in fit.alpha_per_V.items()}
+{'P1': 1.241, 'P2': 2.302}
+>>> round(fit.mass_factor, 3)
+1.684
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ._fit_model import (
+    Measurement,
+    Measurements,
+    check_against_robot,
+    clamped_actuators,
+    predict,
+    predict_derivatives,
+    read_measurements,
+)
+from ._fit_result import Bootstrap, FitResult
+from .errors import ConfigError
+
+__all__ = [
+    "MEASURED_DATA",
+    "Bootstrap",
+    "FitResult",
+    "fit_measurements",
+    "fitted_robot_toml",
+    "prediction_mismatch",
+    "read_measurements",
+]
+
+MEASURED_DATA = Path(__file__).resolve().parent / "presets" / "measured.csv"
+"""The paper's own measured numbers (Appendix C, Fig. 24) with their provenance: the data
+the ``measured`` preset is fitted to."""
+
+_SCALE = {"alpha": 1e-6, "mass_factor": 1.0, "residual_curvature": 1.0}
+"""Internal units of the parameters (ppm/V for alpha): comparable step sizes."""
+
+
+@dataclass(frozen=True)
+class _Model:
+    """The least-squares problem: the used rows, their weights, the parameter layout."""
+
+    rows: tuple[Measurement, ...]
+    actuators: dict
+    names: tuple[str, ...]
+    base: dict[str, float]
+    sigma: np.ndarray
+
+    @property
+    def scale(self) -> np.ndarray:
+        return np.array([_SCALE["alpha" if n.startswith("alpha_") else n] for n in self.names])
+
+    def values(self, x) -> dict[str, float]:
+        out = dict(self.base)
+        out.update(zip(self.names, (np.asarray(x) * self.scale).tolist(), strict=True))
+        return out
+
+    def predict(self, values: dict[str, float], rows=None) -> np.ndarray:
+        rows = self.rows if rows is None else rows
+        return np.array(
+            [
+                predict(
+                    r,
+                    self.actuators[r.type],
+                    values[f"alpha_{r.type}"],
+                    values["mass_factor"],
+                    values["residual_curvature"],
+                )
+                for r in rows
+            ]
+        )
+
+    def residuals(self, x, measured: np.ndarray) -> np.ndarray:
+        return (self.predict(self.values(x)) - measured) / self.sigma
+
+    def jacobian(self, x, measured=None) -> np.ndarray:
+        """d residuals / d x (internal units), from the closed forms' derivatives."""
+        v = self.values(x)
+        out = np.zeros((len(self.rows), len(self.names)))
+        column = {n: j for j, n in enumerate(self.names)}
+        for i, r in enumerate(self.rows):
+            d = predict_derivatives(
+                r,
+                self.actuators[r.type],
+                v[f"alpha_{r.type}"],
+                v["mass_factor"],
+                v["residual_curvature"],
+            )
+            for name, value in zip(
+                (f"alpha_{r.type}", "mass_factor", "residual_curvature"), d, strict=True
+            ):
+                if name in column:
+                    out[i, column[name]] = value
+        return out * self.scale / self.sigma[:, None]
+
+    def solve(self, x0, measured, tol: float):
+        lower = [0.0 if n != "residual_curvature" else -np.inf for n in self.names]
+        return least_squares(
+            self.residuals,
+            x0,
+            args=(measured,),
+            jac=self.jacobian,
+            bounds=(lower, np.inf),
+            x_scale="jac",
+            ftol=tol,
+            xtol=tol,
+            gtol=tol,
+            max_nfev=2000,
+        )
+
+
+def fit_measurements(
+    robot,
+    data: Measurements,
+    *,
+    fit_mass: bool = False,
+    fit_residual_curvature: bool = False,
+    n_bootstrap: int = 1000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> FitResult:
+    """Fit the free strain per volt of ``robot``'s actuator types (and optionally the
+    mass factor and a residual curvature) to ``data``; see the module's docstring.
+
+    Raises :class:`ConfigError` when a row does not fit the robot (type, rating, a
+    suspended length past the actuator) or the data cannot determine the parameters.
+    """
+    check_against_robot(data, robot)
+    model, used, unused, not_fitted = _model(robot, data, fit_mass, fit_residual_curvature)
+    measured = np.array([r.value for r in model.rows])
+    x0 = np.array([model.base[n] for n in model.names]) / model.scale
+    res = model.solve(x0, measured, tol=1e-14)
+    _check_identifiable(model, res.jac, data)
+    values = model.values(res.x)
+    n, p = len(model.rows), len(model.names)
+    dof, chi2 = n - p, float(np.sum(res.fun**2))
+    cov, note = _covariance(model, res.jac, chi2, dof, data.has_std)
+    boot, boot_note = (None, "not asked for (n_bootstrap = 0)")
+    if n_bootstrap > 0:
+        boot, boot_note = _bootstrap(
+            model, res.x, measured, data.has_std, dof, n_bootstrap, seed, level
+        )
+    return FitResult(
+        robot=robot,
+        data=data,
+        parameters=model.names,
+        values={k: values[k] for k in model.names},
+        covariance=cov,
+        dof=dof,
+        chi2=chi2,
+        level=level,
+        predictions=model.predict(values, data.rows),
+        used=used,
+        unused=unused,
+        not_fitted=not_fitted,
+        covariance_note=note,
+        bootstrap=boot,
+        bootstrap_note=boot_note,
+        nfev=int(res.nfev),
+        message=str(res.message),
+    )
+
+
+def _model(robot, data, fit_mass, fit_residual_curvature):
+    """The fitted parameters, the rows they explain, and what is left out and why."""
+    types = sorted({robot.segments[i].type for i in robot.actuator_indices})
+    bending = {r.type for r in data.rows if r.measurement != "resonance"}
+    names = [f"alpha_{t}" for t in types if t in bending]
+    not_fitted = {
+        f"alpha_{t}": f"no cantilever_tip or lift_off_length rows of type {t}: kept at the "
+        f"base robot's {robot.actuator_types[t].free_strain_per_volt * 1e6:.6g} ppm/V"
+        for t in types
+        if t not in bending
+    }
+    if fit_mass:
+        names.append("mass_factor")
+    if fit_residual_curvature:
+        names.append("residual_curvature")
+    if not names:
+        raise ConfigError(
+            f"{data.path}: nothing to fit: no cantilever_tip or lift_off_length "
+            "rows, and no --fit-mass"
+        )
+    used = tuple(r.measurement != "resonance" or fit_mass for r in data.rows)
+    unused = {
+        r.line: "a resonance depends only on the mass factor, which is not fitted (--fit-mass)"
+        for r, u in zip(data.rows, used, strict=True)
+        if not u
+    }
+    rows = tuple(r for r, u in zip(data.rows, used, strict=True) if u)
+    if len(rows) < len(names):
+        raise ConfigError(
+            f"{data.path}: the data cannot determine {', '.join(names)}: {len(rows)} rows "
+            f"inform {len(names)} parameters"
+        )
+    if data.has_std:
+        sigma = np.array([r.std for r in rows])
+    else:
+        zero = [r.line for r in rows if r.value == 0]
+        if zero:
+            raise ConfigError(
+                f"{data.path}:{zero[0]}: value: 0 needs a std column (without one each row "
+                "is weighted by 1/|value|)"
+            )
+        sigma = np.abs([r.value for r in rows])
+    base = {f"alpha_{t}": robot.actuator_types[t].free_strain_per_volt for t in types}
+    base.update(mass_factor=1.0, residual_curvature=0.0)
+    model = _Model(rows, clamped_actuators(robot, types), tuple(names), base, sigma)
+    return model, used, unused, not_fitted
+
+
+def _check_identifiable(model: _Model, jac, data) -> None:
+    """Refuse a fit whose parameters the data cannot separate (a rank-deficient J)."""
+    s, vt = np.linalg.svd(np.asarray(jac), full_matrices=False)[1:]
+    if s.size and s[-1] > 1e-9 * s[0]:
+        return
+    null = vt[-1]
+    involved = [n for n, c in zip(model.names, null, strict=True) if abs(c) > 0.1]
+    raise ConfigError(
+        f"{data.path}: the data cannot determine {', '.join(involved)} separately (the "
+        "Jacobian of the fit is singular: e.g. one voltage per type cannot tell alpha from a "
+        "residual curvature, and a fully lifted or flat actuator says nothing)"
+    )
+
+
+def _covariance(model, jac, chi2, dof, has_std):
+    """(J^T W J)^-1 in SI (scaled by chi2/dof without stated std), and a note."""
+    jtj_inv = np.linalg.inv(jac.T @ jac)
+    scale = np.outer(model.scale, model.scale)
+    if has_std:
+        return jtj_inv * scale, (
+            f"(J^T W J)^-1 with W = 1/std^2 (the stated std), not scaled; dof {dof}, "
+            f"chi2 {chi2:.4g}"
+        )
+    if dof == 0:
+        return None, (
+            "not estimated: no std given and zero degrees of freedom (as many rows as "
+            "parameters), so there is no residual variance to scale (J^T J)^-1 with; give a "
+            "std column or more rows"
+        )
+    return jtj_inv * (chi2 / dof) * scale, (
+        f"(J^T J)^-1 of the relative residuals, scaled by the residual variance chi2/dof = "
+        f"{chi2 / dof:.4g} (dof {dof})"
+    )
+
+
+def _bootstrap(model, x_hat, measured, has_std, dof, n, seed, level):
+    """Refit ``n`` synthetic data sets (seeded); the refitted values' std and percentiles."""
+    rng = np.random.default_rng(seed)
+    fitted = model.predict(model.values(x_hat))
+    if has_std:
+        method = "parametric: fitted predictions + normal noise of the stated std"
+    elif dof == 0:
+        return None, "not possible: no std given and zero degrees of freedom (no residuals)"
+    else:
+        method = "residual resampling: weighted residuals x sqrt(n/dof), with replacement"
+        weighted = (measured - fitted) / model.sigma * math.sqrt(len(measured) / dof)
+    samples, failed = [], 0
+    for _ in range(n):
+        if has_std:
+            noise = rng.standard_normal(len(measured))
+        else:
+            noise = rng.choice(weighted, size=len(measured), replace=True)
+        try:
+            res = model.solve(x_hat, fitted + model.sigma * noise, tol=1e-10)
+        except (ValueError, np.linalg.LinAlgError):
+            failed += 1
+            continue
+        if res.success:
+            samples.append(res.x * model.scale)
+        else:
+            failed += 1
+    if not samples:
+        return None, f"every one of the {n} refits failed"
+    a = np.array(samples)
+    q = 100 * np.array([0.5 - level / 2, 0.5 + level / 2])
+    lo, hi = np.percentile(a, q, axis=0)
+    return Bootstrap(
+        method=method,
+        n=n,
+        n_failed=failed,
+        seed=seed,
+        std=dict(zip(model.names, a.std(axis=0, ddof=1).tolist(), strict=True)),
+        interval={k: (float(u), float(v)) for k, u, v in zip(model.names, lo, hi, strict=True)},
+    ), ""
+
+
+def fitted_robot_toml(fit: FitResult, base, *, name: str | None = None) -> str:
+    """The TOML of the base robot ``base`` (a preset name or a robot file) with ``fit``
+    written in and recorded (:mod:`piezocrawl._fit_toml`); ``name`` defaults to the base
+    robot's name + ``-fit``."""
+    from ._fit_toml import fitted_toml
+    from .config import PRESETS, preset_path
+    from .robot import Segment
+
+    if isinstance(base, str) and base in PRESETS:
+        text, label = preset_path(base).read_text(encoding="utf-8"), f"preset {base!r}"
+    else:
+        text, label = Path(base).read_text(encoding="utf-8"), Path(base).name
+    return fitted_toml(
+        fit,
+        text,
+        label,
+        name or f"{fit.robot.name}-fit",
+        residual_curvature_field="residual_curvature" in Segment.model_fields,
+    )
+
+
+def prediction_mismatch(fit: FitResult, robot) -> float:
+    """Largest relative difference between ``fit``'s predictions and those of ``robot``
+    (a written fit, loaded back) for the same rows: its own alpha, masses and the fit's
+    residual curvature. When the file holds what was fitted: ~1e-12 for the closed forms
+    (12 significant digits written), ~1e-9 for a resonance (the robot's own eigen solve
+    against the fit's exact 1/sqrt(mass factor) scaling: the solve's round-off floor)."""
+    types = sorted({r.type for r in fit.data.rows})
+    actuators = clamped_actuators(robot, types)
+    kappa = fit.residual_curvature or 0.0
+    again = np.array(
+        [
+            predict(
+                r, actuators[r.type], robot.actuator_types[r.type].free_strain_per_volt, 1.0, kappa
+            )
+            for r in fit.data.rows
+        ]
+    )
+    scale = np.maximum(np.abs(fit.predictions), 1e-300)
+    return float(np.max(np.abs(again - fit.predictions) / scale))
