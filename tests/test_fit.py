@@ -285,6 +285,20 @@ def test_zero_dof_without_std_gives_no_covariance(tmp_path, paper):
     assert fit.summary()["alpha_std_per_V"] is None
 
 
+def test_a_residual_bootstrap_of_few_rows_says_it_understates(tmp_path, paper):
+    rows = [
+        r
+        for r in _synthetic(paper, np.random.default_rng(4), relative=0.02)
+        if r[0] == "cantilever_tip"
+    ]
+    fit = fit_measurements(
+        paper, read_measurements(_write(tmp_path, rows, std=False)), n_bootstrap=50
+    )
+    assert fit.dof == 3 and fit.bootstrap.method.startswith("residual resampling")
+    assert "only 5 residuals to resample" in fit.bootstrap_note
+    assert fit.critical_value == pytest.approx(3.182446, rel=1e-6)  # Student's t, 3 dof
+
+
 def test_the_covariance_of_a_linear_fit_by_hand(tmp_path, paper):
     """Tip heights are linear in alpha: var(alpha) = 1 / sum (d tip / d alpha / std)^2,
     d tip / d alpha = lever V L^2 / 2 (paper Eq. 18)."""

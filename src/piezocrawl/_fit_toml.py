@@ -61,7 +61,7 @@ def fit_record(fit, base_label: str) -> list[str]:
         lines.append(
             f"bootstrap: {boot.method}; {boot.n} refits (seed {boot.seed}), {boot.n_failed} failed"
         )
-    else:
+    if fit.bootstrap_note:
         lines.append(f"bootstrap: {fit.bootstrap_note}")
     lines += [f"not fitted: {k}: {why}" for k, why in fit.not_fitted.items()]
     lines.append("residuals (measured - predicted), in each row's unit:")

@@ -323,7 +323,20 @@ def _bootstrap(model, x_hat, measured, has_std, dof, n, seed, level):
         seed=seed,
         std=dict(zip(model.names, a.std(axis=0, ddof=1).tolist(), strict=True)),
         interval={k: (float(u), float(v)) for k, u, v in zip(model.names, lo, hi, strict=True)},
-    ), ""
+    ), _few_residuals(len(measured), has_std)
+
+
+FEW_RESIDUALS = 10
+"""Below this many rows a residual bootstrap resamples too few values to show the spread."""
+
+
+def _few_residuals(n: int, has_std: bool) -> str:
+    if has_std or n >= FEW_RESIDUALS:
+        return ""
+    return (
+        f"only {n} residuals to resample: the residual bootstrap understates the spread "
+        f"with fewer than {FEW_RESIDUALS} rows (the t interval does not)"
+    )
 
 
 def fitted_robot_toml(fit: FitResult, base, *, name: str | None = None) -> str:

@@ -116,11 +116,10 @@ def _print_fit(fit, out: str) -> None:
         )
     )
     print(f"  covariance: {fit.covariance_note}")
-    print(
-        f"  bootstrap: {boot.method}, {boot.n} refits"
-        if boot
-        else f"  bootstrap: {fit.bootstrap_note}"
-    )
+    if boot is not None:
+        print(f"  bootstrap: {boot.method}, {boot.n} refits")
+    if fit.bootstrap_note:
+        print(f"  bootstrap: {fit.bootstrap_note}")
     for key, why in fit.not_fitted.items():
         print(f"  not fitted: {key}: {why}")
     res = [
