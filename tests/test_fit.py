@@ -130,6 +130,62 @@ def test_cantilever_tip_matches_the_exact_solver_and_the_quadrature(paper):
     )
 
 
+def _fine_cantilever_tip(robot, volts, mass=1.0, kappa_res=0.0, n=20001):
+    """A cantilever's tip in air by a fine trapezoidal double integration of
+    y'' = kappa0 + M/EI along the first segment's pieces: each piece its own grid, the
+    edges repeated (a zero-width step across each jump), so the error is O(h^2)."""
+    from scipy.integrate import cumulative_trapezoid as cumtrapz
+
+    t = robot.table
+    pieces = np.flatnonzero(t.piece_segment == 0)
+    x0 = t.edges[0]
+    x = np.concatenate([np.linspace(t.edges[p], t.edges[p + 1], n) - x0 for p in pieces])
+    piece = np.repeat(pieces, n)
+    weight = mass * t.mass_per_length[piece] * robot.gravity
+
+    def from_the_end(f):  # int_x^L f ds
+        return cumtrapz(f[::-1], -x[::-1], initial=0.0)[::-1]
+
+    moment = -from_the_end(from_the_end(weight))
+    curvature = t.curvature_per_volt[piece] * volts + kappa_res + moment / t.EI[piece]
+    return cumtrapz(cumtrapz(curvature, x, initial=0.0), x, initial=0.0)[-1]
+
+
+def test_an_actuator_with_margins_against_a_fine_integration():
+    """paper-packaged: 85 % active, soft heavy margins (the solver cannot serve here:
+    clamped on the ground the passive margin droops onto it). And the uniform
+    actuator's linear coefficients are Eq. 18's."""
+    packaged = load_robot("paper-packaged")
+    one = packaged.with_segments([0])
+    act = clamped_actuators(one, ["P2"])["P2"]
+    assert not act.uniform
+    alpha = packaged.actuator_types["P2"].free_strain_per_volt
+    for volts, mass, kappa in ((300.0, 1.0, 0.0), (-50.0, 2.0, 0.1)):
+        tip = predict(_row("cantilever_tip", "P2", volts), act, alpha, mass, kappa)
+        fine = _fine_cantilever_tip(one, volts, mass, kappa)
+        assert tip == pytest.approx(fine, rel=1e-7)
+    paper = load_robot("paper")
+    uniform = clamped_actuators(paper, ["P1"])["P1"]
+    _, _, lever, length = _section(paper)
+    assert uniform.tip_per_strain_volt == pytest.approx(-lever * length**2 / 2, rel=1e-14)
+    assert uniform.tip_of_gravity == pytest.approx(-uniform.load * length**4 / 8, rel=1e-14)
+    fine = _fine_cantilever_tip(paper.with_segments([2]), 1000.0)
+    assert predict(
+        _row("cantilever_tip", "P1", 1000.0),
+        uniform,
+        paper.actuator_types["P1"].free_strain_per_volt,
+        1.0,
+        0.0,
+    ) == pytest.approx(fine, rel=1e-7)
+
+
+def test_a_lift_off_of_an_actuator_with_margins_is_refused(tmp_path):
+    path = tmp_path / "d.csv"
+    path.write_text(HEADER + "lift_off_length,P2,30,50,mm,1\n")
+    with pytest.raises(ConfigError, match=r":2: measurement: lift_off_length needs a uniform"):
+        fit_measurements(load_robot("paper-packaged"), read_measurements(path))
+
+
 def test_lift_off_length_matches_the_exact_solver(paper):
     """P2 at 50 V clamped on the ground: the solver's suspended length, L_SUS = 82 mm."""
     one = paper.with_segments([0])
@@ -392,6 +448,18 @@ def test_the_written_file_loads_and_reproduces_the_fit(tmp_path, paper):
         "line 2: cantilever_tip P1 500 V",
     ):
         assert word in text
+
+
+@needs_tomlkit
+def test_a_base_with_margins_and_package_mass_is_written_whole(tmp_path):
+    """paper-packaged: the mass factor reaches every laminate's layers and each
+    non-zero package mass (as Robot.scaled does), so the strip mass scales by it."""
+    base = load_robot("paper-packaged")
+    fit = fit_measurements(base, read_measurements(MEASURED_DATA), fit_mass=True, n_bootstrap=0)
+    robot = load_robot_text(tmp_path, fitted_robot_toml(fit, "paper-packaged"))
+    assert prediction_mismatch(fit, robot) < 1e-8
+    assert robot.strip_mass == pytest.approx(fit.mass_factor * base.strip_mass, rel=1e-11)
+    assert np.array_equal(robot.table.EI, base.table.EI)
 
 
 @needs_tomlkit

@@ -20,7 +20,14 @@ with the natural curvature ``kappa = gamma(alpha) V + residual_curvature`` and
 ``w = mass_factor q g / EI`` of the actuator's piece; the resonance is
 :func:`~piezocrawl.vibration.cantilever_modes` at ``mass_factor = 1`` divided by
 ``sqrt(mass_factor)`` (a factor on every mass of the eigenproblem K phi = omega^2 M phi,
-with K unchanged, scales omega^2 by its inverse: exact, not an approximation).
+with K unchanged, scales omega^2 by its inverse: exact, not an approximation). The
+residual curvature acts along the whole clamped actuator.
+
+An actuator with inactive margins (pieces of their own EI and mass, no piezo
+curvature) is not uniform: its tip in air is the same statically determinate
+integral, int_0^L (L - x) (kappa0(x) + M(x)/EI(x)) dx, linear in alpha V, the mass
+factor and the residual curvature, integrated piece by piece; a suspended length on
+the ground has no closed form there, so such a row is refused.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import quad
 
 from .closed_forms.clamped import clamped_suspended_length, free_cantilever_tip_height
 from .errors import ConfigError
@@ -184,27 +192,70 @@ def _row(path: str, number: int, fields: dict[str, str]) -> Measurement:
 
 @dataclass(frozen=True)
 class ClampedActuator:
-    """What the forward model needs of one actuator type: its first actuator, clamped."""
+    """What the forward model needs of one actuator type: its first actuator, clamped at
+    its left end (margins, if any, included: pieces of their own EI and mass)."""
 
     length: float
     """m."""
     curvature_per_strain: float
-    """Signed natural curvature per unit free strain (1/m): gamma / alpha."""
-    load: float
-    """q g / EI at mass factor 1, 1/m^3."""
+    """Signed natural curvature per unit free strain of the active piece (1/m): gamma / alpha."""
+    load: float | None
+    """q g / EI at mass factor 1, 1/m^3, of a uniform actuator (None with margins)."""
     frequency: float
     """First cantilever frequency at mass factor 1, Hz."""
+    tip_per_strain_volt: float
+    """d tip / d (alpha V), m: int over the active piece of (L - x) gamma / alpha dx."""
+    tip_of_gravity: float
+    """The tip's sag under its own weight at mass factor 1, m (negative)."""
+
+    @property
+    def uniform(self) -> bool:
+        return self.load is not None
+
+
+def _pieces(robot, seg: int):
+    """(start from the clamp, end, EI, mass per length, gamma / alpha) of every piece."""
+    t = robot.table
+    pieces = np.flatnonzero(t.piece_segment == seg)
+    x0 = t.edges[pieces[0]]
+    return [
+        (
+            t.edges[p] - x0,
+            t.edges[p + 1] - x0,
+            t.EI[p],
+            t.mass_per_length[p],
+            t.curvature_per_volt[p],
+        )
+        for p in pieces
+    ]
+
+
+def _gravity_sag(pieces, g: float) -> float:
+    """Tip height of a cantilever of uniform pieces under its own weight, no natural
+    curvature: int_0^L (L - x) M(x) / EI(x) dx with M(x) = -g int_x^L m(s) (s - x) ds.
+    On each piece the integrand is a cubic, which Gauss-Kronrod integrates exactly."""
+    length = pieces[-1][1]
+
+    def moment(x: float) -> float:
+        return -g * sum(
+            m * ((b - x) ** 2 - (max(a, x) - x) ** 2) / 2 for a, b, _, m, _ in pieces if b > x
+        )
+
+    return sum(
+        quad(lambda x, ei=ei: (length - x) * moment(x) / ei, a, b, epsabs=0, epsrel=1e-13)[0]
+        for a, b, ei, _, _ in pieces
+    )
 
 
 def clamped_actuators(robot, types) -> dict[str, ClampedActuator]:
     """The clamped actuator of each type in ``types``: the robot's first of that type.
 
-    Raises :class:`ConfigError` for an actuator with inactive margins (the closed forms
-    are those of a uniform actuator).
+    Its tip in air is linear in alpha V, the mass factor and a residual curvature
+    (statically determinate): a uniform actuator's coefficients are those of Eq. 18, one
+    with margins integrates its pieces (:func:`_gravity_sag`).
     """
     from .vibration import cantilever_modes
 
-    t = robot.table
     out = {}
     for name in types:
         k = next(
@@ -212,20 +263,23 @@ def clamped_actuators(robot, types) -> dict[str, ClampedActuator]:
             for k in range(robot.n_actuators)
             if robot.segments[robot.actuator_indices[k]].type == name
         )
-        seg = robot.actuator_indices[k]
-        pieces = np.flatnonzero(t.piece_segment == seg)
-        if pieces.size != 1:
-            raise ConfigError(
-                f"actuator type {name!r}: its actuator {robot.actuator_labels[k]} has inactive "
-                "margins; the fit's forward models are the closed forms of a uniform actuator"
-            )
-        p = int(pieces[0])
+        pieces = _pieces(robot, robot.actuator_indices[k])
         alpha = robot.actuator_types[name].free_strain_per_volt
+        length = float(pieces[-1][1])
+        [(a, b, _, _, gamma)] = [p for p in pieces if p[4] != 0] or [pieces[0]]
+        uniform = len(pieces) == 1
+        load = float(pieces[0][3] * robot.gravity / pieces[0][2]) if uniform else None
         out[name] = ClampedActuator(
-            length=float(t.edges[p + 1] - t.edges[p]),
-            curvature_per_strain=float(t.curvature_per_volt[p]) / alpha,
-            load=float(t.mass_per_length[p] * robot.gravity / t.EI[p]),
+            length=length,
+            curvature_per_strain=float(gamma) / alpha,
+            load=load,
             frequency=cantilever_modes(robot, actuator=k).fundamental,
+            tip_per_strain_volt=float(gamma) / alpha * ((length - a) ** 2 - (length - b) ** 2) / 2,
+            tip_of_gravity=(
+                free_cantilever_tip_height(0.0, load, length)
+                if uniform
+                else float(_gravity_sag(pieces, robot.gravity))
+            ),
         )
     return out
 
@@ -247,8 +301,14 @@ def check_against_robot(data: Measurements, robot) -> None:
                 f"{where}: voltage_V: out of rating for {row.type}: allowed "
                 f"{at.voltage_min:g} .. {at.voltage_max:g} V, got {row.voltage:g} V"
             )
-    lengths = {name: a.length for name, a in clamped_actuators(robot, used).items()}
+    actuators = clamped_actuators(robot, used)
+    lengths = {name: a.length for name, a in actuators.items()}
     for row in data.rows:
+        if row.measurement == "lift_off_length" and not actuators[row.type].uniform:
+            raise ConfigError(
+                f"{data.path}:{row.line}: measurement: lift_off_length needs a uniform "
+                f"actuator (Eq. 2); type {row.type}'s has inactive margins"
+            )
         if row.measurement == "lift_off_length" and not row.value < lengths[row.type]:
             raise ConfigError(
                 f"{data.path}:{row.line}: value: out of range: a suspended length must be "
@@ -267,6 +327,12 @@ def predict(
     """The model's value of ``row`` (SI), for free strain per volt ``alpha`` of its type."""
     if row.measurement == "resonance":
         return actuator.frequency / math.sqrt(mass_factor)
+    if not actuator.uniform:  # a tip: check_against_robot refuses a lift-off here
+        return (
+            actuator.tip_per_strain_volt * alpha * row.voltage
+            + residual_curvature * actuator.length**2 / 2
+            + actuator.tip_of_gravity * mass_factor
+        )
     kappa = actuator.curvature_per_strain * alpha * row.voltage + residual_curvature
     w = actuator.load * mass_factor
     if row.measurement == "cantilever_tip":
@@ -293,7 +359,7 @@ def predict_derivatives(
     per_alpha = actuator.curvature_per_strain * row.voltage
     length = actuator.length
     if row.measurement == "cantilever_tip":
-        return per_alpha * length**2 / 2, -actuator.load * length**4 / 8, length**2 / 2
+        return actuator.tip_per_strain_volt * row.voltage, actuator.tip_of_gravity, length**2 / 2
     kappa = per_alpha * alpha + residual_curvature
     w = actuator.load * mass_factor
     ls = clamped_suspended_length(kappa, w, length)
