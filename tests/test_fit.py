@@ -463,6 +463,24 @@ def test_a_base_with_margins_and_package_mass_is_written_whole(tmp_path):
 
 
 @needs_tomlkit
+def test_a_residual_curvature_is_written_once_the_schema_has_the_field(tmp_path, paper):
+    """Robot files have no segment field residual_curvature on this branch; the writer
+    puts the fitted value into every actuator segment once they do."""
+    from piezocrawl._fit_toml import fitted_toml
+    from piezocrawl.robot import Segment
+
+    assert "residual_curvature" not in Segment.model_fields  # when this fails: load it back
+    data = read_measurements(_write(tmp_path, _synthetic(paper)))
+    fit = fit_measurements(paper, data, fit_mass=True, fit_residual_curvature=True, n_bootstrap=0)
+    text = fitted_toml(
+        fit, preset_path("paper").read_text(), "paper", "k", residual_curvature_field=True
+    )
+    segments = tomlkit.parse(text)["segments"]
+    assert [seg["residual_curvature"] for seg in segments] == [fit.residual_curvature] * 5
+    assert "NOT WRITTEN" not in text
+
+
+@needs_tomlkit
 def test_a_robot_file_without_description(tmp_path, paper_text):
     base = tmp_path / "base.toml"
     base.write_text(re.sub(r"(?m)^description = .*\n", "", paper_text, count=1))
