@@ -469,7 +469,6 @@ def test_a_residual_curvature_is_written_once_the_schema_has_the_field(tmp_path,
     from piezocrawl._fit_toml import fitted_toml
     from piezocrawl.robot import Segment
 
-    assert "residual_curvature" not in Segment.model_fields  # when this fails: load it back
     data = read_measurements(_write(tmp_path, _synthetic(paper)))
     fit = fit_measurements(paper, data, fit_mass=True, fit_residual_curvature=True, n_bootstrap=0)
     text = fitted_toml(
@@ -478,6 +477,9 @@ def test_a_residual_curvature_is_written_once_the_schema_has_the_field(tmp_path,
     segments = tomlkit.parse(text)["segments"]
     assert [seg["residual_curvature"] for seg in segments] == [fit.residual_curvature] * 5
     assert "NOT WRITTEN" not in text
+    if "residual_curvature" in Segment.model_fields:  # robot files have the field: load it
+        robot = load_robot_text(tmp_path, text)
+        assert [seg.residual_curvature for seg in robot.segments] == [fit.residual_curvature] * 5
 
 
 @needs_tomlkit
