@@ -291,6 +291,19 @@ def test_exact_synthetic_data_recover_the_parameters(tmp_path, paper):
     assert fit.alpha_per_V == {"P1": fit.values["alpha_P1"], "P2": fit.values["alpha_P2"]}
 
 
+def test_a_start_away_from_full_lift_off(tmp_path, paper):
+    """At the base's alpha_P2 (0.75 ppm/V) both actuators would lift whole (no slope in
+    alpha); the fit starts from Eq. 2 inverted on the first row instead."""
+    alpha = 0.25e-6
+    rows = [
+        ("lift_off_length", "P2", v, _hand(paper, "lift_off_length", "P2", v, alpha), 1e-3)
+        for v in (100.0, 200.0)
+    ]
+    assert all(r[3] < 0.1 for r in rows)
+    fit = fit_measurements(paper, read_measurements(_write(tmp_path, rows)), n_bootstrap=0)
+    assert fit.values["alpha_P2"] == pytest.approx(alpha, rel=1e-9)
+
+
 def test_a_type_without_rows_is_not_fitted_and_said_so(tmp_path, paper):
     rows = [r for r in _synthetic(paper) if r[1] == "P2"]
     fit = fit_measurements(paper, read_measurements(_write(tmp_path, rows)), n_bootstrap=0)

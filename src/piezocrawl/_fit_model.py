@@ -40,7 +40,11 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import quad
 
-from .closed_forms.clamped import clamped_suspended_length, free_cantilever_tip_height
+from .closed_forms.clamped import (
+    clamped_suspended_length,
+    free_cantilever_curvature_for_tip,
+    free_cantilever_tip_height,
+)
 from .errors import ConfigError
 
 COLUMNS = ("measurement", "type", "voltage_V", "value", "unit")
@@ -366,3 +370,21 @@ def predict_derivatives(
     if not 0 < ls < length:
         return 0.0, 0.0, 0.0
     return per_alpha * ls / (2 * kappa), -actuator.load * ls / (2 * w), ls / (2 * kappa)
+
+
+def starting_alpha(row: Measurement, actuator: ClampedActuator) -> float | None:
+    """The alpha that explains ``row`` alone at mass factor 1 and no residual curvature
+    (Eq. 18 inverted for a tip, Eq. 2 for a suspended length), or None if no positive
+    one does: a start for the fit away from the flat or fully lifted states, where a
+    suspended length has no slope."""
+    per_alpha = actuator.curvature_per_strain * row.voltage
+    if row.measurement == "resonance" or per_alpha == 0:
+        return None
+    if row.measurement == "lift_off_length":
+        alpha = actuator.load * row.value**2 / 2 / per_alpha
+    elif actuator.uniform:
+        kappa = free_cantilever_curvature_for_tip(row.value, actuator.load, actuator.length)
+        alpha = kappa / per_alpha
+    else:
+        alpha = (row.value - actuator.tip_of_gravity) / (actuator.tip_per_strain_volt * row.voltage)
+    return alpha if alpha > 0 else None

@@ -55,6 +55,7 @@ from ._fit_model import (
     predict,
     predict_derivatives,
     read_measurements,
+    starting_alpha,
 )
 from ._fit_result import Bootstrap, FitResult
 from .errors import ConfigError
@@ -169,13 +170,13 @@ def fit_measurements(
     check_against_robot(data, robot)
     model, used, unused, not_fitted = _model(robot, data, fit_mass, fit_residual_curvature)
     measured = np.array([r.value for r in model.rows])
-    x0 = np.array([model.base[n] for n in model.names]) / model.scale
-    res = model.solve(x0, measured, tol=1e-14)
-    _check_identifiable(model, res.jac, data)
+    res = model.solve(_start(model), measured, tol=1e-14)
+    jac = model.jacobian(res.x)
+    _check_identifiable(model, jac, data)
     values = model.values(res.x)
     n, p = len(model.rows), len(model.names)
     dof, chi2 = n - p, float(np.sum(res.fun**2))
-    cov, note = _covariance(model, res.jac, chi2, dof, data.has_std)
+    cov, note = _covariance(model, jac, chi2, dof, data.has_std)
     boot, boot_note = (None, "not asked for (n_bootstrap = 0)")
     if n_bootstrap > 0:
         boot, boot_note = _bootstrap(
@@ -248,6 +249,18 @@ def _model(robot, data, fit_mass, fit_residual_curvature):
     base.update(mass_factor=1.0, residual_curvature=0.0)
     model = _Model(rows, clamped_actuators(robot, types), tuple(names), base, sigma)
     return model, used, unused, not_fitted
+
+
+def _start(model: _Model) -> np.ndarray:
+    """x0: each alpha from its type's first row that a positive alpha explains alone
+    (the base robot's otherwise), mass factor 1, no residual curvature."""
+    start = dict(model.base)
+    for name in model.names:
+        if name.startswith("alpha_"):
+            rows = [r for r in model.rows if f"alpha_{r.type}" == name]
+            guesses = [starting_alpha(r, model.actuators[r.type]) for r in rows]
+            start[name] = next((a for a in guesses if a is not None), start[name])
+    return np.array([start[n] for n in model.names]) / model.scale
 
 
 def _check_identifiable(model: _Model, jac, data) -> None:
