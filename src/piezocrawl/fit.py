@@ -3,8 +3,9 @@ type, and optionally the areal mass and a residual curvature, fitted by least sq
 
 The measurements (:func:`read_measurements`, the file format in
 :mod:`piezocrawl._fit_model` and docs/cli.md) are predicted by the package's closed
-forms: a clamped actuator's tip in air (Eq. 18), its suspended length on the ground
-(Eq. 2) and its first cantilever frequency (:mod:`piezocrawl.vibration`).
+forms: a clamped actuator's tip in air (Eq. 18; with inactive margins the same beam
+integrated piece by piece), its suspended length on the ground (Eq. 2) and its first
+cantilever frequency (:mod:`piezocrawl.vibration`).
 
 Parameters. ``alpha_T`` (free strain per volt, 1/V) of every actuator type ``T`` with a
 ``cantilever_tip`` or ``lift_off_length`` row; a type without one is not fitted
