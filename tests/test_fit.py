@@ -515,27 +515,27 @@ def load_robot_text(tmp_path, text):
 
 
 @needs_tomlkit
-def test_an_unwritable_residual_curvature_is_said_so(tmp_path, paper, capsys):
+def test_a_fitted_residual_curvature_is_written_or_said_not_to_be(tmp_path, paper, capsys):
+    """Robot files without the segment field residual_curvature (this branch): the fit
+    record and a warning say it is not in the file. With the field: it is, and the file
+    loaded back reproduces every row."""
+    from piezocrawl.robot import Segment
+
     data = _write(tmp_path, _synthetic(paper))
     out = tmp_path / "k.toml"
-    with pytest.warns(UserWarning, match="residual curvature is recorded in the comments"):
-        code = main(
-            [
-                "fit",
-                str(data),
-                "--out",
-                str(out),
-                "--fit-residual-curvature",
-                "--fit-mass",
-                "--bootstrap",
-                "0",
-                "--json",
-            ]
-        )
-    assert code == 0
+    argv = ["fit", str(data), "--out", str(out), "--fit-residual-curvature", "--fit-mass"]
+    argv += ["--bootstrap", "0", "--json"]
+    if "residual_curvature" in Segment.model_fields:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert main(argv) == 0
+        assert "NOT WRITTEN" not in out.read_text()
+    else:
+        with pytest.warns(UserWarning, match="residual curvature is recorded in the comments"):
+            assert main(argv) == 0
+        assert "NOT WRITTEN: the fitted residual_curvature" in out.read_text()
     summary = json.loads(capsys.readouterr().out)
     assert summary["residual_curvature_per_m"] == pytest.approx(0.05, rel=1e-6)
-    assert "NOT WRITTEN: the fitted residual_curvature" in out.read_text()
 
 
 @needs_tomlkit

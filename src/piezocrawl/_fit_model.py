@@ -211,6 +211,9 @@ class ClampedActuator:
     """d tip / d (alpha V), m: int over the active piece of (L - x) gamma / alpha dx."""
     tip_of_gravity: float
     """The tip's sag under its own weight at mass factor 1, m (negative)."""
+    residual_curvature: float = 0.0
+    """The actuator segment's own residual curvature, 1/m (robot files with the segment
+    field ``residual_curvature``; 0 without): the model's unless the fit fits one."""
 
     @property
     def uniform(self) -> bool:
@@ -283,6 +286,9 @@ def clamped_actuators(robot, types) -> dict[str, ClampedActuator]:
                 free_cantilever_tip_height(0.0, load, length)
                 if uniform
                 else float(_gravity_sag(pieces, robot.gravity))
+            ),
+            residual_curvature=float(
+                getattr(robot.segments[robot.actuator_indices[k]], "residual_curvature", 0.0)
             ),
         )
     return out

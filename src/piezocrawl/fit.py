@@ -107,11 +107,17 @@ class _Model:
                     self.actuators[r.type],
                     values[f"alpha_{r.type}"],
                     values["mass_factor"],
-                    values["residual_curvature"],
+                    self.residual(values, self.actuators[r.type]),
                 )
                 for r in rows
             ]
         )
+
+    def residual(self, values: dict[str, float], actuator) -> float:
+        """The residual curvature of the model: the fitted one, or the actuator's own."""
+        if "residual_curvature" in self.names:
+            return values["residual_curvature"]
+        return actuator.residual_curvature
 
     def residuals(self, x, measured: np.ndarray) -> np.ndarray:
         return (self.predict(self.values(x)) - measured) / self.sigma
@@ -127,7 +133,7 @@ class _Model:
                 self.actuators[r.type],
                 v[f"alpha_{r.type}"],
                 v["mass_factor"],
-                v["residual_curvature"],
+                self.residual(v, self.actuators[r.type]),
             )
             for name, value in zip(
                 (f"alpha_{r.type}", "mass_factor", "residual_curvature"), d, strict=True
@@ -376,20 +382,25 @@ def fitted_robot_toml(fit: FitResult, base, *, name: str | None = None) -> str:
 
 def prediction_mismatch(fit: FitResult, robot) -> float:
     """Largest relative difference between ``fit``'s predictions and those of ``robot``
-    (a written fit, loaded back) for the same rows: its own alpha, masses and the fit's
-    residual curvature. When the file holds what was fitted: ~1e-12 for the closed forms
-    (12 significant digits written), ~1e-9 for a resonance (the robot's own eigen solve
-    against the fit's exact 1/sqrt(mass factor) scaling: the solve's round-off floor)."""
+    (a written fit, loaded back) for the same rows: its own alpha, masses and residual
+    curvature (the fit's where robot files cannot hold one). When the file holds what
+    was fitted: ~1e-12 for the closed forms (12 significant digits written), ~1e-9 for a
+    resonance (the robot's own eigen solve against the fit's exact 1/sqrt(mass factor)
+    scaling: the solve's round-off floor)."""
+    from .robot import Segment
+
     types = sorted({r.type for r in fit.data.rows})
     actuators = clamped_actuators(robot, types)
-    kappa = fit.residual_curvature or 0.0
+    written = "residual_curvature" in Segment.model_fields  # else: not in the file
+
+    def kappa(t: str) -> float:
+        if written or fit.residual_curvature is None:
+            return actuators[t].residual_curvature
+        return fit.residual_curvature
+
+    alpha = {t: robot.actuator_types[t].free_strain_per_volt for t in types}
     again = np.array(
-        [
-            predict(
-                r, actuators[r.type], robot.actuator_types[r.type].free_strain_per_volt, 1.0, kappa
-            )
-            for r in fit.data.rows
-        ]
+        [predict(r, actuators[r.type], alpha[r.type], 1.0, kappa(r.type)) for r in fit.data.rows]
     )
     scale = np.maximum(np.abs(fit.predictions), 1e-300)
     return float(np.max(np.abs(again - fit.predictions) / scale))
