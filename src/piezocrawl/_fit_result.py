@@ -1,8 +1,12 @@
 """The result of a fit (:class:`FitResult`) and of its bootstrap (:class:`Bootstrap`),
-re-exported by :mod:`piezocrawl.fit`."""
+re-exported by :mod:`piezocrawl.fit`, and how both uncertainties are computed
+(:func:`covariance_of`, :func:`bootstrap_of`) from a fit's model: anything with
+``names``, ``scale``, ``sigma``, ``values(x)``, ``predict(values)`` and
+``solve(x0, measured, tol)`` (``piezocrawl.fit``'s least-squares problem)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -161,3 +165,78 @@ def _row_summary(row: Measurement, predicted: float, used: bool, why: str | None
         "used": used,
         "why_not_used": why,
     }
+
+
+def covariance_of(model, jac, chi2: float, dof: int, has_std: bool):
+    """(J^T W J)^-1 in SI (scaled by chi2/dof without stated std), and a note."""
+    jtj_inv = np.linalg.inv(jac.T @ jac)
+    scale = np.outer(model.scale, model.scale)
+    if has_std:
+        return jtj_inv * scale, (
+            f"(J^T W J)^-1 with W = 1/std^2 (the stated std), not scaled; dof {dof}, "
+            f"chi2 {chi2:.4g}"
+        )
+    if dof == 0:
+        return None, (
+            "not estimated: no std given and zero degrees of freedom (as many rows as "
+            "parameters), so there is no residual variance to scale (J^T J)^-1 with; give a "
+            "std column or more rows"
+        )
+    return jtj_inv * (chi2 / dof) * scale, (
+        f"(J^T J)^-1 of the relative residuals, scaled by the residual variance chi2/dof = "
+        f"{chi2 / dof:.4g} (dof {dof})"
+    )
+
+
+def bootstrap_of(model, x_hat, measured, has_std: bool, dof: int, n: int, seed: int, level: float):
+    """Refit ``n`` synthetic data sets (seeded); the refitted values' std and percentiles."""
+    rng = np.random.default_rng(seed)
+    fitted = model.predict(model.values(x_hat))
+    if has_std:
+        method = "parametric: fitted predictions + normal noise of the stated std"
+    elif dof == 0:
+        return None, "not possible: no std given and zero degrees of freedom (no residuals)"
+    else:
+        method = "residual resampling: weighted residuals x sqrt(n/dof), with replacement"
+        weighted = (measured - fitted) / model.sigma * math.sqrt(len(measured) / dof)
+    samples, failed = [], 0
+    for _ in range(n):
+        if has_std:
+            noise = rng.standard_normal(len(measured))
+        else:
+            noise = rng.choice(weighted, size=len(measured), replace=True)
+        try:
+            res = model.solve(x_hat, fitted + model.sigma * noise, tol=1e-10)
+        except (ValueError, np.linalg.LinAlgError):
+            failed += 1
+            continue
+        if res.success:
+            samples.append(res.x * model.scale)
+        else:
+            failed += 1
+    if not samples:
+        return None, f"every one of the {n} refits failed"
+    a = np.array(samples)
+    q = 100 * np.array([0.5 - level / 2, 0.5 + level / 2])
+    lo, hi = np.percentile(a, q, axis=0)
+    return Bootstrap(
+        method=method,
+        n=n,
+        n_failed=failed,
+        seed=seed,
+        std=dict(zip(model.names, a.std(axis=0, ddof=1).tolist(), strict=True)),
+        interval={k: (float(u), float(v)) for k, u, v in zip(model.names, lo, hi, strict=True)},
+    ), few_residuals_note(len(measured), has_std)
+
+
+FEW_RESIDUALS = 10
+"""Below this many rows a residual bootstrap resamples too few values to show the spread."""
+
+
+def few_residuals_note(n: int, has_std: bool) -> str:
+    if has_std or n >= FEW_RESIDUALS:
+        return ""
+    return (
+        f"only {n} residuals to resample: the residual bootstrap understates the spread "
+        f"with fewer than {FEW_RESIDUALS} rows (the t interval does not)"
+    )

@@ -41,7 +41,6 @@ percentiles.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,7 +57,7 @@ from ._fit_model import (
     read_measurements,
     starting_alpha,
 )
-from ._fit_result import Bootstrap, FitResult
+from ._fit_result import Bootstrap, FitResult, bootstrap_of, covariance_of
 from .errors import ConfigError
 
 __all__ = [
@@ -183,10 +182,10 @@ def fit_measurements(
     values = model.values(res.x)
     n, p = len(model.rows), len(model.names)
     dof, chi2 = n - p, float(np.sum(res.fun**2))
-    cov, note = _covariance(model, jac, chi2, dof, data.has_std)
+    cov, note = covariance_of(model, jac, chi2, dof, data.has_std)
     boot, boot_note = (None, "not asked for (n_bootstrap = 0)")
     if n_bootstrap > 0:
-        boot, boot_note = _bootstrap(
+        boot, boot_note = bootstrap_of(
             model, res.x, measured, data.has_std, dof, n_bootstrap, seed, level
         )
     return FitResult(
@@ -281,81 +280,6 @@ def _check_identifiable(model: _Model, jac, data) -> None:
         f"{data.path}: the data cannot determine {', '.join(involved)} separately (the "
         "Jacobian of the fit is singular: e.g. one voltage per type cannot tell alpha from a "
         "residual curvature, and a fully lifted or flat actuator says nothing)"
-    )
-
-
-def _covariance(model, jac, chi2, dof, has_std):
-    """(J^T W J)^-1 in SI (scaled by chi2/dof without stated std), and a note."""
-    jtj_inv = np.linalg.inv(jac.T @ jac)
-    scale = np.outer(model.scale, model.scale)
-    if has_std:
-        return jtj_inv * scale, (
-            f"(J^T W J)^-1 with W = 1/std^2 (the stated std), not scaled; dof {dof}, "
-            f"chi2 {chi2:.4g}"
-        )
-    if dof == 0:
-        return None, (
-            "not estimated: no std given and zero degrees of freedom (as many rows as "
-            "parameters), so there is no residual variance to scale (J^T J)^-1 with; give a "
-            "std column or more rows"
-        )
-    return jtj_inv * (chi2 / dof) * scale, (
-        f"(J^T J)^-1 of the relative residuals, scaled by the residual variance chi2/dof = "
-        f"{chi2 / dof:.4g} (dof {dof})"
-    )
-
-
-def _bootstrap(model, x_hat, measured, has_std, dof, n, seed, level):
-    """Refit ``n`` synthetic data sets (seeded); the refitted values' std and percentiles."""
-    rng = np.random.default_rng(seed)
-    fitted = model.predict(model.values(x_hat))
-    if has_std:
-        method = "parametric: fitted predictions + normal noise of the stated std"
-    elif dof == 0:
-        return None, "not possible: no std given and zero degrees of freedom (no residuals)"
-    else:
-        method = "residual resampling: weighted residuals x sqrt(n/dof), with replacement"
-        weighted = (measured - fitted) / model.sigma * math.sqrt(len(measured) / dof)
-    samples, failed = [], 0
-    for _ in range(n):
-        if has_std:
-            noise = rng.standard_normal(len(measured))
-        else:
-            noise = rng.choice(weighted, size=len(measured), replace=True)
-        try:
-            res = model.solve(x_hat, fitted + model.sigma * noise, tol=1e-10)
-        except (ValueError, np.linalg.LinAlgError):
-            failed += 1
-            continue
-        if res.success:
-            samples.append(res.x * model.scale)
-        else:
-            failed += 1
-    if not samples:
-        return None, f"every one of the {n} refits failed"
-    a = np.array(samples)
-    q = 100 * np.array([0.5 - level / 2, 0.5 + level / 2])
-    lo, hi = np.percentile(a, q, axis=0)
-    return Bootstrap(
-        method=method,
-        n=n,
-        n_failed=failed,
-        seed=seed,
-        std=dict(zip(model.names, a.std(axis=0, ddof=1).tolist(), strict=True)),
-        interval={k: (float(u), float(v)) for k, u, v in zip(model.names, lo, hi, strict=True)},
-    ), _few_residuals(len(measured), has_std)
-
-
-FEW_RESIDUALS = 10
-"""Below this many rows a residual bootstrap resamples too few values to show the spread."""
-
-
-def _few_residuals(n: int, has_std: bool) -> str:
-    if has_std or n >= FEW_RESIDUALS:
-        return ""
-    return (
-        f"only {n} residuals to resample: the residual bootstrap understates the spread "
-        f"with fewer than {FEW_RESIDUALS} rows (the t interval does not)"
     )
 
 
