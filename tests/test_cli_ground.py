@@ -79,3 +79,21 @@ def test_a_profile_short_of_the_strip(capsys, tmp_path):
 def test_platforms_and_ground_exclude_each_other(capsys, tmp_path):
     with pytest.raises(SystemExit):
         main(["shape", *V, "--platforms", RIG, "--ground", str(tmp_path / "g.csv")])
+
+
+def test_ground_modulus_solves_on_a_foundation(capsys):
+    """--ground-modulus K: the pressure carries the weight, and a stiffer bed presses
+    in less (the penetration of a uniformly loaded strip is q g / k: a hundredfold
+    stiffer bed, a hundredth of the depth, to the error bound)."""
+    depths = []
+    for k in (1e7, 1e9):
+        code, out, err = run(capsys, "shape", "--volts", "0,0,0,0,0", "--ground-modulus",
+                             f"{k:g}", "--json")
+        assert code == 0, err
+        data = json.loads(out)
+        assert data["foundation"]["modulus_N_m3"] == k
+        assert data["total_contact_force_N"] == pytest.approx(data["weight_N"], rel=1e-9)
+        depths.append(-data["certificate"]["min_height_m"])
+    assert depths[0] / depths[1] == pytest.approx(100, rel=1e-6)
+    code, out, err = run(capsys, "shape", "--volts", "0,0,0,0,0", "--ground-modulus", "-1")
+    assert code != 0 and "ground modulus" in err and "> 0 N/m^3" in err

@@ -20,7 +20,7 @@ from piezocrawl.solver import solve
 
 @pytest.fixture(scope="module")
 def quick():
-    return evidence.section("quick")
+    return evidence.section("quick", idealisations=(h.RIGID_FLAT, h.RESIDUAL_CURVATURE))
 
 
 # ------------------------------------------------------------------ the measurements

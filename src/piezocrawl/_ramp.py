@@ -152,8 +152,7 @@ def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilib
 
 
 def _initial(ramp: Ramp, older, prev):
-    """The solve's warm starts; none on a ground other than the flat one, whose solves
-    start afresh (their topologies hold ground contacts the flat search does not take)."""
+    """The solve's warm starts; none on a ground (its solves start afresh)."""
     if ramp.ground is not None:
         return None
     return older if isinstance(older, list) else warm_start(older, prev)

@@ -15,7 +15,7 @@ from .errors import ConfigError, PlausibilityWarning
 from .robot import Robot
 from .units import Plausible, plausible_of, to_si
 
-PRESETS = ("paper", "datasheet", "paper-packaged", "paper-imperfect")
+PRESETS = ("paper", "datasheet", "paper-packaged", "paper-imperfect", "measured")
 
 
 def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> Robot:

@@ -23,7 +23,8 @@ def cmd_reproduce(args) -> int:
         f"to {args.out}"
     )
     print(data["summary"])
-    print("hypotheses: " + data["hypotheses"]["verdict"]["headline"])
+    if "hypotheses" in data:
+        print("hypotheses: " + data["hypotheses"]["verdict"]["headline"])
     return 0
 
 
@@ -48,7 +49,8 @@ def add_command(parser: Parser) -> None:
         choices=("quick", "coarse", "full"),
         default=None,
         help="grid of the 'which hypothesis explains the experiment' section "
-        "(default: quick with --quick, else coarse; full: every range finely)",
+        "(default: left out; its gaits on the force rig and the foundation take "
+        "minutes, ~15 for coarse; full: every range finely)",
     )
     p.add_argument("--force", action="store_true", help="overwrite a non-empty DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -195,9 +195,12 @@ def _solve(robot, args):
 
 
 def _ground(args):
-    """``--platforms`` or ``--ground FILE`` as the solver's ground (None: flat)."""
-    from ..ground import load_profile, parse_platforms
+    """``--platforms``, ``--ground FILE`` or ``--ground-modulus`` as the solver's ground
+    (None: flat)."""
+    from ..ground import Foundation, load_profile, parse_platforms
 
+    if getattr(args, "ground_modulus", None) is not None:
+        return Foundation(args.ground_modulus)
     if getattr(args, "platforms", None) is not None:
         try:
             return parse_platforms(args.platforms)
@@ -366,6 +369,13 @@ def add_command(parser: Parser) -> None:
         "--ground",
         metavar="FILE",
         help="a piecewise-linear ground: a CSV of x_mm,height_mm (steps: two rows at one x)",
+    )
+    ground.add_argument(
+        "--ground-modulus",
+        type=float,
+        metavar="K",
+        help="a compliant (tensionless Winkler) ground of modulus K in N/m^3 (pressure per "
+        "penetration), solved on a mesh with a reported error bound",
     )
     add_output_args(p, "save the shape and contact forces")
     p.set_defaults(func=cmd_shape)

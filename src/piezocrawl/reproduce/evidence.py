@@ -186,10 +186,11 @@ def _idealisation_info(i) -> dict:
     }
 
 
-def section(level: str = "coarse") -> dict:
+def section(level: str = "coarse", idealisations=None) -> dict:
     """The report's hypotheses section as data (what report.json holds under
     ``hypotheses``): the presets, idealisations and their ranges, the measurements
-    with their bands and provenance, the table, the verdict and the incline note."""
+    with their bands and provenance, the table, the verdict and the incline note.
+    ``idealisations``: a subset to run (default: all of :data:`.hypotheses.IDEALISATIONS`)."""
     from .hypotheses import (
         HYPOTHESIS_PRESETS,
         IDEALISATIONS,
@@ -199,12 +200,13 @@ def section(level: str = "coarse") -> dict:
     )
     from .paper_numbers import INCLINE_NOTE
 
-    rows = table(predictions(level))
+    idealisations = IDEALISATIONS if idealisations is None else tuple(idealisations)
+    rows = table(predictions(level, idealisations))
     return {
         "level": level,
         "presets": list(HYPOTHESIS_PRESETS),
         "idealisations": [
-            dict(_idealisation_info(i), values=list(i.values[level])) for i in IDEALISATIONS
+            dict(_idealisation_info(i), values=list(i.values[level])) for i in idealisations
         ],
         "v1_V": list(V1_SWEEP[level]),
         "slopes_deg": list(SLOPES_DEG[level]),

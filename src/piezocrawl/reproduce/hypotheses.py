@@ -44,10 +44,10 @@ from ..ground import Foundation, Platforms, paper_rig
 from ..solver import solve
 from .scenarios import END_MASS, FIG17_SET_II, GAIT_CYCLES, GAIT_SUBSTEPS, cached
 
-HYPOTHESIS_PRESETS = ("paper", "datasheet", "paper-imperfect")
-"""The presets the section compares. The third stands in for ``measured`` (the preset
-calibrated from the paper's cantilever numbers, issue #11 item 4), which is not on
-this branch yet: at its merge it replaces ``paper-imperfect`` here."""
+HYPOTHESIS_PRESETS = ("paper", "datasheet", "measured")
+"""The presets the section compares: the paper's model numbers, the datasheet's, and
+``measured`` (alpha and the areal mass fitted by ``piezocrawl fit`` to the paper's
+cantilever numbers alone, none of the held-out measurements below)."""
 
 LEVELS = ("quick", "coarse", "full")
 V1_SWEEP = {

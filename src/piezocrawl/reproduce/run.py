@@ -88,7 +88,8 @@ def run(
         Show a progress bar.
     hypotheses
         The grid of the hypotheses section (:mod:`.hypotheses`): ``"quick"``,
-        ``"coarse"`` or ``"full"``; None: ``"quick"`` with ``quick``, else ``"coarse"``.
+        ``"coarse"`` or ``"full"``; None (the default): the section is left out (its gaits on
+        the force rig and the foundation take minutes: ~15 min for ``"coarse"``).
 
     Returns
     -------
@@ -99,8 +100,8 @@ def run(
 
     if preset not in PRESETS:
         raise PiezocrawlError(f"preset: allowed {', '.join(PRESETS)}, got {preset!r}")
-    level = hypotheses or ("quick" if quick else "coarse")
-    if level not in LEVELS:
+    level = hypotheses
+    if level is not None and level not in LEVELS:
         raise PiezocrawlError(f"hypotheses: allowed {', '.join(LEVELS)}, got {level!r}")
     out = Path(out)
     _prepare(out, force)
@@ -118,12 +119,14 @@ def run(
     bar.set_postfix_str("claims")
     rows = claim_rows(preset)
     bar.update()
-    bar.set_postfix_str(f"hypotheses ({level})")
-    section = hypotheses_section(level)
-    for spec in HYPOTHESIS_FIGURES:
-        drawn = render(figure_spec(spec, section), stamp(section))
-        write_png(drawn, out / spec.file_name, stamp(section))
-        figures.append((spec.file_name, spec.caption))
+    section = None
+    if level is not None:
+        bar.set_postfix_str(f"hypotheses ({level})")
+        section = hypotheses_section(level)
+        for spec in HYPOTHESIS_FIGURES:
+            drawn = render(figure_spec(spec, section), stamp(section))
+            write_png(drawn, out / spec.file_name, stamp(section))
+            figures.append((spec.file_name, spec.caption))
     bar.update()
     bar.close()
     data = {
@@ -135,8 +138,9 @@ def run(
         "claims": rows,
         "errata": errata_rows(preset),
         "gait_steps": _gait_steps(preset),
-        "hypotheses": section,
     }
+    if section is not None:
+        data["hypotheses"] = section
     data["verdict_counts"] = verdict_counts(rows)
     data["summary"] = summary(data["verdict_counts"], preset)
     (out / "report.json").write_text(json.dumps(data, indent=2))
