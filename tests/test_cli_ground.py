@@ -97,3 +97,13 @@ def test_ground_modulus_solves_on_a_foundation(capsys):
     assert depths[0] / depths[1] == pytest.approx(100, rel=1e-6)
     code, out, err = run(capsys, "shape", "--volts", "0,0,0,0,0", "--ground-modulus", "-1")
     assert code != 0 and "ground modulus" in err and "> 0 N/m^3" in err
+
+
+def test_sensitivity_on_a_foundation_is_taken_on_that_foundation(capsys):
+    """shape --ground-modulus K --sensitivity: the derivatives are the foundation's (its
+    modulus is a parameter; a ground step is not), not the rigid ground's."""
+    code, out, err = run(capsys, "shape", "--volts", "300,300,1000,300,0",
+                         "--ground-modulus", "1e8", "--sensitivity", "--json")
+    assert code == 0, err
+    names = [r["name"] for r in json.loads(out)["sensitivity"]["parameters"]]
+    assert "foundation_modulus" in names and not any(n.startswith("ground_step") for n in names)

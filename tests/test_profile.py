@@ -121,3 +121,13 @@ def test_a_profile_file(tmp_path):
     path.write_text("x_mm,height_mm\n-300,0\n20,0\n20,0.5\n300,0.5\n")
     eq = solve(PAPER, [0] * 5, ground=load_profile(path))
     assert eq.contacts[1].x_start == pytest.approx(0.02, abs=1e-15)
+
+
+def test_end_clearance_is_measured_from_the_ground_under_the_end():
+    """A flat profile 5 mm down is the flat ground shifted: each lifted end's clearance
+    above it is the flat ground's (not its height above y = 0)."""
+    volts = [300, 300, 1000, 300, 300]
+    flat = solve(load_robot("paper"), volts).end_clearance
+    low = solve(load_robot("paper"), volts, ground=Profile((-1.0, 1.0), (-5e-3, -5e-3)))
+    assert low.end_clearance == pytest.approx(flat, abs=1e-12)
+    assert min(flat) > 1e-3  # both ends of this state are lifted

@@ -34,6 +34,7 @@ import numpy as np
 from scipy.interpolate import PPoly
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
+from .ground import Platforms, Profile
 from .robot import Robot
 
 if TYPE_CHECKING:
@@ -441,12 +442,28 @@ class Equilibrium:
 
     @property
     def end_clearance(self) -> tuple[float, float]:
-        """Height of the left and right ends above the ground, m."""
+        """Height of the left and right ends above the ground under them, m (on
+        platforms, an end over a gap: above the platforms' datum y = 0)."""
         lo, hi = self.x_range
         on = {c.x_start for c in self.contacts if c.kind == ContactKind.TIP} | {
             x for c in self.contacts if c.kind == ContactKind.FLAT for x in (c.x_start, c.x_end)
         }
-        return tuple(0.0 if x in on else self._height_at(x) for x in (lo, hi))
+        return tuple(
+            0.0 if x in on else self._height_at(x) - self._ground_height(x) for x in (lo, hi)
+        )
+
+    def _ground_height(self, x: float) -> float:
+        """The ground's height under ``x``: 0 on the flat ground (and a foundation), the
+        profile's, or the (sunk) top of the platform under ``x`` (0 over a gap)."""
+        ground = self.ground
+        if isinstance(ground, Profile):
+            return float(ground(x))
+        if isinstance(ground, Platforms):
+            tops = self.platform_heights or tuple(p.height for p in ground)
+            for platform, top in zip(ground, tops, strict=True):
+                if platform.start <= x <= platform.end:
+                    return float(top)
+        return 0.0
 
     @property
     def lift_off_points(self) -> np.ndarray:

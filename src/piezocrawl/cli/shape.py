@@ -133,7 +133,7 @@ def _sensitivity(robot, eq, args):
 
     return sensitivity(
         robot, eq.voltages, masses=_check_masses(robot, args.mass), clamp=args.clamp,
-        g=eq.g, allow_out_of_rating=args.allow_out_of_rating, ground=eq.ground,
+        g=eq.g, allow_out_of_rating=args.allow_out_of_rating, ground=_ground(args),
     )
 
 
@@ -355,7 +355,8 @@ def add_command(parser: Parser) -> None:
         "--sensitivity",
         action="store_true",
         help="derivatives of the ground forces with respect to each imperfection "
-        "(residual curvature, mass placement) and the smallest change that reverses "
+        "(residual curvature, mass placement, a ground step at the centre or the "
+        "foundation modulus) and the smallest change that reverses "
         "which end carries more (piezocrawl.sensitivity); JSON key 'sensitivity'",
     )
     ground = p.add_mutually_exclusive_group()

@@ -23,8 +23,8 @@ parameter fixed beforehand), the held-out measurements of
 Nothing here is tuned to the measurements: every range is stated with its reason in
 :class:`Idealisation`, and :mod:`.evidence` only counts which predictions fall in the
 measured bands. Each prediction is computed once per run (:func:`predict`, cached
-with the other scenarios). ``level`` is the grid: ``"quick"`` (``reproduce --quick``),
-``"coarse"`` (the default) or ``"full"`` (``--hypotheses full``).
+with the other scenarios). ``level`` is the grid: ``"quick"``, ``"coarse"`` or ``"full"``
+(``reproduce --hypotheses LEVEL``; without it the report leaves the section out).
 """
 
 from __future__ import annotations
