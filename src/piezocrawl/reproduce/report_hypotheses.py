@@ -77,7 +77,11 @@ def blocks(section: dict) -> list[tuple]:
             + ", ".join(f"{x:g}" for x in section["v1_V"])
             + " V and Fig. 17's two voltage sets (V5 = 0). Motion: the paper's gaits "
             "with Coulomb friction on the exact contact forces (mu = 0.3). Grid: "
-            f"'{section['level']}'. Residual curvature 0 is the rigid flat ground.",
+            f"'{section['level']}'. Residual curvature 0 is the rigid flat ground. "
+            "On the compliant ground the contacts are pressed stretches whose friction "
+            "the gait treats as flat regions: its motion rows are not yet validated "
+            "against an independent computation (forward and backward can differ in "
+            "sign there), so read them as unverified.",
         ),
         ("h3", "Verdict (counted from the table)"),
         ("p", v["text"]),
