@@ -97,6 +97,12 @@ def test_random_design_is_seeded_and_uniform():
         ({"vary": {"segments[0].length": {"values": [0.1]}}}, "indices from 1"),
         ({"vary": {"mu": {"values": [0.3], "unit": "um"}}}, "only robot-file fields take a unit"),
         ({"vary": {"mu": {"values": [10**400]}}}, "an integer of 401 digits"),
+        # the paper robot has 5 actuators: refused when the spec is read, not per row
+        ({"vary": {"voltages[6]": {"values": [0.0]}}},
+         "vary.'voltages[6]': index 6 out of range (allowed 1..5)"),
+        ({"vary": {"gait[2][6]": {"values": [0.0]}}}, "index 6 out of range (allowed 1..5)"),
+        ({"vary": {"mu": {"values": [0.3]}}, "fixed": {"voltages": [0.0, 0.0, 0.0]}},
+         "fixed.voltages: expected 5 values"),
     ],
 )
 def test_every_mistake_names_its_field(data, words):

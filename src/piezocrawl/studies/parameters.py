@@ -254,6 +254,25 @@ def _built_robot(spec, robot_paths: dict, settings: dict) -> Robot:
     return robot
 
 
+def check_indices(spec) -> None:
+    """Refuse, when the spec is read, a ``voltages[N]`` or ``gait[K][N]`` whose actuator
+    N the base robot does not have, and fixed voltages of the wrong length: every row
+    would fail the same way. No ``[vary]`` value can change the actuator count (it is
+    the number of actuator segments, and a varied value is a number), so the base robot
+    decides for every row."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        n = robot_from_dict(copy.deepcopy(spec.robot_data), spec.robot_label).n_actuators
+    for p in spec.parameters:
+        m = _VOLTAGE.match(p.name) or _GAIT.match(p.name)
+        if m:
+            _indexed(f"vary.{p.name!r}", int(m.groups()[-1]), n)
+    base = spec.fixed["voltages"]
+    if base is not None and len(base) != n:
+        raise ConfigError(f"fixed.voltages: expected {n} values (one per actuator of "
+                          f"{spec.robot_label}), got {len(base)}")
+
+
 def _indexed(where: str, index: int, size: int) -> int:
     if not 1 <= index <= size:
         raise ConfigError(f"{where}: index {index} out of range (allowed 1..{size})")

@@ -28,7 +28,7 @@ from pathlib import Path
 from ..config import PRESETS, preset_path
 from ..errors import ConfigError
 from .outputs import OUTPUTS, check_outputs
-from .parameters import FIXED_DEFAULTS, check_fixed, parameter_kind
+from .parameters import FIXED_DEFAULTS, check_fixed, check_indices, parameter_kind
 
 DESIGNS = ("grid", "random", "lhs", "sobol", "saltelli")
 TOP_KEYS = ("robot", "design", "samples", "seed", "outputs", "chunk", "fixed", "vary")
@@ -123,8 +123,10 @@ def spec_from_dict(data: dict, base_dir: str | Path = ".") -> Spec:
     if not isinstance(vary, dict) or not vary:
         raise ConfigError("vary: needs at least one parameter, e.g. mu = { min = 0.2, max = 0.6 }")
     params = tuple(_parameter(name, spec, design) for name, spec in vary.items())
-    return Spec(label, robot_data, design, params, outputs, fixed, samples, seed, chunk,
+    spec = Spec(label, robot_data, design, params, outputs, fixed, samples, seed, chunk,
                 str(base_dir))
+    check_indices(spec)
+    return spec
 
 
 def _integer(value, name: str, low: int) -> int:
