@@ -15,7 +15,19 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import PiezocrawlError
-from . import dynamics, fit, gait, laminate, reproduce, serve, shape, sobol, sweep, sweep_plot
+from . import (
+    dynamics,
+    fit,
+    gait,
+    laminate,
+    optimize,
+    reproduce,
+    serve,
+    shape,
+    sobol,
+    sweep,
+    sweep_plot,
+)
 from .files import check_out_dir, check_paths, check_plot_path
 from .format import ROUND_OFF, error_line, format_number, format_table, one_line_warnings
 from .laminate import laminate_report
@@ -47,7 +59,8 @@ def build_parser() -> Parser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
 
-    commands = (laminate, shape, gait, dynamics, reproduce, fit, sweep, sweep_plot, sobol, serve)
+    commands = (laminate, shape, gait, dynamics, reproduce, fit, sweep, sweep_plot, sobol, serve,
+                optimize)
     for command in commands:
         command.add_command(parser)
     return parser

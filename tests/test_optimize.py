@@ -1,0 +1,247 @@
+"""``piezocrawl optimize`` (issue #14): the spec, the known optimum, the files that
+reproduce the best design, the robustness constraint, the command line.
+
+The expected values come from elsewhere: the substrate optimum from
+:func:`piezocrawl.laminate.substrate_sweep` (a bounded scalar search on Appendix B's
+closed form), the re-solved motion from :func:`piezocrawl.gait.simulate_gait` on the
+written files, the Pareto front by brute force over the trials.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from piezocrawl import load_robot
+from piezocrawl.cli import main
+from piezocrawl.errors import ConfigError, PiezocrawlError
+from piezocrawl.gait import load_gait, simulate_gait
+from piezocrawl.laminate import substrate_sweep
+from piezocrawl.studies.optimize import (
+    OptimizeResult,
+    Trial,
+    constraint,
+    curvature_per_volt,
+    evaluate_design,
+    optimize,
+)
+from piezocrawl.studies.optimize_files import write_results
+from piezocrawl.studies.optimize_spec import optimize_spec_from_dict
+
+SUBSTRATE = "laminates.mfc.layers[3].thickness"
+
+
+def _substrate_spec(trials=60, seed=0):
+    return optimize_spec_from_dict({
+        "objective": "curvature_per_volt", "trials": trials, "seed": seed,
+        "vary": {SUBSTRATE: {"min": 10, "max": 150, "unit": "um"}}})
+
+
+def test_curvature_objective_is_the_laminate_closed_form():
+    """At the preset's 50.8 um foil: 0.0023294 1/(m V) (the laminate module's example,
+    alpha 0.75 ppm/V on the same stack)."""
+    assert curvature_per_volt(load_robot("paper")) == pytest.approx(0.0023294, abs=5e-8)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_known_optimum_substrate_thickness(seed):
+    """The optimiser finds the substrate thickness of maximum curvature per volt within
+    0.5 um of the bounded scalar search on the closed form (49.7 um, erratum 2)."""
+    robot = load_robot("paper")
+    expected = substrate_sweep(robot.laminates["mfc"],
+                               robot.actuator_types["P2"].free_strain_per_volt)
+    assert expected.optimum_thickness == pytest.approx(49.7e-6, abs=0.05e-6)
+    result = optimize(_substrate_spec(seed=seed))
+    found = result.best.params[SUBSTRATE] * 1e-6
+    assert abs(found - expected.optimum_thickness) < 0.5e-6
+    assert result.best.objective == pytest.approx(expected.optimum_curvature_per_volt,
+                                                  rel=1e-4)
+    assert result.evaluations == 61  # 60 trials and the base design
+
+
+def test_same_seed_same_trials():
+    a, b = optimize(_substrate_spec(trials=8)), optimize(_substrate_spec(trials=8))
+    assert [t.params for t in a.trials] == [t.params for t in b.trials]
+    c = optimize(_substrate_spec(trials=8, seed=5))
+    assert [t.params for t in a.trials] != [t.params for t in c.trials]
+
+
+def test_written_robot_has_the_best_curvature(tmp_path):
+    result = optimize(_substrate_spec(trials=4))
+    files = write_results(result, tmp_path)
+    robot = load_robot(files["robot"])
+    thickness = robot.laminates["mfc"].layers[2].thickness
+    assert thickness == pytest.approx(result.best.params[SUBSTRATE] * 1e-6, rel=1e-15)
+    alpha = robot.actuator_types["P2"].free_strain_per_volt
+    gamma = abs(robot.laminates["mfc"].curvature_per_volt(alpha))
+    assert gamma == pytest.approx(result.best.objective, rel=1e-12)
+
+
+def _gait_spec(**extra):
+    data = {
+        "trials": 2, "seed": 3,
+        "fixed": {"residual_curvature": -0.05, "masses": [[0.05, 0.002]], "mu": 0.4},
+        "vary": {"drive.on_voltages[3]": {"min": 1000, "max": 1500},
+                 "segments[1].length": {"min": 9, "max": 11, "unit": "cm"},
+                 "end_mass": {"min": 0.0, "max": 0.002}},
+        "robust": {"residual_curvature": {"values": [0.0]}},
+    }
+    data.update(extra)
+    return optimize_spec_from_dict(data)
+
+
+def _resolved(files, summary, robust_curvature=None):
+    robot = load_robot(files["robot"])
+    if robust_curvature is not None:
+        robot = robot.with_residual_curvature([robust_curvature] * len(robot.segments))
+    gait = load_gait(robot, files["gait"])
+    r = summary["resolve"]
+    res = simulate_gait(robot, gait, cycles=r["cycles"], mode="coulomb", mu=r["mu"],
+                        mu_static=r["mu_static"], incline_deg=r["incline_deg"])
+    return res.steady_per_cycle, res.energy_per_cycle
+
+
+def test_best_design_reproduces_from_its_files(tmp_path):
+    """Load the written robot and gait, run the gait again: the reported motion, energy
+    and robust motion to 1e-9 (masses, end masses, lengths and curvature all in the file)."""
+    result = optimize(_gait_spec())
+    files = write_results(result, tmp_path)
+    summary = json.loads(files["summary"].read_text())
+    best = summary["best"]
+    assert summary["success"] and best["feasible"]
+    assert summary["evaluations"] == 2 * 2 + 2
+    motion, energy = _resolved(files, summary)
+    assert motion == pytest.approx(best["objective"], rel=1e-9)
+    assert energy == pytest.approx(best["energy_per_cycle_J"], rel=1e-9)
+    robust, _ = _resolved(files, summary, robust_curvature=0.0)
+    assert robust == pytest.approx(best["robust_motion_m"][0], rel=1e-9)
+    robot = load_robot(files["robot"])
+    assert len(robot.payloads) == 1 + 2 * (best["params"]["end_mass"] > 0)
+    assert robot.segments[0].length == pytest.approx(best["params"]["segments[1].length"]
+                                                     * 1e-2, rel=1e-15)
+
+
+def test_margin_is_the_worst_motion_and_zero_is_not_robust():
+    spec = _gait_spec()
+    trial = evaluate_design(spec, {"drive.on_voltages[3]": 1200.0})
+    assert trial.evaluations == 2
+    assert trial.margin == min(trial.objective, *trial.robust_motion)
+    still = Trial(0, {}, objective=0.0, margin=0.0)
+    assert constraint(spec, still) > 0
+    assert constraint(spec, Trial(0, {}, objective=2e-4, margin=1e-4)) == -1e-4
+
+
+def test_pareto_front_is_the_non_dominated_trials():
+    spec = _gait_spec(optimizer="nsga2")
+    pts = [(1.0, 0.5), (2.0, 0.1), (0.5, 0.6), (0.9, 0.4), (2.0, 0.05), (1.5, 0.5)]
+    trials = [Trial(k, {}, objective=f, margin=m) for k, (f, m) in enumerate(pts)]
+    trials.append(Trial(9, {}, state="failed"))
+    result = OptimizeResult(spec, trials, None, trials[0], 0.0)
+    front = {t.number for t in result.pareto_front()}
+    brute = {k for k, (f, m) in enumerate(pts) if not any(
+        (g >= f and n >= m and (g, n) != (f, m)) for g, n in pts)}
+    assert front == brute == {1, 2, 5}
+
+
+BAD = [
+    ({"colour": 1}, "colour"),
+    ({"objective": "speed"}, "objective"),
+    ({"optimizer": "cmaes"}, "optimizer"),
+    ({"pareto": "cost"}, "pareto"),
+    ({"trials": 0}, "trials"),
+    ({"trials": True}, "trials"),
+    ({"trials": 10**400}, "trials"),
+    ({"seed": -1}, "seed"),
+    ({"population": 8}, "population"),
+    ({"vary": {}}, "vary"),
+    ({"vary": {"mu": {"min": 0.2, "max": 0.6}}}, "vary.'mu'"),
+    ({"vary": {"drive.on_voltages[3]": {"min": 0, "max": 1500, "n": 4}}}, ".n"),
+    ({"vary": {"drive.on_voltages[1]": {"min": 0, "max": 400}}}, "-60 .. 360 V"),
+    ({"vary": {"gait[2][3]": {"min": -600, "max": 0}}}, "gait[2][3]"),
+    ({"vary": {"gait[7][3]": {"min": 0, "max": 10}}}, "allowed 1..4"),
+    ({"vary": {"drive.on_voltages[9]": {"min": 0, "max": 10}}}, "allowed 1..5"),
+    ({"vary": {"drive.on_voltages[3]": {"min": 10, "max": math.nan}}}, "max"),
+    ({"robust": {"friction": {"min": 0.2, "max": 0.4}}}, "robust.friction"),
+    ({"robust": {"mu": {"min": 0.6, "max": 0.2}}}, "robust.mu"),
+    ({"robust": {"mu": {"min": -0.1, "max": 0.2}}}, "robust.mu"),
+    ({"robust": {"residual_curvature": {"min": math.nan, "max": 0.1}}}, "residual_curvature"),
+    ({"robust": {"ground_modulus": {"values": [10**400]}}}, "ground_modulus"),
+    ({"robust": {"mu": [0.2, 0.4]}}, "robust.mu"),
+    ({"robust": {"min_fraction": 1.5}}, "robust.min_fraction"),
+    ({"robust": {"mu": {"values": [0.2, 0.3, 0.4, 0.5]}, "incline_deg": {
+        "values": [0, 1, 2, 3]}, "residual_curvature": {"values": [0, 1, 2, 3, 4]}}}, "64"),
+    ({"robust": {"drive.on_voltages[3]": {"min": 0, "max": 1}}}, "robust.drive"),
+    ({"fixed": {"mass_factor": 1.2}}, "fixed.mass_factor"),
+    ({"fixed": {"cycles": 1}}, "fixed.cycles"),
+]
+
+
+@pytest.mark.parametrize(("change", "field"), BAD, ids=[f for _, f in BAD])
+def test_bad_spec_names_the_field(change, field):
+    data = {"vary": {"drive.on_voltages[3]": {"min": 0, "max": 1500}}, **change}
+    with pytest.raises(ConfigError) as exc:
+        optimize_spec_from_dict(data)
+    assert field in str(exc.value)
+
+
+def test_objective_specific_rules():
+    curv = {"objective": "curvature_per_volt", "vary": {SUBSTRATE: {"min": 10, "max": 90,
+                                                                   "unit": "um"}}}
+    with pytest.raises(ConfigError, match="robust: only for objective 'per_cycle_m'"):
+        optimize_spec_from_dict({**curv, "robust": {"mu": {"min": 0.2, "max": 0.4}}})
+    with pytest.raises(ConfigError, match="optimizer: 'nsga2' needs a second objective"):
+        optimize_spec_from_dict({**curv, "optimizer": "nsga2"})
+    with pytest.raises(ConfigError, match="varies robot-file fields only"):
+        optimize_spec_from_dict({**curv, "vary": {"end_mass": {"min": 0, "max": 0.01}}})
+
+
+def _write_spec(tmp_path, trials=3):
+    path = tmp_path / "thin.toml"
+    path.write_text(f'objective = "curvature_per_volt"\ntrials = {trials}\nseed = 2\n'
+                    f'[vary]\n"{SUBSTRATE}" = {{ min = 20, max = 90, unit = "um" }}\n')
+    return path
+
+
+def test_cli_writes_files_and_refuses_to_overwrite(tmp_path, capsys):
+    spec, out, plot = _write_spec(tmp_path), tmp_path / "run", tmp_path / "pareto.png"
+    assert main(["optimize", str(spec), "--out", str(out), "--plot", str(plot)]) == 0
+    printed = capsys.readouterr().out
+    assert "best (trial" in printed and "4 evaluations" in printed
+    for name in ("best_robot.toml", "trials.csv", "summary.json"):
+        assert (out / name).is_file()
+    assert plot.stat().st_size > 1000
+    before = (out / "summary.json").read_text()
+    assert main(["optimize", str(spec), "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "summary.json").read_text() == before
+    assert main(["optimize", str(spec), "--out", str(out), "--json", "--trials", "2",
+                 "--force", "--plot", str(plot)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["trials"] == 2 and summary["settings"]["sampler"] == "TPESampler"
+    assert summary["best"]["params"][SUBSTRATE] > 0
+
+
+def test_cli_bad_trials_and_spec(tmp_path, capsys):
+    spec = _write_spec(tmp_path)
+    assert main(["optimize", str(spec), "--trials", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "--trials" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('objective = "speed"\n[vary]\nend_mass = { min = 0, max = 1 }\n')
+    assert main(["optimize", str(bad), "--out", str(tmp_path / "y")]) == 2
+    assert "objective: allowed" in capsys.readouterr().err
+    assert not (tmp_path / "y").exists()
+
+
+def test_no_feasible_design_is_reported_not_written(tmp_path):
+    """The backward gait: every trial moves backward, none is feasible."""
+    spec = optimize_spec_from_dict({
+        "trials": 1, "vary": {"drive.on_voltages[3]": {"min": 900, "max": 1000}},
+        "fixed": {"gait": "backward"}})
+    result = optimize(spec)
+    assert result.best is None and "no feasible design" in result.message
+    files = write_results(result, tmp_path)
+    assert set(files) == {"trials", "summary"}
+    with pytest.raises(PiezocrawlError, match="--force"):
+        write_results(result, tmp_path)
