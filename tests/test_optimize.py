@@ -17,7 +17,7 @@ import pytest
 from piezocrawl import load_robot
 from piezocrawl.cli import main
 from piezocrawl.errors import ConfigError, PiezocrawlError
-from piezocrawl.gait import load_gait, simulate_gait
+from piezocrawl.gait import load_gait, paper_gait, simulate_gait
 from piezocrawl.laminate import substrate_sweep
 from piezocrawl.studies.optimize import (
     OptimizeResult,
@@ -245,3 +245,47 @@ def test_no_feasible_design_is_reported_not_written(tmp_path):
     assert set(files) == {"trials", "summary"}
     with pytest.raises(PiezocrawlError, match="--force"):
         write_results(result, tmp_path)
+
+
+def _paper_motion(on_voltages=None, curvature=0.0):
+    """The paper's forward gait run directly (simulate_gait), not through the study."""
+    robot = load_robot("paper")
+    if curvature:
+        robot = robot.with_residual_curvature([curvature] * len(robot.segments))
+    gait = paper_gait(robot, "forward", on_voltages=on_voltages)
+    return simulate_gait(robot, gait, cycles=2, mu=0.3).steady_per_cycle
+
+
+@pytest.mark.slow
+def test_paper_gait_voltages_robust_optimum():
+    """The paper robot's forward gait, the end and middle voltages within their ratings,
+    robust to a residual curvature of +-0.15 1/m (keeping a quarter of the nominal
+    motion): the best robust design beats the paper's gait, which is not robust, and the
+    fastest trials are not robust either (the constraint is active). 24 trials x 3 gaits,
+    ~30-60 s."""
+    spec = optimize_spec_from_dict({
+        "trials": 24, "seed": 0, "fixed": {"mu": 0.3},
+        "vary": {"drive.on_voltages[1]": {"min": 0, "max": 360},
+                 "drive.on_voltages[3]": {"min": 0, "max": 1500},
+                 "drive.on_voltages[5]": {"min": 0, "max": 360}},
+        "robust": {"residual_curvature": {"min": -0.15, "max": 0.15}, "min_fraction": 0.25}})
+    result = optimize(spec)
+    paper = _paper_motion()
+    assert result.baseline.objective == pytest.approx(paper, rel=1e-12)
+    paper_worst = min(paper, _paper_motion(curvature=-0.15), _paper_motion(curvature=0.15))
+    assert paper_worst < 0.25 * paper  # the paper's gait is not robust
+    best = result.best
+    assert best.objective > 1.5 * paper
+    on = [best.params["drive.on_voltages[1]"], 300.0, best.params["drive.on_voltages[3]"],
+          300.0, best.params["drive.on_voltages[5]"]]
+    nominal = _paper_motion(on)
+    worst = min(nominal, _paper_motion(on, -0.15), _paper_motion(on, 0.15))
+    assert nominal == pytest.approx(best.objective, rel=1e-9)
+    assert worst == pytest.approx(best.margin, rel=1e-9) and worst >= 0.25 * nominal
+    faster = [t for t in result.trials if t.objective > best.objective]
+    assert faster and not any(t.feasible for t in faster)
+    fastest = max(faster, key=lambda t: t.objective)
+    on = [fastest.params["drive.on_voltages[1]"], 300.0,
+          fastest.params["drive.on_voltages[3]"], 300.0,
+          fastest.params["drive.on_voltages[5]"]]
+    assert min(_paper_motion(on, -0.15), _paper_motion(on, 0.15)) < 0.25 * fastest.objective
