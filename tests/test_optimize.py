@@ -174,6 +174,10 @@ BAD = [
         "values": [0, 1, 2, 3]}, "residual_curvature": {"values": [0, 1, 2, 3, 4]}}}, "64"),
     ({"robust": {"drive.on_voltages[3]": {"min": 0, "max": 1}}}, "robust.drive"),
     ({"fixed": {"mass_factor": 1.2}}, "fixed.mass_factor"),
+    ({"fixed": {"ground": "rig"}, "robust": {"ground_modulus": {"values": [1e8]}}},
+     "robust: the point ground_modulus=1e+08"),
+    ({"fixed": {"mu_static": 0.4}, "robust": {"mu": {"min": 0.3, "max": 0.5}}},
+     "robust: the point mu=0.5: mu_static"),
     ({"fixed": {"cycles": 1}}, "fixed.cycles"),
 ]
 
@@ -184,6 +188,23 @@ def test_bad_spec_names_the_field(change, field):
     with pytest.raises(ConfigError) as exc:
         optimize_spec_from_dict(data)
     assert field in str(exc.value)
+
+
+def test_nsga2_energy_front(tmp_path):
+    """Two objectives told to NSGA-II (motion up, energy down); the front is the trials no
+    other beats in both, by brute force."""
+    spec = _gait_spec(optimizer="nsga2", pareto="energy_per_cycle_J", population=2,
+                      trials=3, robust={})
+    result = optimize(spec)
+    assert result.settings["sampler"] == "NSGAIISampler"
+    done = [t for t in result.trials if not t.failed]
+    brute = {t.number for t in done if not any(
+        o.objective >= t.objective and o.energy_per_cycle_J <= t.energy_per_cycle_J and
+        (o.objective, o.energy_per_cycle_J) != (t.objective, t.energy_per_cycle_J)
+        for o in done)}
+    assert {t.number for t in result.pareto_front()} == brute and brute
+    summary = json.loads(write_results(result, tmp_path)["summary"].read_text())
+    assert summary["settings"]["population_size"] == 2
 
 
 def test_objective_specific_rules():

@@ -147,6 +147,11 @@ def optimize_spec_from_dict(data: dict, base_dir: str | Path = ".") -> OptimizeS
          "outputs": outputs, "fixed": fixed, "vary": vary}, base_dir)
     _check_design(study, objective)
     robust = _robust(data.get("robust", {}), objective)
+    for point in robust.points:  # a corner the fixed settings cannot take (a foundation on
+        try:                     # the rig, mu_static below mu) is the spec's error, not 64 trials'
+            build_case(study, robust.names, point)
+        except ConfigError as exc:
+            raise ConfigError(f"robust: the point {robust.label(point)}: {exc}") from None
     if objective == "curvature_per_volt" and optimizer == "nsga2":
         raise ConfigError("optimizer: 'nsga2' needs a second objective (the gait's margin or "
                           "energy); objective 'curvature_per_volt' allows tpe | random")
