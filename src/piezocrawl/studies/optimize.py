@@ -257,9 +257,9 @@ def optimize(spec: OptimizeSpec, trials: int | None = None, progress=None) -> Op
             asked = study.ask(distributions)
             trial = evaluate_design(spec, {k: asked.params[k] for k in spec.names},
                                     number=asked.number)
-            # the samplers read the constraint from the trial (Optuna >= 5)
-            asked.set_constraint("robustness", INFEASIBLE if trial.failed else
-                                 constraint(spec, trial))
+            if spec.gait_objective:  # the samplers read it from the trial (Optuna >= 5)
+                asked.set_constraint("robustness", INFEASIBLE if trial.failed else
+                                     constraint(spec, trial))
             if trial.failed:
                 study.tell(asked, state=TrialState.FAIL)
             else:
