@@ -310,3 +310,21 @@ def test_paper_gait_voltages_robust_optimum():
           fastest.params["drive.on_voltages[3]"], 300.0,
           fastest.params["drive.on_voltages[5]"]]
     assert min(_paper_motion(on, -0.15), _paper_motion(on, 0.15)) < 0.25 * fastest.objective
+
+
+@pytest.mark.slow
+def test_winkler_robust_point_is_the_foundation_gait():
+    """A [robust] ground modulus runs the gait on that Winkler foundation: the robust
+    motion is simulate_gait's on ground.Foundation (run directly), ~3 s a gait."""
+    from piezocrawl.ground import Foundation
+
+    spec = optimize_spec_from_dict({
+        "trials": 1, "vary": {"drive.on_voltages[3]": {"min": 900, "max": 1100}},
+        "robust": {"ground_modulus": {"values": [1e9]}}})
+    trial = evaluate_design(spec, {"drive.on_voltages[3]": 1000.0})
+    robot = load_robot("paper")
+    direct = simulate_gait(robot, paper_gait(robot), cycles=2, mu=0.3,
+                           ground=Foundation(1e9)).steady_per_cycle
+    assert trial.robust_motion[0] == pytest.approx(direct, rel=1e-9)
+    assert trial.objective == pytest.approx(_paper_motion(), rel=1e-12)
+    assert trial.margin == min(trial.objective, direct)
