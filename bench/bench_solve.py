@@ -167,9 +167,9 @@ INSIDE = "  inside: "
 def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
     from piezocrawl import solver
-    from piezocrawl._beam import newton
+    from piezocrawl._beam import solve_checked
     from piezocrawl._problem import fitting, is_normal
-    from piezocrawl._topology import check, normalize
+    from piezocrawl._topology import check_solved, normalize
     from piezocrawl._voltages import converted, voltage_map
     from piezocrawl.equilibrium import checked_result
 
@@ -214,19 +214,23 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         feats = timed("topology: is_normal (else normalize)", topology)
         # a fresh table each time: the first kernel call packs it (as every solve does);
         # the table's own cost (the row above) is taken off
-        name = "Newton (_beam.newton, compiled)"
+        name = "Newton and the check's parts (_beam.solve_checked)"
         sol = timed(
             name,
-            lambda: newton(
-                prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale, max_iter=12
+            lambda: solve_checked(
+                prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale,
+                max_iter=solver.LEAN_NEWTON_ITERATIONS,
             ),
         )
         rows[name][-1] -= rows[table][-1]
         kernel_rows(timed, tab, feats, tol.moment_scale)
-        checked = timed("check (_topology.check)", lambda: check(tab, sol[0], sol[1], tol))
+        checked = timed(
+            "check's verdict (_topology.check_solved)",
+            lambda: check_solved(tab, sol[0], *sol[2:], tol),
+        )
         timed(
             "result and certificate (checked_result)",
-            lambda: checked_result(problem, sol[0], checked, 1, sol[2]),
+            lambda: checked_result(problem, sol[0], checked, 1, sol[1]),
         )
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
         timed("whole solve()", lambda: solve(robot, v, initial=initial))
@@ -248,14 +252,15 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
 
 
 def kernel_rows(timed, tab, feats, scale) -> None:
-    """The compiled kernels of a lean solve called directly on packed arguments, without
-    _beam's wrappers: Newton (_kernel.newton_packed) and the polynomials and lowest point
-    of the check (_kernel.shape_pieces, _lowest): what the wrappers add is the difference."""
-    from piezocrawl import _beam, _kernel
-    from piezocrawl._lowest import lowest_of_quartics
+    """The compiled kernel of a lean solve called directly on packed arguments, without
+    _beam's wrapper (_warm.solve_checked: Newton, the polynomials, their lowest point and
+    the point forces): what the wrapper adds is the difference."""
+    from piezocrawl import _beam, _warm
+    from piezocrawl.solver import LEAN_NEWTON_ITERATIONS
 
     slots = _beam.unknowns(tab, feats)
-    ints = [len(feats), len(slots), 12, 1] + [_beam._KIND_CODES[f.kind] for f in feats]
+    ints = [len(feats), len(slots), LEAN_NEWTON_ITERATIONS, 1]
+    ints += [_beam._KIND_CODES[f.kind] for f in feats]
     ints += [i for i, _ in slots] + [side for _, side in slots]
     z = [feats[i].a if side == 0 else feats[i].b for i, side in slots]
     floats = np.array([f.a for f in feats] + [f.b for f in feats] + z)
@@ -273,18 +278,8 @@ def kernel_rows(timed, tab, feats, scale) -> None:
     )
     ints = np.array(ints, dtype=np.int64)
     table = tab.kernel_table
-    out = timed(
-        f"{INSIDE}Newton kernel alone", lambda: _kernel.newton_packed(table, ints, floats, params)
-    )
-    n, n_spans = len(slots), int(out[2])
-    spans = out[_kernel.N_HEADER + 2 * n :].reshape(n_spans, -1)[:, [0, 1, 4, 5, 8, 9]].copy()
-    flats = np.array([(f.a, f.b) for f in feats if f.kind == _beam.FLAT]).reshape(-1, 2)
-
-    def polynomials():
-        breaks, yc, _ = _kernel.shape_pieces(table, spans, flats)
-        return lowest_of_quartics(breaks, yc)
-
-    timed(f"{INSIDE}check's kernels alone (polynomials, lowest point)", polynomials)
+    timed(f"{INSIDE}its kernel alone (_warm.solve_checked)",
+          lambda: _warm.solve_checked(table, ints, floats, params))
 
 
 def print_stages(n: int) -> None:

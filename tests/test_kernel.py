@@ -634,3 +634,93 @@ def test_deficit_integrand_against_the_closed_form_of_a_linear_slope(slope, widt
     else:
         expected = width - (math.asinh(a * width + b) - math.asinh(b)) / a
     assert got == pytest.approx(expected, rel=1e-10, abs=1e-18)
+
+
+# ----------------------------------------------------------------- the warm solve's kernel
+def test_point_forces_of_a_propped_cantilever_are_the_beam_tables():
+    """The warm kernel's point forces (:func:`piezocrawl._warm.point_forces`) on a
+    uniform strip clamped at the left and resting on its right tip (a propped
+    cantilever under its own weight w = q g): beam tables give the prop 3 w L / 8, the
+    clamp 5 w L / 8 and a fixed-end moment of w L^2 / 8 (hogging: M(x0) = -w L^2 / 8,
+    the clamp's counterclockwise couple on the strip -M)."""
+    from piezocrawl import _warm
+
+    length, q = 0.3, 0.04
+    tab = PieceTable.build([0.0, length], [0.01], [0.0], [q], [], G)
+    packed = _kernel.unpack_table(tab.kernel_table)
+    kinds = np.array([3, 2])
+    fa, fb = np.array([0.0, length]), np.array([0.0, length])
+    work = (np.empty(3), np.empty(3), np.empty((3, 2), np.int64), np.empty((3, 6)))
+    status, _, n_spans = _kernel.residuals(packed, kinds, fa, fb, work, np.empty(4))
+    assert status == _kernel.OK and n_spans == 1
+    forces, clamps = np.empty((4, 2)), np.empty((2, 5))
+    status, nf, nc = _warm.point_forces(packed, kinds, fa, fb, work, n_spans, forces, clamps)
+    w = q * G
+    assert (status, nf, nc) == (_kernel.OK, 1, 1)
+    assert forces[0, 0] == length
+    assert forces[0, 1] == pytest.approx(3 * w * length / 8, rel=1e-12)
+    left, x, force, couple, moment = clamps[0]
+    assert (left, x) == (1.0, 0.0)
+    assert force == pytest.approx(5 * w * length / 8, rel=1e-12)
+    assert moment == pytest.approx(-w * length**2 / 8, rel=1e-12)
+    assert couple == -moment
+
+
+def test_solve_checked_on_a_symmetric_strip_gives_each_contact_half_the_weight():
+    """Two touch points on a uniform strip curled up at both ends (kappa > 0), started
+    off the symmetric places: Newton moves them to mirror images, and by symmetry and
+    the force balance each carries half the weight, w L / 2; the polynomials span the
+    strip and the lowest point is between the contacts, by symmetry at the middle
+    (the strip sags there: the check would ask for a flat)."""
+    length, q, ei = 0.5, 0.04, 0.01
+    tab = PieceTable.build([-length / 2, length / 2], [ei], [0.5], [q], [], G)
+    feats = [Feature(POINT, -0.1, -0.1), Feature(POINT, 0.12, 0.12)]
+    out, it, pieces, (x_low, y_low), forces, clamps = _beam.solve_checked(tab, feats, scale=0.1)
+    assert it > 0 and clamps == []
+    assert out[0].a == pytest.approx(-out[1].a, abs=1e-12)
+    weight = q * G * length
+    for _, f in forces:
+        assert f == pytest.approx(weight / 2, rel=1e-9)
+    assert [x for x, _ in forces] == [out[0].a, out[1].a]
+    assert pieces[0][0] == -length / 2 and pieces[0][-1] == length / 2
+    assert abs(x_low) < 1e-9 and y_low < 0
+
+
+def test_solve_checked_is_newton_then_the_checks_parts_on_both_paths(recorded_calls):
+    """Every recorded Newton call of real solves, through the one warm call
+    (:func:`piezocrawl._beam.solve_checked`) compiled and on the reference, and as the
+    four calls it replaces (Newton, polynomials, lowest point, point forces): the same
+    solution, iterations, polynomials, lowest point, forces and clamp forces bit for
+    bit, or the same failure (type, message, last iterate)."""
+    from piezocrawl._lowest import lowest_of_quartics
+
+    def parts(tab, feats, kw):
+        feats, spans, it = _beam.newton(tab, feats, **kw)
+        pieces = _beam.shape_pieces(tab, feats, spans)
+        low = lowest_of_quartics(pieces[0], pieces[1])
+        return (feats, it, pieces, low, *_beam.point_forces(tab, feats, spans))
+
+    def outcome(call, tab, feats, kw):
+        try:
+            got = call(tab, feats, kw)
+        except _beam.NewtonFailure as exc:
+            return type(exc), str(exc), exc.features
+        pieces = tuple(a.tolist() for a in got[2])
+        return "ok", got[:2], pieces, got[3:]
+
+    def checked(tab, feats, kw):
+        return _beam.solve_checked(tab, feats, **kw)
+
+    runs = {}
+    for name, call, compiled in (("warm", checked, True), ("reference", checked, False),
+                                 ("parts", parts, True)):
+        previous = _beam.set_compiled(compiled)
+        try:
+            runs[name] = [outcome(call, *c) for c in recorded_calls["newton"]]
+        finally:
+            _beam.set_compiled(previous)
+    assert runs["warm"] == runs["reference"] == runs["parts"]
+    kinds = {o[0] for o in runs["warm"]}
+    assert {"ok", _beam.StepRejected, _beam.NoConvergence} <= kinds
+    clamped = [o for o in runs["warm"] if o[0] == "ok" and o[3][2]]
+    assert clamped  # clamp forces among them

@@ -685,6 +685,8 @@ numbers: the kernel module is imported on the first compiled solve only)."""
 _END_NAMES = (FREE, CLAMP, PIN)
 """Span end conditions by the kernels' number (:data:`piezocrawl._kernel.E_FREE`, ...)."""
 _KERNEL = None
+_WARM = None
+"""The warm solve's kernel module (:mod:`piezocrawl._warm`), imported with _kernel."""
 # the compiled path needs numba (a dependency; without it, the reference runs)
 _compiled = os.environ.get(PURE_PYTHON_ENV, "") != "1" and find_spec("numba") is not None
 _coloured = True
@@ -694,11 +696,11 @@ _trf_kernel = True
 def _kernel_module():
     # numba is imported on the first compiled solve, not with the package: importing it
     # costs a good part of a second that a pure-Python run or the CLI's help need not pay
-    global _KERNEL
+    global _KERNEL, _WARM
     if _KERNEL is None:
-        from . import _kernel
+        from . import _kernel, _warm
 
-        _KERNEL = _kernel
+        _KERNEL, _WARM = _kernel, _warm
     return _KERNEL
 
 
@@ -977,6 +979,78 @@ def _compiled_residuals(tab, features, slots, scale, bad, lo, hi):
         return approx_derivative(fun, z, method="2-point", bounds=(lo, hi))
 
     return fun, jac
+
+
+def solve_checked(tab: PieceTable, features: list[Feature], *, max_iter: int = NEWTON_MAX_ITER,
+                  scale: float = 1.0):
+    """:func:`newton`, then what the complementarity check decides on: the solution's
+    polynomials (:func:`shape_pieces`), their lowest point
+    (:func:`~piezocrawl._lowest.lowest_of_quartics`) and its point forces
+    (:func:`point_forces`). Returns (features, iterations, pieces, (x, y) of the lowest
+    point, forces, clamps); raises what :func:`newton` raises.
+
+    Compiled, one kernel call (:func:`piezocrawl._warm.solve_checked`); the reference
+    (:func:`set_compiled`) calls those four in turn: the same bits either way."""
+    slots = unknowns(tab, features) if _use_compiled() else ()
+    if not slots:  # the reference, or nothing to solve (newton's reference then too)
+        return _checked_reference(tab, features, max_iter, scale)
+    kernel, warm = _kernel_module(), _WARM
+    n = len(slots)
+    ints = [len(features), n, max_iter, int(_coloured)]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    z = [features[i].a if s == 0 else features[i].b for i, s in slots]
+    length = tab.x1 - tab.x0
+    params = (scale, NEWTON_RTOL, NEWTON_GAP * length, JACOBIAN_STEP * length)
+    out = warm.solve_checked(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.array([f.a for f in features] + [f.b for f in features] + z, dtype=np.float64),
+        np.array(params + (ARMIJO, ACCEPT_BELOW, REJECT_BELOW), dtype=np.float64),
+    )
+    head = out[: warm.WARM_HEADER].tolist()
+    status, it = int(head[0]), int(head[1])
+    if status != kernel.OK:
+        if status == kernel.REFERENCE:
+            return _checked_reference(tab, features, max_iter, scale)
+        z_all = out[warm.WARM_HEADER : warm.WARM_HEADER + 2 * n].tolist()
+        evaluated = (features, slots, z_all[n:]) if status in _DEGENERATE_STATUSES else None
+        raise _kernel_failure(
+            kernel, status, tab, set_positions(features, slots, z_all[:n]), evaluated, max_iter
+        )
+    if it:
+        z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
+        features = set_positions(features, slots, z)
+    return (features, it, *_checked_parts(out, warm.WARM_HEADER + 2 * n, head))
+
+
+def _checked_parts(out: np.ndarray, k: int, head: list) -> tuple:
+    """(pieces, lowest point, forces, clamps) from the kernel's packed result, from
+    entry ``k`` on (``head``: its header as floats)."""
+    nb, n_forces, n_clamps = int(head[2]), int(head[3]), int(head[4])
+    m = nb - 1
+    breaks = out[k : k + nb]
+    yc = out[k + nb : k + nb + 5 * m].reshape(5, m)
+    mc = out[k + nb + 5 * m : k + nb + 8 * m].reshape(3, m)
+    k += nb + 8 * m
+    flat = out[k : k + 2 * n_forces].tolist()
+    forces = list(zip(flat[::2], flat[1::2], strict=True))
+    rows = out[k + 2 * n_forces : k + 2 * n_forces + 5 * n_clamps].tolist()
+    clamps = [
+        ClampForces(left == 1.0, x, force, couple, moment)
+        for left, x, force, couple, moment in zip(*[iter(rows)] * 5, strict=True)
+    ]
+    return (breaks, yc, mc), (head[5], head[6]), forces, clamps
+
+
+def _checked_reference(tab, features, max_iter, scale):
+    """:func:`solve_checked` as its four parts, one after the other."""
+    from ._lowest import lowest_of_quartics
+
+    features, spans, it = newton(tab, features, max_iter=max_iter, scale=scale)
+    pieces = shape_pieces(tab, features, spans)
+    low = lowest_of_quartics(pieces[0], pieces[1])
+    return (features, it, pieces, low, *point_forces(tab, features, spans))
 
 
 # --------------------------------------------------------------------------- polynomials

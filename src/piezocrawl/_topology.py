@@ -38,6 +38,7 @@ __all__ = [
     "Violation",
     "ViolationKind",
     "check",
+    "check_solved",
 ]
 
 BUMP_START_FRACTION = 0.25
@@ -146,10 +147,18 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
     """Complementarity of an exact solution: y >= 0, contacts apart, no pull, flat
     regions free of junctions and of free ends with a moment."""
     pieces = _beam.shape_pieces(tab, features, spans)
-    breaks, yc, _ = pieces
     # the lowest point inside the breakpoints, from the coefficients themselves (a
     # passed check builds the result's PPoly from the same arrays, on first access)
-    x_low, y_low = lowest_of_quartics(breaks, yc)
+    low = lowest_of_quartics(pieces[0], pieces[1])
+    forces, clamps = _beam.point_forces(tab, features, spans)
+    return check_solved(tab, features, pieces, low, forces, clamps, tol)
+
+
+def check_solved(tab: PieceTable, features, pieces, low, forces, clamps, tol: Tolerances):
+    """:func:`check` on what it reads off the solution: its polynomials ``pieces``, their
+    lowest point ``low`` (x, y) and its point ``forces`` and ``clamps``
+    (:func:`piezocrawl._beam.solve_checked` gives them all at once)."""
+    x_low, y_low = low
     problems = []
     if y_low < -tol.below:
         problems.append(Violation(ViolationKind.BELOW, x_low, y_low))
@@ -157,7 +166,6 @@ def check(tab: PieceTable, features, spans, tol: Tolerances) -> CheckResult:
     for f, g in zip(body[:-1], body[1:], strict=True):
         if g.a - f.b < tol.close:
             problems.append(Violation(ViolationKind.CLOSE, float(f.b), float(g.a - f.b)))
-    forces, clamps = _beam.point_forces(tab, features, spans)
     min_force = None
     for x, f in forces:
         if min_force is None or f < min_force:

@@ -41,7 +41,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, FLAT, Feature, newton
+from ._beam import CLAMPED, FLAT, Feature, solve_checked
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
 from ._limit import limit_case
@@ -69,7 +69,7 @@ from ._search import (
     search,
     search_each,
 )
-from ._topology import check, lowest_point, normalize, with_clamps
+from ._topology import check_solved, lowest_point, normalize, with_clamps
 from ._voltages import converted, voltage_map
 from .equilibrium import (
     BALANCE_TOLERANCE,
@@ -277,16 +277,16 @@ def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
     start = with_clamps(tab, tuple(topology), cl, cr) if cl or cr else list(topology)
     gap = tol.merge_gap
     features = start if is_normal(tab, start, gap) else normalize(tab, start, gap)
-    try:
-        features, spans, iterations = newton(
+    try:  # Newton and what the check reads off its solution: one compiled call
+        features, iterations, *solved = solve_checked(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
         )
     except NUMERIC_FAILURES:
         return None
-    checked = check(tab, features, spans, tol)
+    checked = check_solved(tab, features, *solved, tol)
     if checked.violations:
         return None
-    eq = _result(problem, ExactSolution(features, spans, checked, iterations, 1), 1, iterations)
+    eq = checked_result(problem, features, checked, 1, iterations, BALANCE_TOLERANCE)
     return eq if eq.success else None
 
 
