@@ -27,10 +27,12 @@ from piezocrawl import _beam, load_robot, solve
 
 
 def load_kernels() -> None:
-    """One bounded fallback (bench_actuators.py's), so that loading its kernels is not
-    timed as a solve."""
+    """One bounded fallback (bench_actuators.py's) and one warm call, so that loading
+    their kernels is not timed as a solve."""
     tab = _beam.PieceTable.build([-0.25, 0.25], [0.01], [0.8], [0.04], [], 9.8)
     _beam.solve_bounded(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
+    if hasattr(_beam, "solve_checked"):  # the warm path's kernel (not on older checkouts)
+        _beam.solve_checked(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
 
 
 def main() -> None:

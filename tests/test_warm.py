@@ -92,6 +92,38 @@ def test_the_lean_warm_path_gives_the_full_searchs_results_bit_for_bit(case, mon
     assert sum(taken) >= len(rows) // 2
 
 
+@pytest.mark.parametrize(
+    ("clamp", "masses"), [(None, ()), ("left", ()), (None, [(-0.25, 0.004), (0.25, 0.01)])]
+)
+def test_the_lean_path_from_an_equilibrium_alone_is_the_full_search(clamp, masses, monkeypatch):
+    """A warm start that is an equilibrium only (no predicted topology: the step after a
+    layout change) takes the lean path too; from near voltages (some fit, some do not)
+    and from another clamp's equilibrium (not a warm start at all) every result equals
+    the full search's bit for bit, and the lean path certified most of them."""
+    robot = load_robot("paper")
+    rng = np.random.default_rng(3)
+    taken = []
+    lean = solver_module._warm_fit
+
+    def counting(problem, start):
+        eq = lean(problem, start)
+        taken.append(eq is not None)
+        return eq
+
+    base = np.array([300.0, 150.0, 500.0, 150.0, 0.0])
+    prev = solve(robot, base, clamp=clamp, masses=masses)
+    other = solve(robot, base, clamp="right", masses=masses)
+    for step in range(12):
+        v = base + rng.normal(0.0, 8.0 * (1 + step % 3), 5)
+        start = other if step == 11 else prev
+        monkeypatch.setattr(solver_module, "_warm_fit", counting)
+        fast = solve(robot, v, clamp=clamp, masses=masses, initial=start)
+        monkeypatch.setattr(solver_module, "_warm_fit", lambda problem, start: None)
+        full = solve(robot, v, clamp=clamp, masses=masses, initial=start)
+        assert_same_result(fast, full)
+    assert sum(taken) >= 6 and len(taken) <= 11  # never from the other clamp's
+
+
 def test_prepared_solve_is_solve_bit_for_bit():
     """Prepared(robot, loads).solve(v) against solve(robot, v, loads): masses as
     tuples, arrays and payloads, a clamp, another gravity, model voltages, a warm start

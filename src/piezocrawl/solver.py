@@ -251,13 +251,26 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         if problem.tab.g == 0:
             return _rest_result(problem)
     fitted = fitting(problem, initial)
-    # lean only from a predicted topology (two solutions of one layout in a row): from an
-    # equilibrium alone 4 in 10 misfit (bench/warm_start.py's near starts) and pay twice
-    if fitted and isinstance(fitted[0], list | tuple) and fitted[0]:
-        eq = _warm_fit(problem, fitted[0])  # the first start (start_list's order)
+    topology = _first_topology(problem, fitted[0]) if fitted else None
+    if topology:
+        eq = _warm_fit(problem, topology)  # the first start (start_list's order)
         if eq is not None:
             return eq
     return _search_starts(problem, start_list(problem, fitted, mesh_size))
+
+
+def _first_topology(problem: Problem, first):
+    """The topology of the first warm start as :func:`start_list` makes it a start: a
+    predicted topology itself, an equilibrium's if it has one and the problem's clamp
+    (else None: the first start is not warm). From an equilibrium alone 4 in 10 misfit
+    on bench/warm_start.py's near starts and pay the lean try twice, but it is a
+    compiled Newton now (~50 us against a full search's ~1 ms), and in a gait 31 of 44
+    such starts fit (one Coulomb cycle, 4 x 20)."""
+    if isinstance(first, list | tuple):
+        return first
+    if isinstance(first, Equilibrium) and first.clamp == problem.clamp:
+        return first.topology
+    return None
 
 
 LEAN_NEWTON_ITERATIONS = 12
