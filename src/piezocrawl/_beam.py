@@ -235,11 +235,11 @@ class PieceTable:
     @lazy_attribute
     def kernel_table(self) -> np.ndarray:
         """The table packed in one array (:func:`piezocrawl._kernel.pack_table`)."""
-        from . import _kernel
-
         # from the tuples, not kernel_arrays: five arrays fewer per solve (~10 us of a
-        # warm-started one), the same float64 values
-        return _kernel.pack_table(self.x, self.EI, self.kappa, self.q, self.mass, self.g)
+        # warm-started one), the same float64 values; the loaded module, not an import
+        # statement per table (~1.5 us)
+        kernel = _KERNEL or _kernel_module()
+        return kernel.pack_table(self.x, self.EI, self.kappa, self.q, self.mass, self.g)
 
     @property
     def x0(self) -> float:
@@ -1000,13 +1000,11 @@ def solve_checked(tab: PieceTable, features: list[Feature], *, max_iter: int = N
     ints += [_KIND_CODES[f.kind] for f in features]
     ints += [i for i, _ in slots] + [side for _, side in slots]
     z = [features[i].a if s == 0 else features[i].b for i, s in slots]
-    length = tab.x1 - tab.x0
-    params = (scale, NEWTON_RTOL, NEWTON_GAP * length, JACOBIAN_STEP * length)
     out = warm.solve_checked(
         tab.kernel_table,
         np.array(ints, dtype=np.int64),
         np.array([f.a for f in features] + [f.b for f in features] + z, dtype=np.float64),
-        np.array(params + (ARMIJO, ACCEPT_BELOW, REJECT_BELOW), dtype=np.float64),
+        _newton_params(scale, tab.x1 - tab.x0),
     )
     head = out[: warm.WARM_HEADER].tolist()
     status, it = int(head[0]), int(head[1])
@@ -1024,23 +1022,39 @@ def solve_checked(tab: PieceTable, features: list[Feature], *, max_iter: int = N
     return (features, it, *_checked_parts(out, warm.WARM_HEADER + 2 * n, head))
 
 
+_PARAMS: dict = {}
+"""Newton's packed parameters by (scale, length): a continuation's solves share them."""
+
+
+def _newton_params(scale: float, length: float) -> np.ndarray:
+    """[scale, rtol, gap, step h, Armijo, accept below, reject below] as the kernels take
+    them (:func:`piezocrawl._kernel.newton_packed`), kept (the array is only read)."""
+    key = (scale, length)
+    params = _PARAMS.get(key)
+    if params is None:
+        if len(_PARAMS) >= 256:
+            _PARAMS.clear()
+        params = _PARAMS[key] = np.array(
+            [scale, NEWTON_RTOL, NEWTON_GAP * length, JACOBIAN_STEP * length, ARMIJO,
+             ACCEPT_BELOW, REJECT_BELOW], dtype=np.float64,
+        )
+    return params
+
+
 def _checked_parts(out: np.ndarray, k: int, head: list) -> tuple:
     """(pieces, lowest point, forces, clamps) from the kernel's packed result, from
     entry ``k`` on (``head``: its header as floats)."""
     nb, n_forces, n_clamps = int(head[2]), int(head[3]), int(head[4])
     m = nb - 1
-    breaks = out[k : k + nb]
-    yc = out[k + nb : k + nb + 5 * m].reshape(5, m)
-    mc = out[k + nb + 5 * m : k + nb + 8 * m].reshape(3, m)
-    k += nb + 8 * m
-    flat = out[k : k + 2 * n_forces].tolist()
-    forces = list(zip(flat[::2], flat[1::2], strict=True))
-    rows = out[k + 2 * n_forces : k + 2 * n_forces + 5 * n_clamps].tolist()
-    clamps = [
-        ClampForces(left == 1.0, x, force, couple, moment)
-        for left, x, force, couple, moment in zip(*[iter(rows)] * 5, strict=True)
-    ]
-    return (breaks, yc, mc), (head[5], head[6]), forces, clamps
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (out[k:y_at], out[y_at:m_at].reshape(5, m), out[m_at:rest_at].reshape(3, m))
+    rest = out[rest_at:].tolist()  # the forces' (x, F), then the clamps' rows
+    forces = list(zip(rest[: 2 * n_forces : 2], rest[1 : 2 * n_forces : 2], strict=True))
+    clamps = []
+    for c in range(n_clamps):
+        left, x, force, couple, moment = rest[2 * n_forces + 5 * c : 2 * n_forces + 5 * c + 5]
+        clamps.append(ClampForces(left == 1.0, x, force, couple, moment))
+    return pieces, (head[5], head[6]), forces, clamps
 
 
 def _checked_reference(tab, features, max_iter, scale):
