@@ -41,7 +41,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, FLAT, Feature, newton
+from ._beam import CLAMPED, FLAT, Feature, solve_checked
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
 from ._limit import limit_case
@@ -69,7 +69,7 @@ from ._search import (
     search,
     search_each,
 )
-from ._topology import check, lowest_point, normalize, with_clamps
+from ._topology import check_solved, lowest_point, normalize, with_clamps
 from ._voltages import converted, voltage_map
 from .equilibrium import (
     BALANCE_TOLERANCE,
@@ -251,13 +251,26 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         if problem.tab.g == 0:
             return _rest_result(problem)
     fitted = fitting(problem, initial)
-    # lean only from a predicted topology (two solutions of one layout in a row): from an
-    # equilibrium alone 4 in 10 misfit (bench/warm_start.py's near starts) and pay twice
-    if fitted and isinstance(fitted[0], list | tuple) and fitted[0]:
-        eq = _warm_fit(problem, fitted[0])  # the first start (start_list's order)
+    topology = _first_topology(problem, fitted[0]) if fitted else None
+    if topology:
+        eq = _warm_fit(problem, topology)  # the first start (start_list's order)
         if eq is not None:
             return eq
     return _search_starts(problem, start_list(problem, fitted, mesh_size))
+
+
+def _first_topology(problem: Problem, first):
+    """The topology of the first warm start as :func:`start_list` makes it a start: a
+    predicted topology itself, an equilibrium's if it has one and the problem's clamp
+    (else None: the first start is not warm). From an equilibrium alone 4 in 10 misfit
+    on bench/warm_start.py's near starts and pay the lean try twice, but it is a
+    compiled Newton now (~50 us against a full search's ~1 ms), and in a gait 31 of 44
+    such starts fit (one Coulomb cycle, 4 x 20)."""
+    if isinstance(first, list | tuple):
+        return first
+    if isinstance(first, Equilibrium) and first.clamp == problem.clamp:
+        return first.topology
+    return None
 
 
 LEAN_NEWTON_ITERATIONS = 12
@@ -277,16 +290,16 @@ def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
     start = with_clamps(tab, tuple(topology), cl, cr) if cl or cr else list(topology)
     gap = tol.merge_gap
     features = start if is_normal(tab, start, gap) else normalize(tab, start, gap)
-    try:
-        features, spans, iterations = newton(
+    try:  # Newton and what the check reads off its solution: one compiled call
+        features, iterations, *solved = solve_checked(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
         )
     except NUMERIC_FAILURES:
         return None
-    checked = check(tab, features, spans, tol)
+    checked = check_solved(tab, features, *solved, tol)
     if checked.violations:
         return None
-    eq = _result(problem, ExactSolution(features, spans, checked, iterations, 1), 1, iterations)
+    eq = checked_result(problem, features, checked, 1, iterations, BALANCE_TOLERANCE)
     return eq if eq.success else None
 
 
