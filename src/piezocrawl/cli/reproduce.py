@@ -5,6 +5,10 @@ from __future__ import annotations
 from ..config import PRESETS
 from .parser import Parser
 
+DEFAULT_SAMPLES = 0
+"""``--bands``'s default, :data:`piezocrawl.reproduce.bands.DEFAULT_SAMPLES` (not imported
+here: the command line loads the report's modules only when the command runs)."""
+
 
 def cmd_reproduce(args) -> int:
     """Write the paper's figures and the report to ``--out`` and print its summary."""
@@ -17,12 +21,18 @@ def cmd_reproduce(args) -> int:
         force=args.force,
         progress=not args.no_progress,
         hypotheses=args.hypotheses,
+        bands=args.bands,
+        seed=args.seed,
     )
     print(
         f"wrote {len(data['figures'])} figures, report.html, report.md and report.json "
         f"to {args.out}"
     )
     print(data["summary"])
+    if "bands" in data:
+        b = data["bands"]
+        print(f"bands: {b['samples']} samples (seed {b['seed']}), "
+              f"{len(b['failures'])} failed")
     if "hypotheses" in data:
         print("hypotheses: " + data["hypotheses"]["verdict"]["headline"])
     return 0
@@ -51,6 +61,17 @@ def add_command(parser: Parser) -> None:
         help="grid of the 'which hypothesis explains the experiment' section "
         "(default: left out; its gaits on the force rig and the foundation take "
         "minutes, ~15 for coarse; full: every range finely)",
+    )
+    p.add_argument(
+        "--bands",
+        type=int,
+        default=DEFAULT_SAMPLES,
+        metavar="N",
+        help="Monte Carlo samples of the uncertainty bands on the main predictions (about "
+        "1 s of CPU each; default 0: no bands; 64 is a useful first look)",
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="seed of the bands' sample (default 0)"
     )
     p.add_argument("--force", action="store_true", help="overwrite a non-empty DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

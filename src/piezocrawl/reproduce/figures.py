@@ -25,6 +25,9 @@ from .figures_beam import (
 )
 from .figures_common import stamp_preset, title
 from .figures_motion import (
+    band_asymmetry,
+    band_free_cantilever,
+    band_trajectories,
     draw_asymmetry,
     draw_free_cantilever,
     draw_motion_vs_v3,
@@ -143,14 +146,23 @@ class FigureSpec:
     """``(figure, data, preset) -> None``: draws into an empty figure."""
     size: tuple[float, float]
     """Figure size, inches."""
+    bands: Callable | None = None
+    """``(figure, data, monte_carlo, preset) -> None``: draws the uncertainty bands
+    (:mod:`.bands`) over the drawn figure, where it sets a prediction beside a
+    measurement; None: the figure has none."""
 
 
-def render(spec: FigureSpec, preset: str, quick: bool = False):
-    """The figure ``spec`` for ``preset``, drawn (a matplotlib figure; close it after use)."""
+def render(spec: FigureSpec, preset: str, quick: bool = False, bands=None):
+    """The figure ``spec`` for ``preset``, drawn (a matplotlib figure; close it after use),
+    with the uncertainty ``bands`` (a :class:`~piezocrawl.uncertainty.MonteCarlo` of
+    :func:`.bands.bands`) where the figure has them."""
     import matplotlib.pyplot as plt
 
     figure = plt.figure(figsize=spec.size)
-    spec.draw(figure, spec.data(preset, quick), preset)
+    data_ = spec.data(preset, quick)
+    spec.draw(figure, data_, preset)
+    if bands is not None and spec.bands is not None:
+        spec.bands(figure, data_, bands, preset)
     return figure
 
 
@@ -223,6 +235,7 @@ FIGURES = [
         data.asymmetry,
         draw_asymmetry,
         (9.0, 6.4),
+        band_asymmetry,
     ),
     S(
         "fig19c_step_table.png",
@@ -237,6 +250,7 @@ FIGURES = [
         data.trajectories,
         draw_trajectories,
         (9.0, 3.6),
+        band_trajectories,
     ),
     S(
         "fig23_free_cantilever.png",
@@ -244,6 +258,7 @@ FIGURES = [
         data.free_cantilevers,
         draw_free_cantilever,
         (6.4, 4.2),
+        band_free_cantilever,
     ),
     S(
         "fig25_substrate.png",

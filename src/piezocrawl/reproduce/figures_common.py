@@ -12,6 +12,18 @@ def mm(value_m: float, decimals: int = 3) -> str:
     return text.lstrip("-") if float(text) == 0.0 else text
 
 
+def band_label(band, scale: float, unit: str) -> str:
+    """A legend's words for an uncertainty band: ``5-95 %: lo .. hi unit (n = N)``."""
+    fail = f", {band.failed} failed" if band.failed else ""
+    size = max(abs(band.low), abs(band.high)) * scale
+
+    def g(value: float) -> str:
+        # round-off (the exact model's zero asymmetry, 1e-14) prints as 0
+        return "0" if abs(value * scale) <= 1e-9 * size else f"{value * scale:.3g}"
+
+    return f"5-95 %: {g(band.low)} .. {g(band.high)} {unit} (n = {band.samples}{fail})"
+
+
 def title(ax, text: str, preset: str) -> None:
     ax.set_title(f"{text} [preset '{preset}']", fontsize=9)
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from .figure_data import ASYMMETRY_QUANTITIES, SMALL_SLOPE_LIMIT
-from .figures_common import mm, title
-from .paper_numbers import eq, fig
+from .figures_common import band_label, mm, title
+from .paper_numbers import MEASUREMENTS, eq, fig
 from .quantities import FREE_CANTILEVER_MEASURED
+from .scenarios import GAIT_CYCLES
 
 MOTION_COLOURS = {"with gravity": "tab:blue", "4x mass": "tab:purple", "no gravity": "tab:green"}
 FIG14_PAPER_BAND_MM = (1.1, 1.3)
@@ -48,13 +49,17 @@ def draw_motion_vs_v3(figure, data, preset: str) -> None:
     figure.tight_layout()
 
 
+ASYMMETRY_LEGEND = {"fontsize": 7, "frameon": False}
+SET_COLOURS = (("i", "tab:blue"), ("ii", "tab:orange"))
+
+
 def draw_asymmetry(figure, data, preset: str) -> None:
     """Paper Fig. 17: F_Asymm and F_Asymm/F_gR vs V1, both voltage sets, 0 and 5 g."""
     v1, values = data
     masses = sorted({m for m, _, _ in values})
     axes = figure.subplots(2, 2, sharex=True, sharey="row")
     for col, m in enumerate(masses):
-        for v_set, colour in (("i", "tab:blue"), ("ii", "tab:orange")):
+        for v_set, colour in SET_COLOURS:
             for ax, (formula, exact), scale in zip(
                 axes[:, col], ASYMMETRY_QUANTITIES, (1e3, 100.0), strict=True
             ):
@@ -82,7 +87,7 @@ def draw_asymmetry(figure, data, preset: str) -> None:
             ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("F_Asymm, left - right (mN)")
     axes[1, 0].set_ylabel("F_Asymm / F_g,R (%)")
-    axes[0, 1].legend(fontsize=7, frameon=False)
+    axes[0, 1].legend(**ASYMMETRY_LEGEND)
     figure.suptitle(
         f"Contact force asymmetry vs V1 ({fig('asymmetry')}, {eq('asymmetry_ratio')}, "
         f"{eq('asymmetry_end_masses')}): set (i) 300/1000/300 V, set (ii) 50/120/50 V,"
@@ -293,3 +298,57 @@ def draw_scaling(figure, data, preset: str) -> None:
     ax.legend(fontsize=7, frameon=False)
     ax.grid(alpha=0.3, which="both")
     figure.tight_layout()
+
+
+# ------------------------------------------------------------------ uncertainty bands
+def band_asymmetry(figure, data, mc, preset: str) -> None:
+    """Fig. 17's bands: the exact ratio's 5-95 % band at V1 = 300 V (both sets, both
+    masses) as error bars on the lower row, the measured 'up to 30 %' beside it."""
+    lower = figure.axes[2:4]
+    masses = sorted({m for m, _, _ in data[1]})
+    for ax, m in zip(lower, masses, strict=True):
+        for k, (v_set, colour) in enumerate(SET_COLOURS):
+            name = f"asymmetry[set {v_set}" + (f", {m * 1e3:g} g]" if m else "]")
+            b = mc.band(name)
+            ax.errorbar([300.0 + 6 * (2 * k - 1)], [b.median * 100],
+                        yerr=[[(b.median - b.low) * 100], [(b.high - b.median) * 100]],
+                        fmt="D", ms=4, color=colour, capsize=3,
+                        label=f"set ({v_set}) exact, {band_label(b, 100, '%')}")
+    measured = MEASUREMENTS["asymmetry"]
+    lower[0].axhspan(measured.low * 100, measured.high * 100, color="0.9", zorder=0,
+                     label=f"measured: up to {measured.value * 100:g} % (+-"
+                     f"{measured.band * 100:g}, reading)")
+    for ax in lower:
+        # only the bands' entries: the curves' legend is the upper right panel's
+        shown = [(h, t) for h, t in zip(*ax.get_legend_handles_labels(), strict=True)
+                 if "5-95" in t or t.startswith("measured")]
+        ax.legend(*zip(*shown, strict=True), loc="upper left", **ASYMMETRY_LEGEND)
+
+
+def band_trajectories(figure, data, mc, preset: str) -> None:
+    """Fig. 20's bands: the Coulomb motion per cycle's 5-95 % band as a fan from the
+    start (its median's slope dashed), beside the measured motion per cycle."""
+    for ax, (direction, measured) in zip(figure.axes, MEASURED_PER_CYCLE.items(), strict=True):
+        r = data[direction, "coulomb"]
+        sign = -1.0 if direction == "backward" else 1.0
+        b = mc.band(f"{direction}_per_cycle_m")
+        cycles = (r.time - r.time[0]) / ((r.time[-1] - r.time[0]) / GAIT_CYCLES)
+        ax.fill_between(r.time, sign * b.low * 1e3 * cycles, sign * b.high * 1e3 * cycles,
+                        color="tab:red", alpha=0.15, lw=0,
+                        label=f"coulomb, {band_label(b, 1e3, 'mm/cycle')}")
+        ax.plot(r.time, float(measured) * cycles, "k:", lw=1.2,
+                label=f"measured {measured} mm/cycle")
+        ax.legend(fontsize=7, frameon=False)
+
+
+def band_free_cantilever(figure, data, mc, preset: str) -> None:
+    """Fig. 23's bands: each tip's 5-95 % band as an error bar beside the measured tip."""
+    ax = figure.axes[0]
+    length_mm = data[0].x[-1] * 1e3
+    for k, typ in enumerate(sorted(FREE_CANTILEVER_MEASURED)):
+        b = mc.band(f"free_tip_m[{typ}]")
+        ax.errorbar([length_mm - 3 - 3 * k], [b.median * 1e3],
+                    yerr=[[(b.median - b.low) * 1e3], [(b.high - b.median) * 1e3]],
+                    fmt="o", ms=4, color=TYPE_COLOURS[typ], capsize=3,
+                    label=f"{typ} '{preset}', {band_label(b, 1e3, 'mm')}")
+    ax.legend(fontsize=7, frameon=False, loc="lower left")

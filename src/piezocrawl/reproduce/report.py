@@ -29,6 +29,11 @@ def _table_cells(r: dict) -> list[str]:
     exact = _pair(r, "exact")
     if exact and r["exact_note"]:
         exact += f" ({r['exact_note']})"
+    if "band" in r:
+        b = r["band"]
+        unit = f" {b['unit']}" if b["unit"] else ""
+        text = f"band, preset '{b['preset']}': {b['shown']}{unit}"
+        exact = f"{exact}; {text}" if exact else text
     verdicts = r["verdicts"]
     verdict = (
         verdicts["paper"]
@@ -100,12 +105,85 @@ def markdown(data: dict, figures) -> str:
         f"| {e['number']} | {_md(e['where'])} | {_md(e['printed'])} | {_md(e['corrected'])} |"
         for e in data["errata"]
     ]
+    if "bands" in data:
+        lines += ["", *bands_markdown(data["bands"])]
     if "hypotheses" in data:
         lines += ["", report_hypotheses.markdown(data["hypotheses"]).rstrip("\n")]
     lines += ["", "## Figures", ""]
     for name, caption in figures:
         lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
     return "\n".join(lines) + "\n"
+
+
+BAND_HEADER = ["prediction", "nominal", "median [5 %, 95 %] (n)", "MC standard error "
+               "(5 % / median / 95 %)", "failed"]
+DISTRIBUTION_HEADER = ["input", "distribution", "source"]
+
+
+def _bands_intro(bands: dict) -> str:
+    return (
+        f"Monte Carlo over the stated input distributions, preset '{bands['preset']}': "
+        f"{bands['samples']} samples (seed {bands['seed']}, {bands['method']}). Each band is "
+        "the median and the 5th-95th percentiles of the prediction over the samples; the "
+        "standard errors say how far the finite sample leaves each percentile uncertain "
+        "(more samples: --bands N). The idealisations (residual curvature, force rig, "
+        "compliant ground) are not sampled: see the hypotheses section."
+    )
+
+
+def _band_rows(bands: dict) -> list[list[str]]:
+    rows = []
+    for b in bands["bands"].values():
+        unit = b["shown_unit"]
+        factor = b["shown_scale"]
+        se = " / ".join(f"{b[k] * factor:.2g}" for k in ("low_se", "median_se", "high_se"))
+        rows.append([b["label"], f"{b['nominal'] * factor:.4g} {unit}",
+                     f"{b['shown']} {unit}", f"{se} {unit}", str(b["failed"])])
+    return rows
+
+
+def _distribution_rows(bands: dict) -> list[list[str]]:
+    out = []
+    for d in bands["distributions"]:
+        s, c = d["spread"], d["centre"]
+        if d["kind"] == "uniform":
+            text = f"uniform {c - s:.4g} .. {c + s:.4g}"
+        else:
+            text = f"normal {c:.4g} +- {s:.3g}"
+        out.append([d["parameter"], f"{text} {d['unit']}".rstrip(), d["source"]])
+    return out
+
+
+def bands_markdown(bands: dict) -> list[str]:
+    """The report's uncertainty-bands section, Markdown lines."""
+    lines = ["## Uncertainty bands", "", _bands_intro(bands), "",
+             "| " + " | ".join(DISTRIBUTION_HEADER) + " |", "|---|---|---|"]
+    lines += ["| " + " | ".join(_md(c) for c in r) + " |" for r in _distribution_rows(bands)]
+    lines += ["", "| " + " | ".join(BAND_HEADER) + " |", "|" + "---|" * len(BAND_HEADER)]
+    lines += ["| " + " | ".join(_md(c) for c in r) + " |" for r in _band_rows(bands)]
+    if bands["failures"]:
+        lines += ["", "Failed samples: " + "; ".join(
+            f"#{f['sample']}: {f['message']}" for f in bands["failures"])]
+    return lines
+
+
+def _html_table(header: list[str], rows: list[list[str]]) -> str:
+    e = html.escape
+    return ("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in header) + "</tr>"
+            + "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in rows)
+            + "</table>")
+
+
+def bands_html(bands: dict) -> str:
+    """The same section as HTML."""
+    e = html.escape
+    failed = ""
+    if bands["failures"]:
+        failed = "<p>Failed samples: " + e("; ".join(
+            f"#{f['sample']}: {f['message']}" for f in bands["failures"])) + "</p>"
+    return (f"<h2>Uncertainty bands</h2><p>{e(_bands_intro(bands))}</p>"
+            + _html_table(DISTRIBUTION_HEADER, _distribution_rows(bands)) + "<p></p>"
+            + _html_table(BAND_HEADER, _band_rows(bands)) + failed)
 
 
 def _verdict_class(verdict: str) -> str:
@@ -156,6 +234,8 @@ def html_page(data: dict, figures, out: Path) -> str:
             f"<td>{e(er['corrected'])}</td></tr>"
         )
     parts.append("</table>")
+    if "bands" in data:
+        parts.append(bands_html(data["bands"]))
     if "hypotheses" in data:
         parts.append(report_hypotheses.html(data["hypotheses"]))
     parts.append("<h2>Figures</h2>")

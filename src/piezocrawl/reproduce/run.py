@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..errors import PiezocrawlError
+from ..errors import ConfigError, PiezocrawlError
+from . import bands as uncertainty
 from . import scenarios
 from .claims import PRESETS, THRESHOLDS, VERDICTS, claim_rows
 from .errata import errata_rows
@@ -14,6 +15,7 @@ from .figures import FIGURES, render, use_file_backend, write_png
 from .figures_hypotheses import HYPOTHESIS_FIGURES, figure_spec, stamp
 from .hypotheses import LEVELS
 from .report import html_page, markdown
+from .verdicts import UNIT_SCALES
 
 REPORT_FILES = ("report.html", "report.md", "report.json")
 LEGACY_FILES = (
@@ -71,6 +73,8 @@ def run(
     force: bool = False,
     progress: bool = True,
     hypotheses: str | None = None,
+    bands: int = uncertainty.DEFAULT_SAMPLES,
+    seed: int = 0,
 ) -> dict:
     """Write the figures, report.html, report.md and report.json into ``out``.
 
@@ -94,7 +98,10 @@ def run(
     Returns
     -------
     dict
-        What report.json holds (see the package docstring).
+        What report.json holds (see the package docstring); with ``bands``, also
+        ``bands`` (:func:`.bands.summary`: the distributions with their sources, every
+        banded prediction in SI, the failed samples) and a ``band`` in each claim of
+        :data:`~.bands.CLAIM_BANDS` (in the claim's unit, for the figures' preset).
     """
     from tqdm import tqdm
 
@@ -103,21 +110,32 @@ def run(
     level = hypotheses
     if level is not None and level not in LEVELS:
         raise PiezocrawlError(f"hypotheses: allowed {', '.join(LEVELS)}, got {level!r}")
+    for name, value in (("bands", bands), ("seed", seed)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"{name}: allowed an integer >= 0, got {value!r}")
     out = Path(out)
     _prepare(out, force)
     use_file_backend()
     scenarios.clear()  # a run sees the preset files as they are now
     bar = tqdm(
-        total=len(FIGURES) + 2, desc="piezocrawl reproduce", unit="task", disable=not progress
+        total=len(FIGURES) + 3, desc="piezocrawl reproduce", unit="task", disable=not progress
     )
+    mc = None
+    if bands:
+        bar.set_postfix_str(f"bands ({bands} samples)")
+        mc = uncertainty.bands(preset, bands, seed, progress=lambda k: bar.set_postfix_str(
+            f"bands: sample {k + 1} of {bands}"))
+    bar.update()
     figures = []
     for spec in FIGURES:
         bar.set_postfix_str(spec.file_name)
-        write_png(render(spec, preset, quick), out / spec.file_name, preset)
+        write_png(render(spec, preset, quick, mc), out / spec.file_name, preset)
         figures.append((spec.file_name, spec.caption))
         bar.update()
     bar.set_postfix_str("claims")
     rows = claim_rows(preset)
+    if mc is not None:
+        add_claim_bands(rows, mc, preset)
     bar.update()
     section = None
     if level is not None:
@@ -141,12 +159,31 @@ def run(
     }
     if section is not None:
         data["hypotheses"] = section
+    if mc is not None:
+        data["bands"] = uncertainty.summary(mc, preset)
     data["verdict_counts"] = verdict_counts(rows)
     data["summary"] = summary(data["verdict_counts"], preset)
     (out / "report.json").write_text(json.dumps(data, indent=2))
     (out / "report.md").write_text(markdown(data, figures))
     (out / "report.html").write_text(html_page(data, figures, out))
     return data
+
+
+def add_claim_bands(rows: list[dict], mc, preset: str) -> None:
+    """Each banded claim's ``band``: the prediction's band in the claim's unit, for the
+    figures' preset (:data:`~.bands.CLAIM_BANDS`)."""
+    for r in rows:
+        name = uncertainty.CLAIM_BANDS.get(r["key"])
+        if name is None:
+            continue
+        scale = UNIT_SCALES[r["unit"]]
+        b = mc.band(name)
+        r["band"] = {
+            "preset": preset, "prediction": name, "unit": r["unit"],
+            **{k: v * scale for k, v in b.summary().items()
+               if k in ("median", "low", "high", "nominal", "median_se", "low_se", "high_se")},
+            "samples": b.samples, "failed": b.failed, "shown": b.text(scale),
+        }
 
 
 def verdict_counts(rows: list[dict]) -> dict[str, dict[str, int]]:

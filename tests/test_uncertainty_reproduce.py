@@ -1,0 +1,152 @@
+"""`piezocrawl reproduce --bands N`: the bands in report.json, the report and the figures.
+
+The zero-width check recomputes every banded prediction independently (the solver,
+the gait simulation, the closed form on the preset robot), not through the Monte
+Carlo; the spreads are checked against the fit record written in
+presets/measured.toml.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from piezocrawl import closed_forms as cf
+from piezocrawl import load_robot, solve
+from piezocrawl.cli import main
+from piezocrawl.config import preset_path
+from piezocrawl.gait import paper_gait, simulate_gait
+from piezocrawl.reproduce import bands
+from piezocrawl.uncertainty import Distribution, monte_carlo
+
+SAMPLES = 4
+
+
+@pytest.fixture(scope="module")
+def banded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bands") / "out"
+    args = ["reproduce", "--out", str(out), "--quick", "--no-progress",
+            "--bands", str(SAMPLES), "--seed", "2"]
+    assert main(args) == 0
+    return out, json.loads((out / "report.json").read_text())
+
+
+def test_report_json_has_a_band_on_every_main_prediction(banded):
+    _, data = banded
+    b = data["bands"]
+    assert (b["samples"], b["seed"], b["preset"]) == (SAMPLES, 2, "paper")
+    assert {d["parameter"] for d in b["distributions"]} == {
+        "actuator_types.P1.free_strain_per_volt", "actuator_types.P2.free_strain_per_volt",
+        "mass_factor", bands.EPOXY, "mu"}
+    assert all(d["source"] for d in b["distributions"])
+    names = set(b["bands"])
+    for v_set in ("i", "ii"):
+        assert {f"scales_N[set {v_set}][{k}]" for k in range(1, 6)} <= names
+        assert {f"asymmetry[set {v_set}]", f"asymmetry[set {v_set}, 5 g]"} <= names
+    assert {"max_height_m", "forward_per_cycle_m", "backward_per_cycle_m"} <= names
+    for band in b["bands"].values():
+        assert band["samples"] + band["failed"] == SAMPLES
+        assert band["low"] <= band["median"] <= band["high"]
+    rows = {r["key"]: r for r in data["claims"]}
+    for key, name in bands.CLAIM_BANDS.items():
+        band = rows[key]["band"]
+        assert band["prediction"] == name and band["samples"] == SAMPLES
+        assert band["unit"] == rows[key]["unit"]
+    # in the claim's unit: the forward motion in mm, its nominal the claim's exact value
+    forward = rows["measured_forward"]
+    assert forward["band"]["nominal"] == pytest.approx(forward["exact"]["paper"], rel=1e-9)
+
+
+def test_the_report_shows_the_bands(banded):
+    out, data = banded
+    md = (out / "report.md").read_text()
+    html = (out / "report.html").read_text()
+    assert "## Uncertainty bands" in md and "<h2>Uncertainty bands</h2>" in html
+    shown = {r["key"]: r["band"]["shown"] for r in data["claims"] if "band" in r}
+    for text in shown.values():
+        assert f"(n = {SAMPLES}" in text
+        assert text in md
+    assert re.search(r"band, preset 'paper': \S+ \[\S+, \S+\] \(n = 4\) mm", md)
+
+
+def test_bad_band_options_name_the_option(tmp_path, capsys):
+    args = ["reproduce", "--out", str(tmp_path / "o"), "--no-progress"]
+    assert main([*args, "--bands", "-1"]) == 2
+    assert "bands: allowed an integer >= 0" in capsys.readouterr().err
+    assert main([*args, "--seed", "-3"]) == 2
+    assert "seed: allowed an integer >= 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:  # a usage error: argparse's own line
+        main([*args, "--bands", "x"])
+    assert info.value.code == 2 and "--bands" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_command_line_default_is_the_modules():
+    from piezocrawl.cli import reproduce as cli_reproduce
+
+    assert cli_reproduce.DEFAULT_SAMPLES == bands.DEFAULT_SAMPLES == 0
+
+
+def _fit_record(name: str) -> tuple[float, float]:
+    text = preset_path("measured").read_text()
+    m = re.search(rf"#\s+{name} = ([0-9.e+-]+)(?: ppm/V)?, std ([0-9.e+-]+)", text)
+    return float(m.group(1)), float(m.group(2))
+
+
+def test_the_spreads_are_the_fit_records():
+    given = {d.parameter: d for d in bands.distributions()}
+    for key, parameter in bands.FIT_PARAMETERS.items():
+        value, std = _fit_record(key)
+        d = given[parameter]
+        assert d.relative and d.kind == "normal"
+        assert d.spread == pytest.approx(std / value, rel=1e-5)
+    assert given[bands.EPOXY].spread == pytest.approx(7e-6)
+    mu = given["mu"]
+    assert (mu.centre - mu.spread, mu.centre + mu.spread) == pytest.approx(bands.MU_RANGE)
+
+
+def _steady(robot, direction: str) -> float:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return simulate_gait(robot, paper_gait(robot, direction), cycles=5,
+                             substeps=12).steady_per_cycle
+
+
+def test_zero_width_bands_are_the_nominal_predictions():
+    zero = [Distribution("actuator_types.P1.free_strain_per_volt", "normal", 0.0,
+                         relative=True),
+            Distribution("mu", "uniform", 0.0, centre=0.3)]
+    mc = monte_carlo(bands.predict, zero, robot="paper", n=1, seed=0)
+    got = {k: mc.band(k) for k in mc.outputs}
+    assert all(b.low == b.median == b.high and b.failed == 0 for b in got.values())
+    robot = load_robot("paper")
+    expected = {
+        "max_height_m": solve(robot, [0, 300, 1000, 300, 0]).max_height,
+        "forward_per_cycle_m": _steady(robot, "forward"),
+        "backward_per_cycle_m": -_steady(robot, "backward"),
+    }
+    end = robot.total_length / 2
+    for v_set, middle in (("i", [300, 1000, 300]), ("ii", [50, 120, 50])):
+        for mass in (0.0, 0.005):
+            masses = [(-end, mass), (end, mass)] if mass else []
+            eq = solve(robot, [300, *middle, 0], masses=masses, allow_out_of_rating=True)
+            left, right = eq.half_contact_force
+            tag = f"set {v_set}" + (", 5 g" if mass else "")
+            expected[f"asymmetry[{tag}]"] = (left - right) / right
+            if not mass:
+                # the five 10 cm cells of the scales, from the left end
+                edges = np.linspace(-end, end, 6)
+                for k in range(5):
+                    expected[f"scales_N[{tag}][{k + 1}]"] = eq.forces_on(
+                        [edges[k], edges[k + 1]])[0]
+    p = cf.UniformParameters.from_robot(robot)
+    gamma = np.abs(robot.table.curvature_per_volt[robot.table.actuator_segments])
+    expected["free_tip_m[P1]"] = cf.free_cantilever_tip_height(-gamma[2] * 1000, p.w, 0.1)
+    expected["free_tip_m[P2]"] = cf.free_cantilever_tip_height(gamma[0] * 300, p.w, 0.1)
+    assert set(expected) == set(got)
+    for name, value in expected.items():
+        assert got[name].median == pytest.approx(value, rel=1e-9, abs=1e-15), name
