@@ -38,7 +38,7 @@ from ..solver import solve
 from ..uncertainty import Distribution, MonteCarlo, monte_carlo
 from .hypotheses import platform_edges, scale_forces
 from .paper_numbers import fig
-from .quantities import FREE_CANTILEVER_MEASURED
+from .quantities import FREE_CANTILEVER_MEASURED, INCLINE_FRICTION
 from .scenarios import END_MASS, FIG17_SET_II, GAIT_CYCLES, GAIT_SUBSTEPS
 
 DEFAULT_SAMPLES = 0
@@ -47,8 +47,9 @@ costs: about 1 s of CPU per sample, the two gaits most of it)."""
 EPOXY = "laminates.mfc.layers[2].thickness"
 EPOXY_PRINTED = (93e-6, 100e-6)
 """The epoxy thickness as the paper prints it: Table I (measured) and Sec. II's text, m."""
-MU_RANGE = (0.2, 0.7)
-"""The assumed range of the kinetic friction coefficient on the level ground."""
+MU_RANGE = (0.2, INCLINE_FRICTION)
+"""The assumed range of the kinetic friction coefficient on the level ground: from a
+smooth polymer on steel to the coefficient of the paper's incline."""
 FIT_PARAMETERS = {
     "alpha_P1": "actuator_types.P1.free_strain_per_volt",
     "alpha_P2": "actuator_types.P2.free_strain_per_volt",
@@ -89,7 +90,8 @@ def distributions() -> tuple[Distribution, ...]:
         EPOXY, "normal", hi - lo, unit="m",
         source=f"the paper's two epoxy thicknesses: Table I's measured {lo * 1e6:.0f} um and "
         f"Sec. II's '{hi * 1e6:.0f} um of epoxy'; their difference taken as 1 std about "
-        "the preset's value (an assumption: no tolerance is given)",
+        "the preset's value (an assumption: no tolerance is given; Sec. V names the "
+        "epoxy thickness among the uncertain material parameters)",
     ))
     lo, hi = MU_RANGE
     out.append(Distribution(
