@@ -114,7 +114,7 @@ CONFIGS = random_configurations(40, 3)
 
 # ----------------------------------------------------------------------- the band solve
 def test_banded_cholesky_solves_as_numpy_does():
-    """The banded Cholesky and its two triangular solves against numpy's dense solve
+    """The banded LDL' factorisation and its triangular solves against numpy's dense solve
     on random symmetric positive definite matrices of half-bandwidth 3 (a random band
     plus a dominant diagonal); a matrix with a negative eigenvalue is refused."""
     rng = np.random.default_rng(0)
@@ -127,7 +127,7 @@ def test_banded_cholesky_solves_as_numpy_does():
         band = np.zeros((4, n))
         for k in range(min(4, n)):
             band[k, : n - k] = np.diag(M, -k)
-        assert _obstacle._cholesky(band)
+        assert _obstacle._cholesky(band, np.empty(n))
         rhs = rng.normal(size=n)
         x = np.empty(n)
         _obstacle._solve_factored(band, rhs, x)
@@ -135,7 +135,7 @@ def test_banded_cholesky_solves_as_numpy_does():
     band = np.zeros((4, 2))
     band[0] = [1.0, 1.0]
     band[1, 0] = 2.0  # [[1, 2], [2, 1]]: eigenvalues 3 and -1
-    assert not _obstacle._cholesky(band)
+    assert not _obstacle._cholesky(band, np.empty(2))
 
 
 def test_element_stiffness_assembles_to_the_sparse_stiffness():
@@ -314,3 +314,69 @@ def test_a_failed_banded_solve_falls_back_to_clarabel(monkeypatch):
     assert fast.method == "banded" and slow.method == "clarabel"
     assert fast.solved and slow.solved
     assert np.max(np.abs(fast.y - slow.y)) < 1e-3 * slow.y.max()
+
+
+# ----------------------------------------------------------------------- the fused call
+def coarse(config):
+    """The structure, problem and fused kernel answer (``solve_coarse``) of a config."""
+    preset, volts, masses, clamp, g = config
+    p = setup(load_robot(preset), volts, None, list(masses), clamp, g, False)
+    st = qp_structure(p.tab.x, p.tab.EI, p.clamp_left, p.clamp_right, p.tol.length / 50)
+    return st, p, st.solve_coarse(p.tab)
+
+
+LOADED = [c for c in CONFIGS if c[4] != 0.0]
+
+
+@pytest.mark.parametrize("config", LOADED[:12])
+def test_the_fused_kernel_solves_clarabels_qp_in_newtons(config):
+    """The one-call kernel (linear term, scaling, solve, answer in m and N): its
+    linear term is ``linear_term``'s (numpy's sums, bit for bit), and its heights and
+    nodal forces are Clarabel's on the same QP (built from ``_qp``'s sparse matrices,
+    scaled here), to the tolerances of the scaled comparison above, converted: heights
+    to 1e-3 of the highest plus 1e-7 mm, forces to 2e-3 of the largest load."""
+    st, p, res = coarse(config)
+    assert res.converged, res.status
+    c = st.linear_term(p.tab)
+    assert np.array_equal(res.c, c)
+    load = float(np.max(np.abs(c)))
+    assert res.load == load
+    obj = 1.0 / (load * MM)
+    u_ref, z_ref = clarabel_reference(st, MM * MM * obj, c * (MM * obj))
+    y_ref = u_ref[0::2] * MM
+    assert np.max(np.abs(res.y - y_ref)) <= 1e-3 * np.max(np.abs(y_ref)) + 1e-7 * MM
+    assert res.top == res.y.max()
+    nb = st.bounded.size
+    force = np.zeros(st.nodes.size)
+    force[st.bounded] = z_ref[:nb]
+    force[:-1] += 0.5 * z_ref[nb:]
+    force[1:] += 0.5 * z_ref[nb:]
+    held = st.fixed[0::2]
+    assert np.max(np.abs(res.force - force * load)[~held]) <= 2e-3 * load
+
+
+@pytest.mark.parametrize("config", LOADED[:6])
+def test_the_fused_kernel_twin_gives_the_same_bits(config):
+    """The fused call's pure-Python twin: the same heights, forces, dofs, linear term,
+    status and iterations, bit for bit."""
+    st, p, fast = coarse(config)
+    previous = _beam.set_compiled(False)
+    try:
+        slow = st.solve_coarse(p.tab)
+    finally:
+        _beam.set_compiled(previous)
+    def counts(r):
+        return r.status, r.iterations, r.load, r.top
+
+    assert counts(fast) == counts(slow)
+    for a, b in ((fast.y, slow.y), (fast.force, slow.force), (fast.u, slow.u), (fast.c, slow.c)):
+        assert np.array_equal(a, b)
+
+
+def test_the_fused_kernel_reports_no_load():
+    """Zero gravity and no natural curvature: nothing loads the strip, the kernel says
+    so (load 0) and solves nothing; ``solve_qp`` returns the strip lying flat."""
+    p = setup(load_robot("paper"), [0, 0, 0, 0, 0], None, [], "left", 0.0, False)
+    st = qp_structure(p.tab.x, p.tab.EI, True, False, p.tol.length / 50)
+    res = st.solve_coarse(p.tab)
+    assert res.load == 0.0 and res.iterations == 0

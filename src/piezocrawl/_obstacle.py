@@ -11,12 +11,23 @@ constraint row is local too (a node's height, or an element midpoint's height
 with clamped dofs held at 0. :func:`solve_obstacle` solves it by Mehrotra's
 predictor-corrector primal-dual interior-point method for convex QPs (Nocedal &
 Wright, *Numerical Optimization*, 2nd ed., Sec. 16.6, Algorithm 16.4, with their
-starting-point heuristic): each iteration is one banded Cholesky of P + B'(Z/S)B
-(half-bandwidth 3) and two pairs of banded triangular solves. Measured on the
-coarse mesh (~100 dofs, 2 busy cores): 12 iterations median (max 16 over 191
-configurations), ~15 us each, the whole QP 0.45 of Clarabel's lean one per call
-(bench/bench_qp.py). numba compiles the kernel on its first use (~34 s on those
-busy cores) and caches it on disk (~1 s to load in a new process).
+starting-point heuristic): each iteration is one banded LDL' factorisation of
+P + B'(Z/S)B (half-bandwidth 3; P's band and the midpoint rows' products built once
+per solve, :func:`_stiffness_band`) and two pairs of banded triangular solves.
+:func:`coarse_qp` is the solver's whole first QP in one call: the linear term from
+the piece data, the scaling, the solve and the nodal heights and forces in metres
+and newtons, so that no numpy call of a few microseconds runs between the steps.
+
+Where an iteration's time goes (the coarse mesh: 102 dofs, 101 bounds; 12 iterations
+median, max 16, on bench_solve.py's sets): the factorisation and the four
+triangular solves are chains of dependent operations, 102 steps each, which no
+compiler overlaps (~2.5 and ~1.7 us each, measured alone on the loaded 2 cores); the
+residuals, the rows' products and the steps are a few hundred nanoseconds each.
+Pivots kept as reciprocals (LDL', no square root, one division per column) and the
+assembly from the precomputed band took the kernel alone to ~0.93 of the former
+Cholesky kernel per call, same iterations; the fused call took the first QP
+(solve_qp, its glue included) to ~0.6 (bench/bench_cold.py). The tolerance
+buys little: ~1 iteration per decade (12 at 1e-9, 10 at 1e-6).
 
 Why not a primal-dual active-set (semismooth Newton) method (Hintermueller, Ito &
 Kunisch 2002): measured by the draft of this module on 289 of bench/bench_qp.py's
@@ -28,7 +39,15 @@ constraint weighted (Z/S > 0) the matrix P + B'(Z/S)B is positive definite whene
 two distinct constraint points exist, which a free strip always has; a clamp
 removes the modes itself.
 
-A failed solve is reported, never returned as a solution: a Cholesky pivot that is
+numba compiles the kernels on their first use and caches them on disk.
+
+Why this module is long: one kernel in small typed functions (the band's assembly,
+factorisation and solves, the residuals, the Newton direction, the start, the
+iteration, the fused first QP), each a few dozen lines, with their pure-Python twin
+made from the same code below; split over modules, the twin's namespace and numba's
+calls between the functions would need wiring in each.
+
+A failed solve is reported, never returned as a solution: an LDL' pivot that is
 not positive (:data:`NOT_POSITIVE`), a non-finite value or a division by zero
 (:data:`NON_FINITE`), or the iteration limit (:data:`MAX_ITERATIONS`); the caller
 then falls back to Clarabel. The kernels are compiled with numba (``cache=True``, no
@@ -54,10 +73,13 @@ __all__ = [
     "MAX_ITERATIONS",
     "NON_FINITE",
     "NOT_POSITIVE",
+    "CoarseResult",
     "ObstacleResult",
+    "coarse_qp",
     "constraint_rows",
     "element_stiffness",
     "solve_obstacle",
+    "stiffness_band",
 ]
 
 CONVERGED = 0
@@ -130,60 +152,93 @@ def constraint_rows(nodes: np.ndarray, bounded: np.ndarray) -> tuple[np.ndarray,
     return np.ascontiguousarray(bounded, dtype=np.int64), mid
 
 
-def _assemble(K, fixed, nodes_b, mid, weight, band):
-    """The lower band (band[k, j] = M[j + k, j]) of M = P + B' diag(weight) B, with
-    every fixed dof's row and column replaced by the identity's."""
-    n, nb = band.shape[1], nodes_b.shape[0]
+def _stiffness_band(K, fixed, mid, pband, outer):
+    """Once per solve, what every iteration's matrix shares: ``pband``, the lower band
+    of P (pband[k, j] = P[j + k, j]) with every fixed dof's row and column the
+    identity's, and ``outer``, each midpoint row's ten products mid[e, a] mid[e, b]
+    (b <= a, row by row) with those on a fixed dof zero."""
+    n = pband.shape[1]
     for k in range(BANDWIDTH + 1):
         for j in range(n):
-            band[k, j] = 0.0
+            pband[k, j] = 0.0
     for e in range(K.shape[0]):
-        we = weight[nb + e]
         for a in range(4):
             for b in range(a + 1):
                 i, j = 2 * e + a, 2 * e + b
                 if not (fixed[i] or fixed[j]):
-                    band[i - j, j] += K[e, a, b] + we * mid[e, a] * mid[e, b]
-    for r in range(nb):
-        band[0, 2 * nodes_b[r]] += weight[r]
+                    pband[i - j, j] += K[e, a, b]
+    for e in range(mid.shape[0]):
+        t = 0
+        for a in range(4):
+            for b in range(a + 1):
+                on = not (fixed[2 * e + a] or fixed[2 * e + b])
+                outer[e, t] = mid[e, a] * mid[e, b] if on else 0.0
+                t += 1
     for j in range(n):
         if fixed[j]:
-            band[0, j] = 1.0
+            pband[0, j] = 1.0
 
 
-def _cholesky(band):
-    """In place: the banded Cholesky factor L (M = L L'), lower band as in
-    :func:`_assemble`. False if a pivot is not positive (M not positive definite)."""
+def _assemble(pband, outer, fixed, nodes_b, weight, band):
+    """The lower band of M = P + B' diag(weight) B, fixed dofs' rows and columns the
+    identity's, from :func:`_stiffness_band`'s parts."""
+    n, nb = band.shape[1], nodes_b.shape[0]
+    for k in range(BANDWIDTH + 1):
+        for j in range(n):
+            band[k, j] = pband[k, j]
+    for e in range(outer.shape[0]):
+        we = weight[nb + e]
+        t = 0
+        for a in range(4):
+            for b in range(a + 1):
+                band[a - b, 2 * e + b] += we * outer[e, t]
+                t += 1
+    for r in range(nb):
+        if not fixed[2 * nodes_b[r]]:
+            band[0, 2 * nodes_b[r]] += weight[r]
+
+
+def _cholesky(band, pivot):
+    """In place: the banded LDL' factorisation M = L D L' (L unit lower triangular,
+    lower band as in :func:`_assemble`: band[k, j] = L[j + k, j] for k >= 1), band[0]
+    the pivots' reciprocals 1 / D, ``pivot`` the pivots D (scratch of the caller's).
+    No square roots and one division per column, so the dependent chain of the
+    factorisation and of :func:`_solve_factored` is multiplications and additions.
+    False if a pivot is not positive (M not positive definite)."""
     n = band.shape[1]
     for j in range(n):
+        lo = max(0, j - BANDWIDTH)
         d = band[0, j]
-        for k in range(max(0, j - BANDWIDTH), j):
-            d -= band[j - k, k] * band[j - k, k]
+        for k in range(lo, j):
+            d -= band[j - k, k] * band[j - k, k] * pivot[k]
         if not d > PIVOT_FLOOR:
             return False
-        d = math.sqrt(d)
-        band[0, j] = d
+        pivot[j] = d
+        inv = 1.0 / d
+        band[0, j] = inv
         for i in range(j + 1, min(n, j + BANDWIDTH + 1)):
             v = band[i - j, j]
             for k in range(max(0, i - BANDWIDTH), j):
-                v -= band[i - k, k] * band[j - k, k]
-            band[i - j, j] = v / d
+                v -= band[i - k, k] * band[j - k, k] * pivot[k]
+            band[i - j, j] = v * inv
     return True
 
 
 def _solve_factored(band, rhs, x):
-    """x = M^-1 rhs from the factor of :func:`_cholesky` (forward, then back)."""
+    """x = M^-1 rhs from the factors of :func:`_cholesky` (L, then D, then L')."""
     n = band.shape[1]
     for i in range(n):
         v = rhs[i]
         for k in range(max(0, i - BANDWIDTH), i):
             v -= band[i - k, k] * x[k]
-        x[i] = v / band[0, i]
+        x[i] = v
+    for i in range(n):
+        x[i] *= band[0, i]
     for i in range(n - 1, -1, -1):
         v = x[i]
         for k in range(i + 1, min(n, i + BANDWIDTH + 1)):
             v -= band[k - i, i] * x[k]
-        x[i] = v / band[0, i]
+        x[i] = v
 
 
 def _rows_times(nodes_b, mid, u, out):
@@ -222,18 +277,18 @@ def _max_step(v, dv):
     return alpha
 
 
-def _residuals(K, fixed, nodes_b, mid, q, u, s, z, rd, rp):
-    """The dual residual rd = P u + q - B'z (0 at fixed dofs) and the primal one
-    rp = B u - s, in place; returns (max |rd|, max |rp|, s'z: the duality gap)."""
+def _residuals(pband, fixed, nodes_b, mid, q, u, s, z, rd, rp):
+    """The dual residual rd = P u + q - B'z (0 at fixed dofs, where u is 0 too) and the
+    primal one rp = B u - s, in place, P from its lower band ``pband``; returns
+    (max |rd|, max |rp|, s'z: the duality gap)."""
     n, m = u.shape[0], s.shape[0]
     _rows_transpose_times(nodes_b, mid, z, fixed, rd)
     for i in range(n):
-        rd[i] = q[i] - rd[i]
-    for e in range(K.shape[0]):
-        for a in range(4):
-            i = 2 * e + a
-            for b in range(4):
-                rd[i] += K[e, a, b] * u[2 * e + b]
+        rd[i] = q[i] - rd[i] + pband[0, i] * u[i]
+    for k in range(1, BANDWIDTH + 1):
+        for j in range(n - k):
+            rd[j + k] += pband[k, j] * u[j]
+            rd[j] += pband[k, j] * u[j + k]
     rd_max = 0.0
     for i in range(n):
         if fixed[i]:
@@ -266,15 +321,15 @@ def _newton_direction(fixed, nodes_b, mid, s, z, rd, rp, comp, band, du, ds, dz,
         dz[r] = (comp[r] - z[r] * ds[r]) / s[r]
 
 
-def _start(K, fixed, nodes_b, mid, q, u, s, z, band, rhs):
+def _start(pband, outer, fixed, nodes_b, mid, q, u, s, z, band, pivot, rhs):
     """Mehrotra's heuristic start: u minimising 1/2 u'Pu + q'u + 1/2 |Bu|^2, s = B u and
     z = 1 shifted into the positive orthant and balanced (Nocedal & Wright Sec. 16.6).
     False if the matrix is not positive definite or s is not positive after all."""
     n, m = u.shape[0], s.shape[0]
     for r in range(m):
         z[r] = 1.0
-    _assemble(K, fixed, nodes_b, mid, z, band)
-    if not _cholesky(band):
+    _assemble(pband, outer, fixed, nodes_b, z, band)
+    if not _cholesky(band, pivot):
         return False
     for i in range(n):
         rhs[i] = 0.0 if fixed[i] else -q[i]
@@ -300,19 +355,23 @@ def _start(K, fixed, nodes_b, mid, q, u, s, z, band, rhs):
     return True
 
 
-def _interior_point(K, fixed, nodes_b, mid, q, tol, max_iter, u, s, z):
-    """Mehrotra's predictor-corrector (module docstring) from :func:`_start`; (status,
-    iterations). Stops when max |P u + q - B'z|, max |B u - s| and the gap s'z are all
-    below ``tol`` (absolute, in the caller's scaled units)."""
+def _interior_point(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z):
+    """Mehrotra's predictor-corrector (module docstring) from :func:`_start`, P and the
+    rows' products given as :func:`_stiffness_band` makes them; (status, iterations).
+    Stops when max |P u + q - B'z|, max |B u - s| and the gap s'z are all below ``tol``
+    (absolute, in the caller's scaled units)."""
     n, m = u.shape[0], s.shape[0]
-    band = np.empty((BANDWIDTH + 1, n))
-    du, rd, tmp_n = np.empty(n), np.empty(n), np.empty(n)
-    ds, dz, comp, rp, tmp_m = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-    ds_a, dz_a = np.empty(m), np.empty(m)
-    if not _start(K, fixed, nodes_b, mid, q, u, s, z, band, tmp_n):
+    work_n = np.empty((4 + BANDWIDTH + 1, n))
+    band = work_n[4:]
+    du, rd, tmp_n, pivot = work_n[0], work_n[1], work_n[2], work_n[3]
+    work_m = np.empty((7, m))
+    ds, dz, comp, rp, tmp_m, ds_a, dz_a = (
+        work_m[0], work_m[1], work_m[2], work_m[3], work_m[4], work_m[5], work_m[6]
+    )  # fmt: skip
+    if not _start(pband, outer, fixed, nodes_b, mid, q, u, s, z, band, pivot, tmp_n):
         return NOT_POSITIVE, 0
     for it in range(max_iter):
-        rd_max, rp_max, gap = _residuals(K, fixed, nodes_b, mid, q, u, s, z, rd, rp)
+        rd_max, rp_max, gap = _residuals(pband, fixed, nodes_b, mid, q, u, s, z, rd, rp)
         if not (math.isfinite(rd_max) and math.isfinite(rp_max) and math.isfinite(gap)):
             return NON_FINITE, it
         if rd_max <= tol and rp_max <= tol and gap <= tol:
@@ -320,8 +379,8 @@ def _interior_point(K, fixed, nodes_b, mid, q, tol, max_iter, u, s, z):
         mu = gap / m
         for r in range(m):
             tmp_m[r] = z[r] / s[r]
-        _assemble(K, fixed, nodes_b, mid, tmp_m, band)
-        if not _cholesky(band):
+        _assemble(pband, outer, fixed, nodes_b, tmp_m, band)
+        if not _cholesky(band, pivot):
             return NOT_POSITIVE, it
         # predictor (affine scaling): comp = -S Z e
         for r in range(m):
@@ -349,7 +408,82 @@ def _interior_point(K, fixed, nodes_b, mid, q, tol, max_iter, u, s, z):
     return MAX_ITERATIONS, max_iter
 
 
+def _linear_term(piece, ell, mass_nodes, q_piece, ek_piece, mass, g, c):
+    """c of the energy (``piezocrawl._qp.QPStructure.linear_term``, the same sums in
+    the same order, so the same bits): per element the consistent gravity load
+    w l / 2 on each node's y and w l^2 / 12 + EI kappa0 on its y' (opposite signs at
+    the two ends), then the point masses' weights."""
+    for i in range(c.shape[0]):
+        c[i] = 0.0
+    ne = ell.shape[0]
+    for e in range(ne):  # the left element's share onto 0.0 first, as numpy adds them
+        wl = g * q_piece[piece[e]] * ell[e]
+        c[2 * e + 2] += wl / 2
+        c[2 * e + 3] -= wl * ell[e] / 12 + ek_piece[piece[e]]
+    for e in range(ne):
+        wl = g * q_piece[piece[e]] * ell[e]
+        c[2 * e] += wl / 2
+        c[2 * e + 1] += wl * ell[e] / 12 + ek_piece[piece[e]]
+    loaded = False
+    for k in range(mass.shape[0]):
+        loaded = loaded or mass[k] != 0.0
+    if loaded:
+        for k in range(mass.shape[0]):
+            c[2 * mass_nodes[k]] += g * mass[k]
+
+
+def _coarse_qp(pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_iter, out):
+    """The solver's first QP from the piece data to the nodal answer, in one call:
+    the linear term (:func:`_linear_term`; ``loads`` = (piece of each element, element
+    lengths, q per piece, EI kappa0 per piece, the point masses, g)), its scaling to
+    millimetres and units of the largest load (``mm``), the interior-point solve with
+    the stiffness band ``pband0`` (unscaled, :func:`_stiffness_band`) scaled alike,
+    and the answer in metres and newtons: ``out`` = (nodal heights, nodal forces: a
+    node's bound's multiplier plus half of each neighbouring midpoint's, the dofs u,
+    the linear term c). Returns (status, iterations, largest |c|, highest node in m);
+    a zero load is status CONVERGED with 0 iterations and nothing solved."""
+    piece, ell, q_piece, ek_piece, mass, g, mm = loads
+    y, force, u, c = out
+    _linear_term(piece, ell, mass_nodes, q_piece, ek_piece, mass, g, c)
+    load = 0.0
+    for i in range(c.shape[0]):
+        load = max(load, abs(c[i]))
+    if load == 0.0:
+        return CONVERGED, 0, load, 0.0
+    obj = 1.0 / (load * mm)
+    scale, q_scale = mm * mm * obj, mm * obj
+    n, nb = u.shape[0], nodes_b.shape[0]
+    m = nb + mid.shape[0]
+    pband = np.empty_like(pband0)
+    for k in range(BANDWIDTH + 1):
+        for j in range(n):
+            pband[k, j] = pband0[k, j] * scale if k > 0 or not fixed[j] else 1.0
+    q = np.empty(n)
+    for i in range(n):
+        q[i] = c[i] * q_scale
+    s, z = np.zeros(m), np.zeros(m)
+    for i in range(n):
+        u[i] = 0.0
+    status, it = _interior_point(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z)
+    top = -math.inf
+    for i in range(y.shape[0]):
+        u[i * 2] *= mm
+        u[i * 2 + 1] *= mm
+        y[i] = u[2 * i]
+        top = max(top, y[i])
+        force[i] = 0.0
+    for r in range(nb):
+        force[nodes_b[r]] = z[r] / q_scale
+    # a midpoint's force is shared by the element's two nodes: the left ones first
+    for e in range(mid.shape[0]):
+        force[e] += 0.5 * (z[nb + e] / q_scale)
+    for e in range(mid.shape[0]):
+        force[e + 1] += 0.5 * (z[nb + e] / q_scale)
+    return status, it, load, top
+
+
 _KERNEL_NAMES = (
+    "_stiffness_band",
     "_assemble",
     "_cholesky",
     "_solve_factored",
@@ -360,6 +494,8 @@ _KERNEL_NAMES = (
     "_residuals",
     "_start",
     "_interior_point",
+    "_linear_term",
+    "_coarse_qp",
 )
 # the reference: the same functions as plain Python, bound to a namespace of their own
 # so that they call one another uncompiled whatever numba does to this module's names
@@ -388,9 +524,60 @@ def solve_obstacle(K, fixed, nodes_b, mid, q, tol: float, max_iter: int) -> Obst
     the reference; both give the same bits and the same status."""
     n, m = q.shape[0], nodes_b.shape[0] + mid.shape[0]
     u, s, z = np.zeros(n), np.zeros(m), np.zeros(m)
+    pband, outer = stiffness_band(K, fixed, mid)
     run = _interior_point if COMPILED and _beam.compiled() else _REFERENCE["_interior_point"]
     try:
-        status, it = run(K, fixed, nodes_b, mid, q, tol, max_iter, u, s, z)
+        status, it = run(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z)
     except ZeroDivisionError:  # a zero slack or a zero pivot: raised by both paths
         status, it = NON_FINITE, -1
     return ObstacleResult(u, s, z, int(status), int(it))
+
+
+def stiffness_band(K, fixed, mid) -> tuple[np.ndarray, np.ndarray]:
+    """The lower band of P assembled from the element stiffnesses ``K`` and the
+    midpoint rows' products, as the kernel takes them (:func:`_stiffness_band`, fixed
+    dofs the identity's); built once per mesh by ``piezocrawl._qp``."""
+    n = 2 * K.shape[0] + 2
+    pband, outer = np.empty((BANDWIDTH + 1, n)), np.empty((mid.shape[0], 10))
+    run = _stiffness_band if COMPILED and _beam.compiled() else _REFERENCE["_stiffness_band"]
+    run(K, fixed, mid, pband, outer)
+    return pband, outer
+
+
+@dataclass(frozen=True)
+class CoarseResult:
+    """:func:`coarse_qp`'s answer, in metres and newtons: nodal heights ``y`` and
+    ground forces ``force`` (a node's bound's multiplier plus half of each neighbouring
+    midpoint's), the dofs ``u`` (y_0, y'_0, ...), the linear term ``c`` (N and N m, as
+    ``piezocrawl._qp.QPStructure.linear_term`` gives it), the largest ``load`` |c|
+    (0: nothing loads the strip, nothing was solved), the kernel's ``status`` and
+    ``iterations``, and the highest node ``top``, m."""
+
+    y: np.ndarray
+    force: np.ndarray
+    u: np.ndarray
+    c: np.ndarray
+    load: float
+    status: int
+    iterations: int
+    top: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status == CONVERGED
+
+
+def coarse_qp(pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_iter):
+    """The solver's first QP in one kernel call (:func:`_coarse_qp`): ``pband0`` and
+    ``outer`` from :func:`stiffness_band` of the unscaled element stiffnesses, ``loads``
+    = (piece of each element, element lengths, q per piece, EI kappa0 per piece, point
+    masses per piece boundary, g, the QP's unit of length in m)."""
+    n = pband0.shape[1]
+    y, force, u, c = np.empty(n // 2), np.empty(n // 2), np.empty(n), np.empty(n)
+    run = _coarse_qp if COMPILED and _beam.compiled() else _REFERENCE["_coarse_qp"]
+    args = (pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_iter)
+    try:
+        status, it, load, top = run(*args, (y, force, u, c))
+    except ZeroDivisionError:  # a zero slack or a zero pivot: raised by both paths
+        status, it, load, top = NON_FINITE, -1, float(np.max(np.abs(c))), math.nan
+    return CoarseResult(y, force, u, c, float(load), int(status), int(it), float(top))

@@ -19,6 +19,13 @@ for the hard cases and for contact lists that follow the QP's last digits.
 The first QP is now solved by the banded kernel instead, Clarabel's lean settings
 its fallback: a failed banded solve is never read as a solution, and a nearly flat
 one is Clarabel's too (:data:`NEAR_FLAT_HEIGHT`). bench/bench_qp.py compares them.
+The banded path is one kernel call from the piece data to nodal heights and forces
+(:meth:`QPStructure.solve_coarse`); the linear term's numpy assembly below is the
+Clarabel paths' and the kernel's check (the same bits).
+
+Why this module is long: the three ways one QP is solved (the banded kernel,
+Clarabel lean on a kept solver, Clarabel with full settings) share one cached
+structure, whose assembly (mesh, stiffness, constraints, loads) is here beside them.
 """
 
 from __future__ import annotations
@@ -138,7 +145,7 @@ def solve_qp(
     and its KKT factorisation's symbolic part) depends only on the piece boundaries,
     EI, the clamps and the mesh size, and is reused from :func:`qp_structure`.
     Meshes of at most :data:`LEAN_MAX_ELEMENTS` elements (the solver's first QP) are
-    solved by the banded interior-point kernel (:meth:`QPStructure.solve_banded`,
+    solved by the banded interior-point kernel (:meth:`QPStructure.solve_coarse`,
     :mod:`piezocrawl._obstacle`), and by Clarabel with the lean settings when that
     reports a failure or the strip lies lower than :data:`NEAR_FLAT_HEIGHT` (or with
     ``banded=False``: the benchmark's comparison); finer
@@ -152,30 +159,31 @@ def solve_qp(
         st = QPStructure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
     else:
         st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
-    c = st.linear_term(tab)
+    fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
+    lean = not (reference or tab.g == 0.0 or fine)
+    if lean and banded:
+        # the whole first QP in one kernel call, the linear term included
+        ip = st.solve_coarse(tab)
+        if ip.load == 0.0:
+            return _lying_flat(st)
+        if ip.converged and ip.top >= NEAR_FLAT_HEIGHT:
+            return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
+        c, load = ip.c, ip.load  # never a failed solve as a solution, nor a nearly flat one
+    else:
+        c = st.linear_term(tab)
+        load = float(np.max(np.abs(c)))
     # work in millimetres and in units of the largest load: O(1) numbers for the
     # interior-point method, whose tolerances are absolute
-    load = float(np.max(np.abs(c)))
     if load == 0.0:
-        # no load at all (no gravity, no natural curvature): the energy is
-        # 1/2 int EI y''^2 >= 0, and the straight strip on the ground, y = 0, reaches
-        # its minimum with no ground force; Clarabel would see a QP scaled by 1/0
-        zero = np.zeros(st.nodes.size)
-        return QPResult(st.nodes, zero, zero.copy(), QP_SOLVED)
+        return _lying_flat(st)
     obj = 1.0 / (load * MM)
-    fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
-    method = "clarabel"
-    if reference or tab.g == 0.0 or fine:
+    if lean:
+        u, z, status = _lean_clarabel(st, obj, c)
+    else:
         u, z, status = _clarabel(st.solve_tight(obj, c * MM * obj), st.n_eq)
         if fine and not reference and status not in (QP_SOLVED, *QP_INACCURATE):
             # equilibration fails the badly scaled fine QPs of large voltages
             # (InsufficientProgress at length/800): the lean settings solve them
-            u, z, status = _lean_clarabel(st, obj, c)
-    else:
-        ip = st.solve_banded(MM * MM * obj, c * (MM * obj)) if banded else None
-        if ip is not None and ip.converged and np.max(ip.u[0::2]) * MM >= NEAR_FLAT_HEIGHT:
-            u, z, status, method = ip.u, ip.z, QP_SOLVED, "banded"
-        else:  # never a failed solve as a solution, nor a nearly flat one: Clarabel
             u, z, status = _lean_clarabel(st, obj, c)
     u = u * MM
     z = z / (MM * obj)  # duals of the scaled problem -> newtons
@@ -186,7 +194,15 @@ def solve_qp(
     # a midpoint force is shared by the element's two nodes
     force[:-1] += 0.5 * mid
     force[1:] += 0.5 * mid
-    return QPResult(st.nodes, u[0::2], force, status, method)
+    return QPResult(st.nodes, u[0::2], force, status)
+
+
+def _lying_flat(st: QPStructure) -> QPResult:
+    """No load at all (no gravity, no natural curvature): the energy is
+    1/2 int EI y''^2 >= 0, and the straight strip on the ground, y = 0, reaches its
+    minimum with no ground force; Clarabel would see a QP scaled by 1/0."""
+    zero = np.zeros(st.nodes.size)
+    return QPResult(st.nodes, zero, zero.copy(), QP_SOLVED)
 
 
 def _clarabel(sol, n_eq: int):
@@ -237,6 +253,9 @@ class QPStructure:
         self.fixed[-2:] = clamp_right
         self.rows = _obstacle.constraint_rows(self.nodes, self.bounded)
         """The ground bounds as :func:`piezocrawl._obstacle.constraint_rows` gives them."""
+        self._band = _obstacle.stiffness_band(self.element_stiffness, self.fixed, self.rows[1])
+        self._piece = np.ascontiguousarray(self.piece, dtype=np.int64)
+        self._mass_nodes = np.ascontiguousarray(self._mass_nodes, dtype=np.int64)
         self._solver = None
         self._lock = threading.Lock()
 
@@ -289,6 +308,20 @@ class QPStructure:
             BANDED_TOLERANCE,
             BANDED_MAX_ITER,
         )
+
+    def solve_coarse(self, tab: PieceTable) -> _obstacle.CoarseResult:
+        """The banded interior-point solution of the QP of ``tab``'s loads in one kernel
+        call (:func:`piezocrawl._obstacle.coarse_qp`: the linear term, the scaling of
+        :func:`solve_qp` and the answer in metres and newtons); read its status and
+        ``load`` (0: nothing loads the strip, nothing was solved)."""
+        ek = np.array(tab.EI) * np.array(tab.kappa)
+        loads = (self._piece, self._ell, np.array(tab.q), ek, np.array(tab.mass), tab.g, MM)
+        nodes_b, mid = self.rows
+        pband, outer = self._band
+        return _obstacle.coarse_qp(
+            pband, outer, self.fixed, nodes_b, mid, loads, self._mass_nodes,
+            BANDED_TOLERANCE, BANDED_MAX_ITER,
+        )  # fmt: skip
 
     def solve_tight(self, obj: float, q: np.ndarray):
         """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,
