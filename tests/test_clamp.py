@@ -583,6 +583,10 @@ def test_clamped_equilibrium_is_the_energy_minimiser(volts, masses, clamp, g, se
     # dE holds int M phi'' (M up to max |EI kappa0|, phi'' ~ 1/L^2): without gravity its
     # round-off (1e-21 J at 1 V) is far above the clamp forces' share of the scale
     m0 = max(abs(m) for m in PAPER.table.EI * PAPER.natural_curvature(list(volts)))
+    # ... floored at a nanovolt's moment: Hypothesis draws rated values such as 1e-300 V,
+    # where EI kappa0 (~1e-309 N m) is subnormal and its products underflow, so dE
+    # (1.8e-305 J there) carries no digits at the scale such a moment would set
+    m0 = max(m0, max(abs(m) for m in PAPER.table.EI * PAPER.natural_curvature([1e-9] * 5)))
     clamp_force = max(abs(r.force) for r in eq.clamp_reactions)
     scale = max(w, 1e-3 * clamp_force, m0 / length**2) * length
     dE = first_variation(eq, phi_poly, d2)
