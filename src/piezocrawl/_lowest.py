@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["COMPILED", "lowest_of_quartics"]
+__all__ = ["COMPILED", "lowest_kernel", "lowest_of_quartics"]
 
 BISECTION_STEPS = 200
 """Most halvings of a stretch that brackets a root of y' (each halves it; the loop
@@ -137,6 +137,9 @@ except ImportError:  # pragma: no cover - numba is installed with the package
     _compiled = _lowest
     COMPILED = False
 """Whether :func:`lowest_of_quartics` runs compiled (numba)."""
+lowest_kernel = _compiled
+"""The kernel itself, ``(breaks, coef) -> (x, y)`` on float64 arrays, for kernels that
+call it from compiled code (``piezocrawl._warm``)."""
 
 
 def lowest_of_quartics(breaks: np.ndarray, coef: np.ndarray) -> tuple[float, float]:

@@ -32,7 +32,7 @@ from ._kernel import (
 
 # the compiled lowest point, called from inside the kernel: _lowest names no public
 # compiled function (lowest_of_quartics is its Python wrapper)
-from ._lowest import _compiled as _lowest_kernel  # private-ok
+from ._lowest import lowest_kernel as _lowest_kernel
 
 __all__ = ["WARM_HEADER", "point_forces", "solve_checked"]
 
