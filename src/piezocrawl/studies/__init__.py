@@ -8,9 +8,14 @@
 - :mod:`.outputs`: the outputs registry and its evaluation;
 - :mod:`.evaluate`: one chunk of rows evaluated (what a worker runs);
 - :mod:`.writer`: chunk parts written as they finish, the final Parquet or CSV table;
-- :mod:`.runner`: the sweep: chunks on a local process pool or a Dask cluster, resumed.
+- :mod:`.runner`: the sweep: chunks on a local process pool or a Dask cluster, resumed;
+- :mod:`.sobol`: Sobol indices of a table's outputs (SALib);
+- :mod:`.optimize_spec`, :mod:`.optimize`, :mod:`.optimize_files`: ``piezocrawl
+  optimize``, the fastest design of a spec's ranges that stays robust (its spec, the
+  Optuna search, the best robot and gait files and the trials table).
 
-docs/studies.md describes the spec format, the outputs and the table.
+docs/studies.md describes the spec format, the outputs and the table; docs/optimize.md
+the optimisation.
 """
 
 from .designs import design_size, design_values
