@@ -117,3 +117,43 @@ def test_friction_ties_within_tolerance():
     # without the tolerance the exact minimiser lets two of them pull the other way
     V0, lam0, stuck0 = friction_1d(1.0, -0.35, b, a)
     assert np.sum(np.abs(lam0)) > 0.35 + 1e-9 or stuck0.sum() < 4
+
+
+def test_lowest_interior_point_against_a_dense_grid():
+    """The closed-form lowest point of an element's cubic (roots of the derivative)
+    against a grid of 20,001 points: the same interior minimum, or none."""
+    from piezocrawl._dyn_points import lowest_interior, shape_row
+
+    rng = np.random.default_rng(7)
+    h = 5e-3
+    row = np.zeros(4)
+    t = np.linspace(0.0, 1.0, 20001)
+    for _ in range(300):
+        u = rng.standard_normal(4) * np.array([1e-6, 1e-3, 1e-6, 1e-3])
+        slope = rng.standard_normal() * 1e-3 if rng.random() < 0.3 else 0.0
+        rows = np.array([shape_row(tt, h, row) or row.copy() for tt in t])
+        y = rows @ u - slope * h * t
+        interior = np.flatnonzero((y[1:-1] < y[:-2]) & (y[1:-1] < y[2:])) + 1
+        got = lowest_interior(u, h, slope)
+        if interior.size == 0:
+            assert got == -1.0
+        else:
+            assert got == pytest.approx(t[interior[0]], abs=1e-4)
+
+
+def test_partial_contraction_is_the_integral_of_the_slope_squared():
+    """int_0^t y'^2 over an element from the Gauss rule against the trapezoid rule on
+    a fine grid of the same cubic's slope (finite differences of its heights)."""
+    from piezocrawl._dyn_points import partial_forms, shape_row
+
+    h = 4e-3
+    u = np.array([1e-5, 2e-3, -3e-6, -1e-3])
+    w = np.array([0.0, 1.0, 0.0, 0.5])
+    row = np.zeros(4)
+    t = np.linspace(0.0, 0.7, 70001)
+    y = np.array([shape_row(tt, h, row) or row @ u for tt in t])
+    z = np.array([shape_row(tt, h, row) or row @ w for tt in t])
+    dy, dz = np.gradient(y, t * h), np.gradient(z, t * h)
+    cc, cw = partial_forms(u, w, 0.7, h)
+    assert cc == pytest.approx(np.trapezoid(dy * dy, t * h), rel=1e-6)
+    assert cw == pytest.approx(np.trapezoid(dy * dz, t * h), rel=1e-6)

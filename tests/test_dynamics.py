@@ -199,6 +199,39 @@ def test_friction_on_a_slope(paper, incline_deg, slides):
                                atol=2e-3 * 0.5 * a * 0.2**2)
 
 
+def _loaded_points(res, frame=-1):
+    """(positions, forces) of every loaded contact in a frame: the nodes' own (the
+    split shares of the points inside elements taken back out) and those points."""
+    s = res.s
+    pts_s, pts_f = res.point_s[frame], res.point_forces[frame]
+    inside = np.isfinite(pts_s)
+    own = res.contact_forces[frame].copy()
+    for e in np.flatnonzero(inside):
+        t = (pts_s[e] - s[e]) / (s[e + 1] - s[e])
+        own[e] -= (1 - t) * pts_f[e]
+        own[e + 1] -= t * pts_f[e]
+    keep = own > 1e-12 * max(1.0, float(np.max(own, initial=0.0)))
+    xs = np.concatenate([s[keep], pts_s[inside]])
+    fs = np.concatenate([own[keep], pts_f[inside]])
+    order = np.argsort(xs)
+    return xs[order], fs[order]
+
+
+def _per_actuator(robot, xs, fs):
+    """Ground force per actuator; a point on an actuator edge split half and half."""
+    edges = robot.table.segment_edges
+    per = np.zeros(len(edges) - 1)
+    last = per.size - 1
+    for x, f in zip(xs, fs, strict=True):
+        j = int(np.searchsorted(edges, x, side="right")) - 1
+        if np.isclose(x, edges).any() and 0 < j <= last:
+            per[j - 1] += f / 2
+            per[j] += f / 2
+        else:
+            per[min(max(j, 0), last)] += f
+    return per
+
+
 def test_static_limit(paper):
     """Voltages ramped over 2 s to the gait's first state (right end up), held 2 s with
     strong damping (Rayleigh alpha = 30 /s): the strip settles on ``solve``'s shape.
@@ -217,21 +250,50 @@ def test_static_limit(paper):
     res = simulate_voltages(paper, lambda t: target * min(t / 2.0, 1.0), 4.0, 1e-3,
                             damping=Damping(model="rayleigh", alpha=30.0),
                             masses=[(point.x_start, 0.0)], frames=40)
-    s, y, P = res.s, res.heights[-1], res.contact_forces[-1]
+    s, y = res.s, res.heights[-1]
     assert np.max(np.abs(y - eq.height(s))) < 1e-6
-    edges = paper.table.segment_edges
-    per = np.zeros(5)
-    for k, sk in enumerate(s):
-        j = int(np.searchsorted(edges, sk, side="right")) - 1
-        if np.isclose(sk, edges).any() and 0 < j < 5:
-            per[j - 1] += P[k] / 2
-            per[j] += P[k] / 2
-        else:
-            per[min(max(j, 0), 4)] += P[k]
-    np.testing.assert_allclose(per, eq.actuator_contact_force, atol=1e-2 * eq.weight)
-    loaded = s[P > 0]
-    assert loaded.max() == pytest.approx(point.x_start, abs=1e-12)
-    last_flat = loaded[loaded < 0.1].max()
+    xs, fs = _loaded_points(res)
+    np.testing.assert_allclose(_per_actuator(paper, xs, fs), eq.actuator_contact_force,
+                               atol=1e-2 * eq.weight)
+    assert xs.max() == pytest.approx(point.x_start, abs=1e-12)
+    last_flat = s[np.isin(s, xs) & (s < 0.1)].max()  # the last loaded node of the flat
     nxt = s[s > last_flat].min()
     assert last_flat <= flat.x_end <= nxt
     assert res.energy["kinetic"][-1] < 1e-6 * res.energy["elastic"][-1]  # at rest
+
+
+def test_static_limit_without_a_node_at_the_contact(paper):
+    """The same slow ramp and hold on the plain mesh (the point contact 0.11 mm from
+    the nearest node, at 155.11 mm): the lowest points inside the elements hold it
+    where it is. Against ``solve``: heights within 1 um everywhere along the strip
+    (0.33 um measured; 2.4 um with node contacts only), the ground force per actuator
+    within 1 % of each (0.03 % measured), and the point contact's force, wherever
+    the mesh carries it (a point inside the element, and the node 0.11 mm before it
+    that touched first during the ramp), centred within 0.1 mm of the exact point
+    (6 um measured). Not met: the flat's edge (22.26 mm), which the 4.8 mm elements
+    there place at their last loaded node (21.43 mm) with a 0.06 mN point 1.7 mm
+    beyond: the cubic cannot leave the ground tangentially with continuous
+    curvature, so the edge is not resolved below about an element."""
+    from piezocrawl import solve
+
+    target = np.array([0, 0, 0, 0, 300.0])
+    eq = solve(paper, target)
+    flat, point = eq.contacts
+    s_all = model_nodes(paper)
+    assert np.min(np.abs(s_all - point.x_start)) > 1e-4  # no node at the contact
+    res = simulate_voltages(paper, lambda t: target * min(t / 2.0, 1.0), 4.0, 1e-3,
+                            damping=Damping(model="rayleigh", alpha=30.0), frames=40)
+    s, y = res.s, res.heights[-1]
+    assert np.max(np.abs(y - eq.height(s))) < 1e-6
+    xs, fs = _loaded_points(res)
+    # where the mesh touches inside an element, the exact strip is on the ground too
+    inside = ~np.isin(xs, s)
+    assert inside.any() and np.max(eq.height(xs[inside])) < 1e-6
+    assert np.sum(fs) == pytest.approx(eq.weight, rel=1e-9)
+    near = np.abs(xs - point.x_start) < 2e-3
+    centre = np.sum(xs[near] * fs[near]) / np.sum(fs[near])
+    assert abs(centre - point.x_start) < 1e-4
+    per = _per_actuator(paper, xs, fs)
+    exact = eq.actuator_contact_force
+    np.testing.assert_allclose(per, exact, rtol=1e-2, atol=1e-9 * eq.weight)
+    assert flat.x_start <= xs[xs < 0.1].max() <= flat.x_end + 5e-3  # within an element

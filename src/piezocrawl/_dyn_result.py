@@ -38,6 +38,9 @@ class DynamicsResult:
     heights: np.ndarray
     x: np.ndarray
     contact_forces: np.ndarray
+    """Ground force at each node (N per frame); a contact inside an element is split
+    between its two nodes in proportion (1 - t, t), which keeps the resultant and its
+    moment (:attr:`point_s`, :attr:`point_forces` give it where it acts)."""
     slip_velocity: np.ndarray
     centre_x: np.ndarray
     energy: dict
@@ -50,6 +53,11 @@ class DynamicsResult:
     min_gap_m: float = 0.0
     """Lowest gap (most negative: penetration) over the whole run."""
     notes: tuple = field(default=())
+    point_s: np.ndarray | None = None
+    """Where the loaded contact inside each element acts (m from the centre along the
+    strip; frames x elements, nan where none): the element's lowest point."""
+    point_forces: np.ndarray | None = None
+    """Its force (N; frames x elements, 0 where none)."""
 
     @property
     def energy_balance_residual(self) -> float:
@@ -113,7 +121,7 @@ def lift_offs(times: np.ndarray, airborne: np.ndarray) -> list:
 
 def build_result(setup, out, volts, dt, stride, spc, frequency, cycles, settle, waveform, notes):
     (fr_t, fr_y, fr_x, fr_p, fr_slip, fr_xg, fr_e, st_cnt, _miny, st_maxy, st_gap,
-     cyc_xg, cyc_xc, max_pivots, _status) = out
+     cyc_xg, cyc_xc, fr_pt_s, fr_pt_p, _q_end, _v_end, max_pivots, _status) = out
     n_steps = len(volts) - 1
     start = settle * spc
     meas = slice(start, n_steps + 1)
@@ -138,7 +146,7 @@ def build_result(setup, out, volts, dt, stride, spc, frequency, cycles, settle, 
         energy=energy_terms(setup.model, volts[::stride], fr_e),
         dt=float(dt), n_steps=int(n_steps), settle_cycles=int(settle), cycles=int(cycles),
         waveform=waveform, theta=setup.theta, min_gap_m=float(np.min(gaps)),
-        notes=tuple(notes),
+        notes=tuple(notes), point_s=fr_pt_s, point_forces=fr_pt_p,
     )
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._dyn_model import StripModel, build_strip
+from ._dyn_points import gather, shape_row
 from ._dyn_step import STATUS_OK, run_loop
 from .damping import Damping, damping_matrix
 from .errors import ConfigError
@@ -69,8 +70,10 @@ def make_setup(robot, *, masses, ground, damping, restitution, incline_deg, mu, 
             raise ConfigError(f"ground: allowed None (rigid flat), 'none' (no ground) or a "
                               f"piezocrawl.ground.Profile, got {type(ground).__name__}")
         gx, gh = np.asarray(ground.x, dtype=float), np.asarray(ground.height, dtype=float)
-    mu_k = friction_at(mu, robot, model.nodes, "mu")
-    mu_s = mu_k if mu_static is None else friction_at(mu_static, robot, model.nodes, "mu_static")
+    # per contact slot: the nodes, then the elements' interior points (at their middles)
+    slots = np.concatenate([model.nodes, 0.5 * (model.nodes[1:] + model.nodes[:-1])])
+    mu_k = friction_at(mu, robot, slots, "mu")
+    mu_s = mu_k if mu_static is None else friction_at(mu_static, robot, slots, "mu_static")
     if np.any(mu_s < mu_k):
         raise ConfigError("mu_static: allowed >= mu (the kinetic coefficient) everywhere")
     th = math.radians(incline_deg)
@@ -95,7 +98,7 @@ def run_setup(setup: Setup, volts: np.ndarray, dt: float, q0, v0, stride: int,
         m.A_local, m.B, m.centre_node, m.total_mass, m.nodes, setup.contact_node,
         setup.mu_k, setup.mu_s, setup.restitution, setup.g_tan, setup.gx, setup.gh,
         np.asarray(q0, dtype=float), np.asarray(v0, dtype=float), 0.0, 0.0, stride,
-        steps_per_cycle, 2 * np.arange(m.nodes.size),
+        steps_per_cycle,
     )
     if out[-1] != STATUS_OK:
         raise RuntimeError("dynamics: the contact LCP did not converge (Murty's pivoting)")
@@ -126,46 +129,83 @@ def initial_state(setup: Setup, robot, initial, volts0, masses, ground, clamp,
 
 
 TOUCH = 1e-9
-"""A node of an exact equilibrium this close to the ground (m) is a contact node."""
+"""A contact point of an exact equilibrium this close to the ground (m) is held."""
+
+
+def _candidates(setup: Setup, q: np.ndarray) -> dict:
+    """{slot: (element, t, gap)} of :func:`piezocrawl._dyn_points.gather` at rest at
+    ``q`` (the horizontal positions taken as ``s``: the contraction moves a profile's
+    heights by 0.1 mm at most)."""
+    m = setup.model
+    n = m.nodes.size + m.n_elements
+    c_e, c_slot = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    c_t, c_gap, c_x = np.zeros(n), np.zeros(n), np.zeros(n)
+    count, _ = gather(q, m.nodes, setup.contact_node, 0.0, np.zeros(m.nodes.size), 0.0,
+                      setup.gx, setup.gh, c_e, c_t, c_slot, c_gap, c_x)
+    return {int(c_slot[i]): (int(c_e[i]), float(c_t[i]), float(c_gap[i]))
+            for i in range(count)}
+
+
+def _held_solve(setup: Setup, f: np.ndarray, q: np.ndarray, held: dict):
+    """K q = f + H^T lam with the held points on the ground (H q = ground), the clamped
+    DOFs kept: (q, lam), by the saddle-point system."""
+    m = setup.model
+    fr = setup.free
+    fixed = np.setdiff1d(np.arange(m.ndof), fr)
+    H = np.zeros((len(held), m.ndof))
+    g = np.zeros(len(held))
+    row = np.zeros(4)
+    for i, (e, t, ground) in enumerate(held.values()):
+        shape_row(t, m.nodes[e + 1] - m.nodes[e], row)
+        H[i, 2 * e: 2 * e + 4] = row
+        g[i] = ground
+    nf = fr.size
+    A = np.zeros((nf + len(held), nf + len(held)))
+    A[:nf, :nf] = m.K[np.ix_(fr, fr)]
+    A[:nf, nf:] = -H[:, fr].T
+    A[nf:, :nf] = H[:, fr]
+    rhs = np.concatenate([f[fr] - m.K[np.ix_(fr, fixed)] @ q[fixed], g - H[:, fixed] @ q[fixed]])
+    sol = np.linalg.solve(A, rhs)
+    out = q.copy()
+    out[fr] = sol[:nf]
+    return out, sol[nf:]
 
 
 def mesh_equilibrium(setup: Setup, q: np.ndarray, volts) -> np.ndarray:
-    """The finite-element equilibrium nearest the exact one ``q``: the nodes that touch
-    the ground (within :data:`TOUCH`) held on it, every other DOF solved from K q = f,
-    then nodes that sink below the ground added to the held set and held nodes the
-    ground would pull released, until neither is left (an active-set solve of the
-    mesh's static contact problem, started from the exact contacts). The exact shape
-    is not an equilibrium of the mesh (its contacts lie between nodes, and only nodes
-    are held); starting from it would ring the strip (and, on a slope, let it slip
-    before it settles)."""
+    """The finite-element equilibrium nearest the exact one ``q``: the contact points
+    (nodes and the elements' lowest points, :func:`piezocrawl._dyn_points.gather`)
+    that touch the ground (within :data:`TOUCH`) held on it, the rest solved from
+    ``K q = f + H^T lam``, then points that sink below the ground added to the held set
+    (the deepest first) and held points the ground would pull released, until neither
+    is left (an active-set solve of the mesh's static contact problem, started from
+    the exact contacts; an interior point held keeps its t, the place it touched).
+    The exact shape is not an equilibrium of the mesh; starting from it would ring the
+    strip (and, on a slope, let it slip before it settles)."""
     m = setup.model
-    held = np.zeros(m.ndof, dtype=bool)
-    clamped = np.setdiff1d(np.arange(m.ndof), setup.free)
-    ground = np.zeros(m.nodes.size)
-    if setup.contact_node.any():
-        ground = np.interp(m.nodes, setup.gx, setup.gh) if setup.gx.size > 1 else \
-            np.full(m.nodes.size, setup.gh[0])
-        held[0::2] = setup.contact_node & (q[0::2] - ground <= TOUCH)
-    if held.sum() + clamped.size < 2:
+    if not setup.contact_node.any():
+        return q
+    clamped = m.ndof - setup.free.size
+    ground = (lambda x: np.interp(x, setup.gx, setup.gh)) if setup.gx.size > 1 else \
+        (lambda x: setup.gh[0] + 0.0 * x)
+    held = {}
+    for slot, (e, t, gap) in _candidates(setup, q).items():
+        if gap <= TOUCH:
+            held[slot] = (e, t, float(ground(m.nodes[e] + t * (m.nodes[e + 1] - m.nodes[e]))))
+    if len(held) + clamped < 2:
         return q  # nothing holds the strip still: keep the given shape
     f = m.f_gravity * setup.g_normal + m.f_residual + m.F_V @ np.asarray(volts, dtype=float)
-    out = q.copy()
+    out = q
     for _ in range(4 * m.nodes.size):
-        out[0::2][held[0::2]] = ground[held[0::2]]
-        fixed = held.copy()
-        fixed[clamped] = True
-        fr = ~fixed
-        out[fr] = np.linalg.solve(m.K[np.ix_(fr, fr)],
-                                  f[fr] - m.K[np.ix_(fr, fixed)] @ out[fixed])
-        reaction = (m.K @ out - f)[0::2]
-        sunk = setup.contact_node & ~held[0::2] & (out[0::2] < ground - TOUCH)
-        pulled = held[0::2] & (reaction < 0)
-        if not sunk.any() and not pulled.any():
+        out, lam = _held_solve(setup, f, q, held)
+        cand = _candidates(setup, out)
+        sunk = {k: c for k, c in cand.items() if k not in held and c[2] < -TOUCH}
+        pulled = [k for k, lk in zip(held, lam, strict=True) if lk < 0]
+        if not sunk and not pulled:
             break
-        ys = held[0::2].copy()
-        if sunk.any():
-            ys[np.argmin(out[0::2] - ground)] = True  # the deepest first
+        if sunk:
+            k = min(sunk, key=lambda j: sunk[j][2])  # the deepest first
+            e, t, _ = sunk[k]
+            held[k] = (e, t, float(ground(m.nodes[e] + t * (m.nodes[e + 1] - m.nodes[e]))))
         else:
-            ys[np.argmin(np.where(pulled, reaction, np.inf))] = False
-        held[0::2] = ys
+            del held[min(pulled, key=lambda j: lam[list(held).index(j)])]
     return out

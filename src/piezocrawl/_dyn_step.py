@@ -4,13 +4,14 @@ One step of length h from (q, v, X_G, V_G) at t_n (Jean 1999; Acary & Brogliato 
 ch. 10; Siconos' ``MoreauJeanOSI``):
 
 1. free velocity: ``W v_free = (M - h (1-theta) C - h^2 theta (1-theta) K) v - h K q
-   + h f_theta + r_lag`` with ``W = M + h theta C + h^2 theta^2 K`` (its inverse is
-   passed in, computed once), ``f_theta`` the loads at ``t_n + theta h`` and ``r_lag``
-   the previous step's friction impulse on the shape (the O(slope) feedback; zero
-   while :data:`FRICTION_ON_SHAPE` is off);
-2. contacts active where the predicted gap ``g_k + h v_k`` is <= :data:`ACTIVE_GAP`; the normal LCP
-   (:func:`piezocrawl._dyn_contact.lcp_murty`) gives the impulses ``P``, Newton's
-   impact law with restitution ``e``; ``v+ = v_free + W^-1 H^T P``;
+   + h f_theta`` with ``W = M + h theta C + h^2 theta^2 K`` (its inverse is passed in,
+   computed once) and ``f_theta`` the loads at ``t_n + theta h``;
+2. the contact candidates at t_n (:func:`piezocrawl._dyn_points.gather`: the contact
+   nodes and the lowest points inside the elements), active where the predicted gap
+   ``g_k + h H_k v`` is <= :data:`ACTIVE_GAP`; the normal LCP
+   (:func:`piezocrawl._dyn_contact.lcp_murty`) on their rows ``H_k`` (the Hermite
+   shape functions at the point) gives the impulses ``P``, Newton's impact law with
+   restitution ``e``; ``v+ = v_free + W^-1 H^T P``;
 3. ``q+ = q + h (theta v+ + (1 - theta) v)``;
 4. the horizontal velocity from the 1-D Coulomb minimiser
    (:func:`piezocrawl._dyn_contact.friction_1d`) with mu_static on the contacts that
@@ -28,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from ._dyn_contact import LCP_OK, friction_1d, lcp_murty
+from ._dyn_points import add_impulses, delassus, gather, partial_forms, row_dot, shape_row
 
 MAX_PIVOTS = 500
 """Budget of Murty's pivots per step."""
@@ -50,15 +52,15 @@ above it."""
 
 
 FRICTION_ON_SHAPE = False
-"""Whether the friction impulses act back on the shape (``G_k^T lambda_k``, lagged one
-step). Off: lagged explicitly, this O(slope) feedback is unstable at period two (the
-step's friction kicks the shape's velocities, which flips the shape-induced slip
-velocities ``w_k`` seen by the next step's friction solve, and so on): on the paper
-robot held at constant voltages it sustains phantom slips of +-40 um/s on both feet,
-alternating every step, with the real feet creeping 2-3 um/s, so that no side can
-stick. The quasi-static model leaves the feedback out as well (the shape does not feel
-friction to first order in the slope). An implicit coupling (friction in the contact
-solve) would be needed to keep it."""
+"""The friction impulses do not act back on the shape (``G_k^T lambda_k``, O(slope)):
+lagged explicitly, that feedback is unstable at period two (the step's friction
+kicks the shape's velocities, which flips the shape-induced slip velocities ``w_k``
+seen by the next step's friction solve, and so on): on the paper robot held at
+constant voltages it sustained phantom slips of +-40 um/s on both feet, alternating
+every step, with the real feet creeping 2-3 um/s, so that no side could stick. The
+quasi-static model leaves the feedback out as well (the shape does not feel friction
+to first order in the slope). An implicit coupling (friction in the contact solve)
+would be needed to keep it."""
 
 
 @njit(cache=True)
@@ -91,62 +93,112 @@ def _kinematics(A_local, centre, q, v, out_c, out_av):
 
 
 @njit(cache=True)
-def _friction_on_shape(A_local, centre, q, Bq_over_m, lam_node, out):
-    """sum_k lam_k G_k^T with G_k = B q / M - A_k q (the generalised friction impulse)."""
-    n_el = A_local.shape[0]
-    total = 0.0
-    for k in range(lam_node.size):
-        total += lam_node[k]
-    for i in range(out.size):
-        out[i] = Bq_over_m[i] * total
-    beyond = 0.0
-    for e in range(n_el - 1, centre - 1, -1):
-        beyond += lam_node[e + 1]
-        for i in range(4):
-            s = 0.0
-            for j in range(4):
-                s += A_local[e, i, j] * q[2 * e + j]
-            out[2 * e + i] -= beyond * s
-    beyond = 0.0
-    for e in range(0, centre):
-        beyond += lam_node[e]
-        for i in range(4):
-            s = 0.0
-            for j in range(4):
-                s += A_local[e, i, j] * q[2 * e + j]
-            out[2 * e + i] += beyond * s
+def _normal_impulses(Winv, h, restitution, v, v_free, cand, m, P_slot, loaded, max_pivots):
+    """Step 2: the candidates whose predicted gap closes, their LCP, ``v+``.
+
+    A candidate is active where its gap predicted on the step's velocity, ``g + h H v``,
+    is at most :data:`ACTIVE_GAP`.
+
+    Returns (v+, the selected candidates, their rows, their impulses, status, pivots)."""
+    c_e, c_t, c_slot, c_gap, nodes = cand
+    sel = np.empty(m, dtype=np.int64)
+    n_act = 0
+    row = np.empty(4)
+    for i in range(m):
+        e = c_e[i]
+        shape_row(c_t[i], nodes[e + 1] - nodes[e], row)
+        vn = (row[0] * v[2 * e] + row[1] * v[2 * e + 1] + row[2] * v[2 * e + 2]
+              + row[3] * v[2 * e + 3])
+        if c_gap[i] + h * vn <= ACTIVE_GAP:
+            sel[n_act] = i
+            n_act += 1
+    sel = sel[:n_act]
+    v_new = v_free.copy()
+    z = np.zeros(n_act)
+    status = STATUS_OK
+    piv = 0
+    rows = np.zeros((n_act, 4))
+    if n_act > 0:
+        D = np.empty((n_act, n_act))
+        rows = delassus(Winv, c_e, c_t, nodes, sel, D)
+        bb = np.empty(n_act)
+        basic = np.zeros(n_act, dtype=np.bool_)
+        for i in range(n_act):
+            e = c_e[sel[i]]
+            bb[i] = row_dot(rows, i, e, v_free) + restitution * min(row_dot(rows, i, e, v), 0.0)
+            sl = c_slot[sel[i]]
+            # new contacts start loaded: most active ones are
+            basic[i] = loaded[sl] or P_slot[sl] == 0.0
+        z, lstat, piv = lcp_murty(D, bb, basic, max_pivots)
+        if lstat != LCP_OK:
+            status = STATUS_LCP
+        add_impulses(Winv, rows, c_e, sel, z, v_new)
+    return v_new, sel, rows, z, status, piv
 
 
 @njit(cache=True)
-def _ground_height(gx, gh, x):
-    """Piecewise-linear ground through (gx, gh), constant beyond its ends (flat: one
-    point)."""
-    n = gx.size
-    if n == 1 or x <= gx[0]:
-        return gh[0]
-    if x >= gx[n - 1]:
-        return gh[n - 1]
-    i = np.searchsorted(gx, x) - 1
-    t = (x - gx[i]) / (gx[i + 1] - gx[i])
-    return gh[i] + t * (gh[i + 1] - gh[i])
+def _slip_velocities(q, v, nodes, av_n, g1, c_e, c_t, sel, z):
+    """The shape's slip velocity ``w = B q . v / M - (A(s) q) . v`` at each loaded
+    selected candidate (zero where unloaded)."""
+    u = np.empty(4)
+    w = np.empty(4)
+    out = np.zeros(sel.size)
+    for i in range(sel.size):
+        if z[i] <= 0.0:
+            continue
+        e = c_e[sel[i]]
+        for a in range(4):
+            u[a] = q[2 * e + a]
+            w[a] = v[2 * e + a]
+        _, cw = partial_forms(u, w, c_t[sel[i]], nodes[e + 1] - nodes[e])
+        out[i] = g1 - (av_n[e] + cw)
+    return out
+
+
+@njit(cache=True)
+def _frame_forces(n_nodes, P_slot, t_slot, nodes, slip_slot, j, fr_p, fr_slip, fr_pt_s,
+                  fr_pt_p, h):
+    """Frame j's contact forces: node contacts on their nodes, a point inside element e
+    split (1 - t, t) between its nodes (the same resultant and moment), also kept on
+    its own (``fr_pt_*``); slips of loaded nodes, or of the point that loads them."""
+    for k in range(n_nodes):
+        fr_p[j, k] = P_slot[k] / h
+        if P_slot[k] > 0.0:
+            fr_slip[j, k] = slip_slot[k]
+    for e in range(n_nodes - 1):
+        P = P_slot[n_nodes + e]
+        if P <= 0.0:
+            continue
+        t = t_slot[n_nodes + e]
+        fr_p[j, e] += (1.0 - t) * P / h
+        fr_p[j, e + 1] += t * P / h
+        fr_pt_s[j, e] = nodes[e] + t * (nodes[e + 1] - nodes[e])
+        fr_pt_p[j, e] = P / h
+        for k in (e, e + 1):
+            if np.isnan(fr_slip[j, k]):
+                fr_slip[j, k] = slip_slot[n_nodes + e]
 
 
 @njit(cache=True)
 def run_loop(
     Winv, M, C, K, theta, h, n_steps, f_grav, f_res, F_V, volts,
     A_local, B, centre, mass, s_nodes, contact_node, mu_k, mu_s, restitution, g_tan,
-    gx, gh, q0, v0, X0, V0, stride, steps_per_cycle, ydof,
+    gx, gh, q0, v0, X0, V0, stride, steps_per_cycle,
 ):
-    """Run ``n_steps`` steps; see the module docstring. Returns the frame arrays, the
-    per-step records and a status (0 fine, 1 an LCP that did not finish)."""
-    ndof = q0.size
+    """Run ``n_steps`` steps; see the module docstring. ``mu_k``, ``mu_s`` per contact
+    slot (nodes, then element interiors). Returns the frame arrays, the per-step
+    records and a status (0 fine, 1 an LCP that did not finish)."""
     n_nodes = s_nodes.size
+    n_el = n_nodes - 1
+    n_slots = n_nodes + n_el
     n_frames = n_steps // stride + 1
     fr_t = np.zeros(n_frames)
     fr_y = np.zeros((n_frames, n_nodes))
     fr_x = np.zeros((n_frames, n_nodes))
     fr_p = np.zeros((n_frames, n_nodes))
     fr_slip = np.full((n_frames, n_nodes), np.nan)
+    fr_pt_s = np.full((n_frames, n_el), np.nan)
+    fr_pt_p = np.zeros((n_frames, n_el))
     fr_xg = np.zeros(n_frames)
     # kinetic, elastic (without 1/2 int EI kappa0^2), gravity, then the cumulative works
     fr_e = np.zeros((n_frames, 7))
@@ -161,14 +213,18 @@ def run_loop(
     v = v0.copy()
     X = X0
     V = V0
-    r_lag = np.zeros(ndof)
-    P_node = np.zeros(n_nodes)
-    lam_node = np.zeros(n_nodes)
-    slip = np.zeros(n_nodes)
-    stuck = np.ones(n_nodes, dtype=np.bool_)  # a strip starting at rest starts stuck
-    loaded = np.zeros(n_nodes, dtype=np.bool_)
+    P_slot = np.zeros(n_slots)
+    t_slot = np.zeros(n_slots)
+    slip_slot = np.zeros(n_slots)
+    stuck = np.ones(n_slots, dtype=np.bool_)  # a strip starting at rest starts stuck
+    loaded = np.zeros(n_slots, dtype=np.bool_)
     c_n = np.zeros(n_nodes)
     av_n = np.zeros(n_nodes)
+    c_e = np.zeros(n_slots, dtype=np.int64)
+    c_t = np.zeros(n_slots)
+    c_slot = np.zeros(n_slots, dtype=np.int64)
+    c_gap = np.zeros(n_slots)
+    c_x = np.zeros(n_slots)
     w_act = 0.0
     w_damp = 0.0
     w_fric = 0.0
@@ -179,27 +235,20 @@ def run_loop(
     status = STATUS_OK
     max_piv = 0
     for n in range(n_steps + 1):
-        # records of the state at t_n
+        # the state at t_n: its contact candidates and records
         _kinematics(A_local, centre, q, v, c_n, av_n)
         Bq = B @ q
         cbar = 0.5 * (q @ Bq) / mass
-        miny = 1e300
-        maxy = -1e300
-        mingap = 1e300
+        m, low = gather(q, s_nodes, contact_node, X, c_n, cbar, gx, gh, c_e, c_t, c_slot,
+                        c_gap, c_x)
         cnt = 0
-        for k in range(n_nodes):
-            y = q[2 * k]
-            xk = X + s_nodes[k] - c_n[k] + cbar
-            miny = min(miny, y)
-            maxy = max(maxy, y)
-            if contact_node[k]:
-                mingap = min(mingap, y - _ground_height(gx, gh, xk))
-            if P_node[k] > 0.0:
+        for k in range(n_slots):
+            if P_slot[k] > 0.0:
                 cnt += 1
         st_contacts[n] = cnt
-        st_miny[n] = miny
-        st_maxy[n] = maxy
-        st_mingap[n] = mingap
+        st_miny[n] = np.min(q[0::2])
+        st_maxy[n] = np.max(q[0::2])
+        st_mingap[n] = low
         if n % steps_per_cycle == 0:
             cyc_xg[n // steps_per_cycle] = X
             cyc_xc[n // steps_per_cycle] = X + s_nodes[centre] - c_n[centre] + cbar
@@ -210,13 +259,10 @@ def run_loop(
             for k in range(n_nodes):
                 fr_y[j, k] = q[2 * k]
                 fr_x[j, k] = X + s_nodes[k] - c_n[k] + cbar
-                fr_p[j, k] = P_node[k] / h
-                if P_node[k] > 0.0:
-                    fr_slip[j, k] = slip[k]
-            kin = 0.5 * (v @ (M @ v)) + 0.5 * mass * V * V
-            fk = f_old - f_grav
-            fr_e[j, 0] = kin
-            fr_e[j, 1] = 0.5 * (q @ (K @ q)) - fk @ q
+            _frame_forces(n_nodes, P_slot, t_slot, s_nodes, slip_slot, j, fr_p, fr_slip,
+                          fr_pt_s, fr_pt_p, h)
+            fr_e[j, 0] = 0.5 * (v @ (M @ v)) + 0.5 * mass * V * V
+            fr_e[j, 1] = 0.5 * (q @ (K @ q)) - (f_old - f_grav) @ q
             fr_e[j, 2] = -(f_grav @ q) + mass * g_tan * X
             fr_e[j, 3] = w_act
             fr_e[j, 4] = w_damp
@@ -227,98 +273,62 @@ def run_loop(
         # 1. free velocity
         f_new = f_const + F_V @ volts[n + 1]
         f_th = theta * f_new + (1.0 - theta) * f_old
-        rhs = A1 @ v - h * (K @ q) + h * f_th + r_lag
-        v_free = Winv @ rhs
-        # 2. normal impulses on the contacts whose predicted gap closes
-        idx = np.empty(n_nodes, dtype=np.int64)
-        m = 0
-        for k in range(n_nodes):
-            if contact_node[k]:
-                xk = X + s_nodes[k] - c_n[k] + cbar
-                gap = q[2 * k] - _ground_height(gx, gh, xk)
-                if gap + h * v[2 * k] <= ACTIVE_GAP:
-                    idx[m] = k
-                    m += 1
-        P_new = np.zeros(n_nodes)
-        v_new = v_free.copy()
-        if m > 0:
-            D = np.empty((m, m))
-            bb = np.empty(m)
-            basic = np.zeros(m, dtype=np.bool_)
-            for i in range(m):
-                di = ydof[idx[i]]
-                bb[i] = v_free[di] + restitution * min(v[di], 0.0)
-                # new contacts start loaded: most active ones are
-                basic[i] = loaded[idx[i]] or P_node[idx[i]] == 0.0
-                for jj in range(m):
-                    D[i, jj] = Winv[di, ydof[idx[jj]]]
-            z, lstat, piv = lcp_murty(D, bb, basic, MAX_PIVOTS)
-            max_piv = max(max_piv, piv)
-            if lstat != LCP_OK:
-                status = STATUS_LCP
-            for i in range(m):
-                if z[i] > 0.0:
-                    P_new[idx[i]] = z[i]
-                    di = ydof[idx[i]]
-                    for r in range(ndof):
-                        v_new[r] += Winv[r, di] * z[i]
+        v_free = Winv @ (A1 @ v - h * (K @ q) + h * f_th)
+        # 2. normal impulses on the candidates whose predicted gap closes
+        v_new, sel, rows, z, lstat, piv = _normal_impulses(
+            Winv, h, restitution, v, v_free, (c_e, c_t, c_slot, c_gap, s_nodes), m, P_slot,
+            loaded, MAX_PIVOTS)
+        max_piv = max(max_piv, piv)
+        if lstat != STATUS_OK:
+            status = lstat
         # 3. positions
         q_new = q + h * (theta * v_new + (1.0 - theta) * v)
-        # 4. horizontal: the 1-D Coulomb minimiser on the loaded contacts
+        # 4. horizontal: the 1-D Coulomb minimiser on the loaded candidates
         _kinematics(A_local, centre, q_new, v_new, c_n, av_n)
         Bq = B @ q_new
-        g1 = (Bq @ v_new) / mass
+        w = _slip_velocities(q_new, v_new, s_nodes, av_n, (Bq @ v_new) / mass, c_e, c_t,
+                             sel, z)
         nl = 0
-        for k in range(n_nodes):
-            if P_new[k] > 0.0:
+        for i in range(sel.size):
+            if z[i] > 0.0:
                 nl += 1
         bk = np.empty(nl)
         ak = np.empty(nl)
         kk = np.empty(nl, dtype=np.int64)
-        i = 0
-        for k in range(n_nodes):
-            if P_new[k] > 0.0:
-                w = g1 - av_n[k]
-                slip[k] = w
-                bk[i] = -w
-                ak[i] = (mu_s[k] if stuck[k] else mu_k[k]) * P_new[k]
-                kk[i] = k
-                i += 1
-        v_freeX = V - h * g_tan
-        V_new, lam, stk = friction_1d(mass, v_freeX, bk, ak, STICK_SPEED)
+        P_slot[:] = 0.0
+        jj = 0
+        for i in range(sel.size):
+            if z[i] > 0.0:
+                sl = c_slot[sel[i]]
+                P_slot[sl] = z[i]
+                t_slot[sl] = c_t[sel[i]]
+                bk[jj] = -w[i]
+                ak[jj] = (mu_s[sl] if stuck[sl] else mu_k[sl]) * z[i]
+                kk[jj] = sl
+                jj += 1
+        V_new, lam, stk = friction_1d(mass, V - h * g_tan, bk, ak, STICK_SPEED)
         stuck[:] = False
-        lam_node[:] = 0.0
         for i in range(nl):
-            lam_node[kk[i]] = lam[i]
-            slip[kk[i]] = V_new + slip[kk[i]]
-            stuck[kk[i]] = stk[i] or abs(slip[kk[i]]) <= STICK_SPEED
+            sl = kk[i]
+            slip_slot[sl] = V_new - bk[i]
+            stuck[sl] = stk[i] or abs(slip_slot[sl]) <= STICK_SPEED
         # energy: the work of each force on the velocities the scheme moves with
         v_mid = 0.5 * (v + v_new)
         v_th = theta * v_new + (1.0 - theta) * v
         V_mid = 0.5 * (V + V_new)
-        fk_old = f_old - f_const
-        fk_new = f_new - f_const
-        q_bar = 0.5 * (q + q_new)
-        w_act -= (fk_new - fk_old) @ q_bar
+        w_act -= ((f_new - f_const) - (f_old - f_const)) @ (0.5 * (q + q_new))
         w_damp += h * (v_th @ (C @ v_mid))
-        imp = 0.0
-        for k in range(n_nodes):
-            if P_new[k] > 0.0:
-                imp -= P_new[k] * v_mid[ydof[k]]
-        w_imp += imp
-        fr = -(r_lag @ v_mid)
-        for k in range(n_nodes):
-            fr -= lam_node[k] * V_mid
-        w_fric += fr
-        if FRICTION_ON_SHAPE:
-            _friction_on_shape(A_local, centre, q_new, Bq / mass, lam_node, r_lag)
+        for i in range(sel.size):
+            if z[i] > 0.0:
+                w_imp -= z[i] * row_dot(rows, i, c_e[sel[i]], v_mid)
+        for i in range(nl):
+            w_fric -= lam[i] * V_mid
         X = X + h * V_mid
         V = V_new
         q = q_new
         v = v_new
         f_old = f_new
-        for k in range(n_nodes):
-            loaded[k] = P_new[k] > 0.0
-        P_node[:] = P_new
+        for k in range(n_slots):
+            loaded[k] = P_slot[k] > 0.0
     return (fr_t, fr_y, fr_x, fr_p, fr_slip, fr_xg, fr_e, st_contacts, st_miny, st_maxy,
-            st_mingap, cyc_xg, cyc_xc, max_piv, status)
+            st_mingap, cyc_xg, cyc_xc, fr_pt_s, fr_pt_p, q, v, max_piv, status)
