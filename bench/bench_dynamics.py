@@ -25,6 +25,10 @@ Measured on the dyn-cli branch at dyn-core 4cd04b3 (2 shared cores, 23 Dec 2026)
 the runs 79.9 s CPU, 0 of 20 failed, the slowest 0.05 Hz with 10.0 s; (c) 5.5 to 23.7 s
 CPU per simulated second (the same two loads). A 10 Hz run has a fixed cost of about
 0.26 s (the starting equilibrium) beside ~0.27 s per cycle (cycles=1 vs 3, quiet).
+
+Contacts inside the elements (dyn-contact, 23 Dec 2026): (a) 0.43 s against main's
+0.69 s at load ~7, ratio 0.61 (5 interleaved pairs: (a) run alternately on this tree
+and on a copy of main, each the median of 3 runs).
 """
 
 from __future__ import annotations

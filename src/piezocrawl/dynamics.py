@@ -10,8 +10,10 @@ mass; material point ``s`` is at ``X_G + s - c(s) + cbar`` (:mod:`piezocrawl._dy
 so the horizontal motion comes out of Newton's law for the centre of mass,
 ``M dV_G/dt = -M g sin(theta) + sum of the friction forces``, not out of a rule.
 
-Ground contact is unilateral at the nodes with Coulomb friction (static coefficient
-on contacts that stuck in the previous step) and Newton's impact law, integrated by
+Ground contact is unilateral at the nodes and at each element's lowest point
+(:mod:`piezocrawl._dyn_points`, located every step), with Coulomb friction (static
+coefficient on contacts that stuck in the previous step) and Newton's impact law,
+integrated by
 the Moreau-Jean time-stepping scheme (M. Jean, "The non-smooth contact dynamics
 method", Comput. Methods Appl. Mech. Eng. 177, 1999; V. Acary & B. Brogliato,
 "Numerical Methods for Nonsmooth Dynamical Systems", Springer 2008, ch. 10; Siconos'
