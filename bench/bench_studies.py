@@ -18,10 +18,12 @@ and medians:
    configurations at the same chunk size: flat when chunks are streamed (what grows
    is the design matrix itself, 8 bytes per parameter and row, printed beside).
 
-``--base SRC`` (e.g. the src of a copy of main) instead runs part 1 as two worker
-processes, this checkout's ``evaluate_chunk`` and ``sweep.sweep`` of the package at
-SRC, asked in turn (order swapped every round) for the same chunk; the ratio is per
+``--base SRC`` (e.g. the src of a copy of main) instead runs part 1 in two worker
+processes, one on this checkout and one on the package at SRC, asked in turn (order
+swapped every round) for the same chunk (a stretch of the grid from a seeded place),
+first through ``evaluate_chunk``, then through ``sweep.sweep``; each ratio is per
 round, this / base, so the machine's drift cancels; medians over the rounds.
+``--levels 16 --chunk 1000`` is a chunk of the 10^6 grid.
 """
 
 from __future__ import annotations
@@ -122,57 +124,61 @@ def memory(spec_dict, rows: int, chunk: int) -> None:
               f"(of which the design matrix {design / 2**20:5.1f} MiB)")
 
 
-def serve(kind: str, levels: int, chunk: int) -> None:
-    """A worker of :func:`compare_with`: one line in, one chunk's CPU time out."""
+def serve(kind: str, levels: int, chunk: int, start: int) -> None:
+    """A worker of :func:`compare_with`: one line in (``chunk`` or ``sweep``), that
+    path's CPU time for one chunk out."""
     warnings.simplefilter("ignore")
     robot = load_robot("paper")
     axes = [np.linspace(robot.actuator_type(k).voltage_min, robot.actuator_type(k).voltage_max,
                         levels) for k in range(robot.n_actuators)]
-    values = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 5)[:chunk]
-    if kind == "this":
-        spec = spec_from_dict(voltage_spec(levels, chunk, robot))
-
-        def run():
-            evaluate_chunk(spec, np.arange(len(values)), values, 5)
-    else:
-        def run():
-            sweep(robot, values)
-    run()
-    for _ in sys.stdin:
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 5)
+    values = grid[start:start + chunk]
+    ids = np.arange(start, start + len(values))
+    spec = spec_from_dict(voltage_spec(levels, chunk, robot))
+    runs = {"chunk": lambda: evaluate_chunk(spec, ids, values, 5),
+            "sweep": lambda: sweep(robot, values)}
+    for run in runs.values():
+        run()
+    for line in sys.stdin:
+        run = runs[line.strip()]
         t = time.process_time()
         run()
         print(json.dumps(time.process_time() - t), flush=True)
 
 
 def compare_with(base: str, levels: int, chunk: int, rounds: int) -> None:
+    """This checkout against the package at ``base``, each path of part 1 in turn in two
+    worker processes (the order swapped every round), ratios per round."""
     here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    start = int(np.random.default_rng(0).integers(0, max(levels ** 5 - chunk, 1)))
     workers = {
         name: subprocess.Popen(
             [sys.executable, __file__, "--worker", name, "--levels", str(levels), "--chunk",
-             str(chunk)], env=dict(os.environ, PYTHONPATH=src), stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE, text=True)
+             str(chunk), "--start", str(start)], env=dict(os.environ, PYTHONPATH=src),
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         for name, src in (("base", base), ("this", here))
     }
-    ratios, times = [], {"this": [], "base": []}
-    for r in range(rounds):
-        got = {}
-        for name in ("base", "this") if r % 2 == 0 else ("this", "base"):
-            workers[name].stdin.write("go\n")
-            workers[name].stdin.flush()
-            got[name] = json.loads(workers[name].stdout.readline())
-            times[name].append(got[name])
-        ratios.append(got["this"] / got["base"])
+    print(f"one chunk of {chunk} configurations (rows {start}.. of the {levels}^5 grid), "
+          f"CPU, {rounds} rounds, this checkout against {base}:")
+    for path, label in (("chunk", "studies.evaluate_chunk"), ("sweep", "sweep.sweep")):
+        ratios, times = [], {"this": [], "base": []}
+        for r in range(rounds):
+            got = {}
+            for name in ("base", "this") if r % 2 == 0 else ("this", "base"):
+                workers[name].stdin.write(path + "\n")
+                workers[name].stdin.flush()
+                got[name] = json.loads(workers[name].stdout.readline())
+                times[name].append(got[name])
+            ratios.append(got["this"] / got["base"])
+        this, ref = statistics.median(times["this"]), statistics.median(times["base"])
+        print(f"  {label:23s} this {this / chunk * 1e6:7.1f}, base {ref / chunk * 1e6:7.1f} "
+              f"us/config; ratio this / base {statistics.median(ratios):.3f} (rounds' p10 "
+              f"{np.percentile(ratios, 10):.3f}, p90 {np.percentile(ratios, 90):.3f}); 10^6 on "
+              f"2 cores at this rate: {this / chunk * 1e6 / 2 / 60:.2f} min CPU, base "
+              f"{ref / chunk * 1e6 / 2 / 60:.2f} (target <= {TARGET_MIN:g} min)")
     for w in workers.values():
         w.stdin.close()
         w.wait()
-    this, ref = statistics.median(times["this"]), statistics.median(times["base"])
-    print(f"one chunk of {chunk} configurations ({levels}^5 grid), CPU, {rounds} rounds:")
-    print(f"  this checkout's evaluate_chunk {this / chunk * 1e6:7.1f} us/config")
-    print(f"  base's sweep.sweep ({base}) {ref / chunk * 1e6:7.1f} us/config")
-    print(f"  ratio this / base {statistics.median(ratios):.3f} (rounds' p10 "
-          f"{np.percentile(ratios, 10):.3f}, p90 {np.percentile(ratios, 90):.3f}); "
-          f"10^6 on 2 cores at this rate: {this / chunk * 1e6 / 2 / 60:.2f} min CPU "
-          f"(target <= {TARGET_MIN:g} min)")
 
 
 def main() -> None:
@@ -186,9 +192,10 @@ def main() -> None:
     parser.add_argument("--base", help="compare part 1 with sweep.sweep of the package here")
     parser.add_argument("--rounds", type=int, default=8, help="rounds of --base")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
+    parser.add_argument("--start", type=int, default=0, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        serve(args.worker, args.levels, args.chunk)
+        serve(args.worker, args.levels, args.chunk, args.start)
         return
     if args.base:
         compare_with(args.base, args.levels, args.chunk, args.rounds)

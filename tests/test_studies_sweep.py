@@ -2,6 +2,7 @@
 as rows with their message, chunks resumed exactly, the command line."""
 
 import copy
+import math
 import tomllib
 import warnings
 
@@ -158,3 +159,52 @@ def test_the_command_line_writes_and_refuses_to_overwrite(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", str(tmp_path / "t.xlsx"), "--quiet"]) == 2
     assert "allowed a .parquet or .csv" in capsys.readouterr().err
     assert main(["sweep", str(spec), "--out", str(out), "--force", "--chunk", "0"]) == 2
+
+
+def test_the_table_is_the_one_main_wrote_before_the_compiled_readout():
+    """``tests/data/studies_main_table.json`` is ``evaluate_chunk``'s table of its spec
+    as written by main at dacc9b2 (before the rows were read out together, compiled):
+    the same rows, types, statuses and messages, and the same numbers (bit for bit on
+    that commit; to 1e-12 here, so that a solver change of round-off alone does not
+    fail it: the regression set's tolerance)."""
+    import json
+    from pathlib import Path
+
+    data = json.loads((Path(__file__).parent / "data" / "studies_main_table.json").read_text())
+    spec = spec_from_dict(data["spec"])
+    cols = evaluate.evaluate_chunk(spec, range(48), design_values(spec), 5)
+    want = data["columns"]
+    assert list(cols) == list(want)
+    for c, values in want.items():
+        got = cols[c]
+        assert [type(v) for v in got] == [type(v) for v in values], c
+        for a, b in zip(got, values, strict=True):
+            if isinstance(b, float) and math.isnan(b):
+                assert math.isnan(a), c
+            elif isinstance(b, float):
+                assert a == pytest.approx(b, rel=1e-12, abs=1e-15), c
+            else:
+                assert a == b, c
+
+
+def test_a_sweep_on_the_force_rig_is_solved_row_by_row():
+    """On the paper's five-platform rig every row is ``solve(..., ground=paper_rig())``
+    of its voltages (the ground's solver takes no warm start; building one from two
+    platform results of one layout raised an AttributeError and lost the sweep)."""
+    from piezocrawl.ground import paper_rig
+
+    spec = _spec({"voltages[3]": {"values": [900, 1200, 1500]}, "voltages[1]": {"values": [0]}},
+                 ["n_contacts", "half_force_N", "max_height_m"], fixed={"ground": "rig"})
+    values = design_values(spec)
+    cols = evaluate.evaluate_chunk(spec, range(len(values)), values, 5)
+    robot = load_robot("paper")
+    for k, (v3, v1) in enumerate(values):
+        eq = solve(robot, [v1, 0, v3, 0, 0], ground=paper_rig(), raise_on_failure=False)
+        assert cols["success"][k] == eq.success and cols["status"][k] == int(eq.status)
+        if not eq.success:
+            assert cols["message"][k] == eq.message and math.isnan(cols["max_height_m"][k])
+            continue
+        assert cols["max_height_m"][k] == eq.max_height
+        assert cols["half_force_N[left]"][k] == eq.half_contact_force[0]
+        assert cols["n_contacts"][k] == len(eq.contacts)
+    assert sum(cols["success"]) == 3

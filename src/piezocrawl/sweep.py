@@ -33,6 +33,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ._readout import Readout
 from .errors import ConfigError
 from .robot import Robot
 from .solver import iter_solutions
@@ -84,47 +85,37 @@ def _rows(robot: Robot, volts: np.ndarray, model: bool, kwargs: dict) -> dict:
     """Solve ``volts`` in order (warm-started) and keep only the numbers, keyed by
     :class:`SweepResult`'s field names: what a worker process sends back.
 
-    The numbers are gathered as Python values and made arrays once at the end: a
-    row's dozen item assignments into arrays cost more than its observables' lists.
+    The certified results are read out together (:class:`~piezocrawl._readout.Readout`,
+    compiled, the same bits as the results' properties); per row only the status and
+    the contacts' count and ends are kept as Python values.
     """
     n, m = volts.shape
-    nan2, nan_m = (np.nan, np.nan), (np.nan,) * m
-    success, status, nit, n_contacts = [], [], [], []
-    outer, actuator, half, height, clearance = [], [], [], [], []
+    success = np.zeros(n, dtype=bool)
+    status = np.zeros(n, dtype=int)
+    nit = np.zeros(n, dtype=int)
+    n_contacts = np.zeros(n, dtype=int)
+    outer = np.full((n, 2), np.nan)
+    readout, solved = Readout(robot), []
     # one equilibrium at a time: a worker's chunk of a 10^6 sweep never holds them all
-    for eq in iter_solutions(robot, volts, model=model, **kwargs):
-        success.append(eq.success)
-        status.append(int(eq.status))
-        nit.append(eq.nit)
+    for i, eq in enumerate(iter_solutions(robot, volts, model=model, **kwargs)):
+        success[i], status[i], nit[i] = eq.success, eq.status, eq.nit
         if not eq.success:
-            n_contacts.append(0)
-            outer.append(nan2)
-            actuator.append(nan_m)
-            half.append(nan2)
-            height.append(np.nan)
-            clearance.append(nan2)
             continue
-        n_contacts.append(len(eq.contacts))
-        outer.append((eq.contacts[0].x_start, eq.contacts[-1].x_end) if eq.contacts else nan2)
-        actuator.append(eq.actuator_contact_force)
-        half.append(eq.half_contact_force)
-        height.append(eq.max_height)
-        clearance.append(eq.end_clearance)
-
-    def table(values: list, width: int) -> np.ndarray:
-        return np.array(values, dtype=float).reshape(len(values), width)
-
-    return {
-        "success": np.array(success, dtype=bool).reshape(n),
-        "status": np.array(status, dtype=int).reshape(n),
-        "nit": np.array(nit, dtype=int).reshape(n),
-        "n_contacts": np.array(n_contacts, dtype=int).reshape(n),
-        "outer_contacts": table(outer, 2),
-        "actuator_force": table(actuator, m),
-        "half_force": table(half, 2),
-        "max_height": np.array(height, dtype=float).reshape(n),
-        "end_clearance": table(clearance, 2),
-    }
+        contacts = eq.contacts
+        n_contacts[i] = len(contacts)
+        if contacts:
+            outer[i] = contacts[0].x_start, contacts[-1].x_end
+        readout.add(eq)
+        solved.append(i)
+    got = readout.finish()
+    actuator, half = np.full((n, m), np.nan), np.full((n, 2), np.nan)
+    height, clearance = np.full(n, np.nan), np.full((n, 2), np.nan)
+    actuator[solved] = got["segment_force"][:, robot.actuator_indices]
+    half[solved], height[solved], clearance[solved] = (
+        got["half_force"], got["max_height"], got["end_clearance"])
+    return {"success": success, "status": status, "nit": nit, "n_contacts": n_contacts,
+            "outer_contacts": outer, "actuator_force": actuator, "half_force": half,
+            "max_height": height, "end_clearance": clearance}
 
 
 def serpentine_order(values: np.ndarray) -> np.ndarray:

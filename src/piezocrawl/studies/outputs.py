@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._readout import Readout
 from ..errors import PiezocrawlError
 
 INVALID = 10
@@ -143,6 +144,87 @@ def equilibrium_values(eq, outputs) -> dict:
                 math.nan, math.nan)
             out[f"{name}[left]"], out[f"{name}[right]"] = ends
     return out
+
+
+READOUT_HEIGHTS = frozenset({"max_height_m"})
+"""Equilibrium outputs computed from the highest point (:mod:`piezocrawl._readout`)."""
+READOUT_FORCES = frozenset({"actuator_force_N", "half_force_N", "asymmetry",
+                            "asymmetry_force_N"})
+"""Equilibrium outputs computed from the ground forces on stretches."""
+
+
+class EquilibriumColumns:
+    """The equilibrium outputs of certified results of one robot, gathered row by row
+    (:meth:`add`) and written into a chunk's column arrays at once (:meth:`write`).
+
+    Results of the rigid flat ground are read out together, compiled
+    (:class:`piezocrawl._readout.Readout`: the same bits as the result's properties);
+    any other (platforms, a profile, a foundation) through :func:`equilibrium_values`.
+    Only the outputs asked for are computed, from the fields they need.
+    """
+
+    def __init__(self, robot, outputs):
+        self.names = [o for o in outputs if OUTPUTS[o].needs == "equilibrium"]
+        heights, forces = bool(READOUT_HEIGHTS & set(self.names)), bool(
+            READOUT_FORCES & set(self.names))
+        self.readout = Readout(robot, heights=heights, forces=forces) if (
+            heights or forces or "end_clearance_m" in self.names) else None
+        self.actuators = robot.actuator_indices
+        self.rows, self.n_contacts, self.outer, self.topology = [], [], [], []
+        self.other: list[tuple[int, dict]] = []
+
+    def add(self, row: int, eq) -> None:
+        """Gather the certified ``eq`` of table row ``row``."""
+        if not self.names:
+            return
+        if self.readout is not None and not Readout.fits(eq):
+            self.other.append((row, equilibrium_values(eq, self.names)))
+            return
+        self.rows.append(row)
+        if self.readout is not None:
+            self.readout.add(eq)
+        contacts = eq.contacts
+        self.n_contacts.append(len(contacts))
+        if "outer_contacts_m" in self.names:
+            self.outer.append((contacts[0].x_start, contacts[-1].x_end) if contacts else (
+                math.nan, math.nan))
+        if "topology" in self.names:
+            self.topology.append(topology(eq))
+
+    def write(self, table: dict) -> None:
+        """Put the gathered rows' outputs into ``table``'s columns (arrays, or lists for
+        the text columns), at their rows."""
+        rows = np.asarray(self.rows, dtype=np.int64)
+        got = self.readout.finish() if self.readout is not None else {}
+        half = got.get("half_force")
+        for name in self.names:
+            if name == "n_contacts":
+                table[name][rows] = self.n_contacts
+            elif name == "topology":
+                for i, text in zip(rows.tolist(), self.topology, strict=True):
+                    table[name][i] = text
+            elif name == "actuator_force_N":
+                for k, j in enumerate(self.actuators):
+                    table[f"{name}[{k + 1}]"][rows] = got["segment_force"][:, j]
+            elif name == "half_force_N":
+                table[f"{name}[left]"][rows], table[f"{name}[right]"][rows] = half.T
+            elif name == "asymmetry":
+                left, right = half.T
+                with np.errstate(all="ignore"):  # as (left - right) / right if right > 0
+                    table[name][rows] = np.where(right > 0, (left - right) / right, math.nan)
+            elif name == "asymmetry_force_N":
+                table[name][rows] = half[:, 0] - half[:, 1]
+            elif name == "max_height_m":
+                table[name][rows] = got["max_height"]
+            elif name == "end_clearance_m":
+                ends = got["end_clearance"]
+                table[f"{name}[left]"][rows], table[f"{name}[right]"][rows] = ends.T
+            elif name == "outer_contacts_m":
+                ends = np.array(self.outer, dtype=float).reshape(len(rows), 2)
+                table[f"{name}[left]"][rows], table[f"{name}[right]"][rows] = ends.T
+        for i, values in self.other:
+            for c, v in values.items():
+                table[c][i] = v
 
 
 def gait_values(case, outputs, mode: str) -> dict:
