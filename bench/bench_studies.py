@@ -43,7 +43,8 @@ from pathlib import Path
 import numpy as np
 
 from piezocrawl import load_robot
-from piezocrawl.sweep import sweep
+from piezocrawl.solver import iter_solutions
+from piezocrawl.sweep import serpentine_order, sweep
 
 try:  # a --base worker runs this file on a package without piezocrawl.studies
     from piezocrawl.studies import design_values, evaluate_chunk, spec_from_dict
@@ -135,8 +136,14 @@ def serve(kind: str, levels: int, chunk: int, start: int) -> None:
     values = grid[start:start + chunk]
     ids = np.arange(start, start + len(values))
     spec = spec_from_dict(voltage_spec(levels, chunk, robot))
+    walk = values[serpentine_order(values)]
+
+    def solves():  # the solves alone, in the order both paths solve them
+        for _ in iter_solutions(robot, walk):
+            pass
+
     runs = {"chunk": lambda: evaluate_chunk(spec, ids, values, 5),
-            "sweep": lambda: sweep(robot, values)}
+            "sweep": lambda: sweep(robot, values), "solve": solves}
     for run in runs.values():
         run()
     for line in sys.stdin:
@@ -160,7 +167,9 @@ def compare_with(base: str, levels: int, chunk: int, rounds: int) -> None:
     }
     print(f"one chunk of {chunk} configurations (rows {start}.. of the {levels}^5 grid), "
           f"CPU, {rounds} rounds, this checkout against {base}:")
-    for path, label in (("chunk", "studies.evaluate_chunk"), ("sweep", "sweep.sweep")):
+    medians = {}
+    for path, label in (("chunk", "studies.evaluate_chunk"), ("sweep", "sweep.sweep"),
+                        ("solve", "iter_solutions alone")):
         ratios, times = [], {"this": [], "base": []}
         for r in range(rounds):
             got = {}
@@ -171,6 +180,7 @@ def compare_with(base: str, levels: int, chunk: int, rounds: int) -> None:
                 times[name].append(got[name])
             ratios.append(got["this"] / got["base"])
         this, ref = statistics.median(times["this"]), statistics.median(times["base"])
+        medians[path] = {"this": this, "base": ref}
         print(f"  {label:23s} this {this / chunk * 1e6:7.1f}, base {ref / chunk * 1e6:7.1f} "
               f"us/config; ratio this / base {statistics.median(ratios):.3f} (rounds' p10 "
               f"{np.percentile(ratios, 10):.3f}, p90 {np.percentile(ratios, 90):.3f}); 10^6 on "
@@ -179,6 +189,115 @@ def compare_with(base: str, levels: int, chunk: int, rounds: int) -> None:
     for w in workers.values():
         w.stdin.close()
         w.wait()
+    print("  outside the solves (path's median less the solves' median), us/config:")
+    for path in ("chunk", "sweep"):
+        extra = {name: (medians[path][name] - medians["solve"][name]) / chunk * 1e6
+                 for name in ("this", "base")}
+        print(f"    {path}: this {extra['this']:6.1f}, base {extra['base']:6.1f}")
+
+
+def pool_stretch(levels: int, chunk: int, k: int, workers: int) -> dict:
+    """A worker of :func:`project`: ``k`` chunks from seeded places of the ``levels``^5
+    spec, run as ``run_sweep`` runs them (its local pool, ``workers`` processes, each
+    part written as it arrives), wall times in seconds."""
+    from piezocrawl.studies import runner
+    from piezocrawl.studies.evaluate import column_type, table_columns
+    from piezocrawl.studies.writer import PartStore
+
+    warnings.simplefilter("ignore")
+    robot = load_robot("paper")
+    spec = spec_from_dict(voltage_spec(levels, chunk, robot))
+    values = design_values(spec)
+    n_chunks = -(-len(values) // chunk)
+    pick = sorted(np.random.default_rng(0).choice(n_chunks, size=k, replace=False).tolist())
+    jobs = [(c, np.arange(c * chunk, min((c + 1) * chunk, len(values))),
+             values[c * chunk:(c + 1) * chunk]) for c in pick]
+    columns = table_columns(spec, 5)
+    with tempfile.TemporaryDirectory() as d:
+        store = PartStore(Path(d) / "t.parquet", {"digest": spec.digest(), "rows": len(values),
+                          "chunk": chunk, "columns": columns},
+                          {c: column_type(c) for c in columns})
+        store.start(False, True)
+        tiny = [(c, ids[:2], vals[:2]) for c, ids, vals in jobs[:workers]]
+        t = time.perf_counter()
+        import pyarrow.parquet as pq  # the first part's write imports it: once a sweep
+
+        cpu = _cpu()
+        for _ in runner._local(spec, tiny, 5, workers, None):
+            pass
+        startup, startup_cpu = time.perf_counter() - t, _cpu() - cpu
+        t, writes, cpu = time.perf_counter(), [], _cpu()
+        for c, table in runner._local(spec, jobs, 5, workers, None):
+            t_w = time.perf_counter()
+            store.write(c, table)
+            writes.append(time.perf_counter() - t_w)
+        # less a new pool's start-up (its processes import the package, load the
+        # kernels): a 10^6 sweep pays it once
+        wall, cpu = time.perf_counter() - t - startup, _cpu() - cpu - startup_cpu
+
+        t = time.perf_counter()
+        writer = pq.ParquetWriter(Path(d) / "final.parquet", store.schema)
+        for c in pick:
+            writer.write_table(pq.read_table(store.part(c), schema=store.schema))
+        writer.close()
+        finish = time.perf_counter() - t
+    return {"rows": sum(len(j[1]) for j in jobs), "chunks": k, "n_chunks": n_chunks,
+            "n": len(values), "startup": startup, "wall": wall,
+            "write": statistics.median(writes) * k,
+            "finish": finish, "cpu": cpu}
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (the pool's workers,
+    once the pool has shut down)."""
+    import resource
+
+    me, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF,
+                                                 resource.RUSAGE_CHILDREN))
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def project(base: str | None, levels: int, chunk: int, k: int, workers: int,
+            rounds: int) -> None:
+    """The 10^6 projection from ``k`` chunks on ``workers`` processes, wall time: this
+    checkout, and (``base``) the package there, in turn, a fresh process each round."""
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    trees = [("this", here)] + ([("base", base)] if base else [])
+    got = {name: [] for name, _ in trees}
+    for r in range(rounds):
+        for name, src in trees if r % 2 == 0 else trees[::-1]:
+            out = subprocess.run(
+                [sys.executable, __file__, "--worker", "pool", "--levels", str(levels),
+                 "--chunk", str(chunk), "--chunks", str(k), "--workers", str(workers)],
+                env=dict(os.environ, PYTHONPATH=src), capture_output=True, text=True,
+                check=True)
+            got[name].append(json.loads(out.stdout.splitlines()[-1]))
+    print(f"4. {k} chunks of {chunk} from seeded places of the {levels}^5 grid on {workers} "
+          f"processes, as run_sweep runs them ({rounds} rounds; wall and CPU less a pool's "
+          "start-up, writing parts: the median chunk's):")
+
+    def minutes(m: dict) -> float:
+        # the pool's start-up once, the chunks' wall time (parts written as they come)
+        # scaled to every chunk, and streaming every part into the final table
+        per_chunk = m["wall"] / m["chunks"]
+        return (m["startup"] + per_chunk * m["n_chunks"] + m["finish"] / m["chunks"] *
+                m["n_chunks"]) / 60
+
+    for name, runs in got.items():
+        m = {key: statistics.median(run[key] for run in runs) for key in runs[0]}
+        per = {key: m[key] / m["rows"] * 1e6 for key in ("wall", "write", "finish", "cpu")}
+        total = statistics.median(minutes(run) for run in runs)
+        ideal = (per["cpu"] * m["n"] / workers + per["finish"] * m["n"]) / 1e6 / 60
+        print(f"   {name}: {per['wall']:6.1f} us/config wall ({per['write']:4.1f} of it "
+              f"writing parts), start-up {m['startup']:.1f} s, final table "
+              f"{per['finish']:4.1f} us/config; {m['n']:.0f} configurations in {total:.2f} min "
+              f"wall (target <= {TARGET_MIN:g} min); CPU of all processes {per['cpu']:6.1f} "
+              f"us/config: {ideal:.2f} min on {workers} idle cores")
+    if base:
+        for key in ("wall", "cpu"):
+            ratios = [a[key] / b[key] for a, b in zip(got["this"], got["base"], strict=True)]
+            print(f"   ratio this / base, chunks' {key}: {statistics.median(ratios):.3f} "
+                  f"(rounds: {', '.join(f'{x:.3f}' for x in ratios)})")
 
 
 def main() -> None:
@@ -193,9 +312,18 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=8, help="rounds of --base")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--start", type=int, default=0, help=argparse.SUPPRESS)
+    parser.add_argument("--project", action="store_true",
+                        help="part 4 only: the 10^6 projection (with --base: against it)")
+    parser.add_argument("--chunks", type=int, default=12, help="chunks of --project")
     args = parser.parse_args()
+    if args.worker == "pool":
+        print(json.dumps(pool_stretch(args.levels, args.chunk, args.chunks, args.workers)))
+        return
     if args.worker:
         serve(args.worker, args.levels, args.chunk, args.start)
+        return
+    if args.project:
+        project(args.base, args.levels, args.chunk, args.chunks, args.workers, args.rounds)
         return
     if args.base:
         compare_with(args.base, args.levels, args.chunk, args.rounds)

@@ -38,6 +38,7 @@ ROOT_STEPS = 200
 """Most steps of the root search of y' on one stretch (as ``Equilibrium``'s)."""
 TIP, FLAT = 1, 2
 """Codes of the contact kinds the kernel tells apart (a touch point is 0)."""
+KIND_CODES = {ContactKind.TIP: TIP, ContactKind.FLAT: FLAT}
 
 
 def _ulp(x):
@@ -46,9 +47,11 @@ def _ulp(x):
     return np.nextafter(a, np.inf) - a
 
 
-def _height_at(br, coef, b0, nb, x):
+def _height_at(br, coef, b0, p0, nb, x):
     """y(x) as ``Equilibrium``'s ``_height_at``: the piece whose left breakpoint is at
-    or below x (bisect_right, clipped), powers of x - breaks[k] summed from the lowest."""
+    or below x (bisect_right, clipped), powers of x - breaks[k] summed from the lowest.
+    The row's breakpoints start at ``b0``, its pieces (columns of ``coef``, PPoly's
+    layout: highest power first) at ``p0``."""
     lo, hi = b0, b0 + nb
     while lo < hi:  # bisect_right
         mid = (lo + hi) // 2
@@ -59,8 +62,8 @@ def _height_at(br, coef, b0, nb, x):
     k = min(max(lo - b0 - 1, 0), nb - 2)
     s = x - br[b0 + k]
     out, z = 0.0, 1.0
-    for j in range(5):  # the row's pieces are stored from its first breakpoint's row
-        out += coef[b0 + k, j] * z
+    for j in range(5):
+        out += coef[4 - j, p0 + k] * z
         z *= s
     return out
 
@@ -89,20 +92,20 @@ def _falling_root(d0, d1, d2, d3, lo, hi):
     return t
 
 
-def _highest(br, coef, b0, nb, work):
+def _highest(br, coef, b0, p0, nb, work):
     """Max y over the row's pieces (``Equilibrium``'s ``_highest``, its value): the
     breakpoints, and the interior maxima of the pieces that can reach them. ``work``
     holds at least ``nb`` floats (the heights at the breakpoints)."""
     top = -math.inf
     for j in range(nb):
-        work[j] = _height_at(br, coef, b0, nb, br[b0 + j])
+        work[j] = _height_at(br, coef, b0, p0, nb, br[b0 + j])
         if j == 0 or work[j] > top:
             top = work[j]
     best = -math.inf
     found = False
     for k in range(nb - 1):
-        p = b0 + k
-        c1, c2, c3, c4 = coef[p, 1], coef[p, 2], coef[p, 3], coef[p, 4]
+        p = p0 + k
+        c1, c2, c3, c4 = coef[3, p], coef[2, p], coef[1, p], coef[0, p]
         w = br[b0 + k + 1] - br[b0 + k]
         slope_bound = abs(c1) + w * (2 * abs(c2) + w * (3 * abs(c3) + w * 4 * abs(c4)))
         reach = 0.5 * (work[k] + work[k + 1] + slope_bound * w)
@@ -136,7 +139,7 @@ def _highest(br, coef, b0, nb, work):
             v_hi = d0 + hi * (d1 + hi * (d2 + hi * d3))
             if v_lo > 0 > v_hi:
                 x = br[b0 + k] + _falling_root(d0, d1, d2, d3, lo, hi)
-                y = _height_at(br, coef, b0, nb, x)
+                y = _height_at(br, coef, b0, p0, nb, x)
                 if not found or y > best:  # the first of equal maxima
                     best, found = y, True
             lo, v_lo = hi, v_hi
@@ -184,9 +187,10 @@ def _read_out(br_off, br, coef, c_off, kind, xs, xe, p_off, pt_x, pt_f, g, spans
     flat_a, flat_b = np.empty(len(kind)), np.empty(len(kind))
     for i in range(n):
         b0, nb = br_off[i], br_off[i + 1] - br_off[i]
+        p0 = b0 - i  # one piece fewer than breakpoints per row
         x0, x1 = br[b0], br[b0 + nb - 1]
         if heights:
-            height[i] = _highest(br, coef, b0, nb, work)
+            height[i] = _highest(br, coef, b0, p0, nb, work)
         nf = 0
         on0 = on1 = False
         for c in range(c_off[i], c_off[i + 1]):
@@ -196,8 +200,8 @@ def _read_out(br_off, br, coef, c_off, kind, xs, xe, p_off, pt_x, pt_f, g, spans
             if kind[c] == FLAT:
                 flat_a[nf], flat_b[nf] = xs[c], xe[c]
                 nf += 1
-        clearance[i, 0] = 0.0 if on0 else _height_at(br, coef, b0, nb, x0) - 0.0
-        clearance[i, 1] = 0.0 if on1 else _height_at(br, coef, b0, nb, x1) - 0.0
+        clearance[i, 0] = 0.0 if on0 else _height_at(br, coef, b0, p0, nb, x0) - 0.0
+        clearance[i, 1] = 0.0 if on1 else _height_at(br, coef, b0, p0, nb, x1) - 0.0
         if forces:
             _forces_on(edges, segment[i], flat_a, flat_b, 0, nf, pt_x, pt_f, p_off[i],
                        p_off[i + 1], spans, g[i], x0, x1)
@@ -253,11 +257,11 @@ class Readout:
         self.breaks.append(br)
         self.coefs.append(yc)
         self.br_off.append(self.br_off[-1] + len(br))
+        kind, xs, xe = self.kind, self.xs, self.xe
         for c in eq.contacts:
-            self.kind.append(FLAT if c.kind == ContactKind.FLAT else
-                             TIP if c.kind == ContactKind.TIP else 0)
-            self.xs.append(c.x_start)
-            self.xe.append(c.x_end)
+            kind.append(KIND_CODES.get(c.kind, 0))
+            xs.append(c.x_start)
+            xe.append(c.x_end)
         self.c_off.append(len(self.kind))
         if self.forces:
             for x, f in eq.point_forces():
@@ -273,13 +277,7 @@ class Readout:
         n = len(self)
         i64 = np.int64
         breaks = np.concatenate(self.breaks) if n else np.empty(0)
-        # each piece's coefficients lowest power first, one row per piece: the rows of a
-        # result's pieces start at its breakpoints' offset (one more breakpoint than
-        # pieces: a padding row per result keeps the offsets shared)
-        coef = np.zeros((len(breaks), 5))
-        for i, yc in enumerate(self.coefs):
-            b0 = self.br_off[i]
-            coef[b0:b0 + yc.shape[1]] = yc[::-1].T
+        coef = np.concatenate(self.coefs, axis=1) if n else np.empty((5, 0))
         out = {"max_height": np.full(n, np.nan), "end_clearance": np.empty((n, 2)),
                "segment_force": np.full((n, len(self.edges) - 1), np.nan),
                "half_force": np.full((n, 2), np.nan)}
