@@ -455,3 +455,21 @@ def test_piece_index_is_ppolys_choice_of_piece():
         x = np.concatenate([rng.random(500) * 1.4 - 0.2, br, [np.nan, -np.inf, np.inf]])
         expected = np.clip(np.searchsorted(br, x, side="right") - 1, 0, br.size - 2)
         assert np.array_equal(_piece_index(br, x), expected)
+
+
+def test_solve_many_on_the_rig_equals_independent_solves(paper):
+    """A continuation on the five-platform rig used to crash: the flat ground's warm
+    start extrapolated the platforms' touches (``Touch`` has no ``moved``). The rig's
+    own search takes no start, so each row must be what a lone ``solve`` gives."""
+    from piezocrawl.ground import paper_rig
+    from piezocrawl.solver import solve_many
+
+    rig = paper_rig(paper.total_length)
+    rows = np.array([[0.0, 0.0, v, 0.0, 0.0] for v in (900.0, 1200.0, 1500.0)])
+    many = solve_many(paper, rows, ground=rig)
+    for v, eq in zip(rows, many, strict=True):
+        alone = solve(paper, v, ground=rig)
+        assert eq.success and alone.success
+        np.testing.assert_array_equal(eq.grid(201), alone.grid(201))
+        assert eq.height(eq.grid(201)).tolist() == alone.height(alone.grid(201)).tolist()
+        assert [c.force for c in eq.contacts] == [c.force for c in alone.contacts]

@@ -435,6 +435,9 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
     # a row that is not the common case, or other keywords, take Prepared.solve
     plain = not model and set(kwargs) <= {"allow_out_of_rating", "mesh_size", "raise_on_failure"}
     batch = voltage_map(robot).convert_rows(rows, volts[2]) if plain else None
+    # a ground other than the flat one is solved by its own search, which takes no start
+    # (and a platform's touches cannot be extrapolated: Touch has no ``moved``)
+    warm = kwargs.get("ground") is None
     for k, v in enumerate(rows):
         if batch is not None and batch[0][k]:
             problem = prepared.loads.problem(robot, batch[1][k], v.copy(), batch[2][k].copy())
@@ -442,6 +445,7 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
             eq = _answer(problem, initial, kwargs.get("mesh_size"), kwargs["raise_on_failure"], 2)
         else:
             key = {"model_voltages": v} if model else {"voltages": v}
-            eq = prepared.solve(**key, initial=warm_start(older, prev), **kwargs)
+            eq = prepared.solve(**key, initial=warm_start(older, prev) if warm else None,
+                                **kwargs)
         yield eq
         older, prev = (prev, eq) if eq.success else (None, None)
