@@ -165,7 +165,7 @@ def test_the_table_is_the_one_main_wrote_before_the_compiled_readout():
     """``tests/data/studies_main_table.json`` is ``evaluate_chunk``'s table of its spec
     as written by main at dacc9b2 (before the rows were read out together, compiled):
     the same rows, types, statuses and messages, and the same numbers (bit for bit on
-    that commit; to 1e-12 here, so that a solver change of round-off alone does not
+    that commit; to 1e-12 of each column's scale here, so that a solver change of round-off alone does not
     fail it: the regression set's tolerance)."""
     import json
     from pathlib import Path
@@ -178,11 +178,15 @@ def test_the_table_is_the_one_main_wrote_before_the_compiled_readout():
     for c, values in want.items():
         got = cols[c]
         assert [type(v) for v in got] == [type(v) for v in values], c
+        # round-off is relative to the column's scale: a symmetric state's asymmetry
+        # (L - R) / (L + R) is 0 or a few 1e-15 depending on the last bits of L and R
+        floats = [abs(v) for v in values if isinstance(v, float) and math.isfinite(v)]
+        scale = max(floats, default=0.0)
         for a, b in zip(got, values, strict=True):
             if isinstance(b, float) and math.isnan(b):
                 assert math.isnan(a), c
             elif isinstance(b, float):
-                assert a == pytest.approx(b, rel=1e-12, abs=1e-15), c
+                assert a == pytest.approx(b, rel=1e-12, abs=1e-12 * scale + 1e-300), c
             else:
                 assert a == b, c
 
