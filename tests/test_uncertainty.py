@@ -157,3 +157,17 @@ def test_bad_runs_name_the_field():
     bad = Distribution("actuator_types.P9.free_strain_per_volt", "normal", 0.1)
     with pytest.raises(ConfigError, match="no such field"):
         monte_carlo(_tip, [bad], n=2)
+
+
+@pytest.mark.parametrize("m", [64, 256])
+def test_the_percentile_error_is_the_spread_of_repeated_percentiles(m):
+    """The standard error of the 5 %, 50 % and 95 % sample points, against their actual
+    spread over 2,000 repeated normal samples (np.quantile of each): within 15 % on
+    average (measured 1.02-1.05 at 64, 0.98-1.02 at 256). The review found the former
+    rank m p, a 1-based rank used as a 0-based index, off by 0.6x-2x at these sizes."""
+    rng = np.random.default_rng(7)
+    draws = np.sort(rng.normal(size=(2000, m)), axis=1)
+    for p in (0.05, 0.5, 0.95):
+        spread = np.std(np.quantile(draws, p, axis=1))
+        estimate = np.mean([percentile_error(x, p) for x in draws])
+        assert estimate / spread == pytest.approx(1.0, abs=0.15), p

@@ -17,8 +17,9 @@ samples), evaluates a prediction function on each sample's
 band (5th and 95th percentiles) with the Monte Carlo standard error of each
 percentile and the number of failed samples. The standard errors are the
 distribution-free order-statistic ones (the binomial spread of the rank of a sample
-percentile, :func:`percentile_error`), which hold for independent samples; a Latin
-hypercube is at least as accurate, so for it they are an upper estimate.
+percentile, :func:`percentile_error`), which hold for independent samples (for a
+Latin hypercube they are typically an upper estimate; below ~64 samples the 5 % and
+95 % points' errors are clipped at the sample's ends and understated by up to ~30 %).
 
 A sample fails when its robot is invalid (a spread reaching past a field's range, e.g.
 a negative free strain), when the prediction raises a piezocrawl error (no certified
@@ -165,15 +166,18 @@ def nominal_value(robot, name: str, fixed: dict) -> float:
 
 def percentile_error(sorted_values: np.ndarray, p: float) -> float:
     """Monte Carlo standard error of the ``p`` sample percentile of ``sorted_values``:
-    half the distance between the order statistics at ranks ``m p -+ sqrt(m p (1 - p))``
-    (the binomial spread of the rank; distribution-free, independent samples)."""
+    half the distance between the sample at positions ``(m - 1) p -+ sqrt(m p (1 - p))``
+    (0-based, interpolated: ``np.quantile``'s own placing of the p point, widened by the
+    binomial spread of its rank; distribution-free, independent samples). Clipped to
+    the sample at the ends, so for small ``m`` and an extreme ``p`` it is a lower
+    estimate."""
     m = len(sorted_values)
     if m < 2:
         return math.nan
-    d = math.sqrt(m * p * (1 - p))
-    lo = int(np.clip(math.floor(m * p - d), 0, m - 1))
-    hi = int(np.clip(math.ceil(m * p + d), 0, m - 1))
-    return float(sorted_values[hi] - sorted_values[lo]) / 2
+    centre, d = (m - 1) * p, math.sqrt(m * p * (1 - p))
+    index = np.arange(m, dtype=float)
+    lo, hi = np.interp([centre - d, centre + d], index, np.asarray(sorted_values, float))
+    return float(hi - lo) / 2
 
 
 @dataclass(frozen=True)
