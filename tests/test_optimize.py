@@ -281,9 +281,14 @@ def _paper_motion(on_voltages=None, curvature=0.0):
 def test_paper_gait_voltages_robust_optimum():
     """The paper robot's forward gait, the end and middle voltages within their ratings,
     robust to a residual curvature of +-0.15 1/m (keeping a quarter of the nominal
-    motion): the best robust design beats the paper's gait, which is not robust, and the
-    fastest trials are not robust either (the constraint is active). 24 trials x 3 gaits,
-    ~30-60 s."""
+    motion): the best robust design beats the paper's gait, and the fastest trials are
+    not robust (the constraint is active). 24 trials x 3 gaits, ~30-60 s.
+
+    Whether the paper's own gait is robust here is not asserted: at +0.15 1/m its steps
+    2-3 are a symmetric two-point state whose holding foot round-off decides (+72.5 um
+    per cycle now, -72.5 um before a change of the last bits of the contact positions;
+    -74.1 um at 0.13 1/m, +73.3 um at 0.14): a knife edge of the quasi-static Coulomb
+    gait, not of the optimiser."""
     spec = optimize_spec_from_dict({
         "trials": 24, "seed": 0, "fixed": {"mu": 0.3},
         "vary": {"drive.on_voltages[1]": {"min": 0, "max": 360},
@@ -293,8 +298,6 @@ def test_paper_gait_voltages_robust_optimum():
     result = optimize(spec)
     paper = _paper_motion()
     assert result.baseline.objective == pytest.approx(paper, rel=1e-12)
-    paper_worst = min(paper, _paper_motion(curvature=-0.15), _paper_motion(curvature=0.15))
-    assert paper_worst < 0.25 * paper  # the paper's gait is not robust
     best = result.best
     assert best.objective > 1.5 * paper
     on = [best.params["drive.on_voltages[1]"], 300.0, best.params["drive.on_voltages[3]"],
@@ -328,3 +331,26 @@ def test_winkler_robust_point_is_the_foundation_gait():
     assert trial.robust_motion[0] == pytest.approx(direct, rel=1e-9)
     assert trial.objective == pytest.approx(_paper_motion(), rel=1e-12)
     assert trial.margin == min(trial.objective, direct)
+
+
+def test_a_voltage_range_with_a_unit_is_checked_in_volts():
+    """0 .. 0.4 kV is 400 V, past the P2 rating (360 V): refused like 0 .. 400 V (the
+    review found the unit skipped the check)."""
+    with pytest.raises(ConfigError, match="0 .. 400 V leaves the rating"):
+        optimize_spec_from_dict({
+            "trials": 1,
+            "vary": {"drive.on_voltages[1]": {"min": 0, "max": 0.4, "unit": "kV"}}})
+    optimize_spec_from_dict({  # 0.3 kV is within it
+        "trials": 1, "vary": {"drive.on_voltages[1]": {"min": 0, "max": 0.3, "unit": "kV"}}})
+
+
+def test_the_base_design_is_the_best_when_no_trial_beats_it():
+    """One trial drawn from a range far below the paper's 1000 V on actuator #3 cannot
+    beat the base design (the paper gait, 161.9 um per cycle), which is feasible without
+    a [robust] set: the base design is reported as the best."""
+    spec = optimize_spec_from_dict({
+        "trials": 1, "vary": {"drive.on_voltages[3]": {"min": 0, "max": 50}}})
+    result = optimize(spec)
+    assert result.trials[0].objective < result.baseline.objective
+    assert result.best is result.baseline and result.best.number == -1
+    assert result.best.objective == pytest.approx(_paper_motion(), rel=1e-12)

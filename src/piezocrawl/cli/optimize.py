@@ -59,7 +59,7 @@ def _report(result, written, plot) -> None:
     rows = [["base design", show(base.objective), show(base.margin),
              "yes" if base.feasible else "no"]]
     if best is not None:
-        rows.append([f"best (trial {best.number})", show(best.objective), show(best.margin),
+        rows.append([f"best ({_which(best)})", show(best.objective), show(best.margin),
                      "yes"])
     print(format_table([f"design ({spec.objective})", f"objective, {unit}",
                         f"margin, {unit}", "feasible"], rows))
@@ -128,7 +128,7 @@ def _pareto(result, path: str) -> None:
     if result.best is not None:
         ax.scatter([x_of(result.best)], [result.best.objective * ys], marker="*", s=180,
                    color="tab:orange", edgecolors="k", zorder=6,
-                   label=f"best (trial {result.best.number})")
+                   label=f"best ({_which(result.best)})")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(f"piezocrawl optimize: {len(result.trials)} trials, {spec.optimizer}, "
@@ -154,3 +154,8 @@ def add_command(parser: Parser) -> None:
     p.add_argument("--force", action="store_true",
                    help="overwrite the files of an earlier run in DIR and the figure")
     p.set_defaults(func=cmd_optimize)
+
+
+def _which(trial) -> str:
+    """``trial N``, or ``the base design`` (number -1) when no trial beat it."""
+    return "the base design" if trial.number < 0 else f"trial {trial.number}"

@@ -13,15 +13,17 @@ def mm(value_m: float, decimals: int = 3) -> str:
 
 
 def band_label(band, scale: float, unit: str) -> str:
-    """A legend's words for an uncertainty band: ``5-95 %: lo .. hi unit (n = N)``."""
+    """A legend's words for an uncertainty band: ``5-95 %: lo .. hi unit (n = N)``
+    (a negative ``scale`` flips the band: its ends swap, so lo stays the lower)."""
     fail = f", {band.failed} failed" if band.failed else ""
-    size = max(abs(band.low), abs(band.high)) * scale
+    size = max(abs(band.low), abs(band.high)) * abs(scale)
+    low, high = (band.low, band.high) if scale >= 0 else (band.high, band.low)
 
     def g(value: float) -> str:
         # round-off (the exact model's zero asymmetry, 1e-14) prints as 0
         return "0" if abs(value * scale) <= 1e-9 * size else f"{value * scale:.3g}"
 
-    return f"5-95 %: {g(band.low)} .. {g(band.high)} {unit} (n = {band.samples}{fail})"
+    return f"5-95 %: {g(low)} .. {g(high)} {unit} (n = {band.samples}{fail})"
 
 
 def title(ax, text: str, preset: str) -> None:

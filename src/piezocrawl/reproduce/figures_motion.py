@@ -327,7 +327,8 @@ def band_asymmetry(figure, data, mc, preset: str) -> None:
 
 def band_trajectories(figure, data, mc, preset: str) -> None:
     """Fig. 20's bands: the Coulomb motion per cycle's 5-95 % band as a fan from the
-    start (its median's slope dashed), beside the measured motion per cycle."""
+    start, beside the measured motion per cycle (the backward gait's band and its
+    legend negative, as its curves are drawn)."""
     for ax, (direction, measured) in zip(figure.axes, MEASURED_PER_CYCLE.items(), strict=True):
         r = data[direction, "coulomb"]
         sign = -1.0 if direction == "backward" else 1.0
@@ -335,7 +336,7 @@ def band_trajectories(figure, data, mc, preset: str) -> None:
         cycles = (r.time - r.time[0]) / ((r.time[-1] - r.time[0]) / GAIT_CYCLES)
         ax.fill_between(r.time, sign * b.low * 1e3 * cycles, sign * b.high * 1e3 * cycles,
                         color="tab:red", alpha=0.15, lw=0,
-                        label=f"coulomb, {band_label(b, 1e3, 'mm/cycle')}")
+                        label=f"coulomb, {band_label(b, sign * 1e3, 'mm/cycle')}")
         ax.plot(r.time, float(measured) * cycles, "k:", lw=1.2,
                 label=f"measured {measured} mm/cycle")
         ax.legend(fontsize=7, frameon=False)

@@ -267,7 +267,9 @@ def optimize(spec: OptimizeSpec, trials: int | None = None, progress=None) -> Op
             records.append(trial)
             if progress is not None:
                 progress(trial)
-    feasible = [t for t in records if t.feasible]
+    # the base design is a candidate too (review: a feasible base beat a short run's
+    # best); it is the best only when no trial beats it
+    feasible = [t for t in (baseline, *records) if t.feasible]
     best = max(feasible, key=lambda t: t.objective) if feasible else None
     settings.update(seed=spec.seed, trials=n, optuna=optuna.__version__)
     return OptimizeResult(spec, records, best, baseline, time.process_time() - start, settings)

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..units import to_si
 from .parameters import SETTINGS, build_case, check_setting
 from .spec import Spec, spec_from_dict
 
@@ -200,9 +201,14 @@ def _check_design(study: Spec, objective: str) -> None:
         if not 1 <= k <= robot.n_actuators:
             raise ConfigError(f"vary.{p.name!r}: actuator {k} out of range (allowed "
                               f"1..{robot.n_actuators})")
-        if p.unit is not None or study.fixed["allow_out_of_rating"]:
+        if study.fixed["allow_out_of_rating"]:
             continue
         values = p.values if p.values is not None else (p.low, p.high)
+        if p.unit is not None:  # e.g. { min = 0, max = 0.4, unit = "kV" }: checked in volts
+            try:
+                values = [to_si(f"{v!r} {p.unit}", "V") for v in values]
+            except ValueError as exc:
+                raise ConfigError(f"vary.{p.name!r}.unit: {exc}") from None
         if min(values) < lo[k - 1] or max(values) > hi[k - 1]:
             raise ConfigError(
                 f"vary.{p.name!r}: {min(values):g} .. {max(values):g} V leaves the rating of "
