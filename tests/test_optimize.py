@@ -73,7 +73,11 @@ def test_written_robot_has_the_best_curvature(tmp_path):
     files = write_results(result, tmp_path)
     robot = load_robot(files["robot"])
     thickness = robot.laminates["mfc"].layers[2].thickness
-    assert thickness == pytest.approx(result.best.params[SUBSTRATE] * 1e-6, rel=1e-15)
+    # four trials rarely beat the paper's own 50.8 um (the peak at 49.7 um is flat):
+    # then the base design is the best, its thickness the base robot's
+    base = load_robot("paper").laminates["mfc"].layers[2].thickness
+    expected = result.best.params[SUBSTRATE] * 1e-6 if result.best.number >= 0 else base
+    assert thickness == pytest.approx(expected, rel=1e-15)
     alpha = robot.actuator_types["P2"].free_strain_per_volt
     gamma = abs(robot.laminates["mfc"].curvature_per_volt(alpha))
     assert gamma == pytest.approx(result.best.objective, rel=1e-12)

@@ -165,8 +165,8 @@ def test_the_table_is_the_one_main_wrote_before_the_compiled_readout():
     """``tests/data/studies_main_table.json`` is ``evaluate_chunk``'s table of its spec
     as written by main at dacc9b2 (before the rows were read out together, compiled):
     the same rows, types, statuses and messages, and the same numbers (bit for bit on
-    that commit; to 1e-12 of each column's scale here, so that a solver change of round-off alone does not
-    fail it: the regression set's tolerance)."""
+    that commit; to 1e-12 of each column's scale here, so that a solver change of
+    round-off alone does not fail it: the regression set's tolerance)."""
     import json
     from pathlib import Path
 
