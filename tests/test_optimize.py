@@ -272,6 +272,19 @@ def test_no_feasible_design_is_reported_not_written(tmp_path):
         write_results(result, tmp_path)
 
 
+def test_force_removes_an_earlier_runs_best_files(tmp_path):
+    """With --force, a run without a feasible design must not leave the previous run's
+    best robot and gait beside its summary (which says there is none)."""
+    feasible = optimize(optimize_spec_from_dict({
+        "trials": 1, "vary": {"drive.on_voltages[3]": {"min": 900, "max": 1000}}}))
+    assert set(write_results(feasible, tmp_path)) == {"robot", "gait", "trials", "summary"}
+    none = optimize(optimize_spec_from_dict({
+        "trials": 1, "vary": {"drive.on_voltages[3]": {"min": 900, "max": 1000}},
+        "fixed": {"gait": "backward"}}))
+    write_results(none, tmp_path, force=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "trials.csv"]
+
+
 def _paper_motion(on_voltages=None, curvature=0.0):
     """The paper's forward gait run directly (simulate_gait), not through the study."""
     robot = load_robot("paper")

@@ -154,6 +154,11 @@ def write_results(result, out_dir: str | Path, force: bool = False) -> dict[str,
     written["summary"] = out / "summary.json"
     text = json.dumps(summary(result), indent=2, allow_nan=False, default=str)
     written["summary"].write_text(text + "\n", encoding="utf-8")
+    # an earlier run's best files beside this run's summary would read as this run's:
+    # gone (only with force can they exist here, check_out_dir refuses otherwise)
+    for stale in ("best_robot.toml", "best_gait.toml"):
+        if out / stale not in written.values() and (out / stale).is_file():
+            (out / stale).unlink()
     return written
 
 
