@@ -472,3 +472,33 @@ def test_contact_runs_are_the_maximal_runs_of_contact_nodes():
                     j += 1
                 want.append((i, j))
         assert _runs(contact) == want
+
+
+def test_a_failed_banded_first_qp_falls_back_to_clarabel(monkeypatch):
+    """When the banded kernel does not converge (forced here on every call), the first
+    QP is Clarabel's on the kernel's own linear term, and the certified equilibria are
+    the ones the banded proposals lead to (the review found this fallback untested)."""
+    import dataclasses
+
+    from piezocrawl import _qp
+
+    robot = load_robot("paper")
+    sets = [[300, 300, 1000, 300, 300], [0, 0, 1000, 0, 0], [300, 0, 1000, 0, 300],
+            [120, -40, 500, 200, 0], [360, 360, -500, 360, 360]]
+    plain = [solve(robot, v) for v in sets]
+    real = _qp.QPStructure.solve_coarse
+    calls = []
+
+    def failing(self, tab):
+        ip = real(self, tab)
+        calls.append(ip.load)
+        return dataclasses.replace(ip, status=ip.status + 100) if ip.converged else ip
+
+    monkeypatch.setattr(_qp.QPStructure, "solve_coarse", failing)
+    forced = [solve(robot, v) for v in sets]
+    assert calls
+    for a, b in zip(plain, forced, strict=True):
+        assert a.success and b.success
+        assert [c.kind for c in a.contacts] == [c.kind for c in b.contacts]
+        np.testing.assert_allclose(b.height(b.grid(301)), a.height(a.grid(301)),
+                                   rtol=0, atol=1e-12)

@@ -424,3 +424,38 @@ def test_warm_start_extrapolates_by_hand():
     assert solver_module.warm_start(other, prev) == [prev]
     assert solver_module.warm_start(None, prev) == [prev]
     assert solver_module.warm_start(older, None) == []
+
+
+def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeypatch):
+    """The fused warm kernel answers REFERENCE where the reference would raise (a lookup
+    it cannot make compiled); ``_beam.solve_checked`` then runs the four reference calls.
+    Forced here on every call: each result must be the same bits as without it (the
+    review found this fallback never exercised)."""
+    from piezocrawl import _beam, _kernel, _warm
+
+    robot = load_robot("paper")
+    sets = [[300, 300, 1000, 300, 300], [0, 0, 1000, 0, 0], [300, 0, 1000, 0, 300],
+            [120, -40, 500, 200, 0]]
+    plain = [solve(robot, v) for v in sets]
+    ramp = [[0.3 * v, 0.3 * v, v, 0.3 * v, 0.3 * v] for v in np.linspace(500, 1000, 8)]
+    # warm-started along a ramp: the lean path, where the fused kernel runs
+    plain_chain = [eq.height(eq.grid(301)).tolist() for eq in iter_solutions(robot, ramp)]
+    real = _warm.solve_checked
+    calls = []
+
+    def referenced(*args):
+        out = real(*args).copy()
+        out[0] = _kernel.REFERENCE
+        calls.append(1)
+        return out
+
+    _beam._kernel_module()
+    monkeypatch.setattr(_beam._WARM, "solve_checked", referenced)
+    forced = [solve(robot, v) for v in sets]
+    forced_chain = [eq.height(eq.grid(301)).tolist() for eq in iter_solutions(robot, ramp)]
+    assert calls, "the fused kernel was never called"
+    for a, b in zip(plain, forced, strict=True):
+        assert a.success and b.success
+        assert a.height(a.grid(301)).tolist() == b.height(b.grid(301)).tolist()
+        assert [c.force for c in a.contacts] == [c.force for c in b.contacts]
+    assert plain_chain == forced_chain
