@@ -28,14 +28,13 @@ from __future__ import annotations
 
 import itertools
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError
 from ..units import to_si
 from .parameters import SETTINGS, build_case, check_setting
-from .spec import Spec, spec_from_dict
+from .spec import Spec, read_spec_file, spec_from_dict
 
 OBJECTIVES = {
     "per_cycle_m": "steady motion per cycle of the Coulomb gait at the nominal point, m",
@@ -103,14 +102,8 @@ class OptimizeSpec:
 
 def load_optimize_spec(path: str | Path) -> OptimizeSpec:
     """Read and validate an optimize spec file (see the module docstring)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"SPEC: {str(path)!r} is not a file")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return optimize_spec_from_dict(data, base_dir=path.parent)
+    data, base_dir = read_spec_file(path)
+    return optimize_spec_from_dict(data, base_dir=base_dir)
 
 
 def optimize_spec_from_dict(data: dict, base_dir: str | Path = ".") -> OptimizeSpec:

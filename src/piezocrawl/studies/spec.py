@@ -87,6 +87,13 @@ class Spec:
 
 def load_spec(path: str | Path) -> Spec:
     """Read and validate a spec file (see the module docstring)."""
+    data, base_dir = read_spec_file(path)
+    return spec_from_dict(data, base_dir=base_dir)
+
+
+def read_spec_file(path: str | Path) -> tuple[dict, Path]:
+    """A spec file parsed (``SPEC`` not a file, or not TOML: a ``ConfigError``) and its
+    directory, which relative paths in it are read from (a sweep's or an optimize spec)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"SPEC: {str(path)!r} is not a file")
@@ -94,7 +101,7 @@ def load_spec(path: str | Path) -> Spec:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return spec_from_dict(data, base_dir=path.parent)
+    return data, path.parent
 
 
 def spec_from_dict(data: dict, base_dir: str | Path = ".") -> Spec:
@@ -204,4 +211,4 @@ def _parameter(name: str, spec, design: str) -> Parameter:
 
 
 __all__ = ["DESIGNS", "DEFAULT_CHUNK", "FIXED_DEFAULTS", "OUTPUTS", "Parameter", "Spec",
-           "load_spec", "spec_from_dict"]
+           "load_spec", "read_spec_file", "spec_from_dict"]
