@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 from ..errors import PiezocrawlError
@@ -24,22 +25,36 @@ def cmd_sweep(args) -> int:
             f"--scheduler: expected an address such as tcp://HOST:PORT, got {args.scheduler!r}"
         )
     spec = load_spec(args.spec)
-    done = run_sweep(
-        spec,
-        Path(args.out_file),
-        resume=args.resume,
-        force=args.force,
-        workers=args.workers,
-        chunk=args.chunk,
-        scheduler=args.scheduler,
-        progress=not args.quiet,
-    )
+    # SIGTERM (a batch system's kill, `timeout`) ends the sweep as Ctrl-C does, through
+    # the runner's clean-up: its workers stop, the written chunks stay for --resume
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        done = run_sweep(
+            spec,
+            Path(args.out_file),
+            resume=args.resume,
+            force=args.force,
+            workers=args.workers,
+            chunk=args.chunk,
+            scheduler=args.scheduler,
+            progress=not args.quiet,
+        )
+    except KeyboardInterrupt:
+        print(f"interrupted; the finished chunks are kept: run again with --resume to "
+              f"finish {args.out_file}")
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     resumed = f", {done.resumed_chunks} resumed" if done.resumed_chunks else ""
     print(
         f"{done.rows} configurations in {done.chunks} chunks{resumed}; "
         f"{done.failed_rows} failed (success false, with their message); written: {done.out}"
     )
     return 0
+
+
+def _terminated(signum, frame):
+    raise KeyboardInterrupt
 
 
 def add_command(parser: Parser) -> None:

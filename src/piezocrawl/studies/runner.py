@@ -12,12 +12,16 @@ an existing Dask cluster, every chunk written as it finishes (:mod:`.writer`).
   elsewhere); the client writes each chunk's part when its result arrives, once per
   future, and writing a part is idempotent anyway.
 - A progress bar (tqdm, stderr) counts rows.
+- Interrupted (Ctrl-C; ``piezocrawl sweep`` turns SIGTERM into the same exit), the
+  local pool's queued chunks are cancelled and its workers stopped, so no idle worker
+  outlives the sweep; the chunks written so far stay for ``--resume``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import signal
 import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -134,7 +138,9 @@ def _local(spec, jobs, n_act, workers, scheduler):
             yield k, evaluate_chunk(spec, ids, vals, n_act)
         return
     queue = list(jobs)
-    with ProcessPoolExecutor(workers) as pool:
+    pool = ProcessPoolExecutor(workers, initializer=_worker_signals)
+    completed = False
+    try:
         running = {}
         while queue or running:
             while queue and len(running) < IN_FLIGHT_PER_WORKER * workers:
@@ -143,6 +149,34 @@ def _local(spec, jobs, n_act, workers, scheduler):
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
                 yield running.pop(future), future.result()
+        completed = True
+    finally:
+        if completed:
+            pool.shutdown()
+        else:  # an interrupt, a failed write, or the generator closed early
+            _stop(pool)
+
+
+def _worker_signals() -> None:
+    """A pool worker leaves interrupts to the sweep's process, which stops it: Ctrl-C
+    reaches the whole process group, and a SIGTERM handler inherited from the CLI
+    would turn :func:`_stop`'s terminate into an exception the worker outlives."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel the queued chunks and end the running workers now (a chunk in a worker
+    is lost, not written: ``--resume`` runs it again)."""
+    if hasattr(pool, "terminate_workers"):  # Python >= 3.14
+        pool.terminate_workers()
+        return
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in workers:
+        process.terminate()
+    for process in workers:
+        process.join(5)
 
 
 def _dask(spec, jobs, n_act, workers, scheduler):
