@@ -17,6 +17,7 @@ from piezocrawl import load_robot
 from piezocrawl.errors import ConfigError
 from piezocrawl.uncertainty import (
     Distribution,
+    PartialFailure,
     band_of,
     check_distributions,
     monte_carlo,
@@ -171,3 +172,28 @@ def test_the_percentile_error_is_the_spread_of_repeated_percentiles(m):
         spread = np.std(np.quantile(draws, p, axis=1))
         estimate = np.mean([percentile_error(x, p) for x in draws])
         assert estimate / spread == pytest.approx(1.0, abs=0.15), p
+
+
+def test_a_partial_failure_costs_only_the_predictions_that_failed():
+    # two predictions of mu; the second "fails" above mu = 0.4, as one gait of a sample
+    # can while its other predictions stand: only the second loses those samples
+    def predict(case, memory):
+        out = {"mu": case.mu}
+        if case.mu > 0.4:
+            raise PartialFailure(out, {"twice_mu": "no equilibrium (a test)"})
+        return {**out, "twice_mu": 2 * case.mu}
+
+    d = Distribution("mu", "uniform", 0.1, centre=0.4, source="a test")
+    mc = monte_carlo(predict, [d], n=40, seed=3)
+    above = int(np.sum(mc.inputs[:, 0] > 0.4))
+    assert 0 < above < 40
+    assert mc.band("mu").failed == 0 and mc.band("mu").samples == 40
+    assert mc.band("twice_mu").failed == above
+    assert np.array_equal(mc.outputs["twice_mu"][mc.inputs[:, 0] <= 0.4],
+                          2 * mc.inputs[mc.inputs[:, 0] <= 0.4, 0])
+    assert len(mc.failures) == above and "twice_mu: no equilibrium" in mc.failures[0][1]
+    # the nominal (mu = 0.4 exactly) is computed; one above the range fails as NaN
+    assert mc.nominal["twice_mu"] == 0.8
+    shifted = monte_carlo(predict, [Distribution("mu", "uniform", 0.05, centre=0.5,
+                                                 source="a test")], n=8, seed=3)
+    assert math.isnan(shifted.nominal["twice_mu"]) and shifted.nominal["mu"] == 0.5

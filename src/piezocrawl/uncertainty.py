@@ -23,8 +23,11 @@ Latin hypercube they are typically an upper estimate; below ~64 samples the 5 % 
 
 A sample fails when its robot is invalid (a spread reaching past a field's range, e.g.
 a negative free strain), when the prediction raises a piezocrawl error (no certified
-equilibrium) or where a prediction is not finite; failed samples are counted per
-prediction and left out of its percentiles (the count says how far to trust them).
+equilibrium) or where a prediction is not finite. A prediction function that computes
+several things may fail only some of them by raising :class:`PartialFailure` with the
+values it has (one gait that finds no equilibrium then costs only its own numbers).
+Failures are counted per prediction and left out of its percentiles (the count says
+how far to trust them); :attr:`MonteCarlo.failures` keeps each failed sample's message.
 
 >>> d = Distribution("mu", "uniform", 0.1, centre=0.4, source="an example")
 >>> mc = monte_carlo(lambda case, memory: {"mu": case.mu}, [d], n=100, seed=1)
@@ -106,6 +109,17 @@ class Distribution:
             return f"uniform {centre - s:.4g} .. {centre + s:.4g} {self.unit}".rstrip()
         rel = f" ({100 * self.spread:.3g} %)" if self.relative else ""
         return f"normal {centre:.4g} +- {s:.3g}{rel} {self.unit}".rstrip()
+
+
+class PartialFailure(PiezocrawlError):
+    """Raised by a prediction function when some of its predictions failed:
+    ``values`` has the ones it computed, ``messages`` each failed one's reason, by name
+    (the failed ones are NaN in the sample)."""
+
+    def __init__(self, values: dict[str, float], messages: dict[str, str]):
+        self.values = dict(values)
+        self.messages = dict(messages)
+        super().__init__("; ".join(f"{k}: {m}" for k, m in self.messages.items()))
 
 
 def _finite(value) -> bool:
@@ -323,13 +337,19 @@ def monte_carlo(predict: Predict, distributions: Sequence[Distribution], *,
     inputs = np.column_stack([d.values(c, u[:, j]) for j, (d, c) in
                               enumerate(zip(dists, centres, strict=True))])
     names = spec.names
-    nominal = predict(build_case(spec, names, centres), {})
+    try:
+        nominal = predict(build_case(spec, names, centres), {})
+    except PartialFailure as error:  # the nominal's failed predictions are NaN
+        nominal = {**error.values, **dict.fromkeys(error.messages, math.nan)}
     outputs = {k: np.full(n, math.nan) for k in nominal}
     failures = []
     memory: dict = {}
     for k in range(n):
         try:
             got = predict(build_case(spec, names, inputs[k]), memory)
+        except PartialFailure as error:
+            failures.append((k, " ".join(str(error).split())))
+            got = error.values
         except PiezocrawlError as error:
             failures.append((k, " ".join(str(error).split())))
             got = {}

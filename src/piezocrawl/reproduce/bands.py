@@ -33,9 +33,10 @@ import warnings
 
 from .. import closed_forms as cf
 from ..asymmetry import asymmetry_of
+from ..errors import PiezocrawlError
 from ..gait import paper_gait, simulate_gait
 from ..solver import solve
-from ..uncertainty import Distribution, MonteCarlo, monte_carlo
+from ..uncertainty import Distribution, MonteCarlo, PartialFailure, monte_carlo
 from .hypotheses import platform_edges, scale_forces
 from .paper_numbers import fig
 from .quantities import FREE_CANTILEVER_MEASURED, INCLINE_FRICTION
@@ -160,8 +161,15 @@ def predict(case, memory: dict) -> dict[str, float]:
             out[f"asymmetry[{tag}]"] = a.exact_ratio_left if a.right_half > 0 else math.nan
     for t in FREE_CANTILEVER_MEASURED:
         out[f"free_tip_m[{t}]"] = free_tip(robot, t)
-    out["forward_per_cycle_m"] = _gait(case, "forward")
-    out["backward_per_cycle_m"] = -_gait(case, "backward")
+    failed = {}
+    for name, direction, sign in (("forward_per_cycle_m", "forward", 1.0),
+                                  ("backward_per_cycle_m", "backward", -1.0)):
+        try:  # a gait that finds no certified equilibrium costs only its own number
+            out[name] = sign * _gait(case, direction)
+        except PiezocrawlError as error:
+            failed[name] = str(error)
+    if failed:
+        raise PartialFailure(out, failed)
     return out
 
 
