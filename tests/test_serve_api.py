@@ -174,6 +174,40 @@ def test_grounds_are_the_solvers(server, ground, kwargs):
         assert len(d["ground"]["platforms"]) == 5
 
 
+PROFILE_TEXT = "-300:0,-20:0,-20:0.4,300:0.4"  # a 0.4 mm step left of the centre
+
+
+def test_a_profile_ground_is_the_solvers_and_is_drawn(server):
+    from piezocrawl.ground import Profile
+
+    # the same floor written as the solver's Profile (m), not through parse_profile
+    floor = Profile((-0.3, -0.02, -0.02, 0.3), (0.0, 0.0, 0.0004, 0.0004))
+    v = [0, 300, 1000, 300, 300]
+    d = post(server, "/api/state", {"voltages": v, "ground": {"kind": "profile",
+                                                              "text": PROFILE_TEXT}}).json()
+    eq = solve(load_robot("paper"), v, ground=floor)
+    np.testing.assert_allclose(d["actuator_forces_N"], eq.actuator_contact_force,
+                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(d["y_m"], eq.height(np.asarray(d["x_m"])), atol=1e-12)
+    assert d["ground"] == {"kind": "profile", "profile": [[-0.3, 0.0], [-0.02, 0.0],
+                                                          [-0.02, 0.0004], [0.3, 0.0004]]}
+    # the strip rests on the floor: above it everywhere, on it where a contact is
+    assert np.all(np.asarray(d["y_m"]) >= floor(np.asarray(d["x_m"])) - 1e-12)
+    assert any(c["x_start_m"] > -0.02 for c in d["contacts"])  # on the raised part
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [("-300:0,300", "profile vertex 2"), ("-100:0,100:0", "covers -100 .. 100 mm"),
+     ("-300:0,nan:1,300:0", "profile vertex 2 x"), ("300:0,-300:0", "positions must not")],
+    ids=["no height", "short", "nan", "decreasing"],
+)
+def test_a_bad_profile_is_refused_naming_the_vertex(server, text, field):
+    r = post(server, "/api/state", {"voltages": [0] * 5,
+                                    "ground": {"kind": "profile", "text": text}})
+    assert r.status_code == 422 and field in r.json()["error"], r.json()
+
+
 def test_gait_is_simulate_gaits(server):
     d = post(server, "/api/gait", {"gait": "forward", "cycles": 2, "mu": 0.3}).json()
     robot = load_robot("paper")
@@ -183,6 +217,20 @@ def test_gait_is_simulate_gaits(server):
     assert d["steady_per_cycle_m"] == pytest.approx(res.steady_per_cycle, rel=1e-9)
     assert [s["anchor"] for s in d["steps"]] == [s.anchor for s in res.steps]
     assert len(d["frames"]) == 5 and d["frames"][0]["label"] == "rest"
+
+
+def test_a_gait_on_a_profile_is_simulate_gaits_and_carries_the_floor(server):
+    from piezocrawl.ground import Profile
+
+    floor = Profile((-0.3, -0.02, -0.02, 0.3), (0.0, 0.0, 0.0004, 0.0004))
+    d = post(server, "/api/gait", {"gait": "forward", "cycles": 1, "mode": "ideal",
+                                   "ground": {"kind": "profile", "text": PROFILE_TEXT}}).json()
+    robot = load_robot("paper")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = simulate_gait(robot, paper_gait(robot), cycles=1, mode="ideal", ground=floor)
+    assert d["steady_per_cycle_m"] == pytest.approx(res.steady_per_cycle, rel=1e-9)
+    assert d["ground"]["profile"][2] == [-0.02, 0.0004]
 
 
 def test_custom_gait_is_a_gait_files(server, tmp_path):

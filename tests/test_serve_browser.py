@@ -139,6 +139,28 @@ def test_robot_file_with_a_typo_shows_the_field_error(page, shots):
     screenshot(page, shots, "04-robot-typo")
 
 
+def test_an_uneven_floor_is_solved_and_drawn(page, shots):
+    from piezocrawl.ground import Profile
+
+    rev = revision(page)
+    page.select_option("[data-testid=ground-kind]", "profile")
+    # the field's default: a 0.5 mm step up at the centre, written as the solver's Profile
+    assert page.input_value("[data-testid=ground-param]") == "-300:0,0:0,0:0.5,300:0.5"
+    page.wait_for_function(f"Number(document.getElementById('shape').dataset.revision) > {rev}")
+    page.wait_for_function("piezo.inflight === false && piezo.pending === false")
+    eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300],
+               ground=Profile((-0.3, 0.0, 0.0, 0.3), (0.0, 0.0, 0.0005, 0.0005)))
+    np.testing.assert_allclose(scales(page), eq.actuator_contact_force, rtol=1e-9, atol=1e-12)
+    # the floor is drawn in the shape and the true-scale views, with its step
+    for view in ("shape", "shape-true"):
+        floor = page.locator(f"#{view} [data-testid=ground-profile]")
+        assert floor.count() == 1
+        ys = {p.split(",")[1] for p in floor.get_attribute("points").split()}
+        assert len(ys) == 2  # two levels: 0 and the step's top
+    assert page.errors == []
+    screenshot(page, shots, "05-uneven-floor")
+
+
 def test_gait_animation_runs_and_per_cycle_is_simulate_gaits(page, shots):
     page.click("[data-testid=run-gait]")
     page.wait_for_function(
@@ -154,4 +176,4 @@ def test_gait_animation_runs_and_per_cycle_is_simulate_gaits(page, shots):
     assert int(page.get_attribute("[data-testid=animation]", "data-frame")) > first + 5
     assert page.locator("[data-testid=steps] tr").count() == 1 + 4 + 1
     assert page.errors == []
-    screenshot(page, shots, "05-gait")
+    screenshot(page, shots, "06-gait")

@@ -224,6 +224,23 @@ def parse_platforms(text: str) -> Platforms:
     return Platforms(tuple(items))
 
 
+def parse_profile(text: str) -> Profile:
+    """``"X_MM:HEIGHT_MM,..."`` (the explorer's form, vertices left to right) as a
+    :class:`Profile`; positions in mm from the robot's centre.
+
+    >>> parse_profile("-300:0, 0:0, 0:0.5, 300:0.5").height[2]
+    0.0005
+    """
+    xs, hs = [], []
+    for k, part in enumerate(p.strip() for p in text.split(",")):
+        fields = part.split(":")
+        if len(fields) != 2:
+            raise ConfigError(f"profile vertex {k + 1} ({part!r}): expected X_MM:HEIGHT_MM")
+        xs.append(_finite(f"profile vertex {k + 1} x", fields[0]) * MM)
+        hs.append(_finite(f"profile vertex {k + 1} height", fields[1]) * MM)
+    return Profile(tuple(xs), tuple(hs))
+
+
 def load_profile(path) -> Profile:
     """A CSV file with the columns ``x_mm,height_mm`` (a header row, then one vertex per
     row) as a :class:`Profile`."""

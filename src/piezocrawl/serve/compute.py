@@ -19,6 +19,7 @@ import numpy as np
 from ..asymmetry import asymmetry_of
 from ..config import preset_path
 from ..gait import simulate_gait
+from ..ground import parse_profile
 from ..solver import Prepared, solve
 from . import limits as lim
 from .forms import GaitRequest, StateRequest, gait_request, make_ground, state_request
@@ -213,14 +214,19 @@ def _readings(eq, x: np.ndarray) -> dict:
     }
 
 
-def _ground_outline(eq, req: StateRequest) -> dict:
-    """What the page draws as the ground: platforms' tops, or a plain line."""
+def _ground_outline(eq, req) -> dict:
+    """What the page draws as the ground: platforms' tops, a profile's vertices
+    ``[[x, height], ...]`` (m), or a plain line."""
     kind = req.ground[0]
-    if kind in ("rig", "platforms"):
+    if kind in ("rig", "platforms") and eq is not None:
         heights = eq.platform_heights or ()
         return {"kind": kind, "platforms": [
             [p.start, p.end, heights[k] if k < len(heights) else p.height]
             for k, p in enumerate(eq.ground)]}
+    if kind == "profile":
+        profile = parse_profile(req.ground[1])
+        return {"kind": kind, "profile": [[x, h] for x, h in
+                                          zip(profile.x, profile.height, strict=True)]}
     return {"kind": kind}
 
 
@@ -242,6 +248,7 @@ def gait(req: GaitRequest) -> dict:
     summary["labels"] = list(req.labels)
     summary["states_V"] = [list(s) for s in req.states]
     summary["frames"] = _frames(robot, res)
+    summary["ground"] = _ground_outline(res.equilibria[-1] if res.equilibria else None, req)
     return clean(summary)
 
 

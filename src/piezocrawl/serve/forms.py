@@ -18,7 +18,7 @@ from pydantic import ValidationError
 
 from ..errors import ConfigError
 from ..gait import Gait, GaitSpec, paper_gait
-from ..ground import Foundation, paper_rig, parse_platforms
+from ..ground import Foundation, paper_rig, parse_platforms, parse_profile
 from . import limits as lim
 from .inputs import (
     CLAMPS,
@@ -145,8 +145,10 @@ def masses_of(robot, data: dict) -> tuple[tuple[float, float], ...]:
 
 def ground_spec(robot, data: dict) -> tuple:
     """``ground``: ``{"kind": "flat"}``, ``{"kind": "rig", "stiffness": N/m or null}``,
-    ``{"kind": "platforms", "text": "START_MM:END_MM[:K],..."}`` or ``{"kind":
-    "foundation", "modulus": N/m^3}``; checked by building it once."""
+    ``{"kind": "platforms", "text": "START_MM:END_MM[:K],..."}``, ``{"kind":
+    "profile", "text": "X_MM:HEIGHT_MM,..."}`` (a rigid piecewise-linear floor, which
+    must span the strip) or ``{"kind": "foundation", "modulus": N/m^3}``; checked by
+    building it once."""
     spec = data.get("ground", {"kind": "flat"})
     if not isinstance(spec, dict):
         raise RequestError("ground: expected an object with a kind", "ground")
@@ -158,19 +160,22 @@ def ground_spec(robot, data: dict) -> tuple:
         known_keys(spec, ("kind", "stiffness"), "ground.")
         out = ("rig", number(spec, "stiffness", *lim.STIFFNESS_RANGE, "N/m", where="ground.",
                              optional=True))
-    elif kind == "platforms":
+    elif kind in ("platforms", "profile"):
         known_keys(spec, ("kind", "text"), "ground.")
         text = spec.get("text")
         if not isinstance(text, str) or len(text) > 2000:
-            raise RequestError("ground.text: expected START_MM:END_MM[:STIFFNESS],... "
-                               "(at most 2000 characters)", "ground.text")
-        out = ("platforms", text)
+            form = "START_MM:END_MM[:STIFFNESS]" if kind == "platforms" else "X_MM:HEIGHT_MM"
+            raise RequestError(f"ground.text: expected {form},... (at most 2000 "
+                               "characters)", "ground.text")
+        out = (kind, text)
     else:
         known_keys(spec, ("kind", "modulus"), "ground.")
         out = ("foundation", number(spec, "modulus", *lim.MODULUS_RANGE, "N/m^3",
                                     where="ground."))
     try:
-        make_ground(robot, out)
+        ground = make_ground(robot, out)
+        if kind == "profile":
+            ground.check_covers(-robot.total_length / 2, robot.total_length / 2)
     except ConfigError as exc:
         raise RequestError(f"ground: {exc}", "ground") from None
     return out
@@ -189,6 +194,8 @@ def make_ground(robot, spec: tuple):
                          stiffness=spec[1])
     if kind == "platforms":
         return parse_platforms(spec[1])
+    if kind == "profile":
+        return parse_profile(spec[1])
     return Foundation(spec[1])
 
 

@@ -25,7 +25,7 @@ from .limits import RequestError
 
 CLAMPS = (None, "left", "right", "both")
 MODES = ("coulomb", "ideal")
-GROUND_KINDS = ("flat", "rig", "platforms", "foundation")
+GROUND_KINDS = ("flat", "rig", "platforms", "profile", "foundation")
 
 
 def parse_body(body: bytes) -> dict:

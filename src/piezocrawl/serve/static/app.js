@@ -153,14 +153,15 @@ function groundSpec() {
   const kind = $("ground-kind").value, param = $("ground-param").value;
   if (kind === "rig") return {kind: "rig"};
   if (kind === "rig-springs") return {kind: "rig", stiffness: Number(param)};
-  if (kind === "platforms") return {kind: "platforms", text: param};
+  if (kind === "platforms" || kind === "profile") return {kind, text: param};
   if (kind === "foundation") return {kind: "foundation", modulus: Number(param)};
   return {kind: "flat"};
 }
 function groundKindChanged() {
   const kind = $("ground-kind").value, p = $("ground-param"), l = $("ground-param-label");
   const set = {"rig-springs": ["stiffness (N/m)", "5000"], platforms: ["mm START:END[:K],...",
-    "-245:-155,-145:-55,-45:45,55:145,155:245"], foundation: ["modulus (N/m^3)", "1e8"]}[kind];
+    "-245:-155,-145:-55,-45:45,55:145,155:245"], profile: ["mm X:HEIGHT,... (left to right)",
+    "-300:0,0:0,0:0.5,300:0.5"], foundation: ["modulus (N/m^3)", "1e8"]}[kind];
   $("ground-param-row").classList.toggle("hidden", !set);
   l.textContent = set ? set[0] : "";
   if (set) p.value = set[1];
@@ -256,10 +257,30 @@ function drawGround(svg, d, sx, sy, f) {
       svg.append(sv("rect", {x: sx(a), y: sy(h), width: sx(b) - sx(a), height: Math.max(3, f.top + f.h - sy(h)),
         fill: "#e5e7eb", stroke: "#6b7280"}));
     }
+  } else if (g.profile) {
+    groundLine(svg, g, sx, sy, f);
   } else {
     svg.append(sv("line", {x1: f.left, x2: 900 - f.right, y1: sy(0), y2: sy(0), class: "ground",
       "stroke-dasharray": g.kind === "foundation" ? "6 3" : ""}));
   }
+}
+function groundLine(svg, g, sx, sy, f) {
+  // the floor as a line: a profile's vertices (clipped to the view), else y = 0
+  if (!g || !g.profile) {
+    svg.append(sv("line", {x1: f.left, x2: 900 - f.right, y1: sy(0), y2: sy(0), class: "ground"}));
+    return;
+  }
+  const lo = f.left, hi = 900 - f.right;
+  const pts = g.profile.map(([x, h]) => [Math.min(hi, Math.max(lo, sx(x))), sy(h)]);
+  svg.append(sv("polyline", {points: pts.map(([a, b]) => `${a.toFixed(2)},${b.toFixed(2)}`).join(" "),
+    fill: "none", class: "ground", "data-testid": "ground-profile"}));
+}
+function profileRange(g) {
+  // the floor's heights over the strip, so a view's y range includes them
+  if (!g || !g.profile) return [0, 0];
+  const half = piezo.robot.length_m / 2;
+  const hs = g.profile.filter(([x]) => x >= -half && x <= half).map(([, h]) => h);
+  return [Math.min(0, ...hs), Math.max(0, ...hs)];
 }
 function drawState(d) {
   if (!d.x_m) { drawWarnings(d); return; }
@@ -274,19 +295,20 @@ function drawState(d) {
 }
 function drawTrue(d) {
   const svg = $("shape-true"), f = frame(svg, 70, 56, 14, 8, 22);
-  const ymax = Math.max(...d.y_m), ymin = Math.min(0, ...d.y_m);
+  const ymax = Math.max(...d.y_m), ymin = Math.min(profileRange(d.ground)[0], ...d.y_m);
   const mmpx = f.w / (piezo.robot.length_m * 1000);           // px per mm, both axes
   const base = f.top + f.h - 4;
   const sy = (y) => base - (y - ymin) * 1000 * mmpx;
   xAxis(svg, f);
-  svg.append(sv("line", {x1: f.left, x2: 900 - f.right, y1: sy(0), y2: sy(0), class: "ground"}));
+  groundLine(svg, d.ground, f.sx, sy, f);
   stripPaths(svg, d, f.sx, sy, 1.5);
   svg.append(sv("text", {x: 4, y: f.top + 10}, "true scale"));
   svg.append(sv("text", {x: 4, y: f.top + 24}, `max ${fmt(ymax * 1000, 2)} mm`));
 }
 function drawShape(d) {
   const svg = $("shape"), f = frame(svg, 230);
-  let ymax = Math.max(1e-6, ...d.y_m), ymin = Math.min(0, ...d.y_m);
+  const floor = profileRange(d.ground);
+  let ymax = Math.max(1e-6, floor[1], ...d.y_m), ymin = Math.min(floor[0], ...d.y_m);
   if (d.ground && d.ground.platforms) for (const p of d.ground.platforms) ymin = Math.min(ymin, p[2]);
   const span = ymax - ymin, pad = 0.08 * span;
   const sy = (y) => f.top + f.h - (y - ymin + pad) / (span + 2 * pad) * f.h;
@@ -563,10 +585,12 @@ function drawFrame(g, t) {
   const svg = $("anim");
   svg.setAttribute("data-frame", Number(svg.getAttribute("data-frame")) + 1);
   const f = frame(svg, 150, 56, 14, 12, 22);
-  const ymax = Math.max(...frames.flatMap((fr) => fr.y_m)), ymin = Math.min(0, ...frames.flatMap((fr) => fr.y_m));
+  const floor = profileRange(g.ground);
+  const ymax = Math.max(floor[1], ...frames.flatMap((fr) => fr.y_m));
+  const ymin = Math.min(floor[0], ...frames.flatMap((fr) => fr.y_m));
   const sy = (v) => f.top + f.h - (v - ymin) / (ymax - ymin || 1) * f.h * 0.9;
   xAxis(svg, f);
-  svg.append(sv("line", {x1: f.left, x2: 900 - f.right, y1: sy(0), y2: sy(0), class: "ground"}));
+  groundLine(svg, g.ground, f.sx, sy, f);
   stripPaths(svg, {x_m: x, y_m: y, s_m: a.s_m}, f.sx, sy);
   svg.append(sv("text", {x: 4, y: f.top + 4}, "exaggerated"));
   const label = u < 0.5 ? a.label : b.label;
