@@ -189,11 +189,13 @@ def constraint(spec: OptimizeSpec, trial: Trial) -> float:
 
 
 def _distributions(spec: OptimizeSpec) -> dict:
-    from optuna.distributions import CategoricalDistribution, FloatDistribution
+    from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
 
     out = {}
     for p in spec.study.parameters:
-        if p.values is not None:
+        if p.kind == "count" and p.low is not None:  # an ordered integer: TPE models it so
+            out[p.name] = IntDistribution(int(p.low), int(p.high))
+        elif p.values is not None:
             out[p.name] = CategoricalDistribution(tuple(dict.fromkeys(p.values)))
         else:
             out[p.name] = FloatDistribution(p.low, p.high, log=p.log)

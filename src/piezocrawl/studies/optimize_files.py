@@ -3,8 +3,9 @@
 In the output directory (:data:`FILES`):
 
 - ``best_robot.toml``: the base robot file with the best design's robot-file fields
-  written in (in the spec's units), the fixed residual curvature on every segment, and
-  the fixed ``masses`` and ``end_mass`` as ``[[payloads]]``, so that
+  written in (in the spec's units), with ``n_actuators`` the counted robot's segments,
+  payloads and ``[drive]`` (SI numbers) in place of the base's, the fixed residual
+  curvature on every segment, and the fixed ``masses`` and ``end_mass`` as ``[[payloads]]``, so that
   :func:`~piezocrawl.config.load_robot` gives the robot the optimiser evaluated;
 - ``best_gait.toml``: the gait it ran, written out (physical voltages; a gait file);
 - ``trials.csv``: one row per trial (parameters, objective, margin, energy, the motion
@@ -25,7 +26,8 @@ import math
 from pathlib import Path
 
 from ..errors import PiezocrawlError
-from .parameters import build_case, case_settings, set_path
+from .count import COUNT
+from .parameters import build_case, build_robot, case_settings, set_path
 
 FILES = ("best_robot.toml", "best_gait.toml", "trials.csv", "summary.json")
 
@@ -51,6 +53,9 @@ def best_robot_data(spec, params: dict) -> dict:
     units = {p.name: p.unit for p in spec.study.parameters}
     for name, value in paths.items():
         set_path(data, name, value if units.get(name) is None else f"{value!r} {units[name]}")
+    if settings[COUNT] is not None:
+        _write_count(data, build_robot(spec.study, paths, {**settings, "mass_factor": 1.0,
+                                                           "residual_curvature": None}))
     if settings["residual_curvature"] is not None:
         for segment in data.get("segments", []):
             segment["residual_curvature"] = settings["residual_curvature"]
@@ -63,6 +68,16 @@ def best_robot_data(spec, params: dict) -> dict:
     data["description"] = (f"{data.get('description', '')} -- best design of piezocrawl "
                            f"optimize: {shown}").lstrip(" -")
     return data
+
+
+def _write_count(data: dict, robot) -> None:
+    """The counted robot's segments, payloads and drive (:mod:`.count`) in place of the
+    base file's, in SI numbers as the robot holds them (so the file gives that robot)."""
+    data["segments"] = [s.model_dump(exclude_defaults=True) for s in robot.segments]
+    data["payloads"] = [p.model_dump() for p in robot.payloads]
+    if robot.drive is not None:
+        data["drive"] = robot.drive.model_dump()
+    data["name"] = robot.name
 
 
 def _gait_toml(gait) -> str:

@@ -17,7 +17,9 @@ robot-file field's ``unit``; or ``values = [...]``, a categorical choice), plus:
 
 ``[vary]`` takes the design parameters only: gait voltages (``gait[K][N]``), robot-file
 fields (``drive.on_voltages[N]``, ``laminates.mfc.layers[3].thickness``,
-``segments[N].length``, ``payloads[N].mass``, ...) and ``end_mass``; the environment
+``segments[N].length``, ``payloads[N].mass``, ...), ``end_mass`` and the actuator count
+``n_actuators`` (``{ min = 3, max = 9 }``: Optuna's integer range; with it the actuator
+indices name the base robot's actuators, :mod:`.count`); the environment
 (``mu``, ``incline_deg``, the floor's imperfections) belongs in ``[fixed]`` and
 ``[robust]``. A voltage's range must lie within its actuator's rating (unless
 ``fixed.allow_out_of_rating``). Every mistake is a :class:`ConfigError` naming the field
@@ -33,7 +35,8 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..units import to_si
-from .parameters import SETTINGS, build_case, check_setting
+from .count import COUNT
+from .parameters import SETTINGS, build_case, build_robot, check_setting
 from .spec import Spec, read_spec_file, spec_from_dict
 
 OBJECTIVES = {
@@ -45,7 +48,7 @@ OPTIMIZERS = ("tpe", "nsga2", "random")
 PARETO = ("margin", "energy_per_cycle_J")
 TOP_KEYS = ("robot", "objective", "optimizer", "pareto", "trials", "seed", "population",
             "fixed", "vary", "robust")
-DESIGN_KINDS = ("gait", "robot")
+DESIGN_KINDS = ("gait", "robot", "count")
 ROBUST_SETTINGS = tuple(k for k in SETTINGS if k != "end_mass")
 MAX_ROBUST_POINTS = 64
 MAX_TRIALS = 100_000
@@ -170,14 +173,15 @@ def _check_design(study: Spec, objective: str) -> None:
         where = f"vary.{p.name!r}"
         if p.name != "end_mass" and p.kind not in DESIGN_KINDS:
             raise ConfigError(
-                f"{where}: not a design parameter; allowed: gait[K][N], end_mass, or a "
-                "robot-file field (drive.on_voltages[N], laminates.mfc.layers[3].thickness, "
+                f"{where}: not a design parameter; allowed: gait[K][N], end_mass, n_actuators, "
+                "or a robot-file field (drive.on_voltages[N], laminates.mfc.layers[3].thickness, "
                 "segments[N].length, ...); mu, incline and the floor go in [fixed] or [robust]")
         if objective == "curvature_per_volt" and p.kind != "robot":
             raise ConfigError(f"{where}: objective 'curvature_per_volt' varies robot-file "
                               "fields only (it runs no gait)")
     base = build_case(study, (), ())
-    robot = base.robot
+    # the indices and ratings are the base robot's (with a count too: its copies share them)
+    robot = build_robot(study, {}, {**study.fixed, COUNT: None})
     lo, hi = robot.voltage_ratings
     for p in study.parameters:
         m = _GAIT.match(p.name) or _ON_VOLTAGE.match(p.name)

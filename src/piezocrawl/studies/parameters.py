@@ -5,6 +5,10 @@ A name in a spec's ``[vary]`` (or a key of its ``[fixed]`` table) is one of:
 - ``voltages[N]``: the physical voltage of actuator N (1-based, as the labels #1..#n)
   in the state whose equilibrium is solved, V;
 - ``gait[K][N]``: the physical voltage of actuator N in step K of the gait, V;
+- ``n_actuators``: the actuator count (an integer 1 .. 40), the robot built from the
+  base robot by the rule of :mod:`.count`; with it every actuator index (``voltages[N]``,
+  ``gait[K][N]``, ``fixed.voltages``, a gait file's columns) names a *base* actuator,
+  and every copy of it takes the voltage;
 - a setting (:data:`SETTINGS`): ``mu``, ``mu_static``, ``incline_deg``, ``end_mass``
   (kg at each end), ``mass_factor`` (areal mass factor, :meth:`Robot.scaled`),
   ``residual_curvature`` (1/m on every segment), ``ground_modulus`` (N/m^3, a Winkler
@@ -37,6 +41,15 @@ from ..gait import Gait, load_gait, paper_gait
 from ..ground import Foundation, paper_rig
 from ..robot import Robot
 from ..sensitivity import stepped_ground
+from .count import (
+    COUNT,
+    check_count,
+    check_counts,
+    check_holds,
+    expand_columns,
+    row_sources,
+    with_count,
+)
 
 SETTINGS = {
     "mu": (0.0, math.inf, "kinetic friction coefficient, > 0"),
@@ -65,6 +78,8 @@ FIXED_DEFAULTS = {
     "gait": "forward",
     "cycles": 2,
     "allow_out_of_rating": False,
+    COUNT: None,  # the base robot's
+    "count_holds": "actuator_length",
 }
 """The ``[fixed]`` keys and their defaults."""
 GROUNDS = ("flat", "rig")
@@ -80,6 +95,8 @@ def parameter_kind(name: str) -> str:
         return "voltage"
     if _GAIT.match(name):
         return "gait"
+    if name == COUNT:
+        return "count"
     if name in SETTINGS:
         return "setting"
     head = re.split(r"[.\[]", name, maxsplit=1)[0]
@@ -87,7 +104,7 @@ def parameter_kind(name: str) -> str:
         path_tokens(name)
         return "robot"
     raise ConfigError(
-        f"vary: unknown parameter {name!r}; allowed: voltages[N], gait[K][N], "
+        f"vary: unknown parameter {name!r}; allowed: voltages[N], gait[K][N], {COUNT}, "
         f"{', '.join(SETTINGS)}, or a robot-file field path such as "
         "laminates.mfc.layers[3].thickness (fields: " + ", ".join(sorted(ROBOT_FIELDS)) + ")"
     )
@@ -169,6 +186,9 @@ def check_fixed(fixed, base_dir) -> dict:
     for key in SETTINGS:
         if out[key] is not None:
             out[key] = check_setting(key, out[key], f"fixed.{key}")
+    if out[COUNT] is not None:
+        out[COUNT] = check_count(out[COUNT], f"fixed.{COUNT}")
+    check_holds(out["count_holds"])
     return out
 
 
@@ -213,6 +233,8 @@ def case_settings(fixed: dict, names, values) -> tuple[dict, dict, dict, dict]:
             gait[(int(m.group(1)), int(m.group(2)))] = value
         elif name in SETTINGS:
             settings[name] = check_setting(name, value, name)
+        elif name == COUNT:
+            settings[COUNT] = check_count(value, name)
         else:
             robot_paths[name] = value
     return settings, robot_paths, volts, gait
@@ -229,7 +251,7 @@ def build_robot(spec, robot_paths: dict, settings: dict) -> Robot:
     """The base robot with the row's robot-file fields, mass factor and curvature
     (remembered: robots are frozen, so the same inputs give an equal robot)."""
     key = (spec.digest(), tuple(sorted(robot_paths.items())), settings["mass_factor"],
-           settings["residual_curvature"])
+           settings["residual_curvature"], settings[COUNT], settings["count_holds"])
     if key not in _ROBOTS:
         if len(_ROBOTS) >= ROBOT_CACHE_SIZE:
             _ROBOTS.pop(next(iter(_ROBOTS)))
@@ -246,6 +268,8 @@ def _built_robot(spec, robot_paths: dict, settings: dict) -> Robot:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a sweep reaches implausible corners on purpose
         robot = robot_from_dict(data, spec.robot_label)
+        if settings[COUNT] is not None:
+            robot = with_count(robot, settings[COUNT], settings["count_holds"])
         if settings["mass_factor"] != 1.0:
             robot = robot.scaled(mass_factor=settings["mass_factor"])
         if settings["residual_curvature"] is not None:
@@ -259,10 +283,15 @@ def check_indices(spec) -> None:
     N the base robot does not have, and fixed voltages of the wrong length: every row
     would fail the same way. No ``[vary]`` value can change the actuator count (it is
     the number of actuator segments, and a varied value is a number), so the base robot
-    decides for every row."""
+    decides for every row; with ``n_actuators`` the indices name the base robot's
+    actuators (:mod:`.count`), so the base decides too. The counts are tried on the
+    base robot here (a passive segment, no middle to repeat), and per-actuator output
+    columns, which the table sizes by the base robot, are refused for another count."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        n = robot_from_dict(copy.deepcopy(spec.robot_data), spec.robot_label).n_actuators
+        robot = robot_from_dict(copy.deepcopy(spec.robot_data), spec.robot_label)
+    n = robot.n_actuators
+    check_counts(spec, robot)
     for p in spec.parameters:
         m = _VOLTAGE.match(p.name) or _GAIT.match(p.name)
         if m:
@@ -283,14 +312,22 @@ def build_case(spec, names, values) -> Case:
     """The :class:`Case` of one row of the design (``values`` in the order of ``names``)."""
     settings, robot_paths, volts, gait_volts = case_settings(spec.fixed, names, values)
     robot = build_robot(spec, robot_paths, settings)
-    n = robot.n_actuators
+    src = row_sources(spec, settings)
+    n = robot.n_actuators if src is None else len(spec.robot_data["segments"])
     base = settings["voltages"]
     v = np.zeros(n) if base is None else np.array(base, dtype=float)
     if len(v) != n:
         raise ConfigError(f"fixed.voltages: expected {n} values (one per actuator), got {len(v)}")
     for k, value in volts.items():
         v[_indexed(f"voltages[{k}]", k, n)] = value
-    gait = _gait(robot, settings, gait_volts)
+    if src is not None:
+        v = expand_columns(v, src)
+    # with a count, the gait is the base robot's, its columns copied (:mod:`.count`)
+    gait_robot = robot if src is None else build_robot(spec, robot_paths,
+                                                       {**settings, COUNT: None})
+    gait = _gait(gait_robot, settings, gait_volts)
+    if src is not None and gait is not None:
+        gait = Gait(gait.name, expand_columns(gait.states, src), gait.labels)
     lo, hi = -robot.total_length / 2, robot.total_length / 2
     masses = tuple(settings["masses"])
     if settings["end_mass"] > 0:
@@ -314,7 +351,15 @@ def build_case(spec, names, values) -> Case:
 
 def row_voltages(spec, n_actuators: int, values: np.ndarray) -> np.ndarray:
     """(rows, n_actuators) voltages of the rows of ``values`` (one group: the same
-    everything else): the fixed voltages with each row's ``voltages[N]`` in."""
+    everything else, the count too): the fixed voltages with each row's ``voltages[N]``
+    in (with a count: the base robot's, copied to the counted robot's actuators)."""
+    count = spec.fixed[COUNT]
+    for j, p in enumerate(spec.parameters):
+        if p.kind == "count" and len(values):
+            count = int(values[0, j])
+    src = row_sources(spec, {COUNT: count})
+    if src is not None:  # the indices name the base robot's actuators
+        n_actuators = len(spec.robot_data["segments"])
     base = spec.fixed["voltages"]
     v = np.zeros(n_actuators) if base is None else np.array(base, dtype=float)
     out = np.tile(v, (len(values), 1))
@@ -322,7 +367,7 @@ def row_voltages(spec, n_actuators: int, values: np.ndarray) -> np.ndarray:
         if m := _VOLTAGE.match(name):
             k = int(m.group(1))
             out[:, _indexed(name, k, n_actuators)] = values[:, j]
-    return out
+    return out if src is None else expand_columns(out, src)
 
 
 def _gait(robot: Robot, settings: dict, gait_volts: dict) -> Gait | None:

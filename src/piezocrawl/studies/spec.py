@@ -27,6 +27,7 @@ from pathlib import Path
 
 from ..config import PRESETS, preset_path
 from ..errors import ConfigError
+from .count import check_count
 from .outputs import OUTPUTS, check_outputs
 from .parameters import FIXED_DEFAULTS, check_fixed, check_indices, parameter_kind
 
@@ -186,6 +187,8 @@ def _parameter(name: str, spec, design: str) -> Parameter:
     log = spec.get("log", False)
     if not isinstance(log, bool):
         raise ConfigError(f"{where}.log: allowed true or false, got {log!r}")
+    if kind == "count":
+        return _count_parameter(name, spec, where)
     if "values" in spec:
         extra = sorted({"min", "max", "n", "log"} & set(spec))
         if extra:
@@ -208,6 +211,30 @@ def _parameter(name: str, spec, design: str) -> Parameter:
     elif n is not None:
         raise ConfigError(f"{where}.n: only for design = 'grid' (samples = N sets the size)")
     return Parameter(name, kind, low=low, high=high, n=n, log=log, unit=unit)
+
+
+def _count_parameter(name: str, spec: dict, where: str) -> Parameter:
+    """``n_actuators``: ``values = [3, 5, 7]`` or ``{ min = 3, max = 9 }``, every integer
+    of the range (a grid's points and the random designs' choices; an optimiser's integer
+    range), each 1 .. MAX_ACTUATORS."""
+    extra = sorted({"n", "log", "unit"} & set(spec))
+    if extra:
+        raise ConfigError(f"{where}: {extra} not for the actuator count (its values are every "
+                          "integer of min .. max, or the listed values)")
+    if "values" in spec:
+        if {"min", "max"} & set(spec):
+            raise ConfigError(f"{where}: give either values or min/max, not both")
+        values = spec["values"]
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{where}.values: expected a non-empty list of integers")
+        vals = tuple(check_count(v, f"{where}.values[{k + 1}]") for k, v in enumerate(values))
+        return Parameter(name, "count", values=tuple(dict.fromkeys(vals)))
+    if "min" not in spec or "max" not in spec:
+        raise ConfigError(f"{where}: needs values = [...] or min and max (integers)")
+    low, high = check_count(spec["min"], f"{where}.min"), check_count(spec["max"], f"{where}.max")
+    if not low <= high:
+        raise ConfigError(f"{where}: min ({low}) must not exceed max ({high})")
+    return Parameter(name, "count", values=tuple(range(low, high + 1)), low=low, high=high)
 
 
 __all__ = ["DESIGNS", "DEFAULT_CHUNK", "FIXED_DEFAULTS", "OUTPUTS", "Parameter", "Spec",
