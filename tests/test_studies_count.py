@@ -215,3 +215,22 @@ def test_optimiser_finds_the_brute_force_count_and_its_files_reproduce(tmp_path,
         res = simulate_gait(robot, gait, cycles=r["cycles"], mu=r["mu"],
                             mu_static=r["mu_static"], incline_deg=r["incline_deg"])
     assert res.steady_per_cycle == pytest.approx(summary["best"]["objective"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_ideal_motion_grows_with_the_humps(paper):
+    """docs/optimize.md's hand check: under ideal anchoring each P1 copy's hump adds about
+    the five-actuator robot's motion per cycle (one P1): N = 8 has two, N = 9 three, so
+    2x and 3x N = 5's motion estimate theirs within 15 %."""
+    spec = spec_from_dict({"outputs": ["per_cycle_ideal_m"],
+                           "vary": {"n_actuators": {"values": [5, 8, 9]}}})
+    motion = {}
+    for n in (5, 8, 9):
+        case = build_case(spec, spec.names, (float(n),))
+        motion[n] = gait_values(case, spec.outputs, "ideal")["per_cycle_ideal_m"]
+        humps = sum(s.type == "P1" for s in case.robot.segments)
+        assert humps == {5: 1, 8: 2, 9: 3}[n]
+    # the estimates are 13 % and 5 % below the solved motion (docs: 337 vs 387.5 um,
+    # 505 vs 532.4 um)
+    assert abs(2 * motion[5] / motion[8] - 1) < 0.15
+    assert abs(3 * motion[5] / motion[9] - 1) < 0.15
