@@ -29,6 +29,7 @@ from piezocrawl.studies.optimize import (
 )
 from piezocrawl.studies.optimize_files import write_results
 from piezocrawl.studies.optimize_spec import optimize_spec_from_dict
+from piezocrawl.studies.parameters import settings_ground
 
 SUBSTRATE = "laminates.mfc.layers[3].thickness"
 
@@ -96,15 +97,37 @@ def _gait_spec(**extra):
     return optimize_spec_from_dict(data)
 
 
-def _resolved(files, summary, robust_curvature=None):
+def _resolved(files, summary, robust_curvature=None, ground=None):
+    """The docs' re-solve: the written files and ``resolve``'s settings (``ground``
+    given: that ground instead of the one ``resolve`` names)."""
     robot = load_robot(files["robot"])
     if robust_curvature is not None:
         robot = robot.with_residual_curvature([robust_curvature] * len(robot.segments))
     gait = load_gait(robot, files["gait"])
     r = summary["resolve"]
     res = simulate_gait(robot, gait, cycles=r["cycles"], mode="coulomb", mu=r["mu"],
-                        mu_static=r["mu_static"], incline_deg=r["incline_deg"])
+                        mu_static=r["mu_static"], incline_deg=r["incline_deg"],
+                        ground=settings_ground(r, robot) if ground is None else ground)
     return res.steady_per_cycle, res.energy_per_cycle
+
+
+def test_a_design_on_a_stepped_ground_reproduces_with_resolves_ground(tmp_path):
+    """``resolve`` carries the ground: a 0.3 mm step at the centre, written by hand as
+    the solver's Profile, gives the same motion as ``settings_ground``; the flat ground
+    does not (so the ground matters and is not silently dropped)."""
+    from piezocrawl.ground import Profile
+
+    result = optimize(_gait_spec(fixed={"residual_curvature": -0.05, "mu": 0.4,
+                                        "masses": [[0.05, 0.002]], "ground_step": 0.0003}))
+    summary = json.loads(write_results(result, tmp_path)["summary"].read_text())
+    files = {"robot": tmp_path / "best_robot.toml", "gait": tmp_path / "best_gait.toml"}
+    motion, _ = _resolved(files, summary)
+    assert motion == pytest.approx(summary["best"]["objective"], rel=1e-9)
+    half = load_robot(files["robot"]).total_length / 2
+    by_hand = Profile((-2 * half, 0.0, 0.0, 2 * half), (0.0, 0.0, 0.0003, 0.0003))
+    assert _resolved(files, summary, ground=by_hand)[0] == pytest.approx(motion, rel=1e-9)
+    flat = Profile((-2 * half, 2 * half), (0.0, 0.0))
+    assert abs(_resolved(files, summary, ground=flat)[0] / motion - 1) > 1e-3
 
 
 def test_best_design_reproduces_from_its_files(tmp_path):
@@ -135,6 +158,27 @@ def test_margin_is_the_worst_motion_and_zero_is_not_robust():
     still = Trial(0, {}, objective=0.0, margin=0.0)
     assert constraint(spec, still) > 0
     assert constraint(spec, Trial(0, {}, objective=2e-4, margin=1e-4)) == -1e-4
+
+
+def test_every_failed_robust_point_is_in_the_message(monkeypatch):
+    # the gait finds no equilibrium at both robust points (a stand-in for the solver's
+    # failure, which no cheap real case provokes): the message names both, in order
+    from piezocrawl.studies import optimize as opt
+
+    real = opt._motion
+    robust_names = ("residual_curvature",)
+
+    def failing(spec, names, values):
+        if tuple(names[-1:]) == robust_names:
+            raise PiezocrawlError(f"no equilibrium at {values[-1]:g}")
+        return real(spec, names, values)
+
+    monkeypatch.setattr(opt, "_motion", failing)
+    spec = _gait_spec(robust={"residual_curvature": {"values": [0.05, 0.1]}})
+    trial = evaluate_design(spec, {"drive.on_voltages[3]": 1200.0})
+    assert trial.margin == -math.inf and not trial.feasible and math.isfinite(trial.objective)
+    assert trial.message.count("robust point") == 2, trial.message
+    assert trial.message.index("at 0.05") < trial.message.index("at 0.1")
 
 
 def test_pareto_front_is_the_non_dominated_trials():

@@ -165,8 +165,9 @@ def evaluate_design(spec: OptimizeSpec, params: dict, number: int = -1) -> Trial
             try:
                 motions.append(_motion(spec, names + spec.robust.names, values + point)[0])
             except (PiezocrawlError, ValueError, ArithmeticError) as exc:
-                motions.append(math.nan)
-                trial.message = f"robust point {spec.robust.label(point)}: {exc}"
+                motions.append(math.nan)  # every failed point said, not only the last
+                trial.message = "; ".join(filter(None, [
+                    trial.message, f"robust point {spec.robust.label(point)}: {exc}"]))
     except (PiezocrawlError, ValueError, ArithmeticError) as exc:
         trial.state, trial.message = "failed", str(exc)
         return trial

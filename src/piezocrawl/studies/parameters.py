@@ -332,6 +332,21 @@ def build_case(spec, names, values) -> Case:
     masses = tuple(settings["masses"])
     if settings["end_mass"] > 0:
         masses += ((lo, settings["end_mass"]), (hi, settings["end_mass"]))
+    ground = settings_ground(settings, robot)
+    mu, mu_static = settings["mu"], settings["mu_static"]
+    if mu_static is not None and mu_static < mu:
+        raise ConfigError(f"mu_static: must be >= mu ({mu:g}), got {mu_static:g}")
+    g = robot.gravity * math.cos(math.radians(settings["incline_deg"]))
+    return Case(robot, v, masses, g, ground, gait, mu, mu_static, settings["incline_deg"],
+                settings["cycles"], settings["allow_out_of_rating"])
+
+
+def settings_ground(settings, robot: Robot):
+    """The solver's ``ground`` for a study's settings ``ground`` (``"flat"`` or
+    ``"rig"``), ``ground_modulus`` and ``ground_step`` (None: the rigid flat ground); an
+    optimisation's ``summary.json`` ``resolve`` has the three, to re-solve its best
+    design with."""
+    lo, hi = -robot.total_length / 2, robot.total_length / 2
     ground = paper_rig(robot.total_length) if settings["ground"] == "rig" else None
     if settings["ground_modulus"] > 0:
         if ground is not None:
@@ -341,12 +356,7 @@ def build_case(spec, names, values) -> Case:
         if isinstance(ground, Foundation):
             raise ConfigError("ground_step: not on a foundation (ground_modulus > 0)")
         ground = stepped_ground(ground, 0.0, settings["ground_step"], (lo, hi))
-    mu, mu_static = settings["mu"], settings["mu_static"]
-    if mu_static is not None and mu_static < mu:
-        raise ConfigError(f"mu_static: must be >= mu ({mu:g}), got {mu_static:g}")
-    g = robot.gravity * math.cos(math.radians(settings["incline_deg"]))
-    return Case(robot, v, masses, g, ground, gait, mu, mu_static, settings["incline_deg"],
-                settings["cycles"], settings["allow_out_of_rating"])
+    return ground
 
 
 def row_voltages(spec, n_actuators: int, values: np.ndarray) -> np.ndarray:
