@@ -1022,6 +1022,68 @@ def solve_checked(tab: PieceTable, features: list[Feature], *, max_iter: int = N
     return (features, it, *_checked_parts(out, warm.WARM_HEADER + 2 * n, head))
 
 
+NOT_FITTED = False
+"""What :func:`solve_certified` returns where the start does not fit: Newton failed,
+a complementarity check or the balance failed."""
+
+
+def solve_certified(tab: PieceTable, features: list[Feature], cert: np.ndarray, *,
+                    max_iter: int, scale: float, balance: float):
+    """:func:`solve_checked` and the certificate of its solution in one compiled call
+    (:func:`piezocrawl._warm.solve_certified`), for the lean warm path: returns
+    (features, iterations, the kernel's two arrays) of a certified solution,
+    :data:`NOT_FITTED` where Newton fails or the solution is not certified (balance
+    errors above ``balance``), or None where the reference must answer instead (the
+    pure-Python path, nothing to solve, a lookup the kernel leaves to the reference):
+    then :func:`solve_checked` and the Python check, which give the same bits."""
+    slots = unknowns(tab, features) if _use_compiled() else ()
+    if not slots:
+        return None
+    warm = _WARM
+    n = len(slots)
+    ints = [len(features), n, max_iter, int(_coloured)]
+    ints += [_KIND_CODES[f.kind] for f in features]
+    ints += [i for i, _ in slots] + [side for _, side in slots]
+    z = [features[i].a if s == 0 else features[i].b for i, s in slots]
+    out, certified = warm.solve_certified(
+        tab.kernel_table,
+        np.array(ints, dtype=np.int64),
+        np.array([f.a for f in features] + [f.b for f in features] + z, dtype=np.float64),
+        _newton_params(scale, tab.x1 - tab.x0),
+        cert,
+    )
+    head = out[: warm.WARM_HEADER].tolist()
+    status, it = int(head[0]), int(head[1])
+    if status != 0:  # the kernel's OK
+        return None if status == _KERNEL.REFERENCE else NOT_FITTED
+    verdict = certified[: warm.CERT_HEADER].tolist()
+    if verdict[0] != 0:
+        return None
+    if verdict[1] or not max(verdict[3], verdict[4]) <= balance:
+        return NOT_FITTED
+    if it:
+        z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
+        features = set_positions(features, slots, z)
+    return features, it, _certified_parts(out, warm.WARM_HEADER + 2 * n, head, certified, verdict)
+
+
+def _certified_parts(out, k, head, certified, verdict) -> tuple:
+    """(pieces, clamp rows, lowest height, smallest point force or None, the balance
+    errors, contact rows, ground point forces) as views of the kernel's arrays
+    (:func:`piezocrawl._warm.certify` for the rows)."""
+    nb, n_forces, n_clamps = int(head[2]), int(head[3]), int(head[4])
+    m = nb - 1
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (out[k:y_at], out[y_at:m_at].reshape(5, m), out[m_at:rest_at].reshape(3, m))
+    clamps_at = rest_at + 2 * n_forces
+    clamps = out[clamps_at : clamps_at + 5 * n_clamps].reshape(n_clamps, 5)
+    n_contacts, row = int(verdict[5]), _WARM.CERT_HEADER + _WARM.CONTACT_ROW * int(verdict[5])
+    contacts = certified[_WARM.CERT_HEADER : row].reshape(n_contacts, _WARM.CONTACT_ROW)
+    ground = certified[row:].reshape(int(verdict[6]), 2)
+    min_force = None if n_forces == 0 else verdict[2]
+    return pieces, clamps, head[6], min_force, verdict[3], verdict[4], contacts, ground
+
+
 _PARAMS: dict = {}
 """Newton's packed parameters by (scale, length): a continuation's solves share them."""
 

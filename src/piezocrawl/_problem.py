@@ -105,6 +105,17 @@ class Problem:
     weight_sums: tuple[float, float, float] | None = None
     """(force, moment, magnitude) of the weights alone, where the balance sums start
     (:attr:`Loads.weight_sums`); None: computed from the robot and payloads."""
+    certificate_data: np.ndarray | None = None
+    """What the compiled certificate reads besides the solution
+    (:func:`certificate_data`); None: built when asked (:meth:`certify_data`)."""
+
+    def certify_data(self) -> np.ndarray:
+        """:attr:`certificate_data`, built from the inputs where not given."""
+        if self.certificate_data is not None:
+            return self.certificate_data
+        weights = self.weight_sums or weight_sums(self.robot.table, self.g, self.payloads)
+        static = certificate_loads(self.robot, weights, self.payloads)
+        return certificate_data(self.tol, static)
 
     def result_fields(self) -> dict:
         """The :class:`~piezocrawl.equilibrium.Equilibrium` fields every result of this
@@ -250,6 +261,10 @@ class Loads:
     exceed it has the same tolerances (:meth:`problem` reuses them)."""
     boundary_masses: tuple[float, ...]
     """The piece table's point mass at every boundary, kg (:meth:`PieceLayout.masses`)."""
+    certificate_loads: np.ndarray
+    """The loads' part of the compiled certificate's data (:func:`certificate_loads`)."""
+    gravity_certificate: np.ndarray
+    """The certificate's data with :attr:`gravity_tolerances` (:func:`certificate_data`)."""
 
     @classmethod
     def build(cls, robot: Robot, masses, clamp: ClampSpec, g: float) -> Loads:
@@ -262,10 +277,12 @@ class Loads:
         payloads = tuple((x, m) for x, m in zip(layout.carried_at, kg, strict=True))
         total_mass = layout.strip_mass + sum(m for _, m in payloads)
         flat = layout.table([0.0] * len(robot.table.EI), kg, g)
+        weights = weight_sums(robot.table, g, payloads)
+        tol = Tolerances.for_table(flat, g * total_mass)
+        static = certificate_loads(robot, weights, payloads)
         return cls(
-            g, clamp, cl, cr, layout, kg, payloads, total_mass,
-            weight_sums(robot.table, g, payloads), Tolerances.for_table(flat, g * total_mass),
-            flat.mass,
+            g, clamp, cl, cr, layout, kg, payloads, total_mass, weights, tol, flat.mass,
+            static, certificate_data(tol, static),
         )
 
     def problem(self, robot: Robot, kappa, v_phys: np.ndarray, v_model: np.ndarray) -> Problem:
@@ -275,9 +292,10 @@ class Loads:
         kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
         piece_kappa = tuple([kap[s] for s in layout.segment])
         tab = layout.table_of(piece_kappa, self.boundary_masses, self.g)
-        tol = self.gravity_tolerances
+        tol, cert = self.gravity_tolerances, self.gravity_certificate
         if max(tab.flat_moment_magnitudes) > tol.moment_scale:
             tol = Tolerances.for_table(tab, self.g * self.total_mass)
+            cert = certificate_data(tol, self.certificate_loads)
         return new_frozen(
             Problem,
             robot=robot,
@@ -292,7 +310,25 @@ class Loads:
             total_mass=self.total_mass,
             tol=tol,
             weight_sums=self.weight_sums,
+            certificate_data=cert,
         )
+
+
+def certificate_loads(robot: Robot, weights, payloads) -> np.ndarray:
+    """The loads' part of :func:`certificate_data`: the width, the weights' sums
+    (force, moment, magnitude), the segments (count, then mass per length, start and
+    end of each) and the payloads (count, then position and mass of each)."""
+    spans = robot.table.piece_spans
+    row = [robot.width, *weights, len(spans), *[v for s in spans for v in s], len(payloads)]
+    row += [v for p in payloads for v in p]
+    return np.array(row, dtype=np.float64)
+
+
+def certificate_data(tol: Tolerances, loads_part: np.ndarray) -> np.ndarray:
+    """What :func:`piezocrawl._warm.certify` reads besides the solution: the tolerances
+    below, close, pull and moment, then :func:`certificate_loads`."""
+    head = np.array([tol.below, tol.close, tol.pull, tol.moment], dtype=np.float64)
+    return np.concatenate([head, loads_part])
 
 
 _LOADS = ObjectCache(LAYOUT_CACHE_SIZE)

@@ -9,6 +9,9 @@ Private module, numba only (``_beam.solve_checked`` calls it; its pure-Python tw
 same arrays; only the point forces are new here, the same operations in the same order
 as ``_beam.point_forces``. Its own module: the compiled cache of ``_kernel`` is kept
 per source file, and this one is small.
+
+:func:`solve_certified` goes on to the certificate (:mod:`piezocrawl._certify`): the
+lean warm path's one call from a topology to a certified result's numbers.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._certify import CERT_HEADER, CONTACT_ROW, certify
 from ._kernel import (
     K_CLAMP,
     K_FLAT,
@@ -34,7 +38,8 @@ from ._kernel import (
 # compiled function (lowest_of_quartics is its Python wrapper)
 from ._lowest import lowest_kernel as _lowest_kernel
 
-__all__ = ["WARM_HEADER", "point_forces", "solve_checked"]
+__all__ = ["CERT_HEADER", "CONTACT_ROW", "WARM_HEADER", "point_forces", "solve_certified",
+           "solve_checked"]
 
 
 @njit(cache=True)
@@ -146,6 +151,12 @@ def solve_checked(table, ints, floats, params):
     point forces (x, F) and the clamp rows. A failed Newton returns its status
     (nothing after z_fail); a point-force lookup the reference would fail on,
     :data:`REFERENCE`."""
+    return _checked(table, ints, floats, params)[0]
+
+
+@njit(cache=True)
+def _checked(table, ints, floats, params):
+    # solve_checked's result, with the solved topology's ends and the point forces
     nf, n, max_iter, colour = ints[0], ints[1], ints[2], ints[3] != 0
     kinds = ints[4 : 4 + nf]
     topo = (kinds, ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
@@ -156,6 +167,7 @@ def solve_checked(table, ints, floats, params):
         tab, topo, fa, fb, z, params[0], params[1], max_iter, params[2], params[3], rules, colour
     )
     head = WARM_HEADER + 2 * n
+    forces, clamps = np.empty((0, 2)), np.empty((0, 5))
     if status != OK:
         out = np.empty(head)
     else:
@@ -173,4 +185,19 @@ def solve_checked(table, ints, floats, params):
     out[0], out[1], out[7] = status, it, n
     out[WARM_HEADER : WARM_HEADER + n] = z
     out[WARM_HEADER + n : head] = z_fail
-    return out
+    return out, kinds, fa, fb, forces, clamps
+
+
+@njit(cache=True)
+def solve_certified(table, ints, floats, params, cert):
+    """:func:`solve_checked`, then on success its :func:`certify`: one call from a
+    topology to the certified result's numbers. Returns (``solve_checked``'s array,
+    ``certify``'s array; empty unless Newton converged and the point forces were found
+    as the reference finds them)."""
+    out, kinds, fa, fb, forces, clamps = _checked(table, ints, floats, params)
+    if out[0] != OK:
+        return out, np.empty(0)
+    nb = int(out[2])
+    head = WARM_HEADER + 2 * ints[1]
+    lo, hi = out[head], out[head + nb - 1]
+    return out, certify(unpack_table(table), kinds, fa, fb, out[6], forces, clamps, lo, hi, cert)

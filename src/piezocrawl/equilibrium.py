@@ -293,8 +293,21 @@ class Equilibrium:
     def __getstate__(self) -> dict:
         """The fields only: what is built on first access (the PPoly objects, the
         horizontal-projection table) is rebuilt after unpickling, so a pickled result
-        stays small."""
+        stays small; the fields a lean result builds on first access are built first."""
+        if "_lazy" in self.__dict__:
+            self.contacts  # noqa: B018 (builds them)
         return {k: v for k, v in self.__dict__.items() if k not in _BUILT_ON_ACCESS}
+
+    def __getattr__(self, name: str):
+        """Only reached where the instance has no such attribute: the fields a result
+        of the lean warm path builds on first access from the kernel's arrays
+        (:func:`certified_result`), all at once."""
+        lazy = self.__dict__.get("_lazy") if name in _LAZY_FIELDS else None
+        if lazy is None:
+            raise AttributeError(f"'Equilibrium' object has no attribute {name!r}")
+        self.__dict__.update(_lazy_fields(*lazy))
+        self.__dict__.pop("_lazy", None)
+        return self.__dict__[name]
 
     def __post_init__(self):
         if bool(self.success) != (SolveStatus(self.status) in SUCCESS_STATUSES):
@@ -892,6 +905,81 @@ def checked_result(
     eq = object.__new__(Equilibrium)
     eq.__dict__.update(fields)
     return eq
+
+
+def certified_result(problem, features, nit: int, parts: tuple) -> Equilibrium:
+    """:func:`checked_result` of a certified solution of the lean warm path (one
+    topology tried) from the compiled certificate's numbers (``parts``:
+    :func:`piezocrawl._beam.solve_certified`'s): the same fields, bit for bit, with
+    :attr:`Equilibrium.contacts`, :attr:`Equilibrium.clamp_reactions` and the point
+    forces built on first access from the kernel's rows (the certificate is not lazy)."""
+    pieces, clamps, min_height, min_force, f_err, m_err, rows, ground = parts
+    certificate = new_frozen(
+        Certificate,
+        force_balance_error=f_err,
+        moment_balance_error=m_err,
+        min_height_m=min_height,
+        min_point_force_N=min_force,
+    )
+    fields = problem.result_fields()
+    fields.update(
+        pieces=pieces,
+        success=True,
+        message=STATUS_MESSAGES[SolveStatus.CERTIFIED],
+        iterations=nit,
+        topology=tuple(features),
+        status=SolveStatus.CERTIFIED,
+        topologies_tried=1,
+        certificate=certificate,
+        limit=None,
+        ground=None,
+        platform_forces=None,
+        platform_heights=None,
+        spring_residual=None,
+        _lazy=(rows, clamps, ground),
+    )
+    eq = object.__new__(Equilibrium)
+    eq.__dict__.update(fields)
+    return eq
+
+
+_LAZY_FIELDS = frozenset({"contacts", "clamp_reactions"})
+"""The fields of a lean result built on first access (:func:`certified_result`)."""
+
+_KERNEL_CONTACT_KINDS = (ContactKind.POINT, ContactKind.FLAT, ContactKind.TIP)
+"""Contact kind of the kernel's feature codes 0, 1, 2 (``_kernel.K_POINT`` ...)."""
+
+
+def _lazy_fields(rows: np.ndarray, clamps: np.ndarray, ground: np.ndarray) -> dict:
+    """contacts, clamp_reactions and the point forces of a lean result from the
+    kernel's contact rows (kind, start, end, force, distributed force, edge forces,
+    force per width), clamp rows (left, position, force, couple, bending moment) and
+    ground point forces (x, F): what :func:`ground_contacts`, :func:`clamp_reaction`
+    and :func:`point_forces` give from the same solution."""
+    contacts = []
+    for kind, a, b, force, dist, left, right, per_width in rows.tolist():
+        contact = object.__new__(Contact)
+        flat = kind == 1.0
+        contact.__dict__.update(
+            kind=_KERNEL_CONTACT_KINDS[int(kind)],
+            x_start=a,
+            x_end=b,
+            force=force,
+            distributed_force=dist if flat else 0.0,
+            edge_forces=(left, right) if flat else (0.0, 0.0),
+            force_per_width=per_width,
+        )
+        contacts.append(contact)
+    reactions = tuple(
+        new_frozen(ClampReaction, side="left" if left == 1.0 else "right", force=force,
+                   moment=couple, bending_moment=moment, position=x)
+        for left, x, force, couple, moment in clamps.tolist()
+    )
+    return {
+        "contacts": tuple(contacts),
+        "clamp_reactions": reactions,
+        "_point_forces": tuple(map(tuple, ground.tolist())),
+    }
 
 
 def clamp_reaction(c) -> ClampReaction:

@@ -41,7 +41,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, FLAT, Feature, solve_checked
+from ._beam import CLAMPED, FLAT, NOT_FITTED, Feature, solve_certified, solve_checked
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
 from ._limit import limit_case
@@ -76,6 +76,7 @@ from .equilibrium import (
     STATUS_MESSAGES,
     ClampSpec,
     Equilibrium,
+    certified_result,
     checked_result,
     rest_equilibrium,
 )
@@ -290,7 +291,16 @@ def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
     start = with_clamps(tab, tuple(topology), cl, cr) if cl or cr else list(topology)
     gap = tol.merge_gap
     features = start if is_normal(tab, start, gap) else normalize(tab, start, gap)
-    try:  # Newton and what the check reads off its solution: one compiled call
+    try:  # Newton, the check and the certificate's numbers: one compiled call
+        fitted = solve_certified(tab, features, problem.certify_data(), scale=tol.moment_scale,
+                                 max_iter=LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE)
+    except NUMERIC_FAILURES:
+        return None
+    if fitted is NOT_FITTED:
+        return None
+    if fitted is not None:
+        return certified_result(problem, *fitted)
+    try:  # the reference: Newton and what the check reads off its solution
         features, iterations, *solved = solve_checked(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
         )
