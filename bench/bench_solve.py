@@ -167,11 +167,11 @@ INSIDE = "  inside: "
 def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
     from piezocrawl import solver
-    from piezocrawl._beam import solve_checked
+    from piezocrawl._beam import certified_rows, solve_certified
     from piezocrawl._problem import fitting, is_normal
-    from piezocrawl._topology import check_solved, normalize
+    from piezocrawl._topology import normalize
     from piezocrawl._voltages import converted, voltage_map
-    from piezocrawl.equilibrium import checked_result
+    from piezocrawl.equilibrium import BALANCE_TOLERANCE, _lazy_fields, certified_result
 
     robot = load_robot("paper")
     prepared = solver.Prepared(robot)
@@ -214,24 +214,21 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         feats = timed("topology: is_normal (else normalize)", topology)
         # a fresh table each time: the first kernel call packs it (as every solve does);
         # the table's own cost (the row above) is taken off
-        name = "Newton and the check's parts (_beam.solve_checked)"
+        name = "Newton, check, certificate (_beam.solve_certified)"
+        cert = problem.certify_data()
         sol = timed(
             name,
-            lambda: solve_checked(
-                prepared.loads.problem(robot, *conv).tab, feats, scale=tol.moment_scale,
-                max_iter=solver.LEAN_NEWTON_ITERATIONS,
+            lambda: solve_certified(
+                prepared.loads.problem(robot, *conv).tab, feats, cert,
+                scale=tol.moment_scale, max_iter=solver.LEAN_NEWTON_ITERATIONS,
+                balance=BALANCE_TOLERANCE,
             ),
         )
         rows[name][-1] -= rows[table][-1]
-        kernel_rows(timed, tab, feats, tol.moment_scale)
-        checked = timed(
-            "check's verdict (_topology.check_solved)",
-            lambda: check_solved(tab, sol[0], *sol[2:], tol),
-        )
-        timed(
-            "result and certificate (checked_result)",
-            lambda: checked_result(problem, sol[0], checked, 1, sol[1]),
-        )
+        kernel_rows(timed, tab, feats, tol.moment_scale, cert)
+        eq = timed("result (certified_result)", lambda: certified_result(problem, *sol))
+        timed(f"{INSIDE}contacts etc. on first access",
+              lambda: _lazy_fields(*certified_rows(*eq._lazy)))
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
         timed("whole solve()", lambda: solve(robot, v, initial=initial))
 
@@ -251,10 +248,11 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     return {name: float(np.median(t)) for name, t in rows.items()}
 
 
-def kernel_rows(timed, tab, feats, scale) -> None:
+def kernel_rows(timed, tab, feats, scale, cert) -> None:
     """The compiled kernel of a lean solve called directly on packed arguments, without
-    _beam's wrapper (_warm.solve_checked: Newton, the polynomials, their lowest point and
-    the point forces): what the wrapper adds is the difference."""
+    _beam's wrapper (_warm.solve_certified: Newton, the polynomials, their lowest point,
+    the point forces, the checks and the certificate): what the wrapper adds is the
+    difference."""
     from piezocrawl import _beam, _warm
     from piezocrawl.solver import LEAN_NEWTON_ITERATIONS
 
@@ -278,8 +276,8 @@ def kernel_rows(timed, tab, feats, scale) -> None:
     )
     ints = np.array(ints, dtype=np.int64)
     table = tab.kernel_table
-    timed(f"{INSIDE}its kernel alone (_warm.solve_checked)",
-          lambda: _warm.solve_checked(table, ints, floats, params))
+    timed(f"{INSIDE}its kernel alone (_warm.solve_certified)",
+          lambda: _warm.solve_certified(table, ints, floats, params, cert))
 
 
 def print_stages(n: int) -> None:

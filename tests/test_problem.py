@@ -186,3 +186,23 @@ def test_rows_converted_at_once_give_each_rows_conversion(preset, allow):
             assert np.array_equal(model[k], np.array(one[1]))
     assert 20 < taken < len(rows)
     assert vm.convert_rows(rows[:, :-1], allow) is None
+
+
+def test_the_kept_kernel_table_is_the_packed_table():
+    """Loads.problem writes each table's curvatures into a copy of the loads' packed
+    table instead of packing it: against _kernel.pack_table of the table's own fields,
+    the same float64 values bit for bit (masses, a clamp, lunar gravity, sub-volt and
+    full voltages)."""
+    from piezocrawl._kernel import pack_table
+    from piezocrawl._problem import loads
+    from piezocrawl._voltages import converted
+
+    paper = load_robot("paper")
+    for masses, clamp, g in (((), None, None), ([(-0.25, 0.004), (0.07, 0.01)], "left", 1.62)):
+        kept = loads(paper, masses, clamp, g)
+        for volts in ([300, 300, 1000, 300, 300], [0.01, 0, -0.3, 0, 0.2], [-32, -60, 33, -4, 332]):
+            tab = kept.problem(paper, *converted(paper, volts, None, False)).tab
+            packed = tab.__dict__["kernel_table"]
+            expected = pack_table(tab.x, tab.EI, tab.kappa, tab.q, tab.mass, tab.g)
+            assert packed.dtype == expected.dtype
+            assert packed.tobytes() == expected.tobytes()

@@ -1031,25 +1031,40 @@ def solve_certified(tab: PieceTable, features: list[Feature], cert: np.ndarray, 
                     max_iter: int, scale: float, balance: float):
     """:func:`solve_checked` and the certificate of its solution in one compiled call
     (:func:`piezocrawl._warm.solve_certified`), for the lean warm path: returns
-    (features, iterations, the kernel's two arrays) of a certified solution,
+    (features, iterations, the parts :func:`~piezocrawl.equilibrium.certified_result`
+    reads) of a certified solution,
     :data:`NOT_FITTED` where Newton fails or the solution is not certified (balance
     errors above ``balance``), or None where the reference must answer instead (the
     pure-Python path, nothing to solve, a lookup the kernel leaves to the reference):
     then :func:`solve_checked` and the Python check, which give the same bits."""
-    slots = unknowns(tab, features) if _use_compiled() else ()
-    if not slots:
+    if not _use_compiled():
+        return None
+    # unknowns() and solve_checked's packing in one pass over the features
+    x0, x1 = tab.x0, tab.x1
+    kinds, where, sides, fa, fb, z = [], [], [], [], [], []
+    for i, f in enumerate(features):
+        kind, a, b = f.kind, f.a, f.b
+        fa.append(a)
+        fb.append(b)
+        kinds.append(_KIND_CODES[kind])
+        if kind == POINT or (kind == FLAT and a > x0):
+            where.append(i)
+            sides.append(0)
+            z.append(a)
+        if kind == FLAT and b < x1:
+            where.append(i)
+            sides.append(1)
+            z.append(b)
+    n = len(z)
+    if not n:
         return None
     warm = _WARM
-    n = len(slots)
-    ints = [len(features), n, max_iter, int(_coloured)]
-    ints += [_KIND_CODES[f.kind] for f in features]
-    ints += [i for i, _ in slots] + [side for _, side in slots]
-    z = [features[i].a if s == 0 else features[i].b for i, s in slots]
     out, certified = warm.solve_certified(
         tab.kernel_table,
-        np.array(ints, dtype=np.int64),
-        np.array([f.a for f in features] + [f.b for f in features] + z, dtype=np.float64),
-        _newton_params(scale, tab.x1 - tab.x0),
+        np.array([len(features), n, max_iter, int(_coloured), *kinds, *where, *sides],
+                 dtype=np.int64),
+        np.array(fa + fb + z, dtype=np.float64),
+        _newton_params(scale, x1 - x0),
         cert,
     )
     head = out[: warm.WARM_HEADER].tolist()
@@ -1063,25 +1078,32 @@ def solve_certified(tab: PieceTable, features: list[Feature], cert: np.ndarray, 
         return NOT_FITTED
     if it:
         z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
-        features = set_positions(features, slots, z)
+        features = set_positions(features, list(zip(where, sides, strict=True)), z)
     return features, it, _certified_parts(out, warm.WARM_HEADER + 2 * n, head, certified, verdict)
 
 
 def _certified_parts(out, k, head, certified, verdict) -> tuple:
-    """(pieces, clamp rows, lowest height, smallest point force or None, the balance
-    errors, contact rows, ground point forces) as views of the kernel's arrays
-    (:func:`piezocrawl._warm.certify` for the rows)."""
-    nb, n_forces, n_clamps = int(head[2]), int(head[3]), int(head[4])
+    """(pieces, lowest height, smallest point force or None, the balance errors, what
+    the contacts, clamp reactions and ground point forces are read from on first
+    access) from the kernel's arrays (:func:`certified_rows` reads the last)."""
+    nb, n_forces = int(head[2]), int(head[3])
     m = nb - 1
     y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
     pieces = (out[k:y_at], out[y_at:m_at].reshape(5, m), out[m_at:rest_at].reshape(3, m))
-    clamps_at = rest_at + 2 * n_forces
-    clamps = out[clamps_at : clamps_at + 5 * n_clamps].reshape(n_clamps, 5)
-    n_contacts, row = int(verdict[5]), _WARM.CERT_HEADER + _WARM.CONTACT_ROW * int(verdict[5])
-    contacts = certified[_WARM.CERT_HEADER : row].reshape(n_contacts, _WARM.CONTACT_ROW)
-    ground = certified[row:].reshape(int(verdict[6]), 2)
+    rows = (out, rest_at + 2 * n_forces, int(head[4]), certified, int(verdict[5]),
+            int(verdict[6]))
     min_force = None if n_forces == 0 else verdict[2]
-    return pieces, clamps, head[6], min_force, verdict[3], verdict[4], contacts, ground
+    return pieces, head[6], min_force, verdict[3], verdict[4], rows
+
+
+def certified_rows(out, clamps_at, n_clamps, certified, n_contacts, n_ground) -> tuple:
+    """(contact rows, clamp rows, ground point forces) of :func:`solve_certified`'s
+    arrays, as views (the rows: :func:`piezocrawl._warm.solve_checked` for the clamps,
+    :func:`piezocrawl._certify.certify` for the rest)."""
+    clamps = out[clamps_at : clamps_at + 5 * n_clamps].reshape(n_clamps, 5)
+    row = _WARM.CERT_HEADER + _WARM.CONTACT_ROW * n_contacts
+    contacts = certified[_WARM.CERT_HEADER : row].reshape(n_contacts, _WARM.CONTACT_ROW)
+    return contacts, clamps, certified[row:].reshape(n_ground, 2)
 
 
 _PARAMS: dict = {}

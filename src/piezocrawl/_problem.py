@@ -265,6 +265,10 @@ class Loads:
     """The loads' part of the compiled certificate's data (:func:`certificate_loads`)."""
     gravity_certificate: np.ndarray
     """The certificate's data with :attr:`gravity_tolerances` (:func:`certificate_data`)."""
+    kernel_template: np.ndarray
+    """The piece table packed for the kernels (``_kernel.pack_table``'s layout: n, x, EI,
+    kappa, q, mass, g) with zero curvatures: :meth:`problem` writes each table's
+    curvatures into a copy instead of packing the table again."""
 
     @classmethod
     def build(cls, robot: Robot, masses, clamp: ClampSpec, g: float) -> Loads:
@@ -280,9 +284,12 @@ class Loads:
         weights = weight_sums(robot.table, g, payloads)
         tol = Tolerances.for_table(flat, g * total_mass)
         static = certificate_loads(robot, weights, payloads)
+        n = len(flat.EI)
+        template = np.array([n, *flat.x, *flat.EI, *flat.kappa, *flat.q, *flat.mass, flat.g],
+                            dtype=np.float64)
         return cls(
             g, clamp, cl, cr, layout, kg, payloads, total_mass, weights, tol, flat.mass,
-            static, certificate_data(tol, static),
+            static, certificate_data(tol, static), template,
         )
 
     def problem(self, robot: Robot, kappa, v_phys: np.ndarray, v_model: np.ndarray) -> Problem:
@@ -292,6 +299,10 @@ class Loads:
         kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
         piece_kappa = tuple([kap[s] for s in layout.segment])
         tab = layout.table_of(piece_kappa, self.boundary_masses, self.g)
+        packed = self.kernel_template.copy()
+        n = len(piece_kappa)
+        packed[2 * n + 2 : 3 * n + 2] = piece_kappa
+        tab.__dict__["kernel_table"] = packed  # what its lazy attribute would pack
         tol, cert = self.gravity_tolerances, self.gravity_certificate
         if max(tab.flat_moment_magnitudes) > tol.moment_scale:
             tol = Tolerances.for_table(tab, self.g * self.total_mass)

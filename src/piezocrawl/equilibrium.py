@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.interpolate import PPoly
 
-from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
+from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable, certified_rows
 from .ground import Platforms, Profile
 from .robot import Robot
 
@@ -305,7 +305,7 @@ class Equilibrium:
         lazy = self.__dict__.get("_lazy") if name in _LAZY_FIELDS else None
         if lazy is None:
             raise AttributeError(f"'Equilibrium' object has no attribute {name!r}")
-        self.__dict__.update(_lazy_fields(*lazy))
+        self.__dict__.update(_lazy_fields(*certified_rows(*lazy)))
         self.__dict__.pop("_lazy", None)
         return self.__dict__[name]
 
@@ -913,7 +913,7 @@ def certified_result(problem, features, nit: int, parts: tuple) -> Equilibrium:
     :func:`piezocrawl._beam.solve_certified`'s): the same fields, bit for bit, with
     :attr:`Equilibrium.contacts`, :attr:`Equilibrium.clamp_reactions` and the point
     forces built on first access from the kernel's rows (the certificate is not lazy)."""
-    pieces, clamps, min_height, min_force, f_err, m_err, rows, ground = parts
+    pieces, min_height, min_force, f_err, m_err, rows = parts
     certificate = new_frozen(
         Certificate,
         force_balance_error=f_err,
@@ -936,7 +936,7 @@ def certified_result(problem, features, nit: int, parts: tuple) -> Equilibrium:
         platform_forces=None,
         platform_heights=None,
         spring_residual=None,
-        _lazy=(rows, clamps, ground),
+        _lazy=rows,
     )
     eq = object.__new__(Equilibrium)
     eq.__dict__.update(fields)
