@@ -298,17 +298,6 @@ class Equilibrium:
             self.contacts  # noqa: B018 (builds them)
         return {k: v for k, v in self.__dict__.items() if k not in _BUILT_ON_ACCESS}
 
-    def __getattr__(self, name: str):
-        """Only reached where the instance has no such attribute: the fields a result
-        of the lean warm path builds on first access from the kernel's arrays
-        (:func:`certified_result`), all at once."""
-        lazy = self.__dict__.get("_lazy") if name in _LAZY_FIELDS else None
-        if lazy is None:
-            raise AttributeError(f"'Equilibrium' object has no attribute {name!r}")
-        self.__dict__.update(_lazy_fields(*certified_rows(*lazy)))
-        self.__dict__.pop("_lazy", None)
-        return self.__dict__[name]
-
     def __post_init__(self):
         if bool(self.success) != (SolveStatus(self.status) in SUCCESS_STATUSES):
             raise ValueError(
@@ -943,8 +932,33 @@ def certified_result(problem, features, nit: int, parts: tuple) -> Equilibrium:
     return eq
 
 
-_LAZY_FIELDS = frozenset({"contacts", "clamp_reactions"})
-"""The fields of a lean result built on first access (:func:`certified_result`)."""
+class _LazyField:
+    """A field of a lean result (:func:`certified_result`) built on first access: a
+    non-data descriptor set on the class after the dataclass is made (so it is no
+    default), read only where the instance's ``__dict__`` lacks the field. Not
+    ``__getattr__``: defining that on a class slows every attribute read of its
+    instances (CPython 3.11 stops specialising them: 3.7x on ``eq.g``, measured), and
+    the gait and the friction rules read results' fields thousands of times a cycle."""
+
+    def __init__(self, name: str, doc: str):
+        self.name = name
+        self.__doc__ = doc
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        lazy = instance.__dict__.get("_lazy")
+        if lazy is None:
+            raise AttributeError(f"'Equilibrium' object has no attribute {self.name!r}")
+        instance.__dict__.update(_lazy_fields(*certified_rows(*lazy)))
+        instance.__dict__.pop("_lazy", None)
+        return instance.__dict__[self.name]
+
+
+for _name in ("contacts", "clamp_reactions"):
+    setattr(Equilibrium, _name, _LazyField(_name, f"The dataclass field {_name} (built on first "
+                                           "access in a lean result)."))
+
 
 _KERNEL_CONTACT_KINDS = (ContactKind.POINT, ContactKind.FLAT, ContactKind.TIP)
 """Contact kind of the kernel's feature codes 0, 1, 2 (``_kernel.K_POINT`` ...)."""
