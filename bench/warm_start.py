@@ -33,6 +33,10 @@ def load_kernels() -> None:
     _beam.solve_bounded(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
     if hasattr(_beam, "solve_checked"):  # the warm path's kernel (not on older checkouts)
         _beam.solve_checked(tab, [_beam.Feature(_beam.FLAT, -0.25, 0.03)], scale=0.008)
+    # the lean warm path's own kernel (solve_certified, where there is one): a warm start
+    # that fits (loading it from the cache took ~0.1 s, the near starts' maximum)
+    robot = load_robot("paper")
+    solve(robot, [300, 300, 990, 300, 300], initial=solve(robot, [300, 300, 1000, 300, 300]))
 
 
 def main() -> None:

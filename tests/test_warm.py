@@ -456,6 +456,7 @@ def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeyp
         out, cert = real_certified(*args)
         out = out.copy()
         out[0] = _kernel.REFERENCE
+        calls.append(1)
         return out, cert
 
     _beam._kernel_module()

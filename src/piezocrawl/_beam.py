@@ -1034,9 +1034,10 @@ def solve_certified(tab: PieceTable, features: list[Feature], cert: np.ndarray, 
     (features, iterations, the parts :func:`~piezocrawl.equilibrium.certified_result`
     reads) of a certified solution,
     :data:`NOT_FITTED` where Newton fails or the solution is not certified (balance
-    errors above ``balance``), or None where the reference must answer instead (the
-    pure-Python path, nothing to solve, a lookup the kernel leaves to the reference):
-    then :func:`solve_checked` and the Python check, which give the same bits."""
+    errors above ``balance``), an :class:`Unchecked` (what :func:`solve_checked` gives)
+    where the kernel leaves the check to the reference, or None on the pure-Python path
+    or with nothing to solve (then :func:`solve_checked`): the Python check and
+    ``checked_result`` give the same bits. No second kernel is called (nor loaded)."""
     if not _use_compiled():
         return None
     # unknowns() and solve_checked's packing in one pass over the features
@@ -1070,16 +1071,26 @@ def solve_certified(tab: PieceTable, features: list[Feature], cert: np.ndarray, 
     head = out[: warm.WARM_HEADER].tolist()
     status, it = int(head[0]), int(head[1])
     if status != 0:  # the kernel's OK
-        return None if status == _KERNEL.REFERENCE else NOT_FITTED
+        if status == _KERNEL.REFERENCE:  # as solve_checked: the four reference calls
+            return Unchecked(_checked_reference(tab, features, max_iter, scale))
+        return NOT_FITTED
     verdict = certified[: warm.CERT_HEADER].tolist()
-    if verdict[0] != 0:
-        return None
-    if verdict[1] or not max(verdict[3], verdict[4]) <= balance:
+    if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
         return NOT_FITTED
     if it:
         z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
         features = set_positions(features, list(zip(where, sides, strict=True)), z)
-    return features, it, _certified_parts(out, warm.WARM_HEADER + 2 * n, head, certified, verdict)
+    k = warm.WARM_HEADER + 2 * n
+    if verdict[0] != 0:  # the Python check decides: solve_checked's answer, unpacked
+        return Unchecked((features, it, *_checked_parts(out, k, head)))
+    return features, it, _certified_parts(out, k, head, certified, verdict)
+
+
+class Unchecked(tuple):
+    """:func:`solve_checked`'s answer, from :func:`solve_certified` where the Python
+    check must decide (the compiled certificate left it to the reference)."""
+
+    __slots__ = ()
 
 
 def _certified_parts(out, k, head, certified, verdict) -> tuple:

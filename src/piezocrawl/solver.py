@@ -41,7 +41,15 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from ._beam import CLAMPED, FLAT, NOT_FITTED, Feature, solve_certified, solve_checked
+from ._beam import (
+    CLAMPED,
+    FLAT,
+    NOT_FITTED,
+    Feature,
+    Unchecked,
+    solve_certified,
+    solve_checked,
+)
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
 from ._limit import limit_case
@@ -298,10 +306,10 @@ def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
         return None
     if fitted is NOT_FITTED:
         return None
-    if fitted is not None:
+    if fitted is not None and not isinstance(fitted, Unchecked):
         return certified_result(problem, *fitted)
-    try:  # the reference: Newton and what the check reads off its solution
-        features, iterations, *solved = solve_checked(
+    try:  # else Newton and what the check reads off its solution, checked in Python
+        features, iterations, *solved = fitted or solve_checked(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
         )
     except NUMERIC_FAILURES:
