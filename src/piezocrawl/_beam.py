@@ -1022,6 +1022,101 @@ def solve_checked(tab: PieceTable, features: list[Feature], *, max_iter: int = N
     return (features, it, *_checked_parts(out, warm.WARM_HEADER + 2 * n, head))
 
 
+NOT_FITTED = False
+"""What :func:`solve_certified` returns where the start does not fit: Newton failed,
+a complementarity check or the balance failed."""
+
+
+def solve_certified(tab: PieceTable, features: list[Feature], cert: np.ndarray, *,
+                    max_iter: int, scale: float, balance: float):
+    """:func:`solve_checked` and the certificate of its solution in one compiled call
+    (:func:`piezocrawl._warm.solve_certified`), for the lean warm path: returns
+    (features, iterations, the parts :func:`~piezocrawl.equilibrium.certified_result`
+    reads) of a certified solution,
+    :data:`NOT_FITTED` where Newton fails or the solution is not certified (balance
+    errors above ``balance``), an :class:`Unchecked` (what :func:`solve_checked` gives)
+    where the kernel leaves the check to the reference, or None on the pure-Python path
+    or with nothing to solve (then :func:`solve_checked`): the Python check and
+    ``checked_result`` give the same bits. No second kernel is called (nor loaded)."""
+    if not _use_compiled():
+        return None
+    # unknowns() and solve_checked's packing in one pass over the features
+    x0, x1 = tab.x0, tab.x1
+    kinds, where, sides, fa, fb, z = [], [], [], [], [], []
+    for i, f in enumerate(features):
+        kind, a, b = f.kind, f.a, f.b
+        fa.append(a)
+        fb.append(b)
+        kinds.append(_KIND_CODES[kind])
+        if kind == POINT or (kind == FLAT and a > x0):
+            where.append(i)
+            sides.append(0)
+            z.append(a)
+        if kind == FLAT and b < x1:
+            where.append(i)
+            sides.append(1)
+            z.append(b)
+    n = len(z)
+    if not n:
+        return None
+    warm = _WARM
+    out, certified = warm.solve_certified(
+        tab.kernel_table,
+        np.array([len(features), n, max_iter, int(_coloured), *kinds, *where, *sides],
+                 dtype=np.int64),
+        np.array(fa + fb + z, dtype=np.float64),
+        _newton_params(scale, x1 - x0),
+        cert,
+    )
+    head = out[: warm.WARM_HEADER].tolist()
+    status, it = int(head[0]), int(head[1])
+    if status != 0:  # the kernel's OK
+        if status == _KERNEL.REFERENCE:  # as solve_checked: the four reference calls
+            return Unchecked(_checked_reference(tab, features, max_iter, scale))
+        return NOT_FITTED
+    verdict = certified[: warm.CERT_HEADER].tolist()
+    if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
+        return NOT_FITTED
+    if it:
+        z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
+        features = set_positions(features, list(zip(where, sides, strict=True)), z)
+    k = warm.WARM_HEADER + 2 * n
+    if verdict[0] != 0:  # the Python check decides: solve_checked's answer, unpacked
+        return Unchecked((features, it, *_checked_parts(out, k, head)))
+    return features, it, _certified_parts(out, k, head, certified, verdict)
+
+
+class Unchecked(tuple):
+    """:func:`solve_checked`'s answer, from :func:`solve_certified` where the Python
+    check must decide (the compiled certificate left it to the reference)."""
+
+    __slots__ = ()
+
+
+def _certified_parts(out, k, head, certified, verdict) -> tuple:
+    """(pieces, lowest height, smallest point force or None, the balance errors, what
+    the contacts, clamp reactions and ground point forces are read from on first
+    access) from the kernel's arrays (:func:`certified_rows` reads the last)."""
+    nb, n_forces = int(head[2]), int(head[3])
+    m = nb - 1
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (out[k:y_at], out[y_at:m_at].reshape(5, m), out[m_at:rest_at].reshape(3, m))
+    rows = (out, rest_at + 2 * n_forces, int(head[4]), certified, int(verdict[5]),
+            int(verdict[6]))
+    min_force = None if n_forces == 0 else verdict[2]
+    return pieces, head[6], min_force, verdict[3], verdict[4], rows
+
+
+def certified_rows(out, clamps_at, n_clamps, certified, n_contacts, n_ground) -> tuple:
+    """(contact rows, clamp rows, ground point forces) of :func:`solve_certified`'s
+    arrays, as views (the rows: :func:`piezocrawl._warm.solve_checked` for the clamps,
+    :func:`piezocrawl._certify.certify` for the rest)."""
+    clamps = out[clamps_at : clamps_at + 5 * n_clamps].reshape(n_clamps, 5)
+    row = _WARM.CERT_HEADER + _WARM.CONTACT_ROW * n_contacts
+    contacts = certified[_WARM.CERT_HEADER : row].reshape(n_contacts, _WARM.CONTACT_ROW)
+    return contacts, clamps, certified[row:].reshape(n_ground, 2)
+
+
 _PARAMS: dict = {}
 """Newton's packed parameters by (scale, length): a continuation's solves share them."""
 

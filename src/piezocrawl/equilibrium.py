@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.interpolate import PPoly
 
-from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
+from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable, certified_rows
 from .ground import Platforms, Profile
 from .robot import Robot
 
@@ -293,7 +293,9 @@ class Equilibrium:
     def __getstate__(self) -> dict:
         """The fields only: what is built on first access (the PPoly objects, the
         horizontal-projection table) is rebuilt after unpickling, so a pickled result
-        stays small."""
+        stays small; the fields a lean result builds on first access are built first."""
+        if "_lazy" in self.__dict__:
+            self.contacts  # noqa: B018 (builds them)
         return {k: v for k, v in self.__dict__.items() if k not in _BUILT_ON_ACCESS}
 
     def __post_init__(self):
@@ -892,6 +894,106 @@ def checked_result(
     eq = object.__new__(Equilibrium)
     eq.__dict__.update(fields)
     return eq
+
+
+def certified_result(problem, features, nit: int, parts: tuple) -> Equilibrium:
+    """:func:`checked_result` of a certified solution of the lean warm path (one
+    topology tried) from the compiled certificate's numbers (``parts``:
+    :func:`piezocrawl._beam.solve_certified`'s): the same fields, bit for bit, with
+    :attr:`Equilibrium.contacts`, :attr:`Equilibrium.clamp_reactions` and the point
+    forces built on first access from the kernel's rows (the certificate is not lazy)."""
+    pieces, min_height, min_force, f_err, m_err, rows = parts
+    certificate = new_frozen(
+        Certificate,
+        force_balance_error=f_err,
+        moment_balance_error=m_err,
+        min_height_m=min_height,
+        min_point_force_N=min_force,
+    )
+    fields = problem.result_fields()
+    fields.update(
+        pieces=pieces,
+        success=True,
+        message=STATUS_MESSAGES[SolveStatus.CERTIFIED],
+        iterations=nit,
+        topology=tuple(features),
+        status=SolveStatus.CERTIFIED,
+        topologies_tried=1,
+        certificate=certificate,
+        limit=None,
+        ground=None,
+        platform_forces=None,
+        platform_heights=None,
+        spring_residual=None,
+        _lazy=rows,
+    )
+    eq = object.__new__(Equilibrium)
+    eq.__dict__.update(fields)
+    return eq
+
+
+class _LazyField:
+    """A field of a lean result (:func:`certified_result`) built on first access: a
+    non-data descriptor set on the class after the dataclass is made (so it is no
+    default), read only where the instance's ``__dict__`` lacks the field. Not
+    ``__getattr__``: defining that on a class slows every attribute read of its
+    instances (CPython 3.11 stops specialising them: 3.7x on ``eq.g``, measured), and
+    the gait and the friction rules read results' fields thousands of times a cycle."""
+
+    def __init__(self, name: str, doc: str):
+        self.name = name
+        self.__doc__ = doc
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        lazy = instance.__dict__.get("_lazy")
+        if lazy is None:
+            raise AttributeError(f"'Equilibrium' object has no attribute {self.name!r}")
+        instance.__dict__.update(_lazy_fields(*certified_rows(*lazy)))
+        instance.__dict__.pop("_lazy", None)
+        return instance.__dict__[self.name]
+
+
+for _name in ("contacts", "clamp_reactions"):
+    setattr(Equilibrium, _name, _LazyField(_name, f"The dataclass field {_name} (built on first "
+                                           "access in a lean result)."))
+
+
+_KERNEL_CONTACT_KINDS = (ContactKind.POINT, ContactKind.FLAT, ContactKind.TIP)
+"""Contact kind of the kernel's feature codes 0, 1, 2 (``_kernel.K_POINT`` ...)."""
+
+
+def _lazy_fields(rows: np.ndarray, clamps: np.ndarray, ground: np.ndarray) -> dict:
+    """contacts, clamp_reactions and the point forces of a lean result from the
+    kernel's contact rows (kind, start, end, force, distributed force, edge forces,
+    force per width), clamp rows (left, position, force, couple, bending moment) and
+    ground point forces (x, F): what :func:`ground_contacts`, :func:`clamp_reaction`
+    and :func:`point_forces` give from the same solution."""
+    contacts = []
+    for kind, a, b, force, dist, left, right, per_width in rows.tolist():
+        contact = object.__new__(Contact)
+        flat = kind == 1.0
+        contact.__dict__.update(
+            kind=_KERNEL_CONTACT_KINDS[int(kind)],
+            x_start=a,
+            x_end=b,
+            force=force,
+            distributed_force=dist if flat else 0.0,
+            edge_forces=(left, right) if flat else (0.0, 0.0),
+            force_per_width=per_width,
+        )
+        contacts.append(contact)
+    reactions = tuple(
+        new_frozen(ClampReaction, side="left" if left == 1.0 else "right", force=force,
+                   moment=couple, bending_moment=moment, position=x)
+        for left, x, force, couple, moment in clamps.tolist()
+    )
+    return {
+        "contacts": tuple(contacts),
+        "clamp_reactions": reactions,
+        "_point_forces": tuple(map(tuple, ground.tolist())),
+    }
 
 
 def clamp_reaction(c) -> ClampReaction:
