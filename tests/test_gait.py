@@ -203,7 +203,9 @@ def test_natural_frequencies_and_warning():
     expect = 1.8751**2 / (2 * math.pi) * math.sqrt(t.EI[0] / (t.mass_per_length[0] * 0.1**4))
     assert f["single_actuator_cantilever"] == pytest.approx(expect, rel=1e-5)
     assert 25 < f["single_actuator_cantilever"] < 35  # measured: 23 Hz
-    assert not res.warnings
+    # the one note of a slow paper gait: its step 3 stands on two points carrying W/2
+    # each, where the foot that held keeps holding by the tie rule (it says so)
+    assert [w for w in res.warnings if not w.startswith("friction ties")] == []
     fast = run_quiet(PAPER, paper_gait(PAPER), step_time=0.05, **COARSE)
     assert any("natural frequency" in w for w in fast.warnings)
     assert fast.speed == pytest.approx(fast.steady_per_cycle / 0.2)

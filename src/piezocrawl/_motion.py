@@ -287,6 +287,11 @@ class GaitResult:
     """Ideal mode: the incline is steeper than static friction can hold the robot at
     rest (tan theta > the contact-force-weighted mu_static), which ideal anchoring
     assumes away (Coulomb mode slides down instead: :attr:`slides_down`)."""
+    tie_decisions: int = 0
+    """Coulomb mode: friction increments of the simulated cycles decided by the tie
+    rule (the friction forces equal to the solver's certified accuracy, e.g. two feet
+    carrying W/2 each; :data:`piezocrawl.friction.TIE_TOLERANCE`). When > 0 the motion
+    rests on that stated rule rather than on a force difference; a warning says so."""
 
     @property
     def cycle_time(self) -> float:
@@ -354,5 +359,6 @@ class GaitResult:
             "natural_frequency_Hz": self.natural_frequencies,
             "slides_down": self.slides_down,
             "beyond_static_friction": self.beyond_static_friction,
+            "tie_decisions": self.tie_decisions,
             "warnings": list(self.warnings),
         }

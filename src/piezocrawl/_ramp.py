@@ -14,6 +14,9 @@ A run computes nothing twice: each equilibrium once per voltage set
 rest state reuse it) and each friction increment once per step, pair of equilibria
 and friction history (:meth:`Ramp.increment`). Only the run's own equilibria are
 reused, so its numbers never depend on what ran before it.
+
+Why this module is long: a step's ramp, its friction events, its refinement and the
+cycles are one loop whose state (:class:`RampState`) passes from each to the next.
 """
 
 from __future__ import annotations
@@ -46,8 +49,8 @@ class RampState:
     eq: Equilibrium
     older: Equilibrium | None
     """The equilibrium before ``eq`` (for the solver's warm start)."""
-    held_at: float | None
-    """Strip position of the contact that sticks (None: none)."""
+    held_at: float | tuple[float, ...] | None
+    """Strip position(s) of the contact(s) that stick (:attr:`FrictionIncrement.held_at`)."""
     at_rest: bool
 
 
@@ -63,6 +66,8 @@ class StepRun:
     tracks: list[ContactTrack]
     substeps: int
     slides: bool = False
+    ties: int = 0
+    """Increments decided by the friction tie rule (:attr:`FrictionIncrement.tie`)."""
 
 
 @dataclass(frozen=True)
@@ -229,12 +234,14 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     tracks = start_tracks(start.eq)
     foot_slip = [0.0, 0.0]
     f0 = Fraction(0)
+    ties = 0
     for j in range(1, n + 1):
         target = Fraction(j, n)
         while f0 < target:
             f1, eq, inc = _event_at(ramp, k, state, a, b, f0, target, n, cache)
             if inc.slides:
                 return StepRun(state, np.full(5, np.nan), (0.0, 0.0), (0.0, 0.0), [], n, True)
+            ties += inc.tie
             _record_slips(inc, eq, tracks, foot_slip, length)
             state = RampState(state.u + inc.shift, eq, state.eq, inc.held_at, False)
             f0 = f1
@@ -244,7 +251,7 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     pts = np.array([lo, hi, *feet])
     moved = (u + prev.horizontal_position(pts)) - (start.u + start.eq.horizontal_position(pts))
     motion = np.array([u - start.u, moved[0], moved[1], moved[2], moved[3]])
-    return StepRun(state, motion, feet, tuple(foot_slip), tracks, n)
+    return StepRun(state, motion, feet, tuple(foot_slip), tracks, n, ties=ties)
 
 
 def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
@@ -292,7 +299,8 @@ def same_start(x: RampState, y: RampState, length: float) -> bool:
     both, so only the friction history can differ."""
     if x.at_rest != y.at_rest or (x.held_at is None) != (y.held_at is None):
         return False
-    return x.held_at is None or abs(x.held_at - y.held_at) <= 1e-9 * length
+    hx, hy = np.atleast_1d(x.held_at or 0.0), np.atleast_1d(y.held_at or 0.0)
+    return hx.size == hy.size and bool(np.all(np.abs(hx - hy) <= 1e-9 * length))
 
 
 # ============================================================================ cycles
@@ -310,6 +318,8 @@ class Walk:
     equilibria: list[Equilibrium] = field(default_factory=list)
     cycle_errors: list[float] = field(default_factory=list)
     slides: bool = False
+    tie_decisions: int = 0
+    """The simulated cycles' :attr:`StepRun.ties`."""
 
     def record(self, st: RampState, feet: tuple[float, float]) -> None:
         lo, hi = st.eq.x_range
@@ -348,6 +358,7 @@ def run_cycle(walk, ramp, gait, state, caches, refine, step_notes, step_time, ba
             return state, cycle_error
         state = run.end
         cycle_error += change
+        walk.tie_decisions += run.ties
         walk.times.append(walk.times[-1] + step_time)
         walk.record(state, run.feet_at)
         if first:

@@ -16,12 +16,24 @@ comes to rest again: that is the kinetic weighted median of :func:`coulomb_shift
 rest on an incline starts sliding only when ``tan(theta) > mu_s``; once it slides
 it keeps sliding while ``tan(theta) > mu_k``.
 
+Ties (:data:`TIE_TOLERANCE`): friction forces closer than the solver's certified
+accuracy (1e-9 of ``mu W``) are a tie, met exactly by a symmetric robot on two points
+(W/2 each), and decided by a stated rule, never by round-off: at need = capacity the
+group that stuck keeps sticking (``|f| <= mu_s N`` is not strict); a group that split
+keeps its representative's part unless another part ties with it in margin; an even
+kinetic median is its middle, the choice that mirrors with the robot. Why, and the
+sources: docs/model.md, section 6 (Ties). :attr:`StickSlip.tie` flags such increments.
+
 Ideal anchoring (:func:`outermost_contact`): the paper's rule holds the material
 point of one side's outermost *ground contact* (friction acts only where the
 strip touches); the raised tip is in the air and never holds.
 
 The two rules a gait applies between consecutive equilibria, built on these
 functions, are in :mod:`piezocrawl.friction_rules`.
+
+Why this module is long: it is one idea, the friction of one quasi-static increment
+(the coefficients, the points it acts on, the kinetic median, stick-slip and the rule
+that decides its ties), and the tie rule reads the same group arithmetic as stick-slip.
 """
 
 from __future__ import annotations
@@ -34,9 +46,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equilibrium import ON_BOUNDARY, Equilibrium, strip_weight
+from .equilibrium import BALANCE_TOLERANCE, ON_BOUNDARY, Equilibrium, strip_weight
 from .errors import ConfigError
 from .robot import Robot
+
+TIE_TOLERANCE = BALANCE_TOLERANCE
+"""Relative (1e-9): two friction forces that differ by at most this share of the
+friction scale (``sum mu N`` over the contacts, i.e. mu W) are a tie. It is the
+accuracy the solver certifies the contact forces to (its balance tolerance; exact
+solutions reach ~1e-14, so real differences are far above it and round-off far
+below): a difference inside it says nothing about the physics."""
 
 FrictionSpec = float | Sequence[float] | Callable[[np.ndarray], np.ndarray]
 """A friction coefficient: one number, one value per segment, or ``mu(s)`` of the
@@ -204,12 +223,20 @@ def coulomb_shift(slips: np.ndarray, weights: np.ndarray, push: float = 0.0) -> 
 
     ``slips`` are the ``d_i``; ``weights`` are ``mu_k N_i``; ``push`` is the weight's
     pull down the slope, ``W sin(theta)`` (+x uphill). Returns +-inf when kinetic
-    friction cannot hold the robot (``sum w <= |push|``).
+    friction cannot hold the robot (``sum w <= |push|``). Where the weight splits
+    evenly (to :data:`TIE_TOLERANCE` of ``sum w``) every shift between two of the
+    ``-d_i`` dissipates the same: the middle (see the module docstring, Ties).
     """
+    return _kinetic_median(slips, weights, push)[0]
+
+
+def _kinetic_median(slips, weights, push: float = 0.0) -> tuple[float, bool]:
+    """:func:`coulomb_shift` and whether it was decided by the tie rule (an even split
+    of the weight between two different shifts: the middle is taken)."""
     w_all = np.asarray(weights, dtype=float)
     total = float(np.sum(w_all))  # numpy's pairwise sum: the floats below add in order
     if total <= abs(push):
-        return -math.inf if push > 0 else math.inf
+        return (-math.inf if push > 0 else math.inf), False
     # in floats (a gait asks at every substep, for a dozen contacts): a stable sort,
     # numpy's for these sizes; equal shifts in another order give the same shift
     a_all = [-x for x in np.asarray(slips, dtype=float).tolist()]
@@ -218,11 +245,13 @@ def coulomb_shift(slips: np.ndarray, weights: np.ndarray, push: float = 0.0) -> 
     cum = list(itertools.accumulate(w_all[order].tolist()))  # np.cumsum: in order
     half = 0.5 * (total - push)
     k = min(bisect.bisect_left(cum, half - 1e-12 * total), len(a) - 1)  # np.searchsorted
-    if abs(cum[k] - half) <= 1e-9 * total and k + 1 < len(a):
+    if abs(cum[k] - half) <= TIE_TOLERANCE * total and k + 1 < len(a):
         # a tie: every shift between a[k] and a[k+1] dissipates the same; take the
-        # middle (equal friction at both ends -> the ends move symmetrically)
-        return 0.5 * (a[k] + a[k + 1])
-    return a[k]
+        # middle (equal friction at both ends -> the ends move symmetrically). Two
+        # shifts of one group (equal to round-off) are no choice, so no tie decision.
+        apart = abs(a[k + 1] - a[k]) > 1e-15 + 1e-9 * max(map(abs, a), default=0.0)
+        return 0.5 * (a[k] + a[k + 1]), apart
+    return a[k], False
 
 
 # ============================================================================ stick-slip
@@ -237,7 +266,12 @@ class StickSlip:
     held: int | None
     """Index of the sample chosen as the sticking group's representative."""
     kept: bool
-    """True if the group that stuck before keeps sticking."""
+    """True if the group that stuck before (or a part of it) keeps sticking."""
+    tie: bool = False
+    """True if the tie rule decided (see the module docstring, Ties): the force the
+    held group needs equals its capacity, two parts of a group that split could hold
+    equally well, or the kinetic median split the weight evenly, each to
+    :data:`TIE_TOLERANCE` of the friction scale."""
 
 
 def _group(d: np.ndarray, k: int) -> np.ndarray:
@@ -258,10 +292,10 @@ def _stick_force(d, normal_kinetic, group, push) -> float:
 
 
 def _still_sticking(d: np.ndarray, wk: np.ndarray, ws: np.ndarray, held: int, push: float):
-    """The group of ``held`` (:func:`_group`) if it keeps sticking: the force it needs
-    (:func:`_stick_force`) is within its static capacity ``sum ws``; else None. The same
-    test in floats: a gait asks it at every substep, for a dozen contacts, where each
-    numpy call costs more than its arithmetic."""
+    """The group of ``held`` (:func:`_group`) as a list of booleans, the force it needs
+    (:func:`_stick_force`) and its static capacity ``sum ws``. The same arithmetic in
+    floats: a gait asks it at every substep, for a dozen contacts, where each numpy call
+    costs more than its arithmetic."""
     dl = d.tolist()
     scale = 1e-15 + 1e-9 * max(map(abs, dl), default=0.0)
     ref = dl[held]
@@ -276,7 +310,34 @@ def _still_sticking(d: np.ndarray, wk: np.ndarray, ws: np.ndarray, held: int, pu
         else:
             slip = u + x
             need += k * ((slip > 0) - (slip < 0))  # np.sign: -1, 0, +1
-    return np.array(mask) if abs(need) <= capacity * (1 + 1e-12) else None
+    return mask, need, capacity
+
+
+def _kept_part(d, wk, ws, rows: list[int], push: float):
+    """Whether the group that stuck before keeps sticking: ``(row, mask, tie)``, or
+    ``(None, None, tie)`` if it does not (``tie``: because two of its parts tie).
+
+    ``rows`` stand for the group's contacts, its representative first (the contact that
+    held before the others joined it, or the heaviest). Where they still share one shape
+    slip, the group keeps sticking while the force it needs is within its capacity, to
+    :data:`TIE_TOLERANCE` of the friction scale (equality admits sticking). Where they
+    no longer do, the group has split: the representative's part keeps sticking on the
+    same terms, unless another part could hold with the same margin ``capacity -
+    |need|`` (to the same tolerance): then no part is preferred.
+    """
+    tol = TIE_TOLERANCE * sum(ws.tolist())  # mu_s W: the friction scale
+    parts = []
+    for r in rows:
+        if not any(p[1][r] for p in parts):
+            mask, need, capacity = _still_sticking(d, wk, ws, r, push)
+            parts.append((r, mask, capacity - abs(need), need, capacity))
+    r, mask, margin, need, capacity = parts[0]
+    # the rule before ties were judged (1e-12 relative), then the tie band beyond it
+    if not (abs(need) <= capacity * (1 + 1e-12) or abs(need) <= capacity + tol):
+        return None, None, False
+    if any(abs(p[2] - margin) <= tol for p in parts[1:]):
+        return None, None, True
+    return r, mask, abs(margin) <= tol
 
 
 def stick_slip_shift(
@@ -285,7 +346,7 @@ def stick_slip_shift(
     mu_kinetic: np.ndarray,
     mu_static: np.ndarray,
     push: float = 0.0,
-    held: int | None = None,
+    held: int | Sequence[int] | None = None,
     at_rest: bool = False,
 ) -> StickSlip:
     """Rigid shift of one quasi-static increment under Coulomb stick-slip friction.
@@ -304,7 +365,11 @@ def stick_slip_shift(
     held
         Index of the contact that stuck in the previous increment (its group keeps
         sticking while the force it needs stays within ``mu_s N`` of the group), or
-        None.
+        one index per contact of a group that stuck together, its representative
+        first (if their slips now differ, the group has split: the representative's
+        part keeps sticking unless another part ties with it in margin), or None.
+        Ties are decided by the stated rule (:data:`TIE_TOLERANCE`; the module
+        docstring, Ties).
     at_rest
         True if the body is at rest (no increment before): when kinetic friction
         cannot hold it on the slope, any group that static friction can hold
@@ -314,7 +379,8 @@ def stick_slip_shift(
     -------
     StickSlip
         ``shift = -d`` of the sticking group, or the kinetic weighted median when the
-        group breaks loose, or +-inf when the robot slides down the slope.
+        group breaks loose, or +-inf when the robot slides down the slope; ``tie``
+        says the tie rule decided.
 
     Examples
     --------
@@ -330,11 +396,15 @@ def stick_slip_shift(
     n = np.asarray(normal, dtype=float)
     wk = np.asarray(mu_kinetic, dtype=float) * n
     ws = np.asarray(mu_static, dtype=float) * n
+    split_tie = False
     if held is not None:
-        group = _still_sticking(d, wk, ws, held, push)
-        if group is not None:
-            return StickSlip(-float(d[held]), group, held, True)
-    u = coulomb_shift(d, wk, push)
+        rows = [int(held)] if np.ndim(held) == 0 else [int(r) for r in held]
+        row, group, tie = _kept_part(d, wk, ws, rows, push)
+        if row is not None:
+            return StickSlip(-float(d[row]), np.array(group), row, True, tie)
+        split_tie = tie
+    u, median_tie = _kinetic_median(d, wk, push)
+    tie = split_tie or median_tie
     if math.isfinite(u):
         # the kinetic median is an equilibrium of the stick-slip problem too: its group
         # needs at most mu_k N <= mu_s N (a tie in the middle has no sticking contact)
@@ -344,7 +414,7 @@ def stick_slip_shift(
         stick = [abs(u + x) <= scale for x in dl]
         forces = [f if m else -1.0 for f, m in zip(n.tolist(), stick, strict=True)]
         k = max(range(len(forces)), key=forces.__getitem__) if any(stick) else None
-        return StickSlip(u, np.array(stick, dtype=bool), k, False)
+        return StickSlip(u, np.array(stick, dtype=bool), k, False, tie)
     if at_rest:
         best, best_ratio = None, math.inf
         for k in np.unique(np.round(d, 15), return_index=True)[1]:
@@ -356,5 +426,5 @@ def stick_slip_shift(
         if best is not None:
             group = _group(d, best)
             held_k = int(np.argmax(np.where(group, n, -1.0)))
-            return StickSlip(-float(d[held_k]), group, held_k, False)
-    return StickSlip(u, np.zeros(d.size, dtype=bool), None, False)
+            return StickSlip(-float(d[held_k]), group, held_k, False, tie)
+    return StickSlip(u, np.zeros(d.size, dtype=bool), None, False, tie)

@@ -69,13 +69,20 @@ class FrictionIncrement:
     """``d_i``: displacement of each contact point from the shape change alone, m."""
     points: ContactPoints
     """The contact points of the new equilibrium."""
-    held_at: float | None = None
-    """Strip position of the contact that sticks now (None: none, or ideal rule)."""
+    held_at: float | tuple[float, ...] | None = None
+    """Strip position of the contact that sticks now (None: none, or ideal rule); a
+    tuple of positions, the representative's first, where several contacts stick
+    together (both feet of a symmetric state whose shape change moves neither): if
+    they later separate, which of them keeps holding is decided then
+    (:func:`~piezocrawl.friction.stick_slip_shift`), not by which was named first."""
     lets_go: bool = False
     """True if the contact that stuck before lets go (a friction event)."""
     kept_shift: float = math.nan
     """The shift had the contact that stuck before kept sticking, m (the motion at
     stake in a friction event is ``|shift - kept_shift|``)."""
+    tie: bool = False
+    """True if the friction forces tied and the tie rule decided the increment
+    (:attr:`piezocrawl.friction.StickSlip.tie`)."""
 
     @property
     def slips(self) -> np.ndarray:
@@ -338,27 +345,45 @@ class CoulombStickSlip(FrictionRule):
     def increment(self, step, prev, eq, held_at=None, at_rest=False) -> FrictionIncrement:
         points, d = _points_and_shape_slips(prev, eq)
         s, owner, inner = points.positions, points.owner, points.inner
-        held = held_point(points, held_at, self.robot.total_length)
+        length = self.robot.total_length
+        if held_at is None or isinstance(held_at, float):
+            held = held_point(points, held_at, length)
+            rows = held
+        else:  # a group of contacts stuck together: one point for each still touching
+            found = [held_point(points, x, length) for x in held_at]
+            rows = list(dict.fromkeys(r for r in found if r is not None)) or None
+            held = rows[0] if rows else None
+            if rows is not None and len(rows) == 1:
+                rows = rows[0]
         r = stick_slip_shift(
             d,
             points.normal,
             self.coefficients(self.mu, s, "mu"),
             self.coefficients(self.mu_static, s, "mu_static"),
             self.push,
-            held=held,
+            held=rows,
             at_rest=at_rest,
         )
         now_held_at = None
         owners = owner.tolist()
         if r.held is not None:
-            # remember an inner point of the contact that sticks (see held_point): the
-            # first inner, sticking point of its contact
-            same = zip(owners, inner.tolist(), r.sticking.tolist(), strict=True)
-            first = next(
-                (j for j, (o, m, st) in enumerate(same) if m and st and o == owners[r.held]), r.held
-            )
-            now_held_at = float(s[first])
+            now_held_at = _sticking_positions(s, owners, inner.tolist(), r)
         moved_on = held is None or r.held is None or owners[r.held] != owners[held]
         lets_go = held_at is not None and not r.kept and moved_on
         kept_shift = -float(d[held]) if held is not None else r.shift
-        return FrictionIncrement(r.shift, d, points, now_held_at, lets_go, kept_shift)
+        return FrictionIncrement(r.shift, d, points, now_held_at, lets_go, kept_shift, r.tie)
+
+
+def _sticking_positions(s, owners: list, inner: list, r) -> float | tuple[float, ...]:
+    """What to remember of the sticking group (see :func:`held_point`): the first inner,
+    sticking point of the representative's contact, and where the group spans several
+    contacts, the same of each other one (in their order along the strip) after it."""
+    sticking = r.sticking.tolist()
+    first: dict[int, int] = {}
+    for j, (o, m, st) in enumerate(zip(owners, inner, sticking, strict=True)):
+        if m and st:
+            first.setdefault(o, j)
+    rep = owners[r.held]
+    positions = [float(s[first.get(rep, r.held)])]
+    positions += [float(s[j]) for o, j in first.items() if o != rep]
+    return positions[0] if len(positions) == 1 else tuple(positions)

@@ -43,6 +43,7 @@ from ._ramp import Ramp, solve_keywords, walk_cycles
 from .energy import supply_energy_per_cycle
 from .errors import ConfigError
 from .friction import (
+    TIE_TOLERANCE,
     FrictionSpec,
     check_friction,
     contact_samples,
@@ -200,6 +201,15 @@ def _end_notes(args: _Arguments, walk, f_nat: dict) -> list[str]:
         notes.append(
             f"substeps: the motion per cycle did not converge to {tolerance * 1e6:g} um "
             f"within {max_substeps} substeps per step (last change {reached * 1e6:.3g} um)"
+        )
+    if walk.tie_decisions:
+        notes.append(
+            f"friction ties: {walk.tie_decisions} friction increment(s) had forces equal to "
+            f"the solver's certified accuracy ({TIE_TOLERANCE:g} of mu W; e.g. two feet "
+            "carrying half the weight each) and were decided by the stated tie rule: a "
+            "sticking group keeps holding at equality, a group that splits evenly and an "
+            "even kinetic median move symmetrically (docs/model.md, section 6); the motion "
+            "rests on that rule, and any real asymmetry of the robot would decide instead"
         )
     step_rate = 1.0 / args.step_time
     f_min = min(f_nat.values())
@@ -361,6 +371,7 @@ def _result(args: _Arguments, walk, f_nat, notes, beyond_static) -> GaitResult:
         robot_name=robot.name,
         incline_deg=float(args.incline_deg),
         beyond_static_friction=beyond_static,
+        tie_decisions=walk.tie_decisions,
     )
 
 

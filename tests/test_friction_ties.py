@@ -1,0 +1,186 @@
+"""Friction ties: forces equal to the solver's certified accuracy decided by a stated rule.
+
+The rule (piezocrawl.friction, module docstring "Ties"): a sticking group keeps holding
+at need = capacity (Coulomb's inequality is not strict); a group that stuck together and
+splits keeps its representative's part on the same terms, none if another part ties with
+it in margin; an even kinetic median is the middle. The expected values below are closed
+forms of two- and three-contact problems, or values computed on main before the rule
+(af4eadf), for cases that are not ties and must not change.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from piezocrawl import load_robot
+from piezocrawl.friction import TIE_TOLERANCE, coulomb_shift, stick_slip_shift
+from piezocrawl.gait import Gait, paper_gait, simulate_gait
+
+MU = np.array([0.3, 0.3])
+
+
+# ============================================================================ the rule
+@pytest.mark.parametrize("excess", [0.0, 1e-13, 1e-10, 0.5 * TIE_TOLERANCE])
+def test_held_contact_keeps_holding_when_the_force_it_needs_equals_its_capacity(excess):
+    # contact 1 (N = 1) stuck before; contact 0 (N = 1 + excess) slides towards +x with
+    # kinetic friction 0.3 N0, so contact 1 needs 0.3 (1 + excess) of capacity 0.3:
+    # need - capacity = 0.3 excess <= 1.5e-10, inside the tie band (TIE_TOLERANCE
+    # mu W = 1e-9 * 0.6 = 6e-10) for every excess here: it keeps holding, shift -d_1
+    d = np.array([-0.2, -0.1])
+    r = stick_slip_shift(d, np.array([1.0 + excess, 1.0]), MU, MU, held=1)
+    assert r.kept and r.held == 1
+    assert r.shift == pytest.approx(0.1, abs=1e-15)
+    assert r.tie  # decided by the rule, and flagged
+
+
+@pytest.mark.parametrize("excess", [1e-6, 0.01])
+def test_held_contact_lets_go_beyond_the_tie_band(excess):
+    # need - capacity = 0.3 excess > 0.3 (2 + excess) TIE_TOLERANCE: a real excess, not
+    # a tie; the kinetic median is then contact 0's shift (it carries more than half)
+    d = np.array([-0.2, -0.1])
+    r = stick_slip_shift(d, np.array([1.0 + excess, 1.0]), MU, MU, held=1)
+    assert not r.kept and not r.tie
+    assert r.shift == pytest.approx(0.2, abs=1e-15)
+
+
+def test_even_kinetic_median_is_the_middle_and_is_flagged():
+    # two feet of equal mu N pulled apart: every shift in [-0.1, 0.2] dissipates
+    # 0.3 * 0.3 = 0.09; the rule takes the middle, 0.05
+    d = np.array([-0.2, 0.1])
+    n = np.array([1.0, 1.0 + 1e-14])
+    assert coulomb_shift(d, 0.3 * n) == pytest.approx(0.05, abs=1e-15)
+    r = stick_slip_shift(d, n, MU, MU)
+    assert r.shift == pytest.approx(0.05, abs=1e-15) and r.tie and r.held is None
+
+
+def test_two_contacts_of_one_group_are_no_tie():
+    # equal weights on one shape slip: both stick, whichever is named: no choice made
+    r = stick_slip_shift(np.array([0.1, 0.1]), np.array([1.0, 1.0]), MU, MU)
+    assert r.shift == pytest.approx(-0.1, abs=1e-15) and not r.tie and r.sticking.all()
+
+
+@pytest.mark.parametrize("mu_s", [0.3, 0.5])
+def test_a_symmetric_split_moves_both_feet_symmetrically(mu_s):
+    # both feet stuck together (held = both); now their shape slips are +-0.1 and
+    # their loads equal to round-off: each could hold with the same margin, so neither
+    # is preferred and the kinetic median's middle, 0, is taken (flagged)
+    ms = np.array([mu_s, mu_s])
+    for n in ([1.0, 1.0], [1.0 + 2e-16, 1.0], [1.0, 1.0 + 2e-16]):
+        r = stick_slip_shift(np.array([0.1, -0.1]), np.array(n), MU, ms, held=(0, 1))
+        assert r.shift == pytest.approx(0.0, abs=1e-15) and r.tie and not r.kept
+        r = stick_slip_shift(np.array([0.1, -0.1]), np.array(n), MU, ms, held=(1, 0))
+        assert r.shift == pytest.approx(0.0, abs=1e-15) and r.tie
+
+
+def test_an_asymmetric_split_is_decided_by_the_forces():
+    # loads 2 and 1 (mu = 0.3): foot 0 needs 0.3 of capacity 0.6, foot 1 needs 0.6 of
+    # 0.3. Named first, foot 0 keeps holding (shift -0.1); foot 1 named first cannot
+    # hold, lets go, and the kinetic median (weights 0.6 and 0.3) is foot 0's: -0.1
+    r = stick_slip_shift(np.array([0.1, -0.1]), np.array([2.0, 1.0]), MU, MU, held=(0, 1))
+    assert r.kept and r.held == 0 and not r.tie
+    assert r.shift == pytest.approx(-0.1, abs=1e-15)
+    r = stick_slip_shift(np.array([0.1, -0.1]), np.array([2.0, 1.0]), MU, MU, held=(1, 0))
+    assert not r.kept and r.held == 0 and not r.tie
+    assert r.shift == pytest.approx(-0.1, abs=1e-15)
+
+
+def test_static_friction_keeps_the_representative_of_an_asymmetric_split():
+    # mu_s = 0.5 > mu_k = 0.3, loads 1 and 1.01: either foot could hold (margins
+    # 0.5 - 0.303 = 0.197 and 0.505 - 0.3 = 0.205, apart by far more than the tie band):
+    # the one that held before (named first) keeps holding, as static friction does
+    ms = np.array([0.5, 0.5])
+    n = np.array([1.0, 1.01])
+    r = stick_slip_shift(np.array([0.1, -0.1]), n, MU, ms, held=(0, 1))
+    assert r.kept and r.held == 0 and not r.tie and r.shift == -0.1
+    r = stick_slip_shift(np.array([0.1, -0.1]), n, MU, ms, held=(1, 0))
+    assert r.kept and r.held == 1 and not r.tie and r.shift == 0.1
+
+
+def test_a_whole_group_that_does_not_split_is_the_old_rule():
+    # three contacts, 0 and 1 stuck together and still share their slip: the group needs
+    # mu N_2 = 0.3 of capacity 0.6, holds; shift -d_0, as with one representative
+    d = np.array([0.05, 0.05, -0.1])
+    n = np.array([1.0, 1.0, 1.0])
+    mu = np.full(3, 0.3)
+    both = stick_slip_shift(d, n, mu, mu, held=(0, 1))
+    one = stick_slip_shift(d, n, mu, mu, held=0)
+    assert both.shift == one.shift == -0.05 and both.kept and not both.tie
+    assert both.sticking.tolist() == one.sticking.tolist() == [True, True, False]
+
+
+# ============================================================================ gaits
+def _curved(k: float):
+    base = load_robot("paper")
+    return base.with_residual_curvature([k] * len(base.segments))
+
+
+def _steady(robot, gait=None, **kw):
+    gait = paper_gait(robot, "forward") if gait is None else gait
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_gait(robot, gait, cycles=2, mode="coulomb", mu=0.3,
+                            allow_out_of_rating=True, **kw)
+    return res
+
+
+@pytest.mark.parametrize(
+    "k",
+    [pytest.param(0.13, marks=pytest.mark.slow), 0.14, pytest.param(0.15, marks=pytest.mark.slow)],
+)
+def test_round_off_changes_of_the_inputs_do_not_change_the_gait(k):
+    # the review's cases: on main, voltages x (1 + 1e-13) turned 0.14 1/m from
+    # +73.29 to -73.29 um/cycle and x (1 - 1e-13) turned 0.13 from -74.05 to +74.06
+    robot = _curved(k)
+    gait = paper_gait(robot, "forward")
+    ref = _steady(robot, gait)
+    scale = 1e-9 * 1e-4  # 1e-9 of the motion scale (0.1 mm per cycle)
+    for f in (1 + 1e-13, 1 - 1e-13):
+        res = _steady(robot, Gait(gait.name, np.asarray(gait.states) * f, gait.labels))
+        assert [s.anchor for s in res.steps] == [s.anchor for s in ref.steps]
+        assert abs(res.steady_per_cycle - ref.steady_per_cycle) <= scale
+    for f in (1 + 1e-13, 1 - 1e-13):
+        res = _steady(_curved(k * f))
+        assert [s.anchor for s in res.steps] == [s.anchor for s in ref.steps]
+        assert abs(res.steady_per_cycle - ref.steady_per_cycle) <= scale
+    assert ref.tie_decisions > 0
+    assert any("friction ties" in w for w in ref.warnings)
+    assert ref.summary()["tie_decisions"] == ref.tie_decisions
+
+
+@pytest.mark.parametrize(
+    ("k", "mass", "expected"),
+    # main at af4eadf (before the tie rule): the same values to the last bit
+    [(0.14, 0.002, 2.2304874301715127e-09), (0.0, 0.005, 7.439961424715591e-09)],
+)
+def test_an_end_mass_is_no_tie_and_changes_nothing(k, mass, expected):
+    # a few grams on the right end: the right end carries more in every two-point state,
+    # so no force ties and the rule never decides
+    res = _steady(_curved(k), masses=[(0.15, mass)])
+    assert res.tie_decisions == 0
+    assert not any("friction ties" in w for w in res.warnings)
+    assert res.steady_per_cycle == expected
+
+
+@pytest.mark.slow
+def test_motion_is_continuous_in_the_residual_curvature_where_the_review_saw_it_flip():
+    # 0.13-0.16 1/m: the two-point states carry W/2 on each foot; on main the motion
+    # flipped between -74 and +73 um/cycle from one 0.01 to the next. Between steps of
+    # 0.01 1/m a smooth motion changes by about 0.77 um (the slope of the plateaus
+    # around, 76.6 -> 75.8 um from 0.10 to 0.11), plus twice the 0.5 um substep
+    # tolerance: 2.5 um bounds a continuous change, and a flip is 150 um
+    motion = [_steady(_curved(k)).steady_per_cycle for k in (0.13, 0.14, 0.15, 0.16)]
+    assert np.all(np.abs(np.diff(motion)) <= 2.5e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known: two jumps remain (0.12 -> 0.13 and 0.16 -> "
+                   "0.17 1/m, +75 -> 0 -> -71 um/cycle); in these tie-laden two-point states "
+                   "the motion also changes with the substeps (12, 24, 48, 96 at 0.12 1/m: "
+                   "+75, +75, -75, 0 um), so it is not converged in substeps (report of the "
+                   "ties branch)")
+def test_motion_is_continuous_over_the_whole_curvature_range():
+    motion = [_steady(_curved(k)).steady_per_cycle for k in np.arange(0.10, 0.2001, 0.01)]
+    assert np.all(np.abs(np.diff(motion)) <= 2.5e-6)
