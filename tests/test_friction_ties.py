@@ -2,8 +2,9 @@
 
 The rule (piezocrawl.friction, module docstring "Ties"): a sticking group keeps holding
 at need = capacity (Coulomb's inequality is not strict); a group that stuck together and
-splits keeps its representative's part on the same terms, none if another part ties with
-it in margin; an even kinetic median is the middle. The expected values below are closed
+splits keeps its representative's part on the same terms, and where another part ties
+with it in margin, still if the representative held before, none if it was named by
+order; an even kinetic median is the middle. The expected values below are closed
 forms of two- and three-contact problems, or values computed on main before the rule
 (af4eadf), for cases that are not ties and must not change.
 """
@@ -63,16 +64,32 @@ def test_two_contacts_of_one_group_are_no_tie():
 
 
 @pytest.mark.parametrize("mu_s", [0.3, 0.5])
-def test_a_symmetric_split_moves_both_feet_symmetrically(mu_s):
-    # both feet stuck together (held = both); now their shape slips are +-0.1 and
-    # their loads equal to round-off: each could hold with the same margin, so neither
-    # is preferred and the kinetic median's middle, 0, is taken (flagged)
+def test_a_symmetric_split_keeps_the_foot_that_held_before(mu_s):
+    # both feet stuck together (held = both, foot 0 the one that held before the other
+    # joined); now their shape slips are +-0.1 and their loads equal to round-off: each
+    # could hold with the same margin, and static friction keeps the one that held:
+    # shift -d_0 = -0.1 (flagged). This is the limit of a vanishing asymmetry either
+    # way: the heavier foot held before and holds after.
     ms = np.array([mu_s, mu_s])
     for n in ([1.0, 1.0], [1.0 + 2e-16, 1.0], [1.0, 1.0 + 2e-16]):
         r = stick_slip_shift(np.array([0.1, -0.1]), np.array(n), MU, ms, held=(0, 1))
-        assert r.shift == pytest.approx(0.0, abs=1e-15) and r.tie and not r.kept
+        assert r.kept and r.held == 0 and r.tie and r.shift == -0.1
         r = stick_slip_shift(np.array([0.1, -0.1]), np.array(n), MU, ms, held=(1, 0))
-        assert r.shift == pytest.approx(0.0, abs=1e-15) and r.tie
+        assert r.kept and r.held == 1 and r.tie and r.shift == 0.1
+
+
+def test_a_symmetric_split_of_a_group_named_by_order_moves_symmetrically():
+    # both feet came to rest together from the kinetic median with equal loads: the
+    # representative was named by order (chosen False), so at the split neither is
+    # preferred and the kinetic median's middle, 0, is taken (flagged)
+    d0, n = np.array([0.0, 0.0]), np.array([1.0, 1.0 + 2e-16])
+    formed = stick_slip_shift(d0, n, MU, MU)
+    assert formed.sticking.all() and not formed.chosen and not formed.tie
+    r = stick_slip_shift(np.array([0.1, -0.1]), n, MU, MU, held=(formed.held, 1 - formed.held),
+                         representative=formed.chosen)
+    assert r.shift == pytest.approx(0.0, abs=1e-15) and r.tie and not r.kept
+    # loads 2 and 1: the forces name the heavier one
+    assert stick_slip_shift(d0, np.array([1.0, 2.0]), MU, MU).chosen
 
 
 def test_an_asymmetric_split_is_decided_by_the_forces():
@@ -164,23 +181,24 @@ def test_an_end_mass_is_no_tie_and_changes_nothing(k, mass, expected):
     assert res.steady_per_cycle == expected
 
 
-@pytest.mark.slow
-def test_motion_is_continuous_in_the_residual_curvature_where_the_review_saw_it_flip():
-    # 0.13-0.16 1/m: the two-point states carry W/2 on each foot; on main the motion
-    # flipped between -74 and +73 um/cycle from one 0.01 to the next. Between steps of
-    # 0.01 1/m a smooth motion changes by about 0.77 um (the slope of the plateaus
-    # around, 76.6 -> 75.8 um from 0.10 to 0.11), plus twice the 0.5 um substep
-    # tolerance: 2.5 um bounds a continuous change, and a flip is 150 um
-    motion = [_steady(_curved(k)).steady_per_cycle for k in (0.13, 0.14, 0.15, 0.16)]
-    assert np.all(np.abs(np.diff(motion)) <= 2.5e-6)
+def _sweep(curvatures):
+    return np.array([_steady(_curved(k)).steady_per_cycle for k in curvatures])
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known: two jumps remain (0.12 -> 0.13 and 0.16 -> "
-                   "0.17 1/m, +75 -> 0 -> -71 um/cycle); in these tie-laden two-point states "
-                   "the motion also changes with the substeps (12, 24, 48, 96 at 0.12 1/m: "
-                   "+75, +75, -75, 0 um), so it is not converged in substeps (report of the "
-                   "ties branch)")
-def test_motion_is_continuous_over_the_whole_curvature_range():
-    motion = [_steady(_curved(k)).steady_per_cycle for k in np.arange(0.10, 0.2001, 0.01)]
-    assert np.all(np.abs(np.diff(motion)) <= 2.5e-6)
+def test_motion_is_continuous_in_the_residual_curvature():
+    # 0.10-0.20 1/m: the two-point states carry W/2 on each foot. The limit of a
+    # vanishing asymmetry either way (an end mass of a few grams on either end: a few
+    # nm per cycle, test above) is that the heavier foot holds in both two-point steps,
+    # so the cycle closes on itself: the motion per cycle is the substep error only,
+    # within the 0.5 um tolerance, and neighbours differ by at most twice that. On main
+    # it flipped between -74 and +73 um from 0.13 to 0.14 1/m.
+    motion = _sweep(np.round(np.arange(0.10, 0.2001, 0.01), 2))
+    assert np.all(np.abs(motion) <= 0.5e-6)
+    assert np.all(np.abs(np.diff(motion)) <= 1.0e-6)
+
+
+def test_motion_is_continuous_where_the_review_saw_it_flip():
+    # the default run's share of the sweep above: the two curvatures of the flip
+    motion = _sweep([0.13, 0.14])
+    assert np.all(np.abs(motion) <= 0.5e-6) and abs(motion[1] - motion[0]) <= 1.0e-6

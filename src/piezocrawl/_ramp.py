@@ -300,7 +300,8 @@ def same_start(x: RampState, y: RampState, length: float) -> bool:
     if x.at_rest != y.at_rest or (x.held_at is None) != (y.held_at is None):
         return False
     hx, hy = np.atleast_1d(x.held_at or 0.0), np.atleast_1d(y.held_at or 0.0)
-    return hx.size == hy.size and bool(np.all(np.abs(hx - hy) <= 1e-9 * length))
+    same = (hx == hy) | (np.abs(hx - hy) <= 1e-9 * length) if hx.size == hy.size else False
+    return bool(np.all(same))
 
 
 # ============================================================================ cycles

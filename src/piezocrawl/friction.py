@@ -20,7 +20,8 @@ Ties (:data:`TIE_TOLERANCE`): friction forces closer than the solver's certified
 accuracy (1e-9 of ``mu W``) are a tie, met exactly by a symmetric robot on two points
 (W/2 each), and decided by a stated rule, never by round-off: at need = capacity the
 group that stuck keeps sticking (``|f| <= mu_s N`` is not strict); a group that split
-keeps its representative's part unless another part ties with it in margin; an even
+keeps its representative's part, and on a tie in margin still if that is the contact
+that held before, none if it was named by order (:attr:`StickSlip.chosen`); an even
 kinetic median is its middle, the choice that mirrors with the robot. Why, and the
 sources: docs/model.md, section 6 (Ties). :attr:`StickSlip.tie` flags such increments.
 
@@ -272,6 +273,9 @@ class StickSlip:
     held group needs equals its capacity, two parts of a group that split could hold
     equally well, or the kinetic median split the weight evenly, each to
     :data:`TIE_TOLERANCE` of the friction scale."""
+    chosen: bool = True
+    """False if :attr:`held` was named by order, not by the forces: a group found by the
+    kinetic median whose two largest normal forces tie (both feet carrying W/2)."""
 
 
 def _group(d: np.ndarray, k: int) -> np.ndarray:
@@ -313,7 +317,7 @@ def _still_sticking(d: np.ndarray, wk: np.ndarray, ws: np.ndarray, held: int, pu
     return mask, need, capacity
 
 
-def _kept_part(d, wk, ws, rows: list[int], push: float):
+def _kept_part(d, wk, ws, rows: list[int], push: float, representative: bool = True):
     """Whether the group that stuck before keeps sticking: ``(row, mask, tie)``, or
     ``(None, None, tie)`` if it does not (``tie``: because two of its parts tie).
 
@@ -322,8 +326,10 @@ def _kept_part(d, wk, ws, rows: list[int], push: float):
     slip, the group keeps sticking while the force it needs is within its capacity, to
     :data:`TIE_TOLERANCE` of the friction scale (equality admits sticking). Where they
     no longer do, the group has split: the representative's part keeps sticking on the
-    same terms, unless another part could hold with the same margin ``capacity -
-    |need|`` (to the same tolerance): then no part is preferred.
+    same terms; if another part could hold with the same margin ``capacity - |need|``
+    (to the same tolerance), it still does where it is the contact that held before
+    (static friction persists), and no part is preferred where it was named by order
+    (``representative`` False).
     """
     tol = TIE_TOLERANCE * sum(ws.tolist())  # mu_s W: the friction scale
     parts = []
@@ -336,7 +342,7 @@ def _kept_part(d, wk, ws, rows: list[int], push: float):
     if not (abs(need) <= capacity * (1 + 1e-12) or abs(need) <= capacity + tol):
         return None, None, False
     if any(abs(p[2] - margin) <= tol for p in parts[1:]):
-        return None, None, True
+        return (r, mask, True) if representative else (None, None, True)
     return r, mask, abs(margin) <= tol
 
 
@@ -348,6 +354,7 @@ def stick_slip_shift(
     push: float = 0.0,
     held: int | Sequence[int] | None = None,
     at_rest: bool = False,
+    representative: bool = True,
 ) -> StickSlip:
     """Rigid shift of one quasi-static increment under Coulomb stick-slip friction.
 
@@ -374,6 +381,9 @@ def stick_slip_shift(
         True if the body is at rest (no increment before): when kinetic friction
         cannot hold it on the slope, any group that static friction can hold
         sticks (the one with the most margin).
+    representative
+        False if ``held[0]`` was named by order (:attr:`StickSlip.chosen`): where the
+        group splits into parts that tie, none is then preferred.
 
     Returns
     -------
@@ -399,9 +409,9 @@ def stick_slip_shift(
     split_tie = False
     if held is not None:
         rows = [int(held)] if np.ndim(held) == 0 else [int(r) for r in held]
-        row, group, tie = _kept_part(d, wk, ws, rows, push)
+        row, group, tie = _kept_part(d, wk, ws, rows, push, representative)
         if row is not None:
-            return StickSlip(-float(d[row]), np.array(group), row, True, tie)
+            return StickSlip(-float(d[row]), np.array(group), row, True, tie, representative)
         split_tie = tie
     u, median_tie = _kinetic_median(d, wk, push)
     tie = split_tie or median_tie
@@ -414,7 +424,10 @@ def stick_slip_shift(
         stick = [abs(u + x) <= scale for x in dl]
         forces = [f if m else -1.0 for f, m in zip(n.tolist(), stick, strict=True)]
         k = max(range(len(forces)), key=forces.__getitem__) if any(stick) else None
-        return StickSlip(u, np.array(stick, dtype=bool), k, False, tie)
+        # named by order if another sticking point carries as much, to the tie tolerance
+        top = sorted(forces)[-2:]
+        chosen = not (len(top) == 2 and top[0] >= top[1] - TIE_TOLERANCE * sum(n.tolist()))
+        return StickSlip(u, np.array(stick, dtype=bool), k, False, tie, chosen)
     if at_rest:
         best, best_ratio = None, math.inf
         for k in np.unique(np.round(d, 15), return_index=True)[1]:

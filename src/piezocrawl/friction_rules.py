@@ -33,6 +33,9 @@ from .robot import Robot
 SAME_CONTACT_FRACTION = 0.05
 # pieces a flat contact region is sampled in for friction
 PIECES_PER_FLAT = 8
+NAMED_BY_ORDER = math.inf
+"""First entry of a ``held_at`` tuple whose representative was named by order, not by
+the forces (:attr:`piezocrawl.friction.StickSlip.chosen`)."""
 
 
 @dataclass(frozen=True)
@@ -72,9 +75,9 @@ class FrictionIncrement:
     held_at: float | tuple[float, ...] | None = None
     """Strip position of the contact that sticks now (None: none, or ideal rule); a
     tuple of positions, the representative's first, where several contacts stick
-    together (both feet of a symmetric state whose shape change moves neither): if
-    they later separate, which of them keeps holding is decided then
-    (:func:`~piezocrawl.friction.stick_slip_shift`), not by which was named first."""
+    together (both feet of a symmetric state whose shape change moves neither), led by
+    :data:`NAMED_BY_ORDER` if the forces did not name the representative: if they later
+    separate and tie, that decides (:func:`~piezocrawl.friction.stick_slip_shift`)."""
     lets_go: bool = False
     """True if the contact that stuck before lets go (a friction event)."""
     kept_shift: float = math.nan
@@ -346,11 +349,13 @@ class CoulombStickSlip(FrictionRule):
         points, d = _points_and_shape_slips(prev, eq)
         s, owner, inner = points.positions, points.owner, points.inner
         length = self.robot.total_length
+        named = True
         if held_at is None or isinstance(held_at, float):
             held = held_point(points, held_at, length)
             rows = held
         else:  # a group of contacts stuck together: one point for each still touching
-            found = [held_point(points, x, length) for x in held_at]
+            named = held_at[0] != NAMED_BY_ORDER
+            found = [held_point(points, x, length) for x in held_at[1 - named :]]
             rows = list(dict.fromkeys(r for r in found if r is not None)) or None
             held = rows[0] if rows else None
             if rows is not None and len(rows) == 1:
@@ -363,6 +368,7 @@ class CoulombStickSlip(FrictionRule):
             self.push,
             held=rows,
             at_rest=at_rest,
+            representative=named,
         )
         now_held_at = None
         owners = owner.tolist()
@@ -386,4 +392,6 @@ def _sticking_positions(s, owners: list, inner: list, r) -> float | tuple[float,
     rep = owners[r.held]
     positions = [float(s[first.get(rep, r.held)])]
     positions += [float(s[j]) for o, j in first.items() if o != rep]
-    return positions[0] if len(positions) == 1 else tuple(positions)
+    if len(positions) == 1:
+        return positions[0]
+    return tuple(positions) if r.chosen else (NAMED_BY_ORDER, *positions)
