@@ -20,6 +20,11 @@ first largest normal force, a choice made by the last bit of N (N_left - N_right
 representative's point kept holding with need/capacity = 1 +- 2.4e-15 (inside the old
 1e-12 keep rule), so the round-off choice of step 3 set which foot held the whole
 step, and the sign of the motion per cycle (0.13 1/m: -74.05 um, 0.14: +73.29 um).
+
+With the tie rule (ties branch, piezocrawl.friction "Ties") the group of both feet is
+remembered whole, led by "order" where the forces did not name its representative; at the
+split of step 4 the parts tie (need/capacity - 1 = +-1e-15) and neither is preferred: the
+last column says the rule decided, and 0.13 / 0.14 1/m give +0.0013 / +0.0017 um/cycle.
 """
 
 from __future__ import annotations
@@ -52,9 +57,9 @@ def trace(curvature: float) -> tuple[object, list[dict]]:
         friction_rules.CoulombStickSlip.increment
     )
 
-    def shift(d, n, mu_k, mu_s, push=0.0, held=None, at_rest=False):
+    def shift(d, n, mu_k, mu_s, push=0.0, held=None, at_rest=False, **more):
         seen.update(d=np.asarray(d), n=np.asarray(n), mu_k=mu_k, mu_s=mu_s, push=push, held=held)
-        return original_shift(d, n, mu_k, mu_s, push, held, at_rest)
+        return original_shift(d, n, mu_k, mu_s, push, held, at_rest, **more)
 
     log: list[dict] = []
 
@@ -92,8 +97,8 @@ def trace(curvature: float) -> tuple[object, list[dict]]:
 def _position(x) -> str:
     if x is None:
         return "none"
-    if isinstance(x, tuple):
-        return "(" + ", ".join(f"{v * 1e3:+.1f}" for v in x) + ") mm"
+    if isinstance(x, tuple):  # a group; "order": its representative named by order
+        return "(" + ", ".join("order" if v == np.inf else f"{v * 1e3:+.1f}" for v in x) + ") mm"
     return f"{x * 1e3:+.1f} mm"
 
 
