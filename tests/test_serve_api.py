@@ -199,8 +199,9 @@ def test_a_profile_ground_is_the_solvers_and_is_drawn(server):
 @pytest.mark.parametrize(
     ("text", "field"),
     [("-300:0,300", "profile vertex 2"), ("-100:0,100:0", "covers -100 .. 100 mm"),
-     ("-300:0,nan:1,300:0", "profile vertex 2 x"), ("300:0,-300:0", "positions must not")],
-    ids=["no height", "short", "nan", "decreasing"],
+     ("-300:0,nan:1,300:0", "profile vertex 2 x"), ("300:0,-300:0", "positions must not"),
+     ("-250:0,0:1e308,250:0", "allowed +-100 mm")],
+    ids=["no height", "short", "nan", "decreasing", "huge"],
 )
 def test_a_bad_profile_is_refused_naming_the_vertex(server, text, field):
     r = post(server, "/api/state", {"voltages": [0] * 5,

@@ -157,6 +157,14 @@ def test_an_uneven_floor_is_solved_and_drawn(page, shots):
         assert floor.count() == 1
         ys = {p.split(",")[1] for p in floor.get_attribute("points").split()}
         assert len(ys) == 2  # two levels: 0 and the step's top
+    # a ramp whose vertices lie beyond the strip is drawn with its own slope: from its
+    # height at the strip's left end (0.5 mm) to that at the right end (5.5 mm)
+    # (the outer vertices were moved in with their heights before: found by review)
+    ends = page.evaluate("profileOver([[-0.3, 0], [0.3, 0.006]], -0.25, 0.25)")
+    assert ends == [[-0.25, pytest.approx(0.0005, rel=1e-12)],
+                    [0.25, pytest.approx(0.0055, rel=1e-12)]]
+    assert page.evaluate("profileRange({profile: [[-0.3, 0], [0.3, 0.006]]})") == [
+        0, pytest.approx(0.0055, rel=1e-12)]
     assert page.errors == []
     screenshot(page, shots, "05-uneven-floor")
 

@@ -234,3 +234,29 @@ def test_ideal_motion_grows_with_the_humps(paper):
     # 505 vs 532.4 um)
     assert abs(2 * motion[5] / motion[8] - 1) < 0.15
     assert abs(3 * motion[5] / motion[9] - 1) < 0.15
+
+
+def test_fixed_masses_are_placed_as_fractions_of_the_base_length(paper):
+    """``fixed.masses`` at the base robot's right end (0.25 m of 0.5 m) lands at the
+    counted strip's right end: 0.45 m for 9 actuators of 10 cm, 0.05 m for one."""
+    for n, end in ((9, 0.45), (1, 0.05)):
+        spec = spec_from_dict({"outputs": ["max_height_m"],
+                               "fixed": {"n_actuators": n, "masses": [[0.25, 0.005]]},
+                               "vary": {"voltages[1]": {"values": [0.0]}}})
+        case = build_case(spec, spec.names, (0.0,))
+        assert case.masses == ((pytest.approx(end, rel=1e-15), 0.005),)
+        assert solve(case.robot, case.voltages, masses=case.masses).success
+
+
+def test_a_gait_file_the_base_robot_cannot_read_is_the_rows_error(tmp_path, paper):
+    """A 3-column gait file (a counted design's best_gait.toml) with the 5-actuator base:
+    the file's own error, not 'the robot has no [drive]' (found by review)."""
+    gait = tmp_path / "g.toml"
+    gait.write_text("".join(f'[[steps]]\nlabel = "s{k}"\nvoltages = [0.0, 300.0, 0.0]\n'
+                            for k in range(4)))
+    spec = spec_from_dict({"outputs": ["per_cycle_m"],
+                           "fixed": {"n_actuators": 3, "gait": str(gait)},
+                           "vary": {"voltages[1]": {"values": [0.0]}}}, base_dir=tmp_path)
+    with pytest.raises(ConfigError) as info:
+        build_case(spec, spec.names, (0.0,))
+    assert "no [drive]" not in str(info.value) and "5" in str(info.value)

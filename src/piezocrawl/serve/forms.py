@@ -176,6 +176,10 @@ def ground_spec(robot, data: dict) -> tuple:
         ground = make_ground(robot, out)
         if kind == "profile":
             ground.check_covers(-robot.total_length / 2, robot.total_length / 2)
+            worst = max(abs(h) for h in ground.height)
+            if worst > lim.PROFILE_HEIGHT_LIMIT:
+                raise ConfigError(f"profile: a height of {worst * 1e3:g} mm is past the "
+                                  f"allowed +-{lim.PROFILE_HEIGHT_LIMIT * 1e3:g} mm")
     except ConfigError as exc:
         raise RequestError(f"ground: {exc}", "ground") from None
     return out

@@ -36,6 +36,8 @@ GRAVITY_RANGE = (0.0, 100.0)
 """m/s^2 (0: the rest position without gravity)."""
 MODULUS_RANGE = (1e4, 1e13)
 """Foundation modulus, N/m^3 (soft foam to stiffer than the steel-backed strip sees)."""
+PROFILE_HEIGHT_LIMIT = 0.1
+"""Largest floor height of a profile ground, m (either sign; the strip is 0.5 m long)."""
 STIFFNESS_RANGE = (1.0, 1e9)
 """Spring stiffness of a scale of the force rig, N/m."""
 STEP_TIME_RANGE = (1e-3, 1e4)

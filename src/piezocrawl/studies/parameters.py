@@ -330,6 +330,9 @@ def build_case(spec, names, values) -> Case:
         gait = Gait(gait.name, expand_columns(gait.states, src), gait.labels)
     lo, hi = -robot.total_length / 2, robot.total_length / 2
     masses = tuple(settings["masses"])
+    if src is not None:  # the base robot's positions, kept as fractions of its length
+        stretch = robot.total_length / gait_robot.total_length
+        masses = tuple((x * stretch, m) for x, m in masses)
     if settings["end_mass"] > 0:
         masses += ((lo, settings["end_mass"]), (hi, settings["end_mass"]))
     ground = settings_ground(settings, robot)
@@ -384,13 +387,15 @@ def _gait(robot: Robot, settings: dict, gait_volts: dict) -> Gait | None:
     """The gait with the row's step voltages; None when the robot has none (the gait
     outputs then fail with the reason, the equilibrium ones do not need it)."""
     source = settings["gait"]
-    try:
-        gait = (paper_gait(robot, source) if source in ("forward", "backward")
-                else load_gait(robot, source, allow_out_of_rating=True))
-    except ConfigError:
-        if gait_volts:
-            raise
-        return None
+    if source not in ("forward", "backward"):  # a gait file: its own errors are the row's
+        gait = load_gait(robot, source, allow_out_of_rating=True)
+    else:
+        try:
+            gait = paper_gait(robot, source)
+        except ConfigError:
+            if gait_volts:
+                raise
+            return None
     if not gait_volts:
         return gait
     states = gait.states.copy()

@@ -14,7 +14,11 @@ an existing Dask cluster, every chunk written as it finishes (:mod:`.writer`).
 - A progress bar (tqdm, stderr) counts rows.
 - Interrupted (Ctrl-C; ``piezocrawl sweep`` turns SIGTERM into the same exit), the
   local pool's queued chunks are cancelled and its workers stopped, so no idle worker
-  outlives the sweep; the chunks written so far stay for ``--resume``.
+  outlives the sweep; the chunks written so far stay for ``--resume``. A Python
+  program calling :func:`run_sweep` gets this on Ctrl-C (KeyboardInterrupt); for
+  SIGTERM it must turn the signal into an exception itself, as the CLI does
+  (``signal.signal(signal.SIGTERM, ...)`` raising KeyboardInterrupt), or the pool's
+  workers outlive it.
 """
 
 from __future__ import annotations

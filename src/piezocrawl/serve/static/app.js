@@ -270,16 +270,31 @@ function groundLine(svg, g, sx, sy, f) {
     svg.append(sv("line", {x1: f.left, x2: 900 - f.right, y1: sy(0), y2: sy(0), class: "ground"}));
     return;
   }
-  const lo = f.left, hi = 900 - f.right;
-  const pts = g.profile.map(([x, h]) => [Math.min(hi, Math.max(lo, sx(x))), sy(h)]);
+  const half = piezo.robot.length_m / 2;
+  const pts = profileOver(g.profile, -half, half).map(([x, h]) => [sx(x), sy(h)]);
   svg.append(sv("polyline", {points: pts.map(([a, b]) => `${a.toFixed(2)},${b.toFixed(2)}`).join(" "),
     fill: "none", class: "ground", "data-testid": "ground-profile"}));
+}
+function profileAt(v, x) {
+  // a profile's height at x, interpolated on its piece (at a step: the higher value)
+  let best = -Infinity;
+  for (let i = 0; i + 1 < v.length; i++) {
+    const [x0, h0] = v[i], [x1, h1] = v[i + 1];
+    if (x < x0 || x > x1) continue;
+    best = Math.max(best, x1 > x0 ? h0 + (x - x0) / (x1 - x0) * (h1 - h0) : Math.max(h0, h1));
+  }
+  return best;
+}
+function profileOver(v, lo, hi) {
+  // the profile's vertices inside [lo, hi], with its heights at lo and hi as the ends
+  // (not the outer vertices moved in: a slope stays the slope it is)
+  return [[lo, profileAt(v, lo)], ...v.filter(([x]) => x > lo && x < hi), [hi, profileAt(v, hi)]];
 }
 function profileRange(g) {
   // the floor's heights over the strip, so a view's y range includes them
   if (!g || !g.profile) return [0, 0];
   const half = piezo.robot.length_m / 2;
-  const hs = g.profile.filter(([x]) => x >= -half && x <= half).map(([, h]) => h);
+  const hs = profileOver(g.profile, -half, half).map(([, h]) => h);
   return [Math.min(0, ...hs), Math.max(0, ...hs)];
 }
 function drawState(d) {
