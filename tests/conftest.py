@@ -1,9 +1,88 @@
 import copy
+import os
 import tomllib
 
 import pytest
 
 from piezocrawl.config import preset_path
+
+# ----------------------------------------------------------------- both cores (pytest-xdist)
+# The README's ``python -m pytest -q`` (the command CI runs) uses one worker per core when
+# pytest-xdist is installed (the test extra installs it), and runs serially without it: a
+# bare ``-n auto`` in pyproject's addopts would make pytest refuse to start where xdist is
+# not installed. Left alone: an explicit ``-n``/``--numprocesses`` (``-n 0`` is serial),
+# ``--dist``, ``-p no:xdist``, ``--pdb`` and ``--collect-only``, and PIEZOCRAWL_TEST_WORKERS=0
+# (serial without editing the command). Tests that must share one process (one server for
+# the serve API and browser tests) carry an ``xdist_group`` mark, honoured by
+# ``--dist loadgroup``, the mode set here.
+WORKERS_ENV = "PIEZOCRAWL_TEST_WORKERS"
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    option = config.option
+    if (
+        not config.pluginmanager.hasplugin("xdist")
+        or os.environ.get("PYTEST_XDIST_WORKER")
+        or getattr(option, "numprocesses", None) is not None
+        or getattr(option, "dist", "no") != "no"
+        or getattr(option, "tx", None)
+        or option.usepdb
+        or option.collectonly
+    ):
+        return
+    wanted = os.environ.get(WORKERS_ENV, "auto").strip() or "auto"
+    if wanted != "auto":
+        try:
+            wanted = int(wanted)
+        except ValueError:
+            raise pytest.UsageError(
+                f"{WORKERS_ENV}={wanted!r}: expected 'auto' or a whole number of workers >= 0"
+            ) from None
+        if wanted < 0:
+            raise pytest.UsageError(
+                f"{WORKERS_ENV}={wanted}: expected 'auto' or a whole number of workers >= 0"
+            )
+        if wanted == 0:
+            return
+    option.numprocesses = wanted
+    option.dist = "loadgroup"
+
+
+WARM_UP_FROM = 100
+"""Tests in a distributed run from which the kernels are compiled before any runs."""
+_warmed = False
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids):
+    """Under xdist, compile the numba kernels once, here in the controller, when the
+    first worker has collected and before any test is handed out: on a fresh install
+    each worker would otherwise compile the same kernels at the same time (~50 s of
+    both cores) and write the same on-disk cache files together, which numba does not
+    guard (numba/numba#4807). With the cache warm this only loads it (a few seconds);
+    a run of fewer than WARM_UP_FROM tests skips it."""
+    global _warmed
+    if _warmed or len(ids) < WARM_UP_FROM:
+        return
+    _warmed = True
+    import warnings
+
+    from piezocrawl import _beam, load_robot, solve
+    from piezocrawl.dynamics import simulate_dynamics
+    from piezocrawl.gait import paper_gait, simulate_gait
+
+    if not _beam.compiled():  # PIEZOCRAWL_PURE_PYTHON=1: nothing to compile
+        return
+    robot = load_robot("paper")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        # the serve workers' warm-up set (flats, points, the bounded fallback), a gait
+        # (warm starts) and a short dynamics run
+        for v in ([300, 300, 1000, 300, 300], [0] * 5, [2] * 5, [300, 0, 1000, 0, 300]):
+            solve(robot, v)
+        simulate_gait(robot, paper_gait(robot), cycles=1, mu=0.3)
+        simulate_dynamics(robot, "forward", 10.0, cycles=1, settle_cycles=0)
 
 
 @pytest.fixture

@@ -36,6 +36,9 @@ from piezocrawl.errors import ConfigError  # noqa: E402
 from piezocrawl.gait import paper_gait, simulate_gait  # noqa: E402
 from piezocrawl.serve.inputs import field_lines  # noqa: E402
 
+# one worker runs these and the browser tests under pytest-xdist: one shared server
+pytestmark = pytest.mark.xdist_group("serve")
+
 PAPER_ON = [300.0, 300.0, 1000.0, 300.0, 300.0]
 START_TIMEOUT = 180.0
 
@@ -46,41 +49,68 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def _start(options, env):
+    """``(proc, url)`` of a server started on a free port; a port taken between
+    ``free_port`` and the server's bind (another worker, another program) gets a new
+    port, up to three times."""
+    for attempt in range(3):
+        port = free_port()
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "piezocrawl", "serve", "--port", str(port), *options],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )
+        url = f"http://127.0.0.1:{port}"
+        try:
+            if _wait_until_answering(proc, url, retry_on_taken_port=attempt < 2):
+                return proc, url
+        except BaseException:
+            _stop(proc)
+            raise
+    raise AssertionError("unreachable")
+
+
+def _wait_until_answering(proc, url: str, retry_on_taken_port: bool) -> bool:
+    """True once the server answers a solve; False if it exited because its port was
+    taken (and a retry is allowed)."""
+    deadline = time.monotonic() + START_TIMEOUT
+    while True:
+        if proc.poll() is not None:
+            err = proc.stderr.read()
+            if retry_on_taken_port and "address already in use" in err.lower():
+                return False
+            raise RuntimeError(f"server exited {proc.returncode}: {err}")
+        try:
+            r = httpx.post(url + "/api/state", json={"voltages": PAPER_ON}, timeout=60)
+            if r.status_code == 200:
+                return True
+        except httpx.TransportError:
+            pass
+        if time.monotonic() > deadline:
+            raise RuntimeError("server did not answer in time")
+        time.sleep(0.3)
+
+
+def _stop(proc) -> None:
+    proc.terminate()
+    try:
+        proc.wait(15)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
+
+
 @contextlib.contextmanager
 def running_server(*options: str):
     """``python -m piezocrawl serve --port P OPTIONS`` until the block ends; yields its
     URL once the first solve has been answered (the worker is warm)."""
-    port = free_port()
     env = dict(os.environ)
     src = str(Path(piezocrawl.__file__).resolve().parents[1])
     env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "piezocrawl", "serve", "--port", str(port), *options],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
-    url = f"http://127.0.0.1:{port}"
+    proc, url = _start(options, env)
     try:
-        deadline = time.monotonic() + START_TIMEOUT
-        while True:
-            if proc.poll() is not None:
-                raise RuntimeError(f"server exited {proc.returncode}: {proc.stderr.read()}")
-            try:
-                r = httpx.post(url + "/api/state", json={"voltages": PAPER_ON}, timeout=60)
-                if r.status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                raise RuntimeError("server did not answer in time")
-            time.sleep(0.3)
         yield url
     finally:
-        proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
+        _stop(proc)
 
 
 _SHARED: dict = {}

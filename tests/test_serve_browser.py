@@ -28,10 +28,14 @@ from piezocrawl.gait import paper_gait, simulate_gait  # noqa: E402
 from test_serve_api import server  # noqa: E402, F401  (the shared server fixture)
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None,
-    reason="no system Chromium (apt-get install chromium; .ci/run installs it)",
-)
+pytestmark = [
+    pytest.mark.skipif(
+        CHROMIUM is None,
+        reason="no system Chromium (apt-get install chromium; .ci/run installs it)",
+    ),
+    # one worker runs these and the API tests under pytest-xdist: one shared server
+    pytest.mark.xdist_group("serve"),
+]
 
 
 @pytest.fixture(scope="module")
