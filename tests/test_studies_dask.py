@@ -14,7 +14,10 @@ from piezocrawl.studies import spec_from_dict
 from piezocrawl.studies.runner import run_sweep
 
 distributed = pytest.importorskip("distributed")
-pytestmark = pytest.mark.slow  # a cluster's start-up and its workers' imports: ~1 min
+pytestmark = [
+    pytest.mark.slow,  # a cluster's start-up and its workers' imports: ~1 min
+    pytest.mark.xdist_group("dask"),  # one pytest-xdist worker, one cluster (not two)
+]
 
 
 @pytest.fixture(scope="module")
