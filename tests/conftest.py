@@ -21,6 +21,13 @@ WORKERS_ENV = "PIEZOCRAWL_TEST_WORKERS"
 @pytest.hookimpl(tryfirst=True)
 def pytest_cmdline_main(config):
     option = config.option
+    workerinput = getattr(config, "workerinput", None)
+    if workerinput is not None:
+        # a worker parses the command line as typed, without the --dist set below, and
+        # would send no xdist_group names (its groups then ignored): pytest_configure_node
+        if workerinput.get(_LOADGROUP):
+            option.loadgroup = True
+        return
     if (
         not config.pluginmanager.hasplugin("xdist")
         or os.environ.get("PYTEST_XDIST_WORKER")
@@ -47,6 +54,34 @@ def pytest_cmdline_main(config):
             return
     option.numprocesses = wanted
     option.dist = "loadgroup"
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node):
+    """Tell each worker the distribution mode chosen here (see pytest_cmdline_main)."""
+    node.workerinput[_LOADGROUP] = node.config.getvalue("dist") == "loadgroup"
+
+
+_LOADGROUP = "piezocrawl_loadgroup"
+
+GROUPED_FILES = (
+    "test_hypotheses.py",
+    "test_kernel.py",
+    "test_readout.py",
+    "test_reproduce.py",
+    "test_uncertainty_reproduce.py",
+)
+"""Files whose module-scoped fixtures solve for a minute or more (a quick reproduce
+run, every recorded solve, the readout cases): each runs on one worker, its fixtures
+computed once rather than once per worker (xdist_group by file name, so that files
+other helpers own need no edit)."""
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        name = item.path.name
+        if name in GROUPED_FILES and not any(item.iter_markers("xdist_group")):
+            item.add_marker(pytest.mark.xdist_group(name.removesuffix(".py")))
 
 
 WARM_UP_FROM = 100
