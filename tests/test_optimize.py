@@ -19,6 +19,7 @@ from piezocrawl.cli import main
 from piezocrawl.errors import ConfigError, PiezocrawlError
 from piezocrawl.gait import load_gait, paper_gait, simulate_gait
 from piezocrawl.laminate import substrate_sweep
+from piezocrawl.studies.grounds import settings_ground
 from piezocrawl.studies.optimize import (
     OptimizeResult,
     Trial,
@@ -29,7 +30,6 @@ from piezocrawl.studies.optimize import (
 )
 from piezocrawl.studies.optimize_files import write_results
 from piezocrawl.studies.optimize_spec import optimize_spec_from_dict
-from piezocrawl.studies.parameters import settings_ground
 
 SUBSTRATE = "laminates.mfc.layers[3].thickness"
 

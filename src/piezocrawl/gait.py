@@ -204,13 +204,11 @@ def _end_notes(args: _Arguments, walk, f_nat: dict) -> list[str]:
         )
     if walk.tie_decisions:
         notes.append(
-            f"friction ties: {walk.tie_decisions} friction increment(s) had forces equal to "
-            f"the solver's certified accuracy ({TIE_TOLERANCE:g} of mu W; e.g. two feet "
-            "carrying half the weight each) and were decided by the stated tie rule: the "
-            "contact that held keeps holding at equality, also where feet that stuck "
-            "together part evenly, and an even kinetic median moves them symmetrically "
-            "(docs/model.md, section 6); the motion rests on that rule, and any real "
-            "asymmetry of the robot would decide instead"
+            f"friction ties: {walk.tie_decisions} friction increment(s) had friction forces "
+            f"equal to within the solver's accuracy ({TIE_TOLERANCE:g} of mu W, e.g. two "
+            "feet carrying half the weight each), decided by the tie rule (the foot that "
+            "held keeps holding; docs/model.md, section 6); a real asymmetry of the robot "
+            "would decide instead"
         )
     step_rate = 1.0 / args.step_time
     f_min = min(f_nat.values())

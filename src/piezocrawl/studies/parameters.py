@@ -38,9 +38,7 @@ import numpy as np
 from ..config import robot_from_dict
 from ..errors import ConfigError
 from ..gait import Gait, load_gait, paper_gait
-from ..ground import Foundation, paper_rig
 from ..robot import Robot
-from ..sensitivity import stepped_ground
 from .count import (
     COUNT,
     check_count,
@@ -50,6 +48,7 @@ from .count import (
     row_sources,
     with_count,
 )
+from .grounds import settings_ground
 
 SETTINGS = {
     "mu": (0.0, math.inf, "kinetic friction coefficient, > 0"),
@@ -342,24 +341,6 @@ def build_case(spec, names, values) -> Case:
     g = robot.gravity * math.cos(math.radians(settings["incline_deg"]))
     return Case(robot, v, masses, g, ground, gait, mu, mu_static, settings["incline_deg"],
                 settings["cycles"], settings["allow_out_of_rating"])
-
-
-def settings_ground(settings, robot: Robot):
-    """The solver's ``ground`` for a study's settings ``ground`` (``"flat"`` or
-    ``"rig"``), ``ground_modulus`` and ``ground_step`` (None: the rigid flat ground); an
-    optimisation's ``summary.json`` ``resolve`` has the three, to re-solve its best
-    design with."""
-    lo, hi = -robot.total_length / 2, robot.total_length / 2
-    ground = paper_rig(robot.total_length) if settings["ground"] == "rig" else None
-    if settings["ground_modulus"] > 0:
-        if ground is not None:
-            raise ConfigError("ground_modulus: a foundation replaces the ground; use ground = flat")
-        ground = Foundation(settings["ground_modulus"])
-    if settings["ground_step"] != 0:
-        if isinstance(ground, Foundation):
-            raise ConfigError("ground_step: not on a foundation (ground_modulus > 0)")
-        ground = stepped_ground(ground, 0.0, settings["ground_step"], (lo, hi))
-    return ground
 
 
 def row_voltages(spec, n_actuators: int, values: np.ndarray) -> np.ndarray:
