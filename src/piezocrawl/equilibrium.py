@@ -870,13 +870,25 @@ def checked_result(
     )
     certified = max(f_err, m_err) <= tolerance
     status = SolveStatus.CERTIFIED if certified else SolveStatus.BALANCE
-    # every field given, status and success agree: new_equilibrium's work, done at once
-    fields = problem.result_fields()
-    fields.update(
+    return _exact_result(
+        problem, features, nit, tried, status, certified, certificate, checked.pieces,
         contacts=contacts,
         clamp_reactions=reactions,
-        pieces=checked.pieces,
-        success=certified,
+        # what Equilibrium.point_forces() would compute from the same fields, kept
+        _point_forces=tuple(ground),
+    )
+
+
+def _exact_result(problem, features, nit, tried, status, success, certificate, pieces,
+                  **fields) -> Equilibrium:
+    """The :class:`Equilibrium` of an exact solution on the flat ground: ``problem``'s
+    fields, the solve's numbers and ``fields`` (its contacts, or the rows they are built
+    from on first access). Every field is given and status and success agree, so this
+    is :func:`new_equilibrium`'s work done at once."""
+    out = problem.result_fields()
+    out.update(
+        pieces=pieces,
+        success=success,
         message=STATUS_MESSAGES[status],
         iterations=nit,
         topology=tuple(features),
@@ -888,11 +900,10 @@ def checked_result(
         platform_forces=None,
         platform_heights=None,
         spring_residual=None,
-        # what Equilibrium.point_forces() would compute from the same fields, kept
-        _point_forces=tuple(ground),
     )
+    out.update(fields)
     eq = object.__new__(Equilibrium)
-    eq.__dict__.update(fields)
+    eq.__dict__.update(out)
     return eq
 
 
@@ -910,26 +921,8 @@ def certified_result(problem, features, nit: int, parts: tuple) -> Equilibrium:
         min_height_m=min_height,
         min_point_force_N=min_force,
     )
-    fields = problem.result_fields()
-    fields.update(
-        pieces=pieces,
-        success=True,
-        message=STATUS_MESSAGES[SolveStatus.CERTIFIED],
-        iterations=nit,
-        topology=tuple(features),
-        status=SolveStatus.CERTIFIED,
-        topologies_tried=1,
-        certificate=certificate,
-        limit=None,
-        ground=None,
-        platform_forces=None,
-        platform_heights=None,
-        spring_residual=None,
-        _lazy=rows,
-    )
-    eq = object.__new__(Equilibrium)
-    eq.__dict__.update(fields)
-    return eq
+    return _exact_result(problem, features, nit, 1, SolveStatus.CERTIFIED, True,
+                         certificate, pieces, _lazy=rows)
 
 
 class _LazyField:
