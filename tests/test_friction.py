@@ -254,12 +254,13 @@ def test_horizontal_displacement_of_the_shape_change():
     assert d[0] > 0 > d[-1]  # the ends come in towards the centre
 
 
-def test_shape_slips_are_the_horizontal_displacement_bit_for_bit():
-    """The gait's shape slips (each new shape's projection table integrated in the same
-    pass as the points, the table kept for the next increment) against the reference,
-    equilibrium.horizontal_displacement (each shape's own table), along a ramp whose
-    contact layout changes (tips touch down, a hump lifts) and back: every slip equal,
-    on first sight of a shape (the fused pass) and on a second (its kept table)."""
+def test_shape_slips_are_the_horizontal_displacement():
+    """The gait's shape slips (each shape's projection table kept for the next
+    increment) against the reference, equilibrium.horizontal_displacement (each shape's
+    own table), along a ramp whose contact layout changes (tips touch down, a hump
+    lifts) and back: every slip equal to its last bits (the Gauss rule's sums add node
+    after node here, by a BLAS product there), on first sight of a shape and on a
+    second (its kept table)."""
     from piezocrawl.equilibrium import horizontal_displacement
 
     ramp = [
@@ -272,13 +273,14 @@ def test_shape_slips_are_the_horizontal_displacement_bit_for_bit():
         for before, after in zip(ramp[:-1], ramp[1:], strict=True):
             s = ContactPoints.of(after).positions
             ref = horizontal_displacement(before, after, s)
-            assert np.array_equal(shape_slips(before, after, s), ref)
+            ulps = 1e-18 + 1e-14 * float(np.max(np.abs(ref)))
+            np.testing.assert_allclose(shape_slips(before, after, s), ref, rtol=0, atol=ulps)
             # what ideal anchoring computed its feet's motion from before
             feet = s[[0, -1]]
             moved = after.horizontal_position(feet) - before.horizontal_position(feet)
-            assert np.array_equal(shape_slips(before, after, feet), moved)
+            np.testing.assert_allclose(shape_slips(before, after, feet), moved, rtol=0, atol=ulps)
             back = horizontal_displacement(after, before, s)
-            assert np.array_equal(shape_slips(after, before, s), back)
+            np.testing.assert_allclose(shape_slips(after, before, s), back, rtol=0, atol=ulps)
 
 
 # ----------------------------------------------------------------- float paths
@@ -349,8 +351,8 @@ def test_coulomb_shift_minimises_the_dissipation_over_every_candidate(contacts, 
 
 
 def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
-    """The compiled projection kernels (_kernel.projection_rows, projection_slips) against
-    the numpy reference they replace (the solver's pure-Python setting selects it), along
+    """The compiled projection kernels (_projection_kernel.table, slips) against their
+    numpy twins (the solver's pure-Python setting selects them), along
     a ramp whose layout changes and back: every slip, and every kept projection table
     (breakpoints, cumulative deficit, slopes), the same bits; the tables kept by one path
     read by the other alike."""

@@ -202,3 +202,52 @@ def test_motion_is_continuous_where_the_review_saw_it_flip():
     # the default run's share of the sweep above: the two curvatures of the flip
     motion = _sweep([0.13, 0.14])
     assert np.all(np.abs(motion) <= 0.5e-6) and abs(motion[1] - motion[0]) <= 1.0e-6
+
+
+# ============================================================================ round-off
+def test_the_last_bits_of_the_shape_slips_decide_no_friction_increment(monkeypatch):
+    """The shape slips are summed node after node (friction_rules.shape_slips and its
+    kernel), where equilibrium.horizontal_displacement sums by a BLAS product: they
+    differ in the last bits. Every increment of a Coulomb paper cycle, its exact ties
+    (the symmetric states: W/2 on each foot) among them, decides the same with the BLAS
+    sums and with slips pushed by ~10 ulps either way: the same sticking point, event
+    and tie flag, and the shift moved by round-off only. The tie band is in the forces
+    (1e-9 of mu W) and a slip's group in 1e-9 of the largest slip, both far above."""
+    from piezocrawl import _ramp, friction_rules
+    from piezocrawl.equilibrium import horizontal_displacement
+
+    robot = load_robot("paper")
+    seen = []
+    real = _ramp.Ramp.increment
+
+    def kept(self, k, prev, eq, held_at, at_rest):
+        inc = real(self, k, prev, eq, held_at, at_rest)
+        seen.append((self.rule, k, prev, eq, held_at, at_rest, inc))
+        return inc
+
+    monkeypatch.setattr(_ramp.Ramp, "increment", kept)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_gait(robot, paper_gait(robot, "forward"), mode="coulomb", mu=0.3,
+                            substeps=20, tolerance=None)
+    monkeypatch.setattr(_ramp.Ramp, "increment", real)
+    assert res.tie_decisions > 0 and sum(e[-1].tie for e in seen) == res.tie_decisions
+    ours = friction_rules.shape_slips
+
+    def blas(before, after, s):
+        return horizontal_displacement(before, after, s)
+
+    def up(before, after, s):
+        d = ours(before, after, s)
+        return d + 1e-15 * float(np.max(np.abs(d))) * (-1.0) ** np.arange(d.size)
+
+    def scaled(before, after, s):
+        return ours(before, after, s) * (1 - 2e-15)
+
+    for variant in (blas, up, scaled):
+        monkeypatch.setattr(friction_rules, "shape_slips", variant)
+        for rule, k, prev, eq, held_at, at_rest, inc in seen:
+            again = rule.increment(k, prev, eq, held_at, at_rest)
+            assert (again.tie, again.lets_go, again.held_at) == (inc.tie, inc.lets_go, inc.held_at)
+            scale = float(np.max(np.abs(inc.shape_slips), initial=0.0))
+            assert abs(again.shift - inc.shift) <= 1e-14 * scale + 1e-21

@@ -144,123 +144,100 @@ class _Projection:
     slope: np.ndarray
 
 
-def _slope_rows(eq: Equilibrium) -> np.ndarray:
-    """y' of every piece of ``eq`` as a cubic, (n, 4), highest power first."""
-    yc = eq.pieces[1]
+def _quartics(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
+    """``eq``'s breakpoints and piece quartics (5, n), highest power first, C-ordered."""
+    br, yc = eq.pieces[0], eq.pieces[1]
     if yc.shape[0] < 5:  # a failure's zero shape: padded to a quartic
         yc = np.vstack([np.zeros((5 - yc.shape[0], yc.shape[1])), yc])
-    return (yc[:4] * _SLOPE_FACTORS).T
+    return np.ascontiguousarray(br, dtype=float), np.ascontiguousarray(yc, dtype=float)
+
+
+def _weighted(integrand: np.ndarray) -> np.ndarray:
+    """The Gauss rule's weighted sum of each row, node after node (the kernel's order,
+    :func:`piezocrawl._projection_kernel._deficit`; a BLAS product's would differ in
+    the last bits)."""
+    acc = integrand[:, 0] * _UNIT_WEIGHTS[0]
+    for j in range(1, _UNIT_WEIGHTS.size):
+        acc = acc + integrand[:, j] * _UNIT_WEIGHTS[j]
+    return acc
 
 
 def _deficit_integrals(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """int_0^w (1 - cos(atan y'(t))) dt for each row (y' the cubic ``slope[i]`` in the
     local coordinate t, w = ``widths[i]``): the Gauss rule of
-    :attr:`Equilibrium.projection_table`, the same operations in the same order."""
-    kernel = _integrand_kernel()
-    if kernel is not None:
-        integrand = np.empty((widths.size, _UNIT_NODES.size))
-        kernel(slope, widths, _UNIT_NODES, integrand)
-        return widths * (integrand @ _UNIT_WEIGHTS)
+    :attr:`Equilibrium.projection_table`, its weighted sum added node after node."""
     t = widths[:, None] * _UNIT_NODES
     yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
     q = yp * yp
     # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
     r = np.sqrt(1 + q)
-    return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
+    return widths * _weighted(q / (r * (1 + r)))
 
 
-def _projection_kernels():
-    """The compiled projection kernels (:mod:`piezocrawl._kernel`: the numpy expressions
-    of this section element for element, so the same bits; the Gauss rule's weighted
-    sums stay numpy's BLAS product in both) where the solver runs compiled
-    (:func:`piezocrawl._beam.compiled`), else None: the numpy reference."""
+def _numpy_table(br: np.ndarray, yc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`piezocrawl._projection_kernel.table` in numpy: (slopes, cumulative
+    deficit)."""
+    slope = (yc[:4] * _SLOPE_FACTORS).T
+    return slope, np.concatenate([[0.0], np.cumsum(_deficit_integrals(slope, np.diff(br)))])
+
+
+def _numpy_slips(s: np.ndarray, new: _Projection, old: _Projection) -> np.ndarray:
+    """:func:`piezocrawl._projection_kernel.slips` in numpy."""
+    x = np.append(s, 0.0)  # each shape's centre, as horizontal_position takes it
+    d = []
+    for p in (new, old):
+        k = np.searchsorted(p.inner, x, side="right")
+        d.append(p.deficit[k] + _deficit_integrals(p.slope[k], x - p.breaks[k]))
+    d_new, d_old = d
+    return (s - (d_new[:-1] - d_new[-1])) - (s - (d_old[:-1] - d_old[-1]))
+
+
+_KERNEL = None
+""":mod:`piezocrawl._projection_kernel`, once imported."""
+
+
+def _kernel():
+    """The compiled projection kernels where the solver runs compiled
+    (:func:`piezocrawl._beam.compiled`), else None: the numpy twins."""
+    global _KERNEL
     if not _beam.compiled():
         return None
-    from . import _kernel
-
-    return _kernel
-
-
-def _integrand_kernel():
-    kernels = _projection_kernels()
-    return None if kernels is None else kernels.deficit_integrand
+    if _KERNEL is None:  # imported on first use: numba only where the solver compiles
+        from . import _projection_kernel as _KERNEL
+    return _KERNEL
 
 
-def _fused_compiled(kernels, after, s, x, old: _Projection, k_old):
-    """The fused pass of :func:`shape_slips` in two kernels and the one weighted sum:
-    (the new shape's projection table, the slips of the points ``s``)."""
-    br, yc = after.pieces[0], after.pieces[1]
-    if yc.shape[0] < 5:  # a failure's zero shape: padded to a quartic
-        yc = np.vstack([np.zeros((5 - yc.shape[0], yc.shape[1])), yc])
-    n, m = br.size - 1, x.size
-    rows = (np.empty((n, 4)), np.empty(m, dtype=np.int64), np.empty(n + 2 * m))
-    rows += (np.empty((n + 2 * m, _UNIT_NODES.size)),)
-    kernels.projection_rows(br, yc, x, old.breaks, old.slope, k_old, _UNIT_NODES, rows)
-    slope, k_new, widths, integrand = rows
-    parts = widths * (integrand @ _UNIT_WEIGHTS)
-    deficit, slips = np.empty(n + 1), np.empty(m - 1)
-    kernels.projection_slips(parts, n, k_new, k_old, old.deficit, s, deficit, slips)
-    return _Projection(br, br[1:-1], deficit, slope), slips
-
-
-def _projection(eq: Equilibrium, pieces: np.ndarray | None = None) -> _Projection:
-    """The projection table of ``eq`` (``pieces``: its pieces' deficits, if known)."""
-    br = eq.pieces[0]
-    slope = _slope_rows(eq)
-    if pieces is None:
-        pieces = _deficit_integrals(slope, np.diff(br))
-    return _Projection(br, br[1:-1], np.concatenate([[0.0], np.cumsum(pieces)]), slope)
+def _projection(eq: Equilibrium) -> _Projection:
+    """The projection table of ``eq``."""
+    br, yc = _quartics(eq)
+    kernel = _kernel()
+    if kernel is not None:
+        slope, deficit = kernel.table(br, yc, _UNIT_NODES, _UNIT_WEIGHTS)
+    else:
+        slope, deficit = _numpy_table(br, yc)
+    return _Projection(br, br[1:-1], deficit, slope)
 
 
 def shape_slips(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
     """How far the material points at strip positions ``s`` move horizontally from shape
-    ``before`` to ``after``, m: :func:`piezocrawl.equilibrium.horizontal_displacement`,
-    with each shape's projection table kept for the next increment and the new shape's
-    table integrated in the same pass as the points (a gait asks at every substep,
-    where the array calls cost more than their arithmetic). That pass runs in the
-    compiled kernels where the solver does (:func:`_projection_kernels`: the same bits
-    as its numpy expressions here; per call 0.36 of theirs on the paper gait).
+    ``before`` to ``after``, m: :func:`piezocrawl.equilibrium.horizontal_displacement`
+    (to its last bits: the Gauss rule's sums here add node after node), with each
+    shape's projection table kept for the next increment (a gait asks at every
+    substep, where the array calls cost more than their arithmetic). Each table and the
+    points run in one compiled call where the solver runs compiled
+    (:mod:`piezocrawl._projection_kernel`; its numpy twins here give the same bits).
 
     Each position is measured from its shape's centre; the piece of a point is the one
     whose left breakpoint is at or below it, the end pieces continued beyond the ends.
     """
-    s = np.atleast_1d(np.asarray(s, dtype=float))
-    x = np.empty(s.size + 1)  # np.append(s, 0.0), without its ravel and concatenate
-    x[:-1] = s
-    x[-1] = 0.0  # each shape's centre, as horizontal_position takes it
+    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s, dtype=float)))
     old = _PROJECTIONS.get(before, "projection", lambda: _projection(before))
-    k_old = np.searchsorted(old.inner, x, side="right")
-    fused = {}
-
-    def build() -> _Projection:
-        # the new shape's pieces and both shapes' points in one vectorised pass
-        kernels = _projection_kernels()
-        if kernels is not None:
-            table, fused["slips"] = _fused_compiled(kernels, after, s, x, old, k_old)
-            return table
-        br, slope = after.pieces[0], _slope_rows(after)
-        n = br.size - 1
-        k = np.searchsorted(br[1:-1], x, side="right")
-        rows = np.concatenate([slope, slope[k], old.slope[k_old]])
-        widths = np.concatenate([np.diff(br), x - br[k], x - old.breaks[k_old]])
-        out = _deficit_integrals(rows, widths)
-        fused["points"] = k, out[n : n + x.size], out[n + x.size :]
-        return _projection(after, out[:n])
-
-    new = _PROJECTIONS.get(after, "projection", build)
-    if "slips" in fused:
-        return fused["slips"]
-    if fused:
-        k_new, part_new, part_old = fused["points"]
-    else:
-        k_new = np.searchsorted(new.inner, x, side="right")
-        rows = np.concatenate([new.slope[k_new], old.slope[k_old]])
-        widths = np.concatenate([x - new.breaks[k_new], x - old.breaks[k_old]])
-        part = _deficit_integrals(rows, widths)
-        part_new, part_old = part[: x.size], part[x.size :]
-    d_new = new.deficit[k_new] + part_new
-    d_old = old.deficit[k_old] + part_old
-    return (s - (d_new[:-1] - d_new[-1])) - (s - (d_old[:-1] - d_old[-1]))
+    new = _PROJECTIONS.get(after, "projection", lambda: _projection(after))
+    kernel = _kernel()
+    if kernel is None:
+        return _numpy_slips(s, new, old)
+    return kernel.slips(s, new.breaks, new.slope, new.deficit, old.breaks, old.slope,
+                        old.deficit, _UNIT_NODES, _UNIT_WEIGHTS)
 
 
 def ideal_held_sides(raised_ends: tuple[bool, bool], passive: bool) -> tuple[str, ...]:
