@@ -21,7 +21,9 @@ from . import _beam
 from ._cache import ObjectCache
 from .equilibrium import Equilibrium
 from .friction import (
+    TIE_TOLERANCE,
     FrictionSpec,
+    StickSlip,
     friction_at,
     outermost_contact,
     sample_points,
@@ -339,15 +341,15 @@ class CoulombStickSlip(FrictionRule):
             held = rows[0] if rows else None
             if rows is not None and len(rows) == 1:
                 rows = rows[0]
-        r = stick_slip_shift(
+        r = _stick_slip(
             d,
             points.normal,
             self.coefficients(self.mu, s, "mu"),
             self.coefficients(self.mu_static, s, "mu_static"),
             self.push,
-            held=rows,
-            at_rest=at_rest,
-            representative=named,
+            rows,
+            at_rest,
+            named,
         )
         now_held_at = None
         owners = owner.tolist()
@@ -357,6 +359,28 @@ class CoulombStickSlip(FrictionRule):
         lets_go = held_at is not None and not r.kept and moved_on
         kept_shift = -float(d[held]) if held is not None else r.shift
         return FrictionIncrement(r.shift, d, points, now_held_at, lets_go, kept_shift, r.tie)
+
+
+_DECIDE = None
+""":func:`piezocrawl._stick_slip_kernel.decide`, once imported."""
+
+
+def _stick_slip(d, normal, mu_k, mu_s, push: float, held, at_rest: bool, representative: bool):
+    """:func:`~piezocrawl.friction.stick_slip_shift` of one increment (``held``: None, a
+    row or rows): in one compiled call (:mod:`piezocrawl._stick_slip_kernel`, the same
+    bits) where the solver runs compiled and the body has moved, else in Python (a body
+    at rest is the first increment of a run only)."""
+    global _DECIDE
+    if at_rest or not _beam.compiled() or d.size > 128:  # _stick_slip_kernel.MAX_POINTS
+        return stick_slip_shift(d, normal, mu_k, mu_s, push, held=held, at_rest=at_rest,
+                                representative=representative)
+    if _DECIDE is None:  # imported on first use: numba only where the solver compiles
+        from ._stick_slip_kernel import decide as _DECIDE
+    rows = np.array([] if held is None else np.atleast_1d(held), dtype=np.int64)
+    shift, sticking, row, kept, tie, chosen = _DECIDE(
+        d, normal, mu_k, mu_s, float(push), rows, bool(representative), TIE_TOLERANCE
+    )
+    return StickSlip(shift, sticking, None if row < 0 else int(row), kept, tie, chosen)
 
 
 def _sticking_positions(s, owners: list, inner: list, r) -> float | tuple[float, ...]:
