@@ -35,6 +35,17 @@ friction increments 40.7 ms (117, 348 us each; shape slips 13.7 of it), the rest
 the loop 23.8 ms (the wrappers' own cost included). The solves (~60 ms) are the
 solver's: a warm solve's Python stages and, for a new contact layout, the search and
 its QP.
+
+Measured on the s17gait branch against main at dfc5122 (load ~5 on 2 cores, 15
+interleaved runs): the 4 x 20 cycle 0.840 of main (153.9 against 183.1 ms), the default
+two-cycle ramp 0.819, the same motion per cycle to 12 digits. The shape slips in one
+compiled call per table and per set of points (``_projection_kernel``, 0.90 alone) and
+the stick-slip decision in one (``_stick_slip_kernel``). Breakdown after (wrapped run,
+169.8 ms): solves kept 41.4 ms (92), layout changed 47.8 ms (19), friction increments
+42.3 ms (117; shape slips 10.2 of it), the rest of the loop 38.4 ms; on main in the same
+hour the increments were 72.4 of a 209.5 ms wrapped run. Of the 92 kept-layout solves, 5
+are searches (~2.5 ms each here) whose first warm start did not fit: they, not the gait's
+Python around ``Prepared.solve``, make the kept solves' mean exceed a warm solve's.
 """
 
 from __future__ import annotations
