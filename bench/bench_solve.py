@@ -25,7 +25,9 @@ default takes well under a minute; ``--n`` sets the sample sizes.
 (the lean path of :func:`piezocrawl.solver.Prepared.solve`, from the continuation's
 predicted topology): each stage timed on its own, repeated, medians over the ramp's
 steps (the lean path without a Problem, :mod:`piezocrawl._lean`). The stages sum to
-less than the whole solve: the calls between them are not in any row.
+less than the whole solve: the calls between them are not in any row, and a stage
+timed alone in a loop runs from warm caches (bench/warm_lines.py times them in
+place, in the solve's own order).
 
 ``--base SRC`` measures the cold and warm medians (the warm ones through
 :func:`solve_many` and through ``Prepared.solve``) of this checkout and of the package
@@ -187,17 +189,15 @@ INSIDE = "  inside: "
 
 def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
-    from piezocrawl import solver
-    from piezocrawl._beam import NOT_FITTED, certified_packed, certified_rows
-    from piezocrawl._lean import LeanLoads, lean_result
-    from piezocrawl._problem import fitting_for
-    from piezocrawl._voltages import converted, voltage_map
+    from piezocrawl import _beam, solver
+    from piezocrawl._beam import NOT_FITTED, certified_answer, certified_rows, packed_topology
+    from piezocrawl._lean import LeanLoads, lean_result, lean_start, lean_voltages
+    from piezocrawl._voltages import voltage_map
     from piezocrawl.equilibrium import BALANCE_TOLERANCE, _lazy_fields, certified_result
 
     robot = load_robot("paper")
     prepared = solver.Prepared(robot)
-    loads = prepared.loads
-    lean = LeanLoads(robot, loads)
+    lean = LeanLoads(robot, prepared.loads)
     v3 = np.linspace(0.0, 1000.0, n)
     ramp = np.column_stack([np.full(n, 300.0), 0.3 * v3, v3, 0.3 * v3, np.zeros(n)])
     eqs = list(solver.iter_solutions(robot, ramp))
@@ -215,34 +215,33 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         initial = timed(
             "next start (warm_start), outside the solve", lambda: solver.warm_start(older, prev)
         )
-        conv = timed(
-            "voltages checked and converted (Prepared.solve)",
-            lambda: converted(robot, v, None, False),
-        )
+        v_phys = timed("voltages as an array (lean_voltages)", lambda: lean_voltages(v))
         timed(f"{INSIDE}in solve_many instead, a row of its batch", lambda: per_row(v))
-        kappa, v_phys, v_model = conv
-        fitted = timed("warm starts that fit (fitting_for)",
-                       lambda: fitting_for(robot, loads.g, loads.payloads, v_phys, initial))
-        if not isinstance(fitted[0], list):
+        first = timed("the first start that fits (lean_start)",
+                      lambda: lean_start(lean, v_phys, initial))
+        if not isinstance(initial[0], list) or first is not initial[0]:
             return  # no predicted topology: not this table's case
-        eq = lean_result(lean, kappa, v_phys, v_model, fitted[0], **lean_args)
+        eq = lean_result(lean, v_phys, False, first, **lean_args)
         if eq is None or eq is NOT_FITTED:
             return  # a layout change (the search) or not the common case
-        timed("lean_result: table, Newton, check, certificate, result",
-              lambda: lean_result(lean, kappa, v_phys, v_model, fitted[0], **lean_args))
-        table = lean.template.copy()
-        table[lean.kappa_at] = [kappa[s] for s in lean.segment]
-        feats = list(fitted[0])
-        sol = timed(
-            f"{INSIDE}Newton, check, certificate (_beam.certified_packed)",
-            lambda: certified_packed(table, lean.x0, lean.x1, feats, lean.certificate,
-                                     scale=lean.moment_scale, **lean_args),
-        )
-        kernel_rows(timed, table, lean.x0, lean.x1, feats, lean.moment_scale, lean.certificate)
-        inputs = dict(robot=robot, voltages=v_phys, model_voltages=v_model, g=loads.g,
-                      clamp=loads.clamp, payloads=loads.payloads)
+        timed("lean_result: voltages, Newton, check, certificate, result",
+              lambda: lean_result(lean, v_phys, False, first, **lean_args))
+        feats = list(first)
+        x0, x1, scale = lean.x0, lean.x1, lean.moment_scale
+        packed = timed(f"{INSIDE}topology packed (_beam.packed_topology)",
+                       lambda: packed_topology(feats, x0, x1, lean_args["max_iter"], scale))
+        ints, floats, params, slots = packed
+        warm = _beam.warm_kernels()
+        args = (lean.template, v_phys, lean.voltage_data, False, ints, floats, params,
+                lean.certificate)
+        _, model, out, cert = timed(f"{INSIDE}its kernel alone (_warm.solve_lean)",
+                                    lambda: warm.solve_lean(*args))
+        overload = warm.solve_lean.overloads[warm.solve_lean.signatures[0]].entry_point
+        timed(f"{INSIDE}  the kernel without numba's dispatch", lambda: overload(*args))
+        fitted = timed(f"{INSIDE}its arrays read (_beam.certified_answer)",
+                       lambda: certified_answer(out, cert, feats, slots, lean_args["balance"]))
         eq = timed(f"{INSIDE}result (certified_result)",
-                   lambda: certified_result(dict(inputs), *sol))
+                   lambda: certified_result(lean.result, v_phys, model, *fitted))
         timed(f"{INSIDE}contacts etc. on first access",
               lambda: _lazy_fields(*certified_rows(*eq._lazy)))
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))
@@ -262,40 +261,6 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         if name.endswith("a row of its batch"):
             rows[name] = [t / len(ramp) for t in times]
     return {name: float(np.median(t)) for name, t in rows.items()}
-
-
-def kernel_rows(timed, table, x0, x1, feats, scale, cert) -> None:
-    """The compiled kernel of a lean solve called directly on packed arguments, without
-    _beam's wrapper (_warm.solve_certified: Newton, the polynomials, their lowest point,
-    the point forces, the checks and the certificate): what the wrapper adds is the
-    difference."""
-    from piezocrawl import _beam, _warm
-    from piezocrawl.solver import LEAN_NEWTON_ITERATIONS
-
-    slots = [(i, 0) for i, f in enumerate(feats) if f.kind == "point"
-             or (f.kind == "flat" and f.a > x0)]
-    slots += [(i, 1) for i, f in enumerate(feats) if f.kind == "flat" and f.b < x1]
-    slots.sort()
-    ints = [len(feats), len(slots), LEAN_NEWTON_ITERATIONS, 1]
-    ints += [_beam._KIND_CODES[f.kind] for f in feats]
-    ints += [i for i, _ in slots] + [side for _, side in slots]
-    z = [feats[i].a if side == 0 else feats[i].b for i, side in slots]
-    floats = np.array([f.a for f in feats] + [f.b for f in feats] + z)
-    length = x1 - x0
-    params = np.array(
-        [
-            scale,
-            _beam.NEWTON_RTOL,
-            _beam.NEWTON_GAP * length,
-            _beam.JACOBIAN_STEP * length,
-            _beam.ARMIJO,
-            _beam.ACCEPT_BELOW,
-            _beam.REJECT_BELOW,
-        ]
-    )
-    ints = np.array(ints, dtype=np.int64)
-    timed(f"{INSIDE}its kernel alone (_warm.solve_certified)",
-          lambda: _warm.solve_certified(table, ints, floats, params, cert))
 
 
 def print_stages(n: int) -> None:

@@ -124,19 +124,27 @@ def test_the_certificates_reference_status_hands_over_to_the_python_check(monkey
     robot = load_robot("paper")
     ramp = [[0.3 * v, 0.3 * v, v, 0.3 * v, 0.3 * v] for v in np.linspace(500, 1000, 8)]
     plain = list(solver_module.iter_solutions(robot, ramp))
-    real = _warm.solve_certified
+    real, real_lean = _warm.solve_certified, _warm.solve_lean
     calls = []
 
-    def referenced(*args):
-        out, cert = real(*args)
+    def reference(cert):
         if cert.size:
             cert = cert.copy()
             cert[0] = _kernel.REFERENCE
             calls.append(1)
-        return out, cert
+        return cert
+
+    def referenced(*args):
+        out, cert = real(*args)
+        return out, reference(cert)
+
+    def referenced_lean(*args):  # the lean path's call from voltages
+        status, model, out, cert = real_lean(*args)
+        return status, model, out, reference(cert)
 
     _beam._kernel_module()
     monkeypatch.setattr(_beam._WARM, "solve_certified", referenced)
+    monkeypatch.setattr(_beam._WARM, "solve_lean", referenced_lean)
     forced = list(solver_module.iter_solutions(robot, ramp))
     assert len(calls) >= 4
     for a, b in zip(plain, forced, strict=True):

@@ -449,7 +449,8 @@ def test_warm_start_extrapolates_by_hand():
 def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeypatch):
     """The fused warm kernel answers REFERENCE where the reference would raise (a lookup
     it cannot make compiled); ``_beam.solve_checked`` then runs the four reference calls
-    (and the lean path's ``solve_certified``, answering the same, hands over to it).
+    (and the lean path's ``solve_certified`` and ``solve_lean``, answering the same,
+    hand over to it).
     Forced here on every call: each result must be the same bits as without it (the
     review found this fallback never exercised)."""
     from piezocrawl import _beam, _kernel, _warm
@@ -479,9 +480,20 @@ def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeyp
         calls.append(1)
         return out, cert
 
+    real_lean = _warm.solve_lean
+
+    def lean_referenced(*args):  # the lean path's call from voltages
+        status, model, out, cert = real_lean(*args)
+        if status == _warm.LEAN_GO:
+            out = out.copy()
+            out[0] = _kernel.REFERENCE
+            calls.append(1)
+        return status, model, out, cert
+
     _beam._kernel_module()
     monkeypatch.setattr(_beam._WARM, "solve_checked", referenced)
     monkeypatch.setattr(_beam._WARM, "solve_certified", certified_referenced)
+    monkeypatch.setattr(_beam._WARM, "solve_lean", lean_referenced)
     forced = [solve(robot, v) for v in sets]
     forced_chain = [eq.height(eq.grid(301)).tolist() for eq in iter_solutions(robot, ramp)]
     assert calls, "the fused kernel was never called"

@@ -34,12 +34,13 @@ def test_outside_the_common_case_the_full_path_decides():
     assert lean.common
     v = np.array([300.0, 300.0, 1000.0, 300.0, 300.0])
     eq = prepared.solve(v)
-    kappa = paper.natural_curvature(v).tolist()
     backwards = list(eq.topology)[::-1]
-    assert _lean.lean_result(lean, kappa, v, v, backwards, **ARGS) is None
-    # a hundred times the curvature: |EI kappa0| far above weight x length
-    big = [100.0 * k for k in kappa]
-    assert _lean.lean_result(lean, big, v, v, list(eq.topology), **ARGS) is None
+    assert _lean.lean_result(lean, v, False, backwards, **ARGS) is None
+    # a hundred times the voltages, allowed: |EI kappa0| far above weight x length
+    assert _lean.lean_result(lean, 100.0 * v, True, list(eq.topology), **ARGS) is None
+    # voltages the full path refuses: None, and the full path raises (test below)
+    assert _lean.lean_result(lean, np.array([np.nan, 0, 0, 0, 0.0]), False, list(eq.topology),
+                             **ARGS) is None
 
 
 def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypatch):
@@ -50,17 +51,18 @@ def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypat
     v = [300.0, 300.0, 1000.0, 300.0, 300.0]
     start = [[Feature(POINT, 0.05, 0.05)]]
     prepared, lean = _prepared(paper)
-    kappa = paper.natural_curvature(v).tolist()
-    answer = _lean.lean_result(lean, kappa, np.array(v), np.array(v), start[0], **ARGS)
+    answer = _lean.lean_result(lean, np.array(v), False, start[0], **ARGS)
     assert answer is NOT_FITTED
     calls = []
-    real = _beam._WARM.solve_certified
 
-    def counting(*args):
-        calls.append(1)
-        return real(*args)
+    def counting(real):
+        def count(*args):
+            calls.append(1)
+            return real(*args)
+        return count
 
-    monkeypatch.setattr(_beam._WARM, "solve_certified", counting)
+    for name in ("solve_certified", "solve_lean"):  # the full path's and the lean one
+        monkeypatch.setattr(_beam._WARM, name, counting(getattr(_beam._WARM, name)))
     eq = solve(paper, v, initial=start)
     assert len(calls) == 1
     assert eq.success and eq.topologies_tried > 1
@@ -114,3 +116,47 @@ def test_the_reference_path_gives_the_same_continuation():
         assert np.max(np.abs(a.height(x) - b.height(x))) <= 1e-12 * robot.total_length
         fa, fb = [c.force for c in a.contacts], [c.force for c in b.contacts]
         assert np.allclose(fa, fb, rtol=1e-12, atol=1e-15)
+
+
+def test_bad_voltages_with_a_warm_start_raise_the_full_paths_errors():
+    """NaN, out of rating, a wrong count, warm-started (the lean path refuses them, the
+    full path converts them): the ConfigError naming the field and what is allowed;
+    a row of a 2-D array, which the full path accepts, is solved as the 1-D one."""
+    from piezocrawl.errors import ConfigError
+
+    paper = load_robot("paper")
+    prepared, _ = _prepared(paper)
+    eq = prepared.solve([300.0, 300.0, 1000.0, 300.0, 300.0])
+    bad = {"finite": [np.nan, 0, 0, 0, 0], "rated range -60 V .. 360 V": [300.0, 400.0, 0, 0, 0],
+           "expected 5 values": [300.0, 0.0]}
+    for what, v in bad.items():
+        with pytest.raises(ConfigError, match="voltages") as err:
+            prepared.solve(v, initial=eq)
+        assert what in str(err.value)
+    assert _lean.lean_voltages([[300.0] * 5]) is None
+    near = [300.0, 300.0, 990.0, 300.0, 300.0]
+    flat, two_d = (prepared.solve(v, initial=eq) for v in (near, [near]))
+    assert two_d.topology == flat.topology
+    assert two_d.pieces[1].tobytes() == flat.pieces[1].tobytes()
+
+
+def test_the_lean_start_is_the_first_start_that_fits():
+    """``_lean.lean_start`` against the full path's choice (``fitting_for``, then
+    ``solver._first_topology_of`` of its first): predicted topologies, near and far
+    equilibria, one far equilibrium given twice, all far, nothing."""
+    from piezocrawl._problem import fitting_for
+
+    paper = load_robot("paper")
+    prepared, lean = _prepared(paper)
+    near = prepared.solve([300.0, 300.0, 1000.0, 300.0, 300.0])
+    far = prepared.solve([0.0, 0.0, 0.0, 0.0, 0.0])
+    clamped = solve(paper, [300.0, 300.0, 1000.0, 300.0, 300.0], clamp="left")
+    topo = list(near.topology)
+    v = np.array([300.0, 300.0, 990.0, 300.0, 300.0])
+    cases = [[topo, near], [far, topo, near], [far, topo, far], [far, far], [far], [],
+             [[], near], near, far, [clamped, near], [near, far], (topo,)]
+    for initial in cases:
+        fitted = fitting_for(paper, prepared.loads.g, prepared.loads.payloads, v, initial)
+        want = solver_module._first_topology_of(None, fitted[0]) if fitted else None
+        got = _lean.lean_start(lean, v, initial)
+        assert (got or None) == (want or None), initial

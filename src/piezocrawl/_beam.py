@@ -1058,6 +1058,19 @@ def certified_packed(table: np.ndarray, x0: float, x1: float, features: list[Fea
     whose ends are ``x0`` and ``x1``, on the compiled path: its answers, and
     :data:`NEEDS_REFERENCE` where it would call the reference; None on the pure-Python
     path too."""
+    packed = packed_topology(features, x0, x1, max_iter, scale)
+    if packed is None:
+        return None
+    ints, floats, params, slots = packed
+    out, certified = _WARM.solve_certified(table, ints, floats, params, cert)
+    return certified_answer(out, certified, features, slots, balance)
+
+
+def packed_topology(features: list[Feature], x0: float, x1: float, max_iter: int,
+                    scale: float):
+    """(ints, floats, params, slots) of the compiled warm solve's arguments for
+    ``features`` on a strip from ``x0`` to ``x1`` (``slots``: where each unknown is), or
+    None: the pure-Python path, or no unknown."""
     if not _use_compiled():
         return None
     # unknowns() and solve_checked's packing in one pass over the features
@@ -1078,15 +1091,22 @@ def certified_packed(table: np.ndarray, x0: float, x1: float, features: list[Fea
     n = len(z)
     if not n:
         return None
+    ints = np.array([len(features), n, max_iter, int(_coloured), *kinds, *where, *sides],
+                    dtype=np.int64)
+    floats = np.array(fa + fb + z, dtype=np.float64)
+    return ints, floats, _newton_params(scale, x1 - x0), (where, sides)
+
+
+def warm_kernels():
+    """The compiled warm solve's module (:mod:`piezocrawl._warm`), once
+    :func:`packed_topology` answered (the compiled path is on)."""
+    return _WARM
+
+
+def certified_answer(out: np.ndarray, certified: np.ndarray, features, slots, balance: float):
+    """:func:`certified_packed`'s answer from the kernel's two arrays (``slots``:
+    :func:`packed_topology`'s)."""
     warm = _WARM
-    out, certified = warm.solve_certified(
-        table,
-        np.array([len(features), n, max_iter, int(_coloured), *kinds, *where, *sides],
-                 dtype=np.int64),
-        np.array(fa + fb + z, dtype=np.float64),
-        _newton_params(scale, x1 - x0),
-        cert,
-    )
     head = out[: warm.WARM_HEADER].tolist()
     status, it = int(head[0]), int(head[1])
     if status != 0:  # the kernel's OK
@@ -1094,6 +1114,8 @@ def certified_packed(table: np.ndarray, x0: float, x1: float, features: list[Fea
     verdict = certified[: warm.CERT_HEADER].tolist()
     if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
         return NOT_FITTED
+    where, sides = slots
+    n = len(where)
     if it:
         z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
         features = set_positions(features, list(zip(where, sides, strict=True)), z)

@@ -1,41 +1,61 @@
-"""The lean warm path without a :class:`~piezocrawl._problem.Problem`: from the piece
-curvatures of one voltage set and a predicted topology to the certified result, for
-the common case of a continuation (issue #10).
+"""The lean warm path without a :class:`~piezocrawl._problem.Problem`: from the physical
+voltages of one solve and a predicted topology to the certified result, for the common
+case of a continuation (issue #10).
 
 Private module behind :func:`piezocrawl.solver.Prepared.solve` and
 :func:`~piezocrawl.solver.iter_solutions`. What does not change between the solves of
 one robot and its loads is kept once (:class:`LeanLoads`: the packed piece table with
-zero curvature, each piece's segment and EI, the strip's ends, the tolerances and the
-certificate's data of a strip whose natural-curvature moment stays below the weight's);
-a solve only writes its curvatures into a copy of the packed table and calls the
-compiled Newton-check-certificate (:func:`piezocrawl._beam.certified_packed`). Every
-number is the one the full path computes (``Loads.problem``, then
-``solver._warm_fit``): the same packed table, tolerances, certificate data and result
-fields. Where the common case does not hold (clamps, no gravity or mass, a curvature
-moment above the weight's, a start that is not normal already, a kernel that leaves
-the check to Python) it answers None and the full path runs, from the start; where
-the start does not fit it answers :data:`~piezocrawl._beam.NOT_FITTED` and the search
-runs at once (tests/test_warm.py and tests/test_lean.py compare both paths bit for bit).
+zero curvature, the strip's ends, the tolerances, the certificate's data of a strip
+whose natural-curvature moment stays below the weight's, the voltage data and the
+result's constant fields); a solve picks the first warm start that may fit
+(:func:`lean_start`, ``fitting_for``'s choice), packs its topology and makes one
+compiled call (``_warm.solve_lean``): the voltages checked and converted, the moment
+and the start's normal form checked, Newton, the check and the certificate. Every
+number is the one the full path computes (``converted``, ``Loads.problem``, then
+``solver._warm_fit``): the same piece table, tolerances, certificate data and result
+fields. Where the common case does not hold (clamps, no gravity or mass, voltages the
+robot refuses, a curvature moment above the weight's, a start that is not normal
+already, a kernel that leaves the check to Python, the pure-Python kernels) it answers
+None and the full path runs, from the start, with the full path's errors; where the
+start does not fit it answers :data:`~piezocrawl._beam.NOT_FITTED` and the search runs
+at once (tests/test_warm.py, tests/test_lean.py and tests/test_warm_lean.py compare
+both paths bit for bit; tests/test_warm_solve_lean.py the kernel with the Python
+steps it replaces).
+
+Where the time of a warm solve went before this call (bench/warm_lines.py, in place):
+of ~150 us, the kernel ~45 us (27 us when timed alone in a loop: in a solve it runs
+from cold caches), numba's dispatch of its five arrays ~1 us, and ~100 us of Python in
+a dozen stages of 4-20 us each, none dominant: the voltages' conversion and check, the
+warm starts' distances, the piece curvatures and moment check, the normal-form test,
+the table copy, the topology packed and unpacked, new features, the result.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._beam import NOT_FITTED, certified_packed
-from ._problem import Loads, is_normal_on
+from ._beam import (
+    NEEDS_REFERENCE,
+    NEWTON_GAP,
+    NOT_FITTED,
+    certified_answer,
+    packed_topology,
+    warm_kernels,
+)
+from ._problem import Loads, first_fitting
 from ._search import NUMERIC_FAILURES
-from .equilibrium import certified_result
+from ._voltages import voltage_map
+from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["LeanLoads", "lean_result"]
+__all__ = ["LeanLoads", "lean_result", "lean_start", "lean_voltages"]
 
 
 class LeanLoads:
     """What every lean solve of ``robot`` under ``loads`` shares (module docstring)."""
 
-    __slots__ = ("robot", "loads", "common", "segment", "EI", "template", "kappa_at",
-                 "x0", "x1", "moment_scale", "merge_gap", "certificate")
+    __slots__ = ("robot", "loads", "common", "template", "x0", "x1", "moment_scale",
+                 "certificate", "vmap", "voltage_data", "result")
 
     def __init__(self, robot: Robot, loads: Loads):
         self.robot, self.loads = robot, loads
@@ -44,42 +64,79 @@ class LeanLoads:
         self.common = not (loads.clamp_left or loads.clamp_right) and (
             loads.total_mass > 0 and loads.g != 0
         )
-        self.segment, self.EI = layout.segment, layout.EI
         self.template = loads.kernel_template
-        n = len(layout.EI)
-        self.kappa_at = slice(2 * n + 2, 3 * n + 2)  # pack_table's kappa column
         self.x0, self.x1 = layout.x[0], layout.x[-1]
-        self.moment_scale, self.merge_gap = tol.moment_scale, tol.merge_gap
+        self.moment_scale = tol.moment_scale
         self.certificate = loads.gravity_certificate
+        self.vmap = vm = voltage_map(robot)  # held: the cache's lookup was ~2 us a solve
+        self.voltage_data = _voltage_data(vm, layout.segment, layout.EI, self.x0, self.x1,
+                                          tol.moment_scale, tol.merge_gap)
+        # every field of a lean result but those of one solve, in their order
+        self.result = lean_template(dict(robot=robot, voltages=None, model_voltages=None,
+                                         g=loads.g, clamp=loads.clamp, payloads=loads.payloads))
 
 
-def lean_result(lean: LeanLoads, kappa, v_phys: np.ndarray, v_model: np.ndarray, topology,
-                *, max_iter: int, balance: float):
-    """The certified :class:`~piezocrawl.equilibrium.Equilibrium` of the piece
-    curvatures ``kappa`` (per segment, a list or an array, as ``Loads.problem`` takes
-    them) from the predicted ``topology`` (the first warm start), or
-    :data:`~piezocrawl._beam.NOT_FITTED` (the search runs), or None (the full path)."""
-    kap = kappa.tolist() if isinstance(kappa, np.ndarray) else kappa
-    piece_kappa = [kap[s] for s in lean.segment]
-    # Loads.problem keeps the weight's tolerances unless a curvature moment exceeds it
-    worst = max([abs(ei * k) for ei, k in zip(lean.EI, piece_kappa, strict=True)])
-    if worst > lean.moment_scale:
-        return None
-    features = list(topology)
-    if not is_normal_on(lean.x0, lean.x1, features, lean.merge_gap):
-        return None  # normalize needs the piece table: the full path
-    table = lean.template.copy()
-    table[lean.kappa_at] = piece_kappa
+def _voltage_data(vm, segment, EI, x0, x1, moment_scale, merge_gap) -> np.ndarray:
+    """``_warm.solve_lean``'s voltage data: how :meth:`VoltageMap.convert` and
+    ``Loads.problem`` turn voltages into the curvature of each of the layout's pieces
+    (``segment``: the robot table's piece of each), what it checks them against."""
+    acting = {}
+    for a, k in enumerate(vm.piece):  # as convert's loop: the last actuator on a piece
+        acting[k] = a
+    has_residual = vm.residual is not None
+    residual = [vm.residual[s] if has_residual else 0.0 for s in segment]
+    head = [len(vm.lo), len(EI), moment_scale, merge_gap, NEWTON_GAP * (x1 - x0),
+            float(has_residual)]
+    return np.array([*head, *vm.lo, *vm.hi, *vm.gamma, *vm.reference,
+                     *[acting.get(s, -1) for s in segment], *residual, *EI], dtype=np.float64)
+
+
+def lean_voltages(voltages):
+    """The physical ``voltages`` as a new 1-D float array (the result keeps it), or None
+    where they are not one (the full path converts and checks them)."""
     try:
-        fitted = certified_packed(table, lean.x0, lean.x1, features, lean.certificate,
-                                  max_iter=max_iter, scale=lean.moment_scale, balance=balance)
+        v_phys = np.array(voltages, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return v_phys if v_phys.ndim == 1 else None
+
+
+def lean_start(lean: LeanLoads, v_phys: np.ndarray, initial):
+    """The topology of the first warm start that may fit (``solver._first_topology_of``
+    of ``fitting_for``'s first), or None: nothing for the lean path to try."""
+    loads = lean.loads
+    first = first_fitting(lean.robot, loads.g, loads.payloads, v_phys.tolist(),
+                          lean.vmap.span, initial)
+    if isinstance(first, list | tuple):
+        return first or None
+    if isinstance(first, Equilibrium) and first.clamp == loads.clamp:
+        return first.topology or None
+    return None
+
+
+def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, topology,
+                *, max_iter: int, balance: float):
+    """The certified :class:`~piezocrawl.equilibrium.Equilibrium` of the physical
+    voltages ``v_phys`` from the predicted ``topology`` (the first warm start), or
+    :data:`~piezocrawl._beam.NOT_FITTED` (the search runs), or None (the full path:
+    not the common case, or the pure-Python kernels)."""
+    features = list(topology)
+    packed = packed_topology(features, lean.x0, lean.x1, max_iter, lean.moment_scale)
+    if packed is None:
+        return None
+    ints, floats, params, slots = packed
+    try:
+        status, v_model, out, certified = warm_kernels().solve_lean(
+            lean.template, v_phys, lean.voltage_data, allow_out_of_rating, ints, floats,
+            params, lean.certificate)
+        if status != 0:  # _warm.LEAN_GO
+            return None  # voltages, moment or start not the common case: the full path
+        fitted = certified_answer(out, certified, features, slots, balance)
     except NUMERIC_FAILURES:  # as solver._warm_fit: the search runs
         return NOT_FITTED
     if fitted is NOT_FITTED:
         return NOT_FITTED
-    if type(fitted) is not tuple or not fitted:  # Unchecked, the reference, None
+    if fitted is NEEDS_REFERENCE or type(fitted) is not tuple:  # Unchecked
         return None  # the Python check decides: the full path
-    loads = lean.loads
-    inputs = dict(robot=lean.robot, voltages=v_phys, model_voltages=v_model, g=loads.g,
-                  clamp=loads.clamp, payloads=loads.payloads)
-    return certified_result(inputs, *fitted)
+    return certified_result(lean.result, v_phys, v_model, *fitted)
+

@@ -432,19 +432,40 @@ def voltage_distance(problem: Problem, eq: Equilibrium) -> float:
 
 def distance_for(robot: Robot, g: float, payloads, voltages: np.ndarray, eq: Equilibrium):
     """:func:`voltage_distance` from what it reads of the problem."""
+    return _distance(robot, g, payloads, voltages.tolist(), voltage_map(robot).span, eq)
+
+
+def _distance(robot: Robot, g: float, payloads, volts: list, spans, eq: Equilibrium) -> float:
+    # distance_for on the voltages as floats and the rated spans (VoltageMap.span)
     same = eq.robot is robot and eq.g == g and eq.payloads == payloads
-    if not same or len(eq.voltages) != len(voltages):
+    if not same or len(eq.voltages) != len(volts):
         return 0.0
     # plain floats and a loop: numpy's max with an initial value was ~8 us of a
     # warm-started solve, max over a generator half of that
-    spans = voltage_map(robot).span  # cached per (frozen) robot
     worst = 0.0
     old = np.asarray(eq.voltages, dtype=float).tolist()  # an Equilibrium built by hand
-    for v, u, s in zip(voltages.tolist(), old, spans, strict=True):
+    for v, u, s in zip(volts, old, spans, strict=True):
         d = abs(v - u) / s
         if d > worst:
             worst = d
     return worst
+
+
+def first_fitting(robot: Robot, g: float, payloads, volts: list, spans, initial):
+    """``fitting_for(robot, g, payloads, volts, initial)[0]`` (the voltages as floats,
+    ``spans`` the robot's rated ones), or None where that list is empty: what the lean
+    warm path tries, without building the list."""
+    starts = initial if isinstance(initial, list | tuple) else [initial]
+    first, found, n_eqs, far = None, False, 0, set()
+    for s in starts:
+        if isinstance(s, Equilibrium):
+            n_eqs += 1
+            if _distance(robot, g, payloads, volts, spans, s) > WARM_FIT_FRACTION:
+                far.add(id(s))
+                continue
+        if not found:
+            first, found = s, True
+    return None if far and len(far) == n_eqs else first
 
 
 def start_list(problem: Problem, initial, mesh_size: float | None) -> list[Start]:

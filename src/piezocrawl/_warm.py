@@ -10,8 +10,14 @@ same arrays; only the point forces are new here, the same operations in the same
 as ``_beam.point_forces``. Its own module: the compiled cache of ``_kernel`` is kept
 per source file, and this one is small.
 
-:func:`solve_certified` goes on to the certificate (:mod:`piezocrawl._certify`): the
-lean warm path's one call from a topology to a certified result's numbers.
+:func:`solve_certified` goes on to the certificate (:mod:`piezocrawl._certify`), from
+a topology to a certified result's numbers; :func:`solve_lean` is the lean warm path's
+one call (:mod:`piezocrawl._lean`), from the physical voltages: they are checked and
+converted, the curvature moment and the start's normal form checked (the Python path's
+``VoltageMap.convert``, ``Loads.problem``'s moment test and ``_problem.is_normal_on``,
+the same operations) before :func:`solve_certified`. Numba's dispatch of its eight
+arguments (six arrays, a flag) costs about a microsecond; one call instead of the
+Python steps saved ~40 us of a ~150 us solve (bench/warm_lines.py).
 """
 
 from __future__ import annotations
@@ -38,8 +44,8 @@ from ._kernel import (
 # compiled function (lowest_of_quartics is its Python wrapper)
 from ._lowest import lowest_kernel as _lowest_kernel
 
-__all__ = ["CERT_HEADER", "CONTACT_ROW", "WARM_HEADER", "point_forces", "solve_certified",
-           "solve_checked"]
+__all__ = ["CERT_HEADER", "CONTACT_ROW", "LEAN_GO", "VOLTAGE_HEADER", "WARM_HEADER", "is_normal",
+           "point_forces", "solve_certified", "solve_checked", "solve_lean"]
 
 
 @njit(cache=True)
@@ -201,3 +207,103 @@ def solve_certified(table, ints, floats, params, cert):
     head = WARM_HEADER + 2 * ints[1]
     lo, hi = out[head], out[head + nb - 1]
     return out, certify(unpack_table(table), kinds, fa, fb, out[6], forces, clamps, lo, hi, cert)
+
+
+LEAN_GO, LEAN_VOLTAGES, LEAN_MOMENT, LEAN_NOT_NORMAL = 0, 1, 2, 3
+""":func:`solve_lean`'s first answer: solved (Newton's status in its result), or why the
+lean path does not apply (the full path decides): voltages not the common case, a
+curvature moment above the weight's, a start that is not normal."""
+VOLTAGE_HEADER = 6
+"""Leading entries of :func:`solve_lean`'s voltage data: actuators, pieces, moment
+scale, merge gap, NEWTON_GAP x length, residual curvature given (1.0) or not."""
+
+
+@njit(cache=True)
+def _lean_kappa(volts, vdata, allow, kappa):
+    # VoltageMap.convert, then the layout's pieces (the same products and sums), and
+    # the largest |EI kappa0|; -1.0 where the voltages are not the common case
+    na, npc, has_residual = int(vdata[0]), int(vdata[1]), vdata[5] != 0.0
+    lo, hi, gam = vdata[6 : 6 + na], vdata[6 + na : 6 + 2 * na], vdata[6 + 2 * na : 6 + 3 * na]
+    k = 6 + 4 * na
+    act, residual, EI = vdata[k : k + npc], vdata[k + npc : k + 2 * npc], vdata[k + 2 * npc :]
+    if volts.shape[0] != na:
+        return -1.0
+    for a in range(na):
+        v = volts[a]
+        if allow:
+            if not np.isfinite(v):
+                return -1.0
+        elif not (lo[a] <= v <= hi[a]):
+            return -1.0
+    worst = 0.0
+    for p in range(npc):
+        a = int(act[p])
+        kap = gam[a] * volts[a] if a >= 0 else 0.0
+        if has_residual:
+            kap = kap + residual[p]
+        kappa[p] = kap
+        worst = max(worst, abs(EI[p] * kap))
+    return worst
+
+
+@njit(cache=True)
+def is_normal(kinds, fa, fb, x0, x1, merge_gap, at_end):
+    """``_problem.is_normal_on`` on the packed features (the same comparisons)."""
+    first, last = 0, kinds.shape[0]
+    if last and (kinds[0] == K_TIP or kinds[0] == K_CLAMP):
+        first = 1
+        if fa[0] != x0:
+            return False
+    if last > first and (kinds[last - 1] == K_TIP or kinds[last - 1] == K_CLAMP):
+        last -= 1
+        if fa[kinds.shape[0] - 1] != x1:
+            return False
+    left_end, right_end = first == 1, last < kinds.shape[0]
+    prev_a = prev_b = -np.inf
+    for i in range(first, last):
+        a, b = fa[i], fb[i]
+        kind = kinds[i]
+        if kind == K_TIP or kind == K_CLAMP or not (a > prev_a and a - prev_b >= merge_gap):
+            return False  # (written so that a NaN position fails)
+        inside = (a == x0 or a - x0 >= at_end) and (b == x1 or x1 - b >= at_end)
+        if kind == K_FLAT and not inside:
+            return False
+        if left_end and not (abs(a - x0) >= merge_gap and abs(b - x0) >= merge_gap):
+            return False
+        if right_end and not (abs(a - x1) >= merge_gap and abs(b - x1) >= merge_gap):
+            return False
+        prev_a, prev_b = a, b
+    return True
+
+
+@njit(cache=True)
+def solve_lean(template, volts, vdata, allow, ints, floats, params, cert):
+    """The lean warm path's one call from the physical voltages ``volts`` and a
+    predicted topology to :func:`solve_certified`'s answer: the voltages checked and
+    converted, the curvature moment and the topology checked as the Python path does
+    (``_lean``), the curvatures written into a copy of the packed ``template``, then
+    :func:`solve_certified`. ``vdata``: the :data:`VOLTAGE_HEADER` entries, then
+    the ratings (lo, hi), curvature per volt and reference one of every actuator, then
+    per piece its actuator (-1: none), residual curvature and EI. Returns (status
+    :data:`LEAN_GO` or why not, the model voltages, ``solve_certified``'s two arrays;
+    empty unless LEAN_GO)."""
+    na, npc = int(vdata[0]), int(vdata[1])
+    empty = np.empty(0)
+    table = template.copy()
+    kappa = table[2 * npc + 2 : 3 * npc + 2]  # pack_table's kappa column, a view
+    worst = _lean_kappa(volts, vdata, allow, kappa)
+    if worst < 0.0:
+        return LEAN_VOLTAGES, empty, empty, empty
+    if worst > vdata[2]:
+        return LEAN_MOMENT, empty, empty, empty
+    nf = ints[0]
+    x0, x1 = template[1], template[npc + 1]
+    if not is_normal(ints[4 : 4 + nf], floats[:nf], floats[nf : 2 * nf], x0, x1, vdata[3],
+                     vdata[4]):
+        return LEAN_NOT_NORMAL, empty, empty, empty
+    model = np.empty(na)
+    ref = vdata[6 + 3 * na : 6 + 4 * na]
+    for a in range(na):
+        model[a] = volts[a] * vdata[6 + 2 * na + a] / ref[a]
+    out, certified = solve_certified(table, ints, floats, params, cert)
+    return LEAN_GO, model, out, certified

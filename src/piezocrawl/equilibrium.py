@@ -888,19 +888,10 @@ def _exact_result(out: dict, features, nit, tried, status, success, certificate,
     and ``fields`` (its contacts, or the rows they are built from on first access).
     Every field is given and status and success agree: :func:`new_equilibrium`'s work."""
     out.update(
-        pieces=pieces,
-        success=success,
-        message=STATUS_MESSAGES[status],
-        iterations=nit,
-        topology=tuple(features),
-        status=status,
-        topologies_tried=tried,
-        certificate=certificate,
-        limit=None,
-        ground=None,
-        platform_forces=None,
-        platform_heights=None,
-        spring_residual=None,
+        pieces=pieces, success=success, message=STATUS_MESSAGES[status], iterations=nit,
+        topology=tuple(features), status=status, topologies_tried=tried,
+        certificate=certificate, limit=None, ground=None, platform_forces=None,
+        platform_heights=None, spring_residual=None,
     )
     out.update(fields)
     eq = object.__new__(Equilibrium)
@@ -908,23 +899,26 @@ def _exact_result(out: dict, features, nit, tried, status, success, certificate,
     return eq
 
 
-def certified_result(inputs: dict, features, nit: int, parts: tuple) -> Equilibrium:
-    """:func:`checked_result` of a certified solution of the lean warm path (one
-    topology tried) from the compiled certificate's numbers (``parts``:
-    :func:`piezocrawl._beam.solve_certified`'s) and the problem's fields ``inputs``
-    (``Problem.result_fields``, a fresh dict): the same fields, bit for bit, with
-    :attr:`Equilibrium.contacts`, :attr:`Equilibrium.clamp_reactions` and the point
-    forces built on first access from the kernel's rows (the certificate is not lazy)."""
+def lean_template(inputs: dict) -> dict:
+    """The fields no solve changes of a :func:`certified_result` of these ``inputs``."""
+    return dict(vars(_exact_result(inputs, (), 0, 1, SolveStatus.CERTIFIED, True, None, None,
+                                   _lazy=None)))
+
+
+def certified_result(template: dict, voltages, model_voltages, features, nit: int,
+                     parts: tuple) -> Equilibrium:
+    """:func:`checked_result` of a certified lean warm solve (one topology tried) from
+    :func:`lean_template` and the compiled certificate's ``parts``: the same fields, bit
+    for bit; contacts, clamp reactions and point forces built on first access."""
     pieces, min_height, min_force, f_err, m_err, rows = parts
-    certificate = new_frozen(
-        Certificate,
-        force_balance_error=f_err,
-        moment_balance_error=m_err,
-        min_height_m=min_height,
-        min_point_force_N=min_force,
-    )
-    return _exact_result(inputs, features, nit, 1, SolveStatus.CERTIFIED, True,
-                         certificate, pieces, _lazy=rows)
+    certificate = new_frozen(Certificate, force_balance_error=f_err, moment_balance_error=m_err,
+                             min_height_m=min_height, min_point_force_N=min_force)
+    eq = object.__new__(Equilibrium)
+    eq.__dict__.update(template)  # the fields in their order, then this solve's
+    eq.__dict__.update(voltages=voltages, model_voltages=model_voltages, pieces=pieces,
+                       iterations=nit, topology=tuple(features), _lazy=rows,
+                       certificate=certificate)
+    return eq
 
 
 class _LazyField:

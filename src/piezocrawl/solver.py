@@ -52,7 +52,7 @@ from ._beam import (
 )
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
-from ._lean import LeanLoads, lean_result
+from ._lean import LeanLoads, lean_result, lean_start, lean_voltages
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -88,6 +88,7 @@ from .equilibrium import (
     Equilibrium,
     certified_result,
     checked_result,
+    lean_template,
     rest_equilibrium,
 )
 from .errors import ConfigError, NoEquilibriumError
@@ -237,44 +238,54 @@ def _prepared(robot: Robot, masses, clamp, g, volts: tuple) -> Prepared:
 
 
 def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure) -> Equilibrium:
-    """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating)."""
+    """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating): first the
+    lean path (:func:`_lean_try`) where a warm start is given, else (or where it does
+    not decide) the voltages converted and the problem built."""
+    lean = None
+    if initial is not None and volts[1] is None:  # physical voltages, a warm start
+        v_phys = lean_voltages(volts[0])
+        if v_phys is not None:
+            lean = _lean_try(prepared, v_phys, volts[2], initial)
+            if lean is not None and lean is not NOT_FITTED:
+                return lean
     kappa, v_phys, v_model = converted(prepared.robot, *volts)
     return _run_converted(prepared, kappa, v_phys, v_model, initial, mesh_size,
-                          raise_on_failure, 5)  # solve's caller
+                          raise_on_failure, 5, lean)  # solve's caller
+
+
+def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool, initial):
+    """The lean path (:func:`_lean_fit`) where the first warm start may fit: its
+    result, NOT_FITTED (the search runs at once), or None (the full path decides)."""
+    lean = prepared.lean
+    if lean is None:
+        lean = prepared.lean = LeanLoads(prepared.robot, prepared.loads)
+    if not lean.common:
+        return None
+    topology = lean_start(lean, v_phys, initial)
+    return _lean_fit(lean, v_phys, allow_out_of_rating, topology) if topology else None
 
 
 def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_size,
-                   raise_on_failure, level: int) -> Equilibrium:
-    """Solve for converted voltages (:func:`converted`'s): first the lean path
-    (:func:`_lean_fit`) where the first warm start may fit, else the problem built and
-    solved (``level``: the caller's frame for a warning)."""
+                   raise_on_failure, level: int, lean=None) -> Equilibrium:
+    """Solve for converted voltages (:func:`converted`'s): the problem built and solved,
+    at once by the search where the lean path answered NOT_FITTED (``lean``; the full
+    path's lean try would fail the same way) (``level``: the caller's frame for a
+    warning)."""
     robot, loads_ = prepared.robot, prepared.loads
-    fitted = None
-    if initial is not None:
-        lean = prepared.lean
-        if lean is None:
-            lean = prepared.lean = LeanLoads(robot, loads_)
-        if lean.common:
-            fitted = fitting_for(robot, loads_.g, loads_.payloads, v_phys, initial)
-            eq = _lean_fit(lean, kappa, v_phys, v_model, fitted) if fitted else None
-            if eq is not None and eq is not NOT_FITTED:
-                return eq
-            if eq is NOT_FITTED:  # the full path's lean try would fail the same way
-                problem = loads_.problem(robot, kappa, v_phys, v_model)
-                starts = start_list(problem, fitted, mesh_size)
-                return _answered(_search_starts(problem, starts), raise_on_failure, level)
     problem = loads_.problem(robot, kappa, v_phys, v_model)
+    if lean is NOT_FITTED:
+        fitted = fitting_for(robot, loads_.g, loads_.payloads, v_phys, initial)
+        starts = start_list(problem, fitted, mesh_size)
+        return _answered(_search_starts(problem, starts), raise_on_failure, level)
     return _answer(problem, initial, mesh_size, raise_on_failure, level)
 
 
-def _lean_fit(lean: LeanLoads, kappa, v_phys, v_model, fitted):
-    """:func:`_warm_fit` of the first start in ``fitted`` without building the problem
+def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology):
+    """:func:`_warm_fit` of the first start's ``topology`` (:func:`_first_topology_of`
+    of the first that fits) from the physical voltages, without building the problem
     (:func:`~piezocrawl._lean.lean_result`): its result, NOT_FITTED, or None (not the
     common case: the full path decides)."""
-    topology = _first_topology_of(lean.loads.clamp, fitted[0])
-    if not topology:
-        return None
-    return lean_result(lean, kappa, v_phys, v_model, topology,
+    return lean_result(lean, v_phys, allow_out_of_rating, topology,
                        max_iter=LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE)
 
 
@@ -355,7 +366,8 @@ def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
     if fitted is NOT_FITTED:
         return None
     if fitted is not None and not isinstance(fitted, Unchecked):
-        return certified_result(problem.result_fields(), *fitted)
+        template = lean_template(problem.result_fields())
+        return certified_result(template, problem.voltages, problem.model_voltages, *fitted)
     try:  # else Newton and what the check reads off its solution, checked in Python
         features, iterations, *solved = fitted or solve_checked(
             tab, features, scale=tol.moment_scale, max_iter=LEAN_NEWTON_ITERATIONS
@@ -506,9 +518,12 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
     warm = kwargs.get("ground") is None
     for k, v in enumerate(rows):
         if batch is not None and batch[0][k]:
-            eq = _run_converted(prepared, batch[1][k], v.copy(), batch[2][k].copy(),
-                                warm_start(older, prev), kwargs.get("mesh_size"),
-                                kwargs["raise_on_failure"], 3)
+            initial, v_phys = warm_start(older, prev), v.copy()
+            eq = _lean_try(prepared, v_phys, volts[2], initial)
+            if eq is None or eq is NOT_FITTED:
+                eq = _run_converted(prepared, batch[1][k], v_phys, batch[2][k].copy(),
+                                    initial, kwargs.get("mesh_size"),
+                                    kwargs["raise_on_failure"], 3, eq)
         else:
             key = {"model_voltages": v} if model else {"voltages": v}
             eq = prepared.solve(**key, initial=warm_start(older, prev) if warm else None,
