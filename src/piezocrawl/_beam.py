@@ -1069,12 +1069,12 @@ def certified_packed(table: np.ndarray, x0: float, x1: float, features: list[Fea
 def packed_topology(features: list[Feature], x0: float, x1: float, max_iter: int,
                     scale: float):
     """(ints, floats, params, slots) of the compiled warm solve's arguments for
-    ``features`` on a strip from ``x0`` to ``x1`` (``slots``: where each unknown is), or
-    None: the pure-Python path, or no unknown."""
+    ``features`` on a strip from ``x0`` to ``x1`` (``slots``: (feature, side) of each
+    unknown, as ``unknowns``), or None: the pure-Python path, or no unknown."""
     if not _use_compiled():
         return None
     # unknowns() and solve_checked's packing in one pass over the features
-    kinds, where, sides, fa, fb, z = [], [], [], [], [], []
+    kinds, where, sides, fa, fb, z, slots = [], [], [], [], [], [], []
     for i, f in enumerate(features):
         kind, a, b = f.kind, f.a, f.b
         fa.append(a)
@@ -1084,17 +1084,19 @@ def packed_topology(features: list[Feature], x0: float, x1: float, max_iter: int
             where.append(i)
             sides.append(0)
             z.append(a)
+            slots.append((i, 0))
         if kind == FLAT and b < x1:
             where.append(i)
             sides.append(1)
             z.append(b)
+            slots.append((i, 1))
     n = len(z)
     if not n:
         return None
     ints = np.array([len(features), n, max_iter, int(_coloured), *kinds, *where, *sides],
                     dtype=np.int64)
     floats = np.array(fa + fb + z, dtype=np.float64)
-    return ints, floats, _newton_params(scale, x1 - x0), (where, sides)
+    return ints, floats, _newton_params(scale, x1 - x0), slots
 
 
 def warm_kernels():
@@ -1114,11 +1116,10 @@ def certified_answer(out: np.ndarray, certified: np.ndarray, features, slots, ba
     verdict = certified[: warm.CERT_HEADER].tolist()
     if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
         return NOT_FITTED
-    where, sides = slots
-    n = len(where)
+    n = len(slots)
     if it:
         z = out[warm.WARM_HEADER : warm.WARM_HEADER + n].tolist()
-        features = set_positions(features, list(zip(where, sides, strict=True)), z)
+        features = set_positions(features, slots, z)
     k = warm.WARM_HEADER + 2 * n
     if verdict[0] != 0:  # the Python check decides: solve_checked's answer, unpacked
         return Unchecked((features, it, *_checked_parts(out, k, head)))

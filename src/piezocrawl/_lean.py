@@ -22,12 +22,13 @@ at once (tests/test_warm.py, tests/test_lean.py and tests/test_warm_lean.py comp
 both paths bit for bit; tests/test_warm_solve_lean.py the kernel with the Python
 steps it replaces).
 
-Where the time of a warm solve went before this call (bench/warm_lines.py, in place):
-of ~150 us, the kernel ~45 us (27 us when timed alone in a loop: in a solve it runs
-from cold caches), numba's dispatch of its five arrays ~1 us, and ~100 us of Python in
-a dozen stages of 4-20 us each, none dominant: the voltages' conversion and check, the
-warm starts' distances, the piece curvatures and moment check, the normal-form test,
-the table copy, the topology packed and unpacked, new features, the result.
+Where the time of a warm solve went before this call (bench/warm_lines.py, in place,
+on a loaded machine: ~250 us a solve): the kernel ~30 % (it costs 1.7-2.7x its time
+alone in a loop: in a solve it runs from cold caches), numba's dispatch a microsecond
+or two, and the rest Python in a dozen stages of 3-15 % each, none dominant: the
+voltages' conversion and check, the warm starts' distances, the piece curvatures and
+moment check, the normal-form test, the table copy, the topology packed and unpacked,
+new features, the result object.
 """
 
 from __future__ import annotations

@@ -16,8 +16,9 @@ one call (:mod:`piezocrawl._lean`), from the physical voltages: they are checked
 converted, the curvature moment and the start's normal form checked (the Python path's
 ``VoltageMap.convert``, ``Loads.problem``'s moment test and ``_problem.is_normal_on``,
 the same operations) before :func:`solve_certified`. Numba's dispatch of its eight
-arguments (six arrays, a flag) costs about a microsecond; one call instead of the
-Python steps saved ~40 us of a ~150 us solve (bench/warm_lines.py).
+arguments (six arrays, a flag) costs ~2.5 us (30.2 against 27.7 us through the
+overload's entry point, ``bench_solve.py --stages``); one call instead of the Python
+steps made the warm solve 0.71x (bench/bench_solve.py --base).
 """
 
 from __future__ import annotations
