@@ -502,3 +502,24 @@ def test_a_failed_banded_first_qp_falls_back_to_clarabel(monkeypatch):
         assert [c.kind for c in a.contacts] == [c.kind for c in b.contacts]
         np.testing.assert_allclose(b.height(b.grid(301)), a.height(a.grid(301)),
                                    rtol=0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- long strips
+def test_a_contact_run_the_junction_bump_swallows_is_two_touch_points():
+    """Three contact nodes at -20, 0, 20 mm around a junction at 0 whose bump start
+    half-width, 0.25 sqrt(2 dM / (q g)) = 0.25 sqrt(2 x 0.05 / 0.01) = 0.79 m, covers
+    them all: the run is not dropped (it was) but read as a touch point at each node
+    beside the junction, where the exact touch points straddle the bump."""
+    from piezocrawl._proposal import topology_from_qp
+    from piezocrawl._qp import QPResult
+
+    # EI 0.05 N m^2, kappa0 0 | 1 1/m: a moment jump of 0.05 N m at 0; q g = 0.01 N/m
+    tab = PieceTable.build([-0.1, 0.0, 0.1], [0.05, 0.05], [0.0, 1.0], [0.01 / G] * 2, [], G)
+    nodes = np.linspace(-0.1, 0.1, 11)
+    y = np.abs(nodes) * 1e-3
+    force = np.where(np.abs(nodes) < 0.025, 1e-3, 0.0)
+    qp = QPResult(nodes, y, force, "Solved", "banded")
+    tol = Tolerances.for_table(tab, 0.01 * 0.2)
+    feats = topology_from_qp(tab, qp, False, False, tol)
+    assert [(f.kind, f.a) for f in feats] == [("point", nodes[4]), ("point", nodes[6])]
+    assert nodes[4] == pytest.approx(-0.02) and nodes[6] == pytest.approx(0.02)

@@ -42,7 +42,10 @@ def topology_from_qp(
     nodes, force = qp.nodes.tolist(), f.tolist()
     features: list[Feature] = []
     for i, j in _runs(contact):
-        for a, b in _cut_at_junctions(tab, nodes, i, j, junction_x, tol):
+        cut = _cut_at_junctions(tab, nodes, i, j, junction_x, tol)
+        if not cut and tab.g > 0:  # (without gravity a bump's reach is unbounded)
+            features += _swallowed(nodes, i, j, junction_x)
+        for a, b in cut:
             features += _run_features(tab, nodes, force, a, b, clamp_left, clamp_right, tol)
     # a clamp holds its end whatever the QP's contact runs say (a run cut at a
     # junction next to the end would otherwise drop it)
@@ -51,6 +54,18 @@ def topology_from_qp(
     if clamp_right and not any(g.kind == CLAMPED and g.a == tab.x1 for g in features):
         features.append(Feature(CLAMPED, tab.x1, tab.x1))
     return features
+
+
+def _swallowed(nodes: list[float], i: int, j: int, junction_x) -> list[Feature]:
+    """The touch points of a contact run of nodes i..j that the bumps of its junctions
+    swallow whole (:func:`_cut_at_junctions` leaves nothing of it): one at the node
+    either side of its first junction, where the exact solution's two touch points
+    straddle the bump. Dropped, the run's contact was found only by the repairs, or
+    not at all: a 20-actuator strip's first Newton solve then failed, and the finer
+    QPs' starts too (bench_actuators.py, seed 0, set 5: 150 ms against 5)."""
+    xj = next(x for x in junction_x if nodes[i] <= x <= nodes[j])
+    k = _nearest(nodes, xj)
+    return [Feature(POINT, nodes[m], nodes[m]) for m in (k - 1, k + 1) if i <= m <= j]
 
 
 def _runs(contact) -> list[tuple[int, int]]:
