@@ -505,6 +505,31 @@ def test_a_failed_banded_first_qp_falls_back_to_clarabel(monkeypatch):
 
 
 # --------------------------------------------------------------------------- long strips
+def test_a_long_strip_has_five_elements_per_actuator(paper):
+    """length / 50 puts 80 mm elements on a 40-actuator strip of 10 cm actuators (4 m):
+    the QP's elements are at most a fifth of the longest stretch of uniform pieces
+    instead, 100 mm / 5 = 20 mm, 5 per actuator, solved by the banded kernel still; the
+    paper robot (5 stretches, 10 mm elements) keeps length / 50, and so does a strip
+    whose actuators all have one voltage (one uniform stretch: the whole strip)."""
+    from piezocrawl._qp import element_size
+
+    long = paper.with_segments([i % 5 for i in range(40)], name="paper-40")
+    rng = np.random.default_rng(3)
+    kappa = rng.uniform(-1.0, 1.0, 40)
+    tab = paper_table(long, kappa)
+    L = 4.0
+    assert long.total_length == pytest.approx(L, rel=1e-12)
+    assert element_size(tab, L / 50) == pytest.approx(0.02, rel=1e-12)
+    res = solve_qp(tab, False, False, L / 50)
+    assert res.method == "banded"
+    assert np.diff(res.nodes).max() == pytest.approx(0.02, rel=1e-9)
+    assert res.nodes.size == 40 * 5 + 1
+    flat = paper_table(long, np.zeros(40))
+    assert element_size(flat, L / 50) == L / 50
+    short = paper_table(paper, [0.3, 0.2, -1.0, 0.2, 0.3])
+    assert element_size(short, 0.5 / 50) == 0.5 / 50
+
+
 def test_a_contact_run_the_junction_bump_swallows_is_two_touch_points():
     """Three contact nodes at -20, 0, 20 mm around a junction at 0 whose bump start
     half-width, 0.25 sqrt(2 dM / (q g)) = 0.25 sqrt(2 x 0.05 / 0.01) = 0.79 m, covers

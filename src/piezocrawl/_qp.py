@@ -155,11 +155,12 @@ def solve_qp(
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
     """
+    fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
+    h_max = h_max if reference else element_size(tab, h_max)
     if reference:
         st = QPStructure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
     else:
         st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
-    fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
     lean = not (reference or tab.g == 0.0 or fine)
     if lean and banded:
         # the whole first QP in one kernel call, the linear term included
@@ -195,6 +196,28 @@ def solve_qp(
     force[:-1] += 0.5 * mid
     force[1:] += 0.5 * mid
     return QPResult(st.nodes, u[0::2], force, status)
+
+
+ELEMENTS_PER_STRETCH = 5
+"""Elements the QP puts at least on the strip's longest stretch of uniform pieces (EI,
+kappa0, q alike: an actuator, or neighbours at one voltage). Length / 50 puts two on
+each 10 cm actuator of a 40-actuator strip: flats narrower than three elements read as
+touch points, each widened by a Newton solve of its own (6.6 topologies per cold
+solve; 3.3 with five elements per actuator, bench_actuators.py). A strip of at most
+ten such stretches keeps length / 50 (the presets, the regression set)."""
+
+
+def element_size(tab: PieceTable, h_max: float) -> float:
+    """The QP's element size: ``h_max``, or the longest uniform stretch of ``tab``
+    over :data:`ELEMENTS_PER_STRETCH` where that is smaller (on the banded kernel
+    still, where ``h_max`` is coarse: :data:`LEAN_MAX_ELEMENTS`)."""
+    x, ei, ka, q = tab.x, tab.EI, tab.kappa, tab.q
+    longest, start = 0.0, x[0]
+    for k in range(1, len(ei)):
+        if ei[k] != ei[k - 1] or ka[k] != ka[k - 1] or q[k] != q[k - 1]:
+            longest, start = max(longest, x[k] - start), x[k]
+    longest = max(longest, x[-1] - start)
+    return min(h_max, longest / ELEMENTS_PER_STRETCH)
 
 
 def _lying_flat(st: QPStructure) -> QPResult:
