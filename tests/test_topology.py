@@ -643,3 +643,19 @@ def test_a_search_gives_up_the_fallback_after_it_failed_twice(monkeypatch):
     eq = solve(robot, volts, masses=masses)
     assert eq.success
     assert max(failed_per_search) <= _search.FALLBACK_FAILURES
+
+
+def test_a_flat_detached_a_hair_from_its_end_is_not_a_cycle():
+    """A flat reaching a free end with a moment is repaired by detaching it a few um
+    (stress #1058 at seed 0: 6 um): within one 10 um cell of the flat it repairs, but a
+    different topology (a free end, not a flat to the end), so its near keys differ
+    from those of the flat on the end; the same flat moved a few um along, both off
+    the end, is still a near copy."""
+    from piezocrawl._search import _near_signatures
+
+    ends = (X0, X1)
+    on_end = [Feature(FLAT, X0, X0 + 0.01)]
+    detached = [Feature(FLAT, X0 + 6e-6, X0 + 0.01)]
+    assert not set(_near_signatures(on_end, ends)) & set(_near_signatures(detached, ends))
+    moved = [Feature(FLAT, X0 + 8e-6, X0 + 0.01)]
+    assert set(_near_signatures(moved, ends)) & set(_near_signatures(detached, ends))

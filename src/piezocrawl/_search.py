@@ -159,7 +159,7 @@ def search(
         sig = _signature(features)
         guess = sig in guesses
         # a search's first topology is a start, not a repair: no near keys (NEAR_DECIMALS)
-        near = () if guess or not attempts else _near_signatures(features)
+        near = () if guess or not attempts else _near_signatures(features, (tab.x0, tab.x1))
         if sig in seen or any(k in seen for k in near):
             last_error = "topology repair cycles"
             continue
@@ -232,13 +232,18 @@ violations). A bump start differs by far more: a sub-volt bump is 0.1 mm wide, a
 reseat_bumps moves edges by more than that."""
 
 
-def _near_signatures(features: list[Feature]) -> tuple:
+def _near_signatures(features: list[Feature], ends: tuple = ()) -> tuple:
     """The keys by which :func:`search` recognises a topology near one it tried
-    (:data:`NEAR_DECIMALS`), on two grids half a cell apart."""
+    (:data:`NEAR_DECIMALS`), on two grids half a cell apart. An edge on one of
+    ``ends`` (the strip's ends) is told apart from one a hair off it: a flat that
+    reaches a free end with a moment is repaired by detaching it a few um (stress #1058
+    at seed 0: 6 and 12 um), and that repair, in the same 10 um cell, was skipped as a
+    cycle (40 topologies, then a second start)."""
     scale = 10.0**NEAR_DECIMALS
     return tuple(
         ("near", shift, tuple(
-            (f.kind, math.floor(f.a * scale + shift), math.floor(f.b * scale + shift))
+            (f.kind, math.floor(f.a * scale + shift), math.floor(f.b * scale + shift),
+             f.a in ends, f.b in ends)
             for f in features
         ))
         for shift in (0.0, 0.5)
