@@ -21,9 +21,10 @@ on a grid of 4001 points and at every contact edge >= -HEIGHT_FLOOR, every conta
 force and edge force >= -FORCE_FLOOR x the weight scale, and the force and moment
 balance errors (recomputed by the result from its forces) <= BALANCE_LIMIT. An
 exception other than NoEquilibriumError is a defect: counted as an error, with its
-case, and the run goes on. ``--dump FILE`` writes index, ms, topologies, Newton
-iterations per case (-1: not certified, -2: error); ``--indices FILE`` re-runs a
-list of cases. Times
+case, and the run goes on. The summary counts the time by cause (zero gravity,
+clamps, masses, sub-volt voltages, 8-9 actuators: :func:`by_cause`). ``--dump FILE``
+writes index, ms, topologies, Newton iterations per case (-1: not certified, -2:
+error); ``--indices FILE`` re-runs a list of cases. Times
 are process CPU time of ``solve`` alone, per solve. Chunks of CHUNK configurations
 go to the worker processes (2 by default: the machines have 2 cores).
 
@@ -50,6 +51,17 @@ payload pinning its bump's edge (_repair.bump_reach) 1 / 5 / 0, 3.15 / 5.91 / 18
 6.02 / 18.0 / 343, 19 (topologies p99 8 -> 7; solves of 48 topologies or more 24 ->
 9). The failure is #8008 (clamped both ends); the max is #8041 (169 topologies, a
 limit case whose exact solution LimitCase.exact_start finds in one Newton solve).
+
+By cause, ``--n 2000 --seed 0`` on main at dfc5122 (CPU share, p99 ms, of the slowest
+1 %): zero gravity 16 %, 39.9 ms, 12 of 20 (the rest position's ~95 Brent steps
+through PPoly calls); 8-9 actuators 24 %, 36.4 ms, 8; sub-volt voltages 66 %, 30 ms,
+18. With the rest position in Python floats (_rest._FreeShape) and the near-copy keys
+telling an edge on an end from one off it (_search): zero gravity 4.8 %, 3.6 ms, 0
+of 20; p50 / p90 / p99 / max 2.51 / 5.18 / 10.8 / 46.8 ms, 0 failures, 0 violations.
+Interleaved against main (bench/stress_compare.py, 2 rounds): median 0.81, p99 0.48
+(8.6 against 17.8 ms), max 0.83, total 0.82. What is left of the tail: searches whose
+first Newton solves fail from the QP's flats (NoConvergence, the least-squares
+fallback ~3 ms each: #1468) and chains of touch points (#441: 44 topologies).
 """
 
 from __future__ import annotations
@@ -203,6 +215,41 @@ def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
     return rows
 
 
+def causes(cfg: dict) -> list[str]:
+    """The labels of a configuration :func:`by_cause` counts it under (several may apply)."""
+    labels = []
+    if cfg["g"] == 0.0:
+        labels.append("zero gravity" + (", clamped" if cfg["clamp"] else ""))
+    elif cfg["clamp"]:
+        labels.append("clamped")
+    if cfg["masses"]:
+        labels.append("masses")
+    if any(0.0 < abs(v) < 1.0 for v in cfg["voltages"]):
+        labels.append("a sub-volt voltage")
+    if len(cfg["voltages"]) >= 8:
+        labels.append("8-9 actuators")
+    return labels or ["none of these"]
+
+
+def by_cause(rows: list[tuple], seed: int, small: bool) -> None:
+    """Per cause (:func:`causes`): configurations, share of all CPU time, p50 / p99 / max
+    ms, how many of the slowest 1 % it has, topologies and Newton iterations per solve."""
+    ms = np.array([r[1] for r in rows]) * 1e3
+    slow = ms >= np.percentile(ms, 99)
+    labels = [causes(configuration(seed, r[0], small)) for r in rows]
+    print("by cause: n, CPU share, ms p50 / p99 / max, of the slowest 1 %, topologies, "
+          "Newton iterations (mean, certified ones)")
+    for cause in sorted({c for ls in labels for c in ls}):
+        sel = np.array([cause in ls for ls in labels])
+        ok = [r for r, on in zip(rows, sel, strict=True) if on and r[2] >= 0]
+        q = np.percentile(ms[sel], [50, 99, 100])
+        tops = np.mean([r[2] for r in ok]) if ok else float("nan")
+        nits = np.mean([r[3] for r in ok]) if ok else float("nan")
+        print(f"  {cause:22s} {int(sel.sum()):6d} {ms[sel].sum() / ms.sum():6.1%}  "
+              f"{q[0]:.3g} / {q[1]:.3g} / {q[2]:.3g}  {int((sel & slow).sum()):4d}  "
+              f"{tops:.2f}  {nits:.1f}")
+
+
 def _quantiles(values) -> str:
     q = np.percentile(values, [50, 90, 99, 100])
     return " / ".join(f"{v:.3g}" for v in q)
@@ -273,6 +320,7 @@ def main() -> None:
         for i, why in group[:20]:
             line = reproduce_line(configuration(args.seed, i, args.small))
             print(f"  {label} #{i}: {why}\n    {line}")
+    by_cause(rows, args.seed, args.small)
     print(f"slowest {WORST} (ms, topologies):")
     for r in sorted(rows, key=lambda r: -r[1])[:WORST]:
         line = reproduce_line(configuration(args.seed, r[0], args.small))
