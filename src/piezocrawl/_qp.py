@@ -212,6 +212,8 @@ def element_size(tab: PieceTable, h_max: float) -> float:
     over :data:`ELEMENTS_PER_STRETCH` where that is smaller (on the banded kernel
     still, where ``h_max`` is coarse: :data:`LEAN_MAX_ELEMENTS`)."""
     x, ei, ka, q = tab.x, tab.EI, tab.kappa, tab.q
+    if (x[-1] - x[0]) / len(ei) >= ELEMENTS_PER_STRETCH * h_max:
+        return h_max  # the longest stretch is at least the mean piece: the common case
     longest, start = 0.0, x[0]
     for k in range(1, len(ei)):
         if ei[k] != ei[k - 1] or ka[k] != ka[k - 1] or q[k] != q[k - 1]:
