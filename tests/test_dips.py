@@ -81,7 +81,10 @@ def test_forty_actuators_same_equilibria_with_and_without_every_dip(monkeypatch)
     """The topology that repairs every dip at once changes the path of the search, not
     its answer: 40 actuators (the paper's segments repeated) at random voltages over
     the ratings give the same contacts and forces to 1e-12 with it and with the
-    search repairing one dip per topology (COMBO_FAILURES = 0), in fewer topologies."""
+    search repairing one dip per topology (COMBO_FAILURES = 0), in fewer topologies.
+    Positions to 1e-12 m + 1e-12 relative, as the regression set compares them: two
+    certified solutions of one topology reached along different paths agree to Newton's
+    last digits, 1.3e-12 m at x = -1.38 m on this 4 m strip (3e-13 of its length)."""
     paper = load_robot("paper")
     robot = paper.with_segments([i % 5 for i in range(40)], name="paper-40")
     rng = np.random.default_rng(3)
@@ -95,8 +98,8 @@ def test_forty_actuators_same_equilibria_with_and_without_every_dip(monkeypatch)
     for a, b in zip(with_combo, without, strict=True):
         assert [c.kind for c in a.contacts] == [c.kind for c in b.contacts]
         for ca, cb in zip(a.contacts, b.contacts, strict=True):
-            assert ca.x_start == pytest.approx(cb.x_start, abs=1e-12)
-            assert ca.x_end == pytest.approx(cb.x_end, abs=1e-12)
+            assert ca.x_start == pytest.approx(cb.x_start, abs=1e-12, rel=1e-12)
+            assert ca.x_end == pytest.approx(cb.x_end, abs=1e-12, rel=1e-12)
         assert np.allclose(a.actuator_contact_force, b.actuator_contact_force, rtol=0,
                            atol=1e-12 * weight)
     assert sum(e.topologies_tried for e in with_combo) < sum(e.topologies_tried for e in without)
