@@ -59,6 +59,16 @@ these solves and stops no call that converges, but it also ends 31 calls that en
 StepRejected as NoConvergence earlier, which the search treats differently, and a
 failure's last iterate is what the search repairs from where no fallback follows: a
 search decision, not a kernel one.
+
+Measured on the s17cold branch (``--compare /tmp/base_s17cold --n 30 --repeat 3``,
+against main at dfc5122, 2 cores at load ~4.5): 40 actuators median 4.73 against
+8.93 ms (0.530), mean 5.67 against 12.40 (0.457), 90/90 certified on both. The first
+QP's elements are now at most a fifth of the longest uniform stretch (``_qp.
+element_size``: 20 mm, five per actuator, not 80 mm), so its flats are flats, not touch
+points widened one Newton solve at a time. ``--breakdown --n 30``: 5.74 ms mean, the
+QP proposal 23 % (201 nodes), Newton 24 % (2.87 calls per solve, was 6.77; 7.7
+iterations per call, 3 of 86 calls out of iterations), the fallback 4 % (0.10 per
+solve, was 0.50), the checks 10 % (2.43, was 4.93), the result 9 %.
 """
 
 from __future__ import annotations
