@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._dyn_foundation import foundation_points
 from ._dyn_model import StripModel, build_strip
 from ._dyn_points import gather, shape_row
 from ._dyn_step import STATUS_OK, run_loop
@@ -32,6 +33,9 @@ class Setup:
     g_tan: float
     restitution: float
     theta: float
+    foundation: tuple = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0))
+    """A Winkler foundation's (element, t, spring, dashpot) per slot
+    (:func:`piezocrawl._dyn_foundation.foundation_points`); empty on a rigid ground."""
 
 
 def make_setup(robot, *, masses, ground, damping, restitution, incline_deg, mu, mu_static,
@@ -51,6 +55,10 @@ def make_setup(robot, *, masses, ground, damping, restitution, incline_deg, mu, 
     if not isinstance(damping, Damping):
         raise ConfigError(f"damping: allowed a piezocrawl.damping.Damping, got {damping!r}")
     pm = [(p.position, p.mass) for p in robot.payloads] + [(float(a), float(b)) for a, b in masses]
+    from .ground import Foundation, Profile
+
+    if isinstance(ground, Foundation):
+        max_element_length = min(max_element_length, foundation_element(robot, ground))
     model = build_strip(robot, pm, max_element_length)
     C = damping_matrix(model.K, model.M, damping)
     n = model.nodes.size
@@ -61,14 +69,17 @@ def make_setup(robot, *, masses, ground, damping, restitution, incline_deg, mu, 
     elif clamp == "right":
         free, contact[-1] = free[:-2], False
     gx, gh = np.zeros(1), np.zeros(1)
+    foundation = Setup.foundation
     if isinstance(ground, str) and ground == "none":
         contact[:] = False
+    elif isinstance(ground, Foundation):
+        foundation = foundation_points(model, robot.table.mass_per_length, ground.modulus,
+                                       robot.width, restitution, contact)
     elif ground is not None:
-        from .ground import Profile
-
         if not isinstance(ground, Profile):
-            raise ConfigError(f"ground: allowed None (rigid flat), 'none' (no ground) or a "
-                              f"piezocrawl.ground.Profile, got {type(ground).__name__}")
+            raise ConfigError(f"ground: allowed None (rigid flat), 'none' (no ground), a "
+                              f"piezocrawl.ground.Profile or a piezocrawl.ground.Foundation, "
+                              f"got {type(ground).__name__}")
         gx, gh = np.asarray(ground.x, dtype=float), np.asarray(ground.height, dtype=float)
     # per contact slot: the nodes, then the elements' interior points (at their middles)
     slots = np.concatenate([model.nodes, 0.5 * (model.nodes[1:] + model.nodes[:-1])])
@@ -79,7 +90,20 @@ def make_setup(robot, *, masses, ground, damping, restitution, incline_deg, mu, 
     th = math.radians(incline_deg)
     g = robot.gravity
     return Setup(model, C, free, contact, mu_k, mu_s, gx, gh, g * math.cos(th),
-                  g * math.sin(th), float(restitution), float(theta))
+                  g * math.sin(th), float(restitution), float(theta), foundation)
+
+
+FOUNDATION_ELEMENTS = 3
+"""Elements per length of the foundation's boundary layer ``(4 EI / (k0 b))^(1/4)``
+(the decay length of the beam-on-foundation solution, Hetenyi 1946): 5 mm elements on
+``Foundation(1e9)`` (a 6.4 mm layer under the paper robot) put its tip 16 um off the
+exact ``solve``; 3.2 mm (two per layer) 0.1 um."""
+
+
+def foundation_element(robot, ground) -> float:
+    """The longest element that resolves ``ground``'s boundary layer under ``robot``."""
+    ei = float(np.min(np.asarray(robot.table.EI, dtype=float)))
+    return (4 * ei / (ground.modulus * robot.width)) ** 0.25 / FOUNDATION_ELEMENTS
 
 
 def run_setup(setup: Setup, volts: np.ndarray, dt: float, q0, v0, stride: int,
@@ -98,7 +122,7 @@ def run_setup(setup: Setup, volts: np.ndarray, dt: float, q0, v0, stride: int,
         m.A_local, m.B, m.centre_node, m.total_mass, m.nodes, setup.contact_node,
         setup.mu_k, setup.mu_s, setup.restitution, setup.g_tan, setup.gx, setup.gh,
         np.asarray(q0, dtype=float), np.asarray(v0, dtype=float), 0.0, 0.0, stride,
-        steps_per_cycle,
+        steps_per_cycle, *setup.foundation,
     )
     if out[-1] != STATUS_OK:
         raise RuntimeError("dynamics: the contact LCP did not converge (Murty's pivoting)")
@@ -125,7 +149,38 @@ def initial_state(setup: Setup, robot, initial, volts0, masses, ground, clamp,
     q = np.zeros(m.ndof)
     q[0::2] = eq.height(m.nodes)
     q[1::2] = eq.slope(m.nodes)
+    if setup.foundation[2].size:
+        return foundation_equilibrium(setup, q, volts0), np.zeros(m.ndof)
     return mesh_equilibrium(setup, q, volts0), np.zeros(m.ndof)
+
+
+def foundation_equilibrium(setup: Setup, q: np.ndarray, volts) -> np.ndarray:
+    """The finite-element equilibrium on the foundation's springs nearest ``q``:
+    ``(K + sum over the pressed slots of k_i H_i^T H_i) q = f``, the pressed set
+    (``H_i q < 0``) found by iteration from ``q``'s (a tensionless spring bed: the set
+    settles in a few rounds; a clamp's DOFs kept)."""
+    m = setup.model
+    fe, ft, fk, _ = setup.foundation
+    fr = setup.free
+    H = np.zeros((fe.size, m.ndof))
+    row = np.zeros(4)
+    for i in range(fe.size):
+        e = fe[i]
+        shape_row(ft[i], m.nodes[e + 1] - m.nodes[e], row)
+        H[i, 2 * e: 2 * e + 4] = row
+    f = m.f_gravity * setup.g_normal + m.f_residual + m.F_V @ np.asarray(volts, dtype=float)
+    pressed = (H @ q < 0) & (fk > 0)
+    out = q.copy()
+    for _ in range(4 * fe.size):
+        Kt = m.K + (H[pressed].T * fk[pressed]) @ H[pressed]
+        fixed = np.setdiff1d(np.arange(m.ndof), fr)
+        out = q.copy()
+        out[fr] = np.linalg.solve(Kt[np.ix_(fr, fr)], f[fr] - Kt[np.ix_(fr, fixed)] @ q[fixed])
+        new = (H @ out < 0) & (fk > 0)
+        if np.array_equal(new, pressed):
+            break
+        pressed = new
+    return out
 
 
 TOUCH = 1e-9

@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from ._dyn_contact import LCP_OK, friction_1d, lcp_murty
+from ._dyn_foundation import foundation_candidates, foundation_impulses, ground_energy
 from ._dyn_points import add_impulses, delassus, gather, partial_forms, row_dot, shape_row
 
 MAX_PIVOTS = 500
@@ -183,11 +184,13 @@ def _frame_forces(n_nodes, P_slot, t_slot, nodes, slip_slot, j, fr_p, fr_slip, f
 def run_loop(
     Winv, M, C, K, theta, h, n_steps, f_grav, f_res, F_V, volts,
     A_local, B, centre, mass, s_nodes, contact_node, mu_k, mu_s, restitution, g_tan,
-    gx, gh, q0, v0, X0, V0, stride, steps_per_cycle,
+    gx, gh, q0, v0, X0, V0, stride, steps_per_cycle, fe, ft, fk, fc,
 ):
     """Run ``n_steps`` steps; see the module docstring. ``mu_k``, ``mu_s`` per contact
-    slot (nodes, then element interiors). Returns the frame arrays, the per-step
-    records and a status (0 fine, 1 an LCP that did not finish)."""
+    slot (nodes, then element interiors). ``fe, ft, fk, fc``: a Winkler foundation's
+    slots, springs and dashpots (:mod:`piezocrawl._dyn_foundation`), or empty for the
+    rigid ground. Returns the frame arrays, the per-step records and a status (0 fine,
+    1 an LCP that did not finish)."""
     n_nodes = s_nodes.size
     n_el = n_nodes - 1
     n_slots = n_nodes + n_el
@@ -234,13 +237,19 @@ def run_loop(
     f_old = f_const + F_V @ volts[0]
     status = STATUS_OK
     max_piv = 0
+    compliant = fk.size > 0
+    eg0 = 0.0
     for n in range(n_steps + 1):
         # the state at t_n: its contact candidates and records
         _kinematics(A_local, centre, q, v, c_n, av_n)
         Bq = B @ q
         cbar = 0.5 * (q @ Bq) / mass
-        m, low = gather(q, s_nodes, contact_node, X, c_n, cbar, gx, gh, c_e, c_t, c_slot,
-                        c_gap, c_x)
+        if compliant:
+            m, low = foundation_candidates(q, s_nodes, fe, ft, fk, X, c_n, cbar, c_e, c_t,
+                                           c_slot, c_gap, c_x)
+        else:
+            m, low = gather(q, s_nodes, contact_node, X, c_n, cbar, gx, gh, c_e, c_t,
+                            c_slot, c_gap, c_x)
         cnt = 0
         for k in range(n_slots):
             if P_slot[k] > 0.0:
@@ -268,6 +277,14 @@ def run_loop(
             fr_e[j, 4] = w_damp
             fr_e[j, 5] = w_fric
             fr_e[j, 6] = w_imp
+            if compliant:
+                # the springs' energy is stored, not lost: the strip's elastic energy
+                # counts it, and the ground's loss is the contact work less it
+                eg = ground_energy(fk, c_slot, c_gap, m)
+                if n == 0:
+                    eg0 = eg
+                fr_e[j, 1] += eg
+                fr_e[j, 6] = w_imp - (eg - eg0)
         if n == n_steps:
             break
         # 1. free velocity
@@ -275,9 +292,14 @@ def run_loop(
         f_th = theta * f_new + (1.0 - theta) * f_old
         v_free = Winv @ (A1 @ v - h * (K @ q) + h * f_th)
         # 2. normal impulses on the candidates whose predicted gap closes
-        v_new, sel, rows, z, lstat, piv = _normal_impulses(
-            Winv, h, restitution, v, v_free, (c_e, c_t, c_slot, c_gap, s_nodes), m, P_slot,
-            loaded, MAX_PIVOTS)
+        if compliant:
+            v_new, sel, rows, z, lstat, piv = foundation_impulses(
+                Winv, h, theta, fk, fc, v, v_free, (c_e, c_t, c_slot, c_gap, s_nodes), m,
+                loaded, MAX_PIVOTS)
+        else:
+            v_new, sel, rows, z, lstat, piv = _normal_impulses(
+                Winv, h, restitution, v, v_free, (c_e, c_t, c_slot, c_gap, s_nodes), m,
+                P_slot, loaded, MAX_PIVOTS)
         max_piv = max(max_piv, piv)
         if lstat != STATUS_OK:
             status = lstat

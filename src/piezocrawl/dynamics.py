@@ -37,7 +37,7 @@ import numpy as np
 from ._dyn_drive import check_waveform, gait_voltages
 from ._dyn_model import build_strip
 from ._dyn_result import THETA, DynamicsResult, build_result
-from ._dyn_setup import initial_state, make_setup, run_setup
+from ._dyn_setup import foundation_element, initial_state, make_setup, run_setup
 from .damping import Damping
 from .errors import ConfigError
 from .vibration import cantilever_modes
@@ -46,6 +46,7 @@ __all__ = [
     "DynamicsResult",
     "THETA",
     "clamped_actuator_modes",
+    "foundation_step",
     "model_nodes",
     "simulate_dynamics",
     "simulate_voltages",
@@ -79,8 +80,16 @@ UNVERIFIED_MOTION = (
     "decisive friction decisions, and the shapes and contact forces are checked (free "
     "vibration, static limit, energy balance; docs/model.md, Dynamics)"
 )
-"""The note every gait run carries until the low-frequency and step-convergence checks
-of issue #12 are met."""
+"""The note every gait run on the rigid ground carries until the low-frequency and
+step-convergence checks of issue #12 are met."""
+
+UNVERIFIED_ON_FOUNDATION = (
+    "unverified: on this Winkler foundation the motion per cycle at 10 Hz converges in "
+    "the time step (0.3 % on halving the automatic step, the cycles periodic), but the "
+    "low-frequency limit is checked on the rigid ground only (docs/model.md, Dynamics on "
+    "a Winkler foundation)"
+)
+"""The note of a gait run on a :class:`~piezocrawl.ground.Foundation`."""
 
 
 def simulate_dynamics(
@@ -111,8 +120,10 @@ def simulate_dynamics(
     (where a cycle starts, as in :func:`piezocrawl.gait.simulate_gait`), runs
     ``cycles`` cycles and measures the motion of the centre of mass over the last
     ``cycles - settle_cycles``. ``dt=None``: the largest step with at least
-    :data:`DT_PER_STEP` time steps per gait step and at most :data:`DT_MAX`, rounded so
-    that every gait step has a whole number of them. The other parameters are as in
+    :data:`DT_PER_STEP` time steps per gait step and at most :data:`DT_MAX` (on a
+    :class:`~piezocrawl.ground.Foundation`, at most ``1 / omega_c``, its bounce's
+    angular frequency: :func:`foundation_step`), rounded so that every gait step has a
+    whole number of them. The other parameters are as in
     :func:`piezocrawl.gait.simulate_gait` and the module docstring.
     """
     from .gait import Gait, load_gait
@@ -132,7 +143,7 @@ def simulate_dynamics(
     n = len(states)
     step_time = 1.0 / (frequency * n)
     if dt is None:
-        per_step = max(DT_PER_STEP, math.ceil(step_time / DT_MAX))
+        per_step = max(DT_PER_STEP, math.ceil(step_time / _dt_max(robot, ground)))
     else:
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0 < dt <= step_time):
             raise ConfigError(f"dt: allowed 0 < dt <= the gait step {step_time:g} s, got {dt!r}")
@@ -152,9 +163,28 @@ def simulate_dynamics(
     notes = [f"time step {h:.3g} s ({spc} per cycle), theta = {theta:g}",
              "damping: modal on the free strip's modes" if (damping or robot.damping).model
              == "modal" else "damping: Rayleigh",
-             UNVERIFIED_MOTION]
+             UNVERIFIED_ON_FOUNDATION if setup.foundation[2].size else UNVERIFIED_MOTION]
     return build_result(setup, out, volts, h, stride, spc, frequency, cycles, settle_cycles,
                    waveform, notes)
+
+
+def foundation_step(robot, ground) -> float:
+    """The longest step that resolves the strip's bounce on a Winkler foundation,
+    ``1 / omega_c`` with ``omega_c = sqrt(k0 b / m')`` (the lightest piece's ``m'``):
+    38 us for the paper robot on ``Foundation(1e9)``. At 10 Hz the motion per cycle
+    is irregular with four times that step (its bounce unresolved, ``omega_c h = 3.3``)
+    and changes by 0.3 % between this step and half of it (docs/model.md, "Dynamics on
+    a Winkler foundation")."""
+    m_line = float(np.min(np.asarray(robot.table.mass_per_length, dtype=float)))
+    return 1.0 / math.sqrt(ground.modulus * robot.width / m_line)
+
+
+def _dt_max(robot, ground) -> float:
+    from .ground import Foundation
+
+    if isinstance(ground, Foundation):
+        return min(DT_MAX, foundation_step(robot, ground))
+    return DT_MAX
 
 
 def simulate_voltages(
@@ -215,8 +245,14 @@ def simulate_voltages(
     return build_result(setup, out, volts, dt, stride, n_steps, None, 0, 0, "given", [])
 
 
-def model_nodes(robot, *, masses=(), max_element_length: float = 5e-3) -> np.ndarray:
+def model_nodes(robot, *, masses=(), max_element_length: float = 5e-3,
+                ground=None) -> np.ndarray:
     """The nodes (m from the centre) of the model :func:`simulate_voltages` builds: its
-    DOFs are (y, y') at each, in order."""
+    DOFs are (y, y') at each, in order (on a :class:`~piezocrawl.ground.Foundation` the
+    elements are shortened to resolve its boundary layer, as the run does)."""
+    from .ground import Foundation
+
     pm = [(p.position, p.mass) for p in robot.payloads] + [(float(a), float(b)) for a, b in masses]
+    if isinstance(ground, Foundation):
+        max_element_length = min(max_element_length, foundation_element(robot, ground))
     return build_strip(robot, pm, max_element_length).nodes

@@ -102,9 +102,10 @@ class DynamicsSweep:
     def motion_verified(self) -> bool:
         """False while a run carries :data:`piezocrawl.dynamics.UNVERIFIED_MOTION` (the
         dynamics' motion per cycle does not yet converge with the time step at 10 Hz)."""
-        from .dynamics import UNVERIFIED_MOTION
+        from .dynamics import UNVERIFIED_MOTION, UNVERIFIED_ON_FOUNDATION
 
-        return not any(UNVERIFIED_MOTION in r.notes for r in self.runs)
+        return not any(UNVERIFIED_MOTION in r.notes or UNVERIFIED_ON_FOUNDATION in r.notes
+                       for r in self.runs)
 
     def summary(self) -> dict:
         """JSON-ready: ``runs`` (one object per run), the quasi-static line, the clamped

@@ -165,8 +165,14 @@ def _simulate_kwargs(args) -> dict:
     )
     if args.dt is not None:
         out["dt"] = args.dt
+    if args.ground is not None and args.ground_modulus is not None:
+        raise ConfigError("--ground and --ground-modulus: give one ground, not both")
     if args.ground is not None:
         out["ground"] = _profile(args.ground)
+    if args.ground_modulus is not None:
+        from ..ground import Foundation
+
+        out["ground"] = Foundation(args.ground_modulus)
     return out
 
 
@@ -341,6 +347,14 @@ def add_command(parser: Parser) -> None:
         "--ground",
         metavar="FILE",
         help="a piecewise-linear ground: a CSV of x_mm,height_mm (default: rigid and flat)",
+    )
+    p.add_argument(
+        "--ground-modulus",
+        type=float,
+        metavar="K",
+        help="a compliant ground: a tensionless Winkler foundation of modulus K in N/m^3 "
+        "(pressure per penetration), its bounce critically damped (restitution 0); the "
+        "automatic step resolves the bounce (38 us on 1e9 for the paper robot)",
     )
     p.add_argument(
         "--damping-range",
