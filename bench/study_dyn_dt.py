@@ -20,7 +20,8 @@ automatic step at 10 Hz). Prints
 
 Nothing is asserted: this is a study. A 110-cycle run takes ~14 s CPU at d = 1 and
 about d times that at d (2 shared cores, quiet); the default set, ~200 s CPU in all.
-The figures of 24 Dec 2026 are in docs/model.md ("Time-step convergence at 10 Hz").
+The figures of 24 Dec 2026 are in docs/model.md ("Time-step convergence at 10 Hz";
+with ``--ground-modulus``, "Dynamics on a Winkler foundation").
 """
 
 from __future__ import annotations
@@ -40,12 +41,23 @@ AUTO_DT_10HZ = 0.125e-3
 """The automatic step at 10 Hz (25 ms gait steps / 200)."""
 
 
-def run(divisor: int, cycles: int, frequency: float = 10.0, frames_per_cycle: int = 10):
-    """One run at dt = 0.125 ms / divisor: (dt, motion per cycle (m), lowest gap, CPU s)."""
+def run(divisor: int, cycles: int, frequency: float = 10.0, frames_per_cycle: int = 10,
+        modulus: float | None = None, beta: float | None = None):
+    """One run at dt = 0.125 ms / divisor: (dt, motion per cycle (m), lowest gap, CPU s);
+    on ``Foundation(modulus)`` if given, with Rayleigh ``beta`` damping if given."""
+    from piezocrawl.damping import Damping
+    from piezocrawl.ground import Foundation
+
     robot = load_robot("paper")
     start = time.process_time()
+    extra = {}
+    if modulus is not None:
+        extra["ground"] = Foundation(modulus)
+    if beta is not None:
+        extra["damping"] = Damping(model="rayleigh", alpha=0.0, beta=beta)
     res = simulate_dynamics(robot, "forward", frequency, cycles=cycles, settle_cycles=0,
-                            dt=AUTO_DT_10HZ / divisor, frames_per_cycle=frames_per_cycle)
+                            dt=AUTO_DT_10HZ / divisor, frames_per_cycle=frames_per_cycle,
+                            **extra)
     return res.dt, np.asarray(res.per_cycle_each_m), res.min_gap_m, time.process_time() - start
 
 
@@ -122,6 +134,11 @@ def main() -> None:
     ap.add_argument("--divisors", default="1,2,4,8", help="dt = 0.125 ms / each")
     ap.add_argument("--workers", type=int, default=2, help="processes")
     ap.add_argument("--sensitivity", action="store_true", help="also (c)")
+    ap.add_argument("--ground-modulus", type=float, default=None,
+                    help="on a Winkler foundation of this modulus, N/m^3 (the fifth pass: "
+                    "1e9 with --cycles 12 --settle 8 --divisors 1,2,4,8)")
+    ap.add_argument("--beta", type=float, default=None,
+                    help="Rayleigh damping beta (s) instead of the robot's modal damping")
     args = ap.parse_args()
     divisors = [int(v) for v in args.divisors.split(",")]
     if not 0 <= args.settle < args.cycles - 1:
@@ -129,7 +146,8 @@ def main() -> None:
     # the longest runs first, so that the pool's last task is a short one
     order = sorted(divisors, reverse=True)
     with ProcessPoolExecutor(max_workers=args.workers, mp_context=get_context("spawn")) as ex:
-        futures = {d: ex.submit(run, d, args.cycles) for d in order}
+        futures = {d: ex.submit(run, d, args.cycles, modulus=args.ground_modulus,
+                                beta=args.beta) for d in order}
         results = {d: f.result() for d, f in futures.items()}
     print(f"(a) paper robot, forward gait, 10 Hz, {args.cycles} cycles per run")
     stats = print_runs(results, args.settle)
