@@ -613,29 +613,6 @@ def test_the_degenerate_statuses_are_the_kernels():
     assert _beam._DEGENERATE_STATUSES == expected
 
 
-# ----------------------------------------------------------------- projection kernels
-@pytest.mark.parametrize(
-    "slope, width",
-    [((0.0, 0.0, 0.0, 0.02), 0.1), ((0.0, 0.0, 0.4, -0.01), 0.08), ((0.0, 0.0, -2.5, 0.3), 0.2)],
-)
-def test_deficit_integrand_against_the_closed_form_of_a_linear_slope(slope, width):
-    """int_0^w (1 - cos(atan y')) dt for y' = a t + b: 1 - cos(atan s) = 1 - 1/sqrt(1 + s^2),
-    whose integral is w - (asinh(a w + b) - asinh(b)) / a (w (1 - 1/sqrt(1 + b^2)) for
-    a = 0); the kernel's integrand at the 16 Gauss nodes, weighted, meets it to the
-    closed form's own round-off (w minus a nearly equal term: w / result ~ 1e4 eps)."""
-    nodes, weights = np.polynomial.legendre.leggauss(16)
-    nodes, weights = 0.5 * (nodes + 1), 0.5 * weights
-    out = np.empty((1, 16))
-    _kernel.deficit_integrand(np.array([slope]), np.array([width]), nodes, out)
-    got = width * float(out[0] @ weights)
-    a, b = slope[2], slope[3]
-    if a == 0.0:
-        expected = width * (1 - 1 / math.sqrt(1 + b * b))
-    else:
-        expected = width - (math.asinh(a * width + b) - math.asinh(b)) / a
-    assert got == pytest.approx(expected, rel=1e-10, abs=1e-18)
-
-
 # ----------------------------------------------------------------- the warm solve's kernel
 def test_point_forces_of_a_propped_cantilever_are_the_beam_tables():
     """The warm kernel's point forces (:func:`piezocrawl._warm.point_forces`) on a

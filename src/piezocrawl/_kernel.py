@@ -1,6 +1,5 @@
 """Compiled Newton for a known contact topology: the numba kernels behind ``_beam.newton``
-and ``_beam.solve_bounded`` (and, at the end, the horizontal-projection kernels behind
-``friction_rules.shape_slips``, on a solution's polynomials).
+and ``_beam.solve_bounded``.
 
 Private module. The same algorithm as the pure-Python reference in
 :mod:`piezocrawl._beam` (span integrals, span end conditions, the moment residuals,
@@ -1132,86 +1131,3 @@ def shape_pieces(table, spans, flats):
     breaks[:count] = starts[:count][order]
     breaks[count] = ends[order[-1]]
     return breaks, yc[:count][order].T.copy(), mc[:count][order].T.copy()
-
-
-# --------------------------------------------------------------------------- projections
-# The horizontal projection of a shape (``friction_rules.shape_slips``): the same
-# elementwise operations in the same order as its numpy reference; the Gauss rule's
-# weighted sums stay numpy's (a BLAS product, whose rounding a loop would not follow).
-@njit(cache=True)
-def _integrand_row(c3, c2, c1, c0, w, nodes, out, i):
-    # 1 - cos(atan y') = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))), which does not cancel
-    for j in range(nodes.shape[0]):
-        t = w * nodes[j]
-        yp = ((c3 * t + c2) * t + c1) * t + c0
-        q = yp * yp
-        r = math.sqrt(1.0 + q)
-        out[i, j] = q / (r * (1.0 + r))
-
-
-@njit(cache=True)
-def deficit_integrand(slope, widths, nodes, out):
-    """1 - cos(atan y') at the nodes t = widths[i] * nodes[j] of row i's cubic slope y'
-    (``slope[i]``, highest power first) into ``out[i, j]``: the integrand of the
-    horizontal-projection deficit (``friction_rules._deficit_integrals`` before its
-    weighted sum)."""
-    for i in range(widths.shape[0]):
-        _integrand_row(slope[i, 0], slope[i, 1], slope[i, 2], slope[i, 3], widths[i], nodes, out, i)
-
-
-@njit(cache=True)
-def projection_rows(breaks, ycoef, x, old_breaks, old_slope, k_old, nodes, out):
-    """The rows of one fused pass of ``friction_rules.shape_slips``: the new shape's
-    pieces, then the points ``x`` on it, then on the old shape (its breakpoints, slopes
-    and the points' pieces ``k_old``).
-
-    ``ycoef`` (5, n) are the new shape's quartics (highest power first). Fills
-    ``out`` = (slope (n, 4): y' of each piece; k_new: the points' pieces; widths
-    (n + 2 m); integrand (n + 2 m, nodes)).
-    """
-    slope, k_new, widths, integrand = out
-    n = breaks.shape[0] - 1
-    m = x.shape[0]
-    for i in range(n):
-        for p in range(4):
-            slope[i, p] = ycoef[p, i] * (4.0 - p)
-        widths[i] = breaks[i + 1] - breaks[i]
-    inner = breaks[1:-1]
-    for j in range(m):
-        k = np.searchsorted(inner, x[j], side="right")
-        k_new[j] = k
-        widths[n + j] = x[j] - breaks[k]
-        widths[n + m + j] = x[j] - old_breaks[k_old[j]]
-    for i in range(n):
-        c = slope
-        _integrand_row(c[i, 0], c[i, 1], c[i, 2], c[i, 3], widths[i], nodes, integrand, i)
-    for j in range(m):
-        k = k_new[j]
-        c = slope
-        _integrand_row(c[k, 0], c[k, 1], c[k, 2], c[k, 3], widths[n + j], nodes, integrand, n + j)
-        k = k_old[j]
-        c = old_slope
-        r = n + m + j
-        _integrand_row(c[k, 0], c[k, 1], c[k, 2], c[k, 3], widths[r], nodes, integrand, r)
-
-
-@njit(cache=True)
-def projection_slips(parts, n, k_new, k_old, old_deficit, s, deficit, slips):
-    """The end of the fused pass: the new shape's cumulative deficit (``deficit``, n + 1:
-    0, then the running sum of ``parts[:n]``, as numpy's cumsum adds) and each point's
-    horizontal motion into ``slips`` (each shape's deficit at the point, from its
-    centre, the last of the points)."""
-    deficit[0] = 0.0
-    if n > 0:
-        acc = parts[0]
-        deficit[1] = acc
-        for i in range(1, n):
-            acc = acc + parts[i]
-            deficit[i + 1] = acc
-    m = k_new.shape[0]
-    c_new = deficit[k_new[m - 1]] + parts[n + m - 1]
-    c_old = old_deficit[k_old[m - 1]] + parts[n + 2 * m - 1]
-    for j in range(m - 1):
-        d_new = deficit[k_new[j]] + parts[n + j]
-        d_old = old_deficit[k_old[j]] + parts[n + m + j]
-        slips[j] = (s[j] - (d_new - c_new)) - (s[j] - (d_old - c_old))
