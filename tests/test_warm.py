@@ -37,9 +37,12 @@ from piezocrawl.solver import Prepared, iter_solutions
 FIELDS = [f.name for f in dataclasses.fields(Equilibrium)]
 
 
-def assert_same_result(a: Equilibrium, b: Equilibrium) -> None:
-    """Every field equal bit for bit (arrays: same dtype, shape and values)."""
+def assert_same_result(a: Equilibrium, b: Equilibrium, but: tuple = ()) -> None:
+    """Every field equal bit for bit (arrays: same dtype, shape and values), but those
+    named in ``but``."""
     for name in FIELDS:
+        if name in but:
+            continue
         x, y = getattr(a, name), getattr(b, name)
         if name == "pieces":
             for u, v in zip(x, y, strict=True):
@@ -106,7 +109,9 @@ def test_the_lean_warm_path_gives_the_full_searchs_results_bit_for_bit(case, mon
     """Each continuation solved twice: as shipped, and with the lean warm path off (the
     full search from every start, warm ones first: the code before it). Every result
     equal in every field, bit for bit, and the lean path taken on most steps (else this
-    would compare the full search with itself)."""
+    would compare the full search with itself). Where the first warm start did not fit
+    and a later one did (``solver._warm_topologies``), the search's result all the same,
+    found by one topology instead of the search's several (case 3: step 6, 1 against 2)."""
     robot, rows, kw = _continuations()[case]
     taken = []
     lean_counted(monkeypatch, taken)
@@ -114,9 +119,16 @@ def test_the_lean_warm_path_gives_the_full_searchs_results_bit_for_bit(case, mon
     lean_off(monkeypatch)
     full = list(iter_solutions(robot, rows, **kw))
     assert all(eq.success for eq in fast)
+    later = 0
     for a, b in zip(fast, full, strict=True):
-        assert_same_result(a, b)
+        if a.topologies_tried < b.topologies_tried:
+            later += 1
+            assert a.topologies_tried == 1
+            assert_same_result(a, b, but=("topologies_tried", "iterations"))
+        else:
+            assert_same_result(a, b)
     assert sum(taken) >= len(rows) // 2
+    assert later == (case == 3)
 
 
 @pytest.mark.parametrize(

@@ -160,3 +160,28 @@ def test_the_lean_start_is_the_first_start_that_fits():
         want = solver_module._first_topology_of(None, fitted[0]) if fitted else None
         got = _lean.lean_start(lean, v, initial)
         assert (got or None) == (want or None), initial
+
+
+@pytest.mark.parametrize("clamp", [None, "left"])
+def test_a_later_warm_start_that_fits_spares_the_search(clamp, monkeypatch):
+    """A first start that cannot fit (one touch point for a strip on two feet), then a
+    near equilibrium: the second is tried as it is, on the lean path (no clamp: two
+    compiled calls in all) or the full one (a clamp), and fits: one topology tried, no
+    search, and the equilibrium is the cold solve's (the QP's search, another path): the
+    same contact kinds, contact positions to 1e-12 m, forces to 1e-12 of the weight."""
+    paper = load_robot("paper")
+    near = solve(paper, [300.0, 300.0, 1000.0, 300.0, 300.0], clamp=clamp)
+    v = [300.0, 300.0, 990.0, 300.0, 300.0]
+    cold = solve(paper, v, clamp=clamp)
+    calls, searches = [], []
+    real_lean, real_search = _beam._WARM.solve_lean, solver_module._search_starts
+    monkeypatch.setattr(_beam._WARM, "solve_lean", lambda *a: calls.append(1) or real_lean(*a))
+    monkeypatch.setattr(solver_module, "_search_starts",
+                        lambda *a: searches.append(1) or real_search(*a))
+    eq = solve(paper, v, clamp=clamp, initial=[[Feature(POINT, 0.05, 0.05)], near])
+    assert eq.success and eq.topologies_tried == 1 and not searches
+    assert len(calls) == (2 if clamp is None else 0)
+    assert [f.kind for f in eq.topology] == [f.kind for f in cold.topology]
+    for a, b in zip(eq.contacts, cold.contacts, strict=True):
+        assert abs(a.x_start - b.x_start) <= 1e-12 and abs(a.x_end - b.x_end) <= 1e-12
+        assert abs(a.force - b.force) <= 1e-12 * paper.total_mass * 9.8

@@ -17,8 +17,9 @@ fields. Where the common case does not hold (clamps, no gravity or mass, voltage
 robot refuses, a curvature moment above the weight's, a start that is not normal
 already, a kernel that leaves the check to Python, the pure-Python kernels) it answers
 None and the full path runs, from the start, with the full path's errors; where the
-start does not fit it answers :data:`~piezocrawl._beam.NOT_FITTED` and the search runs
-at once (tests/test_warm.py, tests/test_lean.py and tests/test_warm_lean.py compare
+start does not fit it answers :data:`~piezocrawl._beam.NOT_FITTED`: the solver tries
+the next warm start the same way (``solver._lean_try``), and after the last the search
+runs at once (tests/test_warm.py, tests/test_lean.py and tests/test_warm_lean.py compare
 both paths bit for bit; tests/test_warm_solve_lean.py the kernel with the Python
 steps it replaces).
 

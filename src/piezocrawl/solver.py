@@ -255,14 +255,29 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
 
 def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool, initial):
     """The lean path (:func:`_lean_fit`) where the first warm start may fit: its
-    result, NOT_FITTED (the search runs at once), or None (the full path decides)."""
+    result, NOT_FITTED (the search runs at once), or None (the full path decides).
+    Where the first does not fit, the other warm starts in turn (:func:`_solve`'s
+    order), each on the lean path: a misfit costs one compiled Newton (~50 us) against
+    the search's ~2.5 ms; a start the lean path cannot decide gives the full path the
+    whole list (None)."""
     lean = prepared.lean
     if lean is None:
         lean = prepared.lean = LeanLoads(prepared.robot, prepared.loads)
     if not lean.common:
         return None
     topology = lean_start(lean, v_phys, initial)
-    return _lean_fit(lean, v_phys, allow_out_of_rating, topology) if topology else None
+    if not topology:
+        return None
+    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology)
+    if eq is not NOT_FITTED:
+        return eq
+    loads_ = lean.loads
+    fitted = fitting_for(prepared.robot, loads_.g, loads_.payloads, v_phys, initial)
+    for topology in _warm_topologies(loads_.clamp, fitted[1:]):
+        eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology)
+        if eq is not NOT_FITTED:
+            return eq
+    return NOT_FITTED
 
 
 def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_size,
@@ -281,8 +296,8 @@ def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_siz
 
 
 def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology):
-    """:func:`_warm_fit` of the first start's ``topology`` (:func:`_first_topology_of`
-    of the first that fits) from the physical voltages, without building the problem
+    """:func:`_warm_fit` of a warm start's ``topology`` (:func:`_first_topology_of`
+    of one that may fit) from the physical voltages, without building the problem
     (:func:`~piezocrawl._lean.lean_result`): its result, NOT_FITTED, or None (not the
     common case: the full path decides)."""
     return lean_result(lean, v_phys, allow_out_of_rating, topology,
@@ -304,7 +319,7 @@ def _answered(eq: Equilibrium, raise_on_failure, level: int) -> Equilibrium:
 
 
 def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
-    """The rest without gravity, else the first warm start if it fits, else the search."""
+    """The rest without gravity, else the first warm start that fits, else the search."""
     if not (problem.clamp_left or problem.clamp_right):
         if problem.total_mass <= 0:
             raise NoEquilibriumError(
@@ -314,17 +329,23 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         if problem.tab.g == 0:
             return _rest_result(problem)
     fitted = fitting(problem, initial)
-    topology = _first_topology(problem, fitted[0]) if fitted else None
-    if topology:
-        eq = _warm_fit(problem, topology)  # the first start (start_list's order)
+    for topology in _warm_topologies(problem.clamp, fitted or ()):  # start_list's order
+        eq = _warm_fit(problem, topology)
         if eq is not None:
             return eq
     return _search_starts(problem, start_list(problem, fitted, mesh_size))
 
 
-def _first_topology(problem: Problem, first):
-    """:func:`_first_topology_of` the problem's clamp."""
-    return _first_topology_of(problem.clamp, first)
+def _warm_topologies(clamp: ClampSpec, starts):
+    """The topologies of the warm ``starts`` (:func:`fitting`'s list) that
+    :func:`start_list` makes warm starts, in its order (:func:`_first_topology_of`
+    of each). Each is tried as it is before the search: in a gait (one Coulomb cycle,
+    4 x 20) 5 of the 92 solves that keep the contact layout had a first start that
+    did not fit, and in all five the search found the layout of a start."""
+    for start in starts:
+        topology = _first_topology_of(clamp, start)
+        if topology:
+            yield topology
 
 
 def _first_topology_of(clamp: ClampSpec, first):
