@@ -5,12 +5,14 @@ a cold one).
 Run: python bench/warm_start.py [--n 150]. Paper robot, random physical voltages over
 the ratings (30 % all zero); each set is solved cold, then warm-started from the
 previous set's solution (an unrelated shape), then warm-started from the solution of
-a near set (every voltage 1 % of its rating away, solved beforehand). The three
-solves of a set take turns going first (a solve that follows another of the same
+a near set (every voltage 1 % of its rating away, solved beforehand), then from two
+near starts (the solution 1 % below, then the one 1 % above: where the first does not
+fit the solver tries the second before its search). The solves of a set take turns
+going first (a solve that follows another of the same
 voltages finds the caches warm: with cold always first, as before, the warm starts
 gained a few percent from going second). Prints process-time medians, p90 and
 maxima, the topologies each tried, and the ratios warm-unrelated / cold (target <= 1
-in median and p90) and warm-near / cold. The bounded fallback's kernels are loaded
+in median and p90), warm-near / cold and two-near / cold. The bounded fallback's kernels are loaded
 before timing (their first use in a process costs ~55 ms, once: without this it was
 the warm-unrelated maximum, set 131, on main as on the branch).
 """
@@ -53,12 +55,16 @@ def main() -> None:
     spans = hi - lo
     prev = solve(robot, sets[0])
     load_kernels()
-    runs = {"cold": ([], []), "warm, unrelated start": ([], []), "warm, near start": ([], [])}
+    runs = {name: ([], []) for name in ("cold", "warm, unrelated start", "warm, near start",
+                                        "warm, two near starts")}
     names = list(runs)
     for k, v in enumerate(sets[1:]):
         near = solve(robot, np.clip(v + 0.01 * spans, lo, hi), raise_on_failure=False)
-        starts = {"cold": None, "warm, unrelated start": prev, "warm, near start": near}
-        for name in names[k % 3 :] + names[: k % 3]:
+        below = solve(robot, np.clip(v - 0.01 * spans, lo, hi), raise_on_failure=False)
+        starts = {"cold": None, "warm, unrelated start": prev, "warm, near start": near,
+                  "warm, two near starts": [below, near]}
+        turn = k % len(names)
+        for name in names[turn:] + names[:turn]:
             initial = starts[name]
             t0 = time.process_time()
             eq = solve(robot, v, initial=initial, raise_on_failure=False)
@@ -75,7 +81,7 @@ def main() -> None:
             f"max {max(tried)}"
         )
     cold = np.array(runs["cold"][0])
-    for name in ("warm, unrelated start", "warm, near start"):
+    for name in ("warm, unrelated start", "warm, near start", "warm, two near starts"):
         t = np.array(runs[name][0])
         print(
             f"{name} / cold: median {np.median(t) / np.median(cold):.2f}, "
