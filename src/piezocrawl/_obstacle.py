@@ -21,8 +21,14 @@ and newtons, so that no numpy call of a few microseconds runs between the steps.
 Where an iteration's time goes (the coarse mesh: 102 dofs, 101 bounds; 12 iterations
 median, max 16, on bench_solve.py's sets): the factorisation and the four
 triangular solves are chains of dependent operations, 102 steps each, which no
-compiler overlaps (~2.5 and ~1.7 us each, measured alone on the loaded 2 cores); the
-residuals, the rows' products and the steps are a few hundred nanoseconds each.
+compiler overlaps (~2.5 and ~1.7 us each, measured alone on the loaded 2 cores, as
+loops over the band); the residuals, the rows' products and the steps are a few
+hundred nanoseconds each. Unrolled for the half-bandwidth 3, the values each step
+needs from the last three carried in locals instead of read back from the band (the
+same operations in the same order, so the same bits), they take ~0.4 of that
+(factorisation 5.19 -> 2.13 us with a 0.34 us copy of the band in both, solve 2.47 ->
+1.09 us: numba loops of 20,000 calls on one band), and the first QP's banded solve
+~0.71 (bench/bench_cold.py's "banded qp median", 6 interleaved rounds at load 11).
 Pivots kept as reciprocals (LDL', no square root, one division per column) and the
 assembly from the precomputed band took the kernel alone to ~0.93 of the former
 Cholesky kernel per call, same iterations; the fused call took the first QP
@@ -204,41 +210,76 @@ def _cholesky(band, pivot):
     the pivots' reciprocals 1 / D, ``pivot`` the pivots D (scratch of the caller's).
     No square roots and one division per column, so the dependent chain of the
     factorisation and of :func:`_solve_factored` is multiplications and additions.
-    False if a pivot is not positive (M not positive definite)."""
+    False if a pivot is not positive (M not positive definite).
+
+    Column j is M[., j] less sum_k L[., k] L[j, k] D[k] over k = j - 3 .. j - 1 in
+    that order; the factors those sums need (rows j .. j + 2 of the last three columns,
+    their pivots) are carried from column to column in locals, so that the chain from
+    one column to the next does not pass through memory (~0.5 of the looped form's time
+    per call, bench/bench_cold.py). A term of a column before the first is 0 * 0 * 0,
+    which leaves every sum's bits as they are."""
     n = band.shape[1]
+    a3 = a2 = a1 = b2 = b1 = c1 = 0.0  # L[j, j-3..j-1], L[j+1, j-2..j-1], L[j+2, j-1]
+    p3 = p2 = p1 = 0.0  # D[j-3], D[j-2], D[j-1]
     for j in range(n):
-        lo = max(0, j - BANDWIDTH)
         d = band[0, j]
-        for k in range(lo, j):
-            d -= band[j - k, k] * band[j - k, k] * pivot[k]
+        d -= a3 * a3 * p3
+        d -= a2 * a2 * p2
+        d -= a1 * a1 * p1
         if not d > PIVOT_FLOOR:
             return False
         pivot[j] = d
         inv = 1.0 / d
         band[0, j] = inv
-        for i in range(j + 1, min(n, j + BANDWIDTH + 1)):
-            v = band[i - j, j]
-            for k in range(max(0, i - BANDWIDTH), j):
-                v -= band[i - k, k] * band[j - k, k] * pivot[k]
-            band[i - j, j] = v * inv
+        l1 = l2 = l3 = 0.0
+        if j + 1 < n:
+            v = band[1, j]
+            v -= b2 * a2 * p2
+            v -= b1 * a1 * p1
+            l1 = v * inv
+            band[1, j] = l1
+        if j + 2 < n:
+            v = band[2, j]
+            v -= c1 * a1 * p1
+            l2 = v * inv
+            band[2, j] = l2
+        if j + 3 < n:
+            l3 = band[3, j] * inv
+            band[3, j] = l3
+        a3, a2, a1 = b2, b1, l1
+        b2, b1 = c1, l2
+        c1 = l3
+        p3, p2, p1 = p2, p1, d
     return True
 
 
 def _solve_factored(band, rhs, x):
-    """x = M^-1 rhs from the factors of :func:`_cholesky` (L, then D, then L')."""
+    """x = M^-1 rhs from the factors of :func:`_cholesky` (L, then D, then L'): each
+    sum over the band in the looped order (k ascending), the last three values of x
+    carried in locals; a term outside the matrix is 0 * 0, which changes no bits."""
     n = band.shape[1]
+    x3 = x2 = x1 = 0.0  # x[i-3], x[i-2], x[i-1]
     for i in range(n):
+        l3 = band[3, i - 3] if i >= 3 else 0.0
+        l2 = band[2, i - 2] if i >= 2 else 0.0
+        l1 = band[1, i - 1] if i >= 1 else 0.0
         v = rhs[i]
-        for k in range(max(0, i - BANDWIDTH), i):
-            v -= band[i - k, k] * x[k]
+        v -= l3 * x3
+        v -= l2 * x2
+        v -= l1 * x1
         x[i] = v
-    for i in range(n):
-        x[i] *= band[0, i]
+        x3, x2, x1 = x2, x1, v
+    x3 = x2 = x1 = 0.0  # x[i+3], x[i+2], x[i+1]
     for i in range(n - 1, -1, -1):
-        v = x[i]
-        for k in range(i + 1, min(n, i + BANDWIDTH + 1)):
-            v -= band[k - i, i] * x[k]
+        l1 = band[1, i] if i + 1 < n else 0.0
+        l2 = band[2, i] if i + 2 < n else 0.0
+        l3 = band[3, i] if i + 3 < n else 0.0
+        v = x[i] * band[0, i]
+        v -= l1 * x1
+        v -= l2 * x2
+        v -= l3 * x3
         x[i] = v
+        x3, x2, x1 = x2, x1, v
 
 
 def _rows_times(nodes_b, mid, u, out):
