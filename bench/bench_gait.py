@@ -46,6 +46,8 @@ the stick-slip decision in one (``_stick_slip_kernel``). Breakdown after (wrappe
 hour the increments were 72.4 of a 209.5 ms wrapped run. Of the 92 kept-layout solves, 5
 are searches (~2.5 ms each here) whose first warm start did not fit: they, not the gait's
 Python around ``Prepared.solve``, make the kept solves' mean exceed a warm solve's.
+Since then the solver tries the other warm starts before searching: 19 searches a cycle
+instead of 25 (0.91-0.96 x the cycle).
 """
 
 from __future__ import annotations
