@@ -154,3 +154,35 @@ def test_10hz_motion_converges_in_the_step_on_the_foundation(paper):
         assert np.std(each) < 0.01 * abs(np.mean(each))  # settled, periodic
     assert abs(b.mean() - a.mean()) < 0.02 * abs(b.mean())
     assert min(r.min_gap_m for r in runs) > -5e-6  # the springs' own sinking, a few um
+
+
+def test_candidate_growth_does_not_stop_before_the_lcp_is_solved():
+    """A chain of 12 slots whose Delassus matrix couples each to the next with a negative
+    entry: the first slot's impulse pushes the second below the ground, and so on, one
+    slot per round. The step's LCP must still come out solved (complementarity checked
+    on every slot, in or out of the set), not stop after a fixed number of rounds."""
+    from piezocrawl._dyn_foundation import foundation_impulses
+
+    n = 12
+    D = np.eye(n) - 0.45 * (np.eye(n, k=1) + np.eye(n, k=-1))  # positive definite
+    ndof = 2 * (n + 1)
+    Winv = np.eye(ndof)
+    ydof = 2 * np.arange(n)
+    Winv[np.ix_(ydof, ydof)] = D
+    nodes = np.arange(n + 1) * 1e-3
+    c_e, c_t = np.arange(n, dtype=np.int64), np.zeros(n)
+    c_slot, c_gap = np.arange(n, dtype=np.int64), np.zeros(n)
+    fk, fc = np.full(n, 1e-30), np.full(n, 1e6)  # a stiff dashpot only: b = u_free
+    v_free = np.zeros(ndof)
+    v_free[ydof] = 0.001
+    v_free[0] = -1.0
+    h, theta = 1e-3, 1.0
+    v_new, sel, _, z, status, _ = foundation_impulses(
+        Winv, h, theta, fk, fc, v_free.copy(), v_free, (c_e, c_t, c_slot, c_gap, nodes), n,
+        np.zeros(n, dtype=np.bool_), 500)
+    lam = np.zeros(n)
+    lam[sel] = z
+    w = (D + np.eye(n) / (h * theta * (fk * theta * h + fc))) @ lam + v_free[ydof]
+    assert status == 0
+    assert sel.size > 8  # the cascade reaches past the old cap of 8 rounds
+    assert np.all(lam >= 0) and np.all(w >= -1e-12) and np.all(np.abs(lam * w) < 1e-12)

@@ -32,7 +32,7 @@ dashpots' dissipation, booked as ``impact_loss``.
 
 The candidates are the slots whose ``b`` is negative or that were loaded the step
 before; a slot the solution pushes below zero without a force joins and the LCP is
-solved again (at most :data:`ROUNDS` times).
+solved again, until none is left (the set only grows: at most one round per slot).
 """
 
 from __future__ import annotations
@@ -44,9 +44,6 @@ from numba import njit
 
 from ._dyn_contact import LCP_OK, lcp_murty
 from ._dyn_points import add_impulses, delassus, shape_row
-
-ROUNDS = 8
-"""How often the candidate set may grow within one step."""
 
 STATUS_OK, STATUS_LCP = 0, 1
 
@@ -149,7 +146,7 @@ def foundation_impulses(Winv, h, theta, fk, fc, v, v_free, cand, m, loaded, max_
     sel = np.flatnonzero(want)
     z = np.zeros(sel.size)
     rows = np.zeros((sel.size, 4))
-    for _ in range(ROUNDS):
+    for _ in range(m + 1):  # each round adds a slot or ends: the last one solves the LCP
         n_act = sel.size
         v_new = v_free.copy()
         z = np.zeros(n_act)
