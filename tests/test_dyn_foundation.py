@@ -74,6 +74,7 @@ def _oscillation_error(robot, dt):
     return np.max(np.abs(r.heights.mean(axis=1) - exact)) / delta, r
 
 
+@pytest.mark.slow  # 40-100 s on the 2-core machine: a dense LCP over ~470 slots
 def test_undamped_bounce_on_the_springs_is_the_closed_form_at_second_order(paper):
     """y = -delta (1 - cos w t): w = 26,100 rad/s (period 0.24 ms) for the paper strip on
     1e9 N/m^3. Errors at T/40 and T/80 (two periods) fall by 4 (second order)."""
@@ -88,6 +89,7 @@ def test_undamped_bounce_on_the_springs_is_the_closed_form_at_second_order(paper
     assert r.energy_balance_residual < 1e-9
 
 
+@pytest.mark.slow  # 40-100 s on the 2-core machine: a dense LCP over ~470 slots
 def test_at_rest_under_voltages_it_stays_on_solves_shape(paper):
     """(300, 300, 1000, 300, 300) V on 1e9 N/m^3, 1.25 mm elements: the run starts on the
     mesh's own equilibrium on its springs, within 0.5 um of ``solve``'s foundation shape
@@ -107,6 +109,7 @@ def test_at_rest_under_voltages_it_stays_on_solves_shape(paper):
         paper.table.mass_per_length[0] * paper.total_length * paper.gravity, rel=1e-7)
 
 
+@pytest.mark.slow  # 40-100 s on the 2-core machine: a dense LCP over ~470 slots
 def test_drop_onto_the_damped_foundation_rests(paper):
     """A straight strip dropped from 1 mm at rest, restitution 0 (critical dashpots):
     free fall to the springs (t0 = sqrt(2 h0 / g)), then at rest at the sinking delta;
@@ -149,7 +152,9 @@ def test_10hz_motion_converges_in_the_step_on_the_foundation(paper):
         runs.append(simulate_dynamics(paper, "forward", 10.0, cycles=10, settle_cycles=6,
                                       ground=ground, dt=dt, frames_per_cycle=10))
     a, b = (np.asarray(r.per_cycle_each_m) for r in runs)
-    assert runs[0].dt == pytest.approx(1 / 10 / 4 / math.ceil(0.025 / 3.8257e-5))
+    m_line, k_line = _line(paper)
+    step = 1 / math.sqrt(k_line / m_line)  # 1 / omega_c, 38 us
+    assert runs[0].dt == pytest.approx(1 / 10 / 4 / math.ceil(0.025 / step))
     for each in (a, b):
         assert np.std(each) < 0.01 * abs(np.mean(each))  # settled, periodic
     assert abs(b.mean() - a.mean()) < 0.02 * abs(b.mean())

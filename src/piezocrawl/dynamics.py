@@ -86,8 +86,8 @@ step-convergence checks of issue #12 are met."""
 UNVERIFIED_ON_FOUNDATION = (
     "unverified: on this Winkler foundation the motion per cycle at 10 Hz converges in "
     "the time step (0.3 % on halving the automatic step, the cycles periodic), but the "
-    "low-frequency limit is checked on the rigid ground only (docs/model.md, Dynamics on "
-    "a Winkler foundation)"
+    "low-frequency limit is tested on the rigid ground only (on this ground it was "
+    "measured once: -1.1 % at 0.2 Hz; docs/model.md, Dynamics on a Winkler foundation)"
 )
 """The note of a gait run on a :class:`~piezocrawl.ground.Foundation`."""
 
