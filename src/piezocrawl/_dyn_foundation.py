@@ -62,6 +62,8 @@ def contact_damping_ratio(restitution: float) -> float:
     """
     if restitution <= 0.0:
         return 1.0
+    if restitution >= 1.0:
+        return 0.0  # not -ln(1) = -0.0
     le = math.log(restitution)
     return -le / math.sqrt(math.pi**2 + le * le)
 
