@@ -97,7 +97,7 @@ FOUNDATION_ELEMENTS = 3
 """Elements per length of the foundation's boundary layer ``(4 EI / (k0 b))^(1/4)``
 (the decay length of the beam-on-foundation solution, Hetenyi 1946): 5 mm elements on
 ``Foundation(1e9)`` (a 6.4 mm layer under the paper robot) put its tip 16 um off the
-exact ``solve``; 3.2 mm (two per layer) 0.1 um."""
+exact ``solve``; 2.1 mm (three per layer) 1.8 um, and 1.25 mm 0.4 um."""
 
 
 def foundation_element(robot, ground) -> float:
@@ -170,10 +170,10 @@ def foundation_equilibrium(setup: Setup, q: np.ndarray, volts) -> np.ndarray:
         H[i, 2 * e: 2 * e + 4] = row
     f = m.f_gravity * setup.g_normal + m.f_residual + m.F_V @ np.asarray(volts, dtype=float)
     pressed = (H @ q < 0) & (fk > 0)
+    fixed = np.setdiff1d(np.arange(m.ndof), fr)
     out = q.copy()
     for _ in range(4 * fe.size):
         Kt = m.K + (H[pressed].T * fk[pressed]) @ H[pressed]
-        fixed = np.setdiff1d(np.arange(m.ndof), fr)
         out = q.copy()
         out[fr] = np.linalg.solve(Kt[np.ix_(fr, fr)], f[fr] - Kt[np.ix_(fr, fixed)] @ q[fixed])
         new = (H @ out < 0) & (fk > 0)
