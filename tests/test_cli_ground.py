@@ -96,7 +96,7 @@ def test_ground_modulus_solves_on_a_foundation(capsys):
         depths.append(-data["certificate"]["min_height_m"])
     assert depths[0] / depths[1] == pytest.approx(100, rel=1e-6)
     code, out, err = run(capsys, "shape", "--volts", "0,0,0,0,0", "--ground-modulus", "-1")
-    assert code != 0 and "ground modulus" in err and "> 0 N/m^3" in err
+    assert code != 0 and "--ground-modulus -1" in err and "> 0 N/m^3" in err
 
 
 def test_sensitivity_on_a_foundation_is_taken_on_that_foundation(capsys):
@@ -107,3 +107,13 @@ def test_sensitivity_on_a_foundation_is_taken_on_that_foundation(capsys):
     assert code == 0, err
     names = [r["name"] for r in json.loads(out)["sensitivity"]["parameters"]]
     assert "foundation_modulus" in names and not any(n.startswith("ground_step") for n in names)
+
+
+@pytest.mark.parametrize("bad", ["-5", "0", "nan"])
+def test_dynamics_ground_modulus_error_names_the_flag(capsys, bad):
+    """dynamics --ground-modulus K with K <= 0 or NaN: an error naming the flag and the
+    allowed range, before any simulation."""
+    code, out, err = run(capsys, "dynamics", "--freq", "10",
+                         "--ground-modulus", bad)
+    assert code != 0 and f"--ground-modulus {bad}" in err
+    assert "N/m^3" in err or "finite" in err

@@ -170,9 +170,9 @@ def _simulate_kwargs(args) -> dict:
     if args.ground is not None:
         out["ground"] = _profile(args.ground)
     if args.ground_modulus is not None:
-        from ..ground import Foundation
+        from .shape import foundation_arg
 
-        out["ground"] = Foundation(args.ground_modulus)
+        out["ground"] = foundation_arg(args.ground_modulus)
     return out
 
 

@@ -194,13 +194,24 @@ def _solve(robot, args):
     )
 
 
+def foundation_arg(modulus):
+    """``--ground-modulus K`` as a :class:`~piezocrawl.ground.Foundation`; a bad ``K``
+    is an error that names the flag."""
+    from ..ground import Foundation
+
+    try:
+        return Foundation(modulus)
+    except ConfigError as exc:
+        raise ConfigError(f"--ground-modulus {modulus}: {exc}") from None
+
+
 def _ground(args):
     """``--platforms``, ``--ground FILE`` or ``--ground-modulus`` as the solver's ground
     (None: flat)."""
-    from ..ground import Foundation, load_profile, parse_platforms
+    from ..ground import load_profile, parse_platforms
 
     if getattr(args, "ground_modulus", None) is not None:
-        return Foundation(args.ground_modulus)
+        return foundation_arg(args.ground_modulus)
     if getattr(args, "platforms", None) is not None:
         try:
             return parse_platforms(args.platforms)
