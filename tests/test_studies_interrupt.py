@@ -60,12 +60,15 @@ def test_sigterm_stops_the_workers_and_resume_finishes_the_table(tmp_path):
     sweep = subprocess.Popen(command, cwd=tmp_path, env=env, text=True,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     parts = tmp_path / "t.parquet.parts"
-    deadline = time.monotonic() + 240
+    # a fresh install compiles the kernels in each worker first: ~30 s quiet, but it
+    # took over 240 s once on a machine at load 10
+    deadline = time.monotonic() + 900
     while not list(parts.glob("part-*.parquet")) and time.monotonic() < deadline:
         assert sweep.poll() is None, sweep.communicate()
         time.sleep(0.2)
     workers = _children(sweep.pid)
-    assert len(workers) == 2 and list(parts.glob("part-*.parquet"))
+    assert list(parts.glob("part-*.parquet")), "no part written within 900 s"
+    assert len(workers) == 2
     sweep.send_signal(signal.SIGTERM)
     stdout, stderr = sweep.communicate(timeout=60)
     assert sweep.returncode == 130, stderr
