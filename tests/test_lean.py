@@ -119,7 +119,8 @@ def test_the_certificates_reference_status_hands_over_to_the_python_check(monkey
     """Where the compiled certificate answers REFERENCE (a flat over no piece, which
     the Python check raises on), the lean path runs the Python check and
     ``checked_result``: forced here on every call, the same bits as without it."""
-    from piezocrawl import _beam, _kernel, _warm
+    from piezocrawl import _beam, _kernel, _lean_call, _warm
+    from piezocrawl._lean_call import pack_answers
 
     robot = load_robot("paper")
     ramp = [[0.3 * v, 0.3 * v, v, 0.3 * v, 0.3 * v] for v in np.linspace(500, 1000, 8)]
@@ -144,7 +145,8 @@ def test_the_certificates_reference_status_hands_over_to_the_python_check(monkey
 
     _beam._kernel_module()
     monkeypatch.setattr(_beam._WARM, "solve_certified", referenced)
-    monkeypatch.setattr(_beam._WARM, "solve_lean", referenced_lean)
+    monkeypatch.setattr(_lean_call, "solve_lean_one",  # the lean path's one array of them
+                        lambda *args: pack_answers(*referenced_lean(*args), args[4][1]))
     forced = list(solver_module.iter_solutions(robot, ramp))
     assert len(calls) >= 4
     for a, b in zip(plain, forced, strict=True):

@@ -465,7 +465,8 @@ def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeyp
     hand over to it).
     Forced here on every call: each result must be the same bits as without it (the
     review found this fallback never exercised)."""
-    from piezocrawl import _beam, _kernel, _warm
+    from piezocrawl import _beam, _kernel, _lean_call, _warm
+    from piezocrawl._lean_call import pack_answers
 
     robot = load_robot("paper")
     sets = [[300, 300, 1000, 300, 300], [0, 0, 1000, 0, 0], [300, 0, 1000, 0, 300],
@@ -505,7 +506,8 @@ def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeyp
     _beam._kernel_module()
     monkeypatch.setattr(_beam._WARM, "solve_checked", referenced)
     monkeypatch.setattr(_beam._WARM, "solve_certified", certified_referenced)
-    monkeypatch.setattr(_beam._WARM, "solve_lean", lean_referenced)
+    monkeypatch.setattr(_lean_call, "solve_lean_one",  # the lean path's one array of them
+                        lambda *args: pack_answers(*lean_referenced(*args), args[4][1]))
     forced = [solve(robot, v) for v in sets]
     forced_chain = [eq.height(eq.grid(301)).tolist() for eq in iter_solutions(robot, ramp)]
     assert calls, "the fused kernel was never called"

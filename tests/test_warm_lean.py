@@ -61,8 +61,10 @@ def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypat
             return real(*args)
         return count
 
-    for name in ("solve_certified", "solve_lean"):  # the full path's and the lean one
-        monkeypatch.setattr(_beam._WARM, name, counting(getattr(_beam._WARM, name)))
+    from piezocrawl import _lean_call
+
+    monkeypatch.setattr(_beam._WARM, "solve_certified", counting(_beam._WARM.solve_certified))
+    monkeypatch.setattr(_lean_call, "solve_lean_one", counting(_lean_call.solve_lean_one))
     eq = solve(paper, v, initial=start)
     assert len(calls) == 1
     assert eq.success and eq.topologies_tried > 1
@@ -174,8 +176,10 @@ def test_a_later_warm_start_that_fits_spares_the_search(clamp, monkeypatch):
     v = [300.0, 300.0, 990.0, 300.0, 300.0]
     cold = solve(paper, v, clamp=clamp)
     calls, searches = [], []
-    real_lean, real_search = _beam._WARM.solve_lean, solver_module._search_starts
-    monkeypatch.setattr(_beam._WARM, "solve_lean", lambda *a: calls.append(1) or real_lean(*a))
+    from piezocrawl import _lean_call
+
+    real_lean, real_search = _lean_call.solve_lean_one, solver_module._search_starts
+    monkeypatch.setattr(_lean_call, "solve_lean_one", lambda *a: calls.append(1) or real_lean(*a))
     monkeypatch.setattr(solver_module, "_search_starts",
                         lambda *a: searches.append(1) or real_search(*a))
     eq = solve(paper, v, clamp=clamp, initial=[[Feature(POINT, 0.05, 0.05)], near])

@@ -155,3 +155,48 @@ def test_the_compiled_normal_test_is_the_python_one():
         assert warm.is_normal(kinds, fa, fb, x0, x1, gap, at_end) == want, feats
         seen.add(want)
     assert seen == {True, False}
+
+
+def test_the_one_array_holds_solve_leans_four_answers_bit_for_bit():
+    """``_lean_call.solve_lean_one`` against ``_warm.solve_lean`` packed in numpy
+    (``pack_answers``, its layout spelled out once more here): a solved ramp step, a
+    start Newton does not solve in one iteration (no certificate), voltages out of
+    rating."""
+    from piezocrawl import _lean_call
+
+    robot = load_robot("paper")
+    prepared, lean = _lean(robot)
+    warm = _warm()
+    eq = prepared.solve([300.0, 300.0, 1000.0, 300.0, 300.0])
+    cases = [(list(eq.topology), [300.0, 300.0, 990.0, 300.0, 300.0]),
+             ([Feature(POINT, 0.05, 0.05)], [300.0, 300.0, 1000.0, 300.0, 300.0]),
+             (list(eq.topology), [300.0, 300.0, 5000.0, 300.0, 300.0])]
+    statuses = []
+    for k, (features, v) in enumerate(cases):
+        ints, floats, params, _ = _packed(features, lean)
+        if k == 1:
+            ints = ints.copy()
+            ints[2] = 1  # one Newton iteration: its budget's status
+        args = (lean.template, np.array(v), lean.voltage_data, False, ints, floats, params,
+                lean.certificate)
+        status, model, out, cert = warm.solve_lean(*args)
+        got = _lean_call.solve_lean_one(*args)
+        want = _lean_call.pack_answers(status, model, out, cert, int(ints[1]))
+        if status == warm.LEAN_GO and out[0] != 0.0:  # of Newton's header, status, it, n
+            out_at = 1 + warm.WARM_HEADER + warm.CERT_HEADER + int(ints[1]) + 5
+            unset = {*range(3, 8), *range(out_at + 2, out_at + 7)}
+            defined = [i for i in range(want.size) if i not in unset]
+            got, want = got[defined], want[defined]
+        assert got.tobytes() == want.tobytes()
+        statuses.append((status, out[0] if out.size else None, cert.size > 0))
+        if status == warm.LEAN_GO and out[0] == 0.0:  # the layout by hand: front, z, model,
+            # out, certificate
+            n, w, c = int(ints[1]), warm.WARM_HEADER, warm.CERT_HEADER
+            assert got[1 : 1 + w].tobytes() == out[:w].tobytes()
+            front = 1 + w + c
+            assert got[front + n : front + n + 5].tobytes() == model.tobytes()
+            assert got[front + n + 5 : front + n + 5 + out.size].tobytes() == out.tobytes()
+            assert got[front + n + 5 + out.size :].tobytes() == cert.tobytes()
+    assert statuses[0] == (warm.LEAN_GO, 0.0, True)
+    assert statuses[1][0] == warm.LEAN_GO and statuses[1][1] != 0.0 and not statuses[1][2]
+    assert statuses[2][0] == warm.LEAN_VOLTAGES

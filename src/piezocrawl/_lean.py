@@ -9,8 +9,9 @@ zero curvature, the strip's ends, the tolerances, the certificate's data of a st
 whose natural-curvature moment stays below the weight's, the voltage data and the
 result's constant fields); a solve picks the first warm start that may fit
 (:func:`lean_start`, ``fitting_for``'s choice), packs its topology and makes one
-compiled call (``_warm.solve_lean``): the voltages checked and converted, the moment
-and the start's normal form checked, Newton, the check and the certificate. Every
+compiled call (``_warm.solve_lean``, its answers in one array:
+``_lean_call.solve_lean_one``): the voltages checked and converted, the moment and the
+start's normal form checked, Newton, the check and the certificate. Every
 number is the one the full path computes (``converted``, ``Loads.problem``, then
 ``solver._warm_fit``): the same piece table, tolerances, certificate data and result
 fields. Where the common case does not hold (clamps, no gravity or mass, voltages the
@@ -37,14 +38,12 @@ from __future__ import annotations
 import numpy as np
 
 from ._beam import (
-    NEEDS_REFERENCE,
     NEWTON_GAP,
     NOT_FITTED,
-    certified_answer,
     packed_topology,
-    warm_kernels,
+    set_positions,
 )
-from ._problem import Loads, first_fitting
+from ._problem import WARM_FIT_FRACTION, Loads, first_fitting
 from ._search import NUMERIC_FAILURES
 from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
@@ -57,7 +56,7 @@ class LeanLoads:
     """What every lean solve of ``robot`` under ``loads`` shares (module docstring)."""
 
     __slots__ = ("robot", "loads", "common", "template", "x0", "x1", "moment_scale",
-                 "certificate", "vmap", "voltage_data", "result")
+                 "certificate", "vmap", "voltage_data", "n_actuators", "result")
 
     def __init__(self, robot: Robot, loads: Loads):
         self.robot, self.loads = robot, loads
@@ -73,6 +72,7 @@ class LeanLoads:
         self.vmap = vm = voltage_map(robot)  # held: the cache's lookup was ~2 us a solve
         self.voltage_data = _voltage_data(vm, layout.segment, layout.EI, self.x0, self.x1,
                                           tol.moment_scale, tol.merge_gap)
+        self.n_actuators = len(vm.lo)
         # every field of a lean result but those of one solve, in their order
         self.result = lean_template(dict(robot=robot, voltages=None, model_voltages=None,
                                          g=loads.g, clamp=loads.clamp, payloads=loads.payloads))
@@ -106,6 +106,11 @@ def lean_voltages(voltages):
 def lean_start(lean: LeanLoads, v_phys: np.ndarray, initial):
     """The topology of the first warm start that may fit (``solver._first_topology_of``
     of ``fitting_for``'s first), or None: nothing for the lean path to try."""
+    if type(initial) is list and len(initial) == 2:
+        first, prev = initial
+        if type(first) is list and type(prev) is Equilibrium:  # warm_start's [ahead, prev]
+            # first_fitting's answer for it, without its loop over a list of two
+            return None if _far(lean, v_phys, prev) else first or None
     loads = lean.loads
     first = first_fitting(lean.robot, loads.g, loads.payloads, v_phys.tolist(),
                           lean.vmap.span, initial)
@@ -114,6 +119,23 @@ def lean_start(lean: LeanLoads, v_phys: np.ndarray, initial):
     if isinstance(first, Equilibrium) and first.clamp == loads.clamp:
         return first.topology or None
     return None
+
+
+def _far(lean: LeanLoads, v_phys: np.ndarray, eq: Equilibrium) -> bool:
+    """``_problem._distance(...) > WARM_FIT_FRACTION`` of ``eq`` (the same comparisons
+    and operations: the same answer)."""
+    loads = lean.loads
+    if not (eq.robot is lean.robot and eq.g == loads.g and eq.payloads == loads.payloads):
+        return False
+    if len(eq.voltages) != len(v_phys):
+        return False
+    old = np.asarray(eq.voltages, dtype=float).tolist()  # an Equilibrium built by hand
+    worst = 0.0
+    for v, u, s in zip(v_phys.tolist(), old, lean.vmap.span, strict=True):
+        d = abs(v - u) / s
+        if d > worst:
+            worst = d
+    return worst > WARM_FIT_FRACTION
 
 
 def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, topology,
@@ -127,18 +149,58 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     if packed is None:
         return None
     ints, floats, params, slots = packed
+    call = _lean_call()
     try:
-        status, v_model, out, certified = warm_kernels().solve_lean(
-            lean.template, v_phys, lean.voltage_data, allow_out_of_rating, ints, floats,
-            params, lean.certificate)
-        if status != 0:  # _warm.LEAN_GO
-            return None  # voltages, moment or start not the common case: the full path
-        fitted = certified_answer(out, certified, features, slots, balance)
+        res = call.solve_lean_one(lean.template, v_phys, lean.voltage_data,
+                                  allow_out_of_rating, ints, floats, params, lean.certificate)
+        return _answer(lean, call, res, v_phys, features, slots, balance)
     except NUMERIC_FAILURES:  # as solver._warm_fit: the search runs
         return NOT_FITTED
-    if fitted is NOT_FITTED:
-        return NOT_FITTED
-    if fitted is NEEDS_REFERENCE or type(fitted) is not tuple:  # Unchecked
-        return None  # the Python check decides: the full path
-    return certified_result(lean.result, v_phys, v_model, *fitted)
 
+
+_CALL = None
+"""The compiled call's module (:mod:`piezocrawl._lean_call`), imported on first use
+(numba is imported with the first compiled solve, not with the package)."""
+
+
+def _lean_call():
+    global _CALL
+    if _CALL is None:
+        from . import _lean_call
+
+        _CALL = _lean_call
+    return _CALL
+
+
+def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, balance: float):
+    """The result from ``_lean_call.solve_lean_one``'s array: what
+    ``_beam.certified_answer`` and ``_certified_parts`` read off ``solve_lean``'s
+    arrays, then ``certified_result``; None where the full path decides (voltages,
+    moment or start not the common case, a Python check or the reference's lookup to
+    decide), NOT_FITTED where the start does not fit."""
+    n, front_at = len(slots), call.FRONT
+    front = res[: front_at + n].tolist()
+    if front[0] != 0:  # not _warm.LEAN_GO: the full path
+        return None
+    head, verdict = front[1 : 1 + call.WARM_HEADER], front[1 + call.WARM_HEADER : front_at]
+    if head[0] != 0:  # Newton's status other than OK
+        return None if head[0] == call.REFERENCE else NOT_FITTED
+    if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
+        return NOT_FITTED
+    if verdict[0] != 0:
+        return None  # the Python check decides: the full path
+    it, nb, n_forces, n_clamps = int(head[1]), int(head[2]), int(head[3]), int(head[4])
+    if it:
+        features = set_positions(features, slots, front[front_at:])
+    model_at = front_at + n
+    out_at = model_at + lean.n_actuators
+    m = nb - 1
+    k = out_at + call.WARM_HEADER + 2 * n
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (res[k:y_at], res[y_at:m_at].reshape(5, m), res[m_at:rest_at].reshape(3, m))
+    clamps_at = rest_at + 2 * n_forces
+    rows = (res, clamps_at, n_clamps, res[clamps_at + 5 * n_clamps :], int(verdict[5]),
+            int(verdict[6]))
+    min_force = None if n_forces == 0 else verdict[2]
+    parts = (pieces, head[6], min_force, verdict[3], verdict[4], rows)
+    return certified_result(lean.result, v_phys, res[model_at:out_at], features, it, parts)
