@@ -189,3 +189,22 @@ def test_a_later_warm_start_that_fits_spares_the_search(clamp, monkeypatch):
     for a, b in zip(eq.contacts, cold.contacts, strict=True):
         assert abs(a.x_start - b.x_start) <= 1e-12 and abs(a.x_end - b.x_end) <= 1e-12
         assert abs(a.force - b.force) <= 1e-12 * paper.total_mass * 9.8
+
+
+def test_positioned_features_are_set_positions_ones():
+    """``_lean.positioned`` against the features written out by hand (a point, a flat
+    with both edges free, a flat from the end, a tip): equal, hashed alike, the same
+    class and fields in the same order, frozen."""
+    features = [Feature(TIP, -0.25, -0.25), Feature(POINT, -0.1, -0.1),
+                Feature(FLAT, 0.0, 0.05), Feature(FLAT, 0.2, 0.25)]
+    slots = [(1, 0), (2, 0), (2, 1), (3, 0)]
+    z = [-0.11, 0.001, 0.052, 0.21]
+    want = [Feature(TIP, -0.25, -0.25), Feature(POINT, -0.11, -0.11),
+            Feature(FLAT, 0.001, 0.052), Feature(FLAT, 0.21, 0.25)]
+    got = _lean.positioned(features, slots, z)
+    assert got == want and [hash(f) for f in got] == [hash(f) for f in want]
+    assert got[0] is features[0] and features[1] == Feature(POINT, -0.1, -0.1)
+    for f, w in zip(got, want, strict=True):
+        assert type(f) is Feature and vars(f) == vars(w) and list(vars(f)) == ["kind", "a", "b"]
+        with pytest.raises(AttributeError):
+            f.a = 0.0

@@ -40,8 +40,9 @@ import numpy as np
 from ._beam import (
     NEWTON_GAP,
     NOT_FITTED,
+    POINT,
+    Feature,
     packed_topology,
-    set_positions,
 )
 from ._problem import WARM_FIT_FRACTION, Loads, first_fitting
 from ._search import NUMERIC_FAILURES
@@ -49,7 +50,7 @@ from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["LeanLoads", "lean_result", "lean_start", "lean_voltages"]
+__all__ = ["LeanLoads", "lean_result", "lean_start", "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -191,7 +192,7 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
         return None  # the Python check decides: the full path
     it, nb, n_forces, n_clamps = int(head[1]), int(head[2]), int(head[3]), int(head[4])
     if it:
-        features = set_positions(features, slots, front[front_at:])
+        features = positioned(features, slots, front[front_at:])
     model_at = front_at + n
     out_at = model_at + lean.n_actuators
     m = nb - 1
@@ -204,3 +205,31 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
     min_force = None if n_forces == 0 else verdict[2]
     parts = (pieces, head[6], min_force, verdict[3], verdict[4], rows)
     return certified_result(lean.result, v_phys, res[model_at:out_at], features, it, parts)
+
+
+_new, _set = object.__new__, object.__setattr__
+
+
+def positioned(features: list[Feature], slots, z: list) -> list[Feature]:
+    """``_beam.set_positions(features, slots, z)`` (``z`` a list of floats): the same
+    features, each moved one made as the frozen dataclass's ``__init__`` makes it (its
+    three fields set through ``object.__setattr__``, no ``__dict__`` materialised)
+    without that call: 2.2x faster (5.2 against 2.3 us a feature on the loaded machine,
+    timeit), and a lean solve moves two to four."""
+    out = list(features)
+    for (i, side), value in zip(slots, z, strict=True):
+        f = out[i]
+        kind = f.kind
+        moved = _new(Feature)
+        _set(moved, "kind", kind)
+        if kind == POINT:
+            _set(moved, "a", value)
+            _set(moved, "b", value)
+        elif side == 0:
+            _set(moved, "a", value)
+            _set(moved, "b", f.b)
+        else:
+            _set(moved, "a", f.a)
+            _set(moved, "b", value)
+        out[i] = moved
+    return out
