@@ -189,11 +189,12 @@ INSIDE = "  inside: "
 
 def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
     """Microseconds per stage of a warm-started ramp solve whose first start fits."""
-    from piezocrawl import _beam, solver
-    from piezocrawl._beam import NOT_FITTED, certified_answer, certified_rows, packed_topology
+    from piezocrawl import solver
+    from piezocrawl._beam import NOT_FITTED, certified_rows, packed_topology
     from piezocrawl._lean import LeanLoads, lean_result, lean_start, lean_voltages
+    from piezocrawl._lean import _answer as lean_answer
     from piezocrawl._voltages import voltage_map
-    from piezocrawl.equilibrium import BALANCE_TOLERANCE, _lazy_fields, certified_result
+    from piezocrawl.equilibrium import BALANCE_TOLERANCE, _lazy_fields
 
     robot = load_robot("paper")
     prepared = solver.Prepared(robot)
@@ -231,17 +232,18 @@ def warm_stages(n: int, repeat: int = 40) -> dict[str, float]:
         packed = timed(f"{INSIDE}topology packed (_beam.packed_topology)",
                        lambda: packed_topology(feats, x0, x1, lean_args["max_iter"], scale))
         ints, floats, params, slots = packed
-        warm = _beam.warm_kernels()
+        from piezocrawl import _lean_call as call
+
         args = (lean.template, v_phys, lean.voltage_data, False, ints, floats, params,
                 lean.certificate)
-        _, model, out, cert = timed(f"{INSIDE}its kernel alone (_warm.solve_lean)",
-                                    lambda: warm.solve_lean(*args))
-        overload = warm.solve_lean.overloads[warm.solve_lean.signatures[0]].entry_point
+        res = timed(f"{INSIDE}its kernel alone (_lean_call.solve_lean_one)",
+                    lambda: call.solve_lean_one(*args))
+        one = call.solve_lean_one
+        overload = one.overloads[one.signatures[0]].entry_point
         timed(f"{INSIDE}  the kernel without numba's dispatch", lambda: overload(*args))
-        fitted = timed(f"{INSIDE}its arrays read (_beam.certified_answer)",
-                       lambda: certified_answer(out, cert, feats, slots, lean_args["balance"]))
-        eq = timed(f"{INSIDE}result (certified_result)",
-                   lambda: certified_result(lean.result, v_phys, model, *fitted))
+        eq = timed(f"{INSIDE}its array read, features, result (_lean._answer)",
+                   lambda: lean_answer(lean, call, res, v_phys, feats, slots,
+                                       lean_args["balance"]))
         timed(f"{INSIDE}contacts etc. on first access",
               lambda: _lazy_fields(*certified_rows(*eq._lazy)))
         timed("whole Prepared.solve", lambda: prepared.solve(v, initial=initial))

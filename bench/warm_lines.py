@@ -3,13 +3,14 @@
 Run: python bench/warm_lines.py [--rounds 300]. An instrumented copy of the lean path
 of :meth:`piezocrawl.solver.Prepared.solve` (the paper robot's ramp of bench_solve.py,
 each solve warm-started from :func:`~piezocrawl.solver.warm_start` of the two before,
-the steps whose predicted topology fits): a process-time stamp between its stages,
-summed over every solve, beside the whole ``Prepared.solve`` of the same steps
-interleaved with it. The copy's results are checked against ``Prepared.solve``'s bit
-for bit first. Unlike ``bench_solve.py --stages``, which times each stage alone in a
-loop (warm caches), every stage here runs in the solve's own order, so the kernel
-and the Python around it pay their cache misses as in a real solve. One stamp costs
-about a microsecond (printed, and included in every row).
+the steps whose predicted topology fits): a ``perf_counter_ns`` stamp between its
+stages, the median of each stage over every solve, beside the whole
+``Prepared.solve`` of the same steps interleaved with it (process time, median). The
+copy's results are checked against ``Prepared.solve``'s bit for bit first. Unlike
+``bench_solve.py --stages``, which times each stage alone in a loop (warm caches),
+every stage here runs in the solve's own order, so the kernel and the Python around it
+pay their cache misses as in a real solve. The stamp and its bookkeeping cost about a
+microsecond (the first row, an empty stage; it is in every row).
 """
 
 from __future__ import annotations
@@ -20,11 +21,10 @@ import time
 import numpy as np
 
 from piezocrawl import _beam, load_robot, solver
-from piezocrawl._beam import NOT_FITTED, certified_answer, packed_topology
-from piezocrawl._lean import lean_start, lean_voltages
+from piezocrawl._lean import lean_start, lean_voltages, positioned
 from piezocrawl.equilibrium import BALANCE_TOLERANCE, Equilibrium, certified_result
 
-STAMP = time.process_time_ns
+STAMP = time.perf_counter_ns
 
 
 def cases(n: int = 60):
@@ -39,37 +39,60 @@ def cases(n: int = 60):
 
 
 def lean_copy(prepared, v, initial, acc: dict):
-    """The lean path of ``prepared.solve(v, initial=initial)``, stamped (None: not it)."""
-    t = t0 = STAMP()
+    """The lean path of ``prepared.solve(v, initial=initial)`` (``_lean.lean_result``
+    and ``_answer``), stamped (None: not it)."""
+    t = [STAMP()]
 
-    def mark(name, t):
+    def mark(name):
         t1 = STAMP()
-        acc[name] = acc.get(name, 0) + t1 - t
-        return STAMP()
+        acc.setdefault(name, []).append(t1 - t[0])
+        t[0] = t1
 
+    mark("(an empty stage: the stamp itself)")
     lean = prepared.lean
     v_phys = lean_voltages(v)
-    t = mark("voltages as an array (lean_voltages)", t)
+    mark("voltages as an array (lean_voltages)")
     topology = lean_start(lean, v_phys, initial)
-    t = mark("first start that fits (lean_start)", t)
+    mark("first start that fits (lean_start)")
+    if topology is None:
+        return None
     features = list(topology)
-    ints, floats, params, slots = packed_topology(
+    ints, floats, params, slots = _beam.packed_topology(
         features, lean.x0, lean.x1, solver.LEAN_NEWTON_ITERATIONS, lean.moment_scale
     )
-    t = mark("topology packed (packed_topology)", t)
-    status, model, out, cert = _beam.warm_kernels().solve_lean(
-        lean.template, v_phys, lean.voltage_data, False, ints, floats, params, lean.certificate
-    )
-    t = mark("kernel: voltages to certificate (solve_lean)", t)
-    if status != 0:
+    mark("topology packed (packed_topology)")
+    from piezocrawl import _lean_call as call
+
+    res = call.solve_lean_one(lean.template, v_phys, lean.voltage_data, False, ints, floats,
+                              params, lean.certificate)
+    mark("kernel: voltages to certificate (solve_lean_one)")
+    n, front_at = len(slots), call.FRONT
+    front = res[: front_at + n].tolist()
+    head, verdict = front[1 : 1 + call.WARM_HEADER], front[1 + call.WARM_HEADER : front_at]
+    if front[0] != 0 or head[0] != 0 or verdict[0] != 0 or verdict[1]:
         return None
-    fitted = certified_answer(out, cert, features, slots, BALANCE_TOLERANCE)
-    t = mark("its arrays read, solved features (certified_answer)", t)
-    if fitted is NOT_FITTED or type(fitted) is not tuple:
+    if not max(verdict[3], verdict[4]) <= BALANCE_TOLERANCE:
         return None
-    eq = certified_result(lean.result, v_phys, model, *fitted)
-    t = mark("result object (certified_result)", t)
-    acc["sum of the copy's stages"] = acc.get("sum of the copy's stages", 0) + t - t0
+    it, nb, n_forces, n_clamps = int(head[1]), int(head[2]), int(head[3]), int(head[4])
+    mark("its front read (one tolist), the verdict")
+    if it:
+        features = positioned(features, slots, front[front_at:])
+    mark("solved features (positioned)")
+    model_at = front_at + n
+    out_at = model_at + lean.n_actuators
+    m = nb - 1
+    k = out_at + call.WARM_HEADER + 2 * n
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (res[k:y_at], res[y_at:m_at].reshape(5, m), res[m_at:rest_at].reshape(3, m))
+    clamps_at = rest_at + 2 * n_forces
+    rows = (res, clamps_at, n_clamps, res[clamps_at + 5 * n_clamps :], int(verdict[5]),
+            int(verdict[6]))
+    parts = (pieces, head[6], None if n_forces == 0 else verdict[2], verdict[3], verdict[4],
+             rows)
+    model = res[model_at:out_at]
+    mark("pieces, model voltages, lazy rows (views)")
+    eq = certified_result(lean.result, v_phys, model, features, it, parts)
+    mark("result object (certified_result)")
     return eq
 
 
@@ -85,26 +108,25 @@ def main() -> None:
         if isinstance(got, Equilibrium):
             assert got.topology == want.topology
             assert got.pieces[1].tobytes() == want.pieces[1].tobytes()
+            assert got.model_voltages.tobytes() == want.model_voltages.tobytes()
             good.append((v, initial))
-    acc: dict[str, int] = {}
-    whole = 0
+    acc: dict[str, list[int]] = {}
+    whole = []
     for _ in range(args.rounds):
         for v, initial in good:
             lean_copy(prepared, v, initial, acc)
-        t0 = STAMP()
-        for v, initial in good:
+            t0 = time.process_time_ns()
             prepared.solve(v, initial=initial)
-        whole += STAMP() - t0
-    stamps = {}
-    for _ in range(args.rounds * len(good)):
-        t0 = STAMP()
-        stamps["x"] = stamps.get("x", 0) + STAMP() - t0
-    count = args.rounds * len(good)
-    print(f"lean path in place, {len(good)} ramp steps x {args.rounds} rounds (process time)")
-    print(f"  {'whole Prepared.solve (interleaved)':52s} {whole / count / 1e3:7.1f} us")
+            whole.append(time.process_time_ns() - t0)
+    print(f"lean path in place, {len(good)} ramp steps x {args.rounds} rounds "
+          "(medians; the whole solve in process time)")
+    print(f"  {'whole Prepared.solve (interleaved)':52s} {np.median(whole) / 1e3:7.1f} us")
+    total = 0.0
     for name, ns in acc.items():
-        print(f"  {name:52s} {ns / count / 1e3:7.1f} us")
-    print(f"  {'one stamp (in every row)':52s} {stamps['x'] / count / 1e3:7.1f} us")
+        us = float(np.median(ns)) / 1e3
+        total += us
+        print(f"  {name:52s} {us:7.1f} us")
+    print(f"  {'sum of the stage medians':52s} {total:7.1f} us")
 
 
 if __name__ == "__main__":
