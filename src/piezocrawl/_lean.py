@@ -30,7 +30,11 @@ alone in a loop: in a solve it runs from cold caches), numba's dispatch a micros
 or two, and the rest Python in a dozen stages of 3-15 % each, none dominant: the
 voltages' conversion and check, the warm starts' distances, the piece curvatures and
 moment check, the normal-form test, the table copy, the topology packed and unpacked,
-new features, the result object.
+new features, the result object. After the compiled call took them in (stop 24), in
+place again (bench/warm_lines.py, perf_counter_ns, medians, load ~9 on 2 cores, ~85 us a
+solve): the kernel with its dispatch 43 %, the topology packed 14 %, the first start 9 %,
+the moved features 8 %, the result object 7 %, the kernel's array read 7 %, the views
+of the pieces 6 %, the voltages as an array 5 %.
 """
 
 from __future__ import annotations
