@@ -61,8 +61,10 @@ def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypat
             return real(*args)
         return count
 
-    for name in ("solve_certified", "solve_lean"):  # the full path's and the lean one
-        monkeypatch.setattr(_beam._WARM, name, counting(getattr(_beam._WARM, name)))
+    from piezocrawl import _lean_call
+
+    monkeypatch.setattr(_beam._WARM, "solve_certified", counting(_beam._WARM.solve_certified))
+    monkeypatch.setattr(_lean_call, "solve_lean_one", counting(_lean_call.solve_lean_one))
     eq = solve(paper, v, initial=start)
     assert len(calls) == 1
     assert eq.success and eq.topologies_tried > 1
@@ -174,8 +176,10 @@ def test_a_later_warm_start_that_fits_spares_the_search(clamp, monkeypatch):
     v = [300.0, 300.0, 990.0, 300.0, 300.0]
     cold = solve(paper, v, clamp=clamp)
     calls, searches = [], []
-    real_lean, real_search = _beam._WARM.solve_lean, solver_module._search_starts
-    monkeypatch.setattr(_beam._WARM, "solve_lean", lambda *a: calls.append(1) or real_lean(*a))
+    from piezocrawl import _lean_call
+
+    real_lean, real_search = _lean_call.solve_lean_one, solver_module._search_starts
+    monkeypatch.setattr(_lean_call, "solve_lean_one", lambda *a: calls.append(1) or real_lean(*a))
     monkeypatch.setattr(solver_module, "_search_starts",
                         lambda *a: searches.append(1) or real_search(*a))
     eq = solve(paper, v, clamp=clamp, initial=[[Feature(POINT, 0.05, 0.05)], near])
@@ -185,3 +189,22 @@ def test_a_later_warm_start_that_fits_spares_the_search(clamp, monkeypatch):
     for a, b in zip(eq.contacts, cold.contacts, strict=True):
         assert abs(a.x_start - b.x_start) <= 1e-12 and abs(a.x_end - b.x_end) <= 1e-12
         assert abs(a.force - b.force) <= 1e-12 * paper.total_mass * 9.8
+
+
+def test_positioned_features_are_set_positions_ones():
+    """``_lean.positioned`` against the features written out by hand (a point, a flat
+    with both edges free, a flat from the end, a tip): equal, hashed alike, the same
+    class and fields in the same order, frozen."""
+    features = [Feature(TIP, -0.25, -0.25), Feature(POINT, -0.1, -0.1),
+                Feature(FLAT, 0.0, 0.05), Feature(FLAT, 0.2, 0.25)]
+    slots = [(1, 0), (2, 0), (2, 1), (3, 0)]
+    z = [-0.11, 0.001, 0.052, 0.21]
+    want = [Feature(TIP, -0.25, -0.25), Feature(POINT, -0.11, -0.11),
+            Feature(FLAT, 0.001, 0.052), Feature(FLAT, 0.21, 0.25)]
+    got = _lean.positioned(features, slots, z)
+    assert got == want and [hash(f) for f in got] == [hash(f) for f in want]
+    assert got[0] is features[0] and features[1] == Feature(POINT, -0.1, -0.1)
+    for f, w in zip(got, want, strict=True):
+        assert type(f) is Feature and vars(f) == vars(w) and list(vars(f)) == ["kind", "a", "b"]
+        with pytest.raises(AttributeError):
+            f.a = 0.0
