@@ -93,6 +93,7 @@ def timed_parts(spent: dict, counts: dict):
     inc0 = CoulombStickSlip.increment
     hp0 = Equilibrium.horizontal_position
     hd0 = friction_rules.shape_slips
+    fu0 = friction_rules._fused_increment
 
     def solve(ramp, v, initial):
         t0 = time.process_time()
@@ -122,6 +123,13 @@ def timed_parts(spent: dict, counts: dict):
         counts["shape slips"] += 1
         return out
 
+    def fused(rule, prev, eq, held_at):
+        t0 = time.process_time()
+        out = fu0(rule, prev, eq, held_at)
+        spent["fused increment"] += time.process_time() - t0
+        counts["fused increment"] += 1
+        return out
+
     def horizontal_position(self, s):
         t0 = time.process_time()
         out = hp0(self, s)
@@ -133,6 +141,7 @@ def timed_parts(spent: dict, counts: dict):
     CoulombStickSlip.increment = increment
     Equilibrium.horizontal_position = horizontal_position
     friction_rules.shape_slips = shape_slips
+    friction_rules._fused_increment = fused
     try:
         yield
     finally:
@@ -140,6 +149,7 @@ def timed_parts(spent: dict, counts: dict):
         CoulombStickSlip.increment = inc0
         Equilibrium.horizontal_position = hp0
         friction_rules.shape_slips = hd0
+        friction_rules._fused_increment = fu0
 
 
 CHILD = """
@@ -243,11 +253,17 @@ def main() -> None:
         f"  {'horizontal_position':24s} {ms_hp:7.1f} ms  ({n_hp:.0f} calls; partly inside the "
         "friction increments)"
     )
+    n_fu = counts["fused increment"] / args.repeat
+    ms_fu = spent["fused increment"] / args.repeat * 1e3
+    print(
+        f"  {'fused increment':24s} {ms_fu:7.1f} ms  ({n_fu:.0f} calls, inside the friction "
+        "increments: the one compiled call and its Python, friction_rules._fused_increment)"
+    )
     n_hd = counts["shape slips"] / args.repeat
     ms_hd = spent["shape slips"] / args.repeat * 1e3
     print(
         f"  {'shape slips':24s} {ms_hd:7.1f} ms  ({n_hd:.0f} calls, inside the friction "
-        "increments: friction_rules.shape_slips, with each new shape's projection table)"
+        "increments where not fused: friction_rules.shape_slips)"
     )
     print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
 

@@ -49,6 +49,7 @@ def gait_increments():
         return real(d, normal, mu_k, mu_s, push, held, at_rest, representative)
 
     friction_rules._stick_slip = kept
+    fused = friction_rules.set_fused_increment(False)  # the stage by stage path calls it
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -59,6 +60,7 @@ def gait_increments():
                                   mu=0.3, cycles=2, substeps=8, tolerance=None)
     finally:
         friction_rules._stick_slip = real
+        friction_rules.set_fused_increment(fused)
     return seen
 
 

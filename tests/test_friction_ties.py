@@ -247,7 +247,8 @@ def test_the_last_bits_of_the_shape_slips_decide_no_friction_increment(monkeypat
     for variant in (blas, up, scaled):
         monkeypatch.setattr(friction_rules, "shape_slips", variant)
         for rule, k, prev, eq, held_at, at_rest, inc in seen:
-            again = rule.increment(k, prev, eq, held_at, at_rest)
+            # stage by stage: the fused increment computes its slips in its kernel
+            again = rule.reference_increment(k, prev, eq, held_at, at_rest)
             assert (again.tie, again.lets_go, again.held_at) == (inc.tie, inc.lets_go, inc.held_at)
             scale = float(np.max(np.abs(inc.shape_slips), initial=0.0))
             assert abs(again.shift - inc.shift) <= 1e-14 * scale + 1e-21

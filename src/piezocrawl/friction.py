@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _beam
+from ._beam import certified_rows
 from ._cache import ObjectCache
 from .equilibrium import BALANCE_TOLERANCE, ON_BOUNDARY, Equilibrium, strip_weight
 from .errors import ConfigError
@@ -143,12 +144,12 @@ def contact_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.
     pieces (each carries the ground force on it at its middle) plus its two edge
     point forces.
     """
-    if _beam.compiled() and not _pressed(eq):
+    if _beam.compiled() and not pressed(eq):
         return sample_points(eq, per_flat)[:2]
     return python_samples(eq, per_flat)
 
 
-def _pressed(eq: Equilibrium) -> bool:
+def pressed(eq: Equilibrium) -> bool:
     """Whether ``eq``'s ground force is not the rigid ground's (a Winkler foundation's
     pressure k (-y)^+, which its own ``forces_on`` integrates), so that a flat piece
     does not carry its strip weight q g."""
@@ -168,7 +169,7 @@ def python_samples(eq: Equilibrium, per_flat: int = 8) -> tuple[np.ndarray, np.n
         if c.kind == "flat":
             edges = _even_edges(c.x_start, c.x_end, per_flat)
             s += [0.5 * (b + a) for a, b in zip(edges[:-1], edges[1:], strict=True)]
-            if _pressed(eq):  # the pressure on each piece; no point forces at the edges
+            if pressed(eq):  # the pressure on each piece; no point forces at the edges
                 n += [*eq.forces_on(edges).tolist(), *c.edge_forces]
                 s += [c.x_start, c.x_end]
                 continue
@@ -206,7 +207,7 @@ def sample_points(eq: Equilibrium, per_flat: int = 8):
     rows = [(float(c.kind == "flat"), c.x_start, c.x_end, c.force, *c.edge_forces)
             for c in contacts]
     size = sum(per_flat + 2 if r[0] else 1 for r in rows)
-    if not _beam.compiled() or _pressed(eq):
+    if not _beam.compiled() or pressed(eq):
         s, n = python_samples(eq, per_flat)
         owner = [k for k, r in enumerate(rows) for _ in range(per_flat + 2 if r[0] else 1)]
         inner = [j < per_flat or not r[0] for r in rows for j in range(per_flat + 2 if r[0] else 1)]
@@ -214,15 +215,43 @@ def sample_points(eq: Equilibrium, per_flat: int = 8):
     global _KERNEL
     if _KERNEL is None:  # imported on first use: numba only where the solver compiles
         from . import _friction_kernel as _KERNEL
-    table = eq.robot.table
-    spans = _SPANS.get(eq.robot, "spans", lambda: np.array(table.piece_spans, float).reshape(-1, 3))
     s, n = np.empty(size), np.empty(size)
     owner, inner = np.empty(size, dtype=np.int64), np.empty(size, dtype=bool)
     forces = np.array(eq.point_forces(), dtype=float).reshape(-1, 2)
     lo, hi = eq.x_range
-    _KERNEL.samples(np.array(rows, dtype=float).reshape(-1, 6), forces, spans, float(eq.g),
-                    lo, hi, ON_BOUNDARY, per_flat, s, n, owner, inner)
+    _KERNEL.samples(np.array(rows, dtype=float).reshape(-1, 6), forces, piece_spans(eq.robot),
+                    float(eq.g), lo, hi, ON_BOUNDARY, per_flat, s, n, owner, inner)
     return s, n, owner, inner
+
+
+def piece_spans(robot: Robot) -> np.ndarray:
+    """The robot's segment table's ``piece_spans`` (q, start, end) as an (n, 3) array, kept
+    per robot: what the compiled samples weigh the flats' pieces with."""
+    table = robot.table
+    return _SPANS.get(robot, "spans", lambda: np.array(table.piece_spans, float).reshape(-1, 3))
+
+
+_LEAN_EDGES = [0, 1, 2, 3, 5, 6]
+"""The columns of a lean result's contact rows (kind, start, end, force, distributed
+force, edge forces, force per width) that the compiled samples take."""
+
+
+def contact_arrays(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
+    """``eq``'s contacts as the compiled samples take them, (n, 6): (1.0 for a flat
+    else 0.0, x_start, x_end, force, left and right edge forces; :func:`sample_points`'
+    rows), and its point forces (x, F), (m, 2).
+
+    A lean result whose contacts are not built yet gives its kernel's rows (the floats
+    its ``contacts`` and ``point_forces`` are built from, kind code 1.0 a flat), without
+    building them: a gait's friction increment reads no more than this of the shape."""
+    lazy = eq.__dict__.get("_lazy")
+    if lazy is not None:
+        rows, _, ground = certified_rows(*lazy)
+        return np.ascontiguousarray(rows[:, _LEAN_EDGES]), ground
+    rows = [(float(c.kind == "flat"), c.x_start, c.x_end, c.force, *c.edge_forces)
+            for c in eq.contacts]
+    forces = np.array(eq.point_forces(), dtype=float).reshape(-1, 2)
+    return np.array(rows, dtype=float).reshape(-1, 6), forces
 
 
 @dataclass(frozen=True)

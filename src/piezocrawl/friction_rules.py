@@ -6,6 +6,11 @@ contact holds) or :class:`CoulombStickSlip` (static and kinetic Coulomb friction
 :func:`piezocrawl.friction.stick_slip_shift`). Given the previous and the next
 equilibrium it returns a :class:`FrictionIncrement`: the rigid shift and the slip of
 every contact sample.
+
+Why this module is long: it is one idea, what a rule makes of one increment (the
+contact points, the shape slips, the held points, the decision and what the gait keeps
+of it), stage by stage and, for the Coulomb rule, in one compiled call
+(:mod:`piezocrawl._increment_kernel`) that must give the same fields.
 """
 
 from __future__ import annotations
@@ -19,13 +24,16 @@ import numpy as np
 
 from . import _beam
 from ._cache import ObjectCache
-from .equilibrium import Equilibrium
+from .equilibrium import ON_BOUNDARY, Equilibrium
 from .friction import (
     TIE_TOLERANCE,
     FrictionSpec,
     StickSlip,
+    contact_arrays,
     friction_at,
     outermost_contact,
+    piece_spans,
+    pressed,
     sample_points,
     stick_slip_shift,
 )
@@ -326,7 +334,30 @@ class CoulombStickSlip(FrictionRule):
             out = self.kept[key] = friction_at(mu, self.robot, s, name)
         return out
 
+    @cached_property
+    def plain_coefficients(self) -> tuple[float, float] | None:
+        """(mu, mu_static) where both are one valid number (a float or an int, finite and
+        > 0, as :meth:`coefficients` takes them): the fused increment's case; else None."""
+        pair = []
+        for mu in (self.mu, self.mu_static):
+            if type(mu) not in (float, int) or not (math.isfinite(mu) and mu > 0):
+                return None
+            pair.append(float(mu))
+        return pair[0], pair[1]
+
     def increment(self, step, prev, eq, held_at=None, at_rest=False) -> FrictionIncrement:
+        if _FUSED and not at_rest and self.plain_coefficients is not None:
+            inc = _fused_increment(self, prev, eq, held_at)
+            if inc is not None:
+                return inc
+        return self.reference_increment(step, prev, eq, held_at, at_rest)
+
+    def reference_increment(self, step, prev, eq, held_at=None, at_rest=False):
+        """:meth:`increment` stage by stage: the contact samples, the shape slips, the
+        held points, the decision (:func:`stick_slip_shift`, compiled where the solver
+        runs compiled) and what the gait keeps of it. The reference of the fused
+        increment (:mod:`piezocrawl._increment_kernel`), and the path of a body at rest,
+        of friction fields and of a Winkler foundation's pressure."""
         points, d = _points_and_shape_slips(prev, eq)
         s, owner, inner = points.positions, points.owner, points.inner
         length = self.length
@@ -363,6 +394,66 @@ class CoulombStickSlip(FrictionRule):
 
 _DECIDE = None
 """:func:`piezocrawl._stick_slip_kernel.decide`, once imported."""
+_FUSED = True
+"""Whether :meth:`CoulombStickSlip.increment` runs in one compiled call where it can
+(:func:`set_fused_increment`)."""
+_INCREMENT = None
+""":func:`piezocrawl._increment_kernel.increment`, once imported."""
+_NO_POSITIONS = np.empty(0)
+
+
+def set_fused_increment(enabled: bool) -> bool:
+    """Run a Coulomb increment in one compiled call (True, the default) where the solver
+    runs compiled, the body has moved, both coefficients are one number and the ground
+    is rigid; else (False) stage by stage (:meth:`CoulombStickSlip.reference_increment`,
+    the reference). Returns the previous setting. Both give the same bits
+    (``tests/test_increment_kernel.py``)."""
+    global _FUSED
+    previous = _FUSED
+    _FUSED = bool(enabled)
+    return previous
+
+
+def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium, held_at):
+    """:meth:`CoulombStickSlip.reference_increment` of a body that has moved, in one
+    compiled call (:func:`piezocrawl._increment_kernel.increment`); None where that
+    call does not apply (the solver in pure Python, a foundation's pressure, more than
+    ``_stick_slip_kernel.MAX_POINTS`` points): the caller takes the reference."""
+    global _INCREMENT
+    if not _beam.compiled() or pressed(eq):
+        return None
+    if _INCREMENT is None:  # imported on first use: numba only where the solver compiles
+        from ._increment_kernel import increment as _INCREMENT
+    old = _PROJECTIONS.get(prev, "projection", lambda: _projection(prev))
+    new = _PROJECTIONS.get(eq, "projection", lambda: _projection(eq))
+    contacts, forces = contact_arrays(eq)
+    lo, hi = eq.x_range
+    grouped, named = False, True
+    if held_at is None:
+        where = _NO_POSITIONS
+    elif isinstance(held_at, float):
+        where = np.array([held_at])
+    else:  # a group: its positions, after the mark of a representative named by order
+        grouped, named = True, held_at[0] != NAMED_BY_ORDER
+        where = np.array(held_at[1 - named :], dtype=float)
+    mu_k, mu_s = rule.plain_coefficients
+    (status, s, n, owner, inner, d, shift, sticking, row, tie, lets_go, kept_shift, positions,
+     chosen) = _INCREMENT(contacts, forces, piece_spans(eq.robot), float(eq.g), lo, hi,
+                          ON_BOUNDARY, PIECES_PER_FLAT, new.breaks, new.slope, new.deficit,
+                          old.breaks, old.slope, old.deficit, _UNIT_NODES, _UNIT_WEIGHTS,
+                          mu_k, mu_s, float(rule.push), where, grouped, named,
+                          SAME_CONTACT_FRACTION * rule.length, TIE_TOLERANCE)
+    if status != 0:
+        return None
+    now_held_at = None
+    if row >= 0:
+        kept = positions.tolist()
+        if len(kept) == 1:
+            now_held_at = kept[0]
+        else:
+            now_held_at = tuple(kept) if chosen else (NAMED_BY_ORDER, *kept)
+    points = ContactPoints(s, n, owner, inner)
+    return FrictionIncrement(shift, d, points, now_held_at, bool(lets_go), kept_shift, bool(tie))
 
 
 def _stick_slip(d, normal, mu_k, mu_s, push: float, held, at_rest: bool, representative: bool):
