@@ -258,9 +258,8 @@ def test_shape_slips_are_the_horizontal_displacement():
     """The gait's shape slips (each shape's projection table kept for the next
     increment) against the reference, equilibrium.horizontal_displacement (each shape's
     own table), along a ramp whose contact layout changes (tips touch down, a hump
-    lifts) and back: every slip equal to its last bits (the Gauss rule's sums add node
-    after node here, by a BLAS product there), on first sight of a shape and on a
-    second (its kept table)."""
+    lifts) and back: every slip the same bits (both add the Gauss rule's sums node after
+    node), on first sight of a shape and on a second (its kept table)."""
     from piezocrawl.equilibrium import horizontal_displacement
 
     ramp = [
@@ -273,14 +272,13 @@ def test_shape_slips_are_the_horizontal_displacement():
         for before, after in zip(ramp[:-1], ramp[1:], strict=True):
             s = ContactPoints.of(after).positions
             ref = horizontal_displacement(before, after, s)
-            ulps = 1e-18 + 1e-14 * float(np.max(np.abs(ref)))
-            np.testing.assert_allclose(shape_slips(before, after, s), ref, rtol=0, atol=ulps)
+            assert shape_slips(before, after, s).tobytes() == ref.tobytes()
             # what ideal anchoring computed its feet's motion from before
             feet = s[[0, -1]]
             moved = after.horizontal_position(feet) - before.horizontal_position(feet)
-            np.testing.assert_allclose(shape_slips(before, after, feet), moved, rtol=0, atol=ulps)
+            assert shape_slips(before, after, feet).tobytes() == moved.tobytes()
             back = horizontal_displacement(after, before, s)
-            np.testing.assert_allclose(shape_slips(after, before, s), back, rtol=0, atol=ulps)
+            assert shape_slips(after, before, s).tobytes() == back.tobytes()
 
 
 # ----------------------------------------------------------------- float paths
@@ -352,11 +350,11 @@ def test_coulomb_shift_minimises_the_dissipation_over_every_candidate(contacts, 
 
 def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
     """The compiled projection kernels (_projection_kernel.table, slips) against their
-    numpy twins (the solver's pure-Python setting selects them), along
-    a ramp whose layout changes and back: every slip, and every kept projection table
-    (breakpoints, cumulative deficit, slopes), the same bits; the tables kept by one path
-    read by the other alike."""
-    from piezocrawl import _beam, friction_rules
+    numpy twins (Equilibrium.projection_table and equilibrium.horizontal_displacement,
+    which the solver's pure-Python setting selects), along a ramp whose layout changes
+    and back: every slip and every projection table (breakpoints, cumulative deficit,
+    slopes) the same bits, each table built afresh by each path."""
+    from piezocrawl import _beam
 
     ramp = [
         solve(PAPER, [300 * (1 - f), 300 * f, 1000 * f, 300 * f, 300]) for f in np.linspace(0, 1, 7)
@@ -365,15 +363,15 @@ def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
     runs = {}
     for compiled in (True, False, True):
         previous = _beam.set_compiled(compiled)
-        friction_rules._PROJECTIONS.clear()
+        for eq in ramp:
+            eq.__dict__.pop("projection_table", None)  # built again by this path
         try:
             slips, tables = [], []
             for before, after in zip(ramp[:-1], ramp[1:], strict=True):
                 s = ContactPoints.of(after).positions
                 slips.append(shape_slips(before, after, s).tobytes())
                 slips.append(shape_slips(before, after, s[[0, -1]]).tobytes())
-                t = friction_rules._PROJECTIONS.get(after, "projection", lambda: None)
-                tables.append([np.ascontiguousarray(a).tobytes() for a in vars(t).values()])
+                tables.append([np.ascontiguousarray(a).tobytes() for a in after.projection_table])
         finally:
             _beam.set_compiled(previous)
         runs.setdefault(compiled, []).append((slips, tables))

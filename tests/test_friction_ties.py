@@ -206,15 +206,16 @@ def test_motion_is_continuous_where_the_review_saw_it_flip():
 
 # ============================================================================ round-off
 def test_the_last_bits_of_the_shape_slips_decide_no_friction_increment(monkeypatch):
-    """The shape slips are summed node after node (friction_rules.shape_slips and its
-    kernel), where equilibrium.horizontal_displacement sums by a BLAS product: they
-    differ in the last bits. Every increment of a Coulomb paper cycle, its exact ties
+    """The shape slips are summed node after node (friction_rules.shape_slips, its
+    kernel and equilibrium.horizontal_displacement), where a BLAS product (what the
+    horizontal positions summed by before) adds in another order: they differ in the
+    last bits. Every increment of a Coulomb paper cycle, its exact ties
     (the symmetric states: W/2 on each foot) among them, decides the same with the BLAS
     sums and with slips pushed by ~10 ulps either way: the same sticking point, event
     and tie flag, and the shift moved by round-off only. The tie band is in the forces
     (1e-9 of mu W) and a slip's group in 1e-9 of the largest slip, both far above."""
     from piezocrawl import _ramp, friction_rules
-    from piezocrawl.equilibrium import horizontal_displacement
+    from piezocrawl.friction_rules import _UNIT_NODES, _UNIT_WEIGHTS
 
     robot = load_robot("paper")
     seen = []
@@ -234,8 +235,21 @@ def test_the_last_bits_of_the_shape_slips_decide_no_friction_increment(monkeypat
     assert res.tie_decisions > 0 and sum(e[-1].tie for e in seen) == res.tie_decisions
     ours = friction_rules.shape_slips
 
+    def deficits(slope, widths):  # the Gauss rule's weighted sums by a BLAS product
+        x = widths[:, None] * _UNIT_NODES
+        yp = ((slope[:, :1] * x + slope[:, 1:2]) * x + slope[:, 2:3]) * x + slope[:, 3:4]
+        r = np.sqrt(1 + yp * yp)
+        return widths * ((yp * yp / (r * (1 + r))) @ _UNIT_WEIGHTS)
+
     def blas(before, after, s):
-        return horizontal_displacement(before, after, s)
+        x = np.append(s, 0.0)
+        d = []
+        for eq in (after, before):
+            br, _, slope = eq.projection_table
+            cum = np.concatenate([[0.0], np.cumsum(deficits(slope, np.diff(br)))])
+            k = np.searchsorted(br[1:-1], x, side="right")
+            d.append(cum[k] + deficits(slope[k], x - br[k]))
+        return (s - (d[0][:-1] - d[0][-1])) - (s - (d[1][:-1] - d[1][-1]))
 
     def up(before, after, s):
         d = ours(before, after, s)

@@ -176,11 +176,11 @@ def test_friction_fields_and_too_many_points_take_the_reference_path():
     flats = 13
     assert flats * (friction_rules.PIECES_PER_FLAT + 2) > MAX_POINTS
     edges = np.linspace(-0.25, 0.25, 2 * flats + 1)
-    contacts = np.array([[1.0, edges[2 * c], edges[2 * c + 1], 1.0, 0.1, 0.1]
+    contacts = np.array([[1.0, edges[2 * c], edges[2 * c + 1], 1.0, 0.8, 0.1, 0.1, 1.0]
                          for c in range(flats)])
     table = (np.array([-0.25, 0.25]), np.zeros((1, 4)), np.zeros(2))
     out = K.increment(contacts, np.zeros((0, 2)), np.array([[1.0, -0.25, 0.25]]), 9.8,
                       -0.25, 0.25, 1e-12, friction_rules.PIECES_PER_FLAT, *table, *table,
                       friction_rules._UNIT_NODES, friction_rules._UNIT_WEIGHTS, 0.3, 0.3,
                       0.0, np.empty(0), False, True, 0.025, 1e-9)
-    assert out[0] == K.TOO_MANY and out[1].size == flats * 10
+    assert out[0] == K.TOO_MANY and out[1].shape == (3, flats * 10)

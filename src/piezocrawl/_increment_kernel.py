@@ -88,28 +88,37 @@ def increment(contacts, forces, spans, g, lo, hi, eps, per_flat,
               tie_tolerance):
     """One friction increment from the old shape's table to the new shape's contacts.
 
-    ``contacts`` (kind code, x_start, x_end, force, left and right edge forces),
-    ``forces``, ``spans``, ``g``, ``lo``, ``hi``, ``eps``, ``per_flat``: as
+    ``contacts``: a lean result's contact rows (kind code, x_start, x_end, force,
+    distributed force, left and right edge forces, force per width;
+    :func:`piezocrawl.friction.contact_arrays`); ``forces``, ``spans``, ``g``, ``lo``,
+    ``hi``, ``eps``, ``per_flat``: as
     :func:`~piezocrawl._friction_kernel.samples` takes them; the two shapes' projection
     tables (breaks, slope, deficit) and the Gauss rule as
     :func:`~piezocrawl._projection_kernel.slips` takes them. ``held_at``: the
     remembered positions of the contacts that stuck (empty: none;
     ``grouped``: a group, ``named`` False if its representative was named by order).
 
-    Returns (status, s, n, owner, inner, shape slips, shift, sticking, held row, tie,
-    lets go, kept shift, sticking positions, chosen); status 0, or :data:`TOO_MANY`
-    (then only the samples are filled).
+    Returns (status, points (3, m): s, n and the shape slips, owner, inner, shift, held
+    row, tie, lets go, kept shift, sticking positions, chosen); status 0, or
+    :data:`TOO_MANY` (then only s, n, owner and inner are filled). The samples' values
+    share one array: each array handed back to Python costs numba a dtype unpickled.
     """
+    rows6 = np.empty((contacts.shape[0], 6))  # the samples' columns of the lean rows
+    for c in range(contacts.shape[0]):
+        for j in range(4):
+            rows6[c, j] = contacts[c, j]
+        rows6[c, 4], rows6[c, 5] = contacts[c, 5], contacts[c, 6]
+    contacts = rows6
     m = sample_count(contacts, per_flat)
-    s, n = np.empty(m), np.empty(m)
+    points = np.empty((3, m))
+    s, n = points[0], points[1]
     owner, inner = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.bool_)
     samples(contacts, forces, spans, g, lo, hi, eps, per_flat, s, n, owner, inner)
-    nothing = np.zeros(m, dtype=np.bool_)
     if m > MAX_POINTS:
-        return (TOO_MANY, s, n, owner, inner, np.empty(m), 0.0, nothing, -1, False, False,
-                0.0, np.empty(0), True)
-    d = slips(s, new_breaks, new_slope, new_deficit, old_breaks, old_slope, old_deficit, nodes,
-              weights)
+        return (TOO_MANY, points, owner, inner, 0.0, -1, False, False, 0.0, np.empty(0), True)
+    d = points[2]
+    d[:] = slips(s, new_breaks, new_slope, new_deficit, old_breaks, old_slope, old_deficit,
+                 nodes, weights)
     # the points standing for the contacts that stuck before (friction_rules' increment)
     rows = np.empty(held_at.shape[0], dtype=np.int64)
     n_rows = 0
@@ -135,8 +144,7 @@ def increment(contacts, forces, spans, g, lo, hi, eps, per_flat,
     moved_on = held < 0 or row < 0 or owner[row] != owner[held]
     lets_go = held_at.shape[0] > 0 and not kept and moved_on
     kept_shift = -d[held] if held >= 0 else shift
-    return (0, s, n, owner, inner, d, shift, sticking, row, tie, lets_go, kept_shift,
-            positions, chosen)
+    return (0, points, owner, inner, shift, row, tie, lets_go, kept_shift, positions, chosen)
 
 
 __all__ = ["FLAT_CODE", "TOO_MANY", "increment"]

@@ -4,12 +4,14 @@
 cumulative deficit ``int (1 - cos(atan y'))`` at its breakpoints) and :func:`slips` the
 motion of material points between two shapes' tables: what
 :func:`piezocrawl.friction_rules.shape_slips` asks at every substep of a gait, one
-compiled call each. Its Python twins, ``friction_rules._numpy_table`` and
-``friction_rules._numpy_slips``, are the same operations in the same order
-(``tests/test_friction.py`` compares the bits), including the Gauss rule's weighted sum,
-which both add node after node (:func:`_deficit`): a BLAS product adds in an order a
-loop cannot follow, and differs from this in the last bits only (a relative 1e-16 of a
-deficit, far inside the friction tie tolerance; ``tests/test_friction_ties.py``).
+compiled call each. Its numpy twins, :attr:`piezocrawl.equilibrium.Equilibrium.projection_table`
+(which calls :func:`table` where the solver runs compiled) and
+:func:`piezocrawl.equilibrium.horizontal_displacement`, are the same operations in the
+same order (``tests/test_friction.py`` compares the bits), including the Gauss rule's
+weighted sum, which both add node after node (:func:`_deficit`): a BLAS product adds in
+an order a loop cannot follow, and differs from this in the last bits only (a relative
+1e-16 of a deficit, far inside the friction tie tolerance;
+``tests/test_friction_ties.py``).
 """
 
 from __future__ import annotations

@@ -508,11 +508,23 @@ class Equilibrium:
         cos(atan y')) dx from the left end to each (m), and y' of every piece as a
         cubic in x - breaks[k] ((n, 4), highest power first), from the quartics'
         coefficients (``shape.derivative()``'s, without building it: the gait asks for
-        horizontal positions at every substep)."""
-        br = self.pieces[0]
+        horizontal positions at every substep). Each piece's Gauss sum is added node
+        after node and the pieces in order: where the solver runs compiled, in one
+        compiled call (:func:`piezocrawl._projection_kernel.table`, the same bits), which
+        a gait's friction increments read their shape slips from."""
+        from . import _beam  # (the module's import names its parts only)
+
+        br = np.ascontiguousarray(self.pieces[0], dtype=float)
+        if _beam.compiled():
+            from ._projection_kernel import table
+
+            yc = self.pieces[1]  # quartics as they are (a solve's): no padded copy
+            if not (yc.shape[0] == 5 and yc.dtype == float and yc.flags.c_contiguous):
+                yc = np.ascontiguousarray(self._quartic_coefficients, dtype=float)
+            slope, deficit = table(br, yc, _UNIT_NODES, _UNIT_WEIGHTS)
+            return br, deficit, slope
         slope = self._slope_coefficients
-        widths = np.diff(br)
-        return br, np.concatenate([[0.0], np.cumsum(_deficits(slope, widths))]), slope
+        return br, np.concatenate([[0.0], np.cumsum(_deficits(slope, np.diff(br)))]), slope
 
     @cached_property
     def _slope_coefficients(self) -> np.ndarray:
@@ -1153,13 +1165,21 @@ def _deficits(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """int_0^w (1 - cos(atan y'(t))) dt for each row: y' the cubic ``slope[i]`` (highest
     power first) in the local coordinate t, w = ``widths[i]`` (Gauss-Legendre, 16
     points: the integrand is smooth and, at these slopes, nearly y'^2/2, a sextic, so
-    the rule agrees with adaptive quadrature to ~1e-15 m, tests/test_solver.py)."""
+    the rule agrees with adaptive quadrature to ~1e-15 m, tests/test_solver.py). The
+    weighted sum is added node after node, as the compiled projection kernel adds it
+    (:func:`piezocrawl._projection_kernel._deficit`): a BLAS product adds in an order a
+    loop cannot follow, so horizontal positions, displacements and the gait's friction
+    increments share these bits."""
     t = widths[:, None] * _UNIT_NODES
     yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
     q = yp * yp
     # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
     r = np.sqrt(1 + q)
-    return widths * ((q / (r * (1 + r))) @ _UNIT_WEIGHTS)
+    f = q / (r * (1 + r))
+    acc = f[:, 0] * _UNIT_WEIGHTS[0]
+    for j in range(1, _UNIT_WEIGHTS.size):
+        acc = acc + f[:, j] * _UNIT_WEIGHTS[j]
+    return widths * acc
 
 
 def _piece_index(br: np.ndarray, x: np.ndarray) -> np.ndarray:

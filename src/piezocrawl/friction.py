@@ -231,27 +231,22 @@ def piece_spans(robot: Robot) -> np.ndarray:
     return _SPANS.get(robot, "spans", lambda: np.array(table.piece_spans, float).reshape(-1, 3))
 
 
-_LEAN_EDGES = [0, 1, 2, 3, 5, 6]
-"""The columns of a lean result's contact rows (kind, start, end, force, distributed
-force, edge forces, force per width) that the compiled samples take."""
-
-
 def contact_arrays(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
-    """``eq``'s contacts as the compiled samples take them, (n, 6): (1.0 for a flat
-    else 0.0, x_start, x_end, force, left and right edge forces; :func:`sample_points`'
-    rows), and its point forces (x, F), (m, 2).
+    """``eq``'s contacts as the compiled kernel rows of a lean result, (n, 8): (kind code,
+    1.0 a flat, x_start, x_end, force, distributed force, left and right edge forces,
+    force per width), and its point forces (x, F), (m, 2).
 
     A lean result whose contacts are not built yet gives its kernel's rows (the floats
-    its ``contacts`` and ``point_forces`` are built from, kind code 1.0 a flat), without
-    building them: a gait's friction increment reads no more than this of the shape."""
+    its ``contacts`` and ``point_forces`` are built from) without building them: a
+    gait's friction increment reads no more than this of the shape."""
     lazy = eq.__dict__.get("_lazy")
     if lazy is not None:
         rows, _, ground = certified_rows(*lazy)
-        return np.ascontiguousarray(rows[:, _LEAN_EDGES]), ground
-    rows = [(float(c.kind == "flat"), c.x_start, c.x_end, c.force, *c.edge_forces)
-            for c in eq.contacts]
+        return rows, ground
+    rows = [(float(c.kind == "flat"), c.x_start, c.x_end, c.force, c.distributed_force,
+             *c.edge_forces, c.force_per_width) for c in eq.contacts]
     forces = np.array(eq.point_forces(), dtype=float).reshape(-1, 2)
-    return np.array(rows, dtype=float).reshape(-1, 6), forces
+    return np.array(rows, dtype=float).reshape(-1, 8), forces
 
 
 @dataclass(frozen=True)

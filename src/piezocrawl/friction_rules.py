@@ -23,8 +23,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _beam
-from ._cache import ObjectCache
-from .equilibrium import ON_BOUNDARY, Equilibrium
+from .equilibrium import ON_BOUNDARY, Equilibrium, horizontal_displacement, new_frozen
 from .friction import (
     TIE_TOLERANCE,
     FrictionSpec,
@@ -132,76 +131,6 @@ _GAUSS16 = np.polynomial.legendre.leggauss(16)
 _UNIT_NODES, _UNIT_WEIGHTS = 0.5 * (_GAUSS16[0] + 1), 0.5 * _GAUSS16[1]
 """16 Gauss-Legendre nodes and weights on [0, 1]: the rule of
 :attr:`Equilibrium.projection_table` (the integrand is smooth and nearly y'^2/2)."""
-_SLOPE_FACTORS = np.array([[4.0], [3.0], [2.0], [1.0]])
-"""d/dt of t^4, t^3, t^2, t over their powers: a quartic's coefficients to its slope's."""
-PROJECTION_CACHE_SIZE = 64
-"""Equilibria whose projection tables :data:`_PROJECTIONS` keeps (a gait needs only the
-last one or two: each new shape is compared with the one before)."""
-_PROJECTIONS = ObjectCache(PROJECTION_CACHE_SIZE)
-"""Per equilibrium: its :class:`_Projection`, built when it is first the new shape of
-an increment and read when it is the old one in the next."""
-
-
-@dataclass(frozen=True)
-class _Projection:
-    """:attr:`Equilibrium.projection_table` with the inner breakpoints the piece lookup
-    searches: breakpoints (m), cumulative deficit at each (m), y' of each piece as a
-    cubic in x - breaks[k] ((n, 4), highest power first)."""
-
-    breaks: np.ndarray
-    inner: np.ndarray
-    deficit: np.ndarray
-    slope: np.ndarray
-
-
-def _quartics(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
-    """``eq``'s breakpoints and piece quartics (5, n), highest power first, C-ordered."""
-    br, yc = eq.pieces[0], eq.pieces[1]
-    if yc.shape[0] < 5:  # a failure's zero shape: padded to a quartic
-        yc = np.vstack([np.zeros((5 - yc.shape[0], yc.shape[1])), yc])
-    return np.ascontiguousarray(br, dtype=float), np.ascontiguousarray(yc, dtype=float)
-
-
-def _weighted(integrand: np.ndarray) -> np.ndarray:
-    """The Gauss rule's weighted sum of each row, node after node (the kernel's order,
-    :func:`piezocrawl._projection_kernel._deficit`; a BLAS product's would differ in
-    the last bits)."""
-    acc = integrand[:, 0] * _UNIT_WEIGHTS[0]
-    for j in range(1, _UNIT_WEIGHTS.size):
-        acc = acc + integrand[:, j] * _UNIT_WEIGHTS[j]
-    return acc
-
-
-def _deficit_integrals(slope: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """int_0^w (1 - cos(atan y'(t))) dt for each row (y' the cubic ``slope[i]`` in the
-    local coordinate t, w = ``widths[i]``): the Gauss rule of
-    :attr:`Equilibrium.projection_table`, its weighted sum added node after node."""
-    t = widths[:, None] * _UNIT_NODES
-    yp = ((slope[:, :1] * t + slope[:, 1:2]) * t + slope[:, 2:3]) * t + slope[:, 3:4]
-    q = yp * yp
-    # 1 - cos(atan s) = s^2 / (sqrt(1 + s^2) (1 + sqrt(1 + s^2))): no cancellation
-    r = np.sqrt(1 + q)
-    return widths * _weighted(q / (r * (1 + r)))
-
-
-def _numpy_table(br: np.ndarray, yc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`piezocrawl._projection_kernel.table` in numpy: (slopes, cumulative
-    deficit)."""
-    slope = (yc[:4] * _SLOPE_FACTORS).T
-    return slope, np.concatenate([[0.0], np.cumsum(_deficit_integrals(slope, np.diff(br)))])
-
-
-def _numpy_slips(s: np.ndarray, new: _Projection, old: _Projection) -> np.ndarray:
-    """:func:`piezocrawl._projection_kernel.slips` in numpy."""
-    x = np.append(s, 0.0)  # each shape's centre, as horizontal_position takes it
-    d = []
-    for p in (new, old):
-        k = np.searchsorted(p.inner, x, side="right")
-        d.append(p.deficit[k] + _deficit_integrals(p.slope[k], x - p.breaks[k]))
-    d_new, d_old = d
-    return (s - (d_new[:-1] - d_new[-1])) - (s - (d_old[:-1] - d_old[-1]))
-
-
 _KERNEL = None
 """:mod:`piezocrawl._projection_kernel`, once imported."""
 
@@ -217,37 +146,25 @@ def _kernel():
     return _KERNEL
 
 
-def _projection(eq: Equilibrium) -> _Projection:
-    """The projection table of ``eq``."""
-    br, yc = _quartics(eq)
-    kernel = _kernel()
-    if kernel is not None:
-        slope, deficit = kernel.table(br, yc, _UNIT_NODES, _UNIT_WEIGHTS)
-    else:
-        slope, deficit = _numpy_table(br, yc)
-    return _Projection(br, br[1:-1], deficit, slope)
-
-
 def shape_slips(before: Equilibrium, after: Equilibrium, s) -> np.ndarray:
     """How far the material points at strip positions ``s`` move horizontally from shape
-    ``before`` to ``after``, m: :func:`piezocrawl.equilibrium.horizontal_displacement`
-    (to its last bits: the Gauss rule's sums here add node after node), with each
-    shape's projection table kept for the next increment (a gait asks at every
-    substep, where the array calls cost more than their arithmetic). Each table and the
-    points run in one compiled call where the solver runs compiled
-    (:mod:`piezocrawl._projection_kernel`; its numpy twins here give the same bits).
+    ``before`` to ``after``, m: :func:`piezocrawl.equilibrium.horizontal_displacement`,
+    bit for bit, from the two shapes' :attr:`~Equilibrium.projection_table` (each kept
+    on its shape for the next increment), in one compiled call where the solver runs
+    compiled (:func:`piezocrawl._projection_kernel.slips`: a gait asks at every
+    substep, where the array calls cost more than their arithmetic).
 
     Each position is measured from its shape's centre; the piece of a point is the one
     whose left breakpoint is at or below it, the end pieces continued beyond the ends.
     """
-    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s, dtype=float)))
-    old = _PROJECTIONS.get(before, "projection", lambda: _projection(before))
-    new = _PROJECTIONS.get(after, "projection", lambda: _projection(after))
     kernel = _kernel()
     if kernel is None:
-        return _numpy_slips(s, new, old)
-    return kernel.slips(s, new.breaks, new.slope, new.deficit, old.breaks, old.slope,
-                        old.deficit, _UNIT_NODES, _UNIT_WEIGHTS)
+        return horizontal_displacement(before, after, s)
+    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s, dtype=float)))
+    old_breaks, old_deficit, old_slope = before.projection_table
+    new_breaks, new_deficit, new_slope = after.projection_table
+    return kernel.slips(s, new_breaks, new_slope, new_deficit, old_breaks, old_slope,
+                        old_deficit, _UNIT_NODES, _UNIT_WEIGHTS)
 
 
 def ideal_held_sides(raised_ends: tuple[bool, bool], passive: bool) -> tuple[str, ...]:
@@ -424,8 +341,8 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
         return None
     if _INCREMENT is None:  # imported on first use: numba only where the solver compiles
         from ._increment_kernel import increment as _INCREMENT
-    old = _PROJECTIONS.get(prev, "projection", lambda: _projection(prev))
-    new = _PROJECTIONS.get(eq, "projection", lambda: _projection(eq))
+    old_breaks, old_deficit, old_slope = prev.projection_table
+    new_breaks, new_deficit, new_slope = eq.projection_table
     contacts, forces = contact_arrays(eq)
     lo, hi = eq.x_range
     grouped, named = False, True
@@ -437,14 +354,15 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
         grouped, named = True, held_at[0] != NAMED_BY_ORDER
         where = np.array(held_at[1 - named :], dtype=float)
     mu_k, mu_s = rule.plain_coefficients
-    (status, s, n, owner, inner, d, shift, sticking, row, tie, lets_go, kept_shift, positions,
+    (status, values, owner, inner, shift, row, tie, lets_go, kept_shift, positions,
      chosen) = _INCREMENT(contacts, forces, piece_spans(eq.robot), float(eq.g), lo, hi,
-                          ON_BOUNDARY, PIECES_PER_FLAT, new.breaks, new.slope, new.deficit,
-                          old.breaks, old.slope, old.deficit, _UNIT_NODES, _UNIT_WEIGHTS,
+                          ON_BOUNDARY, PIECES_PER_FLAT, new_breaks, new_slope, new_deficit,
+                          old_breaks, old_slope, old_deficit, _UNIT_NODES, _UNIT_WEIGHTS,
                           mu_k, mu_s, float(rule.push), where, grouped, named,
                           SAME_CONTACT_FRACTION * rule.length, TIE_TOLERANCE)
     if status != 0:
         return None
+    s, n, d = values  # views of one array (the kernel's)
     now_held_at = None
     if row >= 0:
         kept = positions.tolist()
@@ -452,8 +370,12 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
             now_held_at = kept[0]
         else:
             now_held_at = tuple(kept) if chosen else (NAMED_BY_ORDER, *kept)
-    points = ContactPoints(s, n, owner, inner)
-    return FrictionIncrement(shift, d, points, now_held_at, bool(lets_go), kept_shift, bool(tie))
+    # the frozen records built at once (their __init__ sets each field through
+    # object.__setattr__: a tenth of this function's Python)
+    points = new_frozen(ContactPoints, positions=s, normal=n, owner=owner, inner=inner)
+    return new_frozen(FrictionIncrement, shift=shift, shape_slips=d, points=points,
+                      held_at=now_held_at, lets_go=bool(lets_go), kept_shift=kept_shift,
+                      tie=bool(tie))
 
 
 def _stick_slip(d, normal, mu_k, mu_s, push: float, held, at_rest: bool, representative: bool):
