@@ -129,3 +129,26 @@ def test_samples_on_a_winkler_foundation_carry_its_pressure():
             assert n.sum() == pytest.approx(weight, rel=1e-9)
             if volts[0]:
                 assert n[s < 0].sum() == pytest.approx(weight / 2, rel=1e-6)
+
+
+@pytest.mark.parametrize("direction", ["forward", "backward"])
+def test_lean_rows_are_the_contacts_they_build(direction):
+    """friction.contact_arrays and contact_middles read a lean result's kernel rows
+    without building its contacts: the same floats as the Contact objects and point
+    forces built from them afterwards (each middle 0.5 (x_start + x_end) of those)."""
+    from piezocrawl.friction import contact_arrays, contact_middles
+
+    lean = 0
+    for eq in _gait_equilibria(load_robot("paper"), direction):
+        was_lean = "_lazy" in vars(eq)
+        rows, forces = contact_arrays(eq)
+        middles = contact_middles(eq)
+        assert ("_lazy" in vars(eq)) == was_lean  # reading them built nothing
+        lean += was_lean
+        built = [[c.kind == "flat", c.x_start, c.x_end, c.force, c.distributed_force,
+                  *c.edge_forces, c.force_per_width] for c in eq.contacts]
+        # the kind code: 1.0 a flat (a lean row's 0.0 / 2.0 a point / a tip)
+        assert [[r[0] == 1.0, *r[1:]] for r in rows.tolist()] == built
+        assert forces.tolist() == [list(f) for f in eq.point_forces()]
+        assert middles == [0.5 * (c.x_start + c.x_end) for c in eq.contacts]
+    assert lean > 20

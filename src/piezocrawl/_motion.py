@@ -15,6 +15,7 @@ import numpy as np
 
 from ._gait_file import Gait
 from .equilibrium import Equilibrium
+from .friction import contact_middles
 from .friction_rules import SAME_CONTACT_FRACTION
 
 # a foot holds if it slid less than this fraction of the step's largest slip
@@ -37,7 +38,7 @@ class ContactTrack:
 
 def start_tracks(eq: Equilibrium) -> list[ContactTrack]:
     """One track per contact of ``eq``, nothing slid yet."""
-    return [ContactTrack(0.5 * (c.x_start + c.x_end)) for c in eq.contacts]
+    return [ContactTrack(x) for x in contact_middles(eq)]
 
 
 def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, length: float):
@@ -54,10 +55,8 @@ def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, leng
     by_contact: dict[int, list[float]] = {}
     for k, v in zip(np.asarray(owner).tolist(), np.asarray(slip).tolist(), strict=True):
         by_contact.setdefault(k, []).append(v)
-    pieces = [
-        (0.5 * (c.x_start + c.x_end), max(by_contact[k], key=abs))
-        for k, c in enumerate(eq.contacts)
-    ]
+    # the contacts' middles from a lean result's rows: its contacts are not built
+    pieces = [(x, max(by_contact[k], key=abs)) for k, x in enumerate(contact_middles(eq))]
     pairs = sorted(
         (abs(p[0] - t.position), i, j) for i, p in enumerate(pieces) for j, t in enumerate(alive)
     )

@@ -231,6 +231,17 @@ def piece_spans(robot: Robot) -> np.ndarray:
     return _SPANS.get(robot, "spans", lambda: np.array(table.piece_spans, float).reshape(-1, 3))
 
 
+def contact_middles(eq: Equilibrium) -> list[float]:
+    """The middle ``0.5 (x_start + x_end)`` of each of ``eq``'s contacts, m, in their
+    order, as floats: from a lean result's kernel rows without building its contacts (a
+    gait's contact tracks ask at every substep; :func:`contact_arrays`)."""
+    lazy = eq.__dict__.get("_lazy")
+    if lazy is None:
+        return [0.5 * (c.x_start + c.x_end) for c in eq.contacts]
+    rows = certified_rows(*lazy)[0]
+    return [0.5 * (a + b) for a, b in zip(rows[:, 1].tolist(), rows[:, 2].tolist(), strict=True)]
+
+
 def contact_arrays(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
     """``eq``'s contacts as the compiled kernel rows of a lean result, (n, 8): (kind code,
     1.0 a flat, x_start, x_end, force, distributed force, left and right edge forces,
