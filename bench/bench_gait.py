@@ -48,6 +48,18 @@ are searches (~2.5 ms each here) whose first warm start did not fit: they, not t
 Python around ``Prepared.solve``, make the kept solves' mean exceed a warm solve's.
 Since then the solver tries the other warm starts before searching: 19 searches a cycle
 instead of 25 (0.91-0.96 x the cycle).
+
+Measured on the gait branch against main at 061dfd6 (load 6-11 on 2 cores, 7
+interleaved runs): the friction increment in one compiled call
+(``_increment_kernel``, "fused increment" in the breakdown) 0.887 of main (4 x 20) and
+0.890 (default ramp), the same motion per cycle to 12 digits; friction increments 30.0
+-> 15.3 ms per cycle (117 calls), of which the compiled call and its Python ~14 ms. With
+the projection tables on the shapes and the contact tracks read off the lean rows, the
+branch's last runs gave 0.75-0.96 of main (the final one 0.878 and 0.895, load ~8): on
+that machine the ratios scatter by +-0.07 between runs. What is left per cycle: the
+solves (~45 ms: 93 kept layouts at ~150-190 us, 18 layout changes at ~1.7 ms) and the
+rest of the loop (~25 ms: ``_ramp``'s Fractions, caches and records, the tracks, and
+``simulate_gait``'s own cold rest solve).
 """
 
 from __future__ import annotations
