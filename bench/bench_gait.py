@@ -48,6 +48,18 @@ are searches (~2.5 ms each here) whose first warm start did not fit: they, not t
 Python around ``Prepared.solve``, make the kept solves' mean exceed a warm solve's.
 Since then the solver tries the other warm starts before searching: 19 searches a cycle
 instead of 25 (0.91-0.96 x the cycle).
+
+Measured on the gait branch against main at 061dfd6 (load 6-11 on 2 cores, 7
+interleaved runs): the friction increment in one compiled call
+(``_increment_kernel``, "fused increment" in the breakdown) 0.887 of main (4 x 20) and
+0.890 (default ramp), the same motion per cycle to 12 digits; friction increments 30.0
+-> 15.3 ms per cycle (117 calls), of which the compiled call and its Python ~14 ms. With
+the projection tables on the shapes and the contact tracks read off the lean rows, the
+branch's last runs gave 0.75-0.96 of main (the final one 0.878 and 0.895, load ~8): on
+that machine the ratios scatter by +-0.07 between runs. What is left per cycle: the
+solves (~45 ms: 93 kept layouts at ~150-190 us, 18 layout changes at ~1.7 ms) and the
+rest of the loop (~25 ms: ``_ramp``'s Fractions, caches and records, the tracks, and
+``simulate_gait``'s own cold rest solve).
 """
 
 from __future__ import annotations
@@ -93,6 +105,7 @@ def timed_parts(spent: dict, counts: dict):
     inc0 = CoulombStickSlip.increment
     hp0 = Equilibrium.horizontal_position
     hd0 = friction_rules.shape_slips
+    fu0 = friction_rules._fused_increment
 
     def solve(ramp, v, initial):
         t0 = time.process_time()
@@ -122,6 +135,13 @@ def timed_parts(spent: dict, counts: dict):
         counts["shape slips"] += 1
         return out
 
+    def fused(rule, prev, eq, held_at):
+        t0 = time.process_time()
+        out = fu0(rule, prev, eq, held_at)
+        spent["fused increment"] += time.process_time() - t0
+        counts["fused increment"] += 1
+        return out
+
     def horizontal_position(self, s):
         t0 = time.process_time()
         out = hp0(self, s)
@@ -133,6 +153,7 @@ def timed_parts(spent: dict, counts: dict):
     CoulombStickSlip.increment = increment
     Equilibrium.horizontal_position = horizontal_position
     friction_rules.shape_slips = shape_slips
+    friction_rules._fused_increment = fused
     try:
         yield
     finally:
@@ -140,6 +161,7 @@ def timed_parts(spent: dict, counts: dict):
         CoulombStickSlip.increment = inc0
         Equilibrium.horizontal_position = hp0
         friction_rules.shape_slips = hd0
+        friction_rules._fused_increment = fu0
 
 
 CHILD = """
@@ -243,11 +265,17 @@ def main() -> None:
         f"  {'horizontal_position':24s} {ms_hp:7.1f} ms  ({n_hp:.0f} calls; partly inside the "
         "friction increments)"
     )
+    n_fu = counts["fused increment"] / args.repeat
+    ms_fu = spent["fused increment"] / args.repeat * 1e3
+    print(
+        f"  {'fused increment':24s} {ms_fu:7.1f} ms  ({n_fu:.0f} calls, inside the friction "
+        "increments: the one compiled call and its Python, friction_rules._fused_increment)"
+    )
     n_hd = counts["shape slips"] / args.repeat
     ms_hd = spent["shape slips"] / args.repeat * 1e3
     print(
         f"  {'shape slips':24s} {ms_hd:7.1f} ms  ({n_hd:.0f} calls, inside the friction "
-        "increments: friction_rules.shape_slips, with each new shape's projection table)"
+        "increments where not fused: friction_rules.shape_slips)"
     )
     print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
 
