@@ -548,3 +548,91 @@ def test_a_contact_run_the_junction_bump_swallows_is_two_touch_points():
     feats = topology_from_qp(tab, qp, False, False, tol)
     assert [(f.kind, f.a) for f in feats] == [("point", nodes[4]), ("point", nodes[6])]
     assert nodes[4] == pytest.approx(-0.02) and nodes[6] == pytest.approx(0.02)
+
+
+# --------------------------------------------------------------------------- near-flat strips
+NEAR_FLAT_SETS = [([2, 0, -3, 0, 2], []), ([1, 1, 1, 1, 1], []),
+                  ([3, 0, 0, 0, 3], [(-0.25, 0.005), (0.25, 0.005)]), ([0, 2, 0, -2, 0], [])]
+
+
+def _near_flat_qp(robot, volts, masses, clamp_left=False, clamp_right=False):
+    from piezocrawl._problem import setup
+
+    p = setup(robot, volts, None, masses, None, None, False)
+    h = p.tol.length / 50
+    return p, solve_qp(p.tab, clamp_left, clamp_right, h), h
+
+
+@pytest.mark.parametrize("volts, masses", NEAR_FLAT_SETS)
+def test_a_near_flat_qp_reads_clarabels_answer_only_on_demand(paper, volts, masses):
+    """A strip of a few volts lies within a micrometre of the ground: the first QP keeps
+    the banded answer for the proposal and Clarabel's (the path these QPs took before)
+    unsolved until read. Read, its heights and forces are bit for bit those of the same
+    QP solved by Clarabel alone (``banded=False``: the same linear term, the same kept
+    solver). Its proposal needs no force-weighted touch point here, so it is read from
+    the banded answer without solving Clarabel's, and it is the very list Clarabel's
+    answer gives."""
+    from piezocrawl._proposal import _features, topology_from_qp
+    from piezocrawl._qp import NEAR_FLAT_HEIGHT, NearFlatQP
+
+    p, qp, h = _near_flat_qp(paper, volts, masses)
+    assert isinstance(qp, NearFlatQP)
+    assert 0 < qp.banded_y.max() < NEAR_FLAT_HEIGHT
+    feats = topology_from_qp(p.tab, qp, False, False, p.tol)
+    assert qp.method == "banded"  # Clarabel was not asked
+    ref = solve_qp(p.tab, False, False, h, banded=False)
+    assert np.array_equal(qp.y, ref.y) and np.array_equal(qp.force, ref.force)
+    assert qp.method == "clarabel"
+    assert feats == _features(p.tab, ref.nodes, ref.y, ref.force, False, False, p.tol)[0]
+
+
+def test_a_near_flat_touch_point_at_two_nodes_reads_clarabels_answer():
+    """Where the proposal places a touch point at two nodes' force-weighted mean (regression
+    configuration 222: the packaged paper robot, clamped right, 75 nm high), the
+    banded and Clarabel answers put it a few nm apart, and Newton's certified digits
+    follow the start: the proposal is read from Clarabel's answer there, the list
+    Clarabel alone proposes, bit for bit."""
+    import json
+    from pathlib import Path
+
+    from beam_checks import regression_recorder
+    from piezocrawl._proposal import _features, topology_from_qp
+    from piezocrawl._qp import NearFlatQP
+
+    rec = regression_recorder()
+    record = json.loads((Path(__file__).parent / "data" / "regression.json").read_text())
+    cfg = record["configurations"][222]
+    robot = rec.robot_for(cfg["robot"], record["custom_robots"])
+    assert cfg["clamp"] == "right" and not cfg["masses"]
+    p, qp, h = _near_flat_qp(robot, cfg["voltages"], [], clamp_right=True)
+    assert isinstance(qp, NearFlatQP)
+    banded, weighted = _features(p.tab, qp.nodes, qp.banded_y, qp.banded_force,
+                                 False, True, p.tol)
+    assert weighted and any(f.kind == "point" for f in banded)
+    feats = topology_from_qp(p.tab, qp, False, True, p.tol)
+    assert qp.method == "clarabel"
+    ref = solve_qp(p.tab, False, True, h, banded=False)
+    assert feats == _features(p.tab, ref.nodes, ref.y, ref.force, False, True, p.tol)[0]
+    assert feats != banded  # the point moved: why Clarabel's answer is read there
+
+
+@pytest.mark.parametrize("volts, masses", NEAR_FLAT_SETS)
+def test_a_near_flat_strip_certifies_as_from_clarabels_proposal(paper, volts, masses,
+                                                                monkeypatch):
+    """The whole solve of a near-flat strip from the banded proposal against the solve
+    from Clarabel's (the proposal made to read Clarabel's answer, as before the banded
+    reading): both certified, the same contacts, heights and forces bit for bit."""
+    import piezocrawl._proposal as proposal
+
+    now = solve(paper, volts, masses=masses)
+
+    class Never:  # no result is a NearFlatQP: the proposal reads .y and .force
+        pass
+
+    monkeypatch.setattr(proposal, "NearFlatQP", Never)
+    before = solve(paper, volts, masses=masses)
+    assert now.success and before.success
+    assert [(c.kind, c.x_start, c.x_end, c.force) for c in now.contacts] == \
+        [(c.kind, c.x_start, c.x_end, c.force) for c in before.contacts]
+    x = now.grid(201)
+    assert np.array_equal(now.height(x), before.height(x))

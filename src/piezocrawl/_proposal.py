@@ -15,7 +15,7 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
-from ._qp import QPResult
+from ._qp import NearFlatQP, QPResult
 from ._tolerances import Tolerances
 from ._topology import bump_half_width, detach_free_end
 
@@ -28,32 +28,47 @@ def topology_from_qp(
     A node is on the ground if its force is above ``tol.qp_force_noise`` of the force
     scale or its height within ``tol.qp_height_noise`` of the highest node's; every run
     of such nodes becomes a contact, cut at junctions (a flat region cannot hold one).
+    A nearly flat strip's QP (:class:`~piezocrawl._qp.NearFlatQP`) is read from its
+    banded answer, and from Clarabel's only where a touch point is a force-weighted
+    mean (the one feature that follows the solver's last digits).
     """
-    f = qp.force
+    if isinstance(qp, NearFlatQP):
+        features, weighted = _features(tab, qp.nodes, qp.banded_y, qp.banded_force,
+                                       clamp_left, clamp_right, tol)  # fmt: skip
+        if not weighted:
+            return features
+    return _features(tab, qp.nodes, qp.y, qp.force, clamp_left, clamp_right, tol)[0]
+
+
+def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tolerances):
+    """:func:`topology_from_qp` of the nodal heights ``y`` and forces ``f`` at
+    ``nodes_a``, and whether a touch point was placed by the forces' weights."""
     scale = max(tol.force_scale, float(f.max()) if f.size else 0.0, 1e-300)
-    y_tol = max(tol.qp_height_noise * float(qp.y.max()), tol.qp_height_floor)
-    contact = ((f > tol.qp_force_noise * scale) | (qp.y < y_tol)).tolist()
+    y_tol = max(tol.qp_height_noise * float(y.max()), tol.qp_height_floor)
+    contact = ((f > tol.qp_force_noise * scale) | (y < y_tol)).tolist()
     if clamp_left:
         contact[0] = True
     if clamp_right:
         contact[-1] = True
     jumps = tab.moment_jumps
     junction_x = [tab.x[k] for k in range(1, len(tab.EI)) if jumps[k] > tol.moment]
-    nodes, force = qp.nodes.tolist(), f.tolist()
+    nodes, force = nodes_a.tolist(), f.tolist()
     features: list[Feature] = []
+    weighted, last = False, len(nodes) - 1
     for i, j in _runs(contact):
         cut = _cut_at_junctions(tab, nodes, i, j, junction_x, tol)
         if not cut and tab.g > 0:  # (without gravity a bump's reach is unbounded)
             features += _swallowed(nodes, i, j, junction_x)
         for a, b in cut:
             features += _run_features(tab, nodes, force, a, b, clamp_left, clamp_right, tol)
+            weighted = weighted or (0 < a and b < last and b - a < 2)  # its last branch
     # a clamp holds its end whatever the QP's contact runs say (a run cut at a
     # junction next to the end would otherwise drop it)
     if clamp_left and not any(g.kind == CLAMPED and g.a == tab.x0 for g in features):
         features.insert(0, Feature(CLAMPED, tab.x0, tab.x0))
     if clamp_right and not any(g.kind == CLAMPED and g.a == tab.x1 for g in features):
         features.append(Feature(CLAMPED, tab.x1, tab.x1))
-    return features
+    return features, weighted
 
 
 def _swallowed(nodes: list[float], i: int, j: int, junction_x) -> list[Feature]:

@@ -18,7 +18,8 @@ for the hard cases and for contact lists that follow the QP's last digits.
 
 The first QP is now solved by the banded kernel instead, Clarabel's lean settings
 its fallback: a failed banded solve is never read as a solution, and a nearly flat
-one is Clarabel's too (:data:`NEAR_FLAT_HEIGHT`). bench/bench_qp.py compares them.
+one keeps Clarabel's answer at hand for the proposals that read its last digits
+(:data:`NEAR_FLAT_HEIGHT`, :class:`NearFlatQP`). bench/bench_qp.py compares them.
 The banded path is one kernel call from the piece data to nodal heights and forces
 (:meth:`QPStructure.solve_coarse`); the linear term's numpy assembly below is the
 Clarabel paths' and the kernel's check (the same bits).
@@ -68,11 +69,12 @@ BANDED_TOLERANCE = 1e-9
 """The banded kernel's (:mod:`piezocrawl._obstacle`) absolute bound on its largest
 stationarity and feasibility residuals and on the gap s'z, in the scaled QP's units."""
 NEAR_FLAT_HEIGHT = 1e-6
-"""m: a banded solution lower than this everywhere is handed to Clarabel's lean QP.
-Such a strip lies within the QP's noise of the ground, the proposal reads contact at
-the solver's last digits, and the certified digits follow them (regression set
-configuration 222, 75 nm high: 5.7e-13 N off the record from the banded proposal,
-past the set's tolerance; all higher ones within it). 21 % of bench_solve's sets."""
+"""m: a banded solution lower than this everywhere keeps Clarabel's lean QP at hand
+(:class:`NearFlatQP`). Such a strip lies within the QP's noise of the ground, a touch
+point read as two nodes' force-weighted mean follows the solver's last digits, and
+the certified digits follow it (regression set configuration 222, 75 nm high: 5.7e-13
+N off the record from the banded proposal, past the set's tolerance; all higher ones
+within it). 21 % of bench_solve's sets; none of those needs Clarabel's answer."""
 BANDED_MAX_ITER = 60
 """The banded method's iteration limit (it needs 10-25 on the solver's first mesh);
 past it Clarabel solves the QP."""
@@ -111,6 +113,57 @@ class QPResult:
         return not (self.solved or self.inaccurate)
 
 
+class NearFlatQP:
+    """The first QP's answer where the banded kernel converged on a strip lower than
+    :data:`NEAR_FLAT_HEIGHT`: the banded heights and forces (``banded_y``,
+    ``banded_force``) for the proposal, and Clarabel's lean answer of the same QP (the
+    former answer there), solved only when first asked for, as :attr:`y`,
+    :attr:`force` and :attr:`clarabel`.
+
+    Why both: near the ground the two solvers' answers differ in their last digits,
+    and a proposal that reads them (a touch point at two nodes' force-weighted mean)
+    hands Newton a start a few nm off, whose certified digits then differ past the
+    regression set's 1e-12 (configurations 222, 238, 261, 277, 279, 296 and 314).
+    Every other proposal is the same from either: the contact flags and the flats'
+    node ends agreed on all 43 near-flat QPs of the regression set and on 159 of
+    bench_solve.py's sets (seeds 0 and 1); :func:`piezocrawl._proposal.topology_from_qp`
+    reads the banded answer and asks for Clarabel's only where a point needs the
+    weights. A caller that reads :attr:`y` or :attr:`force` (the foundation's start)
+    gets Clarabel's answer, as before. ``status`` is the banded kernel's ('Solved'),
+    which is what the solver labels its start with before the proposal is read.
+    """
+
+    status = QP_SOLVED
+    solved, inaccurate, failed = True, False, False
+
+    def __init__(self, nodes: np.ndarray, y: np.ndarray, force: np.ndarray, lean_qp):
+        self.nodes, self.banded_y, self.banded_force = nodes, y, force
+        self._lean_qp = lean_qp
+        self._clarabel: QPResult | None = None
+
+    @property
+    def clarabel(self) -> QPResult:
+        """Clarabel's lean answer of the same QP (solved on first access, then kept)."""
+        if self._clarabel is None:
+            self._clarabel = self._lean_qp()
+        return self._clarabel
+
+    @property
+    def y(self) -> np.ndarray:
+        """Clarabel's nodal heights, m."""
+        return self.clarabel.y
+
+    @property
+    def force(self) -> np.ndarray:
+        """Clarabel's nodal contact forces, N."""
+        return self.clarabel.force
+
+    @property
+    def method(self) -> str:
+        """'clarabel' once Clarabel's answer was asked for, 'banded' until then."""
+        return "banded" if self._clarabel is None else "clarabel"
+
+
 def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Nodes (including every piece boundary) and the piece index of each element."""
     return _mesh(tab.x, h_max)
@@ -147,8 +200,9 @@ def solve_qp(
     Meshes of at most :data:`LEAN_MAX_ELEMENTS` elements (the solver's first QP) are
     solved by the banded interior-point kernel (:meth:`QPStructure.solve_coarse`,
     :mod:`piezocrawl._obstacle`), and by Clarabel with the lean settings when that
-    reports a failure or the strip lies lower than :data:`NEAR_FLAT_HEIGHT` (or with
-    ``banded=False``: the benchmark's comparison); finer
+    reports a failure (or with ``banded=False``: the benchmark's comparison); where
+    the strip lies lower than :data:`NEAR_FLAT_HEIGHT` the result is a
+    :class:`NearFlatQP`, Clarabel's lean answer solved when it is read; finer
     ones and any at zero gravity by Clarabel with the full settings
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean).
     ``reference=True`` builds everything afresh and solves with the full settings:
@@ -169,20 +223,31 @@ def solve_qp(
             return _lying_flat(st)
         if ip.converged and ip.top >= NEAR_FLAT_HEIGHT:
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
-        c, load = ip.c, ip.load  # never a failed solve as a solution, nor a nearly flat one
+        if ip.converged:  # nearly flat: Clarabel's answer kept at hand, on demand
+            lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, True, False)
+            return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
+        c, load = ip.c, ip.load  # never a failed solve as a solution
     else:
         c = st.linear_term(tab)
         load = float(np.max(np.abs(c)))
-    # work in millimetres and in units of the largest load: O(1) numbers for the
-    # interior-point method, whose tolerances are absolute
     if load == 0.0:
         return _lying_flat(st)
+    return _clarabel_result(st, c, load, lean, fine and not reference)
+
+
+def _clarabel_result(st: QPStructure, c: np.ndarray, load: float, lean: bool, retry: bool):
+    """Clarabel's solution of the QP of ``st`` with the linear term ``c`` (its largest
+    magnitude ``load`` > 0): the lean settings on the kept solver if ``lean``, else
+    the full ones (:meth:`QPStructure.solve_tight`), retried lean if ``retry`` and
+    they fail."""
+    # work in millimetres and in units of the largest load: O(1) numbers for the
+    # interior-point method, whose tolerances are absolute
     obj = 1.0 / (load * MM)
     if lean:
         u, z, status = _lean_clarabel(st, obj, c)
     else:
         u, z, status = _clarabel(st.solve_tight(obj, c * MM * obj), st.n_eq)
-        if fine and not reference and status not in (QP_SOLVED, *QP_INACCURATE):
+        if retry and status not in (QP_SOLVED, *QP_INACCURATE):
             # equilibration fails the badly scaled fine QPs of large voltages
             # (InsufficientProgress at length/800): the lean settings solve them
             u, z, status = _lean_clarabel(st, obj, c)
