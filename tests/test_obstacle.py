@@ -182,16 +182,22 @@ def test_a_straight_strip_on_flat_ground_lies_flat():
 
 
 def test_a_nearly_flat_strip_is_left_to_clarabel():
-    """Below NEAR_FLAT_HEIGHT the first QP is Clarabel's, whatever the kernel found
-    (the proposal of such states follows the solver's last digits); a strip curled
-    millimetres up is the kernel's."""
+    """Below NEAR_FLAT_HEIGHT the first QP's heights and forces are Clarabel's, whatever
+    the kernel found (a proposal's force-weighted touch points follow the solver's last
+    digits), solved when first read (the kernel's answer kept beside them for the
+    proposal, piezocrawl._qp.NearFlatQP); a strip curled millimetres up is the
+    kernel's."""
+    from piezocrawl._qp import NearFlatQP
+
     robot = load_robot("paper")
     flat = setup(robot, [0, 0, 0, 0, 0], None, [], None, None, False)
     curled = setup(robot, [300, 300, 1000, 300, 300], None, [], None, None, False)
     h = flat.tol.length / 50
     low = solve_qp(flat.tab, False, False, h)
     high = solve_qp(curled.tab, False, False, h)
-    assert low.method == "clarabel" and low.y.max() < NEAR_FLAT_HEIGHT
+    assert isinstance(low, NearFlatQP) and low.banded_y.max() < NEAR_FLAT_HEIGHT
+    assert low.method == "banded"  # nothing read yet
+    assert low.y.max() < NEAR_FLAT_HEIGHT and low.method == "clarabel"
     assert high.method == "banded" and high.y.max() > 1e3 * NEAR_FLAT_HEIGHT
 
 
