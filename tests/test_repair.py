@@ -39,3 +39,58 @@ def test_a_payload_inside_the_reach_pins_the_edge_just_beyond_it():
     assert left == pytest.approx(0.001 + PAYLOAD_EDGE_SHARE * (1.03795485 * ell - 0.001))
     assert 0.001 < left < 0.0011
     assert right == pytest.approx(0.27811916 * ell, rel=1e-9)
+
+
+def test_reseat_bumps_with_edges_moves_a_flat_ending_on_the_junction():
+    """A coarse QP's flat may end exactly on a junction's node: the plain re-seat only
+    moves bumps strictly between two contacts and leaves it; with ``edges`` the flat
+    that ends at the junction is cut back to the bump's exact left edge and the next
+    one starts at its right edge, x_j - left and x_j + right of bump_reach."""
+    from piezocrawl._beam import FLAT, Feature
+    from piezocrawl._repair import reseat_bumps
+    from piezocrawl._tolerances import Tolerances
+
+    g = 9.8
+    # EI 0.4 N m^2, kappa0 0 | 0.01 1/m: a moment jump of 0.004 N m at 0
+    tab = PieceTable.build([-0.2, 0.0, 0.2], [0.4, 0.4], [0.0, 0.01], [1.5, 1.5], [], g)
+    tol = Tolerances.for_table(tab, 1.5 * g * 0.4)
+    feats = [Feature(FLAT, -0.15, 0.0), Feature(FLAT, 0.01, 0.15)]
+    assert reseat_bumps(tab, feats, tol) is None
+    left, right = bump_reach(tab, 0.0)
+    assert reseat_bumps(tab, feats, tol, edges=True) == [
+        Feature(FLAT, -0.15, -left), Feature(FLAT, right, 0.15)]
+
+
+@pytest.mark.parametrize("volts", [[2.19, 0.6, 4.25, 0.0, 1.25], [1.16, 0.0, 3.36, 0.91, 0.0]])
+def test_a_near_flat_strip_needs_no_bounded_fallback(volts, monkeypatch):
+    """A strip of a few volts lying within a micrometre of the ground: Newton fails on the
+    first QP's flats (ending on the junctions' nodes, bumps a mesh cell wide) and, before
+    this, the bounded least-squares fallback solved them. Re-seated at the exact bump
+    edges (RESEAT_FIRST), Newton certifies the same equilibrium without the fallback:
+    the same contacts, forces and heights to 1e-12 as the fallback's path."""
+    import numpy as np
+
+    import piezocrawl._search as search_module
+    from piezocrawl import _beam, load_robot, solve
+
+    robot = load_robot("paper")
+    calls = []
+    real = _beam.solve_bounded
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(_beam, "solve_bounded", counted)
+    now = solve(robot, volts)
+    assert now.success and not calls
+    monkeypatch.setattr(search_module, "RESEAT_FIRST", False)
+    before = solve(robot, volts)
+    assert before.success and calls
+    assert [c.kind for c in now.contacts] == [c.kind for c in before.contacts]
+    for a, b in zip(now.contacts, before.contacts, strict=True):
+        assert a.x_start == pytest.approx(b.x_start, abs=1e-12)
+        assert a.x_end == pytest.approx(b.x_end, abs=1e-12)
+        assert a.force == pytest.approx(b.force, abs=1e-12)
+    x = now.grid(201)
+    np.testing.assert_allclose(now.height(x), before.height(x), rtol=0, atol=1e-12)

@@ -285,13 +285,15 @@ def single_contact_roots(
     return sorted(roots, key=lambda r: abs(r - near))[:most]
 
 
-def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
+def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances,
+                 edges: bool = False):
     """The features with every junction bump between two contacts moved to its exact
     edges (:func:`bump_reach`), or None if none moves by more than ``tol.merge_gap``.
 
     A bump is the gap between two neighbouring body features with exactly one
-    junction in it; an edge is moved only where the feature keeps a positive extent
-    (a touch point beside a bump is not widened).
+    junction in it (``edges``: or on the edge of one of them, where a coarse QP's flat
+    ends at the junction's node); an edge is moved only where the feature keeps a
+    positive extent (a touch point beside a bump is not widened).
     """
     out = list(features)
     moved = False
@@ -301,7 +303,8 @@ def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
         inside = [
             k
             for k in range(1, len(tab.EI))
-            if f.b < tab.x[k] < g.a and tab.moment_jumps[k] > tol.moment
+            if (f.b <= tab.x[k] <= g.a if edges else f.b < tab.x[k] < g.a)
+            and tab.moment_jumps[k] > tol.moment
         ]
         if len(inside) != 1:
             continue
