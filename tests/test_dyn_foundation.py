@@ -166,7 +166,7 @@ def test_candidate_growth_does_not_stop_before_the_lcp_is_solved():
     entry: the first slot's impulse pushes the second below the ground, and so on, one
     slot per round. The step's LCP must still come out solved (complementarity checked
     on every slot, in or out of the set), not stop after a fixed number of rounds."""
-    from piezocrawl._dyn_foundation import foundation_impulses
+    from piezocrawl._dyn_foundation import foundation_impulses, foundation_precompute
 
     n = 12
     D = np.eye(n) - 0.45 * (np.eye(n, k=1) + np.eye(n, k=-1))  # positive definite
@@ -182,8 +182,9 @@ def test_candidate_growth_does_not_stop_before_the_lcp_is_solved():
     v_free[ydof] = 0.001
     v_free[0] = -1.0
     h, theta = 1e-3, 1.0
+    pre = foundation_precompute(Winv, c_e, c_t, fk, fc, nodes, h, theta)
     v_new, sel, _, z, status, _ = foundation_impulses(
-        Winv, h, theta, fk, fc, v_free.copy(), v_free, (c_e, c_t, c_slot, c_gap, nodes), n,
+        pre, h, theta, fk, fc, v_free.copy(), v_free, (c_e, c_t, c_slot, c_gap, nodes), n,
         np.zeros(n, dtype=np.bool_), 500)
     lam = np.zeros(n)
     lam[sel] = z
@@ -191,3 +192,43 @@ def test_candidate_growth_does_not_stop_before_the_lcp_is_solved():
     assert status == 0
     assert sel.size > 8  # the cascade reaches past the old cap of 8 rounds
     assert np.all(lam >= 0) and np.all(w >= -1e-12) and np.all(np.abs(lam * w) < 1e-12)
+
+
+def test_foundation_lcp_reuses_its_factor_and_stays_solved():
+    """The per-run Delassus matrix and the cached Cholesky factor: a random positive
+    definite slot matrix, solved from a cold start, then again from its own final set
+    (the factor reused: no pivot) and with a changed right side (new pivots, a new
+    factor). Each solution is checked against complementarity and against a direct
+    solve on its loaded set (numpy's LU, not the routine's Cholesky)."""
+    from piezocrawl._dyn_foundation import _lcp_spd, foundation_precompute
+
+    rng = np.random.default_rng(7)
+    n = 9
+    nodes = np.arange(n + 1) * 1e-3
+    A = rng.normal(size=(2 * (n + 1), 2 * (n + 1)))
+    Winv = A @ A.T / A.shape[0] + 0.1 * np.eye(A.shape[0])
+    fe, ft = np.arange(n, dtype=np.int64), np.full(n, 0.3)
+    fk, fc = np.full(n, 2e3), np.full(n, 5.0)
+    h, theta = 1e-4, 0.5
+    pre = foundation_precompute(Winv, fe, ft, fk, fc, nodes, h, theta)
+    D = pre[2] + np.diag(pre[3])
+    slots = np.arange(n, dtype=np.int64)
+
+    def solved(b, basic):
+        z, status, piv = _lcp_spd(pre, slots, b, basic, 500)
+        w = D @ z + b
+        assert status == 0
+        assert np.all(z >= 0) and np.all(w >= -1e-12) and np.all(np.abs(z * w) < 1e-12)
+        S = z > 0
+        assert S.any()
+        assert np.allclose(z[S], np.linalg.solve(D[np.ix_(S, S)], -b[S]), rtol=1e-10)
+        return z, piv
+
+    b1 = rng.normal(size=n)
+    basic = np.zeros(n, dtype=bool)
+    z1, piv1 = solved(b1, basic)
+    assert piv1 > 0 and np.array_equal(basic, z1 > 0)  # the final set is the loaded one
+    z2, piv2 = solved(b1, basic.copy())  # from its own final set: the factor reused
+    assert piv2 == 0
+    assert np.allclose(z2, z1, rtol=1e-12, atol=0)
+    solved(rng.normal(size=n), basic.copy())  # a changed right side: new pivots

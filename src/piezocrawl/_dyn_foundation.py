@@ -42,8 +42,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ._dyn_contact import LCP_OK, lcp_murty
-from ._dyn_points import add_impulses, delassus, shape_row
+from ._dyn_contact import BLOCK_PATIENCE, LCP_MAX_PIVOTS, LCP_OK, LCP_TOLERANCE
+from ._dyn_points import shape_row
 
 STATUS_OK, STATUS_LCP = 0, 1
 
@@ -122,23 +122,181 @@ def foundation_candidates(q, nodes, fe, ft, fk, X, c_n, cbar, c_e, c_t, c_slot, 
 
 
 @njit(cache=True)
-def foundation_impulses(Winv, h, theta, fk, fc, v, v_free, cand, m, loaded, max_pivots):
-    """Step 2 on the foundation: the LCP of the module docstring, ``v+``.
+def foundation_precompute(Winv, fe, ft, fk, fc, nodes, h, theta):
+    """What every step of a run shares (the slots are fixed): per slot its row ``H_i``
+    (the Hermite shape functions at its point), ``W^-1 H_i^T`` (as row i of an
+    (n_slots, ndof) array), the Delassus matrix ``D = H W^-1 H^T`` of all the slots
+    and the LCP's diagonal ``1 / (h theta (k theta h + c))`` (zero for a slot without a
+    spring); and the factor cache of :func:`_lcp_spd` (the last basic set's Cholesky
+    factor). Costs 8 n_slots ndof + 4 n_slots^2 flops, once."""
+    n = fe.size
+    ndof = Winv.shape[0]
+    rows = np.zeros((n, 4))
+    r = np.empty(4)
+    for i in range(n):
+        e = fe[i]
+        shape_row(ft[i], nodes[e + 1] - nodes[e], r)
+        rows[i, :] = r
+    WHt = np.zeros((n, ndof))
+    for i in range(n):
+        d = 2 * fe[i]
+        for a in range(4):
+            f = rows[i, a]
+            if f == 0.0:
+                continue
+            for k in range(ndof):
+                WHt[i, k] += Winv[k, d + a] * f
+    D = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            dj = 2 * fe[j]
+            s = 0.0
+            for b in range(4):
+                s += WHt[i, dj + b] * rows[j, b]
+            D[i, j] = s
+            D[j, i] = s
+    reg = np.zeros(n)
+    for i in range(n):
+        if fk[i] > 0.0:
+            reg[i] = 1.0 / (h * theta * (fk[i] * theta * h + fc[i]))
+    key = np.zeros(n + 1, dtype=np.int64)  # key[0]: the factor's size, then its slots
+    factor = np.zeros((n, n))
+    return rows, WHt, D, reg, key, factor
+
+
+@njit(cache=True)
+def _factor(pre, slots):
+    """The Cholesky factor of ``D + diag(reg)`` over ``slots`` (sorted): the cached one
+    when the slots are those of the last factor, else computed and cached."""
+    _, _, D, reg, key, factor = pre
+    m = slots.size
+    same = key[0] == m
+    if same:
+        for i in range(m):
+            if key[1 + i] != slots[i]:
+                same = False
+                break
+    if not same:
+        # by rows (the inner sums run along contiguous rows), not LAPACK: its threaded
+        # potrf cost 10x more on the shared 2-core machine
+        for i in range(m):
+            si = slots[i]
+            for j in range(i + 1):
+                s = D[si, slots[j]]
+                for k in range(j):
+                    s -= factor[i, k] * factor[j, k]
+                if j < i:
+                    factor[i, j] = s / factor[j, j]
+                else:
+                    factor[i, i] = math.sqrt(s + reg[si])
+        key[0] = m
+        key[1:m + 1] = slots
+    return factor
+
+
+@njit(cache=True)
+def _solve_spd(pre, slots, b, basic, z):
+    """z on the basic set solves (D + diag(reg))_SS z_S = -b_S by two triangular solves
+    (:func:`_factor`); zero elsewhere."""
+    idx = np.flatnonzero(basic)
+    m = idx.size
+    z[:] = 0.0
+    if m == 0:
+        return
+    L = _factor(pre, slots[idx])
+    y = np.empty(m)
+    for i in range(m):
+        s = -b[idx[i]]
+        for j in range(i):
+            s -= L[i, j] * y[j]
+        y[i] = s / L[i, i]
+    for i in range(m - 1, -1, -1):  # L^T x = y, column by column of L^T (rows of L)
+        y[i] /= L[i, i]
+        for j in range(i):
+            y[j] -= L[i, j] * y[i]
+    for i in range(m):
+        z[idx[i]] = y[i]
+
+
+@njit(cache=True)
+def _lcp_spd(pre, slots, b, basic, max_pivots):
+    """:func:`piezocrawl._dyn_contact.lcp_murty` on the matrix ``D + diag(reg)`` over
+    ``slots`` (positive definite), its basic solves by :func:`_solve_spd`: the same
+    pivoting rule and tolerances, so the same (unique) solution to round-off. A step
+    whose start set is the last step's final one costs two triangular solves."""
+    _, _, D, reg, _, _ = pre
+    n = b.size
+    z = np.zeros(n)
+    w = np.empty(n)
+    scale = 0.0
+    dmax = 0.0
+    for i in range(n):
+        scale = max(scale, abs(b[i]))
+        dmax = max(dmax, D[slots[i], slots[i]] + reg[slots[i]])
+    tol_w = LCP_TOLERANCE * scale
+    tol_z = tol_w / max(dmax, 1e-300)
+    best = n + 1
+    patience = BLOCK_PATIENCE
+    infeasible = np.zeros(n, dtype=np.bool_)
+    for pivots in range(max_pivots):
+        _solve_spd(pre, slots, b, basic, z)
+        for i in range(n):
+            s = b[i] + reg[slots[i]] * z[i]
+            for j in range(n):
+                if z[j] != 0.0:
+                    s += D[slots[i], slots[j]] * z[j]
+            w[i] = s
+        count = 0
+        first = -1
+        for i in range(n):
+            infeasible[i] = (basic[i] and z[i] < -tol_z) or (not basic[i] and w[i] < -tol_w)
+            if infeasible[i]:
+                count += 1
+                if first < 0:
+                    first = i
+        if count == 0:
+            for i in range(n):
+                if z[i] < 0.0:
+                    z[i] = 0.0
+            return z, LCP_OK, pivots
+        if count < best:
+            best = count
+            patience = BLOCK_PATIENCE
+            block = True
+        elif patience > 0:
+            patience -= 1
+            block = True
+        else:
+            block = False
+        if block:
+            for i in range(n):
+                if infeasible[i]:
+                    basic[i] = not basic[i]
+        else:
+            basic[first] = not basic[first]
+    return z, LCP_MAX_PIVOTS, max_pivots
+
+
+@njit(cache=True)
+def foundation_impulses(pre, h, theta, fk, fc, v, v_free, cand, m, loaded, max_pivots):
+    """Step 2 on the foundation: the LCP of the module docstring, ``v+``; ``pre`` is
+    :func:`foundation_precompute`'s.
 
     Returns (v+, the selected candidates, their rows, their impulses, status, pivots),
     as :func:`piezocrawl._dyn_step._normal_impulses` does."""
     c_e, c_t, c_slot, c_gap, nodes = cand
-    row = np.empty(4)
+    rows_all, WHt = pre[0], pre[1]
+    ndof = v.size
     b_all = np.empty(m)
     want = np.zeros(m, dtype=np.bool_)
     for i in range(m):
         e = c_e[i]
         sl = c_slot[i]
-        shape_row(c_t[i], nodes[e + 1] - nodes[e], row)
-        un = (row[0] * v[2 * e] + row[1] * v[2 * e + 1] + row[2] * v[2 * e + 2]
-              + row[3] * v[2 * e + 3])
-        uf = (row[0] * v_free[2 * e] + row[1] * v_free[2 * e + 1]
-              + row[2] * v_free[2 * e + 2] + row[3] * v_free[2 * e + 3])
+        un = 0.0
+        uf = 0.0
+        for a in range(4):
+            un += rows_all[sl, a] * v[2 * e + a]
+            uf += rows_all[sl, a] * v_free[2 * e + a]
         s = fk[sl] * theta * h + fc[sl]
         b_all[i] = fk[sl] * c_gap[i] / (theta * s) + uf + (1.0 - theta) / theta * un
         want[i] = b_all[i] < 0.0 or loaded[sl]
@@ -147,28 +305,27 @@ def foundation_impulses(Winv, h, theta, fk, fc, v, v_free, cand, m, loaded, max_
     v_new = v_free.copy()
     sel = np.flatnonzero(want)
     z = np.zeros(sel.size)
-    rows = np.zeros((sel.size, 4))
     for _ in range(m + 1):  # each round adds a slot or ends: the last one solves the LCP
         n_act = sel.size
         v_new = v_free.copy()
         z = np.zeros(n_act)
-        rows = np.zeros((n_act, 4))
         if n_act > 0:
-            D = np.empty((n_act, n_act))
-            rows = delassus(Winv, c_e, c_t, nodes, sel, D)
-            bb = np.empty(n_act)
-            basic = np.zeros(n_act, dtype=np.bool_)
-            for i in range(n_act):
-                sl = c_slot[sel[i]]
-                s = fk[sl] * theta * h + fc[sl]
-                D[i, i] += 1.0 / (h * theta * s)
-                bb[i] = b_all[sel[i]]
-                basic[i] = bb[i] < 0.0
-            z, lstat, p = lcp_murty(D, bb, basic, max_pivots)
+            slots = c_slot[sel]
+            bb = b_all[sel]
+            # the start: the last step's loaded set (its factor is cached), or where the
+            # gap closes on the first step
+            basic = loaded[slots]
+            if not basic.any():
+                basic = bb < 0.0
+            z, lstat, p = _lcp_spd(pre, slots, bb, basic, max_pivots)
             piv += p
             if lstat != LCP_OK:
                 status = STATUS_LCP
-            add_impulses(Winv, rows, c_e, sel, z, v_new)
+            for i in range(n_act):
+                if z[i] != 0.0:
+                    sl = slots[i]
+                    for k in range(ndof):
+                        v_new[k] += WHt[sl, k] * z[i]
         # a slot left out that the impulses push below the ground joins
         grow = want.copy()
         added = False
@@ -176,10 +333,10 @@ def foundation_impulses(Winv, h, theta, fk, fc, v, v_free, cand, m, loaded, max_
             if want[i]:
                 continue
             e = c_e[i]
-            shape_row(c_t[i], nodes[e + 1] - nodes[e], row)
+            sl = c_slot[i]
             dv = 0.0
             for a in range(4):
-                dv += row[a] * (v_new[2 * e + a] - v_free[2 * e + a])
+                dv += rows_all[sl, a] * (v_new[2 * e + a] - v_free[2 * e + a])
             if b_all[i] + dv < 0.0:
                 grow[i] = True
                 added = True
@@ -187,6 +344,9 @@ def foundation_impulses(Winv, h, theta, fk, fc, v, v_free, cand, m, loaded, max_
             break
         want = grow
         sel = np.flatnonzero(want)
+    rows = np.empty((sel.size, 4))
+    for i in range(sel.size):
+        rows[i, :] = rows_all[c_slot[sel[i]], :]
     return v_new, sel, rows, z, status, piv
 
 

@@ -117,8 +117,9 @@ def run_setup(setup: Setup, volts: np.ndarray, dt: float, q0, v0, stride: int,
     Winv = 0.5 * (Winv + Winv.T)
     n_steps = len(volts) - 1
     out = run_loop(
-        Winv, m.M, setup.C, m.K, setup.theta, dt, n_steps, m.f_gravity * setup.g_normal,
-        m.f_residual, np.ascontiguousarray(m.F_V), np.ascontiguousarray(volts),
+        Winv, m.M, np.ascontiguousarray(setup.C), m.K, setup.theta, dt, n_steps,
+        m.f_gravity * setup.g_normal, m.f_residual, np.ascontiguousarray(m.F_V),
+        np.ascontiguousarray(volts),
         m.A_local, m.B, m.centre_node, m.total_mass, m.nodes, setup.contact_node,
         setup.mu_k, setup.mu_s, setup.restitution, setup.g_tan, setup.gx, setup.gh,
         np.asarray(q0, dtype=float), np.asarray(v0, dtype=float), 0.0, 0.0, stride,

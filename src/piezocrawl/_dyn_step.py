@@ -29,7 +29,13 @@ import numpy as np
 from numba import njit
 
 from ._dyn_contact import LCP_OK, friction_1d, lcp_murty
-from ._dyn_foundation import foundation_candidates, foundation_impulses, ground_energy
+from ._dyn_foundation import (
+    foundation_candidates,
+    foundation_impulses,
+    foundation_precompute,
+    ground_energy,
+)
+from ._dyn_linalg import csr, csr_mv, dense_tmv
 from ._dyn_points import add_impulses, delassus, gather, partial_forms, row_dot, shape_row
 
 MAX_PIVOTS = 500
@@ -232,17 +238,29 @@ def run_loop(
     w_damp = 0.0
     w_fric = 0.0
     w_imp = 0.0
+    # on the foundation: the banded matrices in sparse rows, C v kept from the step
+    # before (the damping's work needs C v+ anyway): two dense products a step, W^-1 r
+    # and C v+. The rigid ground keeps its dense products (bit for bit: its 10 Hz motion
+    # amplifies a round-off change 1e7-fold per gait step)
+    Ms, Ks, Bs = csr(M), csr(K), csr(B)
     A1 = M - h * (1.0 - theta) * C - h * h * theta * (1.0 - theta) * K
+    c_a = h * (1.0 - theta)
+    c_b = h * h * theta * (1.0 - theta)
+    CT = np.ascontiguousarray(C.T)
+    Cv = dense_tmv(CT, v)
     f_const = f_grav + f_res
     f_old = f_const + F_V @ volts[0]
     status = STATUS_OK
     max_piv = 0
     compliant = fk.size > 0
+    # the foundation's slots are fixed: their Delassus matrix once per run (empty when
+    # rigid)
+    pre = foundation_precompute(Winv, fe, ft, fk, fc, s_nodes, h, theta)
     eg0 = 0.0
     for n in range(n_steps + 1):
         # the state at t_n: its contact candidates and records
         _kinematics(A_local, centre, q, v, c_n, av_n)
-        Bq = B @ q
+        Bq = csr_mv(Bs, q) if compliant else B @ q
         cbar = 0.5 * (q @ Bq) / mass
         if compliant:
             m, low = foundation_candidates(q, s_nodes, fe, ft, fk, X, c_n, cbar, c_e, c_t,
@@ -290,11 +308,16 @@ def run_loop(
         # 1. free velocity
         f_new = f_const + F_V @ volts[n + 1]
         f_th = theta * f_new + (1.0 - theta) * f_old
-        v_free = Winv @ (A1 @ v - h * (K @ q) + h * f_th)
+        if compliant:
+            # W v_free = (M - h (1-theta) C - h^2 theta (1-theta) K) v - h K q + h f_th
+            r = csr_mv(Ms, v) - c_a * Cv - c_b * csr_mv(Ks, v) - h * csr_mv(Ks, q) + h * f_th
+            v_free = dense_tmv(Winv, r)  # W^-1 is symmetric (symmetrised in _dyn_setup)
+        else:
+            v_free = Winv @ (A1 @ v - h * (K @ q) + h * f_th)
         # 2. normal impulses on the candidates whose predicted gap closes
         if compliant:
             v_new, sel, rows, z, lstat, piv = foundation_impulses(
-                Winv, h, theta, fk, fc, v, v_free, (c_e, c_t, c_slot, c_gap, s_nodes), m,
+                pre, h, theta, fk, fc, v, v_free, (c_e, c_t, c_slot, c_gap, s_nodes), m,
                 loaded, MAX_PIVOTS)
         else:
             v_new, sel, rows, z, lstat, piv = _normal_impulses(
@@ -307,7 +330,7 @@ def run_loop(
         q_new = q + h * (theta * v_new + (1.0 - theta) * v)
         # 4. horizontal: the 1-D Coulomb minimiser on the loaded candidates
         _kinematics(A_local, centre, q_new, v_new, c_n, av_n)
-        Bq = B @ q_new
+        Bq = csr_mv(Bs, q_new) if compliant else B @ q_new
         w = _slip_velocities(q_new, v_new, s_nodes, av_n, (Bq @ v_new) / mass, c_e, c_t,
                              sel, z)
         nl = 0
@@ -339,7 +362,12 @@ def run_loop(
         v_th = theta * v_new + (1.0 - theta) * v
         V_mid = 0.5 * (V + V_new)
         w_act -= ((f_new - f_const) - (f_old - f_const)) @ (0.5 * (q + q_new))
-        w_damp += h * (v_th @ (C @ v_mid))
+        if compliant:
+            Cv_new = dense_tmv(CT, v_new)
+            w_damp += h * (v_th @ (0.5 * (Cv + Cv_new)))
+            Cv = Cv_new
+        else:
+            w_damp += h * (v_th @ (C @ v_mid))
         for i in range(sel.size):
             if z[i] > 0.0:
                 w_imp -= z[i] * row_dot(rows, i, c_e[sel[i]], v_mid)
