@@ -45,39 +45,74 @@ def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, leng
     """Add one substep's slip of every contact to the track it continues.
 
     ``slip`` are the contact points' slips and ``owner`` their contacts' indices in
-    ``eq.contacts``; a contact continues the nearest live track within
+    ``eq.contacts`` (arrays or lists); a contact continues the nearest live track within
     :data:`~piezocrawl.friction_rules.SAME_CONTACT_FRACTION` of the strip's ``length``. A
     track no contact continues has lifted off; a contact no track reaches is new.
     """
     alive = [t for t in tracks if not t.lifted]
-    # each contact's largest slip (the first of equal ones, as numpy's argmax), in
-    # floats: a gait asks at every substep, for a dozen points
-    by_contact: dict[int, list[float]] = {}
-    for k, v in zip(np.asarray(owner).tolist(), np.asarray(slip).tolist(), strict=True):
-        by_contact.setdefault(k, []).append(v)
+    # each contact's largest slip (the first of equal ones, as numpy's argmax and as
+    # max(key=abs)), in floats: a gait asks at every substep, for a dozen points
+    largest: dict[int, float] = {}
+    for k, v in zip(_floats(owner), _floats(slip), strict=True):
+        w = largest.get(k)
+        if w is None or abs(v) > abs(w):
+            largest[k] = v
     # the contacts' middles from a lean result's rows: its contacts are not built
-    pieces = [(x, max(by_contact[k], key=abs)) for k, x in enumerate(contact_middles(eq))]
-    pairs = sorted(
-        (abs(p[0] - t.position), i, j) for i, p in enumerate(pieces) for j, t in enumerate(alive)
-    )
-    used_p, used_t = set(), set()
-    for dist, i, j in pairs:
-        if dist > SAME_CONTACT_FRACTION * length or i in used_p or j in used_t:
-            continue
-        used_p.add(i)
+    pieces = [(x, largest[k]) for k, x in enumerate(contact_middles(eq))]
+    reach = SAME_CONTACT_FRACTION * length
+    matched = _unique_matches(pieces, alive, reach)
+    if matched is None:
+        matched = _greedy_matches(pieces, alive, reach)
+    used_t = set()
+    for i, j in matched:
         used_t.add(j)
-        t = alive[j]
-        t.position, t.net, t.path = (
-            pieces[i][0],
-            t.net + pieces[i][1],
-            t.path + abs(pieces[i][1]),
-        )
+        t, (pos, v) = alive[j], pieces[i]
+        t.position, t.net, t.path = pos, t.net + v, t.path + abs(v)
     for j, t in enumerate(alive):
         if j not in used_t:
             t.lifted = True
+    used_p = {i for i, _ in matched}
     for i, (pos, v) in enumerate(pieces):
         if i not in used_p:
             tracks.append(ContactTrack(pos, v, abs(v)))
+
+
+def _floats(values) -> list:
+    """``values`` as a list of Python numbers (a list as it is)."""
+    return values if isinstance(values, list) else np.asarray(values).tolist()
+
+
+def _unique_matches(pieces, alive, reach: float) -> list[tuple[int, int]] | None:
+    """The (contact, track) pairs within ``reach`` of each other where no contact and no
+    track has two of them (the usual substep: contacts are ~10 cm apart, ``reach`` a
+    centimetre or two), else None. Then every greedy choice of
+    :func:`_greedy_matches` is forced, so both give these pairs."""
+    pairs, seen = [], set()
+    for i, (x, _) in enumerate(pieces):
+        near = [j for j, t in enumerate(alive) if not abs(x - t.position) > reach]
+        if len(near) > 1:
+            return None
+        if near:
+            if near[0] in seen:
+                return None
+            seen.add(near[0])
+            pairs.append((i, near[0]))
+    return pairs
+
+
+def _greedy_matches(pieces, alive, reach: float) -> list[tuple[int, int]]:
+    """Contacts matched to tracks nearest first, each at most once, within ``reach``."""
+    pairs = sorted(
+        (abs(p[0] - t.position), i, j) for i, p in enumerate(pieces) for j, t in enumerate(alive)
+    )
+    used_p, used_t, out = set(), set(), []
+    for dist, i, j in pairs:
+        if dist > reach or i in used_p or j in used_t:
+            continue
+        used_p.add(i)
+        used_t.add(j)
+        out.append((i, j))
+    return out
 
 
 def _anchor(tracks, foot_slip, still: float) -> tuple[str, float | None, float]:

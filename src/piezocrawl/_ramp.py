@@ -63,12 +63,24 @@ class StepRun:
     motion: np.ndarray
     """centre, left tip, right tip, left foot, right foot (m)."""
     feet_at: tuple[float, float]
-    foot_slip: tuple[float, float]
-    tracks: list[ContactTrack]
     substeps: int
     slides: bool = False
     ties: int = 0
     """Increments decided by the friction tie rule (:attr:`FrictionIncrement.tie`)."""
+    start_eq: Equilibrium | None = None
+    increments: list = field(default_factory=list)
+    """The run's friction increments in order, each with its equilibrium: the contacts'
+    slips are built from them (:meth:`slips`) only for the runs a step table shows (the
+    first cycle's converged ramps), not at every substep of every run."""
+
+    def slips(self, length: float) -> tuple[list[ContactTrack], tuple[float, float]]:
+        """The contacts' tracks over the step and the sliding distances of the two
+        outermost points (the feet), on a strip of ``length`` (m)."""
+        tracks = start_tracks(self.start_eq)
+        foot_slip = [0.0, 0.0]
+        for inc, eq in self.increments:
+            _record_slips(inc, eq, tracks, foot_slip, length)
+        return tracks, (foot_slip[0], foot_slip[1])
 
 
 @dataclass(frozen=True)
@@ -240,10 +252,8 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     A substep in which the sticking contact lets go is bisected (:func:`_event_at`).
     ``cache`` maps ramp fractions to equilibria, so refining reuses every solve.
     """
-    length = ramp.robot.total_length
     state = start
-    tracks = start_tracks(start.eq)
-    foot_slip = [0.0, 0.0]
+    increments = []
     f0 = Fraction(0)
     ties = 0
     for j in range(1, n + 1):
@@ -251,9 +261,9 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
         while f0 < target:
             f1, eq, inc = _event_at(ramp, k, state, a, b, f0, target, n, cache)
             if inc.slides:
-                return StepRun(state, np.full(5, np.nan), (0.0, 0.0), (0.0, 0.0), [], n, True)
+                return StepRun(state, np.full(5, np.nan), (0.0, 0.0), n, True)
             ties += inc.tie
-            _record_slips(inc, eq, tracks, foot_slip, length)
+            increments.append((inc, eq))
             state = RampState(state.u + inc.shift, eq, state.eq, inc.held_at, False)
             f0 = f1
     prev, u = state.eq, state.u
@@ -262,15 +272,15 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     pts = np.array([lo, hi, *feet])
     moved = (u + prev.horizontal_position(pts)) - (start.u + start.eq.horizontal_position(pts))
     motion = np.array([u - start.u, moved[0], moved[1], moved[2], moved[3]])
-    return StepRun(state, motion, feet, tuple(foot_slip), tracks, n, ties=ties)
+    return StepRun(state, motion, feet, n, ties=ties, start_eq=start.eq, increments=increments)
 
 
 def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
     """Add an increment's slips to the contacts' tracks and the two outermost points."""
-    slip = inc.shift + inc.shape_slips
-    update_tracks(tracks, eq, slip, inc.points.owner, length)
+    slips = (inc.shift + inc.shape_slips).tolist()
+    update_tracks(tracks, eq, slips, inc.points.owner.tolist(), length)
     # the outermost points (the first of equal positions, as numpy's argmin/argmax)
-    s, slips = inc.points.positions.tolist(), slip.tolist()
+    s = inc.points.positions.tolist()
     foot_slip[0] += abs(slips[min(range(len(s)), key=s.__getitem__)])
     foot_slip[1] += abs(slips[max(range(len(s)), key=s.__getitem__)])
 
@@ -374,13 +384,14 @@ def run_cycle(walk, ramp, gait, state, caches, refine, step_notes, step_time, ba
         walk.times.append(walk.times[-1] + step_time)
         walk.record(state, run.feet_at)
         if first:
+            tracks, foot_slip = run.slips(ramp.robot.total_length)
             walk.steps.append(
                 StepMotion.from_run(
                     gait.labels[k],
                     run.motion,
                     run.feet_at,
-                    run.foot_slip,
-                    run.tracks,
+                    foot_slip,
+                    tracks,
                     run.substeps,
                     change,
                     step_notes[k],
