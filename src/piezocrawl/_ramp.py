@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from fractions import Fraction
 from functools import cached_property
 
 import numpy as np
@@ -149,9 +148,32 @@ def solve_keywords(ground) -> dict:
     return {} if ground is None else {"ground": ground}
 
 
-def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
-    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``, and by
-    its voltages in :attr:`Ramp.solved`).
+# ============================================================================ ramp fractions
+# A ramp fraction is an exact rational, the pair (numerator, denominator) in lowest
+# terms (denominator > 0): a finer ramp's substeps and a coarser one's bisection points
+# are then the same keys of a step's cache, whatever the substeps, and a fraction's
+# voltages are those of its correctly rounded float (what ``float(Fraction)`` gives).
+# Pairs of ints rather than ``Fraction``s: the gait asks for a few hundred a cycle, and
+# a Fraction's hash, comparisons and arithmetic are Python-level (~1-3 us each).
+def ratio(p: int, q: int) -> tuple[int, int]:
+    """The ramp fraction ``p / q`` (``q > 0``), in lowest terms."""
+    g = math.gcd(p, q)
+    return (p // g, q // g)
+
+
+def midpoint(lo: tuple[int, int], hi: tuple[int, int]) -> tuple[int, int]:
+    """The ramp fraction halfway between ``lo`` and ``hi``."""
+    return ratio(lo[0] * hi[1] + hi[0] * lo[1], 2 * lo[1] * hi[1])
+
+
+def before(x: tuple[int, int], y: tuple[int, int]) -> bool:
+    """Whether ramp fraction ``x`` is below ``y``."""
+    return x[0] * y[1] < y[0] * x[1]
+
+
+def equilibrium_at(ramp: Ramp, f: tuple[int, int], a, b, prev, older, cache) -> Equilibrium:
+    """The equilibrium at ramp fraction ``f`` (:func:`ratio`) from ``a`` to ``b`` (cached
+    by ``f``, and by its voltages in :attr:`Ramp.solved`).
 
     ``older`` may also be a list of starts, given to the solver as they are (the
     bisection's, :func:`bisection_starts`); else the warm start is
@@ -159,7 +181,7 @@ def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilib
     """
     eq = cache.get(f)
     if eq is None:
-        v = a + (b - a) * float(f)
+        v = a + (b - a) * (f[0] / f[1])  # int / int: correctly rounded, as float(Fraction)
         eq = ramp.solved.get(v.tobytes())
         if eq is None:
             eq = solve_state(ramp, v, _initial(ramp, older, prev))
@@ -201,8 +223,9 @@ def bisection_starts(lo: Equilibrium, hi: Equilibrium) -> list[Equilibrium]:
     return [lo] if same else [hi, lo]
 
 
-def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilibrium, object]:
-    """Where in ``(f0, f1]`` a friction event happens, its equilibrium and increment.
+def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[tuple, Equilibrium, object]:
+    """Where in ramp fractions ``(f0, f1]`` a friction event happens, its equilibrium and
+    increment.
 
     The bracket is bisected until placing the event wrongly within it could cost no
     more than the event tolerance (the motion at stake scales with the bracket), or
@@ -213,16 +236,22 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
     at_stake = abs(inc.shift - inc.kept_shift) if inc.lets_go else 0.0
     if not (at_stake > ramp.event_tolerance / n or inc.slides):
         return f1, eq, inc
-    finest = Fraction(1, n * 2**EVENT_BISECTIONS)
+    finest = n * 2**EVENT_BISECTIONS  # the finest bracket is 1 / finest
     lo_f, hi_f = f0, f1
-    width = f1 - f0
+    width_p, width_q = f1[0] * f0[1] - f0[0] * f1[1], f1[1] * f0[1]  # f1 - f0
     # the increments tried, by ramp fraction: the event's own is one of them (the rule
     # is a pure function of the two equilibria and the friction history, all fixed here)
     tried = {f1: inc}
-    while hi_f - lo_f > finest and (
-        inc.slides or at_stake * float((hi_f - lo_f) / width) > ramp.event_tolerance
-    ):
-        mid = lo_f + (hi_f - lo_f) / 2
+    while True:
+        # the bracket hi_f - lo_f = gap_p / gap_q, exactly; its share of the width
+        # correctly rounded (int / int), as float((hi_f - lo_f) / width) of Fractions
+        gap_p, gap_q = hi_f[0] * lo_f[1] - lo_f[0] * hi_f[1], hi_f[1] * lo_f[1]
+        if not (gap_p * finest > gap_q and (
+            inc.slides
+            or at_stake * ((gap_p * width_q) / (gap_q * width_p)) > ramp.event_tolerance
+        )):
+            break
+        mid = midpoint(lo_f, hi_f)
         trial = tried[mid] = ramp.increment(
             k,
             state.eq,
@@ -242,7 +271,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
             hi_f = mid
         else:
             lo_f = mid
-    f1 = lo_f if lo_f > f0 else hi_f
+    f1 = lo_f if before(f0, lo_f) else hi_f
     return f1, cache[f1], tried[f1]
 
 
@@ -254,11 +283,11 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     """
     state = start
     increments = []
-    f0 = Fraction(0)
+    f0 = (0, 1)
     ties = 0
     for j in range(1, n + 1):
-        target = Fraction(j, n)
-        while f0 < target:
+        target = ratio(j, n)
+        while before(f0, target):
             f1, eq, inc = _event_at(ramp, k, state, a, b, f0, target, n, cache)
             if inc.slides:
                 return StepRun(state, np.full(5, np.nan), (0.0, 0.0), n, True)
