@@ -71,6 +71,9 @@ class StepRun:
     """The run's friction increments in order, each with its equilibrium: the contacts'
     slips are built from them (:meth:`slips`) only for the runs a step table shows (the
     first cycle's converged ramps), not at every substep of every run."""
+    at_end: np.ndarray | None = None
+    """Horizontal positions of the tips and feet in the end shape, m from its centre
+    (what the trajectories record after the step: :meth:`Walk.record`)."""
 
     def slips(self, length: float) -> tuple[list[ContactTrack], tuple[float, float]]:
         """The contacts' tracks over the step and the sliding distances of the two
@@ -299,9 +302,11 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     lo, hi = prev.x_range
     feet = (outermost_contact(prev, "left"), outermost_contact(prev, "right"))
     pts = np.array([lo, hi, *feet])
-    moved = (u + prev.horizontal_position(pts)) - (start.u + start.eq.horizontal_position(pts))
+    at_end = prev.horizontal_position(pts)
+    moved = (u + at_end) - (start.u + start.eq.horizontal_position(pts))
     motion = np.array([u - start.u, moved[0], moved[1], moved[2], moved[3]])
-    return StepRun(state, motion, feet, n, ties=ties, start_eq=start.eq, increments=increments)
+    return StepRun(state, motion, feet, n, ties=ties, start_eq=start.eq, increments=increments,
+                   at_end=at_end)
 
 
 def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
@@ -372,9 +377,12 @@ class Walk:
     tie_decisions: int = 0
     """The simulated cycles' :attr:`StepRun.ties`."""
 
-    def record(self, st: RampState, feet: tuple[float, float]) -> None:
-        lo, hi = st.eq.x_range
-        h = st.eq.horizontal_position(np.array([lo, hi, *feet]))
+    def record(self, st: RampState, feet: tuple[float, float], h=None) -> None:
+        """Append the positions after a step: ``h`` are the tips' and feet's horizontal
+        positions in ``st``'s shape if known (:attr:`StepRun.at_end`)."""
+        if h is None:
+            lo, hi = st.eq.x_range
+            h = st.eq.horizontal_position(np.array([lo, hi, *feet]))
         self.left_tip.append(st.u + h[0])
         self.right_tip.append(st.u + h[1])
         self.left_foot.append(st.u + h[2])
@@ -411,7 +419,7 @@ def run_cycle(walk, ramp, gait, state, caches, refine, step_notes, step_time, ba
         cycle_error += change
         walk.tie_decisions += run.ties
         walk.times.append(walk.times[-1] + step_time)
-        walk.record(state, run.feet_at)
+        walk.record(state, run.feet_at, run.at_end)
         if first:
             tracks, foot_slip = run.slips(ramp.robot.total_length)
             walk.steps.append(
