@@ -60,6 +60,25 @@ that machine the ratios scatter by +-0.07 between runs. What is left per cycle: 
 solves (~45 ms: 93 kept layouts at ~150-190 us, 18 layout changes at ~1.7 ms) and the
 rest of the loop (~25 ms: ``_ramp``'s Fractions, caches and records, the tracks, and
 ``simulate_gait``'s own cold rest solve).
+
+The loop alone (``the loop alone`` in the breakdown, :func:`loop_alone`): the 4 x 20
+cycle with every solve and friction increment answered from a first run's, so that only
+the loop's own Python is timed, unwrapped; ``--compare`` times it on both checkouts too.
+Measured on the ramp branch against 514c6d9 (the gait branch's merge; load 2-5 on 2
+cores, 7 interleaved runs): the loop alone 9.5 against 13.4 ms (0.708), the 4 x 20
+cycle 0.933, the default two-cycle ramp 0.811, the same motion per cycle to 12 digits
+(every figure of the four Coulomb paper gaits over 3 cycles identical). Where the
+loop's Python went on 514c6d9 (the loop alone, sections timed by process_time_ns;
+cProfile puts the Fractions at 16 % of it): the contact tracks ~6 ms (85 records of
+~10 points, a third of it ``friction.contact_middles``), ``Fraction`` hashing,
+comparison and arithmetic ~3-4 ms, ``horizontal_position`` ~2.5 ms (13 calls of
+numpy on 16-node arrays), the solver's ``warm_start`` ~1.6 ms, the caches, states and
+``simulate_gait``'s checks and result the rest. What changed: the ramp fractions as
+exact int pairs in lowest terms (the same keys and floats as Fractions), the contact
+tracks built only for the runs the step table shows (a refinement's coarser ramps and
+the later cycles build none; the 4 x 20 cycle still builds all 85) and matched without
+sorting every pair when no choice is open, the end shape's positions of tips and feet
+computed once per step (9 ``horizontal_position`` calls a cycle, not 13).
 """
 
 from __future__ import annotations
@@ -76,6 +95,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from piezocrawl import _ramp, friction_rules, load_robot
+from piezocrawl import gait as gait_module
 from piezocrawl.equilibrium import Equilibrium
 from piezocrawl.friction_rules import CoulombStickSlip
 from piezocrawl.gait import paper_gait, simulate_gait
@@ -164,6 +184,52 @@ def timed_parts(spent: dict, counts: dict):
         friction_rules._fused_increment = fu0
 
 
+@contextmanager
+def replayed(robot, gait):
+    """Every solve (``_ramp.solve_state`` and the rest state's ``solve``) and friction
+    increment (``Ramp.increment``) of the 4 x 20 cycle answered from a first run's: the
+    same objects in the same order, so what is timed inside is the gait loop's own
+    Python (its equilibria's lazy fields, already built, excepted)."""
+    solves, increments, rests = {}, {}, {}
+    solve0, inc0, rest0 = _ramp.solve_state, _ramp.Ramp.increment, gait_module.solve
+
+    def solve(ramp, v, initial):
+        key = v.tobytes()
+        if key not in solves:
+            solves[key] = solve0(ramp, v, initial)
+        return solves[key]
+
+    def increment(self, k, prev, eq, held_at, at_rest):
+        key = (k, id(prev), id(eq), held_at, at_rest)
+        if key not in increments:  # the entry keeps prev and eq alive: ids stay theirs
+            increments[key] = (prev, eq, inc0(self, k, prev, eq, held_at, at_rest))
+        return increments[key][2]
+
+    def rest(*args, **kwargs):
+        if "rest" not in rests:
+            rests["rest"] = rest0(*args, **kwargs)
+        return rests["rest"]
+
+    _ramp.solve_state, _ramp.Ramp.increment, gait_module.solve = solve, increment, rest
+    try:
+        one_cycle(robot, gait)  # the first run: solves and increments recorded
+        yield
+    finally:
+        _ramp.solve_state, _ramp.Ramp.increment, gait_module.solve = solve0, inc0, rest0
+
+
+def loop_alone(robot, gait, repeat: int) -> float:
+    """Median process time (s) of the 4 x 20 cycle with its solves and increments
+    replayed (:func:`replayed`): the loop around them."""
+    with replayed(robot, gait):
+        times = []
+        for _ in range(repeat):
+            t0 = time.process_time()
+            one_cycle(robot, gait)
+            times.append(time.process_time() - t0)
+    return float(np.median(times))
+
+
 CHILD = """
 import sys, time, warnings
 warnings.simplefilter("ignore", RuntimeWarning)
@@ -176,13 +242,19 @@ for kw in cases.values():
     res = simulate_gait(robot, gait, mode="coulomb", mu=0.3, **kw)
     print(repr(res.per_cycle), flush=True)
 for line in sys.stdin:
+    if line.strip() == "loop":
+        sys.path.insert(0, BENCH)
+        import bench_gait
+        print(repr(bench_gait.loop_alone(robot, gait, 5)), flush=True)
+        continue
     t0 = time.process_time()
     simulate_gait(robot, gait, mode="coulomb", mu=0.3, **cases[line.strip()])
     print(repr(time.process_time() - t0), flush=True)
-""".replace("CASES", repr(CASES))
+""".replace("CASES", repr(CASES)).replace("BENCH", repr(os.path.dirname(os.path.abspath(__file__))))
 """The runs of :data:`CASES` in a child process on another checkout: it prints each
 case's motion per cycle (an untimed first run), then answers each line naming a case
-with that run's process time."""
+with that run's process time ("loop": this file's :func:`loop_alone` run there, a
+median of 5)."""
 
 
 def compared_runs(robot, gait, repeat: int, other: str) -> dict:
@@ -209,6 +281,14 @@ def compared_runs(robot, gait, repeat: int, other: str) -> dict:
                 child.stdin.write(case + "\n")
                 child.stdin.flush()
                 out[case][1].append(float(child.stdout.readline()))
+        out["the loop alone (4 x 20, solves and increments replayed)"] = ([], [], None, None)
+        for _ in range(repeat):
+            out["the loop alone (4 x 20, solves and increments replayed)"][0].append(
+                loop_alone(robot, gait, 5))
+            child.stdin.write("loop\n")
+            child.stdin.flush()
+            out["the loop alone (4 x 20, solves and increments replayed)"][1].append(
+                float(child.stdout.readline()))
     finally:
         child.stdin.close()
         child.wait()
@@ -229,11 +309,13 @@ def main() -> None:
         print(f"interleaved with {args.compare} ({args.repeat} runs each, medians):")
         for case, (mine, theirs, motion, their_motion) in runs.items():
             mine_ms, other_ms = (float(np.median(t)) * 1e3 for t in (mine, theirs))
-            print(
-                f"  {case}: {mine_ms:.1f} ms against {other_ms:.1f} ms, ratio "
-                f"{mine_ms / other_ms:.3f}; motion per cycle {motion * 1e3:.12f} against "
-                f"{their_motion * 1e3:.12f} mm"
+            line = f"  {case}: {mine_ms:.1f} ms against {other_ms:.1f} ms, ratio " + (
+                f"{mine_ms / other_ms:.3f}"
             )
+            if motion is not None:
+                line += (f"; motion per cycle {motion * 1e3:.12f} against "
+                         f"{their_motion * 1e3:.12f} mm")
+            print(line)
     totals = []
     for _ in range(args.repeat):
         t0 = time.process_time()
@@ -278,6 +360,11 @@ def main() -> None:
         "increments where not fused: friction_rules.shape_slips)"
     )
     print(f"  {'rest of the gait loop':24s} {wrapped * 1e3 - inner:7.1f} ms")
+    loop_ms = loop_alone(robot, gait, args.repeat) * 1e3
+    print(
+        f"  {'the loop alone':24s} {loop_ms:7.1f} ms  (the cycle with its solves and "
+        "increments replayed from a first run: the loop's own Python, unwrapped)"
+    )
 
 
 if __name__ == "__main__":
