@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from fractions import Fraction
 from functools import cached_property
 
 import numpy as np
@@ -63,12 +62,27 @@ class StepRun:
     motion: np.ndarray
     """centre, left tip, right tip, left foot, right foot (m)."""
     feet_at: tuple[float, float]
-    foot_slip: tuple[float, float]
-    tracks: list[ContactTrack]
     substeps: int
     slides: bool = False
     ties: int = 0
     """Increments decided by the friction tie rule (:attr:`FrictionIncrement.tie`)."""
+    start_eq: Equilibrium | None = None
+    increments: list = field(default_factory=list)
+    """The run's friction increments in order, each with its equilibrium: the contacts'
+    slips are built from them (:meth:`slips`) only for the runs a step table shows (the
+    first cycle's converged ramps), not at every substep of every run."""
+    at_end: np.ndarray | None = None
+    """Horizontal positions of the tips and feet in the end shape, m from its centre
+    (what the trajectories record after the step: :meth:`Walk.record`)."""
+
+    def slips(self, length: float) -> tuple[list[ContactTrack], tuple[float, float]]:
+        """The contacts' tracks over the step and the sliding distances of the two
+        outermost points (the feet), on a strip of ``length`` (m)."""
+        tracks = start_tracks(self.start_eq)
+        foot_slip = [0.0, 0.0]
+        for inc, eq in self.increments:
+            _record_slips(inc, eq, tracks, foot_slip, length)
+        return tracks, (foot_slip[0], foot_slip[1])
 
 
 @dataclass(frozen=True)
@@ -137,9 +151,32 @@ def solve_keywords(ground) -> dict:
     return {} if ground is None else {"ground": ground}
 
 
-def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilibrium:
-    """The equilibrium at ramp fraction ``f`` from ``a`` to ``b`` (cached by ``f``, and by
-    its voltages in :attr:`Ramp.solved`).
+# ============================================================================ ramp fractions
+# A ramp fraction is an exact rational, the pair (numerator, denominator) in lowest
+# terms (denominator > 0): a finer ramp's substeps and a coarser one's bisection points
+# are then the same keys of a step's cache, whatever the substeps, and a fraction's
+# voltages are those of its correctly rounded float (what ``float(Fraction)`` gives).
+# Pairs of ints rather than ``Fraction``s: the gait asks for a few hundred a cycle, and
+# a Fraction's hash, comparisons and arithmetic are Python-level (~1-3 us each).
+def ratio(p: int, q: int) -> tuple[int, int]:
+    """The ramp fraction ``p / q`` (``q > 0``), in lowest terms."""
+    g = math.gcd(p, q)
+    return (p // g, q // g)
+
+
+def midpoint(lo: tuple[int, int], hi: tuple[int, int]) -> tuple[int, int]:
+    """The ramp fraction halfway between ``lo`` and ``hi``."""
+    return ratio(lo[0] * hi[1] + hi[0] * lo[1], 2 * lo[1] * hi[1])
+
+
+def before(x: tuple[int, int], y: tuple[int, int]) -> bool:
+    """Whether ramp fraction ``x`` is below ``y``."""
+    return x[0] * y[1] < y[0] * x[1]
+
+
+def equilibrium_at(ramp: Ramp, f: tuple[int, int], a, b, prev, older, cache) -> Equilibrium:
+    """The equilibrium at ramp fraction ``f`` (:func:`ratio`) from ``a`` to ``b`` (cached
+    by ``f``, and by its voltages in :attr:`Ramp.solved`).
 
     ``older`` may also be a list of starts, given to the solver as they are (the
     bisection's, :func:`bisection_starts`); else the warm start is
@@ -147,7 +184,7 @@ def equilibrium_at(ramp: Ramp, f: Fraction, a, b, prev, older, cache) -> Equilib
     """
     eq = cache.get(f)
     if eq is None:
-        v = a + (b - a) * float(f)
+        v = a + (b - a) * (f[0] / f[1])  # int / int: correctly rounded, as float(Fraction)
         eq = ramp.solved.get(v.tobytes())
         if eq is None:
             eq = solve_state(ramp, v, _initial(ramp, older, prev))
@@ -189,8 +226,9 @@ def bisection_starts(lo: Equilibrium, hi: Equilibrium) -> list[Equilibrium]:
     return [lo] if same else [hi, lo]
 
 
-def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilibrium, object]:
-    """Where in ``(f0, f1]`` a friction event happens, its equilibrium and increment.
+def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[tuple, Equilibrium, object]:
+    """Where in ramp fractions ``(f0, f1]`` a friction event happens, its equilibrium and
+    increment.
 
     The bracket is bisected until placing the event wrongly within it could cost no
     more than the event tolerance (the motion at stake scales with the bracket), or
@@ -201,16 +239,22 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
     at_stake = abs(inc.shift - inc.kept_shift) if inc.lets_go else 0.0
     if not (at_stake > ramp.event_tolerance / n or inc.slides):
         return f1, eq, inc
-    finest = Fraction(1, n * 2**EVENT_BISECTIONS)
+    finest = n * 2**EVENT_BISECTIONS  # the finest bracket is 1 / finest
     lo_f, hi_f = f0, f1
-    width = f1 - f0
+    width_p, width_q = f1[0] * f0[1] - f0[0] * f1[1], f1[1] * f0[1]  # f1 - f0
     # the increments tried, by ramp fraction: the event's own is one of them (the rule
     # is a pure function of the two equilibria and the friction history, all fixed here)
     tried = {f1: inc}
-    while hi_f - lo_f > finest and (
-        inc.slides or at_stake * float((hi_f - lo_f) / width) > ramp.event_tolerance
-    ):
-        mid = lo_f + (hi_f - lo_f) / 2
+    while True:
+        # the bracket hi_f - lo_f = gap_p / gap_q, exactly; its share of the width
+        # correctly rounded (int / int), as float((hi_f - lo_f) / width) of Fractions
+        gap_p, gap_q = hi_f[0] * lo_f[1] - lo_f[0] * hi_f[1], hi_f[1] * lo_f[1]
+        if not (gap_p * finest > gap_q and (
+            inc.slides
+            or at_stake * ((gap_p * width_q) / (gap_q * width_p)) > ramp.event_tolerance
+        )):
+            break
+        mid = midpoint(lo_f, hi_f)
         trial = tried[mid] = ramp.increment(
             k,
             state.eq,
@@ -230,7 +274,7 @@ def _event_at(ramp, k, state, a, b, f0, f1, n, cache) -> tuple[Fraction, Equilib
             hi_f = mid
         else:
             lo_f = mid
-    f1 = lo_f if lo_f > f0 else hi_f
+    f1 = lo_f if before(f0, lo_f) else hi_f
     return f1, cache[f1], tried[f1]
 
 
@@ -240,37 +284,37 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
     A substep in which the sticking contact lets go is bisected (:func:`_event_at`).
     ``cache`` maps ramp fractions to equilibria, so refining reuses every solve.
     """
-    length = ramp.robot.total_length
     state = start
-    tracks = start_tracks(start.eq)
-    foot_slip = [0.0, 0.0]
-    f0 = Fraction(0)
+    increments = []
+    f0 = (0, 1)
     ties = 0
     for j in range(1, n + 1):
-        target = Fraction(j, n)
-        while f0 < target:
+        target = ratio(j, n)
+        while before(f0, target):
             f1, eq, inc = _event_at(ramp, k, state, a, b, f0, target, n, cache)
             if inc.slides:
-                return StepRun(state, np.full(5, np.nan), (0.0, 0.0), (0.0, 0.0), [], n, True)
+                return StepRun(state, np.full(5, np.nan), (0.0, 0.0), n, True)
             ties += inc.tie
-            _record_slips(inc, eq, tracks, foot_slip, length)
+            increments.append((inc, eq))
             state = RampState(state.u + inc.shift, eq, state.eq, inc.held_at, False)
             f0 = f1
     prev, u = state.eq, state.u
     lo, hi = prev.x_range
     feet = (outermost_contact(prev, "left"), outermost_contact(prev, "right"))
     pts = np.array([lo, hi, *feet])
-    moved = (u + prev.horizontal_position(pts)) - (start.u + start.eq.horizontal_position(pts))
+    at_end = prev.horizontal_position(pts)
+    moved = (u + at_end) - (start.u + start.eq.horizontal_position(pts))
     motion = np.array([u - start.u, moved[0], moved[1], moved[2], moved[3]])
-    return StepRun(state, motion, feet, tuple(foot_slip), tracks, n, ties=ties)
+    return StepRun(state, motion, feet, n, ties=ties, start_eq=start.eq, increments=increments,
+                   at_end=at_end)
 
 
 def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
     """Add an increment's slips to the contacts' tracks and the two outermost points."""
-    slip = inc.shift + inc.shape_slips
-    update_tracks(tracks, eq, slip, inc.points.owner, length)
+    slips = (inc.shift + inc.shape_slips).tolist()
+    update_tracks(tracks, eq, slips, inc.points.owner.tolist(), length)
     # the outermost points (the first of equal positions, as numpy's argmin/argmax)
-    s, slips = inc.points.positions.tolist(), slip.tolist()
+    s = inc.points.positions.tolist()
     foot_slip[0] += abs(slips[min(range(len(s)), key=s.__getitem__)])
     foot_slip[1] += abs(slips[max(range(len(s)), key=s.__getitem__)])
 
@@ -333,9 +377,12 @@ class Walk:
     tie_decisions: int = 0
     """The simulated cycles' :attr:`StepRun.ties`."""
 
-    def record(self, st: RampState, feet: tuple[float, float]) -> None:
-        lo, hi = st.eq.x_range
-        h = st.eq.horizontal_position(np.array([lo, hi, *feet]))
+    def record(self, st: RampState, feet: tuple[float, float], h=None) -> None:
+        """Append the positions after a step: ``h`` are the tips' and feet's horizontal
+        positions in ``st``'s shape if known (:attr:`StepRun.at_end`)."""
+        if h is None:
+            lo, hi = st.eq.x_range
+            h = st.eq.horizontal_position(np.array([lo, hi, *feet]))
         self.left_tip.append(st.u + h[0])
         self.right_tip.append(st.u + h[1])
         self.left_foot.append(st.u + h[2])
@@ -372,15 +419,16 @@ def run_cycle(walk, ramp, gait, state, caches, refine, step_notes, step_time, ba
         cycle_error += change
         walk.tie_decisions += run.ties
         walk.times.append(walk.times[-1] + step_time)
-        walk.record(state, run.feet_at)
+        walk.record(state, run.feet_at, run.at_end)
         if first:
+            tracks, foot_slip = run.slips(ramp.robot.total_length)
             walk.steps.append(
                 StepMotion.from_run(
                     gait.labels[k],
                     run.motion,
                     run.feet_at,
-                    run.foot_slip,
-                    run.tracks,
+                    foot_slip,
+                    tracks,
                     run.substeps,
                     change,
                     step_notes[k],
