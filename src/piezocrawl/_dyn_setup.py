@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -15,6 +16,34 @@ from ._dyn_step import STATUS_OK, run_loop
 from .damping import Damping, damping_matrix
 from .errors import ConfigError
 from .friction import friction_at
+
+_BLAS = None
+
+
+def one_blas_thread(fn):
+    """Run ``fn`` with the BLAS/LAPACK libraries on one thread (threadpoolctl).
+
+    The strip's matrices are a few hundred rows: threaded BLAS gains nothing on them and
+    its threads spin. On the shared two-core machine a 10 Hz cycle of the paper robot
+    on the rigid ground took 1.07 s of CPU with OpenBLAS's default threads and 0.18 s
+    with one (a cycle on ``Foundation(1e9)`` 8.5 s and 2.1 s). And it makes a run's
+    bits independent of the machine's thread count: the rigid 10 Hz motion grows a
+    round-off difference ~1e7-fold in a gait step, so a different summation order
+    (threads split the products differently) gave another first cycle (-38.8 against
+    -36.3 um). The whole run is on one thread, its quasi-static start included: that
+    start's last bits depend on the threads too."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        global _BLAS
+        if _BLAS is None:
+            from threadpoolctl import ThreadpoolController
+
+            _BLAS = ThreadpoolController()
+        with _BLAS.limit(limits=1, user_api="blas"):
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,13 @@ import numpy as np
 from ._dyn_drive import check_waveform, gait_voltages
 from ._dyn_model import build_strip
 from ._dyn_result import THETA, DynamicsResult, build_result
-from ._dyn_setup import foundation_element, initial_state, make_setup, run_setup
+from ._dyn_setup import (
+    foundation_element,
+    initial_state,
+    make_setup,
+    one_blas_thread,
+    run_setup,
+)
 from .damping import Damping
 from .errors import ConfigError
 from .vibration import cantilever_modes
@@ -92,6 +98,7 @@ UNVERIFIED_ON_FOUNDATION = (
 """The note of a gait run on a :class:`~piezocrawl.ground.Foundation`."""
 
 
+@one_blas_thread
 def simulate_dynamics(
     robot,
     gait="forward",
@@ -187,6 +194,7 @@ def _dt_max(robot, ground) -> float:
     return DT_MAX
 
 
+@one_blas_thread
 def simulate_voltages(
     robot,
     voltages: Callable[[float], np.ndarray] | np.ndarray,
