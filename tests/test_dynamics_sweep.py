@@ -137,8 +137,8 @@ def test_reference_lines(robot, dynamics):
     closed = [b**2 / (2 * math.pi * length**2) * math.sqrt(ei / q) for b in (1.8751, 4.6941)]
     assert sweep.clamped_actuator_modes_Hz == pytest.approx(closed, rel=5e-3)
     json.dumps(sweep.summary(), allow_nan=False)
-    # until issue #12's low-frequency and step-convergence checks are met, the motion
-    # is marked unverified in the JSON (and in the text and the plot)
+    # on the rigid ground issue #12's step-convergence check is not met: the motion is
+    # marked unverified in the JSON (and in the text and the plot)
     assert sweep.summary()["motion_verified"] is False
 
 
@@ -155,3 +155,44 @@ def test_the_standard_error_of_the_motion_per_cycle_is_the_cycles_sd_over_root_n
     one = DynamicsRun(10.0, 1.0, True, "", per_cycle_m=2e-6, per_cycle_each_m=(2e-6,))
     assert math.isnan(one.per_cycle_se_m) and one.summary()["per_cycle_se_m"] is None
     assert math.isnan(DynamicsRun(10.0, 1.0, False, "failed").per_cycle_se_m)
+
+
+def test_motion_is_verified_on_a_foundation_at_its_automatic_step_only():
+    """Which note a gait run gets: the rigid ground's "unverified" one; on a foundation
+    the checked one at its automatic step ``1 / omega_c`` or a shorter one (where issue
+    #12's checks are met, tests/test_dyn_foundation.py, tests/test_dyn_lowfreq.py), an
+    "unverified" one above it. And a sweep is verified only when every run is."""
+    from piezocrawl._dynamics_runs import DynamicsRun
+    from piezocrawl.dynamics import (
+        CHECKED_ON_FOUNDATION,
+        UNVERIFIED_MOTION,
+        UNVERIFIED_STEP_ON_FOUNDATION,
+        _motion_note,
+        foundation_step,
+        motion_verified,
+    )
+    from piezocrawl.dynamics_sweep import DynamicsSweep
+    from piezocrawl.ground import Foundation
+
+    robot, ground = load_robot("paper"), Foundation(1e9)
+    # by hand: omega_c = sqrt(k0 b / m') with the lightest piece's m'
+    m_line = min(robot.table.mass_per_length)
+    step = 1 / math.sqrt(1e9 * robot.width / m_line)
+    assert foundation_step(robot, ground) == pytest.approx(step, rel=1e-12)
+    assert _motion_note(robot, None, 1e-4, False) == UNVERIFIED_MOTION
+    assert _motion_note(robot, ground, step, True) == CHECKED_ON_FOUNDATION
+    assert _motion_note(robot, ground, step / 2, True) == CHECKED_ON_FOUNDATION
+    assert _motion_note(robot, ground, 1.01 * step, True) == UNVERIFIED_STEP_ON_FOUNDATION
+    assert motion_verified(["time step ...", CHECKED_ON_FOUNDATION])
+    assert not motion_verified(["time step ...", UNVERIFIED_MOTION])
+
+    def sweep(*notes):
+        runs = tuple(DynamicsRun(10.0, 1.0, True, "", notes=n) for n in notes)
+        return DynamicsSweep("paper", "forward", np.array([10.0] * len(runs)), (1.0,), runs,
+                             None, "", (23.0, 140.0))
+
+    assert sweep((CHECKED_ON_FOUNDATION,), (CHECKED_ON_FOUNDATION,)).motion_verified
+    mixed = sweep((CHECKED_ON_FOUNDATION,), (UNVERIFIED_STEP_ON_FOUNDATION,),
+                  (UNVERIFIED_STEP_ON_FOUNDATION,))
+    assert not mixed.motion_verified
+    assert mixed.unverified_notes == [UNVERIFIED_STEP_ON_FOUNDATION]

@@ -80,25 +80,41 @@ def _positive_int(name, value, low=1):
 
 
 UNVERIFIED_MOTION = (
-    "unverified: the motion per cycle and the speed do not converge to 2 % when the time "
-    "step is halved at 10 Hz (the cycles scatter by 10-15 %: per_cycle_se_m is the "
-    "standard error of their mean); the low-frequency limit is met on a robot with "
+    "unverified: on the rigid ground the motion per cycle and the speed do not converge "
+    "to 2 % when the time step is halved at 10 Hz (the cycles scatter by 10-15 %: "
+    "per_cycle_se_m is the standard error of their mean; impacts on a rigid ground have "
+    "no time scale a step resolves); the low-frequency limit is met on a robot with "
     "decisive friction decisions, and the shapes and contact forces are checked (free "
-    "vibration, static limit, energy balance; docs/model.md, Dynamics)"
+    "vibration, static limit, energy balance; docs/model.md, Dynamics). On a "
+    "Winkler foundation (ground=Foundation(k0), --ground-modulus) every check is met"
 )
-"""The note every gait run on the rigid ground carries until the low-frequency and
-step-convergence checks of issue #12 are met."""
+"""The note of every gait run on the rigid ground: issue #12's step-convergence check
+is not met there (docs/model.md, "Time-step convergence at 10 Hz")."""
 
-UNVERIFIED_ON_FOUNDATION = (
-    "unverified: on this Winkler foundation the motion per cycle at 10 Hz converges in "
-    "the time step (0.3 % on halving the automatic step, the cycles periodic), but the "
-    "low-frequency limit is tested on the rigid ground only (on this ground it was "
-    "measured once: -1.1 % at 0.2 Hz; docs/model.md, Dynamics on a Winkler foundation)"
+CHECKED_ON_FOUNDATION = (
+    "checked on a Winkler foundation (measured: the paper robot on Foundation(1e9)): at "
+    "the automatic step (1 / omega_c) the motion per cycle at 10 Hz is periodic and "
+    "moves 0.3 % on halving the step, at 0.2 Hz it is the quasi-static gait's on the "
+    "same ground within 1.2 %, at rest the shape is solve's within 0.5 um "
+    "(docs/model.md, Dynamics on a Winkler foundation)"
 )
-"""The note of a gait run on a :class:`~piezocrawl.ground.Foundation`."""
+"""The note of a gait run on a :class:`~piezocrawl.ground.Foundation` at the automatic
+step or a shorter one: all of issue #12's checks are met there."""
+
+UNVERIFIED_STEP_ON_FOUNDATION = (
+    "unverified: the time step is longer than the foundation's 1 / omega_c, which the "
+    "10 Hz step check needs (at 4 times it the cycles are irregular); give dt=None"
+)
+"""The note of a gait run on a foundation with a step longer than
+:func:`foundation_step`."""
 
 
-@one_blas_thread
+def motion_verified(notes) -> bool:
+    """Whether a run's motion per cycle is verified: none of its notes says
+    "unverified"."""
+    return not any(n.startswith("unverified") for n in notes)
+
+
 def simulate_dynamics(
     robot,
     gait="forward",
@@ -170,9 +186,17 @@ def simulate_dynamics(
     notes = [f"time step {h:.3g} s ({spc} per cycle), theta = {theta:g}",
              "damping: modal on the free strip's modes" if (damping or robot.damping).model
              == "modal" else "damping: Rayleigh",
-             UNVERIFIED_ON_FOUNDATION if setup.foundation[2].size else UNVERIFIED_MOTION]
+             _motion_note(robot, ground, h, setup.foundation[2].size > 0)]
     return build_result(setup, out, volts, h, stride, spc, frequency, cycles, settle_cycles,
                    waveform, notes)
+
+
+def _motion_note(robot, ground, h, on_foundation) -> str:
+    if not on_foundation:
+        return UNVERIFIED_MOTION
+    if h <= foundation_step(robot, ground) * (1 + 1e-9):
+        return CHECKED_ON_FOUNDATION
+    return UNVERIFIED_STEP_ON_FOUNDATION
 
 
 def foundation_step(robot, ground) -> float:

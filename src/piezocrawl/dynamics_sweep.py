@@ -100,12 +100,21 @@ class DynamicsSweep:
 
     @property
     def motion_verified(self) -> bool:
-        """False while a run carries :data:`piezocrawl.dynamics.UNVERIFIED_MOTION` (the
-        dynamics' motion per cycle does not yet converge with the time step at 10 Hz)."""
-        from .dynamics import UNVERIFIED_MOTION, UNVERIFIED_ON_FOUNDATION
+        """False while a run carries a note that says "unverified"
+        (:data:`piezocrawl.dynamics.UNVERIFIED_MOTION` on the rigid ground: the motion per
+        cycle does not converge with the time step at 10 Hz; true on a Winkler
+        foundation at its automatic step)."""
+        from .dynamics import motion_verified
 
-        return not any(UNVERIFIED_MOTION in r.notes or UNVERIFIED_ON_FOUNDATION in r.notes
-                       for r in self.runs)
+        return all(motion_verified(r.notes) for r in self.runs)
+
+    @property
+    def unverified_notes(self) -> list[str]:
+        """The runs' "unverified" notes, each once."""
+        seen = []
+        for r in self.runs:
+            seen += [n for n in r.notes if n.startswith("unverified") and n not in seen]
+        return seen
 
     def summary(self) -> dict:
         """JSON-ready: ``runs`` (one object per run), the quasi-static line, the clamped

@@ -60,12 +60,17 @@ def cycles_caption(settings: dict) -> str:
 def _title(sweep) -> str:
     s = sweep.settings
     incline = f", {s['incline_deg']:g} deg incline" if s.get("incline_deg") else ""
-    unverified = (
-        ""
-        if sweep.motion_verified
-        else "\nmotion per cycle unverified: it does not converge with the time step at 10 Hz"
-        " (docs/model.md, Dynamics); bars: standard error over the cycles"
-    )
+    from .dynamics import UNVERIFIED_MOTION
+
+    if sweep.motion_verified:
+        unverified = ""
+    elif UNVERIFIED_MOTION in sweep.unverified_notes:
+        unverified = ("\nmotion per cycle unverified: on the rigid ground it does not "
+                      "converge with the time step at 10 Hz (docs/model.md, Dynamics); "
+                      "bars: standard error over the cycles")
+    else:
+        unverified = ("\nmotion per cycle unverified: the step is longer than the "
+                      "foundation's 1 / omega_c")
     return (
         f"robot {sweep.robot_name}, {sweep.gait} gait, {s.get('waveform', '?')} waveform, "
         f"mu {s.get('mu', float('nan')):g}{incline}\n{cycles_caption(s)}{unverified}"

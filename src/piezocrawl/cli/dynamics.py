@@ -296,10 +296,8 @@ def _print_sweep(sweep) -> None:
             f"  quasi-static (Coulomb gait, same friction and ground): {_mm(qs)} mm per cycle, "
             f"speed = frequency x per cycle ({_mm(qs, 3)} mm/s at 1 Hz)"
         )
-    if not sweep.motion_verified:
-        from ..dynamics import UNVERIFIED_MOTION
-
-        print(f"  {UNVERIFIED_MOTION}")
+    for note in sweep.unverified_notes:
+        print(f"  {note}")
     modes = ", ".join(f"{m:.1f}" for m in sweep.clamped_actuator_modes_Hz)
     print(
         f"  one actuator clamped at one end: first modes {modes} Hz (the quasi-static "
