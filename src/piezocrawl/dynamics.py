@@ -115,6 +115,7 @@ def motion_verified(notes) -> bool:
     return not any(n.startswith("unverified") for n in notes)
 
 
+@one_blas_thread
 def simulate_dynamics(
     robot,
     gait="forward",
