@@ -103,10 +103,12 @@ class DynamicsSweep:
         """False while a run carries a note that says "unverified"
         (:data:`piezocrawl.dynamics.UNVERIFIED_MOTION` on the rigid ground: the motion per
         cycle does not converge with the time step at 10 Hz; true on a Winkler
-        foundation at its automatic step)."""
+        foundation at its automatic step), and where no run succeeded (no motion, nothing
+        verified)."""
         from .dynamics import motion_verified
 
-        return all(motion_verified(r.notes) for r in self.runs)
+        return (any(r.success for r in self.runs)
+                and all(motion_verified(r.notes) for r in self.runs))
 
     @property
     def unverified_notes(self) -> list[str]:

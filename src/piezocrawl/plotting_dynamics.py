@@ -60,17 +60,21 @@ def cycles_caption(settings: dict) -> str:
 def _title(sweep) -> str:
     s = sweep.settings
     incline = f", {s['incline_deg']:g} deg incline" if s.get("incline_deg") else ""
-    from .dynamics import UNVERIFIED_MOTION
+    from .dynamics import UNVERIFIED_MOTION, UNVERIFIED_STEP_ON_FOUNDATION
 
+    notes = sweep.unverified_notes
     if sweep.motion_verified:
         unverified = ""
-    elif UNVERIFIED_MOTION in sweep.unverified_notes:
+    elif UNVERIFIED_MOTION in notes:
         unverified = ("\nmotion per cycle unverified: on the rigid ground it does not "
                       "converge with the time step at 10 Hz (docs/model.md, Dynamics); "
                       "bars: standard error over the cycles")
-    else:
+    elif UNVERIFIED_STEP_ON_FOUNDATION in notes:
         unverified = ("\nmotion per cycle unverified: the step is longer than the "
                       "foundation's 1 / omega_c")
+    else:  # no run succeeded, or a given simulation's own note
+        failed = not any(r.success for r in sweep.runs)
+        unverified = "\nmotion per cycle unverified" + (": no run succeeded" if failed else "")
     return (
         f"robot {sweep.robot_name}, {sweep.gait} gait, {s.get('waveform', '?')} waveform, "
         f"mu {s.get('mu', float('nan')):g}{incline}\n{cycles_caption(s)}{unverified}"
