@@ -95,7 +95,8 @@ CHECKED_ON_FOUNDATION = (
     "checked on a Winkler foundation (measured: the paper robot on Foundation(1e9)): at "
     "the automatic step (1 / omega_c) the motion per cycle at 10 Hz is periodic and "
     "moves 0.3 % on halving the step, at 0.2 Hz it is the quasi-static gait's on the "
-    "same ground within 1.2 %, at rest the shape is solve's within 0.5 um "
+    "same ground within 1.2 % (at the automatic step and at 0.25 ms), at rest the shape "
+    "is solve's within 0.5 um "
     "(docs/model.md, Dynamics on a Winkler foundation)"
 )
 """The note of a gait run on a :class:`~piezocrawl.ground.Foundation` at the automatic
