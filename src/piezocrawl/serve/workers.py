@@ -30,6 +30,10 @@ WARM_UP = (
     ("state", b'{"voltages": [0, 0, 0, 0, 0]}'),
     ("state", b'{"voltages": [2, 2, 2, 2, 2]}'),
     ("state", b'{"voltages": [300, 0, 1000, 0, 300]}'),
+    # the bounded fallback (_kernel.bounded_trf): since 24 Dec a nearly flat strip
+    # ([2]*5) no longer needs it, and a fresh install compiled it inside a request
+    # (33.6 s, a 504 in CI's 200-request test)
+    ("state", b'{"voltages": [13.905, 191.862, 161.388, 73.443, 78.822]}'),
     ("gait", b'{"cycles": 1}'),
 )
 """What a worker solves before it reports ready: on a fresh install the first solves
