@@ -86,38 +86,52 @@ def lcp_murty(D, b, basic, max_pivots):
     for pivots in range(max_pivots):
         _solve_basic(D, b, basic, z)
         w = D @ z + b
-        infeasible = np.zeros(n, dtype=np.bool_)
-        count = 0
-        first = -1
-        for i in range(n):
-            if (basic[i] and z[i] < -tol_z) or (not basic[i] and w[i] < -tol_w):
-                infeasible[i] = True
-                count += 1
-                if first < 0:
-                    first = i
-        if count == 0:
-            for i in range(n):
-                if z[i] < 0.0:
-                    z[i] = 0.0
+        solved, best, patience = pivot(basic, z, w, tol_z, tol_w, best, patience)
+        if solved:
             return z, LCP_OK, pivots
-        # Judice & Pires: exchange every infeasible index while their number falls (or
-        # for a few tries), else one exchange by Murty's rule (the least index)
-        if count < best:
-            best = count
-            patience = BLOCK_PATIENCE
-            block = True
-        elif patience > 0:
-            patience -= 1
-            block = True
-        else:
-            block = False
-        if block:
-            for i in range(n):
-                if infeasible[i]:
-                    basic[i] = not basic[i]
-        else:
-            basic[first] = not basic[first]
     return z, LCP_MAX_PIVOTS, max_pivots
+
+
+@njit(cache=True)
+def pivot(basic, z, w, tol_z, tol_w, best, patience):
+    """One round of the pivoting rule on a basic solution (z, w = D z + b): whether it
+    is solved (then z's round-off negatives are set to 0), else the basic set changed
+    in place; returns (solved, best, patience), the rule's state for the next round.
+
+    Judice & Pires: exchange every infeasible index while their number falls (or for
+    :data:`BLOCK_PATIENCE` tries), else one exchange by Murty's rule (the least
+    index)."""
+    n = z.size
+    infeasible = np.zeros(n, dtype=np.bool_)
+    count = 0
+    first = -1
+    for i in range(n):
+        if (basic[i] and z[i] < -tol_z) or (not basic[i] and w[i] < -tol_w):
+            infeasible[i] = True
+            count += 1
+            if first < 0:
+                first = i
+    if count == 0:
+        for i in range(n):
+            if z[i] < 0.0:
+                z[i] = 0.0
+        return True, best, patience
+    if count < best:
+        best = count
+        patience = BLOCK_PATIENCE
+        block = True
+    elif patience > 0:
+        patience -= 1
+        block = True
+    else:
+        block = False
+    if block:
+        for i in range(n):
+            if infeasible[i]:
+                basic[i] = not basic[i]
+    else:
+        basic[first] = not basic[first]
+    return False, best, patience
 
 
 @njit(cache=True)

@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._dyn_contact import BLOCK_PATIENCE, LCP_MAX_PIVOTS, LCP_OK, LCP_TOLERANCE
+from ._dyn_contact import BLOCK_PATIENCE, LCP_MAX_PIVOTS, LCP_OK, LCP_TOLERANCE, pivot
 from ._dyn_points import shape_row
 
 STATUS_OK, STATUS_LCP = 0, 1
@@ -237,7 +237,6 @@ def _lcp_spd(pre, slots, b, basic, max_pivots):
     tol_z = tol_w / max(dmax, 1e-300)
     best = n + 1
     patience = BLOCK_PATIENCE
-    infeasible = np.zeros(n, dtype=np.bool_)
     for pivots in range(max_pivots):
         _solve_spd(pre, slots, b, basic, z)
         for i in range(n):
@@ -246,34 +245,9 @@ def _lcp_spd(pre, slots, b, basic, max_pivots):
                 if z[j] != 0.0:
                     s += D[slots[i], slots[j]] * z[j]
             w[i] = s
-        count = 0
-        first = -1
-        for i in range(n):
-            infeasible[i] = (basic[i] and z[i] < -tol_z) or (not basic[i] and w[i] < -tol_w)
-            if infeasible[i]:
-                count += 1
-                if first < 0:
-                    first = i
-        if count == 0:
-            for i in range(n):
-                if z[i] < 0.0:
-                    z[i] = 0.0
+        solved, best, patience = pivot(basic, z, w, tol_z, tol_w, best, patience)
+        if solved:
             return z, LCP_OK, pivots
-        if count < best:
-            best = count
-            patience = BLOCK_PATIENCE
-            block = True
-        elif patience > 0:
-            patience -= 1
-            block = True
-        else:
-            block = False
-        if block:
-            for i in range(n):
-                if infeasible[i]:
-                    basic[i] = not basic[i]
-        else:
-            basic[first] = not basic[first]
     return z, LCP_MAX_PIVOTS, max_pivots
 
 
