@@ -45,8 +45,10 @@ def test_outside_the_common_case_the_full_path_decides():
 
 def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypatch):
     """A one-point predicted topology for a strip that rests on two feet: the lean
-    try answers NOT_FITTED, the compiled Newton-check-certificate runs once in all
-    (the full path's own lean try is skipped), and the result is the full path's."""
+    try answers NOT_FITTED, the compiled Newton-check-certificate runs once for it
+    (the full path's own lean try is skipped), once for the repair the search tries
+    second and once for the QP's start (``solver._layout_change``; without it, once in
+    all), and the result is the full path's."""
     paper = load_robot("paper")
     v = [300.0, 300.0, 1000.0, 300.0, 300.0]
     start = [[Feature(POINT, 0.05, 0.05)]]
@@ -66,8 +68,13 @@ def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypat
     monkeypatch.setattr(_beam._WARM, "solve_certified", counting(_beam._WARM.solve_certified))
     monkeypatch.setattr(_lean_call, "solve_lean_one", counting(_lean_call.solve_lean_one))
     eq = solve(paper, v, initial=start)
-    assert len(calls) == 1
+    # the start, the repair the search tries second (_relayout), the QP's start
+    assert len(calls) == 3
     assert eq.success and eq.topologies_tried > 1
+    calls.clear()
+    monkeypatch.setattr(solver_module, "RELAYOUT", False)
+    assert_same_result(eq, solve(paper, v, initial=start))
+    assert len(calls) == 1
     monkeypatch.undo()
     lean_off(monkeypatch)
     assert_same_result(eq, solve(paper, v, initial=start))

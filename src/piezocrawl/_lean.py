@@ -54,7 +54,8 @@ from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["LeanLoads", "lean_result", "lean_start", "lean_voltages", "positioned"]
+__all__ = ["NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_result", "lean_start",
+           "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -144,11 +145,14 @@ def _far(lean: LeanLoads, v_phys: np.ndarray, eq: Equilibrium) -> bool:
 
 
 def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, topology,
-                *, max_iter: int, balance: float):
+                *, max_iter: int, balance: float, misfit: list | None = None):
     """The certified :class:`~piezocrawl.equilibrium.Equilibrium` of the physical
     voltages ``v_phys`` from the predicted ``topology`` (the first warm start), or
     :data:`~piezocrawl._beam.NOT_FITTED` (the search runs), or None (the full path:
-    not the common case, or the pure-Python kernels)."""
+    not the common case, or the pure-Python kernels). ``misfit``, if given, gets why a
+    start did not fit appended: :data:`NEWTON` (Newton failed), :data:`VIOLATED` (a
+    complementarity check failed) or :data:`UNBALANCED` (the balance), and Newton's
+    iterations (0 where it failed)."""
     features = list(topology)
     packed = packed_topology(features, lean.x0, lean.x1, max_iter, lean.moment_scale)
     if packed is None:
@@ -158,9 +162,15 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     try:
         res = call.solve_lean_one(lean.template, v_phys, lean.voltage_data,
                                   allow_out_of_rating, ints, floats, params, lean.certificate)
-        return _answer(lean, call, res, v_phys, features, slots, balance)
+        return _answer(lean, call, res, v_phys, features, slots, balance, misfit)
     except NUMERIC_FAILURES:  # as solver._warm_fit: the search runs
+        if misfit is not None:
+            misfit += [NEWTON, 0]
         return NOT_FITTED
+
+
+NEWTON, VIOLATED, UNBALANCED = "newton", "violated", "unbalanced"
+"""Why a lean try did not fit (``lean_result``'s ``misfit``)."""
 
 
 _CALL = None
@@ -177,20 +187,27 @@ def _lean_call():
     return _CALL
 
 
-def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, balance: float):
+def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, balance: float,
+            misfit: list | None = None):
     """The result from ``_lean_call.solve_lean_one``'s array: what
     ``_beam.certified_answer`` and ``_certified_parts`` read off ``solve_lean``'s
     arrays, then ``certified_result``; None where the full path decides (voltages,
     moment or start not the common case, a Python check or the reference's lookup to
-    decide), NOT_FITTED where the start does not fit."""
+    decide), NOT_FITTED where the start does not fit (why: :func:`lean_result`)."""
     n, front_at = len(slots), call.FRONT
     front = res[: front_at + n].tolist()
     if front[0] != 0:  # not _warm.LEAN_GO: the full path
         return None
     head, verdict = front[1 : 1 + call.WARM_HEADER], front[1 + call.WARM_HEADER : front_at]
     if head[0] != 0:  # Newton's status other than OK
-        return None if head[0] == call.REFERENCE else NOT_FITTED
+        if head[0] == call.REFERENCE:
+            return None
+        if misfit is not None:
+            misfit += [NEWTON, 0]
+        return NOT_FITTED
     if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
+        if misfit is not None:
+            misfit += [VIOLATED if verdict[1] else UNBALANCED, int(head[1])]
         return NOT_FITTED
     if verdict[0] != 0:
         return None  # the Python check decides: the full path

@@ -45,6 +45,7 @@ from ._topology import (
     Violation,
     ViolationKind,
     check,
+    check_solved,
     collapse_flat,
     merge_closest,
     normalize,
@@ -209,15 +210,78 @@ def search(
             continue
         junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
         overlooked = overlooked + 1 if junction else 0
-        worst = _worst(result.violations, feats, overlooked)
-        fixes = repairs(feats, worst, tab, tol)
+        worst, fixes, pushed = _push_repairs(stack, guesses, guesses_left, combos, tab, feats,
+                                             result, tol, overlooked)
         if not fixes:
             last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
-        stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
-        stack.extend(combos.every_dip(tab, feats, result, worst, tol))
-        guesses_left -= _push_guesses(stack, guesses, feats, worst, tab, tol, guesses_left)
+        guesses_left -= pushed
     message = last_error if stack == [] else "topology search budget exhausted"
     raise SearchFailure(message, solved, attempts, total_it)
+
+
+@dataclass(slots=True)
+class FirstRound:
+    """A warm start's first round as :func:`search` runs it (``fallback=False``), and
+    the topology it would try second (:func:`first_round`)."""
+
+    features: list[Feature]
+    """The topology solved (its positions where Newton converged), normalised."""
+    iterations: int
+    """Newton iterations of the round, 0 where Newton failed (:attr:`ExactSolution.iterations`)."""
+    check: CheckResult | None
+    """The solution's check (None: Newton failed); passed if it has no violations."""
+    second: list[Feature] | None
+    """What the search tries next: the top of its stack not tried before (None: it stops)."""
+
+
+def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances) -> FirstRound:
+    """The first round of ``search(tab, features, tol, max_rounds, fallback=False)`` (a
+    warm start's: Newton without the fallback, the check, the repairs pushed) and the
+    topology its second round solves, the same lists and bits: Newton and what the check
+    reads off its solution in one compiled call (:func:`~piezocrawl._beam.solve_checked`,
+    the same bits as :func:`~piezocrawl._beam.newton` then :func:`check`)."""
+    features = normalize(tab, features, tol.merge_gap)
+    stack: list = []
+    guesses: set = set()
+    try:
+        feats, it, *solved = _beam.solve_checked(tab, features, scale=tol.moment_scale)
+    except NUMERIC_FAILURES as exc:
+        stack.extend(_after_failure(tab, features, exc, tol))
+        return FirstRound(features, 0, None, _untried(stack, guesses, _signature(features), tab))
+    result = check_solved(tab, feats, *solved, tol)
+    if not result.violations:
+        return FirstRound(feats, it, result, None)
+    junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
+    _push_repairs(stack, guesses, SPECULATIVE_TRIES, Combinations(_signature), tab, feats,
+                  result, tol, 1 if junction else 0)
+    return FirstRound(feats, it, result, _untried(stack, guesses, _signature(features), tab))
+
+
+def _untried(stack: list, guesses: set, first: tuple, tab: PieceTable):
+    """The topology :func:`search` pops second from ``stack`` (``guesses``: the keys
+    of the guesses on it; ``first``: the key of the one tried), skipping cycles as it
+    does; None if there is none."""
+    seen = {first}
+    while stack:
+        features = stack.pop()
+        sig = _signature(features)
+        near = () if sig in guesses else _near_signatures(features, (tab.x0, tab.x1))
+        if not (sig in seen or any(k in seen for k in near)):
+            return features
+    return None
+
+
+def _push_repairs(stack, guesses: set, left: int, combos: Combinations, tab, feats, result,
+                  tol: Tolerances, overlooked: int):
+    """Push what :func:`search` tries after ``feats`` solved with the violations of
+    ``result``: the repairs of the worst violation (the likeliest on top), every dip's
+    repair, then at most ``left`` guesses; (the worst violation, its repairs, the guesses
+    pushed)."""
+    worst = _worst(result.violations, feats, overlooked)
+    fixes = repairs(feats, worst, tab, tol)
+    stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
+    stack.extend(combos.every_dip(tab, feats, result, worst, tol))
+    return worst, fixes, _push_guesses(stack, guesses, feats, worst, tab, tol, left)
 
 
 def _push_guesses(stack, guesses: set, feats, worst, tab, tol: Tolerances, left: int) -> int:

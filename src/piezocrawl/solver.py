@@ -69,6 +69,7 @@ from ._problem import (
 )
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
+from ._relayout import WarmSpent, lean_round, relayout
 from ._rest import centre_of_mass, rest_features, rest_position
 from ._search import (
     LIMIT_PATIENCE,
@@ -284,15 +285,52 @@ def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_siz
                    raise_on_failure, level: int, lean=None) -> Equilibrium:
     """Solve for converted voltages (:func:`converted`'s): the problem built and solved,
     at once by the search where the lean path answered NOT_FITTED (``lean``; the full
-    path's lean try would fail the same way) (``level``: the caller's frame for a
-    warning)."""
+    path's lean try would fail the same way), its first warm start's first two rounds
+    first on the cheap path (:func:`~piezocrawl._relayout.relayout`: the same result)
+    (``level``: the caller's frame for a warning)."""
     robot, loads_ = prepared.robot, prepared.loads
     problem = loads_.problem(robot, kappa, v_phys, v_model)
     if lean is NOT_FITTED:
         fitted = fitting_for(robot, loads_.g, loads_.payloads, v_phys, initial)
         starts = start_list(problem, fitted, mesh_size)
-        return _answered(_search_starts(problem, starts), raise_on_failure, level)
+        eq = _layout_change(prepared.lean, problem, starts, v_phys) if RELAYOUT else None
+        if eq is None:
+            eq = _search_starts(problem, starts)
+        return _answered(eq, raise_on_failure, level)
     return _answer(problem, initial, mesh_size, raise_on_failure, level)
+
+
+RELAYOUT = True
+"""Whether a layout change from a warm start takes :func:`_layout_change` before the
+search (False: the search alone, as before; the tests compare both)."""
+
+
+def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phys):
+    """The search of a layout change from a warm start, as :func:`_search_starts`
+    begins it, its rounds on the lean path where they can be: the first warm start's two
+    rounds (:func:`~piezocrawl._relayout.relayout`), then the first cold start (the
+    QP's) without solving them again, its first round on the lean path, the rest by the
+    search; the same result. None where that does not certify: the whole search runs
+    as before (its failures, limit case and held-back starts)."""
+    if starts[0].kind != StartKind.WARM:
+        return None
+    eq = relayout(lean, problem, _proposal(problem, starts[0])[1], v_phys)
+    if not isinstance(eq, WarmSpent):
+        return eq
+    # the warm rounds are spent: the other warm starts are skipped, the cold ones follow
+    cold = [s for s in starts if s.kind != StartKind.WARM]
+    proposed = _proposal(problem, cold[0])
+    first = normalize(problem.tab, proposed[1], problem.tol.merge_gap)
+    found = lean_round(lean, v_phys, first, eq.tried + 1, eq.nit)
+    if found is not None:
+        return found
+
+    def propose(prob: Problem, start: Start):  # the QP's proposal is not solved twice
+        return proposed if start is cold[0] else _proposal(prob, start)
+
+    run = Run(tried=eq.tried, nit=eq.nit)
+    return search_each(problem, cold, run, LIMIT_PATIENCE, propose, search, _result, "",
+                       MAX_ROUNDS)
 
 
 def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology):

@@ -1,0 +1,83 @@
+"""A contact-layout change from a warm start, cheaply (issue #10).
+
+Private module behind ``solver._run_converted``. Where no warm start fits on the lean
+path (``solver._lean_try`` answered NOT_FITTED: in a Coulomb gait cycle of the paper
+robot 18 of 111 solves), the search starts from the first warm start: its first round
+(Newton, the check), then the repair on top of its stack (a touch point added where
+the strip dipped below the ground, a pulling contact dropped, two contacts merged, a
+flat cut at a junction); where that fails too the warm starts' two rounds are spent
+and the QP's start follows, whose first round certifies as a rule. :func:`relayout`
+runs the warm start's two rounds as the search does
+(:func:`~piezocrawl._search.first_round`, the first in one compiled call) and solves
+the second on the lean compiled path (:func:`~piezocrawl._lean.lean_result`, one call
+of ~50-100 us against a Python Newton and check and the result object); where it
+fails, the caller goes on with the QP's start (:func:`lean_round` tries its first
+round on the lean path too), without solving the warm rounds again. Each round is
+the search's: the same topology, the same Newton (``NEWTON_MAX_ITER`` iterations),
+the same certificate, the same bits, and the result's counters as the search counts
+them (``topologies_tried``, ``iterations``: of the topologies whose Newton converged).
+Where the lean path cannot decide, or the balance fails (the search would then go on
+to the next warm start), it answers None and the full search runs exactly as before.
+
+In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 8 of the 18
+layout changes certify in the warm start's second round (a contact added, dropped or
+merged), 9 in the QP's first, one later (the Python search, resumed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ._beam import NEWTON_MAX_ITER, Feature
+from ._lean import UNBALANCED, LeanLoads, lean_result
+from ._problem import Problem
+from ._search import first_round
+from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
+
+__all__ = ["WarmSpent", "lean_round", "relayout"]
+
+
+@dataclass(frozen=True, slots=True)
+class WarmSpent:
+    """The warm starts' search failed after its two rounds (``WARM_ROUNDS``): the
+    cold starts follow, with the topologies tried and the Newton iterations so far."""
+
+    tried: int
+    nit: int
+
+
+def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys):
+    """The search's first two rounds from the warm ``start`` (the first warm start's
+    topology as the search proposes it): the certified result, :class:`WarmSpent`
+    (both rounds failed: the QP's start is next) or None (the search decides).
+    ``lean``: the problem's lean loads (the common case), ``v_phys``: its physical
+    voltages (already checked)."""
+    first = first_round(problem.tab, start, problem.tol)
+    if first.check is not None and not first.check.violations:
+        eq = checked_result(problem, first.features, first.check, 1, first.iterations,
+                            BALANCE_TOLERANCE)
+        return eq if eq.success else None
+    if first.second is None:
+        return None
+    misfit: list = []
+    eq = lean_round(lean, v_phys, first.second, 2, first.iterations, misfit)
+    if eq is not None:
+        return eq
+    if misfit and misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
+        return WarmSpent(2, first.iterations + misfit[1])
+    return None  # the lean path could not decide, or the search goes on to a warm start
+
+
+def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit: int,
+               misfit: list | None = None) -> Equilibrium | None:
+    """The certified result of a search's round on ``features`` (normalised) on the
+    lean path, its counters those of the whole solve (``tried`` topologies with this
+    one, ``nit`` Newton iterations before it), or None (``misfit`` says why, where it
+    did not fit: ``lean_result``'s)."""
+    eq = lean_result(lean, v_phys, True, features, max_iter=NEWTON_MAX_ITER,
+                     balance=BALANCE_TOLERANCE, misfit=misfit)
+    if not isinstance(eq, Equilibrium):
+        return None
+    eq.__dict__.update(topologies_tried=tried, iterations=nit + eq.iterations)
+    return eq
+

@@ -1,0 +1,192 @@
+"""The cheap path of a layout change from a warm start (``_relayout``, issue #10)
+against the search alone.
+
+Every solve whose warm starts all misfit on the lean path (``solver._run_converted``
+called with NOT_FITTED) is solved twice: by the search alone (``solver.RELAYOUT``
+off, the path as it was) and by the cheap path (on). The two results must agree bit
+for bit in every field (counters included), which implies the 1e-12 the issue asks
+for: the search's rounds are the same rounds, only run on the compiled lean path. The
+solves are those of random walks over the ratings (solve_many: a layout change every
+few steps), of the paper robot's Coulomb gait cycle and, slow, of the eight
+regression gaits.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from piezocrawl import _search, load_robot, solve_many
+from piezocrawl import solver as solver_module
+from piezocrawl._beam import FLAT, NOT_FITTED, POINT, Feature
+from piezocrawl._lean import NEWTON, VIOLATED, LeanLoads, lean_result
+from piezocrawl._problem import StartKind, loads, start_list
+from piezocrawl._search import WARM_ROUNDS, first_round, search
+from piezocrawl.gait import paper_gait, simulate_gait
+from test_warm import assert_same_result
+
+
+def both_paths(monkeypatch) -> dict:
+    """Solve every search's solve both ways (module docstring), compare, and count in
+    the returned dict: ``changes`` (such solves) and ``cheap`` (those the cheap path
+    answered, without the whole search)."""
+    counts = {"changes": 0, "cheap": 0}
+    real_run, real_change = solver_module._run_converted, solver_module._layout_change
+
+    def change(*args):
+        eq = real_change(*args)
+        counts["cheap"] += eq is not None
+        return eq
+
+    def run(prepared, kappa, v_phys, v_model, initial, mesh_size, raise_on_failure, level,
+            lean=None):
+        def once(on: bool):
+            monkeypatch.setattr(solver_module, "RELAYOUT", on)
+            return real_run(prepared, kappa, v_phys, v_model, initial, mesh_size, False, level,
+                            lean)
+        if lean is not NOT_FITTED:
+            return real_run(prepared, kappa, v_phys, v_model, initial, mesh_size,
+                            raise_on_failure, level, lean)
+        counts["changes"] += 1
+        full, cheap = once(False), once(True)
+        assert_same_result(full, cheap)
+        return cheap
+
+    monkeypatch.setattr(solver_module, "_layout_change", change)
+    monkeypatch.setattr(solver_module, "_run_converted", run)
+    return counts
+
+
+def random_walk(robot, steps: int, step: float, seed: int) -> np.ndarray:
+    """Voltage sets of a random walk over the ratings, each actuator ``step`` of its
+    span (standard deviation) from the set before, clipped to the ratings."""
+    lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
+    hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
+    rng = np.random.default_rng(seed)
+    v = lo + (hi - lo) * rng.random(robot.n_actuators)
+    rows = []
+    for _ in range(steps):
+        v = np.clip(v + step * (hi - lo) * rng.standard_normal(robot.n_actuators), lo, hi)
+        rows.append(v.copy())
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("preset", ["paper", "datasheet"])
+@pytest.mark.parametrize("masses", [(), ((-0.25, 0.005), (0.25, 0.003))])
+def test_random_walks_change_layout_the_same_way(monkeypatch, preset, masses):
+    robot = load_robot(preset)
+    counts = both_paths(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for step, seed in ((0.03, 0), (0.06, 1)):
+            solve_many(robot, random_walk(robot, 80, step, seed), masses=list(masses))
+    assert counts["changes"] >= 20
+    assert counts["cheap"] >= 0.8 * counts["changes"]
+
+
+def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
+    """The paper robot's Coulomb cycle of bench_gait.py (4 x 20): 18 layout changes,
+    every one answered by the cheap path (8 in the warm start's second round, 9 in the
+    QP's first, one by the resumed search), and the gait's motion unchanged."""
+    robot = load_robot("paper")
+    gait = paper_gait(robot, "forward")
+    kwargs = dict(mode="coulomb", mu=0.3, cycles=1, substeps=20, tolerance=None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        monkeypatch.setattr(solver_module, "RELAYOUT", False)
+        before = simulate_gait(robot, gait, **kwargs)
+        monkeypatch.undo()
+        counts = both_paths(monkeypatch)
+        after = simulate_gait(robot, gait, **kwargs)
+    assert counts["changes"] == counts["cheap"] == 18
+    assert after.per_cycle == before.per_cycle
+    assert after.tie_decisions == before.tie_decisions
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["paper", "datasheet"])
+@pytest.mark.parametrize("direction", ["forward", "backward"])
+@pytest.mark.parametrize("mode", ["ideal", "coulomb"])
+def test_the_regression_gaits_change_layout_the_same_way(monkeypatch, preset, direction, mode):
+    """The eight gaits of tests/data/regression.json, as recorded (default ramp,
+    mu = 0.3, two cycles)."""
+    robot = load_robot(preset)
+    counts = both_paths(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        simulate_gait(robot, paper_gait(robot, direction), cycles=2, mode=mode)
+    assert counts["changes"] > 0
+
+
+def search_second(tab, start, tol) -> list[Feature] | None:
+    """The topology :func:`search` solves second from the warm ``start`` (a spy on its
+    Newton), None if it stops before."""
+    solved = []
+    real = _search._solve_topology
+
+    def spy(tab, features, *args):
+        solved.append(features)
+        return real(tab, features, *args)
+
+    _search._solve_topology = spy
+    try:
+        search(tab, start, tol, WARM_ROUNDS, False, None)
+    except _search.SearchFailure:
+        pass
+    finally:
+        _search._solve_topology = real
+    return solved[1] if len(solved) > 1 else None
+
+
+def test_first_round_names_the_topology_the_search_tries_second():
+    """From starts that misfit in each way (a contact missing, one too many, Newton
+    failing), first_round's second topology is the one the search solves second."""
+    robot = load_robot("paper")
+    problem = loads(robot, (), None, None).problem(
+        robot, *solver_module.converted(robot, [300.0, 300.0, 1000.0, 300.0, 300.0], None,
+                                        False))
+    tab, tol = problem.tab, problem.tol
+    starts = [
+        [Feature(POINT, 0.05, 0.05)],  # one foot of two: it dips below the ground
+        [Feature(POINT, -0.142, -0.142), Feature(POINT, 0.0, 0.0),
+         Feature(POINT, 0.142, 0.142)],  # a third foot under the hump: it pulls
+        [Feature(POINT, -0.1419, -0.1419), Feature(FLAT, 0.1, 0.1419001)],
+        [Feature(POINT, -0.2, -0.2), Feature(POINT, -0.19999, -0.19999)],  # a hair apart
+    ]
+    seconds = 0
+    for start in starts:
+        first = first_round(tab, start, tol)
+        expected = search_second(tab, start, tol)
+        assert first.second == expected
+        seconds += expected is not None
+    assert seconds >= 3
+
+
+def test_lean_result_says_why_a_start_misfits():
+    """A start missing a foot is solved and violates a check (VIOLATED, with Newton's
+    iterations); one that makes Newton fail says NEWTON."""
+    robot = load_robot("paper")
+    v = np.array([300.0, 300.0, 1000.0, 300.0, 300.0])
+    lean = LeanLoads(robot, loads(robot, (), None, None))
+    args = dict(max_iter=40, balance=solver_module.BALANCE_TOLERANCE)
+    why: list = []
+    assert lean_result(lean, v, False, [Feature(POINT, 0.05, 0.05)], misfit=why,
+                       **args) is NOT_FITTED
+    assert why[0] == VIOLATED and why[1] > 0
+    why = []
+    two = [Feature(POINT, -0.2, -0.2), Feature(POINT, -0.19999, -0.19999)]
+    answer = lean_result(lean, v, False, two, misfit=why, **args)
+    assert answer is NOT_FITTED and why == [NEWTON, 0]
+
+
+def test_a_layout_change_without_a_warm_start_first_is_the_search():
+    """Starts that lead with a cold one are not the cheap path's (None)."""
+    robot = load_robot("paper")
+    loads_ = loads(robot, (), None, None)
+    problem = loads_.problem(robot, *solver_module.converted(robot, [300.0] * 5, None, False))
+    starts = start_list(problem, [], None)
+    assert starts[0].kind != StartKind.WARM
+    lean = LeanLoads(robot, loads_)
+    assert solver_module._layout_change(lean, problem, starts, np.array([300.0] * 5)) is None
