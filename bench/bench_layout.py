@@ -51,7 +51,7 @@ def layout_changes() -> list:
     real = solver._run_converted
 
     def spy(prepared, kappa, v_phys, v_model, initial, *args):
-        if args[-1] is NOT_FITTED:
+        if args[3] is NOT_FITTED:  # lean (mesh_size, raise_on_failure, level, lean, ...)
             cases.append((prepared, v_phys.copy(), initial))
         return real(prepared, kappa, v_phys, v_model, initial, *args)
 

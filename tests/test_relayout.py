@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
-from piezocrawl import _search, load_robot, solve_many
+from piezocrawl import _beam, _search, load_robot, solve_many
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, NOT_FITTED, POINT, Feature
 from piezocrawl._lean import NEWTON, VIOLATED, LeanLoads, lean_result
@@ -41,14 +41,14 @@ def both_paths(monkeypatch) -> dict:
         return eq
 
     def run(prepared, kappa, v_phys, v_model, initial, mesh_size, raise_on_failure, level,
-            lean=None):
+            lean=None, first=None):
         def once(on: bool):
             monkeypatch.setattr(solver_module, "RELAYOUT", on)
             return real_run(prepared, kappa, v_phys, v_model, initial, mesh_size, False, level,
-                            lean)
+                            lean, first)
         if lean is not NOT_FITTED:
             return real_run(prepared, kappa, v_phys, v_model, initial, mesh_size,
-                            raise_on_failure, level, lean)
+                            raise_on_failure, level, lean, first)
         counts["changes"] += 1
         full, cheap = once(False), once(True)
         assert_same_result(full, cheap)
@@ -190,3 +190,38 @@ def test_a_layout_change_without_a_warm_start_first_is_the_search():
     assert starts[0].kind != StartKind.WARM
     lean = LeanLoads(robot, loads_)
     assert solver_module._layout_change(lean, problem, starts, np.array([300.0] * 5)) is None
+
+
+def test_the_lean_round_of_a_misfit_is_solve_checked_s():
+    """What lean_result keeps of a start that did not fit (keep_round) is what
+    _beam.solve_checked answers for it, bit for bit: the solved features, iterations,
+    polynomials, lowest point and forces, or the failure's last iterate."""
+    robot = load_robot("paper")
+    v = [300.0, 300.0, 1000.0, 300.0, 300.0]
+    loads_ = loads(robot, (), None, None)
+    problem = loads_.problem(robot, *solver_module.converted(robot, v, None, False))
+    lean = LeanLoads(robot, loads_)
+    starts = [
+        [Feature(POINT, 0.05, 0.05)],
+        [Feature(POINT, -0.142, -0.142), Feature(POINT, 0.0, 0.0), Feature(POINT, 0.142, 0.142)],
+        [Feature(POINT, -0.2, -0.2), Feature(POINT, -0.19999, -0.19999)],
+    ]
+    kinds = set()
+    for start in starts:
+        why: list = []
+        assert lean_result(lean, np.array(v), False, start, max_iter=40, keep_round=True,
+                           balance=solver_module.BALANCE_TOLERANCE, misfit=why) is NOT_FITTED
+        kept, topology = why[2], why[3]
+        assert topology == start
+        try:
+            expected = _beam.solve_checked(problem.tab, start, scale=problem.tol.moment_scale)
+        except _beam.NewtonFailure as exc:
+            assert isinstance(kept, _beam.NewtonFailure) and kept.features == exc.features
+            kinds.add("failed")
+            continue
+        feats, it, pieces, low, forces, clamps = kept
+        assert (feats, it, low, forces, clamps) == (expected[0], expected[1], *expected[3:])
+        for a, b in zip(pieces, expected[2], strict=True):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+        kinds.add("solved")
+    assert kinds == {"failed", "solved"}

@@ -46,6 +46,7 @@ from ._beam import (
     NOT_FITTED,
     POINT,
     Feature,
+    NewtonFailure,
     packed_topology,
 )
 from ._problem import WARM_FIT_FRACTION, Loads, first_fitting
@@ -145,14 +146,18 @@ def _far(lean: LeanLoads, v_phys: np.ndarray, eq: Equilibrium) -> bool:
 
 
 def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, topology,
-                *, max_iter: int, balance: float, misfit: list | None = None):
+                *, max_iter: int, balance: float, misfit: list | None = None,
+                keep_round: bool = False):
     """The certified :class:`~piezocrawl.equilibrium.Equilibrium` of the physical
     voltages ``v_phys`` from the predicted ``topology`` (the first warm start), or
     :data:`~piezocrawl._beam.NOT_FITTED` (the search runs), or None (the full path:
     not the common case, or the pure-Python kernels). ``misfit``, if given, gets why a
     start did not fit appended: :data:`NEWTON` (Newton failed), :data:`VIOLATED` (a
     complementarity check failed) or :data:`UNBALANCED` (the balance), and Newton's
-    iterations (0 where it failed)."""
+    iterations (0 where it failed); with ``keep_round``, also the round as the search's
+    first round solves it (:func:`_round_of`: what ``_beam.solve_checked`` answers or
+    raises for ``topology``, or None where the lean call does not tell) and the
+    topology."""
     features = list(topology)
     packed = packed_topology(features, lean.x0, lean.x1, max_iter, lean.moment_scale)
     if packed is None:
@@ -162,11 +167,15 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     try:
         res = call.solve_lean_one(lean.template, v_phys, lean.voltage_data,
                                   allow_out_of_rating, ints, floats, params, lean.certificate)
-        return _answer(lean, call, res, v_phys, features, slots, balance, misfit)
+        eq = _answer(lean, call, res, v_phys, features, slots, balance, misfit)
     except NUMERIC_FAILURES:  # as solver._warm_fit: the search runs
         if misfit is not None:
             misfit += [NEWTON, 0]
-        return NOT_FITTED
+        eq = res = NOT_FITTED
+    if keep_round and misfit:
+        misfit += [None if res is NOT_FITTED else _round_of(lean, call, res, features, slots),
+                   features]
+    return eq
 
 
 NEWTON, VIOLATED, UNBALANCED = "newton", "violated", "unbalanced"
@@ -226,6 +235,38 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
     min_force = None if n_forces == 0 else verdict[2]
     parts = (pieces, head[6], min_force, verdict[3], verdict[4], rows)
     return certified_result(lean.result, v_phys, res[model_at:out_at], features, it, parts)
+
+
+def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots):
+    """What ``_beam.solve_checked(tab, features, ...)`` answers for a start that did not
+    fit, read off the lean call's array ``res`` (the same doubles; Newton's iterates are
+    the same whatever its budget, up to the lean one): (features, iterations, pieces,
+    lowest point, forces, clamps) where Newton converged; where it stopped on a
+    failure whose last iterate it keeps (contacts colliding, a step rejected, a singular
+    Jacobian, a step not finite), the :class:`~piezocrawl._beam.NewtonFailure` with that
+    iterate (all the search reads of it); None where it cannot tell (the budget ran
+    out, the residuals degenerate, clamps)."""
+    n, front_at = len(slots), call.FRONT
+    head = res[1 : 1 + call.WARM_HEADER].tolist()
+    status = head[0]
+    if status != 0:
+        from ._kernel import COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
+
+        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE):
+            return None
+        last = positioned(features, slots, res[front_at : front_at + n].tolist())
+        return NewtonFailure("Newton stopped on the lean path", last)
+    it, nb, n_forces, n_clamps = int(head[1]), int(head[2]), int(head[3]), int(head[4])
+    if n_clamps:
+        return None
+    feats = positioned(features, slots, res[front_at : front_at + n].tolist()) if it else features
+    m = nb - 1
+    k = front_at + n + lean.n_actuators + call.WARM_HEADER + 2 * n
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (res[k:y_at], res[y_at:m_at].reshape(5, m), res[m_at:rest_at].reshape(3, m))
+    rest = res[rest_at : rest_at + 2 * n_forces].tolist()
+    forces = list(zip(rest[::2], rest[1::2], strict=True))
+    return feats, it, pieces, (head[5], head[6]), forces, []
 
 
 _new, _set = object.__new__, object.__setattr__

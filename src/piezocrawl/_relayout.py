@@ -46,13 +46,16 @@ class WarmSpent:
     nit: int
 
 
-def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys):
+def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
+             tried: list | None = None):
     """The search's first two rounds from the warm ``start`` (the first warm start's
     topology as the search proposes it): the certified result, :class:`WarmSpent`
     (both rounds failed: the QP's start is next) or None (the search decides).
     ``lean``: the problem's lean loads (the common case), ``v_phys``: its physical
-    voltages (already checked)."""
-    first = first_round(problem.tab, start, problem.tol)
+    voltages (already checked); ``tried``: the lean try's ``misfit`` of ``start``
+    (``lean_result``'s, with its round), whose Newton is then not solved again."""
+    known = tried[2] if tried and len(tried) == 4 and tried[3] == start else None
+    first = first_round(problem.tab, start, problem.tol, known)
     if first.check is not None and not first.check.violations:
         eq = checked_result(problem, first.features, first.check, 1, first.iterations,
                             BALANCE_TOLERANCE)

@@ -234,17 +234,22 @@ class FirstRound:
     """What the search tries next: the top of its stack not tried before (None: it stops)."""
 
 
-def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances) -> FirstRound:
+def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances,
+                known=None) -> FirstRound:
     """The first round of ``search(tab, features, tol, max_rounds, fallback=False)`` (a
     warm start's: Newton without the fallback, the check, the repairs pushed) and the
     topology its second round solves, the same lists and bits: Newton and what the check
     reads off its solution in one compiled call (:func:`~piezocrawl._beam.solve_checked`,
-    the same bits as :func:`~piezocrawl._beam.newton` then :func:`check`)."""
+    the same bits as :func:`~piezocrawl._beam.newton` then :func:`check`). ``known``:
+    what that call answers for ``features`` (normalised already), or the
+    :class:`~piezocrawl._beam.NewtonFailure` it raises, where the lean path has it."""
     features = normalize(tab, features, tol.merge_gap)
     stack: list = []
     guesses: set = set()
     try:
-        feats, it, *solved = _beam.solve_checked(tab, features, scale=tol.moment_scale)
+        if isinstance(known, NewtonFailure):
+            raise known
+        feats, it, *solved = known or _beam.solve_checked(tab, features, scale=tol.moment_scale)
     except NUMERIC_FAILURES as exc:
         stack.extend(_after_failure(tab, features, exc, tol))
         return FirstRound(features, 0, None, _untried(stack, guesses, _signature(features), tab))

@@ -242,25 +242,27 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
     """Solve for ``volts`` (voltages, model voltages, allow_out_of_rating): first the
     lean path (:func:`_lean_try`) where a warm start is given, else (or where it does
     not decide) the voltages converted and the problem built."""
-    lean = None
+    lean, first = None, []
     if initial is not None and volts[1] is None:  # physical voltages, a warm start
         v_phys = lean_voltages(volts[0])
         if v_phys is not None:
-            lean = _lean_try(prepared, v_phys, volts[2], initial)
+            lean = _lean_try(prepared, v_phys, volts[2], initial, first)
             if lean is not None and lean is not NOT_FITTED:
                 return lean
     kappa, v_phys, v_model = converted(prepared.robot, *volts)
     return _run_converted(prepared, kappa, v_phys, v_model, initial, mesh_size,
-                          raise_on_failure, 5, lean)  # solve's caller
+                          raise_on_failure, 5, lean, first)  # solve's caller
 
 
-def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool, initial):
+def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool, initial,
+              first: list | None = None):
     """The lean path (:func:`_lean_fit`) where the first warm start may fit: its
     result, NOT_FITTED (the search runs at once), or None (the full path decides).
     Where the first does not fit, the other warm starts in turn (:func:`_solve`'s
     order), each on the lean path: a misfit costs one compiled Newton (~50 us) against
     the search's ~2.5 ms; a start the lean path cannot decide gives the full path the
-    whole list (None)."""
+    whole list (None). ``first`` gets why the first did not fit and its round
+    (``lean_result``'s ``misfit``), which the search's first round then reads."""
     lean = prepared.lean
     if lean is None:
         lean = prepared.lean = LeanLoads(prepared.robot, prepared.loads)
@@ -269,7 +271,7 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     topology = lean_start(lean, v_phys, initial)
     if not topology:
         return None
-    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology)
+    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first)
     if eq is not NOT_FITTED:
         return eq
     loads_ = lean.loads
@@ -282,7 +284,7 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
 
 
 def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_size,
-                   raise_on_failure, level: int, lean=None) -> Equilibrium:
+                   raise_on_failure, level: int, lean=None, first=None) -> Equilibrium:
     """Solve for converted voltages (:func:`converted`'s): the problem built and solved,
     at once by the search where the lean path answered NOT_FITTED (``lean``; the full
     path's lean try would fail the same way), its first warm start's first two rounds
@@ -293,7 +295,7 @@ def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_siz
     if lean is NOT_FITTED:
         fitted = fitting_for(robot, loads_.g, loads_.payloads, v_phys, initial)
         starts = start_list(problem, fitted, mesh_size)
-        eq = _layout_change(prepared.lean, problem, starts, v_phys) if RELAYOUT else None
+        eq = _layout_change(prepared.lean, problem, starts, v_phys, first) if RELAYOUT else None
         if eq is None:
             eq = _search_starts(problem, starts)
         return _answered(eq, raise_on_failure, level)
@@ -305,16 +307,18 @@ RELAYOUT = True
 search (False: the search alone, as before; the tests compare both)."""
 
 
-def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phys):
+def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phys,
+                   first: list | None = None):
     """The search of a layout change from a warm start, as :func:`_search_starts`
     begins it, its rounds on the lean path where they can be: the first warm start's two
     rounds (:func:`~piezocrawl._relayout.relayout`), then the first cold start (the
     QP's) without solving them again, its first round on the lean path, the rest by the
     search; the same result. None where that does not certify: the whole search runs
-    as before (its failures, limit case and held-back starts)."""
+    as before (its failures, limit case and held-back starts). ``first``: the lean
+    try's misfit of the first warm start (:func:`_lean_try`)."""
     if starts[0].kind != StartKind.WARM:
         return None
-    eq = relayout(lean, problem, _proposal(problem, starts[0])[1], v_phys)
+    eq = relayout(lean, problem, _proposal(problem, starts[0])[1], v_phys, first)
     if not isinstance(eq, WarmSpent):
         return eq
     # the warm rounds are spent: the other warm starts are skipped, the cold ones follow
@@ -333,13 +337,15 @@ def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phy
                        MAX_ROUNDS)
 
 
-def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology):
+def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology,
+              misfit: list | None = None):
     """:func:`_warm_fit` of a warm start's ``topology`` (:func:`_first_topology_of`
     of one that may fit) from the physical voltages, without building the problem
     (:func:`~piezocrawl._lean.lean_result`): its result, NOT_FITTED, or None (not the
-    common case: the full path decides)."""
+    common case: the full path decides); ``misfit`` gets why not and the round."""
     return lean_result(lean, v_phys, allow_out_of_rating, topology,
-                       max_iter=LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE)
+                       max_iter=LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE,
+                       misfit=misfit, keep_round=misfit is not None)
 
 
 def _answer(problem: Problem, initial, mesh_size, raise_on_failure, level: int) -> Equilibrium:
@@ -577,12 +583,12 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
     warm = kwargs.get("ground") is None
     for k, v in enumerate(rows):
         if batch is not None and batch[0][k]:
-            initial, v_phys = warm_start(older, prev), v.copy()
-            eq = _lean_try(prepared, v_phys, volts[2], initial)
+            initial, v_phys, first = warm_start(older, prev), v.copy(), []
+            eq = _lean_try(prepared, v_phys, volts[2], initial, first)
             if eq is None or eq is NOT_FITTED:
                 eq = _run_converted(prepared, batch[1][k], v_phys, batch[2][k].copy(),
                                     initial, kwargs.get("mesh_size"),
-                                    kwargs["raise_on_failure"], 3, eq)
+                                    kwargs["raise_on_failure"], 3, eq, first)
         else:
             key = {"model_voltages": v} if model else {"voltages": v}
             eq = prepared.solve(**key, initial=warm_start(older, prev) if warm else None,
