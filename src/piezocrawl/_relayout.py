@@ -54,7 +54,7 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     ``lean``: the problem's lean loads (the common case), ``v_phys``: its physical
     voltages (already checked); ``tried``: the lean try's ``misfit`` of ``start``
     (``lean_result``'s, with its round), whose Newton is then not solved again."""
-    known = tried[2] if tried and len(tried) == 4 and tried[3] == start else None
+    known = tried[2] if tried and len(tried) >= 4 and tried[3] == start else None
     first = first_round(problem.tab, start, problem.tol, known)
     if first.check is not None and not first.check.violations:
         eq = checked_result(problem, first.features, first.check, 1, first.iterations,

@@ -37,7 +37,7 @@ from ._beam import (
 )
 from ._dips import Combinations
 from ._limit import BUMP_HEIGHT_LIMIT, bump_height
-from ._problem import Problem, Start, StartKind
+from ._problem import Problem, Start, StartKind, is_normal
 from ._repair import repairs, reseat_bumps, speculative_repairs
 from ._topology import (
     CheckResult,
@@ -243,7 +243,8 @@ def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances,
     the same bits as :func:`~piezocrawl._beam.newton` then :func:`check`). ``known``:
     what that call answers for ``features`` (normalised already), or the
     :class:`~piezocrawl._beam.NewtonFailure` it raises, where the lean path has it."""
-    features = normalize(tab, features, tol.merge_gap)
+    if not is_normal(tab, features, tol.merge_gap):  # as solver._warm_fit: normal already
+        features = normalize(tab, features, tol.merge_gap)
     stack: list = []
     guesses: set = set()
     try:
@@ -252,26 +253,25 @@ def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances,
         feats, it, *solved = known or _beam.solve_checked(tab, features, scale=tol.moment_scale)
     except NUMERIC_FAILURES as exc:
         stack.extend(_after_failure(tab, features, exc, tol))
-        return FirstRound(features, 0, None, _untried(stack, guesses, _signature(features), tab))
+        return FirstRound(features, 0, None, _untried(stack, _signature(features)))
     result = check_solved(tab, feats, *solved, tol)
     if not result.violations:
         return FirstRound(feats, it, result, None)
     junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
     _push_repairs(stack, guesses, SPECULATIVE_TRIES, Combinations(_signature), tab, feats,
                   result, tol, 1 if junction else 0)
-    return FirstRound(feats, it, result, _untried(stack, guesses, _signature(features), tab))
+    return FirstRound(feats, it, result, _untried(stack, _signature(features)))
 
 
-def _untried(stack: list, guesses: set, first: tuple, tab: PieceTable):
-    """The topology :func:`search` pops second from ``stack`` (``guesses``: the keys
-    of the guesses on it; ``first``: the key of the one tried), skipping cycles as it
-    does; None if there is none."""
-    seen = {first}
+def _untried(stack: list, first: tuple):
+    """The topology :func:`search` pops second from ``stack`` (``first``: the key of
+    the one tried), skipping cycles as it does: after one round its ``seen`` holds
+    ``first`` alone (a search's first topology adds no near keys), which no near key
+    (tagged ``"near"``) equals, so a topology is skipped only if its own key is
+    ``first``; None if there is none."""
     while stack:
         features = stack.pop()
-        sig = _signature(features)
-        near = () if sig in guesses else _near_signatures(features, (tab.x0, tab.x1))
-        if not (sig in seen or any(k in seen for k in near)):
+        if _signature(features) != first:
             return features
     return None
 

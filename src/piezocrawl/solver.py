@@ -262,7 +262,8 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     order), each on the lean path: a misfit costs one compiled Newton (~50 us) against
     the search's ~2.5 ms; a start the lean path cannot decide gives the full path the
     whole list (None). ``first`` gets why the first did not fit and its round
-    (``lean_result``'s ``misfit``), which the search's first round then reads."""
+    (``lean_result``'s ``misfit``), which the search's first round then reads, and
+    where none fits the warm starts (``fitting_for``'s list)."""
     lean = prepared.lean
     if lean is None:
         lean = prepared.lean = LeanLoads(prepared.robot, prepared.loads)
@@ -280,6 +281,8 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
         eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology)
         if eq is not NOT_FITTED:
             return eq
+    if first is not None:
+        first.append(fitted)  # the search's warm starts: not looked for again
     return NOT_FITTED
 
 
@@ -293,7 +296,10 @@ def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_siz
     robot, loads_ = prepared.robot, prepared.loads
     problem = loads_.problem(robot, kappa, v_phys, v_model)
     if lean is NOT_FITTED:
-        fitted = fitting_for(robot, loads_.g, loads_.payloads, v_phys, initial)
+        if first and len(first) == 5:  # _lean_try's misfit and warm starts
+            fitted = first[4]
+        else:
+            fitted = fitting_for(robot, loads_.g, loads_.payloads, v_phys, initial)
         starts = start_list(problem, fitted, mesh_size)
         eq = _layout_change(prepared.lean, problem, starts, v_phys, first) if RELAYOUT else None
         if eq is None:
