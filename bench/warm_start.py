@@ -12,7 +12,9 @@ going first (a solve that follows another of the same
 voltages finds the caches warm: with cold always first, as before, the warm starts
 gained a few percent from going second). Prints process-time medians, p90 and
 maxima, the topologies each tried, and the ratios warm-unrelated / cold (target <= 1
-in median and p90), warm-near / cold and two-near / cold. The bounded fallback's kernels are loaded
+in median and p90), warm-near / cold and two-near / cold, and the near starts whose
+solve changed the contact layout (more than one topology tried) against the same sets
+solved cold. The bounded fallback's kernels are loaded
 before timing (their first use in a process costs ~55 ms, once: without this it was
 the warm-unrelated maximum, set 131, on main as on the branch).
 """
@@ -81,6 +83,15 @@ def main() -> None:
             f"max {max(tried)}"
         )
     cold = np.array(runs["cold"][0])
+    # the near starts' solves that changed the contact layout (more than one topology
+    # tried: the search's solves, solver._layout_change), beside the same sets cold
+    changed = [k for k, t in enumerate(runs["warm, near start"][1]) if t > 1]
+    if changed:
+        t = np.array(runs["warm, near start"][0])[changed]
+        print(f"warm, near start, layout changed ({len(changed)} sets): median "
+              f"{np.median(t) * 1e3:.2f} ms; / cold of the same sets: median "
+              f"{np.median(t) / np.median(cold[changed]):.2f}, p90 "
+              f"{np.percentile(t, 90) / np.percentile(cold[changed], 90):.2f}")
     for name in ("warm, unrelated start", "warm, near start", "warm, two near starts"):
         t = np.array(runs[name][0])
         print(

@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
-from piezocrawl import _beam, _search, load_robot, solve_many
+from piezocrawl import _beam, _search, load_robot, solve, solve_many
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, NOT_FITTED, POINT, Feature
 from piezocrawl._lean import NEWTON, VIOLATED, LeanLoads, lean_result
@@ -84,6 +84,31 @@ def test_random_walks_change_layout_the_same_way(monkeypatch, preset, masses):
             solve_many(robot, random_walk(robot, 80, step, seed), masses=list(masses))
     assert counts["changes"] >= 20
     assert counts["cheap"] >= 0.8 * counts["changes"]
+
+
+@pytest.mark.parametrize("preset", ["paper", "datasheet"])
+def test_near_and_unrelated_starts_change_layout_the_same_way(monkeypatch, preset):
+    """bench/warm_start.py's starts: random sets over the ratings (3 in 10 all zero,
+    a strip lying flat, whose second round has nothing for the lean path to solve),
+    each from the solution of a set 1 % of the ratings away, from two such, and from
+    the previous set's (unrelated)."""
+    robot = load_robot(preset)
+    lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
+    hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
+    rng = np.random.default_rng(1)
+    sets = lo + (hi - lo) * rng.random((50, robot.n_actuators))
+    sets[rng.random(50) < 0.3] = 0.0
+    counts = both_paths(monkeypatch)
+    prev = None
+    for v in sets:
+        near = solve(robot, np.clip(v + 0.01 * (hi - lo), lo, hi), raise_on_failure=False)
+        below = solve(robot, np.clip(v - 0.01 * (hi - lo), lo, hi), raise_on_failure=False)
+        for initial in (near, [below, near], prev):
+            if initial is not None:
+                solve(robot, v, initial=initial, raise_on_failure=False)
+        prev = near
+    assert counts["changes"] >= 25
+    assert counts["cheap"] >= 0.9 * counts["changes"]
 
 
 def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):

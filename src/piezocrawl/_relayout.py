@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from ._beam import NEWTON_MAX_ITER, Feature
 from ._lean import UNBALANCED, LeanLoads, lean_result
 from ._problem import Problem
-from ._search import first_round
+from ._search import first_round, warm_round
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
 
 __all__ = ["WarmSpent", "lean_round", "relayout"]
@@ -66,9 +66,24 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     eq = lean_round(lean, v_phys, first.second, 2, first.iterations, misfit)
     if eq is not None:
         return eq
-    if misfit and misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
+    if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
+        return _second_round(problem, first.second, first.iterations)
+    if misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
         return WarmSpent(2, first.iterations + misfit[1])
-    return None  # the lean path could not decide, or the search goes on to a warm start
+    return None  # the balance failed: the search goes on to the next warm start
+
+
+def _second_round(problem: Problem, features: list[Feature], nit: int):
+    """:func:`relayout`'s answer from the second round solved as the search solves it
+    (:func:`~piezocrawl._search.warm_round`); ``nit``: the first round's iterations."""
+    solved = warm_round(problem.tab, features, problem.tol)
+    if solved is None:
+        return WarmSpent(2, nit)
+    feats, it, check = solved
+    if check.violations:
+        return WarmSpent(2, nit + it)
+    eq = checked_result(problem, feats, check, 2, nit + it, BALANCE_TOLERANCE)
+    return eq if eq.success else None
 
 
 def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit: int,

@@ -263,6 +263,18 @@ def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances,
     return FirstRound(feats, it, result, _untried(stack, _signature(features)))
 
 
+def warm_round(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """A later round of a warm start's search on ``features`` (normalised): Newton
+    without the fallback and the check, as :func:`search` runs it (in one compiled
+    call, as :func:`first_round`); (features, iterations, check), or None where Newton
+    fails."""
+    try:
+        feats, it, *solved = _beam.solve_checked(tab, features, scale=tol.moment_scale)
+    except NUMERIC_FAILURES:
+        return None
+    return feats, it, check_solved(tab, feats, *solved, tol)
+
+
 def _untried(stack: list, first: tuple):
     """The topology :func:`search` pops second from ``stack`` (``first``: the key of
     the one tried), skipping cycles as it does: after one round its ``seen`` holds
