@@ -16,8 +16,13 @@ round on the lean path too), without solving the warm rounds again. Each round i
 the search's: the same topology, the same Newton (``NEWTON_MAX_ITER`` iterations),
 the same certificate, the same bits, and the result's counters as the search counts
 them (``topologies_tried``, ``iterations``: of the topologies whose Newton converged).
-Where the lean path cannot decide, or the balance fails (the search would then go on
-to the next warm start), it answers None and the full search runs exactly as before.
+The first round is read off the lean try of that start where it tells
+(``lean_result``'s ``keep_round``); a second round the lean path cannot take (nothing
+to solve: a strip flat end to end) is solved as the search solves it
+(:func:`~piezocrawl._search.warm_round`). Where the balance fails (the search would
+then go on to the next warm start) or the first round leaves no repair to try (the
+next warm start would get the round left), it answers None and the full search runs
+exactly as before.
 
 In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 8 of the 18
 layout changes certify in the warm start's second round (a contact added, dropped or
