@@ -11,8 +11,14 @@ topologies tried. ``--compare DIR``: the same, on another checkout (its ``DIR/sr
 e.g. ``git worktree add --detach /tmp/base main``) in a child process, interleaved run
 by run, printed as a ratio; both checkouts must certify the same topologies.
 
-Measured on the layout branch against main at 8b20515 (load 3-5 on 2 cores, 7
-interleaved runs): see the commit messages of ``_relayout``.
+Measured on the layout branch against main at 8b20515 (load 3-5 on 2 cores, 11
+interleaved runs each): 1079 against 1638 us a layout change (0.659) and 1200 against
+1617 us (0.742), the same 18 certified topologies and 47 topologies tried. Where a
+change's time goes on the branch (process time, wrapped): the lean tries of the two
+warm starts ~24 %, the warm start's two rounds ~38 % (the repairs and every dip of
+the first in Python ~13 %, the second round's kernel ~11 %), the QP ~10 %, its first
+round on the lean path ~8 %, the resumed search ~5 %, the rest (voltages, problem,
+starts) ~10 %.
 """
 
 from __future__ import annotations
