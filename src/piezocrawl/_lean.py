@@ -46,6 +46,7 @@ from ._beam import (
     NOT_FITTED,
     POINT,
     Feature,
+    NewtonFailure,
     packed_topology,
 )
 from ._problem import WARM_FIT_FRACTION, Loads, first_fitting
@@ -54,7 +55,8 @@ from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["LeanLoads", "lean_result", "lean_start", "lean_voltages", "positioned"]
+__all__ = ["NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_result", "lean_start",
+           "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -144,11 +146,18 @@ def _far(lean: LeanLoads, v_phys: np.ndarray, eq: Equilibrium) -> bool:
 
 
 def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, topology,
-                *, max_iter: int, balance: float):
+                *, max_iter: int, balance: float, misfit: list | None = None,
+                keep_round: bool = False):
     """The certified :class:`~piezocrawl.equilibrium.Equilibrium` of the physical
     voltages ``v_phys`` from the predicted ``topology`` (the first warm start), or
     :data:`~piezocrawl._beam.NOT_FITTED` (the search runs), or None (the full path:
-    not the common case, or the pure-Python kernels)."""
+    not the common case, or the pure-Python kernels). ``misfit``, if given, gets why a
+    start did not fit appended: :data:`NEWTON` (Newton failed), :data:`VIOLATED` (a
+    complementarity check failed) or :data:`UNBALANCED` (the balance), and Newton's
+    iterations (0 where it failed); with ``keep_round``, also the round as the search's
+    first round solves it (:func:`_round_of`: what ``_beam.solve_checked`` answers or
+    raises for ``topology``, or None where the lean call does not tell) and the
+    topology."""
     features = list(topology)
     packed = packed_topology(features, lean.x0, lean.x1, max_iter, lean.moment_scale)
     if packed is None:
@@ -158,9 +167,19 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     try:
         res = call.solve_lean_one(lean.template, v_phys, lean.voltage_data,
                                   allow_out_of_rating, ints, floats, params, lean.certificate)
-        return _answer(lean, call, res, v_phys, features, slots, balance)
+        eq = _answer(lean, call, res, v_phys, features, slots, balance, misfit)
     except NUMERIC_FAILURES:  # as solver._warm_fit: the search runs
-        return NOT_FITTED
+        if misfit is not None:
+            misfit += [NEWTON, 0]
+        eq = res = NOT_FITTED
+    if keep_round and misfit:
+        misfit += [None if res is NOT_FITTED else _round_of(lean, call, res, features, slots),
+                   features]
+    return eq
+
+
+NEWTON, VIOLATED, UNBALANCED = "newton", "violated", "unbalanced"
+"""Why a lean try did not fit (``lean_result``'s ``misfit``)."""
 
 
 _CALL = None
@@ -177,20 +196,27 @@ def _lean_call():
     return _CALL
 
 
-def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, balance: float):
+def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, balance: float,
+            misfit: list | None = None):
     """The result from ``_lean_call.solve_lean_one``'s array: what
     ``_beam.certified_answer`` and ``_certified_parts`` read off ``solve_lean``'s
     arrays, then ``certified_result``; None where the full path decides (voltages,
     moment or start not the common case, a Python check or the reference's lookup to
-    decide), NOT_FITTED where the start does not fit."""
+    decide), NOT_FITTED where the start does not fit (why: :func:`lean_result`)."""
     n, front_at = len(slots), call.FRONT
     front = res[: front_at + n].tolist()
     if front[0] != 0:  # not _warm.LEAN_GO: the full path
         return None
     head, verdict = front[1 : 1 + call.WARM_HEADER], front[1 + call.WARM_HEADER : front_at]
     if head[0] != 0:  # Newton's status other than OK
-        return None if head[0] == call.REFERENCE else NOT_FITTED
+        if head[0] == call.REFERENCE:
+            return None
+        if misfit is not None:
+            misfit += [NEWTON, 0]
+        return NOT_FITTED
     if verdict[0] == 0 and (verdict[1] or not max(verdict[3], verdict[4]) <= balance):
+        if misfit is not None:
+            misfit += [VIOLATED if verdict[1] else UNBALANCED, int(head[1])]
         return NOT_FITTED
     if verdict[0] != 0:
         return None  # the Python check decides: the full path
@@ -209,6 +235,38 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
     min_force = None if n_forces == 0 else verdict[2]
     parts = (pieces, head[6], min_force, verdict[3], verdict[4], rows)
     return certified_result(lean.result, v_phys, res[model_at:out_at], features, it, parts)
+
+
+def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots):
+    """What ``_beam.solve_checked(tab, features, ...)`` answers for a start that did not
+    fit, read off the lean call's array ``res`` (the same doubles; Newton's iterates are
+    the same whatever its budget, up to the lean one): (features, iterations, pieces,
+    lowest point, forces, clamps) where Newton converged; where it stopped on a
+    failure whose last iterate it keeps (contacts colliding, a step rejected, a singular
+    Jacobian, a step not finite), the :class:`~piezocrawl._beam.NewtonFailure` with that
+    iterate (all the search reads of it); None where it cannot tell (the budget ran
+    out, the residuals degenerate, clamps)."""
+    n, front_at = len(slots), call.FRONT
+    head = res[1 : 1 + call.WARM_HEADER].tolist()
+    status = head[0]
+    if status != 0:
+        from ._kernel import COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
+
+        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE):
+            return None
+        last = positioned(features, slots, res[front_at : front_at + n].tolist())
+        return NewtonFailure("Newton stopped on the lean path", last)
+    it, nb, n_forces, n_clamps = int(head[1]), int(head[2]), int(head[3]), int(head[4])
+    if n_clamps:
+        return None
+    feats = positioned(features, slots, res[front_at : front_at + n].tolist()) if it else features
+    m = nb - 1
+    k = front_at + n + lean.n_actuators + call.WARM_HEADER + 2 * n
+    y_at, m_at, rest_at = k + nb, k + nb + 5 * m, k + nb + 8 * m
+    pieces = (res[k:y_at], res[y_at:m_at].reshape(5, m), res[m_at:rest_at].reshape(3, m))
+    rest = res[rest_at : rest_at + 2 * n_forces].tolist()
+    forces = list(zip(rest[::2], rest[1::2], strict=True))
+    return feats, it, pieces, (head[5], head[6]), forces, []
 
 
 _new, _set = object.__new__, object.__setattr__

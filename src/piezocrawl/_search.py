@@ -8,7 +8,9 @@ every other dip, :mod:`piezocrawl._dips`, tried first), until a topology passes 
 the budget is spent. Its outcome is typed: an :class:`ExactSolution` or a
 :class:`SearchFailure`. :func:`search_each` runs it from each start of a solve in
 turn, a :class:`Run` gathering what the searches of one solve did (the exact problem,
-then perhaps its limit case, :mod:`piezocrawl._limit`).
+then perhaps its limit case, :mod:`piezocrawl._limit`). :func:`first_round` and
+:func:`warm_round` are a warm start's rounds as :func:`search` runs them, for the
+cheap path of a layout change (:mod:`piezocrawl._relayout`).
 
 Why this module is long: the search's loop and the rules that steer it (budgets,
 cycle keys, the order of the repairs, when to re-seat or fall back), each a named
@@ -37,7 +39,7 @@ from ._beam import (
 )
 from ._dips import Combinations
 from ._limit import BUMP_HEIGHT_LIMIT, bump_height
-from ._problem import Problem, Start, StartKind
+from ._problem import Problem, Start, StartKind, is_normal
 from ._repair import repairs, reseat_bumps, speculative_repairs
 from ._topology import (
     CheckResult,
@@ -45,6 +47,7 @@ from ._topology import (
     Violation,
     ViolationKind,
     check,
+    check_solved,
     collapse_flat,
     merge_closest,
     normalize,
@@ -209,15 +212,95 @@ def search(
             continue
         junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
         overlooked = overlooked + 1 if junction else 0
-        worst = _worst(result.violations, feats, overlooked)
-        fixes = repairs(feats, worst, tab, tol)
+        worst, fixes, pushed = _push_repairs(stack, guesses, guesses_left, combos, tab, feats,
+                                             result, tol, overlooked)
         if not fixes:
             last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
-        stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
-        stack.extend(combos.every_dip(tab, feats, result, worst, tol))
-        guesses_left -= _push_guesses(stack, guesses, feats, worst, tab, tol, guesses_left)
+        guesses_left -= pushed
     message = last_error if stack == [] else "topology search budget exhausted"
     raise SearchFailure(message, solved, attempts, total_it)
+
+
+@dataclass(slots=True)
+class FirstRound:
+    """A warm start's first round as :func:`search` runs it (``fallback=False``), and
+    the topology it would try second (:func:`first_round`)."""
+
+    features: list[Feature]
+    """The topology solved (its positions where Newton converged), normalised."""
+    iterations: int
+    """Newton iterations of the round, 0 where Newton failed (:attr:`ExactSolution.iterations`)."""
+    check: CheckResult | None
+    """The solution's check (None: Newton failed); passed if it has no violations."""
+    second: list[Feature] | None
+    """What the search tries next: the top of its stack not tried before (None: it stops)."""
+
+
+def first_round(tab: PieceTable, features: list[Feature], tol: Tolerances,
+                known=None) -> FirstRound:
+    """The first round of ``search(tab, features, tol, max_rounds, fallback=False)`` (a
+    warm start's: Newton without the fallback, the check, the repairs pushed) and the
+    topology its second round solves, the same lists and bits: Newton and what the check
+    reads off its solution in one compiled call (:func:`~piezocrawl._beam.solve_checked`,
+    the same bits as :func:`~piezocrawl._beam.newton` then :func:`check`). ``known``:
+    what that call answers for ``features`` (normalised already), or the
+    :class:`~piezocrawl._beam.NewtonFailure` it raises, where the lean path has it."""
+    if not is_normal(tab, features, tol.merge_gap):  # as solver._warm_fit: normal already
+        features = normalize(tab, features, tol.merge_gap)
+    stack: list = []
+    guesses: set = set()
+    try:
+        if isinstance(known, NewtonFailure):
+            raise known
+        feats, it, *solved = known or _beam.solve_checked(tab, features, scale=tol.moment_scale)
+    except NUMERIC_FAILURES as exc:
+        stack.extend(_after_failure(tab, features, exc, tol))
+        return FirstRound(features, 0, None, _untried(stack, _signature(features)))
+    result = check_solved(tab, feats, *solved, tol)
+    if not result.violations:
+        return FirstRound(feats, it, result, None)
+    junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
+    _push_repairs(stack, guesses, SPECULATIVE_TRIES, Combinations(_signature), tab, feats,
+                  result, tol, 1 if junction else 0)
+    return FirstRound(feats, it, result, _untried(stack, _signature(features)))
+
+
+def warm_round(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """A later round of a warm start's search on ``features`` (normalised): Newton
+    without the fallback and the check, as :func:`search` runs it (in one compiled
+    call, as :func:`first_round`); (features, iterations, check), or None where Newton
+    fails."""
+    try:
+        feats, it, *solved = _beam.solve_checked(tab, features, scale=tol.moment_scale)
+    except NUMERIC_FAILURES:
+        return None
+    return feats, it, check_solved(tab, feats, *solved, tol)
+
+
+def _untried(stack: list, first: tuple):
+    """The topology :func:`search` pops second from ``stack`` (``first``: the key of
+    the one tried), skipping cycles as it does: after one round its ``seen`` holds
+    ``first`` alone (a search's first topology adds no near keys), which no near key
+    (tagged ``"near"``) equals, so a topology is skipped only if its own key is
+    ``first``; None if there is none."""
+    while stack:
+        features = stack.pop()
+        if _signature(features) != first:
+            return features
+    return None
+
+
+def _push_repairs(stack, guesses: set, left: int, combos: Combinations, tab, feats, result,
+                  tol: Tolerances, overlooked: int):
+    """Push what :func:`search` tries after ``feats`` solved with the violations of
+    ``result``: the repairs of the worst violation (the likeliest on top), every dip's
+    repair, then at most ``left`` guesses; (the worst violation, its repairs, the guesses
+    pushed)."""
+    worst = _worst(result.violations, feats, overlooked)
+    fixes = repairs(feats, worst, tab, tol)
+    stack.extend(normalize(tab, f, tol.merge_gap) for f in reversed(fixes))
+    stack.extend(combos.every_dip(tab, feats, result, worst, tol))
+    return worst, fixes, _push_guesses(stack, guesses, feats, worst, tab, tol, left)
 
 
 def _push_guesses(stack, guesses: set, feats, worst, tab, tol: Tolerances, left: int) -> int:
