@@ -178,9 +178,30 @@ def test_friction_fields_and_too_many_points_take_the_reference_path():
     edges = np.linspace(-0.25, 0.25, 2 * flats + 1)
     contacts = np.array([[1.0, edges[2 * c], edges[2 * c + 1], 1.0, 0.8, 0.1, 0.1, 1.0]
                          for c in range(flats)])
-    table = (np.array([-0.25, 0.25]), np.zeros((1, 4)), np.zeros(2))
-    out = K.increment(contacts, np.zeros((0, 2)), np.array([[1.0, -0.25, 0.25]]), 9.8,
-                      -0.25, 0.25, 1e-12, friction_rules.PIECES_PER_FLAT, *table, *table,
+    shape = (np.array([-0.25, 0.25]), np.zeros((5, 1)))
+    packed = np.concatenate([contacts.ravel(), np.zeros(0)])
+    out = K.increment(*shape, *shape, packed, 0, flats, 8, contacts.size, 0,
+                      np.array([[1.0, -0.25, 0.25]]), 9.8, 1e-12, friction_rules.PIECES_PER_FLAT,
                       friction_rules._UNIT_NODES, friction_rules._UNIT_WEIGHTS, 0.3, 0.3,
                       0.0, np.empty(0), False, True, 0.025, 1e-9)
-    assert out[0] == K.TOO_MANY and out[1].shape == (3, flats * 10)
+    assert out[0] == K.TOO_MANY and out[1] == flats * 10 and out.size == K.HEAD
+
+
+def test_packed_contacts_are_the_contact_arrays(regression_gait_increments):
+    """The flat array the fused increment reads its contacts from holds the rows and
+    point forces of :func:`~piezocrawl.friction.contact_arrays`, for a lean result (the
+    kernel's certificate array, read in place) and for one whose contacts are built
+    (rows from the ``Contact`` objects)."""
+    from piezocrawl.friction import contact_arrays, packed_contacts
+
+    lazy = built = 0
+    for _rule, _k, _prev, eq, _held, _rest in regression_gait_increments[:200]:
+        is_lazy = "_lazy" in eq.__dict__
+        packed, rows_at, n, width, ground_at, n_ground = packed_contacts(eq)
+        rows, forces = contact_arrays(eq)
+        assert rows.shape == (n, width) and forces.shape == (n_ground, 2)
+        assert packed[rows_at : rows_at + n * width].tolist() == rows.ravel().tolist()
+        assert packed[ground_at : ground_at + 2 * n_ground].tolist() == forces.ravel().tolist()
+        lazy += is_lazy
+        built += not is_lazy
+    assert lazy > 0 and built > 0

@@ -4,9 +4,11 @@
 body that has moved (``at_rest`` False), one friction coefficient per kind (kinetic,
 static) and the rigid ground: the contact samples of the new shape
 (:func:`piezocrawl._friction_kernel.samples`), their shape slips between the two shapes'
-projection tables (:func:`piezocrawl._projection_kernel.slips`, the new table built
-kept per shape by the caller), the points standing for the contacts that stuck before
-(``friction_rules.held_point``), the stick-slip decision
+projection tables (:func:`piezocrawl._projection_kernel.slips`; both tables built in the
+call from the shapes' pieces, :func:`piezocrawl._projection_kernel.table`, which costs
+~1 us against ~20 us of Python to build one and keep it on its shape), the points
+standing for the contacts that stuck before (``friction_rules.held_point``), the
+stick-slip decision
 (:func:`piezocrawl._stick_slip_kernel.decide`) and what the gait keeps of it: the
 sticking group's positions (``friction_rules._sticking_positions``), whether the held
 contact lets go and the shift had it kept holding. It calls the kernels the separate
@@ -16,7 +18,8 @@ the increments of the regression gaits and on random pairs of shapes.
 
 Why one call: a gait's increment is a dozen points, where each of the five Python
 stages and their numpy calls cost several times the arithmetic (about 0.25 ms of
-Python against ~10 us compiled). Numba's on-disk cache does not see changes in the
+Python against ~10 us compiled); it reads the contact rows where a lean result keeps
+them and hands back one array. Numba's on-disk cache does not see changes in the
 kernels this one calls from the other modules: delete ``__pycache__/*.nbi, *.nbc``
 after editing them.
 """
@@ -27,12 +30,15 @@ import numpy as np
 from numba import njit
 
 from ._friction_kernel import FLAT_CODE, sample_count, samples
-from ._projection_kernel import slips
+from ._projection_kernel import slips, table
 from ._stick_slip_kernel import MAX_POINTS, decide
 
 TOO_MANY = -2
 """``status`` of an increment with more than :data:`MAX_POINTS` contact points: nothing
 is decided (the caller takes the reference path)."""
+HEAD = 9
+"""Leading entries of :func:`increment`'s array (status, points, shift, held row, tie,
+lets go, kept shift, chosen, sticking positions)."""
 
 
 @njit(cache=True)
@@ -82,43 +88,61 @@ def _sticking_positions(s, owner, inner, sticking, held, n_contacts):
 
 
 @njit(cache=True)
-def increment(contacts, forces, spans, g, lo, hi, eps, per_flat,
-              new_breaks, new_slope, new_deficit, old_breaks, old_slope, old_deficit, nodes,
-              weights, mu_kinetic, mu_static, push, held_at, grouped, named, same_distance,
-              tie_tolerance):
-    """One friction increment from the old shape's table to the new shape's contacts.
+def _contact_rows(packed, rows_at, n_contacts, width, ground_at, n_ground):
+    """The samples' columns of the contact rows in ``packed`` (kind code, x_start, x_end,
+    force, left and right edge forces: columns 0-3, 5, 6 of each ``width``-long row from
+    ``rows_at``) and the point forces (x, F) from ``ground_at``, as (n, 6) and (k, 2)."""
+    contacts = np.empty((n_contacts, 6))
+    for c in range(n_contacts):
+        base = rows_at + width * c
+        for j in range(4):
+            contacts[c, j] = packed[base + j]
+        contacts[c, 4], contacts[c, 5] = packed[base + 5], packed[base + 6]
+    forces = np.empty((n_ground, 2))
+    for k in range(n_ground):
+        forces[k, 0], forces[k, 1] = packed[ground_at + 2 * k], packed[ground_at + 2 * k + 1]
+    return contacts, forces
 
-    ``contacts``: a lean result's contact rows (kind code, x_start, x_end, force,
+
+@njit(cache=True)
+def increment(new_breaks, new_quartics, old_breaks, old_quartics, packed, rows_at, n_contacts,
+              width, ground_at, n_ground, spans, g, eps, per_flat, nodes, weights, mu_kinetic,
+              mu_static, push, held_at, grouped, named, same_distance, tie_tolerance):
+    """One friction increment from the old shape to the new shape's contacts.
+
+    ``new_breaks``, ``new_quartics`` and ``old_*``: the two shapes' breakpoints and
+    quartics ((5, n), highest power first: ``Equilibrium.pieces``), whose projection
+    tables are built here (:func:`~piezocrawl._projection_kernel.table`, as
+    ``Equilibrium.projection_table`` builds them); ``packed``: the new shape's contact
+    rows (``width`` entries each from ``rows_at``: kind code, x_start, x_end, force,
     distributed force, left and right edge forces, force per width;
-    :func:`piezocrawl.friction.contact_arrays`); ``forces``, ``spans``, ``g``, ``lo``,
-    ``hi``, ``eps``, ``per_flat``: as
-    :func:`~piezocrawl._friction_kernel.samples` takes them; the two shapes' projection
-    tables (breaks, slope, deficit) and the Gauss rule as
-    :func:`~piezocrawl._projection_kernel.slips` takes them. ``held_at``: the
-    remembered positions of the contacts that stuck (empty: none;
+    :func:`piezocrawl.friction.packed_contacts`) and point forces (x, F) from
+    ``ground_at``; ``spans``, ``g``, ``eps``, ``per_flat``: as
+    :func:`~piezocrawl._friction_kernel.samples` takes them, the strip's ends the new
+    shape's outer breakpoints; ``nodes``, ``weights``: the Gauss rule on [0, 1].
+    ``held_at``: the remembered positions of the contacts that stuck (empty: none;
     ``grouped``: a group, ``named`` False if its representative was named by order).
 
-    Returns (status, points (3, m): s, n and the shape slips, owner, inner, shift, held
-    row, tie, lets go, kept shift, sticking positions, chosen); status 0, or
-    :data:`TOO_MANY` (then only s, n, owner and inner are filled). The samples' values
-    share one array: each array handed back to Python costs numba a dtype unpickled.
+    Returns one array (each array handed back to Python costs numba a dtype unpickled):
+    :data:`HEAD` entries (status, m points, shift, held row or -1, tie, lets go, kept
+    shift, chosen, p sticking positions), then the p sticking positions, then the
+    points' s, n, shape slips, owner and inner (m each). Status 0, or :data:`TOO_MANY`
+    (then nothing after the head).
     """
-    rows6 = np.empty((contacts.shape[0], 6))  # the samples' columns of the lean rows
-    for c in range(contacts.shape[0]):
-        for j in range(4):
-            rows6[c, j] = contacts[c, j]
-        rows6[c, 4], rows6[c, 5] = contacts[c, 5], contacts[c, 6]
-    contacts = rows6
+    new_slope, new_deficit = table(new_breaks, new_quartics, nodes, weights)
+    old_slope, old_deficit = table(old_breaks, old_quartics, nodes, weights)
+    contacts, forces = _contact_rows(packed, rows_at, n_contacts, width, ground_at, n_ground)
     m = sample_count(contacts, per_flat)
-    points = np.empty((3, m))
-    s, n = points[0], points[1]
-    owner, inner = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.bool_)
-    samples(contacts, forces, spans, g, lo, hi, eps, per_flat, s, n, owner, inner)
     if m > MAX_POINTS:
-        return (TOO_MANY, points, owner, inner, 0.0, -1, False, False, 0.0, np.empty(0), True)
-    d = points[2]
-    d[:] = slips(s, new_breaks, new_slope, new_deficit, old_breaks, old_slope, old_deficit,
-                 nodes, weights)
+        out = np.zeros(HEAD)
+        out[0], out[1] = TOO_MANY, m
+        return out
+    s, n = np.empty(m), np.empty(m)
+    owner, inner = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.bool_)
+    samples(contacts, forces, spans, g, new_breaks[0], new_breaks[-1], eps, per_flat, s, n,
+            owner, inner)
+    d = slips(s, new_breaks, new_slope, new_deficit, old_breaks, old_slope, old_deficit,
+              nodes, weights)
     # the points standing for the contacts that stuck before (friction_rules' increment)
     rows = np.empty(held_at.shape[0], dtype=np.int64)
     n_rows = 0
@@ -144,7 +168,16 @@ def increment(contacts, forces, spans, g, lo, hi, eps, per_flat,
     moved_on = held < 0 or row < 0 or owner[row] != owner[held]
     lets_go = held_at.shape[0] > 0 and not kept and moved_on
     kept_shift = -d[held] if held >= 0 else shift
-    return (0, points, owner, inner, shift, row, tie, lets_go, kept_shift, positions, chosen)
+    p = positions.shape[0]
+    out = np.empty(HEAD + p + 5 * m)
+    out[0], out[1], out[2], out[3] = 0.0, m, shift, row
+    out[4], out[5], out[6], out[7], out[8] = tie, lets_go, kept_shift, chosen, p
+    out[HEAD : HEAD + p] = positions
+    at = HEAD + p
+    for j in range(m):
+        out[at + j], out[at + m + j], out[at + 2 * m + j] = s[j], n[j], d[j]
+        out[at + 3 * m + j], out[at + 4 * m + j] = owner[j], inner[j]
+    return out
 
 
-__all__ = ["FLAT_CODE", "TOO_MANY", "increment"]
+__all__ = ["FLAT_CODE", "HEAD", "TOO_MANY", "increment"]

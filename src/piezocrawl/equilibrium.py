@@ -510,8 +510,9 @@ class Equilibrium:
         coefficients (``shape.derivative()``'s, without building it: the gait asks for
         horizontal positions at every substep). Each piece's Gauss sum is added node
         after node and the pieces in order: where the solver runs compiled, in one
-        compiled call (:func:`piezocrawl._projection_kernel.table`, the same bits), which
-        a gait's friction increments read their shape slips from."""
+        compiled call (:func:`piezocrawl._projection_kernel.table`, the same bits). Built
+        on first access: a gait's fused friction increment builds the same table inside
+        its own compiled call from :attr:`pieces` (~1 us there against ~20 us here)."""
         from . import _beam  # (the module's import names its parts only)
 
         br = np.ascontiguousarray(self.pieces[0], dtype=float)

@@ -260,6 +260,23 @@ def contact_arrays(eq: Equilibrium) -> tuple[np.ndarray, np.ndarray]:
     return np.array(rows, dtype=float).reshape(-1, 8), forces
 
 
+def packed_contacts(eq: Equilibrium) -> tuple[np.ndarray, int, int, int, int, int]:
+    """``eq``'s :func:`contact_arrays` as one flat array and where they lie in it:
+    ``(packed, rows_at, n_contacts, width, ground_at, n_ground)``, the contact rows
+    ``width`` (8) entries each from ``rows_at``, the point forces (x, F) from
+    ``ground_at``. A lean result gives the kernel's own certificate array, whose rows
+    follow its header and are followed by the point forces (:func:`certified_rows`),
+    without a view built: the compiled friction increment reads them in place."""
+    lazy = eq.__dict__.get("_lazy")
+    if lazy is not None:  # certified_rows' arguments: (..., certified, n_contacts, n_ground)
+        certified, n_contacts, n_ground = lazy[3], lazy[4], lazy[5]
+        ground_at = certified.size - 2 * n_ground
+        return certified, ground_at - 8 * n_contacts, n_contacts, 8, ground_at, n_ground
+    rows, forces = contact_arrays(eq)
+    packed = np.concatenate([rows.ravel(), forces.ravel()])
+    return packed, 0, rows.shape[0], rows.shape[1], rows.size, forces.shape[0]
+
+
 @dataclass(frozen=True)
 class _Spans:
     """Part of a segment table's ``piece_spans``: what :func:`strip_weight` reads."""

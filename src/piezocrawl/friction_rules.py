@@ -28,9 +28,9 @@ from .friction import (
     TIE_TOLERANCE,
     FrictionSpec,
     StickSlip,
-    contact_arrays,
     friction_at,
     outermost_contact,
+    packed_contacts,
     piece_spans,
     pressed,
     sample_points,
@@ -252,6 +252,17 @@ class CoulombStickSlip(FrictionRule):
         return out
 
     @cached_property
+    def spans(self) -> np.ndarray:
+        """The robot's :func:`~piezocrawl.friction.piece_spans`, kept on the rule."""
+        return piece_spans(self.robot)
+
+    @cached_property
+    def same_distance(self) -> float:
+        """How near (m) a point must lie to a remembered contact to stand for it
+        (:data:`SAME_CONTACT_FRACTION` of the strip's length; :func:`held_point`)."""
+        return SAME_CONTACT_FRACTION * self.length
+
+    @cached_property
     def plain_coefficients(self) -> tuple[float, float] | None:
         """(mu, mu_static) where both are one valid number (a float or an int, finite and
         > 0, as :meth:`coefficients` takes them): the fused increment's case; else None."""
@@ -317,6 +328,8 @@ _FUSED = True
 _INCREMENT = None
 """:func:`piezocrawl._increment_kernel.increment`, once imported."""
 _NO_POSITIONS = np.empty(0)
+_HEAD = 9
+"""``_increment_kernel.HEAD``: the leading entries of the fused increment's array."""
 
 
 def set_fused_increment(enabled: bool) -> bool:
@@ -333,49 +346,63 @@ def set_fused_increment(enabled: bool) -> bool:
 
 def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium, held_at):
     """:meth:`CoulombStickSlip.reference_increment` of a body that has moved, in one
-    compiled call (:func:`piezocrawl._increment_kernel.increment`); None where that
-    call does not apply (the solver in pure Python, a foundation's pressure, more than
-    ``_stick_slip_kernel.MAX_POINTS`` points): the caller takes the reference."""
+    compiled call (:func:`piezocrawl._increment_kernel.increment`: both shapes'
+    projection tables built there from their pieces, the contacts read from the lean
+    result's own rows, one array back); None where that call does not apply (the solver
+    in pure Python, a foundation's pressure, a shape whose pieces are not the solver's
+    quartics, more than ``_stick_slip_kernel.MAX_POINTS`` points): the caller takes the
+    reference."""
     global _INCREMENT
     if not _beam.compiled() or pressed(eq):
         return None
+    new, old = _quartic_pieces(eq), _quartic_pieces(prev)
+    if new is None or old is None:
+        return None
     if _INCREMENT is None:  # imported on first use: numba only where the solver compiles
         from ._increment_kernel import increment as _INCREMENT
-    old_breaks, old_deficit, old_slope = prev.projection_table
-    new_breaks, new_deficit, new_slope = eq.projection_table
-    contacts, forces = contact_arrays(eq)
-    lo, hi = eq.x_range
     grouped, named = False, True
     if held_at is None:
         where = _NO_POSITIONS
     elif isinstance(held_at, float):
-        where = np.array([held_at])
+        where = np.array((held_at,))
     else:  # a group: its positions, after the mark of a representative named by order
         grouped, named = True, held_at[0] != NAMED_BY_ORDER
         where = np.array(held_at[1 - named :], dtype=float)
     mu_k, mu_s = rule.plain_coefficients
-    (status, values, owner, inner, shift, row, tie, lets_go, kept_shift, positions,
-     chosen) = _INCREMENT(contacts, forces, piece_spans(eq.robot), float(eq.g), lo, hi,
-                          ON_BOUNDARY, PIECES_PER_FLAT, new_breaks, new_slope, new_deficit,
-                          old_breaks, old_slope, old_deficit, _UNIT_NODES, _UNIT_WEIGHTS,
-                          mu_k, mu_s, float(rule.push), where, grouped, named,
-                          SAME_CONTACT_FRACTION * rule.length, TIE_TOLERANCE)
+    spans = rule.spans if eq.robot is rule.robot else piece_spans(eq.robot)
+    out = _INCREMENT(*new, *old, *packed_contacts(eq), spans, float(eq.g), ON_BOUNDARY,
+                     PIECES_PER_FLAT, _UNIT_NODES, _UNIT_WEIGHTS, mu_k, mu_s, float(rule.push),
+                     where, grouped, named, rule.same_distance, TIE_TOLERANCE)
+    status, m, shift, row, tie, lets_go, kept_shift, chosen, p = out[:_HEAD].tolist()
     if status != 0:
         return None
-    s, n, d = values  # views of one array (the kernel's)
+    m, at = int(m), _HEAD + int(p)
     now_held_at = None
     if row >= 0:
-        kept = positions.tolist()
+        kept = out[_HEAD:at].tolist()
         if len(kept) == 1:
             now_held_at = kept[0]
         else:
             now_held_at = tuple(kept) if chosen else (NAMED_BY_ORDER, *kept)
+    flags = out[at + 3 * m :].astype(np.int64)  # owner, then inner
     # the frozen records built at once (their __init__ sets each field through
     # object.__setattr__: a tenth of this function's Python)
-    points = new_frozen(ContactPoints, positions=s, normal=n, owner=owner, inner=inner)
-    return new_frozen(FrictionIncrement, shift=shift, shape_slips=d, points=points,
-                      held_at=now_held_at, lets_go=bool(lets_go), kept_shift=kept_shift,
-                      tie=bool(tie))
+    points = new_frozen(ContactPoints, positions=out[at : at + m],
+                        normal=out[at + m : at + 2 * m], owner=flags[:m],
+                        inner=flags[m:].astype(bool))
+    return new_frozen(FrictionIncrement, shift=shift, shape_slips=out[at + 2 * m : at + 3 * m],
+                      points=points, held_at=now_held_at, lets_go=lets_go != 0.0,
+                      kept_shift=kept_shift, tie=tie != 0.0)
+
+
+def _quartic_pieces(eq: Equilibrium):
+    """``eq``'s breakpoints and quartics (5, n) as the solver gives them (float, C
+    order: what the fused increment's kernel takes), else None."""
+    breaks, quartics = eq.pieces[0], eq.pieces[1]
+    if (quartics.shape[0] == 5 and quartics.dtype == float and quartics.flags.c_contiguous
+            and breaks.dtype == float and breaks.flags.c_contiguous):
+        return breaks, quartics
+    return None
 
 
 def _stick_slip(d, normal, mu_k, mu_s, push: float, held, at_rest: bool, representative: bool):
