@@ -378,6 +378,37 @@ def test_shape_slips_compiled_and_numpy_agree_bit_for_bit():
     assert runs[True][0] == runs[True][1] == runs[False][0]
 
 
+def test_horizontal_positions_compiled_and_numpy_agree_bit_for_bit():
+    """Equilibrium.horizontal_position in one compiled call from the pieces
+    (_projection_kernel.positions) against its numpy evaluation of the projection table
+    (the solver's pure-Python setting): the same bits at the breakpoints, between them,
+    at the centre and beyond both ends, along a ramp whose layout changes."""
+    from piezocrawl import _beam
+
+    ramp = [
+        solve(PAPER, [300 * (1 - f), 300 * f, 1000 * f, 300 * f, 300]) for f in np.linspace(0, 1, 5)
+    ]
+    rng = np.random.default_rng(7)
+    points = []
+    for eq in ramp:
+        br = eq.pieces[0]
+        points.append(np.concatenate([br, 0.5 * (br[1:] + br[:-1]), [0.0, br[0] - 0.01,
+                                      br[-1] + 0.01], rng.uniform(br[0], br[-1], 20)]))
+    runs = {}
+    for compiled in (True, False):
+        previous = _beam.set_compiled(compiled)
+        try:
+            out = []
+            for eq, s in zip(ramp, points, strict=True):
+                eq.__dict__.pop("projection_table", None)  # built again by this path
+                out.append(eq.horizontal_position(s).tobytes())
+                out.append(eq.horizontal_position(0.1).tobytes())
+        finally:
+            _beam.set_compiled(previous)
+        runs[compiled] = out
+    assert runs[True] == runs[False]
+
+
 def test_coulomb_rule_keeps_a_one_number_coefficient_array_and_asks_a_field_every_time():
     """CoulombStickSlip.coefficients: for one number, the array of the first call with as
     many points, which holds that number wherever the points are (friction_at's own

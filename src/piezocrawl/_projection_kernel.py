@@ -4,7 +4,9 @@
 cumulative deficit ``int (1 - cos(atan y'))`` at its breakpoints) and :func:`slips` the
 motion of material points between two shapes' tables: what
 :func:`piezocrawl.friction_rules.shape_slips` asks at every substep of a gait, one
-compiled call each. Its numpy twins, :attr:`piezocrawl.equilibrium.Equilibrium.projection_table`
+compiled call each; :func:`positions` is a shape's horizontal positions from its pieces
+(:meth:`piezocrawl.equilibrium.Equilibrium.horizontal_position` where the solver runs
+compiled). Its numpy twins, :attr:`piezocrawl.equilibrium.Equilibrium.projection_table`
 (which calls :func:`table` where the solver runs compiled) and
 :func:`piezocrawl.equilibrium.horizontal_displacement`, are the same operations in the
 same order (``tests/test_friction.py`` compares the bits), including the Gauss rule's
@@ -83,4 +85,19 @@ def slips(s, new_breaks, new_slope, new_deficit, old_breaks, old_slope, old_defi
         d_new = _position(new_breaks, new_slope, new_deficit, s[j], nodes, weights)
         d_old = _position(old_breaks, old_slope, old_deficit, s[j], nodes, weights)
         out[j] = (s[j] - (d_new - c_new)) - (s[j] - (d_old - c_old))
+    return out
+
+
+@njit(cache=True)
+def positions(breaks, quartics, s, nodes, weights):
+    """The horizontal positions of strip coordinates ``s`` (m from the centre) in the
+    shape of breakpoints ``breaks`` and quartics ``quartics`` (:func:`table`'s input):
+    ``s - (D(s) - D(0))``, its table built here
+    (``Equilibrium.horizontal_position``: a gait asks it at the end of every step, for
+    the tips and feet, where the numpy calls cost ~50 times the arithmetic)."""
+    slope, deficit = table(breaks, quartics, nodes, weights)
+    centre = _position(breaks, slope, deficit, 0.0, nodes, weights)
+    out = np.empty(s.shape[0])
+    for j in range(s.shape[0]):
+        out[j] = s[j] - (_position(breaks, slope, deficit, s[j], nodes, weights) - centre)
     return out

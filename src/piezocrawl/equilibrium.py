@@ -587,9 +587,22 @@ class Equilibrium:
         """Horizontal position of strip coordinate ``s`` relative to the centre, m.
 
         x in the model is the position along the strip; a point at s sits at
-        int_0^s cos(atan y') ds horizontally (what an image of the robot shows).
+        int_0^s cos(atan y') ds horizontally (what an image of the robot shows). Where
+        the solver runs compiled, one call of
+        :func:`piezocrawl._projection_kernel.positions` from :attr:`pieces` (the same
+        bits as :attr:`projection_table`'s numpy evaluation).
         """
+        from . import _beam  # (the module's import names its parts only)
+
         s = np.atleast_1d(np.asarray(s, dtype=float))
+        br, yc = self.pieces[0], self.pieces[1]
+        if (_beam.compiled() and s.ndim == 1 and yc.shape[0] == 5 and yc.dtype == float
+                and yc.flags.c_contiguous and br.dtype == float and br.flags.c_contiguous):
+            # one compiled call, the table built in it (the same bits as below: the
+            # compiled table and the numpy twins add the same terms in the same order)
+            from ._projection_kernel import positions
+
+            return positions(br, yc, np.ascontiguousarray(s), _UNIT_NODES, _UNIT_WEIGHTS)
         deficit = self._deficit(np.append(s, 0.0))  # the centre's in the same call
         return s - (deficit[:-1] - deficit[-1])
 
