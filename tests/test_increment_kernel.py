@@ -161,6 +161,37 @@ def test_fused_increment_is_the_default_and_can_be_switched_off():
             friction_rules.set_fused_increment(previous)
     assert previous is True
     assert fused.per_cycle == staged.per_cycle and fused.tie_decisions == staged.tie_decisions
+    # the step table (contact tracks and foot slips from the fused increments' own
+    # record, FrictionIncrement.tracked, or from the fields) the same floats
+    assert [s.summary() for s in fused.steps] == [s.summary() for s in staged.steps]
+
+
+def test_what_the_tracks_take_of_a_fused_increment(regression_gait_increments):
+    """FrictionIncrement.tracked against numpy on the increment's own fields: each
+    contact's middle (its Contact's x_start, x_end), its points' largest slip u + d
+    (np.argmax of |slip| over its points: the first of equal sizes) and the slips of the
+    leftmost and rightmost points (np.argmin, np.argmax of the positions)."""
+    from piezocrawl.friction import contact_arrays
+
+    count = 0
+    for rule, _k, prev, eq, held_at, at_rest in regression_gait_increments:
+        if at_rest:
+            continue
+        inc = friction_rules._fused_increment(rule, prev, eq, held_at)
+        pieces, left, right = inc.tracked
+        slip = inc.shift + inc.shape_slips
+        owner, s = inc.points.owner, inc.points.positions
+        expected = []
+        # the contacts' rows without building a lean result's contacts (the packed test
+        # below wants some unbuilt; it checks these rows against them)
+        for c, row in enumerate(contact_arrays(eq)[0].tolist()):
+            mine = np.flatnonzero(owner == c)
+            largest = slip[mine[np.argmax(np.abs(slip[mine]))]]
+            expected.append((0.5 * (row[1] + row[2]), float(largest)))
+        assert pieces == expected
+        assert (left, right) == (slip[np.argmin(s)], slip[np.argmax(s)])
+        count += 1
+    assert count > 200
 
 
 def test_friction_fields_and_too_many_points_take_the_reference_path():
@@ -187,20 +218,38 @@ def test_friction_fields_and_too_many_points_take_the_reference_path():
     assert out[0] == K.TOO_MANY and out[1] == flats * 10 and out.size == K.HEAD
 
 
-def test_packed_contacts_are_the_contact_arrays(regression_gait_increments):
+def test_packed_contacts_are_the_contact_arrays():
     """The flat array the fused increment reads its contacts from holds the rows and
     point forces of :func:`~piezocrawl.friction.contact_arrays`, for a lean result (the
     kernel's certificate array, read in place) and for one whose contacts are built
     (rows from the ``Contact`` objects)."""
     from piezocrawl.friction import contact_arrays, packed_contacts
 
+    robot = load_robot("paper")
+    seen = []
+    real = _ramp.Ramp.increment
+
+    def kept(self, k, prev, eq, held_at, at_rest):  # packed before the rule reads them
+        seen.append((packed_contacts(eq), "_lazy" in eq.__dict__, eq))
+        return real(self, k, prev, eq, held_at, at_rest)
+
+    _ramp.Ramp.increment = kept
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            simulate_gait(robot, paper_gait(robot, "forward"), mode="coulomb", mu=0.3,
+                          cycles=1, substeps=4, tolerance=None)
+    finally:
+        _ramp.Ramp.increment = real
     lazy = built = 0
-    for _rule, _k, _prev, eq, _held, _rest in regression_gait_increments[:200]:
-        is_lazy = "_lazy" in eq.__dict__
-        packed, rows_at, n, width, ground_at, n_ground = packed_contacts(eq)
+    for (packed, rows_at, n, width, ground_at, n_ground), is_lazy, eq in seen:
         rows, forces = contact_arrays(eq)
         assert rows.shape == (n, width) and forces.shape == (n_ground, 2)
-        assert packed[rows_at : rows_at + n * width].tolist() == rows.ravel().tolist()
+        mine = packed[rows_at : rows_at + n * width].reshape(n, width)
+        # a lean row's kind is the kernel's code, a built one's 1.0 for a flat, else 0.0:
+        # the samples read only whether it is a flat
+        assert (mine[:, 0] == 1.0).tolist() == (rows[:, 0] == 1.0).tolist()
+        assert mine[:, 1:].tolist() == rows[:, 1:].tolist()
         assert packed[ground_at : ground_at + 2 * n_ground].tolist() == forces.ravel().tolist()
         lazy += is_lazy
         built += not is_lazy

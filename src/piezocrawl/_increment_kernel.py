@@ -36,9 +36,9 @@ from ._stick_slip_kernel import MAX_POINTS, decide
 TOO_MANY = -2
 """``status`` of an increment with more than :data:`MAX_POINTS` contact points: nothing
 is decided (the caller takes the reference path)."""
-HEAD = 9
+HEAD = 10
 """Leading entries of :func:`increment`'s array (status, points, shift, held row, tie,
-lets go, kept shift, chosen, sticking positions)."""
+lets go, kept shift, chosen, sticking positions, contacts)."""
 
 
 @njit(cache=True)
@@ -125,9 +125,10 @@ def increment(new_breaks, new_quartics, old_breaks, old_quartics, packed, rows_a
 
     Returns one array (each array handed back to Python costs numba a dtype unpickled):
     :data:`HEAD` entries (status, m points, shift, held row or -1, tie, lets go, kept
-    shift, chosen, p sticking positions), then the p sticking positions, then the
-    points' s, n, shape slips, owner and inner (m each). Status 0, or :data:`TOO_MANY`
-    (then nothing after the head).
+    shift, chosen, p sticking positions, k contacts), then the p sticking positions,
+    then the points' s, n, shape slips, owner and inner (m each), then what the contact
+    tracks take (:func:`_track_slips`: 2 k + 2). Status 0, or :data:`TOO_MANY` (then
+    nothing after the head).
     """
     new_slope, new_deficit = table(new_breaks, new_quartics, nodes, weights)
     old_slope, old_deficit = table(old_breaks, old_quartics, nodes, weights)
@@ -168,16 +169,44 @@ def increment(new_breaks, new_quartics, old_breaks, old_quartics, packed, rows_a
     moved_on = held < 0 or row < 0 or owner[row] != owner[held]
     lets_go = held_at.shape[0] > 0 and not kept and moved_on
     kept_shift = -d[held] if held >= 0 else shift
-    p = positions.shape[0]
-    out = np.empty(HEAD + p + 5 * m)
+    p, n_contacts = positions.shape[0], contacts.shape[0]
+    out = np.empty(HEAD + p + 5 * m + 2 * n_contacts + 2)
     out[0], out[1], out[2], out[3] = 0.0, m, shift, row
     out[4], out[5], out[6], out[7], out[8] = tie, lets_go, kept_shift, chosen, p
+    out[9] = n_contacts
     out[HEAD : HEAD + p] = positions
     at = HEAD + p
     for j in range(m):
         out[at + j], out[at + m + j], out[at + 2 * m + j] = s[j], n[j], d[j]
         out[at + 3 * m + j], out[at + 4 * m + j] = owner[j], inner[j]
+    _track_slips(contacts, s, d, owner, shift, out[at + 5 * m :])
     return out
+
+
+@njit(cache=True)
+def _track_slips(contacts, s, d, owner, shift, out):
+    """What the step table's contact tracks take of an increment (``_ramp._record_slips``,
+    ``_motion.update_tracks``), into ``out``: each contact's middle ``0.5 (x_start +
+    x_end)``, then each one's largest slip ``shift + d`` (the first of equal sizes), then
+    the slips of the first outermost points on the left and on the right (NaN: none)."""
+    n_contacts, m = contacts.shape[0], s.shape[0]
+    for c in range(n_contacts):
+        out[c] = 0.5 * (contacts[c, 1] + contacts[c, 2])
+    seen = np.zeros(n_contacts, dtype=np.bool_)
+    for j in range(m):
+        v, c = shift + d[j], owner[j]
+        if not seen[c] or abs(v) > abs(out[n_contacts + c]):
+            out[n_contacts + c] = v
+            seen[c] = True
+    left = right = 0
+    for j in range(1, m):
+        if s[j] < s[left]:
+            left = j
+        if s[j] > s[right]:
+            right = j
+    foot = 2 * n_contacts
+    out[foot] = shift + d[left] if m > 0 else np.nan
+    out[foot + 1] = shift + d[right] if m > 0 else np.nan
 
 
 __all__ = ["FLAT_CODE", "HEAD", "TOO_MANY", "increment"]

@@ -49,16 +49,18 @@ def update_tracks(tracks: list[ContactTrack], eq: Equilibrium, slip, owner, leng
     :data:`~piezocrawl.friction_rules.SAME_CONTACT_FRACTION` of the strip's ``length``. A
     track no contact continues has lifted off; a contact no track reaches is new.
     """
-    alive = [t for t in tracks if not t.lifted]
-    # each contact's largest slip (the first of equal ones, as numpy's argmax and as
-    # max(key=abs)), in floats: a gait asks at every substep, for a dozen points
+    # each contact's largest slip (the first of equal ones, as numpy's argmax), in floats
     largest: dict[int, float] = {}
     for k, v in zip(_floats(owner), _floats(slip), strict=True):
-        w = largest.get(k)
-        if w is None or abs(v) > abs(w):
+        if k not in largest or abs(v) > abs(largest[k]):
             largest[k] = v
-    # the contacts' middles from a lean result's rows: its contacts are not built
-    pieces = [(x, largest[k]) for k, x in enumerate(contact_middles(eq))]
+    advance_tracks(  # the middles from a lean result's rows: its contacts are not built
+        tracks, [(x, largest[k]) for k, x in enumerate(contact_middles(eq))], length)
+
+
+def advance_tracks(tracks: list[ContactTrack], pieces: list, length: float) -> None:
+    """:func:`update_tracks` from each contact's (middle, largest slip), m, in order."""
+    alive = [t for t in tracks if not t.lifted]
     reach = SAME_CONTACT_FRACTION * length
     matched = _unique_matches(pieces, alive, reach)
     if matched is None:

@@ -28,7 +28,7 @@ from functools import cached_property
 import numpy as np
 from tqdm.auto import tqdm
 
-from ._motion import ContactTrack, StepMotion, start_tracks, update_tracks
+from ._motion import ContactTrack, StepMotion, advance_tracks, start_tracks, update_tracks
 from .equilibrium import Equilibrium
 from .friction import outermost_contact
 from .friction_rules import FrictionIncrement, FrictionRule
@@ -310,7 +310,15 @@ def run_step(ramp: Ramp, k: int, start: RampState, a, b, n: int, cache: dict) ->
 
 
 def _record_slips(inc: FrictionIncrement, eq, tracks, foot_slip: list, length: float) -> None:
-    """Add an increment's slips to the contacts' tracks and the two outermost points."""
+    """Add an increment's slips to the contacts' tracks and the two outermost points
+    (from what the fused increment computed of them where it did:
+    :attr:`FrictionIncrement.tracked`, the same floats)."""
+    if inc.tracked is not None:
+        pieces, left, right = inc.tracked
+        advance_tracks(tracks, pieces, length)
+        foot_slip[0] += abs(left)
+        foot_slip[1] += abs(right)
+        return
     slips = (inc.shift + inc.shape_slips).tolist()
     update_tracks(tracks, eq, slips, inc.points.owner.tolist(), length)
     # the outermost points (the first of equal positions, as numpy's argmin/argmax)

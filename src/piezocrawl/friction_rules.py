@@ -90,6 +90,12 @@ class FrictionIncrement:
     tie: bool = False
     """True if the friction forces tied and the tie rule decided the increment
     (:attr:`piezocrawl.friction.StickSlip.tie`)."""
+    tracked: tuple | None = None
+    """What the step table's contact tracks take of the increment, where the fused
+    increment computed it: ``([(middle, largest slip)] per contact of the new shape, the
+    slip of the leftmost point, of the rightmost point)``, m (the largest slip the first
+    of equal sizes; the outermost points the first of equal positions); None: the
+    gait computes it from the fields (:func:`piezocrawl._ramp.StepRun.slips`)."""
 
     @property
     def slips(self) -> np.ndarray:
@@ -328,7 +334,7 @@ _FUSED = True
 _INCREMENT = None
 """:func:`piezocrawl._increment_kernel.increment`, once imported."""
 _NO_POSITIONS = np.empty(0)
-_HEAD = 9
+_HEAD = 10
 """``_increment_kernel.HEAD``: the leading entries of the fused increment's array."""
 
 
@@ -373,10 +379,10 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
     out = _INCREMENT(*new, *old, *packed_contacts(eq), spans, float(eq.g), ON_BOUNDARY,
                      PIECES_PER_FLAT, _UNIT_NODES, _UNIT_WEIGHTS, mu_k, mu_s, float(rule.push),
                      where, grouped, named, rule.same_distance, TIE_TOLERANCE)
-    status, m, shift, row, tie, lets_go, kept_shift, chosen, p = out[:_HEAD].tolist()
+    status, m, shift, row, tie, lets_go, kept_shift, chosen, p, k = out[:_HEAD].tolist()
     if status != 0:
         return None
-    m, at = int(m), _HEAD + int(p)
+    m, at, k = int(m), _HEAD + int(p), int(k)
     now_held_at = None
     if row >= 0:
         kept = out[_HEAD:at].tolist()
@@ -384,7 +390,8 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
             now_held_at = kept[0]
         else:
             now_held_at = tuple(kept) if chosen else (NAMED_BY_ORDER, *kept)
-    flags = out[at + 3 * m :].astype(np.int64)  # owner, then inner
+    flags = out[at + 3 * m : at + 5 * m].astype(np.int64)  # owner, then inner
+    tracked = out[at + 5 * m :].tolist()  # the contacts' middles, largest slips, feet
     # the frozen records built at once (their __init__ sets each field through
     # object.__setattr__: a tenth of this function's Python)
     points = new_frozen(ContactPoints, positions=out[at : at + m],
@@ -392,7 +399,9 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
                         inner=flags[m:].astype(bool))
     return new_frozen(FrictionIncrement, shift=shift, shape_slips=out[at + 2 * m : at + 3 * m],
                       points=points, held_at=now_held_at, lets_go=lets_go != 0.0,
-                      kept_shift=kept_shift, tie=tie != 0.0)
+                      kept_shift=kept_shift, tie=tie != 0.0,
+                      tracked=(list(zip(tracked[:k], tracked[k : 2 * k], strict=True)),
+                               tracked[2 * k], tracked[2 * k + 1]))
 
 
 def _quartic_pieces(eq: Equilibrium):
