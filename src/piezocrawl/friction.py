@@ -316,14 +316,21 @@ def outermost_contact(eq: Equilibrium, side: str) -> float:
     """Strip position (m) of the outermost ground contact on ``side`` ('left'/'right').
 
     The outermost contact of the whole strip towards that end, so a side whose half
-    is entirely lifted still has one (the contact nearest its end).
+    is entirely lifted still has one (the contact nearest its end). A lean result's
+    contacts are not built for it (a gait asks at the end of every step).
     """
-    if not eq.contacts:
+    lazy = eq.__dict__.get("_lazy")
+    if lazy is not None:  # a lean result: its kernel rows, the floats its contacts hold
+        rows = certified_rows(*lazy)[0]
+        starts, ends = rows[:, 1].tolist(), rows[:, 2].tolist()
+    else:
+        starts, ends = [c.x_start for c in eq.contacts], [c.x_end for c in eq.contacts]
+    if not starts:
         raise ValueError("the equilibrium has no ground contact")
     if side == "left":
-        return float(min(c.x_start for c in eq.contacts))
+        return float(min(starts))
     if side == "right":
-        return float(max(c.x_end for c in eq.contacts))
+        return float(max(ends))
     raise ValueError(f"side: allowed 'left' or 'right', got {side!r}")
 
 

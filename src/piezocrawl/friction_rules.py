@@ -361,8 +361,8 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
     global _INCREMENT
     if not _beam.compiled() or pressed(eq):
         return None
-    new, old = _quartic_pieces(eq), _quartic_pieces(prev)
-    if new is None or old is None:
+    new, old = eq.pieces, prev.pieces
+    if new[1].shape[0] != 5 or old[1].shape[0] != 5:  # not the solver's quartics
         return None
     if _INCREMENT is None:  # imported on first use: numba only where the solver compiles
         from ._increment_kernel import increment as _INCREMENT
@@ -376,9 +376,10 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
         where = np.array(held_at[1 - named :], dtype=float)
     mu_k, mu_s = rule.plain_coefficients
     spans = rule.spans if eq.robot is rule.robot else piece_spans(eq.robot)
-    out = _INCREMENT(*new, *old, *packed_contacts(eq), spans, float(eq.g), ON_BOUNDARY,
-                     PIECES_PER_FLAT, _UNIT_NODES, _UNIT_WEIGHTS, mu_k, mu_s, float(rule.push),
-                     where, grouped, named, rule.same_distance, TIE_TOLERANCE)
+    # (any other layout of the pieces' arrays is a numba specialisation of its own)
+    out = _INCREMENT(new[0], new[1], old[0], old[1], *packed_contacts(eq), spans, float(eq.g),
+                     ON_BOUNDARY, PIECES_PER_FLAT, _UNIT_NODES, _UNIT_WEIGHTS, mu_k, mu_s,
+                     float(rule.push), where, grouped, named, rule.same_distance, TIE_TOLERANCE)
     status, m, shift, row, tie, lets_go, kept_shift, chosen, p, k = out[:_HEAD].tolist()
     if status != 0:
         return None
@@ -402,16 +403,6 @@ def _fused_increment(rule: CoulombStickSlip, prev: Equilibrium, eq: Equilibrium,
                       kept_shift=kept_shift, tie=tie != 0.0,
                       tracked=(list(zip(tracked[:k], tracked[k : 2 * k], strict=True)),
                                tracked[2 * k], tracked[2 * k + 1]))
-
-
-def _quartic_pieces(eq: Equilibrium):
-    """``eq``'s breakpoints and quartics (5, n) as the solver gives them (float, C
-    order: what the fused increment's kernel takes), else None."""
-    breaks, quartics = eq.pieces[0], eq.pieces[1]
-    if (quartics.shape[0] == 5 and quartics.dtype == float and quartics.flags.c_contiguous
-            and breaks.dtype == float and breaks.flags.c_contiguous):
-        return breaks, quartics
-    return None
 
 
 def _stick_slip(d, normal, mu_k, mu_s, push: float, held, at_rest: bool, representative: bool):
