@@ -79,6 +79,23 @@ tracks built only for the runs the step table shows (a refinement's coarser ramp
 the later cycles build none; the 4 x 20 cycle still builds all 85) and matched without
 sorting every pair when no choice is open, the end shape's positions of tips and feet
 computed once per step (9 ``horizontal_position`` calls a cycle, not 13).
+
+Measured on the gait20 branch against main at 8b20515 (load 2-5 on 2 cores; each
+checkout's own breakdown, run alternately three times, 5 runs each; the quietest pair
+below): the 4 x 20 cycle 57.5 against 67.4 ms; friction increments 9.7 against 13.2 ms
+(117 calls, 83 against 113 us each), ``horizontal_position`` 0.4 against 1.8 ms, the rest
+of the loop 11.8 against 15.9 ms, the loop alone 5.8 against 9.4 ms (0.62-0.65 in all
+three pairs); the solves (~41 ms) unchanged. ``--compare`` (9 interleaved runs, load ~4):
+the 4 x 20 cycle 0.896, the default two-cycle ramp 0.885, the same motion per cycle to 12
+digits. What changed: the fused increment builds both shapes' projection tables in its
+compiled call from their pieces (no table built and kept in Python on every
+equilibrium), reads the contact rows in place from a lean result's certificate array
+and hands back one array, which also carries what the contact tracks take (each
+contact's middle and largest slip, the outermost points' slips); ``horizontal_position``
+is one compiled call; the step ends' feet are read off the lean rows. Left per
+increment: the compiled call ~15 us (dispatch of 24 arguments ~4 us, two tables, samples,
+slips and decision ~10 us) and ~25 us of Python around it (the arguments, the array's
+head, the two frozen records).
 """
 
 from __future__ import annotations
