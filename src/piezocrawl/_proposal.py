@@ -83,18 +83,19 @@ def _swallowed(nodes: list[float], i: int, j: int, junction_x) -> list[Feature]:
     return [Feature(POINT, nodes[m], nodes[m]) for m in (k - 1, k + 1) if i <= m <= j]
 
 
-def _runs(contact) -> list[tuple[int, int]]:
+def _runs(contact: list[bool]) -> list[tuple[int, int]]:
     """(first, last) node index of every run of consecutive True values."""
-    runs, start = [], -1
-    for k, on in enumerate(contact):
-        if on and start < 0:
-            start = k
-        elif not on and start >= 0:
-            runs.append((start, k - 1))
-            start = -1
-    if start >= 0:
-        runs.append((start, len(contact) - 1))
-    return runs
+    # list.index finds each run's two ends at C speed (a loop over the fifty flags was
+    # a quarter of the proposal); the sentinel ends the last run and the search
+    n = len(contact)
+    flags = [*contact, False, True]
+    runs, k = [], 0
+    while True:
+        i = flags.index(True, k)
+        if i >= n:
+            return runs
+        k = flags.index(False, i)
+        runs.append((i, k - 1))
 
 
 def _nearest(nodes: list[float], x: float) -> int:
