@@ -659,3 +659,78 @@ def test_a_flat_detached_a_hair_from_its_end_is_not_a_cycle():
     assert not set(_near_signatures(on_end, ends)) & set(_near_signatures(detached, ends))
     moved = [Feature(FLAT, X0 + 8e-6, X0 + 0.01)]
     assert set(_near_signatures(moved, ends)) & set(_near_signatures(detached, ends))
+
+
+def _normalize_as_written_first(tab, features, merge_gap):
+    """normalize's rules as first written (before its lists were split once, stage
+    table of issue #10): every comparison on the whole list, the reference here."""
+    from piezocrawl._beam import CLAMPED, END_KINDS
+
+    ends = [f for f in features if f.kind in END_KINDS]
+    body = sorted((f for f in features if f.kind not in END_KINDS), key=lambda f: f.a)
+    merged = []
+    at_end = _beam.NEWTON_GAP * (tab.x1 - tab.x0)
+    for f in body:
+        if merged and f.a - merged[-1].b < merge_gap:
+            prev = merged.pop()
+            f = Feature(FLAT, min(prev.a, f.a), max(prev.b, f.b))
+        if f.kind == FLAT and (f.a - tab.x0 < at_end or tab.x1 - f.b < at_end):
+            f = Feature(
+                FLAT,
+                tab.x0 if f.a - tab.x0 < at_end else f.a,
+                tab.x1 if tab.x1 - f.b < at_end else f.b,
+            )
+        merged.append(f)
+    out = []
+    for e in ends:
+        x = e.a
+        near = [m for m in merged if abs(m.a - x) < merge_gap or abs(m.b - x) < merge_gap]
+        if e.kind == TIP and near:
+            m = near[0]
+            merged[merged.index(m)] = Feature(FLAT, min(m.a, x), max(m.b, x))
+            continue
+        if e.kind == CLAMPED:
+            for m in near:
+                merged[merged.index(m)] = Feature(FLAT, min(m.a, x), max(m.b, x))
+        out.append(e)
+    feats = merged + out
+    left = [f for f in feats if f.kind in END_KINDS and f.a == tab.x0]
+    right = [f for f in feats if f.kind in END_KINDS and f.a == tab.x1]
+    mid = [f for f in feats if f not in left and f not in right]
+    left.sort(key=lambda f: f.kind != CLAMPED)
+    right.sort(key=lambda f: f.kind != CLAMPED)
+    return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
+
+
+def test_normalize_follows_its_rules_on_random_topologies():
+    """normalize (merging, snapping flat edges to the ends, one end feature per end, a
+    clamp before a tip) gives what its rules stated plainly give, feature for feature,
+    on random topologies: touch points, flats, tips and clamps at either end, in any
+    order, with duplicates, edges within Newton's gap of an end, and merge gaps from
+    none to wide."""
+    from piezocrawl._beam import CLAMPED
+    from piezocrawl._topology import normalize
+
+    tab = table()
+    gap = _beam.NEWTON_GAP * L
+    rng = np.random.default_rng(11)
+    for _ in range(600):
+        feats = []
+        for _ in range(int(rng.integers(0, 7))):
+            a = float(rng.choice([X0 + 0.5 * gap, X0 + 2 * gap, rng.uniform(X0, X1)]))
+            if rng.random() < 0.5:
+                feats.append(Feature(POINT, a, a))
+            else:
+                b = float(min(X1 - 0.5 * gap * rng.integers(0, 2), a + rng.uniform(0, 0.4 * L)))
+                feats.append(Feature(FLAT, a, max(a, b)))
+        for _ in range(int(rng.integers(0, 4))):
+            x = X0 if rng.random() < 0.5 else X1
+            feats.append(Feature(TIP if rng.random() < 0.5 else CLAMPED, x, x))
+        if feats and rng.random() < 0.2:
+            feats.append(feats[int(rng.integers(0, len(feats)))])
+        order = rng.permutation(len(feats))
+        feats = [feats[k] for k in order]
+        merge_gap = float(rng.choice([0.0, 1e-6 * L, 0.05 * L]))
+        assert normalize(tab, feats, merge_gap) == _normalize_as_written_first(
+            tab, feats, merge_gap
+        )

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
+from operator import attrgetter
 
 import numpy as np
 from scipy.interpolate import PPoly
@@ -269,22 +270,22 @@ def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> 
 
 def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> list[Feature]:
     """Sort features and merge those that overlap or nearly touch into flat regions."""
-    ends = [f for f in features if f.kind in END_KINDS]
-    body = sorted((f for f in features if f.kind not in END_KINDS), key=lambda f: f.a)
+    # the ends read once: their property calls were a third of this function's time
+    x0, x1 = tab.x[0], tab.x[-1]
+    ends, body = [], []
+    for f in features:
+        (ends if f.kind in END_KINDS else body).append(f)
+    body.sort(key=attrgetter("a"))  # stable, as sorted() of them was
     merged: list[Feature] = []
     # a flat edge closer to an end than Newton keeps positions from it (NEWTON_GAP) is
     # at that end: Newton could step it onto the end, where its equation vanishes
-    at_end = _beam.NEWTON_GAP * (tab.x1 - tab.x0)
+    at_end = _beam.NEWTON_GAP * (x1 - x0)
     for f in body:
         if merged and f.a - merged[-1].b < merge_gap:
             prev = merged.pop()
             f = Feature(FLAT, min(prev.a, f.a), max(prev.b, f.b))
-        if f.kind == FLAT and (f.a - tab.x0 < at_end or tab.x1 - f.b < at_end):
-            f = Feature(
-                FLAT,
-                tab.x0 if f.a - tab.x0 < at_end else f.a,
-                tab.x1 if tab.x1 - f.b < at_end else f.b,
-            )
+        if f.kind == FLAT and (f.a - x0 < at_end or x1 - f.b < at_end):
+            f = Feature(FLAT, x0 if f.a - x0 < at_end else f.a, x1 if x1 - f.b < at_end else f.b)
         merged.append(f)
     out = []
     for e in ends:
@@ -299,15 +300,15 @@ def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> lis
             for m in near:
                 merged[merged.index(m)] = Feature(FLAT, min(m.a, x), max(m.b, x))
         out.append(e)
-    feats = merged + out
-    left = [f for f in feats if f.kind in END_KINDS and f.a == tab.x0]
-    right = [f for f in feats if f.kind in END_KINDS and f.a == tab.x1]
-    mid = [f for f in feats if f not in left and f not in right]
     # one feature per end, and a clamp before a tip: a repair may put a tip on a
     # clamped end, and keeping the tip would solve the problem without its clamp
+    left = [f for f in out if f.a == x0]
+    right = [f for f in out if f.a == x1]
+    mid = merged + [f for f in out if f.a != x0 and f.a != x1]  # merged: no end kinds
     left.sort(key=lambda f: f.kind != CLAMPED)
     right.sort(key=lambda f: f.kind != CLAMPED)
-    return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
+    mid.sort(key=attrgetter("a"))
+    return left[:1] + mid + right[:1]
 
 
 def with_clamps(tab: PieceTable, features, left: bool, right: bool) -> list[Feature]:
