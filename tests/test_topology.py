@@ -734,3 +734,32 @@ def test_normalize_follows_its_rules_on_random_topologies():
         assert normalize(tab, feats, merge_gap) == _normalize_as_written_first(
             tab, feats, merge_gap
         )
+
+
+def test_flat_violations_read_the_pieces_under_the_flat():
+    """A flat region's junction and free-end violations come from the pieces it
+    covers: found here by testing every piece (x[k] < b and x[k + 1] > a), on a strip
+    of five pieces with two equal curvatures side by side, flats of random extent
+    (edges on boundaries, inside pieces, at and past the ends), clamped or free ends."""
+    from piezocrawl._topology import _flat_violations
+
+    tab = table((0.0, 0.3, 0.3, -0.2, 0.0))
+    tol = Tolerances.for_table(tab, Q * L * G)
+    x = tab.x
+    rng = np.random.default_rng(5)
+    for _ in range(400):
+        a, b = sorted(float(rng.choice([*x, rng.uniform(X0 - 0.01, X1 + 0.01)])) for _ in "ab")
+        clamped = {e for e in (X0, X1) if rng.random() < 0.3}
+        covered = [k for k in range(len(tab.EI)) if x[k] < b and x[k + 1] > a]
+        if not covered:
+            continue
+        want = []
+        jump = next((k for k in covered[1:] if tab.moment_jumps[k] > tol.moment), None)
+        if jump is not None:
+            want.append(Violation(ViolationKind.JUNCTION, x[jump], 0.0))
+        for end, k, reached in ((X0, covered[0], a <= X0), (X1, covered[-1], b >= X1)):
+            m = -EI * tab.kappa[k]
+            if reached and end not in clamped and abs(m) > tol.moment:
+                want.append(Violation(ViolationKind.FLAT_END, end, m))
+        got = _flat_violations(tab, Feature(FLAT, a, b), clamped, tol)
+        assert got == want

@@ -20,6 +20,7 @@ defined in :mod:`piezocrawl._beam` and :mod:`piezocrawl._tolerances`.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
 from operator import attrgetter
@@ -182,19 +183,19 @@ def check_solved(tab: PieceTable, features, pieces, low, forces, clamps, tol: To
 
 
 def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):
-    """Every piece under a flat region must have the same -EI kappa0, and one that
-    reaches a free end must have none."""
-    out = []
-    pieces = [k for k in range(len(tab.EI)) if tab.x[k] < f.b and tab.x[k + 1] > f.a]
-    moments = [tab.flat_moments[k] for k in pieces]
-    for k1 in pieces[1:]:  # consecutive pieces: the jump at their shared boundary
-        if tab.moment_jumps[k1] > tol.moment:
-            out.append(Violation(ViolationKind.JUNCTION, float(tab.x[k1]), 0.0))
+    """Every piece under a flat region (x[k] < f.b, x[k + 1] > f.a: by bisection) must
+    have the same -EI kappa0, and one that reaches a free end must have none."""
+    out, x, m_tol = [], tab.x, tol.moment
+    lo, hi = max(bisect_right(x, f.a) - 1, 0), min(bisect_left(x, f.b), len(tab.EI))
+    moments, jumps = tab.flat_moments[lo:hi], tab.moment_jumps
+    for k1 in range(lo + 1, hi):  # consecutive pieces: the jump at their shared boundary
+        if jumps[k1] > m_tol:
+            out.append(Violation(ViolationKind.JUNCTION, float(x[k1]), 0.0))
             break
-    if f.a <= tab.x0 and tab.x0 not in clamped and abs(moments[0]) > tol.moment:
-        out.append(Violation(ViolationKind.FLAT_END, tab.x0, moments[0]))
-    if f.b >= tab.x1 and tab.x1 not in clamped and abs(moments[-1]) > tol.moment:
-        out.append(Violation(ViolationKind.FLAT_END, tab.x1, moments[-1]))
+    if f.a <= x[0] and x[0] not in clamped and abs(moments[0]) > m_tol:
+        out.append(Violation(ViolationKind.FLAT_END, x[0], moments[0]))
+    if f.b >= x[-1] and x[-1] not in clamped and abs(moments[-1]) > m_tol:
+        out.append(Violation(ViolationKind.FLAT_END, x[-1], moments[-1]))
     return out
 
 
