@@ -1,6 +1,6 @@
 """Where a cold solve of the paper robot goes, stage by stage (issue #10).
 
-Run: PYTHONPATH=src python bench/bench_stages.py [--n 300] [--repeats 3]
+Run: PYTHONPATH=src python bench/bench_stages.py [--n 300] [--repeats 3] [--clock wall]
 
 bench_solve.py's random sets (voltages over the ratings, zeros, small voltages, end
 masses) solved cold, each stage timed with ``perf_counter_ns`` by wrappers put round
@@ -39,16 +39,16 @@ STAGES = (
 )
 
 
-def _wrap(acc, mod, name: str, stage: str) -> None:
-    """Put a timer round ``mod.name`` adding into ``acc[stage]``."""
+def _wrap(acc, mod, name: str, stage: str, clock) -> None:
+    """Put a timer (``clock``, ns) round ``mod.name`` adding into ``acc[stage]``."""
     f = getattr(mod, name)
 
     def timed(*args, **kwargs):
-        t0 = time.perf_counter_ns()
+        t0 = clock()
         try:
             return f(*args, **kwargs)
         finally:
-            acc[stage] += time.perf_counter_ns() - t0
+            acc[stage] += clock() - t0
 
     setattr(mod, name, timed)
 
@@ -58,7 +58,9 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
     args = parser.parse_args()
+    clock = time.process_time_ns if args.clock == "cpu" else time.perf_counter_ns
     warnings.simplefilter("ignore", RuntimeWarning)
     import piezocrawl._problem as problem_mod
     import piezocrawl._qp as qp_mod
@@ -80,7 +82,7 @@ def main() -> None:
         (search_mod, "check", STAGES[8]),
         (solver_mod, "_result", STAGES[9]),
     ):
-        _wrap(acc, mod, name, stage)
+        _wrap(acc, mod, name, stage, clock)
     robot = load_robot("paper")
     sets = random_sets(robot, args.n, np.random.default_rng(args.seed))
     for v, m in sets[:30]:  # compiled kernels loaded, caches warm
@@ -89,15 +91,16 @@ def main() -> None:
     for _ in range(args.repeats):
         for v, m in sets:
             acc.clear()
-            t0 = time.perf_counter_ns()
+            t0 = clock()
             solve(robot, v, masses=m, raise_on_failure=False)
-            total.append(time.perf_counter_ns() - t0)
+            total.append(clock() - t0)
             rows.append(dict(acc))
     total_us = np.array(total) / 1e3
     top = [k for k in STAGES if not k.startswith(" ")]
     glue = total_us - np.array([sum(r.get(k, 0) for k in top) for r in rows]) / 1e3
-    print(f"cold solve, {args.n} sets x {args.repeats}: median {np.median(total_us):.1f} us, "
-          f"p90 {np.percentile(total_us, 90):.1f}, mean {total_us.mean():.1f}")
+    print(f"cold solve ({args.clock} time), {args.n} sets x {args.repeats}: "
+          f"median {np.median(total_us):.1f} us, p90 {np.percentile(total_us, 90):.1f}, "
+          f"mean {total_us.mean():.1f}")
     print(f"  {'stage':26s} {'median us':>10s} {'mean us':>10s} {'% of mean':>10s}")
     for k in STAGES:
         a = np.array([r.get(k, 0) for r in rows]) / 1e3
