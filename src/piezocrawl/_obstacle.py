@@ -473,18 +473,27 @@ def _linear_term(piece, ell, mass_nodes, q_piece, ek_piece, mass, g, c):
             c[2 * mass_nodes[k]] += g * mass[k]
 
 
-def _coarse_qp(pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_iter, out):
+def _coarse_qp(pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol,
+               max_iter, out):  # fmt: skip
     """The solver's first QP from the piece data to the nodal answer, in one call:
-    the linear term (:func:`_linear_term`; ``loads`` = (piece of each element, element
-    lengths, q per piece, EI kappa0 per piece, the point masses, g)), its scaling to
-    millimetres and units of the largest load (``mm``), the interior-point solve with
-    the stiffness band ``pband0`` (unscaled, :func:`_stiffness_band`) scaled alike,
-    and the answer in metres and newtons: ``out`` = (nodal heights, nodal forces: a
-    node's bound's multiplier plus half of each neighbouring midpoint's, the dofs u,
-    the linear term c). Returns (status, iterations, largest |c|, highest node in m);
-    a zero load is status CONVERGED with 0 iterations and nothing solved."""
-    piece, ell, q_piece, ek_piece, mass, g, mm = loads
-    y, force, u, c = out
+    the linear term (:func:`_linear_term`, from ``piece``, the piece of each element,
+    the element lengths ``ell`` and the piece table packed as
+    ``piezocrawl._kernel.pack_table`` packs it: [n_pieces, x, EI, kappa, q, mass, g]),
+    its scaling to millimetres and units of the largest load (``mm``), the
+    interior-point solve with the stiffness band ``pband0`` (unscaled,
+    :func:`_stiffness_band`) scaled alike, and the answer in metres and newtons in
+    ``out`` = [nodal heights, nodal forces (a node's bound's multiplier plus half of
+    each neighbouring midpoint's), the dofs u, the linear term c]. Returns (status,
+    iterations, largest |c|, highest node in m); a zero load is status CONVERGED with
+    0 iterations and nothing solved."""
+    n, nb = pband0.shape[1], nodes_b.shape[0]
+    y, force, u, c = out[: n // 2], out[n // 2 : n], out[n : 2 * n], out[2 * n :]
+    p = int(table[0])  # the table's views, as _kernel.unpack_table takes them
+    EI, kappa = table[p + 2 : 2 * p + 2], table[2 * p + 2 : 3 * p + 2]
+    q_piece, mass, g = table[3 * p + 2 : 4 * p + 2], table[4 * p + 2 : 5 * p + 3], table[5 * p + 3]
+    ek_piece = np.empty(p)
+    for j in range(p):
+        ek_piece[j] = EI[j] * kappa[j]
     _linear_term(piece, ell, mass_nodes, q_piece, ek_piece, mass, g, c)
     load = 0.0
     for i in range(c.shape[0]):
@@ -493,7 +502,6 @@ def _coarse_qp(pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_i
         return CONVERGED, 0, load, 0.0
     obj = 1.0 / (load * mm)
     scale, q_scale = mm * mm * obj, mm * obj
-    n, nb = u.shape[0], nodes_b.shape[0]
     m = nb + mid.shape[0]
     pband = np.empty_like(pband0)
     for k in range(BANDWIDTH + 1):
@@ -608,17 +616,22 @@ class CoarseResult:
         return self.status == CONVERGED
 
 
-def coarse_qp(pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_iter):
+def coarse_qp(pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol,
+              max_iter):  # fmt: skip
     """The solver's first QP in one kernel call (:func:`_coarse_qp`): ``pband0`` and
-    ``outer`` from :func:`stiffness_band` of the unscaled element stiffnesses, ``loads``
-    = (piece of each element, element lengths, q per piece, EI kappa0 per piece, point
-    masses per piece boundary, g, the QP's unit of length in m)."""
+    ``outer`` from :func:`stiffness_band` of the unscaled element stiffnesses, the piece
+    of each element and the element lengths, the piece table packed
+    (``PieceTable.kernel_table``), the node of each piece boundary's point mass, the
+    QP's unit of length in m. Flat arguments and one array out: numba's dispatcher
+    types every argument of every call, and tuples of arrays cost most (the former
+    tuples' call ~4 us, beside ~2 us for ten flat arrays)."""
     n = pband0.shape[1]
-    y, force, u, c = np.empty(n // 2), np.empty(n // 2), np.empty(n), np.empty(n)
+    out = np.empty(3 * n)
     run = _coarse_qp if COMPILED and _beam.compiled() else _REFERENCE["_coarse_qp"]
-    args = (pband0, outer, fixed, nodes_b, mid, loads, mass_nodes, tol, max_iter)
+    args = (pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol, max_iter)
+    y, force, u, c = out[: n // 2], out[n // 2 : n], out[n : 2 * n], out[2 * n :]
     try:
-        status, it, load, top = run(*args, (y, force, u, c))
+        status, it, load, top = run(*args, out)
     except ZeroDivisionError:  # a zero slack or a zero pivot: raised by both paths
         status, it, load, top = NON_FINITE, -1, float(np.max(np.abs(c))), math.nan
     return CoarseResult(y, force, u, c, float(load), int(status), int(it), float(top))

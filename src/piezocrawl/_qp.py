@@ -404,13 +404,11 @@ class QPStructure:
         call (:func:`piezocrawl._obstacle.coarse_qp`: the linear term, the scaling of
         :func:`solve_qp` and the answer in metres and newtons); read its status and
         ``load`` (0: nothing loads the strip, nothing was solved)."""
-        ek = np.array(tab.EI) * np.array(tab.kappa)
-        loads = (self._piece, self._ell, np.array(tab.q), ek, np.array(tab.mass), tab.g, MM)
         nodes_b, mid = self.rows
         pband, outer = self._band
         return _obstacle.coarse_qp(
-            pband, outer, self.fixed, nodes_b, mid, loads, self._mass_nodes,
-            BANDED_TOLERANCE, BANDED_MAX_ITER,
+            pband, outer, self.fixed, nodes_b, mid, self._piece, self._ell, tab.kernel_table,
+            self._mass_nodes, MM, BANDED_TOLERANCE, BANDED_MAX_ITER,
         )  # fmt: skip
 
     def solve_tight(self, obj: float, q: np.ndarray):
