@@ -20,8 +20,10 @@ defined in :mod:`piezocrawl._beam` and :mod:`piezocrawl._tolerances`.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
+from operator import attrgetter
 
 import numpy as np
 from scipy.interpolate import PPoly
@@ -181,19 +183,19 @@ def check_solved(tab: PieceTable, features, pieces, low, forces, clamps, tol: To
 
 
 def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):
-    """Every piece under a flat region must have the same -EI kappa0, and one that
-    reaches a free end must have none."""
-    out = []
-    pieces = [k for k in range(len(tab.EI)) if tab.x[k] < f.b and tab.x[k + 1] > f.a]
-    moments = [tab.flat_moments[k] for k in pieces]
-    for k1 in pieces[1:]:  # consecutive pieces: the jump at their shared boundary
-        if tab.moment_jumps[k1] > tol.moment:
-            out.append(Violation(ViolationKind.JUNCTION, float(tab.x[k1]), 0.0))
+    """Every piece under a flat region (x[k] < f.b, x[k + 1] > f.a: by bisection) must
+    have the same -EI kappa0, and one that reaches a free end must have none."""
+    out, x, m_tol = [], tab.x, tol.moment
+    lo, hi = max(bisect_right(x, f.a) - 1, 0), min(bisect_left(x, f.b), len(tab.EI))
+    moments, jumps = tab.flat_moments[lo:hi], tab.moment_jumps
+    for k1 in range(lo + 1, hi):  # consecutive pieces: the jump at their shared boundary
+        if jumps[k1] > m_tol:
+            out.append(Violation(ViolationKind.JUNCTION, float(x[k1]), 0.0))
             break
-    if f.a <= tab.x0 and tab.x0 not in clamped and abs(moments[0]) > tol.moment:
-        out.append(Violation(ViolationKind.FLAT_END, tab.x0, moments[0]))
-    if f.b >= tab.x1 and tab.x1 not in clamped and abs(moments[-1]) > tol.moment:
-        out.append(Violation(ViolationKind.FLAT_END, tab.x1, moments[-1]))
+    if f.a <= x[0] and x[0] not in clamped and abs(moments[0]) > m_tol:
+        out.append(Violation(ViolationKind.FLAT_END, x[0], moments[0]))
+    if f.b >= x[-1] and x[-1] not in clamped and abs(moments[-1]) > m_tol:
+        out.append(Violation(ViolationKind.FLAT_END, x[-1], moments[-1]))
     return out
 
 
@@ -269,22 +271,22 @@ def detach_free_end(tab: PieceTable, flat: Feature, side: str | None = None) -> 
 
 def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> list[Feature]:
     """Sort features and merge those that overlap or nearly touch into flat regions."""
-    ends = [f for f in features if f.kind in END_KINDS]
-    body = sorted((f for f in features if f.kind not in END_KINDS), key=lambda f: f.a)
+    # the ends read once: their property calls were a third of this function's time
+    x0, x1 = tab.x[0], tab.x[-1]
+    ends, body = [], []
+    for f in features:
+        (ends if f.kind in END_KINDS else body).append(f)
+    body.sort(key=attrgetter("a"))  # stable, as sorted() of them was
     merged: list[Feature] = []
     # a flat edge closer to an end than Newton keeps positions from it (NEWTON_GAP) is
     # at that end: Newton could step it onto the end, where its equation vanishes
-    at_end = _beam.NEWTON_GAP * (tab.x1 - tab.x0)
+    at_end = _beam.NEWTON_GAP * (x1 - x0)
     for f in body:
         if merged and f.a - merged[-1].b < merge_gap:
             prev = merged.pop()
             f = Feature(FLAT, min(prev.a, f.a), max(prev.b, f.b))
-        if f.kind == FLAT and (f.a - tab.x0 < at_end or tab.x1 - f.b < at_end):
-            f = Feature(
-                FLAT,
-                tab.x0 if f.a - tab.x0 < at_end else f.a,
-                tab.x1 if tab.x1 - f.b < at_end else f.b,
-            )
+        if f.kind == FLAT and (f.a - x0 < at_end or x1 - f.b < at_end):
+            f = Feature(FLAT, x0 if f.a - x0 < at_end else f.a, x1 if x1 - f.b < at_end else f.b)
         merged.append(f)
     out = []
     for e in ends:
@@ -299,15 +301,15 @@ def normalize(tab: PieceTable, features: list[Feature], merge_gap: float) -> lis
             for m in near:
                 merged[merged.index(m)] = Feature(FLAT, min(m.a, x), max(m.b, x))
         out.append(e)
-    feats = merged + out
-    left = [f for f in feats if f.kind in END_KINDS and f.a == tab.x0]
-    right = [f for f in feats if f.kind in END_KINDS and f.a == tab.x1]
-    mid = [f for f in feats if f not in left and f not in right]
     # one feature per end, and a clamp before a tip: a repair may put a tip on a
     # clamped end, and keeping the tip would solve the problem without its clamp
+    left = [f for f in out if f.a == x0]
+    right = [f for f in out if f.a == x1]
+    mid = merged + [f for f in out if f.a != x0 and f.a != x1]  # merged: no end kinds
     left.sort(key=lambda f: f.kind != CLAMPED)
     right.sort(key=lambda f: f.kind != CLAMPED)
-    return left[:1] + sorted(mid, key=lambda f: f.a) + right[:1]
+    mid.sort(key=attrgetter("a"))
+    return left[:1] + mid + right[:1]
 
 
 def with_clamps(tab: PieceTable, features, left: bool, right: bool) -> list[Feature]:
