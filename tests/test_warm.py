@@ -516,3 +516,53 @@ def test_the_fused_kernels_reference_status_falls_back_to_the_four_calls(monkeyp
         assert a.height(a.grid(301)).tolist() == b.height(b.grid(301)).tolist()
         assert [c.force for c in a.contacts] == [c.force for c in b.contacts]
     assert plain_chain == forced_chain
+
+
+def test_packed_topology_is_the_unknowns_and_positions_of_every_kind_layout():
+    """``_beam.packed_topology`` keeps its integer array per layout of kinds (issue #10):
+    on random topologies (points, tips, clamps, flats on and off the strip's ends, the
+    same layout met again at new positions) its arrays are those built from
+    ``_beam.unknowns`` directly, and a kept array is never changed by a later call."""
+    from piezocrawl import _beam
+    from piezocrawl._beam import CLAMPED, FLAT, POINT, TIP, Feature
+
+    if not _beam.compiled():
+        pytest.skip("the pure-Python path packs nothing")
+    x0, x1 = -0.25, 0.25
+    rng = np.random.default_rng(7)
+    kept = []
+    for _ in range(300):
+        cuts = np.sort(rng.uniform(x0 + 0.01, x1 - 0.01, 8))
+        features, k = [], 0
+        if rng.random() < 0.3:
+            features.append(Feature(rng.choice([TIP, CLAMPED]).item(), x0, x0))
+        while k < 7:
+            if rng.random() < 0.5:
+                features.append(Feature(POINT, cuts[k], cuts[k]))
+                k += 1
+            else:
+                a = x0 if not features and rng.random() < 0.4 else cuts[k]
+                features.append(Feature(FLAT, a, cuts[k + 1]))
+                k += 2
+        if rng.random() < 0.3:
+            last = features[-1]
+            features[-1] = Feature(FLAT, last.a, x1) if last.kind == FLAT else last
+        features = [Feature(str(f.kind), float(f.a), float(f.b)) for f in features]
+        packed = _beam.packed_topology(features, x0, x1, 40, 1.5)
+        table = _beam.PieceTable.build([x0, x1], [1.0], [0.0], [1.0], [], 9.81)
+        slots = _beam.unknowns(table, features)
+        if not slots:
+            assert packed is None
+            continue
+        ints, floats, params, got = packed
+        codes = {POINT: 0, FLAT: 1, TIP: 2, CLAMPED: 3}
+        expected = [len(features), len(slots), 40, 1, *(codes[f.kind] for f in features),
+                    *(i for i, _ in slots), *(s for _, s in slots)]
+        z = [features[i].a if s == 0 else features[i].b for i, s in slots]
+        assert ints.tolist() == expected
+        assert floats.tolist() == [f.a for f in features] + [f.b for f in features] + z
+        assert list(got) == slots
+        assert params.tolist()[:2] == [1.5, _beam.NEWTON_RTOL]
+        kept.append((ints, list(expected)))
+    for ints, expected in kept:
+        assert ints.tolist() == expected

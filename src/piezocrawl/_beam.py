@@ -1070,33 +1070,67 @@ def packed_topology(features: list[Feature], x0: float, x1: float, max_iter: int
                     scale: float):
     """(ints, floats, params, slots) of the compiled warm solve's arguments for
     ``features`` on a strip from ``x0`` to ``x1`` (``slots``: (feature, side) of each
-    unknown, as ``unknowns``), or None: the pure-Python path, or no unknown."""
+    unknown, as ``unknowns``), or None: the pure-Python path, or no unknown.
+
+    The integer array and the slots depend only on the features' kinds and on which
+    flat edges lie on an end of the strip, so they are kept per such key
+    (:func:`_packed_ints`) and shared between calls: they are only read (the kernels
+    never write ``ints``). A warm solve then builds only the positions' array."""
     if not _use_compiled():
         return None
-    # unknowns() and solve_checked's packing in one pass over the features
-    kinds, where, sides, fa, fb, z, slots = [], [], [], [], [], [], []
-    for i, f in enumerate(features):
+    # one pass over the features: their positions, the unknowns, and the key
+    fa, fb, z, key = [], [], [], []
+    for f in features:
         kind, a, b = f.kind, f.a, f.b
         fa.append(a)
         fb.append(b)
-        kinds.append(_KIND_CODES[kind])
-        if kind == POINT or (kind == FLAT and a > x0):
+        if kind == POINT:
+            z.append(a)
+            key.append(0)
+        elif kind == FLAT:
+            lower, upper = a > x0, b < x1
+            if lower:
+                z.append(a)
+            if upper:
+                z.append(b)
+            key.append(4 + lower + 2 * upper)
+        else:
+            key.append(_KIND_CODES[kind])
+    if not z:
+        return None
+    key.append(max_iter)
+    key.append(_coloured)
+    packed = _PACKED.get(tuple(key))
+    if packed is None:
+        packed = _packed_ints(tuple(key))
+    floats = np.array(fa + fb + z, dtype=np.float64)
+    return packed[0], floats, _newton_params(scale, x1 - x0), packed[1]
+
+
+_PACKED: dict = {}
+""":func:`_packed_ints` by key: a gait or a sweep meets a few dozen topologies' kinds."""
+
+
+def _packed_ints(key: tuple):
+    """(ints, slots) of :func:`packed_topology` for its key: per feature 0 a point, 2 a
+    tip, 3 a clamp, 4 + (a > x0) + 2 (b < x1) a flat; then max_iter and the colouring."""
+    *codes, max_iter, colour = key
+    kinds, where, sides = [], [], []
+    for i, code in enumerate(codes):
+        kinds.append(_KIND_CODES[FLAT] if code >= 4 else code)
+        if code == 0 or code in (5, 7):
             where.append(i)
             sides.append(0)
-            z.append(a)
-            slots.append((i, 0))
-        if kind == FLAT and b < x1:
+        if code in (6, 7):
             where.append(i)
             sides.append(1)
-            z.append(b)
-            slots.append((i, 1))
-    n = len(z)
-    if not n:
-        return None
-    ints = np.array([len(features), n, max_iter, int(_coloured), *kinds, *where, *sides],
+    ints = np.array([len(codes), len(where), max_iter, int(colour), *kinds, *where, *sides],
                     dtype=np.int64)
-    floats = np.array(fa + fb + z, dtype=np.float64)
-    return ints, floats, _newton_params(scale, x1 - x0), slots
+    slots = tuple(zip(where, sides, strict=True))
+    if len(_PACKED) >= 1024:
+        _PACKED.clear()
+    _PACKED[key] = ints, slots
+    return ints, slots
 
 
 def warm_kernels():
