@@ -161,6 +161,23 @@ def t_jacobian(reps, table, ints, floats, params):
 
 
 @njit
+def t_jacobian_kept(reps, table, ints, floats, params):
+    nf, n = ints[0], ints[1]
+    topo = _topo(ints)
+    fa, fb, z = floats[:nf].copy(), floats[nf : 2 * nf].copy(), floats[2 * nf :].copy()
+    work, base, r, tab = _work(nf), _work(nf), np.empty(n), K.unpack_table(table)
+    K._evaluate(tab, topo, fa, fb, z, work, r)
+    r /= params[0]
+    n_base = K._keep_spans(tab, topo[0], fa, fb, work, base)
+    J, zf = np.empty((n, n)), z.copy()
+    s = 0.0
+    for _ in range(reps):
+        s += K.jacobian_reusing(tab, topo, fa, fb, z, r, params[0], params[3], work, base,
+                                n_base, J, zf, True)
+    return s
+
+
+@njit
 def t_solve(reps, J, r):
     step = np.empty(r.shape[0])
     s = 0.0
@@ -242,7 +259,8 @@ def timed(fn, reps, *args):
 
 
 def profile(calls, reps):
-    rows = {k: [] for k in ("call", "table", "newton", "residual", "jacobian", "lapack solve",
+    rows = {k: [] for k in ("call", "table", "newton", "residual", "jacobian",
+                            "jacobian, spans kept", "lapack solve",
                             "shape pieces + point forces", "lowest point", "certify")}
     stats = []
     for template, volts, vdata, allow, ints, floats, params, cert in calls:
@@ -263,6 +281,8 @@ def profile(calls, reps):
         t0 = time.process_time()
         _, J = t_jacobian(reps, table, ints, floats, params)
         rows["jacobian"].append((time.process_time() - t0) / reps * 1e6)
+        rows["jacobian, spans kept"].append(timed(t_jacobian_kept, reps, table, ints, floats,
+                                                  params))
         rows["lapack solve"].append(timed(t_solve, reps, J, np.ones(n)))
         kinds = ints[4 : 4 + int(ints[0])]
         rows["shape pieces + point forces"].append(timed(t_parts, reps, table, kinds, fa, fb,

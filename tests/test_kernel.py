@@ -191,6 +191,51 @@ def test_coloured_jacobian_is_the_dense_one_bit_for_bit():
     assert np.all(np.diag(dense) != 0.0)
 
 
+
+@pytest.mark.parametrize("pick", [slice(0, 2), slice(3, 6), slice(0, 5), slice(None)])
+def test_the_jacobian_reusing_kept_spans_is_the_reference_bit_for_bit(pick):
+    """A Jacobian column moves one position, so only the spans that end there change;
+    ``jacobian_reusing`` copies the others from the spans at z instead of solving them
+    again. Its entries equal the reference's forward differences (``_beam._jacobian``,
+    every span solved) bit for bit, dense and coloured, on ordered random positions of
+    parts of the many-contact problem (two to fourteen unknowns); and with base spans
+    that are not z's (a stale base) nothing is copied that does not match."""
+    tab, feats = _many_contact_problem()
+    feats = feats[pick]
+    rng = np.random.default_rng(len(feats))
+    h = _beam.JACOBIAN_STEP * (tab.x1 - tab.x0)
+    for _ in range(20):
+        slots, topo, fa, fb, z, work = _kernel_inputs(tab, feats)
+        z = z + rng.uniform(-2e-3, 2e-3, z.size)
+        if not np.all(np.diff(z) > 1e-3):
+            continue
+        n = len(z)
+        moved = _beam.set_positions(feats, slots, z)
+        r = np.empty(n)
+        kinds = topo[0]
+        _kernel.set_positions(topo[1], topo[2], kinds, z, fa, fb)
+        status, m, n_spans = _kernel.residuals(tab.kernel_arrays, kinds, fa, fb, work, r)
+        assert status == _kernel.OK and m == n
+        base = tuple(a.copy() for a in work)
+        reference = _beam._jacobian(tab, moved, slots, z, r, 1.0, {})
+        for colour in (False, True):
+            got = np.empty((n, n))
+            status = _kernel.jacobian_reusing(
+                tab.kernel_arrays, topo, fa.copy(), fb.copy(), z, r, 1.0, h,
+                tuple(a.copy() for a in work), base, n_spans, got, z.copy(), colour,
+            )
+            assert status == _kernel.OK
+            assert np.array_equal(got, reference)
+            assert np.array_equal(np.signbit(got), np.signbit(reference))
+        stale = tuple(a.copy() for a in base)
+        stale[0][:] += 1e-3  # no span of z starts there: everything is solved
+        got = np.empty((n, n))
+        _kernel.jacobian_reusing(tab.kernel_arrays, topo, fa.copy(), fb.copy(), z, r, 1.0, h,
+                                 tuple(a.copy() for a in work), stale, n_spans, got, z.copy(),
+                                 True)
+        assert np.array_equal(got, reference)
+
+
 # --------------------------------------------------------------------------- the two paths
 REC = regression_recorder()
 RECORD = json.loads((ROOT / "tests" / "data" / "regression.json").read_text())

@@ -225,14 +225,51 @@ def residuals(tab, kinds, fa, fb, work, r):
     """
     px, EI, kappa, q, mass, g = tab
     sa, sb, ends, values = work
-    x0, x1 = px[0], px[-1]
-    n_spans = spans_of(kinds, fa, fb, x0, x1, sa, sb, ends)
+    n_spans = spans_of(kinds, fa, fb, px[0], px[-1], sa, sb, ends)
     for s in range(n_spans):
         status = solve_span(
             px, EI, kappa, q, mass, g, sa[s], sb[s], ends[s, 0], ends[s, 1], values[s]
         )
         if status != OK:
             return status, s, n_spans
+    return _moments(tab, kinds, fa, fb, work, n_spans, r)
+
+
+@njit(cache=True)
+def residuals_reusing(tab, kinds, fa, fb, work, r, base, n_base):
+    """:func:`residuals`, with the spans that are those of ``base`` (the first
+    ``n_base`` spans of an earlier evaluation, as ``work``) copied instead of solved.
+
+    A span's solution is a function of its ends and end conditions alone, so a span
+    with the same (a, b, left, right) as base's span of the same index has base's
+    values, bit for bit: a Jacobian column moves one position, and only the one or two
+    spans that end there are solved again. The status and counts are
+    :func:`residuals`' (a copied span was solved without failure before, so the first
+    span that fails is the same)."""
+    px, EI, kappa, q, mass, g = tab
+    sa, sb, ends, values = work
+    ba, bb, bends, bvalues = base
+    n_spans = spans_of(kinds, fa, fb, px[0], px[-1], sa, sb, ends)
+    for s in range(n_spans):
+        if (s < n_base and sa[s] == ba[s] and sb[s] == bb[s] and ends[s, 0] == bends[s, 0]
+                and ends[s, 1] == bends[s, 1]):
+            for k in range(N_SPAN_VALUES):
+                values[s, k] = bvalues[s, k]
+            continue
+        status = solve_span(
+            px, EI, kappa, q, mass, g, sa[s], sb[s], ends[s, 0], ends[s, 1], values[s]
+        )
+        if status != OK:
+            return status, s, n_spans
+    return _moments(tab, kinds, fa, fb, work, n_spans, r)
+
+
+@njit(cache=True)
+def _moments(tab, kinds, fa, fb, work, n_spans, r):
+    # the moment residuals of solved spans (the second half of ``residuals``)
+    px, EI, kappa = tab[0], tab[1], tab[2]
+    sa, sb, values = work[0], work[1], work[3]
+    x0, x1 = px[0], px[-1]
     m = 0
     for i in range(kinds.shape[0]):
         kind = kinds[i]
@@ -330,11 +367,25 @@ def _signed_step(tab, topo, fa, fb, z, zk, k, h):
 
 
 @njit(cache=True)
+def _evaluate_reusing(tab, topo, fa, fb, z, work, r, base, n_base):
+    # _evaluate, copying the spans base has (residuals_reusing)
+    kinds, slot_feature, slot_side = topo
+    set_positions(slot_feature, slot_side, kinds, z, fa, fb)
+    return residuals_reusing(tab, kinds, fa, fb, work, r, base, n_base)
+
+
+@njit(cache=True)
 def jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out):
     """Forward-difference Jacobian one column at a time (``_beam._jacobian``).
 
     Returns a status; on :data:`NO_SPAN_AT_CONTACT` ``z_out`` holds the stepped positions.
     """
+    return _dense(tab, topo, fa, fb, z, r, scale, h, work, work, 0, J, z_out)
+
+
+@njit(cache=True)
+def _dense(tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_out):
+    # jacobian_dense, the spans of base's first n_base copied where a column keeps them
     n = z.shape[0]
     zk = z.copy()
     rk = np.empty(n)
@@ -342,7 +393,7 @@ def jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out):
         hk = _signed_step(tab, topo, fa, fb, z, zk, k, h)
         if hk == 0.0:
             return COLLIDE
-        status, m, _ = _evaluate(tab, topo, fa, fb, zk, work, rk)
+        status, m, _ = _evaluate_reusing(tab, topo, fa, fb, zk, work, rk, base, n_base)
         if status != OK:
             z_out[:] = zk
             return status
@@ -367,24 +418,33 @@ def jacobian_coloured(tab, topo, fa, fb, z, r, scale, h, work, J, z_out):
     (r_i - r_i) / h, kept as such. Any failure re-runs :func:`jacobian_dense`,
     which fails exactly as the reference does.
     """
+    return jacobian_reusing(tab, topo, fa, fb, z, r, scale, h, work, work, 0, J, z_out, True)
+
+
+@njit(cache=True)
+def jacobian_reusing(tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_out, colour):
+    """:func:`jacobian_coloured` (``colour``) or :func:`jacobian_dense`, each column's
+    residuals by :func:`residuals_reusing`: ``base`` (as ``work``, its first ``n_base``
+    spans) holds the spans at ``z``, and a column solves again only the spans its step
+    moves. The same entries and statuses, bit for bit (``n_base = 0``: no reuse)."""
     n = z.shape[0]
-    if n <= 3:
-        return jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out)
+    if n <= 3 or not colour:
+        return _dense(tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_out)
     steps = np.empty(n)
     zk = z.copy()
     for k in range(n):
         steps[k] = _signed_step(tab, topo, fa, fb, z, zk, k, h)
         if steps[k] == 0.0:
-            return jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out)
+            return _dense(tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_out)
         zk[k] = z[k]
     rk = np.empty(n)
-    for colour in range(3):
-        for k in range(colour, n, 3):
+    for c in range(3):
+        for k in range(c, n, 3):
             zk[k] = z[k] + steps[k]
-        status, m, _ = _evaluate(tab, topo, fa, fb, zk, work, rk)
+        status, m, _ = _evaluate_reusing(tab, topo, fa, fb, zk, work, rk, base, n_base)
         if status != OK or m != n:
-            return jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_out)
-        for k in range(colour, n, 3):
+            return _dense(tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_out)
+        for k in range(c, n, 3):
             for i in range(n):
                 if k - 1 <= i <= k + 1:
                     J[i, k] = (rk[i] / scale - r[i]) / steps[k]
@@ -449,22 +509,43 @@ def _solve(J, r, step):
 
 
 @njit(cache=True)
+def _work_arrays(m_max):
+    # (a, b, ends, values) of up to m_max spans
+    return (
+        np.empty(m_max),
+        np.empty(m_max),
+        np.empty((m_max, 2), np.int64),
+        np.empty((m_max, N_SPAN_VALUES)),
+    )
+
+
+@njit(cache=True)
+def _keep_spans(tab, kinds, fa, fb, work, base):
+    # base := the spans of the positions fa, fb, whose values work holds (its last
+    # evaluation was there); returns their count
+    px = tab[0]
+    n = spans_of(kinds, fa, fb, px[0], px[-1], base[0], base[1], base[2])
+    values, kept = work[3], base[3]
+    for s in range(n):
+        for k in range(N_SPAN_VALUES):
+            kept[s, k] = values[s, k]
+    return n
+
+
+@njit(cache=True)
 def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
     """Damped Newton on the position equations of one topology (``_beam.newton``).
 
     ``z`` (the starting unknowns) is overwritten with the last iterate. Returns
     (status, iterations, z_fail, n_spans, work): ``z_fail`` the positions the failure
     refers to (see :data:`NO_SPAN_AT_CONTACT`), ``work`` = (a, b, ends, values) of the
-    spans at the solution, the first ``n_spans`` valid.
+    spans at the solution, the first ``n_spans`` valid. The spans of the current
+    iterate are kept, so a Jacobian column solves only the spans its step moves
+    (:func:`jacobian_reusing`: the same bits as the reference's).
     """
     n = z.shape[0]
     m_max = topo[0].shape[0] + 1
-    work = (
-        np.empty(m_max),
-        np.empty(m_max),
-        np.empty((m_max, 2), np.int64),
-        np.empty((m_max, N_SPAN_VALUES)),
-    )
+    work = _work_arrays(m_max)
     z_fail = z.copy()
     r = np.empty(n)
     status, m, n_spans = _evaluate(tab, topo, fa, fb, z, work, r)
@@ -477,15 +558,16 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
     norm = max_abs(r, n)
     if norm < rtol:
         return OK, 0, z_fail, n_spans, work
+    base = _work_arrays(m_max)
+    n_base = _keep_spans(tab, topo[0], fa, fb, work, base)
     J = np.empty((n, n))
     step, zt, rt = np.empty(n), np.empty(n), np.empty(n)
     have_jacobian = False
     for it in range(1, max_iter + 1):
         if not have_jacobian:
-            if colour:
-                status = jacobian_coloured(tab, topo, fa, fb, z, r, scale, h, work, J, z_fail)
-            else:
-                status = jacobian_dense(tab, topo, fa, fb, z, r, scale, h, work, J, z_fail)
+            status = jacobian_reusing(
+                tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_fail, colour
+            )
             if status != OK:
                 return status, it, z_fail if status == NO_SPAN_AT_CONTACT else z, 0, work
             have_jacobian = True
@@ -503,6 +585,7 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
             return OK, it, z_fail, n_spans, work
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
+            n_base = _keep_spans(tab, topo[0], fa, fb, work, base)
         norm = new
     return BUDGET, max_iter, z, 0, work
 
