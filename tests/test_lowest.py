@@ -93,3 +93,55 @@ def test_solved_shapes_agree_with_ppoly_roots(volts, kwargs):
     xr, yr = by_ppoly_roots(eq.shape)
     assert y == pytest.approx(yr, abs=1e-18)
     assert y <= eq.height(eq.grid(20001)).min() + 1e-18
+
+
+def _searched(breaks, coef, search_all):
+    from piezocrawl import _lowest
+
+    return _lowest._compiled(np.ascontiguousarray(breaks, dtype=float),
+                             np.ascontiguousarray(coef, dtype=float), search_all)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_skipping_pieces_above_the_lowest_breakpoint_changes_nothing(seed):
+    """A piece bounded below by more than the lowest breakpoint is not searched (issue
+    #10): on random piecewise quartics, some lifted by up to a millimetre, some with a
+    minimum within round-off of the lowest breakpoint (a near tie, which the bound must
+    not skip), the answer is the full search's bit for bit."""
+    rng = np.random.default_rng(seed)
+    for _ in range(200):
+        breaks, coef = random_quartics(rng, int(rng.integers(1, 12)))
+        coef = coef * 10.0 ** rng.uniform(-6, 0)
+        k = int(rng.integers(coef.shape[1]))
+        if rng.random() < 0.5:  # a lifted piece: a bump far above the rest
+            coef[4, k] += abs(coef[4]).max() * rng.uniform(1, 1e3)
+        else:  # a piece whose minimum (at its start) ties the lowest breakpoint
+            y0 = min(np.polyval(coef[:, j], t) for j, t in
+                     zip(range(coef.shape[1]), np.diff(breaks), strict=True))
+            coef[:, k] = [abs(coef[0, k]), 0.0, abs(coef[2, k]), 0.0,
+                          y0 * (1 + rng.choice([-1.0, 0.0, 1.0]) * 2.0**-52)]
+        fast, full = _searched(breaks, coef, False), _searched(breaks, coef, True)
+        assert np.array_equal(np.array(fast), np.array(full), equal_nan=True)
+        assert np.signbit(fast[1]) == np.signbit(full[1])
+
+
+@pytest.mark.parametrize("volts", [[300, 300, 1000, 300, 300], [0, 300, 0, 300, 0],
+                                   [300, 0, 0, 0, 300], [6.1e-5] * 5,
+                                   [-60, 300, 1500, 300, -60]])
+def test_skipping_pieces_on_solved_shapes_changes_nothing(volts):
+    """The same on solved shapes (humps, flats, a sub-volt bump): the full search's
+    answer bit for bit."""
+    eq = solve(load_robot("paper"), volts)
+    assert _searched(eq.shape.x, eq.shape.c, False) == _searched(eq.shape.x, eq.shape.c, True)
+
+
+def test_the_bound_skips_a_lifted_piece_and_keeps_one_that_reaches_the_floor():
+    """y = 1e-3 + (x - 0.5)^2 on [0, 1] beside a piece at 0: the bound 1e-3 - 0.25
+    does not exceed the floor 0, so the piece is searched; y = 1e-3 + x^2 on [0, 1]
+    is at least 1e-3 > 0 and is skipped; a NaN coefficient is never skipped."""
+    from piezocrawl import _lowest
+
+    assert not _lowest._above(0.0, 0.0, 1.0, -1.0, 0.25 + 1e-3, 0.0, 1.0, 0.0)
+    assert _lowest._above(0.0, 0.0, 1.0, 0.0, 1e-3, 0.0, 1.0, 0.0)
+    assert not _lowest._above(np.nan, 0.0, 1.0, 0.0, 1e-3, 0.0, 1.0, 0.0)
+    assert not _lowest._above(0.0, 0.0, 0.0, 0.0, 1e-3, 0.0, 1.0, 1e-3)

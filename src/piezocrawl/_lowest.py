@@ -10,6 +10,14 @@ bisection to the last bit of its position. That is as reliable as the eigenvalue
 roots of ``PPoly`` (every root of y' in the piece is found, double roots included:
 one at a root of y'' is a stretch end) and costs a few microseconds compiled.
 
+A piece that cannot come below the lowest breakpoint is not searched: the
+breakpoints' lowest value is found first, and a piece whose quartic is bounded
+below, over its whole length, by more than that value (the bound :func:`_above`
+allows for the rounding of every evaluation) holds no candidate that could be the
+lowest point or tie with it. So the answer is the full search's, bit for bit
+(``search_all=True`` runs that), and a solved shape's lifted pieces, a millimetre
+above the ground, cost a bound each instead of their roots.
+
 The kernel is compiled with numba when it is installed (lazily, on the first check,
 and cached on disk), else it runs as Python (:data:`COMPILED` says which); tests
 compare it with dense sampling and with ``PPoly``'s roots, on random quartics and on
@@ -24,6 +32,8 @@ import numpy as np
 
 __all__ = ["COMPILED", "lowest_kernel", "lowest_of_quartics"]
 
+EPS = 2.0**-52
+"""numpy's ``finfo(float).eps`` (twice the unit roundoff)."""
 BISECTION_STEPS = 200
 """Most halvings of a stretch that brackets a root of y' (each halves it; the loop
 stops earlier when the midpoint no longer differs from an end: the root is then at
@@ -80,28 +90,55 @@ def _curvature_roots(c0, c1, c2, h):
     return r1, r2
 
 
-def _lowest(breaks, coef):
+def _above(c0, c1, c2, c3, c4, lo, hi, floor):
+    """Whether every value of the quartic (powers of x - lo) that :func:`_lowest` can
+    compute on [lo, hi] exceeds ``floor``: the candidates are evaluated at
+    t = (lo + u) - lo for u in [0, hi - lo], so t lies in [-d, H] with
+    d = 2 eps (|lo| + |hi|) and H = hi - lo + 2 d; there each term c_i t^i is at least
+    min(0, c_i) H^i, less a Lipschitz allowance for t < 0, and Horner's rule errs by
+    less than 16 eps times the sum of the terms' sizes (64 eps taken, with the
+    rounding of the bound itself). NaN coefficients give False."""
+    d = 2.0 * EPS * (abs(lo) + abs(hi))
+    H = (hi - lo) + 2.0 * d
+    H2 = H * H
+    t0, t1, t2, t3 = c0 * (H2 * H2), c1 * (H2 * H), c2 * H2, c3 * H
+    low = c4 + min(t0, 0.0) + min(t1, 0.0) + min(t2, 0.0) + min(t3, 0.0)
+    size = abs(c4) + abs(t0) + abs(t1) + abs(t2) + abs(t3)
+    slope = abs(c3) + 2.0 * abs(c2) * H + 3.0 * abs(c1) * H2 + 4.0 * abs(c0) * H2 * H
+    return low - 64.0 * EPS * size - slope * d > floor
+
+
+def _lowest(breaks, coef, search_all=False):
     """(x, y) of the lowest point of the piecewise quartic ``coef`` (scipy PPoly layout,
     shape (5, n), highest power first, in powers of x - breaks[k]) on [breaks[0],
     breaks[-1]]. The critical points come first, the breakpoints after, and the first
-    of equal lowest values wins (as ``np.nanargmin`` over PPoly's candidates)."""
+    of equal lowest values wins (as ``np.nanargmin`` over PPoly's candidates). Pieces
+    bounded below by more than the lowest breakpoint are skipped unless
+    ``search_all`` (module docstring: the same answer)."""
     n = coef.shape[1]
+    floor = math.inf
+    if not search_all:
+        for k in range(n + 1):  # the breakpoints' values, as the last loop computes them
+            j = min(k, n - 1)
+            y = _horner(coef[0, j], coef[1, j], coef[2, j], coef[3, j], coef[4, j],
+                        breaks[k] - breaks[j])
+            if y < floor:
+                floor = y
     best_x, best_y = math.nan, math.inf
     for k in range(n):
         c0, c1, c2, c3, c4 = coef[0, k], coef[1, k], coef[2, k], coef[3, k], coef[4, k]
         h = breaks[k + 1] - breaks[k]
         if c0 == 0.0 and c1 == 0.0 and c2 == 0.0 and c3 == 0.0:
             continue  # constant: its value is the breakpoint's
+        if floor < math.inf and _above(c0, c1, c2, c3, c4, breaks[k], breaks[k + 1], floor):
+            continue  # nothing here comes down to the lowest breakpoint
         r1, r2 = _curvature_roots(c0, c1, c2, h)
-        ends = [0.0]
-        if not math.isnan(r1):
-            ends.append(r1)
-        if not math.isnan(r2):
-            ends.append(r2)
-        ends.append(h)
-        du = _slope(c0, c1, c2, c3, ends[0])
-        for j in range(len(ends) - 1):
-            u, v = ends[j], ends[j + 1]
+        # the stretches' ends 0, r1, r2, h (the roots that exist: r1 before r2, NaN last)
+        stretches = 1 + (not math.isnan(r1)) + (not math.isnan(r2))
+        du = _slope(c0, c1, c2, c3, 0.0)
+        for j in range(stretches):
+            u = 0.0 if j == 0 else (r1 if j == 1 else r2)
+            v = h if j == stretches - 1 else (r1 if j == 0 else r2)
             dv = _slope(c0, c1, c2, c3, v)
             t = math.nan
             if du == 0.0 and j > 0:
@@ -131,6 +168,7 @@ try:  # numba is optional: without it the kernel runs as Python
     _slope = numba.njit(cache=True)(_slope)
     _root_in = numba.njit(cache=True)(_root_in)
     _curvature_roots = numba.njit(cache=True)(_curvature_roots)
+    _above = numba.njit(cache=True)(_above)
     _compiled = numba.njit(cache=True)(_lowest)
     COMPILED = True
 except ImportError:  # pragma: no cover - numba is installed with the package
