@@ -566,3 +566,26 @@ def test_packed_topology_is_the_unknowns_and_positions_of_every_kind_layout():
         kept.append((ints, list(expected)))
     for ints, expected in kept:
         assert ints.tolist() == expected
+
+
+def test_the_colouring_is_read_and_carried_by_the_packed_topology():
+    """``_beam.coloured_jacobian()`` says what ``set_coloured_jacobian`` set, and the
+    packed topology's integer array carries it (its fourth entry), kept apart per
+    setting, so a kept array never holds a stale colouring."""
+    from piezocrawl import _beam
+    from piezocrawl._beam import FLAT, POINT, Feature
+
+    if not _beam.compiled():
+        pytest.skip("the pure-Python path packs nothing")
+    features = [Feature(POINT, -0.1, -0.1), Feature(FLAT, 0.0, 0.05)]
+    previous = _beam.set_coloured_jacobian(False)
+    try:
+        assert _beam.coloured_jacobian() is False
+        off = _beam.packed_topology(features, -0.25, 0.25, 40, 1.0)[0]
+        _beam.set_coloured_jacobian(True)
+        assert _beam.coloured_jacobian() is True
+        on = _beam.packed_topology(features, -0.25, 0.25, 40, 1.0)[0]
+    finally:
+        _beam.set_coloured_jacobian(previous)
+    assert off[3] == 0 and on[3] == 1
+    assert off[:3].tolist() == on[:3].tolist() and off[4:].tolist() == on[4:].tolist()

@@ -748,6 +748,13 @@ def set_compiled_fallback(enabled: bool) -> bool:
     return previous
 
 
+def coloured_jacobian() -> bool:
+    """True when the compiled path reads the banded Jacobian off three residual
+    evaluations (:func:`set_coloured_jacobian`); :func:`packed_topology`'s integer
+    arrays carry it, so a caller that keeps one between solves can check it."""
+    return _coloured
+
+
 def set_coloured_jacobian(enabled: bool) -> bool:
     """Let the compiled path read the banded Jacobian off three residual evaluations
     (True, the default) or build it one column at a time (False, as the reference);
