@@ -12,6 +12,29 @@ forces; the lowest point; the certificate. It also counts, per call, Newton's
 iterations, Jacobians and residual evaluations (by an instrumented copy of
 ``_kernel.newton``'s loop, checked to end on the same iterate). Prints per workload
 the median per call of each row (us) and its share of the whole call.
+
+Measured on the kernel branch (2 shared cores, load 1.4-5; absolute times drift by
+~15 % between runs, compare rows of one run). Main at 8b20515, per call:
+
+| part | ramp | gait |
+| --- | --- | --- |
+| the whole call | 23.6 us | 36.0 us |
+| Newton | 13.6 (58 %) | 25.2 (70 %) |
+| a residual evaluation | 1.60 | 1.67 |
+| a Jacobian | 4.59 | 6.01 |
+| LAPACK's solve | 0.85 | 0.94 |
+| shape pieces and point forces | 2.93 | 3.32 |
+| the lowest point | 2.66 | 2.87 |
+| the certificate | 1.18 | 1.23 |
+
+with n = 2 (ramp) and 3 (gait) unknowns at the median, 2.89 and 4.79 Newton
+iterations, 1.06 and 0.98 Jacobians and 6.34 and 8.48 residual evaluations a call
+(the gait's substeps move the shape further: chord steps). After the branch's two
+kernel changes, in one run: a Jacobian that keeps the iterate's spans 5.01 against
+5.94 us for one that solves them all (ramp), 5.84 against 7.39 (gait); the lowest
+point 1.15 and 1.21 us. What is left: Newton's residual evaluations (~60 % of it)
+and per-call overheads of numba's calls with many array arguments (a residual
+evaluation's parts sum to ~1.0 of its 1.65 us).
 """
 
 from __future__ import annotations
