@@ -241,12 +241,17 @@ class PieceTable:
         kernel = _KERNEL or _kernel_module()
         return kernel.pack_table(self.x, self.EI, self.kappa, self.q, self.mass, self.g)
 
-    @property
+    # the strip's ends, stored on first read (then a plain attribute of the instance),
+    # not properties: a cold solve reads them ~27 times (~8,000 per 300 solves), and a
+    # property is a Python call each time
+    @lazy_attribute
     def x0(self) -> float:
+        """The strip's left end, m (``x[0]``)."""
         return self.x[0]
 
-    @property
+    @lazy_attribute
     def x1(self) -> float:
+        """The strip's right end, m (``x[-1]``)."""
         return self.x[-1]
 
     def piece_at(self, x: float) -> int:
