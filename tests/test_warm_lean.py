@@ -215,3 +215,16 @@ def test_positioned_features_are_set_positions_ones():
         assert type(f) is Feature and vars(f) == vars(w) and list(vars(f)) == ["kind", "a", "b"]
         with pytest.raises(AttributeError):
             f.a = 0.0
+
+
+def test_positioned_moves_each_edge_of_its_own_flat():
+    """A flat whose right edge alone is free beside one whose both edges are (each made
+    once) and a point: the positions written out by hand; a count of positions that
+    is not the unknowns' is refused (as ``zip(..., strict=True)`` refused it)."""
+    features = [Feature(FLAT, -0.25, -0.2), Feature(FLAT, -0.1, 0.0), Feature(POINT, 0.1, 0.1)]
+    slots = [(0, 1), (1, 0), (1, 1), (2, 0)]
+    got = _lean.positioned(features, slots, [-0.19, -0.09, 0.01, 0.12])
+    assert got == [Feature(FLAT, -0.25, -0.19), Feature(FLAT, -0.09, 0.01),
+                   Feature(POINT, 0.12, 0.12)]
+    with pytest.raises(ValueError, match="3 positions for 4 unknowns"):
+        _lean.positioned(features, slots, [-0.19, -0.09, 0.01])

@@ -1088,7 +1088,7 @@ def packed_topology(features: list[Feature], x0: float, x1: float, max_iter: int
     flat edges lie on an end of the strip, so they are kept per such key
     (:func:`_packed_ints`) and shared between calls: they are only read (the kernels
     never write ``ints``). A warm solve then builds only the positions' array."""
-    if not _use_compiled():
+    if not (_compiled and _KERNEL is not None) and not _use_compiled():
         return None
     # one pass over the features: their positions, the unknowns, and the key
     fa, fb, z, key = [], [], [], []

@@ -277,21 +277,31 @@ def positioned(features: list[Feature], slots, z: list) -> list[Feature]:
     features, each moved one made as the frozen dataclass's ``__init__`` makes it (its
     three fields set through ``object.__setattr__``, no ``__dict__`` materialised)
     without that call: 2.2x faster (5.2 against 2.3 us a feature on the loaded machine,
-    timeit), and a lean solve moves two to four."""
+    timeit), and a lean solve moves two to four. A flat whose both edges move is made
+    once, not once per edge (``slots`` list a feature's unknowns next to each other,
+    ``a`` first: ``_beam.unknowns``' order)."""
+    n = len(slots)
+    if len(z) != n:
+        raise ValueError(f"positioned: {len(z)} positions for {n} unknowns")
     out = list(features)
-    for (i, side), value in zip(slots, z, strict=True):
+    j = 0
+    while j < n:
+        i, side = slots[j]
         f = out[i]
         kind = f.kind
+        if kind == POINT:
+            a = b = z[j]
+        elif side:
+            a, b = f.a, z[j]
+        elif j + 1 < n and slots[j + 1][0] == i:  # the flat's other edge moves too
+            a, b = z[j], z[j + 1]
+            j += 1
+        else:
+            a, b = z[j], f.b
         moved = _new(Feature)
         _set(moved, "kind", kind)
-        if kind == POINT:
-            _set(moved, "a", value)
-            _set(moved, "b", value)
-        elif side == 0:
-            _set(moved, "a", value)
-            _set(moved, "b", f.b)
-        else:
-            _set(moved, "a", f.a)
-            _set(moved, "b", value)
+        _set(moved, "a", a)
+        _set(moved, "b", b)
         out[i] = moved
+        j += 1
     return out

@@ -937,8 +937,9 @@ def certified_result(template: dict, voltages, model_voltages, features, nit: in
     :func:`lean_template` and the compiled certificate's ``parts``: the same fields, bit
     for bit; contacts, clamp reactions and point forces built on first access."""
     pieces, min_height, min_force, f_err, m_err, rows = parts
-    certificate = new_frozen(Certificate, force_balance_error=f_err, moment_balance_error=m_err,
-                             min_height_m=min_height, min_point_force_N=min_force)
+    certificate = object.__new__(Certificate)  # new_frozen's work, without its call
+    certificate.__dict__.update(force_balance_error=f_err, moment_balance_error=m_err,
+                                min_height_m=min_height, min_point_force_N=min_force)
     eq = object.__new__(Equilibrium)
     eq.__dict__.update(template)  # the fields in their order, then this solve's
     eq.__dict__.update(voltages=voltages, model_voltages=model_voltages, pieces=pieces,
