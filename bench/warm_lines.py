@@ -3,8 +3,9 @@
 Run: python bench/warm_lines.py [--rounds 300]. An instrumented copy of the lean path
 of :meth:`piezocrawl.solver.Prepared.solve` (the paper robot's ramp of bench_solve.py,
 each solve warm-started from :func:`~piezocrawl.solver.warm_start` of the two before,
-the steps whose predicted topology fits): a ``perf_counter_ns`` stamp between its
-stages, the median of each stage over every solve, beside the whole
+the steps whose predicted topology fits), the caller's ``warm_start`` first (the gait
+and ``solve_many`` make it before every solve): a ``perf_counter_ns`` stamp between its
+stages, the median of each stage over every solve, beside ``warm_start`` and the whole
 ``Prepared.solve`` of the same steps interleaved with it (process time, median). The
 copy's results are checked against ``Prepared.solve``'s bit for bit first. Unlike
 ``bench_solve.py --stages``, which times each stage alone in a loop (warm caches),
@@ -34,13 +35,13 @@ def cases(n: int = 60):
     v3 = np.linspace(0.0, 1000.0, n)
     ramp = np.column_stack([np.full(n, 300.0), 0.3 * v3, v3, 0.3 * v3, np.zeros(n)])
     eqs = list(solver.iter_solutions(robot, ramp))
-    steps = [(ramp[k], solver.warm_start(eqs[k - 2], eqs[k - 1])) for k in range(5, n, 3)]
+    steps = [(ramp[k], (eqs[k - 2], eqs[k - 1])) for k in range(5, n, 3)]
     return prepared, steps
 
 
-def lean_copy(prepared, v, initial, acc: dict):
-    """The lean path of ``prepared.solve(v, initial=initial)`` (``_lean.lean_result``
-    and ``_answer``), stamped (None: not it)."""
+def lean_copy(prepared, v, pair, acc: dict):
+    """The lean path of ``prepared.solve(v, initial=warm_start(*pair))`` (the caller's
+    ``warm_start``, then ``_lean.lean_result`` and ``_answer``), stamped (None: not it)."""
     t = [STAMP()]
 
     def mark(name):
@@ -49,6 +50,8 @@ def lean_copy(prepared, v, initial, acc: dict):
         t[0] = t1
 
     mark("(an empty stage: the stamp itself)")
+    initial = solver.warm_start(*pair)
+    mark("the caller's next start (warm_start)")
     lean = prepared.lean
     v_phys = lean_voltages(v)
     mark("voltages as an array (lean_voltages)")
@@ -102,25 +105,26 @@ def main() -> None:
     args = parser.parse_args()
     prepared, steps = cases()
     good = []
-    for v, initial in steps:
-        want = prepared.solve(v, initial=initial)
-        got = lean_copy(prepared, v, initial, {})
+    for v, pair in steps:
+        want = prepared.solve(v, initial=solver.warm_start(*pair))
+        got = lean_copy(prepared, v, pair, {})
         if isinstance(got, Equilibrium):
             assert got.topology == want.topology
             assert got.pieces[1].tobytes() == want.pieces[1].tobytes()
             assert got.model_voltages.tobytes() == want.model_voltages.tobytes()
-            good.append((v, initial))
+            good.append((v, pair))
     acc: dict[str, list[int]] = {}
     whole = []
     for _ in range(args.rounds):
-        for v, initial in good:
-            lean_copy(prepared, v, initial, acc)
+        for v, pair in good:
+            lean_copy(prepared, v, pair, acc)
             t0 = time.process_time_ns()
-            prepared.solve(v, initial=initial)
+            prepared.solve(v, initial=solver.warm_start(*pair))
             whole.append(time.process_time_ns() - t0)
     print(f"lean path in place, {len(good)} ramp steps x {args.rounds} rounds "
           "(medians; the whole solve in process time)")
-    print(f"  {'whole Prepared.solve (interleaved)':52s} {np.median(whole) / 1e3:7.1f} us")
+    print(f"  {'warm_start and Prepared.solve (interleaved)':52s} "
+          f"{np.median(whole) / 1e3:7.1f} us")
     total = 0.0
     for name, ns in acc.items():
         us = float(np.median(ns)) / 1e3
