@@ -241,12 +241,17 @@ class PieceTable:
         kernel = _KERNEL or _kernel_module()
         return kernel.pack_table(self.x, self.EI, self.kappa, self.q, self.mass, self.g)
 
-    @property
+    # the strip's ends, stored on first read (then a plain attribute of the instance),
+    # not properties: a cold solve reads them ~27 times (~8,000 per 300 solves), and a
+    # property is a Python call each time
+    @lazy_attribute
     def x0(self) -> float:
+        """The strip's left end, m (``x[0]``)."""
         return self.x[0]
 
-    @property
+    @lazy_attribute
     def x1(self) -> float:
+        """The strip's right end, m (``x[-1]``)."""
         return self.x[-1]
 
     def piece_at(self, x: float) -> int:
@@ -1083,7 +1088,7 @@ def packed_topology(features: list[Feature], x0: float, x1: float, max_iter: int
     flat edges lie on an end of the strip, so they are kept per such key
     (:func:`_packed_ints`) and shared between calls: they are only read (the kernels
     never write ``ints``). A warm solve then builds only the positions' array."""
-    if not _use_compiled():
+    if not (_compiled and _KERNEL is not None) and not _use_compiled():
         return None
     # one pass over the features: their positions, the unknowns, and the key
     fa, fb, z, key = [], [], [], []
