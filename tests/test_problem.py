@@ -206,3 +206,94 @@ def test_the_kept_kernel_table_is_the_packed_table():
             expected = pack_table(tab.x, tab.EI, tab.kappa, tab.q, tab.mass, tab.g)
             assert packed.dtype == expected.dtype
             assert packed.tobytes() == expected.tobytes()
+
+
+def _by_hand(*features):
+    """An equilibrium of the paper robot's length holding only ``features`` (all that
+    extrapolate reads: the topology and the strip's ends)."""
+    from piezocrawl.equilibrium import new_equilibrium
+
+    breaks = np.array([-0.25, 0.25])
+    return new_equilibrium(
+        robot=None, voltages=np.zeros(5), model_voltages=np.zeros(5), g=9.8, clamp=None,
+        contacts=(), clamp_reactions=(), success=True, message="",
+        pieces=(breaks, np.zeros((5, 1)), np.zeros((3, 1))), topology=tuple(features),
+    )
+
+
+def test_a_flat_predicted_past_itself_is_a_touch_point_by_hand():
+    """A flat shrinking from 40 mm to 10 mm long in one step would be -20 mm long in the
+    next (edges 2 x1 - x0: 0.16 - 0.13 = 0.13 and 0.14 - 0.17 = 0.11): the prediction
+    holds a touch point halfway, at 0.12; the features either side extrapolate as ever.
+    A flat on an end predicted inverted, or a touch point predicted past its neighbour,
+    gives no prediction."""
+    from piezocrawl._beam import FLAT, POINT, TIP, Feature
+    from piezocrawl._problem import extrapolate
+
+    older = _by_hand(Feature(TIP, -0.25, -0.25), Feature(POINT, -0.1, -0.1),
+                     Feature(FLAT, 0.1, 0.14))
+    prev = _by_hand(Feature(TIP, -0.25, -0.25), Feature(POINT, -0.09, -0.09),
+                    Feature(FLAT, 0.115, 0.125))
+    got = extrapolate(older, prev)
+    assert [f.kind for f in got] == [TIP, POINT, POINT]
+    assert got[0] == Feature(TIP, -0.25, -0.25)
+    assert got[1].a == got[1].b and abs(got[1].a - -0.08) < 1e-15
+    assert got[2].a == got[2].b and abs(got[2].a - 0.12) < 1e-15
+    # a flat on the left end, 40 mm then 10 mm long: -20 mm next, no prediction
+    older = _by_hand(Feature(FLAT, -0.25, -0.21), Feature(POINT, 0.1, 0.1))
+    prev = _by_hand(Feature(FLAT, -0.25, -0.24), Feature(POINT, 0.1, 0.1))
+    assert extrapolate(older, prev) is None
+    # two touch points 20 mm then 4 mm apart, closing: they would cross
+    older = _by_hand(Feature(POINT, 0.0, 0.0), Feature(POINT, 0.02, 0.02))
+    prev = _by_hand(Feature(POINT, 0.008, 0.008), Feature(POINT, 0.012, 0.012))
+    assert extrapolate(older, prev) is None
+    # a flat that shrinks but stays a flat is extrapolated as before
+    older = _by_hand(Feature(FLAT, 0.1, 0.14))
+    prev = _by_hand(Feature(FLAT, 0.11, 0.13))
+    got = extrapolate(older, prev)
+    assert [f.kind for f in got] == [FLAT]
+    assert abs(got[0].a - 0.12) < 1e-15 and abs(got[0].b - 0.12) < 1e-15
+
+
+def test_a_gaits_collapsed_predictions_certify_the_cold_answer(monkeypatch):
+    """In the paper robot's forward Coulomb cycle (4 x 20) some flats shrink to a touch
+    point within a substep. Where the prediction held such a point (a flat in ``prev``,
+    a point in the prediction) and the solve kept the prediction's layout, its result
+    is the cold solve's (no warm start: another route) to 1e-12 m, and it was the first
+    topology tried."""
+    import warnings
+
+    from piezocrawl import _ramp
+    from piezocrawl._beam import FLAT, POINT
+    from piezocrawl.gait import paper_gait, simulate_gait
+    from piezocrawl.solver import solve
+
+    robot = load_robot("paper")
+    seen = []
+    solve0 = _ramp.solve_state
+
+    def solve_state(ramp, v, initial):
+        eq = solve0(ramp, v, initial)
+        if initial and isinstance(initial[0], list):
+            ahead, prev = initial[0], initial[-1]
+            collapsed = any(p.kind == FLAT and f.kind == POINT
+                            for f, p in zip(ahead, prev.topology, strict=True))
+            if collapsed and [f.kind for f in eq.topology] == [f.kind for f in ahead]:
+                seen.append((v.copy(), eq))
+        return eq
+
+    monkeypatch.setattr(_ramp, "solve_state", solve_state)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        simulate_gait(robot, paper_gait(robot, "forward"), mode="coulomb", mu=0.3,
+                      cycles=1, substeps=20, tolerance=None)
+    assert len(seen) >= 2
+    for v, eq in seen:
+        assert eq.success and eq.topologies_tried == 1
+        cold = solve(robot, v, allow_out_of_rating=True)
+        assert [f.kind for f in cold.topology] == [f.kind for f in eq.topology]
+        for f, g in zip(cold.topology, eq.topology, strict=True):
+            assert abs(f.a - g.a) <= 1e-12 and abs(f.b - g.b) <= 1e-12
+        weight = sum(c.force for c in cold.contacts)  # the strip's weight: the scale
+        for c, d in zip(cold.contacts, eq.contacts, strict=True):
+            assert abs(c.force - d.force) <= 1e-12 * weight

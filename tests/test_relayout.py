@@ -112,9 +112,11 @@ def test_near_and_unrelated_starts_change_layout_the_same_way(monkeypatch, prese
 
 
 def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
-    """The paper robot's Coulomb cycle of bench_gait.py (4 x 20): 18 layout changes,
-    every one answered by the cheap path (8 in the warm start's second round, 9 in the
-    QP's first, one by the resumed search), and the gait's motion unchanged."""
+    """The paper robot's Coulomb cycle of bench_gait.py (4 x 20): 16 layout changes,
+    every one answered by the cheap path (7 in the warm start's second round, 8 in the
+    QP's first, one by the resumed search), and the gait's motion unchanged. (18 before
+    a flat predicted past itself became a touch point, ``_problem.extrapolate``: two of
+    them now keep the predicted layout.)"""
     robot = load_robot("paper")
     gait = paper_gait(robot, "forward")
     kwargs = dict(mode="coulomb", mu=0.3, cycles=1, substeps=20, tolerance=None)
@@ -125,7 +127,7 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
         monkeypatch.undo()
         counts = both_paths(monkeypatch)
         after = simulate_gait(robot, gait, **kwargs)
-    assert counts["changes"] == counts["cheap"] == 18
+    assert counts["changes"] == counts["cheap"] == 16
     assert after.per_cycle == before.per_cycle
     assert after.tie_decisions == before.tie_decisions
 

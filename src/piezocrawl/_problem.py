@@ -22,7 +22,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from ._beam import END_KINDS, FLAT, NEWTON_GAP, Feature, PieceTable
+from ._beam import END_KINDS, FLAT, NEWTON_GAP, POINT, Feature, PieceTable
 from ._cache import ObjectCache
 from ._tolerances import Tolerances
 from ._voltages import converted, voltage_map
@@ -551,22 +551,48 @@ def warm_start(older: Equilibrium | None, prev: Equilibrium | None) -> list:
 
 
 def extrapolate(older: Equilibrium | None, prev: Equilibrium):
-    """Contact positions one step ahead (linear), when the topology did not change."""
+    """Contact positions one step ahead (linear), when the topology did not change.
+
+    A flat region whose edges would pass each other (it shrinks by more than its
+    length in a step) is predicted as a touch point halfway between them: the layout
+    it is shrinking to. A flat on an end of the strip predicted inverted, or features
+    predicted out of order (passing a neighbour), give no prediction (None: ``prev``
+    alone is tried). Newton cannot solve either (``ContactsCollide``): the compiled
+    Newton and the search's repair round spent on them were wasted. In a Coulomb gait
+    cycle of the paper robot (4 x 20, forward or backward) 5 of ~115 predictions had
+    an inverted flat; 2 of them now certify from the touch point on the lean path
+    (3 topologies tried, then 1), 1 falls back to ``prev``, and the certified results
+    are the same (positions within 1e-14 m, every regression gait to 1e-12).
+    """
     if older is None or len(older.topology) != len(prev.topology):
         return None
     out = []
     x_range = None
+    last = -math.inf
     for f0, f1 in zip(older.topology, prev.topology, strict=True):
         kind = f1.kind
         if f0.kind != kind:
             return None
         if kind in END_KINDS:  # a tip or a clamp stays at its end: the feature itself
             out.append(f1)
+            last = f1.b
             continue
         a, b = 2 * f1.a - f0.a, 2 * f1.b - f0.b
         if kind == FLAT:  # an end a flat region shares with the strip stays there
             lo, hi = x_range = x_range or prev.x_range
             a = lo if f1.a <= lo else a
             b = hi if f1.b >= hi else b
+            if not a <= b:  # its edges passed each other (written so that NaN fails)
+                if a == lo or b == hi:
+                    return None
+                a = b = 0.5 * (a + b)
+                if not (a >= last and lo < a < hi):
+                    return None
+                out.append(Feature(POINT, a, b))
+                last = b
+                continue
+        if not a >= last:  # it passed its neighbour
+            return None
+        last = b
         out.append(f1.moved(a, b))
     return out

@@ -2,7 +2,7 @@
 
 Private module behind ``solver._run_converted``. Where no warm start fits on the lean
 path (``solver._lean_try`` answered NOT_FITTED: in a Coulomb gait cycle of the paper
-robot 18 of 111 solves), the search starts from the first warm start: its first round
+robot 16 of 111 solves), the search starts from the first warm start: its first round
 (Newton, the check), then the repair on top of its stack (a touch point added where
 the strip dipped below the ground, a pulling contact dropped, two contacts merged, a
 flat cut at a junction); where that fails too the warm starts' two rounds are spent
@@ -24,9 +24,11 @@ then go on to the next warm start) or the first round leaves no repair to try (t
 next warm start would get the round left), it answers None and the full search runs
 exactly as before.
 
-In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 8 of the 18
+In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 7 of the 16
 layout changes certify in the warm start's second round (a contact added, dropped or
-merged), 9 in the QP's first, one later (the Python search, resumed).
+merged), 8 in the QP's first, one later (the Python search, resumed). (There were 18,
+8 and 9 before a flat predicted past itself became a touch point:
+``_problem.extrapolate``.)
 """
 
 from __future__ import annotations
