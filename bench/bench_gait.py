@@ -96,6 +96,16 @@ is one compiled call; the step ends' feet are read off the lean rows. Left per
 increment: the compiled call ~15 us (dispatch of 24 arguments ~4 us, two tables, samples,
 slips and decision ~10 us) and ~25 us of Python around it (the arguments, the array's
 head, the two frozen records).
+
+Measured on the gait21 branch against int20 at 901efbf (load 4-6 on 2 cores): a flat
+predicted past itself is now a touch point (``_problem.extrapolate``), and two of the
+cycle's 18 layout changes keep the predicted layout on the lean path (~0.2 ms instead of
+~1 ms each; "layout predicted" in the breakdown: solves whose layout is a prediction's,
+not the previous solution's). ``--compare`` (15 interleaved runs): the 4 x 20 cycle
+0.984, the default two-cycle ramp 1.021, the loop alone 1.010 (unchanged code): the
+saving, ~1.5 ms a cycle, is within this machine's scatter; the same motion per cycle to
+12 digits. Breakdown (each checkout's own, run alternately twice): 44.3-50.2 against
+46.5-46.7 ms a cycle.
 """
 
 from __future__ import annotations
@@ -153,7 +163,12 @@ def timed_parts(spent: dict, counts: dict):
             and [f.kind for f in w.topology] == [f.kind for f in eq.topology]
             for w in initial
         )
-        key = "solves, layout kept" if kept else "solves, layout changed"
+        predicted = bool(initial) and not kept and any(  # a prediction's new layout
+            isinstance(w, list) and [f.kind for f in w] == [f.kind for f in eq.topology]
+            for w in initial
+        )
+        key = ("solves, layout kept" if kept else
+               "solves, layout predicted" if predicted else "solves, layout changed")
         spent[key] += dt
         counts[key] += 1
         return eq
@@ -352,7 +367,8 @@ def main() -> None:
     )
     print(f"breakdown per cycle (wrapped run, {wrapped * 1e3:.1f} ms):")
     inner = 0.0
-    for key in ("solves, layout kept", "solves, layout changed", "friction increments"):
+    for key in ("solves, layout kept", "solves, layout predicted", "solves, layout changed",
+                "friction increments"):
         ms = spent[key] / args.repeat * 1e3
         inner += ms
         n = counts[key] / args.repeat

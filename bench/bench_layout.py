@@ -9,7 +9,9 @@ with its voltages and warm starts. Each is then solved again through
 of all of them is taken ``--repeat`` times; the median is printed per solve, with the
 topologies tried. ``--compare DIR``: the same, on another checkout (its ``DIR/src``,
 e.g. ``git worktree add --detach /tmp/base main``) in a child process, interleaved run
-by run, printed as a ratio; both checkouts must certify the same topologies.
+by run, printed as a ratio (per solve, and the cycle's total where the checkouts
+search in different numbers of solves); where they search in the same solves, both
+must certify the same topologies.
 
 Measured on the layout branch against main at 8b20515 (load 3-5 on 2 cores, 11
 interleaved runs each): 1079 against 1638 us a layout change (0.659) and 1200 against
@@ -19,6 +21,13 @@ warm starts ~24 %, the warm start's two rounds ~38 % (the repairs and every dip 
 the first in Python ~13 %, the second round's kernel ~11 %), the QP ~10 %, its first
 round on the lean path ~8 %, the resumed search ~5 %, the rest (voltages, problem,
 starts) ~10 %.
+
+Measured on the gait21 branch against int20 at 901efbf (load ~4, 9 interleaved runs):
+16 layout changes against 18 (a flat predicted past itself is now a touch point,
+``_problem.extrapolate``: two solves keep the predicted layout on the lean path, ~0.2 ms
+each), topologies tried 42 against 47; the cycle's layout changes 29.4 against 30.9 ms
+(0.950; 0.964 with the two predicted solves added back), 1838 against 1719 us each
+(the two that left were among the cheaper searches).
 """
 
 from __future__ import annotations
@@ -110,9 +119,15 @@ def main() -> None:
         child = subprocess.Popen([sys.executable, "-c", CHILD], env=env, stdin=subprocess.PIPE,
                                  stdout=subprocess.PIPE, text=True)
         theirs = ast.literal_eval(child.stdout.readline())
-        same = [a[0] == b[0] for a, b in zip(mine, theirs, strict=True)]
-        print(f"{len(cases)} layout changes; the same certified topology in {sum(same)}; "
-              f"topologies tried {sum(t for _, t in mine)} against {sum(t for _, t in theirs)}")
+        if len(mine) == len(theirs):
+            same = sum(a[0] == b[0] for a, b in zip(mine, theirs, strict=True))
+            print(f"{len(cases)} layout changes; the same certified topology in {same}; "
+                  f"topologies tried {sum(t for _, t in mine)} against "
+                  f"{sum(t for _, t in theirs)}")
+        else:  # another start (e.g. a better prediction) makes fewer solves search
+            print(f"{len(mine)} layout changes here against {len(theirs)} there (the cycle's "
+                  f"totals compared); topologies tried {sum(t for _, t in mine)} against "
+                  f"{sum(t for _, t in theirs)}")
     times, other = [], []
     try:
         for _ in range(args.repeat):
@@ -129,9 +144,11 @@ def main() -> None:
     print(f"layout changes of one Coulomb gait cycle (paper robot, 4 x 20): {len(cases)} "
           f"solves, {per:.0f} us each (median of {args.repeat})")
     if other:
-        theirs_per = float(np.median(other)) / len(cases) * 1e6
-        print(f"  interleaved with {args.compare}: {per:.0f} us against {theirs_per:.0f} us, "
-              f"ratio {per / theirs_per:.3f}")
+        theirs_per = float(np.median(other)) / len(theirs) * 1e6
+        print(f"  interleaved with {args.compare}: {per:.0f} us against {theirs_per:.0f} us "
+              f"each, ratio {per / theirs_per:.3f}; a cycle's layout changes "
+              f"{np.median(times) * 1e3:.1f} against {np.median(other) * 1e3:.1f} ms, ratio "
+              f"{np.median(times) / np.median(other):.3f}")
 
 
 if __name__ == "__main__":
