@@ -112,9 +112,11 @@ def pytest_xdist_node_collection_finished(node, ids):
     robot = load_robot("paper")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        # the serve workers' warm-up set (flats, points, the bounded fallback), a gait
-        # (warm starts) and a short dynamics run
-        for v in ([300, 300, 1000, 300, 300], [0] * 5, [2] * 5, [300, 0, 1000, 0, 300]):
+        # the serve workers' warm-up set (flats, points, and since 24 Dec a set that
+        # reaches the bounded fallback, which [2]*5 no longer does), a gait (warm
+        # starts, the layout changes' lean rounds) and a short dynamics run
+        for v in ([300, 300, 1000, 300, 300], [0] * 5, [2] * 5, [300, 0, 1000, 0, 300],
+                  [13.905, 191.862, 161.388, 73.443, 78.822]):
             solve(robot, v)
         simulate_gait(robot, paper_gait(robot), cycles=1, mu=0.3)
         simulate_dynamics(robot, "forward", 10.0, cycles=1, settle_cycles=0)

@@ -40,7 +40,12 @@ from piezocrawl.serve.inputs import field_lines  # noqa: E402
 pytestmark = pytest.mark.xdist_group("serve")
 
 PAPER_ON = [300.0, 300.0, 1000.0, 300.0, 300.0]
-START_TIMEOUT = 180.0
+START_TIMEOUT = 900.0
+"""Seconds the server may take to answer its first solve: on a fresh install its
+worker compiles the kernels first (90 s on the quiet two-core machine with a second
+compile beside it; a CI run at load 8 on 24 Dec needed more than the 180 s allowed
+before). The worker's own limit applies to each step of its start
+(``workers.START_TIME_LIMIT``), so this is the only bound on the whole start."""
 
 
 def free_port() -> int:

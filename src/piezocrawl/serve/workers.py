@@ -20,9 +20,14 @@ import traceback
 
 from .limits import MAX_WAITING, RequestError, SolveTimeout
 
-START_TIME_LIMIT = 120.0
-"""Seconds a fresh worker may take to import the package and compile its first solve
-(the compiled kernels are cached on disk after the first run: ~4 s then)."""
+START_TIME_LIMIT = 600.0
+"""Seconds a worker may take for each step of its start: the import, then each
+:data:`WARM_UP` solve (it reports each one done). On a fresh install the first solve
+compiles most of the solver's kernels: 90 s on the two-core development machine with
+a second compile beside it (24 Dec), longer under load; with the kernels cached on
+disk the whole start takes ~4 s. A limit on the whole start killed workers that were
+still compiling (CI, load 8: each restart began the compile again), so a worker is
+restarted only when one step stalls."""
 
 
 WARM_UP = (
@@ -50,11 +55,13 @@ def worker_main(conn) -> None:
     from ..errors import PiezocrawlError
     from . import compute
 
+    conn.send(("started",))
     for kind, body in WARM_UP:
         try:
             compute.answer(kind, body)
         except Exception:  # a warm-up failure must not stop the worker: requests report
             pass
+        conn.send(("warmed", kind))
     conn.send(("ready",))
     while True:
         try:
@@ -99,10 +106,12 @@ class Worker:
     def wait_ready(self) -> None:
         if self.ready:
             return
-        if not self.conn.poll(START_TIME_LIMIT):
-            self.restart()
-            raise RequestError("the solver worker did not start in time", status=503)
-        self._receive()  # ("ready",)
+        while True:  # ("started",), one ("warmed", kind) per WARM_UP solve, ("ready",)
+            if not self.conn.poll(START_TIME_LIMIT):
+                self.restart()
+                raise RequestError("the solver worker did not start in time", status=503)
+            if self._receive()[0] == "ready":
+                break
         self.ready = True
 
     def _receive(self):
