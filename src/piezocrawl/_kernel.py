@@ -223,16 +223,7 @@ def residuals(tab, kinds, fa, fb, work, r):
     ``tab`` is (px, EI, kappa, q, mass, g); ``work`` is (sa, sb, ends, values).
     Returns (status, number of residuals, number of spans).
     """
-    px, EI, kappa, q, mass, g = tab
-    sa, sb, ends, values = work
-    n_spans = spans_of(kinds, fa, fb, px[0], px[-1], sa, sb, ends)
-    for s in range(n_spans):
-        status = solve_span(
-            px, EI, kappa, q, mass, g, sa[s], sb[s], ends[s, 0], ends[s, 1], values[s]
-        )
-        if status != OK:
-            return status, s, n_spans
-    return _moments(tab, kinds, fa, fb, work, n_spans, r)
+    return residuals_reusing(tab, kinds, fa, fb, work, r, work, 0)  # no span reused
 
 
 @njit(cache=True)
