@@ -129,6 +129,8 @@ def gait_cycle_time(robot, repeat: int) -> float:
     from piezocrawl.gait import paper_gait, simulate_gait
 
     gait = paper_gait(robot, "forward")
+    # untimed: a process's first cycle loads the friction kernels (~70 ms from the cache)
+    simulate_gait(robot, gait, cycles=1, substeps=20, tolerance=None)
     times = []
     for _ in range(repeat):
         t0 = time.process_time()
@@ -166,7 +168,7 @@ def measure(n: int) -> dict[str, float]:
         "cold median": float(np.median(cold)),
         "cold p90": float(np.percentile(cold, 90)),
         "warm-started median": float(np.median(warm)),
-        "gait cycle (4 x 20, Coulomb)": gait_cycle_time(robot, 2) * 1e3,
+        "gait cycle (4 x 20, Coulomb)": gait_cycle_time(robot, 3) * 1e3,
         "10^6 sweep on 2 cores": sweep_projection(robot, max(n // 2, 50), rng),
     }
 
