@@ -2,8 +2,9 @@
 cold solve of the same voltages (issue #10: a warm start should never cost more than
 a cold one).
 
-Run: python bench/warm_start.py [--n 150]. Paper robot, random physical voltages over
-the ratings (30 % all zero); each set is solved cold, then warm-started from the
+Run: python bench/warm_start.py [--n 150] [--zero-rows]. Paper robot, random physical
+voltages over the ratings, each actuator at zero with probability 0.3 (as the sets of
+bench_solve.py and record_regression.py); each set is solved cold, then warm-started from the
 previous set's solution (an unrelated shape), then warm-started from the solution of
 a near set (every voltage 1 % of its rating away, solved beforehand), then from two
 near starts (the solution 1 % below, then the one 1 % above: where the first does not
@@ -17,6 +18,15 @@ solve changed the contact layout (more than one topology tried) against the same
 solved cold. The bounded fallback's kernels are loaded
 before timing (their first use in a process costs ~55 ms, once: without this it was
 the warm-unrelated maximum, set 131, on main as on the branch).
+
+Until 2026-12-24 the bench zeroed whole sets instead (``sets[rng.random(n) < 0.3] = 0``,
+the docstring's "30 % all zero"), a mistake against the other benches' single zeroed
+actuators: 48 of the 149 timed sets were the same all-zero set, so 14 of the 149
+"unrelated" starts were that set's own solution (a fitting warm start, ~30 us against
+~140 us cold), and 48 of the 57 near starts whose layout changed were the zero set, as a
+rule three flats that Newton merges into its one flat end to end (21 iterations, past
+the lean path's 12). ``--zero-rows`` draws the sets that way, to compare with figures measured
+before.
 """
 
 from __future__ import annotations
@@ -46,6 +56,8 @@ def load_kernels() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--n", type=int, default=150)
+    parser.add_argument("--zero-rows", action="store_true",
+                        help="zero whole sets (30 %%), as the bench did until 2026-12-24")
     args = parser.parse_args()
     warnings.simplefilter("ignore", RuntimeWarning)
     robot = load_robot("paper")
@@ -53,7 +65,10 @@ def main() -> None:
     lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
     hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
     sets = lo + (hi - lo) * rng.random((args.n, robot.n_actuators))
-    sets[rng.random(args.n) < 0.3] = 0.0
+    if args.zero_rows:
+        sets[rng.random(args.n) < 0.3] = 0.0
+    else:
+        sets[rng.random(sets.shape) < 0.3] = 0.0
     spans = hi - lo
     prev = solve(robot, sets[0])
     load_kernels()
