@@ -12,6 +12,7 @@ import pytest
 from piezocrawl import _beam, _lean, load_robot, solve
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, NOT_FITTED, POINT, TIP, Feature, compiled
+from piezocrawl.equilibrium import Equilibrium
 from piezocrawl.solver import LEAN_NEWTON_ITERATIONS, Prepared
 from test_warm import assert_same_result, lean_off
 
@@ -169,6 +170,30 @@ def test_the_lean_start_is_the_first_start_that_fits():
         want = solver_module._first_topology_of(None, fitted[0]) if fitted else None
         got = _lean.lean_start(lean, v, initial)
         assert (got or None) == (want or None), initial
+        # FAR exactly where equilibria were given and every one is far
+        given = initial if isinstance(initial, list | tuple) else [initial]
+        all_far = fitted == [] and any(isinstance(s, Equilibrium) for s in given)
+        assert (got is _lean.FAR) == all_far, initial
+
+
+def test_a_far_warm_start_is_the_cold_solve(monkeypatch):
+    """Every equilibrium given far (a quarter of a rating or more away): the solve is
+    the cold one bit for bit, counters included, and the full path measures no
+    distance again (``_problem.distance_for`` is not called: the lean path's FAR)."""
+    from piezocrawl import _problem
+
+    paper = load_robot("paper")
+    far = solve(paper, [0.0, 0.0, 0.0, 0.0, 0.0])
+    v = [300.0, 300.0, 1000.0, 300.0, 300.0]
+    cold = solve(paper, v)
+    measured: list = []
+    real = _problem.distance_for
+    monkeypatch.setattr(_problem, "distance_for", lambda *a: measured.append(1) or real(*a))
+    for initial in (far, [far], [far, far], [list(far.topology), far]):
+        assert_same_result(solve(paper, v, initial=initial), cold)
+    # solve_many's second row starts from the first's solution, far
+    assert_same_result(solver_module.solve_many(paper, [far.voltages, v])[1], cold)
+    assert not measured
 
 
 @pytest.mark.parametrize("clamp", [None, "left"])

@@ -49,14 +49,15 @@ from ._beam import (
     NewtonFailure,
     packed_topology,
 )
-from ._problem import WARM_FIT_FRACTION, Loads, first_fitting
+from ._cache import ObjectCache
+from ._problem import FAR, WARM_FIT_FRACTION, Loads, first_fitting
 from ._search import NUMERIC_FAILURES
 from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_result", "lean_start",
-           "lean_voltages", "positioned"]
+__all__ = ["FAR", "NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_loads", "lean_result",
+           "lean_start", "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -83,6 +84,19 @@ class LeanLoads:
         # every field of a lean result but those of one solve, in their order
         self.result = lean_template(dict(robot=robot, voltages=None, model_voltages=None,
                                          g=loads.g, clamp=loads.clamp, payloads=loads.payloads))
+
+
+_LEANS = ObjectCache(64)
+
+
+def lean_loads(robot: Robot, loads: Loads) -> LeanLoads:
+    """``LeanLoads(robot, loads)``, kept per robot and :class:`~piezocrawl._problem.Loads`
+    object (it reads nothing else, and keeps ``loads``, so no other takes its id): a
+    ``solve(..., initial=...)`` call makes a new ``Prepared`` each time, and building
+    its lean loads was ~8 us of each (timeit, 2026-12-24), 5 % of a cold solve that a
+    far warm start then costs more than a cold one (bench/warm_start.py)."""
+    lean = _LEANS.get(robot, id(loads), lambda: LeanLoads(robot, loads))
+    return lean if lean.loads is loads else LeanLoads(robot, loads)
 
 
 def _voltage_data(vm, segment, EI, x0, x1, moment_scale, merge_gap) -> np.ndarray:
@@ -112,15 +126,23 @@ def lean_voltages(voltages):
 
 def lean_start(lean: LeanLoads, v_phys: np.ndarray, initial):
     """The topology of the first warm start that may fit (``solver._first_topology_of``
-    of ``fitting_for``'s first), or None: nothing for the lean path to try."""
-    if type(initial) is list and len(initial) == 2:
+    of ``fitting_for``'s first), or None: nothing for the lean path to try, or
+    :data:`FAR`: nothing for any path to try (every equilibrium given is far)."""
+    kind = type(initial)
+    if kind is Equilibrium:  # an equilibrium alone: first_fitting's answer, without its loop
+        if _far(lean, v_phys, initial):
+            return FAR
+        return (initial.topology or None) if initial.clamp == lean.loads.clamp else None
+    if kind is list and len(initial) == 2:
         first, prev = initial
         if type(first) is list and type(prev) is Equilibrium:  # warm_start's [ahead, prev]
             # first_fitting's answer for it, without its loop over a list of two
-            return None if _far(lean, v_phys, prev) else first or None
+            return FAR if _far(lean, v_phys, prev) else first or None
     loads = lean.loads
     first = first_fitting(lean.robot, loads.g, loads.payloads, v_phys.tolist(),
                           lean.vmap.span, initial)
+    if first is FAR:
+        return first
     if isinstance(first, list | tuple):
         return first or None
     if isinstance(first, Equilibrium) and first.clamp == loads.clamp:

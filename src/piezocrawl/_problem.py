@@ -451,10 +451,31 @@ def _distance(robot: Robot, g: float, payloads, volts: list, spans, eq: Equilibr
     return worst
 
 
+class _Far:
+    """The type of :data:`FAR` (false, as "nothing to try" is)."""
+
+    __slots__ = ()
+
+    def __bool__(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return "FAR"
+
+
+FAR = _Far()
+"""What :func:`first_fitting` (and ``_lean.lean_start``) answer where every equilibrium
+in ``initial`` is far (:func:`fitting_for`'s list is empty because of
+:data:`WARM_FIT_FRACTION`): no warm start is tried on any path, so the solve is the
+cold one, and the solver drops ``initial`` rather than measure the distances again
+(``solver._run``)."""
+
+
 def first_fitting(robot: Robot, g: float, payloads, volts: list, spans, initial):
     """``fitting_for(robot, g, payloads, volts, initial)[0]`` (the voltages as floats,
-    ``spans`` the robot's rated ones), or None where that list is empty: what the lean
-    warm path tries, without building the list."""
+    ``spans`` the robot's rated ones), or where that list is empty :data:`FAR` (every
+    equilibrium given is far) or None: what the lean warm path tries, without building
+    the list."""
     starts = initial if isinstance(initial, list | tuple) else [initial]
     first, found, n_eqs, far = None, False, 0, set()
     for s in starts:
@@ -465,7 +486,8 @@ def first_fitting(robot: Robot, g: float, payloads, volts: list, spans, initial)
                 continue
         if not found:
             first, found = s, True
-    return None if far and len(far) == n_eqs else first
+    # empty where every equilibrium is far, or every start is (one far given twice)
+    return FAR if far and (len(far) == n_eqs or not found) else first
 
 
 def start_list(problem: Problem, initial, mesh_size: float | None) -> list[Start]:

@@ -52,7 +52,7 @@ from ._beam import (
 )
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
-from ._lean import LeanLoads, lean_result, lean_start, lean_voltages
+from ._lean import FAR, LeanLoads, lean_loads, lean_result, lean_start, lean_voltages
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -247,7 +247,9 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
         v_phys = lean_voltages(volts[0])
         if v_phys is not None:
             lean = _lean_try(prepared, v_phys, volts[2], initial, first)
-            if lean is not None and lean is not NOT_FITTED:
+            if lean is FAR:  # every warm start is far: the cold solve, nothing measured again
+                initial = lean = None
+            elif lean is not None and lean is not NOT_FITTED:
                 return lean
     kappa, v_phys, v_model = converted(prepared.robot, *volts)
     return _run_converted(prepared, kappa, v_phys, v_model, initial, mesh_size,
@@ -257,7 +259,8 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
 def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool, initial,
               first: list | None = None):
     """The lean path (:func:`_lean_fit`) where the first warm start may fit: its
-    result, NOT_FITTED (the search runs at once), or None (the full path decides).
+    result, NOT_FITTED (the search runs at once), FAR (every warm start is far: the
+    cold solve follows) or None (the full path decides).
     Where the first does not fit, the other warm starts in turn (:func:`_solve`'s
     order), each on the lean path: a misfit costs one compiled Newton (~50 us) against
     the search's ~2.5 ms; a start the lean path cannot decide gives the full path the
@@ -266,12 +269,12 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     where none fits the warm starts (``fitting_for``'s list)."""
     lean = prepared.lean
     if lean is None:
-        lean = prepared.lean = LeanLoads(prepared.robot, prepared.loads)
+        lean = prepared.lean = lean_loads(prepared.robot, prepared.loads)
     if not lean.common:
         return None
     topology = lean_start(lean, v_phys, initial)
     if not topology:
-        return None
+        return topology if topology is FAR else None
     eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first)
     if eq is not NOT_FITTED:
         return eq
@@ -591,6 +594,8 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
         if batch is not None and batch[0][k]:
             initial, v_phys, first = warm_start(older, prev), v.copy(), []
             eq = _lean_try(prepared, v_phys, volts[2], initial, first)
+            if eq is FAR:  # as _run: the cold solve
+                initial = eq = None
             if eq is None or eq is NOT_FITTED:
                 eq = _run_converted(prepared, batch[1][k], v_phys, batch[2][k].copy(),
                                     initial, kwargs.get("mesh_size"),
