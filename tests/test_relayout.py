@@ -252,3 +252,51 @@ def test_the_lean_round_of_a_misfit_is_solve_checked_s():
             assert a.dtype == b.dtype and np.array_equal(a, b)
         kinds.add("solved")
     assert kinds == {"failed", "solved"}
+
+
+def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
+    """A lone warm start that misfits after more than LEAN_NEWTON_ITERATIONS: the near
+    set's three flats, which Newton merges into the zero set's one flat end to end in
+    about 20 iterations, and a start whose Newton runs out of the search's 40 (status
+    BUDGET). Its lean try gets the search's NEWTON_MAX_ITER, the search's first round
+    reads that round (its solution, or the failure's last iterate) instead of calling
+    ``_beam.solve_checked`` again, and the result is the search alone's (``RELAYOUT``
+    off), bit for bit, counters included; from two starts (the second far) the lean
+    try keeps its 12."""
+    from piezocrawl import _kernel, _lean_call
+
+    robot = load_robot("paper")
+    lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
+    hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])
+    budgets, statuses, checked = [], [], []
+    real_lean, real_checked = _lean_call.solve_lean_one, _beam.solve_checked
+
+    def lean_spy(*a):
+        res = real_lean(*a)
+        budgets.append(int(a[4][2]))
+        statuses.append(int(res[1]))
+        return res
+
+    monkeypatch.setattr(_lean_call, "solve_lean_one", lean_spy)
+    cases = [(np.zeros(robot.n_actuators), _kernel.OK),
+             (np.array([351.0, 0.0, 3.0, -13.0, 0.0]), _kernel.BUDGET)]
+    nears = [solve(robot, np.clip(v + 0.01 * (hi - lo), lo, hi)) for v, _ in cases]
+    for (v, status), near in zip(cases, nears, strict=True):
+        monkeypatch.setattr(solver_module, "RELAYOUT", False)
+        alone = solve(robot, v, initial=near)
+        monkeypatch.setattr(solver_module, "RELAYOUT", True)
+        monkeypatch.setattr(_beam, "solve_checked",
+                            lambda *a, **k: checked.append(1) or real_checked(*a, **k))
+        for initial in (near, [near]):
+            budgets.clear()
+            statuses.clear()
+            assert_same_result(solve(robot, v, initial=initial), alone)
+            assert budgets[0] == _beam.NEWTON_MAX_ITER and statuses[0] == status
+            if status == _kernel.OK:  # converged past the lean path's 12 (and misfit)
+                assert alone.iterations > solver_module.LEAN_NEWTON_ITERATIONS
+        assert not checked
+        monkeypatch.setattr(_beam, "solve_checked", real_checked)
+    far = solve(robot, hi)
+    budgets.clear()
+    assert solve(robot, cases[0][0], initial=[nears[0], far]).success
+    assert budgets[0] == solver_module.LEAN_NEWTON_ITERATIONS

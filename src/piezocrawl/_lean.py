@@ -22,7 +22,10 @@ start does not fit it answers :data:`~piezocrawl._beam.NOT_FITTED`: the solver t
 the next warm start the same way (``solver._lean_try``), and after the last the search
 runs at once (tests/test_warm.py, tests/test_lean.py and tests/test_warm_lean.py compare
 both paths bit for bit; tests/test_warm_solve_lean.py the kernel with the Python
-steps it replaces).
+steps it replaces). Where every equilibrium given is far (``_problem.FAR``) no path
+tries a warm start, and the solver drops it at once (2026-12-24: with the lean loads
+kept per ``Loads``, :func:`lean_loads`, a far start costs ~5 us more than a cold
+solve instead of ~17 us, interleaved on a loaded machine).
 
 Where the time of a warm solve went before this call (bench/warm_lines.py, in place,
 on a loaded machine: ~250 us a solve): the kernel ~30 % (it costs 1.7-2.7x its time
@@ -43,6 +46,7 @@ import numpy as np
 
 from ._beam import (
     NEWTON_GAP,
+    NEWTON_MAX_ITER,
     NOT_FITTED,
     POINT,
     Feature,
@@ -195,8 +199,8 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
             misfit += [NEWTON, 0]
         eq = res = NOT_FITTED
     if keep_round and misfit:
-        misfit += [None if res is NOT_FITTED else _round_of(lean, call, res, features, slots),
-                   features]
+        kept = None if res is NOT_FITTED else _round_of(lean, call, res, features, slots, max_iter)
+        misfit += [kept, features]
     return eq
 
 
@@ -259,22 +263,24 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
     return certified_result(lean.result, v_phys, res[model_at:out_at], features, it, parts)
 
 
-def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots):
+def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter: int):
     """What ``_beam.solve_checked(tab, features, ...)`` answers for a start that did not
     fit, read off the lean call's array ``res`` (the same doubles; Newton's iterates are
-    the same whatever its budget, up to the lean one): (features, iterations, pieces,
-    lowest point, forces, clamps) where Newton converged; where it stopped on a
-    failure whose last iterate it keeps (contacts colliding, a step rejected, a singular
-    Jacobian, a step not finite), the :class:`~piezocrawl._beam.NewtonFailure` with that
-    iterate (all the search reads of it); None where it cannot tell (the budget ran
-    out, the residuals degenerate, clamps)."""
+    the same whatever its budget, up to the lean one, ``max_iter``): (features,
+    iterations, pieces, lowest point, forces, clamps) where Newton converged; where it
+    stopped on a failure whose last iterate it keeps (contacts colliding, a step
+    rejected, a singular Jacobian, a step not finite, or the budget ran out where it was
+    the search's, NEWTON_MAX_ITER), the :class:`~piezocrawl._beam.NewtonFailure` with
+    that iterate (all the search reads of it); None where it cannot tell (a smaller
+    budget ran out, the residuals degenerate, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
     if status != 0:
-        from ._kernel import COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
+        from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
 
-        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE):
+        spent = status == BUDGET and max_iter == NEWTON_MAX_ITER
+        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE) and not spent:
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
         return NewtonFailure("Newton stopped on the lean path", last)

@@ -17,7 +17,10 @@ the search's: the same topology, the same Newton (``NEWTON_MAX_ITER`` iterations
 the same certificate, the same bits, and the result's counters as the search counts
 them (``topologies_tried``, ``iterations``: of the topologies whose Newton converged).
 The first round is read off the lean try of that start where it tells
-(``lean_result``'s ``keep_round``); a second round the lean path cannot take (nothing
+(``lean_result``'s ``keep_round``; since 2026-12-24 a lone warm start's lean try has
+the search's NEWTON_MAX_ITER, so a Newton that converges past the lean path's 12
+iterations or runs out of the 40 is read too, not solved again: on bench/warm_start.py's
+near starts 24 of 138 layout changes, ~100-400 us each); a second round the lean path cannot take (nothing
 to solve: a strip flat end to end) is solved as the search solves it
 (:func:`~piezocrawl._search.warm_round`). Where the balance fails (the search would
 then go on to the next warm start) or the first round leaves no repair to try (the

@@ -44,6 +44,7 @@ import numpy as np
 from ._beam import (
     CLAMPED,
     FLAT,
+    NEWTON_MAX_ITER,
     NOT_FITTED,
     Feature,
     Unchecked,
@@ -275,11 +276,18 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     topology = lean_start(lean, v_phys, initial)
     if not topology:
         return topology if topology is FAR else None
-    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first)
+    # a lone warm start gets the search's Newton budget: where it misfits, the search's
+    # first round reads its round instead of solving Newton again (LEAN_NEWTON_ITERATIONS)
+    alone = type(initial) is Equilibrium or (type(initial) is list and len(initial) == 1)
+    budget = NEWTON_MAX_ITER if alone else LEAN_NEWTON_ITERATIONS
+    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first, budget)
     if eq is not NOT_FITTED:
         return eq
     loads_ = lean.loads
-    fitted = fitting_for(prepared.robot, loads_.g, loads_.payloads, v_phys, initial)
+    if alone:  # fitting_for's list, the start not far (lean_start measured it)
+        fitted = list(initial) if type(initial) is list else [initial]
+    else:
+        fitted = fitting_for(prepared.robot, loads_.g, loads_.payloads, v_phys, initial)
     for topology in _warm_topologies(loads_.clamp, fitted[1:]):
         eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology)
         if eq is not NOT_FITTED:
@@ -347,13 +355,14 @@ def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phy
 
 
 def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology,
-              misfit: list | None = None):
+              misfit: list | None = None, max_iter: int = 0):
     """:func:`_warm_fit` of a warm start's ``topology`` (:func:`_first_topology_of`
     of one that may fit) from the physical voltages, without building the problem
     (:func:`~piezocrawl._lean.lean_result`): its result, NOT_FITTED, or None (not the
-    common case: the full path decides); ``misfit`` gets why not and the round."""
+    common case: the full path decides); ``misfit`` gets why not and the round.
+    ``max_iter``: Newton's budget (0: :data:`LEAN_NEWTON_ITERATIONS`)."""
     return lean_result(lean, v_phys, allow_out_of_rating, topology,
-                       max_iter=LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE,
+                       max_iter=max_iter or LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE,
                        misfit=misfit, keep_round=misfit is not None)
 
 
@@ -418,7 +427,12 @@ def _first_topology_of(clamp: ClampSpec, first):
 LEAN_NEWTON_ITERATIONS = 12
 """Newton iterations the lean warm path allows before it gives the start to the full
 search, which repeats them (Newton's iterates are the same up to there). Fits took 2-12
-on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21."""
+on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21.
+A lone warm start (an equilibrium alone, or a list of one) gets the search's
+NEWTON_MAX_ITER instead (since 2026-12-24): no other start would follow it, so where it
+misfits the search's first round reads its round (``lean_result``'s ``keep_round``)
+instead of solving those iterations again (bench/warm_start.py's near starts: 10 of the
+24 layout changes ran out of the 12, then took 19-21 in the search, ~200 us)."""
 
 
 def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
