@@ -28,6 +28,12 @@ Measured on the gait21 branch against int20 at 901efbf (load ~4, 9 interleaved r
 each), topologies tried 42 against 47; the cycle's layout changes 29.4 against 30.9 ms
 (0.950; 0.964 with the two predicted solves added back), 1838 against 1719 us each
 (the two that left were among the cheaper searches).
+
+Measured on the warm27 branch against b6799c8 (2026-12-24, load ~7, 9 interleaved runs):
+537 against 561 us a layout change (0.956), the same 16 certified topologies, 42
+topologies tried on both. Of what changed (a lone warm start's lean try has the
+search's Newton budget) one of the 16 gains, whose Newton converges in 13 iterations
+and is no longer solved twice; most of the 0.956 is within this machine's scatter.
 """
 
 from __future__ import annotations

@@ -19,13 +19,13 @@ them (``topologies_tried``, ``iterations``: of the topologies whose Newton conve
 The first round is read off the lean try of that start where it tells
 (``lean_result``'s ``keep_round``; since 2026-12-24 a lone warm start's lean try has
 the search's NEWTON_MAX_ITER, so a Newton that converges past the lean path's 12
-iterations or runs out of the 40 is read too, not solved again: on bench/warm_start.py's
-near starts 24 of 138 layout changes, ~100-400 us each); a second round the lean path cannot take (nothing
-to solve: a strip flat end to end) is solved as the search solves it
-(:func:`~piezocrawl._search.warm_round`). Where the balance fails (the search would
-then go on to the next warm start) or the first round leaves no repair to try (the
-next warm start would get the round left), it answers None and the full search runs
-exactly as before.
+iterations or runs out of the 40 is read too, not solved again: 51 of the 138 layout
+changes of bench/warm_start.py's near starts over 600 sets, ~100 us each); a second
+round the lean path cannot take (nothing to solve: a strip flat end to end) is solved
+as the search solves it (:func:`~piezocrawl._search.warm_round`). Where the balance
+fails (the search would then go on to the next warm start) or the first round leaves
+no repair to try (the next warm start would get the round left), it answers None and
+the full search runs exactly as before.
 
 In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 7 of the 16
 layout changes certify in the warm start's second round (a contact added, dropped or

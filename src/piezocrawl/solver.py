@@ -195,7 +195,7 @@ class Prepared:
     def __init__(self, robot: Robot, *, masses: Iterable = (), clamp: ClampSpec = None, g=None):
         self.robot = robot
         self.loads = loads(robot, masses, clamp, g)
-        self.lean = None  # its LeanLoads, built on the first warm-started solve
+        self.lean = None  # its LeanLoads (kept per Loads), taken on the first warm start
 
     def solve(
         self,
@@ -431,8 +431,8 @@ on the bench ramp and the paper gaits; misfits that end in two contacts merging,
 A lone warm start (an equilibrium alone, or a list of one) gets the search's
 NEWTON_MAX_ITER instead (since 2026-12-24): no other start would follow it, so where it
 misfits the search's first round reads its round (``lean_result``'s ``keep_round``)
-instead of solving those iterations again (bench/warm_start.py's near starts: 10 of the
-24 layout changes ran out of the 12, then took 19-21 in the search, ~200 us)."""
+instead of solving those iterations again (bench/warm_start.py's near starts over 600
+sets: 51 of 138 layout changes ran past the 12, most then converging in 19-21)."""
 
 
 def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
