@@ -22,7 +22,10 @@ start does not fit it answers :data:`~piezocrawl._beam.NOT_FITTED`: the solver t
 the next warm start the same way (``solver._lean_try``), and after the last the search
 runs at once (tests/test_warm.py, tests/test_lean.py and tests/test_warm_lean.py compare
 both paths bit for bit; tests/test_warm_solve_lean.py the kernel with the Python
-steps it replaces).
+steps it replaces). Where every equilibrium given is far (``_problem.FAR``) no path
+tries a warm start, and the solver drops it at once (2026-12-24: with the lean loads
+kept per ``Loads``, :func:`lean_loads`, a far start costs ~5 us more than a cold
+solve instead of ~17 us, interleaved on a loaded machine).
 
 Where the time of a warm solve went before this call (bench/warm_lines.py, in place,
 on a loaded machine: ~250 us a solve): the kernel ~30 % (it costs 1.7-2.7x its time
@@ -43,20 +46,22 @@ import numpy as np
 
 from ._beam import (
     NEWTON_GAP,
+    NEWTON_MAX_ITER,
     NOT_FITTED,
     POINT,
     Feature,
     NewtonFailure,
     packed_topology,
 )
-from ._problem import WARM_FIT_FRACTION, Loads, first_fitting
+from ._cache import ObjectCache
+from ._problem import FAR, WARM_FIT_FRACTION, Loads, first_fitting
 from ._search import NUMERIC_FAILURES
 from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_result", "lean_start",
-           "lean_voltages", "positioned"]
+__all__ = ["FAR", "NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_loads", "lean_result",
+           "lean_start", "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -83,6 +88,19 @@ class LeanLoads:
         # every field of a lean result but those of one solve, in their order
         self.result = lean_template(dict(robot=robot, voltages=None, model_voltages=None,
                                          g=loads.g, clamp=loads.clamp, payloads=loads.payloads))
+
+
+_LEANS = ObjectCache(64)
+
+
+def lean_loads(robot: Robot, loads: Loads) -> LeanLoads:
+    """``LeanLoads(robot, loads)``, kept per robot and :class:`~piezocrawl._problem.Loads`
+    object (it reads nothing else, and keeps ``loads``, so no other takes its id): a
+    ``solve(..., initial=...)`` call makes a new ``Prepared`` each time, and building
+    its lean loads was ~8 us of each (timeit, 2026-12-24), 5 % of a cold solve that a
+    far warm start then costs more than a cold one (bench/warm_start.py)."""
+    lean = _LEANS.get(robot, id(loads), lambda: LeanLoads(robot, loads))
+    return lean if lean.loads is loads else LeanLoads(robot, loads)
 
 
 def _voltage_data(vm, segment, EI, x0, x1, moment_scale, merge_gap) -> np.ndarray:
@@ -112,15 +130,23 @@ def lean_voltages(voltages):
 
 def lean_start(lean: LeanLoads, v_phys: np.ndarray, initial):
     """The topology of the first warm start that may fit (``solver._first_topology_of``
-    of ``fitting_for``'s first), or None: nothing for the lean path to try."""
-    if type(initial) is list and len(initial) == 2:
+    of ``fitting_for``'s first), or None: nothing for the lean path to try, or
+    :data:`FAR`: nothing for any path to try (every equilibrium given is far)."""
+    kind = type(initial)
+    if kind is Equilibrium:  # an equilibrium alone: first_fitting's answer, without its loop
+        if _far(lean, v_phys, initial):
+            return FAR
+        return (initial.topology or None) if initial.clamp == lean.loads.clamp else None
+    if kind is list and len(initial) == 2:
         first, prev = initial
         if type(first) is list and type(prev) is Equilibrium:  # warm_start's [ahead, prev]
             # first_fitting's answer for it, without its loop over a list of two
-            return None if _far(lean, v_phys, prev) else first or None
+            return FAR if _far(lean, v_phys, prev) else first or None
     loads = lean.loads
     first = first_fitting(lean.robot, loads.g, loads.payloads, v_phys.tolist(),
                           lean.vmap.span, initial)
+    if first is FAR:
+        return first
     if isinstance(first, list | tuple):
         return first or None
     if isinstance(first, Equilibrium) and first.clamp == loads.clamp:
@@ -173,8 +199,8 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
             misfit += [NEWTON, 0]
         eq = res = NOT_FITTED
     if keep_round and misfit:
-        misfit += [None if res is NOT_FITTED else _round_of(lean, call, res, features, slots),
-                   features]
+        kept = None if res is NOT_FITTED else _round_of(lean, call, res, features, slots, max_iter)
+        misfit += [kept, features]
     return eq
 
 
@@ -237,22 +263,24 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
     return certified_result(lean.result, v_phys, res[model_at:out_at], features, it, parts)
 
 
-def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots):
+def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter: int):
     """What ``_beam.solve_checked(tab, features, ...)`` answers for a start that did not
     fit, read off the lean call's array ``res`` (the same doubles; Newton's iterates are
-    the same whatever its budget, up to the lean one): (features, iterations, pieces,
-    lowest point, forces, clamps) where Newton converged; where it stopped on a
-    failure whose last iterate it keeps (contacts colliding, a step rejected, a singular
-    Jacobian, a step not finite), the :class:`~piezocrawl._beam.NewtonFailure` with that
-    iterate (all the search reads of it); None where it cannot tell (the budget ran
-    out, the residuals degenerate, clamps)."""
+    the same whatever its budget, up to the lean one, ``max_iter``): (features,
+    iterations, pieces, lowest point, forces, clamps) where Newton converged; where it
+    stopped on a failure whose last iterate it keeps (contacts colliding, a step
+    rejected, a singular Jacobian, a step not finite, or the budget ran out where it was
+    the search's, NEWTON_MAX_ITER), the :class:`~piezocrawl._beam.NewtonFailure` with
+    that iterate (all the search reads of it); None where it cannot tell (a smaller
+    budget ran out, the residuals degenerate, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
     if status != 0:
-        from ._kernel import COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
+        from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
 
-        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE):
+        spent = status == BUDGET and max_iter == NEWTON_MAX_ITER
+        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE) and not spent:
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
         return NewtonFailure("Newton stopped on the lean path", last)

@@ -44,6 +44,7 @@ import numpy as np
 from ._beam import (
     CLAMPED,
     FLAT,
+    NEWTON_MAX_ITER,
     NOT_FITTED,
     Feature,
     Unchecked,
@@ -52,7 +53,7 @@ from ._beam import (
 )
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
-from ._lean import LeanLoads, lean_result, lean_start, lean_voltages
+from ._lean import FAR, LeanLoads, lean_loads, lean_result, lean_start, lean_voltages
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -194,7 +195,7 @@ class Prepared:
     def __init__(self, robot: Robot, *, masses: Iterable = (), clamp: ClampSpec = None, g=None):
         self.robot = robot
         self.loads = loads(robot, masses, clamp, g)
-        self.lean = None  # its LeanLoads, built on the first warm-started solve
+        self.lean = None  # its LeanLoads (kept per Loads), taken on the first warm start
 
     def solve(
         self,
@@ -247,7 +248,9 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
         v_phys = lean_voltages(volts[0])
         if v_phys is not None:
             lean = _lean_try(prepared, v_phys, volts[2], initial, first)
-            if lean is not None and lean is not NOT_FITTED:
+            if lean is FAR:  # every warm start is far: the cold solve, nothing measured again
+                initial = lean = None
+            elif lean is not None and lean is not NOT_FITTED:
                 return lean
     kappa, v_phys, v_model = converted(prepared.robot, *volts)
     return _run_converted(prepared, kappa, v_phys, v_model, initial, mesh_size,
@@ -257,7 +260,8 @@ def _run(prepared: Prepared, volts: tuple, initial, mesh_size, raise_on_failure)
 def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool, initial,
               first: list | None = None):
     """The lean path (:func:`_lean_fit`) where the first warm start may fit: its
-    result, NOT_FITTED (the search runs at once), or None (the full path decides).
+    result, NOT_FITTED (the search runs at once), FAR (every warm start is far: the
+    cold solve follows) or None (the full path decides).
     Where the first does not fit, the other warm starts in turn (:func:`_solve`'s
     order), each on the lean path: a misfit costs one compiled Newton (~50 us) against
     the search's ~2.5 ms; a start the lean path cannot decide gives the full path the
@@ -266,17 +270,24 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     where none fits the warm starts (``fitting_for``'s list)."""
     lean = prepared.lean
     if lean is None:
-        lean = prepared.lean = LeanLoads(prepared.robot, prepared.loads)
+        lean = prepared.lean = lean_loads(prepared.robot, prepared.loads)
     if not lean.common:
         return None
     topology = lean_start(lean, v_phys, initial)
     if not topology:
-        return None
-    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first)
+        return topology if topology is FAR else None
+    # a lone warm start gets the search's Newton budget: where it misfits, the search's
+    # first round reads its round instead of solving Newton again (LEAN_NEWTON_ITERATIONS)
+    alone = type(initial) is Equilibrium or (type(initial) is list and len(initial) == 1)
+    budget = NEWTON_MAX_ITER if alone else LEAN_NEWTON_ITERATIONS
+    eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first, budget)
     if eq is not NOT_FITTED:
         return eq
     loads_ = lean.loads
-    fitted = fitting_for(prepared.robot, loads_.g, loads_.payloads, v_phys, initial)
+    if alone:  # fitting_for's list, the start not far (lean_start measured it)
+        fitted = list(initial) if type(initial) is list else [initial]
+    else:
+        fitted = fitting_for(prepared.robot, loads_.g, loads_.payloads, v_phys, initial)
     for topology in _warm_topologies(loads_.clamp, fitted[1:]):
         eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology)
         if eq is not NOT_FITTED:
@@ -344,13 +355,14 @@ def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phy
 
 
 def _lean_fit(lean: LeanLoads, v_phys, allow_out_of_rating: bool, topology,
-              misfit: list | None = None):
+              misfit: list | None = None, max_iter: int = 0):
     """:func:`_warm_fit` of a warm start's ``topology`` (:func:`_first_topology_of`
     of one that may fit) from the physical voltages, without building the problem
     (:func:`~piezocrawl._lean.lean_result`): its result, NOT_FITTED, or None (not the
-    common case: the full path decides); ``misfit`` gets why not and the round."""
+    common case: the full path decides); ``misfit`` gets why not and the round.
+    ``max_iter``: Newton's budget (0: :data:`LEAN_NEWTON_ITERATIONS`)."""
     return lean_result(lean, v_phys, allow_out_of_rating, topology,
-                       max_iter=LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE,
+                       max_iter=max_iter or LEAN_NEWTON_ITERATIONS, balance=BALANCE_TOLERANCE,
                        misfit=misfit, keep_round=misfit is not None)
 
 
@@ -415,7 +427,12 @@ def _first_topology_of(clamp: ClampSpec, first):
 LEAN_NEWTON_ITERATIONS = 12
 """Newton iterations the lean warm path allows before it gives the start to the full
 search, which repeats them (Newton's iterates are the same up to there). Fits took 2-12
-on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21."""
+on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21.
+A lone warm start (an equilibrium alone, or a list of one) gets the search's
+NEWTON_MAX_ITER instead (since 2026-12-24): no other start would follow it, so where it
+misfits the search's first round reads its round (``lean_result``'s ``keep_round``)
+instead of solving those iterations again (bench/warm_start.py's near starts over 600
+sets: 51 of 138 layout changes ran past the 12, most then converging in 19-21)."""
 
 
 def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
@@ -591,6 +608,8 @@ def iter_solutions(robot: Robot, voltage_sets, *, model: bool = False, **kwargs)
         if batch is not None and batch[0][k]:
             initial, v_phys, first = warm_start(older, prev), v.copy(), []
             eq = _lean_try(prepared, v_phys, volts[2], initial, first)
+            if eq is FAR:  # as _run: the cold solve
+                initial = eq = None
             if eq is None or eq is NOT_FITTED:
                 eq = _run_converted(prepared, batch[1][k], v_phys, batch[2][k].copy(),
                                     initial, kwargs.get("mesh_size"),
