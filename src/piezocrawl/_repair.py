@@ -3,6 +3,12 @@
 Private module. :func:`repairs` maps a :class:`~piezocrawl._topology.Violation`
 to candidate topologies, the likeliest first; :mod:`piezocrawl._search` tries
 them depth first.
+
+Why this module is long: each repair is one violation's or one failure's rule, with
+the stress cases that chose it beside it (2026-12-24: :func:`midway_point`, the
+clamped strips without gravity, five of issue #10's failures); the search reads them
+as one table (``_REPAIRS``), and apart, a rule's cases would lie away from the rules
+it is tried beside.
 """
 
 from __future__ import annotations
@@ -114,11 +120,13 @@ def _below(feats, x, tab, tol):
         ):
             return _below_near_point(feats, i, x, tab, tol)
     first = with_feature(feats, POINT, x)
+    midway = midway_point(feats, x, tab)
+    last = [] if midway is None else [midway]
     across = across_overhang_junction(tab, feats, tol)
     if across is not None:
         # tried second: the outermost touch point cannot stay where the overhang
         # beside it curls into the ground
-        return [first, with_feature(across, POINT, x)]
+        return [first, with_feature(across, POINT, x), *last]
     if any(f.kind == CLAMPED for f in feats) and all(f.kind in END_KINDS for f in feats):
         # the first touch point of a clamped strip: its moment-continuity residual
         # can be stationary at the deepest penetration (a strip clamped flat and
@@ -127,7 +135,30 @@ def _below(feats, x, tab, tol):
         # roots of the one-point residual, found by a scan, start it at the answer
         roots = single_contact_roots(tab, feats, x, tol)
         return [with_feature(feats, POINT, r) for r in roots] + [first]
-    return [first]
+    return [first, *last]
+
+
+def midway_point(feats: list[Feature], x: float, tab: PieceTable) -> list[Feature] | None:
+    """Without gravity (so clamped: an unclamped strip rests), a penetration at ``x``
+    repaired by a new touch point midway between ``x`` and the nearest touch point;
+    None with gravity or without a touch point. Tried last: a last resort.
+
+    Without gravity nothing but the contacts and the clamps loads the strip, and where
+    a touch point holds a straight or nearly straight stretch (kappa0 zero or
+    sub-volt), the strip beyond it runs straight to a junction and dips a few tenths of
+    a micrometre just past it, where the next piece curls up (stress #24191, #30294,
+    #30408, #73535 at seed 0, clamped right), or dips inside a straight piece next to
+    a clamp (#54712, clamped both). A touch point at the dip, or across the junction,
+    makes Newton run the two points together (StepRejected, ContactsCollide) or not
+    converge; the exact second contact lies tens of mm from the dip, and Newton
+    started midway converges in 4-8 iterations (0.01-0.1 mm from where it started)."""
+    if tab.g != 0.0:
+        return None
+    points = [f.a for f in feats if f.kind == POINT]
+    if not points:
+        return None
+    near = min(points, key=lambda p: abs(p - x))
+    return with_feature(feats, POINT, 0.5 * (x + near))
 
 
 def _below_near_point(feats, i: int, x: float, tab, tol):

@@ -1,0 +1,100 @@
+"""Stress cases of issue #10 that the topology search once failed, each certified now
+and checked against the discretised QP (piezocrawl._qp), which never looks at a
+topology.
+
+The five clamped cases without gravity (bench/stress_solve.py at seed 0: #24191,
+#30294, #30408, #73535 clamped right, #54712 clamped both) raised NoEquilibriumError
+until _repair.midway_point (2026-12-24): a touch point holds a straight stretch and the
+strip dips a few tenths of a micrometre just past a junction or next to a clamp; the
+exact second contact lies tens of mm from the dip.
+
+The QP check: on elements of L/200 (2.5 mm on the paper strip) the QP's cubic Hermite
+elements hold the exact shape's cubics between contacts, so its nodal heights differ
+from the exact solution only by where a contact falls between nodes and by Clarabel's
+accuracy: measured 5e-9 to 2e-8 m over these five, on lifts of 1.4-75 mm. 1e-7 m is
+five times the worst of them and 1e-4 of the smallest lift; a wrong contact layout
+(the dips the search stopped at: 0.02-0.9 um) or a missing contact (a lift of mm)
+fails it. The largest contact force is compared too: the QP's nodal forces within two
+elements of it agree to 0.1 % (measured 0.005-0.12 %); 0.5 % is allowed. The second,
+small contact (1e-5 N beside 1e-2 N, on a stretch lying within nanometres of the
+ground) is spread over the QP's nodes and is not compared.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from piezocrawl import load_robot, solve
+from piezocrawl._problem import setup
+from piezocrawl._qp import solve_qp
+
+CASES = {
+    24191: (
+        "paper", None,
+        [-1.1339329440863974, 41.35406842917014, 0.0, -0.033037673417686146,
+         -43.28139565859465],
+        [], "right",
+    ),
+    30294: (
+        "datasheet", [4, 3, 0, 3, 1, 3, 0, 3],
+        [0.2652802378568342, 0.0, 0.0, 24.49262169095421, 0.0, 0.0, -0.020483359451943614,
+         -23.240812553280627],
+        [(-0.39999999999999997, 0.00035223623058456833),
+         (0.39999999999999997, 0.009779130857928918)],
+        "right",
+    ),
+    30408: (
+        "datasheet", [0, 3, 1, 0, 0, 3, 2, 0],
+        [-59.87787701140009, 337.03374299317284, 0.0, 0.503144692831641, 308.28043038600987,
+         0.0, 0.04900596715007686, -11.365560966797126],
+        [(-0.39999999999999997, 0.015404292749992875),
+         (0.39999999999999997, 0.012544523821225752)],
+        "right",
+    ),
+    73535: (
+        "datasheet", [2, 3, 0, 3, 0],
+        [1378.0814278531072, 346.8501692699841, 0.0, -0.013680683695479496,
+         -52.90034721638488],
+        [(-0.25, 0.017249700127197582), (0.25, 0.0011241250640158464)],
+        "right",
+    ),
+    54712: (
+        "paper", [2, 0, 3, 2, 1, 3, 4, 3, 1],
+        [0.0, 0.0, 0.0, 1261.2942440356364, 3.106019362359102, 267.61329083979126,
+         -31.685263031549077, -0.059139195518329586, 0.0],
+        [(-0.44999999999999996, 0.00367037311123072),
+         (0.44999999999999996, 0.007422517490051077)],
+        "both",
+    ),
+}  # fmt: skip
+
+HEIGHT_AGREEMENT = 1e-7
+"""m: the exact solution's heights against the QP's on L/200 elements (module docstring)."""
+
+FORCE_AGREEMENT = 5e-3
+"""Relative: the largest contact force against the QP's nodal forces around it."""
+
+
+def _case(index: int):
+    preset, segments, volts, masses, clamp = CASES[index]
+    robot = load_robot(preset)
+    robot = robot if segments is None else robot.with_segments(segments)
+    return robot, dict(voltages=volts, masses=masses, clamp=clamp, g=0.0)
+
+
+@pytest.mark.parametrize("index", sorted(CASES))
+def test_clamped_zero_gravity_case_certifies_and_matches_the_qp(index):
+    robot, kw = _case(index)
+    eq = solve(robot, kw["voltages"], masses=kw["masses"], clamp=kw["clamp"], g=kw["g"])
+    assert eq.success
+    assert eq.certificate.min_height_m >= -1e-12
+    assert all(c.force >= 0.0 for c in eq.contacts)
+    assert max(eq.force_balance_error, eq.moment_balance_error) <= 1e-9
+    pr = setup(robot, kw["voltages"], None, kw["masses"], kw["clamp"], kw["g"], False)
+    h = pr.tol.length / 200
+    qp = solve_qp(pr.tab, pr.clamp_left, pr.clamp_right, h)
+    assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= HEIGHT_AGREEMENT
+    main = max((c for c in eq.contacts if c.kind == "point"), key=lambda c: c.force)
+    near = np.abs(qp.nodes - main.x_start) <= 2 * h
+    assert qp.force[near].sum() == pytest.approx(main.force, rel=FORCE_AGREEMENT)
