@@ -98,3 +98,36 @@ def test_clamped_zero_gravity_case_certifies_and_matches_the_qp(index):
     main = max((c for c in eq.contacts if c.kind == "point"), key=lambda c: c.force)
     near = np.abs(qp.nodes - main.x_start) <= 2 * h
     assert qp.force[near].sum() == pytest.approx(main.force, rel=FORCE_AGREEMENT)
+
+
+CLAMPED_BOTH_8008 = (
+    [126.05831325849451, 0.0, 30.125028384666848, -45.37733296403054, -0.04638117771092274]
+)
+"""Stress #8008 at seed 0: the paper robot clamped both ends, with gravity."""
+
+
+def test_clamped_both_8008_certifies_and_the_fine_qp_converges_to_it():
+    """The paper robot clamped at both ends lies nearly flat (lifted 57 um at most); its
+    flat over the junction at x = -50 mm ran 0.5 mm past it and pulled there, and
+    neither repair of the short side (dropped, or a touch point at the flat's end) let
+    Newton converge (NoEquilibriumError, 48 topologies). _repair.seated_beside's touch
+    point beside the junction certifies: a touch point 16 um left of it, the flat 7.6 mm
+    right. Independently, the QP's heights converge to the exact ones with the mesh:
+    measured 1.2e-8 m on L/200 elements, 7.3e-10 on L/800, 1.3e-10 on L/3200 (against
+    dips of 1e-6 to 2e-5 m in the search's failed tries); 1e-8 m on L/800 is allowed,
+    14 x the measured. The touch point must be there: one of the search's tries, a chain
+    of touch points with none there, passed 0.9 um below the ground at x = -50.7 mm;
+    and the QP carries force near it (within 1 mm: measured 1.4e-4 N against
+    the exact 1.6e-4 N on L/200; more than half is required)."""
+    robot = load_robot("paper")
+    eq = solve(robot, CLAMPED_BOTH_8008, clamp="both")
+    assert eq.success
+    assert eq.certificate.min_height_m >= -1e-12
+    points = [c for c in eq.contacts if c.kind == "point"]
+    assert len(points) == 1 and abs(points[0].x_start + 0.05) < 1e-3
+    pr = setup(robot, CLAMPED_BOTH_8008, None, (), "both", None, False)
+    qp = solve_qp(pr.tab, True, True, pr.tol.length / 800)
+    assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 1e-8
+    coarse = solve_qp(pr.tab, True, True, pr.tol.length / 200)
+    near = np.abs(coarse.nodes - points[0].x_start) <= 1e-3
+    assert coarse.force[near].sum() > 0.5 * points[0].force

@@ -6,7 +6,8 @@ them depth first.
 
 Why this module is long: each repair is one violation's or one failure's rule, with
 the stress cases that chose it beside it (2026-12-24: :func:`midway_point`, the
-clamped strips without gravity, five of issue #10's failures); the search reads them
+clamped strips without gravity, five of issue #10's failures; :func:`seated_beside`,
+a sixth); the search reads them
 as one table (``_REPAIRS``), and apart, a rule's cases would lie away from the rules
 it is tried beside.
 """
@@ -214,12 +215,34 @@ def _junction(feats, x, tab, tol):
             dropped = [g for g, ok in ((flat_l, left_ok), (flat_r, right_ok)) if ok]
             kept = [flat_l if left_ok else end_l, flat_r if right_ok else end_r]
             out = first
-            for new in (dropped or [end_l, end_r], kept):
+            for new in (*seated_beside(f, x, (left_ok, right_ok), (flat_l, flat_r), tol),
+                        dropped or [end_l, end_r], kept):
                 cand = feats[:i] + new + feats[i + 1 :]
                 if cand not in out:
                     out.append(cand)
             return out
     return first
+
+
+def seated_beside(f: Feature, x: float, ok: tuple, flats: tuple, tol) -> list:
+    """A flat ``f`` over the junction at ``x`` with exactly one side too short to keep
+    (``ok``): that side as a touch point seated just beside the junction
+    (``tol.across_junction`` off it, where the lifted piece beyond comes down onto the
+    bump), the other side's flat from ``flats``; [] otherwise. Tried before the short
+    side dropped or kept at the flat's end: from those, Newton does not converge on a
+    strip clamped both ends whose flat ran 0.5 mm past a junction (stress #8008 at
+    seed 0: the exact touch point lies 16 um left of the junction, the flat 7.6 mm
+    right of it; Newton from this start converges in 10 iterations)."""
+    left_ok, right_ok = ok
+    if left_ok == right_ok:
+        return []
+    if not left_ok and f.a < x - tol.across_junction:
+        p = x - tol.across_junction
+        return [[Feature(POINT, p, p), flats[1]]]
+    if not right_ok and x + tol.across_junction < f.b:
+        p = x + tol.across_junction
+        return [[flats[0], Feature(POINT, p, p)]]
+    return []
 
 
 def _flat_end(feats, x, tab, tol):
