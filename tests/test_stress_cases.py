@@ -131,3 +131,40 @@ def test_clamped_both_8008_certifies_and_the_fine_qp_converges_to_it():
     coarse = solve_qp(pr.tab, True, True, pr.tol.length / 200)
     near = np.abs(coarse.nodes - points[0].x_start) <= 1e-3
     assert coarse.force[near].sum() > 0.5 * points[0].force
+
+
+CLAMPED_BOTH_96173 = (
+    [1, 4, 3, 1, 4, 3, 0, 2, 2],
+    [0.0, 164.50562284368718, 10.85767845376661, 0.0, -0.03030836176074861,
+     -0.11012967748228458, 13.116268739885111, 0.19582083145408513, 388.9813510407472],
+    [(-0.04967959048312709, 0.019836209575851874), (-0.1925506999773855, 0.006175233934504656),
+     (0.09982377136265674, 0.004004517988197724)],
+)  # fmt: skip
+"""Stress #96173 at seed 0: the datasheet robot, 9 actuators, clamped both ends."""
+
+
+def test_clamped_both_96173_certifies_and_the_fine_qp_agrees():
+    """19.8 g sit 0.32 mm right of a junction (x = -50 mm) whose sub-volt bump would
+    reach 0.74 mm left of it: started there, Newton did not converge and the search
+    spent 132 topologies (NoEquilibriumError). _repair.pinned_reach cuts the free side
+    back to the pinned one: certified, the bump from 0.16 mm left of the junction to
+    1.6 um beyond the payload. Independently, the QP on L/800 elements (1.1 mm) agrees
+    with the exact heights to 6.0e-9 m (measured; 1.3e-7 on L/200, where the bumps and
+    the payload fall inside one element); 3e-8 m is allowed, 1.2e-4 of the lift of
+    0.24 mm. The two touch points' forces agree with the QP's nodal forces within two
+    L/200 elements of them to 1.2 % and 0.06 % (measured); 3 % is allowed."""
+    segments, volts, masses = CLAMPED_BOTH_96173
+    robot = load_robot("datasheet").with_segments(segments)
+    eq = solve(robot, volts, masses=masses, clamp="both")
+    assert eq.success
+    assert eq.certificate.min_height_m >= -1e-12
+    pr = setup(robot, volts, None, masses, "both", None, False)
+    qp = solve_qp(pr.tab, True, True, pr.tol.length / 800)
+    assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 3e-8
+    h = pr.tol.length / 200
+    coarse = solve_qp(pr.tab, True, True, h)
+    points = [c for c in eq.contacts if c.kind == "point"]
+    assert len(points) == 2
+    for c in points:
+        near = np.abs(coarse.nodes - c.x_start) <= 2 * h
+        assert coarse.force[near].sum() == pytest.approx(c.force, rel=0.03)

@@ -7,7 +7,7 @@ them depth first.
 Why this module is long: each repair is one violation's or one failure's rule, with
 the stress cases that chose it beside it (2026-12-24: :func:`midway_point`, the
 clamped strips without gravity, five of issue #10's failures; :func:`seated_beside`,
-a sixth); the search reads them
+a sixth; :func:`pinned_reach`, a seventh); the search reads them
 as one table (``_REPAIRS``), and apart, a rule's cases would lie away from the rules
 it is tried beside.
 """
@@ -200,6 +200,10 @@ def _junction(feats, x, tab, tol):
     first = [every] if every is not None else []
     for i, f in enumerate(feats):
         if f.kind == FLAT and f.a < x < f.b:
+            pinned = pinned_reach(tab, x)
+            if pinned is not None and f.a < x - pinned[0] and x + pinned[1] < f.b:
+                cut = [Feature(FLAT, f.a, x - pinned[0]), Feature(FLAT, x + pinned[1], f.b)]
+                first.insert(0, feats[:i] + cut + feats[i + 1 :])
             # the bump's exact reach either side (where the sections agree), capped
             # so each side keeps a tenth of the flat
             share = BUMP_FLAT_SHARE * (f.b - f.a)
@@ -428,6 +432,27 @@ PAYLOAD_EDGE_SHARE = 0.01
 """A payload inside a junction bump's reach pins the bump's edge just outside it
 (:func:`bump_reach`): the edge starts this share of the way from the payload to
 where it would be without it."""
+
+
+def pinned_reach(tab: PieceTable, x: float) -> tuple[float, float] | None:
+    """:func:`bump_reach` where a payload pins one side of the junction's bump and not
+    the other, with the free side cut back to the pinned side's reach; None otherwise.
+
+    Pinned, the bump is shorter on both sides: stress #96173 at seed 0 (clamped both
+    ends, 19.8 g 0.32 mm right of a junction whose bump would reach 0.74 mm left and
+    0.34 mm right): the exact bump runs from 0.16 mm left of the junction to 1.6 um
+    beyond the payload, and Newton started at the unpinned 0.74 mm does not converge,
+    the search then spending its budget (132 topologies, NoEquilibriumError); started
+    at 0.32 mm it converges in 8 iterations. Tried first by the junction's repair, where
+    it applies (a flat over a junction with one side of its bump pinned)."""
+    free = bump_edges(tab, x)
+    reach = bump_reach(tab, x)
+    pinned = [r < e for r, e in zip(reach, free, strict=True)]
+    if pinned[0] == pinned[1]:
+        return None
+    if pinned[1]:
+        return min(reach[0], reach[1]), reach[1]
+    return reach[0], min(reach[0], reach[1])
 
 
 def bump_reach(tab: PieceTable, x: float) -> tuple[float, float]:
