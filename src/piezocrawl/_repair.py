@@ -3,6 +3,13 @@
 Private module. :func:`repairs` maps a :class:`~piezocrawl._topology.Violation`
 to candidate topologies, the likeliest first; :mod:`piezocrawl._search` tries
 them depth first.
+
+Why this module is long: each repair is one violation's or one failure's rule, with
+the stress cases that chose it beside it (2026-12-24: :func:`midway_point`, the
+clamped strips without gravity, five of issue #10's failures; :func:`seated_beside`,
+a sixth; :func:`pinned_reach`, a seventh); the search reads them
+as one table (``_REPAIRS``), and apart, a rule's cases would lie away from the rules
+it is tried beside.
 """
 
 from __future__ import annotations
@@ -114,11 +121,13 @@ def _below(feats, x, tab, tol):
         ):
             return _below_near_point(feats, i, x, tab, tol)
     first = with_feature(feats, POINT, x)
+    midway = midway_point(feats, x, tab)
+    last = [] if midway is None else [midway]
     across = across_overhang_junction(tab, feats, tol)
     if across is not None:
         # tried second: the outermost touch point cannot stay where the overhang
         # beside it curls into the ground
-        return [first, with_feature(across, POINT, x)]
+        return [first, with_feature(across, POINT, x), *last]
     if any(f.kind == CLAMPED for f in feats) and all(f.kind in END_KINDS for f in feats):
         # the first touch point of a clamped strip: its moment-continuity residual
         # can be stationary at the deepest penetration (a strip clamped flat and
@@ -127,7 +136,30 @@ def _below(feats, x, tab, tol):
         # roots of the one-point residual, found by a scan, start it at the answer
         roots = single_contact_roots(tab, feats, x, tol)
         return [with_feature(feats, POINT, r) for r in roots] + [first]
-    return [first]
+    return [first, *last]
+
+
+def midway_point(feats: list[Feature], x: float, tab: PieceTable) -> list[Feature] | None:
+    """Without gravity (so clamped: an unclamped strip rests), a penetration at ``x``
+    repaired by a new touch point midway between ``x`` and the nearest touch point;
+    None with gravity or without a touch point. Tried last: a last resort.
+
+    Without gravity nothing but the contacts and the clamps loads the strip, and where
+    a touch point holds a straight or nearly straight stretch (kappa0 zero or
+    sub-volt), the strip beyond it runs straight to a junction and dips a few tenths of
+    a micrometre just past it, where the next piece curls up (stress #24191, #30294,
+    #30408, #73535 at seed 0, clamped right), or dips inside a straight piece next to
+    a clamp (#54712, clamped both). A touch point at the dip, or across the junction,
+    makes Newton run the two points together (StepRejected, ContactsCollide) or not
+    converge; the exact second contact lies tens of mm from the dip, and Newton
+    started midway converges in 4-8 iterations (0.01-0.1 mm from where it started)."""
+    if tab.g != 0.0:
+        return None
+    points = [f.a for f in feats if f.kind == POINT]
+    if not points:
+        return None
+    near = min(points, key=lambda p: abs(p - x))
+    return with_feature(feats, POINT, 0.5 * (x + near))
 
 
 def _below_near_point(feats, i: int, x: float, tab, tol):
@@ -168,6 +200,10 @@ def _junction(feats, x, tab, tol):
     first = [every] if every is not None else []
     for i, f in enumerate(feats):
         if f.kind == FLAT and f.a < x < f.b:
+            pinned = pinned_reach(tab, x)
+            if pinned is not None and f.a < x - pinned[0] and x + pinned[1] < f.b:
+                cut = [Feature(FLAT, f.a, x - pinned[0]), Feature(FLAT, x + pinned[1], f.b)]
+                first.insert(0, feats[:i] + cut + feats[i + 1 :])
             # the bump's exact reach either side (where the sections agree), capped
             # so each side keeps a tenth of the flat
             share = BUMP_FLAT_SHARE * (f.b - f.a)
@@ -183,12 +219,34 @@ def _junction(feats, x, tab, tol):
             dropped = [g for g, ok in ((flat_l, left_ok), (flat_r, right_ok)) if ok]
             kept = [flat_l if left_ok else end_l, flat_r if right_ok else end_r]
             out = first
-            for new in (dropped or [end_l, end_r], kept):
+            for new in (*seated_beside(f, x, (left_ok, right_ok), (flat_l, flat_r), tol),
+                        dropped or [end_l, end_r], kept):
                 cand = feats[:i] + new + feats[i + 1 :]
                 if cand not in out:
                     out.append(cand)
             return out
     return first
+
+
+def seated_beside(f: Feature, x: float, ok: tuple, flats: tuple, tol) -> list:
+    """A flat ``f`` over the junction at ``x`` with exactly one side too short to keep
+    (``ok``): that side as a touch point seated just beside the junction
+    (``tol.across_junction`` off it, where the lifted piece beyond comes down onto the
+    bump), the other side's flat from ``flats``; [] otherwise. Tried before the short
+    side dropped or kept at the flat's end: from those, Newton does not converge on a
+    strip clamped both ends whose flat ran 0.5 mm past a junction (stress #8008 at
+    seed 0: the exact touch point lies 16 um left of the junction, the flat 7.6 mm
+    right of it; Newton from this start converges in 10 iterations)."""
+    left_ok, right_ok = ok
+    if left_ok == right_ok:
+        return []
+    if not left_ok and f.a < x - tol.across_junction:
+        p = x - tol.across_junction
+        return [[Feature(POINT, p, p), flats[1]]]
+    if not right_ok and x + tol.across_junction < f.b:
+        p = x + tol.across_junction
+        return [[flats[0], Feature(POINT, p, p)]]
+    return []
 
 
 def _flat_end(feats, x, tab, tol):
@@ -374,6 +432,27 @@ PAYLOAD_EDGE_SHARE = 0.01
 """A payload inside a junction bump's reach pins the bump's edge just outside it
 (:func:`bump_reach`): the edge starts this share of the way from the payload to
 where it would be without it."""
+
+
+def pinned_reach(tab: PieceTable, x: float) -> tuple[float, float] | None:
+    """:func:`bump_reach` where a payload pins one side of the junction's bump and not
+    the other, with the free side cut back to the pinned side's reach; None otherwise.
+
+    Pinned, the bump is shorter on both sides: stress #96173 at seed 0 (clamped both
+    ends, 19.8 g 0.32 mm right of a junction whose bump would reach 0.74 mm left and
+    0.34 mm right): the exact bump runs from 0.16 mm left of the junction to 1.6 um
+    beyond the payload, and Newton started at the unpinned 0.74 mm does not converge,
+    the search then spending its budget (132 topologies, NoEquilibriumError); started
+    at 0.32 mm it converges in 8 iterations. Tried first by the junction's repair, where
+    it applies (a flat over a junction with one side of its bump pinned)."""
+    free = bump_edges(tab, x)
+    reach = bump_reach(tab, x)
+    pinned = [r < e for r, e in zip(reach, free, strict=True)]
+    if pinned[0] == pinned[1]:
+        return None
+    if pinned[1]:
+        return min(reach[0], reach[1]), reach[1]
+    return reach[0], min(reach[0], reach[1])
 
 
 def bump_reach(tab: PieceTable, x: float) -> tuple[float, float]:
