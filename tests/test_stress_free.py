@@ -1,0 +1,99 @@
+"""Issue #10's unclamped stress failures, certified, against the fine discretised QP.
+
+Five configurations of ``bench/stress_solve.py --n 100000`` (seed 0, no clamp, the
+robots' gravity) raised NoEquilibriumError on b6799c8: the topology search never
+reached their contact layout. Each has a bump over a junction that the repairs could
+not place: a payload inside the bump narrows it (#24349, #26302, #42206: now
+:func:`piezocrawl._repair.pinned_reach`, the free side no wider than the pinned one),
+or the strip touches once just across a junction from a flat region (#42652, #93956:
+now :func:`piezocrawl._repair.seated_beside`). The clamped failures of the same run are
+tests/test_stress_cases.py's.
+
+Each answer is compared with the discretised QP (:func:`piezocrawl._qp.solve_qp`) on
+a mesh of L/1600 (0.31-0.5 mm elements), solved apart from the exact search: its
+nodal ground forces must sit on the exact contacts and split between them as the
+exact forces do, and its highest point must match. Tolerances, with h the element
+size and W the robot's weight:
+
+* every QP node carrying a force lies within 2 h of an exact contact (the QP's
+  contact edges are resolved to a node, and a concentrated edge force spreads over
+  the two nodes beside it); the force outside those windows is below 1e-4 W;
+* each exact contact carrying more than 1 % of W gets its force from the nodes
+  nearest it to within 3 % of W: where two contacts are a few mm apart (#93956's
+  touch point 3 mm from a flat's edge with a 20 g payload between), a node's share
+  can move across by about h / gap of the local force (0.5 / 3 x 0.12 N = 0.02 N,
+  3 % of W); observed 0.003-1.1 %;
+* the highest point within 2e-3 of the exact one (the QP's heights converge with the
+  mesh; observed 1e-6 to 7e-4 at L/1600).
+
+(Written by the helper that diagnosed these cases, whose own last resort was not
+merged: the repairs above certify them earlier and more cheaply.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from piezocrawl import load_robot, solve
+from piezocrawl._problem import setup
+from piezocrawl._qp import solve_qp
+
+# (preset, segments, voltages, masses): bench/stress_solve.py --only INDEX, seed 0
+CASES = {
+    24349: ("paper", None,
+            [0.0, 0.0, 466.32882779102954, 1.7119435754719792, 0.0],
+            [(0.15078656411385177, 0.01196752601344961),
+             (0.084379482814197, 0.014821309784900635)]),
+    26302: ("paper", [1, 2, 3, 4, 2, 3, 0, 4],
+            [124.18366387392933, 0.018372258455483754, 70.4866498128936, -0.010602494564380584,
+             1.2844467644321753, -0.02394167197918466, 0.016601953480548992, 3.5403714776830406],
+            [(0.0996836370829765, 0.013479696107192296),
+             (0.39999999999999997, 0.0005289992606149042),
+             (0.39999999999999997, 0.008664738618445654)]),
+    42206: ("datasheet", [4, 2, 4, 0, 4, 0],
+            [39.286041702436734, 1429.7558437082264, 157.10990888473978, 1.0287212247740993,
+             0.0, 0.0],
+            [(0.1000297180572321, 0.01185334455657761), (0.2657325513198702, 0.0026362308710769678),
+             (-0.15730297059806053, 0.009708228860986117)]),
+    42652: ("paper", [4, 1, 0, 1, 2, 2],
+            [-16.784836010872525, 0.0, 123.2720700096555, 0.24047456556822708, 0.0,
+             21.54787754550106],
+            [(-0.3, 0.01830637708914517), (0.3, 0.014394903178730638)]),
+    93956: ("paper", [3, 0, 3, 4, 0, 4, 1, 3],
+            [127.3217601552428, 60.19778686554686, 212.0827464686643, 40.66683414851444, 0.0,
+             0.21823019831120194, 215.30968770889172, 229.46952895896044],
+            [(0.0019482185414741449, 0.019814662800411866),
+             (0.178592699011554, 0.006238802448021126),
+             (0.39999999999999997, 0.00975542452416486)]),
+}  # fmt: skip
+
+
+def _robot(preset, segments):
+    robot = load_robot(preset)
+    return robot if segments is None else robot.with_segments(segments)
+
+
+@pytest.mark.parametrize("index", sorted(CASES))
+def test_stress_case_certifies_and_agrees_with_the_fine_qp(index):
+    preset, segments, volts, masses = CASES[index]
+    robot = _robot(preset, segments)
+    eq = solve(robot, volts, masses=masses)  # raises NoEquilibriumError if not certified
+    assert eq.success and eq.certificate is not None
+    prob = setup(robot, volts, None, masses, None, None, False)
+    h = prob.tol.length / 1600
+    qp = solve_qp(prob.tab, False, False, h)
+    nodes, force = qp.nodes, qp.force
+    weight = float(force.sum())
+    # every node's distance to the nearest exact contact, and which contact that is
+    dist = np.full(nodes.size, np.inf)
+    owner = np.full(nodes.size, -1)
+    for k, c in enumerate(eq.contacts):
+        d = np.maximum(np.maximum(c.x_start - nodes, nodes - c.x_end), 0.0)
+        closer = d < dist
+        dist[closer], owner[closer] = d[closer], k
+    assert force[dist > 2 * h].sum() < 1e-4 * weight
+    for k, c in enumerate(eq.contacts):
+        if c.force > 0.01 * weight:
+            assert abs(force[owner == k].sum() - c.force) < 0.03 * weight, (k, c)
+    assert abs(float(qp.y.max()) / eq.max_height - 1.0) < 2e-3
