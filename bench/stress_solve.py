@@ -23,10 +23,11 @@ balance errors (recomputed by the result from its forces) <= BALANCE_LIMIT. An
 exception other than NoEquilibriumError is a defect: counted as an error, with its
 case, and the run goes on. The summary counts the time by cause (zero gravity,
 clamps, masses, sub-volt voltages, 8-9 actuators: :func:`by_cause`). ``--dump FILE``
-writes index, ms, topologies, Newton iterations per case (-1: not certified, -2:
-error); ``--indices FILE`` re-runs a list of cases. Times
-are process CPU time of ``solve`` alone, per solve. Chunks of CHUNK configurations
-go to the worker processes (2 by default: the machines have 2 cores).
+writes index, ms, topologies, Newton iterations (-1: not certified, -2: error) and
+the ms of garbage collection inside the solve per case; ``--indices FILE`` re-runs a
+list of cases. Times are process CPU time of ``solve`` alone, per solve. Chunks of
+CHUNK configurations go to the worker processes (2 by default: the machines have 2
+cores).
 
 What to run for the issue's figure: ``--n 100000``. Measured (2 busy cores): 10^4
 configurations in 85 s wall with main's compiled Newton merged in, 454 s on this
@@ -68,6 +69,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -93,8 +95,15 @@ CHUNK = 200
 WORST = 8
 """How many of the slowest cases are printed to reproduce."""
 
+ROBOTS_KEPT = 64
+"""Robots (preset, segment list) kept between configurations. Unbounded (as before
+2026-12-24), a worker kept every robot it drew (about 30 objects each, 17,000 by
+#80747 of a 10^5 run), and a full garbage collection, which scans every object,
+took 0.6 s instead of 0.1 s: the 683, 344 and 240 ms of #80747, #33039 and #18378
+(3.3-4.9, 1.4-2.3 and ~3 ms alone) were such collections falling inside a solve."""
 
-@functools.cache
+
+@functools.lru_cache(maxsize=ROBOTS_KEPT)
 def _robot(preset: str, segments: tuple | None):
     base = load_robot(preset)
     return base if segments is None else base.with_segments(list(segments))
@@ -171,15 +180,45 @@ def violations(eq) -> list[str]:
     return out
 
 
-_FIRST_CALL: list[float] = []  # CPU seconds of this process's untimed first solve
+_FIRST_CALL: list[tuple] = []  # this process's warm-up: (s, ms, ms), first_call()
+_GC = [0.0, 0, 0.0, 0.0]  # CPU s in collections, full ones, the longest full one (s), start
 
 
-def first_call() -> float:
-    """CPU seconds of two untimed solves (the paper robot; a sub-volt strip that needs
-    the least-squares fallback) that load the compiled kernels (numba's disk cache, or
-    the compile when it is cold), done once per process, so that the load is not
-    counted as the time of the chunk's first configuration (it was: 0.34 s with a warm
-    cache, 24 s cold, in the max)."""
+def _gc_timer(phase: str, info: dict) -> None:
+    # gc.callbacks: the CPU time of every collection, full (generation 2) ones counted
+    if phase == "start":
+        _GC[3] = time.process_time()
+        return
+    dt = time.process_time() - _GC[3]
+    _GC[0] += dt
+    if info["generation"] == 2:
+        _GC[1] += 1
+        _GC[2] = max(_GC[2], dt)
+
+
+def _full_collection_ms() -> float:
+    t0 = time.process_time()
+    gc.collect()
+    return (time.process_time() - t0) * 1e3
+
+
+def first_call(freeze: bool = True) -> tuple:
+    """The warm-up of a process, once, untimed: (CPU seconds of its two solves, ms of a
+    full garbage collection after them, ms of one after ``gc.freeze()`` if ``freeze``).
+
+    The two solves (the paper robot; a sub-volt strip that needs the least-squares
+    fallback) load the compiled kernels (numba's disk cache, or the compile when it is
+    cold), so that the load is not counted as the time of the chunk's first
+    configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max). They load
+    every path the stress set takes: over 32,000 solves of seed 0 after them (a worker's
+    share of chunks up to #80747) no compiled kernel gained a signature and no module
+    was imported (2026-12-24, numba 0.68, checked per solve).
+
+    A full collection scans every object of the process, some 170,000 once numba, scipy
+    and the kernels are loaded: 0.1 s, counted as the time of whichever solve it falls
+    in. ``gc.freeze()`` moves them out of the collector's scans (what a long-running
+    service may do after its warm-up too); the collections inside timed solves are
+    reported apart (:func:`run_chunk`), so none is hidden."""
     if not _FIRST_CALL:
         t0 = time.process_time()
         solve(_robot("paper", None), [150.0, 0.0, -30.0, 0.0, 150.0])
@@ -187,31 +226,41 @@ def first_call() -> float:
         # kernels of its own: with numba's cache cold (a new checkout) their compile
         # was counted as the 2.5 s of configuration #2 at seed 0
         solve(_robot("datasheet", (1, 3, 4)), [-0.137026796868, -0.0257922000811, -0.20429684671])
-        _FIRST_CALL.append(time.process_time() - t0)
+        seconds = time.process_time() - t0
+        full = _full_collection_ms()
+        if freeze:
+            gc.freeze()
+        _FIRST_CALL.append((seconds, full, _full_collection_ms() if freeze else full))
+        gc.callbacks.append(_gc_timer)
     return _FIRST_CALL[0]
 
 
-def run_chunk(seed: int, start: int, stop: int, small: bool) -> list[tuple]:
-    """(index, seconds, topologies, newton iterations, failure or '', violations) per
+def run_chunk(seed: int, start: int, stop: int, small: bool, freeze: bool = True) -> list[tuple]:
+    """(index, seconds, topologies, newton iterations, failure or '', violations,
+    seconds of garbage collection inside the solve, full collections inside it) per
     configuration of one chunk, after :func:`first_call`."""
-    first_call()
+    first_call(freeze)
     rows = []
     for i in range(start, stop):
         cfg = configuration(seed, i, small)
         robot = _robot(cfg["preset"], cfg["segments"])
+        gc0, full0 = _GC[0], _GC[1]
         t0 = time.process_time()
         try:
             eq = solve(robot, cfg["voltages"], masses=cfg["masses"], clamp=cfg["clamp"], g=cfg["g"])
         except NoEquilibriumError as exc:
-            rows.append((i, time.process_time() - t0, -1, -1, str(exc)[:160], []))
+            dt = time.process_time() - t0
+            rows.append((i, dt, -1, -1, str(exc)[:160], [], _GC[0] - gc0, _GC[1] - full0))
             continue
         except Exception as exc:  # a defect, not a failure to certify: count it apart
-            rows.append((i, time.process_time() - t0, -2, -2, f"ERROR {exc!r}"[:160], []))
+            dt = time.process_time() - t0
+            rows.append((i, dt, -2, -2, f"ERROR {exc!r}"[:160], [], _GC[0] - gc0, _GC[1] - full0))
             continue
         dt = time.process_time() - t0
+        collected = (_GC[0] - gc0, _GC[1] - full0)
         # a certified limit case (piezocrawl._limit) is a success; it is counted apart
         limit = "limit" if "limit case:" in eq.message else ""
-        rows.append((i, dt, eq.topologies_tried, eq.iterations, limit, violations(eq)))
+        rows.append((i, dt, eq.topologies_tried, eq.iterations, limit, violations(eq), *collected))
     return rows
 
 
@@ -263,12 +312,15 @@ def main() -> None:
     parser.add_argument("--small", action="store_true")
     parser.add_argument("--only", type=int, default=None, help="re-run one configuration")
     parser.add_argument("--indices", default=None, help="a file of indices to run alone")
-    parser.add_argument("--dump", default=None, help="write index,ms,topologies,newton")
+    parser.add_argument("--dump", default=None, help="write index,ms,topologies,newton,gc ms")
+    parser.add_argument("--no-freeze", action="store_true",
+                        help="leave the warm-up's objects in the collector's scans")
     args = parser.parse_args()
+    freeze = not args.no_freeze
     if args.only is not None:
         cfg = configuration(args.seed, args.only, args.small)
         print(reproduce_line(cfg))
-        print(run_chunk(args.seed, args.only, args.only + 1, args.small))
+        print(run_chunk(args.seed, args.only, args.only + 1, args.small, freeze))
         return
     bounds = [(a, min(a + CHUNK, args.n)) for a in range(0, args.n, CHUNK)]
     if args.indices:
@@ -277,18 +329,22 @@ def main() -> None:
     rows: list[tuple] = []
     if args.workers <= 1:
         for a, b in bounds:
-            rows += run_chunk(args.seed, a, b, args.small)
-        firsts = [first_call()]
+            rows += run_chunk(args.seed, a, b, args.small, freeze)
+        firsts = [first_call(freeze)]
     else:
         with ProcessPoolExecutor(args.workers) as pool:
-            futures = [pool.submit(run_chunk, args.seed, a, b, args.small) for a, b in bounds]
+            futures = [
+                pool.submit(run_chunk, args.seed, a, b, args.small, freeze) for a, b in bounds
+            ]
             for f in futures:
                 rows += f.result()
-            firsts = [pool.submit(first_call).result() for _ in range(args.workers)]
+            firsts = [pool.submit(first_call, freeze).result() for _ in range(args.workers)]
     wall = time.perf_counter() - t0
     if args.dump:
         with open(args.dump, "w") as out:
-            out.writelines(f"{r[0]},{r[1] * 1e3:.3f},{r[2]},{r[3]}\n" for r in rows)
+            out.writelines(
+                f"{r[0]},{r[1] * 1e3:.3f},{r[2]},{r[3]},{r[6] * 1e3:.3f}\n" for r in rows
+            )
     failed = [r for r in rows if r[4] and r[2] == -1]
     errors = [r for r in rows if r[2] == -2]
     broken = [r for r in rows if r[5]]
@@ -298,7 +354,19 @@ def main() -> None:
         f"{len(rows)} configurations ({'--small' if args.small else 'mixed'}, seed "
         f"{args.seed}) in {wall:.1f} s wall on {args.workers} worker(s)"
     )
-    print(f"first call per process (kernels loaded, untimed above), s: {max(firsts):.3g}")
+    print(
+        f"first call per process (kernels loaded, untimed above), s: "
+        f"{max(f[0] for f in firsts):.3g}; a full garbage collection after it "
+        f"{max(f[1] for f in firsts):.3g} ms, "
+        + (f"{max(f[2] for f in firsts):.3g} ms after gc.freeze()" if freeze else "not frozen")
+    )
+    in_solves = [r for r in rows if r[7]]
+    print(
+        f"garbage collection inside the timed solves: {sum(r[6] for r in rows) * 1e3:.3g} ms "
+        f"in all; {sum(r[7] for r in rows)} full collections, in {len(in_solves)} solves, "
+        f"the longest such solve's collections "
+        f"{max((r[6] for r in in_solves), default=0.0) * 1e3:.3g} ms"
+    )
     print(f"failures (NoEquilibriumError): {len(failed)}")
     print(f"errors (any other exception, a defect): {len(errors)}")
     print(f"certificate violations among the solved: {len(broken)}")
@@ -324,7 +392,8 @@ def main() -> None:
     print(f"slowest {WORST} (ms, topologies):")
     for r in sorted(rows, key=lambda r: -r[1])[:WORST]:
         line = reproduce_line(configuration(args.seed, r[0], args.small))
-        print(f"  #{r[0]}: {r[1] * 1e3:.1f} ms, {r[2]} topologies\n    {line}")
+        print(f"  #{r[0]}: {r[1] * 1e3:.1f} ms ({r[6] * 1e3:.2g} ms of it garbage collection), "
+              f"{r[2]} topologies\n    {line}")
 
 
 if __name__ == "__main__":
