@@ -212,7 +212,7 @@ def first_call(freeze: bool = True) -> tuple:
     configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max). They load
     every path the stress set takes: over 32,000 solves of seed 0 after them (a worker's
     share of chunks up to #80747) no compiled kernel gained a signature and no module
-    was imported (2026-12-24, numba 0.68, checked per solve).
+    was imported (2026-12-24, numba 0.68, checked per solve); 0.45-0.55 s, 40 s cold.
 
     A full collection scans every object of the process, some 170,000 once numba, scipy
     and the kernels are loaded: 0.1 s, counted as the time of whichever solve it falls
