@@ -29,10 +29,7 @@ list of cases. Times are process CPU time of ``solve`` alone, per solve. Chunks 
 CHUNK configurations go to the worker processes (2 by default: the machines have 2
 cores).
 
-What to run for the issue's figure: ``--n 100000``. Measured (2 busy cores): 10^4
-configurations in 85 s wall with main's compiled Newton merged in, 454 s on this
-branch's Python Newton; so 10^5 is about 15 min compiled.
-
+What to run for the issue's figure: ``--n 100000`` (781 s wall, 2 cores at load 4-6).
 Measured, ``--n 2000 --seed 0`` (2 busy cores), CPU ms per solve p50 / p90 / p99 /
 max, topologies p99 / max, failures: main at 5bb511c 2.26 / 7.32 / 49.6 / 24455 (the
 kernels' load in each chunk's first case; 433 ms the slowest solve), 18 / 105, 1;
@@ -96,17 +93,25 @@ WORST = 8
 """How many of the slowest cases are printed to reproduce."""
 
 ROBOTS_KEPT = 64
-"""Robots (preset, segment list) kept between configurations. Unbounded (as before
-2026-12-24), a worker kept every robot it drew (about 30 objects each, 17,000 by
-#80747 of a 10^5 run), and a full garbage collection, which scans every object,
-took 0.6 s instead of 0.1 s: the 683, 344 and 240 ms of #80747, #33039 and #18378
-(3.3-4.9, 1.4-2.3 and ~3 ms alone) were such collections falling inside a solve."""
+"""Robots kept between configurations. Unbounded (before 2026-12-24), a worker kept
+all (17,000 by #80747 of a 10^5 run): a full collection took 0.6 s instead of 0.1, and
+the 683, 552, 344, 240 ms of #80747, #42652, #33039, #18378 were such collections."""
 
 
 @functools.lru_cache(maxsize=ROBOTS_KEPT)
 def _robot(preset: str, segments: tuple | None):
     base = load_robot(preset)
     return base if segments is None else base.with_segments(list(segments))
+
+
+@functools.cache
+def _ratings(preset: str, segments: tuple | None) -> tuple:
+    # (voltage minima, maxima, length), kept (the summary redraws every configuration):
+    # tuples of floats, which the collector does not track
+    robot = _robot(preset, segments)
+    types = [robot.actuator_type(k) for k in range(robot.n_actuators)]
+    return (tuple(t.voltage_min for t in types), tuple(t.voltage_max for t in types),
+            float(robot.total_length))
 
 
 def configuration(seed: int, index: int, small: bool) -> dict:
@@ -116,10 +121,8 @@ def configuration(seed: int, index: int, small: bool) -> dict:
     segments = None
     if rng.random() >= 0.4:
         segments = tuple(int(k) for k in rng.integers(0, 5, int(rng.integers(3, 10))))
-    robot = _robot(preset, segments)
-    n = robot.n_actuators
-    lo = np.array([robot.actuator_type(k).voltage_min for k in range(n)])
-    hi = np.array([robot.actuator_type(k).voltage_max for k in range(n)])
+    lo, hi, length = _ratings(preset, segments)
+    lo, hi, n = np.array(lo), np.array(hi), len(lo)
     sub_volt = rng.choice([-1.0, 1.0], n) * 10 ** rng.uniform(-2, np.log10(30), n)
     if small:
         v = np.where(rng.random(n) < 0.3, 0.0, sub_volt)
@@ -128,7 +131,7 @@ def configuration(seed: int, index: int, small: bool) -> dict:
         full = lo + (hi - lo) * rng.random(n)
         v = np.where(kind < 0.25, 0.0, np.where(kind < 0.5, sub_volt, full))
     v = np.clip(v, lo, hi)
-    half = robot.total_length / 2
+    half = length / 2
     load = rng.random()
     if load < 0.4:
         masses = []
@@ -207,18 +210,15 @@ def first_call(freeze: bool = True) -> tuple:
     full garbage collection after them, ms of one after ``gc.freeze()`` if ``freeze``).
 
     The two solves (the paper robot; a sub-volt strip that needs the least-squares
-    fallback) load the compiled kernels (numba's disk cache, or the compile when it is
-    cold), so that the load is not counted as the time of the chunk's first
-    configuration (it was: 0.34 s with a warm cache, 24 s cold, in the max). They load
+    fallback) load the compiled kernels (numba's disk cache, or the compile when cold),
+    which were counted in the chunk's first solve before (0.34 s, 24 s cold). They load
     every path the stress set takes: over 32,000 solves of seed 0 after them (a worker's
     share of chunks up to #80747) no compiled kernel gained a signature and no module
     was imported (2026-12-24, numba 0.68, checked per solve); 0.45-0.55 s, 40 s cold.
 
-    A full collection scans every object of the process, some 170,000 once numba, scipy
-    and the kernels are loaded: 0.1 s, counted as the time of whichever solve it falls
-    in. ``gc.freeze()`` moves them out of the collector's scans (what a long-running
-    service may do after its warm-up too); the collections inside timed solves are
-    reported apart (:func:`run_chunk`), so none is hidden."""
+    A full collection scans the process's ~170,000 objects (numba, scipy, the kernels):
+    0.1 s of whichever solve it falls in. ``gc.freeze()`` takes them out of its scans;
+    the collections inside timed solves are reported apart (:func:`run_chunk`)."""
     if not _FIRST_CALL:
         t0 = time.process_time()
         solve(_robot("paper", None), [150.0, 0.0, -30.0, 0.0, 150.0])
