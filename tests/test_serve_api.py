@@ -454,11 +454,12 @@ def test_200_concurrent_state_requests_are_all_answered(server):
 
 @pytest.mark.slow  # a second server: ~10-20 s to start
 def test_a_solve_over_its_time_limit_is_stopped_and_the_server_lives():
-    """A gait limit of 50 ms: the gait is refused with 504 and the time limit named;
-    the worker is restarted and the next solve is answered."""
-    with running_server("--gait-time-limit", "0.05") as url:
+    """A gait limit of 1 ms: the gait is refused with 504 and the time limit named;
+    the worker is restarted and the next solve is answered. (50 ms until 24 Dec, when
+    the paper gait of 3 cycles took ~18 ms on the two-core machine and was answered.)"""
+    with running_server("--gait-time-limit", "0.001") as url:
         r = post(url, "/api/gait", {"cycles": 3})
-        assert r.status_code == 504 and "time limit of 0.05 s" in r.json()["error"]
+        assert r.status_code == 504 and "time limit of 0.001 s" in r.json()["error"]
         assert httpx.get(url + "/api/health").json()["restarts"] == 1
         assert post(url, "/api/state", {"voltages": PAPER_ON}).json()["success"]
 
