@@ -18,26 +18,26 @@ import warnings
 import numpy as np
 import pytest
 
-from piezocrawl import _beam, _search, load_robot, solve, solve_many
+from piezocrawl import _beam, _relayout, _search, load_robot, solve, solve_many
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, NOT_FITTED, POINT, Feature
 from piezocrawl._lean import NEWTON, VIOLATED, LeanLoads, lean_result
 from piezocrawl._problem import StartKind, loads, start_list
 from piezocrawl._search import WARM_ROUNDS, first_round, search
 from piezocrawl.gait import paper_gait, simulate_gait
-from test_warm import assert_same_result
+from test_warm import assert_same_equilibrium, assert_same_result
 
 
 def both_paths(monkeypatch) -> dict:
     """Solve every search's solve both ways (module docstring), compare, and count in
     the returned dict: ``changes`` (such solves) and ``cheap`` (those the cheap path
     answered, without the whole search)."""
-    counts = {"changes": 0, "cheap": 0}
+    counts = {"changes": 0, "cheap": 0, "moved": 0}
     real_run, real_change = solver_module._run_converted, solver_module._layout_change
 
     def change(*args):
         eq = real_change(*args)
-        counts["cheap"] += eq is not None
+        counts["cheap"] += eq is not None and _relayout.QP_AFTER_FAILURE  # the last run
         return eq
 
     def run(prepared, kappa, v_phys, v_model, initial, mesh_size, raise_on_failure, level,
@@ -50,9 +50,15 @@ def both_paths(monkeypatch) -> dict:
             return real_run(prepared, kappa, v_phys, v_model, initial, mesh_size,
                             raise_on_failure, level, lean, first)
         counts["changes"] += 1
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
         full, cheap = once(False), once(True)
         assert_same_result(full, cheap)
-        return cheap
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", True)
+        quick = once(True)  # the QP's start right after a failed warm Newton
+        if quick.topologies_tried != full.topologies_tried or quick.iterations != full.iterations:
+            counts["moved"] += 1
+        assert_same_equilibrium(full, quick)
+        return quick
 
     monkeypatch.setattr(solver_module, "_layout_change", change)
     monkeypatch.setattr(solver_module, "_run_converted", run)
@@ -116,7 +122,9 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
     every one answered by the cheap path (7 in the warm start's second round, 8 in the
     QP's first, one by the resumed search), and the gait's motion unchanged. (18 before
     a flat predicted past itself became a touch point, ``_problem.extrapolate``: two of
-    them now keep the predicted layout.)"""
+    them now keep the predicted layout.) Since 2026-12-24 four of the 16 start from a
+    warm Newton that failed and go to the QP's start at once (``QP_AFTER_FAILURE``):
+    their counters move, not the motion."""
     robot = load_robot("paper")
     gait = paper_gait(robot, "forward")
     kwargs = dict(mode="coulomb", mu=0.3, cycles=1, substeps=20, tolerance=None)
@@ -128,6 +136,7 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
         counts = both_paths(monkeypatch)
         after = simulate_gait(robot, gait, **kwargs)
     assert counts["changes"] == counts["cheap"] == 16
+    assert counts["moved"] == 4  # a failed warm Newton: the QP's start at once
     assert after.per_cycle == before.per_cycle
     assert after.tie_decisions == before.tie_decisions
 
@@ -278,6 +287,7 @@ def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
         return res
 
     monkeypatch.setattr(_lean_call, "solve_lean_one", lean_spy)
+    monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)  # the search's two warm rounds
     cases = [(np.zeros(robot.n_actuators), _kernel.OK),
              (np.array([351.0, 0.0, 3.0, -13.0, 0.0]), _kernel.BUDGET)]
     nears = [solve(robot, np.clip(v + 0.01 * (hi - lo), lo, hi)) for v, _ in cases]
@@ -294,6 +304,9 @@ def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
             assert budgets[0] == _beam.NEWTON_MAX_ITER and statuses[0] == status
             if status == _kernel.OK:  # converged past the lean path's 12 (and misfit)
                 assert alone.iterations > solver_module.LEAN_NEWTON_ITERATIONS
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", True)  # a failed Newton: the QP next
+        assert_same_equilibrium(alone, solve(robot, v, initial=near))
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
         assert not checked
         monkeypatch.setattr(_beam, "solve_checked", real_checked)
     far = solve(robot, hi)

@@ -5,7 +5,9 @@ Every solve whose warm starts all misfit on the lean path is solved three ways: 
 before the layout change's cheap path (``solver.RELAYOUT`` off and the warm starts
 looked for again by ``fitting_for``, not taken from the lean try), with the warm starts
 the lean try found but the search alone, and by the cheap path. All three must agree
-bit for bit in every field, counters included. The corners: voltages beyond the
+bit for bit in every field, counters included, with ``_relayout.QP_AFTER_FAILURE`` off;
+a fourth way, with it on (a failed warm Newton goes to the QP's start at once), must
+give the same equilibrium to 1e-12. The corners: voltages beyond the
 ratings where the caller allows them (the lean rounds of the cheap path run with
 ``allow_out_of_rating`` set: the voltages were checked already), heavy payloads inside
 the strip, and one solve reused as the warm start of voltages in reverse order and back
@@ -18,11 +20,11 @@ import warnings
 
 import numpy as np
 
-from piezocrawl import load_robot, solve, solve_many
+from piezocrawl import _relayout, load_robot, solve, solve_many
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import NOT_FITTED
 from test_relayout import random_walk
-from test_warm import assert_same_result
+from test_warm import assert_same_equilibrium, assert_same_result
 
 
 def three_ways(monkeypatch) -> dict:
@@ -33,7 +35,7 @@ def three_ways(monkeypatch) -> dict:
 
     def change(*args):
         eq = real_change(*args)
-        counts["cheap"] += eq is not None
+        counts["cheap"] += eq is not None and _relayout.QP_AFTER_FAILURE  # the last run
         return eq
 
     def run(prepared, kappa, v_phys, v_model, initial, mesh_size, raise_on_failure, level,
@@ -49,11 +51,15 @@ def three_ways(monkeypatch) -> dict:
 
         counts["changes"] += 1
         assert first and len(first) == 5  # the lean try's misfit, its round, the starts
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
         before, searched = once(False, None), once(False, first)
         cheap = once(True, first)
         assert_same_result(before, searched)
         assert_same_result(before, cheap)
-        return cheap
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", True)
+        quick = once(True, first)  # the QP's start right after a failed warm Newton
+        assert_same_equilibrium(before, quick)
+        return quick
 
     monkeypatch.setattr(solver_module, "_layout_change", change)
     monkeypatch.setattr(solver_module, "_run_converted", run)

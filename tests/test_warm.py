@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 
-from piezocrawl import load_robot, solve
+from piezocrawl import _relayout, load_robot, solve
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import NOT_FITTED
 from piezocrawl._problem import Loads, is_normal, loads, setup
@@ -56,6 +56,20 @@ def assert_same_result(a: Equilibrium, b: Equilibrium, but: tuple = ()) -> None:
 
 LEAN_TRIES = (solver_module._warm_fit, solver_module._lean_fit)
 """The two lean tries as shipped (before any test replaces them)."""
+
+
+def assert_same_equilibrium(a, b, tol: float = 1e-12) -> None:
+    """``b`` is ``a``'s equilibrium (issue #10's 1e-12): both certified, the same
+    contacts (kinds, edges in m, forces in N within ``tol``), the same shape (the
+    pieces' breakpoints and coefficients within ``tol``), whatever the counters. ``a``
+    comes from the search alone, ``b`` from the cheap path that skipped a warm round."""
+    assert a.success and b.success
+    assert [c.kind for c in a.contacts] == [c.kind for c in b.contacts]
+    for c, d in zip(a.contacts, b.contacts, strict=True):
+        assert abs(c.x_start - d.x_start) <= tol and abs(c.x_end - d.x_end) <= tol
+        assert abs(c.force - d.force) <= tol
+    for u, v in zip(a.pieces, b.pieces, strict=True):
+        assert u.shape == v.shape and np.max(np.abs(u - v), initial=0.0) <= tol
 
 
 def lean_counted(monkeypatch, taken: list) -> None:
@@ -111,13 +125,19 @@ def test_the_lean_warm_path_gives_the_full_searchs_results_bit_for_bit(case, mon
     equal in every field, bit for bit, and the lean path taken on most steps (else this
     would compare the full search with itself). Where the first warm start did not fit
     and a later one did (``solver._warm_topologies``), the search's result all the same,
-    found by one topology instead of the search's several (case 3: step 6, 1 against 2)."""
+    found by one topology instead of the search's several (case 3: step 6, 1 against 2).
+With ``_relayout.QP_AFTER_FAILURE`` (on as shipped; off for that comparison) the same
+equilibria to 1e-12, whatever the counters."""
     robot, rows, kw = _continuations()[case]
     taken = []
+    quick = list(iter_solutions(robot, rows, **kw))  # as shipped: QP_AFTER_FAILURE
+    monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)  # the search's warm rounds
     lean_counted(monkeypatch, taken)
     fast = list(iter_solutions(robot, rows, **kw))
     lean_off(monkeypatch)
     full = list(iter_solutions(robot, rows, **kw))
+    for a, b in zip(quick, full, strict=True):
+        assert_same_equilibrium(b, a)
     assert all(eq.success for eq in fast)
     later = 0
     for a, b in zip(fast, full, strict=True):

@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from piezocrawl import _beam, _lean, load_robot, solve
+from piezocrawl import _beam, _lean, _relayout, load_robot, solve
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, NOT_FITTED, POINT, TIP, Feature, compiled
 from piezocrawl.equilibrium import Equilibrium
 from piezocrawl.solver import LEAN_NEWTON_ITERATIONS, Prepared
-from test_warm import assert_same_result, lean_off
+from test_warm import assert_same_equilibrium, assert_same_result, lean_off
 
 ARGS = {"max_iter": LEAN_NEWTON_ITERATIONS, "balance": solver_module.BALANCE_TOLERANCE}
 pytestmark = pytest.mark.skipif(not compiled(), reason="the lean path is compiled only")
@@ -96,12 +96,15 @@ def test_a_flat_at_the_end_and_a_tip_take_the_lean_path_as_the_full_one(monkeypa
         taken.append(out is not None and out is not NOT_FITTED)
         return out
 
+    quick = list(solver_module.iter_solutions(robot, rows, masses=masses))  # as shipped
+    monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)  # the search's warm rounds
     monkeypatch.setattr(solver_module, "_lean_fit", counting)
     fast = list(solver_module.iter_solutions(robot, rows, masses=masses))
     lean_off(monkeypatch)
     full = list(solver_module.iter_solutions(robot, rows, masses=masses))
-    for a, b in zip(fast, full, strict=True):
+    for a, b, c in zip(fast, full, quick, strict=True):
         assert_same_result(a, b)
+        assert_same_equilibrium(b, c)  # a failed warm Newton's QP start: the same shape
     assert sum(taken) >= 4
     kinds = {f.kind for eq in fast for f in eq.topology}
     assert kinds & {FLAT, TIP}

@@ -39,7 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ._beam import NEWTON_MAX_ITER, Feature
-from ._lean import UNBALANCED, LeanLoads, lean_result
+from ._lean import NEWTON, UNBALANCED, LeanLoads, lean_result
 from ._problem import Problem
 from ._search import first_round, warm_round
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
@@ -65,6 +65,8 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     voltages (already checked); ``tried``: the lean try's ``misfit`` of ``start``
     (``lean_result``'s, with its round), whose Newton is then not solved again."""
     known = tried[2] if tried and len(tried) >= 4 and tried[3] == start else None
+    if QP_AFTER_FAILURE and tried and tried[0] == NEWTON and known is not None:
+        return WarmSpent(1, 0)  # Newton failed (its round is known): the QP's start next
     first = first_round(problem.tab, start, problem.tol, known)
     if first.check is not None and not first.check.violations:
         eq = checked_result(problem, first.features, first.check, 1, first.iterations,
@@ -81,6 +83,17 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     if misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
         return WarmSpent(2, first.iterations + misfit[1])
     return None  # the balance failed: the search goes on to the next warm start
+
+
+QP_AFTER_FAILURE = True
+"""Whether a warm start whose first round's Newton failed (the lean try's round known:
+a step rejected, contacts colliding, the 40 iterations spent) goes to the QP's start at
+once instead of the repair's second warm round (2026-12-24, issue #10). Such a second
+round certified in 15 of 38 such layout changes of bench/warm_start.py's near starts
+(--n 600); the other 23 paid its ~55 us of repairs and ~40 us of Newton before the QP
+anyway. False: the search's two warm rounds, bit for bit the search alone (the tests
+compare both); True moves the counters of those solves (``topologies_tried``,
+``iterations``), not the equilibrium (tests/test_relayout.py)."""
 
 
 def _second_round(problem: Problem, features: list[Feature], nit: int):
