@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
-from piezocrawl import _beam, _relayout, _search, load_robot, solve, solve_many
+from piezocrawl import _beam, _lean, _relayout, _search, load_robot, solve, solve_many
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, NOT_FITTED, POINT, Feature
 from piezocrawl._lean import NEWTON, VIOLATED, LeanLoads, lean_result
@@ -266,12 +266,13 @@ def test_the_lean_round_of_a_misfit_is_solve_checked_s():
 def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
     """A lone warm start that misfits after more than LEAN_NEWTON_ITERATIONS: the near
     set's three flats, which Newton merges into the zero set's one flat end to end in
-    about 20 iterations, and a start whose Newton runs out of the search's 40 (status
-    BUDGET). Its lean try gets the search's NEWTON_MAX_ITER, the search's first round
-    reads that round (its solution, or the failure's last iterate) instead of calling
-    ``_beam.solve_checked`` again, and the result is the search alone's (``RELAYOUT``
-    off), bit for bit, counters included; from two starts (the second far) the lean
-    try keeps its 12."""
+    about 20 iterations, and a start whose Newton runs out (status BUDGET). Its lean
+    try gets ``_lean.LONE_NEWTON_ITERATIONS`` (24). With ``_relayout.QP_AFTER_FAILURE``
+    off the result is the search alone's (``RELAYOUT`` off), bit for bit, counters
+    included, and the merge's round is read off the lean try instead of calling
+    ``_beam.solve_checked`` again; with it on (as shipped) the same equilibrium to
+    1e-12, and neither start's Newton solved again (the budget's run-out goes to the
+    QP's start). From two starts (the second far) the lean try keeps its 12."""
     from piezocrawl import _kernel, _lean_call
 
     robot = load_robot("paper")
@@ -287,7 +288,6 @@ def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
         return res
 
     monkeypatch.setattr(_lean_call, "solve_lean_one", lean_spy)
-    monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)  # the search's two warm rounds
     cases = [(np.zeros(robot.n_actuators), _kernel.OK),
              (np.array([351.0, 0.0, 3.0, -13.0, 0.0]), _kernel.BUDGET)]
     nears = [solve(robot, np.clip(v + 0.01 * (hi - lo), lo, hi)) for v, _ in cases]
@@ -300,14 +300,17 @@ def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
         for initial in (near, [near]):
             budgets.clear()
             statuses.clear()
+            checked.clear()
+            monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
             assert_same_result(solve(robot, v, initial=initial), alone)
-            assert budgets[0] == _beam.NEWTON_MAX_ITER and statuses[0] == status
+            assert budgets[0] == _lean.LONE_NEWTON_ITERATIONS and statuses[0] == status
             if status == _kernel.OK:  # converged past the lean path's 12 (and misfit)
                 assert alone.iterations > solver_module.LEAN_NEWTON_ITERATIONS
-        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", True)  # a failed Newton: the QP next
-        assert_same_equilibrium(alone, solve(robot, v, initial=near))
-        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
-        assert not checked
+                assert not checked
+            checked.clear()
+            monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", True)
+            assert_same_equilibrium(alone, solve(robot, v, initial=initial))
+            assert not checked
         monkeypatch.setattr(_beam, "solve_checked", real_checked)
     far = solve(robot, hi)
     budgets.clear()

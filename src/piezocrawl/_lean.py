@@ -60,8 +60,8 @@ from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["FAR", "NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads", "lean_loads", "lean_result",
-           "lean_start", "lean_voltages", "positioned"]
+__all__ = ["FAR", "LONE_NEWTON_ITERATIONS", "NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads",
+           "Spent", "lean_loads", "lean_result", "lean_start", "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -271,8 +271,8 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     stopped on a failure whose last iterate it keeps (contacts colliding, a step
     rejected, a singular Jacobian, a step not finite, or the budget ran out where it was
     the search's, NEWTON_MAX_ITER), the :class:`~piezocrawl._beam.NewtonFailure` with
-    that iterate (all the search reads of it); None where it cannot tell (a smaller
-    budget ran out, the residuals degenerate, clamps)."""
+    that iterate (all the search reads of it); :class:`Spent` where a smaller budget
+    ran out; None where it cannot tell (the residuals degenerate, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
@@ -280,6 +280,8 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
         from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
 
         spent = status == BUDGET and max_iter == NEWTON_MAX_ITER
+        if status == BUDGET and not spent:
+            return Spent(max_iter)
         if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE) and not spent:
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
@@ -295,6 +297,26 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     rest = res[rest_at : rest_at + 2 * n_forces].tolist()
     forces = list(zip(rest[::2], rest[1::2], strict=True))
     return feats, it, pieces, (head[5], head[6]), forces, []
+
+
+LONE_NEWTON_ITERATIONS = 24
+"""Newton's budget for a lone warm start's lean try (``solver._lean_try``; two or more
+starts keep ``solver.LEAN_NEWTON_ITERATIONS``, 12). Since 2026-12-24 24 instead of the
+search's 40: bench/warm_start.py's lean tries (--n 600, near and unrelated starts) that
+converged took 3-21 iterations (fits 3-12, 16, 19 and 21; misfits ending in a merge
+19-21), and the 13 of its 138 layout changes whose Newton ran out of the 40 (~10 us an
+iteration) then went to the QP's start anyway (``_relayout.QP_AFTER_FAILURE``); the
+budget spent (:class:`Spent`) is such a failure."""
+
+
+class Spent:
+    """:func:`_round_of`'s answer where Newton ran out of a lean budget ``budget`` below
+    the search's: the search's round would go on iterating, so it is not known."""
+
+    __slots__ = ("budget",)
+
+    def __init__(self, budget: int):
+        self.budget = budget
 
 
 _new, _set = object.__new__, object.__setattr__

@@ -39,7 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ._beam import NEWTON_MAX_ITER, Feature
-from ._lean import NEWTON, UNBALANCED, LeanLoads, lean_result
+from ._lean import LONE_NEWTON_ITERATIONS, NEWTON, UNBALANCED, LeanLoads, Spent, lean_result
 from ._problem import Problem
 from ._search import first_round, warm_round
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
@@ -65,6 +65,10 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     voltages (already checked); ``tried``: the lean try's ``misfit`` of ``start``
     (``lean_result``'s, with its round), whose Newton is then not solved again."""
     known = tried[2] if tried and len(tried) >= 4 and tried[3] == start else None
+    if isinstance(known, Spent):  # a lean budget ran out: the search's Newton goes on
+        if QP_AFTER_FAILURE and known.budget >= LONE_NEWTON_ITERATIONS:
+            return WarmSpent(1, 0)
+        known = None
     if QP_AFTER_FAILURE and tried and tried[0] == NEWTON and known is not None:
         return WarmSpent(1, 0)  # Newton failed (its round is known): the QP's start next
     first = first_round(problem.tab, start, problem.tol, known)

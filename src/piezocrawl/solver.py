@@ -44,7 +44,6 @@ import numpy as np
 from ._beam import (
     CLAMPED,
     FLAT,
-    NEWTON_MAX_ITER,
     NOT_FITTED,
     Feature,
     Unchecked,
@@ -53,7 +52,15 @@ from ._beam import (
 )
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
-from ._lean import FAR, LeanLoads, lean_loads, lean_result, lean_start, lean_voltages
+from ._lean import (
+    FAR,
+    LONE_NEWTON_ITERATIONS,
+    LeanLoads,
+    lean_loads,
+    lean_result,
+    lean_start,
+    lean_voltages,
+)
 from ._limit import limit_case
 from ._problem import (
     WARM_FIT_FRACTION,
@@ -276,10 +283,10 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     topology = lean_start(lean, v_phys, initial)
     if not topology:
         return topology if topology is FAR else None
-    # a lone warm start gets the search's Newton budget: where it misfits, the search's
-    # first round reads its round instead of solving Newton again (LEAN_NEWTON_ITERATIONS)
+    # a lone warm start gets a budget of its own: where it misfits, the search's first
+    # round reads its round instead of solving Newton again (LEAN_NEWTON_ITERATIONS)
     alone = type(initial) is Equilibrium or (type(initial) is list and len(initial) == 1)
-    budget = NEWTON_MAX_ITER if alone else LEAN_NEWTON_ITERATIONS
+    budget = LONE_NEWTON_ITERATIONS if alone else LEAN_NEWTON_ITERATIONS
     eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first, budget)
     if eq is not NOT_FITTED:
         return eq
@@ -428,11 +435,12 @@ LEAN_NEWTON_ITERATIONS = 12
 """Newton iterations the lean warm path allows before it gives the start to the full
 search, which repeats them (Newton's iterates are the same up to there). Fits took 2-12
 on the bench ramp and the paper gaits; misfits that end in two contacts merging, 21.
-A lone warm start (an equilibrium alone, or a list of one) gets the search's
-NEWTON_MAX_ITER instead (since 2026-12-24): no other start would follow it, so where it
-misfits the search's first round reads its round (``lean_result``'s ``keep_round``)
-instead of solving those iterations again (bench/warm_start.py's near starts over 600
-sets: 51 of 138 layout changes ran past the 12, most then converging in 19-21)."""
+A lone warm start (an equilibrium alone, or a list of one) gets more instead (since
+2026-12-24, ``_lean.LONE_NEWTON_ITERATIONS``, 24): no other start would follow it, so
+where it misfits the search's first round reads its round (``lean_result``'s
+``keep_round``) instead of solving those iterations again (bench/warm_start.py's near
+starts over 600 sets: 51 of 138 layout changes ran past the 12, most then converging in
+19-21); where it runs out, the QP's start follows (``_relayout.QP_AFTER_FAILURE``)."""
 
 
 def _warm_fit(problem: Problem, topology) -> Equilibrium | None:
