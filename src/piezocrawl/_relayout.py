@@ -31,7 +31,9 @@ In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 7 of t
 layout changes certify in the warm start's second round (a contact added, dropped or
 merged), 8 in the QP's first, one later (the Python search, resumed). (There were 18,
 8 and 9 before a flat predicted past itself became a touch point:
-``_problem.extrapolate``.)
+``_problem.extrapolate``.) Since 2026-12-24 (:data:`QP_AFTER_FAILURE`) a warm start whose
+first Newton failed goes to the QP's start at once, its second warm round skipped (4 of
+the cycle's 16: the same equilibria, fewer topologies tried).
 """
 
 from __future__ import annotations
