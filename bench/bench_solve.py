@@ -149,6 +149,9 @@ def sweep_projection(robot, n: int, rng: np.random.Generator) -> float:
     ]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
     walk = grid[serpentine_order(grid)]
+    # untimed: a process's first sweep compiles or loads its read-out kernel (~8 s
+    # compiling on a cold numba cache), which a 10^6 sweep pays once, not per row
+    sweep(robot, walk[:4], order="given")
     per = []
     for start in rng.integers(0, len(walk) - n, 2):
         t0 = time.process_time()
