@@ -6,8 +6,9 @@ import math
 
 import pytest
 
-from piezocrawl._beam import PieceTable
-from piezocrawl._repair import PAYLOAD_EDGE_SHARE, bump_reach
+from piezocrawl._beam import FLAT, POINT, Feature, PieceTable
+from piezocrawl._repair import OFF_JUNCTION_SHARE, PAYLOAD_EDGE_SHARE, bump_reach, off_junctions
+from piezocrawl._topology import Tolerances
 
 EI = 0.41641 * 0.025  # N m^2, whole width (the paper laminate)
 Q = 1.46362 * 0.025  # kg/m
@@ -94,3 +95,21 @@ def test_a_near_flat_strip_needs_no_bounded_fallback(volts, monkeypatch):
         assert a.force == pytest.approx(b.force, abs=1e-12)
     x = now.grid(201)
     np.testing.assert_allclose(now.height(x), before.height(x), rtol=0, atol=1e-12)
+
+
+def test_off_junctions_moves_only_a_flat_edge_on_a_junction_node():
+    """The strip [-0.1, 0.1] m with its junction at 0 (a moment jump EI K): a flat
+    [-0.08, 0] ending on it gets its edge 10 % of its 80 mm, 8 mm, inside (by hand:
+    [-0.08, -0.008]); its edge on the strip's end and a touch point stay; a flat ending
+    2 mm off the node, or a junction without a moment jump, is left alone (None)."""
+    assert OFF_JUNCTION_SHARE == 0.1
+    tol = Tolerances.for_table(_table([]), 0.2 * Q * G)
+    feats = [Feature(FLAT, -0.1, 0.0), Feature(POINT, 0.05, 0.05)]
+    moved = off_junctions(_table([]), feats, tol)
+    assert moved[1] == feats[1]
+    assert moved[0].a == -0.1 and moved[0].b == pytest.approx(-0.01, abs=1e-15)
+    feats = [Feature(FLAT, -0.08, 0.0)]
+    assert off_junctions(_table([]), feats, tol)[0].b == pytest.approx(-0.008, abs=1e-15)
+    assert off_junctions(_table([]), [Feature(FLAT, -0.08, -0.002)], tol) is None
+    flat_table = PieceTable.build([-0.1, 0.0, 0.1], [EI, EI], [0.0, 0.0], [Q, Q], [], G)
+    assert off_junctions(flat_table, [Feature(FLAT, -0.08, 0.0)], tol) is None

@@ -79,6 +79,37 @@ def test_stress_case_certifies_and_agrees_with_the_fine_qp(index):
     preset, segments, volts, masses = CASES[index]
     robot = _robot(preset, segments)
     eq = solve(robot, volts, masses=masses)  # raises NoEquilibriumError if not certified
+    _agrees_with_the_fine_qp(robot, volts, masses, eq)
+
+
+# stress #77322 at seed 0: certified on int27 only after 67 topologies (107 ms, issue
+# #10's slowest search of its 100,000 run), since Newton failed on the QP's flat ending
+# on the junction at 50 mm (piezocrawl._repair.off_junctions)
+SLOW = ("datasheet", [3, 2, 0, 4, 4], [0.0, 0.0, -7.991010880559523, 0.0, 252.23569000527226],
+        [(-0.14427780822733183, 0.013094342884604614),
+         (-0.10632207707332686, 0.0032066618867963624),
+         (-0.1925003657550542, 0.011702256198943203)])  # fmt: skip
+
+
+def test_a_flat_ending_on_a_junction_node_is_moved_off_it_at_once():
+    """Stress #77322: the first QP's flat [-10, 50] mm ends on the junction at 50 mm,
+    where Newton (re-seated or not) does not converge; with its edge moved 10 % of its
+    length into it, Newton converges on the certified layout (two flats, a touch point)
+    in the third topology; 67 were tried before. The fine QP (L/1600) confirms it, the
+    window 5 h instead of 2 h: the second flat's right edge (42.07 mm) is where the
+    strip leaves the ground nearly tangent, so the QP's nodes carry a little force up to
+    43.1 mm (41.7 mm at L/3200), 0.4 % of W beyond 2 h."""
+    preset, segments, volts, masses = SLOW
+    robot = _robot(preset, segments)
+    eq = solve(robot, volts, masses=masses)
+    _agrees_with_the_fine_qp(robot, volts, masses, eq, window=5)
+    assert [c.kind.value for c in eq.contacts] == ["flat", "flat", "point"]
+    assert eq.topologies_tried <= 3
+
+
+def _agrees_with_the_fine_qp(robot, volts, masses, eq, window=2):
+    """The module docstring's comparison of a certified ``eq`` with the QP at L/1600
+    (``window``: the 2 h of the force outside the contacts, in elements)."""
     assert eq.success and eq.certificate is not None
     prob = setup(robot, volts, None, masses, None, None, False)
     h = prob.tol.length / 1600
@@ -92,7 +123,7 @@ def test_stress_case_certifies_and_agrees_with_the_fine_qp(index):
         d = np.maximum(np.maximum(c.x_start - nodes, nodes - c.x_end), 0.0)
         closer = d < dist
         dist[closer], owner[closer] = d[closer], k
-    assert force[dist > 2 * h].sum() < 1e-4 * weight
+    assert force[dist > window * h].sum() < 1e-4 * weight
     for k, c in enumerate(eq.contacts):
         if c.force > 0.01 * weight:
             assert abs(force[owner == k].sum() - c.force) < 0.03 * weight, (k, c)

@@ -377,6 +377,37 @@ def reseat_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances,
     return out if moved else None
 
 
+OFF_JUNCTION_SHARE = 0.1
+"""Share of its length by which :func:`off_junctions` moves a flat's edge off a
+junction's node into the flat (stress #77322 at seed 0: Newton fails on a flat
+[-5.1, 50.0] mm ending on the junction at 50 mm, where the moment jumps, and
+converges from any edge 1-12 mm inside it to the certified 42.07 mm; the search
+otherwise chained touch points for 60 topologies)."""
+
+
+def off_junctions(tab: PieceTable, features: list[Feature], tol: Tolerances):
+    """The features with every flat edge that lies on a junction's node (within
+    ``tol.merge_gap``, where the moment jumps by more than ``tol.moment``, not on a
+    strip's end) moved into the flat by :data:`OFF_JUNCTION_SHARE` of its length; None
+    if no edge lies on one. A coarse QP's flat ends at a node, and an edge exactly where
+    the curvature jumps leaves Newton a residual with a kink under it."""
+    nodes = [tab.x[k] for k in range(1, len(tab.EI)) if tab.moment_jumps[k] > tol.moment]
+
+    def on_node(x: float) -> bool:
+        return x not in (tab.x0, tab.x1) and any(abs(x - xj) <= tol.merge_gap for xj in nodes)
+
+    out, moved = [], False
+    for f in features:
+        if f.kind == FLAT and f.b > f.a:
+            step = OFF_JUNCTION_SHARE * (f.b - f.a)
+            a = f.a + step if on_node(f.a) else f.a
+            b = f.b - step if on_node(f.b) else f.b
+            if (a, b) != (f.a, f.b):
+                f, moved = Feature(FLAT, a, b), True
+        out.append(f)
+    return out if moved else None
+
+
 def flat_with_bumps(tab: PieceTable, features: list[Feature], tol: Tolerances):
     """The topology of a strip lying flat but for a bump at each junction: neighbouring
     contacts with no junction between them merged into one flat region, every flat cut

@@ -40,7 +40,7 @@ from ._beam import (
 from ._dips import Combinations
 from ._limit import BUMP_HEIGHT_LIMIT, bump_height
 from ._problem import Problem, Start, StartKind, is_normal
-from ._repair import repairs, reseat_bumps, speculative_repairs
+from ._repair import off_junctions, repairs, reseat_bumps, speculative_repairs
 from ._topology import (
     CheckResult,
     Tolerances,
@@ -319,7 +319,8 @@ def _after_failure(tab: PieceTable, features: list[Feature], exc, tol: Tolerance
     mesh cell wide, a sub-volt bump 0.1 mm), then the closest contacts merged, then the
     shortest flat collapsed, the last two from where Newton stopped."""
     last = getattr(exc, "features", None) or features
-    alts = (reseat_bumps(tab, features, tol), merge_closest(tab, last, tol), collapse_flat(last))
+    alts = (reseat_bumps(tab, features, tol), off_junctions(tab, features, tol),
+            merge_closest(tab, last, tol), collapse_flat(last))
     return [normalize(tab, a, tol.merge_gap) for a in reversed(alts) if a is not None]
 
 
