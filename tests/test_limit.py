@@ -221,20 +221,31 @@ STRESS_8041 = (
 """bench/stress_solve.py seed 0 #8041 (paper preset): segments, voltages, masses."""
 
 
-def test_stress_case_8041_is_exact_from_its_limit():
+def test_stress_case_8041_is_exact_from_its_limit(monkeypatch):
     """#8041: -0.21 V on actuator #2 between a 43 V and an unpowered one (bumps of
-    1e-11 m and below). The exact search spends its patience; the limit without the
-    low bumps is certified, and the exact problem searched from the limit's topology
-    with the bumps cut back in (LimitCase.exact_start) is certified too: the result is
-    exact (no ``limit``, no limit in the message). Checked apart from the solver
-    (y >= 0, forces >= 0, balance from the robot's table)."""
+    1e-11 m and below). Without the re-try of a flat off a junction's node
+    (:func:`piezocrawl._repair.off_junctions`, which now certifies it in 14
+    topologies) the exact search spends its patience; the limit without the low bumps
+    is certified, and the exact problem searched from the limit's topology with the
+    bumps cut back in (LimitCase.exact_start) is certified too: the result is exact
+    (no ``limit``, no limit in the message). Checked apart from the solver (y >= 0,
+    forces >= 0, balance from the robot's table), and the two paths reach the same
+    equilibrium."""
+    import piezocrawl._search as search_module
+
     segments, volts, masses = STRESS_8041
     robot = load_robot("paper").with_segments(segments)
+    direct = solve(robot, volts, masses=masses)
+    monkeypatch.setattr(search_module, "off_junctions", lambda *args: None)
     eq = solve(robot, volts, masses=masses)
     assert eq.success and eq.limit is None and "limit case" not in eq.message
     assert eq.summary()["limit_case"] is None
     assert eq.topologies_tried > LIMIT_PATIENCE  # the limit was needed to get there
     _certified_apart(eq, robot, masses)
+    _certified_apart(direct, robot, masses)
+    assert direct.topologies_tried < LIMIT_PATIENCE and direct.limit is None
+    x = eq.grid(2001)
+    assert np.max(np.abs(direct.height(x) - eq.height(x))) < 1e-12
 
 
 def test_a_faithful_limit_is_returned_as_a_limit_case(monkeypatch):
