@@ -101,7 +101,8 @@ def test_off_junctions_moves_only_a_flat_edge_on_a_junction_node():
     """The strip [-0.1, 0.1] m with its junction at 0 (a moment jump EI K): a flat
     [-0.08, 0] ending on it gets its edge 10 % of its 80 mm, 8 mm, inside (by hand:
     [-0.08, -0.008]); its edge on the strip's end and a touch point stay; a flat ending
-    2 mm off the node, or a junction without a moment jump, is left alone (None)."""
+    2 mm off the node, a flat whose both edges lie on nodes, or a junction without a
+    moment jump, is left alone (None)."""
     assert OFF_JUNCTION_SHARE == 0.1
     tol = Tolerances.for_table(_table([]), 0.2 * Q * G)
     feats = [Feature(FLAT, -0.1, 0.0), Feature(POINT, 0.05, 0.05)]
@@ -111,5 +112,9 @@ def test_off_junctions_moves_only_a_flat_edge_on_a_junction_node():
     feats = [Feature(FLAT, -0.08, 0.0)]
     assert off_junctions(_table([]), feats, tol)[0].b == pytest.approx(-0.008, abs=1e-15)
     assert off_junctions(_table([]), [Feature(FLAT, -0.08, -0.002)], tol) is None
+    # both edges on nodes (junctions at -0.05 and 0): left alone
+    two = PieceTable.build([-0.1, -0.05, 0.0, 0.1], [EI] * 3, [0.0, K, 0.0], [Q] * 3, [], G)
+    assert off_junctions(two, [Feature(FLAT, -0.05, 0.0)], tol) is None
+    assert off_junctions(two, [Feature(FLAT, -0.07, 0.0)], tol)[0].b == pytest.approx(-0.007)
     flat_table = PieceTable.build([-0.1, 0.0, 0.1], [EI, EI], [0.0, 0.0], [Q, Q], [], G)
     assert off_junctions(flat_table, [Feature(FLAT, -0.08, 0.0)], tol) is None

@@ -382,15 +382,18 @@ OFF_JUNCTION_SHARE = 0.1
 junction's node into the flat (stress #77322 at seed 0: Newton fails on a flat
 [-5.1, 50.0] mm ending on the junction at 50 mm, where the moment jumps, and
 converges from any edge 1-12 mm inside it to the certified 42.07 mm; the search
-otherwise chained touch points for 60 topologies)."""
+otherwise chained touch points for 60 topologies). Not a flat with both edges on nodes
+(a QP's flat over whole pieces): moved in at both ends, stress #12484 took 108
+topologies instead of 36."""
 
 
 def off_junctions(tab: PieceTable, features: list[Feature], tol: Tolerances):
     """The features with every flat edge that lies on a junction's node (within
     ``tol.merge_gap``, where the moment jumps by more than ``tol.moment``, not on a
-    strip's end) moved into the flat by :data:`OFF_JUNCTION_SHARE` of its length; None
-    if no edge lies on one. A coarse QP's flat ends at a node, and an edge exactly where
-    the curvature jumps leaves Newton a residual with a kink under it."""
+    strip's end) moved into the flat by :data:`OFF_JUNCTION_SHARE` of its length, unless
+    the flat's other edge lies on one too; None if no edge moves. A coarse QP's flat
+    ends at a node, and an edge exactly where the curvature jumps leaves Newton a
+    residual with a kink under it."""
     nodes = [tab.x[k] for k in range(1, len(tab.EI)) if tab.moment_jumps[k] > tol.moment]
 
     def on_node(x: float) -> bool:
@@ -400,6 +403,9 @@ def off_junctions(tab: PieceTable, features: list[Feature], tol: Tolerances):
     for f in features:
         if f.kind == FLAT and f.b > f.a:
             step = OFF_JUNCTION_SHARE * (f.b - f.a)
+            if on_node(f.a) and on_node(f.b):
+                out.append(f)
+                continue
             a = f.a + step if on_node(f.a) else f.a
             b = f.b - step if on_node(f.b) else f.b
             if (a, b) != (f.a, f.b):
