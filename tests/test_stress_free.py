@@ -26,6 +26,11 @@ size and W the robot's weight:
 * the highest point within 2e-3 of the exact one (the QP's heights converge with the
   mesh; observed 1e-6 to 7e-4 at L/1600).
 
+Two slow certified cases of the same run (2026-12-24) are checked the same way with
+their topology counts: #77322 (a flat ending on a junction's node,
+:func:`piezocrawl._repair.off_junctions`) and #96080 (the limit case right after the
+first start, :data:`piezocrawl._search.LIMIT_PATIENCE`).
+
 (Written by the helper that diagnosed these cases, whose own last resort was not
 merged: the repairs above certify them earlier and more cheaply.)
 """
@@ -105,6 +110,27 @@ def test_a_flat_ending_on_a_junction_node_is_moved_off_it_at_once():
     _agrees_with_the_fine_qp(robot, volts, masses, eq, window=5)
     assert [c.kind.value for c in eq.contacts] == ["flat", "flat", "point"]
     assert eq.topologies_tried <= 3
+
+
+# stress #96080 at seed 0: a sub-volt actuator (0.25 V) between two at 864 and 0 V
+PATIENT = ("paper", None, [317.17590557961444, 0.0, 864.5029062307854, 0.2522749793131284, 0.0],
+           [(-0.06816993825568701, 0.014307102293127599),
+            (-0.15210578125850965, 0.002092925684473317)])  # fmt: skip
+
+
+def test_the_limit_case_follows_the_first_failed_start():
+    """Stress #96080: the first QP start spends its 40 topologies; the limit case (its
+    sub-nanometre bump dropped) is then tried before the rest start
+    (:data:`piezocrawl._search.LIMIT_PATIENCE` = 40), and its topology certifies the
+    exact problem: 40 + 1 (the limit) + 1 (the exact problem from it) = 42 topologies,
+    where the rest start's own 40 came first before (82). Exact, not flagged, and the
+    fine QP confirms it."""
+    preset, segments, volts, masses = PATIENT
+    robot = _robot(preset, segments)
+    eq = solve(robot, volts, masses=masses)
+    assert eq.limit is None and "limit case" not in eq.message
+    _agrees_with_the_fine_qp(robot, volts, masses, eq)
+    assert eq.topologies_tried <= 42
 
 
 def _agrees_with_the_fine_qp(robot, volts, masses, eq, window=2):

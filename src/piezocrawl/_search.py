@@ -425,7 +425,7 @@ def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0)
     return worst
 
 
-LIMIT_PATIENCE = 48
+LIMIT_PATIENCE = 40
 """Topologies tried, over all starts, after which no further start begins before the
 limit case without the junction bumps lower than
 :data:`piezocrawl._limit.BUMP_HEIGHT_LIMIT` (:func:`piezocrawl._limit.limit_case`) is
@@ -433,8 +433,13 @@ tried, if the problem has such bumps; if it has none, or the limit is not certif
 either, the remaining starts follow as before (the same path as without the pause).
 Those bumps are what sends the search round in circles (stress #1464 at seed 0: a
 touch point re-seated 6 mm along round after round, 2.8 s, then NoEquilibriumError).
-48 is above the 46 of the regression set's dearest equilibrium (tests/data), so
-none of those pauses."""
+48 was above the 46 of the regression set's dearest equilibrium (tests/data); 40 (one
+cold start's MAX_ROUNDS, 2026-12-24) pauses right after the first QP start fails, before
+the rest start, which failed (3-40 topologies) in most of the stress set's slowest
+solves. Seed 0's 49 certified cases once over 25 ms (of its 100,000 run): 2314 ->
+2015 topologies together, 15 of them changed, e.g. #36748 138 -> 98, #46287 98 -> 58,
+#96080 82 -> 42, one dearer (#45081 52 -> 86: the limit's own QP start spends 40). The
+regression set passes unchanged."""
 
 
 @dataclass(slots=True)
