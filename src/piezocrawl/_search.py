@@ -316,8 +316,10 @@ def _push_guesses(stack, guesses: set, feats, worst, tab, tol: Tolerances, left:
 def _after_failure(tab: PieceTable, features: list[Feature], exc, tol: Tolerances):
     """What to try after Newton failed on ``features``, in stack order (the last is
     tried first): its bumps re-seated at their exact edges (the proposal's bumps are a
-    mesh cell wide, a sub-volt bump 0.1 mm), then the closest contacts merged, then the
-    shortest flat collapsed, the last two from where Newton stopped."""
+    mesh cell wide, a sub-volt bump 0.1 mm), then a flat's edge moved off a junction's
+    node (:func:`~piezocrawl._repair.off_junctions`, 2026-12-24), then the closest
+    contacts merged, then the shortest flat collapsed, the last two from where Newton
+    stopped."""
     last = getattr(exc, "features", None) or features
     alts = (reseat_bumps(tab, features, tol), off_junctions(tab, features, tol),
             merge_closest(tab, last, tol), collapse_flat(last))
