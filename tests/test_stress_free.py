@@ -29,7 +29,8 @@ size and W the robot's weight:
 Two slow certified cases of the same run (2026-12-24) are checked the same way with
 their topology counts: #77322 (a flat ending on a junction's node,
 :func:`piezocrawl._repair.off_junctions`) and #96080 (the limit case right after the
-first start, :data:`piezocrawl._search.LIMIT_PATIENCE`).
+first start, :data:`piezocrawl._search.LIMIT_PATIENCE`); #61005 and #56846 (a finer QP
+start before the rest start, :data:`piezocrawl._search.FINER_ROUNDS`).
 
 (Written by the helper that diagnosed these cases, whose own last resort was not
 merged: the repairs above certify them earlier and more cheaply.)
@@ -131,6 +132,42 @@ def test_the_limit_case_follows_the_first_failed_start():
     assert eq.limit is None and "limit case" not in eq.message
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= 42
+
+
+# stress #61005 and #56846 at seed 0 (unclamped, sub-volt actuators): the coarse QP
+# start spends its 40 topologies; on int27 the rest start's 40 failed ones followed
+# before a finer QP start certified (124 and 82 topologies, 94 and 56 ms)
+FINER_FIRST = {
+    61005: ("paper", [1, 0, 2, 3, 4, 1],
+            [0.0, 0.1147814136038435, 15.220994570182024, 0.0, 0.03547856764734367, 0.0],
+            [(0.29503706892804876, 0.006939043735402277),
+             (0.2001736459277063, 0.006145302840702065),
+             (-0.07520538852677502, 0.0017831589865044096)], 92),
+    56846: ("paper", [1, 2, 3, 2, 1, 0, 4, 3],
+            [0.0, 0.0, -58.45910402095527, 0.08203732236833994, 0.6229156050501027,
+             0.012022229554326016, 224.18926266681052, -3.6409439993612835],
+            [(0.22927991072054327, 0.011515722522310867),
+             (0.3445548236416905, 0.006246258450784723),
+             (-0.11946813721424016, 0.016968906148831103)], 42),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("index", sorted(FINER_FIRST))
+def test_a_finer_qp_start_goes_before_the_rest_start(index):
+    """:data:`piezocrawl._search.FINER_ROUNDS` (2026-12-24): once the coarse QP start
+    spent its 40 topologies, the QP at h / 4 is tried, 8 topologies at most, before the
+    rest start. #56846 (no sub-nanometre bump, no limit case): 40 + 2 (the QP at h / 4
+    certifies) = 42, where the rest start's 40 came between (82). #61005: 40 (coarse
+    QP) + 1 (its limit case) + 2 (the exact problem from it, failed) + 8 (QP at h / 4,
+    failed) + 40 (the rest start, failed) + 1 (QP at h / 16) = 92, where the QP at h / 4
+    spent 40 after the rest start (124). Exact, not flagged, and the fine QP confirms
+    each."""
+    preset, segments, volts, masses, topologies = FINER_FIRST[index]
+    robot = _robot(preset, segments)
+    eq = solve(robot, volts, masses=masses)
+    assert eq.limit is None and "limit case" not in eq.message
+    _agrees_with_the_fine_qp(robot, volts, masses, eq)
+    assert eq.topologies_tried <= topologies
 
 
 def _agrees_with_the_fine_qp(robot, volts, masses, eq, window=2):

@@ -444,6 +444,18 @@ solves. Seed 0's 49 certified cases once over 25 ms (of its 100,000 run): 2314 -
 regression set passes unchanged."""
 
 
+FINER_ROUNDS = 8
+"""Topologies at most for the next finer QP start when a QP start spent its whole
+MAX_ROUNDS (:func:`search_each`): it goes before the rest start, which follows it as
+before (2026-12-24, issue #10). In the slowest stress solves of seed 0 such a coarse QP
+start was followed by the rest start failing after 3-40 topologies (or winning after
+29-34) and then a finer QP certifying in 1-4: #64970 85 -> 45 topologies, #56846 82 ->
+42, #63213 87 -> 55, #61005 124 -> 92, #35543 69 -> 44, #47491 74 -> 42 (the finer QP
+wins before the rest start that won them), #16040 69 -> 77 (its finer QP fails 8, then
+the rest start wins as before). A finer QP start that fails within its 8 is not tried
+again: the QP at h / 16 follows the rest start."""
+
+
 @dataclass(slots=True)
 class Run:
     """What the searches of one solve gathered (:func:`search_each`)."""
@@ -461,8 +473,9 @@ class Run:
     pending: list = field(default_factory=list)
     """The starts a budget held back (:func:`search_each`), to resume with."""
     shared: dict = field(default_factory=dict)
-    """Per problem (by id): [warm rounds left, topologies tried by its cold starts],
-    so that resuming goes on as if nothing had paused."""
+    """Per problem (by id): [warm rounds left, topologies tried by its cold starts,
+    whether a QP start spent all its topologies], so that resuming goes on as if nothing
+    had paused."""
 
 
 def balance_error(cert: Certificate) -> float:
@@ -488,24 +501,36 @@ def search_each(
     (past them a cold start is cheaper), cold starts the topologies tried (a later one
     skips). ``budget``: once ``run`` has tried that many topologies no further start
     begins; the rest are left in ``run.pending``. ``max_rounds``: a cold start's own
-    budget."""
-    state = run.shared.setdefault(id(problem), [WARM_ROUNDS, set()])
+    budget. Once a QP start spent all of it, the next finer QP start goes before the
+    rest start, with :data:`FINER_ROUNDS` topologies at most."""
+    state = run.shared.setdefault(id(problem), [WARM_ROUNDS, set(), False])
     run.pending = []
-    for k, start in enumerate(candidates):
+    order, k = list(candidates), 0
+    while k < len(order):
+        start, cap = order[k], None
         warm = start.kind == StartKind.WARM
         if warm and state[0] <= 0:
+            k += 1
             continue
         if budget is not None and run.tried >= budget:
-            run.pending = list(candidates[k:])
+            run.pending = order[k:]
             return None
+        if start.kind == StartKind.REST and state[2]:  # FINER_ROUNDS: a finer QP first
+            finer = next((j for j in range(k + 1, len(order)) if order[j].kind == StartKind.QP), 0)
+            if finer:
+                start, cap, state[2] = order.pop(finer), FINER_ROUNDS, False
+                order.insert(k, start)
+        k += 1
         label, feats = propose(problem, start)
-        rounds = state[0] if warm else max_rounds
+        rounds = state[0] if warm else cap or max_rounds
         try:
             seen = None if warm else state[1]
             sol = searcher(problem.tab, feats, problem.tol, rounds, not warm, seen)
         except SearchFailure as exc:
             run.failures.append(f"{tag}{label}: {exc}")
             state[0] -= exc.tried if warm else 0
+            if start.kind == StartKind.QP and cap is None and exc.tried >= max_rounds:
+                state[2] = True  # a QP start spent its whole budget
             run.tried += exc.tried
             run.nit += exc.iterations
             if exc.solved:
