@@ -8,9 +8,10 @@ every other dip, :mod:`piezocrawl._dips`, tried first), until a topology passes 
 the budget is spent. Its outcome is typed: an :class:`ExactSolution` or a
 :class:`SearchFailure`. :func:`search_each` runs it from each start of a solve in
 turn, a :class:`Run` gathering what the searches of one solve did (the exact problem,
-then perhaps its limit case, :mod:`piezocrawl._limit`). :func:`first_round` and
-:func:`warm_round` are a warm start's rounds as :func:`search` runs them, for the
-cheap path of a layout change (:mod:`piezocrawl._relayout`).
+then perhaps its limit case, :mod:`piezocrawl._limit`; a QP start that spent its whole
+budget sends the next finer QP before the rest start, :data:`FINER_ROUNDS`, 2026-12-24).
+:func:`first_round` and :func:`warm_round` are a warm start's rounds as :func:`search`
+runs them, for the cheap path of a layout change (:mod:`piezocrawl._relayout`).
 
 Why this module is long: the search's loop and the rules that steer it (budgets,
 cycle keys, the order of the repairs, when to re-seat or fall back), each a named
