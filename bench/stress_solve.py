@@ -29,7 +29,7 @@ list of cases. Times are process CPU time of ``solve`` alone, per solve. Chunks 
 CHUNK configurations go to the worker processes (2 by default: the machines have 2
 cores).
 
-What to run for the issue's figure: ``--n 100000`` (781 s wall, 2 cores at load 4-6).
+What to run for the issue's figure: ``--n 100000`` (781 s wall at load 4-6; 236 s quieter, 24 Dec).
 Measured, ``--n 2000 --seed 0`` (2 busy cores), CPU ms per solve p50 / p90 / p99 /
 max, topologies p99 / max, failures: main at 5bb511c 2.26 / 7.32 / 49.6 / 24455 (the
 kernels' load in each chunk's first case; 433 ms the slowest solve), 18 / 105, 1;

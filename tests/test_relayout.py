@@ -136,7 +136,9 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
         counts = both_paths(monkeypatch)
         after = simulate_gait(robot, gait, **kwargs)
     assert counts["changes"] == counts["cheap"] == 16
-    assert counts["moved"] == 4  # a failed warm Newton: the QP's start at once
+    # a failed warm Newton: the QP's start at once (pins the gait's path: a harmless
+    # change of the search's order may change this count, not the equilibria above)
+    assert counts["moved"] == 4
     assert after.per_cycle == before.per_cycle
     assert after.tie_decisions == before.tie_decisions
 

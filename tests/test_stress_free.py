@@ -110,6 +110,8 @@ def test_a_flat_ending_on_a_junction_node_is_moved_off_it_at_once():
     eq = solve(robot, volts, masses=masses)
     _agrees_with_the_fine_qp(robot, volts, masses, eq, window=5)
     assert [c.kind.value for c in eq.contacts] == ["flat", "flat", "point"]
+    # pins the search's path, not its correctness (checked above): a harmless change of
+    # the search's order may need this bound revised
     assert eq.topologies_tried <= 3
 
 
@@ -131,7 +133,7 @@ def test_the_limit_case_follows_the_first_failed_start():
     eq = solve(robot, volts, masses=masses)
     assert eq.limit is None and "limit case" not in eq.message
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
-    assert eq.topologies_tried <= 42
+    assert eq.topologies_tried <= 42  # the path, as above
 
 
 # stress #61005 and #56846 at seed 0 (unclamped, sub-volt actuators): the coarse QP

@@ -18,9 +18,9 @@ the same certificate, the same bits, and the result's counters as the search cou
 them (``topologies_tried``, ``iterations``: of the topologies whose Newton converged).
 The first round is read off the lean try of that start where it tells
 (``lean_result``'s ``keep_round``; since 2026-12-24 a lone warm start's lean try has
-the search's NEWTON_MAX_ITER, so a Newton that converges past the lean path's 12
-iterations or runs out of the 40 is read too, not solved again: 51 of the 138 layout
-changes of bench/warm_start.py's near starts over 600 sets, ~100 us each); a second
+``_lean.LONE_NEWTON_ITERATIONS``, 24, so a Newton that converges past the lean path's
+12 iterations is read too, not solved again, and one that runs out of the 24 goes to
+the QP's start, as a failed first Newton does: :data:`QP_AFTER_FAILURE`); a second
 round the lean path cannot take (nothing to solve: a strip flat end to end) is solved
 as the search solves it (:func:`~piezocrawl._search.warm_round`). Where the balance
 fails (the search would then go on to the next warm start) or the first round leaves
@@ -51,8 +51,9 @@ __all__ = ["WarmSpent", "lean_round", "relayout"]
 
 @dataclass(frozen=True, slots=True)
 class WarmSpent:
-    """The warm starts' search failed after its two rounds (``WARM_ROUNDS``): the
-    cold starts follow, with the topologies tried and the Newton iterations so far."""
+    """The warm starts' search failed after one round (a failed first Newton,
+    :data:`QP_AFTER_FAILURE`) or its two (``WARM_ROUNDS``): the cold starts follow,
+    with the topologies tried and the Newton iterations so far."""
 
     tried: int
     nit: int
@@ -62,7 +63,8 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
              tried: list | None = None):
     """The search's first two rounds from the warm ``start`` (the first warm start's
     topology as the search proposes it): the certified result, :class:`WarmSpent`
-    (both rounds failed: the QP's start is next) or None (the search decides).
+    (the first round's Newton or both rounds failed: the QP's start is next) or None
+    (the search decides).
     ``lean``: the problem's lean loads (the common case), ``v_phys``: its physical
     voltages (already checked); ``tried``: the lean try's ``misfit`` of ``start``
     (``lean_result``'s, with its round), whose Newton is then not solved again."""
@@ -93,13 +95,15 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
 
 QP_AFTER_FAILURE = True
 """Whether a warm start whose first round's Newton failed (the lean try's round known:
-a step rejected, contacts colliding, the 40 iterations spent) goes to the QP's start at
+a step rejected, contacts colliding, the lean budget spent) goes to the QP's start at
 once instead of the repair's second warm round (2026-12-24, issue #10). Such a second
 round certified in 15 of 38 such layout changes of bench/warm_start.py's near starts
 (--n 600); the other 23 paid its ~55 us of repairs and ~40 us of Newton before the QP
 anyway. False: the search's two warm rounds, bit for bit the search alone (the tests
 compare both); True moves the counters of those solves (``topologies_tried``,
-``iterations``), not the equilibrium (tests/test_relayout.py)."""
+``iterations``), not the equilibrium (tests/test_relayout.py). A test hook, like
+``solver.RELAYOUT``, not a setting: the package always runs with True, and False is
+kept only so that the tests can hold the cheap path to the search alone."""
 
 
 def _second_round(problem: Problem, features: list[Feature], nit: int):

@@ -7,7 +7,8 @@ them depth first.
 Why this module is long: each repair is one violation's or one failure's rule, with
 the stress cases that chose it beside it (2026-12-24: :func:`midway_point`, the
 clamped strips without gravity, five of issue #10's failures; :func:`seated_beside`,
-a sixth; :func:`pinned_reach`, a seventh; :func:`off_junctions`, a flat ending on a
+three (#8008, #42652, #93956); :func:`pinned_reach`, four (#96173, #24349, #26302,
+#42206), each case failing again with its repair removed; :func:`off_junctions`, a flat ending on a
 junction's node, stress #77322 67 -> 3 topologies); the search reads them as one table
 (``_REPAIRS``), and apart, a rule's cases would lie away from the rules it is tried
 beside.

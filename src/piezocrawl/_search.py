@@ -428,7 +428,7 @@ def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0)
     return worst
 
 
-LIMIT_PATIENCE = 40
+LIMIT_PATIENCE = MAX_ROUNDS
 """Topologies tried, over all starts, after which no further start begins before the
 limit case without the junction bumps lower than
 :data:`piezocrawl._limit.BUMP_HEIGHT_LIMIT` (:func:`piezocrawl._limit.limit_case`) is

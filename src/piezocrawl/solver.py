@@ -284,7 +284,8 @@ def _lean_try(prepared: Prepared, v_phys: np.ndarray, allow_out_of_rating: bool,
     if not topology:
         return topology if topology is FAR else None
     # a lone warm start gets a budget of its own: where it misfits, the search's first
-    # round reads its round instead of solving Newton again (LEAN_NEWTON_ITERATIONS)
+    # round reads its round instead of solving Newton again (LONE_NEWTON_ITERATIONS;
+    # several starts: LEAN_NEWTON_ITERATIONS)
     alone = type(initial) is Equilibrium or (type(initial) is list and len(initial) == 1)
     budget = LONE_NEWTON_ITERATIONS if alone else LEAN_NEWTON_ITERATIONS
     eq = _lean_fit(lean, v_phys, allow_out_of_rating, topology, first, budget)
