@@ -46,7 +46,6 @@ import numpy as np
 
 from ._beam import (
     NEWTON_GAP,
-    NEWTON_MAX_ITER,
     NOT_FITTED,
     POINT,
     Feature,
@@ -269,20 +268,20 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     the same whatever its budget, up to the lean one, ``max_iter``): (features,
     iterations, pieces, lowest point, forces, clamps) where Newton converged; where it
     stopped on a failure whose last iterate it keeps (contacts colliding, a step
-    rejected, a singular Jacobian, a step not finite, or the budget ran out where it was
-    the search's, NEWTON_MAX_ITER), the :class:`~piezocrawl._beam.NewtonFailure` with
-    that iterate (all the search reads of it); :class:`Spent` where a smaller budget
-    ran out; None where it cannot tell (the residuals degenerate, clamps)."""
+    rejected, a singular Jacobian, a step not finite), the
+    :class:`~piezocrawl._beam.NewtonFailure` with that iterate (all the search reads of
+    it); :class:`Spent` where the lean budget ran out (12 or 24 iterations, below the
+    search's NEWTON_MAX_ITER: the search's round would go on); None where it cannot
+    tell (the residuals degenerate, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
     if status != 0:
         from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
 
-        spent = status == BUDGET and max_iter == NEWTON_MAX_ITER
-        if status == BUDGET and not spent:
+        if status == BUDGET:
             return Spent(max_iter)
-        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE) and not spent:
+        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE):
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
         return NewtonFailure("Newton stopped on the lean path", last)

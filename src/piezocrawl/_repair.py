@@ -202,14 +202,15 @@ def _junction(feats, x, tab, tol):
     first = [every] if every is not None else []
     for i, f in enumerate(feats):
         if f.kind == FLAT and f.a < x < f.b:
-            pinned = pinned_reach(tab, x)
+            reach = bump_reach(tab, x)
+            pinned = pinned_reach(tab, x, reach)
             if pinned is not None and f.a < x - pinned[0] and x + pinned[1] < f.b:
                 cut = [Feature(FLAT, f.a, x - pinned[0]), Feature(FLAT, x + pinned[1], f.b)]
                 first.insert(0, feats[:i] + cut + feats[i + 1 :])
             # the bump's exact reach either side (where the sections agree), capped
             # so each side keeps a tenth of the flat
             share = BUMP_FLAT_SHARE * (f.b - f.a)
-            lo, hi = (min(r, share) for r in bump_reach(tab, x))
+            lo, hi = (min(r, share) for r in reach)
             left_ok = x - lo - f.a > lo
             right_ok = f.b - x - hi > hi
             end_l = Feature(TIP, tab.x0, tab.x0) if f.a <= tab.x0 else Feature(POINT, f.a, f.a)
@@ -473,9 +474,11 @@ PAYLOAD_EDGE_SHARE = 0.01
 where it would be without it."""
 
 
-def pinned_reach(tab: PieceTable, x: float) -> tuple[float, float] | None:
-    """:func:`bump_reach` where a payload pins one side of the junction's bump and not
-    the other, with the free side cut back to the pinned side's reach; None otherwise.
+def pinned_reach(tab: PieceTable, x: float, reach: tuple[float, float]
+                 ) -> tuple[float, float] | None:
+    """``reach``, :func:`bump_reach` of the junction at ``x``, where a payload pins one
+    side of its bump and not the other, with the free side cut back to the pinned side's
+    reach; None otherwise.
 
     Pinned, the bump is shorter on both sides: stress #96173 at seed 0 (clamped both
     ends, 19.8 g 0.32 mm right of a junction whose bump would reach 0.74 mm left and
@@ -485,7 +488,6 @@ def pinned_reach(tab: PieceTable, x: float) -> tuple[float, float] | None:
     at 0.32 mm it converges in 8 iterations. Tried first by the junction's repair, where
     it applies (a flat over a junction with one side of its bump pinned)."""
     free = bump_edges(tab, x)
-    reach = bump_reach(tab, x)
     pinned = [r < e for r, e in zip(reach, free, strict=True)]
     if pinned[0] == pinned[1]:
         return None
