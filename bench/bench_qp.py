@@ -1,6 +1,6 @@
 """Benchmark of the QP start (issue #10): the banded QP against Clarabel's.
 
-Run: python bench/bench_qp.py [--n 300] [--seed 1]
+Run: python bench/bench_qp.py [--n 300] [--seed 1] [--fine]
 
 The solver's first QP (length / 50) is solved by the banded interior-point kernel
 (``piezocrawl._obstacle``); ``solve_qp(..., banded=False)`` is the same cached QP
@@ -23,6 +23,12 @@ alike; times are process CPU time. Prints:
 * the whole cold ``solve`` with each first QP (banded, lean Clarabel), median / p90 /
   mean, and the ratios; the topologies tried and the certified count of each, and in
   how many configurations the two certified a different contact topology;
+* with ``--fine``: only the finer QPs (length / 200 and / 800, where the solver's
+  later QP starts solve them), banded (``solve_qp`` with ``_qp.FINE_BANDED`` on)
+  against Clarabel's full settings (``banded=False``, the solver's path with it off),
+  per call, the order rotated; the kernel's failures (Clarabel then solves it) and iterations; and
+  the proposals compared (:func:`fine_proposals`): the same features bit for bit, the
+  same kinds and flats with touch points moved, or another topology;
 * with ``--first-meshes 25,35``: the cold solve with a coarser first QP mesh
   (``solve(..., mesh_size=length / N)``, its fallbacks N/4 and N/16 finer), against
   the default length / 50 in the same run.
@@ -31,16 +37,24 @@ alike; times are process CPU time. Prints:
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from functools import partial
 
 import numpy as np
 
+import piezocrawl._qp as qp_module
 import piezocrawl.solver as solver_module
 from piezocrawl import load_robot, solve
 from piezocrawl._problem import setup
 from piezocrawl._proposal import topology_from_qp
-from piezocrawl._qp import MM, NEAR_FLAT_HEIGHT, qp_structure, solve_qp
+from piezocrawl._qp import (
+    MM,
+    NEAR_FLAT_HEIGHT,
+    element_size,
+    qp_structure,
+    solve_qp,
+)
 
 PRESETS = ("paper", "datasheet")
 
@@ -165,6 +179,76 @@ def compare_proposals(robots, configs) -> tuple[int, int, int]:
     return banded, differ, certified_differ
 
 
+def proposal_key(features):
+    """A proposal as (kinds, flats' and tips' ends, touch points' positions)."""
+    kinds = tuple(f.kind for f in features)
+    ends = tuple((f.a, f.b) for f in features if f.kind != "point")
+    points = tuple(f.a for f in features if f.kind == "point")
+    return kinds, ends, points
+
+
+def fine_proposals(tab, new, old, flags) -> tuple[str, float]:
+    """How the proposal of the banded fine QP ``new`` compares with Clarabel's ``old``:
+    'same' (bit for bit), 'points' (the same kinds and flats, only touch points moved,
+    by the returned largest distance, m) or 'other'."""
+    a = proposal_key(topology_from_qp(tab, new, *flags))
+    b = proposal_key(topology_from_qp(tab, old, *flags))
+    if a == b:
+        return "same", 0.0
+    if a[:2] == b[:2]:
+        return "points", max(abs(x - y) for x, y in zip(a[2], b[2], strict=True))
+    return "other", math.inf
+
+
+def _fine_banded(*args):
+    """solve_qp with the finer meshes on the banded kernel (qp_module.FINE_BANDED)."""
+    previous, qp_module.FINE_BANDED = qp_module.FINE_BANDED, True
+    try:
+        return solve_qp(*args)
+    finally:
+        qp_module.FINE_BANDED = previous
+
+
+def compare_fine(robots, configs, meshes=(200, 800)) -> None:
+    """The finer QPs: banded against Clarabel's full settings (module docstring)."""
+    for n in meshes:
+        t = {"banded": [], "clarabel": []}
+        count = {"same": 0, "points": 0, "other": 0}
+        moved, fallback, its = [], 0, []
+        for i, (preset, v, m, clamp, g) in enumerate(configs):
+            p = setup(robots[preset], v, None, m, clamp, g, False)
+            if p.tab.g == 0.0:
+                continue  # zero gravity stays on Clarabel
+            args = (p.tab, p.clamp_left, p.clamp_right, p.tol.length / n)
+            runs = [("banded", partial(_fine_banded, *args)),
+                    ("clarabel", partial(solve_qp, *args, banded=False))]  # fmt: skip
+            out = {}
+            for name, f in runs[i % 2 :] + runs[: i % 2]:
+                dt, out[name] = _cpu(f)
+                t[name].append(dt)
+            new = out["banded"]
+            fallback += new.method == "clarabel" and not hasattr(new, "banded_y")
+            st = qp_structure(p.tab.x, p.tab.EI, p.clamp_left, p.clamp_right,
+                              element_size(p.tab, args[3]))  # fmt: skip
+            its.append(st.solve_fine(p.tab).iterations)
+            flags = (p.clamp_left, p.clamp_right, p.tol)
+            kind, dist = fine_proposals(p.tab, new, out["clarabel"], flags)
+            count[kind] += 1
+            if kind == "points":
+                moved.append(dist)
+        tb, tc = np.array(t["banded"]) * 1e3, np.array(t["clarabel"]) * 1e3
+        print(
+            f"  length/{n}: {tb.size} QPs, banded median {np.median(tb):.2f} / mean "
+            f"{np.mean(tb):.2f} / max {np.max(tb):.2f} ms, Clarabel full {np.median(tc):.2f} / "
+            f"{np.mean(tc):.2f} / {np.max(tc):.2f} ms (ratio of means "
+            f"{np.mean(tb) / np.mean(tc):.3f}); "
+            f"kernel failed {fallback} (Clarabel solved them), iterations median "
+            f"{np.median(its):.0f} max {max(its)}; proposals: {count['same']} the same, "
+            f"{count['points']} only touch points moved (at most "
+            f"{max(moved, default=0.0) * 1e3:.3g} mm), {count['other']} another topology"
+        )
+
+
 def time_solves(robots, configs):
     """Per configuration and path: CPU seconds, success, topologies tried, equilibrium."""
     qp_new = solver_module.solve_qp
@@ -225,10 +309,15 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=300)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--first-meshes", default="", help="e.g. 25,35")
+    parser.add_argument("--fine", action="store_true", help="only the finer QPs")
     args = parser.parse_args()
     robots = {p: load_robot(p) for p in PRESETS}
     configs = configurations(robots, args.n, args.seed)
     solve(robots["paper"], [300] * 5)  # imports, first structures
+    if args.fine:
+        print(f"finer QPs, n={args.n}, per call (ms):")
+        compare_fine(robots, configs)
+        return
 
     t = time_qp(robots, configs)
     med = {k: np.median(v) * 1e3 for k, v in t.items()}

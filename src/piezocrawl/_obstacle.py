@@ -344,6 +344,25 @@ def _residuals(pband, fixed, nodes_b, mid, q, u, s, z, rd, rp):
     return rd_max, rp_max, gap
 
 
+def _product_scale(pband, fixed, u):
+    """max over the free dofs i of sum_j |P_ij| |u_j|: the size of the terms whose
+    rounding the stationarity residual P u + q - B'z carries (about eps times this, which
+    on the finer meshes exceeds an absolute tolerance: P grows as the element length^-3)."""
+    n = u.shape[0]
+    top = 0.0
+    for i in range(n):
+        if fixed[i]:
+            continue
+        acc = abs(pband[0, i] * u[i])
+        for k in range(1, BANDWIDTH + 1):
+            if i - k >= 0:
+                acc += abs(pband[k, i - k] * u[i - k])
+            if i + k < n:
+                acc += abs(pband[k, i] * u[i + k])
+        top = max(top, acc)
+    return top
+
+
 def _newton_direction(fixed, nodes_b, mid, s, z, rd, rp, comp, band, du, ds, dz, tmp_n, tmp_m):
     """One Newton direction of the perturbed KKT system: P du - B'dz = -rd,
     B du - ds = -rp, Z ds + S dz = comp. Eliminating ds and dz leaves
@@ -396,7 +415,8 @@ def _start(pband, outer, fixed, nodes_b, mid, q, u, s, z, band, pivot, rhs):
     return True
 
 
-def _interior_point(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z):
+def _interior_point(pband, outer, fixed, nodes_b, mid, q, tol, gap_tol, rel_tol, max_iter, u, s,
+                    z):  # fmt: skip
     """Mehrotra's predictor-corrector (module docstring) from :func:`_start`, P and the
     rows' products given as :func:`_stiffness_band` makes them; (status, iterations).
     Stops when max |P u + q - B'z|, max |B u - s| and the gap s'z are all below ``tol``
@@ -415,7 +435,11 @@ def _interior_point(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z
         rd_max, rp_max, gap = _residuals(pband, fixed, nodes_b, mid, q, u, s, z, rd, rp)
         if not (math.isfinite(rd_max) and math.isfinite(rp_max) and math.isfinite(gap)):
             return NON_FINITE, it
-        if rd_max <= tol and rp_max <= tol and gap <= tol:
+        if rel_tol > 0.0 and rd_max > tol:  # the floor only where it matters
+            rd_tol = tol + rel_tol * _product_scale(pband, fixed, u)
+        else:
+            rd_tol = tol
+        if rd_max <= rd_tol and rp_max <= tol and gap <= gap_tol:
             return CONVERGED, it
         mu = gap / m
         for r in range(m):
@@ -474,7 +498,7 @@ def _linear_term(piece, ell, mass_nodes, q_piece, ek_piece, mass, g, c):
 
 
 def _coarse_qp(pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol,
-               max_iter, out):  # fmt: skip
+               gap_tol, rel_tol, max_iter, out):  # fmt: skip
     """The solver's first QP from the piece data to the nodal answer, in one call:
     the linear term (:func:`_linear_term`, from ``piece``, the piece of each element,
     the element lengths ``ell`` and the piece table packed as
@@ -513,7 +537,9 @@ def _coarse_qp(pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes
     s, z = np.zeros(m), np.zeros(m)
     for i in range(n):
         u[i] = 0.0
-    status, it = _interior_point(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z)
+    status, it = _interior_point(
+        pband, outer, fixed, nodes_b, mid, q, tol, gap_tol, rel_tol, max_iter, u, s, z
+    )
     top = -math.inf
     for i in range(y.shape[0]):
         u[i * 2] *= mm
@@ -539,6 +565,7 @@ _KERNEL_NAMES = (
     "_rows_times",
     "_rows_transpose_times",
     "_max_step",
+    "_product_scale",
     "_newton_direction",
     "_residuals",
     "_start",
@@ -565,18 +592,21 @@ except ImportError:  # pragma: no cover - numba is installed with the package
 """Whether the compiled kernel exists (numba installed and importable)."""
 
 
-def solve_obstacle(K, fixed, nodes_b, mid, q, tol: float, max_iter: int) -> ObstacleResult:
+def solve_obstacle(K, fixed, nodes_b, mid, q, tol: float, max_iter: int, gap_tol=None,
+                   rel_tol=0.0) -> ObstacleResult:  # fmt: skip
     """Solve min 1/2 u'Pu + q'u subject to B u >= 0 (module docstring): P assembled from
     the element stiffnesses ``K`` (:func:`element_stiffness`, in the caller's scaled
     units), B the rows (``nodes_b``, ``mid``) of :func:`constraint_rows`, the dofs flagged
     in ``fixed`` held at 0. Compiled unless numba is missing or ``_beam``'s switch chose
-    the reference; both give the same bits and the same status."""
+    the reference; both give the same bits and the same status. ``gap_tol`` (default
+    ``tol``) and ``rel_tol`` as :func:`coarse_qp` takes them."""
     n, m = q.shape[0], nodes_b.shape[0] + mid.shape[0]
     u, s, z = np.zeros(n), np.zeros(m), np.zeros(m)
     pband, outer = stiffness_band(K, fixed, mid)
     run = _interior_point if COMPILED and _beam.compiled() else _REFERENCE["_interior_point"]
     try:
-        status, it = run(pband, outer, fixed, nodes_b, mid, q, tol, max_iter, u, s, z)
+        gap = tol if gap_tol is None else gap_tol
+        status, it = run(pband, outer, fixed, nodes_b, mid, q, tol, gap, rel_tol, max_iter, u, s, z)
     except ZeroDivisionError:  # a zero slack or a zero pivot: raised by both paths
         status, it = NON_FINITE, -1
     return ObstacleResult(u, s, z, int(status), int(it))
@@ -617,7 +647,7 @@ class CoarseResult:
 
 
 def coarse_qp(pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol,
-              max_iter):  # fmt: skip
+              max_iter, gap_tol=None, rel_tol=0.0):  # fmt: skip
     """The solver's first QP in one kernel call (:func:`_coarse_qp`): ``pband0`` and
     ``outer`` from :func:`stiffness_band` of the unscaled element stiffnesses, the piece
     of each element and the element lengths, the piece table packed
@@ -628,7 +658,9 @@ def coarse_qp(pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes,
     n = pband0.shape[1]
     out = np.empty(3 * n)
     run = _coarse_qp if COMPILED and _beam.compiled() else _REFERENCE["_coarse_qp"]
-    args = (pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol, max_iter)
+    gap_tol = tol if gap_tol is None else gap_tol
+    args = (pband0, outer, fixed, nodes_b, mid, piece, ell, table, mass_nodes, mm, tol, gap_tol,
+            rel_tol, max_iter)  # fmt: skip
     y, force, u, c = out[: n // 2], out[n // 2 : n], out[n : 2 * n], out[2 * n :]
     try:
         status, it, load, top = run(*args, out)

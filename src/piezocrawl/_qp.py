@@ -78,6 +78,32 @@ within it). 21 % of bench_solve's sets; none of those needs Clarabel's answer.""
 BANDED_MAX_ITER = 60
 """The banded method's iteration limit (it needs 10-25 on the solver's first mesh);
 past it Clarabel solves the QP."""
+FINE_BANDED = False
+"""Whether the finer meshes (more than :data:`LEAN_MAX_ELEMENTS` elements) go to the
+banded kernel too (:meth:`QPStructure.solve_fine`), Clarabel's full settings its
+fallback. Off: measured 2026-12-24 (docs/speed.md), it takes those QPs from 5-60 ms to
+0.3-2 ms and proposes the same contact kinds and flats where Clarabel solves them, but
+a touch point's force-weighted position follows each solver's own split of the
+redundant node and midpoint multipliers, and the searches of the hardest cases follow
+those digits: of the 100,000-run's 429 solves with 10 topologies or more, 4 took
+another path, two of them (#64970, #88317) no longer certified."""
+FINE_BANDED_TOLERANCE = 1e-9
+"""The banded kernel's bound on the finer meshes' feasibility residual, and on their
+stationarity residual beside :data:`FINE_BANDED_ROUNDING`'s floor (scaled units)."""
+FINE_BANDED_GAP_TOLERANCE = 1e-12
+"""The banded kernel's bound on the gap s'z on the finer meshes: at 1e-9 the nodes
+next to a contact keep multipliers above the proposal's force noise and a flat's
+proposed end moves by a node (#61005 at length / 200); from 1e-11 down the flats are
+Clarabel's."""
+FINE_BANDED_ROUNDING = 1e-13
+"""Relative: the finer meshes' stationarity bound is :data:`FINE_BANDED_TOLERANCE` plus
+this times max_i sum_j |P_ij| |u_j|, about 450 eps times the terms whose rounding the
+residual carries (P grows as the element length^-3: at length / 800 eps times them is
+1e-8 to 5e-7, past any absolute bound of 1e-9, and the kernel failed on 228 of 289
+bench_qp QPs without it)."""
+FINE_BANDED_MAX_ITER = 80
+"""The banded method's iteration limit on the finer meshes (it needs 13-31); past it
+Clarabel's full settings solve the QP, as with :data:`FINE_BANDED` off."""
 
 
 @dataclass(frozen=True)
@@ -204,7 +230,10 @@ def solve_qp(
     the strip lies lower than :data:`NEAR_FLAT_HEIGHT` the result is a
     :class:`NearFlatQP`, Clarabel's lean answer solved when it is read; finer
     ones and any at zero gravity by Clarabel with the full settings
-    (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean).
+    (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), or, with
+    :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
+    (:meth:`QPStructure.solve_fine`), a near-flat one a :class:`NearFlatQP` whose
+    Clarabel answer is the full settings'.
     ``reference=True`` builds everything afresh and solves with the full settings:
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
@@ -216,15 +245,15 @@ def solve_qp(
     else:
         st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
     lean = not (reference or tab.g == 0.0 or fine)
-    if lean and banded:
-        # the whole first QP in one kernel call, the linear term included
-        ip = st.solve_coarse(tab)
+    if banded and not (reference or tab.g == 0.0) and (FINE_BANDED or not fine):
+        # the whole QP in one kernel call, the linear term included
+        ip = st.solve_fine(tab) if fine else st.solve_coarse(tab)
         if ip.load == 0.0:
             return _lying_flat(st)
         if ip.converged and ip.top >= NEAR_FLAT_HEIGHT:
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
         if ip.converged:  # nearly flat: Clarabel's answer kept at hand, on demand
-            lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, True, False)
+            lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, fine)
             return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
         c, load = ip.c, ip.load  # never a failed solve as a solution
     else:
@@ -399,17 +428,33 @@ class QPStructure:
             BANDED_MAX_ITER,
         )
 
-    def solve_coarse(self, tab: PieceTable) -> _obstacle.CoarseResult:
+    def solve_coarse(
+        self,
+        tab: PieceTable,
+        tol: float | None = None,
+        max_iter: int | None = None,
+        gap_tol: float | None = None,
+        rel_tol: float = 0.0,
+    ) -> _obstacle.CoarseResult:
         """The banded interior-point solution of the QP of ``tab``'s loads in one kernel
         call (:func:`piezocrawl._obstacle.coarse_qp`: the linear term, the scaling of
         :func:`solve_qp` and the answer in metres and newtons); read its status and
         ``load`` (0: nothing loads the strip, nothing was solved)."""
+        tol = BANDED_TOLERANCE if tol is None else tol
+        max_iter = BANDED_MAX_ITER if max_iter is None else max_iter
         nodes_b, mid = self.rows
         pband, outer = self._band
         return _obstacle.coarse_qp(
             pband, outer, self.fixed, nodes_b, mid, self._piece, self._ell, tab.kernel_table,
-            self._mass_nodes, MM, BANDED_TOLERANCE, BANDED_MAX_ITER,
+            self._mass_nodes, MM, tol, max_iter, gap_tol, rel_tol,
         )  # fmt: skip
+
+    def solve_fine(self, tab: PieceTable) -> _obstacle.CoarseResult:
+        """:meth:`solve_coarse` at the finer meshes' tolerances (:data:`FINE_BANDED_TOLERANCE`,
+        :data:`FINE_BANDED_GAP_TOLERANCE`, :data:`FINE_BANDED_ROUNDING`,
+        :data:`FINE_BANDED_MAX_ITER`)."""
+        return self.solve_coarse(tab, FINE_BANDED_TOLERANCE, FINE_BANDED_MAX_ITER,
+                                 FINE_BANDED_GAP_TOLERANCE, FINE_BANDED_ROUNDING)  # fmt: skip
 
     def solve_tight(self, obj: float, q: np.ndarray):
         """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,
