@@ -45,6 +45,14 @@ constraint weighted (Z/S > 0) the matrix P + B'(Z/S)B is positive definite whene
 two distinct constraint points exist, which a free strip always has; a clamp
 removes the modes itself.
 
+The finer meshes (length / 200, / 800; ``piezocrawl._qp.FINE_BANDED``, off) take the
+same kernel with two more bounds (2026-12-24): the gap s'z apart from the residuals,
+and a floor on the stationarity residual, ``rel_tol`` times max_i sum_j |P_ij| |u_j|
+(:func:`_product_scale`), whose rounding eps times that carries (1e-8 to 5e-7 at
+length / 800, past an absolute 1e-9: the kernel failed 228 of 289 bench_qp QPs
+there without it, none with it). The coarse QP passes gap = tol and rel_tol = 0: the
+same stopping decisions, the same bits.
+
 numba compiles the kernels on their first use and caches them on disk.
 
 Why this module is long: one kernel in small typed functions (the band's assembly,

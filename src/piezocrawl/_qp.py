@@ -24,6 +24,10 @@ The banded path is one kernel call from the piece data to nodal heights and forc
 (:meth:`QPStructure.solve_coarse`); the linear term's numpy assembly below is the
 Clarabel paths' and the kernel's check (the same bits).
 
+The finer meshes can go to the kernel too (:data:`FINE_BANDED`, off; 2026-12-24:
+0.4 and 1.5 ms a call against Clarabel's 5 and 44 ms at length / 200 and / 800,
+bench/bench_qp.py --fine), :meth:`QPStructure.solve_fine`; why it is off is there.
+
 Why this module is long: the three ways one QP is solved (the banded kernel,
 Clarabel lean on a kept solver, Clarabel with full settings) share one cached
 structure, whose assembly (mesh, stiffness, constraints, loads) is here beside them.
