@@ -86,10 +86,11 @@ FINE_BANDED = False
 """Whether the finer meshes (more than :data:`LEAN_MAX_ELEMENTS` elements) go to the
 banded kernel too (:meth:`QPStructure.solve_fine`), Clarabel's full settings its
 fallback. Off: measured 2026-12-24 (docs/speed.md), it takes those QPs from 5-60 ms to
-0.3-2 ms and proposes the same contact kinds and flats where Clarabel solves them, but
-a touch point's force-weighted position follows each solver's own split of the
-redundant node and midpoint multipliers, and the searches of the hardest cases follow
-those digits: of the 100,000-run's 429 solves with 10 topologies or more, 4 took
+0.3-2 ms, and where Clarabel solves them (not AlmostSolved) proposes the same contact
+kinds and flats in all but 5 of 250 (bench_qp --fine --n 300), but a touch point's
+force-weighted position follows each solver's own split of the redundant node and
+midpoint multipliers, and the searches of the hardest cases follow those digits: of
+the 100,000-run's 429 solves with 10 topologies or more, 4 took
 another path, two of them (#64970, #88317) no longer certified."""
 FINE_BANDED_TOLERANCE = 1e-9
 """The banded kernel's bound on the finer meshes' feasibility residual, and on their
