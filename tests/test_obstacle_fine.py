@@ -33,8 +33,10 @@ ANY = [c for c in random_configurations(40, 5) if c[4] != 0.0][:8]
 
 @pytest.fixture(autouse=True)
 def fine_banded(monkeypatch):
-    """The finer meshes on the banded kernel (off in the solver: _qp.FINE_BANDED)."""
+    """The finer meshes on the banded kernel, Clarabel's answer kept at hand (the
+    solver's settings, set here whatever they are: _qp.FINE_BANDED, FINE_KEEP_CLARABEL)."""
     monkeypatch.setattr(qp_module, "FINE_BANDED", True)
+    monkeypatch.setattr(qp_module, "FINE_KEEP_CLARABEL", True)
 
 
 def fine(config, divisions):
@@ -64,8 +66,8 @@ def test_a_free_strip_rests_its_whole_weight_on_the_ground(config, divisions):
     p, st, h = fine(config, divisions)
     qp = solve_qp(p.tab, False, False, h)
     assert qp.method == "banded" and qp.solved
-    assert qp.force.sum() == pytest.approx(weight(p.tab), rel=1e-6)
-    assert qp.y.min() >= 0.0 and qp.force.min() >= 0.0
+    assert qp.banded_force.sum() == pytest.approx(weight(p.tab), rel=1e-6)
+    assert qp.banded_y.min() >= 0.0 and qp.banded_force.min() >= 0.0
 
 
 @pytest.mark.parametrize("divisions", [200, 800])
@@ -183,7 +185,7 @@ def test_a_failed_fine_banded_solve_is_clarabels_full_answer(monkeypatch):
     full = solve_qp(p.tab, False, False, h, banded=False)
     assert fast.method == "banded" and slow.method == "clarabel"
     assert np.array_equal(slow.y, full.y) and np.array_equal(slow.force, full.force)
-    assert np.max(np.abs(fast.y - full.y)) < 1e-6 * full.y.max()
+    assert np.max(np.abs(fast.banded_y - full.y)) < 1e-6 * full.y.max()
 
 
 def test_zero_gravity_stays_on_clarabel():
@@ -191,6 +193,40 @@ def test_zero_gravity_stays_on_clarabel():
     p, st, h = fine(("paper", [300, 0, 0, 0, 300], [], "left", 0.0), 200)
     qp = solve_qp(p.tab, True, False, h)
     assert qp.method == "clarabel"
+
+
+def _stress(preset, segments, volts, masses, clamp):
+    robot = load_robot(preset) if segments is None else load_robot(preset).with_segments(segments)
+    return setup(robot, volts, None, masses, clamp, None, False)
+
+
+def test_a_weighted_touch_point_reads_clarabels_answer():
+    """Stress case #64970's QP at length / 200 proposes interior touch points, each
+    placed at two nodes' force-weighted mean (digits in which the two solvers differ):
+    the proposal is the one Clarabel's full settings' answer gives, exactly, and
+    Clarabel was asked (method 'clarabel'). #61005's proposes flats only: the banded
+    answer's proposal, with no Clarabel solve (method still 'banded')."""
+    from piezocrawl._proposal import topology_from_qp
+
+    pointed = _stress("paper", None, [356.2307397751493, 68.51471234507659, 0.0,
+                      0.010526126132750141, 46.95244291030278],
+                      [(0.060544558462157394, 0.005854143856217302),
+                       (0.25, 0.007441406877316541)], None)  # fmt: skip
+    flats = _stress("paper", [1, 0, 2, 3, 4, 1], [0.0, 0.1147814136038435,
+                    15.220994570182024, 0.0, 0.03547856764734367, 0.0],
+                    [(0.29503706892804876, 0.006939043735402277),
+                     (0.2001736459277063, 0.006145302840702065),
+                     (-0.07520538852677502, 0.0017831589865044096)], None)  # fmt: skip
+    for p, asked in ((pointed, True), (flats, False)):
+        h = p.tol.length / 200
+        qp = solve_qp(p.tab, False, False, h)
+        assert isinstance(qp, NearFlatQP) and qp.method == "banded"
+        got = topology_from_qp(p.tab, qp, False, False, p.tol)
+        assert (qp.method == "clarabel") == asked
+        if asked:
+            full = solve_qp(p.tab, False, False, h, banded=False)
+            assert got == topology_from_qp(p.tab, full, False, False, p.tol)
+        assert all(f.kind != "point" for f in got) != asked
 
 
 def test_the_switch_off_keeps_the_finer_qps_on_clarabel(monkeypatch):

@@ -24,9 +24,10 @@ The banded path is one kernel call from the piece data to nodal heights and forc
 (:meth:`QPStructure.solve_coarse`); the linear term's numpy assembly below is the
 Clarabel paths' and the kernel's check (the same bits).
 
-The finer meshes can go to the kernel too (:data:`FINE_BANDED`, off; 2026-12-24:
-0.4 and 1.5 ms a call against Clarabel's 5 and 44 ms at length / 200 and / 800,
-bench/bench_qp.py --fine), :meth:`QPStructure.solve_fine`; why it is off is there.
+The finer meshes go to the kernel too (:data:`FINE_BANDED`, 2026-12-24: 0.3 and 1.6
+ms a call against Clarabel's 5 and 43 ms at length / 200 and / 800, bench/bench_qp.py
+--fine), :meth:`QPStructure.solve_fine`, Clarabel's answer kept at hand for the
+proposals that read its last digits (:data:`FINE_KEEP_CLARABEL`).
 
 Why this module is long: the three ways one QP is solved (the banded kernel,
 Clarabel lean on a kept solver, Clarabel with full settings) share one cached
@@ -82,16 +83,24 @@ within it). 21 % of bench_solve's sets; none of those needs Clarabel's answer.""
 BANDED_MAX_ITER = 60
 """The banded method's iteration limit (it needs 10-25 on the solver's first mesh);
 past it Clarabel solves the QP."""
-FINE_BANDED = False
-"""Whether the finer meshes (more than :data:`LEAN_MAX_ELEMENTS` elements) go to the
-banded kernel too (:meth:`QPStructure.solve_fine`), Clarabel's full settings its
-fallback. Off: measured 2026-12-24 (docs/speed.md), it takes those QPs from 5-60 ms to
-0.3-2 ms, and where Clarabel solves them (not AlmostSolved) proposes the same contact
-kinds and flats in all but 5 of 250 (bench_qp --fine --n 300), but a touch point's
+FINE_BANDED = True
+"""Whether the finer meshes (more than :data:`LEAN_MAX_ELEMENTS` elements) at gravity go
+to the banded kernel too (:meth:`QPStructure.solve_fine`), Clarabel's full settings its
+fallback; measured 2026-12-24 (docs/speed.md): 0.3-2 ms a call against Clarabel's
+5-60 ms. Where Clarabel solves them (not AlmostSolved) the proposals' contact kinds and
+flats agree in all but 5 of 250 (bench_qp --fine --n 300), but a touch point's
 force-weighted position follows each solver's own split of the redundant node and
-midpoint multipliers, and the searches of the hardest cases follow those digits: of
-the 100,000-run's 429 solves with 10 topologies or more, 4 took
-another path, two of them (#64970, #88317) no longer certified."""
+midpoint multipliers, and the hardest searches follow those digits: read off the
+banded answer alone, of the 100,000 run's 429 solves with 10 topologies or more, 4
+took another path and #64970, #88317 no longer certified. Hence
+:data:`FINE_KEEP_CLARABEL`."""
+FINE_KEEP_CLARABEL = True
+"""With :data:`FINE_BANDED`: every finer banded answer is a :class:`NearFlatQP`, so that
+a proposal with a touch point placed by the forces' weights reads Clarabel's answer (the
+same proposal as before, bit for bit) and only one without any (flats, tips, clamps,
+points at nodes) is the kernel's alone. Those 429 solves: every path unchanged, their
+CPU time 0.96 x (4758 -> 4566 ms, two rounds beside main); Clarabel still solves most of
+the hard cases' finer QPs."""
 FINE_BANDED_TOLERANCE = 1e-9
 """The banded kernel's bound on the finer meshes' feasibility residual, and on their
 stationarity residual beside :data:`FINE_BANDED_ROUNDING`'s floor (scaled units)."""
@@ -162,6 +171,8 @@ class NearFlatQP:
     weights. A caller that reads :attr:`y` or :attr:`force` (the foundation's start)
     gets Clarabel's answer, as before. ``status`` is the banded kernel's ('Solved'),
     which is what the solver labels its start with before the proposal is read.
+    The finer meshes' banded answers are kept the same way (:data:`FINE_KEEP_CLARABEL`),
+    with Clarabel's full settings' answer at hand.
     """
 
     status = QP_SOLVED
@@ -237,8 +248,8 @@ def solve_qp(
     ones and any at zero gravity by Clarabel with the full settings
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), or, with
     :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
-    (:meth:`QPStructure.solve_fine`), a near-flat one a :class:`NearFlatQP` whose
-    Clarabel answer is the full settings'.
+    (:meth:`QPStructure.solve_fine`), a :class:`NearFlatQP` (if near flat, or with
+    :data:`FINE_KEEP_CLARABEL`) whose Clarabel answer is the full settings'.
     ``reference=True`` builds everything afresh and solves with the full settings:
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
@@ -255,9 +266,9 @@ def solve_qp(
         ip = st.solve_fine(tab) if fine else st.solve_coarse(tab)
         if ip.load == 0.0:
             return _lying_flat(st)
-        if ip.converged and ip.top >= NEAR_FLAT_HEIGHT:
+        if ip.converged and ip.top >= NEAR_FLAT_HEIGHT and not (fine and FINE_KEEP_CLARABEL):
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
-        if ip.converged:  # nearly flat: Clarabel's answer kept at hand, on demand
+        if ip.converged:  # nearly flat or fine: Clarabel's answer kept at hand, on demand
             lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, fine)
             return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
         c, load = ip.c, ip.load  # never a failed solve as a solution
