@@ -368,11 +368,12 @@ def _replay(calls, name):
 def test_every_newton_call_of_real_solves_ends_the_same_on_both_paths(recorded_calls):
     """Replayed on both paths, every recorded Newton call gives the same solution
     (features, spans, iterations) or the same failure (type, message, last iterate).
-    Step rejections and budget or singular-Jacobian failures are among them."""
+    Step rejections and stalled Newtons (``_beam.Stalled``, which since 2026-12-24 stop
+    what ran out its budget before) are among them."""
     compiled, reference = _replay(recorded_calls["newton"], "newton")
     assert compiled == reference
     kinds = {o[0] for o in reference}
-    assert {"ok", _beam.StepRejected, _beam.NoConvergence} <= kinds
+    assert {"ok", _beam.StepRejected, _beam.Stalled} <= kinds
 
 
 def test_every_bounded_fallback_of_real_solves_ends_the_same_on_both_paths(recorded_calls):
@@ -743,6 +744,6 @@ def test_solve_checked_is_newton_then_the_checks_parts_on_both_paths(recorded_ca
             _beam.set_compiled(previous)
     assert runs["warm"] == runs["reference"] == runs["parts"]
     kinds = {o[0] for o in runs["warm"]}
-    assert {"ok", _beam.StepRejected, _beam.NoConvergence} <= kinds
+    assert {"ok", _beam.StepRejected, _beam.Stalled} <= kinds
     clamped = [o for o in runs["warm"] if o[0] == "ok" and o[3][2]]
     assert clamped  # clamp forces among them

@@ -124,7 +124,8 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
     a flat predicted past itself became a touch point, ``_problem.extrapolate``: two of
     them now keep the predicted layout.) Since 2026-12-24 four of the 16 start from a
     warm Newton that failed and go to the QP's start at once (``QP_AFTER_FAILURE``):
-    their counters move, not the motion."""
+    their counters move, not the motion; since the stall test (``_beam.STALL_WINDOW``,
+    2026-12-24) five: one more warm Newton stops as stalled."""
     robot = load_robot("paper")
     gait = paper_gait(robot, "forward")
     kwargs = dict(mode="coulomb", mu=0.3, cycles=1, substeps=20, tolerance=None)
@@ -138,7 +139,7 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
     assert counts["changes"] == counts["cheap"] == 16
     # a failed warm Newton: the QP's start at once (pins the gait's path: a harmless
     # change of the search's order may change this count, not the equilibria above)
-    assert counts["moved"] == 4
+    assert counts["moved"] == 5
     assert after.per_cycle == before.per_cycle
     assert after.tie_decisions == before.tie_decisions
 
@@ -268,12 +269,13 @@ def test_the_lean_round_of_a_misfit_is_solve_checked_s():
 def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
     """A lone warm start that misfits after more than LEAN_NEWTON_ITERATIONS: the near
     set's three flats, which Newton merges into the zero set's one flat end to end in
-    about 20 iterations, and a start whose Newton runs out (status BUDGET). Its lean
+    about 20 iterations, and a start whose Newton creeps (status STALLED since
+    2026-12-24, ``_beam.STALL_WINDOW``: it ran out its 24 before, BUDGET). Its lean
     try gets ``_lean.LONE_NEWTON_ITERATIONS`` (24). With ``_relayout.QP_AFTER_FAILURE``
     off the result is the search alone's (``RELAYOUT`` off), bit for bit, counters
     included, and the merge's round is read off the lean try instead of calling
     ``_beam.solve_checked`` again; with it on (as shipped) the same equilibrium to
-    1e-12, and neither start's Newton solved again (the budget's run-out goes to the
+    1e-12, and neither start's Newton solved again (the stalled Newton goes to the
     QP's start). From two starts (the second far) the lean try keeps its 12."""
     from piezocrawl import _kernel, _lean_call
 
@@ -291,7 +293,7 @@ def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
 
     monkeypatch.setattr(_lean_call, "solve_lean_one", lean_spy)
     cases = [(np.zeros(robot.n_actuators), _kernel.OK),
-             (np.array([351.0, 0.0, 3.0, -13.0, 0.0]), _kernel.BUDGET)]
+             (np.array([351.0, 0.0, 3.0, -13.0, 0.0]), _kernel.STALLED)]
     nears = [solve(robot, np.clip(v + 0.01 * (hi - lo), lo, hi)) for v, _ in cases]
     for (v, status), near in zip(cases, nears, strict=True):
         monkeypatch.setattr(solver_module, "RELAYOUT", False)

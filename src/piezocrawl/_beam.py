@@ -84,6 +84,21 @@ ACCEPT_BELOW = 1e-3
 not (a last small move rather than rejecting the topology)."""
 REJECT_BELOW = 1e-6
 """Step fraction t below which no ordered step was found: :class:`StepRejected`."""
+STALL_WINDOW = 6
+"""Newton stops (:class:`Stalled`) after an iteration ``it >= STALL_FROM`` whose residual
+is above :data:`STALL_FACTOR` times the residual ``STALL_WINDOW`` iterations before: it
+did not halve in six iterations (2026-12-24, issue #10; ``_kernel.STALLED``). Traced on
+this reference (the compiled path's iterates): of 360 converged Newtons of the stress
+set's 25 slowest solves and 2,900 of bench/warm_start.py --n 600, three are stopped
+(two crept at one residual for 24-30 steps of t < 1e-3, then converged), while the 317
+that ran out their 40 iterations in those solves had crept so from the 5th-10th on
+(10,000 of their 16,000 iterations). A Newton that converges slowly but surely goes
+on: t = 1/2 for twenty steps (the residual 0.55 x an iteration, 30 x in six) in those
+traces, a flat driven to the strip's ends (4 x an iteration, tests/test_kernel_stall.py)."""
+STALL_FROM = 8
+"""The first iteration the stall test (:data:`STALL_WINDOW`) is made at."""
+STALL_FACTOR = 0.5
+"""The fall over :data:`STALL_WINDOW` iterations below which Newton has stalled."""
 
 # --- the bounded fallback (:func:`solve_bounded`)
 BOUND_END_MARGIN = 1e-9
@@ -564,6 +579,13 @@ class NoConvergence(NewtonFailure):
     """The iteration budget ran out, the Jacobian was singular or a step not finite."""
 
 
+class Stalled(StepRejected):
+    """The residual stalled: it did not halve in :data:`STALL_WINDOW` iterations, the
+    damped steps creeping (t < 1e-3); as a rule two contacts running together, which a
+    longer run ends in :class:`StepRejected` (every hand-built one of
+    tests/test_kernel_stall.py) or in the budget run out."""
+
+
 def _equations_changed(features) -> DegenerateTopology:
     # a step put a flat region's edge exactly on an end of the strip, where it is no
     # longer an unknown: the equations of this topology no longer match its positions
@@ -633,6 +655,7 @@ def _newton_reference(tab, features, rtol, max_iter, scale):
     if norm < rtol:
         return features, spans, 0
     J = None
+    seen = [norm]  # the residual after each iteration (_kernel.STALL_WINDOW)
     for it in range(1, max_iter + 1):
         if J is None:
             J = _jacobian(tab, features, slots, z, r, scale, cache)
@@ -651,6 +674,9 @@ def _newton_reference(tab, features, rtol, max_iter, scale):
         )
         if new < rtol:
             return features, spans, it
+        seen.append(new)
+        if it >= STALL_FROM and new > STALL_FACTOR * seen[it - STALL_WINDOW]:
+            raise Stalled(f"the residual stalled ({STALL_WINDOW} iterations)", features)
         # keep the Jacobian only while it gives fast (near-quadratic) progress
         if not (t == 1.0 and new < 0.1 * norm):
             J = None
@@ -842,6 +868,7 @@ def _kernel_failure(kernel, status, tab, iterate, evaluated, max_iter) -> Newton
         kernel.SINGULAR: (NoConvergence, "singular Jacobian"),
         kernel.NON_FINITE: (NoConvergence, "non-finite step"),
         kernel.BUDGET: (NoConvergence, f"no convergence in {max_iter} iterations"),
+        kernel.STALLED: (Stalled, f"the residual stalled ({STALL_WINDOW} iterations)"),
     }
     kind, message = messages[status]
     return kind(message, iterate)

@@ -20,7 +20,10 @@ Data layout (all float64 unless said):
   :data:`E_PIN`) and solved values ``(Ma, Va, Mb, Vb, ya, ypa)``.
 
 A kernel does not raise: it returns a status code (:data:`OK` and the failures below)
-that ``_beam.newton`` maps to the reference path's typed failures. Cases the kernel
+that ``_beam.newton`` maps to the reference path's typed failures. Since 2026-12-24
+Newton also stops where its residual did not halve in six iterations (:data:`STALLED`,
+``_beam.Stalled``; issue #10: the stress set's slowest solves spent most of their
+iterations creeping so, docs/speed.md). Cases the kernel
 does not reproduce (a step that puts a flat edge exactly on an end, which changes the
 number of equations) return :data:`REFERENCE`, and ``_beam`` re-runs the reference.
 
@@ -73,6 +76,12 @@ BUDGET = 8
 """The iteration budget ran out (``NoConvergence``)."""
 REFERENCE = 9
 """The number of equations changed under a step: ``_beam`` runs the reference path."""
+STALLED = 10
+"""The residual stalled (``_beam.STALL_WINDOW``; ``NoConvergence``)."""
+
+STALL_WINDOW, STALL_FROM, STALL_FACTOR = 6, 8, 0.5
+"""The stall test, ``_beam.STALL_WINDOW``, ``STALL_FROM`` and ``STALL_FACTOR`` (the same
+numbers, tests/test_kernel_stall.py: ``_beam`` does not import numba's module)."""
 
 N_SPAN_VALUES = 6
 """Ma, Va, Mb, Vb, ya, ypa of a solved span."""
@@ -553,6 +562,8 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
     n_base = _keep_spans(tab, topo[0], fa, fb, work, base)
     J = np.empty((n, n))
     step, zt, rt = np.empty(n), np.empty(n), np.empty(n)
+    seen = np.empty(max_iter + 1)  # the residual after each iteration (STALL_WINDOW)
+    seen[0] = norm
     have_jacobian = False
     for it in range(1, max_iter + 1):
         if not have_jacobian:
@@ -574,6 +585,9 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
         if new < rtol:
             n_spans = spans_of(topo[0], fa, fb, tab[0][0], tab[0][-1], work[0], work[1], work[2])
             return OK, it, z_fail, n_spans, work
+        seen[it] = new
+        if it >= STALL_FROM and new > STALL_FACTOR * seen[it - STALL_WINDOW]:
+            return STALLED, it, z, 0, work
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
             n_base = _keep_spans(tab, topo[0], fa, fb, work, base)

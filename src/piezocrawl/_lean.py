@@ -268,7 +268,8 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     the same whatever its budget, up to the lean one, ``max_iter``): (features,
     iterations, pieces, lowest point, forces, clamps) where Newton converged; where it
     stopped on a failure whose last iterate it keeps (contacts colliding, a step
-    rejected, a singular Jacobian, a step not finite), the
+    rejected, a singular Jacobian, a step not finite, the residual stalled: the search's
+    Newton stalls at the same iteration, whatever its budget), the
     :class:`~piezocrawl._beam.NewtonFailure` with that iterate (all the search reads of
     it); :class:`Spent` where the lean budget ran out (12 or 24 iterations, below the
     search's NEWTON_MAX_ITER: the search's round would go on); None where it cannot
@@ -277,11 +278,11 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
     if status != 0:
-        from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STEP_REJECTED
+        from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STALLED, STEP_REJECTED
 
         if status == BUDGET:
             return Spent(max_iter)
-        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE):
+        if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE, STALLED):
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
         return NewtonFailure("Newton stopped on the lean path", last)
