@@ -30,7 +30,8 @@ Two slow certified cases of the same run (2026-12-24) are checked the same way w
 their topology counts: #77322 (a flat ending on a junction's node,
 :func:`piezocrawl._repair.off_junctions`) and #96080 (the limit case right after the
 first start, :data:`piezocrawl._search.LIMIT_PATIENCE`); #61005 and #56846 (a finer QP
-start before the rest start, :data:`piezocrawl._search.FINER_ROUNDS`).
+start before the rest start, :data:`piezocrawl._search.FINER_ROUNDS`); #36748 and
+#64970 (the coarse QP start's first leg, :data:`piezocrawl._search.FIRST_ROUNDS`).
 
 (Written by the helper that diagnosed these cases, whose own last resort was not
 merged: the repairs above certify them earlier and more cheaply.)
@@ -122,18 +123,20 @@ PATIENT = ("paper", None, [317.17590557961444, 0.0, 864.5029062307854, 0.2522749
 
 
 def test_the_limit_case_follows_the_first_failed_start():
-    """Stress #96080: the first QP start spends its 40 topologies; the limit case (its
-    sub-nanometre bump dropped) is then tried before the rest start
-    (:data:`piezocrawl._search.LIMIT_PATIENCE` = 40), and its topology certifies the
-    exact problem: 40 + 1 (the limit) + 1 (the exact problem from it) = 42 topologies,
-    where the rest start's own 40 came first before (82). Exact, not flagged, and the
-    fine QP confirms it."""
+    """Stress #96080: the first QP start fails, and the limit case (its sub-nanometre
+    bump dropped) waits for LIMIT_PATIENCE = 40 topologies over all starts
+    (:data:`piezocrawl._search.LIMIT_PATIENCE`). Before FIRST_ROUNDS (2026-12-24) that
+    was the first QP's own 40, then the limit, then the exact problem from it: 42, where
+    the rest start's own 40 came first before (82). With the coarse QP's first leg of
+    16 (:data:`piezocrawl._search.FIRST_ROUNDS`): 16 + 2 (the QP at h / 4, its repairs
+    run out) + 24 (the coarse QP's search resumed, failed) + 1 (the limit) + 1 (the
+    exact problem from it) = 44. Exact, not flagged, and the fine QP confirms it."""
     preset, segments, volts, masses = PATIENT
     robot = _robot(preset, segments)
     eq = solve(robot, volts, masses=masses)
     assert eq.limit is None and "limit case" not in eq.message
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
-    assert eq.topologies_tried <= 42  # the path, as above
+    assert eq.topologies_tried <= 44  # the path, as above
 
 
 # stress #61005 and #56846 at seed 0 (unclamped, sub-volt actuators): the coarse QP
@@ -150,26 +153,68 @@ FINER_FIRST = {
              0.012022229554326016, 224.18926266681052, -3.6409439993612835],
             [(0.22927991072054327, 0.011515722522310867),
              (0.3445548236416905, 0.006246258450784723),
-             (-0.11946813721424016, 0.016968906148831103)], 42),
+             (-0.11946813721424016, 0.016968906148831103)], 18),
 }  # fmt: skip
 
 
 @pytest.mark.parametrize("index", sorted(FINER_FIRST))
 def test_a_finer_qp_start_goes_before_the_rest_start(index):
     """:data:`piezocrawl._search.FINER_ROUNDS` (2026-12-24): once the coarse QP start
-    spent its 40 topologies, the QP at h / 4 is tried, 8 topologies at most, before the
-    rest start. #56846 (no sub-nanometre bump, no limit case): 40 + 2 (the QP at h / 4
-    certifies) = 42, where the rest start's 40 came between (82). #61005: 40 (coarse
-    QP) + 1 (its limit case) + 2 (the exact problem from it, failed) + 8 (QP at h / 4,
-    failed) + 40 (the rest start, failed) + 1 (QP at h / 16) = 92, where the QP at h / 4
-    spent 40 after the rest start (124). Exact, not flagged, and the fine QP confirms
-    each."""
+    spent its first leg (:data:`piezocrawl._search.FIRST_ROUNDS`, 16 topologies), the
+    QP at h / 4 is tried, 8 topologies at most, before the rest start. #56846 (no
+    sub-nanometre bump, no limit case): 16 + 2 (the QP at h / 4 certifies) = 18, where
+    the coarse QP's 40 came first on order27 (42) and the rest start's 40 between
+    before (82). #61005: 16 (coarse QP) + 8 (QP at h / 4, failed) + 24 (the coarse QP
+    resumed, failed) + 1 (its limit case) + 2 (the exact problem from it, failed) + 40
+    (the rest start, failed) + 1 (QP at h / 16) = 92, as on order27 (40 + 1 + 2 + 8 +
+    40 + 1), where the QP at h / 4 spent 40 after the rest start before (124). Exact,
+    not flagged, and the fine QP confirms each."""
     preset, segments, volts, masses, topologies = FINER_FIRST[index]
     robot = _robot(preset, segments)
     eq = solve(robot, volts, masses=masses)
     assert eq.limit is None and "limit case" not in eq.message
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= topologies
+
+
+# stress #36748 and #64970 at seed 0 (unclamped, the robots' gravity): the coarse QP
+# start spent its 40 topologies and failed; then the limit case's own coarse QP spent
+# 40 before its QP at h / 4 certified (#36748: 83 topologies, 53-74 ms), or the limit
+# case's topology failed and the QP at h / 4 certified (#64970: 45, 65-70 ms)
+FIRST_LEG = {
+    36748: ("datasheet", None, [0.0, -13.916126255786615, -0.1464042377894411,
+                                0.26680654138631577, 0.0],
+            [(-0.053047390373056724, 0.012474114461250725),
+             (-0.21893404981466297, 0.0012025933911705056)], 22),
+    64970: ("paper", None, [356.2307397751493, 68.51471234507659, 0.0, 0.010526126132750141,
+                            46.95244291030278],
+            [(0.060544558462157394, 0.005854143856217302),
+             (0.25, 0.007441406877316541)], 18),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("index", sorted(FIRST_LEG))
+def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, monkeypatch):
+    """:data:`piezocrawl._search.FIRST_ROUNDS` (2026-12-24): the coarse QP start
+    spends its first 16 topologies, then the QP at h / 4 certifies: #36748 16 + 6 = 22,
+    #64970 16 + 2 = 18 topologies (83 and 45 with the coarse QP's whole 40 first). The
+    fine QP confirms each, and so does the search without a first leg
+    (FIRST_ROUNDS = MAX_ROUNDS: the path of order27), reached another way: the same
+    contacts, heights within 1e-12 m on 2001 points."""
+    from piezocrawl import _search
+
+    preset, segments, volts, masses, topologies = FIRST_LEG[index]
+    robot = _robot(preset, segments)
+    eq = solve(robot, volts, masses=masses)
+    assert eq.limit is None and "limit case" not in eq.message
+    _agrees_with_the_fine_qp(robot, volts, masses, eq)
+    assert eq.topologies_tried <= topologies  # the path, as above
+    monkeypatch.setattr(_search, "FIRST_ROUNDS", _search.MAX_ROUNDS)
+    whole = solve(robot, volts, masses=masses)
+    assert whole.success and whole.topologies_tried > 40  # the coarse QP's 40 first
+    assert [c.kind for c in whole.contacts] == [c.kind for c in eq.contacts]
+    x = eq.grid(2001)
+    assert np.max(np.abs(whole.height(x) - eq.height(x))) < 1e-12
 
 
 def _agrees_with_the_fine_qp(robot, volts, masses, eq, window=2):

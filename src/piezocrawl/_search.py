@@ -8,8 +8,9 @@ every other dip, :mod:`piezocrawl._dips`, tried first), until a topology passes 
 the budget is spent. Its outcome is typed: an :class:`ExactSolution` or a
 :class:`SearchFailure`. :func:`search_each` runs it from each start of a solve in
 turn, a :class:`Run` gathering what the searches of one solve did (the exact problem,
-then perhaps its limit case, :mod:`piezocrawl._limit`; a QP start that spent its whole
-budget sends the next finer QP before the rest start, :data:`FINER_ROUNDS`, 2026-12-24).
+then perhaps its limit case, :mod:`piezocrawl._limit`; the coarse QP start's search
+pauses after a first leg of :data:`FIRST_ROUNDS` for the next finer QP and resumes
+after it, :func:`resume`, 2026-12-24).
 :func:`first_round` and :func:`warm_round` are a warm start's rounds as :func:`search`
 runs them, for the cheap path of a layout change (:mod:`piezocrawl._relayout`).
 
@@ -146,14 +147,42 @@ class SearchFailure(Exception):
     ``solved`` counts the topologies whose exact conditions were solved (and then
     failed a check): 0 means Newton converged on none. ``tried`` counts the topologies
     tried and ``iterations`` the Newton iterations of the solved ones (as
-    :attr:`ExactSolution.iterations`).
+    :attr:`ExactSolution.iterations`). ``paused``: where the budget ran out with
+    topologies still to try, the search's state, which :func:`resume` goes on from
+    (None where the repairs ran out).
     """
 
-    def __init__(self, message: str, solved: int, tried: int, iterations: int):
+    def __init__(self, message: str, solved: int, tried: int, iterations: int,
+                 paused: Paused | None = None):
         super().__init__(message)
         self.solved = solved
         self.tried = tried
         self.iterations = iterations
+        self.paused = paused
+
+
+@dataclass(slots=True, eq=False)
+class Paused:
+    """The state of a :func:`search` between two of its rounds: what it has still to
+    try and what it has tried, so that :func:`resume` goes on as if it had not stopped
+    (the topologies other starts tried meanwhile, in the shared ``seen``, are cycles)."""
+
+    tab: PieceTable
+    tol: Tolerances
+    fallback: bool
+    seen: set
+    stack: list
+    guesses: set = field(default_factory=set)
+    """Speculative topologies pushed and not tried yet (tried once, not as cycles)."""
+    guesses_left: int = SPECULATIVE_TRIES
+    combos: Combinations = field(default_factory=lambda: Combinations(_signature))
+    fallbacks: list = field(default_factory=list)
+    """One entry per fallback run: True if it failed."""
+    last_error: str = "no topology to try"
+    total_it: int = 0
+    attempts: int = 0
+    solved: int = 0
+    overlooked: int = 0
 
 
 def search(
@@ -171,55 +200,66 @@ def search(
     not fit, and the fallback costs tens of Newton solves). ``seen``: the signatures of
     topologies already tried (by earlier starts of the same solve, if the caller
     shares one set between them), skipped as cycles; it is updated in place."""
-    total_it = attempts = solved = overlooked = 0
     seen = set() if seen is None else seen
-    stack = [normalize(tab, features, tol.merge_gap)]
+    state = Paused(tab, tol, fallback, seen, [normalize(tab, features, tol.merge_gap)])
+    return _advance(state, max_rounds)
+
+
+def resume(paused: Paused, rounds: int) -> ExactSolution:
+    """Go on with a search that spent its budget (:attr:`SearchFailure.paused`) for at
+    most ``rounds`` topologies more: the same path as one search with the budgets
+    added, but for the topologies other searches added to its ``seen`` meanwhile.
+    Its result or failure counts this leg's topologies and iterations alone."""
+    return _advance(paused, paused.attempts + rounds, paused.attempts, paused.total_it,
+                    paused.solved)
+
+
+def _advance(p: Paused, max_rounds: int, attempts0: int = 0, it0: int = 0, solved0: int = 0):
+    """:func:`search`'s loop on ``p`` until ``p.attempts`` reaches ``max_rounds``; what it
+    reports counts from ``attempts0``, ``it0``, ``solved0`` (:func:`resume`)."""
+    tab, tol, seen, stack, guesses, combos = p.tab, p.tol, p.seen, p.stack, p.guesses, p.combos
     # guesses (speculative_repairs) are tried once: they pass, or nothing follows
     # from them, and they stay unseen, so the search may still reach them as repairs
-    guesses: set[tuple] = set()
-    guesses_left = SPECULATIVE_TRIES
-    combos = Combinations(_signature)
-    last_error = "no topology to try"
-    fallbacks: list[bool] = []  # one entry per fallback run: True if it failed
-    while stack and attempts < max_rounds:
+    while stack and p.attempts < max_rounds:
         features = stack.pop()
         sig = _signature(features)
         guess = sig in guesses
         # a search's first topology is a start, not a repair: no near keys (NEAR_DECIMALS)
-        near = () if guess or not attempts else _near_signatures(features, (tab.x0, tab.x1))
+        near = () if guess or not p.attempts else _near_signatures(features, (tab.x0, tab.x1))
         if sig in seen or any(k in seen for k in near):
-            last_error = "topology repair cycles"
+            p.last_error = "topology repair cycles"
             continue
         guesses.discard(sig)
         if not guess:
             seen.add(sig)
             seen.update(near)
-        attempts += 1
-        bounded = fallback and sum(fallbacks) < FALLBACK_FAILURES and sig not in combos.tried
+        p.attempts += 1
+        bounded = p.fallback and sum(p.fallbacks) < FALLBACK_FAILURES and sig not in combos.tried
         try:
-            feats, spans, it = _solve_topology(tab, features, tol, bounded, fallbacks)
+            feats, spans, it = _solve_topology(tab, features, tol, bounded, p.fallbacks)
         except NUMERIC_FAILURES as exc:
-            last_error = f"{type(exc).__name__}: {exc}"
+            p.last_error = f"{type(exc).__name__}: {exc}"
             alternatives = combos.after_failure if sig in combos.tried else _after_failure
             if not guess:
                 stack.extend(alternatives(tab, features, exc, tol))
             continue
-        total_it += it
-        solved += 1
+        p.total_it += it
+        p.solved += 1
         result = check(tab, feats, spans, tol)
         if not result.violations:
-            return ExactSolution(feats, spans, result, total_it, attempts)
+            return ExactSolution(feats, spans, result, p.total_it - it0, p.attempts - attempts0)
         if guess:
             continue
         junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
-        overlooked = overlooked + 1 if junction else 0
-        worst, fixes, pushed = _push_repairs(stack, guesses, guesses_left, combos, tab, feats,
-                                             result, tol, overlooked)
+        p.overlooked = p.overlooked + 1 if junction else 0
+        worst, fixes, pushed = _push_repairs(stack, guesses, p.guesses_left, combos, tab, feats,
+                                             result, tol, p.overlooked)
         if not fixes:
-            last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
-        guesses_left -= pushed
-    message = last_error if stack == [] else "topology search budget exhausted"
-    raise SearchFailure(message, solved, attempts, total_it)
+            p.last_error = f"cannot repair {worst.kind} at x = {worst.x:.6g} m"
+        p.guesses_left -= pushed
+    message = p.last_error if stack == [] else "topology search budget exhausted"
+    raise SearchFailure(message, p.solved - solved0, p.attempts - attempts0,
+                        p.total_it - it0, p if stack else None)
 
 
 @dataclass(slots=True)
@@ -454,7 +494,39 @@ start was followed by the rest start failing after 3-40 topologies (or winning a
 42, #63213 87 -> 55, #61005 124 -> 92, #35543 69 -> 44, #47491 74 -> 42 (the finer QP
 wins before the rest start that won them), #16040 69 -> 77 (its finer QP fails 8, then
 the rest start wins as before). A finer QP start that fails within its 8 is not tried
-again: the QP at h / 16 follows the rest start."""
+again: the QP at h / 16 follows the rest start. Since :data:`FIRST_ROUNDS` the coarse
+QP start hands over after 16 instead (this rule is then the path of a first QP start
+without a first leg)."""
+
+
+
+FIRST_ROUNDS = 16
+"""Topologies of the first leg of a problem's first QP start (2026-12-24, issue #10):
+once they are spent, the next finer QP start goes next (:data:`FINER_ROUNDS` at most),
+then the first QP's search resumes with the rest of its MAX_ROUNDS (:func:`resume`:
+the same search, paused), and the other starts follow as before. In the slowest stress
+solves of seed 0 the coarse QP start spent its 40 and failed, and a finer QP then
+certified in 1-8. Topologies (second solve timed, ms noisy: two cores shared) against
+FIRST_ROUNDS = 40: #36748 83 -> 22, #31755 86 -> 20, #49408 82 -> 17, #64970 45 -> 18,
+#96080 42 -> 44; #61005 (92), #63213 (55), #88317 (58), #29019 and #60826 unchanged.
+12 and 24 measured: #36748 18 / 30, #64970 14 / 26, the others as with 16. Of 20,000
+stress solves (seed 0) 29 took 17 topologies or more; 24 take another path, 22 of them
+the QP at h / 4 certifying (the same equilibria), one the resumed leg (#2204).
+Resumed after every other start instead: #61005 68, #63213 28, #88317 36 topologies,
+but #2204 11 -> 72 ms (the QP at h / 16 before the resumed leg that certifies in 4);
+a first leg of 8 for the rest start too: #61005 33, but #96080 29 topologies in 101 ms
+(the QP at h / 16 before the rest start's win). Neither kept."""
+
+
+@dataclass(frozen=True, slots=True)
+class Leg:
+    """One entry of :func:`search_each`'s order: a start with its budget (None: the
+    cold start's own), or (``paused``) the next leg of a search that spent its first."""
+
+    start: Start
+    rounds: int | None = None
+    paused: Paused | None = None
+    label: str = ""
 
 
 @dataclass(slots=True)
@@ -475,8 +547,9 @@ class Run:
     """The starts a budget held back (:func:`search_each`), to resume with."""
     shared: dict = field(default_factory=dict)
     """Per problem (by id): [warm rounds left, topologies tried by its cold starts,
-    whether a QP start spent all its topologies], so that resuming goes on as if nothing
-    had paused."""
+    whether a QP start spent all its topologies, whether its first QP start began (its
+    first leg, :data:`FIRST_ROUNDS`)], so that resuming goes on as if nothing had
+    paused."""
 
 
 def balance_error(cert: Certificate) -> float:
@@ -502,13 +575,18 @@ def search_each(
     (past them a cold start is cheaper), cold starts the topologies tried (a later one
     skips). ``budget``: once ``run`` has tried that many topologies no further start
     begins; the rest are left in ``run.pending``. ``max_rounds``: a cold start's own
-    budget. Once a QP start spent all of it, the next finer QP start goes before the
-    rest start, with :data:`FINER_ROUNDS` topologies at most."""
-    state = run.shared.setdefault(id(problem), [WARM_ROUNDS, set(), False])
+    budget. The problem's first QP start gets :data:`FIRST_ROUNDS` of it; once it spent
+    them the next finer QP start follows (:data:`FINER_ROUNDS` topologies at most), then
+    the first one's search resumes (a :class:`Leg` holding it paused). Without a first
+    leg (FIRST_ROUNDS >= ``max_rounds``), a QP start that spent all of it sends the next
+    finer QP start before the rest start instead, with FINER_ROUNDS topologies at most."""
+    state = run.shared.setdefault(id(problem), [WARM_ROUNDS, set(), False, False])
     run.pending = []
-    order, k = list(candidates), 0
+    order = [c if isinstance(c, Leg) else Leg(c) for c in candidates]
+    k = 0
     while k < len(order):
-        start, cap = order[k], None
+        leg = order[k]
+        start, cap = leg.start, leg.rounds
         warm = start.kind == StartKind.WARM
         if warm and state[0] <= 0:
             k += 1
@@ -516,26 +594,26 @@ def search_each(
         if budget is not None and run.tried >= budget:
             run.pending = order[k:]
             return None
-        if start.kind == StartKind.REST and state[2]:  # FINER_ROUNDS: a finer QP first
-            finer = next((j for j in range(k + 1, len(order)) if order[j].kind == StartKind.QP), 0)
-            if finer:
-                start, cap, state[2] = order.pop(finer), FINER_ROUNDS, False
-                order.insert(k, start)
+        if start.kind == StartKind.REST and state[2] and leg.paused is None:  # FINER_ROUNDS
+            leg = _finer_first(order, k, state)
+            start, cap = leg.start, leg.rounds
         k += 1
-        label, feats = propose(problem, start)
-        rounds = state[0] if warm else cap or max_rounds
-        try:
-            seen = None if warm else state[1]
-            sol = searcher(problem.tab, feats, problem.tol, rounds, not warm, seen)
-        except SearchFailure as exc:
+        # the budget of a first leg, after which the search pauses (FIRST_ROUNDS)
+        first = None if warm or cap is not None else _first_leg(start, order, k, max_rounds, state)
+        rounds = state[0] if warm else cap or first or max_rounds
+        label, sol = _leg_search(problem, leg, rounds, None if warm else state[1], propose,
+                                 searcher)
+        if isinstance(sol, SearchFailure):
+            exc = sol
             run.failures.append(f"{tag}{label}: {exc}")
             state[0] -= exc.tried if warm else 0
-            if start.kind == StartKind.QP and cap is None and exc.tried >= max_rounds:
-                state[2] = True  # a QP start spent its whole budget
-            run.tried += exc.tried
-            run.nit += exc.iterations
-            if exc.solved:
-                run.status = min(run.status, SolveStatus.COMPLEMENTARITY)
+            paused = getattr(exc, "paused", None)
+            if first and paused is not None and exc.tried >= first:  # its first leg spent
+                finer = Leg(order.pop(_next_qp(order, k - 1)).start, FINER_ROUNDS)
+                order[k:k] = [finer, Leg(start, max_rounds - first, paused, f"{label} (resumed)")]
+            elif start.kind == StartKind.QP and leg == Leg(start) and exc.tried >= max_rounds:
+                state[2] = True  # a QP start without a first leg spent its whole budget
+            _tally(run, exc)
             continue
         run.tried += sol.topologies_tried
         run.nit += sol.iterations
@@ -551,3 +629,55 @@ def search_each(
             f"{cert.moment_balance_error:.2e} above the tolerance {BALANCE_TOLERANCE:g}"
         )
     return None
+
+
+def _leg_search(problem: Problem, leg: Leg, rounds: int, seen: set | None, propose: Callable,
+                searcher: Callable):
+    """Run one leg of :func:`search_each` for at most ``rounds`` topologies: a paused
+    search resumed, or ``searcher`` from the start's proposal (``seen``: the cold
+    starts' shared set, None for a warm start); (label, its solution or its
+    :class:`SearchFailure`, returned)."""
+    label = leg.label
+    try:
+        if leg.paused is not None:
+            return label, resume(leg.paused, rounds)
+        label, feats = propose(problem, leg.start)
+        warm = leg.start.kind == StartKind.WARM
+        return label, searcher(problem.tab, feats, problem.tol, rounds, not warm, seen)
+    except SearchFailure as exc:
+        return label, exc
+
+
+def _tally(run: Run, exc: SearchFailure) -> None:
+    """Add a failed search's topologies, iterations and status to ``run``."""
+    run.tried += exc.tried
+    run.nit += exc.iterations
+    if exc.solved:
+        run.status = min(run.status, SolveStatus.COMPLEMENTARITY)
+
+
+def _finer_first(order: list[Leg], k: int, state: list) -> Leg:
+    """:data:`FINER_ROUNDS`: the next finer QP start moved to ``k`` (before the rest
+    start there) with FINER_ROUNDS topologies at most, and the rule spent; the leg at
+    ``k`` then."""
+    finer = _next_qp(order, k)
+    if finer:
+        order.insert(k, Leg(order.pop(finer).start, FINER_ROUNDS))
+        state[2] = False
+    return order[k]
+
+
+def _next_qp(order: list[Leg], k: int) -> int:
+    """The index of the first QP start after ``k`` in ``order`` (not a paused leg), 0 if none."""
+    return next((j for j in range(k + 1, len(order))
+                 if order[j].start.kind == StartKind.QP and order[j].paused is None), 0)
+
+
+def _first_leg(start: Start, order: list[Leg], k: int, max_rounds: int, state: list):
+    """The budget of a cold start's first leg: :data:`FIRST_ROUNDS` for the problem's
+    first QP start where a finer one follows it in ``order`` (``k``: the index after
+    it), else None (its whole ``max_rounds`` at once)."""
+    if start.kind != StartKind.QP or state[3]:
+        return None
+    state[3] = True
+    return FIRST_ROUNDS if FIRST_ROUNDS < max_rounds and _next_qp(order, k - 1) else None
