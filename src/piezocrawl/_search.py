@@ -508,10 +508,11 @@ the same search, paused), and the other starts follow as before. In the slowest 
 solves of seed 0 the coarse QP start spent its 40 and failed, and a finer QP then
 certified in 1-8. Topologies (second solve timed, ms noisy: two cores shared) against
 FIRST_ROUNDS = 40: #36748 83 -> 22, #31755 86 -> 20, #49408 82 -> 17, #64970 45 -> 18,
-#96080 42 -> 44; #61005 (92), #63213 (55), #88317 (58), #29019 and #60826 unchanged.
-12 and 24 measured: #36748 18 / 30, #64970 14 / 26, the others as with 16. Of 20,000
-stress solves (seed 0) 29 took 17 topologies or more; 24 take another path, 22 of them
-the QP at h / 4 certifying (the same equilibria), one the resumed leg (#2204).
+#96080 42 -> 44, #29019 41 -> 49; #61005 (92), #63213 (55), #88317 (58), #60826 (23)
+the same. 12 and 24 measured: #36748 18 / 30, #64970 14 / 26, the others as with 16.
+Of 20,000 stress solves (seed 0) 29 took 17 topologies or more; 24 take another path
+(22 fewer topologies, mostly the QP at h / 4 certifying; the resumed leg certifies
+#2204), the same equilibria (heights within 6.7e-17 m), the regression set bit for bit.
 Resumed after every other start instead: #61005 68, #63213 28, #88317 36 topologies,
 but #2204 11 -> 72 ms (the QP at h / 16 before the resumed leg that certifies in 4);
 a first leg of 8 for the rest start too: #61005 33, but #96080 29 topologies in 101 ms
