@@ -35,6 +35,7 @@ from piezocrawl._topology import (
     bump_edges,
     bump_half_width,
     check,
+    check_solved,
     detach_free_end,
 )
 from piezocrawl.equilibrium import STATUS_MESSAGES, SolveStatus
@@ -177,6 +178,39 @@ def test_two_contacts_a_hair_apart_are_one():
     (close,) = [v for v in result.violations if v.kind == ViolationKind.CLOSE]
     assert close.x == 0.0
     assert close.value == pytest.approx(gap, rel=1e-12)
+
+
+@pytest.mark.parametrize("gap_in_l, close", [(1e-8, True), (5e-7, True), (2e-6, False)])
+def test_a_contact_a_hair_short_of_a_clamp_is_close(gap_in_l, close):
+    """A strip clamped at its left end with a touch point ``gap`` from the clamp: below
+    the 1e-6 L that separates contacts it is CLOSE (at the clamp, its value the gap:
+    the touch point is the clamp's own contact, #4132 of issue #10 certified a flat
+    1.8e-7 m short of a clamp with a 0.18 um suspended stretch), above it not; the
+    compiled twin (``_certify._violations``) counts the same. A flat reaching the clamp
+    itself (gap 0) is not close."""
+    from piezocrawl._beam import CLAMPED
+    from piezocrawl._certify import _violations
+    from piezocrawl._kernel import K_CLAMP, K_POINT, K_TIP, unpack_table
+
+    tab = table()
+    gap = gap_in_l * L
+    feats = [Feature(CLAMPED, X0, X0), Feature(POINT, X0 + gap, X0 + gap), Feature(TIP, X1, X1)]
+    tol = Tolerances.for_table(tab, Q * G * L)
+    # the contacts' positions alone decide: no solution needed (its lowest point at 0)
+    found = check_solved(tab, feats, None, (0.0, 0.0), [], [], tol).violations
+    closes = [v for v in found if v.kind == ViolationKind.CLOSE]
+    expected = [(X0, pytest.approx(gap, rel=1e-9))] if close else []
+    assert [(v.x, v.value) for v in closes] == expected
+    kinds = np.array([K_CLAMP, K_POINT, K_TIP])
+    fa = np.array([f.a for f in feats])
+    fb = np.array([f.b for f in feats])
+    cert = np.array([tol.below, tol.close, tol.pull, tol.moment])
+    count = _violations(unpack_table(tab.kernel_table), kinds, fa, fb, 0.0,
+                        np.zeros((0, 2)), cert, np.array([True, False]))
+    assert count == (1 if close else 0)
+    flat = [Feature(CLAMPED, X0, X0), Feature(FLAT, X0, X0 + 0.01), Feature(TIP, X1, X1)]
+    found = check_solved(tab, flat, None, (0.0, 0.0), [], [], tol).violations
+    assert not [v for v in found if v.kind == ViolationKind.CLOSE]
 
 
 def test_repairs_of_a_penetration_at_an_end_and_a_pulling_tip():

@@ -57,6 +57,15 @@ def _violations(tab, kinds, fa, fb, y_low, forces, cert, clamped):
         if prev >= 0 and fa[i] - fb[prev] < close:
             count += 1
         prev = i
+    for e in range(kinds.shape[0]):  # a contact a hair short of a clamp
+        if kinds[e] != K_CLAMP:
+            continue
+        for i in range(kinds.shape[0]):
+            if kinds[i] == K_TIP or kinds[i] == K_CLAMP:
+                continue
+            gap = fa[i] - fa[e] if fa[i] >= fa[e] else fa[e] - fb[i]
+            if 0.0 < gap < close:
+                count += 1
     for j in range(forces.shape[0]):
         if forces[j, 1] < -pull:
             count += 1
