@@ -141,3 +141,25 @@ def test_a_tip_and_a_point_on_a_strongly_curled_strip_are_stopped_too():
     feats = [Feature(TIP, -HALF, -HALF), Feature(POINT, 0.2, 0.2)]
     status, it, _ = _kernel_newton(tab, feats)
     assert status == _kernel.STALLED and it < _beam.NEWTON_MAX_ITER // 2
+
+
+@pytest.mark.parametrize("kappa, feats", CANNOT_HOLD)
+def test_without_stall_turns_the_test_off_on_both_paths(kappa, feats):
+    """Inside ``_beam.without_stall`` (the solver's second search of a solve the first
+    could not certify) neither path stops on a stall: the compiled Newton on the same
+    layout ends in another failure, after more iterations than the stall's, and the
+    reference raises a failure that is not Stalled; outside it the stop is back."""
+    tab = _strip(kappa)
+    stalled_status, stalled_it, _ = _kernel_newton(tab, feats)
+    assert stalled_status == _kernel.STALLED
+    with _beam.without_stall():
+        status, it, _ = _kernel_newton(tab, feats)
+        previous = _beam.set_compiled(False)
+        try:
+            with pytest.raises(NewtonFailure) as failed:
+                _beam.newton(tab, feats, scale=SCALE)
+        finally:
+            _beam.set_compiled(previous)
+    assert status not in (_kernel.STALLED, _kernel.OK) and it > stalled_it
+    assert not isinstance(failed.value, Stalled)
+    assert _kernel_newton(tab, feats)[0] == _kernel.STALLED

@@ -168,3 +168,39 @@ def test_clamped_both_96173_certifies_and_the_fine_qp_agrees():
     for c in points:
         near = np.abs(coarse.nodes - c.x_start) <= 2 * h
         assert coarse.force[near].sum() == pytest.approx(c.force, rel=0.03)
+
+
+CLAMPED_BOTH_88317 = (
+    [316.054903676652, 162.43931374681532, -33.80757847461899, -0.2213102155514067,
+     167.34243967656934],
+    [(0.12816581052872777, 0.01881480219268989)],
+)  # fmt: skip
+"""Stress #88317 at seed 0: the paper robot clamped both ends, 18.8 g at 128 mm."""
+
+
+def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch):
+    """With Newton's stall test (``_beam.STALL_WINDOW``) every start of #88317 ends in
+    repair cycles (44 topologies); the solver's second search without it
+    (``_beam.without_stall``) certifies the layout the search found before the stall
+    test existed (58 topologies): two flats on the clamps, two touch points, a flat
+    under the payload. Independently, the QP on L/800 elements agrees with the exact
+    heights to 4.0e-8 m and on L/1600 to 3.0e-8 (measured: converging on the exact
+    shape, 1.1e-7 on L/200); 1e-7 is allowed on L/800, 1.7e-3 of the lift of 58 um.
+    With the second search made to keep the stall test, the solve fails."""
+    import contextlib
+
+    import piezocrawl.solver as solver_module
+    from piezocrawl import NoEquilibriumError
+
+    volts, masses = CLAMPED_BOTH_88317
+    robot = load_robot("paper")
+    eq = solve(robot, volts, masses=masses, clamp="both")
+    assert eq.success and eq.certificate.min_height_m >= -1e-12
+    assert [c.kind for c in eq.contacts] == ["flat", "point", "point", "flat", "flat"]
+    assert eq.contacts[0].x_start == -0.25 and eq.contacts[-1].x_end == 0.25
+    pr = setup(robot, volts, None, masses, "both", None, False)
+    qp = solve_qp(pr.tab, True, True, pr.tol.length / 800)
+    assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 1e-7
+    monkeypatch.setattr(solver_module, "without_stall", contextlib.nullcontext)
+    with pytest.raises(NoEquilibriumError):
+        solve(robot, volts, masses=masses, clamp="both")

@@ -36,6 +36,7 @@ Newton off would put the residual's conventions in two files.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import warnings
@@ -99,6 +100,26 @@ STALL_FROM = 8
 """The first iteration the stall test (:data:`STALL_WINDOW`) is made at."""
 STALL_FACTOR = 0.5
 """The fall over :data:`STALL_WINDOW` iterations below which Newton has stalled."""
+_STALL = [STALL_FACTOR]
+"""The stall factor Newton runs with now: :data:`STALL_FACTOR`, or infinite (no stall
+test) inside :func:`without_stall`; the kernels take it in their parameters."""
+
+
+@contextlib.contextmanager
+def without_stall():
+    """Newton without the stall test (:data:`STALL_WINDOW`) inside the ``with`` block:
+    the solver's second search of a solve the first one could not certify
+    (``solver._solve``). The stall test only stops Newtons that would not converge,
+    but the search goes on from where a Newton stopped, and a stall stops it at
+    another iterate than the step rejection or run-out budget it saves: stress #88317
+    of seed 0 (clamped both ends, three voltages above 30 V, one at -0.22 V) certified
+    in 58 topologies without it and ran into repair cycles from every start with it."""
+    before = _STALL[0]
+    _STALL[0] = math.inf
+    try:
+        yield
+    finally:
+        _STALL[0] = before
 
 # --- the bounded fallback (:func:`solve_bounded`)
 BOUND_END_MARGIN = 1e-9
@@ -675,7 +696,7 @@ def _newton_reference(tab, features, rtol, max_iter, scale):
         if new < rtol:
             return features, spans, it
         seen.append(new)
-        if it >= STALL_FROM and new > STALL_FACTOR * seen[it - STALL_WINDOW]:
+        if it >= STALL_FROM and new > _STALL[0] * seen[it - STALL_WINDOW]:
             raise Stalled(f"the residual stalled ({STALL_WINDOW} iterations)", features)
         # keep the Jacobian only while it gives fast (near-quadratic) progress
         if not (t == 1.0 and new < 0.1 * norm):
@@ -815,7 +836,7 @@ def _newton_compiled(tab, features, rtol, max_iter, scale):
         tab.kernel_table,
         np.array(ints, dtype=np.int64),
         np.array(floats, dtype=np.float64),
-        np.array(params + (ARMIJO, ACCEPT_BELOW, REJECT_BELOW), dtype=np.float64),
+        np.array(params + (ARMIJO, ACCEPT_BELOW, REJECT_BELOW, _STALL[0]), dtype=np.float64),
     ).tolist()
     status, it, n_spans = (int(v) for v in out[: kernel.N_HEADER])
     z, z_fail = out[kernel.N_HEADER : kernel.N_HEADER + n], out[kernel.N_HEADER + n :][:n]
@@ -1231,20 +1252,22 @@ def certified_rows(out, clamps_at, n_clamps, certified, n_contacts, n_ground) ->
 
 
 _PARAMS: dict = {}
-"""Newton's packed parameters by (scale, length): a continuation's solves share them."""
+"""Newton's packed parameters by (scale, length, stall factor): a continuation's solves
+share them."""
 
 
 def _newton_params(scale: float, length: float) -> np.ndarray:
-    """[scale, rtol, gap, step h, Armijo, accept below, reject below] as the kernels take
-    them (:func:`piezocrawl._kernel.newton_packed`), kept (the array is only read)."""
-    key = (scale, length)
+    """[scale, rtol, gap, step h, Armijo, accept below, reject below, stall factor] as
+    the kernels take them (:func:`piezocrawl._kernel.newton_packed`), kept (the array
+    is only read)."""
+    key = (scale, length, _STALL[0])
     params = _PARAMS.get(key)
     if params is None:
         if len(_PARAMS) >= 256:
             _PARAMS.clear()
         params = _PARAMS[key] = np.array(
             [scale, NEWTON_RTOL, NEWTON_GAP * length, JACOBIAN_STEP * length, ARMIJO,
-             ACCEPT_BELOW, REJECT_BELOW], dtype=np.float64,
+             ACCEPT_BELOW, REJECT_BELOW, _STALL[0]], dtype=np.float64,
         )
     return params
 

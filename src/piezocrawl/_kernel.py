@@ -81,7 +81,9 @@ STALLED = 10
 
 STALL_WINDOW, STALL_FROM, STALL_FACTOR = 6, 8, 0.5
 """The stall test, ``_beam.STALL_WINDOW``, ``STALL_FROM`` and ``STALL_FACTOR`` (the same
-numbers, tests/test_kernel_stall.py: ``_beam`` does not import numba's module)."""
+numbers, tests/test_kernel_stall.py: ``_beam`` does not import numba's module). The
+factor :func:`newton` uses is its caller's, the last of ``rules`` (``params[7]``):
+``STALL_FACTOR``, or infinite inside ``_beam.without_stall`` (no stall test)."""
 
 N_SPAN_VALUES = 6
 """Ma, Va, Mb, Vb, ya, ypa of a solved span."""
@@ -458,9 +460,10 @@ def jacobian_reusing(tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z
 def damped_step(tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, rt):
     """The longest step t * step (t = 1, 1/2, ...) that keeps the positions ordered and
     lowers the residual (``_beam._damped_step``); ``rules`` = (Armijo, accept below,
-    reject below). Returns (status, t, new norm); ``zt``, ``rt`` and ``work`` hold the
-    accepted iterate, its scaled residual and its spans."""
-    armijo, accept_below, reject_below = rules
+    reject below, stall factor: :func:`newton`'s). Returns (status, t, new norm);
+    ``zt``, ``rt`` and ``work`` hold the accepted iterate, its scaled residual and its
+    spans."""
+    armijo, accept_below, reject_below = rules[0], rules[1], rules[2]
     kinds = topo[0]
     px = tab[0]
     n = z.shape[0]
@@ -586,7 +589,7 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
             n_spans = spans_of(topo[0], fa, fb, tab[0][0], tab[0][-1], work[0], work[1], work[2])
             return OK, it, z_fail, n_spans, work
         seen[it] = new
-        if it >= STALL_FROM and new > STALL_FACTOR * seen[it - STALL_WINDOW]:
+        if it >= STALL_FROM and new > rules[3] * seen[it - STALL_WINDOW]:
             return STALLED, it, z, 0, work
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
@@ -625,7 +628,8 @@ def newton_packed(table, ints, floats, params):
 
     ``ints`` = [n_features, n_unknowns, max_iter, coloured, kinds, slot_feature,
     slot_side]; ``floats`` = [fa, fb, z]; ``params`` = [scale, rtol, gap, step h,
-    Armijo, accept below, reject below]. Returns one float array: [status, iterations,
+    Armijo, accept below, reject below, stall factor] (an infinite stall factor: no
+    stall test, ``_beam.without_stall``). Returns one float array: [status, iterations,
     n_spans, last iterate z (n), z_fail (n), then per span a, b, left, right, Ma, Va,
     Mb, Vb, ya, ypa].
     """
@@ -633,7 +637,7 @@ def newton_packed(table, ints, floats, params):
     kinds = ints[4 : 4 + nf]
     topo = (kinds, ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
     fa, fb, z = floats[:nf].copy(), floats[nf : 2 * nf].copy(), floats[2 * nf :].copy()
-    rules = (params[4], params[5], params[6])
+    rules = (params[4], params[5], params[6], params[7])
     status, it, z_fail, n_spans, work = newton(
         unpack_table(table),
         topo,

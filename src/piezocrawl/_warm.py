@@ -168,7 +168,7 @@ def _checked(table, ints, floats, params):
     kinds = ints[4 : 4 + nf]
     topo = (kinds, ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
     fa, fb, z = floats[:nf].copy(), floats[nf : 2 * nf].copy(), floats[2 * nf :].copy()
-    rules = (params[4], params[5], params[6])
+    rules = (params[4], params[5], params[6], params[7])
     tab = unpack_table(table)
     status, it, z_fail, n_spans, work = newton(
         tab, topo, fa, fb, z, params[0], params[1], max_iter, params[2], params[3], rules, colour

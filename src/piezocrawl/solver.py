@@ -49,6 +49,7 @@ from ._beam import (
     Unchecked,
     solve_certified,
     solve_checked,
+    without_stall,
 )
 from ._foundation import solve_on_foundation
 from ._ground_solve import solve_ground
@@ -98,6 +99,7 @@ from .equilibrium import (
     certified_result,
     checked_result,
     lean_template,
+    new_frozen,
     rest_equilibrium,
 )
 from .errors import ConfigError, NoEquilibriumError
@@ -403,7 +405,19 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         eq = _warm_fit(problem, topology)
         if eq is not None:
             return eq
-    return _search_starts(problem, start_list(problem, fitted, mesh_size))
+    eq = _search_starts(problem, start_list(problem, fitted, mesh_size))
+    if eq.success:
+        return eq
+    # Newton's stall test saves the iterations of Newtons that would fail anyway, but
+    # the search goes on from another iterate: a search it leaves uncertified is run
+    # again without it (_beam.without_stall), its counters added to the first's
+    with without_stall():
+        again = _search_starts(problem, start_list(problem, fitted, mesh_size))
+    # a copy of the fresh result with the counters changed (its lazy parts kept)
+    return new_frozen(Equilibrium, **{
+        **again.__dict__, "topologies_tried": eq.topologies_tried + again.topologies_tried,
+        "iterations": eq.iterations + again.iterations,
+    })
 
 
 def _warm_topologies(clamp: ClampSpec, starts):
