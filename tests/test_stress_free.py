@@ -130,13 +130,23 @@ def test_the_limit_case_follows_the_first_failed_start():
     the rest start's own 40 came first before (82). With the coarse QP's first leg of
     16 (:data:`piezocrawl._search.FIRST_ROUNDS`): 16 + 2 (the QP at h / 4, its repairs
     run out) + 24 (the coarse QP's search resumed, failed) + 1 (the limit) + 1 (the
-    exact problem from it) = 44. Exact, not flagged, and the fine QP confirms it."""
+    exact problem from it) = 44. Exact, not flagged, and the fine QP confirms it. That
+    path is counted without Newton's stall test (``_beam.without_stall``); with it (the
+    default, 2026-12-24) the searches stop their creeping Newtons at other iterates and
+    take 50 topologies (measured) to the same equilibrium: heights within 1e-12 m."""
+    from piezocrawl import _beam
+
     preset, segments, volts, masses = PATIENT
     robot = _robot(preset, segments)
-    eq = solve(robot, volts, masses=masses)
+    with _beam.without_stall():
+        eq = solve(robot, volts, masses=masses)
     assert eq.limit is None and "limit case" not in eq.message
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= 44  # the path, as above
+    stalled = solve(robot, volts, masses=masses)
+    assert stalled.success and stalled.limit is None
+    x = eq.grid(2001)
+    assert np.max(np.abs(stalled.height(x) - eq.height(x))) < 1e-12
 
 
 # stress #61005 and #56846 at seed 0 (unclamped, sub-volt actuators): the coarse QP
@@ -168,13 +178,23 @@ def test_a_finer_qp_start_goes_before_the_rest_start(index):
     resumed, failed) + 1 (its limit case) + 2 (the exact problem from it, failed) + 40
     (the rest start, failed) + 1 (QP at h / 16) = 92, as on order27 (40 + 1 + 2 + 8 +
     40 + 1), where the QP at h / 4 spent 40 after the rest start before (124). Exact,
-    not flagged, and the fine QP confirms each."""
+    not flagged, and the fine QP confirms each. Those paths are counted without
+    Newton's stall test (``_beam.without_stall``); with it (the default, 2026-12-24)
+    #61005's coarse QP start certifies in 7 topologies (measured; 13 ms against 70-100)
+    and #56846 takes 18 again: the same equilibria, heights within 1e-12 m."""
+    from piezocrawl import _beam
+
     preset, segments, volts, masses, topologies = FINER_FIRST[index]
     robot = _robot(preset, segments)
-    eq = solve(robot, volts, masses=masses)
+    with _beam.without_stall():
+        eq = solve(robot, volts, masses=masses)
     assert eq.limit is None and "limit case" not in eq.message
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= topologies
+    stalled = solve(robot, volts, masses=masses)
+    assert stalled.success and stalled.topologies_tried <= {61005: 7, 56846: 18}[index]
+    x = eq.grid(2001)
+    assert np.max(np.abs(stalled.height(x) - eq.height(x))) < 1e-12
 
 
 # stress #36748 and #64970 at seed 0 (unclamped, the robots' gravity): the coarse QP
@@ -199,9 +219,10 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     spends its first 16 topologies, then the QP at h / 4 certifies: #36748 16 + 6 = 22,
     #64970 16 + 2 = 18 topologies (83 and 45 with the coarse QP's whole 40 first). The
     fine QP confirms each, and so does the search without a first leg
-    (FIRST_ROUNDS = MAX_ROUNDS: the path of order27), reached another way: the same
-    contacts, heights within 1e-12 m on 2001 points."""
-    from piezocrawl import _search
+    (FIRST_ROUNDS = MAX_ROUNDS) and without Newton's stall test (the path of order27),
+    reached another way: the same contacts, heights within 1e-12 m on 2001 points. (The
+    stall test alone also shortens #64970's coarse search: 18 without the first leg.)"""
+    from piezocrawl import _beam, _search
 
     preset, segments, volts, masses, topologies = FIRST_LEG[index]
     robot = _robot(preset, segments)
@@ -210,7 +231,8 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= topologies  # the path, as above
     monkeypatch.setattr(_search, "FIRST_ROUNDS", _search.MAX_ROUNDS)
-    whole = solve(robot, volts, masses=masses)
+    with _beam.without_stall():
+        whole = solve(robot, volts, masses=masses)
     assert whole.success and whole.topologies_tried > 40  # the coarse QP's 40 first
     assert [c.kind for c in whole.contacts] == [c.kind for c in eq.contacts]
     x = eq.grid(2001)

@@ -604,7 +604,18 @@ class Stalled(StepRejected):
     """The residual stalled: it did not halve in :data:`STALL_WINDOW` iterations, the
     damped steps creeping (t < 1e-3); as a rule two contacts running together, which a
     longer run ends in :class:`StepRejected` (every hand-built one of
-    tests/test_kernel_stall.py) or in the budget run out."""
+    tests/test_kernel_stall.py) or in the budget run out. Each one made counts in
+    :data:`STALLS`."""
+
+    def __init__(self, *args):
+        STALLS[0] += 1
+        super().__init__(*args)
+
+
+STALLS = [0]
+"""How many :class:`Stalled` failures this process has made (the compiled Newton's
+``STALLED`` becomes one too): a search in which none stalled takes the same path
+without the stall test (``solver._search_twice`` reads it)."""
 
 
 def _equations_changed(features) -> DegenerateTopology:

@@ -41,6 +41,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from . import _beam
 from ._beam import (
     CLAMPED,
     FLAT,
@@ -324,7 +325,7 @@ def _run_converted(prepared: Prepared, kappa, v_phys, v_model, initial, mesh_siz
         starts = start_list(problem, fitted, mesh_size)
         eq = _layout_change(prepared.lean, problem, starts, v_phys, first) if RELAYOUT else None
         if eq is None:
-            eq = _search_starts(problem, starts)
+            eq = _search_twice(problem, starts)
         return _answered(eq, raise_on_failure, level)
     return _answer(problem, initial, mesh_size, raise_on_failure, level)
 
@@ -405,14 +406,23 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         eq = _warm_fit(problem, topology)
         if eq is not None:
             return eq
-    eq = _search_starts(problem, start_list(problem, fitted, mesh_size))
-    if eq.success:
+    return _search_twice(problem, start_list(problem, fitted, mesh_size))
+
+
+def _search_twice(problem: Problem, starts: list[Start]) -> Equilibrium:
+    """:func:`_search_starts`, and where it certifies nothing, again without Newton's
+    stall test (:func:`~piezocrawl._beam.without_stall`), the counters of both summed.
+    The stall test saves the iterations of Newtons that would fail anyway, but the
+    search goes on from the iterate it stopped at, another than the failure it saves
+    would leave: stress #88317 of seed 0 failed so from every start. A search in which
+    no Newton stalled (:data:`~piezocrawl._beam.STALLS`) would take the same path: it
+    is not run again."""
+    stalls = _beam.STALLS[0]
+    eq = _search_starts(problem, starts)
+    if eq.success or _beam.STALLS[0] == stalls:
         return eq
-    # Newton's stall test saves the iterations of Newtons that would fail anyway, but
-    # the search goes on from another iterate: a search it leaves uncertified is run
-    # again without it (_beam.without_stall), its counters added to the first's
     with without_stall():
-        again = _search_starts(problem, start_list(problem, fitted, mesh_size))
+        again = _search_starts(problem, starts)
     # a copy of the fresh result with the counters changed (its lazy parts kept)
     return new_frozen(Equilibrium, **{
         **again.__dict__, "topologies_tried": eq.topologies_tried + again.topologies_tried,
