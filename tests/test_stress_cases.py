@@ -190,7 +190,7 @@ def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch)
     import contextlib
 
     import piezocrawl.solver as solver_module
-    from piezocrawl import NoEquilibriumError
+    from piezocrawl import NoEquilibriumError, _beam
 
     volts, masses = CLAMPED_BOTH_88317
     robot = load_robot("paper")
@@ -201,6 +201,17 @@ def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch)
     pr = setup(robot, volts, None, masses, "both", None, False)
     qp = solve_qp(pr.tab, True, True, pr.tol.length / 800)
     assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 1e-7
+    # the counters are both searches': the second's is the search without the test
+    # alone, the first's half those of two searches that both keep it
+    with _beam.without_stall():
+        second = solve(robot, volts, masses=masses, clamp="both")
+    assert second.topologies_tried < eq.topologies_tried
     monkeypatch.setattr(solver_module, "without_stall", contextlib.nullcontext)
     with pytest.raises(NoEquilibriumError):
         solve(robot, volts, masses=masses, clamp="both")
+    with pytest.warns(RuntimeWarning):
+        twice = solve(robot, volts, masses=masses, clamp="both", raise_on_failure=False)
+    assert "searched again without Newton's stall test" in twice.message
+    first = twice.topologies_tried // 2
+    assert eq.topologies_tried == first + second.topologies_tried
+    assert eq.iterations == twice.iterations // 2 + second.iterations

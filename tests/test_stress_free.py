@@ -144,7 +144,7 @@ def test_the_limit_case_follows_the_first_failed_start():
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= 44  # the path, as above
     stalled = solve(robot, volts, masses=masses)
-    assert stalled.success and stalled.limit is None
+    assert stalled.success and stalled.limit is None and stalled.topologies_tried <= 50
     x = eq.grid(2001)
     assert np.max(np.abs(stalled.height(x) - eq.height(x))) < 1e-12
 

@@ -180,8 +180,9 @@ def test_two_contacts_a_hair_apart_are_one():
     assert close.value == pytest.approx(gap, rel=1e-12)
 
 
+@pytest.mark.parametrize("side", ["left", "right"])
 @pytest.mark.parametrize("gap_in_l, close", [(1e-8, True), (5e-7, True), (2e-6, False)])
-def test_a_contact_a_hair_short_of_a_clamp_is_close(gap_in_l, close):
+def test_a_contact_a_hair_short_of_a_clamp_is_close(gap_in_l, close, side):
     """A strip clamped at its left end with a touch point ``gap`` from the clamp: below
     the 1e-6 L that separates contacts it is CLOSE (at the clamp, its value the gap:
     the touch point is the clamp's own contact, #4132 of issue #10 certified a flat
@@ -194,19 +195,23 @@ def test_a_contact_a_hair_short_of_a_clamp_is_close(gap_in_l, close):
 
     tab = table()
     gap = gap_in_l * L
-    feats = [Feature(CLAMPED, X0, X0), Feature(POINT, X0 + gap, X0 + gap), Feature(TIP, X1, X1)]
+    at = X0 if side == "left" else X1
+    point = X0 + gap if side == "left" else X1 - gap
+    feats = [Feature(CLAMPED, X0, X0), Feature(POINT, point, point), Feature(TIP, X1, X1)]
+    if side == "right":
+        feats = [Feature(TIP, X0, X0), Feature(POINT, point, point), Feature(CLAMPED, X1, X1)]
     tol = Tolerances.for_table(tab, Q * G * L)
     # the contacts' positions alone decide: no solution needed (its lowest point at 0)
     found = check_solved(tab, feats, None, (0.0, 0.0), [], [], tol).violations
     closes = [v for v in found if v.kind == ViolationKind.CLOSE]
-    expected = [(X0, pytest.approx(gap, rel=1e-9))] if close else []
+    expected = [(at, pytest.approx(gap, rel=1e-6))] if close else []
     assert [(v.x, v.value) for v in closes] == expected
-    kinds = np.array([K_CLAMP, K_POINT, K_TIP])
+    kinds = np.array([K_CLAMP, K_POINT, K_TIP] if side == "left" else [K_TIP, K_POINT, K_CLAMP])
     fa = np.array([f.a for f in feats])
     fb = np.array([f.b for f in feats])
     cert = np.array([tol.below, tol.close, tol.pull, tol.moment])
     count = _violations(unpack_table(tab.kernel_table), kinds, fa, fb, 0.0,
-                        np.zeros((0, 2)), cert, np.array([True, False]))
+                        np.zeros((0, 2)), cert, np.array([side == "left", side == "right"]))
     assert count == (1 if close else 0)
     flat = [Feature(CLAMPED, X0, X0), Feature(FLAT, X0, X0 + 0.01), Feature(TIP, X1, X1)]
     found = check_solved(tab, flat, None, (0.0, 0.0), [], [], tol).violations

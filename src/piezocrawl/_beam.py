@@ -109,8 +109,9 @@ test) inside :func:`without_stall`; the kernels take it in their parameters."""
 def without_stall():
     """Newton without the stall test (:data:`STALL_WINDOW`) inside the ``with`` block:
     the solver's second search of a solve the first one could not certify
-    (``solver._solve``). The stall test only stops Newtons that would not converge,
-    but the search goes on from where a Newton stopped, and a stall stops it at
+    (``solver._search_twice``). The stall test stops Newtons that would not converge
+    (all but 3 of 3,300 converged ones traced go on, :data:`STALL_WINDOW`), but the
+    search goes on from where a Newton stopped, and a stall stops it at
     another iterate than the step rejection or run-out budget it saves: stress #88317
     of seed 0 (clamped both ends, three voltages above 30 V, one at -0.22 V) certified
     in 58 topologies without it and ran into repair cycles from every start with it."""
@@ -601,8 +602,9 @@ class NoConvergence(NewtonFailure):
 
 
 class Stalled(StepRejected):
-    """The residual stalled: it did not halve in :data:`STALL_WINDOW` iterations, the
-    damped steps creeping (t < 1e-3); as a rule two contacts running together, which a
+    """The residual stalled: it did not halve in :data:`STALL_WINDOW` iterations (in
+    the traces, damped steps creeping at t < 1e-3; the test reads the residuals only):
+    as a rule two contacts running together, which a
     longer run ends in :class:`StepRejected` (every hand-built one of
     tests/test_kernel_stall.py) or in the budget run out. Each one made counts in
     :data:`STALLS`."""
@@ -614,8 +616,12 @@ class Stalled(StepRejected):
 
 STALLS = [0]
 """How many :class:`Stalled` failures this process has made (the compiled Newton's
-``STALLED`` becomes one too): a search in which none stalled takes the same path
-without the stall test (``solver._search_twice`` reads it)."""
+``STALLED`` becomes one in the search; the lean warm path's becomes a plain
+``NewtonFailure`` and is not counted, but it runs before the search): a search in
+which none stalled takes the same path without the stall test
+(``solver._search_twice`` reads it). Process-wide, as :data:`_STALL` is: a thread's
+second search would turn the test off for solves of other threads (the package's
+parallel paths are processes)."""
 
 
 def _equations_changed(features) -> DegenerateTopology:

@@ -77,7 +77,7 @@ BUDGET = 8
 REFERENCE = 9
 """The number of equations changed under a step: ``_beam`` runs the reference path."""
 STALLED = 10
-"""The residual stalled (``_beam.STALL_WINDOW``; ``NoConvergence``)."""
+"""The residual stalled (``_beam.STALL_WINDOW``; ``_beam.Stalled``, a ``StepRejected``)."""
 
 STALL_WINDOW, STALL_FROM, STALL_FACTOR = 6, 8, 0.5
 """The stall test, ``_beam.STALL_WINDOW``, ``STALL_FROM`` and ``STALL_FACTOR`` (the same

@@ -45,7 +45,7 @@ constraint weighted (Z/S > 0) the matrix P + B'(Z/S)B is positive definite whene
 two distinct constraint points exist, which a free strip always has; a clamp
 removes the modes itself.
 
-The finer meshes (length / 200, / 800; ``piezocrawl._qp.FINE_BANDED``, off) take the
+The finer meshes (length / 200, / 800; ``piezocrawl._qp.FINE_BANDED``, on) take the
 same kernel with two more bounds (2026-12-24): the gap s'z apart from the residuals,
 and a floor on the stationarity residual, ``rel_tol`` times max_i sum_j |P_ij| |u_j|
 (:func:`_product_scale`), whose rounding eps times that carries (1e-8 to 5e-7 at

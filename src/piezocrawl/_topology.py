@@ -33,15 +33,8 @@ from ._beam import CLAMPED, END_KINDS, FLAT, POINT, TIP, Feature, FeatureKind, P
 from ._lowest import lowest_of_quartics
 from ._tolerances import Tolerances
 
-__all__ = [
-    "Feature",
-    "FeatureKind",
-    "Tolerances",
-    "Violation",
-    "ViolationKind",
-    "check",
-    "check_solved",
-]
+__all__ = ["Feature", "FeatureKind", "Tolerances", "Violation", "ViolationKind", "check",
+           "check_solved"]  # fmt: skip
 
 BUMP_START_FRACTION = 0.25
 """Start half-width of a junction bump as a fraction of l = sqrt(2 dM / (q g)).
@@ -168,14 +161,11 @@ def check_solved(tab: PieceTable, features, pieces, low, forces, clamps, tol: To
     for f, g in zip(body[:-1], body[1:], strict=True):
         if g.a - f.b < tol.close:
             problems.append(Violation(ViolationKind.CLOSE, float(f.b), float(g.a - f.b)))
-    # a contact a hair short of a clamp is the contact reaching it (a suspended
-    # stretch of 0.2 um and a clamp force of 3e-8 N otherwise: #4132 of issue #10)
-    for e in features:
-        if e.kind == CLAMPED:
-            for f in body:
-                gap = f.a - e.a if f.a >= e.a else e.a - f.b
-                if 0.0 < gap < tol.close:
-                    problems.append(Violation(ViolationKind.CLOSE, float(e.a), float(gap)))
+    for e in (c for c in features if c.kind == CLAMPED):  # a contact a hair short of it
+        for f in body:  # is the contact reaching it (#4132 of issue #10: 0.2 um short)
+            gap = f.a - e.a if f.a >= e.a else e.a - f.b
+            if 0.0 < gap < tol.close:
+                problems.append(Violation(ViolationKind.CLOSE, float(e.a), float(gap)))
     min_force = None
     for x, f in forces:
         if min_force is None or f < min_force:
