@@ -410,28 +410,27 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
 
 
 def _search_twice(problem: Problem, starts: list[Start]) -> Equilibrium:
-    """:func:`_search_starts`, and where it certifies no exact solution (a failure, or
-    a flagged limit case), again without Newton's stall test
-    (:func:`~piezocrawl._beam.without_stall`), the counters of both summed. The stall
+    """:func:`_search_starts`, and where it certifies nothing, again without Newton's
+    stall test (:func:`~piezocrawl._beam.without_stall`), the counters of both summed.
+    A flagged limit case is a certified answer and is kept (searched again, stress
+    #29019 took 49 + 49 topologies, 119 ms, to the same limit case). The stall
     test saves the iterations of Newtons that fail anyway, but the search goes on from
     the iterate it stopped at, another than the failure it saves would leave: stress
     #88317 of seed 0 failed so from every start. A search in which no Newton stalled
     (:data:`~piezocrawl._beam.STALLS`) would take the same path: it is not run again
-    (tests/test_solver.py's forced failures search once). Of the two answers the exact
-    one is kept, else the first's limit case, else the second's failure, its message
-    saying the search ran twice."""
+    (tests/test_solver.py's forced failures search once). A second failure's message
+    says the search ran twice."""
     stalls = _beam.STALLS[0]
     eq = _search_starts(problem, starts)
-    if (eq.success and eq.limit is None) or _beam.STALLS[0] == stalls:
+    if eq.success or _beam.STALLS[0] == stalls:
         return eq
     with without_stall():
         again = _search_starts(problem, starts)
-    kept = eq if eq.success and not (again.success and again.limit is None) else again
-    fields = {**kept.__dict__, "topologies_tried": eq.topologies_tried + again.topologies_tried,
+    fields = {**again.__dict__, "topologies_tried": eq.topologies_tried + again.topologies_tried,
               "iterations": eq.iterations + again.iterations}
-    if not kept.success:
-        fields["message"] = kept.message + "; searched again without Newton's stall test"
-    # a copy of the kept result with the counters changed (its lazy parts kept)
+    if not again.success:
+        fields["message"] = again.message + "; searched again without Newton's stall test"
+    # a copy of the fresh result with the counters changed (its lazy parts kept)
     return new_frozen(Equilibrium, **fields)
 
 
