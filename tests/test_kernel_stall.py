@@ -44,6 +44,17 @@ def _kernel_newton(tab: PieceTable, feats: list[Feature]):
     return int(out[0]), int(out[1]), out[_kernel.N_HEADER : _kernel.N_HEADER + n].tolist()
 
 
+def _reference_failure(tab: PieceTable, feats: list[Feature], kind: type) -> Exception:
+    """The failure (a ``kind``) the pure-Python Newton raises on ``feats``."""
+    previous = _beam.set_compiled(False)
+    try:
+        with pytest.raises(kind) as failed:
+            _beam.newton(tab, feats, scale=SCALE)
+    finally:
+        _beam.set_compiled(previous)
+    return failed.value
+
+
 def test_the_kernel_and_the_reference_share_the_stall_numbers():
     assert (_kernel.STALL_WINDOW, _kernel.STALL_FROM, _kernel.STALL_FACTOR) == (
         _beam.STALL_WINDOW, _beam.STALL_FROM, _beam.STALL_FACTOR
@@ -84,13 +95,7 @@ def test_a_flat_the_weight_cannot_press_down_stalls_and_is_stopped(kappa, feats)
     assert _beam.STALL_FROM <= it <= _beam.STALL_FROM + 4
     with pytest.raises(Stalled) as compiled:
         _beam.newton(tab, feats, scale=SCALE)
-    previous = _beam.set_compiled(False)
-    try:
-        with pytest.raises(Stalled) as reference:
-            _beam.newton(tab, feats, scale=SCALE)
-    finally:
-        _beam.set_compiled(previous)
-    assert compiled.value.features == reference.value.features
+    assert compiled.value.features == _reference_failure(tab, feats, Stalled).features
     moved = [f.a for f in compiled.value.features] + [f.b for f in compiled.value.features]
     assert all(v in moved for v in z)
 
@@ -154,12 +159,7 @@ def test_without_stall_turns_the_test_off_on_both_paths(kappa, feats):
     assert stalled_status == _kernel.STALLED
     with _beam.without_stall():
         status, it, _ = _kernel_newton(tab, feats)
-        previous = _beam.set_compiled(False)
-        try:
-            with pytest.raises(NewtonFailure) as failed:
-                _beam.newton(tab, feats, scale=SCALE)
-        finally:
-            _beam.set_compiled(previous)
+        failed = _reference_failure(tab, feats, NewtonFailure)
     assert status not in (_kernel.STALLED, _kernel.OK) and it > stalled_it
-    assert not isinstance(failed.value, Stalled)
+    assert not isinstance(failed, Stalled)
     assert _kernel_newton(tab, feats)[0] == _kernel.STALLED
