@@ -499,7 +499,6 @@ QP start hands over after 16 instead (this rule is then the path of a first QP s
 without a first leg)."""
 
 
-
 FIRST_ROUNDS = 16
 """Topologies of the first leg of a problem's first QP start (2026-12-24, issue #10):
 once they are spent, the next finer QP start goes next (:data:`FINER_ROUNDS` at most),
@@ -608,10 +607,10 @@ def search_each(
             exc = sol
             run.failures.append(f"{tag}{label}: {exc}")
             state[0] -= exc.tried if warm else 0
-            paused = getattr(exc, "paused", None)
-            if first and paused is not None and exc.tried >= first:  # its first leg spent
+            if first and exc.paused is not None and exc.tried >= first:  # its first leg spent
                 finer = Leg(order.pop(_next_qp(order, k - 1)).start, FINER_ROUNDS)
-                order[k:k] = [finer, Leg(start, max_rounds - first, paused, f"{label} (resumed)")]
+                order[k:k] = [finer, Leg(start, max_rounds - first, exc.paused,
+                                         f"{label} (resumed)")]
             elif start.kind == StartKind.QP and leg == Leg(start) and exc.tried >= max_rounds:
                 state[2] = True  # a QP start without a first leg spent its whole budget
             _tally(run, exc)

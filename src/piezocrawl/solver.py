@@ -41,11 +41,11 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from . import _beam
 from ._beam import (
     CLAMPED,
     FLAT,
     NOT_FITTED,
+    STALLS,
     Feature,
     Unchecked,
     solve_certified,
@@ -420,9 +420,9 @@ def _search_twice(problem: Problem, starts: list[Start]) -> Equilibrium:
     (:data:`~piezocrawl._beam.STALLS`) would take the same path: it is not run again
     (tests/test_solver.py's forced failures search once). A second failure's message
     says the search ran twice."""
-    stalls = _beam.STALLS[0]
+    stalls = STALLS[0]
     eq = _search_starts(problem, starts)
-    if eq.success or _beam.STALLS[0] == stalls:
+    if eq.success or STALLS[0] == stalls:
         return eq
     with without_stall():
         again = _search_starts(problem, starts)
