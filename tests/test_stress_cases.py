@@ -181,37 +181,56 @@ CLAMPED_BOTH_88317 = (
 def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch):
     """With Newton's stall test (``_beam.STALL_WINDOW``) every start of #88317 ends in
     repair cycles (44 topologies); the solver's second search without it
-    (``_beam.without_stall``) certifies the layout the search found before the stall
-    test existed (58 topologies): two flats on the clamps, two touch points, a flat
-    under the payload. Independently, the QP on L/800 elements agrees with the exact
-    heights to 4.0e-8 m and on L/1600 to 3.0e-8 (measured: converging on the exact
+    (``_beam.without_stall``), its finest QP start first (``solver.SECOND_FINEST_FIRST``,
+    2026-12-24), certifies in 4 the layout the search found before the stall test
+    existed (then in 58 from the coarse QP): two flats on the clamps, two touch points,
+    a flat under the payload. Independently, the QP on L/800 elements agrees with the
+    exact heights to 4.0e-8 m and on L/1600 to 3.0e-8 (measured: converging on the exact
     shape, 1.1e-7 on L/200); 1e-7 is allowed on L/800, 1.7e-3 of the lift of 58 um.
-    With the second search made to keep the stall test, the solve fails."""
+    Counted by hand from the calls: two searches, the second from the finest QP, each
+    QP proposed once (``solver._remembered``), the counters their sums. With the second
+    search made to keep the stall test, the solve fails."""
+    import collections
     import contextlib
 
     import piezocrawl.solver as solver_module
-    from piezocrawl import NoEquilibriumError, _beam
+    from piezocrawl import NoEquilibriumError
 
     volts, masses = CLAMPED_BOTH_88317
     robot = load_robot("paper")
+    searches, qps = [], collections.Counter()
+    search_starts, qp_of = solver_module._search_starts, solver_module.solve_qp
+
+    def counted_search(problem, starts, propose):
+        eq = search_starts(problem, starts, propose)
+        searches.append(([(s.kind, s.mesh_size) for s in starts], eq))
+        return eq
+
+    def counted_qp(tab, left, right, h):
+        qps[h] += 1
+        return qp_of(tab, left, right, h)
+
+    monkeypatch.setattr(solver_module, "_search_starts", counted_search)
+    monkeypatch.setattr(solver_module, "solve_qp", counted_qp)
     eq = solve(robot, volts, masses=masses, clamp="both")
     assert eq.success and eq.certificate.min_height_m >= -1e-12
     assert [c.kind for c in eq.contacts] == ["flat", "point", "point", "flat", "flat"]
     assert eq.contacts[0].x_start == -0.25 and eq.contacts[-1].x_end == 0.25
+    (order1, first), (order2, second) = searches
+    assert not first.success and second.success
+    finest = min(h for kind, h in order1 if kind == "qp")
+    assert order2[0] == ("qp", finest) and sorted(order2) == sorted(order1)
+    assert eq.topologies_tried == first.topologies_tried + second.topologies_tried
+    assert eq.iterations == first.iterations + second.iterations
+    assert second.topologies_tried < first.topologies_tried
+    assert sorted(qps.values()) == [1, 1, 1]  # three QP starts, each solved once
+    monkeypatch.setattr(solver_module, "_search_starts", search_starts)
     pr = setup(robot, volts, None, masses, "both", None, False)
-    qp = solve_qp(pr.tab, True, True, pr.tol.length / 800)
+    qp = qp_of(pr.tab, True, True, pr.tol.length / 800)
     assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 1e-7
-    # the counters are both searches': the second's is the search without the test
-    # alone, the first's half those of two searches that both keep it
-    with _beam.without_stall():
-        second = solve(robot, volts, masses=masses, clamp="both")
-    assert second.topologies_tried < eq.topologies_tried
     monkeypatch.setattr(solver_module, "without_stall", contextlib.nullcontext)
     with pytest.raises(NoEquilibriumError):
         solve(robot, volts, masses=masses, clamp="both")
     with pytest.warns(RuntimeWarning):
         twice = solve(robot, volts, masses=masses, clamp="both", raise_on_failure=False)
     assert "searched again without Newton's stall test" in twice.message
-    first = twice.topologies_tried // 2
-    assert eq.topologies_tried == first + second.topologies_tried
-    assert eq.iterations == twice.iterations // 2 + second.iterations

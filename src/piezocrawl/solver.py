@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -419,19 +419,57 @@ def _search_twice(problem: Problem, starts: list[Start]) -> Equilibrium:
     #88317 of seed 0 failed so from every start. A search in which no Newton stalled
     (:data:`~piezocrawl._beam.STALLS`) would take the same path: it is not run again
     (tests/test_solver.py's forced failures search once). A second failure's message
-    says the search ran twice."""
+    says the search ran twice. The second search takes the finest QP start first
+    (:data:`SECOND_FINEST_FIRST`) and reuses the first's QP proposals
+    (:func:`_remembered`, 2026-12-24)."""
     stalls = STALLS[0]
-    eq = _search_starts(problem, starts)
+    propose = _remembered(problem)
+    eq = _search_starts(problem, starts, propose)
     if eq.success or STALLS[0] == stalls:
         return eq
+    if SECOND_FINEST_FIRST:
+        warm = [s for s in starts if s.kind == StartKind.WARM]
+        starts = warm + [s for s in starts if s.kind != StartKind.WARM][::-1]
     with without_stall():
-        again = _search_starts(problem, starts)
+        again = _search_starts(problem, starts, propose)
     fields = {**again.__dict__, "topologies_tried": eq.topologies_tried + again.topologies_tried,
               "iterations": eq.iterations + again.iterations}
     if not again.success:
         fields["message"] = again.message + "; searched again without Newton's stall test"
     # a copy of the fresh result with the counters changed (its lazy parts kept)
     return new_frozen(Equilibrium, **fields)
+
+
+SECOND_FINEST_FIRST = True
+"""The second search of :func:`_search_twice` takes the cold starts in reverse order,
+the finest QP (h / 16) first, the coarse QP last (warm starts first, as before;
+2026-12-24, issue #10). The first search has spent the coarse starts already, and the
+finest QP's proposal is the closest: stress #88317 of seed 0 (clamped both ends, the
+only solve of the 10^5 stress run searched twice) certified 44 + 58 topologies in
+103 ms from the coarse QP, 44 + 4 in 48 ms from the finest (second solve timed,
+alternating with 38a190c, two cores shared; with :func:`_remembered` alone 74 ms).
+The same equilibrium bit for bit (heights on 4,001 points, contacts, clamp
+reactions: tools29 shapes.py of both)."""
+
+
+def _remembered(problem: Problem) -> Callable:
+    """:func:`_proposal`, each QP start's proposal for ``problem`` made once and handed
+    out again (a copy of its list) to the second search of :func:`_search_twice`: a
+    QP's proposal reads neither Newton nor its stall test, so the second search's is
+    the first's, bit for bit, and the QP at h / 16 costs 20-35 ms (stress #88317 and
+    #29019 of seed 0, 2026-12-24). Other problems (the limit case's) and other starts
+    are proposed afresh."""
+    made: dict = {}
+
+    def propose(prob: Problem, start: Start) -> tuple[str, list[Feature]]:
+        if prob is not problem or start.kind != StartKind.QP:
+            return _proposal(prob, start)
+        if start not in made:
+            made[start] = _proposal(prob, start)
+        label, features = made[start]
+        return label, list(features)
+
+    return propose
 
 
 def _warm_topologies(clamp: ClampSpec, starts):
@@ -534,7 +572,8 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
     return start.kind, with_clamps(tab, start.topology, cl, cr)
 
 
-def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
+def _search_starts(problem: Problem, candidates: list[Start],
+                   propose: Callable = _proposal) -> Equilibrium:
     """Search from each start until one is certified, no start begun past
     LIMIT_PATIENCE topologies. If that fails and the problem has junction bumps lower
     than BUMP_HEIGHT_LIMIT: the limit case without them, whose certified topology with
@@ -544,11 +583,11 @@ def _search_starts(problem: Problem, candidates: list[Start]) -> Equilibrium:
     reached (balance < complementarity < no convergence); topologies tried and Newton
     iterations summed over every search. Warm starts share WARM_ROUNDS per problem
     (past them a cold start is cheaper), cold starts the topologies tried (a later one
-    skips)."""
+    skips). ``propose``: :func:`_proposal` or :func:`_remembered`'s."""
     run = Run()
 
     def each(prob: Problem, starts: list[Start], budget, tag: str = ""):
-        return search_each(prob, starts, run, budget, _proposal, search, _result, tag, MAX_ROUNDS)
+        return search_each(prob, starts, run, budget, propose, search, _result, tag, MAX_ROUNDS)
 
     eq = each(problem, candidates, LIMIT_PATIENCE)
     held_back = run.pending
