@@ -124,16 +124,19 @@ PATIENT = ("paper", None, [317.17590557961444, 0.0, 864.5029062307854, 0.2522749
 
 def test_the_limit_case_follows_the_first_failed_start():
     """Stress #96080: the first QP start fails, and the limit case (its sub-nanometre
-    bump dropped) waits for LIMIT_PATIENCE = 40 topologies over all starts
-    (:data:`piezocrawl._search.LIMIT_PATIENCE`). Before FIRST_ROUNDS (2026-12-24) that
+    bump dropped) waits for LIMIT_PATIENCE topologies over all starts
+    (:data:`piezocrawl._search.LIMIT_PATIENCE`, 40 until 2026-12-24, then 24 = 16 + 8,
+    the first leg and the finer QP's). Before FIRST_ROUNDS (2026-12-24) that
     was the first QP's own 40, then the limit, then the exact problem from it: 42, where
     the rest start's own 40 came first before (82). With the coarse QP's first leg of
     16 (:data:`piezocrawl._search.FIRST_ROUNDS`): 16 + 2 (the QP at h / 4, its repairs
     run out) + 24 (the coarse QP's search resumed, failed) + 1 (the limit) + 1 (the
     exact problem from it) = 44. Exact, not flagged, and the fine QP confirms it. That
     path is counted without Newton's stall test (``_beam.without_stall``); with it (the
-    default, 2026-12-24) the searches stop their creeping Newtons at other iterates and
-    take 50 topologies (measured) to the same equilibrium: heights within 1e-12 m."""
+    default, 2026-12-24) the searches stop their creeping Newtons at other iterates: the
+    QP at h / 4 spends its 8, so 16 + 8 = 24 = LIMIT_PATIENCE come before the limit
+    (1) and the exact problem from it (1): 26 (with a patience of 40, 50 measured), the
+    same equilibrium: heights within 1e-12 m."""
     from piezocrawl import _beam
 
     preset, segments, volts, masses = PATIENT
@@ -144,7 +147,7 @@ def test_the_limit_case_follows_the_first_failed_start():
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= 44  # the path, as above
     stalled = solve(robot, volts, masses=masses)
-    assert stalled.success and stalled.limit is None and stalled.topologies_tried <= 50
+    assert stalled.success and stalled.limit is None and stalled.topologies_tried == 26
     x = eq.grid(2001)
     assert np.max(np.abs(stalled.height(x) - eq.height(x))) < 1e-12
 

@@ -468,23 +468,6 @@ def _worst(problems: list[Violation], feats: list[Feature], overlooked: int = 0)
     return worst
 
 
-LIMIT_PATIENCE = MAX_ROUNDS
-"""Topologies tried, over all starts, after which no further start begins before the
-limit case without the junction bumps lower than
-:data:`piezocrawl._limit.BUMP_HEIGHT_LIMIT` (:func:`piezocrawl._limit.limit_case`) is
-tried, if the problem has such bumps; if it has none, or the limit is not certified
-either, the remaining starts follow as before (the same path as without the pause).
-Those bumps are what sends the search round in circles (stress #1464 at seed 0: a
-touch point re-seated 6 mm along round after round, 2.8 s, then NoEquilibriumError).
-48 was above the 46 of the regression set's dearest equilibrium (tests/data); 40 (one
-cold start's MAX_ROUNDS, 2026-12-24) pauses right after the first QP start fails, before
-the rest start, which failed (3-40 topologies) in most of the stress set's slowest
-solves. Seed 0's 49 certified cases once over 25 ms (of its 100,000 run): 2314 ->
-2015 topologies together, 15 of them changed, e.g. #36748 138 -> 98, #46287 98 -> 58,
-#96080 82 -> 42, one dearer (#45081 52 -> 86: the limit's own QP start spends 40). The
-regression set passes unchanged."""
-
-
 FINER_ROUNDS = 8
 """Topologies at most for the next finer QP start when a QP start spent its whole
 MAX_ROUNDS (:func:`search_each`): it goes before the rest start, which follows it as
@@ -516,6 +499,28 @@ Resumed after every other start instead: #61005 68, #63213 28, #88317 36 topolog
 but #2204 11 -> 72 ms (the QP at h / 16 before the resumed leg that certifies in 4);
 a first leg of 8 for the rest start too: #61005 33, but #96080 29 topologies in 101 ms
 (the QP at h / 16 before the rest start's win). Neither kept."""
+
+
+LIMIT_PATIENCE = FIRST_ROUNDS + FINER_ROUNDS
+"""Topologies tried, over all starts, after which no further start begins before the
+limit case without the junction bumps lower than
+:data:`piezocrawl._limit.BUMP_HEIGHT_LIMIT` (:func:`piezocrawl._limit.limit_case`) is
+tried, if the problem has such bumps; if it has none, or the limit is not certified
+either, the remaining starts follow as before (the same path as without the pause).
+Those bumps are what sends the search round in circles (stress #1464 at seed 0: a
+touch point re-seated 6 mm along round after round, 2.8 s, then NoEquilibriumError).
+48 was above the 46 of the regression set's dearest equilibrium (tests/data); 40 (one
+cold start's MAX_ROUNDS, 2026-12-24) pauses right after the first QP start fails, before
+the rest start, which failed (3-40 topologies) in most of the stress set's slowest
+solves. Seed 0's 49 certified cases once over 25 ms (of its 100,000 run): 2314 ->
+2015 topologies together, 15 of them changed, e.g. #36748 138 -> 98, #46287 98 -> 58,
+#96080 82 -> 42, one dearer (#45081 52 -> 86: the limit's own QP start spends 40). The
+regression set passes unchanged. Since :data:`FIRST_ROUNDS` the first QP start's
+legs (16, the QP at h / 4's 8, then the resumed 24) passed 40 only after the resumed
+leg; 24 (the first leg and the finer QP's, 2026-12-24, issue #10) pauses before it
+again. Second solve timed, seed 0, alternating, topologies (ms, two cores shared):
+#91477 104 -> 80, #14036 50 -> 26, #96080 50 -> 26, #26302 57 -> 33, #29019 (the
+set's one limit case) 49 -> 25."""
 
 
 @dataclass(frozen=True, slots=True)

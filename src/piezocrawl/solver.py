@@ -25,7 +25,9 @@ rest in :mod:`piezocrawl._rest`; other grounds in :mod:`piezocrawl._ground_solve
 module is the driver; :class:`Prepared` keeps what a continuation's solves share.
 
 Why this module is long: it is the one front door, and the order of the flat ground's
-starts (warm fit, search, limit case, held-back starts) reads best in one place.
+starts (warm fit, search, limit case, held-back starts; a second search without
+Newton's stall test, the finest QP first, its QPs not solved again: 2026-12-24) reads
+best in one place.
 
 >>> from piezocrawl import load_robot, solve
 >>> eq = solve(load_robot("paper"), [300, 300, 1000, 300, 300])
