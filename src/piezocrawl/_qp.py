@@ -27,7 +27,10 @@ Clarabel paths' and the kernel's check (the same bits).
 The finer meshes go to the kernel too (:data:`FINE_BANDED`, 2026-12-24: 0.3 and 1.6
 ms a call against Clarabel's 5 and 43 ms at length / 200 and / 800, bench/bench_qp.py
 --fine), :meth:`QPStructure.solve_fine`, Clarabel's answer kept at hand for the
-proposals that read its last digits (:data:`FINE_KEEP_CLARABEL`).
+proposals that read its last digits (:data:`FINE_KEEP_CLARABEL`). That answer is
+Clarabel's within :data:`FINE_CLARABEL_MAX_ITER` (40) iterations, the banded answer
+where Clarabel has not solved the QP by then (2026-12-24, issue #10: stress #97543's 400
+iterations to AlmostSolved, 77 ms, and #60826's 64, 38 ms, now 40 at most).
 
 Why this module is long: the three ways one QP is solved (the banded kernel,
 Clarabel lean on a kept solver, Clarabel with full settings) share one cached
@@ -101,6 +104,15 @@ same proposal as before, bit for bit) and only one without any (flats, tips, cla
 points at nodes) is the kernel's alone. Those 429 solves: every path unchanged, their
 CPU time 0.96 x (4758 -> 4566 ms, two rounds beside main); Clarabel still solves most of
 the hard cases' finer QPs."""
+FINE_CLARABEL_MAX_ITER = 40
+"""Clarabel's iteration limit on the finer QPs whose banded answer converged (the answer
+:data:`FINE_KEEP_CLARABEL` keeps at hand, :func:`_fine_clarabel`): where Clarabel's full
+settings have not solved the QP by then, the proposal reads the banded answer. Clarabel
+solves these in 16-30 iterations (median 23); the rest either stop AlmostSolved by
+themselves (27-64 iterations, at Clarabel's reduced tolerances, 1e-4 on feasibility) or
+creep on to 400, one iteration costing ~0.65 ms at length / 800 (stress #97543: 400
+iterations, 77 ms, at length / 200; #60826: 64, 38 ms, at length / 800). Measured
+2026-12-24 on bench/stress_solve.py's 122 hard cases: docs/speed.md."""
 FINE_BANDED_TOLERANCE = 1e-9
 """The banded kernel's bound on the finer meshes' feasibility residual, and on their
 stationarity residual beside :data:`FINE_BANDED_ROUNDING`'s floor (scaled units)."""
@@ -172,7 +184,8 @@ class NearFlatQP:
     gets Clarabel's answer, as before. ``status`` is the banded kernel's ('Solved'),
     which is what the solver labels its start with before the proposal is read.
     The finer meshes' banded answers are kept the same way (:data:`FINE_KEEP_CLARABEL`),
-    with Clarabel's full settings' answer at hand.
+    with Clarabel's full settings' answer at hand, or the banded answer again where
+    Clarabel runs to :data:`FINE_CLARABEL_MAX_ITER` unsolved (:attr:`method` says which).
     """
 
     status = QP_SOLVED
@@ -185,7 +198,9 @@ class NearFlatQP:
 
     @property
     def clarabel(self) -> QPResult:
-        """Clarabel's lean answer of the same QP (solved on first access, then kept)."""
+        """Clarabel's answer of the same QP, solved on first access, then kept: lean on
+        the first mesh; on the finer ones the full settings', or the banded answer where
+        those ran to :data:`FINE_CLARABEL_MAX_ITER` unsolved."""
         if self._clarabel is None:
             self._clarabel = self._lean_qp()
         return self._clarabel
@@ -202,8 +217,9 @@ class NearFlatQP:
 
     @property
     def method(self) -> str:
-        """'clarabel' once Clarabel's answer was asked for, 'banded' until then."""
-        return "banded" if self._clarabel is None else "clarabel"
+        """'banded' until Clarabel's answer was asked for, then that answer's: 'clarabel',
+        or 'banded' where a finer QP's Clarabel ran to :data:`FINE_CLARABEL_MAX_ITER`."""
+        return "banded" if self._clarabel is None else self._clarabel.method
 
 
 def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
@@ -249,7 +265,8 @@ def solve_qp(
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), or, with
     :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
     (:meth:`QPStructure.solve_fine`), a :class:`NearFlatQP` (if near flat, or with
-    :data:`FINE_KEEP_CLARABEL`) whose Clarabel answer is the full settings'.
+    :data:`FINE_KEEP_CLARABEL`) whose Clarabel answer is the full settings' within
+    :data:`FINE_CLARABEL_MAX_ITER` iterations (else the banded answer: :func:`_fine_clarabel`).
     ``reference=True`` builds everything afresh and solves with the full settings:
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
@@ -268,7 +285,9 @@ def solve_qp(
             return _lying_flat(st)
         if ip.converged and ip.top >= NEAR_FLAT_HEIGHT and not (fine and FINE_KEEP_CLARABEL):
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
-        if ip.converged:  # nearly flat or fine: Clarabel's answer kept at hand, on demand
+        if ip.converged and fine:  # Clarabel's answer kept at hand, on demand, capped
+            return NearFlatQP(st.nodes, ip.y, ip.force, functools.partial(_fine_clarabel, st, ip))
+        if ip.converged:  # nearly flat: Clarabel's lean answer kept at hand, on demand
             lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, fine)
             return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
         c, load = ip.c, ip.load  # never a failed solve as a solution
@@ -278,6 +297,23 @@ def solve_qp(
     if load == 0.0:
         return _lying_flat(st)
     return _clarabel_result(st, c, load, lean, fine and not reference)
+
+
+def _fine_clarabel(st: QPStructure, ip) -> QPResult:
+    """The kept answer of a finer QP the banded kernel solved (``ip``, a
+    :class:`piezocrawl._obstacle.CoarseResult`): Clarabel's full settings' within
+    :data:`FINE_CLARABEL_MAX_ITER` iterations, as the uncapped call gives it wherever
+    Clarabel stops sooner (the same iterates; a failure retried lean, as
+    :func:`_clarabel_result` does), and the banded answer where Clarabel runs to the cap
+    unsolved."""
+    obj = 1.0 / (ip.load * MM)
+    sol = st.solve_tight(obj, ip.c * MM * obj, FINE_CLARABEL_MAX_ITER)
+    u, z, status = _clarabel(sol, st.n_eq)
+    if status != QP_SOLVED and sol.iterations >= FINE_CLARABEL_MAX_ITER:
+        return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
+    if status not in (QP_SOLVED, *QP_INACCURATE):
+        u, z, status = _lean_clarabel(st, obj, ip.c)
+    return _answer(st, obj, u, z, status)
 
 
 def _clarabel_result(st: QPStructure, c: np.ndarray, load: float, lean: bool, retry: bool):
@@ -296,6 +332,12 @@ def _clarabel_result(st: QPStructure, c: np.ndarray, load: float, lean: bool, re
             # equilibration fails the badly scaled fine QPs of large voltages
             # (InsufficientProgress at length/800): the lean settings solve them
             u, z, status = _lean_clarabel(st, obj, c)
+    return _answer(st, obj, u, z, status)
+
+
+def _answer(st: QPStructure, obj: float, u: np.ndarray, z: np.ndarray, status: str):
+    """The :class:`QPResult` of Clarabel's scaled solution (dofs ``u``, the bounds'
+    duals ``z``) of the QP of ``st`` scaled by ``obj``."""
     u = u * MM
     z = z / (MM * obj)  # duals of the scaled problem -> newtons
     n = st.nodes.size
@@ -472,7 +514,7 @@ class QPStructure:
         return self.solve_coarse(tab, FINE_BANDED_TOLERANCE, FINE_BANDED_MAX_ITER,
                                  FINE_BANDED_GAP_TOLERANCE, FINE_BANDED_ROUNDING)  # fmt: skip
 
-    def solve_tight(self, obj: float, q: np.ndarray):
+    def solve_tight(self, obj: float, q: np.ndarray, max_iter: int | None = None):
         """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,
         equilibration, iterative refinement) on a solver of its own, the stiffness
         times MM^2 ``obj`` assembled element by element, for the QPs at zero gravity.
@@ -484,7 +526,7 @@ class QPStructure:
         they were recorded in tests/data/regression.json."""
         rows, cols, vals = self._triplets
         P = sparse.csc_matrix((vals * MM * MM * obj, (rows, cols)), shape=self._pattern.shape)
-        return _new_solver(P, q, self.A, self.cones, tight=True).solve()
+        return _new_solver(P, q, self.A, self.cones, tight=True, max_iter=max_iter).solve()
 
     def _with_values(self, values: np.ndarray) -> sparse.csc_matrix:
         P = self._pattern.copy()
@@ -555,7 +597,7 @@ def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
     return A, len(eq), bounded
 
 
-def _new_solver(P, q, A, cones, tight: bool = False):
+def _new_solver(P, q, A, cones, tight: bool = False, max_iter: int | None = None):
     """A Clarabel solver of min 1/2 x^T P x + q^T x subject to A x + s = 0, s in cones,
     with the QP's settings (:data:`QP_TOLERANCE`, no equilibration, no iterative
     refinement) or, if ``tight``, Clarabel's defaults at :data:`QP_TIGHT_TOLERANCE`."""
@@ -565,7 +607,7 @@ def _new_solver(P, q, A, cones, tight: bool = False):
     settings.tol_gap_abs = tol
     settings.tol_gap_rel = tol
     settings.tol_feas = tol
-    settings.max_iter = QP_TIGHT_MAX_ITER if tight else QP_MAX_ITER
+    settings.max_iter = max_iter or (QP_TIGHT_MAX_ITER if tight else QP_MAX_ITER)
     # the kept solver takes new data (QPStructure.solve): Clarabel refuses updates once
     # its presolve has changed a problem (it would only drop infinite bounds: none here)
     settings.presolve_enable = False
