@@ -200,17 +200,13 @@ def _stress(preset, segments, volts, masses, clamp):
     return setup(robot, volts, None, masses, clamp, None, False)
 
 
-def test_a_weighted_touch_point_reads_clarabels_answer(monkeypatch):
+def test_a_weighted_touch_point_reads_clarabels_answer():
     """Stress case #64970's QP at length / 200 proposes interior touch points, each
     placed at two nodes' force-weighted mean (digits in which the two solvers differ):
     the proposal is the one Clarabel's full settings' answer gives, exactly, and
     Clarabel was asked (method 'clarabel'). #61005's proposes flats only: the banded
-    answer's proposal, with no Clarabel solve (method still 'banded'). Clarabel needs
-    200 iterations on #64970's QP, so its cap is raised here to the tight limit (400):
-    at the solver's FINE_CLARABEL_MAX_ITER the banded answer is read (the next test)."""
+    answer's proposal, with no Clarabel solve (method still 'banded')."""
     from piezocrawl._proposal import topology_from_qp
-
-    monkeypatch.setattr(qp_module, "FINE_CLARABEL_MAX_ITER", qp_module.QP_TIGHT_MAX_ITER)
 
     pointed = _stress("paper", None, [356.2307397751493, 68.51471234507659, 0.0,
                       0.010526126132750141, 46.95244291030278],
@@ -249,37 +245,26 @@ def _former_fine_clarabel(st, ip):
     return qp_module._clarabel_result(st, ip.c, ip.load, False, True)
 
 
-@pytest.mark.parametrize(
-    "case",
-    [
-        ("datasheet", [3, 3, 0, 3], [0.0, -0.15464819611652356, 0.0, 342.82730025820666],
-         [(0.007505043575374654, 0.012814754113840312)]),
-        ("paper", None, [356.2307397751493, 68.51471234507659, 0.0, 0.010526126132750141,
-         46.95244291030278], [(0.060544558462157394, 0.005854143856217302),
-                              (0.25, 0.007441406877316541)]),
-    ],
-    ids=["97543", "64970"],
-)  # fmt: skip
-def test_a_finer_clarabel_past_its_cap_leaves_the_banded_answer(monkeypatch, case):
-    """Stress cases #97543 and #64970: the QP at length / 200 proposes a touch point
-    placed by the forces' weights, so the proposal asks for Clarabel's answer, and
-    Clarabel's full settings do not solve it within FINE_CLARABEL_MAX_ITER iterations
-    (uncapped, ``banded=False``: #97543 400 iterations and AlmostSolved, #64970 200 and
-    Solved): the kept answer is the banded one, bit for bit, which the proposal reads.
-    The whole solve certifies the same equilibrium as the former path (Clarabel's
-    answer read uncapped, :func:`_former_fine_clarabel`): the heights on 2001 points
-    within 1e-12 m, and the same contact kinds."""
+def test_a_finer_clarabel_past_its_cap_leaves_the_banded_answer(monkeypatch):
+    """Stress case #97543: the QP at length / 200 proposes a touch point placed by the
+    forces' weights, so the proposal asks for Clarabel's answer, and Clarabel's full
+    settings do not solve it (uncapped, ``banded=False``: 400 iterations, AlmostSolved),
+    so past FINE_CLARABEL_MAX_ITER the kept answer is the banded one, bit for bit, which
+    the proposal reads. The whole solve certifies the same equilibrium as the former
+    path (Clarabel's answer read uncapped, :func:`_former_fine_clarabel`): the heights
+    on 2001 points within 1e-12 m, and the same contact kinds."""
     from piezocrawl import solve
     from piezocrawl._proposal import topology_from_qp
 
-    preset, segments, volts, masses = case
-    robot = load_robot(preset) if segments is None else load_robot(preset).with_segments(segments)
+    robot = load_robot("datasheet").with_segments([3, 3, 0, 3])
+    volts = [0.0, -0.15464819611652356, 0.0, 342.82730025820666]
+    masses = [(0.007505043575374654, 0.012814754113840312)]
     p = setup(robot, volts, None, masses, None, None, False)
     h = p.tol.length / 200
     qp = solve_qp(p.tab, False, False, h)
     assert isinstance(qp, NearFlatQP) and qp.method == "banded"
     uncapped = solve_qp(p.tab, False, False, h, banded=False)
-    assert uncapped.method == "clarabel" and uncapped.status != "NumericalError"
+    assert uncapped.method == "clarabel" and not uncapped.solved
     got = topology_from_qp(p.tab, qp, False, False, p.tol)
     assert any(f.kind == "point" for f in got)  # a weighted point: Clarabel was asked
     assert qp.method == "banded" and qp.clarabel.method == "banded"

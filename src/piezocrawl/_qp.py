@@ -28,9 +28,9 @@ The finer meshes go to the kernel too (:data:`FINE_BANDED`, 2026-12-24: 0.3 and 
 ms a call against Clarabel's 5 and 43 ms at length / 200 and / 800, bench/bench_qp.py
 --fine), :meth:`QPStructure.solve_fine`, Clarabel's answer kept at hand for the
 proposals that read its last digits (:data:`FINE_KEEP_CLARABEL`). That answer is
-Clarabel's within :data:`FINE_CLARABEL_MAX_ITER` (40) iterations, the banded answer
+Clarabel's within :data:`FINE_CLARABEL_MAX_ITER` (200) iterations, the banded answer
 where Clarabel has not solved the QP by then (2026-12-24, issue #10: stress #97543's 400
-iterations to AlmostSolved, 77 ms, and #60826's 64, 38 ms, now 40 at most).
+iterations to AlmostSolved at length / 200, 83 ms, now 200, 42 ms).
 
 Why this module is long: the three ways one QP is solved (the banded kernel,
 Clarabel lean on a kept solver, Clarabel with full settings) share one cached
@@ -104,15 +104,18 @@ same proposal as before, bit for bit) and only one without any (flats, tips, cla
 points at nodes) is the kernel's alone. Those 429 solves: every path unchanged, their
 CPU time 0.96 x (4758 -> 4566 ms, two rounds beside main); Clarabel still solves most of
 the hard cases' finer QPs."""
-FINE_CLARABEL_MAX_ITER = 40
+FINE_CLARABEL_MAX_ITER = 200
 """Clarabel's iteration limit on the finer QPs whose banded answer converged (the answer
 :data:`FINE_KEEP_CLARABEL` keeps at hand, :func:`_fine_clarabel`): where Clarabel's full
 settings have not solved the QP by then, the proposal reads the banded answer. Clarabel
-solves these in 16-30 iterations (median 23); the rest either stop AlmostSolved by
-themselves (27-64 iterations, at Clarabel's reduced tolerances, 1e-4 on feasibility) or
-creep on to 400, one iteration costing ~0.65 ms at length / 800 (stress #97543: 400
-iterations, 77 ms, at length / 200; #60826: 64, 38 ms, at length / 800). Measured
-2026-12-24 on bench/stress_solve.py's 122 hard cases: docs/speed.md."""
+solves these in 16-30 iterations (median 23), a tail up to 200 (stress #64970 at length
+/ 200, its residual falling all the way); others stop AlmostSolved by themselves (27-77)
+or creep to 400 with a residual that no longer falls (#97543 at length / 200: 83 ms, at
+the cap 42 ms, measured alternately at load 5). A cap of 40 was faster (#60826's 64
+iterations at length / 800, 38 ms, cut too), but the banded answer in place of #64970's
+solved one leaves that case without a certificate when searched without the first leg
+and the stall test (tests/test_stress_free.py), so every solved answer seen is kept
+(docs/speed.md)."""
 FINE_BANDED_TOLERANCE = 1e-9
 """The banded kernel's bound on the finer meshes' feasibility residual, and on their
 stationarity residual beside :data:`FINE_BANDED_ROUNDING`'s floor (scaled units)."""
