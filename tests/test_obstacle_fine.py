@@ -237,3 +237,43 @@ def test_the_switch_off_keeps_the_finer_qps_on_clarabel(monkeypatch):
     qp, full = solve_qp(p.tab, False, False, h), solve_qp(p.tab, False, False, h, banded=False)
     assert qp.method == "clarabel" and np.array_equal(qp.y, full.y)
     assert solve_qp(p.tab, False, False, 4 * h).method == "banded"
+
+
+def _former_fine_clarabel(st, ip):
+    """The finer QPs' kept Clarabel answer before FINE_CLARABEL_MAX_ITER: the full
+    settings to Clarabel's tight limit, a failure retried lean."""
+    return qp_module._clarabel_result(st, ip.c, ip.load, False, True)
+
+
+def test_a_finer_clarabel_past_its_cap_leaves_the_banded_answer(monkeypatch):
+    """Stress case #97543: the QP at length / 200 proposes a touch point placed by the
+    forces' weights, so the proposal asks for Clarabel's answer, and Clarabel's full
+    settings do not solve it (uncapped, ``banded=False``: 400 iterations, AlmostSolved),
+    so past FINE_CLARABEL_MAX_ITER the kept answer is the banded one, bit for bit, which
+    the proposal reads. The whole solve certifies the same equilibrium as the former
+    path (Clarabel's answer read uncapped, :func:`_former_fine_clarabel`): the heights
+    on 2001 points within 1e-12 m, and the same contact kinds."""
+    from piezocrawl import solve
+    from piezocrawl._proposal import topology_from_qp
+
+    robot = load_robot("datasheet").with_segments([3, 3, 0, 3])
+    volts = [0.0, -0.15464819611652356, 0.0, 342.82730025820666]
+    masses = [(0.007505043575374654, 0.012814754113840312)]
+    p = setup(robot, volts, None, masses, None, None, False)
+    h = p.tol.length / 200
+    qp = solve_qp(p.tab, False, False, h)
+    assert isinstance(qp, NearFlatQP) and qp.method == "banded"
+    uncapped = solve_qp(p.tab, False, False, h, banded=False)
+    assert uncapped.method == "clarabel" and not uncapped.solved
+    got = topology_from_qp(p.tab, qp, False, False, p.tol)
+    assert any(f.kind == "point" for f in got)  # a weighted point: Clarabel was asked
+    assert qp.method == "banded" and qp.clarabel.method == "banded"
+    assert np.array_equal(qp.y, qp.banded_y) and np.array_equal(qp.force, qp.banded_force)
+
+    eq = solve(robot, volts, masses=masses)
+    monkeypatch.setattr(qp_module, "_fine_clarabel", _former_fine_clarabel)
+    former = solve(robot, volts, masses=masses)
+    assert eq.success and former.success
+    x = np.linspace(*eq.x_range, 2001)
+    assert np.max(np.abs(eq.height(x) - former.height(x))) <= 1e-12
+    assert [c.kind for c in eq.contacts] == [c.kind for c in former.contacts]
