@@ -58,6 +58,9 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=150)
     parser.add_argument("--zero-rows", action="store_true",
                         help="zero whole sets (30 %%), as the bench did until 2026-12-24")
+    parser.add_argument("--dump", help="write each set's times and topologies tried (.npz)")
+    parser.add_argument("--against", help="a --dump of another run (another checkout): the "
+                        "ratio also over the sets whose layout changed there")
     args = parser.parse_args()
     warnings.simplefilter("ignore", RuntimeWarning)
     robot = load_robot("paper")
@@ -98,15 +101,17 @@ def main() -> None:
             f"max {max(tried)}"
         )
     cold = np.array(runs["cold"][0])
+    if args.dump:
+        np.savez(args.dump, **{f"{name}|{part}": np.array(runs[name][i])
+                               for name in runs for i, part in enumerate(("t", "tried"))})
+    if args.against:
+        other = np.load(args.against)
+        _changed_ratio("(the sets whose layout changed in --against)",
+                       np.flatnonzero(other["warm, near start|tried"] > 1), runs, cold)
     # the near starts' solves that changed the contact layout (more than one topology
     # tried: the search's solves, solver._layout_change), beside the same sets cold
-    changed = [k for k, t in enumerate(runs["warm, near start"][1]) if t > 1]
-    if changed:
-        t = np.array(runs["warm, near start"][0])[changed]
-        print(f"warm, near start, layout changed ({len(changed)} sets): median "
-              f"{np.median(t) * 1e3:.2f} ms; / cold of the same sets: median "
-              f"{np.median(t) / np.median(cold[changed]):.2f}, p90 "
-              f"{np.percentile(t, 90) / np.percentile(cold[changed], 90):.2f}")
+    _changed_ratio("", [k for k, t in enumerate(runs["warm, near start"][1]) if t > 1], runs,
+                   cold)
     for name in ("warm, unrelated start", "warm, near start", "warm, two near starts"):
         t = np.array(runs[name][0])
         print(
@@ -114,6 +119,16 @@ def main() -> None:
             f"p90 {np.percentile(t, 90) / np.percentile(cold, 90):.2f}"
             + (" (target <= 1 in both)" if "unrelated" in name else "")
         )
+
+
+def _changed_ratio(label: str, changed, runs: dict, cold: np.ndarray) -> None:
+    """Print the near starts' times over the sets ``changed`` against cold's."""
+    if len(changed):
+        t = np.array(runs["warm, near start"][0])[changed]
+        print(f"warm, near start, layout changed ({len(changed)} sets{label and ' ' + label}): "
+              f"median {np.median(t) * 1e3:.2f} ms; / cold of the same sets: median "
+              f"{np.median(t) / np.median(cold[changed]):.2f}, p90 "
+              f"{np.percentile(t, 90) / np.percentile(cold[changed], 90):.2f}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from piezocrawl._beam import FLAT, NOT_FITTED, POINT, Feature
 from piezocrawl._lean import NEWTON, VIOLATED, LeanLoads, lean_result
 from piezocrawl._problem import StartKind, loads, start_list
 from piezocrawl._search import WARM_ROUNDS, first_round, search
+from piezocrawl.equilibrium import Equilibrium
 from piezocrawl.gait import paper_gait, simulate_gait
 from test_warm import assert_same_equilibrium, assert_same_result
 
@@ -32,7 +33,7 @@ def both_paths(monkeypatch) -> dict:
     """Solve every search's solve both ways (module docstring), compare, and count in
     the returned dict: ``changes`` (such solves) and ``cheap`` (those the cheap path
     answered, without the whole search)."""
-    counts = {"changes": 0, "cheap": 0, "moved": 0}
+    counts = {"changes": 0, "cheap": 0, "moved": 0, "merged": 0}
     real_run, real_change = solver_module._run_converted, solver_module._layout_change
 
     def change(*args):
@@ -57,7 +58,15 @@ def both_paths(monkeypatch) -> dict:
         quick = once(True)  # the QP's start right after a failed warm Newton
         if quick.topologies_tried != full.topologies_tried or quick.iterations != full.iterations:
             counts["moved"] += 1
-        assert_same_equilibrium(full, quick)
+        if first and len(first) >= 4 and isinstance(first[3], _lean.Merged):
+            # the lean try's Newton stopped at a merge (_lean.WATCH): the cheap path starts
+            # from the merged layout, the search alone from the start, whose Newton may
+            # end a hair (~45 nm) short of the merge: the cold solve's equilibrium
+            counts["merged"] += 1
+            cold = real_run(prepared, kappa, v_phys, v_model, None, mesh_size, False, level)
+            assert_same_equilibrium(cold, quick)
+        else:
+            assert_same_equilibrium(full, quick)
         return quick
 
     monkeypatch.setattr(solver_module, "_layout_change", change)
@@ -125,21 +134,42 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
     them now keep the predicted layout.) Since 2026-12-24 four of the 16 start from a
     warm Newton that failed and go to the QP's start at once (``QP_AFTER_FAILURE``):
     their counters move, not the motion; since the stall test (``_beam.STALL_WINDOW``,
-    2026-12-24) five: one more warm Newton stops as stalled."""
+    2026-12-24) five: one more warm Newton stops as stalled. Since the merge watch
+    (``_lean.WATCH``, 2026-12-24) a lean try whose Newton stops at a merge certifies the
+    merged layout at once: the 16 are those with the watch off, and those certified so
+    whose starts all misfit unwatched (counted: one; the cycle's other merge was a
+    second start's fit unwatched) no longer reach the search."""
     robot = load_robot("paper")
     gait = paper_gait(robot, "forward")
     kwargs = dict(mode="coulomb", mu=0.3, cycles=1, substeps=20, tolerance=None)
+    merges: list = []
+    real_try = solver_module._lean_try
+
+    def lean_try(prepared, v_phys, allow, initial, first=None):
+        eq = real_try(prepared, v_phys, allow, initial, first)
+        if isinstance(eq, Equilibrium) and eq.topologies_tried > 1:  # certified merged
+            _lean.WATCH = False
+            merges.append(real_try(prepared, v_phys, allow, initial) is NOT_FITTED)
+            _lean.WATCH = True
+        return eq
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
+        monkeypatch.setattr(_lean, "WATCH", False)
+        unwatched = both_paths(monkeypatch)
+        simulate_gait(robot, gait, **kwargs)
+        monkeypatch.undo()
         monkeypatch.setattr(solver_module, "RELAYOUT", False)
         before = simulate_gait(robot, gait, **kwargs)
         monkeypatch.undo()
         counts = both_paths(monkeypatch)
+        monkeypatch.setattr(solver_module, "_lean_try", lean_try)
         after = simulate_gait(robot, gait, **kwargs)
-    assert counts["changes"] == counts["cheap"] == 16
+    assert unwatched["changes"] == unwatched["cheap"] == 16
+    assert counts["changes"] == counts["cheap"] == 16 - sum(merges)
     # a failed warm Newton: the QP's start at once (pins the gait's path: a harmless
     # change of the search's order may change this count, not the equilibria above)
-    assert counts["moved"] == 5
+    assert unwatched["moved"] == 5  # (with the watch the gait's path moves: not pinned)
     assert after.per_cycle == before.per_cycle
     assert after.tie_decisions == before.tie_decisions
 
@@ -279,6 +309,7 @@ def test_a_lone_warm_start_s_newton_is_solved_once(monkeypatch):
     QP's start). From two starts (the second far) the lean try keeps its 12."""
     from piezocrawl import _kernel, _lean_call
 
+    monkeypatch.setattr(_lean, "WATCH", False)  # Newton's own path (tests/test_watch.py)
     robot = load_robot("paper")
     lo = np.array([robot.actuator_type(k).voltage_min for k in range(robot.n_actuators)])
     hi = np.array([robot.actuator_type(k).voltage_max for k in range(robot.n_actuators)])

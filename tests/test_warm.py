@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 
-from piezocrawl import _relayout, load_robot, solve
+from piezocrawl import _lean, _relayout, load_robot, solve
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import NOT_FITTED
 from piezocrawl._problem import Loads, is_normal, loads, setup
@@ -126,12 +126,14 @@ def test_the_lean_warm_path_gives_the_full_searchs_results_bit_for_bit(case, mon
     would compare the full search with itself). Where the first warm start did not fit
     and a later one did (``solver._warm_topologies``), the search's result all the same,
     found by one topology instead of the search's several (case 3: step 6, 1 against 2).
-With ``_relayout.QP_AFTER_FAILURE`` (on as shipped; off for that comparison) the same
-equilibria to 1e-12, whatever the counters."""
+With ``_relayout.QP_AFTER_FAILURE`` and ``_lean.WATCH`` (on as shipped; off for that
+comparison: the search's rounds, Newton unwatched) the same equilibria to 1e-12, whatever
+the counters."""
     robot, rows, kw = _continuations()[case]
     taken = []
-    quick = list(iter_solutions(robot, rows, **kw))  # as shipped: QP_AFTER_FAILURE
+    quick = list(iter_solutions(robot, rows, **kw))  # as shipped: QP_AFTER_FAILURE, WATCH
     monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)  # the search's warm rounds
+    monkeypatch.setattr(_lean, "WATCH", False)
     lean_counted(monkeypatch, taken)
     fast = list(iter_solutions(robot, rows, **kw))
     lean_off(monkeypatch)

@@ -53,14 +53,16 @@ from ._beam import (
     packed_topology,
 )
 from ._cache import ObjectCache
+from ._merge import Merged, merged
 from ._problem import FAR, WARM_FIT_FRACTION, Loads, first_fitting
 from ._search import NUMERIC_FAILURES
 from ._voltages import voltage_map
 from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
-__all__ = ["FAR", "LONE_NEWTON_ITERATIONS", "NEWTON", "UNBALANCED", "VIOLATED", "LeanLoads",
-           "Spent", "lean_loads", "lean_result", "lean_start", "lean_voltages", "positioned"]
+__all__ = ["FAR", "LONE_NEWTON_ITERATIONS", "NEWTON", "UNBALANCED", "VIOLATED", "WATCH",
+           "LeanLoads", "Merged", "Spent", "lean_loads", "lean_result", "lean_start",
+           "lean_voltages", "positioned"]
 
 
 class LeanLoads:
@@ -172,7 +174,7 @@ def _far(lean: LeanLoads, v_phys: np.ndarray, eq: Equilibrium) -> bool:
 
 def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, topology,
                 *, max_iter: int, balance: float, misfit: list | None = None,
-                keep_round: bool = False):
+                keep_round: bool = False, watch: bool | None = None):
     """The certified :class:`~piezocrawl.equilibrium.Equilibrium` of the physical
     voltages ``v_phys`` from the predicted ``topology`` (the first warm start), or
     :data:`~piezocrawl._beam.NOT_FITTED` (the search runs), or None (the full path:
@@ -182,7 +184,10 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     iterations (0 where it failed); with ``keep_round``, also the round as the search's
     first round solves it (:func:`_round_of`: what ``_beam.solve_checked`` answers or
     raises for ``topology``, or None where the lean call does not tell) and the
-    topology."""
+    topology. ``watch`` (default :data:`WATCH`): Newton watched for a merge
+    (:func:`_merged_try`)."""
+    if watch is None:
+        watch = WATCH
     features = list(topology)
     packed = packed_topology(features, lean.x0, lean.x1, max_iter, lean.moment_scale)
     if packed is None:
@@ -191,7 +196,13 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     call = _lean_call()
     try:
         res = call.solve_lean_one(lean.template, v_phys, lean.voltage_data,
-                                  allow_out_of_rating, ints, floats, params, lean.certificate)
+                                  allow_out_of_rating, ints, floats, params, lean.certificate,
+                                  watch)
+        if watch and res[0] == 0 and res[1] == call.MERGING:
+            args = (lean, v_phys, allow_out_of_rating, max_iter, balance, misfit, keep_round)
+            return _merged_try(args, features, merged(positioned(
+                features, slots, res[call.FRONT : call.FRONT + len(slots)].tolist()),
+                int(res[3]), lean.x0, lean.x1))
         eq = _answer(lean, call, res, v_phys, features, slots, balance, misfit)
     except NUMERIC_FAILURES:  # as solver._warm_fit: the search runs
         if misfit is not None:
@@ -200,6 +211,33 @@ def lean_result(lean: LeanLoads, v_phys: np.ndarray, allow_out_of_rating: bool, 
     if keep_round and misfit:
         kept = None if res is NOT_FITTED else _round_of(lean, call, res, features, slots, max_iter)
         misfit += [kept, features]
+    return eq
+
+
+WATCH = True
+"""Whether the lean path's Newton is watched for a merge (:mod:`piezocrawl._watch`,
+2026-12-24, issue #10; False: ``_kernel.newton`` alone, as before, for the tests)."""
+
+
+def _merged_try(args: tuple, start: list[Feature], layout):
+    """:func:`lean_result` (``args``: its) where the watched Newton stopped on ``start``
+    at a merge: the merged ``layout`` tried (its counters one topology more), or, where
+    the lean path cannot take that (None), ``start`` unwatched, as before the watch.
+    A misfit's topology is :class:`Merged` (the search's first round starts there)."""
+    lean, v_phys, allow, max_iter, balance, misfit, keep_round = args
+    known = len(misfit) if misfit is not None else 0
+    kw = dict(max_iter=max_iter, balance=balance, misfit=misfit, keep_round=keep_round)
+    eq = None if layout is None else lean_result(lean, v_phys, allow, layout, **kw)
+    if eq is None:
+        if misfit is not None:
+            del misfit[known:]
+        return lean_result(lean, v_phys, allow, start, watch=False, **kw)
+    if isinstance(eq, Equilibrium):
+        eq.__dict__.update(topologies_tried=eq.topologies_tried + 1)
+    elif keep_round and misfit and len(misfit) >= known + 4:
+        mark = Merged(misfit[-1])
+        mark.merges = getattr(misfit[-1], "merges", 0) + 1
+        misfit[-1] = mark
     return eq
 
 

@@ -24,20 +24,20 @@ import numpy as np
 from numba import njit
 
 from ._kernel import REFERENCE
-from ._warm import CERT_HEADER, LEAN_GO, WARM_HEADER, solve_lean
+from ._warm import CERT_HEADER, LEAN_GO, MERGING, WARM_HEADER, solve_lean
 
-__all__ = ["FRONT", "REFERENCE", "WARM_HEADER", "pack_answers", "solve_lean_one"]
+__all__ = ["FRONT", "MERGING", "REFERENCE", "WARM_HEADER", "pack_answers", "solve_lean_one"]
 
 FRONT = 1 + WARM_HEADER + CERT_HEADER
 """Entries of :func:`solve_lean_one`'s result before z: the status and the two headers."""
 
 
 @njit(cache=True)
-def solve_lean_one(template, volts, vdata, allow, ints, floats, params, cert):
+def solve_lean_one(template, volts, vdata, allow, ints, floats, params, cert, watch=False):
     """``_warm.solve_lean`` (the same arguments), its answers in one array (module
     docstring)."""
     status, model, out, certified = solve_lean(template, volts, vdata, allow, ints, floats,
-                                               params, cert)
+                                               params, cert, watch)
     if status != LEAN_GO:
         res = np.empty(1)
         res[0] = status

@@ -41,7 +41,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ._beam import NEWTON_MAX_ITER, Feature
-from ._lean import LONE_NEWTON_ITERATIONS, NEWTON, UNBALANCED, LeanLoads, Spent, lean_result
+from ._lean import (
+    LONE_NEWTON_ITERATIONS,
+    NEWTON,
+    UNBALANCED,
+    LeanLoads,
+    Merged,
+    Spent,
+    lean_result,
+)
 from ._problem import Problem
 from ._search import first_round, warm_round
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
@@ -68,28 +76,33 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     ``lean``: the problem's lean loads (the common case), ``v_phys``: its physical
     voltages (already checked); ``tried``: the lean try's ``misfit`` of ``start``
     (``lean_result``'s, with its round), whose Newton is then not solved again."""
+    # the lean try's watched Newton stopped at a merge (_lean.Merged): the search's
+    # rounds start from the merged layout, one topology tried before
+    before = 0
+    if QP_AFTER_FAILURE and tried and len(tried) >= 4 and isinstance(tried[3], Merged):
+        start, before = list(tried[3]), tried[3].merges
     known = tried[2] if tried and len(tried) >= 4 and tried[3] == start else None
     if isinstance(known, Spent):  # a lean budget ran out: the search's Newton goes on
         if QP_AFTER_FAILURE and known.budget >= LONE_NEWTON_ITERATIONS:
-            return WarmSpent(1, 0)
+            return WarmSpent(1 + before, 0)
         known = None
     if QP_AFTER_FAILURE and tried and tried[0] == NEWTON and known is not None:
-        return WarmSpent(1, 0)  # Newton failed (its round is known): the QP's start next
+        return WarmSpent(1 + before, 0)  # Newton failed (its round known): the QP's start
     first = first_round(problem.tab, start, problem.tol, known)
     if first.check is not None and not first.check.violations:
-        eq = checked_result(problem, first.features, first.check, 1, first.iterations,
+        eq = checked_result(problem, first.features, first.check, 1 + before, first.iterations,
                             BALANCE_TOLERANCE)
         return eq if eq.success else None
     if first.second is None:
         return None
     misfit: list = []
-    eq = lean_round(lean, v_phys, first.second, 2, first.iterations, misfit)
+    eq = lean_round(lean, v_phys, first.second, 2 + before, first.iterations, misfit)
     if eq is not None:
         return eq
     if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
-        return _second_round(problem, first.second, first.iterations)
+        return _second_round(problem, first.second, first.iterations, before)
     if misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
-        return WarmSpent(2, first.iterations + misfit[1])
+        return WarmSpent(2 + before, first.iterations + misfit[1])
     return None  # the balance failed: the search goes on to the next warm start
 
 
@@ -106,16 +119,17 @@ compare both); True moves the counters of those solves (``topologies_tried``,
 kept only so that the tests can hold the cheap path to the search alone."""
 
 
-def _second_round(problem: Problem, features: list[Feature], nit: int):
+def _second_round(problem: Problem, features: list[Feature], nit: int, before: int = 0):
     """:func:`relayout`'s answer from the second round solved as the search solves it
-    (:func:`~piezocrawl._search.warm_round`); ``nit``: the first round's iterations."""
+    (:func:`~piezocrawl._search.warm_round`); ``nit``: the first round's iterations,
+    ``before``: topologies tried before the first round (a merge)."""
     solved = warm_round(problem.tab, features, problem.tol)
     if solved is None:
-        return WarmSpent(2, nit)
+        return WarmSpent(2 + before, nit)
     feats, it, check = solved
     if check.violations:
-        return WarmSpent(2, nit + it)
-    eq = checked_result(problem, feats, check, 2, nit + it, BALANCE_TOLERANCE)
+        return WarmSpent(2 + before, nit + it)
+    eq = checked_result(problem, feats, check, 2 + before, nit + it, BALANCE_TOLERANCE)
     return eq if eq.success else None
 
 
@@ -124,9 +138,10 @@ def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit
     """The certified result of a search's round on ``features`` (normalised) on the
     lean path, its counters those of the whole solve (``tried`` topologies with this
     one, ``nit`` Newton iterations before it), or None (``misfit`` says why, where it
-    did not fit: ``lean_result``'s)."""
+    did not fit: ``lean_result``'s). Newton is not watched for a merge
+    (``_lean.WATCH``): the search's round, as the search solves it."""
     eq = lean_result(lean, v_phys, True, features, max_iter=NEWTON_MAX_ITER,
-                     balance=BALANCE_TOLERANCE, misfit=misfit)
+                     balance=BALANCE_TOLERANCE, misfit=misfit, watch=False)
     if not isinstance(eq, Equilibrium):
         return None
     eq.__dict__.update(topologies_tried=tried, iterations=nit + eq.iterations)

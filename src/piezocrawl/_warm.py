@@ -44,8 +44,10 @@ from ._kernel import (
 # the compiled lowest point, called from inside the kernel: _lowest names no public
 # compiled function (lowest_of_quartics is its Python wrapper)
 from ._lowest import lowest_kernel as _lowest_kernel
+from ._watch import MERGING, watched_newton
 
-__all__ = ["CERT_HEADER", "CONTACT_ROW", "LEAN_GO", "VOLTAGE_HEADER", "WARM_HEADER", "is_normal",
+__all__ = ["CERT_HEADER", "CONTACT_ROW", "LEAN_GO", "MERGING", "VOLTAGE_HEADER", "WARM_HEADER",
+           "is_normal",
            "point_forces", "solve_certified", "solve_checked", "solve_lean"]
 
 
@@ -158,25 +160,35 @@ def solve_checked(table, ints, floats, params):
     point forces (x, F) and the clamp rows. A failed Newton returns its status
     (nothing after z_fail); a point-force lookup the reference would fail on,
     :data:`REFERENCE`."""
-    return _checked(table, ints, floats, params)[0]
+    return _checked(table, ints, floats, params, False)[0]
 
 
 @njit(cache=True)
-def _checked(table, ints, floats, params):
-    # solve_checked's result, with the solved topology's ends and the point forces
+def _checked(table, ints, floats, params, watch):
+    # solve_checked's result, with the solved topology's ends and the point forces;
+    # ``watch``: Newton watched for a merge (_watch: MERGING, its mask in out[2])
     nf, n, max_iter, colour = ints[0], ints[1], ints[2], ints[3] != 0
     kinds = ints[4 : 4 + nf]
     topo = (kinds, ints[4 + nf : 4 + nf + n], ints[4 + nf + n : 4 + nf + 2 * n])
     fa, fb, z = floats[:nf].copy(), floats[nf : 2 * nf].copy(), floats[2 * nf :].copy()
     rules = (params[4], params[5], params[6], params[7])
     tab = unpack_table(table)
-    status, it, z_fail, n_spans, work = newton(
-        tab, topo, fa, fb, z, params[0], params[1], max_iter, params[2], params[3], rules, colour
-    )
+    mask = 0.0
+    if watch:
+        status, it, z_fail, n_spans, work, mask = watched_newton(
+            tab, topo, fa, fb, z, params[0], params[1], max_iter, params[2], params[3], rules,
+            colour
+        )
+    else:
+        status, it, z_fail, n_spans, work = newton(
+            tab, topo, fa, fb, z, params[0], params[1], max_iter, params[2], params[3], rules,
+            colour
+        )
     head = WARM_HEADER + 2 * n
     forces, clamps = np.empty((0, 2)), np.empty((0, 5))
     if status != OK:
         out = np.empty(head)
+        out[2] = mask
     else:
         set_positions(topo[1], topo[2], kinds, z, fa, fb)
         parts = _solution_parts(table, kinds, fa, fb, work, n_spans)
@@ -201,7 +213,13 @@ def solve_certified(table, ints, floats, params, cert):
     topology to the certified result's numbers. Returns (``solve_checked``'s array,
     ``certify``'s array; empty unless Newton converged and the point forces were found
     as the reference finds them)."""
-    out, kinds, fa, fb, forces, clamps = _checked(table, ints, floats, params)
+    return _certified(table, ints, floats, params, cert, False)
+
+
+@njit(cache=True)
+def _certified(table, ints, floats, params, cert, watch):
+    # solve_certified, Newton watched for a merge or not (_checked)
+    out, kinds, fa, fb, forces, clamps = _checked(table, ints, floats, params, watch)
     if out[0] != OK:
         return out, np.empty(0)
     nb = int(out[2])
@@ -278,14 +296,16 @@ def is_normal(kinds, fa, fb, x0, x1, merge_gap, at_end):
 
 
 @njit(cache=True)
-def solve_lean(template, volts, vdata, allow, ints, floats, params, cert):
+def solve_lean(template, volts, vdata, allow, ints, floats, params, cert, watch=False):
     """The lean warm path's one call from the physical voltages ``volts`` and a
     predicted topology to :func:`solve_certified`'s answer: the voltages checked and
     converted, the curvature moment and the topology checked as the Python path does
     (``_lean``), the curvatures written into a copy of the packed ``template``, then
     :func:`solve_certified`. ``vdata``: the :data:`VOLTAGE_HEADER` entries, then
     the ratings (lo, hi), curvature per volt and reference one of every actuator, then
-    per piece its actuator (-1: none), residual curvature and EI. Returns (status
+    per piece its actuator (-1: none), residual curvature and EI; ``watch``: Newton
+    watched for a merge (:mod:`piezocrawl._watch`: Newton's status :data:`MERGING`, the
+    mask of the closing gaps in the solve's array at 2). Returns (status
     :data:`LEAN_GO` or why not, the model voltages, ``solve_certified``'s two arrays;
     empty unless LEAN_GO)."""
     na, npc = int(vdata[0]), int(vdata[1])
@@ -306,5 +326,5 @@ def solve_lean(template, volts, vdata, allow, ints, floats, params, cert):
     ref = vdata[6 + 3 * na : 6 + 4 * na]
     for a in range(na):
         model[a] = volts[a] * vdata[6 + 2 * na + a] / ref[a]
-    out, certified = solve_certified(table, ints, floats, params, cert)
+    out, certified = _certified(table, ints, floats, params, cert, watch)
     return LEAN_GO, model, out, certified

@@ -1,0 +1,50 @@
+"""The layout a watched Newton creeps to (issue #10): where ``_watch.watched_newton``
+stopped because gaps close as at a double root, the features on either side of each
+joined (:func:`merged`), and the mark a lean try's misfit puts on such a layout
+(:class:`Merged`), so that the search's first round starts there
+(``_relayout.relayout``).
+
+Private module behind :mod:`piezocrawl._lean`; pure Python (``_watch`` is numba's,
+imported with the first compiled solve).
+"""
+
+from __future__ import annotations
+
+from ._beam import CLAMPED, FLAT, POINT, TIP, Feature
+
+__all__ = ["Merged", "merged"]
+
+
+class Merged(list):
+    """A misfit's topology (``lean_result``'s ``misfit``) that is the merged layout of
+    the start given (``merges`` of them, ``_lean._merged_try``): the search's first round
+    reads it as the start (``_relayout.relayout``)."""
+
+    merges = 1
+
+
+def merged(features: list[Feature], mask: int, x0: float, x1: float):
+    """The layout ``features`` creep to where the gaps of ``mask`` close
+    (``_watch.gaps``: gap k before feature k, the last after the last feature): its two
+    sides joined, a flat from the left one's start to the right one's end, a point at an
+    end a tip there, a flat's edge at an end on it (a tip there dropped); None where a
+    side is a clamp."""
+    out: list = [None]  # None: an end of the strip
+    for k, f in enumerate([*features, None]):
+        if not (mask >> k) & 1:
+            out.append(f)
+            continue
+        left = out.pop()
+        if left is None or left.kind == TIP:
+            kind = f.kind if f is not None else None
+            joined = (Feature(TIP, x0, x0) if kind == POINT else
+                      Feature(FLAT, x0, f.b) if kind == FLAT else None)
+        elif f is None or f.kind == TIP:
+            joined = (Feature(TIP, x1, x1) if left.kind == POINT else
+                      Feature(FLAT, left.a, x1) if left.kind == FLAT else None)
+        else:
+            joined = Feature(FLAT, left.a, f.b) if CLAMPED not in (left.kind, f.kind) else None
+        if joined is None:
+            return None
+        out.append(joined)
+    return [f for f in out if f is not None]

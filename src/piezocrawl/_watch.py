@@ -1,0 +1,198 @@
+"""The lean warm path's Newton with a merge watch: ``_kernel.newton`` iterate for
+iterate, stopped where a gap between contacts (or between a contact and an end of the
+strip) halves under full steps while the residual quarters, the signature of a double
+root: the solution is the merged layout, which Newton only creeps to (issue #10).
+
+Private module, numba only (``_warm.solve_lean`` calls :func:`watched_newton` for the
+lean warm path, :mod:`piezocrawl._lean` builds the merged layout). Measured 2026-12-24
+on bench/warm_start.py --n 600's lone near starts (the pure-Python reference's
+iterates, the same bits): 151 of its 599 lean Newtons converged in 19-21 iterations,
+each a gap halving at every full step from the first iterations on (a flat's edge to
+the strip's end, 113 of them then fitting 45 nm short of it, 30 then merged by the
+check's repair; two points merging into a flat between them, 8), and none of the
+other 448 shows :data:`WATCH_ITERATIONS` such steps in a row; stopped there, the
+merged layout's Newton takes 2-4 iterations instead of the 16 left.
+
+The loop is ``_kernel.newton``'s, line for line and kernel for kernel (the same
+Jacobian, linear solve, damped step and stall test: the same bits up to the stop,
+tests/test_watch.py); its three private helpers are copied (``_kernel``'s private names
+stay there). Its own module: numba keeps the compiled cache per source file.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._kernel import (
+    BUDGET,
+    N_SPAN_VALUES,
+    NO_SPAN_AT_CONTACT,
+    NON_FINITE,
+    OK,
+    REFERENCE,
+    SINGULAR,
+    STALL_FROM,
+    STALL_WINDOW,
+    STALLED,
+    damped_step,
+    jacobian_reusing,
+    max_abs,
+    residuals,
+    set_positions,
+    spans_of,
+)
+
+__all__ = ["MERGING", "WATCH_ITERATIONS", "gaps", "watched_newton"]
+
+MERGING = 11
+"""The watch's stop (after ``_kernel``'s statuses): gaps closing as at a double root;
+the mask of which (:func:`watched_newton`)."""
+WATCH_ITERATIONS = 3
+"""Full steps in a row over which a gap must halve (each ratio within
+:data:`GAP_RATIO`) and the residual quarter (:data:`RESIDUAL_RATIO`)."""
+GAP_RATIO = (0.45, 0.55)
+"""A watched gap's ratio to the one before, each step (0.5 at a double root)."""
+RESIDUAL_RATIO = (0.15, 0.35)
+"""The residual's ratio to the one before, each step (0.25: it goes as the gap squared)."""
+
+
+@njit(cache=True)
+def gaps(kinds, fa, fb, x0, x1, out):
+    """``out[k] = fa[k] - fb[k - 1]``, the gap before feature k (``fb[-1] = x0``), and
+    ``out[nf] = x1 - fb[nf - 1]``: every gap between neighbours and to the ends (a tip
+    at an end is a feature there: its own gap is zero, the next the one to the end)."""
+    prev = x0
+    for k in range(kinds.shape[0]):
+        out[k] = fa[k] - prev
+        prev = fb[k]
+    out[kinds.shape[0]] = x1 - prev
+
+
+@njit(cache=True)
+def _closing(hist, it, k):
+    # gap k halved at each of the last WATCH_ITERATIONS steps (ring of them in hist)
+    w = hist.shape[0]
+    for j in range(WATCH_ITERATIONS):
+        cur, prev = hist[(it - j) % w, k], hist[(it - j - 1) % w, k]
+        if not (prev > 0.0 and GAP_RATIO[0] * prev <= cur <= GAP_RATIO[1] * prev):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _finite(values):
+    for v in values.flat:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _solve(J, r, step):
+    # _kernel._solve: -J^-1 r by LAPACK, its statuses
+    if not (_finite(J) and _finite(r)):
+        return NON_FINITE
+    try:
+        x = np.linalg.solve(J, r)
+    except Exception:  # numba raises LinAlgError, as numpy does, on a zero pivot
+        return SINGULAR
+    for i in range(x.shape[0]):
+        step[i] = -x[i]
+    return OK if _finite(step) else NON_FINITE
+
+
+@njit(cache=True)
+def _work_arrays(m_max):
+    # _kernel._work_arrays: (a, b, ends, values) of up to m_max spans
+    return (np.empty(m_max), np.empty(m_max), np.empty((m_max, 2), np.int64),
+            np.empty((m_max, N_SPAN_VALUES)))
+
+
+@njit(cache=True)
+def _keep_spans(tab, kinds, fa, fb, work, base):
+    # _kernel._keep_spans: base := the spans at fa, fb with work's values; their count
+    px = tab[0]
+    n = spans_of(kinds, fa, fb, px[0], px[-1], base[0], base[1], base[2])
+    values, kept = work[3], base[3]
+    for s in range(n):
+        for k in range(N_SPAN_VALUES):
+            kept[s, k] = values[s, k]
+    return n
+
+
+@njit(cache=True)
+def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
+    """``_kernel.newton`` (its arguments and answers), watched: returns (status,
+    iterations, z_fail, n_spans, work, mask), ``mask`` the sum of 2**k over the gaps k
+    (:func:`gaps`) that closed as at a double root where the status is
+    :data:`MERGING` (``z`` holds that iterate), else 0."""
+    n = z.shape[0]
+    kinds = topo[0]
+    px = tab[0]
+    m_max = kinds.shape[0] + 1
+    work = _work_arrays(m_max)
+    z_fail = z.copy()
+    r = np.empty(n)
+    set_positions(topo[1], topo[2], kinds, z, fa, fb)
+    status, m, n_spans = residuals(tab, kinds, fa, fb, work, r)
+    if status != OK:
+        return status, 0, z_fail, n_spans, work, 0.0
+    if m != n:
+        return REFERENCE, 0, z_fail, n_spans, work, 0.0
+    for i in range(n):
+        r[i] = r[i] / scale
+    norm = max_abs(r, n)
+    if norm < rtol:
+        return OK, 0, z_fail, n_spans, work, 0.0
+    base = _work_arrays(m_max)
+    n_base = _keep_spans(tab, kinds, fa, fb, work, base)
+    J = np.empty((n, n))
+    step, zt, rt = np.empty(n), np.empty(n), np.empty(n)
+    seen = np.empty(max_iter + 1)
+    seen[0] = norm
+    hist = np.empty((WATCH_ITERATIONS + 1, m_max))
+    gaps(kinds, fa, fb, px[0], px[-1], hist[0])
+    run = 0  # full steps in a row with the residual quartering
+    have_jacobian = False
+    for it in range(1, max_iter + 1):
+        if not have_jacobian:
+            status = jacobian_reusing(
+                tab, topo, fa, fb, z, r, scale, h, work, base, n_base, J, z_fail, colour
+            )
+            if status != OK:
+                return status, it, z_fail if status == NO_SPAN_AT_CONTACT else z, 0, work, 0.0
+            have_jacobian = True
+        status = _solve(J, r, step)
+        if status == OK:
+            status, t, new = damped_step(
+                tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, rt
+            )
+        if status != OK:
+            return status, it, zt if status == NO_SPAN_AT_CONTACT else z, 0, work, 0.0
+        z[:] = zt
+        r[:] = rt
+        if new < rtol:
+            n_spans = spans_of(kinds, fa, fb, px[0], px[-1], work[0], work[1], work[2])
+            return OK, it, z_fail, n_spans, work, 0.0
+        seen[it] = new
+        if it >= STALL_FROM and new > rules[3] * seen[it - STALL_WINDOW]:
+            return STALLED, it, z, 0, work, 0.0
+        # the watch (fa, fb hold the accepted iterate: damped_step set it last)
+        quarter = t == 1.0 and RESIDUAL_RATIO[0] * norm <= new <= RESIDUAL_RATIO[1] * norm
+        run = run + 1 if quarter else 0
+        gaps(kinds, fa, fb, px[0], px[-1], hist[it % (WATCH_ITERATIONS + 1)])
+        if run >= WATCH_ITERATIONS:
+            mask = 0.0
+            for k in range(m_max):
+                if _closing(hist, it, k):
+                    mask += 2.0**k
+            if mask > 0.0:
+                return MERGING, it, z, 0, work, mask
+        if not (t == 1.0 and new < 0.1 * norm):
+            have_jacobian = False
+            n_base = _keep_spans(tab, kinds, fa, fb, work, base)
+        norm = new
+    return BUDGET, max_iter, z, 0, work, 0.0
