@@ -2,22 +2,29 @@
 cold solve of the same voltages (issue #10: a warm start should never cost more than
 a cold one).
 
-Run: python bench/warm_start.py [--n 150] [--zero-rows]. Paper robot, random physical
-voltages over the ratings, each actuator at zero with probability 0.3 (as the sets of
-bench_solve.py and record_regression.py); each set is solved cold, then warm-started from the
-previous set's solution (an unrelated shape), then warm-started from the solution of
-a near set (every voltage 1 % of its rating away, solved beforehand), then from two
-near starts (the solution 1 % below, then the one 1 % above: where the first does not
-fit the solver tries the second before its search). The solves of a set take turns
-going first (a solve that follows another of the same
+Run: python bench/warm_start.py [--n 150] [--zero-rows] [--dump F.npz] [--against G.npz].
+Paper robot, random physical voltages over the ratings, each actuator at zero with
+probability 0.3 (as the sets of bench_solve.py and record_regression.py); each set is
+solved cold, then warm-started from the previous set's solution (an unrelated shape),
+then warm-started from the solution of a near set (every voltage 1 % of its rating away,
+solved beforehand), then from two near starts (the solution 1 % below, then the one 1 %
+above: where the first does not fit the solver tries the second before its search). The
+solves of a set take turns going first (a solve that follows another of the same
 voltages finds the caches warm: with cold always first, as before, the warm starts
-gained a few percent from going second). Prints process-time medians, p90 and
-maxima, the topologies each tried, and the ratios warm-unrelated / cold (target <= 1
-in median and p90), warm-near / cold and two-near / cold, and the near starts whose
-solve changed the contact layout (more than one topology tried) against the same sets
-solved cold. The bounded fallback's kernels are loaded
-before timing (their first use in a process costs ~55 ms, once: without this it was
-the warm-unrelated maximum, set 131, on main as on the branch).
+gained a few percent from going second). Prints process-time medians, p90 and maxima,
+the topologies each tried, and the ratios warm-unrelated / cold (target <= 1 in median
+and p90), warm-near / cold and two-near / cold, and the near starts whose solve changed
+the contact layout (more than one topology tried) against the same sets solved cold. The
+bounded fallback's kernels are loaded before timing (their first use in a process costs
+~55 ms, once: without this it was the warm-unrelated maximum, set 131, on main as on the
+branch).
+
+``--dump`` writes each set's times and topologies tried; ``--against`` a dump of
+another checkout's run (this bench run with its ``src`` on PYTHONPATH) also prints the
+near starts' ratio over the sets whose layout changed there: since the merge watch
+(2026-12-24, ``_lean.WATCH``) a near start whose Newton crept to a merge tries two
+topologies (the start, the merged layout) where it tried one before, so "layout
+changed" (more than one tried) holds other sets on either side.
 
 Until 2026-12-24 the bench zeroed whole sets instead (``sets[rng.random(n) < 0.3] = 0``,
 the docstring's "30 % all zero"), a mistake against the other benches' single zeroed

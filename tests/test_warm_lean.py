@@ -84,7 +84,8 @@ def test_a_start_that_does_not_fit_tries_the_kernel_once_then_searches(monkeypat
 def test_a_flat_at_the_end_and_a_tip_take_the_lean_path_as_the_full_one(monkeypatch):
     """Topologies with a flat that starts at the strip's end (no unknown there) and a
     tip, from a continuation of the datasheet robot with end masses: the lean results
-    equal the full path's bit for bit, and the lean path certified some of them."""
+    equal the full path's bit for bit (the merge watch off, ``_lean.WATCH``; on, as
+    shipped, the same equilibria), and the lean path certified some of them."""
     robot = load_robot("datasheet")
     masses = [(-0.25, 0.005), (0.25, 0.012)]
     rows = np.linspace(0.0, 1.0, 12)[:, None] * np.array([0.0, 200.0, 400.0, 200.0, 0.0])
@@ -98,6 +99,7 @@ def test_a_flat_at_the_end_and_a_tip_take_the_lean_path_as_the_full_one(monkeypa
 
     quick = list(solver_module.iter_solutions(robot, rows, masses=masses))  # as shipped
     monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)  # the search's warm rounds
+    monkeypatch.setattr(_lean, "WATCH", False)  # and its Newton (tests/test_watch.py)
     monkeypatch.setattr(solver_module, "_lean_fit", counting)
     fast = list(solver_module.iter_solutions(robot, rows, masses=masses))
     lean_off(monkeypatch)

@@ -147,3 +147,25 @@ def test_two_points_merging_into_a_flat_are_merged_at_once(monkeypatch):
     assert [c.kind.value for c in watched.contacts] == [POINT, FLAT, POINT]
     assert watched.iterations < 8
     assert _same_contacts(cold, watched) and _same_contacts(cold, plain)
+
+
+@pytest.mark.parametrize(("v", "kinds"), [
+    ([123.2, 191.2, 497.7, 113.8, 0.0], [POINT, POINT, TIP]),  # a point past the end
+    ([352.9, -39.9, 0.0, -19.1, 172.8], [POINT, POINT, POINT]),  # a flat shrinking away
+])
+def test_a_point_past_the_end_or_a_flat_past_zero_length_is_merged_at_once(v, kinds):
+    """Near starts whose damped Newton keeps wanting a point past the strip's end (its
+    full step crossing it, the step halved to stay inside) or a flat's length below
+    zero: unwatched it stalls after 8 iterations (``_beam.Stalled``) and the QP's start
+    follows; watched, after two such steps the point is a tip there, the flat a point,
+    and that layout certifies: the cold solve's contacts to 1e-12, two topologies."""
+    from piezocrawl._kernel import STALLED
+    from piezocrawl._watch import MERGING
+
+    start = near(v)
+    (watched, _), (plain, _) = _newtons(v, start.topology, 24)
+    assert plain[0] == STALLED and watched[0] == MERGING and watched[1] <= 3
+    cold = solve(ROBOT, v)
+    eq = solve(ROBOT, v, initial=start)
+    assert [c.kind.value for c in eq.contacts] == kinds
+    assert eq.topologies_tried == 2 and _same_contacts(cold, eq)

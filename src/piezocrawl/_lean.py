@@ -27,6 +27,10 @@ tries a warm start, and the solver drops it at once (2026-12-24: with the lean l
 kept per ``Loads``, :func:`lean_loads`, a far start costs ~5 us more than a cold
 solve instead of ~17 us, interleaved on a loaded machine).
 
+Since 2026-12-24 its Newton is watched (:data:`WATCH`, :mod:`piezocrawl._watch`): where a
+gap halves at every full step (a double root) the merged layout is tried at once
+(:func:`_merged_try`); Newton crept on 16 iterations, to 45 nm short of the merge.
+
 Where the time of a warm solve went before this call (bench/warm_lines.py, in place,
 on a loaded machine: ~250 us a solve): the kernel ~30 % (it costs 1.7-2.7x its time
 alone in a loop: in a solve it runs from cold caches), numba's dispatch a microsecond

@@ -27,8 +27,13 @@ def merged(features: list[Feature], mask: int, x0: float, x1: float):
     """The layout ``features`` creep to where the gaps of ``mask`` close
     (``_watch.gaps``: gap k before feature k, the last after the last feature): its two
     sides joined, a flat from the left one's start to the right one's end, a point at an
-    end a tip there, a flat's edge at an end on it (a tip there dropped); None where a
-    side is a clamp."""
+    end a tip there, a flat's edge at an end on it (a tip there dropped); bit nf + 1 + i
+    (a flat i whose length Newton would cross) a point at the flat's middle; None where
+    a side is a clamp."""
+    nf = len(features)
+    features = [Feature(POINT, 0.5 * (f.a + f.b), 0.5 * (f.a + f.b))
+                if (mask >> (nf + 1 + i)) & 1 and f.kind == FLAT else f
+                for i, f in enumerate(features)]
     out: list = [None]  # None: an end of the strip
     for k, f in enumerate([*features, None]):
         if not (mask >> k) & 1:

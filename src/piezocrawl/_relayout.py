@@ -25,7 +25,9 @@ round the lean path cannot take (nothing to solve: a strip flat end to end) is s
 as the search solves it (:func:`~piezocrawl._search.warm_round`). Where the balance
 fails (the search would then go on to the next warm start) or the first round leaves
 no repair to try (the next warm start would get the round left), it answers None and
-the full search runs exactly as before.
+the full search runs exactly as before. Since 2026-12-24 a lean try whose Newton the
+merge watch stopped (``_lean.WATCH``) and whose merged layout misfit hands that layout
+over (``_merge.Merged``): the rounds start there, one topology tried before.
 
 In a Coulomb gait cycle of the paper robot (4 x 20, bench/bench_gait.py): 7 of the 16
 layout changes certify in the warm start's second round (a contact added, dropped or
@@ -113,10 +115,11 @@ once instead of the repair's second warm round (2026-12-24, issue #10). Such a s
 round certified in 15 of 38 such layout changes of bench/warm_start.py's near starts
 (--n 600); the other 23 paid its ~55 us of repairs and ~40 us of Newton before the QP
 anyway. False: the search's two warm rounds, bit for bit the search alone (the tests
-compare both); True moves the counters of those solves (``topologies_tried``,
-``iterations``), not the equilibrium (tests/test_relayout.py). A test hook, like
-``solver.RELAYOUT``, not a setting: the package always runs with True, and False is
-kept only so that the tests can hold the cheap path to the search alone."""
+compare both; a lean try's merged layout, ``_merge.Merged``, is then not read either:
+the search starts from the start given); True moves the counters of those solves
+(``topologies_tried``, ``iterations``), not the equilibrium (tests/test_relayout.py).
+A test hook, like ``solver.RELAYOUT``, not a setting: the package always runs with True,
+and False is kept only so that the tests can hold the cheap path to the search alone."""
 
 
 def _second_round(problem: Problem, features: list[Feature], nit: int, before: int = 0):

@@ -11,7 +11,11 @@ each a gap halving at every full step from the first iterations on (a flat's edg
 the strip's end, 113 of them then fitting 45 nm short of it, 30 then merged by the
 check's repair; two points merging into a flat between them, 8), and none of the
 other 448 shows :data:`WATCH_ITERATIONS` such steps in a row; stopped there, the
-merged layout's Newton takes 2-4 iterations instead of the 16 left.
+merged layout's Newton takes 0-2 iterations instead of the 16 left. A second stop
+(:data:`CROSSING_STEPS`): two damped steps in a row whose full step would put a point
+past an end or a flat's length below zero; of those near starts, 43 Newtons failed
+(35 stalled after 8 iterations, 8 rejected a step), 40 of them showing it, none of the
+fits: the point is then a tip, the flat a point (about half certify so; bench below).
 
 The loop is ``_kernel.newton``'s, line for line and kernel for kernel (the same
 Jacobian, linear solve, damped step and stall test: the same bits up to the stop,
@@ -28,6 +32,9 @@ from numba import njit
 
 from ._kernel import (
     BUDGET,
+    K_FLAT,
+    K_POINT,
+    K_TIP,
     N_SPAN_VALUES,
     NO_SPAN_AT_CONTACT,
     NON_FINITE,
@@ -57,6 +64,9 @@ GAP_RATIO = (0.45, 0.55)
 """A watched gap's ratio to the one before, each step (0.5 at a double root)."""
 RESIDUAL_RATIO = (0.15, 0.35)
 """The residual's ratio to the one before, each step (0.25: it goes as the gap squared)."""
+CROSSING_STEPS = 2
+"""Damped steps in a row whose full step would put a point past an end or make a flat's
+length negative: the point is a tip there, the flat a point (mask bits nf + 1 + i)."""
 
 
 @njit(cache=True)
@@ -69,6 +79,27 @@ def gaps(kinds, fa, fb, x0, x1, out):
         out[k] = fa[k] - prev
         prev = fb[k]
     out[kinds.shape[0]] = x1 - prev
+
+
+@njit(cache=True)
+def _crossing(kinds, fa, fb, x0, x1, run):
+    # at the full step's positions fa, fb: count in run (per gap k, then per feature
+    # nf + 1 + i) the steps in a row a point's gap to an end (a tip there or none) or a
+    # flat's length would be crossed (<= 0); a count not crossed goes back to zero
+    nf = kinds.shape[0]
+    for k in range(run.shape[0]):  # 2 nf + 1 counts
+        hit = False
+        if k <= nf:
+            left, right = k - 1, k  # the features beside gap k (-1, nf: the ends)
+            end_l = left < 0 or kinds[left] == K_TIP
+            end_r = right >= nf or kinds[right] == K_TIP
+            if end_l and right < nf and kinds[right] == K_POINT:
+                hit = fa[right] <= x0
+            elif end_r and left >= 0 and kinds[left] == K_POINT:
+                hit = fb[left] >= x1
+        elif kinds[k - nf - 1] == K_FLAT:
+            hit = fb[k - nf - 1] <= fa[k - nf - 1]
+        run[k] = run[k] + 1 if hit else 0
 
 
 @njit(cache=True)
@@ -156,6 +187,8 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
     hist = np.empty((WATCH_ITERATIONS + 1, m_max))
     gaps(kinds, fa, fb, px[0], px[-1], hist[0])
     run = 0  # full steps in a row with the residual quartering
+    crossed = np.zeros(2 * m_max - 1)  # damped steps in a row whose full step crossed
+    fa_full, fb_full = fa.copy(), fb.copy()
     have_jacobian = False
     for it in range(1, max_iter + 1):
         if not have_jacobian:
@@ -172,6 +205,15 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
             )
         if status != OK:
             return status, it, zt if status == NO_SPAN_AT_CONTACT else z, 0, work, 0.0
+        if t < 1.0:  # the full step's positions (z is still the step's start)
+            for i in range(n):
+                zt[i] = z[i] + step[i]
+            set_positions(topo[1], topo[2], kinds, zt, fa_full, fb_full)
+            _crossing(kinds, fa_full, fb_full, px[0], px[-1], crossed)
+            for i in range(n):  # zt back to the accepted iterate (its bits)
+                zt[i] = z[i] + t * step[i]
+        else:
+            crossed[:] = 0.0
         z[:] = zt
         r[:] = rt
         if new < rtol:
@@ -184,13 +226,16 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
         quarter = t == 1.0 and RESIDUAL_RATIO[0] * norm <= new <= RESIDUAL_RATIO[1] * norm
         run = run + 1 if quarter else 0
         gaps(kinds, fa, fb, px[0], px[-1], hist[it % (WATCH_ITERATIONS + 1)])
+        mask = 0.0
         if run >= WATCH_ITERATIONS:
-            mask = 0.0
             for k in range(m_max):
                 if _closing(hist, it, k):
                     mask += 2.0**k
-            if mask > 0.0:
-                return MERGING, it, z, 0, work, mask
+        for k in range(crossed.shape[0]):
+            if crossed[k] >= CROSSING_STEPS:
+                mask += 2.0**k
+        if mask > 0.0:
+            return MERGING, it, z, 0, work, mask
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
             n_base = _keep_spans(tab, kinds, fa, fb, work, base)
