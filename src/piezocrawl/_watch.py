@@ -15,7 +15,9 @@ merged layout's Newton takes 0-2 iterations instead of the 16 left. A second sto
 (:data:`CROSSING_STEPS`): two damped steps in a row whose full step would put a point
 past an end or a flat's length below zero; of those near starts, 43 Newtons failed
 (35 stalled after 8 iterations, 8 rejected a step), 40 of them showing it, none of the
-fits: the point is then a tip, the flat a point (about half certify so; bench below).
+fits: the point is then a tip, the flat a point (20 of the 43 then certify at once).
+bench/warm_start.py --n 600, the 139 sets whose layout changed at 38a190c: near start /
+cold median 0.93-0.94 against 1.13-1.17 there (docs/speed.md, 2026-12-24).
 
 The loop is ``_kernel.newton``'s, line for line and kernel for kernel (the same
 Jacobian, linear solve, damped step and stall test: the same bits up to the stop,
