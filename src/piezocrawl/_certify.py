@@ -66,6 +66,18 @@ def _violations(tab, kinds, fa, fb, y_low, forces, cert, clamped):
             gap = fa[i] - fa[e] if fa[i] >= fa[e] else fa[e] - fb[i]
             if 0.0 < gap < close:
                 count += 1
+    for end in range(2):  # a contact a hair short of a free end (``_short_of_free_end``)
+        if clamped[end]:
+            continue
+        x_end = x0 if end == 0 else x1
+        p = 0 if end == 0 else EI.shape[0] - 1
+        m_end = -EI[p] * kappa[p]
+        for i in range(kinds.shape[0]):
+            if kinds[i] == K_TIP or kinds[i] == K_CLAMP:
+                continue
+            gap = fa[i] - x_end if end == 0 else x_end - fb[i]
+            if 0.0 < gap < close and (kinds[i] != K_FLAT or abs(m_end) <= mtol):
+                count += 1
     for j in range(forces.shape[0]):
         if forces[j, 1] < -pull:
             count += 1

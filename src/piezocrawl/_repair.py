@@ -87,7 +87,23 @@ def speculative_repairs(
 
 
 def _close(feats, x, tab, tol):
-    return [normalize(tab, feats, tol.close_repair_gap)]
+    """Contacts a hair apart merge; a contact a hair short of a free end (``x`` the end,
+    no clamp there: ``_topology._short_of_free_end``) reaches it, a flat as a flat, a
+    touch point as a tip."""
+    out = normalize(tab, feats, tol.close_repair_gap)
+    if (x == tab.x0 or x == tab.x1) and not any(f.a == x and f.kind == CLAMPED for f in out):
+        for i, f in enumerate(out):
+            gap = f.a - x if x == tab.x0 else x - f.b
+            if f.kind in END_KINDS or not 0.0 < gap < tol.close_repair_gap:
+                continue
+            if f.kind == FLAT:
+                out[i] = Feature(FLAT, x, f.b) if x == tab.x0 else Feature(FLAT, f.a, x)
+            else:
+                del out[i]
+                out = [f for f in out if not (f.kind == TIP and f.a == x)]
+                out = normalize(tab, [*out, Feature(TIP, x, x)], tol.close_repair_gap)
+            break
+    return [out]
 
 
 def _pull(feats, x, tab, tol):

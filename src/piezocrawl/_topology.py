@@ -15,6 +15,12 @@ scaled once per solve.
 on purpose: with the checks' own types they are the vocabulary of a check (what it
 takes and what it returns), so a reader of topologies finds them here; they are
 defined in :mod:`piezocrawl._beam` and :mod:`piezocrawl._tolerances`.
+
+Why this module is long: the checks and the edits that repair what they find share
+one set of conventions (an end's features, flats' moments, the tolerances); the
+free-end CLOSE check (2026-12-24) took it past 400 lines, and a split would put a
+check apart from the edit (:func:`normalize`, :func:`merge_closest`) that its
+repair applies.
 """
 
 from __future__ import annotations
@@ -166,6 +172,7 @@ def check_solved(tab: PieceTable, features, pieces, low, forces, clamps, tol: To
             gap = f.a - e.a if f.a >= e.a else e.a - f.b
             if 0.0 < gap < tol.close:
                 problems.append(Violation(ViolationKind.CLOSE, float(e.a), float(gap)))
+    problems += _short_of_free_end(tab, features, body, tol)
     min_force = None
     for x, f in forces:
         if min_force is None or f < min_force:
@@ -178,6 +185,33 @@ def check_solved(tab: PieceTable, features, pieces, low, forces, clamps, tol: To
         for f in flats:
             problems += _flat_violations(tab, f, clamped, tol)
     return CheckResult(problems, pieces, y_low, min_force, (forces, clamps))
+
+
+def _short_of_free_end(tab: PieceTable, features, body, tol: Tolerances):
+    """CLOSE at a free end that a contact stops a hair (< tol.close) short of.
+
+    Why (2026-12-24, issue #10): the overhang d beyond a flat gives the flat's end
+    the moment q g d^2 / 2 + m_end g d, a flat's end has M = -EI kappa0 =: Mf, so the
+    exact flat ends d* short (erratum 8, :func:`detach_free_end`). Where |Mf| <=
+    tol.moment, d* = 0, yet one a hair short certifies too (q g d^2 / 2 < 5e-13 W L,
+    under tol.moment >= 1e-9 W L): the normal form takes the end. Where |Mf| is
+    over it, the flat on the end is FLAT_END and one a hair short may be exact (a
+    heavy end mass: d* = Mf / (m_end g)): not flagged. A touch point a hair inside a
+    free end is the limit of a tip (y'(end) -> 0, no moment condition at either):
+    flagged. Beside a tip likewise (a tip and a flat are 2 sqrt(Mf / (q g)) apart,
+    over 6e-5 L once |Mf| > tol.moment). ``_certify._violations`` counts the same.
+    """
+    out = []
+    clamped = [e.a for e in features if e.kind == CLAMPED]
+    x, moments = tab.x, tab.flat_moments
+    for x_end, m_end in ((x[0], moments[0]), (x[-1], moments[-1])):
+        if x_end in clamped:
+            continue
+        for f in body:
+            gap = f.a - x_end if x_end == x[0] else x_end - f.b
+            if 0.0 < gap < tol.close and (f.kind != FLAT or abs(m_end) <= tol.moment):
+                out.append(Violation(ViolationKind.CLOSE, float(x_end), float(gap)))
+    return out
 
 
 def _flat_violations(tab: PieceTable, f: Feature, clamped: set, tol: Tolerances):
