@@ -175,7 +175,7 @@ def test_a_gait_cycle_changes_layout_the_same_way(monkeypatch):
     assert counts["changes"] == counts["cheap"] < 16 and sum(merges) >= 1
     # a failed warm Newton: the QP's start at once (pins the gait's path: a harmless
     # change of the search's order may change this count, not the equilibria above)
-    assert unwatched["moved"] == 5  # (with the watch the gait's path moves: not pinned)
+    assert unwatched["moved"] == 6  # (with the watch the gait's path moves: not pinned)
     assert after.per_cycle == before.per_cycle
     assert after.tie_decisions == before.tie_decisions
 

@@ -111,19 +111,18 @@ def _same_contacts(a, b, tol=1e-12):
 
 def test_a_flat_creeping_to_the_end_is_merged_at_once(monkeypatch):
     """END_MERGE's near start: unwatched, Newton halves the flat's 23.8 mm to the end
-    at every step and converges in 19 iterations 23.8 mm / 2**19 = 45 nm short of it
-    (a fit, one topology); watched it stops after 3 and the merged layout (the flat to
-    the end) needs no iteration more: the cold solve's contacts to 1e-12, which the
-    unwatched fit misses by those 45 nm."""
+    at every step and converges in 19 iterations 23.8 mm / 2**19 = 45 nm short of it,
+    which the check calls CLOSE (a contact a hair short of a free end, since
+    2026-12-24), so the repair puts the flat on the end (two topologies); watched it
+    stops after 3 and the merged layout (the flat to the end) needs no iteration more.
+    Both are the cold solve's contacts to 1e-12."""
     start = near(END_MERGE)
     cold = solve(ROBOT, END_MERGE)
     watched = solve(ROBOT, END_MERGE, initial=start)
     monkeypatch.setattr(_lean, "WATCH", False)
     plain = solve(ROBOT, END_MERGE, initial=start)
-    assert plain.topologies_tried == 1 and plain.iterations == 19
-    short = 0.25 - plain.contacts[-1].x_end
-    assert 0.5 * 0.0238 / 2**19 < short < 2 * 0.0238 / 2**19
-    assert not _same_contacts(cold, plain)
+    assert plain.topologies_tried == 2 and plain.iterations == 19
+    assert plain.contacts[-1].x_end == 0.25 and _same_contacts(cold, plain)
     assert watched.success and watched.topologies_tried == 2 and watched.iterations <= 2
     assert watched.contacts[-1].x_end == 0.25
     assert _same_contacts(cold, watched)

@@ -184,7 +184,8 @@ class NearFlatQP:
     bench_solve.py's sets (seeds 0 and 1); :func:`piezocrawl._proposal.topology_from_qp`
     reads the banded answer and asks for Clarabel's only where a point needs the
     weights. A caller that reads :attr:`y` or :attr:`force` (the foundation's start)
-    gets Clarabel's answer, as before. ``status`` is the banded kernel's ('Solved'),
+    gets Clarabel's answer, as before (on a finer mesh, the banded one where Clarabel
+    ran to its cap unsolved). ``status`` is the banded kernel's ('Solved'),
     which is what the solver labels its start with before the proposal is read.
     The finer meshes' banded answers are kept the same way (:data:`FINE_KEEP_CLARABEL`),
     with Clarabel's full settings' answer at hand, or the banded answer again where

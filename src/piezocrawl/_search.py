@@ -248,8 +248,8 @@ def _advance(p: Paused, max_rounds: int, attempts0: int = 0, it0: int = 0, solve
         result = check(tab, feats, spans, tol)
         if not result.violations:
             return ExactSolution(feats, spans, result, p.total_it - it0, p.attempts - attempts0)
-        if guess:
-            continue
+        if guess and any(v.kind != ViolationKind.CLOSE for v in result.violations):
+            continue  # a guess only CLOSE (two contacts one, or one at an end) is repaired
         junction = any(v.kind == ViolationKind.JUNCTION for v in result.violations)
         p.overlooked = p.overlooked + 1 if junction else 0
         worst, fixes, pushed = _push_repairs(stack, guesses, p.guesses_left, combos, tab, feats,

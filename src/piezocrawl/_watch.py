@@ -21,7 +21,8 @@ cold median 0.93-0.94 against 1.13-1.17 there (docs/speed.md, 2026-12-24).
 
 The loop is ``_kernel.newton``'s, line for line and kernel for kernel (the same
 Jacobian, linear solve, damped step and stall test: the same bits up to the stop,
-tests/test_watch.py); its three private helpers are copied (``_kernel``'s private names
+tests/test_watch.py); its four private helpers are copied (``_finite``, ``_solve``,
+``_work_arrays``, ``_keep_spans``: ``_kernel``'s private names
 stay there). Its own module: numba keeps the compiled cache per source file.
 """
 

@@ -451,7 +451,9 @@ only solve of the 10^5 stress run searched twice) certified 44 + 58 topologies i
 103 ms from the coarse QP, 44 + 4 in 48 ms from the finest (second solve timed,
 alternating with 38a190c, two cores shared; with :func:`_remembered` alone 74 ms).
 The same equilibrium bit for bit (heights on 4,001 points, contacts, clamp
-reactions: tools29 shapes.py of both)."""
+reactions: tools29 shapes.py of both). Reversed, the order's finer-QP leg after a QP
+start that spends its whole MAX_ROUNDS (``_search.FINER_ROUNDS``) goes to the next
+coarser QP start instead."""
 
 
 def _remembered(problem: Problem) -> Callable:
