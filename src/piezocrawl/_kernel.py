@@ -489,7 +489,7 @@ def damped_step(tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, r
 
 
 @njit(cache=True)
-def _finite(values):
+def all_finite(values):
     for v in values.flat:
         if not math.isfinite(v):
             return False
@@ -497,10 +497,10 @@ def _finite(values):
 
 
 @njit(cache=True)
-def _solve(J, r, step):
+def newton_direction(J, r, step):
     # -J^-1 r by LAPACK (as numpy's solve); the reference's non-finite step, before
     # numba's own check of the input can raise
-    if not (_finite(J) and _finite(r)):
+    if not (all_finite(J) and all_finite(r)):
         return NON_FINITE
     try:
         x = np.linalg.solve(J, r)
@@ -508,11 +508,11 @@ def _solve(J, r, step):
         return SINGULAR
     for i in range(x.shape[0]):
         step[i] = -x[i]
-    return OK if _finite(step) else NON_FINITE
+    return OK if all_finite(step) else NON_FINITE
 
 
 @njit(cache=True)
-def _work_arrays(m_max):
+def span_work(m_max):
     # (a, b, ends, values) of up to m_max spans
     return (
         np.empty(m_max),
@@ -523,7 +523,7 @@ def _work_arrays(m_max):
 
 
 @njit(cache=True)
-def _keep_spans(tab, kinds, fa, fb, work, base):
+def keep_spans(tab, kinds, fa, fb, work, base):
     # base := the spans of the positions fa, fb, whose values work holds (its last
     # evaluation was there); returns their count
     px = tab[0]
@@ -548,7 +548,7 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
     """
     n = z.shape[0]
     m_max = topo[0].shape[0] + 1
-    work = _work_arrays(m_max)
+    work = span_work(m_max)
     z_fail = z.copy()
     r = np.empty(n)
     status, m, n_spans = _evaluate(tab, topo, fa, fb, z, work, r)
@@ -561,8 +561,8 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
     norm = max_abs(r, n)
     if norm < rtol:
         return OK, 0, z_fail, n_spans, work
-    base = _work_arrays(m_max)
-    n_base = _keep_spans(tab, topo[0], fa, fb, work, base)
+    base = span_work(m_max)
+    n_base = keep_spans(tab, topo[0], fa, fb, work, base)
     J = np.empty((n, n))
     step, zt, rt = np.empty(n), np.empty(n), np.empty(n)
     seen = np.empty(max_iter + 1)  # the residual after each iteration (STALL_WINDOW)
@@ -576,7 +576,7 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
             if status != OK:
                 return status, it, z_fail if status == NO_SPAN_AT_CONTACT else z, 0, work
             have_jacobian = True
-        status = _solve(J, r, step)
+        status = newton_direction(J, r, step)
         if status == OK:
             status, t, new = damped_step(
                 tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, rt
@@ -593,7 +593,7 @@ def newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
             return STALLED, it, z, 0, work
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
-            n_base = _keep_spans(tab, topo[0], fa, fb, work, base)
+            n_base = keep_spans(tab, topo[0], fa, fb, work, base)
         norm = new
     return BUDGET, max_iter, z, 0, work
 
@@ -1130,7 +1130,7 @@ def bounded_trf(table, ints, floats, lo, hi, params, max_nfev):
             _bounded_values(tab, topo, fa, fb, x_new, work, f_new, scale, bad)
             nfev += 1
             step_h_norm = _norm(step_h)
-            if not _finite(f_new):
+            if not all_finite(f_new):
                 delta = 0.25 * step_h_norm
                 continue
             cost_new = 0.5 * _dot(f_new, f_new)

@@ -21,14 +21,11 @@ cold median 0.93-0.94 against 1.13-1.17 there (docs/speed.md, 2026-12-24).
 
 The loop is ``_kernel.newton``'s, line for line and kernel for kernel (the same
 Jacobian, linear solve, damped step and stall test: the same bits up to the stop,
-tests/test_watch.py); its four private helpers are copied (``_finite``, ``_solve``,
-``_work_arrays``, ``_keep_spans``: ``_kernel``'s private names
-stay there). Its own module: numba keeps the compiled cache per source file.
+tests/test_watch.py), its helpers ``_kernel``'s own. Its own module: numba keeps the
+compiled cache per source file.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
@@ -38,20 +35,20 @@ from ._kernel import (
     K_FLAT,
     K_POINT,
     K_TIP,
-    N_SPAN_VALUES,
     NO_SPAN_AT_CONTACT,
-    NON_FINITE,
     OK,
     REFERENCE,
-    SINGULAR,
     STALL_FROM,
     STALL_WINDOW,
     STALLED,
     damped_step,
     jacobian_reusing,
+    keep_spans,
     max_abs,
+    newton_direction,
     residuals,
     set_positions,
+    span_work,
     spans_of,
 )
 
@@ -117,47 +114,6 @@ def _closing(hist, it, k):
 
 
 @njit(cache=True)
-def _finite(values):
-    for v in values.flat:
-        if not math.isfinite(v):
-            return False
-    return True
-
-
-@njit(cache=True)
-def _solve(J, r, step):
-    # _kernel._solve: -J^-1 r by LAPACK, its statuses
-    if not (_finite(J) and _finite(r)):
-        return NON_FINITE
-    try:
-        x = np.linalg.solve(J, r)
-    except Exception:  # numba raises LinAlgError, as numpy does, on a zero pivot
-        return SINGULAR
-    for i in range(x.shape[0]):
-        step[i] = -x[i]
-    return OK if _finite(step) else NON_FINITE
-
-
-@njit(cache=True)
-def _work_arrays(m_max):
-    # _kernel._work_arrays: (a, b, ends, values) of up to m_max spans
-    return (np.empty(m_max), np.empty(m_max), np.empty((m_max, 2), np.int64),
-            np.empty((m_max, N_SPAN_VALUES)))
-
-
-@njit(cache=True)
-def _keep_spans(tab, kinds, fa, fb, work, base):
-    # _kernel._keep_spans: base := the spans at fa, fb with work's values; their count
-    px = tab[0]
-    n = spans_of(kinds, fa, fb, px[0], px[-1], base[0], base[1], base[2])
-    values, kept = work[3], base[3]
-    for s in range(n):
-        for k in range(N_SPAN_VALUES):
-            kept[s, k] = values[s, k]
-    return n
-
-
-@njit(cache=True)
 def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, colour):
     """``_kernel.newton`` (its arguments and answers), watched: returns (status,
     iterations, z_fail, n_spans, work, mask), ``mask`` the sum of 2**k over the gaps k
@@ -167,7 +123,7 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
     kinds = topo[0]
     px = tab[0]
     m_max = kinds.shape[0] + 1
-    work = _work_arrays(m_max)
+    work = span_work(m_max)
     z_fail = z.copy()
     r = np.empty(n)
     set_positions(topo[1], topo[2], kinds, z, fa, fb)
@@ -181,8 +137,8 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
     norm = max_abs(r, n)
     if norm < rtol:
         return OK, 0, z_fail, n_spans, work, 0.0
-    base = _work_arrays(m_max)
-    n_base = _keep_spans(tab, kinds, fa, fb, work, base)
+    base = span_work(m_max)
+    n_base = keep_spans(tab, kinds, fa, fb, work, base)
     J = np.empty((n, n))
     step, zt, rt = np.empty(n), np.empty(n), np.empty(n)
     seen = np.empty(max_iter + 1)
@@ -201,7 +157,7 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
             if status != OK:
                 return status, it, z_fail if status == NO_SPAN_AT_CONTACT else z, 0, work, 0.0
             have_jacobian = True
-        status = _solve(J, r, step)
+        status = newton_direction(J, r, step)
         if status == OK:
             status, t, new = damped_step(
                 tab, topo, fa, fb, z, step, norm, scale, gap, rules, work, zt, rt
@@ -241,6 +197,6 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
             return MERGING, it, z, 0, work, mask
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
-            n_base = _keep_spans(tab, kinds, fa, fb, work, base)
+            n_base = keep_spans(tab, kinds, fa, fb, work, base)
         norm = new
     return BUDGET, max_iter, z, 0, work, 0.0
