@@ -214,7 +214,7 @@ def compare_fine(robots, configs, meshes=(200, 800)) -> None:
     for n in meshes:
         t = {"banded": [], "clarabel": []}
         count = {"same": 0, "points": 0, "other": 0}
-        moved, fallback, its, prop, capped = [], 0, [], [], 0
+        moved, fallback, its, prop = [], 0, [], []
         for i, (preset, v, m, clamp, g) in enumerate(configs):
             p = setup(robots[preset], v, None, m, clamp, g, False)
             if p.tab.g == 0.0:
@@ -227,15 +227,13 @@ def compare_fine(robots, configs, meshes=(200, 800)) -> None:
                 dt, out[name] = _cpu(f)
                 t[name].append(dt)
             new = out["banded"]
-            fallback += new.method == "clarabel" and not hasattr(new, "banded_y")
+            fallback += new.method == "clarabel"
             st = qp_structure(p.tab.x, p.tab.EI, p.clamp_left, p.clamp_right,
                               element_size(p.tab, args[3]))  # fmt: skip
             its.append(st.solve_fine(p.tab).iterations)
             flags = (p.clamp_left, p.clamp_right, p.tol)
             dt, (kind, dist) = _cpu(partial(fine_proposals, p.tab, new, out["clarabel"], flags))
             prop.append(dt)
-            # (after the timing: every kept answer solved, also where no point asked)
-            capped += isinstance(new, qp_module.NearFlatQP) and new.clarabel.method == "banded"
             count[kind] += 1
             if kind == "points":
                 moved.append(dist)
@@ -249,9 +247,8 @@ def compare_fine(robots, configs, meshes=(200, 800)) -> None:
             f"{np.median(its):.0f} max {max(its)}; proposals: {count['same']} the same, "
             f"{count['points']} only touch points moved (at most "
             f"{max(moved, default=0.0) * 1e3:.3g} mm), {count['other']} another topology; "
-            f"the proposals' reading (Clarabel's kept answer solved where a touch point "
-            f"asks for it) mean {np.mean(prop) * 1e3:.2f} / max {np.max(prop) * 1e3:.2f} ms, "
-            f"of the kept answers {capped} past FINE_CLARABEL_MAX_ITER (the banded one)"
+            f"the proposals' reading mean {np.mean(prop) * 1e3:.2f} / max "
+            f"{np.max(prop) * 1e3:.2f} ms"
         )
 
 

@@ -33,10 +33,9 @@ ANY = [c for c in random_configurations(40, 5) if c[4] != 0.0][:8]
 
 @pytest.fixture(autouse=True)
 def fine_banded(monkeypatch):
-    """The finer meshes on the banded kernel, Clarabel's answer kept at hand (the
-    solver's settings, set here whatever they are: _qp.FINE_BANDED, FINE_KEEP_CLARABEL)."""
+    """The finer meshes on the banded kernel (the solver's setting, set here whatever
+    it is: _qp.FINE_BANDED)."""
     monkeypatch.setattr(qp_module, "FINE_BANDED", True)
-    monkeypatch.setattr(qp_module, "FINE_KEEP_CLARABEL", True)
 
 
 def fine(config, divisions):
@@ -66,24 +65,24 @@ def test_a_free_strip_rests_its_whole_weight_on_the_ground(config, divisions):
     p, st, h = fine(config, divisions)
     qp = solve_qp(p.tab, False, False, h)
     assert qp.method == "banded" and qp.solved
-    assert qp.banded_force.sum() == pytest.approx(weight(p.tab), rel=1e-6)
-    assert qp.banded_y.min() >= 0.0 and qp.banded_force.min() >= 0.0
+    assert qp.force.sum() == pytest.approx(weight(p.tab), rel=1e-6)
+    assert qp.y.min() >= 0.0 and qp.force.min() >= 0.0
 
 
 @pytest.mark.parametrize("divisions", [200, 800])
 def test_a_straight_strip_lies_flat_on_a_fine_mesh(divisions):
     """Every actuator off: y = 0 is the only minimiser (test_obstacle's closed form),
-    the forces add up to the strip's weight; near flat, so the answer is a NearFlatQP
-    whose Clarabel answer, when read, is Clarabel's full settings' (as before the kernel
-    took the finer meshes)."""
+    the forces add up to the strip's weight. Near flat, yet on a finer mesh the banded
+    answer is read alone (a plain QPResult, no Clarabel answer at hand), and Clarabel's
+    full settings (an independent solver) give the same y = 0 to the same 1e-12 m."""
     robot = load_robot("paper")
     p, st, h = fine(("paper", [0] * 5, [], None, None), divisions)
     qp = solve_qp(p.tab, False, False, h)
-    assert isinstance(qp, NearFlatQP) and qp.method == "banded"
-    assert np.max(np.abs(qp.banded_y)) < 1e-12  # metres: 1e-9 mm
-    assert qp.banded_force.sum() == pytest.approx(robot.strip_mass * G, rel=1e-9)
+    assert not isinstance(qp, NearFlatQP) and qp.method == "banded" and qp.solved
+    assert np.max(np.abs(qp.y)) < 1e-12  # metres: 1e-9 mm
+    assert qp.force.sum() == pytest.approx(robot.strip_mass * G, rel=1e-9)
     full = solve_qp(p.tab, False, False, h, banded=False)
-    assert np.array_equal(qp.y, full.y) and np.array_equal(qp.force, full.force)
+    assert full.method == "clarabel" and np.max(np.abs(full.y)) < 1e-12
 
 
 @pytest.mark.parametrize("config", ANY)
@@ -185,7 +184,7 @@ def test_a_failed_fine_banded_solve_is_clarabels_full_answer(monkeypatch):
     full = solve_qp(p.tab, False, False, h, banded=False)
     assert fast.method == "banded" and slow.method == "clarabel"
     assert np.array_equal(slow.y, full.y) and np.array_equal(slow.force, full.force)
-    assert np.max(np.abs(fast.banded_y - full.y)) < 1e-6 * full.y.max()
+    assert np.max(np.abs(fast.y - full.y)) < 1e-6 * full.y.max()
 
 
 def test_zero_gravity_stays_on_clarabel():
@@ -200,33 +199,72 @@ def _stress(preset, segments, volts, masses, clamp):
     return setup(robot, volts, None, masses, clamp, None, False)
 
 
-def test_a_weighted_touch_point_reads_clarabels_answer():
+def _clarabel_on_the_finer_meshes(monkeypatch):
+    """The solver's finer QPs solved by Clarabel's full settings instead of the banded
+    kernel (``banded=False``: the path before the kernel took them), an independent
+    solver of the same QP for the proposals."""
+    from piezocrawl import solver
+
+    def clarabel_qp(tab, cl, cr, h, **kw):
+        fine_mesh = (tab.x[-1] - tab.x[0]) / h > qp_module.LEAN_MAX_ELEMENTS
+        return qp_module.solve_qp(tab, cl, cr, h, banded=not fine_mesh, **kw)
+
+    monkeypatch.setattr(solver, "solve_qp", clarabel_qp)
+
+
+PAPER_64970 = ("paper", None, [356.2307397751493, 68.51471234507659, 0.0,
+               0.010526126132750141, 46.95244291030278],
+               [(0.060544558462157394, 0.005854143856217302), (0.25, 0.007441406877316541)])
+DATASHEET_97543 = ("datasheet", [3, 3, 0, 3], [0.0, -0.15464819611652356, 0.0,
+                   342.82730025820666], [(0.007505043575374654, 0.012814754113840312)])  # fmt: skip
+
+
+def test_a_weighted_touch_point_is_read_off_the_banded_answer():
     """Stress case #64970's QP at length / 200 proposes interior touch points, each
-    placed at two nodes' force-weighted mean (digits in which the two solvers differ):
-    the proposal is the one Clarabel's full settings' answer gives, exactly, and
-    Clarabel was asked (method 'clarabel'). #61005's proposes flats only: the banded
-    answer's proposal, with no Clarabel solve (method still 'banded')."""
+    placed at two nodes' force-weighted mean, digits in which the two solvers differ
+    (their split of the redundant node and midpoint multipliers). The proposal reads
+    the banded answer alone (no Clarabel answer at hand: a plain QPResult), and
+    Clarabel's full settings' answer proposes the same contact kinds, each feature
+    within one element of the banded one's."""
     from piezocrawl._proposal import topology_from_qp
 
-    pointed = _stress("paper", None, [356.2307397751493, 68.51471234507659, 0.0,
-                      0.010526126132750141, 46.95244291030278],
-                      [(0.060544558462157394, 0.005854143856217302),
-                       (0.25, 0.007441406877316541)], None)  # fmt: skip
-    flats = _stress("paper", [1, 0, 2, 3, 4, 1], [0.0, 0.1147814136038435,
-                    15.220994570182024, 0.0, 0.03547856764734367, 0.0],
-                    [(0.29503706892804876, 0.006939043735402277),
-                     (0.2001736459277063, 0.006145302840702065),
-                     (-0.07520538852677502, 0.0017831589865044096)], None)  # fmt: skip
-    for p, asked in ((pointed, True), (flats, False)):
-        h = p.tol.length / 200
-        qp = solve_qp(p.tab, False, False, h)
-        assert isinstance(qp, NearFlatQP) and qp.method == "banded"
-        got = topology_from_qp(p.tab, qp, False, False, p.tol)
-        assert (qp.method == "clarabel") == asked
-        if asked:
-            full = solve_qp(p.tab, False, False, h, banded=False)
-            assert got == topology_from_qp(p.tab, full, False, False, p.tol)
-        assert all(f.kind != "point" for f in got) != asked
+    p = _stress(*PAPER_64970, None)
+    h = p.tol.length / 200
+    qp = solve_qp(p.tab, False, False, h)
+    assert not isinstance(qp, NearFlatQP) and qp.method == "banded"
+    got = topology_from_qp(p.tab, qp, False, False, p.tol)
+    full = solve_qp(p.tab, False, False, h, banded=False)
+    other = topology_from_qp(p.tab, full, False, False, p.tol)
+    assert any(f.kind == "point" for f in got)
+    assert [f.kind for f in got] == [f.kind for f in other]
+    assert max(max(abs(f.a - g.a), abs(f.b - g.b)) for f, g in zip(got, other, strict=True)) <= h
+
+
+@pytest.mark.parametrize("case", [PAPER_64970, DATASHEET_97543], ids=["64970", "97543"])
+def test_the_banded_proposals_certify_what_clarabels_certify(case, monkeypatch):
+    """Stress cases #64970 and #97543 search the finer QPs' proposals (a weighted
+    touch point each). Read off the banded answer they certify the same equilibrium
+    as the solver certifies from Clarabel's full settings' answers on every finer mesh
+    (:func:`_clarabel_on_the_finer_meshes`, an independent QP solver): the heights on
+    2001 points within 1e-12 m, the same contact kinds, the total ground force to 1e-14
+    of the weight and each contact's within 1e-11 of it (#64970's two touch points near
+    a junction split their load within 6.7e-13 of its 0.31 N differently, equal and
+    opposite: measured)."""
+    from piezocrawl import solve
+
+    preset, segments, volts, masses = case
+    robot = load_robot(preset) if segments is None else load_robot(preset).with_segments(segments)
+    eq = solve(robot, volts, masses=masses)
+    _clarabel_on_the_finer_meshes(monkeypatch)
+    other = solve(robot, volts, masses=masses)
+    assert eq.success and other.success and eq.limit is None and other.limit is None
+    x = np.linspace(*eq.x_range, 2001)
+    assert np.max(np.abs(eq.height(x) - other.height(x))) <= 1e-12
+    assert [c.kind for c in eq.contacts] == [c.kind for c in other.contacts]
+    weight_n = G * (robot.strip_mass + sum(m for _, m in masses))
+    forces = np.array([c.force for c in eq.contacts]) - [c.force for c in other.contacts]
+    assert abs(forces.sum()) <= 1e-14 * weight_n
+    assert np.max(np.abs(forces)) <= 1e-11 * weight_n
 
 
 def test_the_switch_off_keeps_the_finer_qps_on_clarabel(monkeypatch):
@@ -237,43 +275,3 @@ def test_the_switch_off_keeps_the_finer_qps_on_clarabel(monkeypatch):
     qp, full = solve_qp(p.tab, False, False, h), solve_qp(p.tab, False, False, h, banded=False)
     assert qp.method == "clarabel" and np.array_equal(qp.y, full.y)
     assert solve_qp(p.tab, False, False, 4 * h).method == "banded"
-
-
-def _former_fine_clarabel(st, ip):
-    """The finer QPs' kept Clarabel answer before FINE_CLARABEL_MAX_ITER: the full
-    settings to Clarabel's tight limit, a failure retried lean."""
-    return qp_module._clarabel_result(st, ip.c, ip.load, False, True)
-
-
-def test_a_finer_clarabel_past_its_cap_leaves_the_banded_answer(monkeypatch):
-    """Stress case #97543: the QP at length / 200 proposes a touch point placed by the
-    forces' weights, so the proposal asks for Clarabel's answer, and Clarabel's full
-    settings do not solve it (uncapped, ``banded=False``: 400 iterations, AlmostSolved),
-    so past FINE_CLARABEL_MAX_ITER the kept answer is the banded one, bit for bit, which
-    the proposal reads. The whole solve certifies the same equilibrium as the former
-    path (Clarabel's answer read uncapped, :func:`_former_fine_clarabel`): the heights
-    on 2001 points within 1e-12 m, and the same contact kinds."""
-    from piezocrawl import solve
-    from piezocrawl._proposal import topology_from_qp
-
-    robot = load_robot("datasheet").with_segments([3, 3, 0, 3])
-    volts = [0.0, -0.15464819611652356, 0.0, 342.82730025820666]
-    masses = [(0.007505043575374654, 0.012814754113840312)]
-    p = setup(robot, volts, None, masses, None, None, False)
-    h = p.tol.length / 200
-    qp = solve_qp(p.tab, False, False, h)
-    assert isinstance(qp, NearFlatQP) and qp.method == "banded"
-    uncapped = solve_qp(p.tab, False, False, h, banded=False)
-    assert uncapped.method == "clarabel" and not uncapped.solved
-    got = topology_from_qp(p.tab, qp, False, False, p.tol)
-    assert any(f.kind == "point" for f in got)  # a weighted point: Clarabel was asked
-    assert qp.method == "banded" and qp.clarabel.method == "banded"
-    assert np.array_equal(qp.y, qp.banded_y) and np.array_equal(qp.force, qp.banded_force)
-
-    eq = solve(robot, volts, masses=masses)
-    monkeypatch.setattr(qp_module, "_fine_clarabel", _former_fine_clarabel)
-    former = solve(robot, volts, masses=masses)
-    assert eq.success and former.success
-    x = np.linspace(*eq.x_range, 2001)
-    assert np.max(np.abs(eq.height(x) - former.height(x))) <= 1e-12
-    assert [c.kind for c in eq.contacts] == [c.kind for c in former.contacts]

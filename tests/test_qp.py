@@ -434,11 +434,12 @@ def test_a_failed_qp_still_proposes(paper, monkeypatch):
 
 
 def test_the_fallback_meshes_keep_the_full_settings():
-    """The solver's fallback QPs (length / 200 and / 800) meet the hard cases: there the
-    QP keeps Clarabel's full settings, the reference's, bit for bit, whenever they
-    solve. On a sub-volt set with end masses (0.021 V on #3 alone: the strip lies flat
-    but for picometre bumps at the #3 junctions), whose exact solution only the
-    length / 800 proposal of the full settings reaches, the solve certifies."""
+    """The solver's fallback QPs (length / 200 and / 800) meet the hard cases. On a
+    sub-volt set with end masses (0.021 V on #3 alone: the strip lies flat but for
+    picometre bumps at the #3 junctions) the banded kernel's answer there is the
+    reference's (Clarabel's full settings, an independent solver) to 1e-13 m, the same
+    weight carried to 1e-9, and the solve certifies (its exact solution was once
+    reached only from the length / 800 proposal of the full settings)."""
     robot = load_robot("datasheet")
     volts = [0.0, 0.0, 0.021256953101191866, 0.0, 0.0]
     masses = [(-0.25, 0.00852209541106588), (0.25, 0.002041795273391776)]
@@ -450,7 +451,9 @@ def test_the_fallback_meshes_keep_the_full_settings():
         res = solve_qp(p.tab, False, False, h)
         ref = solve_qp(p.tab, False, False, h, reference=True)
         assert ref.solved or ref.inaccurate
-        assert np.array_equal(res.y, ref.y) and np.array_equal(res.force, ref.force)
+        assert res.method == "banded" and res.solved
+        assert np.max(np.abs(res.y - ref.y)) <= 1e-13
+        assert res.force.sum() == pytest.approx(ref.force.sum(), rel=1e-9)
     assert solve(robot, volts, masses=masses).success
 
 

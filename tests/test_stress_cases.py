@@ -182,14 +182,16 @@ def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch)
     """With Newton's stall test (``_beam.STALL_WINDOW``) every start of #88317 ends in
     repair cycles (44 topologies); the solver's second search without it
     (``_beam.without_stall``), its finest QP start first (``solver.SECOND_FINEST_FIRST``,
-    2026-12-24), certifies in 4 the layout the search found before the stall test
-    existed (then in 58 from the coarse QP): two flats on the clamps, two touch points,
-    a flat under the payload. Independently, the QP on L/800 elements agrees with the
-    exact heights to 4.0e-8 m and on L/1600 to 3.0e-8 (measured: converging on the exact
-    shape, 1.1e-7 on L/200); 1e-7 is allowed on L/800, 1.7e-3 of the lift of 58 um.
-    Counted by hand from the calls: two searches, the second from the finest QP, each
-    QP proposed once (``solver._remembered``), the counters their sums. With the second
-    search made to keep the stall test, the solve fails."""
+    2026-12-24), certifies the layout the search found before the stall test existed:
+    two flats on the clamps, two touch points, a flat under the payload (in 4 from the
+    finest QP while its proposal read Clarabel's answer; read off the banded answer
+    alone, 2026-12-25, in 84: the finest QP, the QP at h / 4, the finest resumed and the
+    rest start fail, the coarse QP certifies). Independently, the QP on L/800 elements
+    agrees with the exact heights to 4.0e-8 m and on L/1600 to 3.0e-8 (measured:
+    converging on the exact shape, 1.1e-7 on L/200); 1e-7 is allowed on L/800, 1.7e-3
+    of the lift of 58 um. Counted by hand from the calls: two searches, the second
+    from the finest QP, each QP proposed once (``solver._remembered``), the counters
+    their sums. With the second search made to keep the stall test, the solve fails."""
     import collections
     import contextlib
 
@@ -222,7 +224,6 @@ def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch)
     assert order2[0] == ("qp", finest) and sorted(order2) == sorted(order1)
     assert eq.topologies_tried == first.topologies_tried + second.topologies_tried
     assert eq.iterations == first.iterations + second.iterations
-    assert second.topologies_tried < first.topologies_tried
     assert sorted(qps.values()) == [1, 1, 1]  # three QP starts, each solved once
     monkeypatch.setattr(solver_module, "_search_starts", search_starts)
     pr = setup(robot, volts, None, masses, "both", None, False)

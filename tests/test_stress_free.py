@@ -45,6 +45,7 @@ import pytest
 from piezocrawl import load_robot, solve
 from piezocrawl._problem import setup
 from piezocrawl._qp import solve_qp
+from test_obstacle_fine import _clarabel_on_the_finer_meshes
 
 # (preset, segments, voltages, masses): bench/stress_solve.py --only INDEX, seed 0
 CASES = {
@@ -212,18 +213,22 @@ FIRST_LEG = {
     64970: ("paper", None, [356.2307397751493, 68.51471234507659, 0.0, 0.010526126132750141,
                             46.95244291030278],
             [(0.060544558462157394, 0.005854143856217302),
-             (0.25, 0.007441406877316541)], 18),
+             (0.25, 0.007441406877316541)], 23),
 }  # fmt: skip
 
 
 @pytest.mark.parametrize("index", sorted(FIRST_LEG))
 def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, monkeypatch):
     """:data:`piezocrawl._search.FIRST_ROUNDS` (2026-12-24): the coarse QP start
-    spends its first 16 topologies, then the QP at h / 4 certifies: #36748 16 + 6 = 22,
-    #64970 16 + 2 = 18 topologies (83 and 45 with the coarse QP's whole 40 first). The
-    fine QP confirms each, and so does the search without a first leg
-    (FIRST_ROUNDS = MAX_ROUNDS) and without Newton's stall test (the path of order27),
-    reached another way: the same contacts, heights within 1e-12 m on 2001 points. (The
+    spends its first 16 topologies, then the QP at h / 4 certifies: #36748 16 + 6 = 22
+    topologies (83 with the coarse QP's whole 40 first); #64970's h / 4 leg, read off
+    the banded answer alone (2026-12-25), fails in 5 and the coarse search resumed
+    certifies in 2: 16 + 5 + 2 = 23 (45 with the whole 40 first; 18 while the h / 4
+    proposal read Clarabel's answer). The fine QP confirms each, and so does the path
+    of order27, reached another way: the search without a first leg (FIRST_ROUNDS =
+    MAX_ROUNDS), without Newton's stall test, and with the finer QPs Clarabel's full
+    settings (their solver then; read off the banded answer that path certifies
+    #64970 from no start): the same contacts, heights within 1e-12 m on 2001 points. (The
     stall test alone also shortens #64970's coarse search: 18 without the first leg.)"""
     from piezocrawl import _beam, _search
 
@@ -234,6 +239,7 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= topologies  # the path, as above
     monkeypatch.setattr(_search, "FIRST_ROUNDS", _search.MAX_ROUNDS)
+    _clarabel_on_the_finer_meshes(monkeypatch)
     with _beam.without_stall():
         whole = solve(robot, volts, masses=masses)
     assert whole.success and whole.topologies_tried > 40  # the coarse QP's 40 first

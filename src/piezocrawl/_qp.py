@@ -26,11 +26,10 @@ Clarabel paths' and the kernel's check (the same bits).
 
 The finer meshes go to the kernel too (:data:`FINE_BANDED`, 2026-12-24: 0.3 and 1.6
 ms a call against Clarabel's 5 and 43 ms at length / 200 and / 800, bench/bench_qp.py
---fine), :meth:`QPStructure.solve_fine`, Clarabel's answer kept at hand for the
-proposals that read its last digits (:data:`FINE_KEEP_CLARABEL`). That answer is
-Clarabel's within :data:`FINE_CLARABEL_MAX_ITER` (200) iterations, the banded answer
-where Clarabel has not solved the QP by then (2026-12-24, issue #10: stress #97543's 400
-iterations to AlmostSolved at length / 200, 83 ms, now 200, 42 ms).
+--fine), :meth:`QPStructure.solve_fine`. Their proposals read the banded answer alone
+(2026-12-25, issue #10): Clarabel's answer, kept at hand until then for the touch
+points placed by the forces' weights, was 25-53 ms of every solve over 50 ms in the
+10^5 stress run, and no search needs it any more (:data:`FINE_BANDED`).
 
 Why this module is long: the three ways one QP is solved (the banded kernel,
 Clarabel lean on a kept solver, Clarabel with full settings) share one cached
@@ -89,33 +88,18 @@ past it Clarabel solves the QP."""
 FINE_BANDED = True
 """Whether the finer meshes (more than :data:`LEAN_MAX_ELEMENTS` elements) at gravity go
 to the banded kernel too (:meth:`QPStructure.solve_fine`), Clarabel's full settings its
-fallback; measured 2026-12-24 (docs/speed.md): 0.3-2 ms a call against Clarabel's
-5-60 ms. Where Clarabel solves them (not AlmostSolved) the proposals' contact kinds and
-flats agree in all but 5 of 250 (bench_qp --fine --n 300), but a touch point's
-force-weighted position follows each solver's own split of the redundant node and
-midpoint multipliers, and the hardest searches follow those digits: read off the
-banded answer alone, of the 100,000 run's 429 solves with 10 topologies or more, 4
-took another path and #64970, #88317 no longer certified. Hence
-:data:`FINE_KEEP_CLARABEL`."""
-FINE_KEEP_CLARABEL = True
-"""With :data:`FINE_BANDED`: every finer banded answer is a :class:`NearFlatQP`, so that
-a proposal with a touch point placed by the forces' weights reads Clarabel's answer (the
-same proposal as before, bit for bit) and only one without any (flats, tips, clamps,
-points at nodes) is the kernel's alone. Those 429 solves: every path unchanged, their
-CPU time 0.96 x (4758 -> 4566 ms, two rounds beside main); Clarabel still solves most of
-the hard cases' finer QPs."""
-FINE_CLARABEL_MAX_ITER = 200
-"""Clarabel's iteration limit on the finer QPs whose banded answer converged (the answer
-:data:`FINE_KEEP_CLARABEL` keeps at hand, :func:`_fine_clarabel`): where Clarabel's full
-settings have not solved the QP by then, the proposal reads the banded answer. Clarabel
-solves these in 16-30 iterations (median 23), a tail up to 200 (stress #64970 at length
-/ 200, its residual falling all the way); others stop AlmostSolved by themselves (27-77)
-or creep to 400 with a residual that no longer falls (#97543 at length / 200: 83 ms, at
-the cap 42 ms, measured alternately at load 5). A cap of 40 was faster (#60826's 64
-iterations at length / 800, 38 ms, cut too), but the banded answer in place of #64970's
-solved one leaves that case without a certificate when searched without the first leg
-and the stall test (tests/test_stress_free.py), so every solved answer seen is kept
-(docs/speed.md)."""
+fallback where the kernel reports a failure. Measured 2026-12-24 (docs/speed.md): 0.3-2
+ms a call against Clarabel's 5-60 ms. Where Clarabel solves them (not AlmostSolved) the
+proposals' contact kinds and flats agree in all but 5 of 250 (bench_qp --fine --n 300);
+a touch point's force-weighted position follows each solver's own split of the
+redundant node and midpoint multipliers, and so does the path of the hardest searches.
+So from 2026-12-24 to 2026-12-25 such a proposal read Clarabel's full settings' answer,
+kept at hand (at most 200 iterations): 25-53 ms of each of the 8 solves over 50 ms in
+the 10^5 stress run. No search needs it any more (the second search without the stall
+test, its remembered proposals, CLOSE at a free end): read off the banded answer alone,
+the 122 hard stress cases all certify, in 1429 ms against 2554 (docs/speed.md). A
+converged finer banded answer is a plain :class:`QPResult`, near flat or not;
+:class:`NearFlatQP` is the first mesh's."""
 FINE_BANDED_TOLERANCE = 1e-9
 """The banded kernel's bound on the finer meshes' feasibility residual, and on their
 stationarity residual beside :data:`FINE_BANDED_ROUNDING`'s floor (scaled units)."""
@@ -184,12 +168,10 @@ class NearFlatQP:
     bench_solve.py's sets (seeds 0 and 1); :func:`piezocrawl._proposal.topology_from_qp`
     reads the banded answer and asks for Clarabel's only where a point needs the
     weights. A caller that reads :attr:`y` or :attr:`force` (the foundation's start)
-    gets Clarabel's answer, as before (on a finer mesh, the banded one where Clarabel
-    ran to its cap unsolved). ``status`` is the banded kernel's ('Solved'),
+    gets Clarabel's answer, as before. ``status`` is the banded kernel's ('Solved'),
     which is what the solver labels its start with before the proposal is read.
-    The finer meshes' banded answers are kept the same way (:data:`FINE_KEEP_CLARABEL`),
-    with Clarabel's full settings' answer at hand, or the banded answer again where
-    Clarabel runs to :data:`FINE_CLARABEL_MAX_ITER` unsolved (:attr:`method` says which).
+    The finer meshes' converged banded answers are plain :class:`QPResult` (no search
+    needs Clarabel's there: :data:`FINE_BANDED`).
     """
 
     status = QP_SOLVED
@@ -202,9 +184,7 @@ class NearFlatQP:
 
     @property
     def clarabel(self) -> QPResult:
-        """Clarabel's answer of the same QP, solved on first access, then kept: lean on
-        the first mesh; on the finer ones the full settings', or the banded answer where
-        those ran to :data:`FINE_CLARABEL_MAX_ITER` unsolved."""
+        """Clarabel's lean answer of the same QP, solved on first access, then kept."""
         if self._clarabel is None:
             self._clarabel = self._lean_qp()
         return self._clarabel
@@ -221,8 +201,7 @@ class NearFlatQP:
 
     @property
     def method(self) -> str:
-        """'banded' until Clarabel's answer was asked for, then that answer's: 'clarabel',
-        or 'banded' where a finer QP's Clarabel ran to :data:`FINE_CLARABEL_MAX_ITER`."""
+        """'banded' until Clarabel's answer was asked for, then that answer's."""
         return "banded" if self._clarabel is None else self._clarabel.method
 
 
@@ -268,9 +247,8 @@ def solve_qp(
     ones and any at zero gravity by Clarabel with the full settings
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), or, with
     :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
-    (:meth:`QPStructure.solve_fine`), a :class:`NearFlatQP` (if near flat, or with
-    :data:`FINE_KEEP_CLARABEL`) whose Clarabel answer is the full settings' within
-    :data:`FINE_CLARABEL_MAX_ITER` iterations (else the banded answer: :func:`_fine_clarabel`).
+    (:meth:`QPStructure.solve_fine`), its converged answer read alone (Clarabel's full
+    settings where it reports a failure).
     ``reference=True`` builds everything afresh and solves with the full settings:
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
@@ -287,10 +265,8 @@ def solve_qp(
         ip = st.solve_fine(tab) if fine else st.solve_coarse(tab)
         if ip.load == 0.0:
             return _lying_flat(st)
-        if ip.converged and ip.top >= NEAR_FLAT_HEIGHT and not (fine and FINE_KEEP_CLARABEL):
+        if ip.converged and (fine or ip.top >= NEAR_FLAT_HEIGHT):
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
-        if ip.converged and fine:  # Clarabel's answer kept at hand, on demand, capped
-            return NearFlatQP(st.nodes, ip.y, ip.force, functools.partial(_fine_clarabel, st, ip))
         if ip.converged:  # nearly flat: Clarabel's lean answer kept at hand, on demand
             lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, fine)
             return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
@@ -301,23 +277,6 @@ def solve_qp(
     if load == 0.0:
         return _lying_flat(st)
     return _clarabel_result(st, c, load, lean, fine and not reference)
-
-
-def _fine_clarabel(st: QPStructure, ip) -> QPResult:
-    """The kept answer of a finer QP the banded kernel solved (``ip``, a
-    :class:`piezocrawl._obstacle.CoarseResult`): Clarabel's full settings' within
-    :data:`FINE_CLARABEL_MAX_ITER` iterations, as the uncapped call gives it wherever
-    Clarabel stops sooner (the same iterates; a failure retried lean, as
-    :func:`_clarabel_result` does), and the banded answer where Clarabel runs to the cap
-    unsolved."""
-    obj = 1.0 / (ip.load * MM)
-    sol = st.solve_tight(obj, ip.c * MM * obj, FINE_CLARABEL_MAX_ITER)
-    u, z, status = _clarabel(sol, st.n_eq)
-    if status != QP_SOLVED and sol.iterations >= FINE_CLARABEL_MAX_ITER:
-        return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
-    if status not in (QP_SOLVED, *QP_INACCURATE):
-        u, z, status = _lean_clarabel(st, obj, ip.c)
-    return _answer(st, obj, u, z, status)
 
 
 def _clarabel_result(st: QPStructure, c: np.ndarray, load: float, lean: bool, retry: bool):
