@@ -639,3 +639,43 @@ def test_a_near_flat_strip_certifies_as_from_clarabels_proposal(paper, volts, ma
         [(c.kind, c.x_start, c.x_end, c.force) for c in before.contacts]
     x = now.grid(201)
     assert np.array_equal(now.height(x), before.height(x))
+
+
+def test_a_touch_point_on_a_junction_is_proposed_off_it():
+    """A QP answer loaded at one node, the junction between actuators 3 and 4 (x = 50
+    mm, where the flat moment jumps: 300 V against 0 V), its neighbours carrying noise:
+    the force-weighted mean is the junction itself, and the proposal moves it
+    JUNCTION_OFFSET of an element toward the heavier neighbour (by hand: x_j + 1e-6
+    (x_{k-1} - x_j) with the left one heavier, x_j + 1e-6 (x_{k+1} - x_j) with the
+    right), never onto the junction; a touch point two elements away is left where the
+    weights put it."""
+    from piezocrawl._beam import POINT
+    from piezocrawl._problem import setup
+    from piezocrawl._proposal import JUNCTION_OFFSET, topology_from_qp
+    from piezocrawl._qp import QPResult
+
+    p = setup(load_robot("paper"), [0.0, 0.0, 300.0, 0.0, 0.0], None, [], None, None, False)
+    xj = p.tab.x[3]
+    assert p.tab.moment_jumps[3] > p.tol.moment and abs(xj - 0.05) < 1e-12
+    nodes = mesh(p.tab, p.tol.length / 50)[0]
+    k = int(np.argmin(np.abs(nodes - xj)))
+    assert nodes[k] == xj and JUNCTION_OFFSET == 1e-6
+    y = np.full(nodes.size, 1e-3)
+    y[k] = 0.0
+    for heavier, expected in ((k - 1, xj + 1e-6 * (nodes[k - 1] - xj)),
+                              (k + 1, xj + 1e-6 * (nodes[k + 1] - xj))):  # fmt: skip
+        force = np.zeros(nodes.size)
+        force[k], force[heavier] = 1e-2, 2e-13
+        features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False,
+                                    p.tol)  # fmt: skip
+        (point,) = [f for f in features if f.kind == POINT]
+        assert point.a == point.b == pytest.approx(expected, abs=1e-15)
+        assert point.a != xj
+    # two elements to the left: the weighted mean of the node and its right neighbour
+    force = np.zeros(nodes.size)
+    force[k - 3], force[k - 2] = 3e-3, 1e-3
+    y = np.full(nodes.size, 1e-3)
+    y[k - 3] = y[k - 2] = 0.0
+    features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False, p.tol)
+    (point,) = [f for f in features if f.kind == POINT]
+    assert point.a == pytest.approx(0.75 * nodes[k - 3] + 0.25 * nodes[k - 2], abs=1e-15)

@@ -178,25 +178,28 @@ CLAMPED_BOTH_88317 = (
 """Stress #88317 at seed 0: the paper robot clamped both ends, 18.8 g at 128 mm."""
 
 
-def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch):
-    """With Newton's stall test (``_beam.STALL_WINDOW``) every start of #88317 ends in
-    repair cycles (44 topologies); the solver's second search without it
-    (``_beam.without_stall``), its finest QP start first (``solver.SECOND_FINEST_FIRST``,
-    2026-12-24), certifies the layout the search found before the stall test existed:
-    two flats on the clamps, two touch points, a flat under the payload (in 4 from the
-    finest QP while its proposal read Clarabel's answer; read off the banded answer
-    alone, 2026-12-25, in 84: the finest QP, the QP at h / 4, the finest resumed and the
-    rest start fail, the coarse QP certifies). Independently, the QP on L/800 elements
-    agrees with the exact heights to 4.0e-8 m and on L/1600 to 3.0e-8 (measured:
-    converging on the exact shape, 1.1e-7 on L/200); 1e-7 is allowed on L/800, 1.7e-3
-    of the lift of 58 um. Counted by hand from the calls: two searches, the second
+def test_clamped_both_88317_certifies_from_a_touch_point_off_the_junction(monkeypatch):
+    """#88317's finest QP proposes a touch point on the junction at x = 50 mm (a loaded
+    node whose neighbours' forces are noise). Moved off it (``_proposal._off_junctions``,
+    2026-12-25) the first search certifies from that start (37 topologies): two flats
+    on the clamps, two touch points, a flat under the payload, the touch point near the
+    junction 0.12 mm left of it, the side the proposal moved it to. Independently, the
+    QP on L/800 elements agrees with the exact heights to 4.0e-8 m and on L/1600 to
+    3.0e-8 (measured: converging on the exact shape, 1.1e-7 on L/200); 1e-7 is allowed
+    on L/800, 1.7e-3 of the lift of 58 um.
+
+    Left on the junction (``JUNCTION_OFFSET = 0``), every start ends in repair cycles
+    with Newton's stall test (``_beam.STALL_WINDOW``, 44 topologies), and the solver's
+    second search without it (``_beam.without_stall``), its finest QP start first
+    (``solver.SECOND_FINEST_FIRST``), certifies the same equilibrium (heights within
+    1e-12 m on 2001 points). Counted by hand from the calls: two searches, the second
     from the finest QP, each QP proposed once (``solver._remembered``), the counters
     their sums. With the second search made to keep the stall test, the solve fails."""
     import collections
     import contextlib
 
     import piezocrawl.solver as solver_module
-    from piezocrawl import NoEquilibriumError
+    from piezocrawl import NoEquilibriumError, _proposal
 
     volts, masses = CLAMPED_BOTH_88317
     robot = load_robot("paper")
@@ -218,17 +221,26 @@ def test_clamped_both_88317_needs_the_search_without_the_stall_test(monkeypatch)
     assert eq.success and eq.certificate.min_height_m >= -1e-12
     assert [c.kind for c in eq.contacts] == ["flat", "point", "point", "flat", "flat"]
     assert eq.contacts[0].x_start == -0.25 and eq.contacts[-1].x_end == 0.25
+    assert 0.0498 < eq.contacts[2].x_start < 0.05
+    assert len(searches) == 1 and eq.topologies_tried <= 40
+    pr = setup(robot, volts, None, masses, "both", None, False)
+    qp = qp_of(pr.tab, True, True, pr.tol.length / 800)
+    assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 1e-7
+
+    monkeypatch.setattr(_proposal, "JUNCTION_OFFSET", 0.0)
+    searches.clear()
+    qps.clear()
+    on = solve(robot, volts, masses=masses, clamp="both")
     (order1, first), (order2, second) = searches
     assert not first.success and second.success
     finest = min(h for kind, h in order1 if kind == "qp")
     assert order2[0] == ("qp", finest) and sorted(order2) == sorted(order1)
-    assert eq.topologies_tried == first.topologies_tried + second.topologies_tried
-    assert eq.iterations == first.iterations + second.iterations
+    assert on.topologies_tried == first.topologies_tried + second.topologies_tried
+    assert on.iterations == first.iterations + second.iterations
     assert sorted(qps.values()) == [1, 1, 1]  # three QP starts, each solved once
+    x = eq.grid(2001)
+    assert np.max(np.abs(on.height(x) - eq.height(x))) <= 1e-12
     monkeypatch.setattr(solver_module, "_search_starts", search_starts)
-    pr = setup(robot, volts, None, masses, "both", None, False)
-    qp = qp_of(pr.tab, True, True, pr.tol.length / 800)
-    assert np.max(np.abs(eq.height(qp.nodes) - qp.y)) <= 1e-7
     monkeypatch.setattr(solver_module, "without_stall", contextlib.nullcontext)
     with pytest.raises(NoEquilibriumError):
         solve(robot, volts, masses=masses, clamp="both")

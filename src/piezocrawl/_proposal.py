@@ -60,7 +60,8 @@ def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tole
         if not cut and tab.g > 0:  # (without gravity a bump's reach is unbounded)
             features += _swallowed(nodes, i, j, junction_x)
         for a, b in cut:
-            features += _run_features(tab, nodes, force, a, b, clamp_left, clamp_right, tol)
+            run = _run_features(tab, nodes, force, a, b, clamp_left, clamp_right, tol)
+            features += _off_junctions(run, nodes, force, junction_x, tol) if junction_x else run
             weighted = weighted or (0 < a and b < last and b - a < 2)  # its last branch
     # a clamp holds its end whatever the QP's contact runs say (a run cut at a
     # junction next to the end would otherwise drop it)
@@ -69,6 +70,43 @@ def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tole
     if clamp_right and not any(g.kind == CLAMPED and g.a == tab.x1 for g in features):
         features.append(Feature(CLAMPED, tab.x1, tab.x1))
     return features, weighted
+
+
+ON_JUNCTION = 1e-12
+"""Relative to the strip's length: a proposed touch point this close to a junction where
+the flat moment jumps is on it (:func:`_off_junctions`)."""
+JUNCTION_OFFSET = 1e-6
+"""The fraction of an element by which :func:`_off_junctions` moves a touch point off a
+junction."""
+
+
+def _off_junctions(run: list[Feature], nodes: list[float], force: list[float], junction_x,
+                   tol: Tolerances) -> list[Feature]:
+    """The features of one contact run, each touch point that lies on a junction where
+    the flat moment jumps moved :data:`JUNCTION_OFFSET` of an element off it, toward the
+    neighbour node that carries more of the QP's force (2026-12-25, issue #10).
+
+    Such a point is a single loaded node at the junction whose neighbours' forces are
+    noise: their weighted mean rounds onto the junction. The exact touch point beside a
+    junction is never on it (kappa0 jumps there, and the ground's bump around it lifts
+    the strip), and a Newton started on it sits on the residual's kink, its Jacobian
+    one-sided by the start's last bit: stress #88317's finest QP proposals, one on the
+    junction (the banded answer's) and one a rounding unit right of it (Clarabel's),
+    certified in 16 + 5 + 24 + 9 + 30 topologies and in 4; moved off it, in 37 (the 122
+    hard cases: every one certifies, 1527 against 1718 ms beside each other). The
+    heavier neighbour is the side the QP's load leans to (#88317: the exact point
+    0.12 mm left of the junction, the left neighbour 4.0e-11 N against 2.6e-11)."""
+    out = []
+    last = len(nodes) - 1
+    for f in run:
+        if f.kind == POINT and any(abs(f.a - xj) <= ON_JUNCTION * tol.length for xj in junction_x):
+            k = _nearest(nodes, f.a)
+            if 0 < k < last:
+                side = k - 1 if force[k - 1] >= force[k + 1] else k + 1
+                x = f.a + JUNCTION_OFFSET * (nodes[side] - f.a)
+                f = Feature(POINT, x, x)
+        out.append(f)
+    return out
 
 
 def _swallowed(nodes: list[float], i: int, j: int, junction_x) -> list[Feature]:
