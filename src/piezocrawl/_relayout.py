@@ -42,7 +42,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ._beam import NEWTON_MAX_ITER, Feature
+from ._beam import FLAT, NEWTON_MAX_ITER, POINT, Feature
 from ._lean import (
     LONE_NEWTON_ITERATIONS,
     NEWTON,
@@ -54,9 +54,10 @@ from ._lean import (
 )
 from ._problem import Problem
 from ._search import first_round, warm_round
+from ._topology import ViolationKind, junction_between, normalize
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
 
-__all__ = ["WarmSpent", "lean_round", "relayout"]
+__all__ = ["WarmSpent", "end_flat", "lean_round", "relayout"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,8 +105,49 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
         return _second_round(problem, first.second, first.iterations, before)
     if misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
-        return WarmSpent(2 + before, first.iterations + misfit[1])
+        nit = first.iterations + misfit[1]
+        layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
+        if QP_AFTER_FAILURE and first.check is not None:
+            layout = end_flat(problem, first.features, first.check.violations)
+        if layout is None:
+            return WarmSpent(2 + before, nit)
+        misfit = []
+        eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit)
+        if eq is not None:
+            return eq
+        return WarmSpent(3 + before, nit + (misfit[1] if misfit else 0))
     return None  # the balance failed: the search goes on to the next warm start
+
+
+def end_flat(problem: Problem, features: list[Feature], violations) -> list[Feature] | None:
+    """The first round's ``features`` with the feature next to a free end where the
+    strip dipped below the ground (a BELOW violation at the end itself) made a flat
+    reaching that end: a touch point at ``a`` the flat from the end to ``a``, a flat
+    extended to the end (normalised); None where no violation is at an end, the
+    end's neighbour is a tip or a clamp, or the check would refuse that flat (the end
+    piece's -EI kappa0 over ``tol.moment``: FLAT_END; a junction inside it).
+    (:func:`relayout`'s third warm round, 2026-12-25: the search's own repair there adds
+    a tip at the end, which certifies where the last contact is far from the end;
+    where it is close, the overhang lies down: bench/warm_start.py --n 600's near
+    starts, 15 of the 17 whose tip round failed, the cold solve's layout.)"""
+    tab = problem.tab
+    x0, x1 = tab.x0, tab.x1
+    out = list(features)
+    for v in violations:
+        if v.kind != ViolationKind.BELOW or v.x not in (x0, x1) or not out:
+            continue
+        left = v.x == x0
+        i = 0 if left else len(out) - 1
+        f = out[i]
+        if f.kind not in (POINT, FLAT):
+            return None
+        flat = Feature(FLAT, x0, f.b) if left else Feature(FLAT, f.a, x1)
+        m_end, m_tol = tab.flat_moments[0 if left else -1], problem.tol.moment
+        if abs(m_end) > m_tol or junction_between(tab, flat.a, flat.b, m_tol):
+            return None  # FLAT_END or JUNCTION: the check would refuse that flat
+        out[i] = flat
+        return normalize(tab, out, problem.tol.merge_gap)
+    return None
 
 
 QP_AFTER_FAILURE = True
