@@ -1,4 +1,5 @@
-"""The warm rounds' end flat (``_relayout.end_flat``, issue #10, 2026-12-25): where a
+"""The warm rounds' end flat (``_relayout.end_flat``) and the QP start's re-seated round
+(``_relayout.cold_round``), issue #10, 2026-12-25. The end flat: where a
 near start's first round dips below the ground at a free end and the search's repair
 (a tip added at that end) fails too, a third warm round tries the end's neighbour as a
 flat reaching the end, instead of going to the QP's start.
@@ -13,13 +14,13 @@ from __future__ import annotations
 
 import pytest
 
-from piezocrawl import _relayout, load_robot, solve
+from piezocrawl import _relayout, _search, load_robot, solve
 from piezocrawl import solver as solver_module
 from piezocrawl._beam import FLAT, POINT, TIP, Feature
 from piezocrawl._problem import StartKind, loads
 from piezocrawl._topology import Violation, ViolationKind
 from piezocrawl._voltages import converted
-from test_warm import assert_same_equilibrium
+from test_warm import assert_same_equilibrium, assert_same_result
 
 # bench/warm_start.py --n 600's sets 50 and 152 (voltages rounded to 0.1 V): each near
 # start (every voltage 1 % of its span above) is three / two touch points, the last
@@ -81,3 +82,40 @@ def test_end_flat_layout_by_hand():
     assert _relayout.end_flat(problem, pts, [Violation(ViolationKind.PULL, x0, -1e-3)]) is None
     tipped = [Feature(TIP, x0, x0), *pts[1:]]
     assert _relayout.end_flat(problem, tipped, below_left) is None
+
+
+# bench/warm_start.py --n 600's sets 105 and 381 (rounded to 0.1 V): the near start's
+# Newton fails (the warm rounds spent), and so does Newton on the QP's start, whose
+# flats end at junction nodes; the search then re-seats the bumps and solves that
+COLD_SETS = {
+    "set 105": ([78.3, 0.0, 0.0, -5.1, 0.0], [82.5, 4.2, 20.0, -0.9, 4.2]),
+    "set 381": ([-1.7, 0.0, 161.2, 0.0, 295.9], [2.5, 4.2, 181.2, 4.2, 300.1]),
+}
+
+
+@pytest.mark.parametrize("name", list(COLD_SETS))
+def test_the_qp_start_s_reseated_round_is_the_search_s(name, monkeypatch):
+    """``_relayout.cold_round`` solves the re-seated QP start on the lean path: the same
+    result, bit for bit and counters included, as the Python search's own round on it
+    (the lean round of the QP's start alone, then ``search_each``: the path before
+    2026-12-25), and the Python search runs no round at all."""
+    robot = load_robot("paper")
+    volts, near_volts = COLD_SETS[name]
+    near = solve(robot, near_volts)
+    rounds = []
+    real = _search._solve_topology
+
+    def counted(*args):
+        rounds.append(1)
+        return real(*args)
+
+    monkeypatch.setattr(_search, "_solve_topology", counted)
+    lean = solve(robot, volts, initial=near)
+    assert lean.success and rounds == []
+    monkeypatch.setattr(solver_module, "cold_round",  # the lean round alone, as before
+                        lambda lean_, problem, *args: _relayout.lean_round(lean_, *args))
+    searched = solve(robot, volts, initial=near)
+    # one round of the search: Newton on the QP's start failed, then on its bumps re-seated
+    assert len(rounds) == 1
+    assert_same_result(searched, lean)
+    assert_same_equilibrium(solve(robot, volts), lean)

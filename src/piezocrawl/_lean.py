@@ -52,8 +52,11 @@ from ._beam import (
     NEWTON_GAP,
     NOT_FITTED,
     POINT,
+    ContactsCollide,
     Feature,
     NewtonFailure,
+    Stalled,
+    StepRejected,
     packed_topology,
 )
 from ._cache import ObjectCache
@@ -313,9 +316,12 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     rejected, a singular Jacobian, a step not finite, the residual stalled: the search's
     Newton stalls at the same iteration, whatever its budget), the
     :class:`~piezocrawl._beam.NewtonFailure` with that iterate (all the search reads of
-    it); :class:`Spent` where the lean budget ran out (12 or 24 iterations, below the
-    search's NEWTON_MAX_ITER: the search's round would go on); None where it cannot
-    tell (the residuals degenerate, clamps)."""
+    it; since 2026-12-25 the reference's subclass for contacts colliding, a step
+    rejected or stalled, which ``_search._solve_topology`` tells apart); :class:`Spent`
+    where the lean budget ran out (12 or 24 iterations, below the search's
+    NEWTON_MAX_ITER: the search's round would go on); None where it cannot tell (the
+    residuals degenerate, clamps).
+    """
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
@@ -327,7 +333,8 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
         if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE, STALLED):
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
-        return NewtonFailure("Newton stopped on the lean path", last)
+        kind = {COLLIDE: ContactsCollide, STEP_REJECTED: StepRejected, STALLED: Stalled}
+        return kind.get(status, NewtonFailure)("Newton stopped on the lean path", last)
     it, nb, n_forces, n_clamps = int(head[1]), int(head[2]), int(head[3]), int(head[4])
     if n_clamps:
         return None

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ._beam import FLAT, NEWTON_MAX_ITER, POINT, Feature
+from ._beam import FLAT, NEWTON_MAX_ITER, POINT, Feature, NewtonFailure
 from ._lean import (
     LONE_NEWTON_ITERATIONS,
     NEWTON,
@@ -52,12 +52,14 @@ from ._lean import (
     Spent,
     lean_result,
 )
+from ._limit import BUMP_HEIGHT_LIMIT
 from ._problem import Problem
-from ._search import first_round, warm_round
-from ._topology import ViolationKind, junction_between, normalize
+from ._repair import reseat_bumps
+from ._search import MERGING, RESEAT_FIRST, _lowest_bump, first_round, warm_round
+from ._topology import ViolationKind, junction_between, merge_closest, normalize
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
 
-__all__ = ["WarmSpent", "end_flat", "lean_round", "relayout"]
+__all__ = ["WarmSpent", "cold_round", "end_flat", "lean_round", "relayout"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -192,3 +194,37 @@ def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit
     eq.__dict__.update(topologies_tried=tried, iterations=nit + eq.iterations)
     return eq
 
+
+
+def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature], tried: int,
+               nit: int) -> Equilibrium | None:
+    """:func:`lean_round` of the QP's start after the warm rounds (``solver._layout_change``),
+    and where its Newton failed, the search's next step on that topology on the lean
+    path too (2026-12-25, issue #10): ``_search._solve_topology``, unless the failure is
+    two contacts running together that ``merge_closest`` merges (the search then
+    repairs), re-seats the proposal's bumps at their exact edges (``RESEAT_FIRST``,
+    where the lowest bump reaches ``BUMP_HEIGHT_LIMIT``) and solves that, one topology
+    in its counters (the failed Newton's iterations not counted). None where that does
+    not certify either: the search runs from the QP's start as before."""
+    misfit: list = []
+    eq = lean_result(lean, v_phys, True, features, max_iter=NEWTON_MAX_ITER,
+                     balance=BALANCE_TOLERANCE, misfit=misfit, keep_round=True, watch=False)
+    if isinstance(eq, Equilibrium):
+        eq.__dict__.update(topologies_tried=tried, iterations=nit + eq.iterations)
+        return eq
+    if len(misfit) < 4 or misfit[0] != NEWTON or not RESEAT_FIRST:
+        return None
+    failure, tab, tol = misfit[2], problem.tab, problem.tol
+    if isinstance(failure, Spent):  # the search's own budget ran out: NoConvergence
+        failure = None if failure.budget < NEWTON_MAX_ITER else NewtonFailure("budget", None)
+    if not isinstance(failure, NewtonFailure):
+        return None  # the lean call cannot tell: the search decides
+    last = failure.features or features
+    if isinstance(failure, MERGING) and merge_closest(tab, last, tol):
+        return None  # the search repairs a merge instead
+    if _lowest_bump(tab, tol) < BUMP_HEIGHT_LIMIT:
+        return None
+    seated = reseat_bumps(tab, features, tol, edges=True)
+    if seated is None:
+        return None
+    return lean_round(lean, v_phys, normalize(tab, seated, tol.merge_gap), tried, nit)

@@ -81,7 +81,7 @@ from ._problem import (
 )
 from ._proposal import topology_from_qp
 from ._qp import solve_qp
-from ._relayout import WarmSpent, lean_round, relayout
+from ._relayout import WarmSpent, cold_round, relayout
 from ._rest import centre_of_mass, rest_features, rest_position
 from ._search import (
     LIMIT_PATIENCE,
@@ -355,7 +355,7 @@ def _layout_change(lean: LeanLoads, problem: Problem, starts: list[Start], v_phy
     cold = [s for s in starts if s.kind != StartKind.WARM]
     proposed = _proposal(problem, cold[0])
     first = normalize(problem.tab, proposed[1], problem.tol.merge_gap)
-    found = lean_round(lean, v_phys, first, eq.tried + 1, eq.nit)
+    found = cold_round(lean, problem, v_phys, first, eq.tried + 1, eq.nit)
     if found is not None:
         return found
 
