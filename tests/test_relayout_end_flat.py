@@ -65,8 +65,9 @@ def test_end_flat_round_gives_the_cold_equilibrium(name, monkeypatch):
 
 def test_end_flat_layout_by_hand():
     """The layout itself: a BELOW violation at an end turns the end's neighbour into a
-    flat reaching it (a point at a: the flat [x0, a]; a flat [a, b]: [a, x1]); a BELOW
-    inside the strip, another kind of violation or a tip beside the end: None."""
+    flat reaching it (a point at a: the flat [x0, a]; a flat [a, b]: [a, x1]), and the
+    other end's too where its height is below the ground; a BELOW inside the strip,
+    another kind of violation or a tip beside the end: None."""
     robot = load_robot("paper")
     problem = loads(robot, (), None, None).problem(  # only its table and tolerances
         robot, *converted(robot, [0.0] * 5, None, False))
@@ -82,6 +83,12 @@ def test_end_flat_layout_by_hand():
     assert _relayout.end_flat(problem, pts, [Violation(ViolationKind.PULL, x0, -1e-3)]) is None
     tipped = [Feature(TIP, x0, x0), *pts[1:]]
     assert _relayout.end_flat(problem, tipped, below_left) is None
+    # the other end below the ground too (its height under -tol.below): both flats
+    deep, dry = -10.0 * problem.tol.below, 0.0
+    assert _relayout.end_flat(problem, pts, below_left, (deep, deep)) == [
+        Feature(FLAT, x0, -0.23), pts[1], Feature(FLAT, 0.2, x1)]
+    assert _relayout.end_flat(problem, pts, below_left, (deep, dry)) == [
+        Feature(FLAT, x0, -0.23), pts[1], pts[2]]
 
 
 # bench/warm_start.py --n 600's sets 105 and 381 (rounded to 0.1 V): the near start's

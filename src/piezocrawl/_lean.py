@@ -52,11 +52,8 @@ from ._beam import (
     NEWTON_GAP,
     NOT_FITTED,
     POINT,
-    ContactsCollide,
     Feature,
     NewtonFailure,
-    Stalled,
-    StepRejected,
     packed_topology,
 )
 from ._cache import ObjectCache
@@ -308,24 +305,21 @@ def _answer(lean: LeanLoads, call, res: np.ndarray, v_phys, features, slots, bal
 
 
 def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter: int):
-    """What ``_beam.solve_checked(tab, features, ...)`` answers for a start that did not
-    fit, read off the lean call's array ``res`` (the same doubles; Newton's iterates are
-    the same whatever its budget, up to the lean one, ``max_iter``): (features,
-    iterations, pieces, lowest point, forces, clamps) where Newton converged; where it
-    stopped on a failure whose last iterate it keeps (contacts colliding, a step
-    rejected, a singular Jacobian, a step not finite, the residual stalled: the search's
-    Newton stalls at the same iteration, whatever its budget), the
-    :class:`~piezocrawl._beam.NewtonFailure` with that iterate (all the search reads of
-    it; since 2026-12-25 the reference's subclass for contacts colliding, a step
-    rejected or stalled, which ``_search._solve_topology`` tells apart); :class:`Spent`
-    where the lean budget ran out (12 or 24 iterations, below the search's
-    NEWTON_MAX_ITER: the search's round would go on); None where it cannot tell (the
-    residuals degenerate, clamps).
-    """
+    """What ``_beam.solve_checked(tab, features, ...)`` answers for a start that did not fit,
+    read off the lean call's array ``res`` (the same doubles; Newton's iterates are the same
+    whatever its budget, up to the lean one, ``max_iter``): (features, iterations, pieces,
+    lowest point, forces, clamps) where Newton converged; where it stopped on a failure
+    whose last iterate it keeps (contacts colliding, a step rejected, a singular Jacobian, a
+    step not finite, the residual stalled: the search's Newton stalls at the same iteration,
+    whatever its budget), the :class:`~piezocrawl._beam.NewtonFailure` with that iterate
+    (all the search reads of it; the reference's subclass since 2026-12-25); :class:`Spent`
+    where the lean budget ran out (12 or 24, below the search's NEWTON_MAX_ITER: its round
+    would go on); None where it cannot tell (the residuals degenerate, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
     if status != 0:
+        from ._beam import ContactsCollide, Stalled, StepRejected
         from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STALLED, STEP_REJECTED
 
         if status == BUDGET:

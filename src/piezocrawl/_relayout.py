@@ -36,6 +36,14 @@ merged), 8 in the QP's first, one later (the Python search, resumed). (There wer
 ``_problem.extrapolate``.) Since 2026-12-24 (:data:`QP_AFTER_FAILURE`) a warm start whose
 first Newton failed goes to the QP's start at once, its second warm round skipped (4 of
 the cycle's 16: the same equilibria, fewer topologies tried).
+
+Since 2026-12-25 (issue #10): where the second round failed after the first dipped
+below the ground at a free end, a third warm round tries the end's neighbour as a flat
+reaching it (:func:`end_flat`; bench/warm_start.py --n 600's near starts: 17 of the 24
+whose warm rounds failed after a violated first round, 16 of them certified there, the
+cold solve's layout), and the QP's start whose lean Newton fails gets the search's
+next step on the lean path too, its bumps re-seated (:func:`cold_round`: 6 of the 11
+such QP rounds certified there, the search's result bit for bit).
 """
 
 from __future__ import annotations
@@ -52,10 +60,10 @@ from ._lean import (
     Spent,
     lean_result,
 )
-from ._limit import BUMP_HEIGHT_LIMIT
+from ._limit import BUMP_HEIGHT_LIMIT, bump_height
 from ._problem import Problem
 from ._repair import reseat_bumps
-from ._search import MERGING, RESEAT_FIRST, _lowest_bump, first_round, warm_round
+from ._search import MERGING, RESEAT_FIRST, first_round, warm_round
 from ._topology import ViolationKind, junction_between, merge_closest, normalize
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
 
@@ -110,7 +118,8 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
         nit = first.iterations + misfit[1]
         layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
         if QP_AFTER_FAILURE and first.check is not None:
-            layout = end_flat(problem, first.features, first.check.violations)
+            layout = end_flat(problem, first.features, first.check.violations,
+                              _end_heights(first.check))
         if layout is None:
             return WarmSpent(2 + before, nit)
         misfit = []
@@ -121,35 +130,57 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     return None  # the balance failed: the search goes on to the next warm start
 
 
-def end_flat(problem: Problem, features: list[Feature], violations) -> list[Feature] | None:
+def end_flat(problem: Problem, features: list[Feature], violations,
+             heights: tuple[float, float] | None = None) -> list[Feature] | None:
     """The first round's ``features`` with the feature next to a free end where the
     strip dipped below the ground (a BELOW violation at the end itself) made a flat
     reaching that end: a touch point at ``a`` the flat from the end to ``a``, a flat
     extended to the end (normalised); None where no violation is at an end, the
     end's neighbour is a tip or a clamp, or the check would refuse that flat (the end
     piece's -EI kappa0 over ``tol.moment``: FLAT_END; a junction inside it).
+    ``heights``: the solution's y at both ends; where the other end is below the
+    ground too (``tol.below``), its neighbour is made a flat the same way.
     (:func:`relayout`'s third warm round, 2026-12-25: the search's own repair there adds
     a tip at the end, which certifies where the last contact is far from the end;
     where it is close, the overhang lies down: bench/warm_start.py --n 600's near
-    starts, 15 of the 17 whose tip round failed, the cold solve's layout.)"""
-    tab = problem.tab
-    x0, x1 = tab.x0, tab.x1
+    starts, 16 of the 17 whose tip round failed, the cold solve's layout.)"""
+    tab, tol = problem.tab, problem.tol
+    ends = [v.x == tab.x0 for v in violations
+            if v.kind == ViolationKind.BELOW and v.x in (tab.x0, tab.x1)][:1]
+    if not ends or not features:
+        return None
+    if heights is not None and heights[1 if ends[0] else 0] < -tol.below:
+        ends.append(not ends[0])
     out = list(features)
-    for v in violations:
-        if v.kind != ViolationKind.BELOW or v.x not in (x0, x1) or not out:
-            continue
-        left = v.x == x0
-        i = 0 if left else len(out) - 1
-        f = out[i]
-        if f.kind not in (POINT, FLAT):
+    for k, left in enumerate(ends):
+        flat = _flat_to_end(tab, tol, out[0 if left else -1], left)
+        if flat is None and k == 0:
             return None
-        flat = Feature(FLAT, x0, f.b) if left else Feature(FLAT, f.a, x1)
-        m_end, m_tol = tab.flat_moments[0 if left else -1], problem.tol.moment
-        if abs(m_end) > m_tol or junction_between(tab, flat.a, flat.b, m_tol):
-            return None  # FLAT_END or JUNCTION: the check would refuse that flat
-        out[i] = flat
-        return normalize(tab, out, problem.tol.merge_gap)
-    return None
+        if flat is not None:
+            out[0 if left else -1] = flat
+    return normalize(tab, out, tol.merge_gap)
+
+
+def _flat_to_end(tab, tol, f: Feature, left: bool) -> Feature | None:
+    """:func:`end_flat`'s flat from ``f`` to the left or right end, or None."""
+    if f.kind not in (POINT, FLAT):
+        return None
+    flat = Feature(FLAT, tab.x0, f.b) if left else Feature(FLAT, f.a, tab.x1)
+    m_end = tab.flat_moments[0 if left else -1]
+    if abs(m_end) > tol.moment or junction_between(tab, flat.a, flat.b, tol.moment):
+        return None  # FLAT_END or JUNCTION: the check would refuse that flat
+    return flat
+
+
+def _end_heights(check) -> tuple[float, float]:
+    """The checked solution's y at both ends (its pieces: breakpoints, PPoly's
+    coefficients in local powers, highest first)."""
+    breaks, yc = check.pieces[0], check.pieces[1]
+    h = float(breaks[-1] - breaks[-2])
+    right = 0.0
+    for c in yc[:, -1].tolist():
+        right = right * h + c
+    return float(yc[-1, 0]), right
 
 
 QP_AFTER_FAILURE = True
@@ -222,7 +253,9 @@ def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature
     last = failure.features or features
     if isinstance(failure, MERGING) and merge_closest(tab, last, tol):
         return None  # the search repairs a merge instead
-    if _lowest_bump(tab, tol) < BUMP_HEIGHT_LIMIT:
+    jumps = tab.moment_jumps  # _search._lowest_bump(tab, tol) < BUMP_HEIGHT_LIMIT
+    if any(bump_height(tab, jumps[k], k) < BUMP_HEIGHT_LIMIT
+           for k in range(1, len(tab.EI)) if jumps[k] > tol.moment):
         return None
     seated = reseat_bumps(tab, features, tol, edges=True)
     if seated is None:
