@@ -40,7 +40,7 @@ the cycle's 16: the same equilibria, fewer topologies tried).
 Since 2026-12-25 (issue #10): where the second round failed after the first dipped
 below the ground at a free end, a third warm round tries the end's neighbour as a flat
 reaching it (:func:`end_flat`; bench/warm_start.py --n 600's near starts: 17 of the 24
-whose warm rounds failed after a violated first round, 16 of them certified there, the
+whose warm rounds failed after a violated first round, all 17 certified there, the
 cold solve's layout), and the QP's start whose lean Newton fails gets the search's
 next step on the lean path too, its bumps re-seated (:func:`cold_round`: 6 of the 11
 such QP rounds certified there, the search's result bit for bit).
@@ -143,7 +143,7 @@ def end_flat(problem: Problem, features: list[Feature], violations,
     (:func:`relayout`'s third warm round, 2026-12-25: the search's own repair there adds
     a tip at the end, which certifies where the last contact is far from the end;
     where it is close, the overhang lies down: bench/warm_start.py --n 600's near
-    starts, 16 of the 17 whose tip round failed, the cold solve's layout.)"""
+    starts: all 17 whose tip round failed, the cold solve's layout.)"""
     tab, tol = problem.tab, problem.tol
     ends = [v.x == tab.x0 for v in violations
             if v.kind == ViolationKind.BELOW and v.x in (tab.x0, tab.x1)][:1]
