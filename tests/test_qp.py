@@ -642,13 +642,14 @@ def test_a_near_flat_strip_certifies_as_from_clarabels_proposal(paper, volts, ma
 
 
 def test_a_touch_point_on_a_junction_is_proposed_off_it():
-    """A QP answer loaded at one node, the junction between actuators 3 and 4 (x = 50
-    mm, where the flat moment jumps: 300 V against 0 V), its neighbours carrying noise:
-    the force-weighted mean is the junction itself, and the proposal moves it
-    JUNCTION_OFFSET of an element toward the heavier neighbour (by hand: x_j + 1e-6
-    (x_{k-1} - x_j) with the left one heavier, x_j + 1e-6 (x_{k+1} - x_j) with the
-    right), never onto the junction; a touch point two elements away is left where the
-    weights put it."""
+    """A finer QP's answer (length / 200) loaded at one node, the junction between
+    actuators 3 and 4 (x = 50 mm, where the flat moment jumps: 300 V against 0 V), its
+    neighbours carrying noise: the force-weighted mean is the junction itself, and the
+    proposal moves it JUNCTION_OFFSET of an element toward the heavier neighbour (by
+    hand: x_j + 1e-6 (x_{k-1} - x_j) with the left one heavier, x_j + 1e-6 (x_{k+1} -
+    x_j) with the right), never onto the junction; a touch point two elements away is
+    left where the weights put it. On the first mesh (length / 50) the same answer's
+    point stays on the junction."""
     from piezocrawl._beam import POINT
     from piezocrawl._problem import setup
     from piezocrawl._proposal import JUNCTION_OFFSET, topology_from_qp
@@ -657,7 +658,7 @@ def test_a_touch_point_on_a_junction_is_proposed_off_it():
     p = setup(load_robot("paper"), [0.0, 0.0, 300.0, 0.0, 0.0], None, [], None, None, False)
     xj = p.tab.x[3]
     assert p.tab.moment_jumps[3] > p.tol.moment and abs(xj - 0.05) < 1e-12
-    nodes = mesh(p.tab, p.tol.length / 50)[0]
+    nodes = mesh(p.tab, p.tol.length / 200)[0]
     k = int(np.argmin(np.abs(nodes - xj)))
     assert nodes[k] == xj and JUNCTION_OFFSET == 1e-6
     y = np.full(nodes.size, 1e-3)
@@ -671,6 +672,12 @@ def test_a_touch_point_on_a_junction_is_proposed_off_it():
         (point,) = [f for f in features if f.kind == POINT]
         assert point.a == point.b == pytest.approx(expected, abs=1e-15)
         assert point.a != xj
+    first = mesh(p.tab, p.tol.length / 50)[0]
+    kf = int(np.argmin(np.abs(first - xj)))
+    yf, ff = np.full(first.size, 1e-3), np.zeros(first.size)
+    yf[kf], ff[kf], ff[kf - 1] = 0.0, 1e-2, 2e-13
+    features = topology_from_qp(p.tab, QPResult(first, yf, ff, "Solved"), False, False, p.tol)
+    assert [f.a for f in features if f.kind == POINT] == [xj]
     # two elements to the left: the weighted mean of the node and its right neighbour
     force = np.zeros(nodes.size)
     force[k - 3], force[k - 2] = 3e-3, 1e-3

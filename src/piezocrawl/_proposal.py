@@ -15,7 +15,7 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
-from ._qp import NearFlatQP, QPResult
+from ._qp import LEAN_MAX_ELEMENTS, NearFlatQP, QPResult
 from ._tolerances import Tolerances
 from ._topology import bump_half_width, detach_free_end
 
@@ -52,6 +52,7 @@ def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tole
         contact[-1] = True
     jumps = tab.moment_jumps
     junction_x = [tab.x[k] for k in range(1, len(tab.EI)) if jumps[k] > tol.moment]
+    finer = nodes_a.size - 1 > LEAN_MAX_ELEMENTS  # a fallback mesh: _off_junctions
     nodes, force = nodes_a.tolist(), f.tolist()
     features: list[Feature] = []
     weighted, last = False, len(nodes) - 1
@@ -61,7 +62,7 @@ def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tole
             features += _swallowed(nodes, i, j, junction_x)
         for a, b in cut:
             run = _run_features(tab, nodes, force, a, b, clamp_left, clamp_right, tol)
-            features += _off_junctions(run, nodes, force, junction_x, tol) if junction_x else run
+            features += _off_junctions(run, nodes, force, junction_x, tol) if finer else run
             weighted = weighted or (0 < a and b < last and b - a < 2)  # its last branch
     # a clamp holds its end whatever the QP's contact runs say (a run cut at a
     # junction next to the end would otherwise drop it)
@@ -82,9 +83,11 @@ junction."""
 
 def _off_junctions(run: list[Feature], nodes: list[float], force: list[float], junction_x,
                    tol: Tolerances) -> list[Feature]:
-    """The features of one contact run, each touch point that lies on a junction where
-    the flat moment jumps moved :data:`JUNCTION_OFFSET` of an element off it, toward the
-    neighbour node that carries more of the QP's force (2026-12-25, issue #10).
+    """The features of one contact run of a finer QP (more than
+    :data:`~piezocrawl._qp.LEAN_MAX_ELEMENTS` elements: the solver's fallback meshes),
+    each touch point that lies on a junction where the flat moment jumps moved
+    :data:`JUNCTION_OFFSET` of an element off it, toward the neighbour node that carries
+    more of the QP's force (2026-12-25, issue #10).
 
     Such a point is a single loaded node at the junction whose neighbours' forces are
     noise: their weighted mean rounds onto the junction. The exact touch point beside a
@@ -92,10 +95,14 @@ def _off_junctions(run: list[Feature], nodes: list[float], force: list[float], j
     the strip), and a Newton started on it sits on the residual's kink, its Jacobian
     one-sided by the start's last bit: stress #88317's finest QP proposals, one on the
     junction (the banded answer's) and one a rounding unit right of it (Clarabel's),
-    certified in 16 + 5 + 24 + 9 + 30 topologies and in 4; moved off it, in 37 (the 122
-    hard cases: every one certifies, 1527 against 1718 ms beside each other). The
-    heavier neighbour is the side the QP's load leans to (#88317: the exact point
-    0.12 mm left of the junction, the left neighbour 4.0e-11 N against 2.6e-11)."""
+    certified in 16 + 5 + 24 + 9 + 30 topologies and in 4; moved off it, in 37 in all.
+    The heavier neighbour is the side the QP's load leans to (#88317: the exact point
+    0.12 mm left of the junction, the left neighbour 4.0e-11 N against 2.6e-11), but no
+    reliable guide: on the first mesh (10 mm elements) the point moved so took more
+    topologies in 117 of the 10^5 stress run's solves and fewer in 51 (#10998 2 -> 63,
+    most a first leg spent where the exact point lay on the other side, 1-2 mm off the
+    junction), so the first mesh's proposal is left on the junction, where Newton finds
+    the side itself."""
     out = []
     last = len(nodes) - 1
     for f in run:
