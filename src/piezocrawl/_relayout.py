@@ -226,7 +226,6 @@ def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit
     return eq
 
 
-
 def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature], tried: int,
                nit: int) -> Equilibrium | None:
     """:func:`lean_round` of the QP's start after the warm rounds (``solver._layout_change``),
