@@ -226,11 +226,13 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     certifies in 2: 16 + 5 + 2 = 23 (45 with the whole 40 first; 18 while the h / 4
     proposal read Clarabel's answer). The fine QP confirms each, and so does the path
     of order27, reached another way: the search without a first leg (FIRST_ROUNDS =
-    MAX_ROUNDS), without Newton's stall test, and with the finer QPs Clarabel's full
+    MAX_ROUNDS), without Newton's stall test, with the finer QPs Clarabel's full
     settings (their solver then; read off the banded answer that path certifies
-    #64970 from no start): the same contacts, heights within 1e-12 m on 2001 points. (The
+    #64970 from no start) and their touch points left on the junctions
+    (``_proposal.JUNCTION_OFFSET = 0``, as then; moved off, that path fails it too):
+    the same contacts, heights within 1e-12 m on 2001 points. (The
     stall test alone also shortens #64970's coarse search: 18 without the first leg.)"""
-    from piezocrawl import _beam, _search
+    from piezocrawl import _beam, _proposal, _search
 
     preset, segments, volts, masses, topologies = FIRST_LEG[index]
     robot = _robot(preset, segments)
@@ -240,6 +242,7 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     assert eq.topologies_tried <= topologies  # the path, as above
     monkeypatch.setattr(_search, "FIRST_ROUNDS", _search.MAX_ROUNDS)
     _clarabel_on_the_finer_meshes(monkeypatch)
+    monkeypatch.setattr(_proposal, "JUNCTION_OFFSET", 0.0)
     with _beam.without_stall():
         whole = solve(robot, volts, masses=masses)
     assert whole.success and whole.topologies_tried > 40  # the coarse QP's 40 first
