@@ -268,7 +268,7 @@ def test_the_banded_proposals_certify_what_clarabels_certify(case, monkeypatch):
 
 
 def test_the_switch_off_keeps_the_finer_qps_on_clarabel(monkeypatch):
-    """_qp.FINE_BANDED off (the solver's default): the finer QP is Clarabel's full
+    """_qp.FINE_BANDED off (the solver's setting before 2026-12-24): the finer QP is Clarabel's full
     settings' answer bit for bit, the first QP still the kernel's."""
     monkeypatch.setattr(qp_module, "FINE_BANDED", False)
     p, st, h = fine(("paper", [300, 300, 1000, 300, 300], [], None, None), 200)

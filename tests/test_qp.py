@@ -668,7 +668,7 @@ def test_a_touch_point_on_a_junction_is_proposed_off_it():
         force = np.zeros(nodes.size)
         force[k], force[heavier] = 1e-2, 2e-13
         features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False,
-                                    p.tol)  # fmt: skip
+                                    p.tol, finer=True)  # fmt: skip
         (point,) = [f for f in features if f.kind == POINT]
         assert point.a == point.b == pytest.approx(expected, abs=1e-15)
         assert point.a != xj
@@ -683,6 +683,7 @@ def test_a_touch_point_on_a_junction_is_proposed_off_it():
     force[k - 3], force[k - 2] = 3e-3, 1e-3
     y = np.full(nodes.size, 1e-3)
     y[k - 3] = y[k - 2] = 0.0
-    features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False, p.tol)
+    features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False,
+                                p.tol, finer=True)  # fmt: skip
     (point,) = [f for f in features if f.kind == POINT]
     assert point.a == pytest.approx(0.75 * nodes[k - 3] + 0.25 * nodes[k - 2], abs=1e-15)

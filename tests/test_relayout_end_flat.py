@@ -63,6 +63,7 @@ def test_end_flat_round_gives_the_cold_equilibrium(name, monkeypatch):
     # two warm rounds, then the QP's start certifies (the third topology tried)
     assert without.topologies_tried == 3 and kinds == [StartKind.WARM, StartKind.QP]
 
+
 def test_end_flat_layout_by_hand():
     """The layout itself: a BELOW violation at an end turns the end's neighbour into a
     flat reaching it (a point at a: the flat [x0, a]; a flat [a, b]: [a, x1]), and the

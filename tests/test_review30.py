@@ -23,7 +23,7 @@ from piezocrawl import load_robot
 from piezocrawl._beam import POINT
 from piezocrawl._problem import setup
 from piezocrawl._proposal import topology_from_qp
-from piezocrawl._qp import QPResult, element_size, mesh
+from piezocrawl._qp import QPResult, element_size, finer_mesh, mesh
 
 
 def test_the_first_mesh_of_a_long_strip_leaves_a_junction_point_on_it():
@@ -39,11 +39,16 @@ def test_the_first_mesh_of_a_long_strip_leaves_a_junction_point_on_it():
     h_first = p.tol.length / 50  # the solver's first QP (_problem.cold_starts)
     nodes = mesh(p.tab, element_size(p.tab, h_first))[0]
     assert nodes.size - 1 == 200  # 5 elements on each of the 40 actuators
+    # the solver's flag for the proposal (solver._proposal): the first mesh, by its
+    # nominal size, as solve_qp solves it; length / 200 a finer one
+    assert not finer_mesh(p.tab, h_first) and finer_mesh(p.tab, p.tol.length / 200)
     k = int(np.argmin(np.abs(nodes - xj)))
     assert nodes[k] == xj
     y, force = np.full(nodes.size, 1e-3), np.zeros(nodes.size)
     y[k], force[k], force[k - 1] = 0.0, 1e-2, 2e-13
-    features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False, p.tol)
+    finer = finer_mesh(p.tab, h_first)
+    features = topology_from_qp(p.tab, QPResult(nodes, y, force, "Solved"), False, False,
+                                p.tol, finer)  # fmt: skip
     (point,) = [f for f in features if f.kind == POINT]
     # on it: the weighted mean w x / w, a rounding unit off x_j at most (moved, it
     # would be 1e-6 of a 20 mm element, 2e-8 m, off)

@@ -312,9 +312,9 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     whose last iterate it keeps (contacts colliding, a step rejected, a singular Jacobian, a
     step not finite, the residual stalled: the search's Newton stalls at the same iteration,
     whatever its budget), the :class:`~piezocrawl._beam.NewtonFailure` with that iterate
-    (all the search reads of it; the reference's subclass since 2026-12-25); :class:`Spent`
-    where the lean budget ran out (12 or 24, below the search's NEWTON_MAX_ITER: its round
-    would go on); None where it cannot tell (the residuals degenerate, clamps)."""
+    (all the search reads of it; the reference's subclass for a collision, a rejected
+    step, a stall); :class:`Spent` where the lean budget ran out (12 or 24, below the
+    search's NEWTON_MAX_ITER); None where it cannot tell (degenerate residuals, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]

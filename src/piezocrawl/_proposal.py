@@ -15,13 +15,18 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature, PieceTable
-from ._qp import LEAN_MAX_ELEMENTS, NearFlatQP, QPResult
+from ._qp import NearFlatQP, QPResult
 from ._tolerances import Tolerances
 from ._topology import bump_half_width, detach_free_end
 
 
 def topology_from_qp(
-    tab: PieceTable, qp: QPResult, clamp_left: bool, clamp_right: bool, tol: Tolerances
+    tab: PieceTable,
+    qp: QPResult,
+    clamp_left: bool,
+    clamp_right: bool,
+    tol: Tolerances,
+    finer: bool = False,
 ) -> list[Feature]:
     """Contact features suggested by the discretised solution.
 
@@ -30,17 +35,20 @@ def topology_from_qp(
     of such nodes becomes a contact, cut at junctions (a flat region cannot hold one).
     A nearly flat strip's QP (:class:`~piezocrawl._qp.NearFlatQP`) is read from its
     banded answer, and from Clarabel's only where a touch point is a force-weighted
-    mean (the one feature that follows the solver's last digits).
+    mean (the one feature that follows the solver's last digits). ``finer``: the QP is
+    one of the solver's fallback meshes (:func:`piezocrawl._qp.finer_mesh`), whose
+    touch points on a junction are moved off it (:func:`_off_junctions`).
     """
     if isinstance(qp, NearFlatQP):
         features, weighted = _features(tab, qp.nodes, qp.banded_y, qp.banded_force,
-                                       clamp_left, clamp_right, tol)  # fmt: skip
+                                       clamp_left, clamp_right, tol, finer)  # fmt: skip
         if not weighted:
             return features
-    return _features(tab, qp.nodes, qp.y, qp.force, clamp_left, clamp_right, tol)[0]
+    return _features(tab, qp.nodes, qp.y, qp.force, clamp_left, clamp_right, tol, finer)[0]
 
 
-def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tolerances):
+def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tolerances,
+              finer: bool = False):
     """:func:`topology_from_qp` of the nodal heights ``y`` and forces ``f`` at
     ``nodes_a``, and whether a touch point was placed by the forces' weights."""
     scale = max(tol.force_scale, float(f.max()) if f.size else 0.0, 1e-300)
@@ -52,7 +60,6 @@ def _features(tab, nodes_a, y, f, clamp_left: bool, clamp_right: bool, tol: Tole
         contact[-1] = True
     jumps = tab.moment_jumps
     junction_x = [tab.x[k] for k in range(1, len(tab.EI)) if jumps[k] > tol.moment]
-    finer = nodes_a.size - 1 > LEAN_MAX_ELEMENTS  # a fallback mesh: _off_junctions
     nodes, force = nodes_a.tolist(), f.tolist()
     features: list[Feature] = []
     weighted, last = False, len(nodes) - 1
@@ -83,8 +90,8 @@ junction."""
 
 def _off_junctions(run: list[Feature], nodes: list[float], force: list[float], junction_x,
                    tol: Tolerances) -> list[Feature]:
-    """The features of one contact run of a finer QP (more than
-    :data:`~piezocrawl._qp.LEAN_MAX_ELEMENTS` elements: the solver's fallback meshes),
+    """The features of one contact run of a finer QP (the solver's fallback meshes:
+    :func:`piezocrawl._qp.finer_mesh`),
     each touch point that lies on a junction where the flat moment jumps moved
     :data:`JUNCTION_OFFSET` of an element off it, toward the neighbour node that carries
     more of the QP's force (2026-12-25, issue #10).

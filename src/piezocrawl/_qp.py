@@ -253,7 +253,7 @@ def solve_qp(
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
     """
-    fine = (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
+    fine = finer_mesh(tab, h_max)
     h_max = h_max if reference else element_size(tab, h_max)
     if reference:
         st = QPStructure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
@@ -268,7 +268,7 @@ def solve_qp(
         if ip.converged and (fine or ip.top >= NEAR_FLAT_HEIGHT):
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
         if ip.converged:  # nearly flat: Clarabel's lean answer kept at hand, on demand
-            lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, fine)
+            lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, False)
             return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
         c, load = ip.c, ip.load  # never a failed solve as a solution
     else:
@@ -277,6 +277,14 @@ def solve_qp(
     if load == 0.0:
         return _lying_flat(st)
     return _clarabel_result(st, c, load, lean, fine and not reference)
+
+
+def finer_mesh(tab: PieceTable, h_max: float) -> bool:
+    """Whether the QP of elements at most ``h_max`` long is one of the finer (fallback)
+    meshes: more than :data:`LEAN_MAX_ELEMENTS` of that size over the strip. (Its
+    elements can be smaller, :func:`element_size`: a 40-actuator strip's first mesh,
+    length / 50, has 200 elements and is still the first.)"""
+    return (tab.x[-1] - tab.x[0]) / h_max > LEAN_MAX_ELEMENTS
 
 
 def _clarabel_result(st: QPStructure, c: np.ndarray, load: float, lean: bool, retry: bool):
@@ -477,7 +485,7 @@ class QPStructure:
         return self.solve_coarse(tab, FINE_BANDED_TOLERANCE, FINE_BANDED_MAX_ITER,
                                  FINE_BANDED_GAP_TOLERANCE, FINE_BANDED_ROUNDING)  # fmt: skip
 
-    def solve_tight(self, obj: float, q: np.ndarray, max_iter: int | None = None):
+    def solve_tight(self, obj: float, q: np.ndarray):
         """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,
         equilibration, iterative refinement) on a solver of its own, the stiffness
         times MM^2 ``obj`` assembled element by element, for the QPs at zero gravity.
@@ -489,7 +497,7 @@ class QPStructure:
         they were recorded in tests/data/regression.json."""
         rows, cols, vals = self._triplets
         P = sparse.csc_matrix((vals * MM * MM * obj, (rows, cols)), shape=self._pattern.shape)
-        return _new_solver(P, q, self.A, self.cones, tight=True, max_iter=max_iter).solve()
+        return _new_solver(P, q, self.A, self.cones, tight=True).solve()
 
     def _with_values(self, values: np.ndarray) -> sparse.csc_matrix:
         P = self._pattern.copy()
@@ -560,7 +568,7 @@ def _constraints(nodes: np.ndarray, clamp_left: bool, clamp_right: bool):
     return A, len(eq), bounded
 
 
-def _new_solver(P, q, A, cones, tight: bool = False, max_iter: int | None = None):
+def _new_solver(P, q, A, cones, tight: bool = False):
     """A Clarabel solver of min 1/2 x^T P x + q^T x subject to A x + s = 0, s in cones,
     with the QP's settings (:data:`QP_TOLERANCE`, no equilibration, no iterative
     refinement) or, if ``tight``, Clarabel's defaults at :data:`QP_TIGHT_TOLERANCE`."""
@@ -570,7 +578,7 @@ def _new_solver(P, q, A, cones, tight: bool = False, max_iter: int | None = None
     settings.tol_gap_abs = tol
     settings.tol_gap_rel = tol
     settings.tol_feas = tol
-    settings.max_iter = max_iter or (QP_TIGHT_MAX_ITER if tight else QP_MAX_ITER)
+    settings.max_iter = QP_TIGHT_MAX_ITER if tight else QP_MAX_ITER
     # the kept solver takes new data (QPStructure.solve): Clarabel refuses updates once
     # its presolve has changed a problem (it would only drop infinite bounds: none here)
     settings.presolve_enable = False

@@ -80,7 +80,7 @@ from ._problem import (
     warm_start,
 )
 from ._proposal import topology_from_qp
-from ._qp import solve_qp
+from ._qp import finer_mesh, solve_qp
 from ._relayout import WarmSpent, cold_round, relayout
 from ._rest import centre_of_mass, rest_features, rest_position
 from ._search import (
@@ -564,7 +564,8 @@ def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
         qp = solve_qp(tab, cl, cr, start.mesh_size)
         # an inaccurate QP still proposes a topology: the exact search certifies or not
         label = start.kind if qp.solved else f"{start.kind} (Clarabel: {qp.status})"
-        return label, topology_from_qp(tab, qp, cl, cr, problem.tol)
+        finer = finer_mesh(tab, start.mesh_size)  # its junction points moved off
+        return label, topology_from_qp(tab, qp, cl, cr, problem.tol, finer)
     if start.kind == StartKind.REST:
         # where the free shape would rest: a good start when gravity is weak; when
         # clamped, the clamps alone (the free shape held at the clamped end)
