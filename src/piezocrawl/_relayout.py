@@ -60,10 +60,10 @@ from ._lean import (
     Spent,
     lean_result,
 )
-from ._limit import BUMP_HEIGHT_LIMIT, bump_height
+from ._limit import BUMP_HEIGHT_LIMIT
 from ._problem import Problem
 from ._repair import reseat_bumps
-from ._search import MERGING, RESEAT_FIRST, first_round, warm_round
+from ._search import MERGING, RESEAT_FIRST, first_round, lowest_bump, warm_round
 from ._topology import ViolationKind, junction_between, merge_closest, normalize
 from .equilibrium import BALANCE_TOLERANCE, Equilibrium, checked_result
 
@@ -252,9 +252,7 @@ def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature
     last = failure.features or features
     if isinstance(failure, MERGING) and merge_closest(tab, last, tol):
         return None  # the search repairs a merge instead
-    jumps = tab.moment_jumps  # _search._lowest_bump(tab, tol) < BUMP_HEIGHT_LIMIT
-    if any(bump_height(tab, jumps[k], k) < BUMP_HEIGHT_LIMIT
-           for k in range(1, len(tab.EI)) if jumps[k] > tol.moment):
+    if lowest_bump(tab, tol) < BUMP_HEIGHT_LIMIT:
         return None
     seated = reseat_bumps(tab, features, tol, edges=True)
     if seated is None:

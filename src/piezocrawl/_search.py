@@ -419,7 +419,7 @@ def _solve_topology(
     # re-seated at their exact edges: Newton then solves what the fallback would
     # (RESEAT_FIRST); not with a clamp, whose recorded digits follow the fallback
     clamped = any(f.kind == CLAMPED for f in features)
-    if RESEAT_FIRST and not clamped and _lowest_bump(tab, tol) >= BUMP_HEIGHT_LIMIT:
+    if RESEAT_FIRST and not clamped and lowest_bump(tab, tol) >= BUMP_HEIGHT_LIMIT:
         seated = reseat_bumps(tab, features, tol, edges=True)
     else:
         seated = None
@@ -434,7 +434,7 @@ def _solve_topology(
     return solution
 
 
-def _lowest_bump(tab: PieceTable, tol: Tolerances) -> float:
+def lowest_bump(tab: PieceTable, tol: Tolerances) -> float:
     """The height of the lowest junction bump of ``tab`` (:func:`piezocrawl._limit.bump_height`),
     m; infinity if no junction needs one."""
     jumps = tab.moment_jumps
