@@ -1,5 +1,5 @@
 """The warm rounds' end flat (``_relayout.end_flat``) and the QP start's re-seated round
-(``_relayout.cold_round``), issue #10, 2026-12-25. The end flat: where a
+(``_relayout.cold_round``), issue #10, 2026-12-24. The end flat: where a
 near start's first round dips below the ground at a free end and the search's repair
 (a tip added at that end) fails too, a third warm round tries the end's neighbour as a
 flat reaching the end, instead of going to the QP's start.
@@ -106,7 +106,7 @@ def test_the_qp_start_s_reseated_round_is_the_search_s(name, monkeypatch):
     """``_relayout.cold_round`` solves the re-seated QP start on the lean path: the same
     result, bit for bit and counters included, as the Python search's own round on it
     (the lean round of the QP's start alone, then ``search_each``: the path before
-    2026-12-25), and the Python search runs no round at all."""
+    2026-12-24), and the Python search runs no round at all."""
     robot = load_robot("paper")
     volts, near_volts = COLD_SETS[name]
     near = solve(robot, near_volts)

@@ -1,4 +1,4 @@
-"""Review of int30 (2026-12-25, issue #10): the junction rule of
+"""Review of int30 (2026-12-24, issue #10): the junction rule of
 ``_proposal._off_junctions`` is documented for the finer QPs only (length / 200 and
 / 800): "the first mesh's proposal is left on the junction, where Newton finds the side
 itself" (its docstring; measured on the 10^5 stress run: moved there, 117 solves took

@@ -5,7 +5,7 @@ first (``solver.SECOND_FINEST_FIRST``).
 The proposals are checked against :func:`piezocrawl.solver._proposal` called afresh on
 the same problem (the QP is deterministic: the same topology, feature for feature), the
 QP solver counted by hand; the order against the starts' mesh sizes. Stress #88317 at
-seed 0, the one solve of stop 29's 10^5 stress run searched twice (since 2026-12-25
+seed 0, the one solve of stop 29's 10^5 stress run searched twice (since 2026-12-24
 certified in its first search; searched twice again with its finer QP's touch point
 left on the junction), is tests/test_stress_cases.py's.
 """

@@ -181,7 +181,7 @@ CLAMPED_BOTH_88317 = (
 def test_clamped_both_88317_certifies_from_a_touch_point_off_the_junction(monkeypatch):
     """#88317's finest QP proposes a touch point on the junction at x = 50 mm (a loaded
     node whose neighbours' forces are noise). Moved off it (``_proposal._off_junctions``,
-    2026-12-25) the first search certifies from that start (37 topologies): two flats
+    2026-12-24) the first search certifies from that start (37 topologies): two flats
     on the clamps, two touch points, a flat under the payload, the touch point near the
     junction 0.12 mm left of it, the side the proposal moved it to. Independently, the
     QP on L/800 elements agrees with the exact heights to 4.0e-8 m and on L/1600 to

@@ -222,7 +222,7 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     """:data:`piezocrawl._search.FIRST_ROUNDS` (2026-12-24): the coarse QP start
     spends its first 16 topologies, then the QP at h / 4 certifies: #36748 16 + 6 = 22
     topologies (83 with the coarse QP's whole 40 first); #64970's h / 4 leg, read off
-    the banded answer alone (2026-12-25), fails in 5 and the coarse search resumed
+    the banded answer alone (2026-12-24), fails in 5 and the coarse search resumed
     certifies in 2: 16 + 5 + 2 = 23 (45 with the whole 40 first; 18 while the h / 4
     proposal read Clarabel's answer). The fine QP confirms each, and so does the path
     of order27, reached another way: the search without a first leg (FIRST_ROUNDS =

@@ -94,7 +94,7 @@ def _off_junctions(run: list[Feature], nodes: list[float], force: list[float], j
     :func:`piezocrawl._qp.finer_mesh`),
     each touch point that lies on a junction where the flat moment jumps moved
     :data:`JUNCTION_OFFSET` of an element off it, toward the neighbour node that carries
-    more of the QP's force (2026-12-25, issue #10).
+    more of the QP's force (2026-12-24, issue #10).
 
     Such a point is a single loaded node at the junction whose neighbours' forces are
     noise: their weighted mean rounds onto the junction. The exact touch point beside a

@@ -27,7 +27,7 @@ Clarabel paths' and the kernel's check (the same bits).
 The finer meshes go to the kernel too (:data:`FINE_BANDED`, 2026-12-24: 0.3 and 1.6
 ms a call against Clarabel's 5 and 43 ms at length / 200 and / 800, bench/bench_qp.py
 --fine), :meth:`QPStructure.solve_fine`. Their proposals read the banded answer alone
-(2026-12-25, issue #10): Clarabel's answer, kept at hand until then for the touch
+(2026-12-24, issue #10): Clarabel's answer, kept at hand until then for the touch
 points placed by the forces' weights, was 25-53 ms of every solve over 50 ms in the
 10^5 stress run, and no search needs it any more (:data:`FINE_BANDED`).
 
@@ -93,7 +93,7 @@ ms a call against Clarabel's 5-60 ms. Where Clarabel solves them (not AlmostSolv
 proposals' contact kinds and flats agree in all but 5 of 250 (bench_qp --fine --n 300);
 a touch point's force-weighted position follows each solver's own split of the
 redundant node and midpoint multipliers, and so does the path of the hardest searches.
-So from 2026-12-24 to 2026-12-25 such a proposal read Clarabel's full settings' answer,
+So for a day (2026-12-24) such a proposal read Clarabel's full settings' answer,
 kept at hand (at most 200 iterations): 25-53 ms of each of the 8 solves over 50 ms in
 the 10^5 stress run. No search needs it any more (the second search without the stall
 test, its remembered proposals, CLOSE at a free end): read off the banded answer alone,

@@ -37,7 +37,7 @@ merged), 8 in the QP's first, one later (the Python search, resumed). (There wer
 first Newton failed goes to the QP's start at once, its second warm round skipped (4 of
 the cycle's 16: the same equilibria, fewer topologies tried).
 
-Since 2026-12-25 (issue #10): where the second round failed after the first dipped
+Since 2026-12-24 (issue #10): where the second round failed after the first dipped
 below the ground at a free end, a third warm round tries the end's neighbour as a flat
 reaching it (:func:`end_flat`; bench/warm_start.py --n 600's near starts: 17 of the 24
 whose warm rounds failed after a violated first round, all 17 certified there, the
@@ -140,7 +140,7 @@ def end_flat(problem: Problem, features: list[Feature], violations,
     piece's -EI kappa0 over ``tol.moment``: FLAT_END; a junction inside it).
     ``heights``: the solution's y at both ends; where the other end is below the
     ground too (``tol.below``), its neighbour is made a flat the same way.
-    (:func:`relayout`'s third warm round, 2026-12-25: the search's own repair there adds
+    (:func:`relayout`'s third warm round, 2026-12-24: the search's own repair there adds
     a tip at the end, which certifies where the last contact is far from the end;
     where it is close, the overhang lies down: bench/warm_start.py --n 600's near
     starts: all 17 whose tip round failed, the cold solve's layout.)"""
@@ -230,7 +230,7 @@ def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature
                nit: int) -> Equilibrium | None:
     """:func:`lean_round` of the QP's start after the warm rounds (``solver._layout_change``),
     and where its Newton failed, the search's next step on that topology on the lean
-    path too (2026-12-25, issue #10): ``_search._solve_topology``, unless the failure is
+    path too (2026-12-24, issue #10): ``_search._solve_topology``, unless the failure is
     two contacts running together that ``merge_closest`` merges (the search then
     repairs), re-seats the proposal's bumps at their exact edges (``RESEAT_FIRST``,
     where the lowest bump reaches ``BUMP_HEIGHT_LIMIT``) and solves that, one topology

@@ -453,7 +453,7 @@ alternating with 38a190c, two cores shared; with :func:`_remembered` alone 74 ms
 The same equilibrium bit for bit (heights on 4,001 points, contacts, clamp
 reactions: tools29 shapes.py of both). Reversed, the order's finer-QP leg after a QP
 start that spends its whole MAX_ROUNDS (``_search.FINER_ROUNDS``) goes to the next
-coarser QP start instead. (Since 2026-12-25 #88317 certifies in its first search: its
+coarser QP start instead. (Since 2026-12-24 #88317 certifies in its first search: its
 finest QP's touch point is moved off a junction, ``_proposal._off_junctions``.)"""
 
 
