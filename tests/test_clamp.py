@@ -284,7 +284,8 @@ def test_zero_gravity_propped_by_the_ground_beside_the_clamp(volts, clamp, masse
         int_0^c (c - u) y'' du = kappa_e (c l - l^2/2) + kappa_n (c - l)^2/2 - B c^3/3 = 0.
     Eliminating B: kappa_n c^2 + 2 l (kappa_n - kappa_e) c - 3 l^2 (kappa_n - kappa_e) = 0,
     so c = 3 l / 2 for a passive neighbour (the touch point 5 cm inside #2 or #4, whatever
-    curls beyond it). The ground force is the jump of the shear, F = -EI B > 0, and the
+    curls beyond it; past it the neighbour lies on the ground carrying nothing, which the
+    solver may report as a flat out to the junction instead of a point: the same shape). The ground force is the jump of the shear, F = -EI B > 0, and the
     clamp pulls with -F. (A 1 mm finite-difference energy minimisation with the ground as
     a bound, run by hand on the 36.58 V case, touches only at 0.101..0.106 m and hovers
     9 um above the #2/#3 junction: the one-touch-point topology is the right one.)
@@ -307,8 +308,23 @@ def test_zero_gravity_propped_by_the_ground_beside_the_clamp(volts, clamp, masse
     force = -ei * 2 * (k_e * l + k_n * (c - l)) / c**2
     assert force > 0
     (contact,) = eq.contacts
-    assert contact.kind == "point"
-    assert contact.x_start == pytest.approx(x_touch, abs=1e-12)
+    if contact.kind == "flat":
+        # the same shape reported otherwise: on a passive neighbour (kappa_n = 0) past
+        # the touch point M = 0 and y'' = 0, so the strip lies on the ground out to the
+        # neighbour's far junction, carrying nothing; all of F acts at the touch point
+        far = float(t.edges[lo + 2] if clamp == "left" else t.edges[hi])
+        near_end, far_end = (1, 0) if clamp == "right" else (0, 1)
+        edges = (contact.x_start, contact.x_end)
+        assert k_n == 0.0
+        assert edges[far_end] == pytest.approx(far, abs=1e-12)
+        assert contact.distributed_force == pytest.approx(0.0, abs=1e-12 * force)
+        assert contact.edge_forces[far_end] == pytest.approx(0.0, abs=1e-12 * force)
+        assert contact.edge_forces[near_end] == pytest.approx(force, rel=1e-9)
+        x_seen = edges[near_end]
+    else:
+        assert contact.kind == "point"
+        x_seen = contact.x_start
+    assert x_seen == pytest.approx(x_touch, abs=1e-12)
     assert contact.force == pytest.approx(force, rel=1e-9)
     (r,) = eq.clamp_reactions
     assert r.force == pytest.approx(-force, rel=1e-9)

@@ -205,9 +205,9 @@ def _clarabel_on_the_finer_meshes(monkeypatch):
     solver of the same QP for the proposals."""
     from piezocrawl import solver
 
-    def clarabel_qp(tab, cl, cr, h, **kw):
+    def clarabel_qp(tab, cl, cr, h, banded=True, **kw):
         fine_mesh = (tab.x[-1] - tab.x[0]) / h > qp_module.LEAN_MAX_ELEMENTS
-        return qp_module.solve_qp(tab, cl, cr, h, banded=not fine_mesh, **kw)
+        return qp_module.solve_qp(tab, cl, cr, h, banded=banded and not fine_mesh, **kw)
 
     monkeypatch.setattr(solver, "solve_qp", clarabel_qp)
 

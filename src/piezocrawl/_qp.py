@@ -14,7 +14,8 @@ the whole cold solve: the solver's first, coarse QP uses lean ones
 (:data:`QP_TOLERANCE`, no equilibration, no iterative refinement: about a quarter
 of the time, the same proposals); the finer fallback meshes, the zero-gravity QPs
 and the reference path keep Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`),
-for the hard cases and for contact lists that follow the QP's last digits.
+for the hard cases and for contact lists that follow the QP's last digits. (Since
+2026-12-25 the first zero-gravity QP is the banded kernel's too: :func:`solve_qp`.)
 
 The first QP is now solved by the banded kernel instead, Clarabel's lean settings
 its fallback: a failed banded solve is never read as a solution, and a nearly flat
@@ -244,11 +245,14 @@ def solve_qp(
     reports a failure (or with ``banded=False``: the benchmark's comparison); where
     the strip lies lower than :data:`NEAR_FLAT_HEIGHT` the result is a
     :class:`NearFlatQP`, Clarabel's lean answer solved when it is read; finer
-    ones and any at zero gravity by Clarabel with the full settings
-    (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), or, with
+    ones at zero gravity by Clarabel with the full settings
+    (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), and, with
     :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
     (:meth:`QPStructure.solve_fine`), its converged answer read alone (Clarabel's full
-    settings where it reports a failure).
+    settings where it reports a failure). The first QP at zero gravity is the kernel's
+    as well (2026-12-25), Clarabel's full settings where it fails: stress cases that
+    lie on the ground carrying no force made Clarabel creep to its limit there (400
+    iterations, 25-50 ms; the kernel: 12-19 iterations, ~0.1 ms).
     ``reference=True`` builds everything afresh and solves with the full settings:
     the QP as it was before the cache, the reference the benchmark
     (bench/bench_qp.py) measures against.
@@ -260,7 +264,7 @@ def solve_qp(
     else:
         st = qp_structure(tab.x, tab.EI, clamp_left, clamp_right, h_max)
     lean = not (reference or tab.g == 0.0 or fine)
-    if banded and not (reference or tab.g == 0.0) and (FINE_BANDED or not fine):
+    if banded and not (reference or (tab.g == 0.0 and fine)) and (FINE_BANDED or not fine):
         # the whole QP in one kernel call, the linear term included
         ip = st.solve_fine(tab) if fine else st.solve_coarse(tab)
         if ip.load == 0.0:
@@ -488,13 +492,18 @@ class QPStructure:
     def solve_tight(self, obj: float, q: np.ndarray):
         """:meth:`solve` with Clarabel's full settings (:data:`QP_TIGHT_TOLERANCE`,
         equilibration, iterative refinement) on a solver of its own, the stiffness
-        times MM^2 ``obj`` assembled element by element, for the QPs at zero gravity.
+        times MM^2 ``obj`` assembled element by element, for the finer QPs at zero
+        gravity, the first one where the banded kernel fails, and a zero-gravity
+        search's second try (``solver._clarabel_search``).
 
         Without gravity the strip's contacts are tangential: the parts of it that lie
         on the ground carry no force, so a zero-force flat region and none at all are
         the same equilibrium, and which one the search reports follows the QP's last
-        digits. This path keeps those digits (and so the reported contact lists) as
-        they were recorded in tests/data/regression.json."""
+        digits. Until 2026-12-25 every zero-gravity QP was this one, and the regression
+        set's contact lists (tests/data/regression.json) followed its digits; since the
+        first QP is the banded kernel's, five of them were amended (a flat where the
+        strip lies on the ground without force, where none was reported; heights,
+        forces and clamp reactions unchanged, the header says so)."""
         rows, cols, vals = self._triplets
         P = sparse.csc_matrix((vals * MM * MM * obj, (rows, cols)), shape=self._pattern.shape)
         return _new_solver(P, q, self.A, self.cones, tight=True).solve()

@@ -408,7 +408,30 @@ def _solve(problem: Problem, initial, mesh_size) -> Equilibrium:
         eq = _warm_fit(problem, topology)
         if eq is not None:
             return eq
-    return _search_twice(problem, start_list(problem, fitted, mesh_size))
+    starts = start_list(problem, fitted, mesh_size)
+    eq = _search_twice(problem, starts)
+    if eq.success or problem.tab.g != 0.0:
+        return eq
+    return _clarabel_search(problem, starts, eq)
+
+
+def _clarabel_search(problem: Problem, starts: list[Start], failed: Equilibrium) -> Equilibrium:
+    """A zero-gravity search that certified nothing, run again from Clarabel's full
+    settings' QP proposals (``solve_qp(..., banded=False)``), the counters of both summed.
+    Without gravity the first QP is the banded kernel's (:func:`~piezocrawl._qp.solve_qp`,
+    2026-12-25), and where the strip lies on the ground carrying no force its answer
+    and Clarabel's propose different reports of one shape; from one of them the search
+    can cycle (tests/test_clamp.py's touch points either side of a junction)."""
+
+    def propose(prob: Problem, start: Start) -> tuple[str, list[Feature]]:
+        return _proposal(prob, start, banded=False)
+
+    eq = _search_starts(problem, starts, propose)
+    fields = {**eq.__dict__, "topologies_tried": failed.topologies_tried + eq.topologies_tried,
+              "iterations": failed.iterations + eq.iterations}
+    if not eq.success:
+        fields["message"] = failed.message + "; searched again from Clarabel's QP proposals"
+    return new_frozen(Equilibrium, **fields)
 
 
 def _search_twice(problem: Problem, starts: list[Start]) -> Equilibrium:
@@ -557,11 +580,12 @@ def _rest_result(problem: Problem) -> Equilibrium:
     return rest_equilibrium(poly, topology, lowest_point(poly)[1], problem.result_fields())
 
 
-def _proposal(problem: Problem, start: Start) -> tuple[str, list[Feature]]:
-    """A start's topology and its label for the failure message."""
+def _proposal(problem: Problem, start: Start, banded: bool = True) -> tuple[str, list[Feature]]:
+    """A start's topology and its label for the failure message (``banded``: as
+    :func:`~piezocrawl._qp.solve_qp` takes it)."""
     tab, cl, cr = problem.tab, problem.clamp_left, problem.clamp_right
     if start.kind == StartKind.QP:
-        qp = solve_qp(tab, cl, cr, start.mesh_size)
+        qp = solve_qp(tab, cl, cr, start.mesh_size, banded=banded)
         # an inaccurate QP still proposes a topology: the exact search certifies or not
         label = start.kind if qp.solved else f"{start.kind} (Clarabel: {qp.status})"
         finer = finer_mesh(tab, start.mesh_size)  # its junction points moved off
