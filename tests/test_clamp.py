@@ -285,10 +285,11 @@ def test_zero_gravity_propped_by_the_ground_beside_the_clamp(volts, clamp, masse
     Eliminating B: kappa_n c^2 + 2 l (kappa_n - kappa_e) c - 3 l^2 (kappa_n - kappa_e) = 0,
     so c = 3 l / 2 for a passive neighbour (the touch point 5 cm inside #2 or #4, whatever
     curls beyond it; past it the neighbour lies on the ground carrying nothing, which the
-    solver may report as a flat out to the junction instead of a point: the same shape). The ground force is the jump of the shear, F = -EI B > 0, and the
-    clamp pulls with -F. (A 1 mm finite-difference energy minimisation with the ground as
-    a bound, run by hand on the 36.58 V case, touches only at 0.101..0.106 m and hovers
-    9 um above the #2/#3 junction: the one-touch-point topology is the right one.)
+    solver may report as a flat out to the junction instead of a point: the same shape).
+    The ground force is the jump of the shear, F = -EI B > 0, and the clamp pulls with -F.
+    (A 1 mm finite-difference energy minimisation with the ground as a bound, run by
+    hand on the 36.58 V case, touches only at 0.101..0.106 m and hovers 9 um above the
+    #2/#3 junction: the one-touch-point topology is the right one.)
     """
     eq = solve(PAPER, volts, clamp=clamp, masses=masses, g=0.0)
     assert eq.success

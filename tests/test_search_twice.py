@@ -35,9 +35,9 @@ def test_remembered_proposes_each_qp_start_once(monkeypatch):
     solved = collections.Counter()
     qp_of = solver_module.solve_qp
 
-    def counted(tab, left, right, h):
+    def counted(tab, left, right, h, **kw):
         solved[h] += 1
-        return qp_of(tab, left, right, h)
+        return qp_of(tab, left, right, h, **kw)
 
     monkeypatch.setattr(solver_module, "solve_qp", counted)
     propose = solver_module._remembered(prob)

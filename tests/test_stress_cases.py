@@ -211,9 +211,9 @@ def test_clamped_both_88317_certifies_from_a_touch_point_off_the_junction(monkey
         searches.append(([(s.kind, s.mesh_size) for s in starts], eq))
         return eq
 
-    def counted_qp(tab, left, right, h):
+    def counted_qp(tab, left, right, h, **kw):
         qps[h] += 1
-        return qp_of(tab, left, right, h)
+        return qp_of(tab, left, right, h, **kw)
 
     monkeypatch.setattr(solver_module, "_search_starts", counted_search)
     monkeypatch.setattr(solver_module, "solve_qp", counted_qp)
