@@ -480,6 +480,20 @@ coarser QP start instead. (Since 2026-12-24 #88317 certifies in its first search
 finest QP's touch point is moved off a junction, ``_proposal._off_junctions``.)"""
 
 
+LIMIT_FINEST_FIRST = True
+"""The limit case's search (:func:`_search_starts`) takes the cold starts in reverse
+order, the finest QP (h / 16) first (2026-12-25, issue #10), as the second search does
+(:data:`SECOND_FINEST_FIRST`) and for the same reason: the limit is searched only after
+the exact problem's coarse QP and its h / 4 leg spent :data:`LIMIT_PATIENCE`
+topologies, and the finest proposal is the nearest. Stress #91477 of seed 0 (the 10^5
+run's slowest, 38-53 ms) then certifies the limit in 1 topology instead of 55 (80 -> 26
+in all, the same equilibrium bit for bit). Only solves that reach the limit case
+change: of the 31 rows of that run past LIMIT_PATIENCE, 4 took fewer topologies (-54,
+-15, -12, -1) and 5 more (+10, +7, +5, +2, +1), all with the same heights within
+1.2e-16 m on 2,001 points; timed in pairs beside main, the 31 rows' total 0.68 and
+0.90 x, their slowest 34 and 33 ms against 51 and 46."""
+
+
 def _remembered(problem: Problem) -> Callable:
     """:func:`_proposal`, each QP start's proposal for ``problem`` made once and handed
     out again (a copy of its list) to the second search of :func:`_search_twice`: a
@@ -626,6 +640,8 @@ def _search_starts(problem: Problem, candidates: list[Start],
     approx = None
     if limit is not None:
         cold = [s for s in candidates if s.kind != StartKind.WARM]
+        if LIMIT_FINEST_FIRST:
+            cold = cold[::-1]
         limit_problem = dataclasses.replace(problem, tab=limit.tab)
         approx = each(limit_problem, cold, None, "limit case, ")
     if approx is not None:  # the exact problem from the limit's topology, bumps cut in
