@@ -120,8 +120,8 @@ def banded_record(robots, configs) -> tuple[int, int, int, list[int]]:
         st = qp_structure(tab.x, tab.EI, p.clamp_left, p.clamp_right, p.tol.length / 50)
         c = st.linear_term(tab)
         load = float(np.max(np.abs(c)))
-        if tab.g == 0.0 or load == 0.0:
-            continue  # solve_qp gives these to Clarabel's full settings, or needs no QP
+        if load == 0.0:
+            continue  # no QP: the strip lies flat
         obj = 1.0 / (load * MM)  # solve_qp's scaling
         res = st.solve_banded(MM * MM * obj, c * (MM * obj))
         given += 1
@@ -168,7 +168,7 @@ def compare_proposals(robots, configs) -> tuple[int, int, int]:
         differ += 1
         eqs = []
         for use_banded in (True, False):
-            solver_module.solve_qp = partial(solve_qp, banded=use_banded)
+            solver_module.solve_qp = _forced(use_banded)
             try:
                 eqs.append(
                     solve(robots[preset], v, masses=m, clamp=clamp, g=g, raise_on_failure=False)
@@ -252,10 +252,20 @@ def compare_fine(robots, configs, meshes=(200, 800)) -> None:
         )
 
 
+def _forced(use_banded: bool):
+    """solve_qp with ``banded`` fixed whatever the caller passes (the solver's proposal
+    passes ``banded=True`` since 2026-12-25, which would override a partial's)."""
+
+    def qp(tab, cl, cr, h, **kw):
+        return solve_qp(tab, cl, cr, h, **{**kw, "banded": use_banded})
+
+    return qp
+
+
 def time_solves(robots, configs):
     """Per configuration and path: CPU seconds, success, topologies tried, equilibrium."""
     qp_new = solver_module.solve_qp
-    qp_lean = partial(solve_qp, banded=False)
+    qp_lean = _forced(False)
     rows = {"new": [], "lean": []}
     for i, (preset, v, m, clamp, g) in enumerate(configs):
         order = ("new", "lean") if i % 2 == 0 else ("lean", "new")
@@ -334,7 +344,7 @@ def main() -> None:
         )
     given, failed, flat, its = banded_record(robots, configs)
     print(
-        f"  banded kernel: {given} QPs (the rest at g = 0 go to Clarabel's full settings), "
+        f"  banded kernel: {given} QPs (the first QP at g = 0 too, since 2026-12-25), "
         f"{failed} reported failures, {flat} lower than {NEAR_FLAT_HEIGHT:g} m (Clarabel "
         f"solved those), iterations median {np.median(its):.0f}, max {max(its)}"
     )

@@ -137,7 +137,8 @@ def test_the_limit_case_follows_the_first_failed_start():
     default, 2026-12-24) the searches stop their creeping Newtons at other iterates: the
     QP at h / 4 spends its 8, so 16 + 8 = 24 = LIMIT_PATIENCE come before the limit
     (1) and the exact problem from it (1): 26 (with a patience of 40, 50 measured), the
-    same equilibrium: heights within 1e-12 m."""
+    same equilibrium: heights within 1e-12 m. Since the limit's search takes the finest
+    QP first (``solver.LIMIT_FINEST_FIRST``, 2026-12-25) the limit takes 2 there: 27."""
     from piezocrawl import _beam
 
     preset, segments, volts, masses = PATIENT
@@ -148,7 +149,7 @@ def test_the_limit_case_follows_the_first_failed_start():
     _agrees_with_the_fine_qp(robot, volts, masses, eq)
     assert eq.topologies_tried <= 44  # the path, as above
     stalled = solve(robot, volts, masses=masses)
-    assert stalled.success and stalled.limit is None and stalled.topologies_tried == 26
+    assert stalled.success and stalled.limit is None and stalled.topologies_tried == 27
     x = eq.grid(2001)
     assert np.max(np.abs(stalled.height(x) - eq.height(x))) < 1e-12
 

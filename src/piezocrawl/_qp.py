@@ -156,9 +156,9 @@ class QPResult:
 class NearFlatQP:
     """The first QP's answer where the banded kernel converged on a strip lower than
     :data:`NEAR_FLAT_HEIGHT`: the banded heights and forces (``banded_y``,
-    ``banded_force``) for the proposal, and Clarabel's lean answer of the same QP (the
-    former answer there), solved only when first asked for, as :attr:`y`,
-    :attr:`force` and :attr:`clarabel`.
+    ``banded_force``) for the proposal, and Clarabel's lean answer of the same QP (its
+    full settings at g = 0: the former answer there), solved only when first asked
+    for, as :attr:`y`, :attr:`force` and :attr:`clarabel`.
 
     Why both: near the ground the two solvers' answers differ in their last digits,
     and a proposal that reads them (a touch point at two nodes' force-weighted mean)
@@ -185,7 +185,8 @@ class NearFlatQP:
 
     @property
     def clarabel(self) -> QPResult:
-        """Clarabel's lean answer of the same QP, solved on first access, then kept."""
+        """Clarabel's lean answer of the same QP (its full settings at g = 0), solved
+        on first access, then kept."""
         if self._clarabel is None:
             self._clarabel = self._lean_qp()
         return self._clarabel
@@ -244,7 +245,8 @@ def solve_qp(
     :mod:`piezocrawl._obstacle`), and by Clarabel with the lean settings when that
     reports a failure (or with ``banded=False``: the benchmark's comparison); where
     the strip lies lower than :data:`NEAR_FLAT_HEIGHT` the result is a
-    :class:`NearFlatQP`, Clarabel's lean answer solved when it is read; finer
+    :class:`NearFlatQP`, Clarabel's lean answer (its full settings at g = 0) solved
+    when it is read; finer
     ones at zero gravity by Clarabel with the full settings
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), and, with
     :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
@@ -271,7 +273,7 @@ def solve_qp(
             return _lying_flat(st)
         if ip.converged and (fine or ip.top >= NEAR_FLAT_HEIGHT):
             return QPResult(st.nodes, ip.y, ip.force, QP_SOLVED, "banded")
-        if ip.converged:  # nearly flat: Clarabel's lean answer kept at hand, on demand
+        if ip.converged:  # nearly flat: Clarabel's answer kept at hand, on demand
             lean_qp = functools.partial(_clarabel_result, st, ip.c, ip.load, lean, False)
             return NearFlatQP(st.nodes, ip.y, ip.force, lean_qp)
         c, load = ip.c, ip.load  # never a failed solve as a solution

@@ -429,8 +429,9 @@ def _clarabel_search(problem: Problem, starts: list[Start], failed: Equilibrium)
     eq = _search_starts(problem, starts, propose)
     fields = {**eq.__dict__, "topologies_tried": failed.topologies_tried + eq.topologies_tried,
               "iterations": failed.iterations + eq.iterations}
-    if not eq.success:
-        fields["message"] = failed.message + "; searched again from Clarabel's QP proposals"
+    if not eq.success:  # the message of the status reported, and why the first failed
+        fields["message"] = (eq.message + "; searched again from Clarabel's QP proposals, "
+                             "after a search from the banded kernel's: " + failed.message)
     return new_frozen(Equilibrium, **fields)
 
 
