@@ -429,8 +429,9 @@ def _clarabel_search(problem: Problem, starts: list[Start], failed: Equilibrium)
     eq = _search_starts(problem, starts, propose)
     fields = {**eq.__dict__, "topologies_tried": failed.topologies_tried + eq.topologies_tried,
               "iterations": failed.iterations + eq.iterations}
-    if not eq.success:
-        fields["message"] = failed.message + "; searched again from Clarabel's QP proposals"
+    if not eq.success:  # the message of the status reported, and why the first failed
+        fields["message"] = (eq.message + "; searched again from Clarabel's QP proposals, "
+                             "after a search from the banded kernel's: " + failed.message)
     return new_frozen(Equilibrium, **fields)
 
 
@@ -478,6 +479,20 @@ reactions: tools29 shapes.py of both). Reversed, the order's finer-QP leg after 
 start that spends its whole MAX_ROUNDS (``_search.FINER_ROUNDS``) goes to the next
 coarser QP start instead. (Since 2026-12-24 #88317 certifies in its first search: its
 finest QP's touch point is moved off a junction, ``_proposal._off_junctions``.)"""
+
+
+LIMIT_FINEST_FIRST = True
+"""The limit case's search (:func:`_search_starts`) takes the cold starts in reverse
+order, the finest QP (h / 16) first (2026-12-25, issue #10), as the second search does
+(:data:`SECOND_FINEST_FIRST`) and for the same reason: the limit is searched only after
+the exact problem's coarse QP and its h / 4 leg spent :data:`LIMIT_PATIENCE`
+topologies, and the finest proposal is the nearest. Stress #91477 of seed 0 (the 10^5
+run's slowest, 38-53 ms) then certifies the limit in 1 topology instead of 55 (80 -> 26
+in all, the same equilibrium bit for bit). Only solves that reach the limit case
+change: of the 31 rows of that run past LIMIT_PATIENCE, 4 took fewer topologies (-54,
+-15, -12, -1) and 5 more (+10, +7, +5, +2, +1), all with the same heights within
+1.2e-16 m on 2,001 points; timed in pairs beside main, the 31 rows' total 0.68 and
+0.90 x, their slowest 34 and 33 ms against 51 and 46."""
 
 
 def _remembered(problem: Problem) -> Callable:
@@ -626,6 +641,8 @@ def _search_starts(problem: Problem, candidates: list[Start],
     approx = None
     if limit is not None:
         cold = [s for s in candidates if s.kind != StartKind.WARM]
+        if LIMIT_FINEST_FIRST:
+            cold = cold[::-1]
         limit_problem = dataclasses.replace(problem, tab=limit.tab)
         approx = each(limit_problem, cold, None, "limit case, ")
     if approx is not None:  # the exact problem from the limit's topology, bumps cut in
