@@ -246,8 +246,7 @@ def solve_qp(
     reports a failure (or with ``banded=False``: the benchmark's comparison); where
     the strip lies lower than :data:`NEAR_FLAT_HEIGHT` the result is a
     :class:`NearFlatQP`, Clarabel's lean answer (its full settings at g = 0) solved
-    when it is read; finer
-    ones at zero gravity by Clarabel with the full settings
+    when it is read; finer ones at zero gravity by Clarabel with the full settings
     (:meth:`QPStructure.solve_tight`; a fine QP those fail is retried lean), and, with
     :data:`FINE_BANDED` on, the finer ones at gravity by the kernel first
     (:meth:`QPStructure.solve_fine`), its converged answer read alone (Clarabel's full

@@ -426,12 +426,20 @@ def _clarabel_search(problem: Problem, starts: list[Start], failed: Equilibrium)
     def propose(prob: Problem, start: Start) -> tuple[str, list[Feature]]:
         return _proposal(prob, start, banded=False)
 
-    eq = _search_starts(problem, starts, propose)
-    fields = {**eq.__dict__, "topologies_tried": failed.topologies_tried + eq.topologies_tried,
-              "iterations": failed.iterations + eq.iterations}
-    if not eq.success:  # the message of the status reported, and why the first failed
-        fields["message"] = (eq.message + "; searched again from Clarabel's QP proposals, "
-                             "after a search from the banded kernel's: " + failed.message)
+    again = _search_starts(problem, starts, propose)
+    # the message of the status reported, then why the first search failed
+    return _summed(failed, again, "; searched again from Clarabel's QP proposals, after a "
+                   "search from the banded kernel's: " + failed.message)
+
+
+def _summed(first: Equilibrium, again: Equilibrium, failure_note: str) -> Equilibrium:
+    """The result of a search run ``again`` after ``first`` failed, with the counters of
+    both summed, ``failure_note`` after its message if it failed too: a copy of the fresh
+    result with the counters changed (its lazy parts kept)."""
+    fields = {**again.__dict__, "topologies_tried": first.topologies_tried + again.topologies_tried,
+              "iterations": first.iterations + again.iterations}
+    if not again.success:
+        fields["message"] = again.message + failure_note
     return new_frozen(Equilibrium, **fields)
 
 
@@ -458,12 +466,7 @@ def _search_twice(problem: Problem, starts: list[Start]) -> Equilibrium:
         starts = warm + [s for s in starts if s.kind != StartKind.WARM][::-1]
     with without_stall():
         again = _search_starts(problem, starts, propose)
-    fields = {**again.__dict__, "topologies_tried": eq.topologies_tried + again.topologies_tried,
-              "iterations": eq.iterations + again.iterations}
-    if not again.success:
-        fields["message"] = again.message + "; searched again without Newton's stall test"
-    # a copy of the fresh result with the counters changed (its lazy parts kept)
-    return new_frozen(Equilibrium, **fields)
+    return _summed(eq, again, "; searched again without Newton's stall test")
 
 
 SECOND_FINEST_FIRST = True
