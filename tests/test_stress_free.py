@@ -31,7 +31,9 @@ their topology counts: #77322 (a flat ending on a junction's node,
 :func:`piezocrawl._repair.off_junctions`) and #96080 (the limit case right after the
 first start, :data:`piezocrawl._search.LIMIT_PATIENCE`); #61005 and #56846 (a finer QP
 start before the rest start, :data:`piezocrawl._search.FINER_ROUNDS`); #36748 and
-#64970 (the coarse QP start's first leg, :data:`piezocrawl._search.FIRST_ROUNDS`).
+#64970 (the coarse QP start's first leg, :data:`piezocrawl._search.FIRST_ROUNDS`);
+#35543, #53519 and #37297 (the finest QP after a finer leg that spent its budget,
+:data:`piezocrawl._search.FINEST_AFTER_FINER`).
 
 (Written by the helper that diagnosed these cases, whose own last resort was not
 merged: the repairs above certify them earlier and more cheaply.)
@@ -250,6 +252,52 @@ def test_the_coarse_qp_start_yields_to_a_finer_one_after_its_first_leg(index, mo
     assert [c.kind for c in whole.contacts] == [c.kind for c in eq.contacts]
     x = eq.grid(2001)
     assert np.max(np.abs(whole.height(x) - eq.height(x))) < 1e-12
+
+
+# stress #35543, #53519 and #37297 at seed 0 (unclamped, the robots' gravity, no
+# sub-nanometre bump): the 10^5 run's slowest solves under gravity on b8c35f0 (89, 81
+# and 63 topologies, 30-40 ms)
+FINEST_NEXT = {
+    35543: ("paper", [3, 1, 2, 1, 4, 0, 2, 1],
+            [13.565806249652686, 0.0, -410.52969877552914, 0.0, 0.0, 0.09453546154802457,
+             -0.9446095138339446, 61.48639559263039],
+            [(-0.1445944937329136, 0.018838836571258902),
+             (0.1910539264046423, 0.004064370667181559)], 89),
+    53519: ("datasheet", [0, 4, 0, 1],
+            [3.396066291815772, 5.148356764198885, 2.832606956821091, 1.7066593749500047],
+            [(-0.11748397412749485, 0.017287839586162028), (0.2, 0.009816548608999522),
+             (0.10179397218684744, 0.011977372649318769)], 81),
+    37297: ("paper", [4, 2, 0, 1, 0, 1, 4, 4, 1],
+            [0.5732582761563377, 0.0, 0.0, 98.29825015266331, 17.87624221070821,
+             263.90163617370627, 23.019520049007788, 277.5621293719129, 0.0],
+            [(0.44999999999999996, 0.004826319346799897),
+             (-0.3489729345835271, 0.019613103084605968)], 63),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("index", sorted(FINEST_NEXT))
+def test_the_finest_qp_follows_a_finer_leg_that_spent_its_budget(index, monkeypatch):
+    """:data:`piezocrawl._search.FINEST_AFTER_FINER` (2026-12-25): the coarse QP start
+    spends its first leg (16 topologies, none cycling), the QP at h / 4 spends its 8
+    the same way, and the QP at h / 16 goes next and certifies in 1: 16 + 8 + 1 = 25.
+    Before, the coarse search resumed (24, failed) and the rest start (40, 32 and 14,
+    failed) came first: 89, 81, 63 topologies. The fine QP confirms the answer, and so
+    does the old order (the rule off), reached that other way: the same contacts,
+    heights within 1e-12 m on 2001 points."""
+    from piezocrawl import _search
+
+    preset, segments, volts, masses, before = FINEST_NEXT[index]
+    robot = _robot(preset, segments)
+    eq = solve(robot, volts, masses=masses)
+    assert eq.limit is None and "limit case" not in eq.message
+    _agrees_with_the_fine_qp(robot, volts, masses, eq)
+    assert eq.topologies_tried == _search.FIRST_ROUNDS + _search.FINER_ROUNDS + 1
+    monkeypatch.setattr(_search, "FINEST_AFTER_FINER", False)
+    old = solve(robot, volts, masses=masses)
+    assert old.success and old.topologies_tried == before
+    assert [c.kind for c in old.contacts] == [c.kind for c in eq.contacts]
+    x = eq.grid(2001)
+    assert np.max(np.abs(old.height(x) - eq.height(x))) < 1e-12
 
 
 def _agrees_with_the_fine_qp(robot, volts, masses, eq, window=2):

@@ -501,6 +501,20 @@ a first leg of 8 for the rest start too: #61005 33, but #96080 29 topologies in 
 (the QP at h / 16 before the rest start's win). Neither kept."""
 
 
+FINEST_AFTER_FINER = True
+"""A finer QP leg that spends all its :data:`FINER_ROUNDS` (the budget exhausted, not a
+cycle) sends the next finer QP start next, with its whole budget: before the resumed
+coarse leg and the rest start (2026-12-25, issue #10). Both QP meshes then wandered
+through new topologies without closing a cycle, which is what a mesh too coarse for
+the contacts does; the finest QP's proposal is the nearest. The 10^5 stress run's
+slowest solves under gravity (seed 0) went coarse 16, h / 4 8, resumed 24, rest 14-40
+(all failing), then the QP at h / 16 certified in 1: #35543 89 topologies in 40 ms,
+#53519 81 in 40 ms, #37297 63 in 31 ms. Only solves whose h / 4 leg spent its 8 can
+change (33 rows of the run took 24 topologies or more); where a limit case follows
+(:data:`LIMIT_PATIENCE`) it still goes first, and the exact problem's held-back starts
+keep this order."""
+
+
 LIMIT_PATIENCE = FIRST_ROUNDS + FINER_ROUNDS
 """Topologies tried, over all starts, after which no further start begins before the
 limit case without the junction bumps lower than
@@ -612,12 +626,7 @@ def search_each(
             exc = sol
             run.failures.append(f"{tag}{label}: {exc}")
             state[0] -= exc.tried if warm else 0
-            if first and exc.paused is not None and exc.tried >= first:  # its first leg spent
-                finer = Leg(order.pop(_next_qp(order, k - 1)).start, FINER_ROUNDS)
-                order[k:k] = [finer, Leg(start, max_rounds - first, exc.paused,
-                                         f"{label} (resumed)")]
-            elif start.kind == StartKind.QP and leg == Leg(start) and exc.tried >= max_rounds:
-                state[2] = True  # a QP start without a first leg spent its whole budget
+            _reorder(order, k, leg, label, exc, first, max_rounds, state)
             _tally(run, exc)
             continue
         run.tried += sol.topologies_tried
@@ -670,6 +679,34 @@ def _finer_first(order: list[Leg], k: int, state: list) -> Leg:
         order.insert(k, Leg(order.pop(finer).start, FINER_ROUNDS))
         state[2] = False
     return order[k]
+
+
+def _reorder(order: list[Leg], k: int, leg: Leg, label: str, exc: SearchFailure,
+             first: int | None, max_rounds: int, state: list) -> None:
+    """:func:`search_each`'s order after ``leg`` (at ``k - 1``, its start's proposal
+    ``label``) failed with ``exc``: its first leg spent (:data:`FIRST_ROUNDS`), the next
+    finer QP start and then its search resumed go next; a QP start without a first leg
+    that spent its whole ``max_rounds`` marks the rule of :func:`_finer_first`; a finer
+    QP leg that spent its :data:`FINER_ROUNDS` sends the finest next
+    (:data:`FINEST_AFTER_FINER`)."""
+    start = leg.start
+    if first and exc.paused is not None and exc.tried >= first:  # its first leg spent
+        finer = Leg(order.pop(_next_qp(order, k - 1)).start, FINER_ROUNDS)
+        order[k:k] = [finer, Leg(start, max_rounds - first, exc.paused, f"{label} (resumed)")]
+    elif start.kind == StartKind.QP and leg == Leg(start) and exc.tried >= max_rounds:
+        state[2] = True  # a QP start without a first leg spent its whole budget
+    elif FINEST_AFTER_FINER and leg.rounds == FINER_ROUNDS and exc.tried >= FINER_ROUNDS:
+        _finest_next(order, k, start)
+
+
+def _finest_next(order: list[Leg], k: int, spent: Start) -> None:
+    """:data:`FINEST_AFTER_FINER`: the next QP start after ``k - 1`` moved to ``k`` with
+    its whole budget, if its mesh is finer than that of ``spent`` (the finer QP leg
+    that spent its :data:`FINER_ROUNDS`; in a reversed order the next QP is coarser and
+    nothing moves)."""
+    j = _next_qp(order, k - 1)
+    if j and order[j].start.mesh_size < spent.mesh_size:
+        order.insert(k, Leg(order.pop(j).start))
 
 
 def _next_qp(order: list[Leg], k: int) -> int:
