@@ -214,13 +214,16 @@ def mesh(tab: PieceTable, h_max: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _mesh(x, h_max: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`mesh` of the piece boundaries ``x``."""
-    nodes, piece = [x[0]], []
-    for j in range(len(x) - 1):
-        lo, hi = x[j], x[j + 1]
-        n = max(1, int(np.ceil((hi - lo) / h_max - 1e-9)))
-        nodes.extend(np.linspace(lo, hi, n + 1)[1:])
-        piece.extend([j] * n)
-    return np.array(nodes), np.array(piece)
+    # np.linspace(lo, hi, n + 1)[1:] of every piece at once, bit for bit: k (hi - lo) / n
+    # + lo for k = 1 .. n, the last node hi itself
+    lo, hi = np.asarray(x[:-1], dtype=float), np.asarray(x[1:], dtype=float)
+    n = np.maximum(1, np.ceil((hi - lo) / h_max - 1e-9).astype(int))
+    piece = np.repeat(np.arange(lo.size), n)
+    first = np.cumsum(n) - n  # each piece's first element
+    k = np.arange(piece.size) - first[piece] + 1
+    inner = k * ((hi - lo) / n)[piece] + lo[piece]
+    inner[np.cumsum(n) - 1] = hi
+    return np.concatenate([[float(x[0])], inner]), piece
 
 
 def solve_qp(
@@ -379,22 +382,14 @@ class QPStructure:
     def __init__(self, x, EI, clamp_left: bool, clamp_right: bool, h_max: float):
         self.nodes, self.piece = _mesh(x, h_max)
         n = self.nodes.size
-        rows, cols, vals = stiffness(np.asarray(EI)[self.piece], self.nodes)
-        P = sparse.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
-        self._triplets = rows, cols, vals
-        P.sum_duplicates()
-        P.sort_indices()
-        self._pattern = P
-        self.stiffness = P.data.copy()
-        """The stiffness's values in Clarabel's (CSC) order, N m per dof^2."""
-        self.A, self.n_eq, bounded = _constraints(self.nodes, clamp_left, clamp_right)
-        self.bounded = np.asarray(bounded, dtype=int)
-        self.cones = []
-        if self.n_eq:
-            self.cones.append(clarabel.ZeroConeT(self.n_eq))
-        self.cones.append(clarabel.NonnegativeConeT(self.A.shape[0] - self.n_eq))
+        self._EI = EI
+        self._clamps = clamp_left, clamp_right
+        self.n_eq = 2 * (clamp_left + clamp_right)
+        """The clamps' equalities, the first rows of :attr:`A`."""
+        self.bounded = np.arange(int(clamp_left), n - int(clamp_right))
+        """The nodes the ground bounds (every node a clamp does not hold)."""
         self._ell = np.diff(self.nodes)
-        self._mass_nodes = np.array([int(np.argmin(np.abs(self.nodes - xb))) for xb in x])
+        self._mass_nodes = np.argmin(np.abs(self.nodes[None, :] - np.asarray(x)[:, None]), axis=1)
         # the banded solver's view of the same QP, built apart from the sparse one
         self.element_stiffness = _obstacle.element_stiffness(
             np.diff(self.nodes), np.asarray(EI)[self.piece]
@@ -411,6 +406,37 @@ class QPStructure:
         self._mass_nodes = np.ascontiguousarray(self._mass_nodes, dtype=np.int64)
         self._solver = None
         self._lock = threading.Lock()
+
+    @functools.cached_property
+    def _sparse(self) -> tuple:
+        """Clarabel's view of the QP, built on its first use (2026-12-25, issue #10: the
+        banded kernel solves the first QP, so most structures never need it; building
+        it cost ~0.2 ms of a new robot's first solve): the stiffness's upper triangle
+        as triplets and as a CSC pattern, the constraint matrix and the cones."""
+        rows, cols, vals = stiffness(np.asarray(self._EI)[self.piece], self.nodes)
+        n = self.nodes.size
+        P = sparse.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+        P.sum_duplicates()
+        P.sort_indices()
+        A, n_eq, _ = _constraints(self.nodes, *self._clamps)
+        cones = [clarabel.ZeroConeT(n_eq)] if n_eq else []
+        cones.append(clarabel.NonnegativeConeT(A.shape[0] - n_eq))
+        return (rows, cols, vals), P, A, cones
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """The stiffness's values in Clarabel's (CSC) order, N m per dof^2."""
+        return self._sparse[1].data
+
+    @property
+    def A(self) -> sparse.csc_matrix:
+        """The constraint matrix (:func:`_constraints`)."""
+        return self._sparse[2]
+
+    @property
+    def cones(self) -> list:
+        """Clarabel's cones of :attr:`A`'s rows."""
+        return self._sparse[3]
 
     def linear_term(self, tab: PieceTable) -> np.ndarray:
         """c of the energy 1/2 u^T K u + c^T u: the consistent gravity load, the
@@ -505,12 +531,12 @@ class QPStructure:
         first QP is the banded kernel's, five of them were amended (a flat where the
         strip lies on the ground without force, where none was reported; heights,
         forces and clamp reactions unchanged, the header says so)."""
-        rows, cols, vals = self._triplets
-        P = sparse.csc_matrix((vals * MM * MM * obj, (rows, cols)), shape=self._pattern.shape)
+        (rows, cols, vals), pattern = self._sparse[:2]
+        P = sparse.csc_matrix((vals * MM * MM * obj, (rows, cols)), shape=pattern.shape)
         return _new_solver(P, q, self.A, self.cones, tight=True).solve()
 
     def _with_values(self, values: np.ndarray) -> sparse.csc_matrix:
-        P = self._pattern.copy()
+        P = self._sparse[1].copy()
         P.data = np.array(values, dtype=float)
         return P
 
