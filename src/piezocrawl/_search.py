@@ -10,7 +10,8 @@ the budget is spent. Its outcome is typed: an :class:`ExactSolution` or a
 turn, a :class:`Run` gathering what the searches of one solve did (the exact problem,
 then perhaps its limit case, :mod:`piezocrawl._limit`; the coarse QP start's search
 pauses after a first leg of :data:`FIRST_ROUNDS` for the next finer QP and resumes
-after it, :func:`resume`, 2026-12-24).
+after it, :func:`resume`, 2026-12-24; where that finer QP's leg spends its budget too,
+the finest QP goes next, :data:`FINEST_AFTER_FINER`, 2026-12-25).
 :func:`first_round` and :func:`warm_round` are a warm start's rounds as :func:`search`
 runs them, for the cheap path of a layout change (:mod:`piezocrawl._relayout`).
 
@@ -598,7 +599,9 @@ def search_each(
     them the next finer QP start follows (:data:`FINER_ROUNDS` topologies at most), then
     the first one's search resumes (a :class:`Leg` holding it paused). Without a first
     leg (FIRST_ROUNDS >= ``max_rounds``), a QP start that spent all of it sends the next
-    finer QP start before the rest start instead, with FINER_ROUNDS topologies at most."""
+    finer QP start before the rest start instead, with FINER_ROUNDS topologies at most.
+    A finer QP leg that spends its FINER_ROUNDS (the budget exhausted, not a cycle) sends
+    the next finer QP start next, with its whole budget (:data:`FINEST_AFTER_FINER`)."""
     state = run.shared.setdefault(id(problem), [WARM_ROUNDS, set(), False, False])
     run.pending = []
     order = [c if isinstance(c, Leg) else Leg(c) for c in candidates]
@@ -695,7 +698,8 @@ def _reorder(order: list[Leg], k: int, leg: Leg, label: str, exc: SearchFailure,
         order[k:k] = [finer, Leg(start, max_rounds - first, exc.paused, f"{label} (resumed)")]
     elif start.kind == StartKind.QP and leg == Leg(start) and exc.tried >= max_rounds:
         state[2] = True  # a QP start without a first leg spent its whole budget
-    elif FINEST_AFTER_FINER and leg.rounds == FINER_ROUNDS and exc.tried >= FINER_ROUNDS:
+    elif (FINEST_AFTER_FINER and start.kind == StartKind.QP and leg.paused is None
+          and leg.rounds == FINER_ROUNDS and exc.paused is not None):  # its budget spent
         _finest_next(order, k, start)
 
 
