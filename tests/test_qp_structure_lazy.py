@@ -18,7 +18,7 @@ import pytest
 
 from piezocrawl import load_robot
 from piezocrawl._problem import setup
-from piezocrawl._qp import QPStructure, _mesh, solve_qp
+from piezocrawl._qp import QP_SOLVED, QPStructure, _mesh, qp_structure, solve_qp
 
 
 def _problem(clamp=None):
@@ -45,15 +45,18 @@ def _dense_stiffness(nodes, EI):
 @pytest.mark.parametrize("clamp", [None, "left", "both"])
 def test_clarabels_view_is_built_on_first_use_and_is_the_assembled_qp(clamp):
     p = _problem(clamp)
-    st = QPStructure(p.tab.x, p.tab.EI, p.clamp_left, p.clamp_right, p.tol.length / 50)
-    assert st.solve_coarse(p.tab).status == 0  # the banded kernel, converged
+    h = p.tol.length / 50
+    qp_structure.cache_clear()
+    banded = solve_qp(p.tab, p.clamp_left, p.clamp_right, h)  # the solver's first QP
+    st = qp_structure(p.tab.x, p.tab.EI, p.clamp_left, p.clamp_right, h)
+    assert banded.status == QP_SOLVED  # the banded kernel's answer
     assert "_sparse" not in st.__dict__  # nothing of Clarabel's built
     nodes, n = st.nodes, st.nodes.size
     # the upper triangle, in CSC order: the dense assembly's
     P = st._sparse[1].toarray()
     K = _dense_stiffness(nodes, np.asarray(p.tab.EI)[st.piece])
     assert np.allclose(P, np.triu(K), rtol=1e-13, atol=1e-13 * np.abs(K).max())
-    assert np.array_equal(st.stiffness, st._sparse[1].data)
+    assert not st.stiffness.flags.writeable  # shared with the kept pattern
     # the constraints: the clamps' equalities, then -y_i at every free node, then the
     # midpoints' -(y_a + y_b) / 2 - l (y'_a - y'_b) / 8
     A = st.A.toarray()
@@ -69,10 +72,13 @@ def test_clarabels_view_is_built_on_first_use_and_is_the_assembled_qp(clamp):
         expect[2 * e : 2 * e + 4] = [-0.5, -ell / 8, -0.5, ell / 8]
         assert np.allclose(row, expect, rtol=0, atol=1e-15)
     assert A.shape[0] == st.n_eq + len(free) + n - 1
-    # and a Clarabel solve through it agrees with the banded kernel's
-    lean = solve_qp(p.tab, p.clamp_left, p.clamp_right, p.tol.length / 50, banded=False)
-    banded = solve_qp(p.tab, p.clamp_left, p.clamp_right, p.tol.length / 50)
+    # and a Clarabel solve through this structure agrees with the banded kernel's
+    lean = solve_qp(p.tab, p.clamp_left, p.clamp_right, h, banded=False)
+    assert qp_structure(p.tab.x, p.tab.EI, p.clamp_left, p.clamp_right, h) is st
     assert np.max(np.abs(lean.y - banded.y)) < 1e-6 * np.max(np.abs(banded.y))
+    # two clamps given as numpy bools: four equalities, not two
+    both = QPStructure(p.tab.x, p.tab.EI, np.True_, np.True_, h)
+    assert both.n_eq == 4 and both.A.shape[0] == 4 + (both.nodes.size - 2) + both.nodes.size - 1
 
 
 def test_the_mesh_is_every_pieces_linspace_bit_for_bit():

@@ -382,18 +382,16 @@ class QPStructure:
     def __init__(self, x, EI, clamp_left: bool, clamp_right: bool, h_max: float):
         self.nodes, self.piece = _mesh(x, h_max)
         n = self.nodes.size
-        self._EI = EI
-        self._clamps = clamp_left, clamp_right
-        self.n_eq = 2 * (clamp_left + clamp_right)
+        self._EI = np.array(EI, dtype=float)[self.piece]  # per element, a copy
+        self._clamps = bool(clamp_left), bool(clamp_right)
+        self.n_eq = 2 * (int(clamp_left) + int(clamp_right))
         """The clamps' equalities, the first rows of :attr:`A`."""
         self.bounded = np.arange(int(clamp_left), n - int(clamp_right))
         """The nodes the ground bounds (every node a clamp does not hold)."""
         self._ell = np.diff(self.nodes)
         self._mass_nodes = np.argmin(np.abs(self.nodes[None, :] - np.asarray(x)[:, None]), axis=1)
         # the banded solver's view of the same QP, built apart from the sparse one
-        self.element_stiffness = _obstacle.element_stiffness(
-            np.diff(self.nodes), np.asarray(EI)[self.piece]
-        )
+        self.element_stiffness = _obstacle.element_stiffness(np.diff(self.nodes), self._EI)
         """The Hermite element stiffnesses, N m per dof^2, shape (elements, 4, 4)."""
         self.fixed = np.zeros(2 * n, dtype=bool)
         """The dofs a clamp holds at 0."""
@@ -413,11 +411,12 @@ class QPStructure:
         banded kernel solves the first QP, so most structures never need it; building
         it cost ~0.2 ms of a new robot's first solve): the stiffness's upper triangle
         as triplets and as a CSC pattern, the constraint matrix and the cones."""
-        rows, cols, vals = stiffness(np.asarray(self._EI)[self.piece], self.nodes)
+        rows, cols, vals = stiffness(self._EI, self.nodes)
         n = self.nodes.size
         P = sparse.csc_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
         P.sum_duplicates()
         P.sort_indices()
+        P.data.setflags(write=False)  # read by :attr:`stiffness`, copied by _with_values
         A, n_eq, _ = _constraints(self.nodes, *self._clamps)
         cones = [clarabel.ZeroConeT(n_eq)] if n_eq else []
         cones.append(clarabel.NonnegativeConeT(A.shape[0] - n_eq))
