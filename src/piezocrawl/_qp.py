@@ -408,8 +408,8 @@ class QPStructure:
     @functools.cached_property
     def _sparse(self) -> tuple:
         """Clarabel's view of the QP, built on its first use (2026-12-25, issue #10: the
-        banded kernel solves the first QP, so most structures never need it; building
-        it cost ~0.2 ms of a new robot's first solve): the stiffness's upper triangle
+        banded kernel solves the first QP, so most structures never need it; a structure
+        with it took 0.32 ms to build, 0.074 without): the stiffness's upper triangle
         as triplets and as a CSC pattern, the constraint matrix and the cones."""
         rows, cols, vals = stiffness(self._EI, self.nodes)
         n = self.nodes.size
