@@ -160,7 +160,9 @@ def test_the_lean_path_from_an_equilibrium_alone_is_the_full_search(clamp, masse
     """A warm start that is an equilibrium only (no predicted topology: the step after a
     layout change) takes the lean path too; from near voltages (some fit, some do not)
     and from another clamp's equilibrium (not a warm start at all) every result equals
-    the full search's bit for bit, and the lean path certified most of them."""
+    the full search's bit for bit (``_relayout.QP_AFTER_FAILURE`` and ``_lean.WATCH``
+    off: the search's rounds; on, as shipped, the same equilibria), and the lean path
+    certified most of them."""
     robot = load_robot("paper")
     rng = np.random.default_rng(3)
     taken = []
@@ -170,11 +172,16 @@ def test_the_lean_path_from_an_equilibrium_alone_is_the_full_search(clamp, masse
     for step in range(12):
         v = base + rng.normal(0.0, 8.0 * (1 + step % 3), 5)
         start = other if step == 11 else prev
+        quick = solve(robot, v, clamp=clamp, masses=masses, initial=start)  # as shipped
+        monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
+        monkeypatch.setattr(_lean, "WATCH", False)
         lean_counted(monkeypatch, taken)
         fast = solve(robot, v, clamp=clamp, masses=masses, initial=start)
         lean_off(monkeypatch)
         full = solve(robot, v, clamp=clamp, masses=masses, initial=start)
+        monkeypatch.undo()
         assert_same_result(fast, full)
+        assert_same_equilibrium(full, quick)
     assert sum(taken) >= 6 and len(taken) <= 11  # never from the other clamp's
 
 

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import _lean
 from ._beam import FLAT, NEWTON_MAX_ITER, POINT, Feature, NewtonFailure
 from ._lean import (
     LONE_NEWTON_ITERATIONS,
@@ -109,7 +110,8 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     if first.second is None:
         return None
     misfit: list = []
-    eq = lean_round(lean, v_phys, first.second, 2 + before, first.iterations, misfit)
+    watch = QP_AFTER_FAILURE and _lean.WATCH  # the rounds watched as the lean try is
+    eq = lean_round(lean, v_phys, first.second, 2 + before, first.iterations, misfit, watch)
     if eq is not None:
         return eq
     if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
@@ -123,7 +125,7 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
         if layout is None:
             return WarmSpent(2 + before, nit)
         misfit = []
-        eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit)
+        eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit, watch)
         if eq is not None:
             return eq
         return WarmSpent(3 + before, nit + (misfit[1] if misfit else 0))
@@ -212,18 +214,23 @@ def _second_round(problem: Problem, features: list[Feature], nit: int, before: i
 
 
 def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit: int,
-               misfit: list | None = None) -> Equilibrium | None:
+               misfit: list | None = None, watch: bool = False) -> Equilibrium | None:
     """The certified result of a search's round on ``features`` (normalised) on the
     lean path, its counters those of the whole solve (``tried`` topologies with this
     one, ``nit`` Newton iterations before it), or None (``misfit`` says why, where it
     did not fit: ``lean_result``'s). Newton is not watched for a merge
-    (``_lean.WATCH``): the search's round, as the search solves it."""
+    (``_lean.WATCH``): the search's round, as the search solves it; with ``watch``
+    (:func:`relayout`'s second and third warm rounds, :data:`QP_AFTER_FAILURE`) it is,
+    and where it stops at a merge the merged layout is the round's (``_lean._merged_try``:
+    one topology more in the counters)."""
     eq = lean_result(lean, v_phys, True, features, max_iter=NEWTON_MAX_ITER,
-                     balance=BALANCE_TOLERANCE, misfit=misfit, watch=False)
+                     balance=BALANCE_TOLERANCE, misfit=misfit, watch=watch)
     if not isinstance(eq, Equilibrium):
         return None
-    eq.__dict__.update(topologies_tried=tried, iterations=nit + eq.iterations)
+    merges = eq.topologies_tried - 1  # the merged layouts tried (a lean result counts one)
+    eq.__dict__.update(topologies_tried=tried + merges, iterations=nit + eq.iterations)
     return eq
+
 
 
 def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature], tried: int,
