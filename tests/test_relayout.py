@@ -270,7 +270,9 @@ def test_a_layout_change_without_a_warm_start_first_is_the_search():
 def test_the_lean_round_of_a_misfit_is_solve_checked_s():
     """What lean_result keeps of a start that did not fit (keep_round) is what
     _beam.solve_checked answers for it, bit for bit: the solved features, iterations,
-    polynomials, lowest point and forces, or the failure's last iterate."""
+    polynomials, lowest point and forces, or the failure's last iterate. (Newton
+    unwatched: where the watch stops it, at a merge or a creep, the round is not known,
+    ``_lean.Crept``, tests/test_watch_creep.py.)"""
     robot = load_robot("paper")
     v = [300.0, 300.0, 1000.0, 300.0, 300.0]
     loads_ = loads(robot, (), None, None)
@@ -285,7 +287,8 @@ def test_the_lean_round_of_a_misfit_is_solve_checked_s():
     for start in starts:
         why: list = []
         assert lean_result(lean, np.array(v), False, start, max_iter=40, keep_round=True,
-                           balance=solver_module.BALANCE_TOLERANCE, misfit=why) is NOT_FITTED
+                           balance=solver_module.BALANCE_TOLERANCE, misfit=why,
+                           watch=False) is NOT_FITTED
         kept, topology = why[2], why[3]
         assert topology == start
         try:

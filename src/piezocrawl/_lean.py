@@ -57,7 +57,7 @@ from ._beam import (
     packed_topology,
 )
 from ._cache import ObjectCache
-from ._merge import Merged, merged
+from ._merge import Crept, Merged, Spent, merged
 from ._problem import FAR, WARM_FIT_FRACTION, Loads, first_fitting
 from ._search import NUMERIC_FAILURES
 from ._voltages import voltage_map
@@ -65,7 +65,7 @@ from .equilibrium import Equilibrium, certified_result, lean_template
 from .robot import Robot
 
 __all__ = ["FAR", "LONE_NEWTON_ITERATIONS", "NEWTON", "UNBALANCED", "VIOLATED", "WATCH",
-           "LeanLoads", "Merged", "Spent", "lean_loads", "lean_result", "lean_start",
+           "Crept", "LeanLoads", "Merged", "Spent", "lean_loads", "lean_result", "lean_start",
            "lean_voltages", "positioned"]
 
 
@@ -314,16 +314,20 @@ def _round_of(lean: LeanLoads, call, res: np.ndarray, features, slots, max_iter:
     whatever its budget), the :class:`~piezocrawl._beam.NewtonFailure` with that iterate
     (all the search reads of it; the reference's subclass for a collision, a rejected
     step, a stall); :class:`Spent` where the lean budget ran out (12 or 24, below the
-    search's NEWTON_MAX_ITER); None where it cannot tell (degenerate residuals, clamps)."""
+    search's NEWTON_MAX_ITER), :class:`Crept` where the watch stopped a creeping Newton;
+    None where it cannot tell (degenerate residuals, clamps)."""
     n, front_at = len(slots), call.FRONT
     head = res[1 : 1 + call.WARM_HEADER].tolist()
     status = head[0]
     if status != 0:
         from ._beam import ContactsCollide, Stalled, StepRejected
         from ._kernel import BUDGET, COLLIDE, NON_FINITE, SINGULAR, STALLED, STEP_REJECTED
+        from ._watch import CREPT
 
         if status == BUDGET:
             return Spent(max_iter)
+        if status == CREPT:
+            return Crept(max_iter)
         if status not in (COLLIDE, STEP_REJECTED, SINGULAR, NON_FINITE, STALLED):
             return None
         last = positioned(features, slots, res[front_at : front_at + n].tolist())
@@ -350,16 +354,6 @@ converged took 3-21 iterations (fits 3-12, 16, 19 and 21; misfits ending in a me
 19-21), and the 13 of its 138 layout changes whose Newton ran out of the 40 (~10 us an
 iteration) then went to the QP's start anyway (``_relayout.QP_AFTER_FAILURE``); the
 budget spent (:class:`Spent`) is such a failure."""
-
-
-class Spent:
-    """:func:`_round_of`'s answer where Newton ran out of a lean budget ``budget`` below
-    the search's: the search's round would go on iterating, so it is not known."""
-
-    __slots__ = ("budget",)
-
-    def __init__(self, budget: int):
-        self.budget = budget
 
 
 _new, _set = object.__new__, object.__setattr__

@@ -2,7 +2,8 @@
 stopped because gaps close as at a double root, the features on either side of each
 joined (:func:`merged`), and the mark a lean try's misfit puts on such a layout
 (:class:`Merged`), so that the search's first round starts there
-(``_relayout.relayout``).
+(``_relayout.relayout``); and the marks of a lean round that is not known
+(:class:`Spent`, :class:`Crept`: ``_lean._round_of``'s).
 
 Private module behind :mod:`piezocrawl._lean`; pure Python (``_watch`` is numba's,
 imported with the first compiled solve).
@@ -12,7 +13,7 @@ from __future__ import annotations
 
 from ._beam import CLAMPED, FLAT, POINT, TIP, Feature
 
-__all__ = ["Merged", "merged"]
+__all__ = ["Crept", "Merged", "Spent", "merged"]
 
 
 class Merged(list):
@@ -53,3 +54,22 @@ def merged(features: list[Feature], mask: int, x0: float, x1: float):
             return None
         out.append(joined)
     return [f for f in out if f is not None]
+
+
+class Spent:
+    """``_lean._round_of``'s answer where Newton ran out of a lean budget ``budget`` below
+    the search's: the search's round would go on iterating, so it is not known."""
+
+    __slots__ = ("budget",)
+
+    def __init__(self, budget: int):
+        self.budget = budget
+
+
+class Crept(Spent):
+    """``_lean._round_of``'s answer where the watch stopped Newton as creeping
+    (``_watch.CREPT``): the search's unwatched Newton would go on from there, so its
+    round is not known; ``_relayout.relayout`` sends such a start to the QP's start at
+    once (``QP_AFTER_FAILURE``), as a lone start's spent budget."""
+
+    __slots__ = ()

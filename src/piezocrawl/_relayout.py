@@ -44,6 +44,17 @@ whose warm rounds failed after a violated first round, all 17 certified there, t
 cold solve's layout), and the QP's start whose lean Newton fails gets the search's
 next step on the lean path too, its bumps re-seated (:func:`cold_round`: 6 of the 11
 such QP rounds certified there, the search's result bit for bit).
+
+Since 2026-12-25 (issue #10) the second and third warm rounds are watched for a merge
+as the lean try is (``_lean.WATCH``, :func:`lean_round`'s ``watch``, with
+:data:`QP_AFTER_FAILURE`): where the repair's Newton creeps to a double root (two
+contacts closing, a flat's edge to the end), the merged layout is solved in its place.
+Of the 448 such rounds of bench/warm_start.py's near and unrelated starts (--n 600, seeds
+1-4) the watch stops 46, after 2-6 iterations; unwatched, none of them certified (38
+converged in 10-20 iterations, 70-270 us, short of the merge, and the check refused
+them; 8 failed), and the QP's start followed. Merged, 41 certified, each the
+cold solve's and the search alone's equilibrium (contacts within 6e-14 m); none of the
+285 rounds that certified unwatched is stopped (tests/test_watched_rounds.py).
 """
 
 from __future__ import annotations
@@ -56,6 +67,7 @@ from ._lean import (
     LONE_NEWTON_ITERATIONS,
     NEWTON,
     UNBALANCED,
+    Crept,
     LeanLoads,
     Merged,
     Spent,
@@ -96,10 +108,11 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     if QP_AFTER_FAILURE and tried and len(tried) >= 4 and isinstance(tried[3], Merged):
         start, before = list(tried[3]), tried[3].merges
     known = tried[2] if tried and len(tried) >= 4 and tried[3] == start else None
-    if isinstance(known, Spent):  # a lean budget ran out: the search's Newton goes on
-        if QP_AFTER_FAILURE and known.budget >= LONE_NEWTON_ITERATIONS:
+    if isinstance(known, Spent):  # a lean budget ran out or the watch saw Newton creep
+        if QP_AFTER_FAILURE and (known.budget >= LONE_NEWTON_ITERATIONS
+                                 or isinstance(known, Crept)):
             return WarmSpent(1 + before, 0)
-        known = None
+        known = None  # the search's Newton goes on
     if QP_AFTER_FAILURE and tried and tried[0] == NEWTON and known is not None:
         return WarmSpent(1 + before, 0)  # Newton failed (its round known): the QP's start
     first = first_round(problem.tab, start, problem.tol, known)
@@ -195,8 +208,10 @@ anyway. False: the search's two warm rounds, bit for bit the search alone (the t
 compare both; a lean try's merged layout, ``_merge.Merged``, is then not read either:
 the search starts from the start given); True moves the counters of those solves
 (``topologies_tried``, ``iterations``), not the equilibrium (tests/test_relayout.py).
-A test hook, like ``solver.RELAYOUT``, not a setting: the package always runs with True,
-and False is kept only so that the tests can hold the cheap path to the search alone."""
+Since 2026-12-25 True also watches the second and third warm rounds for a merge (with
+``_lean.WATCH``; module docstring). A test hook, like ``solver.RELAYOUT``, not a setting:
+the package always runs with True, and False is kept only so that the tests can hold the
+cheap path to the search alone."""
 
 
 def _second_round(problem: Problem, features: list[Feature], nit: int, before: int = 0):

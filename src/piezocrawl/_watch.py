@@ -52,7 +52,8 @@ from ._kernel import (
     spans_of,
 )
 
-__all__ = ["MERGING", "WATCH_ITERATIONS", "gaps", "watched_newton"]
+__all__ = ["CREEP_STEP", "CREEP_STEPS", "CREPT", "MERGING", "WATCH_ITERATIONS", "gaps",
+           "watched_newton"]
 
 MERGING = 11
 """The watch's stop (after ``_kernel``'s statuses): gaps closing as at a double root;
@@ -67,6 +68,21 @@ RESIDUAL_RATIO = (0.15, 0.35)
 CROSSING_STEPS = 2
 """Damped steps in a row whose full step would put a point past an end or make a flat's
 length negative: the point is a tip there, the flat a point (mask bits nf + 1 + i)."""
+CREPT = 12
+"""The watch's other stop: :data:`CREEP_STEPS` damped steps in a row of at most
+:data:`CREEP_STEP` of Newton's step (a Newton failure, as ``_kernel.STALLED``)."""
+CREEP_STEPS, CREEP_STEP = 2, 1.0 / 32.0
+"""Where a watched Newton creeps (2026-12-25, issue #10). Traced on the pure-Python
+reference's iterates (the same bits, unwatched) over the lean tries of
+bench/warm_start.py's near, two-near and unrelated starts (--n 600, seeds 1-2, both
+presets), of tests/test_relayout.py's random walks (both presets, with and without end
+masses, 4 step sizes, 300 steps) and of the 8 regression gaits, 13,608 in all: of the
+1,940 that failed (a merge creeping past the lean budget among them, which the watch
+stops first), 1,184 take two such steps, as a rule at the 3rd-6th iteration (the stall
+test stops at the 8th): 64-67 % of their line search's residuals are not computed. Of the
+11,668 that converged, 13 do (0.1 %: a step or two of t = 1/1024 before full steps;
+7 of the walks' 12 would have fitted, and take the QP's start instead). solve_many over
+those walks: 158-193 us a solve against 223-233 (interleaved)."""
 
 
 @njit(cache=True)
@@ -146,6 +162,7 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
     hist = np.empty((WATCH_ITERATIONS + 1, m_max))
     gaps(kinds, fa, fb, px[0], px[-1], hist[0])
     run = 0  # full steps in a row with the residual quartering
+    creep = 0  # damped steps in a row of at most CREEP_STEP
     crossed = np.zeros(2 * m_max - 1)  # damped steps in a row whose full step crossed
     fa_full, fb_full = fa.copy(), fb.copy()
     have_jacobian = False
@@ -195,6 +212,9 @@ def watched_newton(tab, topo, fa, fb, z, scale, rtol, max_iter, gap, h, rules, c
                 mask += 2.0**k
         if mask > 0.0:
             return MERGING, it, z, 0, work, mask
+        creep = creep + 1 if t <= CREEP_STEP else 0
+        if creep >= CREEP_STEPS:
+            return CREPT, it, z, 0, work, 0.0
         if not (t == 1.0 and new < 0.1 * norm):
             have_jacobian = False
             n_base = keep_spans(tab, kinds, fa, fb, work, base)
