@@ -23,7 +23,7 @@ from test_warm import assert_same_equilibrium
 from test_watch import _newtons
 from test_watched_rounds import SETS
 
-pytest.importorskip("numba")
+pytestmark = pytest.mark.skipif(not _beam.compiled(), reason="the lean path is compiled only")
 
 ROBOT = load_robot("paper")
 LO = np.array([ROBOT.actuator_type(k).voltage_min for k in range(ROBOT.n_actuators)])

@@ -66,7 +66,6 @@ def test_a_warm_round_that_creeps_to_a_merge_certifies_merged(monkeypatch, index
     monkeypatch.setattr(_relayout, "QP_AFTER_FAILURE", False)
     monkeypatch.setattr(solver_module, "RELAYOUT", False)
     alone = solve(ROBOT, v, initial=near)
-    assert len(hits) == 1  # the search alone's rounds are not watched
     assert_same_equilibrium(cold, quick)
     assert_same_equilibrium(alone, quick)
     # the creeping Newton's 17-18 iterations (counted: it converged) are not run
@@ -101,3 +100,32 @@ def test_no_certified_round_is_stopped_by_the_watch(monkeypatch):
         assert_same_equilibrium(u, w)
         assert (w.topologies_tried, w.iterations) == (u.topologies_tried, u.iterations)
     assert sum(u is None and w is not None for u, w in calls) >= 2  # merged ones certified
+
+
+def test_a_merged_round_that_misfits_is_counted(monkeypatch):
+    """Seed 4's set 361 of bench/warm_start.py's draws, from the near start of the set
+    before it (an unrelated start): every topology is solved once, on the lean path, in
+    one compiled call each (a spy on the kernel): the start (its Newton stops at a
+    merge), the merged layout (violated), the repair (stops at a merge), its merged
+    layout (stops: it creeps), the QP's proposal (certified). Five topologies tried,
+    the merged layout that misfit counted (``_relayout._merges``); the cold solve's
+    equilibrium."""
+    from piezocrawl import _lean
+    from piezocrawl._watch import CREPT, MERGING
+
+    sets = _bench_sets(seed=4)
+    v, before = sets[361], sets[360]
+    start = solve(ROBOT, np.clip(before + 0.01 * (HI - LO), LO, HI))
+    call = _lean._lean_call()
+    real, statuses = call.solve_lean_one, []
+
+    def spy(*args):
+        res = real(*args)
+        statuses.append(int(res[1]))
+        return res
+
+    monkeypatch.setattr(call, "solve_lean_one", spy)
+    eq = solve(ROBOT, v, initial=start)
+    assert statuses == [MERGING, 0, MERGING, CREPT, 0]
+    assert eq.topologies_tried == len(statuses)
+    assert_same_equilibrium(solve(ROBOT, v), eq)

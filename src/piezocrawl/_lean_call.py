@@ -15,7 +15,9 @@ model voltages (na), out (all of it), certify's array (all of it)]``; where
 Newton failed or the certificate is empty, its header entries are NaN. ``n`` is the
 topology's unknowns (``ints[1]``), ``na`` the actuators (``vdata[0]``). The duplicated
 headers are copies of the same doubles, so every number read is the one
-``solve_lean`` computed.
+``solve_lean`` computed. (numba checks only this file for its cached code: an edit of
+a kernel it calls, as ``_watch.watched_newton``'s creep stop of 2026-12-25, comes with an
+edit here, so that a checkout's cache is rebuilt: the README's note on numba's cache.)
 """
 
 from __future__ import annotations

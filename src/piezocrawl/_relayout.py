@@ -45,16 +45,17 @@ cold solve's layout), and the QP's start whose lean Newton fails gets the search
 next step on the lean path too, its bumps re-seated (:func:`cold_round`: 6 of the 11
 such QP rounds certified there, the search's result bit for bit).
 
-Since 2026-12-25 (issue #10) the second and third warm rounds are watched for a merge
-as the lean try is (``_lean.WATCH``, :func:`lean_round`'s ``watch``, with
+Since 2026-12-25 (issue #10) the second and third warm rounds are watched for a merge as
+the lean try is (``_lean.WATCH``, :func:`lean_round`'s ``watch``, with
 :data:`QP_AFTER_FAILURE`): where the repair's Newton creeps to a double root (two
 contacts closing, a flat's edge to the end), the merged layout is solved in its place.
-Of the 448 such rounds of bench/warm_start.py's near and unrelated starts (--n 600, seeds
-1-4) the watch stops 46, after 2-6 iterations; unwatched, none of them certified (38
-converged in 10-20 iterations, 70-270 us, short of the merge, and the check refused
-them; 8 failed), and the QP's start followed. Merged, 41 certified, each the
-cold solve's and the search alone's equilibrium (contacts within 6e-14 m); none of the
-285 rounds that certified unwatched is stopped (tests/test_watched_rounds.py).
+Of the 448 such rounds before this change (the draws of bench/warm_start.py --n 600 at
+seeds 1-4, each set from its near start and from the set before's near solution) the
+watch stops 46, after 2-6 iterations; unwatched, none of them certified (38 converged in
+10-20 iterations, 70-270 us, short of the merge, and the check refused them; 8 failed),
+and the QP's start followed. Merged, 41 certified, each the cold solve's and the search
+alone's equilibrium (contacts within 6e-14 m); none of the 285 rounds that certified
+unwatched is stopped (tests/test_watched_rounds.py).
 """
 
 from __future__ import annotations
@@ -129,20 +130,28 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
         return eq
     if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
         return _second_round(problem, first.second, first.iterations, before)
-    if misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
-        nit = first.iterations + misfit[1]
-        layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
-        if QP_AFTER_FAILURE and first.check is not None:
-            layout = end_flat(problem, first.features, first.check.violations,
-                              _end_heights(first.check))
-        if layout is None:
-            return WarmSpent(2 + before, nit)
-        misfit = []
-        eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit, watch)
-        if eq is not None:
-            return eq
-        return WarmSpent(3 + before, nit + (misfit[1] if misfit else 0))
-    return None  # the balance failed: the search goes on to the next warm start
+    before += _merges(misfit)  # the merged layouts the watched round tried
+    if misfit[0] == UNBALANCED and not _merges(misfit):
+        return None  # the balance failed: the search goes on to the next warm start
+    # Newton or a check failed (a merged layout's misfit counts as one): so did the search
+    nit = first.iterations + misfit[1]
+    layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
+    if QP_AFTER_FAILURE and first.check is not None:
+        layout = end_flat(problem, first.features, first.check.violations,
+                          _end_heights(first.check))
+    if layout is None:
+        return WarmSpent(2 + before, nit)
+    misfit = []
+    eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit, watch)
+    if eq is not None:
+        return eq
+    return WarmSpent(3 + before + _merges(misfit), nit + (misfit[1] if misfit else 0))
+
+
+def _merges(misfit: list) -> int:
+    """The merged layouts a watched round's ``misfit`` tried (its topology marked
+    :class:`~piezocrawl._merge.Merged` by ``_lean._merged_try``), else 0."""
+    return misfit[3].merges if len(misfit) >= 4 and isinstance(misfit[3], Merged) else 0
 
 
 def end_flat(problem: Problem, features: list[Feature], violations,
@@ -237,15 +246,16 @@ def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit
     (``_lean.WATCH``): the search's round, as the search solves it; with ``watch``
     (:func:`relayout`'s second and third warm rounds, :data:`QP_AFTER_FAILURE`) it is,
     and where it stops at a merge the merged layout is the round's (``_lean._merged_try``:
-    one topology more in the counters)."""
+    one topology more in the counters; where that misfits, ``misfit`` holds its round
+    and topology too, marked :class:`~piezocrawl._merge.Merged`: :func:`_merges`)."""
     eq = lean_result(lean, v_phys, True, features, max_iter=NEWTON_MAX_ITER,
-                     balance=BALANCE_TOLERANCE, misfit=misfit, watch=watch)
+                     balance=BALANCE_TOLERANCE, misfit=misfit,
+                     keep_round=watch and misfit is not None, watch=watch)
     if not isinstance(eq, Equilibrium):
         return None
     merges = eq.topologies_tried - 1  # the merged layouts tried (a lean result counts one)
     eq.__dict__.update(topologies_tried=tried + merges, iterations=nit + eq.iterations)
     return eq
-
 
 
 def cold_round(lean: LeanLoads, problem: Problem, v_phys, features: list[Feature], tried: int,

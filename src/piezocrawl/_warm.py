@@ -305,7 +305,8 @@ def solve_lean(template, volts, vdata, allow, ints, floats, params, cert, watch=
     the ratings (lo, hi), curvature per volt and reference one of every actuator, then
     per piece its actuator (-1: none), residual curvature and EI; ``watch``: Newton
     watched for a merge (:mod:`piezocrawl._watch`: Newton's status :data:`MERGING`, the
-    mask of the closing gaps in the solve's array at 2). Returns (status
+    mask of the closing gaps in the solve's array at 2; since 2026-12-25 also
+    ``_watch.CREPT``, a Newton that creeps). Returns (status
     :data:`LEAN_GO` or why not, the model voltages, ``solve_certified``'s two arrays;
     empty unless LEAN_GO)."""
     na, npc = int(vdata[0]), int(vdata[1])
