@@ -44,17 +44,31 @@ whose warm rounds failed after a violated first round, all 17 certified there, t
 cold solve's layout), and the QP's start whose lean Newton fails gets the search's
 next step on the lean path too, its bumps re-seated (:func:`cold_round`: 6 of the 11
 such QP rounds certified there, the search's result bit for bit).
+
+Since 2026-12-25 (issue #10) the second and third warm rounds are watched for a merge as
+the lean try is (``_lean.WATCH``, :func:`lean_round`'s ``watch``, with
+:data:`QP_AFTER_FAILURE`): where the repair's Newton creeps to a double root (two
+contacts closing, a flat's edge to the end), the merged layout is solved in its place.
+Of the 448 such rounds before this change (the draws of bench/warm_start.py --n 600 at
+seeds 1-4, each set from its near start and from the set before's near solution) the
+watch stops 46, after 2-6 iterations; unwatched, none of them certified (38 converged in
+10-20 iterations, 70-270 us, short of the merge, and the check refused them; 8 failed),
+and the QP's start followed. Merged, 41 certified, each the cold solve's and the search
+alone's equilibrium (contacts within 6e-14 m); none of the 285 rounds that certified
+unwatched is stopped (tests/test_watched_rounds.py).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import _lean
 from ._beam import FLAT, NEWTON_MAX_ITER, POINT, Feature, NewtonFailure
 from ._lean import (
     LONE_NEWTON_ITERATIONS,
     NEWTON,
     UNBALANCED,
+    Crept,
     LeanLoads,
     Merged,
     Spent,
@@ -95,10 +109,11 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     if QP_AFTER_FAILURE and tried and len(tried) >= 4 and isinstance(tried[3], Merged):
         start, before = list(tried[3]), tried[3].merges
     known = tried[2] if tried and len(tried) >= 4 and tried[3] == start else None
-    if isinstance(known, Spent):  # a lean budget ran out: the search's Newton goes on
-        if QP_AFTER_FAILURE and known.budget >= LONE_NEWTON_ITERATIONS:
+    if isinstance(known, Spent):  # a lean budget ran out or the watch saw Newton creep
+        if QP_AFTER_FAILURE and (known.budget >= LONE_NEWTON_ITERATIONS
+                                 or isinstance(known, Crept)):
             return WarmSpent(1 + before, 0)
-        known = None
+        known = None  # the search's Newton goes on
     if QP_AFTER_FAILURE and tried and tried[0] == NEWTON and known is not None:
         return WarmSpent(1 + before, 0)  # Newton failed (its round known): the QP's start
     first = first_round(problem.tab, start, problem.tol, known)
@@ -109,25 +124,34 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
     if first.second is None:
         return None
     misfit: list = []
-    eq = lean_round(lean, v_phys, first.second, 2 + before, first.iterations, misfit)
+    watch = QP_AFTER_FAILURE and _lean.WATCH  # the rounds watched as the lean try is
+    eq = lean_round(lean, v_phys, first.second, 2 + before, first.iterations, misfit, watch)
     if eq is not None:
         return eq
     if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
         return _second_round(problem, first.second, first.iterations, before)
-    if misfit[0] != UNBALANCED:  # Newton or a check failed: so did the search
-        nit = first.iterations + misfit[1]
-        layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
-        if QP_AFTER_FAILURE and first.check is not None:
-            layout = end_flat(problem, first.features, first.check.violations,
-                              _end_heights(first.check))
-        if layout is None:
-            return WarmSpent(2 + before, nit)
-        misfit = []
-        eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit)
-        if eq is not None:
-            return eq
-        return WarmSpent(3 + before, nit + (misfit[1] if misfit else 0))
-    return None  # the balance failed: the search goes on to the next warm start
+    before += _merges(misfit)  # the merged layouts the watched round tried
+    if misfit[0] == UNBALANCED and not _merges(misfit):
+        return None  # the balance failed: the search goes on to the next warm start
+    # Newton or a check failed (a merged layout's misfit counts as one): so did the search
+    nit = first.iterations + misfit[1]
+    layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
+    if QP_AFTER_FAILURE and first.check is not None:
+        layout = end_flat(problem, first.features, first.check.violations,
+                          _end_heights(first.check))
+    if layout is None:
+        return WarmSpent(2 + before, nit)
+    misfit = []
+    eq = lean_round(lean, v_phys, layout, 3 + before, nit, misfit, watch)
+    if eq is not None:
+        return eq
+    return WarmSpent(3 + before + _merges(misfit), nit + (misfit[1] if misfit else 0))
+
+
+def _merges(misfit: list) -> int:
+    """The merged layouts a watched round's ``misfit`` tried (its topology marked
+    :class:`~piezocrawl._merge.Merged` by ``_lean._merged_try``), else 0."""
+    return misfit[3].merges if len(misfit) >= 4 and isinstance(misfit[3], Merged) else 0
 
 
 def end_flat(problem: Problem, features: list[Feature], violations,
@@ -193,8 +217,10 @@ anyway. False: the search's two warm rounds, bit for bit the search alone (the t
 compare both; a lean try's merged layout, ``_merge.Merged``, is then not read either:
 the search starts from the start given); True moves the counters of those solves
 (``topologies_tried``, ``iterations``), not the equilibrium (tests/test_relayout.py).
-A test hook, like ``solver.RELAYOUT``, not a setting: the package always runs with True,
-and False is kept only so that the tests can hold the cheap path to the search alone."""
+Since 2026-12-25 True also watches the second and third warm rounds for a merge (with
+``_lean.WATCH``; module docstring). A test hook, like ``solver.RELAYOUT``, not a setting:
+the package always runs with True, and False is kept only so that the tests can hold the
+cheap path to the search alone."""
 
 
 def _second_round(problem: Problem, features: list[Feature], nit: int, before: int = 0):
@@ -212,17 +238,23 @@ def _second_round(problem: Problem, features: list[Feature], nit: int, before: i
 
 
 def lean_round(lean: LeanLoads, v_phys, features: list[Feature], tried: int, nit: int,
-               misfit: list | None = None) -> Equilibrium | None:
+               misfit: list | None = None, watch: bool = False) -> Equilibrium | None:
     """The certified result of a search's round on ``features`` (normalised) on the
     lean path, its counters those of the whole solve (``tried`` topologies with this
     one, ``nit`` Newton iterations before it), or None (``misfit`` says why, where it
     did not fit: ``lean_result``'s). Newton is not watched for a merge
-    (``_lean.WATCH``): the search's round, as the search solves it."""
+    (``_lean.WATCH``): the search's round, as the search solves it; with ``watch``
+    (:func:`relayout`'s second and third warm rounds, :data:`QP_AFTER_FAILURE`) it is,
+    and where it stops at a merge the merged layout is the round's (``_lean._merged_try``:
+    one topology more in the counters; where that misfits, ``misfit`` holds its round
+    and topology too, marked :class:`~piezocrawl._merge.Merged`: :func:`_merges`)."""
     eq = lean_result(lean, v_phys, True, features, max_iter=NEWTON_MAX_ITER,
-                     balance=BALANCE_TOLERANCE, misfit=misfit, watch=False)
+                     balance=BALANCE_TOLERANCE, misfit=misfit,
+                     keep_round=watch and misfit is not None, watch=watch)
     if not isinstance(eq, Equilibrium):
         return None
-    eq.__dict__.update(topologies_tried=tried, iterations=nit + eq.iterations)
+    merges = eq.topologies_tried - 1  # the merged layouts tried (a lean result counts one)
+    eq.__dict__.update(topologies_tried=tried + merges, iterations=nit + eq.iterations)
     return eq
 
 
