@@ -20,7 +20,7 @@ from piezocrawl._beam import NOT_FITTED
 from piezocrawl.equilibrium import BALANCE_TOLERANCE
 from piezocrawl.solver import Prepared
 from test_warm import assert_same_equilibrium
-from test_watch import _newtons
+from test_watch import _newtons, near
 from test_watched_rounds import SETS
 
 pytestmark = pytest.mark.skipif(not _beam.compiled(), reason="the lean path is compiled only")
@@ -33,10 +33,6 @@ CREEPING = [105, 302, 414, 428]
 stalls after 8 iterations, the reference without the stall test fails too."""
 
 
-def _near(v):
-    return solve(ROBOT, np.clip(v + 0.01 * (HI - LO), LO, HI))
-
-
 @pytest.mark.parametrize("index", CREEPING)
 def test_a_creeping_newton_stops_before_the_stall_test_at_newtons_iterate(index):
     """The watched Newton stops CREPT before STALL_FROM; its iterate there is
@@ -46,7 +42,7 @@ def test_a_creeping_newton_stops_before_the_stall_test_at_newtons_iterate(index)
     from piezocrawl._watch import CREEP_STEPS, CREPT
 
     v = SETS[index + 1]
-    start = _near(v).topology
+    start = near(v).topology
     (watched, zw), (plain, _) = _newtons(v, start, 24)
     assert plain[0] == STALLED and plain[1] == _beam.STALL_FROM
     assert watched[0] == CREPT and CREEP_STEPS <= watched[1] < _beam.STALL_FROM
@@ -59,7 +55,7 @@ def test_the_stop_abandons_no_solution(index, monkeypatch):
     """The reference's Newton on the same start, without the stall test and with the
     search's budget of 40, fails all the same."""
     v = SETS[index + 1]
-    start = _near(v).topology
+    start = near(v).topology
     problem = _problem.setup(ROBOT, v, None, (), None, None, False)
     monkeypatch.setattr(_beam, "STALL_FROM", 10**6)
     previous = _beam.set_compiled(False)
@@ -76,7 +72,7 @@ def test_a_crept_start_goes_to_the_qp_start_with_the_cold_equilibrium(index, mon
     (:class:`~piezocrawl._lean.Crept`), the QP's start next, as after a stall: the
     cold solve's equilibrium, and the topologies tried those of the stalled path."""
     v = SETS[index + 1]
-    start = _near(v)
+    start = near(v)
     rounds: list = []
     real = _lean._round_of
 

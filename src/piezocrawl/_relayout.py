@@ -130,9 +130,10 @@ def relayout(lean: LeanLoads, problem: Problem, start: list[Feature], v_phys,
         return eq
     if not misfit:  # the lean path cannot decide (e.g. nothing to solve): as the search
         return _second_round(problem, first.second, first.iterations, before)
-    before += _merges(misfit)  # the merged layouts the watched round tried
-    if misfit[0] == UNBALANCED and not _merges(misfit):
+    merges = _merges(misfit)  # the merged layouts the watched round tried
+    if misfit[0] == UNBALANCED and not merges:
         return None  # the balance failed: the search goes on to the next warm start
+    before += merges
     # Newton or a check failed (a merged layout's misfit counts as one): so did the search
     nit = first.iterations + misfit[1]
     layout = None  # a third warm round (the search alone has none: QP_AFTER_FAILURE)
