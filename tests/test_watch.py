@@ -9,11 +9,13 @@ import warnings
 import numpy as np
 import pytest
 
-from piezocrawl import _lean, _merge, load_robot, solve
+from piezocrawl import _beam, _lean, _merge, load_robot, solve
 from piezocrawl._beam import FLAT, POINT, TIP, Feature, packed_topology
 from piezocrawl.solver import Prepared, converted
 
 pytest.importorskip("numba")
+compiled_only = pytest.mark.skipif(not _beam.compiled(),
+                                   reason="the watch is the lean path's, compiled only")
 
 ROBOT = load_robot("paper")
 LO = np.array([ROBOT.actuator_type(k).voltage_min for k in range(ROBOT.n_actuators)])
@@ -81,6 +83,7 @@ def _newtons(v, start, max_iter):
     return answers
 
 
+@compiled_only
 @pytest.mark.parametrize(("v", "stops"), [(END_MERGE, True), (INNER_MERGE, True),
                                           (FITS, False)])
 def test_the_watched_newton_is_newtons_iterates_up_to_its_stop(v, stops):
@@ -109,6 +112,7 @@ def _same_contacts(a, b, tol=1e-12):
         and abs(c.force - d.force) <= tol for c, d in zip(a.contacts, b.contacts, strict=True))
 
 
+@compiled_only
 def test_a_flat_creeping_to_the_end_is_merged_at_once(monkeypatch):
     """END_MERGE's near start: unwatched, Newton halves the flat's 23.8 mm to the end
     at every step and converges in 19 iterations 23.8 mm / 2**19 = 45 nm short of it,
@@ -128,6 +132,7 @@ def test_a_flat_creeping_to_the_end_is_merged_at_once(monkeypatch):
     assert _same_contacts(cold, watched)
 
 
+@compiled_only
 def test_two_points_merging_into_a_flat_are_merged_at_once(monkeypatch):
     """INNER_MERGE's near start (point, point, flat, point, point): Newton closes both
     gaps around the flat at every step; unwatched it converges in 19 iterations, the
@@ -148,6 +153,7 @@ def test_two_points_merging_into_a_flat_are_merged_at_once(monkeypatch):
     assert _same_contacts(cold, watched) and _same_contacts(cold, plain)
 
 
+@compiled_only
 @pytest.mark.parametrize(("v", "kinds"), [
     ([123.2, 191.2, 497.7, 113.8, 0.0], [POINT, POINT, TIP]),  # a point past the end
     ([352.9, -39.9, 0.0, -19.1, 172.8], [POINT, POINT, POINT]),  # a flat shrinking away
