@@ -15,19 +15,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from piezocrawl import _beam, _lean, _problem, load_robot, solve
+from piezocrawl import _beam, _lean, _problem, solve
 from piezocrawl._beam import NOT_FITTED
 from piezocrawl.equilibrium import BALANCE_TOLERANCE
 from piezocrawl.solver import Prepared
 from test_warm import assert_same_equilibrium
-from test_watch import _newtons, near
+from test_watch import HI, LO, ROBOT, _newtons, near
 from test_watched_rounds import SETS
 
 pytestmark = pytest.mark.skipif(not _beam.compiled(), reason="the lean path is compiled only")
 
-ROBOT = load_robot("paper")
-LO = np.array([ROBOT.actuator_type(k).voltage_min for k in range(ROBOT.n_actuators)])
-HI = np.array([ROBOT.actuator_type(k).voltage_max for k in range(ROBOT.n_actuators)])
 CREEPING = [105, 302, 414, 428]
 """bench/warm_start.py's sets (seed 1) whose near start's Newton creeps: unwatched it
 stalls after 8 iterations, the reference without the stall test fails too."""
